@@ -1,0 +1,142 @@
+"""Hertz point contact between a ball and its raceways (FEq1 of the seed paper; physics.md section 3).
+
+Q = K delta^1.5 for delta > 0, else 0. The load-deflection constant K comes from the curvature sums of the
+ball-race pair, with the ellipticity found from the exact complete elliptic integrals or from the
+Hamrock-Brewe curve fits; inner and outer contacts act in series.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+from scipy.special import ellipe, ellipk
+
+from .errors import InvalidInputError
+from .system import Bearing, Material
+
+
+@dataclass(frozen=True)
+class ContactConstants:
+    """Load-deflection constants [N/m^1.5] and ellipticities of one ball's two contacts."""
+
+    inner: float
+    outer: float
+    inner_ellipticity: float
+    outer_ellipticity: float
+
+    @property
+    def series(self) -> float:
+        """K = (K_i^(-2/3) + K_o^(-2/3))^(-3/2), the ball's total constant [N/m^1.5]."""
+        return series_constant(self.inner, self.outer)
+
+
+def series_constant(k_inner: float, k_outer: float) -> float:
+    """Two Hertz contacts in series: K = (K_i^(-2/3) + K_o^(-2/3))^(-3/2) [N/m^1.5]."""
+    return (k_inner ** (-2.0 / 3.0) + k_outer ** (-2.0 / 3.0)) ** -1.5
+
+
+def curvatures(bearing: Bearing, race: str) -> tuple[float, float, float, float]:
+    """Principal curvatures (rho_I1, rho_I2, rho_II1, rho_II2) of ball and race [1/m].
+
+    Plane 1 is the rolling direction, plane 2 the groove (transverse) direction; concave surfaces negative.
+    """
+    d = bearing.ball_diameter
+    g = bearing.gamma
+    if race == "inner":
+        return 2 / d, 2 / d, (2 / d) * g / (1 - g), -1 / bearing.inner_groove_radius
+    if race == "outer":
+        return 2 / d, 2 / d, -(2 / d) * g / (1 + g), -1 / bearing.outer_groove_radius
+    raise InvalidInputError("race", race, "must be 'inner' or 'outer'")
+
+
+def _constant(kappa: float, e_int: float, k_int: float, curvature_sum: float, reduced_modulus: float) -> float:
+    """K_contact = pi kappa E' sqrt(2 E / (9 S K^3)) [N/m^1.5]."""
+    return math.pi * kappa * reduced_modulus * math.sqrt(2.0 * e_int / (9.0 * curvature_sum * k_int ** 3))
+
+
+def exact_ellipticity(curvature_difference: float) -> tuple[float, float, float]:
+    """Solve F(rho) = [(k^2 + 1) E(m) - 2 K(m)] / [(k^2 - 1) E(m)], m = 1 - 1/k^2, for k.
+
+    Returns
+    -------
+    (kappa, E, K) : ellipticity a/b and the complete elliptic integrals at m.
+    """
+    f_rho = curvature_difference
+    if not 0.0 < f_rho < 1.0:
+        raise InvalidInputError("curvature difference F(rho)", f_rho, "must lie in (0, 1)")
+
+    def residual(kappa):
+        m = 1.0 - 1.0 / kappa ** 2
+        e = ellipe(m)
+        return ((kappa ** 2 + 1) * e - 2 * ellipk(m)) / ((kappa ** 2 - 1) * e) - f_rho
+
+    kappa = brentq(residual, 1.0 + 1e-9, 1e3, xtol=1e-14, rtol=1e-14)
+    m = 1.0 - 1.0 / kappa ** 2
+    return kappa, float(ellipe(m)), float(ellipk(m))
+
+
+def race_constant(bearing: Bearing, material: Material, race: str, method: str = "exact") -> tuple[float, float]:
+    """Hertz constant of the ball against one race.
+
+    Parameters
+    ----------
+    bearing, material : geometry and elastic constants.
+    race : {"inner", "outer"}
+    method : {"exact", "hamrock-brewe"}
+        Exact elliptic integrals, or the Hamrock-Brewe approximations
+        kappa = 1.0339 (R_y/R_x)^0.636, E = 1.0003 + 0.5968 R_x/R_y, K = 1.5277 + 0.6023 ln(R_y/R_x).
+
+    Returns
+    -------
+    (K_contact [N/m^1.5], kappa [-])
+    """
+    r_i1, r_i2, r_ii1, r_ii2 = curvatures(bearing, race)
+    s = r_i1 + r_i2 + r_ii1 + r_ii2
+    e_prime = material.reduced_modulus
+    if method == "exact":
+        f_rho = ((r_i1 - r_i2) + (r_ii1 - r_ii2)) / s
+        kappa, e_int, k_int = exact_ellipticity(f_rho)
+    elif method == "hamrock-brewe":
+        rx = 1.0 / (r_i1 + r_ii1)
+        ry = 1.0 / (r_i2 + r_ii2)
+        ratio = ry / rx
+        kappa = 1.0339 * ratio ** 0.636
+        e_int = 1.0003 + 0.5968 / ratio
+        k_int = 1.5277 + 0.6023 * math.log(ratio)
+    else:
+        raise InvalidInputError("method", method, "must be 'exact' or 'hamrock-brewe'")
+    return _constant(kappa, e_int, k_int, s, e_prime), kappa
+
+
+def contact_constants(bearing: Bearing, material: Material, method: str = "exact") -> ContactConstants:
+    """Both Hertz constants of a ball (see :func:`race_constant`)."""
+    ki, kappa_i = race_constant(bearing, material, "inner", method)
+    ko, kappa_o = race_constant(bearing, material, "outer", method)
+    return ContactConstants(inner=ki, outer=ko, inner_ellipticity=kappa_i, outer_ellipticity=kappa_o)
+
+
+def hertz_load(deflection, constant: float):
+    """Q = K delta^1.5 where delta > 0, else 0 [N] (vectorised).
+
+    Parameters
+    ----------
+    deflection : array_like
+        Total elastic approach delta [m].
+    constant : float
+        K [N/m^1.5].
+    """
+    d = np.maximum(np.asarray(deflection, dtype=float), 0.0)
+    return constant * d * np.sqrt(d)
+
+
+def deflection_at_load(load: float, constant: float) -> float:
+    """delta = (Q / K)^(2/3) [m]."""
+    return (load / constant) ** (2.0 / 3.0)
+
+
+def contact_stiffness(load: float, constant: float) -> float:
+    """dQ/d delta = 1.5 K delta^0.5 at load Q [N/m]."""
+    return 1.5 * constant * math.sqrt(deflection_at_load(load, constant))

@@ -1,0 +1,332 @@
+"""Nonlinear dynamics of the rigid shaft on its two bearings, integrated with classical Runge-Kutta (RK4).
+
+State of a run: (x, y, z, vx, vy, vz) [m, m/s]. Equation of motion:
+
+    m u'' + C u' = F_contact(u, t) + F_external
+
+with the Hertz contact forces of :mod:`surrogate.assembly` and diagonal viscous damping C. Many runs are
+integrated at once: every array carries a leading run axis R, and one RK4 step advances all runs.
+
+Two ways to reach the steady state
+----------------------------------
+*Periodic steady state by shooting* (outer-race waviness). With the outer ring fixed, ball j at time t + T,
+T = 1 / (Z f_c), is where ball j + 1 was at t, and it sees the same waviness; the summed forces are therefore
+T-periodic and so is the steady response. We solve Phi_T(X0) = X0 for the initial state of the periodic orbit,
+Phi_T being N RK4 steps over one ball-pass period, with a chord-Newton iteration whose Jacobian M - I uses the
+monodromy M of the RK4 map of the linearised system (exact for the linear part). Weak nonlinearity converges in
+a few periods; if the chord stalls, the true monodromy is built by finite differences (6 extra trajectories).
+No transient is integrated at all, so none has to be removed.
+
+*Transient* (any waviness, used for the inner race and as an independent check). Fixed-step RK4 from the static
+equilibrium for a settle time t_s = ln(1 / eps) / (zeta omega_min), which lets the slowest free mode decay by
+eps (default 1e-4), then a recorded window. The waviness excitation is switched on at t = 0.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .assembly import Assembly, Equilibrium, contact_forces
+from .errors import InvalidInputError, SolverError
+from .kinematics import cage_speed
+
+
+@dataclass(frozen=True)
+class Batch:
+    """Excitation of R runs, padded to a common number K of waviness orders.
+
+    Attributes
+    ----------
+    speed : ndarray (R,)
+        Shaft speed omega_s [rad/s].
+    orders, amplitudes, phases : ndarray (R, K)
+        Waviness orders, amplitudes [m] and phases [rad]; padding has amplitude 0.
+    inner : ndarray (R,) of bool
+        True where the waviness is on the inner race.
+    """
+
+    speed: np.ndarray
+    orders: np.ndarray
+    amplitudes: np.ndarray
+    phases: np.ndarray
+    inner: np.ndarray
+
+    @classmethod
+    def from_runs(cls, runs) -> "Batch":
+        """Build from a sequence of (Waviness, speed [rad/s]) pairs (speed-only perfect runs: waviness None)."""
+        kmax = max([len(w.orders) for w, _ in runs if w is not None] + [1])
+        r = len(runs)
+        orders = np.ones((r, kmax))
+        amps = np.zeros((r, kmax))
+        phases = np.zeros((r, kmax))
+        inner = np.zeros(r, dtype=bool)
+        speed = np.empty(r)
+        for i, (w, s) in enumerate(runs):
+            speed[i] = s
+            if w is None:
+                continue
+            n = len(w.orders)
+            orders[i, :n] = w.orders
+            amps[i, :n] = w.amplitudes
+            phases[i, :n] = w.phases
+            inner[i] = w.race == "inner"
+        return cls(speed, orders, amps, phases, inner)
+
+    def __len__(self) -> int:
+        return len(self.speed)
+
+    def take(self, idx) -> "Batch":
+        return Batch(self.speed[idx], self.orders[idx], self.amplitudes[idx], self.phases[idx], self.inner[idx])
+
+
+def excitation(asm: Assembly, batch: Batch, t: np.ndarray):
+    """Ball positions and waviness heights at times t.
+
+    Parameters
+    ----------
+    t : ndarray (R,)
+        One time per run [s].
+
+    Returns
+    -------
+    cos_psi, sin_psi : ndarray (R, Z)
+    waviness : ndarray (R, 2, Z)  [m]
+    """
+    z = asm.ball_count
+    wc = cage_speed(asm.system.bearing, batch.speed)
+    psi = wc[:, None] * t[:, None] + (2.0 * np.pi / z) * np.arange(z)[None, :]
+    theta = psi - np.where(batch.inner, batch.speed * t, 0.0)[:, None]
+    arg = batch.orders[:, None, :] * theta[:, :, None] + batch.phases[:, None, :]
+    w = (batch.amplitudes[:, None, :] * np.sin(arg)).sum(axis=2)
+    return np.cos(psi), np.sin(psi), w[:, None, :] * asm.wavy_mask[None, :, None]
+
+
+class _Rhs:
+    """Right-hand side X' = f(X, excitation), shared constants bound once."""
+
+    def __init__(self, asm: Assembly, eq: Equilibrium):
+        self.asm = asm
+        self.inv_m = 1.0 / asm.mass
+        self.c_diag = np.diag(eq.damping).copy()
+        self.f_ext = asm.external_force
+
+    def __call__(self, state, cos_psi, sin_psi, wav):
+        f = contact_forces(self.asm, state[:, :3], cos_psi, sin_psi, wav)
+        acc = (f + self.f_ext - state[:, 3:] * self.c_diag) * self.inv_m
+        return np.concatenate([state[:, 3:], acc], axis=1)
+
+
+def _rk4(rhs: _Rhs, x0, h, n_steps, exc_at, record=True):
+    """Integrate ``n_steps`` RK4 steps; ``exc_at(i)`` gives the excitation at half-step index i.
+
+    Returns (samples (R, n_steps, 6) of the state at the start of each step, or None; final state).
+    """
+    x = x0
+    hh = h[:, None]
+    out = np.empty((x0.shape[0], n_steps, 6)) if record else None
+    e_next = exc_at(0)
+    for n in range(n_steps):
+        if record:
+            out[:, n] = x
+        e0 = e_next
+        e1 = exc_at(2 * n + 1)
+        e_next = exc_at(2 * n + 2)
+        k1 = rhs(x, *e0)
+        k2 = rhs(x + 0.5 * hh * k1, *e1)
+        k3 = rhs(x + 0.5 * hh * k2, *e1)
+        k4 = rhs(x + hh * k3, *e_next)
+        x = x + (hh / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    return out, x
+
+
+def linear_state_matrix(asm: Assembly, eq: Equilibrium) -> np.ndarray:
+    """A of the linearised system X' = A X, shape (6, 6) [1/s]."""
+    a = np.zeros((6, 6))
+    a[:3, 3:] = np.eye(3)
+    a[3:, :3] = -eq.stiffness / asm.mass
+    a[3:, 3:] = -eq.damping / asm.mass
+    return a
+
+
+def rk4_monodromy(a: np.ndarray, h: np.ndarray, n_steps: int) -> np.ndarray:
+    """Monodromy of n_steps RK4 steps of X' = A X for each step size in h, shape (R, 6, 6)."""
+    ha = h[:, None, None] * a[None]
+    eye = np.eye(6)[None]
+    ha2 = ha @ ha
+    step = eye + ha + ha2 / 2.0 + ha2 @ ha / 6.0 + ha2 @ ha2 / 24.0
+    return np.linalg.matrix_power(step, n_steps)
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """Sampled steady-state motion of R runs.
+
+    Attributes
+    ----------
+    states : ndarray (R, N, 6)
+        State at t_n = t_start + n h [m, m/s].
+    step : ndarray (R,)
+        Sample spacing h [s].
+    period : ndarray (R,) or None
+        Period T = N h of a periodic orbit, None for a transient window.
+    converged : ndarray (R,) of bool
+    iterations : ndarray (R,) of int
+        Shooting iterations (periods integrated), or steps integrated for a transient.
+    """
+
+    states: np.ndarray
+    step: np.ndarray
+    period: np.ndarray | None
+    converged: np.ndarray
+    iterations: np.ndarray
+    t_start: np.ndarray
+
+
+def ball_pass_period(asm: Assembly, speed) -> np.ndarray:
+    """T = 1 / (Z f_c) [s], the period of the steady state with outer-race waviness."""
+    wc = cage_speed(asm.system.bearing, np.asarray(speed, dtype=float))
+    return 2.0 * np.pi / (asm.ball_count * wc)
+
+
+def steps_per_period(asm: Assembly, eq: Equilibrium, batch: Batch, points_per_cycle: int = 24,
+                     minimum: int = 64) -> int:
+    """Fixed RK4 steps per ball-pass period that resolve every line the batch can excite.
+
+    The top frequency resolved is the larger of (l_max + 2) Z f_c, l_max = k_max / Z + 1 (the linear lines of the
+    highest order plus room for the Hertz harmonics), and twice the highest natural frequency; it gets
+    ``points_per_cycle`` steps per cycle.
+    """
+    z = asm.ball_count
+    k_max = float(np.max(np.where(batch.amplitudes > 0, batch.orders, 1.0)))
+    f_bp = 1.0 / ball_pass_period(asm, batch.speed)
+    harmonic = k_max / z + 3.0
+    f_nat = max(m.frequency for m in eq.modes)
+    ratio = np.maximum(harmonic, 2.0 * f_nat / f_bp)
+    n = int(math.ceil(float(np.max(ratio)) * points_per_cycle / 8.0) * 8)
+    return max(minimum, n)
+
+
+def periodic_steady_state(asm: Assembly, eq: Equilibrium, batch: Batch, n_steps: int,
+                          rtol: float = 1e-9, max_iter: int = 60) -> Trajectory:
+    """Periodic orbit of every run by chord-Newton shooting over one ball-pass period.
+
+    Only valid for outer-race waviness (see the module docstring); raises for inner-race runs.
+
+    Parameters
+    ----------
+    n_steps : int
+        RK4 steps per period.
+    rtol : float
+        The shooting residual |Phi_T(X0) - X0| must fall below rtol times the run's waviness amplitude (velocity:
+        times that amplitude and the top angular frequency resolved) [-].
+    """
+    if np.any(batch.inner):
+        raise InvalidInputError("race", "inner", "has no ball-pass-periodic steady state; use method='transient'")
+    r = len(batch)
+    period = ball_pass_period(asm, batch.speed)
+    h = period / n_steps
+    # excitation at every half step: index i <-> t = i h / 2; precomputed once, reused by every iteration
+    cos_all = np.empty((2 * n_steps + 1, r, asm.ball_count))
+    sin_all = np.empty_like(cos_all)
+    wav_all = np.empty((2 * n_steps + 1, r, 2, asm.ball_count))
+    for i in range(2 * n_steps + 1):
+        cos_all[i], sin_all[i], wav_all[i] = excitation(asm, batch, i * h / 2.0)
+    rhs = _Rhs(asm, eq)
+    x0 = np.tile(np.concatenate([eq.displacement, np.zeros(3)]), (r, 1))
+    amp = batch.amplitudes.sum(axis=1)
+    scale = np.maximum(amp, 1e-6 * asm.preload_deflection)
+    w_top = np.pi / h  # Nyquist of the step, an upper bound on any resolved angular frequency
+    tol = np.concatenate([np.repeat((rtol * scale)[:, None], 3, axis=1),
+                          np.repeat((rtol * scale * w_top)[:, None], 3, axis=1)], axis=1)
+    jac = rk4_monodromy(linear_state_matrix(asm, eq), h, n_steps) - np.eye(6)[None]
+    converged = np.zeros(r, dtype=bool)
+    iterations = np.zeros(r, dtype=int)
+    states = np.empty((r, n_steps, 6))
+    active = np.arange(r)
+    prev_norm = np.full(r, np.inf)
+    finite_difference_done = np.zeros(r, dtype=bool)
+    for _ in range(max_iter):
+        if active.size == 0:
+            break
+
+        def exc_at(i, idx=active):
+            return cos_all[i][idx], sin_all[i][idx], wav_all[i][idx]
+
+        samples, xn = _rk4(rhs, x0[active], h[active], n_steps, exc_at)
+        states[active] = samples
+        iterations[active] += 1
+        res = xn - x0[active]
+        norm = np.max(np.abs(res) / tol[active], axis=1)
+        done = norm <= 1.0
+        converged[active[done]] = True
+        # a chord step that does not contract by 2 gets the true monodromy (once per run)
+        slow = (~done) & (norm > 0.5 * prev_norm[active]) & (~finite_difference_done[active])
+        if np.any(slow):
+            idx = active[slow]
+            jac[idx] = _fd_monodromy(rhs, x0[idx], h[idx], n_steps, cos_all, sin_all, wav_all, idx,
+                                     tol[idx]) - np.eye(6)[None]
+            finite_difference_done[idx] = True
+        prev_norm[active] = norm
+        keep = ~done
+        idx = active[keep]
+        if idx.size:
+            x0[idx] = x0[idx] - np.linalg.solve(jac[idx], res[keep][..., None])[..., 0]
+        active = idx
+    return Trajectory(states=states, step=h, period=period, converged=converged, iterations=iterations,
+                      t_start=np.zeros(r))
+
+
+def _fd_monodromy(rhs, x0, h, n_steps, cos_all, sin_all, wav_all, idx, tol):
+    """Monodromy of the nonlinear period map at x0 by forward differences, shape (len(idx), 6, 6)."""
+    m = len(idx)
+    eps = np.maximum(1e3 * tol, 1e-12 * np.abs(x0) + 1e-30)  # per state component, well above the residual
+    pert = np.repeat(x0[:, None, :], 7, axis=1)
+    for c in range(6):
+        pert[:, c + 1, c] += eps[:, c]
+    pert = pert.reshape(m * 7, 6)
+    rep = np.repeat(idx, 7)
+
+    def exc_at(i):
+        return cos_all[i][rep], sin_all[i][rep], wav_all[i][rep]
+
+    _, xn = _rk4(rhs, pert, np.repeat(h, 7), n_steps, exc_at, record=False)
+    xn = xn.reshape(m, 7, 6)
+    return ((xn[:, 1:, :] - xn[:, :1, :]) / eps[:, :, None]).transpose(0, 2, 1)
+
+
+def settle_time(eq: Equilibrium, damping_ratio: float, decay: float = 1e-4) -> float:
+    """Time for the slowest free mode to decay by ``decay``: ln(1/decay) / (zeta omega_min) [s]."""
+    if damping_ratio <= 0.0:
+        raise InvalidInputError("operation.damping_ratio", damping_ratio,
+                                "must be > 0 for a transient simulation (the free response never decays)")
+    w_min = 2.0 * np.pi * min(m.frequency for m in eq.modes)
+    return math.log(1.0 / decay) / (damping_ratio * w_min)
+
+
+def transient(asm: Assembly, eq: Equilibrium, batch: Batch, step: np.ndarray, settle_steps: int,
+              window_steps: int) -> Trajectory:
+    """Fixed-step RK4 from the static equilibrium; returns the window after ``settle_steps`` steps.
+
+    Parameters
+    ----------
+    step : ndarray (R,)
+        Step h of each run [s].
+    """
+    r = len(batch)
+    rhs = _Rhs(asm, eq)
+    x0 = np.tile(np.concatenate([eq.displacement, np.zeros(3)]), (r, 1))
+    offset = {"n": 0}
+
+    def exc_at(i):
+        return excitation(asm, batch, (offset["n"] * 2 + i) * step / 2.0)
+
+    _, x = _rk4(rhs, x0, step, settle_steps, exc_at, record=False)
+    offset["n"] = settle_steps
+    states, _ = _rk4(rhs, x, step, window_steps, exc_at)
+    if not np.all(np.isfinite(states)):
+        raise SolverError("transient integration diverged (non-finite state); reduce the step")
+    return Trajectory(states=states, step=step, period=None, converged=np.ones(r, dtype=bool),
+                      iterations=np.full(r, settle_steps + window_steps), t_start=settle_steps * step)

@@ -1,0 +1,35 @@
+"""The one exception module of wavetol.
+
+Every error a user can cause is an :class:`InvalidInputError`; every numerical failure is a
+:class:`SolverError`. Both subclass built-ins so that ordinary ``except ValueError`` code still works.
+"""
+
+from __future__ import annotations
+
+
+class WavetolError(Exception):
+    """Base class of all wavetol errors."""
+
+
+class InvalidInputError(WavetolError, ValueError):
+    """Input outside what the model accepts.
+
+    Parameters
+    ----------
+    field : str
+        The name a user knows the input by (a config key such as ``bearing.ball_count`` or a CLI flag).
+    value : object
+        The offending value, in the units of ``field``.
+    allowed : str
+        What would have been accepted.
+    """
+
+    def __init__(self, field: str, value: object, allowed: str):
+        self.field = field
+        self.value = value
+        self.allowed = allowed
+        super().__init__(f"{field} = {value!r} is not allowed: {allowed}")
+
+
+class SolverError(WavetolError, RuntimeError):
+    """A numerical method failed (no convergence, failed optimisation, ...)."""

@@ -1,0 +1,56 @@
+"""Kinematic frequencies of a ball bearing with a stationary outer ring (physics.md section 2).
+
+Pure functions, SI in and out. The unloaded contact angle sets gamma, as in physics.md (35.70 Hz cage
+frequency for Table 1 at 5000 rpm).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .system import Bearing
+
+
+@dataclass(frozen=True)
+class Frequencies:
+    """Characteristic frequencies [Hz] at one shaft speed."""
+
+    shaft: float
+    cage: float
+    bpfo: float
+    bpfi: float
+    ball_spin: float
+
+    def as_dict(self) -> dict[str, float]:
+        return {"shaft": self.shaft, "cage": self.cage, "bpfo": self.bpfo, "bpfi": self.bpfi,
+                "ball_spin": self.ball_spin}
+
+
+def frequencies(bearing: Bearing, shaft_speed: float) -> Frequencies:
+    """Kinematic frequencies for an outer ring held still.
+
+    Parameters
+    ----------
+    bearing : Bearing
+        Geometry.
+    shaft_speed : float
+        Shaft (inner ring) speed omega_s [rad/s].
+
+    Returns
+    -------
+    Frequencies
+        Shaft f_s, cage f_c = f_s (1 - gamma) / 2, BPFO = Z f_c, BPFI = Z (f_s - f_c) and ball spin
+        f_b = d_m / (2 D) (1 - gamma^2) f_s [Hz].
+    """
+    fs = shaft_speed / (2.0 * math.pi)
+    g = bearing.gamma
+    fc = 0.5 * fs * (1.0 - g)
+    z = bearing.ball_count
+    fb = bearing.pitch_diameter / (2.0 * bearing.ball_diameter) * (1.0 - g * g) * fs
+    return Frequencies(shaft=fs, cage=fc, bpfo=z * fc, bpfi=z * (fs - fc), ball_spin=fb)
+
+
+def cage_speed(bearing: Bearing, shaft_speed):
+    """Cage angular speed omega_c = omega_s (1 - gamma) / 2 [rad/s] (works on arrays)."""
+    return 0.5 * shaft_speed * (1.0 - bearing.gamma)

@@ -1,0 +1,292 @@
+"""The simulate job: waviness-induced vibration of many runs in a few vectorised calls.
+
+A run is a waviness spectrum on one race at one shaft speed. For every run the simulator also computes the
+same system on perfect races at the same speed and on the same time grid, and reports the difference
+(physics.md section 4: with a radial load the ball-pass vibration exists without waviness).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass, field
+from typing import Callable, Iterable, Sequence
+
+import numpy as np
+
+from .assembly import Assembly, Equilibrium, contact_forces, static_equilibrium
+from .dynamics import (Batch, Trajectory, ball_pass_period, excitation, periodic_steady_state,
+                       settle_time, steps_per_period, transient)
+from .errors import InvalidInputError, SolverError
+from .kinematics import Frequencies, frequencies
+from .response import induced_response, lines_above
+from .system import RPM, System
+from .waviness import Waviness
+
+METHODS = ("auto", "periodic", "transient")
+
+
+@dataclass(frozen=True)
+class Run:
+    """One simulation: a waviness spectrum at a shaft speed [rad/s]."""
+
+    waviness: Waviness
+    speed: float
+
+    def __post_init__(self):
+        if not isinstance(self.waviness, Waviness):
+            raise InvalidInputError("waviness", type(self.waviness).__name__, "must be a Waviness")
+        if not (isinstance(self.speed, (int, float)) and math.isfinite(self.speed) and self.speed > 0):
+            raise InvalidInputError("speed_rpm", self.speed, "must be a positive number")
+
+
+def grid_runs(orders: Iterable[int], amplitudes: Iterable[float], speeds: Iterable[float],
+              race: str = "outer") -> list[Run]:
+    """Single-order runs for the product orders x amplitudes [m] x speeds [rad/s], in that nesting order."""
+    return [Run(Waviness.single(k, a, race), s) for k, a, s in itertools.product(orders, amplitudes, speeds)]
+
+
+@dataclass(frozen=True)
+class Options:
+    """Numerical settings of the simulator.
+
+    Attributes
+    ----------
+    method : {"auto", "periodic", "transient"}
+        "auto" is periodic shooting for the outer race and the transient for the inner race.
+    points_per_cycle : int
+        RK4 steps per cycle of the highest frequency resolved (see :func:`steps_per_period`).
+    settle_decay : float
+        Transient only: the slowest free mode decays by this factor before recording [-].
+    settle_scale : float
+        Transient only: multiplies the settle time (for convergence checks) [-].
+    window_periods : int
+        Transient, outer race: periods recorded. Inner race: the window is window_periods shaft revolutions.
+    line_relative, line_absolute : float
+        A line is reported when it exceeds max(line_absolute [m], line_relative * strongest line of the run).
+    chunk_size : int
+        Runs integrated together in one vectorised batch (memory grows linearly with it).
+    """
+
+    method: str = "auto"
+    points_per_cycle: int = 24
+    settle_decay: float = 1e-4
+    settle_scale: float = 1.0
+    window_periods: int = 20
+    line_relative: float = 1e-3
+    line_absolute: float = 1e-14
+    chunk_size: int = 256
+
+    def __post_init__(self):
+        if self.method not in METHODS:
+            raise InvalidInputError("method", self.method, f"must be one of {', '.join(METHODS)}")
+        for name, lo in (("points_per_cycle", 8), ("window_periods", 1), ("chunk_size", 1)):
+            val = getattr(self, name)
+            if isinstance(val, bool) or not isinstance(val, int) or val < lo:
+                raise InvalidInputError(name, val, f"must be an integer >= {lo}")
+        if not 0 < self.settle_decay < 1:
+            raise InvalidInputError("settle_decay", self.settle_decay, "must lie in (0, 1)")
+        if not self.settle_scale > 0:
+            raise InvalidInputError("settle_scale", self.settle_scale, "must be > 0")
+
+
+@dataclass(frozen=True)
+class Line:
+    """A spectral line of the induced response: frequency [Hz], radial and axial amplitudes [m]."""
+
+    frequency: float
+    radial: float
+    axial: float
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """Waviness-induced response of one run, SI units (see :mod:`surrogate.response` for definitions).
+
+    ``min_ball_load`` [N] and ``contact_lost`` describe the run with waviness itself (every ball, both bearings,
+    over the steady window).
+    """
+
+    run: Run
+    radial_rms: float
+    axial_rms: float
+    radial_velocity_rms: float
+    axial_velocity_rms: float
+    radial_offset: float
+    axial_offset: float
+    lines: tuple[Line, ...]
+    min_ball_load: float
+    contact_lost: bool
+    method: str
+    converged: bool
+
+    def as_dict(self) -> dict:
+        """JSON-ready record with unit suffixes (the ``wavetol simulate --json`` run shape)."""
+        w = self.run.waviness
+        single = len(w.orders) == 1
+        return {
+            "order": w.orders[0] if single else None,
+            "amplitude_um": w.amplitudes[0] * 1e6 if single else None,
+            "orders": list(w.orders),
+            "amplitudes_um": [a * 1e6 for a in w.amplitudes],
+            "phases_rad": list(w.phases),
+            "speed_rpm": self.run.speed / RPM,
+            "race": w.race,
+            "radial_rms_um": self.radial_rms * 1e6,
+            "axial_rms_um": self.axial_rms * 1e6,
+            "radial_velocity_rms_mm_s": self.radial_velocity_rms * 1e3,
+            "axial_velocity_rms_mm_s": self.axial_velocity_rms * 1e3,
+            "radial_offset_um": self.radial_offset * 1e6,
+            "axial_offset_um": self.axial_offset * 1e6,
+            "lines": [{"frequency_hz": ln.frequency, "radial_um": ln.radial * 1e6, "axial_um": ln.axial * 1e6}
+                      for ln in self.lines],
+            "min_ball_load_n": self.min_ball_load,
+            "contact_lost": self.contact_lost,
+            "method": self.method,
+            "converged": self.converged,
+        }
+
+
+@dataclass(frozen=True)
+class Simulation:
+    """Results of a simulate job."""
+
+    system: System
+    equilibrium: Equilibrium
+    frequencies: Frequencies  # at the first run's speed
+    results: tuple[RunResult, ...]
+    steps_per_period: int
+    options: Options = field(default_factory=Options)
+
+    def natural_frequencies(self) -> dict[str, float]:
+        """Radial and axial natural frequencies at the configured preload and loads [Hz]."""
+        return {"radial": self.equilibrium.natural_frequency("radial"),
+                "axial": self.equilibrium.natural_frequency("axial")}
+
+    def as_dict(self) -> dict:
+        return {"frequencies_hz": self.frequencies.as_dict(),
+                "natural_frequencies_hz": self.natural_frequencies(),
+                "steps_per_period": self.steps_per_period,
+                "runs": [r.as_dict() for r in self.results]}
+
+
+def simulate(system: System, runs: Sequence[Run], options: Options | None = None,
+             progress: Callable[[int], None] | None = None) -> Simulation:
+    """Simulate every run and return the waviness-induced responses in the order given.
+
+    Parameters
+    ----------
+    system : System
+    runs : sequence of Run
+    options : Options, optional
+    progress : callable, optional
+        Called with the number of runs just finished, after every batch.
+
+    Raises
+    ------
+    InvalidInputError
+        No runs, or a method that cannot do a run (periodic shooting of inner-race waviness).
+    SolverError
+        A run that neither shooting nor the transient could bring to a steady state.
+    """
+    options = options or Options()
+    runs = list(runs)
+    if not runs:
+        raise InvalidInputError("runs", [], "must hold at least one run")
+    asm = Assembly.build(system)
+    eq = static_equilibrium(asm)
+    inner = np.array([r.waviness.race == "inner" for r in runs])
+    if options.method == "periodic" and inner.any():
+        raise InvalidInputError("race", "inner", "has no ball-pass-periodic steady state; use method 'transient'")
+    periodic = (~inner) & (options.method != "transient")
+    full = Batch.from_runs([(r.waviness, r.speed) for r in runs])
+    n_steps = steps_per_period(asm, eq, full, options.points_per_cycle)
+    out: list[RunResult | None] = [None] * len(runs)
+    for mask, method in ((periodic, "periodic"), (~periodic, "transient")):
+        idx = np.flatnonzero(mask)
+        for start in range(0, idx.size, options.chunk_size):
+            chunk = idx[start:start + options.chunk_size]
+            for i, res in zip(chunk, _simulate_chunk(asm, eq, [runs[i] for i in chunk], method, n_steps, options)):
+                out[i] = res
+            if progress is not None:
+                progress(len(chunk))
+    freqs = frequencies(system.bearing, runs[0].speed)
+    return Simulation(system, eq, freqs, tuple(out), n_steps, options)
+
+
+def _simulate_chunk(asm: Assembly, eq: Equilibrium, runs: list[Run], method: str, n_steps: int,
+                    options: Options) -> list[RunResult]:
+    speeds = sorted({r.speed for r in runs})
+    ref_index = {s: i for i, s in enumerate(speeds)}
+    batch = Batch.from_runs([(None, s) for s in speeds] + [(r.waviness, r.speed) for r in runs])
+    inner_group = any(r.waviness.race == "inner" for r in runs)
+    if method == "periodic":
+        traj = periodic_steady_state(asm, eq, batch, n_steps)
+        bad = ~traj.converged
+        if bad.any():  # fall back to the transient for the runs the shooting could not settle
+            return _fallback(asm, eq, runs, n_steps, options, traj)
+        periodic = True
+    else:
+        traj = _transient(asm, eq, batch, n_steps, options, inner_group)
+        periodic = not inner_group
+    ref = np.array([ref_index[r.speed] for r in runs])
+    n_ref = len(speeds)
+    wavy = traj.states[n_ref:]
+    resp = induced_response(wavy, traj.states[ref], traj.step[n_ref:], periodic=periodic)
+    min_load = _min_ball_load(asm, batch.take(np.arange(n_ref, len(batch))), wavy, traj.step[n_ref:],
+                              traj.t_start[n_ref:])
+    results = []
+    for j, run in enumerate(runs):
+        lines = lines_above(resp.line_frequencies[j], resp.line_radial[j], resp.line_axial[j],
+                            options.line_relative, options.line_absolute)
+        results.append(RunResult(
+            run=run, radial_rms=float(resp.radial_rms[j]), axial_rms=float(resp.axial_rms[j]),
+            radial_velocity_rms=float(resp.radial_velocity_rms[j]),
+            axial_velocity_rms=float(resp.axial_velocity_rms[j]),
+            radial_offset=float(resp.radial_offset[j]), axial_offset=float(resp.axial_offset[j]),
+            lines=tuple(Line(*ln) for ln in lines), min_ball_load=float(min_load[j]),
+            contact_lost=bool(min_load[j] <= 0.0), method=method, converged=bool(traj.converged[n_ref + j])))
+    return results
+
+
+def _fallback(asm, eq, runs, n_steps, options, traj):
+    """Shooting failed for some runs of the chunk: redo the whole chunk with the transient (same grid)."""
+    try:
+        return _simulate_chunk(asm, eq, runs, "transient", n_steps, options)
+    except InvalidInputError as exc:
+        raise SolverError("periodic shooting did not converge for "
+                          f"{int((~traj.converged).sum())} run(s) and the transient fallback is not possible: "
+                          f"{exc}") from exc
+
+
+def _transient(asm: Assembly, eq: Equilibrium, batch: Batch, n_steps: int, options: Options,
+               inner: bool) -> Trajectory:
+    """Transient integration on a grid that depends only on speed (so reference and wavy runs share it)."""
+    t_settle = settle_time(eq, asm.system.operation.damping_ratio, options.settle_decay) * options.settle_scale
+    if not inner:
+        period = ball_pass_period(asm, batch.speed)
+        step = period / n_steps
+        settle = int(math.ceil(t_settle / float(period.min()))) * n_steps
+        window = options.window_periods * n_steps
+    else:
+        # inner race: lines at l Z f_i +/- f_s; give l Z f_i + f_s the steps a ball-pass harmonic gets outside
+        fs = batch.speed / (2 * np.pi)
+        fc = 0.5 * fs * (1.0 - asm.system.bearing.gamma)
+        bpfi = asm.ball_count * (fs - fc)
+        step = 1.0 / (n_steps * (bpfi + fs))
+        settle = int(math.ceil(t_settle / float(step.min())))
+        window = int(math.ceil(options.window_periods / float((fs * step).min())))
+    return transient(asm, eq, batch, step, settle, window)
+
+
+def _min_ball_load(asm: Assembly, batch: Batch, states: np.ndarray, step: np.ndarray,
+                   t_start: np.ndarray) -> np.ndarray:
+    """Smallest Hertz load of any ball over the sampled window, per run [N]."""
+    r, n, _ = states.shape
+    stride = max(1, n // 2048)  # every sample of a period, >= 100 per period of a window
+    low = np.full(r, np.inf)
+    for k in range(0, n, stride):
+        c, s, w = excitation(asm, batch, t_start + k * step)
+        _, load = contact_forces(asm, states[:, k, :3], c, s, w, return_loads=True)
+        low = np.minimum(low, load.min(axis=(1, 2)))
+    return low

@@ -1,0 +1,222 @@
+"""What a user describes: the bearing, its material and its operating point (frozen dataclasses, SI units).
+
+Validation happens in ``__post_init__``; a message names the configuration key (``bearing.ball_count``), the
+value in the key's unit and the allowed range, so the same text serves the Python API and the CLI.
+The built-in default is the seed paper's Table 1 system (see README).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from . import _validate as v
+from .errors import InvalidInputError
+
+MM = 1e-3
+DEG = math.pi / 180.0
+GPA = 1e9
+RPM = 2.0 * math.pi / 60.0  # rad/s per rpm
+
+
+def _checked(section: str, obj, keys: dict[str, tuple[str, float]]) -> None:
+    """Coerce every field of ``obj`` to float, naming the config key on failure."""
+    for name, (key, scale) in keys.items():
+        raw = getattr(obj, name)
+        value = v.real(f"{section}.{key}", raw / scale if _is_num(raw) else raw)
+        object.__setattr__(obj, name, value * scale)
+
+
+def _is_num(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+@dataclass(frozen=True)
+class Bearing:
+    """Geometry of one angular-contact ball bearing.
+
+    Attributes
+    ----------
+    ball_count : int
+        Number of balls Z [-].
+    ball_diameter : float
+        Ball diameter D [m].
+    pitch_diameter : float
+        Pitch diameter of the ball set d_m [m].
+    inner_groove_radius, outer_groove_radius : float
+        Raceway groove radii r_i, r_o [m]; each must exceed D / 2.
+    contact_angle : float
+        Unloaded contact angle alpha_0 [rad].
+    bore_diameter, inner_ring_diameter, outer_ring_diameter : float
+        Ring diameters [m] (bore, inner and outer raceway groove bottoms); reported, not used by the dynamics.
+    """
+
+    ball_count: int = 8
+    ball_diameter: float = 8.0 * MM
+    pitch_diameter: float = 54.0 * MM
+    inner_groove_radius: float = 4.1 * MM
+    outer_groove_radius: float = 4.6 * MM
+    contact_angle: float = 15.0 * DEG
+    bore_diameter: float = 40.0 * MM
+    inner_ring_diameter: float = 46.0 * MM
+    outer_ring_diameter: float = 62.0 * MM
+
+    KEYS = {
+        "ball_diameter": ("ball_diameter_mm", MM),
+        "pitch_diameter": ("pitch_diameter_mm", MM),
+        "inner_groove_radius": ("inner_groove_radius_mm", MM),
+        "outer_groove_radius": ("outer_groove_radius_mm", MM),
+        "contact_angle": ("contact_angle_deg", DEG),
+        "bore_diameter": ("bore_diameter_mm", MM),
+        "inner_ring_diameter": ("inner_ring_diameter_mm", MM),
+        "outer_ring_diameter": ("outer_ring_diameter_mm", MM),
+    }
+
+    def __post_init__(self):
+        z = v.integer("bearing.ball_count", self.ball_count)
+        object.__setattr__(self, "ball_count", z)
+        v.in_range("bearing.ball_count", z, 3, 200)
+        _checked("bearing", self, self.KEYS)
+        d_mm = self.ball_diameter / MM
+        v.in_range("bearing.ball_diameter_mm", d_mm, 0.0, None, lo_open=True)
+        v.in_range("bearing.pitch_diameter_mm", self.pitch_diameter / MM, d_mm, None, lo_open=True,
+                   why="larger than the ball diameter")
+        for side in ("inner", "outer"):
+            r_mm = getattr(self, f"{side}_groove_radius") / MM
+            v.in_range(f"bearing.{side}_groove_radius_mm", r_mm, d_mm / 2, d_mm, lo_open=True, hi_open=True,
+                       why="larger than the ball radius, smaller than the ball diameter")
+        v.in_range("bearing.contact_angle_deg", self.contact_angle / DEG, 0.0, 60.0, hi_open=True)
+        # balls must fit on the pitch circle: the chord between neighbouring ball centres exceeds D
+        chord = self.pitch_diameter * math.sin(math.pi / z)
+        if chord <= self.ball_diameter:
+            z_max = math.floor(math.pi / math.asin(min(1.0, self.ball_diameter / self.pitch_diameter)))
+            raise InvalidInputError("bearing.ball_count", z,
+                                    f"{z} balls of {d_mm:g} mm do not fit on a {self.pitch_diameter / MM:g} mm "
+                                    f"pitch circle (at most {z_max})")
+        bore, inner, outer = (self.bore_diameter / MM, self.inner_ring_diameter / MM,
+                              self.outer_ring_diameter / MM)
+        v.in_range("bearing.bore_diameter_mm", bore, 0.0, inner, lo_open=True, hi_open=True,
+                   why="positive, below the inner ring diameter")
+        v.in_range("bearing.inner_ring_diameter_mm", inner, bore, self.pitch_diameter / MM, lo_open=True,
+                   hi_open=True, why="between bore and pitch diameter")
+        v.in_range("bearing.outer_ring_diameter_mm", outer, self.pitch_diameter / MM, None, lo_open=True,
+                   why="above the pitch diameter")
+
+    @property
+    def groove_centre_distance(self) -> float:
+        """Distance A_0 = r_i + r_o - D between the groove curvature centres [m]."""
+        return self.inner_groove_radius + self.outer_groove_radius - self.ball_diameter
+
+    @property
+    def gamma(self) -> float:
+        """gamma = D cos(alpha_0) / d_m [-]."""
+        return self.ball_diameter * math.cos(self.contact_angle) / self.pitch_diameter
+
+
+@dataclass(frozen=True)
+class Material:
+    """Elastic constants of balls and rings (the same steel for both).
+
+    Attributes
+    ----------
+    young_modulus : float
+        Young's modulus E [Pa].
+    poisson_ratio : float
+        Poisson's ratio nu [-].
+    """
+
+    young_modulus: float = 208.0 * GPA
+    poisson_ratio: float = 0.3
+
+    KEYS = {"young_modulus": ("young_modulus_gpa", GPA), "poisson_ratio": ("poisson_ratio", 1.0)}
+
+    def __post_init__(self):
+        _checked("material", self, self.KEYS)
+        v.in_range("material.young_modulus_gpa", self.young_modulus / GPA, 0.0, None, lo_open=True)
+        v.in_range("material.poisson_ratio", self.poisson_ratio, 0.0, 0.5, hi_open=True)
+
+    @property
+    def reduced_modulus(self) -> float:
+        """E' = 2 / [(1 - nu^2)/E + (1 - nu^2)/E] for two bodies of this material [Pa]."""
+        return 2.0 / (2.0 * (1.0 - self.poisson_ratio ** 2) / self.young_modulus)
+
+
+@dataclass(frozen=True)
+class Operation:
+    """Operating point of the shaft and its preload.
+
+    Attributes
+    ----------
+    speed : float
+        Shaft speed omega_s [rad/s].
+    preload_per_ball : float
+        Normal contact load Q_0 of every ball at rest with no external load [N].
+    shaft_mass : float
+        Mass of the rigid shaft m [kg].
+    radial_load : float
+        External radial force on the shaft, along +x, shared by the two bearings [N].
+    axial_load : float
+        External axial force on the shaft, along +z (towards bearing 1's loaded side) [N].
+    damping_ratio : float
+        Viscous damping ratio zeta per direction [-]; c_d = 2 zeta sqrt(k_d m).
+    wavy_bearings : tuple of int
+        Which bearings (1 and/or 2) carry the waviness.
+    """
+
+    speed: float = 5000.0 * RPM
+    preload_per_ball: float = 10.0
+    shaft_mass: float = 56.07
+    radial_load: float = 0.0
+    axial_load: float = 0.0
+    damping_ratio: float = 0.05
+    wavy_bearings: tuple[int, ...] = field(default=(1,))
+
+    KEYS = {
+        "speed": ("speed_rpm", RPM),
+        "preload_per_ball": ("preload_per_ball_n", 1.0),
+        "shaft_mass": ("shaft_mass_kg", 1.0),
+        "radial_load": ("radial_load_n", 1.0),
+        "axial_load": ("axial_load_n", 1.0),
+        "damping_ratio": ("damping_ratio", 1.0),
+    }
+
+    def __post_init__(self):
+        _checked("operation", self, self.KEYS)
+        v.in_range("operation.speed_rpm", self.speed / RPM, 0.0, 1e6, lo_open=True)
+        v.in_range("operation.preload_per_ball_n", self.preload_per_ball, 0.0, None, lo_open=True,
+                   why="the model is of a preloaded bearing")
+        v.in_range("operation.shaft_mass_kg", self.shaft_mass, 0.0, None, lo_open=True)
+        v.in_range("operation.radial_load_n", self.radial_load, 0.0, None)
+        v.in_range("operation.axial_load_n", self.axial_load, 0.0, None)
+        v.in_range("operation.damping_ratio", self.damping_ratio, 0.0, 1.0, hi_open=True)
+        wb = self.wavy_bearings
+        if isinstance(wb, (str, bytes)) or not hasattr(wb, "__iter__"):
+            raise InvalidInputError("operation.wavy_bearings", wb, "must be a list of bearing numbers, 1 and/or 2")
+        items = list(wb)
+        if not items or any(isinstance(b, bool) or b not in (1, 2) for b in items) or len(set(items)) != len(items):
+            raise InvalidInputError("operation.wavy_bearings", items,
+                                    "must be a non-empty list of distinct bearing numbers from {1, 2}")
+        object.__setattr__(self, "wavy_bearings", tuple(int(b) for b in sorted(items)))
+
+    @property
+    def speed_rpm(self) -> float:
+        """Shaft speed [rpm]."""
+        return self.speed / RPM
+
+
+@dataclass(frozen=True)
+class System:
+    """Shaft on two identical, opposed, preloaded angular-contact ball bearings."""
+
+    bearing: Bearing = field(default_factory=Bearing)
+    material: Material = field(default_factory=Material)
+    operation: Operation = field(default_factory=Operation)
+
+    def __post_init__(self):
+        for name, cls in (("bearing", Bearing), ("material", Material), ("operation", Operation)):
+            if not isinstance(getattr(self, name), cls):
+                raise InvalidInputError(name, type(getattr(self, name)).__name__, f"must be a {cls.__name__}")
+
+
+TABLE1 = System()
+"""The seed paper's Table 1 system (steel assumed), the built-in default."""

@@ -1,0 +1,83 @@
+"""Raceway waviness: a spectrum of sinusoidal lobes on one race (physics.md section 2).
+
+The height at angle theta of the race is w(theta) = sum_k C_k sin(k theta + phi_k), positive = material
+towards the ball. On the stationary outer race a ball at psi sees w(psi); on the inner race, which turns
+with the shaft, it sees w(psi - omega_s t).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _validate as v
+from .errors import InvalidInputError
+
+RACES = ("outer", "inner")
+
+
+@dataclass(frozen=True)
+class Waviness:
+    """Waviness spectrum of one race.
+
+    Attributes
+    ----------
+    orders : tuple of int
+        Waviness orders k >= 1 (undulations per revolution).
+    amplitudes : tuple of float
+        Amplitudes C_k [m] (half the peak-to-valley height of each harmonic).
+    phases : tuple of float
+        Phases phi_k [rad]; default all zero.
+    race : {"outer", "inner"}
+    """
+
+    orders: tuple[int, ...]
+    amplitudes: tuple[float, ...]
+    phases: tuple[float, ...] | None = None
+    race: str = "outer"
+
+    def __post_init__(self):
+        orders = tuple(np.atleast_1d(self.orders).tolist())
+        amps = tuple(np.atleast_1d(self.amplitudes).tolist())
+        phases = tuple(np.atleast_1d(self.phases).tolist()) if self.phases is not None else (0.0,) * len(orders)
+        if not orders:
+            raise InvalidInputError("waviness.orders", list(orders), "must list at least one order")
+        if not (len(orders) == len(amps) == len(phases)):
+            raise InvalidInputError("waviness.amplitudes", list(amps),
+                                    f"needs one amplitude and phase per order ({len(orders)} orders)")
+        orders = tuple(v.integer("order", k) for k in orders)
+        for k in orders:
+            v.in_range("order", k, 1, 10000)
+        amps = tuple(v.real("amplitude_m", a) for a in amps)
+        for a in amps:
+            v.in_range("amplitude_um", a * 1e6, 0.0, None)
+        phases = tuple(v.real("phase_rad", p) for p in phases)
+        if self.race not in RACES:
+            raise InvalidInputError("race", self.race, "must be 'outer' or 'inner'")
+        object.__setattr__(self, "orders", orders)
+        object.__setattr__(self, "amplitudes", amps)
+        object.__setattr__(self, "phases", phases)
+
+    @classmethod
+    def single(cls, order: int, amplitude: float, race: str = "outer", phase: float = 0.0) -> "Waviness":
+        """One order k with amplitude C_k [m]."""
+        return cls((order,), (amplitude,), (phase,), race)
+
+    @property
+    def total_amplitude(self) -> float:
+        """Sum of the amplitudes, the largest height the spectrum can reach [m]."""
+        return float(sum(self.amplitudes))
+
+    def height(self, theta) -> np.ndarray:
+        """w(theta) [m] at race angles theta [rad]."""
+        theta = np.asarray(theta, dtype=float)[..., None]
+        k = np.asarray(self.orders, dtype=float)
+        return (np.asarray(self.amplitudes) * np.sin(k * theta + np.asarray(self.phases))).sum(axis=-1)
+
+    def peak_to_valley(self, samples: int = 4096) -> float:
+        """Peak-to-valley roundness of the profile [m] (sampled, at least 16 points per lobe)."""
+        n = max(samples, 16 * max(self.orders))
+        w = self.height(np.linspace(0.0, 2.0 * math.pi, n, endpoint=False))
+        return float(w.max() - w.min())
