@@ -36,6 +36,7 @@ def integer(field: str, value: object) -> int:
 def in_range(field: str, value: float, lo: float | None = None, hi: float | None = None,
              lo_open: bool = False, hi_open: bool = False, why: str = "") -> None:
     """Check ``lo <(=) value <(=) hi`` and raise naming the interval otherwise."""
+    value = _tidy(value)
     ok = True
     if lo is not None:
         ok &= value > lo if lo_open else value >= lo
@@ -44,15 +45,17 @@ def in_range(field: str, value: float, lo: float | None = None, hi: float | None
     if ok:
         return
     left = "(" if lo_open else "["
-    right = ")" if hi_open else "]"
+    right = ")" if hi_open or hi is None else "]"
     lo_s = "-inf" if lo is None else f"{lo:g}"
     hi_s = "inf" if hi is None else f"{hi:g}"
     allowed = f"must lie in {left}{lo_s}, {hi_s}{right}"
     if why:
         allowed += f" ({why})"
-    raise InvalidInputError(field, _tidy(value), allowed)
+    raise InvalidInputError(field, value, allowed)
 
 
 def _tidy(value: float) -> float | int:
-    """Show 8.0 as 8.0 but 0.30000000000000004 as 0.3 in messages."""
+    """Round away unit-conversion noise (59.99999999999999 deg -> 60.0); integers stay integers."""
+    if isinstance(value, numbers.Integral):
+        return int(value)
     return float(f"{value:.12g}")

@@ -33,6 +33,11 @@ from .assembly import Assembly, Equilibrium, contact_forces
 from .errors import InvalidInputError, SolverError
 from .kinematics import cage_speed
 
+DISCRETISATION_RTOL = 1e-4
+"""Stated time-discretisation error of the default step (24 RK4 steps per cycle of the top frequency): halving
+the step changes an RMS response by less than this, relative. Measured on Table 1, orders 1-41, 0.05 and 0.2 um,
+1000 / 5000 / 8000 rpm: 1.5e-5 on every response above 1e-3 of the largest, 6e-5 on all (see tests)."""
+
 
 @dataclass(frozen=True)
 class Batch:

@@ -24,11 +24,14 @@ class InvalidInputError(WavetolError, ValueError):
         What would have been accepted.
     """
 
+    NO_VALUE = object()
+
     def __init__(self, field: str, value: object, allowed: str):
         self.field = field
         self.value = value
         self.allowed = allowed
-        super().__init__(f"{field} = {value!r} is not allowed: {allowed}")
+        shown = field if value is self.NO_VALUE else f"{field} = {value!r}"
+        super().__init__(f"{shown} is not allowed: {allowed}")
 
 
 class SolverError(WavetolError, RuntimeError):

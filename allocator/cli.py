@@ -1,0 +1,175 @@
+"""The ``wavetol`` command line: thin wrappers around the library's jobs.
+
+Every user error ends in one line on stderr (``wavetol simulate: error: ...``) and exit status 2; a numerical
+failure in one line and exit status 1; never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import json
+import sys
+from pathlib import Path
+
+from surrogate.config import default_toml, load_system
+from surrogate.errors import InvalidInputError, SolverError, WavetolError
+from surrogate.simulate import Options, grid_runs, simulate
+from surrogate.system import RPM
+
+from . import parsing
+
+EXIT_USAGE = 2
+EXIT_FAILURE = 1
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors."""
+
+    def error(self, message):  # noqa: D401 - argparse API
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="wavetol", description="Order-resolved waviness tolerances for ball-bearing raceways.")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+
+    p = sub.add_parser("config", help="print the built-in configuration (Table 1 bearing) as TOML",
+                       description="Print the built-in configuration as TOML, to copy and edit.")
+    p.set_defaults(func=cmd_config)
+
+    p = sub.add_parser("simulate", help="simulate waviness-induced vibration with the full nonlinear model",
+                       description="Simulate the runs orders x amplitudes x speeds and print the "
+                                   "waviness-induced vibration (the run minus the same run on perfect races).")
+    p.add_argument("--config", metavar="PATH", help="TOML configuration (default: built-in Table 1 bearing)")
+    p.add_argument("--orders", default="1-25", metavar="LIST", help="waviness orders, e.g. 1-25 or 7,9,15-17")
+    p.add_argument("--amplitude-um", default="0.05", metavar="LIST", help="waviness amplitudes [um], e.g. 0.05,0.1")
+    p.add_argument("--speed-rpm", default=None, metavar="LIST",
+                   help="shaft speeds [rpm], e.g. 5000,3000 (default: operation.speed_rpm of the config)")
+    p.add_argument("--race", choices=("outer", "inner"), default="outer", help="wavy race (default outer)")
+    p.add_argument("--method", choices=("auto", "periodic", "transient"), default="auto",
+                   help="steady state by periodic shooting (outer race) or transient integration (default auto)")
+    p.add_argument("--json", action="store_true", help="print one JSON document on stdout instead of a table")
+    p.add_argument("--out", metavar="FILE", help="also write the results to FILE (.json or .csv)")
+    p.set_defaults(func=cmd_simulate)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help(sys.stderr)
+        return EXIT_USAGE
+    prog = f"wavetol {args.command}"
+    try:
+        return int(args.func(args) or 0)
+    except InvalidInputError as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except SolverError as exc:
+        print(f"{prog}: failed: {exc}", file=sys.stderr)
+        return EXIT_FAILURE
+    except WavetolError as exc:
+        print(f"{prog}: failed: {exc}", file=sys.stderr)
+        return EXIT_FAILURE
+    except KeyboardInterrupt:
+        print(f"{prog}: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # last resort: one line, never a traceback
+        print(f"{prog}: internal error: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return EXIT_FAILURE
+
+
+def cmd_config(args) -> int:
+    sys.stdout.write(default_toml())
+    return 0
+
+
+def cmd_simulate(args) -> int:
+    system = load_system(args.config)
+    orders = parsing.int_list("--orders", args.orders, lo=1, hi=10000)
+    amps_um = parsing.float_list("--amplitude-um", args.amplitude_um, lo=0.0, lo_open=False)
+    if args.speed_rpm is None:
+        speeds_rpm = [system.operation.speed_rpm]
+    else:
+        speeds_rpm = parsing.float_list("--speed-rpm", args.speed_rpm, lo=0.0, lo_open=True)
+    out_path = Path(args.out) if args.out else None
+    if out_path is not None and out_path.suffix.lower() not in (".json", ".csv"):
+        raise InvalidInputError("--out", args.out, "must end in .json or .csv")
+    runs = grid_runs(orders, [a * 1e-6 for a in amps_um], [s * RPM for s in speeds_rpm], args.race)
+    bar = _progress(len(runs), "simulate")
+    try:
+        sim = simulate(system, runs, Options(method=args.method, chunk_size=64), progress=bar.update)
+    finally:
+        bar.close()
+    doc = sim.as_dict()
+    if out_path is not None:
+        _write(out_path, doc)
+    if args.json:
+        json.dump(doc, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+    else:
+        sys.stdout.write(_table(doc))
+    bad = [r for r in sim.results if not r.converged]
+    if bad:
+        print(f"wavetol simulate: warning: {len(bad)} run(s) did not reach a steady state", file=sys.stderr)
+    return 0
+
+
+def _progress(total: int, desc: str):
+    from tqdm.auto import tqdm
+
+    # shown on a terminal only (disable=None), never mixed into stdout
+    return tqdm(total=total, desc=desc, unit="run", file=sys.stderr, disable=None, leave=False)
+
+
+RUN_COLUMNS = ("order", "amplitude_um", "speed_rpm", "race", "radial_rms_um", "axial_rms_um",
+               "radial_velocity_rms_mm_s", "axial_velocity_rms_mm_s", "radial_offset_um", "axial_offset_um",
+               "strongest_line_hz", "min_ball_load_n", "contact_lost", "method", "converged")
+
+
+def _run_row(run: dict) -> dict:
+    row = {k: run.get(k) for k in RUN_COLUMNS if k != "strongest_line_hz"}
+    lines = run["lines"]
+    row["strongest_line_hz"] = (max(lines, key=lambda ln: max(ln["radial_um"], ln["axial_um"]))["frequency_hz"]
+                                if lines else None)
+    return {k: row[k] for k in RUN_COLUMNS}
+
+
+def _write(path: Path, doc: dict) -> None:
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if path.suffix.lower() == ".json":
+            path.write_text(json.dumps(doc, indent=2) + "\n")
+        else:
+            buf = io.StringIO()
+            writer = csv.DictWriter(buf, fieldnames=RUN_COLUMNS)
+            writer.writeheader()
+            for run in doc["runs"]:
+                writer.writerow(_run_row(run))
+            path.write_text(buf.getvalue())
+    except OSError as exc:
+        raise InvalidInputError("--out", str(path), f"cannot be written ({exc.strerror})") from None
+
+
+def _table(doc: dict) -> str:
+    f = doc["frequencies_hz"]
+    nat = doc["natural_frequencies_hz"]
+    out = [f"shaft {f['shaft']:.2f} Hz  cage {f['cage']:.2f} Hz  BPFO {f['bpfo']:.2f} Hz  "
+           f"BPFI {f['bpfi']:.2f} Hz  ball spin {f['ball_spin']:.2f} Hz",
+           f"natural frequencies: radial {nat['radial']:.1f} Hz, axial {nat['axial']:.1f} Hz",
+           ""]
+    head = (f"{'order':>5} {'amp_um':>8} {'speed_rpm':>9} {'race':>5} {'radial_rms_um':>13} {'axial_rms_um':>12} "
+            f"{'rad_vel_mm_s':>12} {'ax_vel_mm_s':>11} {'line_hz':>9} {'min_load_n':>10} {'lost':>4}")
+    out.append(head)
+    for run in doc["runs"]:
+        row = _run_row(run)
+        line = row["strongest_line_hz"]
+        out.append(f"{row['order']:>5} {row['amplitude_um']:>8.4g} {row['speed_rpm']:>9.1f} {row['race']:>5} "
+                   f"{row['radial_rms_um']:>13.4e} {row['axial_rms_um']:>12.4e} "
+                   f"{row['radial_velocity_rms_mm_s']:>12.4e} {row['axial_velocity_rms_mm_s']:>11.4e} "
+                   f"{(f'{line:.2f}' if line is not None else '-'):>9} {row['min_ball_load_n']:>10.3f} "
+                   f"{'yes' if row['contact_lost'] else 'no':>4}")
+    return "\n".join(out) + "\n"

@@ -1,0 +1,185 @@
+"""Properties of the simulator: analytic small-amplitude forces and responses, linearity, zero waviness,
+step and settle-time independence, agreement of the two steady-state methods, resonance, loss of contact."""
+
+import math
+
+import numpy as np
+import pytest
+
+from surrogate.assembly import Assembly, contact_forces, static_equilibrium
+from surrogate.contact import contact_stiffness
+from surrogate.dynamics import DISCRETISATION_RTOL, Batch, excitation
+from surrogate.errors import InvalidInputError
+from surrogate.kinematics import frequencies
+from surrogate.simulate import Options, Run, grid_runs, simulate
+from surrogate.system import RPM, Operation, System
+from surrogate.waviness import Waviness
+
+SRC = "physics.md section 4 (small-amplitude force amplitudes)"
+
+
+def _forces_on_fixed_shaft(system, order, amp, n=64):
+    """Bearing force on a shaft held at its equilibrium over one ball-pass period, shape (n, 3)."""
+    asm = Assembly.build(system)
+    eq = static_equilibrium(asm)
+    batch = Batch.from_runs([(Waviness.single(order, amp), system.operation.speed)])
+    f = frequencies(system.bearing, system.operation.speed)
+    out = []
+    for t in np.arange(n) / (n * f.bpfo):
+        c, s, w = excitation(asm, batch, np.array([t]))
+        out.append(contact_forces(asm, eq.displacement[None], c, s, w)[0])
+    return np.array(out), asm
+
+
+def _kn_alpha(asm):
+    return contact_stiffness(asm.system.operation.preload_per_ball, asm.hertz_constant), asm.preload_contact_angle
+
+
+def test_radial_force_of_order_z_plus_minus_one(table1):
+    for k in (7, 9):
+        f, asm = _forces_on_fixed_shaft(table1, k, 0.1e-6)
+        kn, alpha = _kn_alpha(asm)
+        expected = 4 * kn * 0.1e-6 * math.cos(alpha) ** 2
+        assert expected == pytest.approx(4.85, rel=0.01), SRC
+        magnitude = np.hypot(f[:, 0], f[:, 1])
+        np.testing.assert_allclose(magnitude, expected, rtol=0.03, err_msg=SRC)  # a rotating force
+        # no pulsating axial force (a constant one of 0.6 % remains from the Hertz curvature: sum of w^2)
+        assert np.ptp(f[:, 2]) < 1e-6 * expected
+
+
+def test_axial_force_of_order_z(table1):
+    f, asm = _forces_on_fixed_shaft(table1, 8, 0.1e-6)
+    kn, alpha = _kn_alpha(asm)
+    expected = 8 * kn * 0.1e-6 * math.sin(alpha) * math.cos(alpha)
+    assert expected == pytest.approx(2.67, rel=0.01), SRC
+    amplitude = 0.5 * (f[:, 2].max() - f[:, 2].min())
+    assert amplitude == pytest.approx(expected, rel=0.03), SRC
+    np.testing.assert_allclose(np.hypot(f[:, 0], f[:, 1]), 0.0, atol=1e-3 * expected)
+
+
+def test_linear_response_matches_dynamic_stiffness(table1):
+    """Force / |k - m w^2 + i c w| at w = 2 pi BPFO; radially a circular whirl, axially RMS = amplitude / sqrt 2."""
+    amp = 0.02e-6
+    sim = simulate(table1, grid_runs([8, 9], [amp], [table1.operation.speed]))
+    asm = Assembly.build(table1)
+    eq = static_equilibrium(asm)
+    kn, alpha = _kn_alpha(asm)
+    m = table1.operation.shaft_mass
+    w = 2 * math.pi * frequencies(table1.bearing, table1.operation.speed).bpfo
+    dyn = [abs(eq.stiffness[i, i] - m * w * w + 1j * eq.damping[i, i] * w) for i in (0, 2)]
+    radial = 4 * kn * amp * math.cos(alpha) ** 2 / dyn[0]
+    axial = 8 * kn * amp * math.sin(alpha) * math.cos(alpha) / dyn[1] / math.sqrt(2)
+    r8, r9 = sim.results
+    assert r9.radial_rms == pytest.approx(radial, rel=0.03), SRC
+    assert r8.axial_rms == pytest.approx(axial, rel=0.03), SRC
+    assert r9.radial_velocity_rms == pytest.approx(radial * w, rel=0.03)
+    assert r8.axial_velocity_rms == pytest.approx(axial * w, rel=0.03)
+    # the squares of the line amplitudes add up to the RMS (radial) or twice the mean square (axial)
+    assert math.sqrt(sum(ln.radial ** 2 for ln in r9.lines)) == pytest.approx(r9.radial_rms, rel=1e-6)
+    assert math.sqrt(sum(ln.axial ** 2 for ln in r8.lines) / 2) == pytest.approx(r8.axial_rms, rel=1e-6)
+
+
+@pytest.mark.parametrize("order", [7, 8, 9, 16, 17])
+def test_response_is_linear_at_small_amplitude(table1, order):
+    sim = simulate(table1, grid_runs([order], [0.02e-6, 0.04e-6], [table1.operation.speed]))
+    a, b = sim.results
+    main = "axial_rms" if order % 8 == 0 else "radial_rms"
+    assert getattr(b, main) / getattr(a, main) == pytest.approx(2.0, rel=0.01)
+
+
+def test_zero_waviness_gives_zero_induced_response():
+    for op in (Operation(), Operation(radial_load=200.0, axial_load=40.0)):
+        system = System(operation=op)
+        sim = simulate(system, grid_runs([9], [0.0], [op.speed]))
+        r = sim.results[0]
+        assert r.radial_rms == 0.0 and r.axial_rms == 0.0
+        assert r.radial_velocity_rms == 0.0 and r.lines == ()
+
+
+def test_radial_load_makes_ball_pass_vibration_that_the_difference_removes():
+    """With a radial load the perfect bearing itself vibrates at BPFO (varying compliance); the induced
+    response of a tiny waviness must be tiny, not that vibration."""
+    system = System(operation=Operation(radial_load=200.0))
+    sim = simulate(system, grid_runs([9], [1e-12, 2e-12], [5000 * RPM]))
+    a, b = sim.results
+    assert a.radial_rms < 1e-12
+    assert b.radial_rms / a.radial_rms == pytest.approx(2.0, rel=0.01)
+
+
+def test_halving_the_step_changes_rms_less_than_the_stated_error(table1):
+    runs = grid_runs([2, 7, 8, 17, 24, 41], [0.1e-6], [1000 * RPM, 5000 * RPM])
+    coarse = simulate(table1, runs)
+    fine = simulate(table1, runs, Options(points_per_cycle=48))
+    assert fine.steps_per_period >= 2 * coarse.steps_per_period - 8
+    for a, b in zip(coarse.results, fine.results):
+        for name in ("radial_rms", "axial_rms"):
+            ref = getattr(b, name)
+            if ref > 1e-3 * max(b.radial_rms, b.axial_rms):
+                assert getattr(a, name) == pytest.approx(ref, rel=DISCRETISATION_RTOL), (a.run, name)
+
+
+def test_transient_agrees_with_periodic_and_does_not_depend_on_settle_time(table1):
+    """The periodic orbit needs no transient; the transient integration must reach the same answer, and doubling
+    its settle time must change the RMS by less than 0.5 %."""
+    runs = grid_runs([7, 8, 16], [0.1e-6], [4000 * RPM])
+    per = simulate(table1, runs)
+    tr = simulate(table1, runs, Options(method="transient"))
+    tr2 = simulate(table1, runs, Options(method="transient", settle_scale=2.0))
+    for p, a, b in zip(per.results, tr.results, tr2.results):
+        name = "axial_rms" if p.run.waviness.orders[0] % 8 == 0 else "radial_rms"
+        assert getattr(b, name) == pytest.approx(getattr(a, name), rel=5e-3)
+        assert getattr(a, name) == pytest.approx(getattr(p, name), rel=1e-3)
+        assert a.method == "transient" and p.method == "periodic"
+
+
+def test_radial_response_peaks_where_bpfo_meets_the_radial_natural_frequency(table1):
+    speeds = np.arange(3400.0, 3950.0, 10.0)
+    sim = simulate(table1, grid_runs([9], [0.02e-6], speeds * RPM))
+    rms = np.array([r.radial_rms for r in sim.results])
+    peak_rpm = speeds[int(np.argmax(rms))]
+    f_n = sim.natural_frequencies()["radial"]
+    bpfo_per_rpm = frequencies(table1.bearing, RPM).bpfo
+    predicted = f_n / bpfo_per_rpm
+    assert predicted == pytest.approx(3670.0, rel=0.005), "physics.md section 4: near 3670 rpm"
+    assert peak_rpm == pytest.approx(predicted, abs=15.0)  # the speed grid is 10 rpm; damping shifts it < 0.3 %
+    # zeta = 0.05: 10 x static at resonance, 5.9 x at 0.926 omega_n (3400 rpm): the peak stands 1.7 x above it
+    assert rms.max() > 1.5 * rms[0] and rms.max() > 1.5 * rms[-1]
+
+
+def test_large_radial_load_reports_loss_of_contact():
+    system = System(operation=Operation(radial_load=550.0))
+    sim = simulate(system, grid_runs([9], [0.05e-6], [5000 * RPM]))
+    r = sim.results[0]
+    assert r.contact_lost and r.min_ball_load == 0.0
+    assert r.converged
+
+
+def test_large_waviness_unloads_balls_under_preload_only(table1):
+    """The approach of a ball changes by about w cos(alpha): a 2 um lobe exceeds delta_0 = 1.15 um."""
+    sim = simulate(table1, grid_runs([9], [0.1e-6, 2.0e-6], [5000 * RPM]))
+    small, large = sim.results
+    assert not small.contact_lost and small.min_ball_load > 5.0
+    assert large.contact_lost and large.min_ball_load == 0.0
+
+
+def test_spectrum_of_two_orders_adds_in_the_linear_range(table1):
+    """Orders 7 and 9 both drive lines at BPFO (forward and backward whirl); 8 drives the axial line."""
+    speed = table1.operation.speed
+    both = simulate(table1, [Run(Waviness((9, 8), (0.02e-6, 0.02e-6)), speed)]).results[0]
+    single = simulate(table1, grid_runs([9, 8], [0.02e-6], [speed])).results
+    assert both.radial_rms == pytest.approx(single[0].radial_rms, rel=0.01)
+    assert both.axial_rms == pytest.approx(single[1].axial_rms, rel=0.01)
+
+
+def test_periodic_method_refuses_inner_race(table1):
+    with pytest.raises(InvalidInputError, match="race"):
+        simulate(table1, grid_runs([9], [0.05e-6], [5000 * RPM], race="inner"), Options(method="periodic"))
+
+
+def test_transient_needs_damping():
+    system = System(operation=Operation(damping_ratio=0.0))
+    with pytest.raises(InvalidInputError, match="damping_ratio"):
+        simulate(system, grid_runs([9], [0.05e-6], [5000 * RPM]), Options(method="transient"))
+    # the periodic orbit exists without damping away from resonance
+    r = simulate(system, grid_runs([9], [0.02e-6], [5000 * RPM])).results[0]
+    assert r.converged and r.radial_rms > 0
