@@ -126,11 +126,11 @@ class RunResult:
         single = len(w.orders) == 1
         return {
             "order": w.orders[0] if single else None,
-            "amplitude_um": w.amplitudes[0] * 1e6 if single else None,
+            "amplitude_um": _echo(w.amplitudes[0] * 1e6) if single else None,
             "orders": list(w.orders),
-            "amplitudes_um": [a * 1e6 for a in w.amplitudes],
+            "amplitudes_um": [_echo(a * 1e6) for a in w.amplitudes],
             "phases_rad": list(w.phases),
-            "speed_rpm": self.run.speed / RPM,
+            "speed_rpm": _echo(self.run.speed / RPM),
             "race": w.race,
             "radial_rms_um": self.radial_rms * 1e6,
             "axial_rms_um": self.axial_rms * 1e6,
@@ -145,6 +145,11 @@ class RunResult:
             "method": self.method,
             "converged": self.converged,
         }
+
+
+def _echo(value: float) -> float:
+    """An input echoed back in user units, without the unit round trip's last-digit noise."""
+    return float(f"{value:.12g}")
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,125 @@
+"""The ``wavetol`` command as a user runs it: installed entry point, JSON contract, one-line errors."""
+
+import csv
+import json
+import shutil
+import subprocess
+import sys
+import tomllib
+
+import pytest
+
+from surrogate.config import system_from_document
+from surrogate.system import System
+
+WAVETOL = shutil.which("wavetol")
+
+
+def run(*args, check_rc=None):
+    cmd = [WAVETOL, *args] if WAVETOL else [sys.executable, "-m", "allocator", *args]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    if check_rc is not None:
+        assert proc.returncode == check_rc, (proc.returncode, proc.stderr)
+    return proc
+
+
+def test_entry_point_is_installed():
+    assert WAVETOL is not None, "pip install . must put the wavetol script on PATH"
+
+
+@pytest.mark.parametrize("launcher", ["script", "module"])
+def test_help_lists_the_subcommands(launcher):
+    if launcher == "script":
+        proc = run("--help", check_rc=0)
+    else:
+        proc = subprocess.run([sys.executable, "-m", "allocator", "--help"], capture_output=True, text=True)
+        assert proc.returncode == 0
+    for sub in ("config", "simulate"):
+        assert sub in proc.stdout
+
+
+def test_config_prints_the_builtin_toml():
+    proc = run("config", check_rc=0)
+    assert system_from_document(tomllib.loads(proc.stdout)) == System()
+
+
+def test_simulate_json_contract():
+    proc = run("simulate", "--orders", "8,9", "--amplitude-um", "0.05", "--speed-rpm", "5000,3000", "--json",
+               check_rc=0)
+    doc = json.loads(proc.stdout)  # exactly one JSON document
+    assert set(doc["frequencies_hz"]) == {"shaft", "cage", "bpfo", "bpfi", "ball_spin"}
+    assert doc["frequencies_hz"]["bpfo"] == pytest.approx(285.63, abs=0.01)  # at the first speed given
+    assert doc["natural_frequencies_hz"]["radial"] == pytest.approx(209.0, rel=0.01)
+    runs = doc["runs"]
+    assert [(r["order"], r["speed_rpm"]) for r in runs] == [(8, 5000.0), (8, 3000.0), (9, 5000.0), (9, 3000.0)]
+    need = {"order", "amplitude_um", "speed_rpm", "race", "radial_rms_um", "axial_rms_um",
+            "radial_velocity_rms_mm_s", "axial_velocity_rms_mm_s", "lines", "min_ball_load_n", "contact_lost"}
+    for r in runs:
+        assert need <= set(r)
+        assert r["race"] == "outer" and r["contact_lost"] is False
+        for ln in r["lines"]:
+            assert set(ln) >= {"frequency_hz", "radial_um", "axial_um"}
+    assert runs[2]["radial_rms_um"] > 100 * runs[0]["radial_rms_um"]  # order 9 radial, order 8 axial
+    assert runs[0]["axial_rms_um"] > 100 * runs[2]["axial_rms_um"]
+
+
+def test_simulate_table_and_output_files(tmp_path):
+    out_csv = tmp_path / "runs.csv"
+    proc = run("simulate", "--orders", "7-9", "--out", str(out_csv), check_rc=0)
+    assert "BPFO 285.63 Hz" in proc.stdout and "radial_rms_um" in proc.stdout
+    with out_csv.open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert [int(r["order"]) for r in rows] == [7, 8, 9]
+    out_json = tmp_path / "sub" / "runs.json"
+    run("simulate", "--orders", "9", "--config", _write_config(tmp_path), "--out", str(out_json), check_rc=0)
+    doc = json.loads(out_json.read_text())
+    assert doc["runs"][0]["speed_rpm"] == 3000.0  # from the config
+
+
+def _write_config(tmp_path):
+    p = tmp_path / "c.toml"
+    p.write_text("[operation]\nspeed_rpm = 3000.0\n")
+    return str(p)
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["simulate", "--orders", "9-2"], "--orders = '9-2'"),
+    (["simulate", "--orders", "0"], "--orders"),
+    (["simulate", "--orders", "a,b"], "not an integer"),
+    (["simulate", "--amplitude-um", "-0.1"], "--amplitude-um"),
+    (["simulate", "--amplitude-um", "nan"], "not finite"),
+    (["simulate", "--speed-rpm", "0"], "--speed-rpm"),
+    (["simulate", "--race", "middle"], "--race"),
+    (["simulate", "--config", "/no/such.toml"], "file not found"),
+    (["simulate", "--out", "x.txt"], "--out"),
+    (["simulate", "--bogus"], "unrecognized arguments"),
+    (["frobnicate"], "invalid choice"),
+])
+def test_bad_flags_give_one_line_errors_with_status_2(args, needle):
+    proc = run(*args)
+    assert proc.returncode == 2
+    assert proc.stdout == ""
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0], proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
+@pytest.mark.parametrize("body, needle", [
+    ("[bearing]\nball_count = 2\n", "bearing.ball_count = 2"),
+    ("[operation]\nradial_load_n = -3.0\n", "operation.radial_load_n = -3.0"),
+    ("[bearing]\nouter_groove_radius_mm = 3.0\n", "bearing.outer_groove_radius_mm = 3.0"),
+    ("[nonsense]\n", "[nonsense]"),
+    ("not toml at all", "not valid TOML"),
+])
+def test_bad_configurations_give_one_line_errors_with_status_2(tmp_path, body, needle):
+    p = tmp_path / "bad.toml"
+    p.write_text(body)
+    proc = run("simulate", "--config", str(p), "--orders", "9")
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0], proc.stderr
+
+
+def test_no_subcommand_prints_help_and_fails():
+    proc = run()
+    assert proc.returncode == 2 and "simulate" in proc.stderr
