@@ -260,25 +260,36 @@ def periodic_steady_state(asm: Assembly, eq: Equilibrium, batch: Batch, n_steps:
         def exc_at(i, idx=active):
             return cos_all[i][idx], sin_all[i][idx], wav_all[i][idx]
 
-        samples, xn = _rk4(rhs, x0[active], h[active], n_steps, exc_at)
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            samples, xn = _rk4(rhs, x0[active], h[active], n_steps, exc_at)
         states[active] = samples
         iterations[active] += 1
         res = xn - x0[active]
         norm = np.max(np.abs(res) / tol[active], axis=1)
+        finite = np.isfinite(norm) & np.all(np.isfinite(samples), axis=(1, 2))
+        norm = np.where(finite, norm, np.inf)
         done = norm <= 1.0
         converged[active[done]] = True
+        # a diverged Newton iterate (non-finite orbit) is given up: the caller falls back to the transient
+        diverged = ~finite
+        done = done | diverged
         # a chord step that does not contract by 2 gets the true monodromy (once per run)
-        slow = (~done) & (norm > 0.5 * prev_norm[active]) & (~finite_difference_done[active])
+        slow = (~done) & (norm > 0.5 * prev_norm[active]) & (~finite_difference_done[active]) & finite
         if np.any(slow):
             idx = active[slow]
-            jac[idx] = _fd_monodromy(rhs, x0[idx], h[idx], n_steps, cos_all, sin_all, wav_all, idx,
-                                     tol[idx]) - np.eye(6)[None]
+            with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+                jac[idx] = _fd_monodromy(rhs, x0[idx], h[idx], n_steps, cos_all, sin_all, wav_all, idx,
+                                         tol[idx]) - np.eye(6)[None]
             finite_difference_done[idx] = True
         prev_norm[active] = norm
         keep = ~done
         idx = active[keep]
         if idx.size:
-            x0[idx] = x0[idx] - np.linalg.solve(jac[idx], res[keep][..., None])[..., 0]
+            with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+                try:
+                    x0[idx] = x0[idx] - np.linalg.solve(jac[idx], res[keep][..., None])[..., 0]
+                except np.linalg.LinAlgError:  # a singular Jacobian: give these runs up to the transient
+                    break
         active = idx
     return Trajectory(states=states, step=h, period=period, converged=converged, iterations=iterations,
                       t_start=np.zeros(r))

@@ -227,21 +227,30 @@ def _simulate_chunk(asm: Assembly, eq: Equilibrium, runs: list[Run], method: str
     inner_group = any(r.waviness.race == "inner" for r in runs)
     if method == "periodic":
         traj = periodic_steady_state(asm, eq, batch, n_steps)
-        bad = ~traj.converged
-        if bad.any():  # fall back to the transient for the runs the shooting could not settle
-            return _fallback(asm, eq, runs, n_steps, options, traj)
         periodic = True
     else:
         traj = _transient(asm, eq, batch, n_steps, options, inner_group)
         periodic = not inner_group
     ref = np.array([ref_index[r.speed] for r in runs])
     n_ref = len(speeds)
+    failed = [j for j in range(len(runs)) if not traj.converged[n_ref + j]]
+    redo = {}
+    if method == "periodic" and failed:
+        # shooting could not settle these runs (typically past loss of contact): the transient takes them over;
+        # their (possibly non-finite) shooting iterates are not post-processed
+        redo = dict(zip(failed, _simulate_chunk(asm, eq, [runs[j] for j in failed], "transient", n_steps,
+                                                options)))
+        traj.states[n_ref + np.array(failed)] = traj.states[ref[failed]]
     wavy = traj.states[n_ref:]
     resp = induced_response(wavy, traj.states[ref], traj.step[n_ref:], periodic=periodic)
+    steady = np.ones(len(runs), dtype=bool) if method == "periodic" else _steady(wavy - traj.states[ref])
     min_load = _min_ball_load(asm, batch.take(np.arange(n_ref, len(batch))), wavy, traj.step[n_ref:],
                               traj.t_start[n_ref:])
     results = []
     for j, run in enumerate(runs):
+        if j in redo:
+            results.append(redo[j])
+            continue
         lines = lines_above(resp.line_frequencies[j], resp.line_radial[j], resp.line_axial[j],
                             options.line_relative, options.line_absolute)
         results.append(RunResult(
@@ -250,18 +259,9 @@ def _simulate_chunk(asm: Assembly, eq: Equilibrium, runs: list[Run], method: str
             axial_velocity_rms=float(resp.axial_velocity_rms[j]),
             radial_offset=float(resp.radial_offset[j]), axial_offset=float(resp.axial_offset[j]),
             lines=tuple(Line(*ln) for ln in lines), min_ball_load=float(min_load[j]),
-            contact_lost=bool(min_load[j] <= 0.0), method=method, converged=bool(traj.converged[n_ref + j])))
+            contact_lost=bool(min_load[j] <= 0.0), method=method,
+            converged=bool(traj.converged[n_ref + j]) and bool(steady[j])))
     return results
-
-
-def _fallback(asm, eq, runs, n_steps, options, traj):
-    """Shooting failed for some runs of the chunk: redo the whole chunk with the transient (same grid)."""
-    try:
-        return _simulate_chunk(asm, eq, runs, "transient", n_steps, options)
-    except InvalidInputError as exc:
-        raise SolverError("periodic shooting did not converge for "
-                          f"{int((~traj.converged).sum())} run(s) and the transient fallback is not possible: "
-                          f"{exc}") from exc
 
 
 def _transient(asm: Assembly, eq: Equilibrium, batch: Batch, n_steps: int, options: Options,
@@ -282,6 +282,23 @@ def _transient(asm: Assembly, eq: Equilibrium, batch: Batch, n_steps: int, optio
         settle = int(math.ceil(t_settle / float(step.min())))
         window = int(math.ceil(options.window_periods / float((fs * step).min())))
     return transient(asm, eq, batch, step, settle, window)
+
+
+def _steady(d: np.ndarray, rtol: float = 0.01) -> np.ndarray:
+    """A transient window is steady when the RMS of its two halves agree to ``rtol`` (per run, radial and axial).
+
+    A window whose response still drifts or is not periodic (past loss of contact the motion can bifurcate)
+    fails the check; such runs are reported with ``converged = False``.
+    """
+    n = d.shape[1] // 2
+    ok = np.ones(d.shape[0], dtype=bool)
+    for cols in ((0, 1), (2,)):
+        a = np.sqrt(np.mean(np.sum((d[:, :n, cols] - d[:, :n, cols].mean(axis=1, keepdims=True)) ** 2, axis=2), axis=1))
+        b = np.sqrt(np.mean(np.sum((d[:, n:2 * n, cols] - d[:, n:2 * n, cols].mean(axis=1, keepdims=True)) ** 2,
+                                   axis=2), axis=1))
+        scale = np.maximum(np.maximum(a, b), 1e-12 * np.abs(d).max(initial=0.0) + 1e-30)
+        ok &= np.abs(a - b) <= rtol * scale + 1e-18
+    return ok
 
 
 def _min_ball_load(asm: Assembly, batch: Batch, states: np.ndarray, step: np.ndarray,

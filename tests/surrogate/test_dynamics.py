@@ -183,3 +183,15 @@ def test_transient_needs_damping():
     # the periodic orbit exists without damping away from resonance
     r = simulate(system, grid_runs([9], [0.02e-6], [5000 * RPM])).results[0]
     assert r.converged and r.radial_rms > 0
+
+
+def test_runs_shooting_cannot_settle_fall_back_to_the_transient_alone(table1):
+    """Past loss of contact at resonance (order 9, 1.2 um, 3670 rpm) the shooting Newton does not converge; that
+    run alone goes to the transient, the others of its batch keep their periodic orbits, no warning leaks."""
+    sim = simulate(table1, grid_runs([9], [0.05e-6, 1.2e-6], [3670 * RPM, 5000 * RPM]))
+    methods = {(round(r.run.waviness.amplitudes[0] * 1e6, 2), round(r.run.speed / RPM)): r.method
+               for r in sim.results}
+    assert methods[(1.2, 3670)] == "transient"
+    assert methods[(0.05, 3670)] == methods[(0.05, 5000)] == "periodic"
+    bad = [r for r in sim.results if r.run.waviness.amplitudes[0] > 1e-6 and round(r.run.speed / RPM) == 3670][0]
+    assert bad.contact_lost and np.isfinite(bad.radial_rms)
