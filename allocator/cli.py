@@ -53,6 +53,29 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print one JSON document on stdout instead of a table")
     p.add_argument("--out", metavar="FILE", help="also write the results to FILE (.json or .csv)")
     p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("campaign", help="run (or resume) a simulation campaign into a directory",
+                       description="Simulate the runs orders x amplitudes x speeds (plus optional random hold-out "
+                                   "runs), writing each result as it finishes. Running the same command again "
+                                   "resumes: only missing runs are computed.")
+    p.add_argument("--config", metavar="PATH", help="TOML configuration (default: built-in Table 1 bearing)")
+    p.add_argument("--orders", default="1-40", metavar="LIST", help="waviness orders (default 1-40)")
+    p.add_argument("--amplitudes-um", default="0.02:0.8:8", metavar="GRID",
+                   help="amplitudes [um]: start:stop:count[:lin|log] (default geometric) or a list "
+                        "(default 0.02:0.8:8)")
+    p.add_argument("--speeds-rpm", default="2000:6000:5", metavar="GRID",
+                   help="speeds [rpm]: start:stop:count[:lin|log] (default even) or a list (default 2000:6000:5)")
+    p.add_argument("--race", choices=("outer", "inner"), default="outer", help="wavy race (default outer)")
+    p.add_argument("--holdout", type=int, default=0, metavar="N",
+                   help="add N random off-grid runs for validating a surrogate (default 0)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the hold-out draw (default 0)")
+    p.add_argument("--out", required=True, metavar="DIR", help="campaign directory (created, or resumed)")
+    p.add_argument("--workers", type=int, default=None, metavar="N", help="worker processes (default: all cores)")
+    p.add_argument("--executor", choices=("local", "dask"), default="local",
+                   help="local process pool, or a dask.distributed cluster (default local)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="dask scheduler address, e.g. tcp://10.0.0.5:8786 (dask only; default a LocalCluster)")
+    p.set_defaults(func=cmd_campaign)
     return parser
 
 
@@ -118,7 +141,56 @@ def cmd_simulate(args) -> int:
     return 0
 
 
-def _progress(total: int, desc: str):
+def cmd_campaign(args) -> int:
+    from surrogate.campaign import Grid, run_campaign
+
+    system = load_system(args.config)
+    orders = parsing.int_list("--orders", args.orders, lo=1, hi=10000)
+    amps = parsing.grid("--amplitudes-um", args.amplitudes_um, "log")
+    speeds = parsing.grid("--speeds-rpm", args.speeds_rpm, "lin")
+    if args.workers is not None and args.workers < 1:
+        raise InvalidInputError("--workers", args.workers, "must be an integer >= 1")
+    if args.holdout < 0:
+        raise InvalidInputError("--holdout", args.holdout, "must be an integer >= 0")
+    grid = Grid(tuple(orders), tuple(a * 1e-6 for a in amps), tuple(s * RPM for s in speeds), args.race,
+                args.holdout, args.seed)
+    bar = _progress(None, "campaign")
+    state = {"first": True}
+
+    def progress(done, total):
+        if state["first"]:
+            bar.reset(total=total)
+            bar.update(done)
+            bar.refresh()
+            state["first"] = False
+        else:
+            bar.update(done - bar.n)
+
+    try:
+        report = run_campaign(system, grid, args.out, workers=args.workers, executor=args.executor,
+                              scheduler=args.scheduler, progress=progress)
+    except KeyboardInterrupt:
+        bar.close()
+        print(f"wavetol campaign: interrupted; finished runs are in {args.out}; run the same command to resume",
+              file=sys.stderr)
+        return 130
+    finally:
+        bar.close()
+    msg = (f"campaign {args.out}: {report.done} of {report.total} runs done "
+           f"({report.already_done} found on disk, {report.computed} computed now)")
+    if report.dropped_torn_row:
+        msg += "; a torn last row from an interrupted run was dropped and recomputed"
+    print(msg)
+    if report.failures:
+        print(f"{len(report.failures)} run(s) failed (listed in {args.out}/failures.csv):", file=sys.stderr)
+        for f in report.failures[:20]:
+            print(f"  run {f['run_id']}: order {f['order']}, {f['amplitude_um']} um, {f['speed_rpm']} rpm: "
+                  f"{f['error']}", file=sys.stderr)
+        return EXIT_FAILURE
+    return 0
+
+
+def _progress(total: int | None, desc: str):
     from tqdm.auto import tqdm
 
     # shown on a terminal only (disable=None), never mixed into stdout

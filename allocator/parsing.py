@@ -58,3 +58,38 @@ def _int(flag: str, s: str, text: str) -> int:
         return int(s)
     except ValueError:
         raise InvalidInputError(flag, text, f"'{s}' is not an integer; use e.g. 1-25 or 7,9,15-17") from None
+
+
+def grid(flag: str, text: str, spacing: str, lo: float = 0.0) -> list[float]:
+    """Values from ``start:stop:count[:lin|log]`` or a comma list; every value must exceed ``lo``.
+
+    ``spacing`` is the default when the fourth field is absent ("log": geometric, "lin": even).
+    """
+    text = str(text)
+    if ":" not in text:
+        return float_list(flag, text, lo=lo, lo_open=True)
+    parts = [p.strip() for p in text.split(":")]
+    if len(parts) not in (3, 4):
+        raise InvalidInputError(flag, text, "must be start:stop:count[:lin|log] or a comma-separated list")
+    if len(parts) == 4:
+        spacing = parts[3]
+        if spacing not in ("lin", "log"):
+            raise InvalidInputError(flag, text, f"spacing '{spacing}' must be lin or log")
+    start, stop = (float_list(flag, p, lo=lo, lo_open=True)[0] for p in parts[:2])
+    try:
+        count = int(parts[2])
+    except ValueError:
+        raise InvalidInputError(flag, text, f"count '{parts[2]}' must be an integer >= 1") from None
+    if count < 1 or count > MAX_ITEMS:
+        raise InvalidInputError(flag, text, f"count must lie in [1, {MAX_ITEMS}]")
+    if count == 1:
+        if start != stop:
+            raise InvalidInputError(flag, text, "a count of 1 needs start == stop")
+        return [start]
+    if stop <= start:
+        raise InvalidInputError(flag, text, "stop must exceed start")
+    if spacing == "log":
+        vals = [start * (stop / start) ** (i / (count - 1)) for i in range(count)]
+    else:
+        vals = [start + (stop - start) * i / (count - 1) for i in range(count)]
+    return [float(f"{v:.12g}") for v in vals]

@@ -24,6 +24,8 @@ from .system import RPM, System
 from .waviness import Waviness
 
 METHODS = ("auto", "periodic", "transient")
+BALL_PASS_HARMONICS = 3
+"""Lines at l Z f_c reported for every run, l = 1, 2, 3."""
 
 
 @dataclass(frozen=True)
@@ -104,7 +106,8 @@ class RunResult:
     """Waviness-induced response of one run, SI units (see :mod:`surrogate.response` for definitions).
 
     ``min_ball_load`` [N] and ``contact_lost`` describe the run with waviness itself (every ball, both bearings,
-    over the steady window).
+    over the steady window). ``ball_pass_lines`` are the lines at l Z f_c, l = 1 .. BALL_PASS_HARMONICS, whatever
+    their size (outer race; NaN amplitudes for the inner race, whose lines lie elsewhere).
     """
 
     run: Run
@@ -115,6 +118,7 @@ class RunResult:
     radial_offset: float
     axial_offset: float
     lines: tuple[Line, ...]
+    ball_pass_lines: tuple[Line, ...]
     min_ball_load: float
     contact_lost: bool
     method: str
@@ -140,6 +144,8 @@ class RunResult:
             "axial_offset_um": self.axial_offset * 1e6,
             "lines": [{"frequency_hz": ln.frequency, "radial_um": ln.radial * 1e6, "axial_um": ln.axial * 1e6}
                       for ln in self.lines],
+            "ball_pass_lines": [{"l": i + 1, "frequency_hz": ln.frequency, "radial_um": ln.radial * 1e6,
+                                 "axial_um": ln.axial * 1e6} for i, ln in enumerate(self.ball_pass_lines)],
             "min_ball_load_n": self.min_ball_load,
             "contact_lost": self.contact_lost,
             "method": self.method,
@@ -253,12 +259,14 @@ def _simulate_chunk(asm: Assembly, eq: Equilibrium, runs: list[Run], method: str
             continue
         lines = lines_above(resp.line_frequencies[j], resp.line_radial[j], resp.line_axial[j],
                             options.line_relative, options.line_absolute)
+        bp = _ball_pass_lines(asm, run, resp.line_frequencies[j], resp.line_radial[j], resp.line_axial[j],
+                              periodic)
         results.append(RunResult(
             run=run, radial_rms=float(resp.radial_rms[j]), axial_rms=float(resp.axial_rms[j]),
             radial_velocity_rms=float(resp.radial_velocity_rms[j]),
             axial_velocity_rms=float(resp.axial_velocity_rms[j]),
             radial_offset=float(resp.radial_offset[j]), axial_offset=float(resp.axial_offset[j]),
-            lines=tuple(Line(*ln) for ln in lines), min_ball_load=float(min_load[j]),
+            lines=tuple(Line(*ln) for ln in lines), ball_pass_lines=bp, min_ball_load=float(min_load[j]),
             contact_lost=bool(min_load[j] <= 0.0), method=method,
             converged=bool(traj.converged[n_ref + j]) and bool(steady[j])))
     return results
@@ -282,6 +290,23 @@ def _transient(asm: Assembly, eq: Equilibrium, batch: Batch, n_steps: int, optio
         settle = int(math.ceil(t_settle / float(step.min())))
         window = int(math.ceil(options.window_periods / float((fs * step).min())))
     return transient(asm, eq, batch, step, settle, window)
+
+
+def _ball_pass_lines(asm: Assembly, run: Run, freqs, radial, axial, periodic: bool) -> tuple[Line, ...]:
+    """Amplitudes at l Z f_c from the full spectrum (exact harmonics when the window spans whole periods)."""
+    f_bp = 1.0 / float(ball_pass_period(asm, run.speed))
+    out = []
+    for l in range(1, BALL_PASS_HARMONICS + 1):
+        f = l * f_bp
+        if not periodic or run.waviness.race == "inner":
+            out.append(Line(f, math.nan, math.nan))
+            continue
+        i = int(np.argmin(np.abs(freqs - f)))
+        if abs(freqs[i] - f) > 1e-6 * f:
+            out.append(Line(f, 0.0, 0.0))  # above the resolved band
+        else:
+            out.append(Line(f, float(radial[i]), float(axial[i])))
+    return tuple(out)
 
 
 def _steady(d: np.ndarray, rtol: float = 0.01) -> np.ndarray:

@@ -1,0 +1,465 @@
+"""The trained surrogate: waviness amplitude and shaft speed -> vibration, order by order.
+
+Form (chosen from the physics)
+------------------------------
+For each order k and output y (radial / axial RMS, and the radial / axial lines at l Z f_c, l = 1, 2, 3):
+
+    y(A, s) = exp(S_k(log A, s)) * H(n f_bp(s)) - floor
+
+- H(f) = 1 / |k_d - m (2 pi f)^2 + i c_d 2 pi f| is the shaft's own frequency response in the output's
+  direction d (radial or axial), at the harmonic n of the ball-pass frequency that carries the output (n = l for
+  a line; for an RMS, the harmonic with most energy in the campaign). Dividing it out removes the resonance
+  peaks, which a grid in speed could not resolve, and leaves a smooth remainder.
+- S_k is an interpolating tensor-product cubic B-spline (not-a-knot) through the campaign's grid nodes of
+  log(y + floor) - log H. In log A the linear regime is a straight line of slope 1 and the bending as balls
+  approach loss of contact is gentle.
+- Below the smallest trained amplitude A_min the surrogate continues as the power law y ~ A^p with p the
+  spline's slope at A_min, clipped to [1, 4] (1 for a linear output, 2 for a Hertz second-order line), so that
+  y -> 0 with A. Above, the domain ends at the largest trained amplitude at which no ball lost contact (per
+  speed node, the smaller of the two neighbouring nodes in between); speeds must lie in the trained range.
+- floor = 1e-9 of the output's largest value in the campaign keeps the logarithm finite for outputs that are
+  numerically zero (a radial output of an axial order).
+
+The numpy evaluation uses scipy's ``NdBSpline``; the CasADi one ``casadi.Function.bspline`` with the same
+knots and coefficients, so both are exact evaluations of one spline (they agree to rounding) and CasADi has
+exact derivatives. Saved as gzip-compressed JSON (``FORMAT``), loadable without the campaign.
+"""
+
+from __future__ import annotations
+
+import gzip
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.interpolate import NdBSpline, make_interp_spline
+
+from .assembly import Assembly, static_equilibrium
+from .campaign import CampaignData
+from .config import system_from_document, system_hash, system_to_document
+from .errors import InvalidInputError
+from .kinematics import frequencies
+from .system import RPM, System
+
+FORMAT = "wavetol-surrogate"
+VERSION = 1
+OUTPUTS = ("radial_rms", "axial_rms", "l1_radial", "l1_axial", "l2_radial", "l2_axial", "l3_radial", "l3_axial")
+"""Outputs, each in micrometres (columns ``<name>_um`` of a campaign table)."""
+DIRECTION = {o: ("axial" if o.endswith("axial") or o == "axial_rms" else "radial") for o in OUTPUTS}
+LOAD = "load_drop"
+"""Modelled besides the outputs: preload - smallest ball load [N], which sets the domain (loss of contact)."""
+QUANTITIES = OUTPUTS + (LOAD,)
+DIRECTION[LOAD] = "none"
+FLOOR_REL = 1e-9
+P_MIN, P_MAX = 1.0, 4.0
+
+
+class OutOfDomainError(InvalidInputError):
+    """A query outside the amplitudes, speeds or orders the surrogate was trained on."""
+
+
+@dataclass(frozen=True)
+class Frf:
+    """Linear frequency response of the shaft at its static equilibrium (radial x and axial z directions)."""
+
+    mass: float  # [kg]
+    k_radial: float  # [N/m]
+    c_radial: float  # [N s/m]
+    k_axial: float
+    c_axial: float
+    bpfo_per_rpm: float  # [Hz / rpm]
+
+    @classmethod
+    def of(cls, system: System) -> "Frf":
+        eq = static_equilibrium(Assembly.build(system))
+        return cls(system.operation.shaft_mass, float(eq.stiffness[0, 0]), float(eq.damping[0, 0]),
+                   float(eq.stiffness[2, 2]), float(eq.damping[2, 2]),
+                   frequencies(system.bearing, RPM).bpfo)
+
+    def log_gain(self, direction: str, harmonic, rpm, np_=np):
+        """log |H| [log(m/N)] at the harmonic n of BPFO, speed [rpm]; ``np_`` may be the casadi module."""
+        if direction == "none":
+            return 0.0 * rpm
+        k, c = (self.k_radial, self.c_radial) if direction == "radial" else (self.k_axial, self.c_axial)
+        w = 2.0 * math.pi * self.bpfo_per_rpm * harmonic * rpm
+        re = k - self.mass * w * w
+        return -0.5 * np_.log(re * re + (c * w) ** 2)
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """Surrogate outputs for a set of queries, micrometres.
+
+    Attributes
+    ----------
+    values : dict output -> ndarray [um]
+        plus ``min_ball_load_n`` [N], the predicted smallest ball load.
+    uncertainty : dict output -> ndarray [um]
+        Stated error (95th percentile of the hold-out validation) for each value.
+    in_domain : ndarray of bool
+        Inside the trained speeds and amplitudes, and the predicted smallest ball load is positive.
+    """
+
+    values: dict
+    uncertainty: dict
+    in_domain: np.ndarray
+
+
+class WavinessSurrogate:
+    """Order-resolved surrogate of the waviness-induced vibration (see the module docstring).
+
+    Parameters
+    ----------
+    degree : int
+        Spline degree in both directions (reduced where the grid has fewer nodes).
+    """
+
+    def __init__(self, degree: int = 3):
+        self.degree = degree
+
+    # ------------------------------------------------------------------ fitting
+    def fit(self, data: CampaignData) -> "WavinessSurrogate":
+        """Fit to the grid runs of a campaign; returns self.
+
+        Raises
+        ------
+        InvalidInputError
+            An incomplete grid, an inner-race campaign, or fewer than 2 amplitudes or speeds.
+        """
+        if not isinstance(self.degree, int) or not 1 <= self.degree <= 5:
+            raise InvalidInputError("degree", self.degree, "must be an integer in [1, 5]")
+        g = data.grid
+        if g.race != "outer":
+            raise InvalidInputError("campaign race", g.race, "the surrogate models outer-race waviness")
+        if len(g.amplitudes) < 2 or len(g.speeds) < 2:
+            raise InvalidInputError("campaign grid", f"{len(g.amplitudes)} amplitudes x {len(g.speeds)} speeds",
+                                    "needs at least 2 of each")
+        amps_um = np.array(sorted(a * 1e6 for a in g.amplitudes))
+        rpms = np.array(sorted(s / RPM for s in g.speeds))
+        orders = sorted(g.orders)
+        idx = {k: i for i, k in enumerate(orders)}
+        shape = (len(orders), len(amps_um), len(rpms))
+        y = np.full((len(QUANTITIES),) + shape, np.nan)
+        preload = data.system.operation.preload_per_ball
+        valid = np.zeros(shape, dtype=bool)
+        for row in data.rows.values():
+            if row["split"] != "grid":
+                continue
+            i = idx[row["order"]]
+            a = int(np.argmin(np.abs(amps_um - row["amplitude_um"])))
+            s = int(np.argmin(np.abs(rpms - row["speed_rpm"])))
+            for o, name in enumerate(OUTPUTS):
+                y[o, i, a, s] = row[f"{name}_um"]
+            y[-1, i, a, s] = max(preload - row["min_ball_load_n"], 0.0)
+            valid[i, a, s] = (not row["contact_lost"]) and row["converged"]
+        missing = int(np.isnan(y[0]).sum())
+        if missing:
+            raise InvalidInputError("--campaign", f"{missing} missing grid runs",
+                                    "the campaign is incomplete; rerun the campaign command to finish it")
+        frf = Frf.of(data.system)
+        floor = FLOOR_REL * np.nanmax(y.reshape(len(QUANTITIES), -1), axis=1) + 1e-30
+        floor[-1] = 1e-6 * preload
+        harmonic = np.ones((len(orders), len(QUANTITIES)), dtype=int)
+        for o, name in enumerate(OUTPUTS):
+            if name.startswith("l"):
+                harmonic[:, o] = int(name[1])
+            else:
+                d = DIRECTION[name]
+                energy = np.stack([(y[OUTPUTS.index(f"l{l}_{d}")] ** 2).sum(axis=(1, 2)) for l in (1, 2, 3)])
+                harmonic[:, o] = np.argmax(energy, axis=0) + 1
+        u = np.log(amps_um)
+        v = rpms / 1000.0
+        ku, kv = min(self.degree, len(u) - 1), min(self.degree, len(v) - 1)
+        coefs = np.empty((len(orders), len(QUANTITIES), len(u), len(v)))
+        tu = tv = None
+        for i in range(len(orders)):
+            for o, name in enumerate(QUANTITIES):
+                lg = frf.log_gain(DIRECTION[name], harmonic[i, o], rpms)
+                z = np.log(y[o, i] + floor[o]) - lg[None, :]
+                su = make_interp_spline(u, z, k=ku, axis=0)
+                sv = make_interp_spline(v, su.c, k=kv, axis=1)
+                coefs[i, o] = np.moveaxis(sv.c, 0, 1)
+                tu, tv = su.t, sv.t
+        # domain: per order and speed node, the largest amplitude node below which every node kept contact
+        amax = np.full((len(orders), len(v)), -1, dtype=int)
+        for i in range(len(orders)):
+            for s in range(len(v)):
+                ok = valid[i, :, s]
+                n = int(np.argmin(ok)) if not ok.all() else len(ok)
+                amax[i, s] = n - 1
+        self.orders_ = np.array(orders)
+        self.amplitudes_um_ = amps_um
+        self.speeds_rpm_ = rpms
+        self.knots_ = (tu, tv)
+        self.spline_degree_ = (ku, kv)
+        self.coefficients_ = coefs
+        self.harmonic_ = harmonic
+        self.floor_um_ = floor
+        self.amax_index_ = amax
+        self.frf_ = frf
+        self.system_ = data.system
+        self.system_hash_ = system_hash(data.system)
+        self.preload_n_ = preload
+        self.uncertainty_ = {name: {"relative": math.nan, "absolute_um": math.nan} for name in OUTPUTS}
+        self.validation_ = None
+        self.provenance_ = {"campaign_config_hash": data.manifest["config_hash"], "grid": data.manifest["grid"]}
+        self._build_numpy()
+        return self
+
+    def _build_numpy(self):
+        self._np_splines = {}
+        self._np_index = {int(k): i for i, k in enumerate(self.orders_)}
+        self._casadi = {}
+
+    def _check_fitted(self):
+        if not hasattr(self, "coefficients_"):
+            raise InvalidInputError("surrogate", "unfitted", "call fit() or load a saved surrogate first")
+
+    def _spline(self, i: int, o: int) -> NdBSpline:
+        key = (i, o)
+        if key not in self._np_splines:
+            self._np_splines[key] = NdBSpline(self.knots_, self.coefficients_[i, o], self.spline_degree_)
+        return self._np_splines[key]
+
+    # ------------------------------------------------------------------ domain
+    def max_amplitude_um(self, order: int, rpm) -> np.ndarray:
+        """Largest amplitude of the domain at each speed [um] (0 where no trained amplitude kept contact)."""
+        self._check_fitted()
+        i = self._order_index(order)
+        rpm = np.atleast_1d(np.asarray(rpm, dtype=float))
+        v = self.speeds_rpm_
+        j = np.clip(np.searchsorted(v, rpm, side="right") - 1, 0, len(v) - 2)
+        at_node_hi = np.isclose(rpm, v[j + 1], rtol=1e-12, atol=0)
+        at_node_lo = np.isclose(rpm, v[j], rtol=1e-12, atol=0)
+        lo = self.amax_index_[i, j]
+        hi = self.amax_index_[i, j + 1]
+        n = np.where(at_node_lo, lo, np.where(at_node_hi, hi, np.minimum(lo, hi)))
+        return np.where(n >= 0, self.amplitudes_um_[np.maximum(n, 0)], 0.0)
+
+    def _order_index(self, order: int) -> int:
+        try:
+            return self._np_index[int(order)]
+        except (KeyError, TypeError, ValueError):
+            raise OutOfDomainError("order", order, f"was not trained; trained orders are "
+                                   f"{int(self.orders_.min())}-{int(self.orders_.max())}") from None
+
+    def in_domain(self, order: int, amplitude_um, rpm) -> np.ndarray:
+        """True where (amplitude [um], speed [rpm]) lies in the trained domain of ``order``."""
+        a = np.atleast_1d(np.asarray(amplitude_um, dtype=float))
+        r = np.atleast_1d(np.asarray(rpm, dtype=float))
+        a, r = np.broadcast_arrays(a, r)
+        lo, hi = self.speeds_rpm_[0], self.speeds_rpm_[-1]
+        ok = (r >= lo * (1 - 1e-12)) & (r <= hi * (1 + 1e-12)) & (a > 0)
+        amax = self.max_amplitude_um(order, np.clip(r, lo, hi))
+        return ok & (a <= amax * (1 + 1e-12))
+
+    # ------------------------------------------------------------------ numpy evaluation
+    def predict(self, order: int, amplitude_um, rpm, strict: bool = True) -> Prediction:
+        """Outputs at amplitudes [um] and speeds [rpm] (broadcast), for one order.
+
+        Parameters
+        ----------
+        strict : bool
+            Raise :class:`OutOfDomainError` for a query outside the domain; else return NaN there and
+            ``in_domain`` False.
+        """
+        self._check_fitted()
+        i = self._order_index(order)
+        a = np.atleast_1d(np.asarray(amplitude_um, dtype=float))
+        r = np.atleast_1d(np.asarray(rpm, dtype=float))
+        a, r = np.broadcast_arrays(a, r)
+        raw = self._evaluate(i, a, r)
+        min_load = self.preload_n_ - raw[LOAD]
+        inside = self.in_domain(order, a, r) & (min_load > 0.0)
+        if strict and not inside.all():
+            bad = int(np.argmin(inside))
+            raise OutOfDomainError(
+                "query", f"order {order}, {a.flat[bad]:g} um, {r.flat[bad]:g} rpm",
+                f"outside the trained domain: speeds {self.speeds_rpm_[0]:g}-{self.speeds_rpm_[-1]:g} rpm, "
+                f"amplitudes up to {float(self.max_amplitude_um(order, np.clip(r.flat[bad], self.speeds_rpm_[0], self.speeds_rpm_[-1]))[0]):g} um "
+                "(the largest trained amplitude without loss of contact)")
+        values, unc = {}, {}
+        for name in OUTPUTS:
+            y = np.where(inside, raw[name], np.nan)
+            values[name] = y
+            un = self.uncertainty_[name]
+            unc[name] = un["relative"] * y + un["absolute_um"]
+        values["min_ball_load_n"] = np.where(inside, min_load, np.nan)
+        return Prediction(values, unc, inside)
+
+    def _evaluate(self, i: int, a: np.ndarray, r: np.ndarray) -> dict:
+        """Every modelled quantity at amplitudes a [um] and speeds r [rpm] (clamped to the grid), no checks."""
+        rc = np.clip(r, self.speeds_rpm_[0], self.speeds_rpm_[-1])
+        ac = np.where(a > 0, a, self.amplitudes_um_[0])
+        u = np.log(ac)
+        u0, u1 = math.log(self.amplitudes_um_[0]), math.log(self.amplitudes_um_[-1])
+        uc = np.clip(u, u0, u1)
+        v = rc / 1000.0
+        pts = np.stack([uc.ravel(), v.ravel()], axis=1)
+        below = (u < u0).ravel()
+        out = {}
+        for o, name in enumerate(QUANTITIES):
+            sp = self._spline(i, o)
+            z = sp(pts)
+            if below.any():
+                p0 = np.stack([np.full(below.sum(), u0), v.ravel()[below]], axis=1)
+                slope = np.clip(sp(p0, nu=(1, 0)), P_MIN, P_MAX)
+                z[below] = sp(p0) + slope * (u.ravel()[below] - u0)
+            lg = self.frf_.log_gain(DIRECTION[name], self.harmonic_[i, o], rc.ravel())
+            y = np.maximum(np.exp(z + lg) - self.floor_um_[o], 0.0).reshape(a.shape)
+            out[name] = np.where(a > 0, y, 0.0)
+        return out
+
+    def sensitivity(self, order: int, rpm) -> dict:
+        """Small-amplitude sensitivity dy/dA of each output [um/um] at speeds [rpm] (the linearisation).
+
+        The secant y(A_min) / A_min from zero to the smallest trained amplitude: the slope of a linear output,
+        and an upper bound on the small-amplitude slope of a faster-growing (Hertz higher-order) one.
+        """
+        a0 = self.amplitudes_um_[0]
+        pred = self.predict(order, a0, rpm)
+        return {k: v / a0 for k, v in pred.values.items()}
+
+    # ------------------------------------------------------------------ casadi
+    def casadi_outputs(self, order: int, amplitude_um, rpm, outputs=OUTPUTS):
+        """CasADi expressions of the outputs [um] for symbolic amplitude [um] and numeric or symbolic speed [rpm].
+
+        The caller keeps the amplitude > 0 and inside the domain (``max_amplitude_um``): the B-spline itself is
+        clamped to its grid and continued below A_min by the same power law as :meth:`predict`.
+        """
+        import casadi as ca
+
+        self._check_fitted()
+        i = self._order_index(order)
+        u0, u1 = math.log(self.amplitudes_um_[0]), math.log(self.amplitudes_um_[-1])
+        v0, v1 = self.speeds_rpm_[0] / 1000.0, self.speeds_rpm_[-1] / 1000.0
+        u = ca.log(amplitude_um)
+        v = ca.fmin(ca.fmax(rpm / 1000.0, v0), v1)
+        uc = ca.fmin(ca.fmax(u, u0), u1)
+        out = []
+        for name in outputs:
+            o = OUTPUTS.index(name)
+            f, df = self._casadi_spline(i, o)
+            z_in = f(ca.vertcat(uc, v))
+            slope = ca.fmin(ca.fmax(df(ca.vertcat(u0, v)), P_MIN), P_MAX)
+            z_below = f(ca.vertcat(u0, v)) + slope * (u - u0)
+            z = ca.if_else(u < u0, z_below, z_in)
+            lg = self.frf_.log_gain(DIRECTION[name], float(self.harmonic_[i, o]), ca.fmin(ca.fmax(rpm, v0 * 1000),
+                                                                                         v1 * 1000), np_=ca)
+            out.append(ca.fmax(ca.exp(z + lg) - self.floor_um_[o], 0.0))
+        return out
+
+    def _casadi_spline(self, i: int, o: int):
+        import casadi as ca
+
+        key = (i, o)
+        if key not in self._casadi:
+            tu, tv = self.knots_
+            c = self.coefficients_[i, o]
+            f = ca.Function.bspline(f"s_{i}_{o}", [tu.tolist(), tv.tolist()], c.ravel(order="F").tolist(),
+                                    list(self.spline_degree_), 1, {})
+            x = ca.MX.sym("x", 2)
+            df = ca.Function(f"ds_{i}_{o}", [x], [ca.jacobian(f(x), x)[0]])
+            self._casadi[key] = (f, df)
+        return self._casadi[key]
+
+    def casadi_function(self, orders=None, rpms=(5000.0,), outputs=("radial_rms", "axial_rms")):
+        """One CasADi Function: amplitudes [um] of ``orders`` -> outputs, shape (len(outputs) * len(rpms), n).
+
+        Row r * len(outputs) + q holds output q at speed rpms[r] for every order (column).
+        """
+        import casadi as ca
+
+        orders = list(self.orders_) if orders is None else list(orders)
+        a = ca.MX.sym("amplitude_um", len(orders))
+        rows = []
+        for rpm in rpms:
+            per = [self.casadi_outputs(k, a[j], float(rpm), outputs) for j, k in enumerate(orders)]
+            for q in range(len(outputs)):
+                rows.append(ca.horzcat(*[per[j][q] for j in range(len(orders))]))
+        return ca.Function("surrogate", [a], [ca.vertcat(*rows)], ["amplitude_um"], ["outputs_um"])
+
+    # ------------------------------------------------------------------ persistence
+    def to_document(self) -> dict:
+        self._check_fitted()
+        return {
+            "format": FORMAT, "version": VERSION,
+            "description": "Waviness-induced vibration surrogate; see surrogate/model.py for the form.",
+            "config": system_to_document(self.system_), "config_hash": self.system_hash_,
+            "outputs": list(OUTPUTS), "quantities": list(QUANTITIES), "preload_n": self.preload_n_,
+            "units": "outputs in micrometres, load_drop in newtons, speeds in rpm",
+            "orders": self.orders_.tolist(), "amplitudes_um": self.amplitudes_um_.tolist(),
+            "speeds_rpm": self.speeds_rpm_.tolist(),
+            "spline": {"coordinates": ["log(amplitude_um)", "speed_rpm / 1000"],
+                       "degree": list(self.spline_degree_), "knots": [t.tolist() for t in self.knots_],
+                       "coefficients": {str(int(k)): self.coefficients_[i].tolist()
+                                        for i, k in enumerate(self.orders_)}},
+            "harmonic": {str(int(k)): self.harmonic_[i].tolist() for i, k in enumerate(self.orders_)},
+            "floor_um": self.floor_um_.tolist(),
+            "amplitude_max_index": {str(int(k)): self.amax_index_[i].tolist() for i, k in enumerate(self.orders_)},
+            "frf": self.frf_.__dict__,
+            "uncertainty": self.uncertainty_,
+            "validation": self.validation_,
+            "provenance": self.provenance_,
+        }
+
+    def save(self, path: str | Path) -> Path:
+        """Write gzip JSON (``.json.gz``) or plain JSON (``.json``)."""
+        path = Path(path)
+        text = json.dumps(self.to_document(), separators=(",", ":"))
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            if path.suffix == ".gz":
+                with gzip.open(path, "wt", encoding="utf-8") as fh:
+                    fh.write(text)
+            else:
+                path.write_text(text)
+        except OSError as exc:
+            raise InvalidInputError("--out", str(path), f"cannot be written ({exc.strerror})") from None
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path) -> "WavinessSurrogate":
+        path = Path(path)
+        try:
+            if path.suffix == ".gz":
+                with gzip.open(path, "rt", encoding="utf-8") as fh:
+                    doc = json.load(fh)
+            else:
+                doc = json.loads(path.read_text())
+        except FileNotFoundError:
+            raise InvalidInputError("--surrogate", str(path), "file not found") from None
+        except (OSError, ValueError, EOFError) as exc:
+            raise InvalidInputError("--surrogate", str(path), f"is not a readable surrogate ({exc})") from None
+        return cls.from_document(doc, str(path))
+
+    @classmethod
+    def from_document(cls, doc: dict, where: str = "surrogate") -> "WavinessSurrogate":
+        if doc.get("format") != FORMAT or doc.get("version") != VERSION:
+            raise InvalidInputError("--surrogate", where, f"must be a {FORMAT} file of version {VERSION}")
+        try:
+            m = cls(degree=max(doc["spline"]["degree"]))
+            m.orders_ = np.array(doc["orders"], dtype=int)
+            m.amplitudes_um_ = np.array(doc["amplitudes_um"])
+            m.speeds_rpm_ = np.array(doc["speeds_rpm"])
+            m.spline_degree_ = tuple(doc["spline"]["degree"])
+            m.knots_ = tuple(np.array(t) for t in doc["spline"]["knots"])
+            m.coefficients_ = np.array([doc["spline"]["coefficients"][str(k)] for k in m.orders_])
+            m.harmonic_ = np.array([doc["harmonic"][str(k)] for k in m.orders_], dtype=int)
+            m.floor_um_ = np.array(doc["floor_um"])
+            m.amax_index_ = np.array([doc["amplitude_max_index"][str(k)] for k in m.orders_], dtype=int)
+            m.frf_ = Frf(**doc["frf"])
+            m.system_ = system_from_document(doc["config"])
+            m.system_hash_ = doc["config_hash"]
+            m.preload_n_ = float(doc["preload_n"])
+            m.uncertainty_ = doc["uncertainty"]
+            m.validation_ = doc["validation"]
+            m.provenance_ = doc["provenance"]
+        except (KeyError, TypeError, ValueError) as exc:
+            raise InvalidInputError("--surrogate", where, f"is damaged or incomplete ({exc!r})") from None
+        if system_hash(m.system_) != m.system_hash_:
+            raise InvalidInputError("--surrogate", where, "config_hash does not match its configuration")
+        m._build_numpy()
+        return m

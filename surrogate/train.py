@@ -1,0 +1,124 @@
+"""The train job: fit the surrogate to a campaign's grid runs and validate it on its hold-out runs.
+
+Validation metrics, per output, over the hold-out runs inside the surrogate's domain:
+- where the simulated value exceeds 1 % of that output's largest value in the campaign: the median and the
+  95th percentile of the relative error (targets 2 % and 5 %);
+- elsewhere: the largest absolute error as a fraction of that largest value (target 1 %).
+The stated uncertainty of a prediction is rel_p95 * value + abs_p95, from the same hold-out runs.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .campaign import CampaignData, load_campaign
+from .errors import InvalidInputError
+from .model import OUTPUTS, WavinessSurrogate
+
+TARGETS = {"median_rel": 0.02, "p95_rel": 0.05, "max_abs_frac": 0.01}
+SIGNIFICANT = 0.01
+
+
+def validate(model: WavinessSurrogate, data: CampaignData) -> dict:
+    """Compare the model with the campaign's hold-out runs; sets ``model.uncertainty_`` and returns the report."""
+    hold = [r for r in data.rows.values() if r["split"] == "holdout"]
+    if not hold:
+        raise InvalidInputError("--campaign", "0 hold-out runs",
+                                "validation needs runs held out from training; rerun the campaign with --holdout N")
+    grid_rows = [r for r in data.rows.values() if r["split"] == "grid"]
+    largest = {o: max(r[f"{o}_um"] for r in grid_rows) for o in OUTPUTS}
+    truth = {o: [] for o in OUTPUTS}
+    pred = {o: [] for o in OUTPUTS}
+    used = skipped = 0
+    for r in hold:
+        p = model.predict(r["order"], r["amplitude_um"], r["speed_rpm"], strict=False)
+        if not p.in_domain[0]:
+            skipped += 1
+            continue
+        used += 1
+        for o in OUTPUTS:
+            truth[o].append(r[f"{o}_um"])
+            pred[o].append(float(p.values[o][0]))
+    report = {"holdout_runs": len(hold), "in_domain": used, "outside_domain": skipped, "targets": TARGETS,
+              "significant_fraction": SIGNIFICANT, "outputs": {}}
+    if used == 0:
+        raise InvalidInputError("--campaign", f"{len(hold)} hold-out runs", "none lies inside the surrogate's domain")
+    for o in OUTPUTS:
+        t, q = np.array(truth[o]), np.array(pred[o])
+        sig = t > SIGNIFICANT * largest[o]
+        rel = np.abs(q[sig] - t[sig]) / t[sig]
+        absf = np.abs(q[~sig] - t[~sig]) / largest[o]
+        out = {"largest_um": largest[o], "significant_runs": int(sig.sum()),
+               "median_rel": float(np.median(rel)) if rel.size else None,
+               "p95_rel": float(np.percentile(rel, 95)) if rel.size else None,
+               "max_rel": float(rel.max()) if rel.size else None,
+               "max_abs_frac": float(absf.max()) if absf.size else None}
+        out["meets_targets"] = bool((rel.size == 0 or (out["median_rel"] <= TARGETS["median_rel"]
+                                                       and out["p95_rel"] <= TARGETS["p95_rel"]))
+                                    and (absf.size == 0 or out["max_abs_frac"] <= TARGETS["max_abs_frac"]))
+        abs_err = np.abs(q[~sig] - t[~sig])
+        model.uncertainty_[o] = {
+            "relative": float(np.percentile(rel, 95)) if rel.size else 0.0,
+            "absolute_um": float(np.percentile(abs_err, 95)) if abs_err.size else 0.0,
+        }
+        report["outputs"][o] = out
+    report["_parity"] = {o: (truth[o], pred[o]) for o in ("radial_rms", "axial_rms")}
+    return report
+
+
+def parity_plot(report: dict, path: Path) -> Path:
+    """Predicted against simulated RMS on the hold-out runs (log-log), PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.6))
+    for ax, o in zip(axes, ("radial_rms", "axial_rms")):
+        t, q = (np.array(x) for x in report["_parity"][o])
+        big = report["outputs"][o]["largest_um"]
+        sig = t > SIGNIFICANT * big
+        pos = (t > 0) & (q > 0)
+        ax.loglog(t[pos & ~sig], q[pos & ~sig], ".", color="0.6", ms=4, label="< 1 % of largest")
+        ax.loglog(t[pos & sig], q[pos & sig], "o", color="C0", ms=4, label="significant")
+        lo = max(min(t[pos].min(), q[pos].min()), big * 1e-8) if pos.any() else big * 1e-6
+        ax.plot([lo, big * 2], [lo, big * 2], "k-", lw=0.8)
+        ax.plot([lo, big * 2], [lo * 1.05, big * 2.1], "k:", lw=0.6)
+        ax.plot([lo, big * 2], [lo / 1.05, big * 2 / 1.05], "k:", lw=0.6, label="+/- 5 %")
+        ax.set_xlim(lo, big * 2)
+        ax.set_ylim(lo, big * 2)
+        s = report["outputs"][o]
+        med = s["median_rel"]
+        ax.set_title(f"{o.replace('_', ' ')}: median {100 * med:.2f} %, p95 {100 * s['p95_rel']:.2f} %"
+                     if med is not None else o)
+        ax.set_xlabel("simulated [um]")
+        ax.set_ylabel("surrogate [um]")
+        ax.grid(True, which="both", lw=0.3)
+        ax.legend(loc="upper left", fontsize=8)
+    fig.suptitle(f"Surrogate against {report['in_domain']} hold-out simulations")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def train(campaign_dir: str | Path, out: str | Path, command: str | None = None) -> tuple[WavinessSurrogate, dict]:
+    """Fit, validate, save the surrogate and its parity plot (``<out stem>_parity.png``)."""
+    data = load_campaign(campaign_dir)
+    model = WavinessSurrogate().fit(data)
+    report = validate(model, data)
+    parity = report.pop("_parity")
+    model.validation_ = report
+    if command:
+        model.provenance_["train_command"] = command
+    model.provenance_["campaign_command"] = data.manifest.get("command")
+    out = Path(out)
+    model.save(out)
+    name = out.name.split(".")[0]
+    plot = parity_plot({**report, "_parity": parity}, out.with_name(f"{name}_parity.png"))
+    report["parity_plot"] = str(plot)
+    return model, report
