@@ -13,6 +13,8 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from surrogate.config import default_toml, load_system
 from surrogate.errors import InvalidInputError, SolverError, WavetolError
 from surrogate.simulate import Options, grid_runs, simulate
@@ -76,6 +78,27 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="dask scheduler address, e.g. tcp://10.0.0.5:8786 (dask only; default a LocalCluster)")
     p.set_defaults(func=cmd_campaign)
+
+    p = sub.add_parser("train", help="fit the surrogate to a campaign and validate it on its hold-out runs",
+                       description="Fit the order-resolved surrogate to a campaign's grid runs, validate it on the "
+                                   "campaign's hold-out runs, save it (JSON, gzip when FILE ends in .gz) and a "
+                                   "parity plot beside it.")
+    p.add_argument("--campaign", required=True, metavar="DIR", help="campaign directory (from wavetol campaign)")
+    p.add_argument("--out", required=True, metavar="FILE", help="surrogate file, e.g. table1.surrogate.json.gz")
+    p.add_argument("--json", action="store_true", help="print the validation report as JSON")
+    p.set_defaults(func=cmd_train)
+
+    p = sub.add_parser("predict", help="vibration predicted by the surrogate (fast; same JSON shape as simulate)",
+                       description="Predict the waviness-induced vibration of orders x amplitudes x speeds with a "
+                                   "trained surrogate, each value with its stated uncertainty.")
+    p.add_argument("--surrogate", metavar="FILE", help="surrogate file (default: the built-in Table 1 surrogate)")
+    p.add_argument("--orders", default="1-25", metavar="LIST", help="waviness orders (default 1-25)")
+    p.add_argument("--amplitude-um", default="0.05", metavar="LIST", help="amplitudes [um] (default 0.05)")
+    p.add_argument("--speed-rpm", default="5000", metavar="LIST", help="speeds [rpm] (default 5000)")
+    p.add_argument("--allow-outside", action="store_true",
+                   help="report queries outside the trained domain as null with in_domain false, instead of refusing")
+    p.add_argument("--json", action="store_true", help="print one JSON document on stdout instead of a table")
+    p.set_defaults(func=cmd_predict)
     return parser
 
 
@@ -168,7 +191,7 @@ def cmd_campaign(args) -> int:
 
     try:
         report = run_campaign(system, grid, args.out, workers=args.workers, executor=args.executor,
-                              scheduler=args.scheduler, progress=progress)
+                              scheduler=args.scheduler, progress=progress, command=_command_line())
     except KeyboardInterrupt:
         bar.close()
         print(f"wavetol campaign: interrupted; finished runs are in {args.out}; run the same command to resume",
@@ -188,6 +211,105 @@ def cmd_campaign(args) -> int:
                   f"{f['error']}", file=sys.stderr)
         return EXIT_FAILURE
     return 0
+
+
+def _command_line() -> str:
+    import shlex
+
+    return "wavetol " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+
+
+def cmd_train(args) -> int:
+    from surrogate.train import train
+
+    model, report = train(args.campaign, args.out, command=_command_line())
+    if args.json:
+        json.dump(report, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+        return 0
+    print(f"surrogate written to {args.out} (parity plot {report['parity_plot']})")
+    print(f"hold-out runs: {report['holdout_runs']} ({report['in_domain']} inside the domain)")
+    print(f"{'output':>11} {'significant':>11} {'median_rel':>10} {'p95_rel':>8} {'max_rel':>8} {'max_abs/largest':>15}  targets")
+    for name, s in report["outputs"].items():
+        def pct(x):
+            return "-" if x is None else f"{100 * x:.2f}%"
+        print(f"{name:>11} {s['significant_runs']:>11} {pct(s['median_rel']):>10} {pct(s['p95_rel']):>8} "
+              f"{pct(s['max_rel']):>8} {pct(s['max_abs_frac']):>15}  {'met' if s['meets_targets'] else 'MISSED'}")
+    return 0
+
+
+def cmd_predict(args) -> int:
+    from surrogate.builtin import builtin_surrogate
+    from surrogate.kinematics import frequencies
+    from surrogate.model import WavinessSurrogate
+
+    model = WavinessSurrogate.load(args.surrogate) if args.surrogate else builtin_surrogate()
+    orders = parsing.int_list("--orders", args.orders, lo=1, hi=10000)
+    amps = parsing.float_list("--amplitude-um", args.amplitude_um, lo=0.0, lo_open=True)
+    speeds = parsing.float_list("--speed-rpm", args.speed_rpm, lo=0.0, lo_open=True)
+    system = model.system_
+    runs = []
+    for k in orders:
+        for a in amps:
+            for rpm in speeds:
+                p = model.predict(k, a, rpm, strict=not args.allow_outside)
+                runs.append(_prediction_run(model, k, a, rpm, p))
+    f0 = frequencies(system.bearing, speeds[0] * RPM)
+    doc = {"frequencies_hz": f0.as_dict(),
+           "natural_frequencies_hz": _natural(system),
+           "surrogate": {"path": args.surrogate or "built-in", "config_hash": model.system_hash_},
+           "runs": runs}
+    if args.json:
+        json.dump(doc, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+    else:
+        sys.stdout.write(_prediction_table(doc))
+    return 0
+
+
+def _natural(system) -> dict:
+    from surrogate.assembly import Assembly, static_equilibrium
+
+    eq = static_equilibrium(Assembly.build(system))
+    return {"radial": eq.natural_frequency("radial"), "axial": eq.natural_frequency("axial")}
+
+
+def _prediction_run(model, order, amp_um, rpm, p) -> dict:
+    def val(name):
+        x = float(p.values[name][0])
+        return None if np.isnan(x) else x
+
+    def unc(name):
+        x = float(p.uncertainty[name][0])
+        return None if np.isnan(x) else x
+
+    f_bp = model.frf_.bpfo_per_rpm * rpm
+    lines = [{"l": l, "frequency_hz": l * f_bp, "radial_um": val(f"l{l}_radial"), "axial_um": val(f"l{l}_axial")}
+             for l in (1, 2, 3)]
+    inside = bool(p.in_domain[0])
+    return {"order": order, "amplitude_um": amp_um, "speed_rpm": rpm, "race": "outer",
+            "radial_rms_um": val("radial_rms"), "axial_rms_um": val("axial_rms"), "lines": lines,
+            "min_ball_load_n": val("min_ball_load_n"), "contact_lost": False if inside else None,
+            "in_domain": inside,
+            "uncertainty": {"radial_rms_um": unc("radial_rms"), "axial_rms_um": unc("axial_rms"),
+                            "lines": [{"l": l, "radial_um": unc(f"l{l}_radial"), "axial_um": unc(f"l{l}_axial")}
+                                      for l in (1, 2, 3)]}}
+
+
+def _prediction_table(doc: dict) -> str:
+    f = doc["frequencies_hz"]
+    out = [f"surrogate: {doc['surrogate']['path']}   BPFO {f['bpfo']:.2f} Hz at the first speed", "",
+           f"{'order':>5} {'amp_um':>8} {'speed_rpm':>9} {'radial_rms_um':>13} {'+/-':>9} {'axial_rms_um':>12} "
+           f"{'+/-':>9} {'min_load_n':>10}"]
+    for r in doc["runs"]:
+        if not r["in_domain"]:
+            out.append(f"{r['order']:>5} {r['amplitude_um']:>8.4g} {r['speed_rpm']:>9.1f}   outside the trained domain")
+            continue
+        u = r["uncertainty"]
+        out.append(f"{r['order']:>5} {r['amplitude_um']:>8.4g} {r['speed_rpm']:>9.1f} {r['radial_rms_um']:>13.4e} "
+                   f"{u['radial_rms_um']:>9.1e} {r['axial_rms_um']:>12.4e} {u['axial_rms_um']:>9.1e} "
+                   f"{r['min_ball_load_n']:>10.3f}")
+    return "\n".join(out) + "\n"
 
 
 def _progress(total: int | None, desc: str):

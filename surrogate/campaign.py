@@ -354,6 +354,23 @@ class _DaskExecutor:
 
 # --------------------------------------------------------------------------------------------------- job
 
+def campaign_options(system: System, grid: Grid, options: Options | None = None) -> Options:
+    """Simulator options with the RK4 steps per period fixed from the whole grid (see Options)."""
+    from dataclasses import replace
+
+    from .assembly import Assembly, static_equilibrium
+    from .dynamics import Batch, steps_per_period
+
+    options = options or Options()
+    if options.steps_per_period is not None:
+        return options
+    asm = Assembly.build(system)
+    eq = static_equilibrium(asm)
+    probe = Batch.from_runs([(Waviness.single(max(grid.orders), max(grid.amplitudes), grid.race), s)
+                             for s in grid.speeds])
+    return replace(options, steps_per_period=steps_per_period(asm, eq, probe, options.points_per_cycle))
+
+
 def manifest_for(system: System, grid: Grid, options: Options) -> dict:
     return {"format": FORMAT, "version": VERSION, "config": system_to_document(system),
             "config_hash": system_hash(system), "grid": grid.as_dict(), "simulator": asdict(options),
@@ -376,7 +393,7 @@ def load_manifest(directory: str | Path) -> dict:
 def run_campaign(system: System, grid: Grid, directory: str | Path, workers: int | None = None,
                  executor: str = "local", scheduler: str | None = None, options: Options | None = None,
                  batch_size: int = 32, progress: Callable[[int, int], None] | None = None,
-                 dask_processes: bool = True) -> CampaignReport:
+                 dask_processes: bool = True, command: str | None = None) -> CampaignReport:
     """Run (or resume) a campaign into ``directory``.
 
     Parameters
@@ -390,13 +407,15 @@ def run_campaign(system: System, grid: Grid, directory: str | Path, workers: int
         Runs per task; each task is one vectorised simulator call.
     progress : callable(done, total), optional
         Called with the runs done after each finished task (first with the runs found on disk).
+    command : str, optional
+        The command line that made the campaign, recorded in the manifest (not compared on resume).
 
     Raises
     ------
     InvalidInputError
         Bad arguments, a directory that holds another campaign, or a damaged results file.
     """
-    options = options or Options()
+    options = campaign_options(system, grid, options)
     if executor not in ("local", "dask"):
         raise InvalidInputError("--executor", executor, "must be 'local' or 'dask'")
     if scheduler and executor != "dask":
@@ -423,6 +442,8 @@ def run_campaign(system: System, grid: Grid, directory: str | Path, workers: int
     else:
         if rpath.exists():
             raise InvalidInputError("--out", str(directory), f"has a {RUNS} without a {MANIFEST}; choose a new directory")
+        if command:
+            manifest["command"] = command
         mpath.write_text(json.dumps(manifest, indent=2) + "\n")
     torn = False
     if rpath.exists():

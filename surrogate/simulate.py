@@ -68,6 +68,9 @@ class Options:
         A line is reported when it exceeds max(line_absolute [m], line_relative * strongest line of the run).
     chunk_size : int
         Runs integrated together in one vectorised batch (memory grows linearly with it).
+    steps_per_period : int, optional
+        Fix the RK4 steps per ball-pass period instead of choosing them from the batch (a campaign fixes them
+        from its whole grid, so that a run's numbers do not depend on which runs share its batch).
     """
 
     method: str = "auto"
@@ -78,6 +81,7 @@ class Options:
     line_relative: float = 1e-3
     line_absolute: float = 1e-14
     chunk_size: int = 256
+    steps_per_period: int | None = None
 
     def __post_init__(self):
         if self.method not in METHODS:
@@ -90,6 +94,9 @@ class Options:
             raise InvalidInputError("settle_decay", self.settle_decay, "must lie in (0, 1)")
         if not self.settle_scale > 0:
             raise InvalidInputError("settle_scale", self.settle_scale, "must be > 0")
+        n = self.steps_per_period
+        if n is not None and (isinstance(n, bool) or not isinstance(n, int) or n < 16):
+            raise InvalidInputError("steps_per_period", n, "must be an integer >= 16")
 
 
 @dataclass(frozen=True)
@@ -211,7 +218,7 @@ def simulate(system: System, runs: Sequence[Run], options: Options | None = None
         raise InvalidInputError("race", "inner", "has no ball-pass-periodic steady state; use method 'transient'")
     periodic = (~inner) & (options.method != "transient")
     full = Batch.from_runs([(r.waviness, r.speed) for r in runs])
-    n_steps = steps_per_period(asm, eq, full, options.points_per_cycle)
+    n_steps = options.steps_per_period or steps_per_period(asm, eq, full, options.points_per_cycle)
     out: list[RunResult | None] = [None] * len(runs)
     for mask, method in ((periodic, "periodic"), (~periodic, "transient")):
         idx = np.flatnonzero(mask)

@@ -1,0 +1,33 @@
+"""The surrogate that ships with wavetol: the seed paper's Table 1 bearing (see ``data/README.md``)."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from importlib import resources
+
+from .config import system_hash
+from .errors import InvalidInputError
+from .model import WavinessSurrogate
+from .system import System
+
+BUILTIN_FILE = "table1.surrogate.json.gz"
+
+
+@lru_cache(maxsize=1)
+def builtin_surrogate() -> WavinessSurrogate:
+    """The shipped Table 1 surrogate (loaded once)."""
+    ref = resources.files("surrogate") / "data" / BUILTIN_FILE
+    with resources.as_file(ref) as path:
+        if not path.exists():
+            raise InvalidInputError("built-in surrogate", str(path), "is missing from this installation")
+        return WavinessSurrogate.load(path)
+
+
+def surrogate_for(system: System) -> WavinessSurrogate:
+    """The built-in surrogate if it was trained for ``system``; never one of another bearing."""
+    model = builtin_surrogate()
+    if model.system_hash_ != system_hash(system):
+        raise InvalidInputError("--config", "another bearing or operating point",
+                                "the built-in surrogate is for the Table 1 system only; build one with "
+                                "wavetol campaign and wavetol train, or pass --surrogate FILE")
+    return model

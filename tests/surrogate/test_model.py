@@ -1,0 +1,163 @@
+"""The surrogate: held-out accuracy, numpy = CasADi, domain refusal, persistence, linearisation."""
+
+import gzip
+import json
+import math
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from surrogate.campaign import Grid, load_campaign, run_campaign
+from surrogate.errors import InvalidInputError
+from surrogate.model import OUTPUTS, OutOfDomainError, WavinessSurrogate
+from surrogate.simulate import grid_runs, simulate
+from surrogate.system import RPM
+from surrogate.train import TARGETS, train
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory, table1):
+    """A small campaign around the l = 1 severe orders, 4000-6000 rpm, with 40 hold-out runs."""
+    d = tmp_path_factory.mktemp("campaign")
+    amps = tuple(a * 1e-6 for a in np.geomspace(0.02, 0.3, 5))
+    speeds = tuple(s * RPM for s in np.linspace(4000, 6000, 9))
+    run_campaign(table1, Grid((7, 8, 9), amps, speeds, holdout=40, seed=3), d, workers=1)
+    model, report = train(d, d / "s.json.gz")
+    return model, report, d
+
+
+def test_held_out_accuracy_meets_the_targets(trained):
+    _, report, _ = trained
+    for name in ("radial_rms", "axial_rms"):
+        s = report["outputs"][name]
+        assert s["significant_runs"] >= 5
+        assert s["median_rel"] <= TARGETS["median_rel"], (name, s)
+        assert s["p95_rel"] <= TARGETS["p95_rel"], (name, s)
+        assert s["max_abs_frac"] is None or s["max_abs_frac"] <= TARGETS["max_abs_frac"]
+    assert report["in_domain"] >= 35
+
+
+def test_parity_plot_is_written(trained):
+    _, report, d = trained
+    png = d / "s_parity.png"
+    assert report["parity_plot"] == str(png)
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_grid_nodes_are_reproduced(trained, table1):
+    model, _, d = trained
+    data = load_campaign(d)
+    for row in data.rows.values():
+        if row["split"] == "grid" and not row["contact_lost"]:
+            p = model.predict(row["order"], row["amplitude_um"], row["speed_rpm"])
+            for name in ("radial_rms", "axial_rms", "l1_radial"):
+                assert p.values[name][0] == pytest.approx(row[f"{name}_um"], rel=1e-6, abs=1e-12)
+
+
+def test_numpy_and_casadi_agree(trained):
+    model, _, _ = trained
+    rng = np.random.default_rng(0)
+    a_sym = ca.MX.sym("a")
+    for order in (7, 8, 9):
+        for _ in range(6):
+            rpm = float(rng.uniform(4000, 6000))
+            amax = float(model.max_amplitude_um(order, rpm)[0])
+            for a in (float(np.exp(rng.uniform(np.log(0.02), np.log(amax)))), 0.005):  # inside and below A_min
+                f = ca.Function("f", [a_sym], model.casadi_outputs(order, a_sym, rpm))
+                got = np.array([float(x) for x in f(a)])
+                want = np.array([model.predict(order, a, rpm).values[o][0] for o in OUTPUTS])
+                np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-14)
+
+
+def test_casadi_gradient_is_exact(trained):
+    model, _, _ = trained
+    a_sym = ca.MX.sym("a")
+    y = model.casadi_outputs(9, a_sym, 4700.0, outputs=("radial_rms",))[0]
+    g = ca.Function("g", [a_sym], [ca.gradient(y, a_sym)])
+    for a in (0.01, 0.05, 0.17):
+        h = 1e-6 * a
+        fd = (model.predict(9, a + h, 4700.0).values["radial_rms"][0]
+              - model.predict(9, a - h, 4700.0).values["radial_rms"][0]) / (2 * h)
+        assert float(g(a)) == pytest.approx(fd, rel=1e-6)
+
+
+def test_whole_problem_function_shape(trained):
+    model, _, _ = trained
+    f = model.casadi_function(orders=[7, 8, 9], rpms=[4500.0, 5500.0])
+    out = np.array(f([0.05, 0.05, 0.05]))
+    assert out.shape == (4, 3)
+    assert out[0, 2] == pytest.approx(model.predict(9, 0.05, 4500.0).values["radial_rms"][0], rel=1e-9)
+    assert out[3, 1] == pytest.approx(model.predict(8, 0.05, 5500.0).values["axial_rms"][0], rel=1e-9)
+
+
+def test_queries_outside_the_domain_are_refused_or_flagged(trained):
+    model, _, _ = trained
+    with pytest.raises(OutOfDomainError, match="outside the trained domain"):
+        model.predict(9, 0.05, 7000.0)
+    with pytest.raises(OutOfDomainError, match="outside"):
+        model.predict(9, 0.5, 5000.0)
+    with pytest.raises(OutOfDomainError, match="order"):
+        model.predict(12, 0.05, 5000.0)
+    p = model.predict(9, [0.05, 0.5], [5000.0, 5000.0], strict=False)
+    assert p.in_domain.tolist() == [True, False]
+    assert math.isnan(p.values["radial_rms"][1]) and not math.isnan(p.values["radial_rms"][0])
+    assert isinstance(OutOfDomainError("a", 1, "b"), ValueError)
+
+
+def test_small_amplitude_limit_is_linear_and_matches_the_simulator(trained, table1):
+    model, _, _ = trained
+    sens = model.sensitivity(9, 5000.0)["radial_rms"][0]
+    sim = simulate(table1, grid_runs([9], [0.005e-6], [5000 * RPM])).results[0]
+    assert sens * 0.005 == pytest.approx(sim.radial_rms * 1e6, rel=0.01)
+    y1 = model.predict(9, 0.004, 5000.0).values["radial_rms"][0]
+    y2 = model.predict(9, 0.008, 5000.0).values["radial_rms"][0]
+    assert y2 / y1 == pytest.approx(2.0, rel=0.02)
+    assert model.predict(9, 1e-9, 5000.0).values["radial_rms"][0] < 1e-8
+
+
+def test_uncertainty_accompanies_every_prediction(trained):
+    model, _, _ = trained
+    p = model.predict(9, 0.1, 5000.0)
+    for name in OUTPUTS:
+        assert p.uncertainty[name][0] >= 0
+    assert p.uncertainty["radial_rms"][0] <= 0.05 * p.values["radial_rms"][0] + 1e-6
+
+
+def test_save_load_round_trip_without_the_campaign(trained, tmp_path):
+    model, _, d = trained
+    path = model.save(tmp_path / "m.json")
+    doc = json.loads(path.read_text())
+    assert doc["format"] == "wavetol-surrogate" and doc["orders"] == [7, 8, 9]
+    back = WavinessSurrogate.load(path)
+    gz = WavinessSurrogate.load(d / "s.json.gz")
+    for m in (back, gz):
+        a, b = m.predict(8, 0.07, 5123.0), model.predict(8, 0.07, 5123.0)
+        for name in OUTPUTS:
+            assert a.values[name][0] == b.values[name][0]
+    with gzip.open(d / "s.json.gz", "rt") as fh:
+        assert json.load(fh)["validation"]["holdout_runs"] == 40
+
+
+def test_damaged_or_foreign_files_are_refused(tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"format": "something-else"}')
+    with pytest.raises(InvalidInputError, match="wavetol-surrogate"):
+        WavinessSurrogate.load(bad)
+    bad.write_text("not json")
+    with pytest.raises(InvalidInputError, match="readable"):
+        WavinessSurrogate.load(bad)
+    with pytest.raises(InvalidInputError, match="not found"):
+        WavinessSurrogate.load(tmp_path / "none.json")
+
+
+def test_unfitted_model_refuses_to_predict():
+    with pytest.raises(InvalidInputError, match="unfitted"):
+        WavinessSurrogate().predict(9, 0.05, 5000.0)
+
+
+def test_training_needs_hold_out_runs(tmp_path, table1):
+    g = Grid((9,), (0.05e-6, 0.1e-6), (4000 * RPM, 5000 * RPM))
+    run_campaign(table1, g, tmp_path, workers=1)
+    with pytest.raises(InvalidInputError, match="--holdout"):
+        train(tmp_path, tmp_path / "s.json")
