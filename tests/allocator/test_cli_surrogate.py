@@ -1,0 +1,74 @@
+"""wavetol campaign / train / predict from the command line."""
+
+import json
+import shutil
+import subprocess
+
+import pytest
+
+WAVETOL = shutil.which("wavetol")
+
+
+def run(*args):
+    return subprocess.run([WAVETOL, *args], capture_output=True, text=True, timeout=600)
+
+
+def one_line_error(proc, needle):
+    assert proc.returncode == 2, (proc.returncode, proc.stderr)
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0], proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
+def test_campaign_train_predict_round_trip(tmp_path):
+    d = tmp_path / "c"
+    p = run("campaign", "--orders", "8,9", "--amplitudes-um", "0.02:0.2:4", "--speeds-rpm", "4500:5500:5",
+            "--holdout", "12", "--out", str(d), "--workers", "1")
+    assert p.returncode == 0, p.stderr
+    assert "52 of 52 runs done" in p.stdout  # 2 orders x 4 amplitudes x 5 speeds + 12
+    manifest = json.loads((d / "manifest.json").read_text())
+    assert manifest["command"].startswith("wavetol campaign --orders 8,9")
+    out = tmp_path / "s.json.gz"
+    p = run("train", "--campaign", str(d), "--out", str(out))
+    assert p.returncode == 0, p.stderr
+    assert "radial_rms" in p.stdout and (tmp_path / "s_parity.png").exists()
+    p = run("predict", "--surrogate", str(out), "--orders", "9", "--amplitude-um", "0.13", "--speed-rpm", "4821",
+            "--json")
+    assert p.returncode == 0, p.stderr
+    doc = json.loads(p.stdout)
+    r = doc["runs"][0]
+    assert {"order", "amplitude_um", "speed_rpm", "radial_rms_um", "axial_rms_um", "lines", "uncertainty"} <= set(r)
+    assert r["order"] == 9 and r["radial_rms_um"] > 0.01 and r["uncertainty"]["radial_rms_um"] >= 0
+    assert r["lines"][0]["frequency_hz"] == pytest.approx(doc["frequencies_hz"]["bpfo"], rel=1e-9)
+    p = run("predict", "--surrogate", str(out), "--orders", "9", "--speed-rpm", "7000")
+    one_line_error(p, "outside the trained domain")
+    p = run("predict", "--surrogate", str(out), "--orders", "9", "--speed-rpm", "7000", "--allow-outside", "--json")
+    assert json.loads(p.stdout)["runs"][0]["in_domain"] is False
+
+
+def test_predict_with_the_builtin_surrogate():
+    p = run("predict", "--orders", "9", "--amplitude-um", "0.13", "--speed-rpm", "4321", "--json")
+    assert p.returncode == 0, p.stderr
+    doc = json.loads(p.stdout)
+    assert doc["surrogate"]["path"] == "built-in"
+    assert doc["runs"][0]["radial_rms_um"] > 0.05
+    p = run("predict", "--orders", "7-9")
+    assert p.returncode == 0 and "radial_rms_um" in p.stdout
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["campaign", "--out", "x", "--amplitudes-um", "0.2:0.1:3"], "stop must exceed start"),
+    (["campaign", "--out", "x", "--amplitudes-um", "0.1:0.2:x"], "count"),
+    (["campaign", "--out", "x", "--speeds-rpm", "1:2:3:cubic"], "lin or log"),
+    (["campaign", "--out", "x", "--workers", "0"], "--workers"),
+    (["campaign", "--out", "x", "--executor", "slurm"], "--executor"),
+    (["campaign", "--out", "x", "--scheduler", "tcp://127.0.0.1:1"], "--scheduler"),
+    (["campaign"], "--out"),
+    (["train", "--campaign", "/no/such/dir", "--out", "s.json"], "not a wavetol campaign"),
+    (["predict", "--surrogate", "/no/such.json"], "file not found"),
+    (["predict", "--orders", "50"], "order"),
+    (["predict", "--amplitude-um", "0"], "--amplitude-um"),
+])
+def test_bad_flags_give_one_line_errors(tmp_path, args, needle):
+    proc = subprocess.run([WAVETOL, *args], capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    one_line_error(proc, needle)

@@ -1,0 +1,55 @@
+"""The shipped Table 1 surrogate against fresh simulations, and its refusal of other bearings."""
+
+import numpy as np
+import pytest
+
+from surrogate.builtin import builtin_surrogate, surrogate_for
+from surrogate.errors import InvalidInputError
+from surrogate.simulate import Run, simulate
+from surrogate.system import RPM, Operation, System
+from surrogate.train import SIGNIFICANT, TARGETS
+from surrogate.waviness import Waviness
+
+
+def test_builtin_covers_the_promised_domain():
+    m = builtin_surrogate()
+    assert m.orders_.tolist() == list(range(1, 41))
+    assert m.speeds_rpm_[0] == 1000.0 and m.speeds_rpm_[-1] == 8000.0
+    assert m.amplitudes_um_[-1] >= 0.8
+    assert m.validation_["holdout_runs"] >= 500
+    for name in ("radial_rms", "axial_rms"):
+        assert m.validation_["outputs"][name]["meets_targets"], m.validation_["outputs"][name]
+    assert "wavetol campaign" in m.provenance_["campaign_command"]
+    assert "wavetol train" in m.provenance_["train_command"]
+
+
+def test_builtin_matches_fresh_simulations_at_its_stated_error(table1):
+    """A random sample of in-domain points, re-simulated now with the full model."""
+    m = builtin_surrogate()
+    rng = np.random.default_rng(20261214)
+    points = []
+    while len(points) < 24:
+        k = int(rng.integers(1, 41))
+        rpm = float(rng.uniform(1000, 8000))
+        a = float(np.exp(rng.uniform(np.log(0.01), np.log(0.8))))
+        if m.predict(k, a, rpm, strict=False).in_domain[0]:
+            points.append((k, a, rpm))
+    # severe orders are where the surrogate matters: make sure the sample holds some
+    points += [(9, 0.05, 3600.0), (8, 0.1, 1500.0), (17, 0.2, 4321.0), (24, 0.03, 6500.0)]
+    sim = simulate(table1, [Run(Waviness.single(k, a * 1e-6), rpm * RPM) for k, a, rpm in points])
+    val = m.validation_["outputs"]
+    for (k, a, rpm), res in zip(points, sim.results):
+        p = m.predict(k, a, rpm)
+        for name, got in (("radial_rms", res.radial_rms * 1e6), ("axial_rms", res.axial_rms * 1e6)):
+            pred = p.values[name][0]
+            largest = val[name]["largest_um"]
+            if got > SIGNIFICANT * largest:
+                assert abs(pred - got) <= max(TARGETS["p95_rel"] * got, 2 * p.uncertainty[name][0]), (k, a, rpm, name)
+            else:
+                assert abs(pred - got) <= TARGETS["max_abs_frac"] * largest, (k, a, rpm, name)
+
+
+def test_builtin_is_refused_for_another_system():
+    assert surrogate_for(System()) is builtin_surrogate()
+    with pytest.raises(InvalidInputError, match="Table 1 system only"):
+        surrogate_for(System(operation=Operation(preload_per_ball=20.0)))
