@@ -51,8 +51,8 @@ def main():
 
     rpms = np.linspace(2000, 6000, 11)
     f = model.casadi_function(orders=range(1, 41), rpms=rpms)
-    a = ca.MX.sym("a", 40)
-    jac = ca.Function("jac", [a], [f(a), ca.jacobian(f(a), a)])
+    a = ca.SX.sym("a", 40)
+    jac = ca.Function("value_and_jacobian", [a], [f(a), ca.jacobian(f(a), a)])
     x = np.full(40, 0.05)
     jac(x)
     n = 200
@@ -73,7 +73,9 @@ def main():
     print(f"  solve_ivp baseline: {t_base:.2f} s/run ({len(sample)} runs) -> campaign is "
           f"{t_base / per_run:.0f}x faster per run")
     print(f"  training: {t_train:.2f} s (target <= 30 s); hold-out radial RMS median "
-          f"{100 * val['outputs']['radial_rms']['median_rel']:.2f} %, p95 {100 * val['outputs']['radial_rms']['p95_rel']:.2f} %")
+          f"{100 * val['outputs']['radial_rms']['median_rel']:.2f} %, p95 {100 * val['outputs']['radial_rms']['p95_rel']:.2f} %"
+          " (5 speeds 1000 rpm apart do not resolve the nonlinear resonances; the built-in surrogate's 125 rpm"
+          " grid meets the targets, see surrogate/data/README.md)")
     print(f"  CasADi surrogate + Jacobian, 40 orders x 11 speeds x 2 outputs: {t_casadi * 1e3:.3f} ms "
           f"(target <= 1 ms); numpy values alone {t_numpy * 1e3:.1f} ms ({t_numpy / t_casadi:.0f}x slower)")
 

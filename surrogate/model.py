@@ -326,30 +326,67 @@ class WavinessSurrogate:
     def casadi_outputs(self, order: int, amplitude_um, rpm, outputs=OUTPUTS):
         """CasADi expressions of the outputs [um] for symbolic amplitude [um] and numeric or symbolic speed [rpm].
 
-        The caller keeps the amplitude > 0 and inside the domain (``max_amplitude_um``): the B-spline itself is
-        clamped to its grid and continued below A_min by the same power law as :meth:`predict`.
+        At a numeric speed the spline is cut at that speed into a piecewise cubic in log A, written as plain
+        SX/MX arithmetic (fast, works with SX symbols); a symbolic speed uses ``casadi.Function.bspline`` (MX).
+        The caller keeps the amplitude > 0 and inside the domain (``max_amplitude_um``): the spline is clamped to
+        its grid and continued below A_min by the same power law as :meth:`predict`.
         """
         import casadi as ca
 
         self._check_fitted()
         i = self._order_index(order)
         u0, u1 = math.log(self.amplitudes_um_[0]), math.log(self.amplitudes_um_[-1])
-        v0, v1 = self.speeds_rpm_[0] / 1000.0, self.speeds_rpm_[-1] / 1000.0
         u = ca.log(amplitude_um)
-        v = ca.fmin(ca.fmax(rpm / 1000.0, v0), v1)
         uc = ca.fmin(ca.fmax(u, u0), u1)
+        numeric = isinstance(rpm, (int, float, np.floating, np.integer))
         out = []
         for name in outputs:
             o = OUTPUTS.index(name)
-            f, df = self._casadi_spline(i, o)
-            z_in = f(ca.vertcat(uc, v))
-            slope = ca.fmin(ca.fmax(df(ca.vertcat(u0, v)), P_MIN), P_MAX)
-            z_below = f(ca.vertcat(u0, v)) + slope * (u - u0)
-            z = ca.if_else(u < u0, z_below, z_in)
-            lg = self.frf_.log_gain(DIRECTION[name], float(self.harmonic_[i, o]), ca.fmin(ca.fmax(rpm, v0 * 1000),
-                                                                                         v1 * 1000), np_=ca)
+            if numeric:
+                rc = float(np.clip(rpm, self.speeds_rpm_[0], self.speeds_rpm_[-1]))
+                z_in, z_u0, slope = self._piecewise_in_u(i, o, rc / 1000.0, uc)
+                lg = float(self.frf_.log_gain(DIRECTION[name], self.harmonic_[i, o], rc))
+            else:
+                v0, v1 = self.speeds_rpm_[0] / 1000.0, self.speeds_rpm_[-1] / 1000.0
+                v = ca.fmin(ca.fmax(rpm / 1000.0, v0), v1)
+                f, df = self._casadi_spline(i, o)
+                z_in = f(ca.vertcat(uc, v))
+                z_u0 = f(ca.vertcat(u0, v))
+                slope = df(ca.vertcat(u0, v))
+                lg = self.frf_.log_gain(DIRECTION[name], float(self.harmonic_[i, o]), v * 1000.0, np_=ca)
+            slope = ca.fmin(ca.fmax(slope, P_MIN), P_MAX)
+            z = ca.if_else(u < u0, z_u0 + slope * (u - u0), z_in)
             out.append(ca.fmax(ca.exp(z + lg) - self.floor_um_[o], 0.0))
         return out
+
+    def _piecewise_in_u(self, i: int, o: int, v: float, uc):
+        """The spline at fixed v as a piecewise cubic of uc (expression), its value and slope at u_min (floats)."""
+        from scipy.interpolate import BSpline, PPoly
+
+        import casadi as ca
+
+        key = (i, o, v)
+        cache = self._casadi.setdefault("pp", {})
+        if key not in cache:
+            tu, tv = self.knots_
+            ku, kv = self.spline_degree_
+            basis = BSpline.design_matrix(np.array([v]), tv, kv).toarray()[0]
+            cu = self.coefficients_[i, o] @ basis
+            spl = BSpline(tu, cu, ku)
+            pp = PPoly.from_spline(spl)
+            x, c = pp.x, pp.c
+            keep = np.flatnonzero(np.diff(x) > 0)
+            u0 = math.log(self.amplitudes_um_[0])
+            cache[key] = (x[keep], c[:, keep], float(spl(u0)), float(spl(u0, nu=1)))
+        x, c, z_u0, slope = cache[key]
+        expr = None
+        for j in range(len(x) - 1, -1, -1):  # Horner per piece, selected by nested if_else from the right
+            t = uc - x[j]
+            poly = c[0, j]
+            for m in range(1, c.shape[0]):
+                poly = poly * t + c[m, j]
+            expr = poly if expr is None else ca.if_else(uc < x[j + 1], poly, expr)
+        return expr, z_u0, slope
 
     def _casadi_spline(self, i: int, o: int):
         import casadi as ca
@@ -366,14 +403,14 @@ class WavinessSurrogate:
         return self._casadi[key]
 
     def casadi_function(self, orders=None, rpms=(5000.0,), outputs=("radial_rms", "axial_rms")):
-        """One CasADi Function: amplitudes [um] of ``orders`` -> outputs, shape (len(outputs) * len(rpms), n).
+        """One CasADi (SX) Function: amplitudes [um] of ``orders`` -> outputs, shape (len(outputs) * len(rpms), n).
 
         Row r * len(outputs) + q holds output q at speed rpms[r] for every order (column).
         """
         import casadi as ca
 
         orders = list(self.orders_) if orders is None else list(orders)
-        a = ca.MX.sym("amplitude_um", len(orders))
+        a = ca.SX.sym("amplitude_um", len(orders))
         rows = []
         for rpm in rpms:
             per = [self.casadi_outputs(k, a[j], float(rpm), outputs) for j, k in enumerate(orders)]

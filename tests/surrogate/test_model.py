@@ -161,3 +161,16 @@ def test_training_needs_hold_out_runs(tmp_path, table1):
     run_campaign(table1, g, tmp_path, workers=1)
     with pytest.raises(InvalidInputError, match="--holdout"):
         train(tmp_path, tmp_path / "s.json")
+
+
+def test_symbolic_speed_path_agrees_with_numeric_speed_path(trained):
+    """casadi_outputs cuts the spline at a numeric speed (SX) and uses Function.bspline for a symbolic one."""
+    model, _, _ = trained
+    a, r = ca.MX.sym("a"), ca.MX.sym("r")
+    f_sym = ca.Function("fs", [a, r], model.casadi_outputs(9, a, r))
+    for amp, rpm in ((0.005, 4100.0), (0.05, 4777.0), (0.2, 5900.0)):
+        f_num = ca.Function("fn", [a], model.casadi_outputs(9, a, rpm))
+        np.testing.assert_allclose([float(x) for x in f_sym(amp, rpm)], [float(x) for x in f_num(amp)],
+                                   rtol=1e-10, atol=1e-15)
+    x = ca.SX.sym("x")
+    assert isinstance(model.casadi_outputs(8, x, 5000.0)[0], ca.SX)
