@@ -326,10 +326,45 @@ class WavinessSurrogate:
     def casadi_outputs(self, order: int, amplitude_um, rpm, outputs=OUTPUTS):
         """CasADi expressions of the outputs [um] for symbolic amplitude [um] and numeric or symbolic speed [rpm].
 
-        At a numeric speed the spline is cut at that speed into a piecewise cubic in log A, written as plain
-        SX/MX arithmetic (fast, works with SX symbols); a symbolic speed uses ``casadi.Function.bspline`` (MX).
-        The caller keeps the amplitude > 0 and inside the domain (``max_amplitude_um``): the spline is clamped to
-        its grid and continued below A_min by the same power law as :meth:`predict`.
+        At a numeric speed the spline is cut at that speed into a cubic in log A written in the truncated-power
+        basis (plain SX/MX arithmetic, shared by every output and speed of the order, see
+        :meth:`casadi_outputs_at`); a symbolic speed uses ``casadi.Function.bspline`` (MX). The caller keeps the
+        amplitude > 0 and inside the domain (``max_amplitude_um``): the spline is clamped to its grid and
+        continued below A_min by the same power law as :meth:`predict`.
+        """
+        if isinstance(rpm, (int, float, np.floating, np.integer)):
+            return self.casadi_outputs_at(order, amplitude_um, [float(rpm)], [tuple(outputs)])[0]
+        import casadi as ca
+
+        self._check_fitted()
+        i = self._order_index(order)
+        u0, u1 = math.log(self.amplitudes_um_[0]), math.log(self.amplitudes_um_[-1])
+        u = ca.log(amplitude_um)
+        uc = ca.fmin(ca.fmax(u, u0), u1)
+        v0, v1 = self.speeds_rpm_[0] / 1000.0, self.speeds_rpm_[-1] / 1000.0
+        v = ca.fmin(ca.fmax(rpm / 1000.0, v0), v1)
+        out = []
+        for name in outputs:
+            o = OUTPUTS.index(name)
+            f, df = self._casadi_spline(i, o)
+            slope = ca.fmin(ca.fmax(df(ca.vertcat(u0, v)), P_MIN), P_MAX)
+            z = ca.if_else(u < u0, f(ca.vertcat(u0, v)) + slope * (u - u0), f(ca.vertcat(uc, v)))
+            lg = self.frf_.log_gain(DIRECTION[name], float(self.harmonic_[i, o]), v * 1000.0, np_=ca)
+            out.append(ca.fmax(ca.exp(z + lg) - self.floor_um_[o], 0.0))
+        return out
+
+    def casadi_outputs_at(self, order: int, amplitude_um, rpms, outputs_per_speed):
+        """Outputs of one order at several numeric speeds, sharing one basis in log A.
+
+        Parameters
+        ----------
+        amplitude_um : casadi SX or MX scalar  [um]
+        rpms : list of float  [rpm]
+        outputs_per_speed : list of tuples of output names, one per speed
+
+        Returns
+        -------
+        list (per speed) of lists of expressions [um]
         """
         import casadi as ca
 
@@ -338,55 +373,55 @@ class WavinessSurrogate:
         u0, u1 = math.log(self.amplitudes_um_[0]), math.log(self.amplitudes_um_[-1])
         u = ca.log(amplitude_um)
         uc = ca.fmin(ca.fmax(u, u0), u1)
-        numeric = isinstance(rpm, (int, float, np.floating, np.integer))
+        x = self._breaks()
+        t = uc - x[0]
+        basis = [t ** m for m in range(1, 4)] + [ca.fmax(uc - xj, 0.0) ** 3 for xj in x[1:-1]]
+        below = u < u0
+        du = u - u0
         out = []
-        for name in outputs:
-            o = OUTPUTS.index(name)
-            if numeric:
-                rc = float(np.clip(rpm, self.speeds_rpm_[0], self.speeds_rpm_[-1]))
-                z_in, z_u0, slope = self._piecewise_in_u(i, o, rc / 1000.0, uc)
+        for rpm, names in zip(rpms, outputs_per_speed):
+            rc = float(np.clip(rpm, self.speeds_rpm_[0], self.speeds_rpm_[-1]))
+            table = self._pp_table(rc / 1000.0)
+            row = []
+            for name in names:
+                o = OUTPUTS.index(name)
+                w = table["power"][:, i, o]
+                z_in = w[0] + sum(float(w[m + 1]) * basis[m] for m in range(len(basis)) if w[m + 1] != 0.0)
+                slope = float(np.clip(table["slope"][i, o], P_MIN, P_MAX))
+                z = ca.if_else(below, float(table["z_u0"][i, o]) + slope * du, z_in)
                 lg = float(self.frf_.log_gain(DIRECTION[name], self.harmonic_[i, o], rc))
-            else:
-                v0, v1 = self.speeds_rpm_[0] / 1000.0, self.speeds_rpm_[-1] / 1000.0
-                v = ca.fmin(ca.fmax(rpm / 1000.0, v0), v1)
-                f, df = self._casadi_spline(i, o)
-                z_in = f(ca.vertcat(uc, v))
-                z_u0 = f(ca.vertcat(u0, v))
-                slope = df(ca.vertcat(u0, v))
-                lg = self.frf_.log_gain(DIRECTION[name], float(self.harmonic_[i, o]), v * 1000.0, np_=ca)
-            slope = ca.fmin(ca.fmax(slope, P_MIN), P_MAX)
-            z = ca.if_else(u < u0, z_u0 + slope * (u - u0), z_in)
-            out.append(ca.fmax(ca.exp(z + lg) - self.floor_um_[o], 0.0))
+                row.append(ca.fmax(ca.exp(z + lg) - self.floor_um_[o], 0.0))
+            out.append(row)
         return out
 
-    def _piecewise_in_u(self, i: int, o: int, v: float, uc):
-        """The spline at fixed v as a piecewise cubic of uc (expression), its value and slope at u_min (floats)."""
-        from scipy.interpolate import BSpline, PPoly
+    def _breaks(self) -> np.ndarray:
+        tu = self.knots_[0]
+        ku = self.spline_degree_[0]
+        return np.unique(tu[ku:len(tu) - ku])
 
-        import casadi as ca
+    def _pp_table(self, v: float) -> dict:
+        """At speed v, for every (order, quantity): the spline in u in the truncated-power basis
+        S(u) = w0 + w1 t + w2 t^2 + w3 t^3 + sum_j w_(3+j) (u - x_j)_+^3, t = u - x_0 (interior breaks x_j),
+        and its value and slope at u_min. One vector-valued B-spline evaluation per speed."""
+        from scipy.interpolate import BSpline
 
-        key = (i, o, v)
         cache = self._casadi.setdefault("pp", {})
-        if key not in cache:
+        if v not in cache:
             tu, tv = self.knots_
             ku, kv = self.spline_degree_
             basis = BSpline.design_matrix(np.array([v]), tv, kv).toarray()[0]
-            cu = self.coefficients_[i, o] @ basis
+            cu = np.moveaxis(self.coefficients_ @ basis, -1, 0)  # (n_coef_u, orders, quantities)
             spl = BSpline(tu, cu, ku)
-            pp = PPoly.from_spline(spl)
-            x, c = pp.x, pp.c
-            keep = np.flatnonzero(np.diff(x) > 0)
+            x = self._breaks()
+            if ku != 3:
+                raise InvalidInputError("spline degree", ku, "the CasADi fixed-speed form needs cubic splines")
+            first = [spl(x[0], nu=m) / math.factorial(m) for m in range(4)]
+            # third-derivative jumps at the interior breaks give the truncated-power weights
+            jumps = [(spl(xj + 1e-9 * (1 + abs(xj)), nu=3) - spl(xj - 1e-9 * (1 + abs(xj)), nu=3)) / 6.0
+                     for xj in x[1:-1]]
             u0 = math.log(self.amplitudes_um_[0])
-            cache[key] = (x[keep], c[:, keep], float(spl(u0)), float(spl(u0, nu=1)))
-        x, c, z_u0, slope = cache[key]
-        expr = None
-        for j in range(len(x) - 1, -1, -1):  # Horner per piece, selected by nested if_else from the right
-            t = uc - x[j]
-            poly = c[0, j]
-            for m in range(1, c.shape[0]):
-                poly = poly * t + c[m, j]
-            expr = poly if expr is None else ca.if_else(uc < x[j + 1], poly, expr)
-        return expr, z_u0, slope
+            cache[v] = {"power": np.stack(first + jumps), "z_u0": spl(u0), "slope": spl(u0, nu=1)}
+        return cache[v]
 
     def _casadi_spline(self, i: int, o: int):
         import casadi as ca

@@ -1,0 +1,29 @@
+"""The full configuration file: the bearing system (``surrogate.config``) and the allocation sections."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import tomli_w
+
+from surrogate.config import default_document, read_document, system_from_document
+from surrogate.system import System
+
+from .settings import SECTIONS, Settings, settings_from_document
+
+
+def load_config(path: str | Path | None) -> tuple[System, Settings]:
+    """System and allocation settings of a TOML file (built-in defaults when ``path`` is None)."""
+    if path is None:
+        return System(), Settings()
+    doc = read_document(path)
+    return system_from_document(doc, extra_sections=SECTIONS), settings_from_document(doc)
+
+
+def full_default_toml() -> str:
+    """Every section of the built-in configuration as TOML."""
+    doc = default_document()
+    doc.update(Settings().as_document())
+    head = ("# wavetol configuration: the seed paper's Table 1 bearing (steel assumed) and the allocation defaults.\n"
+            "# Units are in the key names; omit any key to keep its default.\n\n")
+    return head + tomli_w.dumps(doc)

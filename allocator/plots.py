@@ -1,0 +1,121 @@
+"""Plots of a spec (PNG and SVG): allowed amplitudes, Campbell diagram, vibration budget."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+KIND_COLOURS = {"radial": "C3", "axial": "C1", "coupling": "C4", "roundness": "C0", "contact": "C2",
+                "process": "0.5", "radial_velocity": "C5", "axial_velocity": "C6"}
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig, directory: Path, name: str) -> list[Path]:
+    out = []
+    for ext in ("png", "svg"):
+        p = directory / f"{name}.{ext}"
+        fig.savefig(p, dpi=110)
+        out.append(p)
+    return out
+
+
+def plot_amplitudes(spec: dict, directory: Path) -> list[Path]:
+    """Allowed amplitude per order (log scale) beside the uniform equivalent; forbidden orders marked."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(10, 4.5))
+    orders = [o["order"] for o in spec["orders"]]
+    amps = [o["max_amplitude_um"] for o in spec["orders"]]
+    colours = [KIND_COLOURS.get(next((b for b in o["binding"] if b != "roundness"), "roundness")
+                                if o["binding"] else "roundness", "C0") for o in spec["orders"]]
+    ax.bar(orders, amps, color=colours, edgecolor="k", linewidth=0.4)
+    u = spec["uniform_equivalent_um"]
+    if u:
+        ax.axhline(u, color="k", ls="--", lw=1, label=f"uniform equivalent {u:.4f} um")
+    for f in spec["forbidden_orders"]:
+        ax.annotate("x", (f["order"], f["max_amplitude_um"]), ha="center", va="bottom", color="red",
+                    fontsize=12, fontweight="bold")
+    ax.set_yscale("log")
+    ax.set_xlabel("waviness order k (undulations per revolution)")
+    ax.set_ylabel("allowed amplitude [um]")
+    ax.set_title("Order-resolved waviness tolerance (bar colour: binding constraint; x: forbidden order)")
+    handles = [plt.Rectangle((0, 0), 1, 1, color=c) for k, c in KIND_COLOURS.items()
+               if any(k in o["binding"] for o in spec["orders"])]
+    labels = [k for k in KIND_COLOURS if any(k in o["binding"] for o in spec["orders"])]
+    h0, l0 = ax.get_legend_handles_labels()
+    ax.legend(h0 + handles, l0 + labels, fontsize=8, loc="lower right")
+    ax.grid(True, axis="y", which="both", lw=0.3)
+    fig.tight_layout()
+    out = _save(fig, directory, "amplitudes")
+    plt.close(fig)
+    return out
+
+
+def plot_campbell(spec: dict, bpfo_per_rpm: float, natural_hz: dict, directory: Path, lines: int = 4) -> list[Path]:
+    """Ball-pass lines l Z f_c against speed, with natural and avoided frequencies and their margins."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(9, 5))
+    lo, hi = spec["limits"]["limits"]["speed_range_rpm"]
+    s = np.linspace(lo * 0.7, hi * 1.15, 200)
+    ax.axvspan(lo, hi, color="0.93", label="operating range")
+    for l in range(1, lines + 1):
+        ax.plot(s, l * bpfo_per_rpm * s, color="k", lw=1)
+        ax.annotate(f"l = {l}", (s[-1], l * bpfo_per_rpm * s[-1]), fontsize=8, va="center")
+    for b in spec["forbidden_frequencies_hz"]:
+        colour = "C3" if b["source"].startswith("natural radial") else "C1" if b["source"].startswith("natural axial") else "C4"
+        ax.axhspan(b["band_hz"][0], b["band_hz"][1], color=colour, alpha=0.2)
+        ax.axhline(b["frequency_hz"], color=colour, lw=1, label=f"{b['source']} {b['frequency_hz']:.1f} Hz "
+                   f"+/- {100 * (b['band_hz'][1] / b['frequency_hz'] - 1):.0f} %")
+    for c in spec["coupling_lines"]:
+        ax.plot(c["speed_rpm"], c["frequency_hz"], "o", color="C4" if c["line_um"] < c["limit_um"] * 0.999 else "r",
+                ms=4)
+    ax.set_xlim(s[0], s[-1])
+    ax.set_ylim(0, lines * bpfo_per_rpm * s[-1] * 1.05)
+    ax.set_xlabel("shaft speed [rpm]")
+    ax.set_ylabel("frequency [Hz]")
+    ax.set_title("Campbell diagram: ball-pass lines, natural and avoided frequencies (dots: coupling checks)")
+    ax.legend(fontsize=7, loc="upper left")
+    ax.grid(True, lw=0.3)
+    fig.tight_layout()
+    out = _save(fig, directory, "campbell")
+    plt.close(fig)
+    return out
+
+
+def plot_budget(spec: dict, directory: Path) -> list[Path]:
+    """Fraction of each requirement used by the allowed spectrum (worst speed), and vibration against speed."""
+    plt = _plt()
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.2))
+    kinds = list(spec["budget"])
+    used = [spec["budget"][k]["used"] for k in kinds]
+    ax1.barh(kinds, used, color=[KIND_COLOURS.get(k, "C0") for k in kinds])
+    ax1.axvline(1.0, color="k", lw=1)
+    ax1.set_xlabel("used / allowed")
+    ax1.set_title("Budget used per requirement (worst case over speed)")
+    for y, (k, val) in enumerate(zip(kinds, used)):
+        ax1.annotate(f"{100 * val:.0f} %  {spec['budget'][k]['constraint']}", (min(val, 1.0) * 0.02, y),
+                     va="center", fontsize=7)
+    sp = [p["speed_rpm"] for p in spec["predicted"]]
+    for key, colour in (("radial", "C3"), ("axial", "C1")):
+        vals = [p[f"{key}_rms_um"] for p in spec["predicted"]]
+        lim = [p[f"{key}_limit_um"] for p in spec["predicted"]]
+        ax2.plot(sp, vals, "o-", color=colour, ms=3, label=f"{key} RMS")
+        ax2.plot(sp, lim, "--", color=colour, lw=1, label=f"{key} limit")
+    ax2.set_yscale("log")
+    ax2.set_xlabel("shaft speed [rpm]")
+    ax2.set_ylabel("waviness-induced RMS [um]")
+    ax2.set_title("Predicted vibration of the allowed spectrum")
+    ax2.legend(fontsize=8)
+    ax2.grid(True, which="both", lw=0.3)
+    fig.tight_layout()
+    out = _save(fig, directory, "budget")
+    plt.close(fig)
+    return out

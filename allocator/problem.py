@@ -1,0 +1,339 @@
+"""The tolerance-allocation problem: constraints, bounds and cost over the allowed amplitudes A_k [um].
+
+How orders combine (stated and verified by ``wavetol verify``)
+------------------------------------------------------------------
+Outer-race order k drives its strongest line at l Z f_c with l = round(k / Z) (k = lZ +/- 1 radially, k = lZ
+axially; the weak orders are put on the nearest line too). Orders on the same line can be in phase: their
+responses add coherently (worst case, a plain sum). Different lines are at different frequencies, so their
+mean squares add: RMS^2 = sum over lines of (sum of the line's orders)^2. Velocity: each order's RMS times
+2 pi l f_bp. Coupling constraints use the surrogate's line outputs (l = 1..3) summed coherently over orders.
+
+Every constraint is written normalised, g_c(A) <= 1:
+- vibration at a speed s: sum_l (sum_{k in l} y_k(A_k, s))^2 / limit^2;
+- coupling: a line l in direction d at speed s whose frequency l f_bp(s) lies in a coupled band:
+  sum_k y_k,l,d(A_k, s) / line_limit;
+- roundness (FGC1): the worst-case peak-to-valley 2 sum A_k / roundness_limit;
+- contact: sum A_k cos(alpha_0) / (contact_fraction delta_0).
+Bounds: process floors below; above, the surrogate's domain (the largest amplitude without loss of contact)
+at every speed of the range.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from surrogate.assembly import Assembly, static_equilibrium
+from surrogate.errors import InvalidInputError
+from surrogate.model import WavinessSurrogate
+from surrogate.system import System
+
+from .settings import Settings
+
+DIRECTIONS = ("radial", "axial")
+
+
+class InfeasibleError(InvalidInputError):
+    """Requirements that no allowed spectrum can meet; the message names the constraint and the numbers."""
+
+
+@dataclass(frozen=True)
+class Constraint:
+    """One normalised constraint g(A) <= 1."""
+
+    name: str
+    kind: str  # radial, axial, radial_velocity, axial_velocity, coupling, roundness, contact
+    limit: float  # in the unit below
+    unit: str
+    speed_rpm: float | None = None
+    detail: dict = field(default_factory=dict)
+
+
+class LinearResponse:
+    """Responses proportional to amplitude: y = g A (the surrogate's small-amplitude sensitivities).
+
+    Parameters
+    ----------
+    gains : callable(order, rpm, output) -> float
+        Sensitivity [um/um] of an output (``radial_rms``, ``l1_axial``, ...).
+    """
+
+    exact_linear = True
+
+    def __init__(self, gains):
+        self._gains = gains
+        self._cache = {}
+
+    def gain(self, order, rpm, output) -> float:
+        key = (order, float(rpm), output)
+        if key not in self._cache:
+            self._cache[key] = float(self._gains(order, rpm, output))
+        return self._cache[key]
+
+    def outputs(self, order, a, rpm, names):
+        return [self.gain(order, rpm, n) * a for n in names]
+
+    def outputs_at(self, order, a, rpms, names_per_speed):
+        return [self.outputs(order, a, r, names) for r, names in zip(rpms, names_per_speed)]
+
+    @classmethod
+    def of_surrogate(cls, surrogate: WavinessSurrogate) -> "LinearResponse":
+        cache = {}
+
+        def gains(order, rpm, output):
+            key = (order, rpm)
+            if key not in cache:
+                cache[key] = surrogate.sensitivity(order, rpm)
+            return cache[key][output][0]
+
+        return cls(gains)
+
+
+class SurrogateResponse:
+    """The nonlinear surrogate, as CasADi expressions."""
+
+    exact_linear = False
+
+    def __init__(self, surrogate: WavinessSurrogate):
+        self.surrogate = surrogate
+
+    def outputs(self, order, a, rpm, names):
+        return self.surrogate.casadi_outputs(order, a, float(rpm), names)
+
+    def outputs_at(self, order, a, rpms, names_per_speed):
+        return self.surrogate.casadi_outputs_at(order, a, [float(r) for r in rpms], names_per_speed)
+
+
+class AllocationProblem:
+    """The problem for one system, surrogate and settings (see the module docstring).
+
+    Attributes
+    ----------
+    orders : list of int
+    speeds_rpm : ndarray
+        Even grid over the range plus every crossing speed of a coupled band.
+    lower, upper : ndarray
+        Bounds on A_k [um].
+    constraints : list of Constraint
+    """
+
+    def __init__(self, system: System, surrogate: WavinessSurrogate, settings: Settings):
+        self.system = system
+        self.surrogate = surrogate
+        self.settings = settings
+        lim = settings.limits
+        z = system.bearing.ball_count
+        order_max = lim.order_max or 4 * z + 2
+        self.orders = list(range(lim.order_min, order_max + 1))
+        trained = set(int(k) for k in surrogate.orders_)
+        missing = [k for k in self.orders if k not in trained]
+        if missing:
+            raise InvalidInputError("limits.order_max", order_max,
+                                    f"orders {missing[0]}..{missing[-1]} are not in the surrogate "
+                                    f"(trained {min(trained)}-{max(trained)})")
+        self.ball_count = z
+        self.line_of = {k: max(1, round(k / z)) for k in self.orders}
+        asm = Assembly.build(system)
+        self.equilibrium = static_equilibrium(asm)
+        self.preload_deflection_um = asm.preload_deflection * 1e6
+        self.cos_alpha0 = math.cos(system.bearing.contact_angle)
+        self.bpfo_per_rpm = surrogate.frf_.bpfo_per_rpm
+        lo, hi = lim.speed_range_rpm
+        s_lo, s_hi = float(surrogate.speeds_rpm_[0]), float(surrogate.speeds_rpm_[-1])
+        if lo < s_lo * (1 - 1e-12) or hi > s_hi * (1 + 1e-12):
+            raise InvalidInputError("limits.speed_range_rpm", [lo, hi],
+                                    f"must lie inside the surrogate's trained speeds {s_lo:g}-{s_hi:g} rpm")
+        self.bands = self._bands()
+        speeds = set(np.linspace(lo, hi, lim.speed_points).tolist()) if lim.speed_points > 1 else {lo}
+        for band in self.bands:
+            for l in range(1, settings.coupling.lines + 1):
+                for f in (band["frequency_hz"], band["low_hz"], band["high_hz"]):
+                    s = f / (l * self.bpfo_per_rpm)
+                    if lo <= s <= hi:
+                        speeds.add(float(f"{s:.9g}"))
+        self.speeds_rpm = np.array(sorted(speeds))
+        self.lower = np.array([settings.process.floor(k) for k in self.orders])
+        self.upper = np.array([float(surrogate.max_amplitude_um(k, self.speeds_rpm).min()) for k in self.orders])
+        self.constraints = self._constraints()
+
+    # ---------------------------------------------------------------- structure
+    def _bands(self) -> list[dict]:
+        c = self.settings.coupling
+        out = []
+        if c.natural_margin > 0:
+            for d in DIRECTIONS:
+                f = self.equilibrium.natural_frequency(d)
+                out.append({"source": f"natural {d} mode", "frequency_hz": f, "margin": c.natural_margin,
+                            "directions": (d,)})
+        for i, b in enumerate(c.avoid):
+            out.append({"source": f"coupling.avoid[{i}]", "frequency_hz": b.frequency_hz, "margin": b.margin,
+                        "directions": DIRECTIONS})
+        for b in out:
+            b["low_hz"] = b["frequency_hz"] * (1 - b["margin"])
+            b["high_hz"] = b["frequency_hz"] * (1 + b["margin"])
+        return out
+
+    def _constraints(self) -> list[Constraint]:
+        lim, cp = self.settings.limits, self.settings.coupling
+        out = []
+        for s in self.speeds_rpm:
+            out.append(Constraint(f"radial@{s:.0f}rpm", "radial", lim.radial_limit_um, "um", s))
+            out.append(Constraint(f"axial@{s:.0f}rpm", "axial", lim.axial_limit_um, "um", s))
+            if lim.radial_velocity_limit_mm_s:
+                out.append(Constraint(f"radial_velocity@{s:.0f}rpm", "radial_velocity",
+                                      lim.radial_velocity_limit_mm_s, "mm/s", s))
+            if lim.axial_velocity_limit_mm_s:
+                out.append(Constraint(f"axial_velocity@{s:.0f}rpm", "axial_velocity",
+                                      lim.axial_velocity_limit_mm_s, "mm/s", s))
+        for b in self.bands:
+            for l in range(1, cp.lines + 1):
+                for s in self.speeds_rpm:
+                    f = l * self.bpfo_per_rpm * s
+                    if b["low_hz"] * (1 - 1e-12) <= f <= b["high_hz"] * (1 + 1e-12):
+                        for d in b["directions"]:
+                            out.append(Constraint(
+                                f"coupling:{b['frequency_hz']:.1f}Hz:l{l}:{d}@{s:.0f}rpm", "coupling",
+                                cp.line_limit_um, "um", s,
+                                {"line": l, "direction": d, "frequency_hz": f, "band": b["source"],
+                                 "band_hz": [b["low_hz"], b["high_hz"]]}))
+        out.append(Constraint("roundness", "roundness", lim.roundness_limit_um, "um"))
+        out.append(Constraint("contact", "contact", lim.contact_fraction * self.preload_deflection_um / self.cos_alpha0,
+                              "um", None, {"meaning": "largest sum of amplitudes"}))
+        return out
+
+    def upper_bounds(self, settings: Settings | None = None) -> np.ndarray:
+        """ubg of the normalised constraints for (possibly changed) limit values; the structure is fixed.
+
+        Constraints are normalised by the limits the problem was built with; a what-if with other limit values
+        only changes these bounds, so a built solver is reused.
+        """
+        settings = settings or self.settings
+        lim, cp = settings.limits, settings.coupling
+        values = {"radial": lim.radial_limit_um, "axial": lim.axial_limit_um,
+                  "radial_velocity": lim.radial_velocity_limit_mm_s, "axial_velocity": lim.axial_velocity_limit_mm_s,
+                  "coupling": cp.line_limit_um, "roundness": lim.roundness_limit_um,
+                  "contact": lim.contact_fraction * self.preload_deflection_um / self.cos_alpha0}
+        out = []
+        for c in self.constraints:
+            ratio = values[c.kind] / c.limit
+            out.append(ratio ** 2 if c.kind in ("radial", "axial", "radial_velocity", "axial_velocity") else ratio)
+        return np.array(out)
+
+    def band_covers_range(self, band: dict, line: int) -> bool:
+        lo, hi = self.settings.limits.speed_range_rpm
+        f_lo, f_hi = line * self.bpfo_per_rpm * lo, line * self.bpfo_per_rpm * hi
+        return band["low_hz"] <= f_lo and f_hi <= band["high_hz"]
+
+    # ---------------------------------------------------------------- expressions
+    def constraint_expressions(self, a, response):
+        """Normalised constraint expressions g(A) (list, same order as ``self.constraints``)."""
+        import casadi as ca
+
+        lim = self.settings.limits
+        per_speed = {}
+        names = ("radial_rms", "axial_rms") + tuple(f"l{l}_{d}" for l in range(1, 4) for d in DIRECTIONS)
+        needs_lines = {c.speed_rpm for c in self.constraints if c.kind == "coupling"}
+        wanted = [names if s in needs_lines else names[:2] for s in self.speeds_rpm]
+        per_order = [response.outputs_at(k, a[j], list(self.speeds_rpm), wanted) for j, k in enumerate(self.orders)]
+        for i, s in enumerate(self.speeds_rpm):
+            per_speed[s] = [dict(zip(wanted[i], per_order[j][i])) for j in range(len(self.orders))]
+        out = []
+        for c in self.constraints:
+            if c.kind in ("radial", "axial", "radial_velocity", "axial_velocity"):
+                d = c.kind.split("_")[0]
+                vel = c.kind.endswith("velocity")
+                groups = {}
+                for j, k in enumerate(self.orders):
+                    l = self.line_of[k]
+                    y = per_speed[c.speed_rpm][j][f"{d}_rms"]
+                    if vel:  # [um] * 2 pi f [1/s] -> um/s; / 1000 -> mm/s
+                        y = y * (2 * math.pi * l * self.bpfo_per_rpm * c.speed_rpm) * 1e-3
+                    groups[l] = groups.get(l, 0) + y
+                out.append(sum(g * g for g in groups.values()) / c.limit ** 2)
+            elif c.kind == "coupling":
+                key = f"l{c.detail['line']}_{c.detail['direction']}"
+                out.append(sum(per_speed[c.speed_rpm][j][key] for j in range(len(self.orders))) / c.limit)
+            elif c.kind == "roundness":
+                out.append(2 * ca.sum1(a) / c.limit)
+            elif c.kind == "contact":
+                out.append(ca.sum1(a) / c.limit)
+        return out
+
+    def cost_expression(self, a):
+        import casadi as ca
+
+        cost = self.settings.cost
+        return ca.sum1(ca.vertcat(*[cost.value(a[j], np_=ca) for j in range(len(self.orders))]))
+
+    def symbolic(self, response=None):
+        """(a, g, f): the SX decision vector, the normalised constraints and the cost, built once per response."""
+        import casadi as ca
+
+        response = response or SurrogateResponse(self.surrogate)
+        key = id(response) if not isinstance(response, SurrogateResponse) else "surrogate"
+        cache = self.__dict__.setdefault("_symbolic", {})
+        if key not in cache:
+            a = ca.SX.sym("a", len(self.orders))
+            g = ca.vertcat(*self.constraint_expressions(a, response))
+            cache[key] = (a, g, self.cost_expression(a), response)
+        return cache[key][:3]
+
+    def _evaluator_cached(self, response=None):
+        cache = self.__dict__.setdefault("_evaluators", {})
+        key = "surrogate" if response is None else id(response)
+        if key not in cache:
+            cache[key] = self.evaluator(response)
+        return cache[key]
+
+    def evaluator(self, response=None):
+        """CasADi Function A -> (normalised g, cost, dg/dA), for reporting and diagnosis."""
+        import casadi as ca
+
+        a, g, f = self.symbolic(response)
+        return ca.Function("evaluate", [a], [g, f, ca.jacobian(g, a)], ["a"], ["g", "cost", "dg"])
+
+    # ---------------------------------------------------------------- diagnosis
+    def check_feasible_at_floors(self, response=None, settings: Settings | None = None) -> None:
+        """Raise :class:`InfeasibleError` when even parts at the process floors break a requirement."""
+        bad_bounds = np.flatnonzero(self.lower > self.upper)
+        if bad_bounds.size:
+            j = int(bad_bounds[0])
+            k = self.orders[j]
+            raise InfeasibleError(f"process.floor (order {k})", self.lower[j],
+                                  f"exceeds {self.upper[j]:.3g} um, the largest amplitude at which no ball loses "
+                                  "contact somewhere in the speed range")
+        ev = self._evaluator_cached(response)
+        g = np.array(ev(self.lower)[0]).ravel()
+        ubg = self.upper_bounds(settings)
+        worst = int(np.argmax(g / ubg))
+        if g[worst] > ubg[worst] * (1.0 + 1e-9):
+            c = self.constraints[worst]
+            value = self._physical(c, g[worst])
+            limit = self._physical(c, ubg[worst])
+            extra = ""
+            if c.kind == "coupling":
+                band = next(b for b in self.bands if b["source"] == c.detail["band"])
+                if self.band_covers_range(band, c.detail["line"]):
+                    extra = (f"; the band {band['low_hz']:.1f}-{band['high_hz']:.1f} Hz holds the l = "
+                             f"{c.detail['line']} line over the whole speed range")
+            key = {"radial": "limits.radial_limit_um", "axial": "limits.axial_limit_um",
+                   "radial_velocity": "limits.radial_velocity_limit_mm_s",
+                   "axial_velocity": "limits.axial_velocity_limit_mm_s", "coupling": "coupling.line_limit_um",
+                   "roundness": "limits.roundness_limit_um", "contact": "limits.contact_fraction"}[c.kind]
+            lim_s = (settings or self.settings).limits
+            shown = {"contact": lim_s.contact_fraction, "roundness": lim_s.roundness_limit_um}.get(c.kind, limit)
+            raise InfeasibleError(key, float(f"{shown:.6g}"),
+                                  f"cannot be met: {c.name} reaches {value:.4g} {c.unit} (limit {limit:.4g} "
+                                  f"{c.unit}) even with every order at its process floor{extra}")
+
+    @staticmethod
+    def _physical(c: Constraint, g: float) -> float:
+        """Undo the normalisation: the constraint's value in its own unit."""
+        if c.kind in ("radial", "axial", "radial_velocity", "axial_velocity"):
+            return math.sqrt(max(g, 0.0)) * c.limit
+        return g * c.limit
+
+    def physical_values(self, g: np.ndarray) -> np.ndarray:
+        return np.array([self._physical(c, x) for c, x in zip(self.constraints, g)])

@@ -1,0 +1,286 @@
+"""What the allocation must respect and optimise: ``[limits]``, ``[coupling]``, ``[cost]``, ``[process]``.
+
+Frozen dataclasses in user units (the keys carry them); validated in ``__post_init__`` with messages that
+name the key, the value and the allowed range. Defaults are the built-in Table 1 case (see README).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields, replace
+from typing import Any
+
+from surrogate import _validate as v
+from surrogate.errors import InvalidInputError
+
+SECTIONS = ("limits", "coupling", "cost", "process")
+COST_MODELS = ("reciprocal_power", "exponential", "table")
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Functional requirements.
+
+    Attributes (config keys)
+    ------------------------
+    radial_limit_um, axial_limit_um : float
+        Waviness-induced RMS displacement allowed at every speed of the range [um].
+    radial_velocity_limit_mm_s, axial_velocity_limit_mm_s : float or None
+        Optional RMS velocity limits [mm/s].
+    roundness_limit_um : float
+        FGC1: peak-to-valley roundness of the worst-case profile, 2 sum A_k [um].
+    contact_fraction : float
+        No loss of contact: the worst-case waviness at a ball, sum A_k cos(alpha_0), stays below this fraction of
+        the preload deflection delta_0 [-].
+    speed_range_rpm : [min, max]
+        Operating range [rpm]; sampled at ``speed_points`` even speeds plus every speed where a ball-pass line
+        crosses a coupled frequency or the edge of its margin.
+    speed_points : int
+    order_min, order_max : int
+        Orders allocated (default 2 to 4 Z + 2; order_max 0 means 4 Z + 2).
+    forbid_ratio : float
+        FGC2: an order is forbidden when its allowed amplitude is below this fraction of what roundness alone
+        would allow it [-].
+    """
+
+    radial_limit_um: float = 0.04
+    axial_limit_um: float = 0.02
+    radial_velocity_limit_mm_s: float | None = None
+    axial_velocity_limit_mm_s: float | None = None
+    roundness_limit_um: float = 1.0
+    contact_fraction: float = 0.5
+    speed_range_rpm: tuple[float, float] = (4000.0, 6000.0)
+    speed_points: int = 11
+    order_min: int = 2
+    order_max: int = 0
+    forbid_ratio: float = 0.25
+
+    def __post_init__(self):
+        for name in ("radial_limit_um", "axial_limit_um", "roundness_limit_um"):
+            object.__setattr__(self, name, v.real(f"limits.{name}", getattr(self, name)))
+            v.in_range(f"limits.{name}", getattr(self, name), 0.0, None, lo_open=True)
+        for name in ("radial_velocity_limit_mm_s", "axial_velocity_limit_mm_s"):
+            val = getattr(self, name)
+            if val is not None:
+                val = v.real(f"limits.{name}", val)
+                v.in_range(f"limits.{name}", val, 0.0, None, lo_open=True)
+                object.__setattr__(self, name, val)
+        object.__setattr__(self, "contact_fraction", v.real("limits.contact_fraction", self.contact_fraction))
+        v.in_range("limits.contact_fraction", self.contact_fraction, 0.0, 1.0, lo_open=True)
+        object.__setattr__(self, "forbid_ratio", v.real("limits.forbid_ratio", self.forbid_ratio))
+        v.in_range("limits.forbid_ratio", self.forbid_ratio, 0.0, 1.0, lo_open=True, hi_open=True)
+        rng = self.speed_range_rpm
+        if isinstance(rng, (str, bytes)) or not hasattr(rng, "__len__") or len(rng) != 2:
+            raise InvalidInputError("limits.speed_range_rpm", rng, "must be [min, max] in rpm")
+        lo, hi = (v.real("limits.speed_range_rpm", x) for x in rng)
+        if not 0 < lo <= hi:
+            raise InvalidInputError("limits.speed_range_rpm", [lo, hi], "must satisfy 0 < min <= max")
+        object.__setattr__(self, "speed_range_rpm", (lo, hi))
+        for name, lo_ in (("speed_points", 1), ("order_min", 1), ("order_max", 0)):
+            object.__setattr__(self, name, v.integer(f"limits.{name}", getattr(self, name)))
+            v.in_range(f"limits.{name}", getattr(self, name), lo_, 10000)
+        if self.order_max and self.order_max < self.order_min:
+            raise InvalidInputError("limits.order_max", self.order_max, f"must be >= order_min ({self.order_min})")
+
+
+@dataclass(frozen=True)
+class AvoidBand:
+    """A natural frequency of another mechanism component: no excited line within frequency_hz * (1 +/- margin)."""
+
+    frequency_hz: float
+    margin: float = 0.05
+
+    def __post_init__(self):
+        object.__setattr__(self, "frequency_hz", v.real("coupling.avoid.frequency_hz", self.frequency_hz))
+        v.in_range("coupling.avoid.frequency_hz", self.frequency_hz, 0.0, None, lo_open=True)
+        object.__setattr__(self, "margin", v.real("coupling.avoid.margin", self.margin))
+        v.in_range("coupling.avoid.margin", self.margin, 0.0, 1.0, hi_open=True)
+
+
+@dataclass(frozen=True)
+class Coupling:
+    """Natural-frequency coupling avoidance.
+
+    Attributes (config keys)
+    ------------------------
+    line_limit_um : float
+        Largest amplitude of an excited line (radial whirl radius, or axial amplitude) inside a margin [um].
+    natural_margin : float
+        Margin around the system's own radial and axial natural frequencies [-]; 0 turns them off.
+    lines : int
+        Ball-pass harmonics l Z f_c checked, l = 1 .. lines (the surrogate resolves up to 3).
+    avoid : list of AvoidBand
+        ``[[coupling.avoid]] frequency_hz = 571.0, margin = 0.05``.
+    """
+
+    line_limit_um: float = 0.004
+    natural_margin: float = 0.05
+    lines: int = 3
+    avoid: tuple[AvoidBand, ...] = (AvoidBand(571.0, 0.05),)
+
+    def __post_init__(self):
+        object.__setattr__(self, "line_limit_um", v.real("coupling.line_limit_um", self.line_limit_um))
+        v.in_range("coupling.line_limit_um", self.line_limit_um, 0.0, None, lo_open=True)
+        object.__setattr__(self, "natural_margin", v.real("coupling.natural_margin", self.natural_margin))
+        v.in_range("coupling.natural_margin", self.natural_margin, 0.0, 1.0, hi_open=True)
+        object.__setattr__(self, "lines", v.integer("coupling.lines", self.lines))
+        v.in_range("coupling.lines", self.lines, 1, 3)
+        bands = []
+        for b in self.avoid:
+            if isinstance(b, AvoidBand):
+                bands.append(b)
+            elif isinstance(b, dict):
+                unknown = set(b) - {"frequency_hz", "margin"}
+                if unknown:
+                    raise InvalidInputError(f"coupling.avoid.{sorted(unknown)[0]}", b[sorted(unknown)[0]],
+                                            "unknown key; allowed: frequency_hz, margin")
+                if "frequency_hz" not in b:
+                    raise InvalidInputError("coupling.avoid", b, "needs frequency_hz")
+                bands.append(AvoidBand(**b))
+            else:
+                raise InvalidInputError("coupling.avoid", b, "must be a table with frequency_hz and margin")
+        object.__setattr__(self, "avoid", tuple(bands))
+
+
+@dataclass(frozen=True)
+class CostModel:
+    """Manufacturing cost of holding one order at amplitude A [um], in relative cost units.
+
+    ``reciprocal_power``: a + b / A^p; ``exponential``: a + b exp(-A / scale_um); ``table``: piecewise-linear
+    interpolation of ``table = [[amplitude_um, cost], ...]`` (the convex solver needs it convex and decreasing).
+    """
+
+    model: str = "reciprocal_power"
+    a: float = 0.0
+    b: float = 1.0
+    p: float = 1.0
+    scale_um: float = 0.05
+    table: tuple[tuple[float, float], ...] = ()
+
+    def __post_init__(self):
+        if self.model not in COST_MODELS:
+            raise InvalidInputError("cost.model", self.model, f"must be one of {', '.join(COST_MODELS)}")
+        for name in ("a", "b", "p", "scale_um"):
+            object.__setattr__(self, name, v.real(f"cost.{name}", getattr(self, name)))
+        v.in_range("cost.a", self.a, 0.0, None)
+        v.in_range("cost.b", self.b, 0.0, None, lo_open=True)
+        v.in_range("cost.p", self.p, 0.0, 10.0, lo_open=True)
+        v.in_range("cost.scale_um", self.scale_um, 0.0, None, lo_open=True)
+        rows = []
+        for row in self.table:
+            if not hasattr(row, "__len__") or len(row) != 2:
+                raise InvalidInputError("cost.table", row, "rows must be [amplitude_um, cost]")
+            a_, c_ = v.real("cost.table", row[0]), v.real("cost.table", row[1])
+            rows.append((a_, c_))
+        rows.sort()
+        if self.model == "table":
+            if len(rows) < 2:
+                raise InvalidInputError("cost.table", list(self.table), "needs at least 2 rows for model = 'table'")
+            if any(a_ <= 0 for a_, _ in rows) or len({a_ for a_, _ in rows}) != len(rows):
+                raise InvalidInputError("cost.table", rows, "amplitudes must be positive and distinct")
+            if any(c2 > c1 for (_, c1), (_, c2) in zip(rows, rows[1:])):
+                raise InvalidInputError("cost.table", rows, "cost must not rise with the allowed amplitude")
+        object.__setattr__(self, "table", tuple(rows))
+
+    def value(self, amplitude_um, np_=math):
+        """Cost of one order (works on floats, numpy arrays with np_=numpy, or CasADi with np_=casadi)."""
+        if self.model == "reciprocal_power":
+            return self.a + self.b * amplitude_um ** (-self.p)
+        if self.model == "exponential":
+            return self.a + self.b * np_.exp(-amplitude_um / self.scale_um)
+        return self._table_value(amplitude_um, np_)
+
+    def _table_value(self, x, np_):
+        xs = [r[0] for r in self.table]
+        ys = [r[1] for r in self.table]
+        if np_ is math or np_.__name__ == "numpy":
+            import numpy as np
+
+            return np.interp(x, xs, ys)
+        import casadi as ca
+
+        f = ca.interpolant("cost_table", "linear", [xs], ys)
+        return f(x)
+
+
+@dataclass(frozen=True)
+class Process:
+    """Process bounds: the smallest amplitude a process can hold [um], globally and per order."""
+
+    floor_um: float = 0.002
+    floor_per_order_um: tuple[tuple[int, float], ...] = ()
+
+    def __post_init__(self):
+        object.__setattr__(self, "floor_um", v.real("process.floor_um", self.floor_um))
+        v.in_range("process.floor_um", self.floor_um, 0.0, None, lo_open=True)
+        items = self.floor_per_order_um
+        if isinstance(items, dict):
+            items = items.items()
+        out = []
+        for k, val in items:
+            try:
+                order = int(k)
+            except (TypeError, ValueError):
+                raise InvalidInputError("process.floor_per_order_um", k, "keys must be orders, e.g. \"9\" = 0.01") from None
+            val = v.real(f"process.floor_per_order_um.{order}", val)
+            v.in_range(f"process.floor_per_order_um.{order}", val, 0.0, None, lo_open=True)
+            out.append((order, val))
+        object.__setattr__(self, "floor_per_order_um", tuple(sorted(out)))
+
+    def floor(self, order: int) -> float:
+        return dict(self.floor_per_order_um).get(order, self.floor_um)
+
+
+@dataclass(frozen=True)
+class Settings:
+    limits: Limits = field(default_factory=Limits)
+    coupling: Coupling = field(default_factory=Coupling)
+    cost: CostModel = field(default_factory=CostModel)
+    process: Process = field(default_factory=Process)
+
+    def as_document(self) -> dict[str, Any]:
+        def clean(obj):
+            out = {}
+            for f in fields(obj):
+                val = getattr(obj, f.name)
+                if val is None:
+                    continue
+                if f.name == "avoid":
+                    val = [{"frequency_hz": b.frequency_hz, "margin": b.margin} for b in val]
+                elif f.name == "floor_per_order_um":
+                    val = {str(k): x for k, x in val}
+                elif f.name == "table":
+                    val = [list(r) for r in val]
+                elif isinstance(val, tuple):
+                    val = list(val)
+                out[f.name] = val
+            return out
+
+        return {s: clean(getattr(self, s)) for s in SECTIONS}
+
+
+def settings_from_document(doc: dict[str, Any]) -> Settings:
+    """Build :class:`Settings` from the allocation sections of a parsed TOML document."""
+    parts = {}
+    for section, cls in (("limits", Limits), ("coupling", Coupling), ("cost", CostModel), ("process", Process)):
+        body = doc.get(section, {})
+        if not isinstance(body, dict):
+            raise InvalidInputError(section, body, f"must be a table ([{section}])")
+        allowed = {f.name for f in fields(cls)}
+        for key in body:
+            if key not in allowed:
+                raise InvalidInputError(f"{section}.{key}", body[key], f"unknown key; allowed: {', '.join(sorted(allowed))}")
+        kwargs = dict(body)
+        for key in ("speed_range_rpm", "avoid", "table"):
+            if key in kwargs and isinstance(kwargs[key], list):
+                kwargs[key] = tuple(tuple(x) if isinstance(x, list) else x for x in kwargs[key]) \
+                    if key != "avoid" else tuple(kwargs[key])
+        parts[section] = cls(**kwargs)
+    return Settings(**parts)
+
+
+def with_overrides(settings: Settings, **changes) -> Settings:
+    """Settings with some limits or coupling values replaced (the what-if flags of ``wavetol allocate``)."""
+    limits = {k: v_ for k, v_ in changes.items() if k in {f.name for f in fields(Limits)} and v_ is not None}
+    coupling = {k: v_ for k, v_ in changes.items() if k in {f.name for f in fields(Coupling)} and v_ is not None}
+    return replace(settings, limits=replace(settings.limits, **limits), coupling=replace(settings.coupling, **coupling))

@@ -1,0 +1,214 @@
+"""The solvers behind one face: ``solve(problem, solver="ipopt" | "clarabel")`` -> :class:`SolveResult`.
+
+- ``ipopt``: CasADi + IPOPT on the nonlinear surrogate (exact first and second derivatives from CasADi),
+  amplitudes in micrometres; warm-started from the convex solution when one is given.
+- ``clarabel``: cvxpy + Clarabel on the convex variant: responses linear in amplitude (the surrogate's
+  small-amplitude sensitivities), vibration limits as second-order cones, reciprocal-power cost as power
+  cones (exponential cost as exponential cones), coupling, roundness and contact as linear constraints.
+
+A failed solve raises :class:`~surrogate.errors.SolverError`; nothing is returned that could pass for a
+solution.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from surrogate.errors import InvalidInputError, SolverError
+
+from .problem import AllocationProblem, LinearResponse
+
+
+@dataclass(frozen=True)
+class SolveResult:
+    """One result type for every solver.
+
+    Attributes
+    ----------
+    amplitudes_um : ndarray
+        Allowed amplitude per order of ``problem.orders`` [um].
+    multipliers : ndarray
+        Lagrange multipliers of the normalised constraints (>= 0).
+    lower_active, upper_active : ndarray of bool
+        Bounds (process floor; loss-of-contact domain) that hold an order.
+    """
+
+    solver: str
+    success: bool
+    status: str
+    message: str
+    amplitudes_um: np.ndarray
+    objective: float
+    multipliers: np.ndarray
+    lower_active: np.ndarray
+    upper_active: np.ndarray
+    iterations: int
+    seconds: float
+    stats: dict = field(default_factory=dict)
+
+
+def _bounds_active(problem, a, mult_lower=None, mult_upper=None):
+    lo = (a <= problem.lower * (1 + 1e-6) + 1e-12)
+    hi = (a >= problem.upper * (1 - 1e-6) - 1e-12)
+    if mult_lower is not None:
+        lo &= mult_lower > 1e-9
+    if mult_upper is not None:
+        hi &= mult_upper > 1e-9
+    return lo, hi
+
+
+def ipopt_solver(problem: AllocationProblem, response=None, tol: float = 1e-10, max_iter: int = 500):
+    """The CasADi nlpsol of a problem, built once and cached on it (its construction dominates a solve)."""
+    import casadi as ca
+
+    cache = problem.__dict__.setdefault("_nlpsol", {})
+    key = "surrogate" if response is None else id(response)
+    if key not in cache:
+        a, g, f = problem.symbolic(response)
+        opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": tol,
+                "ipopt.max_iter": max_iter}
+        cache[key] = ca.nlpsol("allocate", "ipopt", {"x": a, "f": f, "g": g}, opts)
+    return cache[key]
+
+
+def solve_ipopt(problem: AllocationProblem, warm_start=None, response=None, settings=None) -> SolveResult:
+    """IPOPT on the surrogate (or on ``response``, e.g. a :class:`LinearResponse` for cross-checks).
+
+    ``settings`` may change limit values (not the structure: orders, speeds, coupling bands) for what-ifs.
+    """
+    solver = ipopt_solver(problem, response)
+    lb, ub = problem.lower, problem.upper
+    if warm_start is None:
+        x0 = np.sqrt(lb * np.maximum(ub, lb))
+    else:
+        x0 = np.clip(np.asarray(warm_start, dtype=float), lb, ub)
+    t0 = time.perf_counter()
+    sol = solver(x0=x0, lbx=lb, ubx=ub, lbg=-np.inf, ubg=problem.upper_bounds(settings))
+    seconds = time.perf_counter() - t0
+    stats = solver.stats()
+    status = stats.get("return_status", "unknown")
+    success = bool(stats.get("success", False))
+    if not success:
+        raise SolverError(f"IPOPT failed: {status} after {stats.get('iter_count', '?')} iterations; no spec written")
+    x = np.array(sol["x"]).ravel()
+    lam_x = np.array(sol["lam_x"]).ravel()
+    lo, hi = _bounds_active(problem, x, -lam_x, lam_x)
+    return SolveResult("ipopt", True, status, f"IPOPT: {status}", x, float(sol["f"]),
+                       np.maximum(np.array(sol["lam_g"]).ravel(), 0.0), lo, hi,
+                       int(stats.get("iter_count", 0)), seconds,
+                       {"t_wall_total": stats.get("t_wall_total"), "warm_started": warm_start is not None})
+
+
+def solve_clarabel(problem: AllocationProblem, response: LinearResponse | None = None,
+                   settings=None) -> SolveResult:
+    """cvxpy + Clarabel on the convex variant (linear responses), same normalised constraints and bounds."""
+    import cvxpy as cp
+
+    response = response or LinearResponse.of_surrogate(problem.surrogate)
+    ubg = problem.upper_bounds(settings)
+    n = len(problem.orders)
+    a = cp.Variable(n, name="amplitude_um")
+    cons, kinds = [], []
+    for c, bound in zip(problem.constraints, ubg):
+        if c.kind in ("radial", "axial", "radial_velocity", "axial_velocity"):
+            d = c.kind.split("_")[0]
+            vel = c.kind.endswith("velocity")
+            lines = sorted(set(problem.line_of.values()))
+            m = np.zeros((len(lines), n))
+            for j, k in enumerate(problem.orders):
+                l = problem.line_of[k]
+                gain = response.gain(k, c.speed_rpm, f"{d}_rms")
+                if vel:
+                    gain *= 2 * math.pi * l * problem.bpfo_per_rpm * c.speed_rpm * 1e-3
+                m[lines.index(l), j] = gain / c.limit
+            cons.append(cp.norm(m @ a, 2) <= math.sqrt(bound))
+        elif c.kind == "coupling":
+            key = f"l{c.detail['line']}_{c.detail['direction']}"
+            row = np.array([response.gain(k, c.speed_rpm, key) for k in problem.orders]) / c.limit
+            cons.append(row @ a <= bound)
+        elif c.kind == "roundness":
+            cons.append(2 * cp.sum(a) / c.limit <= bound)
+        elif c.kind == "contact":
+            cons.append(cp.sum(a) / c.limit <= bound)
+        kinds.append(c.kind)
+    lower = a >= problem.lower
+    upper = a <= problem.upper
+    cost = problem.settings.cost
+    if cost.model == "reciprocal_power":
+        objective = n * cost.a + cost.b * cp.sum(cp.power(a, -cost.p))
+    elif cost.model == "exponential":
+        objective = n * cost.a + cost.b * cp.sum(cp.exp(-a / cost.scale_um))
+    else:
+        objective = _convex_table(cost, a, n)
+    prob = cp.Problem(cp.Minimize(objective), cons + [lower, upper])
+    t0 = time.perf_counter()
+    try:
+        prob.solve(solver=cp.CLARABEL)
+    except cp.error.SolverError as exc:
+        raise SolverError(f"Clarabel failed: {exc}; no spec written") from None
+    seconds = time.perf_counter() - t0
+    status = prob.status
+    if status not in (cp.OPTIMAL,):
+        raise SolverError(f"Clarabel failed: status {status}; no spec written")
+    x = np.asarray(a.value, dtype=float)
+    mult = np.array([float(np.atleast_1d(c.dual_value)[0]) for c in cons])
+    # the SOC rows were written as ||.|| <= sqrt(bound): convert to multipliers of the squared form g <= bound
+    for j, c in enumerate(problem.constraints):
+        if c.kind in ("radial", "axial", "radial_velocity", "axial_velocity") and ubg[j] > 0:
+            mult[j] = mult[j] / (2.0 * math.sqrt(ubg[j]))
+    lo, hi = _bounds_active(problem, x, np.asarray(lower.dual_value), np.asarray(upper.dual_value))
+    st = prob.solver_stats
+    return SolveResult("clarabel", True, status, f"Clarabel: {status}", x, float(prob.value),
+                       np.maximum(mult, 0.0), lo, hi, int(st.num_iters or 0), seconds,
+                       {"solve_time": st.solve_time})
+
+
+def _convex_table(cost, a, n):
+    import cvxpy as cp
+
+    xs = [r[0] for r in cost.table]
+    ys = [r[1] for r in cost.table]
+    slopes = [(y2 - y1) / (x2 - x1) for (x1, y1), (x2, y2) in zip(cost.table, cost.table[1:])]
+    if any(s2 < s1 - 1e-12 for s1, s2 in zip(slopes, slopes[1:])):
+        raise InvalidInputError("cost.table", [list(r) for r in cost.table],
+                                "is not convex; the convex solver cannot use it (use --solver ipopt)")
+    pieces = [slopes[i] * (a - xs[i]) + ys[i] for i in range(len(slopes))]
+    return cp.sum(cp.maximum(*pieces)) if len(pieces) > 1 else cp.sum(pieces[0])
+
+
+SOLVERS = {"ipopt": solve_ipopt, "clarabel": solve_clarabel}
+
+
+def solve(problem: AllocationProblem, solver: str = "ipopt", cross_check: bool = True, settings=None):
+    """Solve with the named backend; IPOPT is warm-started from Clarabel and cross-checked against it.
+
+    Returns
+    -------
+    (SolveResult, dict) : the result and the cross-check (or None).
+    """
+    if solver not in SOLVERS:
+        raise InvalidInputError("--solver", solver, f"must be one of {', '.join(SOLVERS)}")
+    problem.check_feasible_at_floors(settings=settings)
+    convex = None
+    if solver == "clarabel" or cross_check:
+        try:
+            convex = solve_clarabel(problem, settings=settings)
+        except SolverError:
+            if solver == "clarabel":
+                raise
+    if solver == "clarabel":
+        return convex, None
+    result = solve_ipopt(problem, warm_start=None if convex is None else convex.amplitudes_um, settings=settings)
+    check = None
+    if convex is not None:
+        rel = np.abs(convex.amplitudes_um - result.amplitudes_um) / result.amplitudes_um
+        check = {"solver": "clarabel", "status": convex.status, "seconds": convex.seconds,
+                 "objective": convex.objective, "max_relative_difference": float(rel.max()),
+                 "median_relative_difference": float(np.median(rel)),
+                 "note": "the convex variant uses small-amplitude sensitivities; differences measure the "
+                         "surrogate's nonlinearity at the allowed amplitudes"}
+    return result, check
