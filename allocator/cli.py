@@ -15,12 +15,17 @@ from pathlib import Path
 
 import numpy as np
 
-from surrogate.config import default_toml, load_system
 from surrogate.errors import InvalidInputError, SolverError, WavetolError
 from surrogate.simulate import Options, grid_runs, simulate
 from surrogate.system import RPM
 
 from . import parsing
+from .config import full_default_toml, load_config
+
+
+def load_system(path):
+    """The bearing system of a configuration file (which may also hold the allocation sections)."""
+    return load_config(path)[0]
 
 EXIT_USAGE = 2
 EXIT_FAILURE = 1
@@ -99,6 +104,35 @@ def build_parser() -> argparse.ArgumentParser:
                    help="report queries outside the trained domain as null with in_domain false, instead of refusing")
     p.add_argument("--json", action="store_true", help="print one JSON document on stdout instead of a table")
     p.set_defaults(func=cmd_predict)
+
+    p = sub.add_parser("allocate", help="allocate order-resolved waviness tolerances (the main job)",
+                       description="Maximise the allowed waviness amplitude of every order (minimum manufacturing "
+                                   "cost) under the vibration limits, natural-frequency coupling avoidance, "
+                                   "roundness and contact; print the spec and write spec.json, spec.csv and plots.")
+    p.add_argument("--config", metavar="PATH", help="TOML configuration (default: built-in Table 1 case)")
+    p.add_argument("--surrogate", metavar="FILE",
+                   help="surrogate file (default: the built-in one, or one built and cached for the configuration)")
+    p.add_argument("--radial-limit-um", type=float, metavar="X", help="radial RMS limit [um] (what-if)")
+    p.add_argument("--axial-limit-um", type=float, metavar="X", help="axial RMS limit [um] (what-if)")
+    p.add_argument("--speed-rpm", metavar="RANGE", help="speed range [rpm]: min:max or min:max:points (what-if)")
+    p.add_argument("--avoid-hz", action="append", metavar="F:MARGIN",
+                   help="avoid a component's natural frequency F [Hz] within a relative MARGIN, e.g. 571:0.05; "
+                        "repeatable; replaces [[coupling.avoid]]; 'none' clears it")
+    p.add_argument("--solver", choices=("ipopt", "clarabel"), default="ipopt",
+                   help="ipopt (nonlinear surrogate, cross-checked by clarabel) or clarabel (convex variant)")
+    p.add_argument("--out", default="wavetol-out", metavar="DIR", help="output directory (default ./wavetol-out)")
+    p.add_argument("--no-plots", action="store_true", help="write spec.json and spec.csv only")
+    p.add_argument("--json", action="store_true", help="print the spec as JSON on stdout instead of the table")
+    p.set_defaults(func=cmd_allocate)
+
+    p = sub.add_parser("verify", help="check a spec by full simulation of random-phase profiles",
+                       description="Simulate profiles with every order at its allowed amplitude and random phases, "
+                                   "at every speed of the spec, and compare with the limits and coupling lines.")
+    p.add_argument("--spec", required=True, metavar="FILE", help="spec.json from wavetol allocate")
+    p.add_argument("--samples", type=int, default=50, metavar="N", help="random-phase profiles (default 50)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the phases (default 0)")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.set_defaults(func=cmd_verify)
     return parser
 
 
@@ -129,7 +163,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def cmd_config(args) -> int:
-    sys.stdout.write(default_toml())
+    sys.stdout.write(full_default_toml())
     return 0
 
 
@@ -310,6 +344,91 @@ def _prediction_table(doc: dict) -> str:
                    f"{u['radial_rms_um']:>9.1e} {r['axial_rms_um']:>12.4e} {u['axial_rms_um']:>9.1e} "
                    f"{r['min_ball_load_n']:>10.3f}")
     return "\n".join(out) + "\n"
+
+
+def cmd_allocate(args) -> int:
+    from dataclasses import replace
+
+    from .allocate import allocate, resolve_surrogate, write_outputs
+    from .settings import AvoidBand, with_overrides
+    from .spec import spec_table
+
+    system, settings = load_config(args.config)
+    changes = {"radial_limit_um": args.radial_limit_um, "axial_limit_um": args.axial_limit_um}
+    for flag, val in (("--radial-limit-um", args.radial_limit_um), ("--axial-limit-um", args.axial_limit_um)):
+        if val is not None and not (val > 0 and np.isfinite(val)):
+            raise InvalidInputError(flag, val, "must be a positive number")
+    if args.speed_rpm:
+        parts = args.speed_rpm.split(":")
+        if len(parts) not in (2, 3):
+            raise InvalidInputError("--speed-rpm", args.speed_rpm, "must be min:max or min:max:points")
+        lo, hi = (parsing.float_list("--speed-rpm", x, lo=0.0, lo_open=True)[0] for x in parts[:2])
+        if hi < lo:
+            raise InvalidInputError("--speed-rpm", args.speed_rpm, "max must not be below min")
+        changes["speed_range_rpm"] = (lo, hi)
+        if len(parts) == 3:
+            changes["speed_points"] = parsing.int_list("--speed-rpm", parts[2], lo=1, hi=1000)[0]
+    settings = with_overrides(settings, **changes)
+    if args.avoid_hz:
+        bands = []
+        for item in args.avoid_hz:
+            if item.strip().lower() == "none":
+                continue
+            f, _, m = item.partition(":")
+            freq = parsing.float_list("--avoid-hz", f, lo=0.0, lo_open=True)[0]
+            margin = parsing.float_list("--avoid-hz", m, lo=0.0)[0] if m else 0.05
+            if margin >= 1:
+                raise InvalidInputError("--avoid-hz", item, "margin must lie in [0, 1)")
+            bands.append(AvoidBand(freq, margin))
+        settings = replace(settings, coupling=replace(settings.coupling, avoid=tuple(bands)))
+    bar = _progress(None, "surrogate for this configuration")
+
+    def progress(done, total):
+        if bar.total != total:
+            bar.reset(total=total)
+        bar.update(done - bar.n)
+
+    try:
+        model, label = resolve_surrogate(system, settings, args.surrogate, progress=progress)
+    finally:
+        bar.close()
+    spec, problem = allocate(system, settings, model, solver=args.solver, label=label)
+    files = write_outputs(spec, problem, args.out, plots=not args.no_plots)
+    if args.json:
+        json.dump(spec, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+    else:
+        sys.stdout.write(spec_table(spec))
+        print(f"wrote {', '.join(str(f) for f in files)}")
+    return 0
+
+
+def cmd_verify(args) -> int:
+    from .spec import load_spec
+    from .verify import verify_spec
+
+    spec = load_spec(args.spec)
+    n = args.samples * len(spec["speeds_rpm"])
+    bar = _progress(n, "verify")
+    try:
+        result = verify_spec(spec, samples=args.samples, seed=args.seed, progress=bar.update)
+    finally:
+        bar.close()
+    if args.json:
+        json.dump(result, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+    else:
+        print(f"{result['runs']} runs ({result['samples']} random-phase profiles x {len(spec['speeds_rpm'])} speeds), "
+              "full model")
+        for k, w in result["worst"].items():
+            print(f"  {k:>8}: worst {w['value_um']:.4g} um against limit {w['limit_um']:.4g} um "
+                  f"({'pass' if w['passed'] else 'FAIL'})")
+        for k, d in result["ratio_to_limit"].items():
+            print(f"  {k:>8} / limit over samples: median {d['median']:.3f}, p95 {d['p95']:.3f}, max {d['max']:.3f}")
+        print(f"  smallest ball load {result['min_ball_load_n']:.2f} N; runs with contact lost: "
+              f"{result['contact_lost_runs']}")
+        print("PASSED" if result["passed"] else "FAILED")
+    return 0 if result["passed"] else EXIT_FAILURE
 
 
 def _progress(total: int | None, desc: str):

@@ -8,6 +8,13 @@ responses add coherently (worst case, a plain sum). Different lines are at diffe
 mean squares add: RMS^2 = sum over lines of (sum of the line's orders)^2. Velocity: each order's RMS times
 2 pi l f_bp. Coupling constraints use the surrogate's line outputs (l = 1..3) summed coherently over orders.
 
+Intermodulation: through the curvature of the Hertz law (Q'' = k_n / (2 delta_0)) every pair of orders a != b
+acts, to second order, like waviness of orders |a - b| and a + b with amplitude A_a A_b cos(alpha) / (4 delta_0)
+(the same term gives the k = Z/2 axial line of a single order). With ``limits.intermodulation`` (default on)
+these equivalent amplitudes, through the small-amplitude sensitivity of the order they imitate, are added
+coherently to that order's line. Without them a spectrum of many orders at their allowed amplitudes exceeds
+the axial limit by a few per cent in ``wavetol verify``.
+
 Every constraint is written normalised, g_c(A) <= 1:
 - vibration at a speed s: sum_l (sum_{k in l} y_k(A_k, s))^2 / limit^2;
 - coupling: a line l in direction d at speed s whose frequency l f_bp(s) lies in a coupled band:
@@ -79,14 +86,15 @@ class LinearResponse:
         return [self.outputs(order, a, r, names) for r, names in zip(rpms, names_per_speed)]
 
     @classmethod
-    def of_surrogate(cls, surrogate: WavinessSurrogate) -> "LinearResponse":
-        cache = {}
+    def of_surrogate(cls, surrogate: WavinessSurrogate, rpms=None) -> "LinearResponse":
+        """Sensitivities of the surrogate; ``rpms`` precomputes every order at those speeds in one pass."""
+        table = surrogate.sensitivity_table(surrogate.orders_, rpms) if rpms is not None else {}
 
         def gains(order, rpm, output):
-            key = (order, rpm)
-            if key not in cache:
-                cache[key] = surrogate.sensitivity(order, rpm)
-            return cache[key][output][0]
+            key = (int(order), float(rpm))
+            if key not in table:
+                table.update(surrogate.sensitivity_table([order], [rpm]))
+            return table[key][output]
 
         return cls(gains)
 
@@ -157,6 +165,55 @@ class AllocationProblem:
         self.lower = np.array([settings.process.floor(k) for k in self.orders])
         self.upper = np.array([float(surrogate.max_amplitude_um(k, self.speeds_rpm).min()) for k in self.orders])
         self.constraints = self._constraints()
+        self.intermodulation_coefficient = math.cos(Assembly.build(system).preload_contact_angle) / (
+            4.0 * self.preload_deflection_um)  # [1/um]
+        self.pairs = self._pairs() if settings.limits.intermodulation else {}
+        self._linear = LinearResponse.of_surrogate(surrogate, self.speeds_rpm)
+
+    def _pairs(self) -> dict[int, list[tuple[int, int]]]:
+        """Equivalent order n -> index pairs (i, j), i < j, of allocated orders with |a - b| = n or a + b = n."""
+        trained = set(int(k) for k in self.surrogate.orders_)
+        out: dict[int, list[tuple[int, int]]] = {}
+        for i, a in enumerate(self.orders):
+            for j in range(i + 1, len(self.orders)):
+                b = self.orders[j]
+                for n in {b - a, a + b}:
+                    if n in trained:
+                        out.setdefault(n, []).append((i, j))
+        return out
+
+    def _pair_matrix(self):
+        """(pair indices I, J, equivalent orders, matrix E): equivalent amplitudes = E @ (a[I] * a[J])."""
+        if "_pair_matrix_cache" not in self.__dict__:
+            pairs = sorted({p for ps in self.pairs.values() for p in ps})
+            index = {p: m for m, p in enumerate(pairs)}
+            eq_orders = sorted(self.pairs)
+            e = np.zeros((len(eq_orders), len(pairs)))
+            for r, n in enumerate(eq_orders):
+                for p in self.pairs[n]:
+                    e[r, index[p]] += self.intermodulation_coefficient
+            self._pair_matrix_cache = ([p[0] for p in pairs], [p[1] for p in pairs], eq_orders, e)
+        return self._pair_matrix_cache
+
+    def equivalent_amplitudes(self, a, np_=np) -> dict[int, object]:
+        """Intermodulation: equivalent amplitude [um] of each imitated order n (expressions or floats)."""
+        if not self.pairs:
+            return {}
+        i, j, eq_orders, e = self._pair_matrix()
+        if isinstance(a, np.ndarray):
+            vec = e @ (a[i] * a[j])
+            return {n: float(x) for n, x in zip(eq_orders, vec)}
+        import casadi as ca
+
+        vec = ca.mtimes(ca.DM(e), a[i] * a[j])
+        return {n: vec[r] for r, n in enumerate(eq_orders)}
+
+    def _intermod_rows(self, speed, output, line=None):
+        """Numeric gains of the equivalent orders for one output at one speed (only those on ``line``)."""
+        _, _, eq_orders, _ = self._pair_matrix()
+        return np.array([self._linear.gain(n, speed, output)
+                         if line is None or max(1, round(n / self.ball_count)) == line else 0.0
+                         for n in eq_orders])
 
     # ---------------------------------------------------------------- structure
     def _bands(self) -> list[dict]:
@@ -239,6 +296,11 @@ class AllocationProblem:
         per_order = [response.outputs_at(k, a[j], list(self.speeds_rpm), wanted) for j, k in enumerate(self.orders)]
         for i, s in enumerate(self.speeds_rpm):
             per_speed[s] = [dict(zip(wanted[i], per_order[j][i])) for j in range(len(self.orders))]
+        eq_vec = None
+        if self.pairs:
+            i_idx, j_idx, eq_orders, e = self._pair_matrix()
+            eq_vec = ca.mtimes(ca.DM(e), a[i_idx] * a[j_idx])
+            eq_lines = sorted({max(1, round(n / self.ball_count)) for n in eq_orders})
         out = []
         for c in self.constraints:
             if c.kind in ("radial", "axial", "radial_velocity", "axial_velocity"):
@@ -247,14 +309,21 @@ class AllocationProblem:
                 groups = {}
                 for j, k in enumerate(self.orders):
                     l = self.line_of[k]
-                    y = per_speed[c.speed_rpm][j][f"{d}_rms"]
-                    if vel:  # [um] * 2 pi f [1/s] -> um/s; / 1000 -> mm/s
-                        y = y * (2 * math.pi * l * self.bpfo_per_rpm * c.speed_rpm) * 1e-3
-                    groups[l] = groups.get(l, 0) + y
+                    groups[l] = groups.get(l, 0) + per_speed[c.speed_rpm][j][f"{d}_rms"]
+                if eq_vec is not None:
+                    for l in eq_lines:
+                        row = self._intermod_rows(c.speed_rpm, f"{d}_rms", line=l)
+                        groups[l] = groups.get(l, 0) + ca.dot(ca.DM(row), eq_vec)
+                if vel:  # [um] * 2 pi f [1/s] -> um/s; / 1000 -> mm/s
+                    groups = {l: y * (2 * math.pi * l * self.bpfo_per_rpm * c.speed_rpm) * 1e-3
+                              for l, y in groups.items()}
                 out.append(sum(g * g for g in groups.values()) / c.limit ** 2)
             elif c.kind == "coupling":
                 key = f"l{c.detail['line']}_{c.detail['direction']}"
-                out.append(sum(per_speed[c.speed_rpm][j][key] for j in range(len(self.orders))) / c.limit)
+                total = sum(per_speed[c.speed_rpm][j][key] for j in range(len(self.orders)))
+                if eq_vec is not None:
+                    total = total + ca.dot(ca.DM(self._intermod_rows(c.speed_rpm, key)), eq_vec)
+                out.append(total / c.limit)
             elif c.kind == "roundness":
                 out.append(2 * ca.sum1(a) / c.limit)
             elif c.kind == "contact":

@@ -41,10 +41,12 @@ class Limits:
     forbid_ratio : float
         FGC2: an order is forbidden when its allowed amplitude is below this fraction of what roundness alone
         would allow it [-].
+    intermodulation : bool
+        Budget for the Hertz second-order interaction of pairs of orders (see allocator.problem).
     """
 
-    radial_limit_um: float = 0.04
-    axial_limit_um: float = 0.02
+    radial_limit_um: float = 0.02
+    axial_limit_um: float = 0.002
     radial_velocity_limit_mm_s: float | None = None
     axial_velocity_limit_mm_s: float | None = None
     roundness_limit_um: float = 1.0
@@ -53,9 +55,12 @@ class Limits:
     speed_points: int = 11
     order_min: int = 2
     order_max: int = 0
-    forbid_ratio: float = 0.25
+    forbid_ratio: float = 1.0 / 3.0
+    intermodulation: bool = True
 
     def __post_init__(self):
+        if not isinstance(self.intermodulation, bool):
+            raise InvalidInputError("limits.intermodulation", self.intermodulation, "must be true or false")
         for name in ("radial_limit_um", "axial_limit_um", "roundness_limit_um"):
             object.__setattr__(self, name, v.real(f"limits.{name}", getattr(self, name)))
             v.in_range(f"limits.{name}", getattr(self, name), 0.0, None, lo_open=True)
@@ -113,7 +118,7 @@ class Coupling:
         ``[[coupling.avoid]] frequency_hz = 571.0, margin = 0.05``.
     """
 
-    line_limit_um: float = 0.004
+    line_limit_um: float = 0.0015
     natural_margin: float = 0.05
     lines: int = 3
     avoid: tuple[AvoidBand, ...] = (AvoidBand(571.0, 0.05),)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -104,65 +105,98 @@ def solve_ipopt(problem: AllocationProblem, warm_start=None, response=None, sett
 
 
 def solve_clarabel(problem: AllocationProblem, response: LinearResponse | None = None,
-                   settings=None) -> SolveResult:
-    """cvxpy + Clarabel on the convex variant (linear responses), same normalised constraints and bounds."""
+                   settings=None, fixed_point_iterations: int = 4) -> SolveResult:
+    """cvxpy + Clarabel on the convex variant (linear responses), same normalised constraints and bounds.
+
+    The intermodulation terms (bilinear, not convex) enter as constants evaluated at the previous solution:
+    the problem is re-solved ``fixed_point_iterations`` times (they are a few per cent of the lines).
+    """
+    response = response or problem._linear
+    total_s = 0.0
+    a_prev = None
+    iters = 0
+    for _ in range(fixed_point_iterations if problem.pairs else 1):
+        res = _clarabel_once(problem, response, settings, a_prev)
+        total_s += res.seconds
+        iters += res.iterations
+        if a_prev is not None and np.max(np.abs(res.amplitudes_um - a_prev) / res.amplitudes_um) < 1e-7:
+            a_prev = res.amplitudes_um
+            break
+        a_prev = res.amplitudes_um
+    return SolveResult(res.solver, res.success, res.status, res.message, res.amplitudes_um, res.objective,
+                       res.multipliers, res.lower_active, res.upper_active, iters, total_s, res.stats)
+
+
+def _clarabel_once(problem, response, settings, a_prev) -> SolveResult:
     import cvxpy as cp
 
-    response = response or LinearResponse.of_surrogate(problem.surrogate)
     ubg = problem.upper_bounds(settings)
+    eq = problem.equivalent_amplitudes(a_prev) if a_prev is not None else {}
     n = len(problem.orders)
-    a = cp.Variable(n, name="amplitude_um")
-    cons, kinds = [], []
+    x_var = cp.Variable(n, name="amplitude_per_ref")
+    a_ref = float(np.sqrt(problem.lower * np.maximum(problem.upper, problem.lower)).mean())
+    a = a_ref * x_var  # variables of order 1 (Clarabel stalls on ~1e-3 um variables with a ~1e3 cost)
+    lines = sorted(set(problem.line_of.values()) | {max(1, round(m / problem.ball_count)) for m in problem.pairs})
+    cons = []
     for c, bound in zip(problem.constraints, ubg):
         if c.kind in ("radial", "axial", "radial_velocity", "axial_velocity"):
             d = c.kind.split("_")[0]
             vel = c.kind.endswith("velocity")
-            lines = sorted(set(problem.line_of.values()))
             m = np.zeros((len(lines), n))
+            offset = np.zeros(len(lines))
+
+            def scale(l):
+                return 2 * math.pi * l * problem.bpfo_per_rpm * c.speed_rpm * 1e-3 if vel else 1.0
+
             for j, k in enumerate(problem.orders):
                 l = problem.line_of[k]
-                gain = response.gain(k, c.speed_rpm, f"{d}_rms")
-                if vel:
-                    gain *= 2 * math.pi * l * problem.bpfo_per_rpm * c.speed_rpm * 1e-3
-                m[lines.index(l), j] = gain / c.limit
-            cons.append(cp.norm(m @ a, 2) <= math.sqrt(bound))
+                m[lines.index(l), j] = response.gain(k, c.speed_rpm, f"{d}_rms") * scale(l) / c.limit
+            for order, e in eq.items():
+                l = max(1, round(order / problem.ball_count))
+                offset[lines.index(l)] += problem._linear.gain(order, c.speed_rpm, f"{d}_rms") * e * scale(l) / c.limit
+            cons.append(cp.norm(m @ a + offset, 2) <= math.sqrt(bound))
         elif c.kind == "coupling":
             key = f"l{c.detail['line']}_{c.detail['direction']}"
             row = np.array([response.gain(k, c.speed_rpm, key) for k in problem.orders]) / c.limit
-            cons.append(row @ a <= bound)
+            off = sum(problem._linear.gain(order, c.speed_rpm, key) * e for order, e in eq.items()) / c.limit
+            cons.append(row @ a + off <= bound)
         elif c.kind == "roundness":
             cons.append(2 * cp.sum(a) / c.limit <= bound)
         elif c.kind == "contact":
             cons.append(cp.sum(a) / c.limit <= bound)
-        kinds.append(c.kind)
-    lower = a >= problem.lower
-    upper = a <= problem.upper
+    lower = x_var >= problem.lower / a_ref
+    upper = x_var <= problem.upper / a_ref
     cost = problem.settings.cost
     if cost.model == "reciprocal_power":
-        objective = n * cost.a + cost.b * cp.sum(cp.power(a, -cost.p))
+        objective = n * cost.a + cost.b * a_ref ** (-cost.p) * cp.sum(cp.power(x_var, -cost.p))
     elif cost.model == "exponential":
         objective = n * cost.a + cost.b * cp.sum(cp.exp(-a / cost.scale_um))
     else:
         objective = _convex_table(cost, a, n)
-    prob = cp.Problem(cp.Minimize(objective), cons + [lower, upper])
+    # O(1) objective: Clarabel stalls short of full accuracy on the raw ~1e3 cost with ~1e-3 um variables
+    scale = n * float(cost.value(0.01, np_=np))
+    prob = cp.Problem(cp.Minimize(objective / scale), cons + [lower, upper])
     t0 = time.perf_counter()
     try:
-        prob.solve(solver=cp.CLARABEL)
+        with warnings.catch_warnings():  # cvxpy warns on inaccurate solutions; the status is checked below
+            warnings.simplefilter("ignore", UserWarning)
+            prob.solve(solver=cp.CLARABEL)
     except cp.error.SolverError as exc:
         raise SolverError(f"Clarabel failed: {exc}; no spec written") from None
     seconds = time.perf_counter() - t0
     status = prob.status
     if status not in (cp.OPTIMAL,):
         raise SolverError(f"Clarabel failed: status {status}; no spec written")
-    x = np.asarray(a.value, dtype=float)
-    mult = np.array([float(np.atleast_1d(c.dual_value)[0]) for c in cons])
+    x = a_ref * np.asarray(x_var.value, dtype=float)
+    mult = scale * np.array([float(np.atleast_1d(c.dual_value)[0]) for c in cons])
     # the SOC rows were written as ||.|| <= sqrt(bound): convert to multipliers of the squared form g <= bound
     for j, c in enumerate(problem.constraints):
         if c.kind in ("radial", "axial", "radial_velocity", "axial_velocity") and ubg[j] > 0:
             mult[j] = mult[j] / (2.0 * math.sqrt(ubg[j]))
-    lo, hi = _bounds_active(problem, x, np.asarray(lower.dual_value), np.asarray(upper.dual_value))
+    lo, hi = _bounds_active(problem, x, np.asarray(lower.dual_value) * scale / a_ref,
+                            np.asarray(upper.dual_value) * scale / a_ref)
     st = prob.solver_stats
-    return SolveResult("clarabel", True, status, f"Clarabel: {status}", x, float(prob.value),
+    return SolveResult("clarabel", True, status, f"Clarabel: {status}", x, float(prob.value) * scale,
                        np.maximum(mult, 0.0), lo, hi, int(st.num_iters or 0), seconds,
                        {"solve_time": st.solve_time})
 

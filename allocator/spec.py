@@ -138,7 +138,7 @@ def build_spec(problem: AllocationProblem, result: SolveResult, cross_check: dic
         "format": FORMAT, "version": VERSION,
         "system": {"config": system_to_document(problem.system), "config_hash": system_hash(problem.system)},
         "surrogate": {"source": surrogate_label, "config_hash": sur.system_hash_,
-                      "stated_relative_error": {o: sur.uncertainty_[o]["relative"] for o in ("radial_rms", "axial_rms")}},
+                      "stated_relative_error": {o: sur.uncertainty_[o]["relative"] for o in sur.uncertainty_}},
         "orders": orders,
         "roundness_tolerance_um": float(2.0 * a.sum()),
         "forbidden_orders": forbidden,

@@ -312,6 +312,17 @@ class WavinessSurrogate:
             out[name] = np.where(a > 0, y, 0.0)
         return out
 
+    def sensitivity_table(self, orders, rpms) -> dict:
+        """{(order, rpm): {output: sensitivity}} for every order and speed, one vectorised call per order."""
+        a0 = self.amplitudes_um_[0]
+        rpms = [float(r) for r in rpms]
+        out = {}
+        for k in orders:
+            pred = self.predict(k, np.full(len(rpms), a0), np.array(rpms))
+            for m, r in enumerate(rpms):
+                out[(int(k), r)] = {name: float(v[m]) / a0 for name, v in pred.values.items()}
+        return out
+
     def sensitivity(self, order: int, rpm) -> dict:
         """Small-amplitude sensitivity dy/dA of each output [um/um] at speeds [rpm] (the linearisation).
 
@@ -375,23 +386,28 @@ class WavinessSurrogate:
         uc = ca.fmin(ca.fmax(u, u0), u1)
         x = self._breaks()
         t = uc - x[0]
-        basis = [t ** m for m in range(1, 4)] + [ca.fmax(uc - xj, 0.0) ** 3 for xj in x[1:-1]]
-        below = u < u0
-        du = u - u0
-        out = []
+        basis = ca.vertcat(1.0, t, t ** 2, t ** 3, *[ca.fmax(uc - xj, 0.0) ** 3 for xj in x[1:-1]])
+        # every (speed, output) of this order as one matrix product: rows of weights, offsets, slopes, gains
+        rows, z_u0, slope, lg, floor, shape = [], [], [], [], [], []
         for rpm, names in zip(rpms, outputs_per_speed):
             rc = float(np.clip(rpm, self.speeds_rpm_[0], self.speeds_rpm_[-1]))
             table = self._pp_table(rc / 1000.0)
-            row = []
+            shape.append(len(names))
             for name in names:
                 o = OUTPUTS.index(name)
-                w = table["power"][:, i, o]
-                z_in = w[0] + sum(float(w[m + 1]) * basis[m] for m in range(len(basis)) if w[m + 1] != 0.0)
-                slope = float(np.clip(table["slope"][i, o], P_MIN, P_MAX))
-                z = ca.if_else(below, float(table["z_u0"][i, o]) + slope * du, z_in)
-                lg = float(self.frf_.log_gain(DIRECTION[name], self.harmonic_[i, o], rc))
-                row.append(ca.fmax(ca.exp(z + lg) - self.floor_um_[o], 0.0))
-            out.append(row)
+                rows.append(table["power"][:, i, o])
+                z_u0.append(table["z_u0"][i, o])
+                slope.append(np.clip(table["slope"][i, o], P_MIN, P_MAX))
+                lg.append(self.frf_.log_gain(DIRECTION[name], self.harmonic_[i, o], rc))
+                floor.append(self.floor_um_[o])
+        z_in = ca.mtimes(ca.DM(np.array(rows)), basis)
+        z_lo = ca.DM(z_u0) + ca.DM(slope) * (u - u0)
+        z = ca.if_else(u < u0, z_lo, z_in)
+        y = ca.fmax(ca.exp(z + ca.DM(lg)) - ca.DM(floor), 0.0)
+        out, pos = [], 0
+        for n in shape:
+            out.append([y[pos + m] for m in range(n)])
+            pos += n
         return out
 
     def _breaks(self) -> np.ndarray:
