@@ -134,11 +134,12 @@ class AllocationProblem:
         lim = settings.limits
         z = system.bearing.ball_count
         order_max = lim.order_max or 4 * z + 2
-        self.orders = list(range(lim.order_min, order_max + 1))
+        self.orders = list(lim.orders) if lim.orders else list(range(lim.order_min, order_max + 1))
         trained = set(int(k) for k in surrogate.orders_)
         missing = [k for k in self.orders if k not in trained]
         if missing:
-            raise InvalidInputError("limits.order_max", order_max,
+            raise InvalidInputError("limits.orders" if lim.orders else "limits.order_max",
+                                    list(lim.orders) if lim.orders else order_max,
                                     f"orders {missing[0]}..{missing[-1]} are not in the surrogate "
                                     f"(trained {min(trained)}-{max(trained)})")
         self.ball_count = z

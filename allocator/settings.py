@@ -38,6 +38,8 @@ class Limits:
     speed_points : int
     order_min, order_max : int
         Orders allocated (default 2 to 4 Z + 2; order_max 0 means 4 Z + 2).
+    orders : list of int
+        An explicit list of orders instead of the range (empty: the range).
     forbid_ratio : float
         FGC2: an order is forbidden when its allowed amplitude is below this fraction of what roundness alone
         would allow it [-].
@@ -55,6 +57,7 @@ class Limits:
     speed_points: int = 11
     order_min: int = 2
     order_max: int = 0
+    orders: tuple[int, ...] = ()
     forbid_ratio: float = 1.0 / 3.0
     intermodulation: bool = True
 
@@ -84,6 +87,12 @@ class Limits:
         for name, lo_ in (("speed_points", 1), ("order_min", 1), ("order_max", 0)):
             object.__setattr__(self, name, v.integer(f"limits.{name}", getattr(self, name)))
             v.in_range(f"limits.{name}", getattr(self, name), lo_, 10000)
+        orders = tuple(v.integer("limits.orders", k) for k in self.orders)
+        for k in orders:
+            v.in_range("limits.orders", k, 1, 10000)
+        if len(set(orders)) != len(orders):
+            raise InvalidInputError("limits.orders", list(orders), "must not repeat an order")
+        object.__setattr__(self, "orders", tuple(sorted(orders)))
         if self.order_max and self.order_max < self.order_min:
             raise InvalidInputError("limits.order_max", self.order_max, f"must be >= order_min ({self.order_min})")
 
@@ -151,8 +160,9 @@ class Coupling:
 class CostModel:
     """Manufacturing cost of holding one order at amplitude A [um], in relative cost units.
 
-    ``reciprocal_power``: a + b / A^p; ``exponential``: a + b exp(-A / scale_um); ``table``: piecewise-linear
-    interpolation of ``table = [[amplitude_um, cost], ...]`` (the convex solver needs it convex and decreasing).
+    ``reciprocal_power``: a + b / A^p; ``exponential``: a + b exp(-A / scale_um); ``table``: a user table
+    ``table = [[amplitude_um, cost], ...]``, interpolated monotonically in log-log for IPOPT and piecewise-linearly
+    for the convex solver (which needs it convex).
     """
 
     model: str = "reciprocal_power"
@@ -196,16 +206,33 @@ class CostModel:
         return self._table_value(amplitude_um, np_)
 
     def _table_value(self, x, np_):
-        xs = [r[0] for r in self.table]
-        ys = [r[1] for r in self.table]
-        if np_ is math or np_.__name__ == "numpy":
-            import numpy as np
+        """Monotone cubic (PCHIP) interpolation of log(cost) in log(amplitude), smooth for IPOPT, continued
+        linearly in log-log beyond the table (the convex solver uses the piecewise-linear table instead)."""
+        import numpy as np
+        from scipy.interpolate import PchipInterpolator
 
-            return np.interp(x, xs, ys)
+        lx = np.log([r[0] for r in self.table])
+        ly = np.log([max(r[1], 1e-300) for r in self.table])
+        pp = PchipInterpolator(lx, ly)
+        s0, s1 = float(pp(lx[0], 1)), float(pp(lx[-1], 1))
+        if np_ is math or np_.__name__ == "numpy":
+            u = np.log(np.asarray(x, dtype=float))
+            inside = pp(np.clip(u, lx[0], lx[-1]))
+            z = np.where(u < lx[0], ly[0] + s0 * (u - lx[0]), np.where(u > lx[-1], ly[-1] + s1 * (u - lx[-1]),
+                                                                          inside))
+            return np.exp(z)
         import casadi as ca
 
-        f = ca.interpolant("cost_table", "linear", [xs], ys)
-        return f(x)
+        u = ca.log(x)
+        uc = ca.fmin(ca.fmax(u, lx[0]), lx[-1])
+        expr = None
+        for j in range(len(lx) - 2, -1, -1):
+            t = uc - lx[j]
+            c = pp.c[:, j]
+            poly = ((c[0] * t + c[1]) * t + c[2]) * t + c[3]
+            expr = poly if expr is None else ca.if_else(uc < lx[j + 1], poly, expr)
+        z = ca.if_else(u < lx[0], ly[0] + s0 * (u - lx[0]), ca.if_else(u > lx[-1], ly[-1] + s1 * (u - lx[-1]), expr))
+        return ca.exp(z)
 
 
 @dataclass(frozen=True)
@@ -276,7 +303,7 @@ def settings_from_document(doc: dict[str, Any]) -> Settings:
             if key not in allowed:
                 raise InvalidInputError(f"{section}.{key}", body[key], f"unknown key; allowed: {', '.join(sorted(allowed))}")
         kwargs = dict(body)
-        for key in ("speed_range_rpm", "avoid", "table"):
+        for key in ("speed_range_rpm", "avoid", "table", "orders"):
             if key in kwargs and isinstance(kwargs[key], list):
                 kwargs[key] = tuple(tuple(x) if isinstance(x, list) else x for x in kwargs[key]) \
                     if key != "avoid" else tuple(kwargs[key])

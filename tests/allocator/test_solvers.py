@@ -1,0 +1,124 @@
+"""Solvers: Lagrange closed form, agreement where the convex variant is exact, monotonicity, failures."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from allocator.problem import AllocationProblem, InfeasibleError, LinearResponse
+from allocator.settings import Coupling, CostModel, Limits, Settings, with_overrides
+from allocator.solvers import solve, solve_clarabel, solve_ipopt
+from surrogate.errors import InvalidInputError, SolverError
+from surrogate.system import System
+
+
+def single_rss_problem(builtin, p=1.0, limit=0.01, orders=(8, 16, 24, 32)):
+    """One radial RMS constraint at one speed; orders 8, 16, 24, 32, each on its own line (RSS)."""
+    settings = Settings(
+        limits=Limits(radial_limit_um=limit, axial_limit_um=1e3, roundness_limit_um=1e4, contact_fraction=0.99,
+                      speed_range_rpm=(5000.0, 5000.0), speed_points=1, orders=orders, intermodulation=False),
+        coupling=Coupling(natural_margin=0.0, avoid=()), cost=CostModel(p=p))
+    problem = AllocationProblem(System(), builtin, settings)
+    gains = dict(zip(orders, (0.3, 0.05, 0.02, 0.011)))
+    response = LinearResponse(lambda k, rpm, out: gains.get(k, 0.0) if out == "radial_rms" else 0.0)
+    return problem, response, gains
+
+
+@pytest.mark.parametrize("p", [1.0, 2.0])
+def test_single_rss_constraint_matches_its_lagrange_closed_form(builtin, p):
+    """min sum b A_k^-p s.t. sum (g_k A_k)^2 <= L^2: A_k = L g_k^(-2/(p+2)) / sqrt(sum_j g_j^(2p/(p+2)))."""
+    problem, response, gains = single_rss_problem(builtin, p)
+    g = np.array(list(gains.values()))
+    closed = 0.01 * g ** (-2 / (p + 2)) / np.sqrt(np.sum(g ** (2 * p / (p + 2))))
+    idx = [problem.orders.index(k) for k in gains]
+    for res in (solve_ipopt(problem, response=response), solve_clarabel(problem, response=response)):
+        np.testing.assert_allclose(res.amplitudes_um[idx], closed, rtol=1e-4, err_msg=res.solver)
+
+
+@pytest.mark.parametrize("p", [1.0, 2.0])
+def test_coherent_line_matches_its_lagrange_closed_form(builtin, p):
+    """Orders 7 and 9 share the BPFO line: (g7 A7 + g9 A9)^2 <= L^2 gives A_k = L g_k^(-1/(p+1)) / sum g^(p/(p+1))."""
+    problem, response, gains = single_rss_problem(builtin, p, orders=(7, 9))
+    g = np.array(list(gains.values()))
+    closed = 0.01 * g ** (-1 / (p + 1)) / np.sum(g ** (p / (p + 1)))
+    for res in (solve_ipopt(problem, response=response), solve_clarabel(problem, response=response)):
+        np.testing.assert_allclose(res.amplitudes_um, closed, rtol=1e-4, err_msg=res.solver)
+
+
+def test_solvers_agree_where_the_convex_variant_is_exact(builtin):
+    """With linear responses (and no bilinear intermodulation) both solve the same convex problem."""
+    settings = replace(Settings(), limits=replace(Settings().limits, intermodulation=False))
+    problem = AllocationProblem(System(), builtin, settings)
+    lin = problem._linear
+    a = solve_ipopt(problem, response=lin)
+    b = solve_clarabel(problem, response=lin)
+    np.testing.assert_allclose(a.amplitudes_um, b.amplitudes_um, rtol=1e-4)
+    assert a.objective == pytest.approx(b.objective, rel=1e-6)
+
+
+def test_ipopt_is_warm_started_and_cross_checked(builtin):
+    problem = AllocationProblem(System(), builtin, Settings())
+    res, check = solve(problem)
+    assert res.solver == "ipopt" and res.success and res.stats["warm_started"]
+    assert check["solver"] == "clarabel" and check["status"] == "optimal"
+    assert check["max_relative_difference"] < 0.1  # the surrogate's mild nonlinearity at these amplitudes
+    ev = problem.evaluator()
+    g = np.array(ev(res.amplitudes_um)[0]).ravel()
+    assert np.all(g <= problem.upper_bounds() * (1 + 1e-6))
+
+
+def test_tighter_limits_never_allow_more(builtin):
+    problem = AllocationProblem(System(), builtin, Settings())
+    prev = None
+    for radial in (0.05, 0.03, 0.02, 0.012):
+        st = with_overrides(Settings(), radial_limit_um=radial)
+        res = solve_ipopt(problem, settings=st)
+        if prev is not None:
+            assert res.objective >= prev.objective * (1 - 1e-9)
+            assert res.amplitudes_um.sum() <= prev.amplitudes_um.sum() * (1 + 1e-9)
+            j7, j9 = problem.orders.index(7), problem.orders.index(9)
+            assert res.amplitudes_um[j7] <= prev.amplitudes_um[j7] * (1 + 1e-7)
+            assert res.amplitudes_um[j9] <= prev.amplitudes_um[j9] * (1 + 1e-7)
+        prev = res
+    # without a binding sum constraint every order is monotone
+    loose = Settings(limits=Limits(roundness_limit_um=1e3, contact_fraction=0.99))
+    p2 = AllocationProblem(System(), builtin, loose)
+    a = solve_ipopt(p2, settings=loose)
+    b = solve_ipopt(p2, settings=with_overrides(loose, radial_limit_um=0.01, axial_limit_um=0.001))
+    assert np.all(b.amplitudes_um <= a.amplitudes_um * (1 + 1e-7))
+
+
+def test_infeasible_requirements_are_named_with_numbers(builtin):
+    tight = with_overrides(Settings(), radial_limit_um=1e-5)
+    problem = AllocationProblem(System(), builtin, tight)
+    with pytest.raises(InfeasibleError) as info:
+        solve(problem)
+    msg = str(info.value)
+    assert "limits.radial_limit_um" in msg and "process floor" in msg and "radial@" in msg
+    # a component frequency whose margin holds the l = 1 line over the whole range, with a tiny line limit
+    st = replace(Settings(), coupling=Coupling(line_limit_um=1e-6, avoid=({"frequency_hz": 285.0, "margin": 0.5},)))
+    with pytest.raises(InfeasibleError, match="whole speed range"):
+        solve(AllocationProblem(System(), builtin, st))
+
+
+def test_a_failed_solve_raises(builtin):
+    problem = AllocationProblem(System(), builtin, Settings())
+    from allocator import solvers
+
+    solvers.ipopt_solver(problem, response=problem._linear, max_iter=1)  # cached: the next solve uses it
+    with pytest.raises(SolverError, match="IPOPT failed"):
+        solve_ipopt(problem, response=problem._linear)
+    with pytest.raises(InvalidInputError, match="--solver"):
+        solve(problem, "gurobi")
+
+
+def test_cost_models(builtin):
+    for cost in (CostModel(model="exponential", scale_um=0.02), CostModel(p=2.0),
+                 CostModel(model="table", table=((0.002, 100.0), (0.01, 20.0), (0.05, 5.0), (1.0, 1.0)))):
+        st = replace(Settings(), cost=cost)
+        problem = AllocationProblem(System(), builtin, st)
+        res, _ = solve(problem, cross_check=False)
+        assert res.success and np.all(res.amplitudes_um >= problem.lower * (1 - 1e-9))
+    with pytest.raises(InvalidInputError, match="not convex"):
+        st = replace(Settings(), cost=CostModel(model="table", table=((0.002, 100.0), (0.01, 99.0), (0.02, 10.0), (1.0, 1.0))))
+        solve(AllocationProblem(System(), builtin, st), "clarabel")
