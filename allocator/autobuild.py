@@ -27,13 +27,12 @@ def cache_root() -> Path:
 
 def build_grid(order_max: int, speed_range_rpm: tuple[float, float], amplitude_points: int = 9,
                speed_step_rpm: float = 125.0, holdout: int = 200) -> Grid:
-    """Orders 1..order_max, amplitudes 0.01-1.0 um geometric, the speed range (widened to >= 4 nodes) every
-    ``speed_step_rpm``: the built-in surrogate's resolution."""
+    """Orders 1..order_max, amplitudes 0.01-1.0 um geometric, the speed range at least every ``speed_step_rpm``
+    (the built-in surrogate's resolution) and at least 4 nodes."""
     lo, hi = speed_range_rpm
+    if hi <= lo:  # a single speed: a narrow band around it (the spline needs 4 nodes)
+        lo, hi = lo * 0.97, lo * 1.03
     n = max(4, int(math.ceil((hi - lo) / speed_step_rpm)) + 1)
-    if hi - lo < 3 * speed_step_rpm:
-        mid = 0.5 * (lo + hi)
-        lo, hi = mid - 1.5 * speed_step_rpm, mid + 1.5 * speed_step_rpm
     amps = np.geomspace(0.01, 1.0, amplitude_points)
     return Grid(tuple(range(1, order_max + 1)), tuple(float(f"{a:.12g}") * 1e-6 for a in amps),
                 tuple(float(f"{s:.12g}") * RPM for s in np.linspace(lo, hi, n)), holdout=holdout, seed=1)

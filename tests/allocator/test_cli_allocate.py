@@ -1,0 +1,106 @@
+"""wavetol allocate / verify / config from the command line."""
+
+import json
+import os
+import shutil
+import subprocess
+import tomllib
+
+import pytest
+
+WAVETOL = shutil.which("wavetol")
+
+
+def run(*args, cwd=None, env=None):
+    return subprocess.run([WAVETOL, *args], capture_output=True, text=True, timeout=900, cwd=cwd, env=env)
+
+
+def one_line_error(proc, needle, status=2):
+    assert proc.returncode == status, (proc.returncode, proc.stderr)
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0], proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
+def test_allocate_with_no_arguments_writes_the_spec(tmp_path):
+    p = run("allocate", cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    assert "FORBIDDEN" in p.stdout and "conventional spec" in p.stdout
+    out = tmp_path / "wavetol-out"
+    for name in ("spec.json", "spec.csv", "amplitudes.png", "amplitudes.svg", "campbell.png", "budget.svg"):
+        assert (out / name).exists(), name
+    spec = json.loads((out / "spec.json").read_text())
+    assert spec["surrogate"]["source"] == "built-in"
+    v = run("verify", "--spec", str(out / "spec.json"), "--samples", "2", "--json")
+    assert v.returncode == 0, v.stderr
+    res = json.loads(v.stdout)
+    assert res["passed"] and res["samples"] == 2 and {"radial", "axial"} <= set(res["worst"])
+
+
+def test_allocate_what_if_flags_and_json(tmp_path):
+    p = run("allocate", "--radial-limit-um", "0.03", "--axial-limit-um", "0.003", "--speed-rpm", "4500:6000:7",
+            "--avoid-hz", "400:0.05", "--avoid-hz", "700:0.02", "--solver", "clarabel", "--json", "--no-plots",
+            "--out", str(tmp_path / "o"))
+    assert p.returncode == 0, p.stderr
+    spec = json.loads(p.stdout)
+    lim = spec["limits"]
+    assert lim["limits"]["radial_limit_um"] == 0.03 and lim["limits"]["speed_range_rpm"] == [4500.0, 6000.0]
+    assert [b["frequency_hz"] for b in lim["coupling"]["avoid"]] == [400.0, 700.0]
+    assert spec["solver"]["name"] == "clarabel"
+    assert not (tmp_path / "o" / "amplitudes.png").exists()
+
+
+def test_infeasible_requirements_write_no_spec(tmp_path):
+    p = run("allocate", "--radial-limit-um", "0.00001", "--out", str(tmp_path / "o"))
+    one_line_error(p, "limits.radial_limit_um")
+    assert "process floor" in p.stderr
+    assert not (tmp_path / "o" / "spec.json").exists()
+
+
+def test_a_surrogate_of_another_bearing_is_refused(tmp_path):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("[operation]\npreload_per_ball_n = 12.0\n")
+    from surrogate.builtin import BUILTIN_FILE
+    import surrogate
+
+    builtin = os.path.join(os.path.dirname(surrogate.__file__), "data", BUILTIN_FILE)
+    p = run("allocate", "--config", str(cfg), "--surrogate", builtin, "--out", str(tmp_path / "o"))
+    one_line_error(p, "trained for another bearing")
+
+
+def test_another_bearing_gets_its_own_surrogate_built_and_cached(tmp_path):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("[operation]\npreload_per_ball_n = 12.0\n[limits]\norder_max = 10\n"
+                   "speed_range_rpm = [5000.0, 5300.0]\nspeed_points = 3\n[coupling]\navoid = []\n")
+    env = dict(os.environ, WAVETOL_CACHE=str(tmp_path / "cache"))
+    p = run("allocate", "--config", str(cfg), "--json", "--no-plots", "--out", str(tmp_path / "o"), env=env)
+    assert p.returncode == 0, p.stderr
+    spec = json.loads(p.stdout)
+    assert spec["surrogate"]["source"].startswith("built for this configuration")
+    assert [o["order"] for o in spec["orders"]] == list(range(2, 11))
+    cached = list((tmp_path / "cache" / "surrogates").glob("*/surrogate.json.gz"))
+    assert len(cached) == 1
+    again = run("allocate", "--config", str(cfg), "--json", "--no-plots", "--out", str(tmp_path / "o2"), env=env)
+    assert again.returncode == 0 and json.loads(again.stdout)["orders"] == spec["orders"]
+
+
+def test_config_prints_every_section():
+    p = run("config")
+    doc = tomllib.loads(p.stdout)
+    assert {"bearing", "operation", "limits", "coupling", "cost", "process"} <= set(doc)
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["allocate", "--radial-limit-um", "-1"], "--radial-limit-um"),
+    (["allocate", "--speed-rpm", "6000:4000"], "--speed-rpm"),
+    (["allocate", "--speed-rpm", "0:200"], "--speed-rpm"),
+    (["allocate", "--avoid-hz", "abc:0.1"], "--avoid-hz"),
+    (["allocate", "--avoid-hz", "500:1.5"], "--avoid-hz"),
+    (["allocate", "--solver", "gurobi"], "--solver"),
+    (["allocate", "--surrogate", "/nope.json"], "file not found"),
+    (["verify", "--spec", "/nope.json"], "file not found"),
+    (["verify", "--spec", "x.json", "--samples", "0"], "--spec"),
+])
+def test_bad_allocate_flags(tmp_path, args, needle):
+    (tmp_path / "x.json").write_text("{}")
+    one_line_error(run(*args, cwd=tmp_path), needle)
