@@ -68,7 +68,7 @@ def plot_campbell(spec: dict, bpfo_per_rpm: float, natural_hz: dict, directory: 
     ax.axvspan(lo, hi, color="0.93", label="operating range")
     for l in range(1, lines + 1):
         ax.plot(s, l * bpfo_per_rpm * s, color="k", lw=1)
-        ax.annotate(f"l = {l}", (s[-1], l * bpfo_per_rpm * s[-1]), fontsize=8, va="center")
+        ax.annotate(f"l = {l}", (s[-1], l * bpfo_per_rpm * s[-1]), fontsize=8, va="bottom", ha="right")
     for b in spec["forbidden_frequencies_hz"]:
         colour = "C3" if b["source"].startswith("natural radial") else "C1" if b["source"].startswith("natural axial") else "C4"
         ax.axhspan(b["band_hz"][0], b["band_hz"][1], color=colour, alpha=0.2)

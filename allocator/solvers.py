@@ -116,7 +116,17 @@ def solve_clarabel(problem: AllocationProblem, response: LinearResponse | None =
     a_prev = None
     iters = 0
     for _ in range(fixed_point_iterations if problem.pairs else 1):
-        res = _clarabel_once(problem, response, settings, a_prev)
+        for _damping in range(8):
+            try:
+                res = _clarabel_once(problem, response, settings, a_prev)
+                break
+            except SolverError:
+                if a_prev is None:
+                    raise
+                # offsets taken at too large amplitudes can overshoot: pull them towards the floors and retry
+                a_prev = np.sqrt(a_prev * problem.lower)
+        else:
+            raise SolverError("Clarabel: the intermodulation fixed point found no feasible iterate; no spec written")
         total_s += res.seconds
         iters += res.iterations
         if a_prev is not None and np.max(np.abs(res.amplitudes_um - a_prev) / res.amplitudes_um) < 1e-7:
