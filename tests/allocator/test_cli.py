@@ -40,7 +40,8 @@ def test_help_lists_the_subcommands(launcher):
 
 def test_config_prints_the_builtin_toml():
     proc = run("config", check_rc=0)
-    assert system_from_document(tomllib.loads(proc.stdout)) == System()
+    doc = tomllib.loads(proc.stdout)
+    assert system_from_document(doc, extra_sections=("limits", "coupling", "cost", "process")) == System()
 
 
 def test_simulate_json_contract():
