@@ -114,7 +114,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="surrogate file (default: the built-in one, or one built and cached for the configuration)")
     p.add_argument("--radial-limit-um", type=float, metavar="X", help="radial RMS limit [um] (what-if)")
     p.add_argument("--axial-limit-um", type=float, metavar="X", help="axial RMS limit [um] (what-if)")
-    p.add_argument("--speed-rpm", metavar="RANGE", help="speed range [rpm]: min:max or min:max:points (what-if)")
+    p.add_argument("--speed-rpm", metavar="RANGE",
+                   help="operating speeds [rpm]: min:max, min:max:points, or a list 3000,4500,6000 (what-if)")
     p.add_argument("--avoid-hz", action="append", metavar="F:MARGIN",
                    help="avoid a component's natural frequency F [Hz] within a relative MARGIN, e.g. 571:0.05; "
                         "repeatable; replaces [[coupling.avoid]]; 'none' clears it")
@@ -358,7 +359,10 @@ def cmd_allocate(args) -> int:
     for flag, val in (("--radial-limit-um", args.radial_limit_um), ("--axial-limit-um", args.axial_limit_um)):
         if val is not None and not (val > 0 and np.isfinite(val)):
             raise InvalidInputError(flag, val, "must be a positive number")
-    if args.speed_rpm:
+    if args.speed_rpm and ":" not in args.speed_rpm:
+        changes["speeds_rpm"] = tuple(parsing.float_list("--speed-rpm", args.speed_rpm, lo=0.0, lo_open=True))
+        changes["speed_range_rpm"] = (min(changes["speeds_rpm"]), max(changes["speeds_rpm"]))
+    elif args.speed_rpm:
         parts = args.speed_rpm.split(":")
         if len(parts) not in (2, 3):
             raise InvalidInputError("--speed-rpm", args.speed_rpm, "must be min:max or min:max:points")
@@ -366,6 +370,7 @@ def cmd_allocate(args) -> int:
         if hi < lo:
             raise InvalidInputError("--speed-rpm", args.speed_rpm, "max must not be below min")
         changes["speed_range_rpm"] = (lo, hi)
+        changes["speeds_rpm"] = ()
         if len(parts) == 3:
             changes["speed_points"] = parsing.int_list("--speed-rpm", parts[2], lo=1, hi=1000)[0]
     settings = with_overrides(settings, **changes)

@@ -155,7 +155,10 @@ class AllocationProblem:
             raise InvalidInputError("limits.speed_range_rpm", [lo, hi],
                                     f"must lie inside the surrogate's trained speeds {s_lo:g}-{s_hi:g} rpm")
         self.bands = self._bands()
-        speeds = set(np.linspace(lo, hi, lim.speed_points).tolist()) if lim.speed_points > 1 else {lo}
+        if lim.speeds_rpm:
+            speeds = set(lim.speeds_rpm)
+        else:
+            speeds = set(np.linspace(lo, hi, lim.speed_points).tolist()) if lim.speed_points > 1 else {lo}
         for band in self.bands:
             for l in range(1, settings.coupling.lines + 1):
                 for f in (band["frequency_hz"], band["low_hz"], band["high_hz"]):

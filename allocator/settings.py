@@ -36,6 +36,8 @@ class Limits:
         Operating range [rpm]; sampled at ``speed_points`` even speeds plus every speed where a ball-pass line
         crosses a coupled frequency or the edge of its margin.
     speed_points : int
+    speeds_rpm : list of float
+        Explicit operating speeds instead of the even grid (empty: the grid); the range is then their span.
     order_min, order_max : int
         Orders allocated (default 2 to 4 Z + 2; order_max 0 means 4 Z + 2).
     orders : list of int
@@ -55,6 +57,7 @@ class Limits:
     contact_fraction: float = 0.5
     speed_range_rpm: tuple[float, float] = (4000.0, 6000.0)
     speed_points: int = 11
+    speeds_rpm: tuple[float, ...] = ()
     order_min: int = 2
     order_max: int = 0
     orders: tuple[int, ...] = ()
@@ -83,6 +86,12 @@ class Limits:
         lo, hi = (v.real("limits.speed_range_rpm", x) for x in rng)
         if not 0 < lo <= hi:
             raise InvalidInputError("limits.speed_range_rpm", [lo, hi], "must satisfy 0 < min <= max")
+        speeds = tuple(sorted(v.real("limits.speeds_rpm", x) for x in self.speeds_rpm))
+        if any(x <= 0 for x in speeds):
+            raise InvalidInputError("limits.speeds_rpm", list(speeds), "every speed must be > 0")
+        if speeds:
+            lo, hi = speeds[0], speeds[-1]
+        object.__setattr__(self, "speeds_rpm", speeds)
         object.__setattr__(self, "speed_range_rpm", (lo, hi))
         for name, lo_ in (("speed_points", 1), ("order_min", 1), ("order_max", 0)):
             object.__setattr__(self, name, v.integer(f"limits.{name}", getattr(self, name)))
@@ -303,7 +312,7 @@ def settings_from_document(doc: dict[str, Any]) -> Settings:
             if key not in allowed:
                 raise InvalidInputError(f"{section}.{key}", body[key], f"unknown key; allowed: {', '.join(sorted(allowed))}")
         kwargs = dict(body)
-        for key in ("speed_range_rpm", "avoid", "table", "orders"):
+        for key in ("speed_range_rpm", "avoid", "table", "orders", "speeds_rpm"):
             if key in kwargs and isinstance(kwargs[key], list):
                 kwargs[key] = tuple(tuple(x) if isinstance(x, list) else x for x in kwargs[key]) \
                     if key != "avoid" else tuple(kwargs[key])
@@ -314,5 +323,7 @@ def settings_from_document(doc: dict[str, Any]) -> Settings:
 def with_overrides(settings: Settings, **changes) -> Settings:
     """Settings with some limits or coupling values replaced (the what-if flags of ``wavetol allocate``)."""
     limits = {k: v_ for k, v_ in changes.items() if k in {f.name for f in fields(Limits)} and v_ is not None}
+    if "speed_range_rpm" in limits and "speeds_rpm" not in limits:
+        limits["speeds_rpm"] = ()  # a new range replaces an explicit speed list
     coupling = {k: v_ for k, v_ in changes.items() if k in {f.name for f in fields(Coupling)} and v_ is not None}
     return replace(settings, limits=replace(settings.limits, **limits), coupling=replace(settings.coupling, **coupling))

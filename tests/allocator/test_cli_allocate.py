@@ -50,6 +50,14 @@ def test_allocate_what_if_flags_and_json(tmp_path):
     assert not (tmp_path / "o" / "amplitudes.png").exists()
 
 
+def test_allocate_on_a_list_of_speeds(tmp_path):
+    p = run("allocate", "--speed-rpm", "4200,5000,5800", "--json", "--no-plots", "--out", str(tmp_path / "o"))
+    assert p.returncode == 0, p.stderr
+    spec = json.loads(p.stdout)
+    assert {4200.0, 5000.0, 5800.0} <= set(spec["speeds_rpm"])
+    assert spec["limits"]["limits"]["speed_range_rpm"] == [4200.0, 5800.0]
+
+
 def test_infeasible_requirements_write_no_spec(tmp_path):
     p = run("allocate", "--radial-limit-um", "0.00001", "--out", str(tmp_path / "o"))
     one_line_error(p, "limits.radial_limit_um")
