@@ -50,10 +50,7 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Simulate the runs orders x amplitudes x speeds and print the "
                                    "waviness-induced vibration (the run minus the same run on perfect races).")
     p.add_argument("--config", metavar="PATH", help="TOML configuration (default: built-in Table 1 bearing)")
-    p.add_argument("--orders", default="1-25", metavar="LIST", help="waviness orders, e.g. 1-25 or 7,9,15-17")
-    p.add_argument("--amplitude-um", default="0.05", metavar="LIST", help="waviness amplitudes [um], e.g. 0.05,0.1")
-    p.add_argument("--speed-rpm", default=None, metavar="LIST",
-                   help="shaft speeds [rpm], e.g. 5000,3000 (default: operation.speed_rpm of the config)")
+    _run_flags(p, None, "default: operation.speed_rpm of the config")
     p.add_argument("--race", choices=("outer", "inner"), default="outer", help="wavy race (default outer)")
     p.add_argument("--method", choices=("auto", "periodic", "transient"), default="auto",
                    help="steady state by periodic shooting (outer race) or transient integration (default auto)")
@@ -97,9 +94,7 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Predict the waviness-induced vibration of orders x amplitudes x speeds with a "
                                    "trained surrogate, each value with its stated uncertainty.")
     p.add_argument("--surrogate", metavar="FILE", help="surrogate file (default: the built-in Table 1 surrogate)")
-    p.add_argument("--orders", default="1-25", metavar="LIST", help="waviness orders (default 1-25)")
-    p.add_argument("--amplitude-um", default="0.05", metavar="LIST", help="amplitudes [um] (default 0.05)")
-    p.add_argument("--speed-rpm", default="5000", metavar="LIST", help="speeds [rpm] (default 5000)")
+    _run_flags(p, "5000", "default 5000")
     p.add_argument("--allow-outside", action="store_true",
                    help="report queries outside the trained domain as null with in_domain false, instead of refusing")
     p.add_argument("--json", action="store_true", help="print one JSON document on stdout instead of a table")
@@ -135,6 +130,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(func=cmd_verify)
     return parser
+
+
+def _run_flags(p, speed_default, speed_note):
+    """The orders x amplitudes x speeds flags shared by simulate and predict."""
+    p.add_argument("--orders", default="1-25", metavar="LIST", help="waviness orders, e.g. 1-25 or 7,9,15-17 "
+                   "(default 1-25)")
+    p.add_argument("--amplitude-um", default="0.05", metavar="LIST",
+                   help="waviness amplitudes [um], e.g. 0.05,0.1 (default 0.05)")
+    p.add_argument("--speed-rpm", default=speed_default, metavar="LIST",
+                   help=f"shaft speeds [rpm], e.g. 5000,3000 ({speed_note})")
 
 
 def main(argv: list[str] | None = None) -> int:
