@@ -292,7 +292,6 @@ class AllocationProblem:
         """Normalised constraint expressions g(A) (list, same order as ``self.constraints``)."""
         import casadi as ca
 
-        lim = self.settings.limits
         per_speed = {}
         names = ("radial_rms", "axial_rms") + tuple(f"l{l}_{d}" for l in range(1, 4) for d in DIRECTIONS)
         needs_lines = {c.speed_rpm for c in self.constraints if c.kind == "coupling"}

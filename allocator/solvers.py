@@ -155,15 +155,14 @@ def _clarabel_once(problem, response, settings, a_prev) -> SolveResult:
             m = np.zeros((len(lines), n))
             offset = np.zeros(len(lines))
 
-            def scale(l):
-                return 2 * math.pi * l * problem.bpfo_per_rpm * c.speed_rpm * 1e-3 if vel else 1.0
-
+            # per line: velocity = 2 pi l f_bp x displacement [mm/s per um], or 1 for displacement
+            scale = {l: (2 * math.pi * l * problem.bpfo_per_rpm * c.speed_rpm * 1e-3 if vel else 1.0) for l in lines}
             for j, k in enumerate(problem.orders):
                 l = problem.line_of[k]
-                m[lines.index(l), j] = response.gain(k, c.speed_rpm, f"{d}_rms") * scale(l) / c.limit
+                m[lines.index(l), j] = response.gain(k, c.speed_rpm, f"{d}_rms") * scale[l] / c.limit
             for order, e in eq.items():
                 l = max(1, round(order / problem.ball_count))
-                offset[lines.index(l)] += problem._linear.gain(order, c.speed_rpm, f"{d}_rms") * e * scale(l) / c.limit
+                offset[lines.index(l)] += problem._linear.gain(order, c.speed_rpm, f"{d}_rms") * e * scale[l] / c.limit
             cons.append(cp.norm(m @ a + offset, 2) <= math.sqrt(bound))
         elif c.kind == "coupling":
             key = f"l{c.detail['line']}_{c.detail['direction']}"

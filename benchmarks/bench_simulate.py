@@ -16,7 +16,6 @@ Run: ``python benchmarks/bench_simulate.py [--baseline-runs N]``.
 from __future__ import annotations
 
 import argparse
-import math
 import resource
 import time
 import tracemalloc

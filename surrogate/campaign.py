@@ -38,7 +38,7 @@ from typing import Callable, Iterator, Sequence
 import numpy as np
 
 from .config import system_from_document, system_hash, system_to_document
-from .errors import InvalidInputError, SolverError, WavetolError
+from .errors import InvalidInputError
 from .simulate import BALL_PASS_HARMONICS, Options, Run, RunResult, simulate
 from .system import RPM, System
 from .waviness import Waviness

@@ -40,7 +40,7 @@ def default_document() -> dict[str, dict[str, Any]]:
 def system_to_document(system: System) -> dict[str, dict[str, Any]]:
     """A :class:`System` as the nested dict of its TOML file."""
     doc: dict[str, dict[str, Any]] = {}
-    for section, cls in _SECTIONS.items():
+    for section in _SECTIONS:
         obj = getattr(system, section)
         body: dict[str, Any] = {}
         for key, (name, scale) in _keymap(section).items():

@@ -17,7 +17,7 @@ import numpy as np
 from .assembly import Assembly, Equilibrium, contact_forces, static_equilibrium
 from .dynamics import (Batch, Trajectory, ball_pass_period, excitation, periodic_steady_state,
                        settle_time, steps_per_period, transient)
-from .errors import InvalidInputError, SolverError
+from .errors import InvalidInputError
 from .kinematics import Frequencies, frequencies
 from .response import induced_response, lines_above
 from .system import RPM, System

@@ -9,7 +9,6 @@ The stated uncertainty of a prediction is rel_p95 * value + abs_p95, from the sa
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np

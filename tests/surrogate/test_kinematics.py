@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from surrogate.kinematics import frequencies
-from surrogate.system import RPM, System
+from surrogate.system import RPM
 
 
 def test_table1_frequencies_match_physics_notes(table1):
