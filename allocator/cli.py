@@ -129,6 +129,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="seed of the phases (default 0)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(func=cmd_verify)
+
+    p = sub.add_parser("check", help="accept or reject measured parts against a spec",
+                       description="Read measured roundness profiles (CSV with angle_deg,deviation_um, or a plain "
+                                   "two-column instrument export; files or folders), compute the amplitude per UPR "
+                                   "and compare every order with the spec. Exit 0 all pass, 1 some fail, 2 bad input.")
+    p.add_argument("profiles", nargs="+", metavar="PROFILE", help="profile files or folders of them")
+    p.add_argument("--spec", required=True, metavar="FILE", help="spec.json from wavetol allocate")
+    p.add_argument("--cutoff-upr", type=float, metavar="UPR",
+                   help="ISO 16610-21 Gaussian filter cut-off [UPR], e.g. 50 (default: no filter)")
+    p.add_argument("--out", metavar="FILE", help="write every part x order result to a CSV file")
+    p.add_argument("--no-predict", action="store_true", help="skip the surrogate's vibration prediction")
+    p.add_argument("--json", action="store_true", help="print the results as JSON")
+    p.set_defaults(func=cmd_check)
     return parser
 
 
@@ -439,6 +452,48 @@ def cmd_verify(args) -> int:
               f"{result['contact_lost_runs']}")
         print("PASSED" if result["passed"] else "FAILED")
     return 0 if result["passed"] else EXIT_FAILURE
+
+
+def cmd_check(args) -> int:
+    from .check import SpecChecker, results_csv, summarise
+    from .profiles import collect, read_profile
+    from .spec import load_spec
+
+    spec = load_spec(args.spec)
+    files = collect(args.profiles)
+    profiles = [read_profile(f) for f in files]  # every file is read (and refused) before any is judged
+    checker = SpecChecker(spec, args.cutoff_upr, predict=not args.no_predict)
+    results = [checker.check(p) for p in profiles]
+    summary = summarise(results)
+    if args.out:
+        try:
+            Path(args.out).write_text(results_csv(results))
+        except OSError as exc:
+            raise InvalidInputError("--out", args.out, f"cannot be written ({exc.strerror})") from None
+    if args.json:
+        json.dump({"summary": summary, "parts": [{"part": r.part, "passed": r.passed, "rows": r.rows,
+                                                  "predicted": r.predicted} for r in results]}, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+    else:
+        if len(results) == 1:
+            r = results[0]
+            print(f"{'order':>9} {'measured_um':>11} {'allowed_um':>10} {'margin_um':>10} status  reason")
+            for row in r.rows:
+                print(f"{str(row['order']):>9} {row['measured_um']:>11.4f} {row['allowed_um']:>10.4f} "
+                      f"{row['margin_um']:>10.4f} {row['status']:>6}  {row['reason']}")
+        for r in results:
+            fails = [x for x in r.rows if x["status"] == "FAIL"]
+            pred = "; ".join(f"{k} {v['value']:.3g} um (limit {v['limit']:.3g}) at {v['speed_rpm']:.0f} rpm"
+                             for k, v in r.predicted.items())
+            detail = ", ".join(f"{x['order']}: {x['measured_um']:.4f} > {x['allowed_um']:.4f}" for x in fails[:5])
+            print(f"{r.part}: {'PASS' if r.passed else 'FAIL'}" + (f" ({detail})" if fails else "")
+                  + (f"; predicted {pred}" if pred else ""))
+        y = summary["yield"]
+        print(f"yield: {summary['passed']} of {summary['parts']} parts ({100 * y:.1f} %)")
+        if summary["rejecting_orders"]:
+            print("orders rejecting parts most often: " + ", ".join(
+                f"{x['order']} ({x['parts']})" for x in summary["rejecting_orders"][:8]))
+    return 0 if summary["failed"] == 0 else EXIT_FAILURE
 
 
 def _progress(total: int | None, desc: str):

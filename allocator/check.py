@@ -1,0 +1,120 @@
+"""Part acceptance: measured profiles against an order-resolved spec.
+
+Per part and order: the measured amplitude C_k, the allowed one, the margin (allowed - measured), PASS/FAIL and
+the governing reason (the constraints that bind the order in the spec); the worst-case roundness of the profile
+against the spec's roundness tolerance; and the vibration the surrogate predicts for this part (its measured
+amplitudes through the allocation's own combination rule, worst speed of the spec).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from collections import Counter
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from surrogate.config import system_from_document
+from surrogate.errors import InvalidInputError
+
+from .profiles import Profile, harmonic_amplitudes, peak_to_valley
+
+RESULT_COLUMNS = ["part", "order", "measured_um", "allowed_um", "margin_um", "status", "reason"]
+
+
+@dataclass
+class PartResult:
+    part: str
+    rows: list[dict]
+    roundness_um: float
+    roundness_limit_um: float
+    predicted: dict = field(default_factory=dict)
+
+    @property
+    def passed(self) -> bool:
+        return all(r["status"] == "PASS" for r in self.rows)
+
+    @property
+    def failing_orders(self) -> list[int]:
+        return [r["order"] for r in self.rows if r["status"] == "FAIL" and isinstance(r["order"], int)]
+
+
+class SpecChecker:
+    """Checks profiles against one spec (builds the vibration evaluator once)."""
+
+    def __init__(self, spec: dict, cutoff_upr: float | None = None, predict: bool = True):
+        if cutoff_upr is not None and not cutoff_upr > 0:
+            raise InvalidInputError("--cutoff-upr", cutoff_upr, "must be a positive number of UPR")
+        self.spec = spec
+        self.cutoff = cutoff_upr
+        self.orders = [o["order"] for o in spec["orders"]]
+        self.allowed = np.array([o["max_amplitude_um"] for o in spec["orders"]])
+        self.reasons = [", ".join(o["binding"]) for o in spec["orders"]]
+        self.max_order = max(self.orders)
+        self._evaluate = self._evaluator() if predict else None
+
+    def _evaluator(self):
+        from .allocate import resolve_surrogate
+        from .problem import AllocationProblem
+        from .settings import settings_from_document
+
+        system = system_from_document(self.spec["system"]["config"])
+        settings = settings_from_document(self.spec["limits"])
+        source = self.spec["surrogate"]["source"]
+        model, _ = resolve_surrogate(system, settings, None if not source.endswith((".json", ".gz")) else source)
+        problem = AllocationProblem(system, model, settings)
+        ev = problem._evaluator_cached()
+        lower = 1e-6
+
+        def evaluate(amps):
+            g = np.array(ev(np.maximum(amps, lower))[0]).ravel()
+            phys = problem.physical_values(g)
+            out = {}
+            for c, v in zip(problem.constraints, phys):
+                if c.kind in ("radial", "axial"):
+                    key = f"{c.kind}_rms_um"
+                    if v > out.get(key, (-1.0, None))[0]:
+                        out[key] = (float(v), float(c.speed_rpm))
+            return {k: {"value": v, "speed_rpm": s, "limit": self.spec["limits"]["limits"][f"{k[:-7]}_limit_um"]}
+                    for k, (v, s) in out.items()}
+
+        return evaluate
+
+    def check(self, profile: Profile) -> PartResult:
+        amps_all = harmonic_amplitudes(profile, self.max_order, self.cutoff)
+        measured = amps_all[np.array(self.orders) - 1]
+        rows = []
+        for k, m, a, why in zip(self.orders, measured, self.allowed, self.reasons):
+            status = "PASS" if m <= a else "FAIL"
+            rows.append({"part": profile.name, "order": k, "measured_um": float(m), "allowed_um": float(a),
+                         "margin_um": float(a - m), "status": status, "reason": why})
+        rnd = peak_to_valley(profile, self.max_order, self.cutoff)
+        rlim = self.spec["roundness_tolerance_um"]
+        rows.append({"part": profile.name, "order": "roundness", "measured_um": rnd, "allowed_um": rlim,
+                     "margin_um": rlim - rnd, "status": "PASS" if rnd <= rlim else "FAIL",
+                     "reason": "FGC1 roundness tolerance (peak-to-valley)"})
+        predicted = self._evaluate(measured) if self._evaluate else {}
+        return PartResult(profile.name, rows, rnd, rlim, predicted)
+
+
+def summarise(results: list[PartResult]) -> dict:
+    """Yield and the orders that reject parts most often."""
+    n = len(results)
+    passed = sum(r.passed for r in results)
+    rejecting = Counter(k for r in results for k in r.failing_orders)
+    roundness_fails = sum(any(x["order"] == "roundness" and x["status"] == "FAIL" for x in r.rows) for r in results)
+    return {"parts": n, "passed": passed, "failed": n - passed, "yield": passed / n if n else None,
+            "rejecting_orders": [{"order": k, "parts": c} for k, c in rejecting.most_common()],
+            "roundness_failures": roundness_fails}
+
+
+def results_csv(results: list[PartResult]) -> str:
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=RESULT_COLUMNS, lineterminator="\n")
+    w.writeheader()
+    for r in results:
+        for row in r.rows:
+            w.writerow({**row, "measured_um": f"{row['measured_um']:.6g}", "allowed_um": f"{row['allowed_um']:.6g}",
+                        "margin_um": f"{row['margin_um']:.6g}"})
+    return buf.getvalue()

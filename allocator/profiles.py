@@ -1,0 +1,206 @@
+"""Measured roundness profiles: reading, harmonic analysis (amplitude per UPR) and the ISO 16610-21 filter.
+
+A profile is a deviation r(theta) [um] at angles theta [deg]. Its amplitude at order (UPR) k is the C_k of
+r = sum_k C_k sin(k theta + phi_k) + mean, i.e. half the peak-to-valley height of that harmonic: the quantity a
+spec limits. Uniformly sampled profiles (N equal steps over 360 deg) use the FFT (C_k = 2 |X_k| / N); others a
+least-squares fit of the harmonics 1..K. The Gaussian roundness filter of ISO 16610-21 with cut-off lambda_c
+[UPR] passes harmonic k with a_k = exp(-pi (alpha k / lambda_c)^2), alpha = sqrt(ln 2 / pi) (50 % at lambda_c).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from surrogate.errors import InvalidInputError
+
+ALPHA = math.sqrt(math.log(2.0) / math.pi)
+SUFFIXES = (".csv", ".txt", ".dat", ".asc", ".prn")
+
+
+@dataclass(frozen=True)
+class Profile:
+    """Angles [deg] in [0, 360) and deviations [um] of one measured part."""
+
+    name: str
+    angle_deg: np.ndarray
+    deviation_um: np.ndarray
+
+    @property
+    def uniform(self) -> bool:
+        """True when the angles are N equal steps covering the whole circle (in any order)."""
+        a = np.sort(self.angle_deg)
+        step = 360.0 / len(a)
+        return bool(len(a) > 1 and np.max(np.abs(np.diff(a) - step)) < 1e-6 * step)
+
+
+def read_profile(path: str | Path) -> Profile:
+    """Read a profile: CSV with the header ``angle_deg,deviation_um``, or plain two columns (instrument export).
+
+    Plain text: leading lines starting with ``#``, ``;`` or holding no number are passed over as the instrument's
+    header; after that every line must be two numbers (whitespace, tab, comma or semicolon separated).
+
+    Raises
+    ------
+    InvalidInputError
+        Naming the file and line: no header (CSV), unreadable or non-finite values, duplicate angles, empty.
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8-sig")
+    except FileNotFoundError:
+        raise InvalidInputError("PROFILE", str(p), "file not found") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InvalidInputError("PROFILE", str(p), f"cannot be read ({exc})") from None
+    rows = _read_csv(p, text) if p.suffix.lower() == ".csv" else _read_plain(p, text)
+    if not rows:
+        raise InvalidInputError(str(p), "no data", "the profile holds no points")
+    angles = np.array([r[1] for r in rows])
+    devs = np.array([r[2] for r in rows])
+    wrapped = np.mod(angles, 360.0)
+    order = np.argsort(wrapped, kind="stable")
+    sw = wrapped[order]
+    dup = np.flatnonzero(np.isclose(np.diff(sw), 0.0, atol=1e-9))
+    if dup.size or (len(sw) > 1 and np.isclose(sw[-1] - 360.0, sw[0], atol=1e-9)):
+        i = order[dup[0] + 1] if dup.size else order[-1]
+        raise InvalidInputError(f"{p}:{rows[i][0]}", f"angle {angles[i]:g}", "repeats an angle already measured "
+                                "(mod 360 deg)")
+    return Profile(p.name, wrapped, devs)
+
+
+def _number(where: str, s: str) -> float:
+    try:
+        v = float(s)
+    except ValueError:
+        raise InvalidInputError(where, s, "is not a number") from None
+    if not math.isfinite(v):
+        raise InvalidInputError(where, s, "must be a finite number (NaN or infinity found)")
+    return v
+
+
+def _read_csv(p: Path, text: str) -> list[tuple[int, float, float]]:
+    reader = csv.reader(text.splitlines())
+    header = None
+    rows = []
+    for lineno, fields in enumerate(reader, start=1):
+        if not fields or all(not f.strip() for f in fields):
+            continue
+        cells = [f.strip() for f in fields]
+        if header is None:
+            header = [c.lower() for c in cells]
+            if "angle_deg" not in header or "deviation_um" not in header:
+                raise InvalidInputError(f"{p}:{lineno}", ",".join(cells)[:60],
+                                        "the first line must be a header naming angle_deg and deviation_um")
+            ia, idv = header.index("angle_deg"), header.index("deviation_um")
+            continue
+        if len(cells) < len(header):
+            raise InvalidInputError(f"{p}:{lineno}", ",".join(cells), f"needs {len(header)} fields")
+        rows.append((lineno, _number(f"{p}:{lineno} angle_deg", cells[ia]),
+                     _number(f"{p}:{lineno} deviation_um", cells[idv])))
+    if header is None:
+        raise InvalidInputError(str(p), "empty", "the file is empty (a header angle_deg,deviation_um is required)")
+    return rows
+
+
+def _read_plain(p: Path, text: str) -> list[tuple[int, float, float]]:
+    rows = []
+    started = False
+    for lineno, line in enumerate(text.splitlines(), start=1):
+        s = line.strip()
+        if not s:
+            continue
+        parts = s.replace(",", " ").replace(";", " ").replace("\t", " ").split()
+        numeric = len(parts) >= 2 and all(_is_number(x) for x in parts[:2])
+        if not started:
+            if s.startswith(("#", ";")) or not numeric:
+                continue
+            started = True
+        if s.startswith(("#", ";")):
+            continue
+        if len(parts) < 2:
+            raise InvalidInputError(f"{p}:{lineno}", s[:40], "must hold two numbers: angle [deg] and deviation [um]")
+        rows.append((lineno, _number(f"{p}:{lineno}", parts[0]), _number(f"{p}:{lineno}", parts[1])))
+    return rows
+
+
+def _is_number(s: str) -> bool:
+    try:
+        float(s)
+    except ValueError:
+        return False
+    return True
+
+
+def gaussian_transmission(orders, cutoff_upr: float) -> np.ndarray:
+    """ISO 16610-21 roundness Gaussian filter: a_k = exp(-pi (alpha k / lambda_c)^2)."""
+    k = np.asarray(orders, dtype=float)
+    return np.exp(-math.pi * (ALPHA * k / cutoff_upr) ** 2)
+
+
+def harmonic_amplitudes(profile: Profile, max_order: int, cutoff_upr: float | None = None) -> np.ndarray:
+    """C_k [um] for k = 1..max_order (index k - 1), optionally after the Gaussian filter.
+
+    Raises
+    ------
+    InvalidInputError
+        Fewer points than needed to resolve max_order (2 max_order + 1).
+    """
+    n = len(profile.angle_deg)
+    need = 2 * max_order + 1
+    if n < need:
+        raise InvalidInputError(profile.name, f"{n} points", f"needs at least {need} to resolve orders up to {max_order}")
+    if profile.uniform:
+        # sorted by angle; a start angle other than 0 rotates the phases only, not |X_k|
+        spec = np.fft.rfft(profile.deviation_um[np.argsort(profile.angle_deg)])
+        amps = 2.0 * np.abs(spec[1:max_order + 1]) / n  # k < n / 2: never the Nyquist bin
+    else:
+        th = np.radians(profile.angle_deg)
+        k = np.arange(1, max_order + 1)
+        design = np.concatenate([np.ones((n, 1)), np.cos(np.outer(th, k)), np.sin(np.outer(th, k))], axis=1)
+        coef, *_ = np.linalg.lstsq(design, profile.deviation_um, rcond=None)
+        amps = np.hypot(coef[1:max_order + 1], coef[max_order + 1:])
+    if cutoff_upr is not None:
+        amps = amps * gaussian_transmission(np.arange(1, max_order + 1), cutoff_upr)
+    return amps
+
+
+def peak_to_valley(profile: Profile, max_order: int | None = None, cutoff_upr: float | None = None) -> float:
+    """Peak-to-valley roundness [um]: of the raw points, or of the profile rebuilt from harmonics 1..max_order
+    (after the filter) when those are given."""
+    if max_order is None and cutoff_upr is None:
+        return float(np.ptp(profile.deviation_um))
+    k_max = max_order or (len(profile.angle_deg) - 1) // 2
+    th = np.radians(profile.angle_deg)
+    k = np.arange(1, k_max + 1)
+    design = np.concatenate([np.cos(np.outer(th, k)), np.sin(np.outer(th, k))], axis=1)
+    design = np.concatenate([np.ones((len(th), 1)), design], axis=1)
+    coef, *_ = np.linalg.lstsq(design, profile.deviation_um, rcond=None)
+    if cutoff_upr is not None:
+        t = gaussian_transmission(k, cutoff_upr)
+        coef[1:k_max + 1] *= t
+        coef[k_max + 1:] *= t
+    grid = np.radians(np.linspace(0, 360, max(3600, 20 * k_max), endpoint=False))
+    g = np.concatenate([np.cos(np.outer(grid, k)), np.sin(np.outer(grid, k))], axis=1)
+    r = g @ coef[1:]
+    return float(np.ptp(r))
+
+
+def collect(paths) -> list[Path]:
+    """Files from a list of files and folders (folders: every profile file inside, sorted)."""
+    out = []
+    for item in paths:
+        p = Path(item)
+        if p.is_dir():
+            found = sorted(f for f in p.iterdir() if f.suffix.lower() in SUFFIXES and f.is_file())
+            if not found:
+                raise InvalidInputError("PROFILE", str(p), f"folder holds no profile files ({', '.join(SUFFIXES)})")
+            out += found
+        elif p.exists():
+            out.append(p)
+        else:
+            raise InvalidInputError("PROFILE", str(p), "file not found")
+    return out

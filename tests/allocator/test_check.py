@@ -1,0 +1,140 @@
+"""Part acceptance: profile reading, amplitude recovery, the ISO filter, one-line file errors, exit codes."""
+
+import json
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+from allocator.check import SpecChecker, summarise
+from allocator.profiles import Profile, gaussian_transmission, harmonic_amplitudes, peak_to_valley, read_profile
+from surrogate.errors import InvalidInputError
+
+WAVETOL = shutil.which("wavetol")
+TH = np.linspace(0.0, 360.0, 3600, endpoint=False)
+
+
+def centreless(th):
+    """Odd lobes of centreless grinding: 3, 5, 7."""
+    r = np.radians(th)
+    return 0.08 * np.sin(3 * r + 0.3) + 0.03 * np.sin(5 * r + 1.1) + 0.012 * np.sin(7 * r + 2.0)
+
+
+def chatter(th):
+    r = np.radians(th)
+    return 0.01 * np.sin(9 * r + 0.7) + 0.004 * np.sin(10 * r + 2.2) + 0.02 * np.sin(2 * r)
+
+
+def random_profile(th, seed=0):
+    rng = np.random.default_rng(seed)
+    amps = rng.uniform(0.0, 0.01, 40)
+    ph = rng.uniform(0, 2 * np.pi, 40)
+    r = np.radians(th)
+    return sum(a * np.sin((k + 1) * r + p) for k, (a, p) in enumerate(zip(amps, ph))), amps
+
+
+def write_csv(path, th, r, header="angle_deg,deviation_um"):
+    path.write_text(header + "\n" + "\n".join(f"{a:.6f},{b:.9f}" for a, b in zip(th, r)) + "\n")
+    return path
+
+
+@pytest.mark.parametrize("kind", ["centreless", "chatter", "random"])
+@pytest.mark.parametrize("sampling", ["uniform", "shuffled", "non-uniform"])
+def test_synthetic_profiles_recover_their_amplitudes(tmp_path, kind, sampling):
+    rng = np.random.default_rng(1)
+    th = {"uniform": TH, "shuffled": rng.permutation(TH), "non-uniform": np.sort(rng.uniform(0, 360, 1500))}[sampling]
+    if kind == "random":
+        r, truth = random_profile(th)
+    else:
+        r = (centreless if kind == "centreless" else chatter)(th)
+        truth = np.zeros(40)
+        if kind == "centreless":
+            truth[[2, 4, 6]] = [0.08, 0.03, 0.012]
+        else:
+            truth[[8, 9, 1]] = [0.01, 0.004, 0.02]
+    prof = read_profile(write_csv(tmp_path / "p.csv", th, r))
+    assert prof.uniform == (sampling != "non-uniform")
+    got = harmonic_amplitudes(prof, 40)
+    big = truth > 1e-3
+    np.testing.assert_allclose(got[big], truth[big], rtol=0.01)
+    assert np.all(np.abs(got[~big] - truth[~big]) < 1e-4)
+
+
+def test_plain_instrument_export_is_read(tmp_path):
+    p = tmp_path / "part.txt"
+    p.write_text("Roundness report\n# probe 2 um\n; units: deg um\n" +
+                 "\n".join(f"{a:.4f}\t{b:.8f}" for a, b in zip(TH, chatter(TH))) + "\n")
+    prof = read_profile(p)
+    assert len(prof.angle_deg) == 3600
+    assert harmonic_amplitudes(prof, 12)[8] == pytest.approx(0.01, rel=1e-3)
+
+
+def test_gaussian_filter_follows_iso_16610_21():
+    assert gaussian_transmission([50], 50)[0] == pytest.approx(0.5, rel=1e-12)
+    assert gaussian_transmission([0], 15)[0] == 1.0
+    prof = Profile("x", TH, 0.01 * np.sin(np.radians(40 * TH)) + 0.01 * np.sin(np.radians(5 * TH)))
+    a = harmonic_amplitudes(prof, 45, cutoff_upr=15)
+    assert a[39] == pytest.approx(0.01 * np.exp(-np.pi * (0.4697 * 40 / 15) ** 2), rel=1e-3)
+    assert a[4] == pytest.approx(0.01 * gaussian_transmission([5], 15)[0], rel=1e-6)
+    assert peak_to_valley(prof, 45, cutoff_upr=15) < peak_to_valley(prof)
+
+
+@pytest.mark.parametrize("body, suffix, needle", [
+    ("1.0,0.1\n2.0,0.2\n", ".csv", "header"),
+    ("angle_deg,deviation_um\n0,0.1\n1,nan\n", ".csv", ":3"),
+    ("angle_deg,deviation_um\n0,0.1\n1,abc\n", ".csv", "not a number"),
+    ("angle_deg,deviation_um\n0,0.1\n90,0.2\n360,0.3\n", ".csv", "repeats an angle"),
+    ("angle_deg,deviation_um\n0,0.1\n0.0,0.3\n", ".csv", ":3"),
+    ("", ".csv", "empty"),
+    ("# only comments\n", ".txt", "no points"),
+    ("0 0.1\n1\n", ".txt", ":2"),
+])
+def test_bad_files_are_named_with_their_line(tmp_path, body, suffix, needle):
+    p = tmp_path / f"bad{suffix}"
+    p.write_text(body)
+    with pytest.raises(InvalidInputError) as info:
+        read_profile(p)
+    msg = str(info.value)
+    assert needle in msg and "bad" in msg and "\n" not in msg
+
+
+def test_too_few_points_for_the_orders(tmp_path):
+    th = np.linspace(0, 360, 20, endpoint=False)
+    prof = read_profile(write_csv(tmp_path / "few.csv", th, np.sin(np.radians(3 * th))))
+    with pytest.raises(InvalidInputError, match="needs at least 69"):
+        harmonic_amplitudes(prof, 34)
+
+
+def test_checker_against_the_default_spec(default_allocation):
+    spec, _ = default_allocation
+    checker = SpecChecker(spec)
+    good = checker.check(Profile("good", TH, 0.001 * np.sin(np.radians(3 * TH)) + 0.0005 * np.sin(np.radians(20 * TH))))
+    bad = checker.check(Profile("bad", TH, 0.006 * np.sin(np.radians(9 * TH))))
+    assert good.passed and not bad.passed and bad.failing_orders == [9]
+    row9 = next(r for r in bad.rows if r["order"] == 9)
+    assert row9["measured_um"] == pytest.approx(0.006, rel=1e-9) and "radial" in row9["reason"]
+    # the part's predicted vibration: order 9 at 0.006 um is about twice the allowed 0.003 um
+    assert bad.predicted["radial_rms_um"]["value"] > good.predicted["radial_rms_um"]["value"]
+    s = summarise([good, bad])
+    assert s["yield"] == 0.5 and s["rejecting_orders"] == [{"order": 9, "parts": 1}]
+
+
+def test_cli_exit_codes_and_csv(tmp_path, default_allocation):
+    spec, _ = default_allocation
+    sp = tmp_path / "spec.json"
+    sp.write_text(json.dumps(spec))
+    parts = tmp_path / "parts"
+    parts.mkdir()
+    write_csv(parts / "a.csv", TH, 0.001 * np.sin(np.radians(3 * TH)))
+    ok = subprocess.run([WAVETOL, "check", str(parts / "a.csv"), "--spec", str(sp)], capture_output=True, text=True)
+    assert ok.returncode == 0, ok.stderr
+    write_csv(parts / "b.csv", TH, 0.01 * np.sin(np.radians(7 * TH)))
+    out = tmp_path / "res.csv"
+    some = subprocess.run([WAVETOL, "check", str(parts), "--spec", str(sp), "--out", str(out), "--no-predict"],
+                          capture_output=True, text=True)
+    assert some.returncode == 1 and "yield: 1 of 2" in some.stdout
+    assert out.read_text().splitlines()[0] == "part,order,measured_um,allowed_um,margin_um,status,reason"
+    (parts / "c.csv").write_text("1,2\n")
+    bad = subprocess.run([WAVETOL, "check", str(parts), "--spec", str(sp)], capture_output=True, text=True)
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1 and "c.csv" in bad.stderr
