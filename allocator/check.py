@@ -89,11 +89,11 @@ class SpecChecker:
             status = "PASS" if m <= a else "FAIL"
             rows.append({"part": profile.name, "order": k, "measured_um": float(m), "allowed_um": float(a),
                          "margin_um": float(a - m), "status": status, "reason": why})
-        rnd = peak_to_valley(profile, self.max_order, self.cutoff)
+        rnd = peak_to_valley(profile, self.cutoff)
         rlim = self.spec["roundness_tolerance_um"]
         rows.append({"part": profile.name, "order": "roundness", "measured_um": rnd, "allowed_um": rlim,
                      "margin_um": rlim - rnd, "status": "PASS" if rnd <= rlim else "FAIL",
-                     "reason": "FGC1 roundness tolerance (peak-to-valley)"})
+                     "reason": "FGC1 roundness tolerance (peak-to-valley about the least-squares centre)"})
         predicted = self._evaluate(measured) if self._evaluate else {}
         return PartResult(profile.name, rows, rnd, rlim, predicted)
 

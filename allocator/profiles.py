@@ -56,18 +56,40 @@ def read_profile(path: str | Path) -> Profile:
         raise InvalidInputError("PROFILE", str(p), "file not found") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise InvalidInputError("PROFILE", str(p), f"cannot be read ({exc})") from None
+    fast = _fast_csv(text) if p.suffix.lower() == ".csv" else None
+    if fast is not None:
+        return _checked_profile(p, fast[0], fast[1], lambda i: i + 2)
     rows = _read_csv(p, text) if p.suffix.lower() == ".csv" else _read_plain(p, text)
     if not rows:
         raise InvalidInputError(str(p), "no data", "the profile holds no points")
-    angles = np.array([r[1] for r in rows])
-    devs = np.array([r[2] for r in rows])
+    return _checked_profile(p, np.array([r[1] for r in rows]), np.array([r[2] for r in rows]),
+                            lambda i: rows[i][0])
+
+
+def _fast_csv(text: str):
+    """Vectorised read of a well-formed ``angle_deg,deviation_um`` file; None sends it to the careful parser."""
+    head, _, body = text.partition("\n")
+    if [c.strip().lower() for c in head.split(",")] != ["angle_deg", "deviation_um"] or not body.strip():
+        return None
+    try:
+        data = np.array(body.replace(",", " ").split(), dtype=float)
+    except ValueError:
+        return None
+    lines = body.strip().count("\n") + 1
+    if data.size != 2 * lines or not np.all(np.isfinite(data)):
+        return None
+    data = data.reshape(-1, 2)
+    return data[:, 0], data[:, 1]
+
+
+def _checked_profile(p: Path, angles: np.ndarray, devs: np.ndarray, line_of) -> Profile:
     wrapped = np.mod(angles, 360.0)
     order = np.argsort(wrapped, kind="stable")
     sw = wrapped[order]
     dup = np.flatnonzero(np.isclose(np.diff(sw), 0.0, atol=1e-9))
     if dup.size or (len(sw) > 1 and np.isclose(sw[-1] - 360.0, sw[0], atol=1e-9)):
         i = order[dup[0] + 1] if dup.size else order[-1]
-        raise InvalidInputError(f"{p}:{rows[i][0]}", f"angle {angles[i]:g}", "repeats an angle already measured "
+        raise InvalidInputError(f"{p}:{line_of(i)}", f"angle {angles[i]:g}", "repeats an angle already measured "
                                 "(mod 360 deg)")
     return Profile(p.name, wrapped, devs)
 
@@ -168,24 +190,26 @@ def harmonic_amplitudes(profile: Profile, max_order: int, cutoff_upr: float | No
     return amps
 
 
-def peak_to_valley(profile: Profile, max_order: int | None = None, cutoff_upr: float | None = None) -> float:
-    """Peak-to-valley roundness [um]: of the raw points, or of the profile rebuilt from harmonics 1..max_order
-    (after the filter) when those are given."""
-    if max_order is None and cutoff_upr is None:
-        return float(np.ptp(profile.deviation_um))
-    k_max = max_order or (len(profile.angle_deg) - 1) // 2
+def peak_to_valley(profile: Profile, cutoff_upr: float | None = None, max_order_nonuniform: int = 150) -> float:
+    """Roundness [um]: peak-to-valley of the profile about its least-squares centre (orders 0 and 1 removed),
+    after the Gaussian filter when a cut-off is given. Uniform profiles by inverse FFT of every harmonic;
+    non-uniform ones from a least-squares fit up to ``max_order_nonuniform``."""
+    n = len(profile.angle_deg)
+    if profile.uniform:
+        spec = np.fft.rfft(profile.deviation_um[np.argsort(profile.angle_deg)])
+        spec[:2] = 0.0
+        if cutoff_upr is not None:
+            spec = spec * gaussian_transmission(np.arange(len(spec)), cutoff_upr)
+        return float(np.ptp(np.fft.irfft(spec, n)))
+    k_max = min((n - 1) // 2, max_order_nonuniform)
     th = np.radians(profile.angle_deg)
     k = np.arange(1, k_max + 1)
-    design = np.concatenate([np.cos(np.outer(th, k)), np.sin(np.outer(th, k))], axis=1)
-    design = np.concatenate([np.ones((len(th), 1)), design], axis=1)
+    design = np.concatenate([np.ones((n, 1)), np.cos(np.outer(th, k)), np.sin(np.outer(th, k))], axis=1)
     coef, *_ = np.linalg.lstsq(design, profile.deviation_um, rcond=None)
-    if cutoff_upr is not None:
-        t = gaussian_transmission(k, cutoff_upr)
-        coef[1:k_max + 1] *= t
-        coef[k_max + 1:] *= t
+    t = gaussian_transmission(k, cutoff_upr) if cutoff_upr is not None else np.ones(k_max)
+    t[0] = 0.0  # order 1: centring, not form
     grid = np.radians(np.linspace(0, 360, max(3600, 20 * k_max), endpoint=False))
-    g = np.concatenate([np.cos(np.outer(grid, k)), np.sin(np.outer(grid, k))], axis=1)
-    r = g @ coef[1:]
+    r = np.cos(np.outer(grid, k)) @ (coef[1:k_max + 1] * t) + np.sin(np.outer(grid, k)) @ (coef[k_max + 1:] * t)
     return float(np.ptp(r))
 
 

@@ -77,7 +77,14 @@ def test_gaussian_filter_follows_iso_16610_21():
     a = harmonic_amplitudes(prof, 45, cutoff_upr=15)
     assert a[39] == pytest.approx(0.01 * np.exp(-np.pi * (0.4697 * 40 / 15) ** 2), rel=1e-3)
     assert a[4] == pytest.approx(0.01 * gaussian_transmission([5], 15)[0], rel=1e-6)
-    assert peak_to_valley(prof, 45, cutoff_upr=15) < peak_to_valley(prof)
+    assert peak_to_valley(prof, cutoff_upr=15) < peak_to_valley(prof)
+    # roundness about the least-squares centre: an eccentric circle (order 1) is round
+    ecc = Profile("e", TH, 0.5 * np.sin(np.radians(TH)) + 0.01 * np.sin(np.radians(3 * TH)))
+    assert peak_to_valley(ecc) == pytest.approx(0.02, rel=1e-6)
+    rng = np.random.default_rng(2)
+    th = np.sort(rng.uniform(0, 360, 1200))
+    nonu = Profile("n", th, 0.5 * np.sin(np.radians(th)) + 0.01 * np.sin(np.radians(3 * th)))
+    assert peak_to_valley(nonu) == pytest.approx(0.02, rel=1e-3)
 
 
 @pytest.mark.parametrize("body, suffix, needle", [
