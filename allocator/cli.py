@@ -142,6 +142,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-predict", action="store_true", help="skip the surrogate's vibration prediction")
     p.add_argument("--json", action="store_true", help="print the results as JSON")
     p.set_defaults(func=cmd_check)
+
+    p = sub.add_parser("processes", help="which raceway processes and chains hold a spec, cheapest first",
+                       description="Compare the capability envelopes of a process catalog (built-in or --catalog) "
+                                   "with the spec and with its conventional uniform equivalent.")
+    p.add_argument("--spec", required=True, metavar="FILE", help="spec.json from wavetol allocate")
+    p.add_argument("--catalog", metavar="FILE", help="process catalog TOML (default: the built-in one)")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.set_defaults(func=cmd_processes)
     return parser
 
 
@@ -494,6 +502,29 @@ def cmd_check(args) -> int:
             print("orders rejecting parts most often: " + ", ".join(
                 f"{x['order']} ({x['parts']})" for x in summary["rejecting_orders"][:8]))
     return 0 if summary["failed"] == 0 else EXIT_FAILURE
+
+
+def cmd_processes(args) -> int:
+    from .processes import select
+    from .spec import load_spec
+
+    res = select(load_spec(args.spec), args.catalog)
+    if args.json:
+        json.dump(res, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+        return 0
+    print(f"{'route':<45} {'cost':>5} {'spec':>5} {'uniform':>7}  governing order (capability / allowed)")
+    for r in res["routes"]:
+        print(f"{r['route']:<45} {r['relative_cost']:>5.2f} {'yes' if r['meets_spec'] else 'no':>5} "
+              f"{'yes' if r['meets_uniform'] else 'no':>7}  {r['governing_order']} ({r['governing_ratio']:.2f})")
+    c, cu = res["cheapest"], res["cheapest_for_uniform_spec"]
+    print("")
+    print(f"cheapest route meeting the order-resolved spec: {c['route']} (cost {c['relative_cost']:.2f})"
+          if c else "no route in the catalog meets the spec")
+    print(f"cheapest route meeting the conventional uniform spec ({res['uniform_equivalent_um']:.4f} um per order): "
+          f"{cu['route']} (cost {cu['relative_cost']:.2f})" if cu else
+          f"no route in the catalog meets the conventional uniform spec ({res['uniform_equivalent_um']:.4f} um)")
+    return 0
 
 
 def _progress(total: int | None, desc: str):

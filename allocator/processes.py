@@ -1,0 +1,116 @@
+"""Process selection: which raceway processes and chains hold a spec, cheapest first.
+
+A process's capability is an amplitude per order (its band, raised on its odd lobes); a chain applies its steps
+in turn, each leaving max(own capability, residual_fraction x incoming). A process (or chain) meets a spec when
+its capability is within the allowed amplitude of every order; the governing order is the one with the largest
+capability / allowed ratio. The same test against the conventional (uniform) spec shows what a single cap
+would demand.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from surrogate.errors import InvalidInputError
+
+BUILTIN_CATALOG = "processes.toml"
+
+
+@dataclass(frozen=True)
+class Process:
+    name: str
+    relative_cost: float
+    residual_fraction: float
+    bands: tuple[tuple[int, int, float], ...]
+    odd_lobes: tuple[tuple[int, ...], float] | None = None
+
+    def capability(self, orders) -> np.ndarray:
+        out = []
+        for k in orders:
+            amp = next((a for lo, hi, a in self.bands if lo <= k <= hi), None)
+            if amp is None:
+                raise InvalidInputError(f"process {self.name}", k, "no capability band covers this order")
+            if self.odd_lobes and k in self.odd_lobes[0]:
+                amp = max(amp, self.odd_lobes[1])
+            out.append(amp)
+        return np.array(out)
+
+
+def load_catalog(path: str | Path | None = None) -> tuple[dict[str, Process], list[tuple[str, ...]]]:
+    """Processes and chains of a catalog TOML (the built-in one when ``path`` is None)."""
+    if path is None:
+        text = (resources.files("allocator") / "data" / BUILTIN_CATALOG).read_text()
+        where = "built-in catalog"
+    else:
+        try:
+            text = Path(path).read_text()
+        except FileNotFoundError:
+            raise InvalidInputError("--catalog", str(path), "file not found") from None
+        where = str(path)
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InvalidInputError("--catalog", where, f"is not valid TOML ({exc})") from None
+    procs = {}
+    for i, p in enumerate(doc.get("process", [])):
+        try:
+            bands = tuple((int(b["upr"][0]), int(b["upr"][1]), float(b["amplitude_um"])) for b in p["bands"])
+            odd = p.get("odd_lobes")
+            proc = Process(str(p["name"]), float(p["relative_cost"]), float(p.get("residual_fraction", 0.0)), bands,
+                           (tuple(int(k) for k in odd["orders"]), float(odd["amplitude_um"])) if odd else None)
+        except (KeyError, TypeError, ValueError, IndexError) as exc:
+            raise InvalidInputError(f"process[{i}]", p.get("name", "?"), f"is incomplete or malformed ({exc!r})") from None
+        if proc.relative_cost < 0 or not 0 <= proc.residual_fraction <= 1 or any(a <= 0 for _, _, a in bands):
+            raise InvalidInputError(f"process {proc.name}", "values", "costs >= 0, residual in [0, 1], amplitudes > 0")
+        procs[proc.name] = proc
+    if not procs:
+        raise InvalidInputError("--catalog", where, "lists no [[process]]")
+    chains = []
+    for i, c in enumerate(doc.get("chain", [])):
+        steps = tuple(c.get("steps", []))
+        unknown = [s for s in steps if s not in procs]
+        if len(steps) < 2 or unknown:
+            raise InvalidInputError(f"chain[{i}]", list(steps),
+                                    f"needs 2 or more known steps{'; unknown: ' + ', '.join(unknown) if unknown else ''}")
+        chains.append(steps)
+    return procs, chains
+
+
+def chain_capability(procs: dict[str, Process], steps, orders) -> np.ndarray:
+    cap = None
+    for s in steps:
+        own = procs[s].capability(orders)
+        cap = own if cap is None else np.maximum(own, procs[s].residual_fraction * cap)
+    return cap
+
+
+def select(spec: dict, catalog: str | Path | None = None) -> dict:
+    """Every process and chain against the spec and against its uniform equivalent, cheapest first."""
+    procs, chains = load_catalog(catalog)
+    orders = [o["order"] for o in spec["orders"]]
+    allowed = np.array([o["max_amplitude_um"] for o in spec["orders"]])
+    u = spec["uniform_equivalent_um"]
+    options = [(p,) for p in procs] + chains
+    rows = []
+    for steps in options:
+        cap = chain_capability(procs, steps, orders)
+        ratio = cap / allowed
+        worst = int(np.argmax(ratio))
+        row = {"route": " -> ".join(steps), "steps": list(steps), "relative_cost": sum(procs[s].relative_cost for s in steps),
+               "meets_spec": bool(np.all(ratio <= 1.0)), "governing_order": orders[worst],
+               "governing_ratio": float(ratio[worst]),
+               "meets_uniform": (bool(np.all(cap <= u)) if u else False)}
+        if not row["meets_spec"]:
+            row["fails"] = [{"order": k, "capability_um": float(c), "allowed_um": float(a)}
+                            for k, c, a in zip(orders, cap, allowed) if c > a]
+        rows.append(row)
+    rows.sort(key=lambda r: (not r["meets_spec"], r["relative_cost"], r["governing_ratio"]))
+    cheapest = next((r for r in rows if r["meets_spec"]), None)
+    cheapest_uniform = min((r for r in rows if r["meets_uniform"]), key=lambda r: r["relative_cost"], default=None)
+    return {"routes": rows, "cheapest": cheapest, "cheapest_for_uniform_spec": cheapest_uniform,
+            "uniform_equivalent_um": u}

@@ -1,0 +1,74 @@
+"""Process selection against a spec: capability envelopes, chains, cheapest first, catalog errors."""
+
+import json
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+from allocator.processes import chain_capability, load_catalog, select
+from surrogate.errors import InvalidInputError
+
+WAVETOL = shutil.which("wavetol")
+
+
+def test_builtin_catalog_holds_the_issue_processes():
+    procs, chains = load_catalog()
+    assert {"turning", "hard_turning", "grinding", "centreless_grinding", "honing", "superfinishing", "lapping"} <= set(procs)
+    # centreless grinding leaves its odd lobes
+    cap = procs["centreless_grinding"].capability([2, 3, 4, 5, 7, 9])
+    assert cap[1] > cap[0] and cap[3] > cap[2] and cap[4] > cap[5]
+    assert chains
+
+
+def test_a_chain_keeps_the_residual_of_what_it_receives():
+    procs, _ = load_catalog()
+    orders = [3, 20, 100]
+    g = procs["grinding"].capability(orders)
+    sf = procs["superfinishing"]
+    both = chain_capability(procs, ("grinding", "superfinishing"), orders)
+    np.testing.assert_allclose(both, np.maximum(sf.capability(orders), sf.residual_fraction * g))
+
+
+def test_routes_are_ranked_and_explained(default_allocation):
+    spec, _ = default_allocation
+    res = select(spec)
+    routes = res["routes"]
+    meeting = [r for r in routes if r["meets_spec"]]
+    assert meeting and res["cheapest"] == meeting[0]
+    assert [r["relative_cost"] for r in meeting] == sorted(r["relative_cost"] for r in meeting)
+    for r in routes:
+        if not r["meets_spec"]:
+            assert r["governing_ratio"] > 1 and r["fails"]
+            assert r["governing_order"] in [f["order"] for f in r["fails"]]
+    turning = next(r for r in routes if r["route"] == "turning")
+    assert not turning["meets_spec"] and not turning["meets_uniform"]
+
+
+def test_a_user_catalog(tmp_path, default_allocation):
+    spec, _ = default_allocation
+    cat = tmp_path / "c.toml"
+    cat.write_text('[[process]]\nname = "magic"\nrelative_cost = 9.0\nbands = [{upr = [1, 500], amplitude_um = 0.0001}]\n')
+    res = select(spec, cat)
+    assert res["cheapest"]["route"] == "magic"
+    cat.write_text('[[process]]\nname = "bad"\nrelative_cost = 1.0\n')
+    with pytest.raises(InvalidInputError, match="process\\[0\\]"):
+        load_catalog(cat)
+    cat.write_text('[[process]]\nname = "a"\nrelative_cost = 1.0\nbands = [{upr = [1, 500], amplitude_um = 0.1}]\n'
+                   '[[chain]]\nsteps = ["a", "b"]\n')
+    with pytest.raises(InvalidInputError, match="unknown: b"):
+        load_catalog(cat)
+
+
+def test_cli(tmp_path, default_allocation):
+    spec, _ = default_allocation
+    sp = tmp_path / "spec.json"
+    sp.write_text(json.dumps(spec))
+    p = subprocess.run([WAVETOL, "processes", "--spec", str(sp)], capture_output=True, text=True)
+    assert p.returncode == 0 and "cheapest route meeting the order-resolved spec" in p.stdout
+    p = subprocess.run([WAVETOL, "processes", "--spec", str(sp), "--json"], capture_output=True, text=True)
+    assert json.loads(p.stdout)["routes"]
+    p = subprocess.run([WAVETOL, "processes", "--spec", str(sp), "--catalog", "/nope.toml"], capture_output=True,
+                       text=True)
+    assert p.returncode == 2 and "file not found" in p.stderr
