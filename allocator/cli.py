@@ -150,6 +150,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--catalog", metavar="FILE", help="process catalog TOML (default: the built-in one)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(func=cmd_processes)
+
+    p = sub.add_parser("sweep", help="what-if cost study: re-allocate over a range of one parameter",
+                       description="Re-allocate at every value of one parameter (warm-started) and write a table "
+                                   "and plots of cost and allowed amplitudes against it.")
+    p.add_argument("--param", required=True, help="radial_limit_um, axial_limit_um, roundness_limit_um, "
+                   "line_limit_um, speed_max_rpm, avoid_hz, preload_per_ball_n or ball_count")
+    p.add_argument("--values", required=True, metavar="GRID", help="start:stop:count[:lin|log] or a list")
+    p.add_argument("--config", metavar="PATH", help="TOML configuration (default: built-in Table 1 case)")
+    p.add_argument("--surrogate", metavar="FILE", help="surrogate file (limit, speed and frequency sweeps)")
+    p.add_argument("--out", default="wavetol-out", metavar="DIR", help="output directory (default ./wavetol-out)")
+    p.add_argument("--json", action="store_true", help="print the sweep as JSON")
+    p.set_defaults(func=cmd_sweep)
     return parser
 
 
@@ -524,6 +536,43 @@ def cmd_processes(args) -> int:
     print(f"cheapest route meeting the conventional uniform spec ({res['uniform_equivalent_um']:.4f} um per order): "
           f"{cu['route']} (cost {cu['relative_cost']:.2f})" if cu else
           f"no route in the catalog meets the conventional uniform spec ({res['uniform_equivalent_um']:.4f} um)")
+    return 0
+
+
+def cmd_sweep(args) -> int:
+    from .sweep import PARAMS, plot_sweep, sweep, sweep_csv
+
+    if args.param not in PARAMS:
+        raise InvalidInputError("--param", args.param, f"must be one of {', '.join(PARAMS)}")
+    system, settings = load_config(args.config)
+    values = parsing.grid("--values", args.values, "lin")
+    bar = _progress(len(values), f"sweep {args.param}")
+    try:
+        result = sweep(args.param, values, system, settings, args.surrogate, progress=bar.update)
+    finally:
+        bar.close()
+    out = Path(args.out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "sweep.csv").write_text(sweep_csv(result))
+        (out / "sweep.json").write_text(json.dumps(result, indent=2) + "\n")
+    except OSError as exc:
+        raise InvalidInputError("--out", str(out), f"cannot be written ({exc.strerror})") from None
+    files = plot_sweep(result, out)
+    if args.json:
+        json.dump(result, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+    else:
+        print(f"{args.param:>18} {'cost':>9} {'uniform':>9} {'ratio':>6} {'cap_um':>8}  forbidden / status")
+        for r in result["rows"]:
+            if r["status"] != "optimal":
+                print(f"{r['value']:>18.6g}   {r['status']}")
+                continue
+            cu = r["cost_uniform"]
+            print(f"{r['value']:>18.6g} {r['cost']:>9.4g} {cu if cu else float('nan'):>9.4g} "
+                  f"{(cu / r['cost']) if cu else float('nan'):>6.2f} {r['uniform_equivalent_um'] or float('nan'):>8.4f}  "
+                  f"{','.join(map(str, r['forbidden_orders'])) or '-'}")
+        print(f"wrote {out / 'sweep.csv'}, {out / 'sweep.json'}, {', '.join(str(f) for f in files)}")
     return 0
 
 

@@ -1,0 +1,164 @@
+"""What-if cost studies: re-allocate over a range of one parameter.
+
+Parameters and how each point is solved:
+- ``radial_limit_um``, ``axial_limit_um``, ``roundness_limit_um``, ``line_limit_um``: only the constraint bounds
+  change, so one built IPOPT problem is reused, each point warm-started from the previous one;
+- ``speed_max_rpm`` (upper end of the operating range) and ``avoid_hz`` (one other component's natural
+  frequency, with the configured margin): a new problem on the same surrogate;
+- ``preload_per_ball_n`` and ``ball_count``: a new system, so a surrogate for it (built and cached the first time).
+A point whose requirements cannot be met is recorded as infeasible with the reason; the sweep goes on.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from dataclasses import replace
+
+import numpy as np
+
+from surrogate.errors import InvalidInputError, SolverError
+from surrogate.system import Bearing, Operation, System
+
+from .allocate import resolve_surrogate
+from .problem import AllocationProblem
+from .settings import AvoidBand, Settings, with_overrides
+from .solvers import solve_clarabel, solve_ipopt
+from .spec import build_spec
+
+BOUND_PARAMS = {"radial_limit_um", "axial_limit_um", "roundness_limit_um", "line_limit_um"}
+PARAMS = sorted(BOUND_PARAMS | {"speed_max_rpm", "avoid_hz", "preload_per_ball_n", "ball_count"})
+
+
+def _point_setup(param, value, system: System, settings: Settings):
+    if param in BOUND_PARAMS:
+        return system, with_overrides(settings, **{param: value})
+    if param == "speed_max_rpm":
+        lo = settings.limits.speed_range_rpm[0]
+        if value < lo:
+            raise InvalidInputError("--values", value, f"speed_max_rpm must not be below the range start {lo:g} rpm")
+        return system, with_overrides(settings, speed_range_rpm=(lo, value))
+    if param == "avoid_hz":
+        margin = settings.coupling.avoid[0].margin if settings.coupling.avoid else 0.05
+        return system, replace(settings, coupling=replace(settings.coupling, avoid=(AvoidBand(value, margin),)))
+    if param == "preload_per_ball_n":
+        return replace(system, operation=replace(system.operation, preload_per_ball=value)), settings
+    if param == "ball_count":
+        if float(value) != int(value):
+            raise InvalidInputError("--values", value, "ball_count values must be integers")
+        return replace(system, bearing=replace(system.bearing, ball_count=int(value))), settings
+    raise InvalidInputError("--param", param, f"must be one of {', '.join(PARAMS)}")
+
+
+def sweep(param: str, values, system: System, settings: Settings, surrogate_path=None, progress=None,
+          with_clarabel: bool = False) -> dict:
+    """Allocate at every value; returns the rows and the per-order amplitudes (None where infeasible)."""
+    if param not in PARAMS:
+        raise InvalidInputError("--param", param, f"must be one of {', '.join(PARAMS)}")
+    values = [float(v) for v in values]
+    if not values:
+        raise InvalidInputError("--values", [], "must hold at least one value")
+    rows = []
+    base_problem = None
+    warm = None
+    for v in values:
+        row = {"value": v}
+        try:
+            sys_v, set_v = _point_setup(param, v, system, settings)
+            if param in BOUND_PARAMS:
+                if base_problem is None:
+                    model, label = resolve_surrogate(system, settings, surrogate_path)
+                    base_problem = AllocationProblem(system, model, settings)
+                problem = base_problem
+            else:
+                model, label = resolve_surrogate(sys_v, set_v, surrogate_path)
+                problem = AllocationProblem(sys_v, model, set_v)
+                warm = None
+            problem.check_feasible_at_floors(settings=set_v)
+            res = solve_ipopt(problem, warm_start=warm, settings=set_v)
+            warm = res.amplitudes_um
+            spec = build_spec(problem, res, None, set_v, surrogate_label=label)
+            row.update(status="optimal", cost=spec["gain"]["cost_allocated"], cost_uniform=spec["gain"]["cost_uniform"],
+                       uniform_equivalent_um=spec["uniform_equivalent_um"],
+                       roundness_tolerance_um=spec["roundness_tolerance_um"],
+                       forbidden_orders=[f["order"] for f in spec["forbidden_orders"]],
+                       amplitudes_um={o["order"]: o["max_amplitude_um"] for o in spec["orders"]},
+                       worst_radial_um=max(p["radial_rms_um"] for p in spec["predicted"]),
+                       worst_axial_um=max(p["axial_rms_um"] for p in spec["predicted"]),
+                       ipopt_seconds=res.seconds, ipopt_iterations=res.iterations)
+            if with_clarabel:
+                c = solve_clarabel(problem, settings=set_v)
+                row["clarabel_seconds"] = c.seconds
+        except (InvalidInputError, SolverError) as exc:
+            if isinstance(exc, InvalidInputError) and exc.field in ("--param", "--values", "--surrogate"):
+                raise
+            row.update(status=f"infeasible: {exc}", cost=None, amplitudes_um={})
+            warm = None
+        rows.append(row)
+        if progress:
+            progress(1)
+    return {"param": param, "rows": rows}
+
+
+def sweep_csv(result: dict) -> str:
+    orders = sorted({k for r in result["rows"] for k in r.get("amplitudes_um", {})})
+    cols = [result["param"], "status", "cost", "cost_uniform", "uniform_equivalent_um", "roundness_tolerance_um",
+            "worst_radial_um", "worst_axial_um", "forbidden_orders"] + [f"A{k}_um" for k in orders]
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(cols)
+    for r in result["rows"]:
+        ok = r["status"] == "optimal"
+        w.writerow([r["value"], r["status"]] + [(f"{r[c]:.6g}" if ok and r.get(c) is not None else "")
+                                                for c in cols[2:8]]
+                   + [";".join(map(str, r.get("forbidden_orders", []))) if ok else ""]
+                   + [(f"{r['amplitudes_um'][k]:.6g}" if ok and k in r["amplitudes_um"] else "") for k in orders])
+    return buf.getvalue()
+
+
+def plot_sweep(result: dict, directory) -> list:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from pathlib import Path
+
+    d = Path(directory)
+    d.mkdir(parents=True, exist_ok=True)
+    ok = [r for r in result["rows"] if r["status"] == "optimal"]
+    x = [r["value"] for r in ok]
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 4.5))
+    ax1.plot(x, [r["cost"] for r in ok], "o-", label="order-resolved spec")
+    ax1.plot(x, [r["cost_uniform"] if r["cost_uniform"] else np.nan for r in ok], "s--", label="uniform (conventional)")
+    ax1.set_xlabel(result["param"])
+    ax1.set_ylabel("manufacturing cost [relative]")
+    ax1.set_yscale("log")
+    ax1.set_title("Cost against the parameter" + (" (Pareto front: cost vs limit)"
+                                                 if result["param"] in BOUND_PARAMS else ""))
+    ax1.legend(fontsize=8)
+    ax1.grid(True, which="both", lw=0.3)
+    orders = sorted({k for r in ok for k in r["amplitudes_um"]})
+    n_forb = 0
+    for k in orders:
+        ys = [r["amplitudes_um"].get(k, np.nan) for r in ok]
+        if any(k in r["forbidden_orders"] for r in ok):
+            ax2.plot(x, ys, "-", lw=1.6, color=f"C{n_forb % 10}", label=f"order {k}")
+            n_forb += 1
+        else:
+            ax2.plot(x, ys, "-", lw=0.6, color="0.7")
+    ax2.plot(x, [r["uniform_equivalent_um"] for r in ok], "k--", lw=1, label="uniform equivalent")
+    ax2.set_yscale("log")
+    ax2.set_xlabel(result["param"])
+    ax2.set_ylabel("allowed amplitude [um]")
+    ax2.set_title("Allowed amplitudes (coloured: orders forbidden at some point; grey: the others)")
+    ax2.legend(fontsize=7)
+    ax2.grid(True, which="both", lw=0.3)
+    fig.tight_layout()
+    out = []
+    for ext in ("png", "svg"):
+        p = d / f"sweep.{ext}"
+        fig.savefig(p, dpi=110)
+        out.append(p)
+    plt.close(fig)
+    return out
