@@ -1,0 +1,136 @@
+"""Writes the notebooks of this folder from their cell sources (run it after editing; outputs stay empty).
+
+    python notebooks/build_notebooks.py
+"""
+
+from pathlib import Path
+
+import nbformat
+from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook
+
+HERE = Path(__file__).parent
+QUICK = ("import os\n"
+         "QUICK = os.environ.get('WAVETOL_QUICK') == '1'  # the test suite runs the notebooks quickly\n"
+         "import numpy as np\nimport matplotlib.pyplot as plt\n")
+
+NOTEBOOKS = {
+    "01_seed_paper_fig3.ipynb": [
+        new_markdown_cell("# 1. The seed paper's Fig. 3 for Table 1\n\n"
+                          "Vibration amplitude and frequency against the waviness order of the outer race, radial and "
+                          "axial, from the full nonlinear model (0.05 um per order, 5000 rpm). The seed paper's rules: "
+                          "radial vibration for k = lZ +/- 1 and axial for k = lZ, at l Z f_c (Z = 8)."),
+        new_code_cell(QUICK + "from surrogate.system import System, RPM\n"
+                      "from surrogate.simulate import grid_runs, simulate\n"
+                      "system = System()\n"
+                      "orders = range(1, 26 if QUICK else 41)\n"
+                      "sim = simulate(system, grid_runs(orders, [0.05e-6], [5000 * RPM]))\n"
+                      "radial = np.array([r.radial_rms * 1e6 for r in sim.results])\n"
+                      "axial = np.array([r.axial_rms * 1e6 for r in sim.results])\n"
+                      "print(sim.frequencies, sim.natural_frequencies())"),
+        new_code_cell("z = system.bearing.ball_count\n"
+                      "k = np.array(list(orders))\n"
+                      "fig, (a1, a2) = plt.subplots(2, 1, figsize=(10, 6), sharex=True)\n"
+                      "a1.bar(k - 0.2, radial, 0.4, label='radial RMS'); a1.bar(k + 0.2, axial, 0.4, label='axial RMS')\n"
+                      "a1.set_yscale('log'); a1.set_ylim(1e-8, 1); a1.set_ylabel('RMS [um]'); a1.legend()\n"
+                      "for l in range(1, k.max() // z + 2):\n"
+                      "    for kk, c in ((l * z - 1, 'C0'), (l * z, 'C1'), (l * z + 1, 'C0')):\n"
+                      "        if kk <= k.max(): a1.axvline(kk, color=c, ls=':', lw=0.8)\n"
+                      "top = [max(r.lines, key=lambda ln: max(ln.radial, ln.axial)).frequency if r.lines else np.nan\n"
+                      "       for r in sim.results]\n"
+                      "a2.plot(k, top, 'o'); a2.set_ylabel('strongest line [Hz]'); a2.set_xlabel('waviness order k')\n"
+                      "for l in range(1, 6): a2.axhline(l * sim.frequencies.bpfo, color='0.7', lw=0.6)\n"
+                      "fig.suptitle('Seed paper Fig. 3 (dotted: k = lZ +/- 1 radial, k = lZ axial; grey: l Z f_c)')\n"
+                      "plt.show()"),
+        new_code_cell("severe_r = [kk for kk in k if kk % z in (1, z - 1) and kk > 1]\n"
+                      "severe_a = [kk for kk in k if kk % z == 0]\n"
+                      "other = [kk for kk in k if kk not in severe_r + severe_a]\n"
+                      "print('weakest severe radial / strongest other radial:',\n"
+                      "      min(radial[np.array(severe_r) - 1]) / max(radial[np.array(other) - 1]))\n"
+                      "print('weakest severe axial  / strongest other axial :',\n"
+                      "      min(axial[np.array(severe_a) - 1]) / max(axial[np.array(other) - 1]))"),
+        new_markdown_cell("The ratios are large for the l = 1, 2 severe orders; higher l lines are far above both "
+                          "natural frequencies (mass-controlled) and approach the Hertz second-order line of k = Z/2 "
+                          "axially. The paper's 'most severe when BPF matches a natural frequency' is the resonance "
+                          "at 3670 rpm: try `speeds = [3670 * RPM]` above."),
+    ],
+    "02_allocation_walkthrough.ipynb": [
+        new_markdown_cell("# 2. Allocation walkthrough\n\nLimits and coupling, the order-resolved spec, its gain over "
+                          "a single cap (the conventional, roundness-only spec) and its verification by simulation."),
+        new_code_cell(QUICK + "from surrogate.system import System\n"
+                      "from surrogate.builtin import builtin_surrogate\n"
+                      "from allocator.settings import Settings\n"
+                      "from allocator.allocate import allocate\n"
+                      "from allocator.spec import spec_table\n"
+                      "settings = Settings()\n"
+                      "print(settings.limits)\nprint(settings.coupling)\n"
+                      "spec, problem = allocate(System(), settings, builtin_surrogate())\n"
+                      "print(spec_table(spec))"),
+        new_code_cell("orders = [o['order'] for o in spec['orders']]\n"
+                      "amps = [o['max_amplitude_um'] for o in spec['orders']]\n"
+                      "plt.figure(figsize=(10, 4)); plt.bar(orders, amps)\n"
+                      "plt.axhline(spec['uniform_equivalent_um'], color='k', ls='--', label='uniform equivalent')\n"
+                      "plt.yscale('log'); plt.xlabel('order'); plt.ylabel('allowed amplitude [um]'); plt.legend(); plt.show()\n"
+                      "print('cost ratio uniform / allocated:', round(spec['gain']['cost_ratio_uniform_over_allocated'], 2))"),
+        new_code_cell("from allocator.verify import verify_spec\n"
+                      "res = verify_spec(spec, samples=2 if QUICK else 20)\n"
+                      "print('passed:', res['passed'])\n"
+                      "for k, w in res['worst'].items(): print(k, round(w['value_um'], 5), '<=', w['limit_um'])"),
+    ],
+    "03_process_selection_and_cost.ipynb": [
+        new_markdown_cell("# 3. Process selection and a what-if cost study\n\nWhich processes hold the spec (with the "
+                          "built-in, illustrative catalog) and how cost falls as the radial limit is relaxed."),
+        new_code_cell(QUICK + "from surrogate.system import System\n"
+                      "from surrogate.builtin import builtin_surrogate\n"
+                      "from allocator.settings import Settings\n"
+                      "from allocator.allocate import allocate\n"
+                      "from allocator.processes import select\n"
+                      "spec, _ = allocate(System(), Settings(), builtin_surrogate())\n"
+                      "sel = select(spec)\n"
+                      "for r in sel['routes']:\n"
+                      "    print(f\"{r['route']:<42} cost {r['relative_cost']:4.1f}  spec {r['meets_spec']!s:5}  "
+                      "uniform {r['meets_uniform']!s:5}  governing order {r['governing_order']}\")"),
+        new_code_cell("from allocator.sweep import sweep\n"
+                      "values = np.linspace(0.01, 0.05, 4 if QUICK else 12)\n"
+                      "res = sweep('radial_limit_um', values, System(), Settings())\n"
+                      "ok = [r for r in res['rows'] if r['status'] == 'optimal']\n"
+                      "plt.plot([r['value'] for r in ok], [r['cost'] for r in ok], 'o-', label='order-resolved')\n"
+                      "plt.plot([r['value'] for r in ok], [r['cost_uniform'] for r in ok], 's--', label='uniform')\n"
+                      "plt.xlabel('radial limit [um]'); plt.ylabel('cost'); plt.yscale('log'); plt.legend(); plt.show()"),
+    ],
+    "04_accepting_measured_parts.ipynb": [
+        new_markdown_cell("# 4. Accepting measured parts\n\nSynthetic roundness profiles (centreless grinding's odd "
+                          "lobes, chatter near order 9, random waviness) checked against the spec: amplitude per UPR, "
+                          "PASS/FAIL per order and the vibration the surrogate predicts for each part."),
+        new_code_cell(QUICK + "from surrogate.system import System\n"
+                      "from surrogate.builtin import builtin_surrogate\n"
+                      "from allocator.settings import Settings\n"
+                      "from allocator.allocate import allocate\n"
+                      "from allocator.check import SpecChecker, summarise\n"
+                      "from allocator.profiles import Profile, harmonic_amplitudes\n"
+                      "spec, _ = allocate(System(), Settings(), builtin_surrogate())\n"
+                      "th = np.linspace(0, 360, 3600, endpoint=False); r = np.radians(th)\n"
+                      "rng = np.random.default_rng(0)\n"
+                      "parts = [Profile('centreless', th, 0.008 * np.sin(3 * r) + 0.004 * np.sin(5 * r)),\n"
+                      "         Profile('chatter', th, 0.006 * np.sin(9 * r + 1) + 0.002 * np.sin(2 * r))]\n"
+                      "for i in range(3 if QUICK else 20):\n"
+                      "    parts.append(Profile(f'random{i}', th, sum(rng.uniform(0, 0.006) * np.sin(k * r + rng.uniform(0, 6.3))\n"
+                      "                                              for k in range(2, 35))))\n"
+                      "checker = SpecChecker(spec)\n"
+                      "results = [checker.check(p) for p in parts]\n"
+                      "for res in results:\n"
+                      "    print(res.part, 'PASS' if res.passed else 'FAIL', res.failing_orders,\n"
+                      "          {k: round(v['value'], 4) for k, v in res.predicted.items()})\n"
+                      "print(summarise(results))"),
+        new_code_cell("a = harmonic_amplitudes(parts[1], 34)\n"
+                      "allowed = [o['max_amplitude_um'] for o in spec['orders']]\n"
+                      "plt.bar(range(1, 35), a, label='measured (chatter part)')\n"
+                      "plt.step([o['order'] for o in spec['orders']], allowed, where='mid', color='r', label='allowed')\n"
+                      "plt.yscale('log'); plt.ylim(1e-5, 0.1); plt.xlabel('UPR'); plt.ylabel('amplitude [um]'); plt.legend(); plt.show()"),
+    ],
+}
+
+for name, cells in NOTEBOOKS.items():
+    nb = new_notebook(cells=cells)
+    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
+    nbformat.write(nb, HERE / name)
+    print("wrote", HERE / name)
