@@ -49,3 +49,20 @@ def test_cli_sweep_writes_table_and_plots(tmp_path):
     assert len(json.loads((tmp_path / "sweep.json").read_text())["rows"]) == 3
     bad = subprocess.run([WAVETOL, "sweep", "--param", "colour", "--values", "1,2"], capture_output=True, text=True)
     assert bad.returncode == 2 and "--param" in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
+
+
+def test_preload_sweep_builds_a_surrogate_per_system(tmp_path, monkeypatch):
+    """A new preload is a new system: its surrogate is built (small grid here) and cached."""
+    from allocator.config import load_config
+
+    monkeypatch.setenv("WAVETOL_CACHE", str(tmp_path / "cache"))
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("[limits]\norder_max = 10\nspeed_range_rpm = [5000.0, 5300.0]\nspeed_points = 3\n"
+                   "[coupling]\navoid = []\n")
+    system, settings = load_config(cfg)
+    res = sweep("preload_per_ball_n", [12.0, 16.0], system, settings)
+    assert [r["status"] for r in res["rows"]] == ["optimal", "optimal"]
+    assert len(list((tmp_path / "cache" / "surrogates").glob("*/surrogate.json.gz"))) == 2
+    # a stiffer preload moves the radial resonance up, towards the speed range: orders 7 and 9 get tighter
+    a12, a16 = (r["amplitudes_um"] for r in res["rows"])
+    assert a16[9] < a12[9]
