@@ -1,6 +1,5 @@
 """The notebooks run from top to bottom (quick mode, headless plots); their committed outputs are empty."""
 
-import os
 from pathlib import Path
 
 import nbformat
