@@ -169,7 +169,7 @@ class AllocationProblem:
         self.lower = np.array([settings.process.floor(k) for k in self.orders])
         self.upper = np.array([float(surrogate.max_amplitude_um(k, self.speeds_rpm).min()) for k in self.orders])
         self.constraints = self._constraints()
-        self.intermodulation_coefficient = math.cos(Assembly.build(system).preload_contact_angle) / (
+        self.intermodulation_coefficient = math.cos(asm.preload_contact_angle) / (
             4.0 * self.preload_deflection_um)  # [1/um]
         self.pairs = self._pairs() if settings.limits.intermodulation else {}
         self._linear = LinearResponse.of_surrogate(surrogate, self.speeds_rpm)

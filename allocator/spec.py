@@ -45,7 +45,7 @@ def binding_of(problem: AllocationProblem, result: SolveResult, dg: np.ndarray) 
         if total > 0:
             for c, t in zip(problem.constraints, terms):
                 if t >= BINDING_SHARE * total and c.kind not in kinds:
-                    kinds.append(c.kind if not c.kind.endswith("velocity") else c.kind)
+                    kinds.append(c.kind)
         if result.lower_active[j]:
             kinds.append("process")
         if result.upper_active[j] and "contact" not in kinds:

@@ -461,12 +461,13 @@ class WavinessSurrogate:
         import casadi as ca
 
         orders = list(self.orders_) if orders is None else list(orders)
+        rpms = [float(r) for r in rpms]
         a = ca.SX.sym("amplitude_um", len(orders))
+        per = [self.casadi_outputs_at(k, a[j], rpms, [tuple(outputs)] * len(rpms)) for j, k in enumerate(orders)]
         rows = []
-        for rpm in rpms:
-            per = [self.casadi_outputs(k, a[j], float(rpm), outputs) for j, k in enumerate(orders)]
+        for r in range(len(rpms)):
             for q in range(len(outputs)):
-                rows.append(ca.horzcat(*[per[j][q] for j in range(len(orders))]))
+                rows.append(ca.horzcat(*[per[j][r][q] for j in range(len(orders))]))
         return ca.Function("surrogate", [a], [ca.vertcat(*rows)], ["amplitude_um"], ["outputs_um"])
 
     # ------------------------------------------------------------------ persistence
