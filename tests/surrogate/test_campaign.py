@@ -171,3 +171,33 @@ def test_bad_arguments(tmp_path, table1):
         run_campaign(table1, small_grid(), tmp_path, workers=0)
     with pytest.raises(InvalidInputError, match="--amplitudes-um"):
         Grid((9,), (0.0,), (5000 * RPM,))
+
+
+def test_ctrl_c_stops_cleanly_and_the_campaign_resumes(tmp_path):
+    """SIGINT to the whole process group (a terminal's Ctrl-C): one line, exit 130, nothing finished is lost."""
+    out = tmp_path / "c"
+    cmd = [WAVETOL, "campaign", "--orders", "1-40", "--amplitudes-um", "0.05,0.1,0.2", "--speeds-rpm",
+           "2000:6000:9", "--out", str(out), "--workers", "2"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    deadline = time.monotonic() + 120
+    while not ((out / RUNS).exists() and len(ids(out)) >= 60):
+        assert proc.poll() is None and time.monotonic() < deadline, "campaign ended before the interrupt"
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130
+    assert err.strip().splitlines() == [f"wavetol campaign: interrupted; finished runs are in {out}; run the same "
+                                        "command to resume"]
+    before = len(ids(out))
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0 and f"({before} found on disk, {1080 - before} computed now)" in res.stdout
+    assert sorted(ids(out)) == list(range(1080))
+
+
+def test_an_unreachable_dask_scheduler_is_a_one_line_error(tmp_path):
+    res = subprocess.run([WAVETOL, "campaign", "--orders", "9", "--amplitudes-um", "0.05", "--speeds-rpm", "5000",
+                          "--out", str(tmp_path / "c"), "--executor", "dask", "--scheduler", "tcp://127.0.0.1:9"],
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and "--scheduler" in lines[0] and "cannot be reached" in lines[0], res.stderr
