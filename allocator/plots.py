@@ -34,8 +34,7 @@ def plot_amplitudes(spec: dict, directory: Path) -> list[Path]:
     fig, ax = plt.subplots(figsize=(10, 4.5))
     orders = [o["order"] for o in spec["orders"]]
     amps = [o["max_amplitude_um"] for o in spec["orders"]]
-    colours = [KIND_COLOURS.get(next((b for b in o["binding"] if b != "roundness"), "roundness")
-                                if o["binding"] else "roundness", "C0") for o in spec["orders"]]
+    colours = [KIND_COLOURS.get(o["binding"][0] if o["binding"] else "roundness", "C0") for o in spec["orders"]]
     ax.bar(orders, amps, color=colours, edgecolor="k", linewidth=0.4)
     u = spec["uniform_equivalent_um"]
     if u:
@@ -46,10 +45,10 @@ def plot_amplitudes(spec: dict, directory: Path) -> list[Path]:
     ax.set_yscale("log")
     ax.set_xlabel("waviness order k (undulations per revolution)")
     ax.set_ylabel("allowed amplitude [um]")
-    ax.set_title("Order-resolved waviness tolerance (bar colour: binding constraint; x: forbidden order)")
-    handles = [plt.Rectangle((0, 0), 1, 1, color=c) for k, c in KIND_COLOURS.items()
-               if any(k in o["binding"] for o in spec["orders"])]
-    labels = [k for k in KIND_COLOURS if any(k in o["binding"] for o in spec["orders"])]
+    ax.set_title("Order-resolved waviness tolerance (bar colour: dominant binding constraint; x: forbidden order)")
+    used = {o["binding"][0] for o in spec["orders"] if o["binding"]}
+    handles = [plt.Rectangle((0, 0), 1, 1, color=c) for k, c in KIND_COLOURS.items() if k in used]
+    labels = [k for k in KIND_COLOURS if k in used]
     h0, l0 = ax.get_legend_handles_labels()
     ax.legend(h0 + handles, l0 + labels, fontsize=8, loc="lower right")
     ax.grid(True, axis="y", which="both", lw=0.3)

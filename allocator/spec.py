@@ -2,9 +2,9 @@
 
 Built from a solved :class:`~allocator.problem.AllocationProblem`:
 - ``orders``: per order the allowed amplitude, the constraints that bind it, and its ball-pass line;
-  an order is bound by a constraint when that constraint's multiplier times its gradient carries at least
-  ``BINDING_SHARE`` of the order's marginal cost (KKT stationarity), by ``process`` at its floor, by
-  ``contact`` at the surrogate's loss-of-contact domain limit;
+  an order is bound by a kind of constraint when the multipliers times the gradients of that kind carry at least
+  ``BINDING_SHARE`` of the order's marginal cost (KKT stationarity), listed largest share first; by ``process``
+  at its floor, by ``contact`` at the surrogate's loss-of-contact domain limit;
 - ``roundness_tolerance_um``: the peak-to-valley roundness of the worst-case profile of the allowed spectrum,
   2 sum A_k (FGC1);
 - ``forbidden_orders`` (FGC2): orders held below ``forbid_ratio`` of what roundness alone would allow them;
@@ -36,16 +36,17 @@ CSV_COLUMNS = ["order", "max_amplitude_um", "binding", "line", "line_frequency_m
 
 
 def binding_of(problem: AllocationProblem, result: SolveResult, dg: np.ndarray) -> list[list[str]]:
-    """Constraint kinds that hold each order (see module docstring)."""
+    """Constraint kinds that hold each order, largest KKT share first (see module docstring)."""
     out = []
     for j in range(len(problem.orders)):
         terms = result.multipliers * dg[:, j]
         total = float(terms[terms > 0].sum())
-        kinds = []
+        share: dict[str, float] = {}
         if total > 0:
             for c, t in zip(problem.constraints, terms):
-                if t >= BINDING_SHARE * total and c.kind not in kinds:
-                    kinds.append(c.kind)
+                if t > 0:
+                    share[c.kind] = share.get(c.kind, 0.0) + float(t) / total
+        kinds = [k for k, v in sorted(share.items(), key=lambda kv: -kv[1]) if v >= BINDING_SHARE]
         if result.lower_active[j]:
             kinds.append("process")
         if result.upper_active[j] and "contact" not in kinds:
