@@ -1,5 +1,6 @@
 """Allocation speed (issue 4): IPOPT and Clarabel side by side on the built-in Table 1 surrogate.
 
+0. The main job (``wavetol allocate`` without arguments, in-process, plots included): target <= 10 s.
 1. One solve with 40 orders (1-40) x 11 speeds (4000-6000 rpm): target <= 1 s for IPOPT. Printed apart: building
    the CasADi problem (expressions + nlpsol, once per problem structure) and the IPOPT solve itself; Clarabel's
    build-and-solve of the convex variant beside it.
@@ -22,7 +23,23 @@ from surrogate.builtin import builtin_surrogate
 from surrogate.system import System
 
 
+def main_job_seconds() -> tuple[float, float]:
+    """The main job in-process: allocate the built-in case and write spec and plots (target <= 10 s)."""
+    import tempfile
+
+    from allocator.allocate import allocate, write_outputs
+
+    t0 = time.perf_counter()
+    spec, problem = allocate(System(), Settings(), builtin_surrogate())
+    with tempfile.TemporaryDirectory() as tmp:
+        write_outputs(spec, problem, tmp)
+    return time.perf_counter() - t0, spec["solver"]["seconds"]
+
+
 def main():
+    t_job, t_ipopt_job = main_job_seconds()
+    print(f"bench_allocate: main job (allocate + spec + 6 plots, built-in case): {t_job:.2f} s (target <= 10 s), "
+          f"of which the IPOPT solve {t_ipopt_job * 1e3:.0f} ms")
     model = builtin_surrogate()
     system = System()
     settings = Settings(limits=Limits(order_min=1, order_max=40, speed_points=11),
