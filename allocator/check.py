@@ -65,19 +65,16 @@ class SpecChecker:
         model, _ = resolve_surrogate(system, settings, None if not source.endswith((".json", ".gz")) else source)
         problem = AllocationProblem(system, model, settings)
         ev = problem._evaluator_cached()
+        limits = problem.physical_values(problem.upper_bounds())
         lower = 1e-6
 
         def evaluate(amps):
-            g = np.array(ev(np.maximum(amps, lower))[0]).ravel()
-            phys = problem.physical_values(g)
-            out = {}
-            for c, v in zip(problem.constraints, phys):
-                if c.kind in ("radial", "axial"):
-                    key = f"{c.kind}_rms_um"
-                    if v > out.get(key, (-1.0, None))[0]:
-                        out[key] = (float(v), float(c.speed_rpm))
-            return {k: {"value": v, "speed_rpm": s, "limit": self.spec["limits"]["limits"][f"{k[:-7]}_limit_um"]}
-                    for k, (v, s) in out.items()}
+            phys = problem.physical_values(np.array(ev(np.maximum(amps, lower))[0]).ravel())
+            worst = problem.worst_per_kind(phys, limits)
+            return {f"{kind}_rms_um": {"value": float(phys[worst[kind][0]]),
+                                       "speed_rpm": float(problem.constraints[worst[kind][0]].speed_rpm),
+                                       "limit": float(limits[worst[kind][0]])}
+                    for kind in ("radial", "axial") if kind in worst}
 
         return evaluate
 

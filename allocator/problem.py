@@ -407,5 +407,14 @@ class AllocationProblem:
             return math.sqrt(max(g, 0.0)) * c.limit
         return g * c.limit
 
+    def worst_per_kind(self, values: np.ndarray, limits: np.ndarray) -> dict[str, tuple[int, float]]:
+        """For each kind of constraint, the index of its most used one and the fraction used (value / limit)."""
+        out: dict[str, tuple[int, float]] = {}
+        for i, (c, val, lim) in enumerate(zip(self.constraints, values, limits)):
+            used = float(val / lim) if lim > 0 else math.inf
+            if c.kind not in out or used > out[c.kind][1]:
+                out[c.kind] = (i, used)
+        return out
+
     def physical_values(self, g: np.ndarray) -> np.ndarray:
         return np.array([self._physical(c, x) for c, x in zip(self.constraints, g)])

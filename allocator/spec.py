@@ -35,9 +35,10 @@ CSV_COLUMNS = ["order", "max_amplitude_um", "binding", "line", "line_frequency_m
                "widening_factor", "forbidden", "reason"]
 
 
-def binding_of(problem: AllocationProblem, result: SolveResult, dg: np.ndarray) -> list[list[str]]:
-    """Constraint kinds that hold each order, largest KKT share first (see module docstring)."""
-    out = []
+def binding_of(problem: AllocationProblem, result: SolveResult, dg: np.ndarray):
+    """Per order: the constraint kinds that hold it, largest KKT share first (see module docstring), and the
+    name of the single constraint with the largest share (None when no constraint carries any)."""
+    kinds_out, worst_out = [], []
     for j in range(len(problem.orders)):
         terms = result.multipliers * dg[:, j]
         total = float(terms[terms > 0].sum())
@@ -51,8 +52,9 @@ def binding_of(problem: AllocationProblem, result: SolveResult, dg: np.ndarray) 
             kinds.append("process")
         if result.upper_active[j] and "contact" not in kinds:
             kinds.append("contact")
-        out.append(kinds)
-    return out
+        kinds_out.append(kinds)
+        worst_out.append(problem.constraints[int(np.argmax(terms))].name if total > 0 else None)
+    return kinds_out, worst_out
 
 
 def uniform_equivalent(problem: AllocationProblem, settings=None, iterations: int = 60) -> float | None:
@@ -87,7 +89,7 @@ def build_spec(problem: AllocationProblem, result: SolveResult, cross_check: dic
     ubg = problem.upper_bounds(settings)
     phys = problem.physical_values(g)
     limits_phys = problem.physical_values(ubg)
-    binding = binding_of(problem, result, np.asarray(dg))
+    binding, worst_of = binding_of(problem, result, np.asarray(dg))
     lim = settings.limits
     u = uniform_equivalent(problem, settings)
     n = len(problem.orders)
@@ -104,8 +106,7 @@ def build_spec(problem: AllocationProblem, result: SolveResult, cross_check: dic
         reason = None
         if is_forbidden:
             why = [b for b in binding[j] if b not in ("roundness", "contact")] or binding[j]
-            worst = _worst_constraint_for(problem, result, np.asarray(dg), j)
-            reason = f"held by {', '.join(why)}" + (f" ({worst})" if worst else "")
+            reason = f"held by {', '.join(why)}" + (f" ({worst_of[j]})" if worst_of[j] else "")
             forbidden.append({"order": k, "max_amplitude_um": float(a[j]),
                               "roundness_alone_um": float(roundness_only[j]), "reason": reason})
         orders.append({"order": k, "max_amplitude_um": float(a[j]), "binding": binding[j], "line": l,
@@ -127,11 +128,9 @@ def build_spec(problem: AllocationProblem, result: SolveResult, cross_check: dic
                  "line": c.detail["line"], "direction": c.detail["direction"], "speed_rpm": float(c.speed_rpm),
                  "frequency_hz": c.detail["frequency_hz"], "line_um": float(val), "limit_um": float(limv)}
                 for c, val, limv in zip(problem.constraints, phys, limits_phys) if c.kind == "coupling"]
-    budget = {}
-    for c, val, limv in zip(problem.constraints, phys, limits_phys):
-        used = float(val / limv) if limv > 0 else math.inf
-        if c.kind not in budget or used > budget[c.kind]["used"]:
-            budget[c.kind] = {"used": used, "constraint": c.name, "value": float(val), "limit": float(limv)}
+    budget = {kind: {"used": used, "constraint": problem.constraints[i].name, "value": float(phys[i]),
+                     "limit": float(limits_phys[i])}
+              for kind, (i, used) in problem.worst_per_kind(phys, limits_phys).items()}
     cost_alloc = float(np.sum(cost_model.value(a, np_=np)))
     cost_uniform = float(np.sum(cost_model.value(np.full(n, u), np_=np))) if u else None
     sur = problem.surrogate
@@ -161,13 +160,6 @@ def build_spec(problem: AllocationProblem, result: SolveResult, cross_check: dic
         "solver": {"name": result.solver, "status": result.status, "iterations": result.iterations,
                    "seconds": result.seconds, "cross_check": cross_check},
     }
-
-
-def _worst_constraint_for(problem, result, dg, j) -> str | None:
-    terms = result.multipliers * dg[:, j]
-    if not np.any(terms > 0):
-        return None
-    return problem.constraints[int(np.argmax(terms))].name
 
 
 def spec_csv(spec: dict) -> str:
