@@ -5,10 +5,10 @@ from __future__ import annotations
 from pathlib import Path
 
 from surrogate.builtin import builtin_surrogate
-from surrogate.config import system_hash
+from surrogate.physics.config import system_hash
 from surrogate.errors import InvalidInputError
 from surrogate.model import WavinessSurrogate
-from surrogate.system import System
+from surrogate.physics.system import System
 
 from .autobuild import build_grid, surrogate_for_system
 from .problem import AllocationProblem

@@ -15,9 +15,9 @@ from pathlib import Path
 import numpy as np
 
 from surrogate.campaign import Grid, run_campaign
-from surrogate.config import system_hash
+from surrogate.physics.config import system_hash
 from surrogate.model import WavinessSurrogate
-from surrogate.system import RPM, System
+from surrogate.physics.system import RPM, System
 from surrogate.train import train
 
 

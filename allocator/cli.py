@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 
 from surrogate.errors import InvalidInputError, SolverError, WavetolError
-from surrogate.simulate import Options, grid_runs, simulate
-from surrogate.system import RPM
+from surrogate.physics.simulate import Options, grid_runs, simulate
+from surrogate.physics.system import RPM
 
 from . import parsing
 from .config import full_default_toml, load_config
@@ -313,7 +313,7 @@ def cmd_train(args) -> int:
 
 def cmd_predict(args) -> int:
     from surrogate.builtin import builtin_surrogate
-    from surrogate.kinematics import frequencies
+    from surrogate.physics.kinematics import frequencies
     from surrogate.model import WavinessSurrogate
 
     model = WavinessSurrogate.load(args.surrogate) if args.surrogate else builtin_surrogate()
@@ -341,7 +341,7 @@ def cmd_predict(args) -> int:
 
 
 def _natural(system) -> dict:
-    from surrogate.assembly import Assembly, static_equilibrium
+    from surrogate.physics.assembly import Assembly, static_equilibrium
 
     eq = static_equilibrium(Assembly.build(system))
     return {"radial": eq.natural_frequency("radial"), "axial": eq.natural_frequency("axial")}
@@ -475,8 +475,8 @@ def cmd_verify(args) -> int:
 
 
 def cmd_check(args) -> int:
-    from .check import SpecChecker, results_csv, summarise
-    from .profiles import collect, read_profile
+    from .shopfloor.check import SpecChecker, results_csv, summarise
+    from .shopfloor.profiles import collect, read_profile
     from .spec import load_spec
 
     spec = load_spec(args.spec)
@@ -517,7 +517,7 @@ def cmd_check(args) -> int:
 
 
 def cmd_processes(args) -> int:
-    from .processes import select
+    from .shopfloor.processes import select
     from .spec import load_spec
 
     res = select(load_spec(args.spec), args.catalog)

@@ -1,4 +1,4 @@
-"""The full configuration file: the bearing system (``surrogate.config``) and the allocation sections."""
+"""The full configuration file: the bearing system (``surrogate.physics.config``) and the allocation sections."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ from pathlib import Path
 
 import tomli_w
 
-from surrogate.config import default_document, read_document, system_from_document
-from surrogate.system import System
+from surrogate.physics.config import default_document, read_document, system_from_document
+from surrogate.physics.system import System
 
 from .settings import SECTIONS, Settings, settings_from_document
 

@@ -32,10 +32,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from surrogate.assembly import Assembly, static_equilibrium
+from surrogate.physics.assembly import Assembly, static_equilibrium
 from surrogate.errors import InvalidInputError
 from surrogate.model import WavinessSurrogate
-from surrogate.system import System
+from surrogate.physics.system import System
 
 from .settings import Settings
 

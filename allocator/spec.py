@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from surrogate.config import system_hash, system_to_document
+from surrogate.physics.config import system_hash, system_to_document
 from surrogate.errors import InvalidInputError
 
 from .problem import AllocationProblem

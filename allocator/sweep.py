@@ -18,7 +18,7 @@ from dataclasses import replace
 import numpy as np
 
 from surrogate.errors import InvalidInputError, SolverError
-from surrogate.system import System
+from surrogate.physics.system import System
 
 from .allocate import resolve_surrogate
 from .problem import AllocationProblem

@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from surrogate.config import system_from_document
+from surrogate.physics.config import system_from_document
 from surrogate.errors import InvalidInputError
-from surrogate.simulate import Run, simulate
-from surrogate.system import RPM
-from surrogate.waviness import Waviness
+from surrogate.physics.simulate import Run, simulate
+from surrogate.physics.system import RPM
+from surrogate.physics.waviness import Waviness
 
 
 def verify_spec(spec: dict, samples: int = 50, seed: int = 0, progress=None) -> dict:

@@ -7,9 +7,9 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from surrogate.assembly import contact_forces
-from surrogate.dynamics import Batch, ball_pass_period, excitation, settle_time
-from surrogate.system import System
+from surrogate.physics.assembly import contact_forces
+from surrogate.physics.dynamics import Batch, ball_pass_period, excitation, settle_time
+from surrogate.physics.system import System
 
 
 def baseline_rms(system: System, asm, eq, run, settle_decay=3e-5, periods=10):

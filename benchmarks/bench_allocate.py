@@ -20,7 +20,7 @@ from allocator.problem import AllocationProblem
 from allocator.settings import Coupling, Limits, Settings, with_overrides
 from allocator.solvers import ipopt_solver, solve_clarabel, solve_ipopt
 from surrogate.builtin import builtin_surrogate
-from surrogate.system import System
+from surrogate.physics.system import System
 
 
 def main_job_seconds() -> tuple[float, float]:

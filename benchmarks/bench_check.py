@@ -14,11 +14,11 @@ from pathlib import Path
 import numpy as np
 
 from allocator.allocate import allocate
-from allocator.check import SpecChecker, summarise
-from allocator.profiles import Profile, harmonic_amplitudes, read_profile
+from allocator.shopfloor.check import SpecChecker, summarise
+from allocator.shopfloor.profiles import Profile, harmonic_amplitudes, read_profile
 from allocator.settings import Settings
 from surrogate.builtin import builtin_surrogate
-from surrogate.system import System
+from surrogate.physics.system import System
 
 
 def main(n=1000, points=3600):

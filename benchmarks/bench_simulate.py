@@ -23,9 +23,9 @@ import tracemalloc
 import numpy as np
 from _baseline import baseline_rms
 
-from surrogate.assembly import Assembly, static_equilibrium
-from surrogate.simulate import Options, grid_runs, simulate
-from surrogate.system import RPM, System
+from surrogate.physics.assembly import Assembly, static_equilibrium
+from surrogate.physics.simulate import Options, grid_runs, simulate
+from surrogate.physics.system import RPM, System
 
 
 def main(argv=None):

@@ -19,8 +19,8 @@ NOTEBOOKS = {
                           "Vibration amplitude and frequency against the waviness order of the outer race, radial and "
                           "axial, from the full nonlinear model (0.05 um per order, 5000 rpm). The seed paper's rules: "
                           "radial vibration for k = lZ +/- 1 and axial for k = lZ, at l Z f_c (Z = 8)."),
-        new_code_cell(QUICK + "from surrogate.system import System, RPM\n"
-                      "from surrogate.simulate import grid_runs, simulate\n"
+        new_code_cell(QUICK + "from surrogate.physics.system import System, RPM\n"
+                      "from surrogate.physics.simulate import grid_runs, simulate\n"
                       "system = System()\n"
                       "orders = range(1, 26 if QUICK else 41)\n"
                       "sim = simulate(system, grid_runs(orders, [0.05e-6], [5000 * RPM]))\n"
@@ -56,7 +56,7 @@ NOTEBOOKS = {
     "02_allocation_walkthrough.ipynb": [
         new_markdown_cell("# 2. Allocation walkthrough\n\nLimits and coupling, the order-resolved spec, its gain over "
                           "a single cap (the conventional, roundness-only spec) and its verification by simulation."),
-        new_code_cell(QUICK + "from surrogate.system import System\n"
+        new_code_cell(QUICK + "from surrogate.physics.system import System\n"
                       "from surrogate.builtin import builtin_surrogate\n"
                       "from allocator.settings import Settings\n"
                       "from allocator.allocate import allocate\n"
@@ -79,11 +79,11 @@ NOTEBOOKS = {
     "03_process_selection_and_cost.ipynb": [
         new_markdown_cell("# 3. Process selection and a what-if cost study\n\nWhich processes hold the spec (with the "
                           "built-in, illustrative catalog) and how cost falls as the radial limit is relaxed."),
-        new_code_cell(QUICK + "from surrogate.system import System\n"
+        new_code_cell(QUICK + "from surrogate.physics.system import System\n"
                       "from surrogate.builtin import builtin_surrogate\n"
                       "from allocator.settings import Settings\n"
                       "from allocator.allocate import allocate\n"
-                      "from allocator.processes import select\n"
+                      "from allocator.shopfloor.processes import select\n"
                       "spec, _ = allocate(System(), Settings(), builtin_surrogate())\n"
                       "sel = select(spec)\n"
                       "for r in sel['routes']:\n"
@@ -101,12 +101,12 @@ NOTEBOOKS = {
         new_markdown_cell("# 4. Accepting measured parts\n\nSynthetic roundness profiles (centreless grinding's odd "
                           "lobes, chatter near order 9, random waviness) checked against the spec: amplitude per UPR, "
                           "PASS/FAIL per order and the vibration the surrogate predicts for each part."),
-        new_code_cell(QUICK + "from surrogate.system import System\n"
+        new_code_cell(QUICK + "from surrogate.physics.system import System\n"
                       "from surrogate.builtin import builtin_surrogate\n"
                       "from allocator.settings import Settings\n"
                       "from allocator.allocate import allocate\n"
-                      "from allocator.check import SpecChecker, summarise\n"
-                      "from allocator.profiles import Profile, harmonic_amplitudes\n"
+                      "from allocator.shopfloor.check import SpecChecker, summarise\n"
+                      "from allocator.shopfloor.profiles import Profile, harmonic_amplitudes\n"
                       "spec, _ = allocate(System(), Settings(), builtin_surrogate())\n"
                       "th = np.linspace(0, 360, 3600, endpoint=False); r = np.radians(th)\n"
                       "rng = np.random.default_rng(0)\n"

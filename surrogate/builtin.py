@@ -5,10 +5,10 @@ from __future__ import annotations
 from functools import lru_cache
 from importlib import resources
 
-from .config import system_hash
+from .physics.config import system_hash
 from .errors import InvalidInputError
 from .model import WavinessSurrogate
-from .system import System
+from .physics.system import System
 
 BUILTIN_FILE = "table1.surrogate.json.gz"
 

@@ -37,11 +37,11 @@ from typing import Callable, Iterator, Sequence
 
 import numpy as np
 
-from .config import system_from_document, system_hash, system_to_document
+from .physics.config import system_from_document, system_hash, system_to_document
 from .errors import InvalidInputError
-from .simulate import BALL_PASS_HARMONICS, Options, Run, RunResult, simulate
-from .system import RPM, System
-from .waviness import Waviness
+from .physics.simulate import BALL_PASS_HARMONICS, Options, Run, RunResult, simulate
+from .physics.system import RPM, System
+from .physics.waviness import Waviness
 
 FORMAT = "wavetol-campaign"
 VERSION = 1
@@ -365,8 +365,8 @@ def campaign_options(system: System, grid: Grid, options: Options | None = None)
     """Simulator options with the RK4 steps per period fixed from the whole grid (see Options)."""
     from dataclasses import replace
 
-    from .assembly import Assembly, static_equilibrium
-    from .dynamics import Batch, steps_per_period
+    from .physics.assembly import Assembly, static_equilibrium
+    from .physics.dynamics import Batch, steps_per_period
 
     options = options or Options()
     if options.steps_per_period is not None:

@@ -36,12 +36,12 @@ from pathlib import Path
 import numpy as np
 from scipy.interpolate import NdBSpline, make_interp_spline
 
-from .assembly import Assembly, static_equilibrium
+from .physics.assembly import Assembly, static_equilibrium
 from .campaign import CampaignData
-from .config import system_from_document, system_hash, system_to_document
+from .physics.config import system_from_document, system_hash, system_to_document
 from .errors import InvalidInputError
-from .kinematics import frequencies
-from .system import RPM, System
+from .physics.kinematics import frequencies
+from .physics.system import RPM, System
 
 FORMAT = "wavetol-surrogate"
 VERSION = 1

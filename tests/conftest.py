@@ -2,7 +2,7 @@
 
 import pytest
 
-from surrogate.system import Bearing, System
+from surrogate.physics.system import Bearing, System
 
 
 @pytest.fixture(scope="session")

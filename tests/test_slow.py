@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 from surrogate.builtin import builtin_surrogate
-from surrogate.simulate import Run, simulate
-from surrogate.system import RPM, System
+from surrogate.physics.simulate import Run, simulate
+from surrogate.physics.system import RPM, System
 from surrogate.train import SIGNIFICANT, TARGETS
-from surrogate.waviness import Waviness
+from surrogate.physics.waviness import Waviness
 
 
 @pytest.mark.slow

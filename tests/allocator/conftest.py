@@ -12,7 +12,7 @@ def builtin():
 def default_allocation(builtin):
     from allocator.allocate import allocate
     from allocator.settings import Settings
-    from surrogate.system import System
+    from surrogate.physics.system import System
 
     spec, problem = allocate(System(), Settings(), builtin)
     return spec, problem

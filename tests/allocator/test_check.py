@@ -7,8 +7,8 @@ import subprocess
 import numpy as np
 import pytest
 
-from allocator.check import SpecChecker, summarise
-from allocator.profiles import Profile, gaussian_transmission, harmonic_amplitudes, peak_to_valley, read_profile
+from allocator.shopfloor.check import SpecChecker, summarise
+from allocator.shopfloor.profiles import Profile, gaussian_transmission, harmonic_amplitudes, peak_to_valley, read_profile
 from surrogate.errors import InvalidInputError
 
 WAVETOL = shutil.which("wavetol")

@@ -9,8 +9,8 @@ import tomllib
 
 import pytest
 
-from surrogate.config import system_from_document
-from surrogate.system import System
+from surrogate.physics.config import system_from_document
+from surrogate.physics.system import System
 
 WAVETOL = shutil.which("wavetol")
 

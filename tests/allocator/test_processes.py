@@ -7,7 +7,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from allocator.processes import chain_capability, load_catalog, select
+from allocator.shopfloor.processes import chain_capability, load_catalog, select
 from surrogate.errors import InvalidInputError
 
 WAVETOL = shutil.which("wavetol")

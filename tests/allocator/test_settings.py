@@ -7,7 +7,7 @@ import pytest
 from allocator.config import full_default_toml, load_config
 from allocator.settings import AvoidBand, Settings, settings_from_document
 from surrogate.errors import InvalidInputError
-from surrogate.system import System
+from surrogate.physics.system import System
 
 
 def test_full_default_toml_round_trips():

@@ -9,7 +9,7 @@ from allocator.problem import AllocationProblem, InfeasibleError, LinearResponse
 from allocator.settings import Coupling, CostModel, Limits, Settings, with_overrides
 from allocator.solvers import solve, solve_clarabel, solve_ipopt
 from surrogate.errors import InvalidInputError, SolverError
-from surrogate.system import System
+from surrogate.physics.system import System
 
 
 def single_rss_problem(builtin, p=1.0, limit=0.01, orders=(8, 16, 24, 32)):

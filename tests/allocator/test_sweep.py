@@ -11,7 +11,7 @@ import pytest
 from allocator.settings import Settings
 from allocator.sweep import sweep, sweep_csv
 from surrogate.errors import InvalidInputError
-from surrogate.system import System
+from surrogate.physics.system import System
 
 WAVETOL = shutil.which("wavetol")
 

@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from surrogate.assembly import Assembly, contact_forces, static_equilibrium, stiffness_matrix
-from surrogate.contact import contact_stiffness
+from surrogate.physics.assembly import Assembly, contact_forces, static_equilibrium, stiffness_matrix
+from surrogate.physics.contact import contact_stiffness
 from surrogate.errors import InvalidInputError
-from surrogate.system import Operation, System
+from surrogate.physics.system import Operation, System
 
 
 def test_preload_gives_every_ball_its_load_and_the_loaded_angle(table1):

@@ -5,10 +5,10 @@ import pytest
 
 from surrogate.builtin import builtin_surrogate, surrogate_for
 from surrogate.errors import InvalidInputError
-from surrogate.simulate import Run, simulate
-from surrogate.system import RPM, Operation, System
+from surrogate.physics.simulate import Run, simulate
+from surrogate.physics.system import RPM, Operation, System
 from surrogate.train import SIGNIFICANT, TARGETS
-from surrogate.waviness import Waviness
+from surrogate.physics.waviness import Waviness
 
 
 def test_builtin_covers_the_promised_domain():

@@ -13,7 +13,7 @@ import surrogate.campaign as campaign_mod
 from surrogate.campaign import (FAILURES, MANIFEST, RUN_COLUMNS, RUNS, Grid, load_campaign, read_rows,
                                 run_campaign)
 from surrogate.errors import InvalidInputError
-from surrogate.system import RPM, Operation, System
+from surrogate.physics.system import RPM, Operation, System
 
 WAVETOL = shutil.which("wavetol")
 

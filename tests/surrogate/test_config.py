@@ -4,10 +4,10 @@ import tomllib
 
 import pytest
 
-from surrogate.config import (default_document, default_toml, load_system, system_from_document,
+from surrogate.physics.config import (default_document, default_toml, load_system, system_from_document,
                               system_hash)
 from surrogate.errors import InvalidInputError
-from surrogate.system import DEG, MM, RPM, System
+from surrogate.physics.system import DEG, MM, RPM, System
 
 CONTRACT = {
     "bearing": ["ball_count", "ball_diameter_mm", "pitch_diameter_mm", "inner_groove_radius_mm",

@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from surrogate.contact import (contact_constants, contact_stiffness, deflection_at_load, exact_ellipticity,
+from surrogate.physics.contact import (contact_constants, contact_stiffness, deflection_at_load, exact_ellipticity,
                                hertz_load, series_constant)
-from surrogate.system import MM, Bearing, Material, System
+from surrogate.physics.system import MM, Bearing, Material, System
 
 SRC = "physics.md section 3 (values given to 3 significant figures)"
 

@@ -6,14 +6,14 @@ import math
 import numpy as np
 import pytest
 
-from surrogate.assembly import Assembly, contact_forces, static_equilibrium
-from surrogate.contact import contact_stiffness
-from surrogate.dynamics import DISCRETISATION_RTOL, Batch, excitation
+from surrogate.physics.assembly import Assembly, contact_forces, static_equilibrium
+from surrogate.physics.contact import contact_stiffness
+from surrogate.physics.dynamics import DISCRETISATION_RTOL, Batch, excitation
 from surrogate.errors import InvalidInputError
-from surrogate.kinematics import frequencies
-from surrogate.simulate import Options, Run, grid_runs, simulate
-from surrogate.system import RPM, Operation, System
-from surrogate.waviness import Waviness
+from surrogate.physics.kinematics import frequencies
+from surrogate.physics.simulate import Options, Run, grid_runs, simulate
+from surrogate.physics.system import RPM, Operation, System
+from surrogate.physics.waviness import Waviness
 
 SRC = "physics.md section 4 (small-amplitude force amplitudes)"
 

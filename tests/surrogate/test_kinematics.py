@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from surrogate.kinematics import frequencies
-from surrogate.system import RPM
+from surrogate.physics.kinematics import frequencies
+from surrogate.physics.system import RPM
 
 
 def test_table1_frequencies_match_physics_notes(table1):

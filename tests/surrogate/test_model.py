@@ -11,8 +11,8 @@ import pytest
 from surrogate.campaign import Grid, load_campaign, run_campaign
 from surrogate.errors import InvalidInputError
 from surrogate.model import OUTPUTS, OutOfDomainError, WavinessSurrogate
-from surrogate.simulate import grid_runs, simulate
-from surrogate.system import RPM
+from surrogate.physics.simulate import grid_runs, simulate
+from surrogate.physics.system import RPM
 from surrogate.train import TARGETS, train
 
 

@@ -9,9 +9,9 @@ towards the Hertz second-order line of k = Z/2, which the last test identifies b
 import numpy as np
 import pytest
 
-from surrogate.kinematics import frequencies
-from surrogate.simulate import grid_runs, simulate
-from surrogate.system import RPM
+from surrogate.physics.kinematics import frequencies
+from surrogate.physics.simulate import grid_runs, simulate
+from surrogate.physics.system import RPM
 
 AMP = 0.05e-6
 SRC = "seed paper section 3 / physics.md section 4 (Yhland, Wardle)"
@@ -79,7 +79,7 @@ def test_half_ball_count_axial_line_is_second_order_hertz(table1):
     assert r[(4, 0.05e-6)] / r[(4, 0.025e-6)] == pytest.approx(4.0, rel=0.02)
     assert r[(8, 0.05e-6)] / r[(8, 0.025e-6)] == pytest.approx(2.0, rel=0.01)
     # and its size follows from Q'' : ratio to the k = Z line = C_p cos(alpha) / (8 delta_0)
-    from surrogate.assembly import Assembly
+    from surrogate.physics.assembly import Assembly
 
     asm = Assembly.build(table1)
     expected = 0.05e-6 * np.cos(asm.preload_contact_angle) / (8 * asm.preload_deflection)

@@ -4,7 +4,7 @@ State of a run: (x, y, z, vx, vy, vz) [m, m/s]. Equation of motion:
 
     m u'' + C u' = F_contact(u, t) + F_external
 
-with the Hertz contact forces of :mod:`surrogate.assembly` and diagonal viscous damping C. Many runs are
+with the Hertz contact forces of :mod:`surrogate.physics.assembly` and diagonal viscous damping C. Many runs are
 integrated at once: every array carries a leading run axis R, and one RK4 step advances all runs.
 
 Two ways to reach the steady state
@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .assembly import Assembly, Equilibrium, contact_forces
-from .errors import InvalidInputError, SolverError
+from ..errors import InvalidInputError, SolverError
 from .kinematics import cage_speed
 
 DISCRETISATION_RTOL = 1e-4

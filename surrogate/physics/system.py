@@ -10,8 +10,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from . import _validate as v
-from .errors import InvalidInputError
+from .. import _validate as v
+from ..errors import InvalidInputError
 
 MM = 1e-3
 DEG = math.pi / 180.0

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from surrogate.config import system_from_document
+from surrogate.physics.config import system_from_document
 from surrogate.errors import InvalidInputError
 
 from .profiles import Profile, harmonic_amplitudes, peak_to_valley
@@ -55,9 +55,9 @@ class SpecChecker:
         self._evaluate = self._evaluator() if predict else None
 
     def _evaluator(self):
-        from .allocate import resolve_surrogate
-        from .problem import AllocationProblem
-        from .settings import settings_from_document
+        from ..allocate import resolve_surrogate
+        from ..problem import AllocationProblem
+        from ..settings import settings_from_document
 
         system = system_from_document(self.spec["system"]["config"])
         settings = settings_from_document(self.spec["limits"])

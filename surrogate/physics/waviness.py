@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _validate as v
-from .errors import InvalidInputError
+from .. import _validate as v
+from ..errors import InvalidInputError
 
 RACES = ("outer", "inner")
 

@@ -16,7 +16,7 @@ from typing import Any, Iterable
 
 import tomli_w
 
-from .errors import InvalidInputError
+from ..errors import InvalidInputError
 from .system import Bearing, Material, Operation, System
 
 _SECTIONS = {"bearing": Bearing, "material": Material, "operation": Operation}

@@ -17,7 +17,7 @@ import numpy as np
 from .assembly import Assembly, Equilibrium, contact_forces, static_equilibrium
 from .dynamics import (Batch, Trajectory, ball_pass_period, excitation, periodic_steady_state,
                        settle_time, steps_per_period, transient)
-from .errors import InvalidInputError
+from ..errors import InvalidInputError
 from .kinematics import Frequencies, frequencies
 from .response import induced_response, lines_above
 from .system import RPM, System
@@ -110,7 +110,7 @@ class Line:
 
 @dataclass(frozen=True)
 class RunResult:
-    """Waviness-induced response of one run, SI units (see :mod:`surrogate.response` for definitions).
+    """Waviness-induced response of one run, SI units (see :mod:`surrogate.physics.response` for definitions).
 
     ``min_ball_load`` [N] and ``contact_lost`` describe the run with waviness itself (every ball, both bearings,
     over the steady window). ``ball_pass_lines`` are the lines at l Z f_c, l = 1 .. BALL_PASS_HARMONICS, whatever

@@ -14,7 +14,7 @@ import numpy as np
 from scipy.optimize import brentq
 from scipy.special import ellipe, ellipk
 
-from .errors import InvalidInputError
+from ..errors import InvalidInputError
 from .system import Bearing, Material
 
 

@@ -44,7 +44,7 @@ class Process:
 def load_catalog(path: str | Path | None = None) -> tuple[dict[str, Process], list[tuple[str, ...]]]:
     """Processes and chains of a catalog TOML (the built-in one when ``path`` is None)."""
     if path is None:
-        text = (resources.files("allocator") / "data" / BUILTIN_CATALOG).read_text()
+        text = (resources.files("allocator.shopfloor") / "data" / BUILTIN_CATALOG).read_text()
         where = "built-in catalog"
     else:
         try:

@@ -1,0 +1,198 @@
+"""How per-order responses combine into the value of a requirement: the one rule (docs/model.md section 7).
+
+Both solvers (CasADi for IPOPT, cvxpy for Clarabel), the spec's budget, part acceptance, plots and the
+infeasibility diagnosis call this module; nothing else decides which orders add coherently.
+
+- :class:`Kind`: the kinds of constraint, with their unit, config key and whether they are an RMS;
+- :func:`line_of`: the ball-pass line l of an order, l = max(1, round(k / Z));
+- :class:`CombinationRule`: for an RMS requirement, the matrix that turns per-order responses into the vector of
+  coherent line sums whose 2-norm is the RMS (orders of one line add coherently: worst case, phases aligned;
+  lines at different frequencies add in mean square); for a coupling requirement the coherent sum of the
+  orders' line outputs; for roundness and contact the worst-case sums of amplitudes.
+
+The rule works on numpy arrays, CasADi expressions and cvxpy expressions alike (a matrix times a vector).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import Enum
+
+import numpy as np
+
+
+class Kind(str, Enum):
+    """A kind of requirement (a ``str``, so ``Kind.RADIAL == "radial"``)."""
+
+    RADIAL = "radial"
+    AXIAL = "axial"
+    RADIAL_VELOCITY = "radial_velocity"
+    AXIAL_VELOCITY = "axial_velocity"
+    COUPLING = "coupling"
+    ROUNDNESS = "roundness"
+    CONTACT = "contact"
+
+    def __str__(self) -> str:
+        return self.value
+
+    @property
+    def is_rms(self) -> bool:
+        """True for the vibration limits, written as sums of squares of line amplitudes."""
+        return self in RMS_KINDS
+
+    @property
+    def direction(self) -> str | None:
+        """``radial`` or ``axial`` for the vibration kinds, else None."""
+        return self.value.split("_")[0] if self.is_rms else None
+
+    @property
+    def is_velocity(self) -> bool:
+        return self in (Kind.RADIAL_VELOCITY, Kind.AXIAL_VELOCITY)
+
+    @property
+    def unit(self) -> str:
+        return "mm/s" if self.is_velocity else "um"
+
+    @property
+    def config_key(self) -> str:
+        """The configuration key that sets this requirement's limit."""
+        return CONFIG_KEYS[self]
+
+
+RMS_KINDS = frozenset({Kind.RADIAL, Kind.AXIAL, Kind.RADIAL_VELOCITY, Kind.AXIAL_VELOCITY})
+CONFIG_KEYS = {Kind.RADIAL: "limits.radial_limit_um", Kind.AXIAL: "limits.axial_limit_um",
+               Kind.RADIAL_VELOCITY: "limits.radial_velocity_limit_mm_s",
+               Kind.AXIAL_VELOCITY: "limits.axial_velocity_limit_mm_s", Kind.COUPLING: "coupling.line_limit_um",
+               Kind.ROUNDNESS: "limits.roundness_limit_um", Kind.CONTACT: "limits.contact_fraction"}
+RMS_OUTPUT = {"radial": "radial_rms", "axial": "axial_rms"}
+"""The surrogate output that carries each direction's RMS."""
+
+
+def line_of(order: int, ball_count: int) -> int:
+    """The ball-pass line l (frequency l Z f_c) that outer-race order ``order`` drives most: max(1, round(k / Z))."""
+    return max(1, round(int(order) / int(ball_count)))
+
+
+def line_output(line: int, direction: str) -> str:
+    """The surrogate output of one ball-pass line in one direction, e.g. ``l2_radial``."""
+    return f"l{int(line)}_{direction}"
+
+
+def _is_casadi(x) -> bool:
+    return type(x).__module__.split(".")[0] == "casadi"
+
+
+def _vector(y):
+    """A list of scalars as one column (CasADi) or array; vectors pass through."""
+    if isinstance(y, (list, tuple)):
+        if any(_is_casadi(e) for e in y):
+            import casadi as ca
+
+            return ca.vertcat(*y)
+        return np.asarray(y, dtype=float)
+    return y
+
+
+def matvec(m: np.ndarray, y):
+    """m @ y for numpy, CasADi or cvxpy y."""
+    y = _vector(y)
+    if _is_casadi(y):
+        import casadi as ca
+
+        return ca.mtimes(ca.DM(m), y)
+    return m @ y
+
+
+@dataclass(frozen=True)
+class CombinationRule:
+    """The combination rule of one problem: its orders, the intermodulation products and the bearing.
+
+    Parameters
+    ----------
+    orders : tuple of int
+        Allocated orders (columns of the per-order responses).
+    ball_count : int
+        Z.
+    bpfo_per_rpm : float
+        Ball-pass frequency on the outer race per shaft rpm [Hz/rpm].
+    equivalent_orders : tuple of int
+        Orders imitated by intermodulation products (columns of the equivalent responses).
+    """
+
+    orders: tuple[int, ...]
+    ball_count: int
+    bpfo_per_rpm: float
+    equivalent_orders: tuple[int, ...] = ()
+    _cache: dict = field(default_factory=dict, compare=False, repr=False)
+
+    @property
+    def lines(self) -> list[int]:
+        """Every ball-pass line that an order or an intermodulation product drives."""
+        return sorted({line_of(k, self.ball_count) for k in self.orders + self.equivalent_orders})
+
+    def _membership(self, orders) -> np.ndarray:
+        lines = self.lines
+        m = np.zeros((len(lines), len(orders)))
+        for j, k in enumerate(orders):
+            m[lines.index(line_of(k, self.ball_count)), j] = 1.0
+        return m
+
+    def line_matrices(self, kind: Kind, speed_rpm: float) -> tuple[np.ndarray, np.ndarray]:
+        """(M_orders, M_equivalent): rows are lines; row l holds the weight of each order on that line.
+
+        The weight is 1 for displacement, 2 pi l f_bp [1/s] x 1e-3 for velocity (um -> mm/s).
+        """
+        kind = Kind(kind)
+        key = (kind, float(speed_rpm))
+        if key not in self._cache:
+            scale = np.array([2 * math.pi * l * self.bpfo_per_rpm * speed_rpm * 1e-3 if kind.is_velocity else 1.0
+                              for l in self.lines])
+            self._cache[key] = (scale[:, None] * self._membership(self.orders),
+                                scale[:, None] * self._membership(self.equivalent_orders))
+        return self._cache[key]
+
+    def line_vector(self, kind: Kind, speed_rpm: float, y_orders, y_equivalent=None):
+        """Coherent sums per line of the per-order RMS responses [um] (and of the equivalent orders' responses
+        [um]); the 2-norm of this vector is the requirement's value [um or mm/s]."""
+        m_o, m_e = self.line_matrices(kind, speed_rpm)
+        v = matvec(m_o, y_orders)
+        if y_equivalent is not None and len(self.equivalent_orders):
+            v = v + matvec(m_e, y_equivalent)
+        return v
+
+    def rms_squared(self, kind: Kind, speed_rpm: float, y_orders, y_equivalent=None):
+        """The requirement's value squared: sum over lines of the squared coherent sums (numpy or CasADi)."""
+        v = self.line_vector(kind, speed_rpm, y_orders, y_equivalent)
+        if _is_casadi(v):
+            import casadi as ca
+
+            return ca.sumsqr(v)
+        return float(np.dot(v, v))
+
+    @staticmethod
+    def coupling(y_line_orders, y_line_equivalent=None):
+        """One line in one direction inside a coupled band: the coherent sum of the orders' line outputs [um]."""
+        total = matvec(np.ones((1, _length(y_line_orders))), y_line_orders)
+        if y_line_equivalent is not None and _length(y_line_equivalent):
+            total = total + matvec(np.ones((1, _length(y_line_equivalent))), y_line_equivalent)
+        return total[0] if not _is_casadi(total) else total
+
+    @staticmethod
+    def roundness(a):
+        """FGC1: the worst-case peak-to-valley of the spectrum a [um], 2 sum A_k [um]."""
+        return 2.0 * matvec(np.ones((1, _length(a))), a)[0]
+
+    @staticmethod
+    def contact(a):
+        """The worst-case waviness at one ball, sum A_k [um] (its limit carries the cos(alpha_0))."""
+        return matvec(np.ones((1, _length(a))), a)[0]
+
+
+def _length(y) -> int:
+    if isinstance(y, (list, tuple)):
+        return len(y)
+    shape = getattr(y, "shape", None)
+    if shape is not None:
+        return int(shape[0]) if len(shape) else 1
+    return int(y.numel())
