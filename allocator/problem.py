@@ -1,19 +1,11 @@
 """The tolerance-allocation problem: constraints, bounds and cost over the allowed amplitudes A_k [um].
 
-How orders combine (stated and verified by ``wavetol verify``)
-------------------------------------------------------------------
-Outer-race order k drives its strongest line at l Z f_c with l = round(k / Z) (k = lZ +/- 1 radially, k = lZ
-axially; the weak orders are put on the nearest line too). Orders on the same line can be in phase: their
-responses add coherently (worst case, a plain sum). Different lines are at different frequencies, so their
-mean squares add: RMS^2 = sum over lines of (sum of the line's orders)^2. Velocity: each order's RMS times
-2 pi l f_bp. Coupling constraints use the surrogate's line outputs (l = 1..3) summed coherently over orders.
-
-Intermodulation: through the curvature of the Hertz law (Q'' = k_n / (2 delta_0)) every pair of orders a != b
-acts, to second order, like waviness of orders |a - b| and a + b with amplitude A_a A_b cos(alpha) / (4 delta_0)
-(the same term gives the k = Z/2 axial line of a single order). With ``limits.intermodulation`` (default on)
-these equivalent amplitudes, through the small-amplitude sensitivity of the order they imitate, are added
-coherently to that order's line. Without them a spectrum of many orders at their allowed amplitudes exceeds
-the axial limit by a few per cent in ``wavetol verify``.
+How orders combine: :mod:`allocator.combination` (the one rule; docs/model.md section 7), checked by
+``wavetol verify``. Intermodulation: through the curvature of the Hertz law every pair of orders a != b acts,
+to second order, like waviness of orders |a - b| and a + b with amplitude A_a A_b cos(alpha) / (4 delta_0)
+(docs/model.md section 4.2). With ``limits.intermodulation`` (default on) these equivalent amplitudes, through
+the small-amplitude sensitivity of the order they imitate, enter that order's line. Without them a spectrum of
+many orders at their allowed amplitudes exceeds the axial limit by a few per cent in ``wavetol verify``.
 
 Every constraint is written normalised, g_c(A) <= 1:
 - vibration at a speed s: sum_l (sum_{k in l} y_k(A_k, s))^2 / limit^2;
@@ -37,6 +29,7 @@ from surrogate.errors import InvalidInputError
 from surrogate.model import WavinessSurrogate
 from surrogate.physics.system import System
 
+from .combination import RMS_OUTPUT, CombinationRule, Kind, line_of, line_output
 from .settings import Settings
 
 DIRECTIONS = ("radial", "axial")
@@ -51,7 +44,7 @@ class Constraint:
     """One normalised constraint g(A) <= 1."""
 
     name: str
-    kind: str  # radial, axial, radial_velocity, axial_velocity, coupling, roundness, contact
+    kind: Kind
     limit: float  # in the unit below
     unit: str
     speed_rpm: float | None = None
@@ -143,7 +136,7 @@ class AllocationProblem:
                                     f"orders {missing[0]}..{missing[-1]} are not in the surrogate "
                                     f"(trained {min(trained)}-{max(trained)})")
         self.ball_count = z
-        self.line_of = {k: max(1, round(k / z)) for k in self.orders}
+        self.line_of = {k: line_of(k, z) for k in self.orders}
         asm = Assembly.build(system)
         self.equilibrium = static_equilibrium(asm)
         self.preload_deflection_um = asm.preload_deflection * 1e6
@@ -173,6 +166,7 @@ class AllocationProblem:
             4.0 * self.preload_deflection_um)  # [1/um]
         self.pairs = self._pairs() if settings.limits.intermodulation else {}
         self._linear = LinearResponse.of_surrogate(surrogate, self.speeds_rpm)
+        self.rule = CombinationRule(tuple(self.orders), z, self.bpfo_per_rpm, tuple(sorted(self.pairs)))
 
     def _pairs(self) -> dict[int, list[tuple[int, int]]]:
         """Equivalent order n -> index pairs (i, j), i < j, of allocated orders with |a - b| = n or a + b = n."""
@@ -212,12 +206,10 @@ class AllocationProblem:
         vec = ca.mtimes(ca.DM(e), a[i] * a[j])
         return {n: vec[r] for r, n in enumerate(eq_orders)}
 
-    def _intermod_rows(self, speed, output, line=None):
-        """Numeric gains of the equivalent orders for one output at one speed (only those on ``line``)."""
+    def equivalent_gains(self, speed_rpm: float, output: str) -> np.ndarray:
+        """Small-amplitude sensitivities [um/um] of the orders imitated by intermodulation, for one output."""
         _, _, eq_orders, _ = self._pair_matrix()
-        return np.array([self._linear.gain(n, speed, output)
-                         if line is None or max(1, round(n / self.ball_count)) == line else 0.0
-                         for n in eq_orders])
+        return np.array([self._linear.gain(n, speed_rpm, output) for n in eq_orders])
 
     # ---------------------------------------------------------------- structure
     def _bands(self) -> list[dict]:
@@ -240,13 +232,13 @@ class AllocationProblem:
         lim, cp = self.settings.limits, self.settings.coupling
         out = []
         for s in self.speeds_rpm:
-            out.append(Constraint(f"radial@{s:.0f}rpm", "radial", lim.radial_limit_um, "um", s))
-            out.append(Constraint(f"axial@{s:.0f}rpm", "axial", lim.axial_limit_um, "um", s))
+            out.append(Constraint(f"radial@{s:.0f}rpm", Kind.RADIAL, lim.radial_limit_um, "um", s))
+            out.append(Constraint(f"axial@{s:.0f}rpm", Kind.AXIAL, lim.axial_limit_um, "um", s))
             if lim.radial_velocity_limit_mm_s:
-                out.append(Constraint(f"radial_velocity@{s:.0f}rpm", "radial_velocity",
+                out.append(Constraint(f"radial_velocity@{s:.0f}rpm", Kind.RADIAL_VELOCITY,
                                       lim.radial_velocity_limit_mm_s, "mm/s", s))
             if lim.axial_velocity_limit_mm_s:
-                out.append(Constraint(f"axial_velocity@{s:.0f}rpm", "axial_velocity",
+                out.append(Constraint(f"axial_velocity@{s:.0f}rpm", Kind.AXIAL_VELOCITY,
                                       lim.axial_velocity_limit_mm_s, "mm/s", s))
         for b in self.bands:
             for l in range(1, cp.lines + 1):
@@ -255,12 +247,12 @@ class AllocationProblem:
                     if b["low_hz"] * (1 - 1e-12) <= f <= b["high_hz"] * (1 + 1e-12):
                         for d in b["directions"]:
                             out.append(Constraint(
-                                f"coupling:{b['frequency_hz']:.1f}Hz:l{l}:{d}@{s:.0f}rpm", "coupling",
+                                f"coupling:{b['frequency_hz']:.1f}Hz:l{l}:{d}@{s:.0f}rpm", Kind.COUPLING,
                                 cp.line_limit_um, "um", s,
                                 {"line": l, "direction": d, "frequency_hz": f, "band": b["source"],
                                  "band_hz": [b["low_hz"], b["high_hz"]]}))
-        out.append(Constraint("roundness", "roundness", lim.roundness_limit_um, "um"))
-        out.append(Constraint("contact", "contact", lim.contact_fraction * self.preload_deflection_um / self.cos_alpha0,
+        out.append(Constraint("roundness", Kind.ROUNDNESS, lim.roundness_limit_um, "um"))
+        out.append(Constraint("contact", Kind.CONTACT, lim.contact_fraction * self.preload_deflection_um / self.cos_alpha0,
                               "um", None, {"meaning": "largest sum of amplitudes"}))
         return out
 
@@ -272,14 +264,15 @@ class AllocationProblem:
         """
         settings = settings or self.settings
         lim, cp = settings.limits, settings.coupling
-        values = {"radial": lim.radial_limit_um, "axial": lim.axial_limit_um,
-                  "radial_velocity": lim.radial_velocity_limit_mm_s, "axial_velocity": lim.axial_velocity_limit_mm_s,
-                  "coupling": cp.line_limit_um, "roundness": lim.roundness_limit_um,
-                  "contact": lim.contact_fraction * self.preload_deflection_um / self.cos_alpha0}
+        values = {Kind.RADIAL: lim.radial_limit_um, Kind.AXIAL: lim.axial_limit_um,
+                  Kind.RADIAL_VELOCITY: lim.radial_velocity_limit_mm_s,
+                  Kind.AXIAL_VELOCITY: lim.axial_velocity_limit_mm_s, Kind.COUPLING: cp.line_limit_um,
+                  Kind.ROUNDNESS: lim.roundness_limit_um,
+                  Kind.CONTACT: lim.contact_fraction * self.preload_deflection_um / self.cos_alpha0}
         out = []
         for c in self.constraints:
             ratio = values[c.kind] / c.limit
-            out.append(ratio ** 2 if c.kind in ("radial", "axial", "radial_velocity", "axial_velocity") else ratio)
+            out.append(ratio ** 2 if c.kind.is_rms else ratio)
         return np.array(out)
 
     def band_covers_range(self, band: dict, line: int) -> bool:
@@ -289,49 +282,63 @@ class AllocationProblem:
 
     # ---------------------------------------------------------------- expressions
     def constraint_expressions(self, a, response):
-        """Normalised constraint expressions g(A) (list, same order as ``self.constraints``)."""
+        """Normalised constraint expressions g(A) (list, same order as ``self.constraints``), by the one
+        combination rule (:class:`~allocator.combination.CombinationRule`)."""
         import casadi as ca
 
-        per_speed = {}
-        names = ("radial_rms", "axial_rms") + tuple(f"l{l}_{d}" for l in range(1, 4) for d in DIRECTIONS)
-        needs_lines = {c.speed_rpm for c in self.constraints if c.kind == "coupling"}
+        rule = self.rule
+        names = (RMS_OUTPUT["radial"], RMS_OUTPUT["axial"]) + tuple(
+            line_output(l, d) for l in range(1, 4) for d in DIRECTIONS)
+        needs_lines = {c.speed_rpm for c in self.constraints if c.kind == Kind.COUPLING}
         wanted = [names if s in needs_lines else names[:2] for s in self.speeds_rpm]
         per_order = [response.outputs_at(k, a[j], list(self.speeds_rpm), wanted) for j, k in enumerate(self.orders)]
-        for i, s in enumerate(self.speeds_rpm):
-            per_speed[s] = [dict(zip(wanted[i], per_order[j][i])) for j in range(len(self.orders))]
+        per_speed = {s: [dict(zip(wanted[i], per_order[j][i])) for j in range(len(self.orders))]
+                     for i, s in enumerate(self.speeds_rpm)}
         eq_vec = None
         if self.pairs:
-            i_idx, j_idx, eq_orders, e = self._pair_matrix()
+            i_idx, j_idx, _, e = self._pair_matrix()
             eq_vec = ca.mtimes(ca.DM(e), a[i_idx] * a[j_idx])
-            eq_lines = sorted({max(1, round(n / self.ball_count)) for n in eq_orders})
         out = []
         for c in self.constraints:
-            if c.kind in ("radial", "axial", "radial_velocity", "axial_velocity"):
-                d = c.kind.split("_")[0]
-                vel = c.kind.endswith("velocity")
-                groups = {}
-                for j, k in enumerate(self.orders):
-                    l = self.line_of[k]
-                    groups[l] = groups.get(l, 0) + per_speed[c.speed_rpm][j][f"{d}_rms"]
-                if eq_vec is not None:
-                    for l in eq_lines:
-                        row = self._intermod_rows(c.speed_rpm, f"{d}_rms", line=l)
-                        groups[l] = groups.get(l, 0) + ca.dot(ca.DM(row), eq_vec)
-                if vel:  # [um] * 2 pi f [1/s] -> um/s; / 1000 -> mm/s
-                    groups = {l: y * (2 * math.pi * l * self.bpfo_per_rpm * c.speed_rpm) * 1e-3
-                              for l, y in groups.items()}
-                out.append(sum(g * g for g in groups.values()) / c.limit ** 2)
-            elif c.kind == "coupling":
-                key = f"l{c.detail['line']}_{c.detail['direction']}"
-                total = sum(per_speed[c.speed_rpm][j][key] for j in range(len(self.orders)))
-                if eq_vec is not None:
-                    total = total + ca.dot(ca.DM(self._intermod_rows(c.speed_rpm, key)), eq_vec)
-                out.append(total / c.limit)
-            elif c.kind == "roundness":
-                out.append(2 * ca.sum1(a) / c.limit)
-            elif c.kind == "contact":
-                out.append(ca.sum1(a) / c.limit)
+            if c.kind.is_rms:
+                output = RMS_OUTPUT[c.kind.direction]
+                y = [per_speed[c.speed_rpm][j][output] for j in range(len(self.orders))]
+                y_eq = None if eq_vec is None else ca.DM(self.equivalent_gains(c.speed_rpm, output)) * eq_vec
+                out.append(rule.rms_squared(c.kind, c.speed_rpm, y, y_eq) / c.limit ** 2)
+            elif c.kind == Kind.COUPLING:
+                key = line_output(c.detail["line"], c.detail["direction"])
+                y = [per_speed[c.speed_rpm][j][key] for j in range(len(self.orders))]
+                y_eq = None if eq_vec is None else ca.DM(self.equivalent_gains(c.speed_rpm, key)) * eq_vec
+                out.append(rule.coupling(y, y_eq) / c.limit)
+            elif c.kind == Kind.ROUNDNESS:
+                out.append(rule.roundness(a) / c.limit)
+            elif c.kind == Kind.CONTACT:
+                out.append(rule.contact(a) / c.limit)
         return out
+
+    def linear_constraint_values(self, a: np.ndarray, response=None) -> np.ndarray:
+        """Normalised g(A) in plain numpy with linear responses (the rule evaluated without CasADi or cvxpy)."""
+        response = response or self._linear
+        rule = self.rule
+        a = np.asarray(a, dtype=float)
+        eq = np.array(list(self.equivalent_amplitudes(a).values())) if self.pairs else None
+        out = []
+        for c in self.constraints:
+            if c.kind.is_rms:
+                output = RMS_OUTPUT[c.kind.direction]
+                y = np.array([response.gain(k, c.speed_rpm, output) for k in self.orders]) * a
+                y_eq = None if eq is None else self.equivalent_gains(c.speed_rpm, output) * eq
+                out.append(rule.rms_squared(c.kind, c.speed_rpm, y, y_eq) / c.limit ** 2)
+            elif c.kind == Kind.COUPLING:
+                key = line_output(c.detail["line"], c.detail["direction"])
+                y = np.array([response.gain(k, c.speed_rpm, key) for k in self.orders]) * a
+                y_eq = None if eq is None else self.equivalent_gains(c.speed_rpm, key) * eq
+                out.append(float(rule.coupling(y, y_eq)) / c.limit)
+            elif c.kind == Kind.ROUNDNESS:
+                out.append(float(rule.roundness(a)) / c.limit)
+            else:
+                out.append(float(rule.contact(a)) / c.limit)
+        return np.array(out)
 
     def cost_expression(self, a):
         import casadi as ca
@@ -390,12 +397,9 @@ class AllocationProblem:
                 if self.band_covers_range(band, c.detail["line"]):
                     extra = (f"; the band {band['low_hz']:.1f}-{band['high_hz']:.1f} Hz holds the l = "
                              f"{c.detail['line']} line over the whole speed range")
-            key = {"radial": "limits.radial_limit_um", "axial": "limits.axial_limit_um",
-                   "radial_velocity": "limits.radial_velocity_limit_mm_s",
-                   "axial_velocity": "limits.axial_velocity_limit_mm_s", "coupling": "coupling.line_limit_um",
-                   "roundness": "limits.roundness_limit_um", "contact": "limits.contact_fraction"}[c.kind]
+            key = c.kind.config_key
             lim_s = (settings or self.settings).limits
-            shown = {"contact": lim_s.contact_fraction, "roundness": lim_s.roundness_limit_um}.get(c.kind, limit)
+            shown = {Kind.CONTACT: lim_s.contact_fraction, Kind.ROUNDNESS: lim_s.roundness_limit_um}.get(c.kind, limit)
             raise InfeasibleError(key, float(f"{shown:.6g}"),
                                   f"cannot be met: {c.name} reaches {value:.4g} {c.unit} (limit {limit:.4g} "
                                   f"{c.unit}) even with every order at its process floor{extra}")
@@ -403,7 +407,7 @@ class AllocationProblem:
     @staticmethod
     def _physical(c: Constraint, g: float) -> float:
         """Undo the normalisation: the constraint's value in its own unit."""
-        if c.kind in ("radial", "axial", "radial_velocity", "axial_velocity"):
+        if c.kind.is_rms:
             return math.sqrt(max(g, 0.0)) * c.limit
         return g * c.limit
 

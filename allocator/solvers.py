@@ -21,6 +21,7 @@ import numpy as np
 
 from surrogate.errors import InvalidInputError, SolverError
 
+from .combination import RMS_OUTPUT, Kind, line_output
 from .problem import AllocationProblem, LinearResponse
 
 
@@ -146,33 +147,7 @@ def _clarabel_once(problem, response, settings, a_prev) -> SolveResult:
     x_var = cp.Variable(n, name="amplitude_per_ref")
     a_ref = float(np.sqrt(problem.lower * np.maximum(problem.upper, problem.lower)).mean())
     a = a_ref * x_var  # variables of order 1 (Clarabel stalls on ~1e-3 um variables with a ~1e3 cost)
-    lines = sorted(set(problem.line_of.values()) | {max(1, round(m / problem.ball_count)) for m in problem.pairs})
-    cons = []
-    for c, bound in zip(problem.constraints, ubg):
-        if c.kind in ("radial", "axial", "radial_velocity", "axial_velocity"):
-            d = c.kind.split("_")[0]
-            vel = c.kind.endswith("velocity")
-            m = np.zeros((len(lines), n))
-            offset = np.zeros(len(lines))
-
-            # per line: velocity = 2 pi l f_bp x displacement [mm/s per um], or 1 for displacement
-            scale = {l: (2 * math.pi * l * problem.bpfo_per_rpm * c.speed_rpm * 1e-3 if vel else 1.0) for l in lines}
-            for j, k in enumerate(problem.orders):
-                l = problem.line_of[k]
-                m[lines.index(l), j] = response.gain(k, c.speed_rpm, f"{d}_rms") * scale[l] / c.limit
-            for order, e in eq.items():
-                l = max(1, round(order / problem.ball_count))
-                offset[lines.index(l)] += problem._linear.gain(order, c.speed_rpm, f"{d}_rms") * e * scale[l] / c.limit
-            cons.append(cp.norm(m @ a + offset, 2) <= math.sqrt(bound))
-        elif c.kind == "coupling":
-            key = f"l{c.detail['line']}_{c.detail['direction']}"
-            row = np.array([response.gain(k, c.speed_rpm, key) for k in problem.orders]) / c.limit
-            off = sum(problem._linear.gain(order, c.speed_rpm, key) * e for order, e in eq.items()) / c.limit
-            cons.append(row @ a + off <= bound)
-        elif c.kind == "roundness":
-            cons.append(2 * cp.sum(a) / c.limit <= bound)
-        elif c.kind == "contact":
-            cons.append(cp.sum(a) / c.limit <= bound)
+    cons = convex_constraints(problem, a, response, ubg, eq)
     lower = x_var >= problem.lower / a_ref
     upper = x_var <= problem.upper / a_ref
     cost = problem.settings.cost
@@ -200,7 +175,7 @@ def _clarabel_once(problem, response, settings, a_prev) -> SolveResult:
     mult = scale * np.array([float(np.atleast_1d(c.dual_value)[0]) for c in cons])
     # the SOC rows were written as ||.|| <= sqrt(bound): convert to multipliers of the squared form g <= bound
     for j, c in enumerate(problem.constraints):
-        if c.kind in ("radial", "axial", "radial_velocity", "axial_velocity") and ubg[j] > 0:
+        if c.kind.is_rms and ubg[j] > 0:
             mult[j] = mult[j] / (2.0 * math.sqrt(ubg[j]))
     lo, hi = _bounds_active(problem, x, np.asarray(lower.dual_value) * scale / a_ref,
                             np.asarray(upper.dual_value) * scale / a_ref)
@@ -208,6 +183,45 @@ def _clarabel_once(problem, response, settings, a_prev) -> SolveResult:
     return SolveResult("clarabel", True, status, f"Clarabel: {status}", x, float(prob.value) * scale,
                        np.maximum(mult, 0.0), lo, hi, int(st.num_iters or 0), seconds,
                        {"solve_time": st.solve_time})
+
+
+def convex_values(problem: AllocationProblem, a, response: LinearResponse, eq: dict[int, float],
+                  normalised: bool = False) -> list:
+    """The constraint values as cvxpy expressions of the amplitudes ``a`` [um], by the one combination rule:
+    the RMS kinds as the 2-norm of the line vector (so that ``value <= limit`` is a second-order cone), the
+    others as in :meth:`AllocationProblem.constraint_expressions`. Intermodulation enters through the equivalent
+    amplitudes ``eq`` (constants: the convex variant takes them at the previous iterate). ``normalised``
+    divides every value by its limit inside the expression (better conditioned cones for Clarabel)."""
+    import cvxpy as cp
+
+    rule = problem.rule
+    e = np.array([eq.get(n, 0.0) for n in rule.equivalent_orders]) if eq else None
+    out = []
+    for c in problem.constraints:
+        w = 1.0 / c.limit if normalised else 1.0
+        if c.kind.is_rms:
+            output = RMS_OUTPUT[c.kind.direction]
+            g = np.array([response.gain(k, c.speed_rpm, output) for k in problem.orders]) * w
+            y_eq = None if e is None else problem.equivalent_gains(c.speed_rpm, output) * e * w
+            out.append(cp.norm(rule.line_vector(c.kind, c.speed_rpm, cp.multiply(g, a), y_eq), 2))
+        elif c.kind == Kind.COUPLING:
+            key = line_output(c.detail["line"], c.detail["direction"])
+            g = np.array([response.gain(k, c.speed_rpm, key) for k in problem.orders]) * w
+            y_eq = None if e is None else problem.equivalent_gains(c.speed_rpm, key) * e * w
+            out.append(rule.coupling(cp.multiply(g, a), y_eq))
+        elif c.kind == Kind.ROUNDNESS:
+            out.append(rule.roundness(a) * w)
+        else:
+            out.append(rule.contact(a) * w)
+    return out
+
+
+def convex_constraints(problem: AllocationProblem, a, response: LinearResponse, ubg: np.ndarray, eq) -> list:
+    """cvxpy constraints value / limit <= bound (RMS kinds: norm / limit <= sqrt(bound))."""
+    out = []
+    for c, val, bound in zip(problem.constraints, convex_values(problem, a, response, eq, normalised=True), ubg):
+        out.append(val <= (math.sqrt(bound) if c.kind.is_rms else bound))
+    return out
 
 
 def _convex_table(cost, a, n):
