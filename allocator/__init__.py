@@ -1,0 +1,35 @@
+"""wavetol's allocation side: order-resolved waviness tolerances from vibration requirements.
+
+    import allocator
+    a = allocator.allocate()              # the built-in Table 1 case
+    print(a.spec.forbidden_orders)
+    a.spec.save("spec.json")
+    spec = allocator.Spec.load("spec.json")
+
+Names are imported on first use, so ``import allocator`` (and ``wavetol --help``) stays light.
+"""
+
+from __future__ import annotations
+
+
+from surrogate import __version__
+from surrogate._lazy import lazy_names
+
+_WHERE = {
+    "Settings": ".settings", "Limits": ".settings", "Coupling": ".settings", "AvoidBand": ".settings",
+    "CostModel": ".settings", "ProcessFloors": ".settings", "with_overrides": ".settings",
+    "load_settings": ".config", "load_case": ".config",
+    "allocate": ".pipeline", "Allocation": ".pipeline", "resolve_surrogate": ".pipeline",
+    "CrossCheckWarning": ".pipeline",
+    "AllocationProblem": ".problem", "InfeasibleError": ".problem",
+    "Kind": ".combination", "CombinationRule": ".combination", "line_of": ".combination",
+    "SolveResult": ".solvers", "solve": ".solvers",
+    "Spec": ".spec", "OrderTolerance": ".spec", "SurrogateSource": ".spec",
+    "verify": ".verification", "sweep": ".sweeps",
+    "check": ".shopfloor.check", "PartResult": ".shopfloor.check", "read_profile": ".shopfloor.profiles",
+    "harmonic_amplitudes": ".shopfloor.profiles", "summarise": ".shopfloor.check",
+    "Profile": ".shopfloor.profiles", "select_processes": ".shopfloor.processes",
+    "plot_amplitudes": ".plots", "plot_campbell": ".plots", "plot_budget": ".plots",
+}
+__all__ = sorted(_WHERE) + ["__version__"]
+__getattr__, __dir__ = lazy_names(__name__, globals(), _WHERE)

@@ -12,12 +12,19 @@ from surrogate.physics.system import System
 from .settings import SECTIONS, Settings, settings_from_document
 
 
-def load_config(path: str | Path | None) -> tuple[System, Settings]:
-    """System and allocation settings of a TOML file (built-in defaults when ``path`` is None)."""
-    if path is None:
+def load_case(path_or_text: str | Path | None = None) -> tuple[System, Settings]:
+    """System and allocation settings of a TOML configuration, a file path or the TOML text itself (built-in
+    defaults when None)."""
+    if path_or_text is None:
         return System(), Settings()
-    doc = read_document(path)
+    doc = read_document(path_or_text)
     return system_from_document(doc, extra_sections=SECTIONS), settings_from_document(doc)
+
+
+def load_settings(path_or_text: str | Path | None = None) -> Settings:
+    """The allocation settings (``[limits]``, ``[coupling]``, ``[cost]``, ``[process]``) of a TOML configuration,
+    a file path or the TOML text; the bearing sections are checked too. Defaults when None."""
+    return load_case(path_or_text)[1]
 
 
 def full_default_toml() -> str:

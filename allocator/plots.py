@@ -1,4 +1,10 @@
-"""Plots of a spec (PNG and SVG): allowed amplitudes, Campbell diagram, vibration budget."""
+"""Plots of a spec: allowed amplitudes, Campbell diagram, vibration budget.
+
+Each function draws on the Axes it is given (or on a new pyplot figure when ``ax`` is None) and returns the
+Axes; saving is separate (:func:`save_figure`, :func:`write_figures`). Importing this module never chooses a
+matplotlib backend; :func:`write_figures` draws on plain :class:`matplotlib.figure.Figure` objects, which need
+none.
+"""
 
 from __future__ import annotations
 
@@ -6,76 +12,109 @@ from pathlib import Path
 
 import numpy as np
 
+from .spec import Spec
+
 KIND_COLOURS = {"radial": "C3", "axial": "C1", "coupling": "C4", "roundness": "C0", "contact": "C2",
                 "process": "0.5", "radial_velocity": "C5", "axial_velocity": "C6"}
+FORMATS = ("png", "svg")
 
 
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
+def _axes(ax, figsize, ncols=1):
+    """``ax`` as given, or new Axes on a pyplot figure (the backend is whatever matplotlib chose)."""
+    if ax is not None:
+        return ax
     import matplotlib.pyplot as plt
 
-    return plt
+    _, ax = plt.subplots(1, ncols, figsize=figsize, layout="constrained")
+    return ax
 
 
-def _save(fig, directory: Path, name: str) -> list[Path]:
+def save_figure(fig, directory: str | Path, name: str, formats=FORMATS, dpi: int = 110) -> list[Path]:
+    """Save ``fig`` as ``directory/name.png`` and ``.svg``; returns the paths."""
+    from surrogate.errors import InvalidInputError
+
+    d = Path(directory)
     out = []
-    for ext in ("png", "svg"):
-        p = directory / f"{name}.{ext}"
-        fig.savefig(p, dpi=110)
-        out.append(p)
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+        for ext in formats:
+            p = d / f"{name}.{ext}"
+            fig.savefig(p, dpi=dpi)
+            out.append(p)
+    except OSError as exc:
+        raise InvalidInputError("directory", str(d), f"cannot be written ({exc.strerror})") from None
     return out
 
 
-def plot_amplitudes(spec: dict, directory: Path) -> list[Path]:
-    """Allowed amplitude per order (log scale) beside the uniform equivalent; forbidden orders marked."""
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(10, 4.5))
-    orders = [o["order"] for o in spec["orders"]]
-    amps = [o["max_amplitude_um"] for o in spec["orders"]]
-    colours = [KIND_COLOURS.get(o["binding"][0] if o["binding"] else "roundness", "C0") for o in spec["orders"]]
+def write_figures(spec: Spec, directory: str | Path) -> list[Path]:
+    """The three figures of a spec as PNG and SVG in ``directory`` (no pyplot, no backend needed)."""
+    from matplotlib.figure import Figure
+
+    files = []
+    for name, func, size, ncols in (("amplitudes", plot_amplitudes, (10, 4.5), 1),
+                                    ("campbell", plot_campbell, (9, 5), 1),
+                                    ("budget", plot_budget, (11, 4.2), 2)):
+        fig = Figure(figsize=size, layout="constrained")
+        ax = fig.subplots(1, ncols)
+        func(spec, ax=ax)
+        files += save_figure(fig, directory, name)
+    return files
+
+
+def plot_amplitudes(spec: Spec, ax=None):
+    """Allowed amplitude per order [um] (log scale) beside the uniform equivalent; forbidden orders marked.
+
+    Returns the Axes.
+    """
+    ax = _axes(ax, (10, 4.5))
+    from matplotlib.patches import Rectangle
+
+    orders = spec.order_numbers
+    amps = spec.amplitudes_um
+    colours = [KIND_COLOURS.get(o.binding[0] if o.binding else "roundness", "C0") for o in spec.orders]
     ax.bar(orders, amps, color=colours, edgecolor="k", linewidth=0.4)
-    u = spec["uniform_equivalent_um"]
+    u = spec.uniform_equivalent_um
     if u:
         ax.axhline(u, color="k", ls="--", lw=1, label=f"uniform equivalent {u:.4f} um")
-    for f in spec["forbidden_orders"]:
-        ax.annotate("x", (f["order"], f["max_amplitude_um"]), ha="center", va="bottom", color="red",
+    for f in spec.forbidden_orders:
+        ax.annotate("x", (f.order, f.max_amplitude_um), ha="center", va="bottom", color="red",
                     fontsize=12, fontweight="bold")
     ax.set_yscale("log")
     ax.set_xlabel("waviness order k (undulations per revolution)")
     ax.set_ylabel("allowed amplitude [um]")
     ax.set_title("Order-resolved waviness tolerance (bar colour: dominant binding constraint; x: forbidden order)")
-    used = {o["binding"][0] for o in spec["orders"] if o["binding"]}
-    handles = [plt.Rectangle((0, 0), 1, 1, color=c) for k, c in KIND_COLOURS.items() if k in used]
+    used = {o.binding[0] for o in spec.orders if o.binding}
+    handles = [Rectangle((0, 0), 1, 1, color=c) for k, c in KIND_COLOURS.items() if k in used]
     labels = [k for k in KIND_COLOURS if k in used]
     h0, l0 = ax.get_legend_handles_labels()
     ax.legend(h0 + handles, l0 + labels, fontsize=8, loc="lower right")
     ax.grid(True, axis="y", which="both", lw=0.3)
-    fig.tight_layout()
-    out = _save(fig, directory, "amplitudes")
-    plt.close(fig)
-    return out
+    return ax
 
 
-def plot_campbell(spec: dict, bpfo_per_rpm: float, natural_hz: dict, directory: Path, lines: int = 4) -> list[Path]:
-    """Ball-pass lines l Z f_c against speed, with natural and avoided frequencies and their margins."""
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(9, 5))
-    lo, hi = spec["limits"]["limits"]["speed_range_rpm"]
+def plot_campbell(spec: Spec, ax=None, lines: int = 4):
+    """Ball-pass lines l Z f_c [Hz] against speed [rpm], with natural and avoided frequencies and their margins.
+
+    Returns the Axes.
+    """
+    ax = _axes(ax, (9, 5))
+    from surrogate.physics.kinematics import frequencies
+
+    bpfo_per_rpm = frequencies(spec.system.bearing, 1000.0 * 2 * np.pi / 60.0).bpfo / 1000.0
+    lo, hi = spec.limits.speed_range_rpm
     s = np.linspace(lo * 0.7, hi * 1.15, 200)
     ax.axvspan(lo, hi, color="0.93", label="operating range")
     for l in range(1, lines + 1):
         ax.plot(s, l * bpfo_per_rpm * s, color="k", lw=1)
         ax.annotate(f"l = {l}", (s[-1], l * bpfo_per_rpm * s[-1]), fontsize=8, va="bottom", ha="right")
-    for b in spec["forbidden_frequencies_hz"]:
-        colour = "C3" if b["source"].startswith("natural radial") else "C1" if b["source"].startswith("natural axial") else "C4"
-        ax.axhspan(b["band_hz"][0], b["band_hz"][1], color=colour, alpha=0.2)
-        ax.axhline(b["frequency_hz"], color=colour, lw=1, label=f"{b['source']} {b['frequency_hz']:.1f} Hz "
-                   f"+/- {100 * (b['band_hz'][1] / b['frequency_hz'] - 1):.0f} %")
-    for c in spec["coupling_lines"]:
-        ax.plot(c["speed_rpm"], c["frequency_hz"], "o", color="C4" if c["line_um"] < c["limit_um"] * 0.999 else "r",
-                ms=4)
+    for b in spec.forbidden_frequencies:
+        colour = ("C3" if b.source.startswith("natural radial") else "C1" if b.source.startswith("natural axial")
+                  else "C4")
+        ax.axhspan(b.band_hz[0], b.band_hz[1], color=colour, alpha=0.2)
+        ax.axhline(b.frequency_hz, color=colour, lw=1, label=f"{b.source} {b.frequency_hz:.1f} Hz "
+                   f"+/- {100 * (b.band_hz[1] / b.frequency_hz - 1):.0f} %")
+    for c in spec.coupling_lines:
+        ax.plot(c.speed_rpm, c.frequency_hz, "o", color="C4" if c.line_um < c.limit_um * 0.999 else "r", ms=4)
     ax.set_xlim(s[0], s[-1])
     ax.set_ylim(0, lines * bpfo_per_rpm * s[-1] * 1.05)
     ax.set_xlabel("shaft speed [rpm]")
@@ -83,29 +122,26 @@ def plot_campbell(spec: dict, bpfo_per_rpm: float, natural_hz: dict, directory: 
     ax.set_title("Campbell diagram: ball-pass lines, natural and avoided frequencies (dots: coupling checks)")
     ax.legend(fontsize=7, loc="upper left")
     ax.grid(True, lw=0.3)
-    fig.tight_layout()
-    out = _save(fig, directory, "campbell")
-    plt.close(fig)
-    return out
+    return ax
 
 
-def plot_budget(spec: dict, directory: Path) -> list[Path]:
-    """Fraction of each requirement used by the allowed spectrum (worst speed), and vibration against speed."""
-    plt = _plt()
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.2))
-    kinds = list(spec["budget"])
-    used = [spec["budget"][k]["used"] for k in kinds]
+def plot_budget(spec: Spec, ax=None):
+    """Fraction of each requirement used by the allowed spectrum (worst speed), and vibration [um] against
+    speed [rpm]. ``ax``: a pair of Axes. Returns the pair."""
+    ax1, ax2 = _axes(ax, (11, 4.2), ncols=2)
+    kinds = list(spec.budget)
+    used = [spec.budget[k].used for k in kinds]
     ax1.barh(kinds, used, color=[KIND_COLOURS.get(k, "C0") for k in kinds])
     ax1.axvline(1.0, color="k", lw=1)
     ax1.set_xlabel("used / allowed")
     ax1.set_title("Budget used per requirement (worst case over speed)")
     for y, (k, val) in enumerate(zip(kinds, used)):
-        ax1.annotate(f"{100 * val:.0f} %  {spec['budget'][k]['constraint']}", (min(val, 1.0) * 0.02, y),
+        ax1.annotate(f"{100 * val:.0f} %  {spec.budget[k].constraint}", (min(val, 1.0) * 0.02, y),
                      va="center", fontsize=7)
-    sp = [p["speed_rpm"] for p in spec["predicted"]]
+    sp = [p.speed_rpm for p in spec.predicted]
     for key, colour in (("radial", "C3"), ("axial", "C1")):
-        vals = [p[f"{key}_rms_um"] for p in spec["predicted"]]
-        lim = [p[f"{key}_limit_um"] for p in spec["predicted"]]
+        vals = [getattr(p, f"{key}_rms_um") for p in spec.predicted]
+        lim = [getattr(p, f"{key}_limit_um") for p in spec.predicted]
         ax2.plot(sp, vals, "o-", color=colour, ms=3, label=f"{key} RMS")
         ax2.plot(sp, lim, "--", color=colour, lw=1, label=f"{key} limit")
     ax2.set_yscale("log")
@@ -114,7 +150,5 @@ def plot_budget(spec: dict, directory: Path) -> list[Path]:
     ax2.set_title("Predicted vibration of the allowed spectrum")
     ax2.legend(fontsize=8)
     ax2.grid(True, which="both", lw=0.3)
-    fig.tight_layout()
-    out = _save(fig, directory, "budget")
-    plt.close(fig)
-    return out
+    return ax1, ax2
+

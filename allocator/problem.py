@@ -60,8 +60,6 @@ class LinearResponse:
         Sensitivity [um/um] of an output (``radial_rms``, ``l1_axial``, ...).
     """
 
-    exact_linear = True
-
     def __init__(self, gains):
         self._gains = gains
         self._cache = {}
@@ -94,8 +92,6 @@ class LinearResponse:
 
 class SurrogateResponse:
     """The nonlinear surrogate, as CasADi expressions."""
-
-    exact_linear = False
 
     def __init__(self, surrogate: WavinessSurrogate):
         self.surrogate = surrogate

@@ -245,8 +245,8 @@ class CostModel:
 
 
 @dataclass(frozen=True)
-class Process:
-    """Process bounds: the smallest amplitude a process can hold [um], globally and per order."""
+class ProcessFloors:
+    """Process floors (``[process]``): the smallest amplitude a process can hold [um], globally and per order."""
 
     floor_um: float = 0.002
     floor_per_order_um: tuple[tuple[int, float], ...] = ()
@@ -277,7 +277,7 @@ class Settings:
     limits: Limits = field(default_factory=Limits)
     coupling: Coupling = field(default_factory=Coupling)
     cost: CostModel = field(default_factory=CostModel)
-    process: Process = field(default_factory=Process)
+    process: ProcessFloors = field(default_factory=ProcessFloors)
 
     def as_document(self) -> dict[str, Any]:
         def clean(obj):
@@ -303,7 +303,7 @@ class Settings:
 def settings_from_document(doc: dict[str, Any]) -> Settings:
     """Build :class:`Settings` from the allocation sections of a parsed TOML document."""
     parts = {}
-    for section, cls in (("limits", Limits), ("coupling", Coupling), ("cost", CostModel), ("process", Process)):
+    for section, cls in (("limits", Limits), ("coupling", Coupling), ("cost", CostModel), ("process", ProcessFloors)):
         body = doc.get(section, {})
         if not isinstance(body, dict):
             raise InvalidInputError(section, body, f"must be a table ([{section}])")

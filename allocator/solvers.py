@@ -245,18 +245,20 @@ def solve(problem: AllocationProblem, solver: str = "ipopt", cross_check: bool =
 
     Returns
     -------
-    (SolveResult, dict) : the result and the cross-check (or None).
+    (SolveResult, dict or None) : the result and the cross-check. A failed cross-check is recorded as
+    ``{"solver": "clarabel", "status": "failed", "message": ...}`` (IPOPT then starts cold).
     """
     if solver not in SOLVERS:
-        raise InvalidInputError("--solver", solver, f"must be one of {', '.join(SOLVERS)}")
+        raise InvalidInputError("solver", solver, f"must be one of {', '.join(SOLVERS)}")
     problem.check_feasible_at_floors(settings=settings)
-    convex = None
+    convex, failure = None, None
     if solver == "clarabel" or cross_check:
         try:
             convex = solve_clarabel(problem, settings=settings)
-        except SolverError:
+        except SolverError as exc:
             if solver == "clarabel":
                 raise
+            failure = str(exc)
     if solver == "clarabel":
         return convex, None
     result = solve_ipopt(problem, warm_start=None if convex is None else convex.amplitudes_um, settings=settings)
@@ -268,4 +270,6 @@ def solve(problem: AllocationProblem, solver: str = "ipopt", cross_check: bool =
                  "median_relative_difference": float(np.median(rel)),
                  "note": "the convex variant uses small-amplitude sensitivities; differences measure the "
                          "surrogate's nonlinearity at the allowed amplitudes"}
+    elif failure is not None:
+        check = {"solver": "clarabel", "status": "failed", "message": failure}
     return result, check

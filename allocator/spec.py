@@ -18,14 +18,19 @@ import csv
 import io
 import json
 import math
+from dataclasses import MISSING, dataclass, field, fields
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from surrogate.physics.config import system_hash, system_to_document
 from surrogate.errors import InvalidInputError
+from surrogate.physics.config import system_from_document, system_hash, system_to_document
+from surrogate.physics.system import System
 
+from .combination import Kind
 from .problem import AllocationProblem
+from .settings import Limits, Settings, settings_from_document
 from .solvers import SolveResult
 
 BINDING_SHARE = 0.10
@@ -46,7 +51,7 @@ def binding_of(problem: AllocationProblem, result: SolveResult, dg: np.ndarray):
         if total > 0:
             for c, t in zip(problem.constraints, terms):
                 if t > 0:
-                    share[c.kind] = share.get(c.kind, 0.0) + float(t) / total
+                    share[c.kind.value] = share.get(c.kind.value, 0.0) + float(t) / total
         kinds = [k for k, v in sorted(share.items(), key=lambda kv: -kv[1]) if v >= BINDING_SHARE]
         if result.lower_active[j]:
             kinds.append("process")
@@ -79,8 +84,8 @@ def uniform_equivalent(problem: AllocationProblem, settings=None, iterations: in
 
 
 def build_spec(problem: AllocationProblem, result: SolveResult, cross_check: dict | None, settings=None,
-               surrogate_label: str = "built-in") -> dict:
-    """The spec document (JSON-ready) of a solved problem."""
+               source: "SurrogateSource | None" = None) -> "Spec":
+    """The :class:`Spec` of a solved problem (``source``: where its surrogate came from; built-in by default)."""
     settings = settings or problem.settings
     ev = problem._evaluator_cached()
     a = result.amplitudes_um
@@ -117,7 +122,7 @@ def build_spec(problem: AllocationProblem, result: SolveResult, cross_check: dic
     for s in problem.speeds_rpm:
         row = {"speed_rpm": float(s)}
         for c, val, limv in zip(problem.constraints, phys, limits_phys):
-            if c.speed_rpm == s and c.kind in ("radial", "axial", "radial_velocity", "axial_velocity"):
+            if c.speed_rpm == s and c.kind.is_rms:
                 key = {"radial": "radial_rms_um", "axial": "axial_rms_um",
                        "radial_velocity": "radial_velocity_rms_mm_s",
                        "axial_velocity": "axial_velocity_rms_mm_s"}[c.kind]
@@ -128,16 +133,17 @@ def build_spec(problem: AllocationProblem, result: SolveResult, cross_check: dic
                  "line": c.detail["line"], "direction": c.detail["direction"], "speed_rpm": float(c.speed_rpm),
                  "frequency_hz": c.detail["frequency_hz"], "line_um": float(val), "limit_um": float(limv)}
                 for c, val, limv in zip(problem.constraints, phys, limits_phys) if c.kind == "coupling"]
-    budget = {kind: {"used": used, "constraint": problem.constraints[i].name, "value": float(phys[i]),
+    budget = {str(kind): {"used": used, "constraint": problem.constraints[i].name, "value": float(phys[i]),
                      "limit": float(limits_phys[i])}
               for kind, (i, used) in problem.worst_per_kind(phys, limits_phys).items()}
     cost_alloc = float(np.sum(cost_model.value(a, np_=np)))
     cost_uniform = float(np.sum(cost_model.value(np.full(n, u), np_=np))) if u else None
     sur = problem.surrogate
-    return {
+    kind, path = ("built-in", None) if source is None else (source.kind, source.path)
+    return Spec.from_document({
         "format": FORMAT, "version": VERSION,
         "system": {"config": system_to_document(problem.system), "config_hash": system_hash(problem.system)},
-        "surrogate": {"source": surrogate_label, "config_hash": sur.system_hash_,
+        "surrogate": {"kind": kind, "path": path, "config_hash": sur.system_hash_,
                       "stated_relative_error": {o: sur.uncertainty_[o]["relative"] for o in sur.uncertainty_}},
         "orders": orders,
         "roundness_tolerance_um": float(2.0 * a.sum()),
@@ -159,73 +165,452 @@ def build_spec(problem: AllocationProblem, result: SolveResult, cross_check: dic
         "cost": {"model": cost_model.model, "total": cost_alloc},
         "solver": {"name": result.solver, "status": result.status, "iterations": result.iterations,
                    "seconds": result.seconds, "cross_check": cross_check},
-    }
+    })
 
 
-def spec_csv(spec: dict) -> str:
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(CSV_COLUMNS)
-    for o in spec["orders"]:
-        w.writerow([o["order"], f"{o['max_amplitude_um']:.6g}", ";".join(o["binding"]), o["line"],
-                    f"{o['line_frequencies_hz'][0]:.6g}", f"{o['line_frequencies_hz'][1]:.6g}",
-                    "" if o["widening_factor"] is None else f"{o['widening_factor']:.4g}",
-                    "true" if o["forbidden"] else "false", o["reason"] or ""])
-    return buf.getvalue()
+# ------------------------------------------------------------------------------------------- the typed spec
+def _need(doc: dict, key: str, where: str):
+    if not isinstance(doc, dict):
+        raise InvalidInputError(where, type(doc).__name__, "must be a JSON object")
+    if key not in doc:
+        raise InvalidInputError(f"{where}.{key}" if where else key, InvalidInputError.NO_VALUE,
+                                "is missing from the spec")
+    return doc[key]
 
 
-def write_spec(spec: dict, directory: str | Path) -> list[Path]:
-    d = Path(directory)
-    try:
-        d.mkdir(parents=True, exist_ok=True)
-        (d / "spec.json").write_text(json.dumps(spec, indent=2) + "\n")
-        (d / "spec.csv").write_text(spec_csv(spec))
-    except OSError as exc:
-        raise InvalidInputError("--out", str(d), f"cannot be written ({exc.strerror})") from None
-    return [d / "spec.json", d / "spec.csv"]
+def _plain(value):
+    """Dataclasses, tuples and enums as JSON-ready values."""
+    if hasattr(value, "to_document"):
+        return value.to_document()
+    if isinstance(value, Kind):
+        return value.value
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    return value
 
 
-def load_spec(path: str | Path) -> dict:
-    p = Path(path)
-    try:
-        doc = json.loads(p.read_text())
-    except FileNotFoundError:
-        raise InvalidInputError("--spec", str(path), "file not found") from None
-    except (OSError, json.JSONDecodeError) as exc:
-        raise InvalidInputError("--spec", str(path), f"is not readable JSON ({exc})") from None
-    if doc.get("format") != FORMAT or doc.get("version") != VERSION:
-        raise InvalidInputError("--spec", str(path), f"must be a {FORMAT} file of version {VERSION}")
-    return doc
+class _Record:
+    """A frozen record read from and written to one JSON object with the same keys as its fields."""
+
+    TUPLES: tuple[str, ...] = ()
+
+    @classmethod
+    def from_document(cls, doc: dict, where: str):
+        if not isinstance(doc, dict):
+            raise InvalidInputError(where, type(doc).__name__, "must be a JSON object")
+        values = {}
+        for f in fields(cls):
+            if f.name in doc:
+                v = doc[f.name]
+                values[f.name] = tuple(v) if f.name in cls.TUPLES and isinstance(v, list) else v
+            elif f.default is MISSING and f.default_factory is MISSING:
+                raise InvalidInputError(f"{where}.{f.name}", InvalidInputError.NO_VALUE, "is missing from the spec")
+        return cls(**values)
+
+    def to_document(self) -> dict:
+        return {f.name: _plain(getattr(self, f.name)) for f in fields(self)}
 
 
-def spec_table(spec: dict) -> str:
-    """A readable table of the spec and its gain over the uniform (roundness-only) spec."""
-    u = spec["uniform_equivalent_um"]
-    out = [f"{'order':>5} {'max_amp_um':>10} {'x uniform':>9} {'line':>4} {'line_hz':>15}  binding"]
-    for o in spec["orders"]:
-        f = o["line_frequencies_hz"]
-        w = "-" if o["widening_factor"] is None else f"{o['widening_factor']:.2f}"
-        mark = "  FORBIDDEN" if o["forbidden"] else ""
-        out.append(f"{o['order']:>5} {o['max_amplitude_um']:>10.4f} {w:>9} {o['line']:>4} "
-                   f"{f[0]:>7.1f}-{f[1]:<7.1f}  {', '.join(o['binding']) or '-'}{mark}")
-    g = spec["gain"]
-    out.append("")
-    out.append(f"roundness tolerance (worst-case peak-to-valley of the allowed spectrum): "
-               f"{spec['roundness_tolerance_um']:.3f} um")
-    if u:
-        out.append(f"conventional spec (one cap for every order, same requirements): {u:.4f} um per order, "
-                   f"roundness {g['roundness_uniform_um']:.3f} um")
-        out.append(f"gain: median order widened {g['median_widening_factor']:.2f} x; manufacturing cost "
-                   f"{g['cost_allocated']:.4g} against {g['cost_uniform']:.4g} "
-                   f"(uniform / allocated = {g['cost_ratio_uniform_over_allocated']:.2f})")
-    else:
-        out.append("conventional spec: no single cap meets the requirements")
-    if spec["forbidden_orders"]:
-        out.append("forbidden orders (FGC2): " + "; ".join(
-            f"{f['order']} ({f['max_amplitude_um']:.4f} um, {f['reason']})" for f in spec["forbidden_orders"]))
-    s = spec["solver"]
-    cc = s["cross_check"]
-    out.append(f"solver: {s['name']} {s['status']}, {s['iterations']} iterations, {s['seconds'] * 1e3:.0f} ms"
-               + (f"; convex cross-check (clarabel) max rel. difference {cc['max_relative_difference']:.2e}"
-                  if cc else ""))
-    return "\n".join(out) + "\n"
+@dataclass(frozen=True)
+class OrderTolerance(_Record):
+    """The tolerance of one waviness order.
+
+    Attributes
+    ----------
+    order : int
+        Waviness order k [UPR].
+    max_amplitude_um : float
+        Largest allowed amplitude of the order [um].
+    binding : tuple of str
+        Kinds of requirement that hold the order, largest KKT share first (``process``: its floor; ``contact``:
+        the loss-of-contact domain).
+    line : int
+        Ball-pass line l the order drives (frequency l Z f_c).
+    line_frequencies_hz : (float, float)
+        That line's frequency over the operating range [Hz].
+    widening_factor : float or None
+        max_amplitude_um / the uniform equivalent [-].
+    forbidden : bool
+        FGC2: held below ``limits.forbid_ratio`` of what roundness alone would allow.
+    reason : str or None
+        Why a forbidden order is held.
+    """
+
+    order: int
+    max_amplitude_um: float
+    binding: tuple[str, ...]
+    line: int
+    line_frequencies_hz: tuple[float, float]
+    widening_factor: float | None
+    forbidden: bool
+    reason: str | None
+    TUPLES = ("binding", "line_frequencies_hz")
+
+
+@dataclass(frozen=True)
+class ForbiddenOrder(_Record):
+    """An order forbidden by FGC2: its allowed amplitude and the one roundness alone would give it [um]."""
+
+    order: int
+    max_amplitude_um: float
+    roundness_alone_um: float
+    reason: str
+
+
+@dataclass(frozen=True)
+class ForbiddenBand(_Record):
+    """A coupled frequency band: no excited line inside frequency_hz (1 +/- margin) above line_limit_um."""
+
+    source: str
+    frequency_hz: float
+    band_hz: tuple[float, float]
+    line_limit_um: float
+    directions: tuple[str, ...]
+    TUPLES = ("band_hz", "directions")
+
+
+@dataclass(frozen=True)
+class CouplingLine(_Record):
+    """One coupling check of the allowed spectrum: line l in one direction at one speed, inside a band."""
+
+    constraint: str
+    band: str
+    band_hz: tuple[float, float]
+    line: int
+    direction: str
+    speed_rpm: float
+    frequency_hz: float
+    line_um: float
+    limit_um: float
+    TUPLES = ("band_hz",)
+
+
+@dataclass(frozen=True)
+class SpeedPrediction(_Record):
+    """Vibration of the allowed spectrum at one speed, by the combination rule (worst case) [um, mm/s]."""
+
+    speed_rpm: float
+    radial_rms_um: float
+    radial_limit_um: float
+    axial_rms_um: float
+    axial_limit_um: float
+    radial_velocity_rms_mm_s: float | None = None
+    radial_velocity_limit_mm_s: float | None = None
+    axial_velocity_rms_mm_s: float | None = None
+    axial_velocity_limit_mm_s: float | None = None
+
+    def to_document(self) -> dict:
+        return {k: v for k, v in super().to_document().items() if v is not None}
+
+
+@dataclass(frozen=True)
+class BudgetItem(_Record):
+    """The most used constraint of one kind: used = value / limit."""
+
+    used: float
+    constraint: str
+    value: float
+    limit: float
+
+
+@dataclass(frozen=True)
+class Gain(_Record):
+    """What the order-resolved spec gains over the uniform (conventional) one."""
+
+    cost_allocated: float
+    cost_uniform: float | None
+    cost_ratio_uniform_over_allocated: float | None
+    median_widening_factor: float | None
+    roundness_uniform_um: float | None
+
+
+SURROGATE_KINDS = ("built-in", "file", "built", "given")
+
+
+@dataclass(frozen=True)
+class SurrogateSource(_Record):
+    """Which surrogate a spec was made with: the built-in one, a file, one built for the configuration, or a
+    model handed over in Python (``given``; part acceptance then uses the built-in or a built one).
+
+    ``path`` is the file (``file``, ``built``: the cache file), None otherwise; ``config_hash`` the
+    hash of the system it was trained for; ``stated_relative_error`` its hold-out p95 per output [-].
+    """
+
+    kind: str
+    path: str | None
+    config_hash: str
+    stated_relative_error: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        if self.kind not in SURROGATE_KINDS:
+            raise InvalidInputError("surrogate.kind", self.kind, f"must be one of {', '.join(SURROGATE_KINDS)}")
+
+    @property
+    def label(self) -> str:
+        """A readable description (the ``source`` of format version 1)."""
+        if self.kind == "built-in":
+            return "built-in"
+        if self.kind == "file":
+            return str(self.path)
+        if self.kind == "given":
+            return "given as a model"
+        return f"built for this configuration ({self.path})"
+
+    def to_document(self) -> dict:
+        return {"kind": self.kind, "path": self.path, "source": self.label, "config_hash": self.config_hash,
+                "stated_relative_error": dict(self.stated_relative_error)}
+
+    @classmethod
+    def from_document(cls, doc: dict, where: str = "surrogate") -> "SurrogateSource":
+        h = _need(doc, "config_hash", where)
+        err = doc.get("stated_relative_error", {})
+        if "kind" in doc:
+            return cls(doc["kind"], doc.get("path"), h, err)
+        source = str(_need(doc, "source", where))  # files written before the kind was recorded
+        if source == "built-in":
+            return cls("built-in", None, h, err)
+        if source.startswith("built for this configuration ("):
+            return cls("built", source[len("built for this configuration ("):-1], h, err)
+        return cls("file", source, h, err)
+
+
+@dataclass(frozen=True)
+class SolverRecord(_Record):
+    """How the spec was solved: backend, status, iterations, seconds and the convex cross-check (or None)."""
+
+    name: str
+    status: str
+    iterations: int
+    seconds: float
+    cross_check: dict | None = None
+
+
+@dataclass(frozen=True)
+class Spec:
+    """The order-resolved tolerance spec (the JSON file ``spec.json``, format ``wavetol-spec`` version 1).
+
+    Attributes
+    ----------
+    orders : tuple of OrderTolerance
+        One per allocated order, by order.
+    roundness_tolerance_um : float
+        FGC1: the worst-case peak-to-valley of the allowed spectrum, 2 sum A_k [um].
+    forbidden_orders : tuple of ForbiddenOrder
+    forbidden_frequencies : tuple of ForbiddenBand
+        The coupled bands (JSON key ``forbidden_frequencies_hz``).
+    uniform_equivalent_um : float or None
+        The conventional spec: the largest single cap for every order meeting the same requirements [um].
+    gain : Gain
+    predicted : tuple of SpeedPrediction
+    coupling_lines : tuple of CouplingLine
+    budget : dict of str -> BudgetItem
+        Per kind of requirement, its most used constraint.
+    speeds_rpm : tuple of float
+        The speeds the allocation checked [rpm].
+    settings : Settings
+        The limits, coupling, cost and process settings (JSON key ``limits``).
+    system : System
+        The bearing system (JSON key ``system.config``); ``config_hash`` its hash.
+    surrogate : SurrogateSource
+    cost : dict
+        ``model`` and ``total`` (relative cost units).
+    solver : SolverRecord
+    """
+
+    orders: tuple[OrderTolerance, ...]
+    roundness_tolerance_um: float
+    forbidden_orders: tuple[ForbiddenOrder, ...]
+    forbidden_frequencies: tuple[ForbiddenBand, ...]
+    uniform_equivalent_um: float | None
+    gain: Gain
+    predicted: tuple[SpeedPrediction, ...]
+    coupling_lines: tuple[CouplingLine, ...]
+    budget: dict[str, BudgetItem]
+    speeds_rpm: tuple[float, ...]
+    settings: Settings
+    system: System
+    config_hash: str
+    surrogate: SurrogateSource
+    cost: dict
+    solver: SolverRecord
+
+    # ---------------------------------------------------------------- views
+    @property
+    def limits(self) -> Limits:
+        """The functional requirements the spec was allocated for."""
+        return self.settings.limits
+
+    @property
+    def order_numbers(self) -> list[int]:
+        return [o.order for o in self.orders]
+
+    @property
+    def amplitudes_um(self) -> np.ndarray:
+        """Allowed amplitude per order of :attr:`order_numbers` [um]."""
+        return np.array([o.max_amplitude_um for o in self.orders])
+
+    @property
+    def forbidden_order_numbers(self) -> list[int]:
+        return [f.order for f in self.forbidden_orders]
+
+    def tolerance(self, order: int) -> OrderTolerance:
+        """The tolerance of one order (KeyError when the spec does not hold it)."""
+        for o in self.orders:
+            if o.order == order:
+                return o
+        raise KeyError(order)
+
+    def peak_predicted(self, direction: str) -> float:
+        """Largest predicted RMS [um] over the spec's speeds, ``direction`` radial or axial."""
+        return max(getattr(p, f"{direction}_rms_um") for p in self.predicted)
+
+    # ---------------------------------------------------------------- the file format, in one place
+    @classmethod
+    def from_document(cls, doc: Any) -> "Spec":
+        """Read a parsed ``spec.json``; refuses another format or version with one line."""
+        if not isinstance(doc, dict):
+            raise InvalidInputError("spec", type(doc).__name__, f"must be a JSON object of format {FORMAT}")
+        if doc.get("format") != FORMAT or doc.get("version") != VERSION:
+            raise InvalidInputError("spec.format", f"{doc.get('format')!r} version {doc.get('version')!r}",
+                                    f"must be {FORMAT!r} version {VERSION}")
+        sysdoc = _need(doc, "system", "")
+        try:
+            settings = settings_from_document(_need(doc, "limits", ""))
+            system = system_from_document(_need(sysdoc, "config", "system"))
+        except InvalidInputError as exc:
+            raise InvalidInputError(f"spec: {exc.field}", exc.value, exc.allowed) from None
+        budget = _need(doc, "budget", "")
+        if not isinstance(budget, dict):
+            raise InvalidInputError("budget", type(budget).__name__, "must be a JSON object")
+
+        def many(key, rec):
+            items = _need(doc, key, "")
+            if not isinstance(items, list):
+                raise InvalidInputError(key, type(items).__name__, "must be a JSON list")
+            return tuple(rec.from_document(x, f"{key}[{i}]") for i, x in enumerate(items))
+
+        return cls(orders=many("orders", OrderTolerance),
+                   roundness_tolerance_um=_need(doc, "roundness_tolerance_um", ""),
+                   forbidden_orders=many("forbidden_orders", ForbiddenOrder),
+                   forbidden_frequencies=many("forbidden_frequencies_hz", ForbiddenBand),
+                   uniform_equivalent_um=_need(doc, "uniform_equivalent_um", ""),
+                   gain=Gain.from_document(_need(doc, "gain", ""), "gain"),
+                   predicted=many("predicted", SpeedPrediction),
+                   coupling_lines=many("coupling_lines", CouplingLine),
+                   budget={k: BudgetItem.from_document(v, f"budget.{k}") for k, v in budget.items()},
+                   speeds_rpm=tuple(_need(doc, "speeds_rpm", "")),
+                   settings=settings, system=system, config_hash=_need(sysdoc, "config_hash", "system"),
+                   surrogate=SurrogateSource.from_document(_need(doc, "surrogate", ""), "surrogate"),
+                   cost=dict(_need(doc, "cost", "")),
+                   solver=SolverRecord.from_document(_need(doc, "solver", ""), "solver"))
+
+    def to_document(self) -> dict:
+        """The JSON document (same keys as format version 1)."""
+        return {
+            "format": FORMAT, "version": VERSION,
+            "system": {"config": system_to_document(self.system), "config_hash": self.config_hash},
+            "surrogate": self.surrogate.to_document(),
+            "orders": _plain(self.orders),
+            "roundness_tolerance_um": self.roundness_tolerance_um,
+            "forbidden_orders": _plain(self.forbidden_orders),
+            "forbidden_frequencies_hz": _plain(self.forbidden_frequencies),
+            "uniform_equivalent_um": self.uniform_equivalent_um,
+            "gain": self.gain.to_document(),
+            "predicted": _plain(self.predicted),
+            "coupling_lines": _plain(self.coupling_lines),
+            "budget": {k: v.to_document() for k, v in self.budget.items()},
+            "speeds_rpm": list(self.speeds_rpm),
+            "limits": self.settings.as_document(),
+            "cost": dict(self.cost),
+            "solver": self.solver.to_document(),
+        }
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_document(), indent=2) + "\n"
+
+    @classmethod
+    def load(cls, path: str | Path) -> "Spec":
+        """Read ``spec.json``; a missing, unreadable or foreign file is one :class:`InvalidInputError` naming
+        ``spec``."""
+        p = Path(path)
+        try:
+            doc = json.loads(p.read_text(encoding="utf-8"))
+        except FileNotFoundError:
+            raise InvalidInputError("spec", str(path), "file not found") from None
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+            raise InvalidInputError("spec", str(path), f"is not readable JSON ({exc})") from None
+        try:
+            return cls.from_document(doc)
+        except InvalidInputError as exc:
+            inner = exc.field if exc.value is InvalidInputError.NO_VALUE else f"{exc.field} = {exc.value!r}"
+            raise InvalidInputError("spec", str(path), f"{inner} {exc.allowed}") from None
+
+    def save(self, path: str | Path) -> Path:
+        """Write the spec as JSON to ``path`` (and nothing else); returns the path."""
+        p = Path(path)
+        try:
+            p.parent.mkdir(parents=True, exist_ok=True)
+            p.write_text(self.to_json())
+        except OSError as exc:
+            raise InvalidInputError("path", str(p), f"cannot be written ({exc.strerror})") from None
+        return p
+
+    def write(self, directory: str | Path) -> list[Path]:
+        """``spec.json`` and ``spec.csv`` in ``directory``."""
+        d = Path(directory)
+        out = self.save(d / "spec.json")
+        try:
+            (d / "spec.csv").write_text(self.csv())
+        except OSError as exc:
+            raise InvalidInputError("directory", str(d), f"cannot be written ({exc.strerror})") from None
+        return [out, d / "spec.csv"]
+
+    # ---------------------------------------------------------------- reports
+    def csv(self) -> str:
+        """One row per order (columns ``CSV_COLUMNS``)."""
+        buf = io.StringIO()
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(CSV_COLUMNS)
+        for o in self.orders:
+            w.writerow([o.order, f"{o.max_amplitude_um:.6g}", ";".join(o.binding), o.line,
+                        f"{o.line_frequencies_hz[0]:.6g}", f"{o.line_frequencies_hz[1]:.6g}",
+                        "" if o.widening_factor is None else f"{o.widening_factor:.4g}",
+                        "true" if o.forbidden else "false", o.reason or ""])
+        return buf.getvalue()
+
+    def table(self) -> str:
+        """A readable table of the spec and its gain over the uniform (roundness-only) spec."""
+        u = self.uniform_equivalent_um
+        out = [f"{'order':>5} {'max_amp_um':>10} {'x uniform':>9} {'line':>4} {'line_hz':>15}  binding"]
+        for o in self.orders:
+            f = o.line_frequencies_hz
+            w = "-" if o.widening_factor is None else f"{o.widening_factor:.2f}"
+            mark = "  FORBIDDEN" if o.forbidden else ""
+            out.append(f"{o.order:>5} {o.max_amplitude_um:>10.4f} {w:>9} {o.line:>4} "
+                       f"{f[0]:>7.1f}-{f[1]:<7.1f}  {', '.join(o.binding) or '-'}{mark}")
+        g = self.gain
+        out.append("")
+        out.append(f"roundness tolerance (worst-case peak-to-valley of the allowed spectrum): "
+                   f"{self.roundness_tolerance_um:.3f} um")
+        if u:
+            out.append(f"conventional spec (one cap for every order, same requirements): {u:.4f} um per order, "
+                       f"roundness {g.roundness_uniform_um:.3f} um")
+            out.append(f"gain: median order widened {g.median_widening_factor:.2f} x; manufacturing cost "
+                       f"{g.cost_allocated:.4g} against {g.cost_uniform:.4g} "
+                       f"(uniform / allocated = {g.cost_ratio_uniform_over_allocated:.2f})")
+        else:
+            out.append("conventional spec: no single cap meets the requirements")
+        if self.forbidden_orders:
+            out.append("forbidden orders (FGC2): " + "; ".join(
+                f"{f.order} ({f.max_amplitude_um:.4f} um, {f.reason})" for f in self.forbidden_orders))
+        s = self.solver
+        cc = s.cross_check
+        line = f"solver: {s.name} {s.status}, {s.iterations} iterations, {s.seconds * 1e3:.0f} ms"
+        if cc and cc.get("status") == "failed":
+            line += f"; convex cross-check (clarabel) FAILED: {cc.get('message')}"
+        elif cc:
+            line += f"; convex cross-check (clarabel) max rel. difference {cc['max_relative_difference']:.2e}"
+        out.append(line)
+        return "\n".join(out) + "\n"

@@ -27,7 +27,7 @@ def main_job_seconds() -> tuple[float, float]:
     """The main job in-process: allocate the built-in case and write spec and plots (target <= 10 s)."""
     import tempfile
 
-    from allocator.allocate import allocate, write_outputs
+    from allocator.pipeline import allocate, write_outputs
 
     t0 = time.perf_counter()
     spec, problem = allocate(System(), Settings(), builtin_surrogate())

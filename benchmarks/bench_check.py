@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from allocator.allocate import allocate
+from allocator.pipeline import allocate
 from allocator.shopfloor.check import SpecChecker, summarise
 from allocator.shopfloor.profiles import Profile, harmonic_amplitudes, read_profile
 from allocator.settings import Settings

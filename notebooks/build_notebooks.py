@@ -19,11 +19,11 @@ NOTEBOOKS = {
                           "Vibration amplitude and frequency against the waviness order of the outer race, radial and "
                           "axial, from the full nonlinear model (0.05 um per order, 5000 rpm). The seed paper's rules: "
                           "radial vibration for k = lZ +/- 1 and axial for k = lZ, at l Z f_c (Z = 8)."),
-        new_code_cell(QUICK + "from surrogate.physics.system import System, RPM\n"
-                      "from surrogate.physics.simulate import grid_runs, simulate\n"
-                      "system = System()\n"
+        new_code_cell(QUICK + "import surrogate\n"
+                      "system = surrogate.default_system()\n"
                       "orders = range(1, 26 if QUICK else 41)\n"
-                      "sim = simulate(system, grid_runs(orders, [0.05e-6], [5000 * RPM]))\n"
+                      "runs = surrogate.grid_runs(orders, [0.05e-6], [5000 * surrogate.RPM])\n"
+                      "sim = surrogate.simulate(system, runs)\n"
                       "radial = np.array([r.radial_rms * 1e6 for r in sim.results])\n"
                       "axial = np.array([r.axial_rms * 1e6 for r in sim.results])\n"
                       "print(sim.frequencies, sim.natural_frequencies())"),
@@ -56,42 +56,31 @@ NOTEBOOKS = {
     "02_allocation_walkthrough.ipynb": [
         new_markdown_cell("# 2. Allocation walkthrough\n\nLimits and coupling, the order-resolved spec, its gain over "
                           "a single cap (the conventional, roundness-only spec) and its verification by simulation."),
-        new_code_cell(QUICK + "from surrogate.physics.system import System\n"
-                      "from surrogate.builtin import builtin_surrogate\n"
-                      "from allocator.settings import Settings\n"
-                      "from allocator.allocate import allocate\n"
-                      "from allocator.spec import spec_table\n"
-                      "settings = Settings()\n"
+        new_code_cell(QUICK + "import allocator\n"
+                      "settings = allocator.Settings()\n"
                       "print(settings.limits)\nprint(settings.coupling)\n"
-                      "spec, problem = allocate(System(), settings, builtin_surrogate())\n"
-                      "print(spec_table(spec))"),
-        new_code_cell("orders = [o['order'] for o in spec['orders']]\n"
-                      "amps = [o['max_amplitude_um'] for o in spec['orders']]\n"
-                      "plt.figure(figsize=(10, 4)); plt.bar(orders, amps)\n"
-                      "plt.axhline(spec['uniform_equivalent_um'], color='k', ls='--', label='uniform equivalent')\n"
-                      "plt.yscale('log'); plt.xlabel('order'); plt.ylabel('allowed amplitude [um]'); plt.legend(); plt.show()\n"
-                      "print('cost ratio uniform / allocated:', round(spec['gain']['cost_ratio_uniform_over_allocated'], 2))"),
-        new_code_cell("from allocator.verify import verify_spec\n"
-                      "res = verify_spec(spec, samples=2 if QUICK else 20)\n"
+                      "a = allocator.allocate(settings=settings)\n"
+                      "spec = a.spec\n"
+                      "print(spec.table())"),
+        new_code_cell("a.plot_amplitudes(); plt.show()\n"
+                      "a.plot_campbell(); plt.show()\n"
+                      "print('forbidden orders:', spec.forbidden_order_numbers)\n"
+                      "print('cost ratio uniform / allocated:', round(spec.gain.cost_ratio_uniform_over_allocated, 2))"),
+        new_code_cell("res = allocator.verify(spec, samples=2 if QUICK else 20)\n"
                       "print('passed:', res['passed'])\n"
                       "for k, w in res['worst'].items(): print(k, round(w['value_um'], 5), '<=', w['limit_um'])"),
     ],
     "03_process_selection_and_cost.ipynb": [
         new_markdown_cell("# 3. Process selection and a what-if cost study\n\nWhich processes hold the spec (with the "
                           "built-in, illustrative catalog) and how cost falls as the radial limit is relaxed."),
-        new_code_cell(QUICK + "from surrogate.physics.system import System\n"
-                      "from surrogate.builtin import builtin_surrogate\n"
-                      "from allocator.settings import Settings\n"
-                      "from allocator.allocate import allocate\n"
-                      "from allocator.shopfloor.processes import select\n"
-                      "spec, _ = allocate(System(), Settings(), builtin_surrogate())\n"
-                      "sel = select(spec)\n"
+        new_code_cell(QUICK + "import allocator\n"
+                      "spec = allocator.allocate().spec\n"
+                      "sel = allocator.select_processes(spec)\n"
                       "for r in sel['routes']:\n"
                       "    print(f\"{r['route']:<42} cost {r['relative_cost']:4.1f}  spec {r['meets_spec']!s:5}  "
                       "uniform {r['meets_uniform']!s:5}  governing order {r['governing_order']}\")"),
-        new_code_cell("from allocator.sweep import sweep\n"
-                      "values = np.linspace(0.01, 0.05, 4 if QUICK else 12)\n"
-                      "res = sweep('radial_limit_um', values, System(), Settings())\n"
+        new_code_cell("values = np.linspace(0.01, 0.05, 4 if QUICK else 12)\n"
+                      "res = allocator.sweep('radial_limit_um', values)\n"
                       "ok = [r for r in res['rows'] if r['status'] == 'optimal']\n"
                       "plt.plot([r['value'] for r in ok], [r['cost'] for r in ok], 'o-', label='order-resolved')\n"
                       "plt.plot([r['value'] for r in ok], [r['cost_uniform'] for r in ok], 's--', label='uniform')\n"
@@ -101,13 +90,9 @@ NOTEBOOKS = {
         new_markdown_cell("# 4. Accepting measured parts\n\nSynthetic roundness profiles (centreless grinding's odd "
                           "lobes, chatter near order 9, random waviness) checked against the spec: amplitude per UPR, "
                           "PASS/FAIL per order and the vibration the surrogate predicts for each part."),
-        new_code_cell(QUICK + "from surrogate.physics.system import System\n"
-                      "from surrogate.builtin import builtin_surrogate\n"
-                      "from allocator.settings import Settings\n"
-                      "from allocator.allocate import allocate\n"
-                      "from allocator.shopfloor.check import SpecChecker, summarise\n"
-                      "from allocator.shopfloor.profiles import Profile, harmonic_amplitudes\n"
-                      "spec, _ = allocate(System(), Settings(), builtin_surrogate())\n"
+        new_code_cell(QUICK + "import allocator\n"
+                      "Profile = allocator.Profile\n"
+                      "spec = allocator.allocate().spec\n"
                       "th = np.linspace(0, 360, 3600, endpoint=False); r = np.radians(th)\n"
                       "rng = np.random.default_rng(0)\n"
                       "parts = [Profile('centreless', th, 0.008 * np.sin(3 * r) + 0.004 * np.sin(5 * r)),\n"
@@ -115,16 +100,15 @@ NOTEBOOKS = {
                       "for i in range(3 if QUICK else 20):\n"
                       "    parts.append(Profile(f'random{i}', th, sum(rng.uniform(0, 0.006) * np.sin(k * r + rng.uniform(0, 6.3))\n"
                       "                                              for k in range(2, 35))))\n"
-                      "checker = SpecChecker(spec)\n"
-                      "results = [checker.check(p) for p in parts]\n"
+                      "results = allocator.check(parts, spec)\n"
                       "for res in results:\n"
                       "    print(res.part, 'PASS' if res.passed else 'FAIL', res.failing_orders,\n"
                       "          {k: round(v['value'], 4) for k, v in res.predicted.items()})\n"
-                      "print(summarise(results))"),
-        new_code_cell("a = harmonic_amplitudes(parts[1], 34)\n"
-                      "allowed = [o['max_amplitude_um'] for o in spec['orders']]\n"
+                      "print(allocator.summarise(results))"),
+        new_code_cell("a = allocator.harmonic_amplitudes(parts[1], 34)\n"
+                      "allowed = spec.amplitudes_um\n"
                       "plt.bar(range(1, 35), a, label='measured (chatter part)')\n"
-                      "plt.step([o['order'] for o in spec['orders']], allowed, where='mid', color='r', label='allowed')\n"
+                      "plt.step(spec.order_numbers, allowed, where='mid', color='r', label='allowed')\n"
                       "plt.yscale('log'); plt.ylim(1e-5, 0.1); plt.xlabel('UPR'); plt.ylabel('amplitude [um]'); plt.legend(); plt.show()"),
     ],
 }

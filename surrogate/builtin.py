@@ -5,10 +5,8 @@ from __future__ import annotations
 from functools import lru_cache
 from importlib import resources
 
-from .physics.config import system_hash
 from .errors import InvalidInputError
 from .model import WavinessSurrogate
-from .physics.system import System
 
 BUILTIN_FILE = "table1.surrogate.json.gz"
 
@@ -21,13 +19,3 @@ def builtin_surrogate() -> WavinessSurrogate:
         if not path.exists():
             raise InvalidInputError("built-in surrogate", str(path), "is missing from this installation")
         return WavinessSurrogate.load(path)
-
-
-def surrogate_for(system: System) -> WavinessSurrogate:
-    """The built-in surrogate if it was trained for ``system``; never one of another bearing."""
-    model = builtin_surrogate()
-    if model.system_hash_ != system_hash(system):
-        raise InvalidInputError("--config", "another bearing or operating point",
-                                "the built-in surrogate is for the Table 1 system only; build one with "
-                                "wavetol campaign and wavetol train, or pass --surrogate FILE")
-    return model

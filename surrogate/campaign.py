@@ -88,12 +88,12 @@ class Grid:
         for name in ("orders", "amplitudes", "speeds"):
             vals = tuple(getattr(self, name))
             if not vals:
-                raise InvalidInputError(f"--{name}", [], "must hold at least one value")
+                raise InvalidInputError(f"grid.{name}", [], "must hold at least one value")
             object.__setattr__(self, name, vals)
         if any(a <= 0 for a in self.amplitudes):
-            raise InvalidInputError("--amplitudes-um", [a * 1e6 for a in self.amplitudes], "every value must be > 0")
+            raise InvalidInputError("amplitudes_um", [a * 1e6 for a in self.amplitudes], "every value must be > 0")
         if isinstance(self.holdout, bool) or not isinstance(self.holdout, int) or self.holdout < 0:
-            raise InvalidInputError("--holdout", self.holdout, "must be an integer >= 0")
+            raise InvalidInputError("holdout", self.holdout, "must be an integer >= 0")
 
     def runs(self) -> list[tuple[str, Run]]:
         """(split, run) for every run id 0 .. N-1: grid runs first (orders, then amplitudes, then speeds)."""
@@ -331,7 +331,7 @@ class _DaskExecutor:
         try:
             from dask.distributed import Client, LocalCluster
         except ImportError as exc:  # pragma: no cover - declared dependency
-            raise InvalidInputError("--executor", "dask", "needs dask[distributed] installed") from exc
+            raise InvalidInputError("executor", "dask", "needs dask[distributed] installed") from exc
         self.cluster = None
         try:
             if address:
@@ -341,7 +341,7 @@ class _DaskExecutor:
                                             silence_logs=logging.ERROR, dashboard_address=None)
                 self.client = Client(self.cluster)
         except OSError as exc:
-            raise InvalidInputError("--scheduler", address, f"cannot be reached ({exc})") from None
+            raise InvalidInputError("scheduler", address, f"cannot be reached ({exc})") from None
 
     def run(self, fn, args_list):
         from dask.distributed import as_completed
@@ -389,7 +389,7 @@ def load_manifest(directory: str | Path) -> dict:
     try:
         doc = json.loads(path.read_text())
     except FileNotFoundError:
-        raise InvalidInputError("--campaign", str(directory), f"has no {MANIFEST}: not a wavetol campaign") from None
+        raise InvalidInputError("campaign", str(directory), f"has no {MANIFEST}: not a wavetol campaign") from None
     except (OSError, json.JSONDecodeError) as exc:
         raise InvalidInputError(str(path), "manifest", f"cannot be read ({exc})") from None
     if doc.get("format") != FORMAT or doc.get("version") != VERSION:
@@ -424,12 +424,12 @@ def run_campaign(system: System, grid: Grid, directory: str | Path, workers: int
     """
     options = campaign_options(system, grid, options)
     if executor not in ("local", "dask"):
-        raise InvalidInputError("--executor", executor, "must be 'local' or 'dask'")
+        raise InvalidInputError("executor", executor, "must be 'local' or 'dask'")
     if scheduler and executor != "dask":
-        raise InvalidInputError("--scheduler", scheduler, "goes with --executor dask")
+        raise InvalidInputError("scheduler", scheduler, "goes with executor = 'dask'")
     workers = os.cpu_count() or 1 if workers is None else workers
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise InvalidInputError("--workers", workers, "must be an integer >= 1")
+        raise InvalidInputError("workers", workers, "must be an integer >= 1")
     directory = Path(directory)
     manifest = manifest_for(system, grid, options)
     runs = grid.runs()
@@ -437,18 +437,18 @@ def run_campaign(system: System, grid: Grid, directory: str | Path, workers: int
     try:
         directory.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise InvalidInputError("--out", str(directory), f"cannot be created ({exc.strerror})") from None
+        raise InvalidInputError("directory", str(directory), f"cannot be created ({exc.strerror})") from None
     mpath, rpath = directory / MANIFEST, directory / RUNS
     if mpath.exists():
         old = load_manifest(directory)
         for key, what in (("config_hash", "configuration"), ("grid", "run grid"), ("simulator", "simulator settings")):
             if old.get(key) != manifest[key]:
-                raise InvalidInputError("--out", str(directory),
+                raise InvalidInputError("directory", str(directory),
                                         f"holds a campaign with another {what}; resume it with the same command "
                                         "or choose a new --out directory")
     else:
         if rpath.exists():
-            raise InvalidInputError("--out", str(directory), f"has a {RUNS} without a {MANIFEST}; choose a new directory")
+            raise InvalidInputError("directory", str(directory), f"has a {RUNS} without a {MANIFEST}; choose a new directory")
         if command:
             manifest["command"] = command
         mpath.write_text(json.dumps(manifest, indent=2) + "\n")
@@ -518,7 +518,7 @@ def load_campaign(directory: str | Path) -> CampaignData:
     grid = Grid.from_dict(manifest["grid"])
     rpath = directory / RUNS
     if not rpath.exists():
-        raise InvalidInputError("--campaign", str(directory), f"has no {RUNS}")
+        raise InvalidInputError("campaign", str(directory), f"has no {RUNS}")
     rows, torn = read_rows(rpath, dict(enumerate(grid.runs())))
     if torn:
         raise InvalidInputError(str(rpath), "last row", "is torn (the campaign was interrupted); "

@@ -33,6 +33,12 @@ class InvalidInputError(WavetolError, ValueError):
         shown = field if value is self.NO_VALUE else f"{field} = {value!r}"
         super().__init__(f"{shown} is not allowed: {allowed}")
 
+    def renamed(self, field: str) -> "InvalidInputError":
+        """The same error under another name for the field (the command line names its flags)."""
+        new = type(self).__new__(type(self))
+        InvalidInputError.__init__(new, field, self.value, self.allowed)
+        return new
+
 
 class SolverError(WavetolError, RuntimeError):
     """A numerical method failed (no convergence, failed optimisation, ...)."""

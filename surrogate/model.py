@@ -156,7 +156,7 @@ class WavinessSurrogate:
             valid[i, a, s] = (not row["contact_lost"]) and row["converged"]
         missing = int(np.isnan(y[0]).sum())
         if missing:
-            raise InvalidInputError("--campaign", f"{missing} missing grid runs",
+            raise InvalidInputError("campaign", f"{missing} missing grid runs",
                                     "the campaign is incomplete; rerun the campaign command to finish it")
         frf = Frf.of(data.system)
         floor = FLOOR_REL * np.nanmax(y.reshape(len(QUANTITIES), -1), axis=1) + 1e-30
@@ -506,7 +506,7 @@ class WavinessSurrogate:
             else:
                 path.write_text(text)
         except OSError as exc:
-            raise InvalidInputError("--out", str(path), f"cannot be written ({exc.strerror})") from None
+            raise InvalidInputError("path", str(path), f"cannot be written ({exc.strerror})") from None
         return path
 
     @classmethod
@@ -519,15 +519,15 @@ class WavinessSurrogate:
             else:
                 doc = json.loads(path.read_text())
         except FileNotFoundError:
-            raise InvalidInputError("--surrogate", str(path), "file not found") from None
+            raise InvalidInputError("surrogate", str(path), "file not found") from None
         except (OSError, ValueError, EOFError) as exc:
-            raise InvalidInputError("--surrogate", str(path), f"is not a readable surrogate ({exc})") from None
+            raise InvalidInputError("surrogate", str(path), f"is not a readable surrogate ({exc})") from None
         return cls.from_document(doc, str(path))
 
     @classmethod
     def from_document(cls, doc: dict, where: str = "surrogate") -> "WavinessSurrogate":
         if doc.get("format") != FORMAT or doc.get("version") != VERSION:
-            raise InvalidInputError("--surrogate", where, f"must be a {FORMAT} file of version {VERSION}")
+            raise InvalidInputError("surrogate", where, f"must be a {FORMAT} file of version {VERSION}")
         try:
             m = cls(degree=max(doc["spline"]["degree"]))
             m.orders_ = np.array(doc["orders"], dtype=int)
@@ -547,8 +547,8 @@ class WavinessSurrogate:
             m.validation_ = doc["validation"]
             m.provenance_ = doc["provenance"]
         except (KeyError, TypeError, ValueError) as exc:
-            raise InvalidInputError("--surrogate", where, f"is damaged or incomplete ({exc!r})") from None
+            raise InvalidInputError("surrogate", where, f"is damaged or incomplete ({exc!r})") from None
         if system_hash(m.system_) != m.system_hash_:
-            raise InvalidInputError("--surrogate", where, "config_hash does not match its configuration")
+            raise InvalidInputError("surrogate", where, "config_hash does not match its configuration")
         m._build_numpy()
         return m

@@ -25,7 +25,7 @@ def validate(model: WavinessSurrogate, data: CampaignData) -> dict:
     """Compare the model with the campaign's hold-out runs; sets ``model.uncertainty_`` and returns the report."""
     hold = [r for r in data.rows.values() if r["split"] == "holdout"]
     if not hold:
-        raise InvalidInputError("--campaign", "0 hold-out runs",
+        raise InvalidInputError("campaign", "0 hold-out runs",
                                 "validation needs runs held out from training; rerun the campaign with --holdout N")
     grid_rows = [r for r in data.rows.values() if r["split"] == "grid"]
     largest = {o: max(r[f"{o}_um"] for r in grid_rows) for o in OUTPUTS}
@@ -44,7 +44,7 @@ def validate(model: WavinessSurrogate, data: CampaignData) -> dict:
     report = {"holdout_runs": len(hold), "in_domain": used, "outside_domain": skipped, "targets": TARGETS,
               "significant_fraction": SIGNIFICANT, "outputs": {}}
     if used == 0:
-        raise InvalidInputError("--campaign", f"{len(hold)} hold-out runs", "none lies inside the surrogate's domain")
+        raise InvalidInputError("campaign", f"{len(hold)} hold-out runs", "none lies inside the surrogate's domain")
     for o in OUTPUTS:
         t, q = np.array(truth[o]), np.array(pred[o])
         sig = t > SIGNIFICANT * largest[o]

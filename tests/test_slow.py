@@ -31,9 +31,7 @@ def test_builtin_surrogate_against_200_fresh_simulations():
 
 @pytest.mark.slow
 def test_default_spec_verifies_with_50_samples():
-    from allocator.allocate import allocate
-    from allocator.settings import Settings
-    from allocator.verify import verify_spec
+    import allocator
 
-    spec, _ = allocate(System(), Settings(), builtin_surrogate())
-    assert verify_spec(spec, samples=50)["passed"]
+    spec = allocator.allocate().spec
+    assert allocator.verify(spec, samples=50)["passed"]

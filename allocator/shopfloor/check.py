@@ -15,9 +15,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from surrogate.physics.config import system_from_document
 from surrogate.errors import InvalidInputError
 
+from ..spec import Spec
 from .profiles import Profile, harmonic_amplitudes, peak_to_valley
 
 RESULT_COLUMNS = ["part", "order", "measured_um", "allowed_um", "margin_um", "status", "reason"]
@@ -43,27 +43,21 @@ class PartResult:
 class SpecChecker:
     """Checks profiles against one spec (builds the vibration evaluator once)."""
 
-    def __init__(self, spec: dict, cutoff_upr: float | None = None, predict: bool = True):
+    def __init__(self, spec: Spec, cutoff_upr: float | None = None, predict: bool = True):
         if cutoff_upr is not None and not cutoff_upr > 0:
-            raise InvalidInputError("--cutoff-upr", cutoff_upr, "must be a positive number of UPR")
+            raise InvalidInputError("cutoff_upr", cutoff_upr, "must be a positive number of UPR")
         self.spec = spec
         self.cutoff = cutoff_upr
-        self.orders = [o["order"] for o in spec["orders"]]
-        self.allowed = np.array([o["max_amplitude_um"] for o in spec["orders"]])
-        self.reasons = [", ".join(o["binding"]) for o in spec["orders"]]
+        self.orders = spec.order_numbers
+        self.allowed = spec.amplitudes_um
+        self.reasons = [", ".join(o.binding) for o in spec.orders]
         self.max_order = max(self.orders)
         self._evaluate = self._evaluator() if predict else None
 
     def _evaluator(self):
-        from ..allocate import resolve_surrogate
-        from ..problem import AllocationProblem
-        from ..settings import settings_from_document
+        from ..pipeline import problem_for_spec
 
-        system = system_from_document(self.spec["system"]["config"])
-        settings = settings_from_document(self.spec["limits"])
-        source = self.spec["surrogate"]["source"]
-        model, _ = resolve_surrogate(system, settings, None if not source.endswith((".json", ".gz")) else source)
-        problem = AllocationProblem(system, model, settings)
+        problem = problem_for_spec(self.spec)
         ev = problem._evaluator_cached()
         limits = problem.physical_values(problem.upper_bounds())
         lower = 1e-6
@@ -87,12 +81,38 @@ class SpecChecker:
             rows.append({"part": profile.name, "order": k, "measured_um": float(m), "allowed_um": float(a),
                          "margin_um": float(a - m), "status": status, "reason": why})
         rnd = peak_to_valley(profile, self.cutoff)
-        rlim = self.spec["roundness_tolerance_um"]
+        rlim = self.spec.roundness_tolerance_um
         rows.append({"part": profile.name, "order": "roundness", "measured_um": rnd, "allowed_um": rlim,
                      "margin_um": rlim - rnd, "status": "PASS" if rnd <= rlim else "FAIL",
                      "reason": "FGC1 roundness tolerance (peak-to-valley about the least-squares centre)"})
         predicted = self._evaluate(measured) if self._evaluate else {}
         return PartResult(profile.name, rows, rnd, rlim, predicted)
+
+
+def check(profiles, spec: Spec, cutoff_upr: float | None = None, predict: bool = True) -> list[PartResult]:
+    """Accept or reject measured parts against a spec.
+
+    Parameters
+    ----------
+    profiles : iterable of Profile or path
+        Measured profiles (``allocator.shopfloor.profiles.Profile``) or their files (CSV or instrument text).
+    spec : Spec
+    cutoff_upr : float, optional
+        ISO 16610-21 Gaussian filter cut-off [UPR] (default: no filter).
+    predict : bool
+        Also predict each part's vibration with the surrogate (the allocation's combination rule).
+
+    Returns
+    -------
+    list of PartResult, one per profile.
+    """
+    from .profiles import read_profile
+
+    if not isinstance(spec, Spec):
+        raise InvalidInputError("spec", type(spec).__name__, "must be an allocator.Spec (Spec.load(path))")
+    parts = [p if isinstance(p, Profile) else read_profile(p) for p in profiles]
+    checker = SpecChecker(spec, cutoff_upr, predict=predict)
+    return [checker.check(p) for p in parts]
 
 
 def summarise(results: list[PartResult]) -> dict:

@@ -18,11 +18,13 @@ import numpy as np
 
 from surrogate.errors import InvalidInputError
 
+from ..spec import Spec
+
 BUILTIN_CATALOG = "processes.toml"
 
 
 @dataclass(frozen=True)
-class Process:
+class ManufacturingProcess:
     name: str
     relative_cost: float
     residual_fraction: float
@@ -41,7 +43,7 @@ class Process:
         return np.array(out)
 
 
-def load_catalog(path: str | Path | None = None) -> tuple[dict[str, Process], list[tuple[str, ...]]]:
+def load_catalog(path: str | Path | None = None) -> tuple[dict[str, ManufacturingProcess], list[tuple[str, ...]]]:
     """Processes and chains of a catalog TOML (the built-in one when ``path`` is None)."""
     if path is None:
         text = (resources.files("allocator.shopfloor") / "data" / BUILTIN_CATALOG).read_text()
@@ -50,18 +52,18 @@ def load_catalog(path: str | Path | None = None) -> tuple[dict[str, Process], li
         try:
             text = Path(path).read_text()
         except FileNotFoundError:
-            raise InvalidInputError("--catalog", str(path), "file not found") from None
+            raise InvalidInputError("catalog", str(path), "file not found") from None
         where = str(path)
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise InvalidInputError("--catalog", where, f"is not valid TOML ({exc})") from None
+        raise InvalidInputError("catalog", where, f"is not valid TOML ({exc})") from None
     procs = {}
     for i, p in enumerate(doc.get("process", [])):
         try:
             bands = tuple((int(b["upr"][0]), int(b["upr"][1]), float(b["amplitude_um"])) for b in p["bands"])
             odd = p.get("odd_lobes")
-            proc = Process(str(p["name"]), float(p["relative_cost"]), float(p.get("residual_fraction", 0.0)), bands,
+            proc = ManufacturingProcess(str(p["name"]), float(p["relative_cost"]), float(p.get("residual_fraction", 0.0)), bands,
                            (tuple(int(k) for k in odd["orders"]), float(odd["amplitude_um"])) if odd else None)
         except (KeyError, TypeError, ValueError, IndexError) as exc:
             raise InvalidInputError(f"process[{i}]", p.get("name", "?"), f"is incomplete or malformed ({exc!r})") from None
@@ -69,7 +71,7 @@ def load_catalog(path: str | Path | None = None) -> tuple[dict[str, Process], li
             raise InvalidInputError(f"process {proc.name}", "values", "costs >= 0, residual in [0, 1], amplitudes > 0")
         procs[proc.name] = proc
     if not procs:
-        raise InvalidInputError("--catalog", where, "lists no [[process]]")
+        raise InvalidInputError("catalog", where, "lists no [[process]]")
     chains = []
     for i, c in enumerate(doc.get("chain", [])):
         steps = tuple(c.get("steps", []))
@@ -81,7 +83,7 @@ def load_catalog(path: str | Path | None = None) -> tuple[dict[str, Process], li
     return procs, chains
 
 
-def chain_capability(procs: dict[str, Process], steps, orders) -> np.ndarray:
+def chain_capability(procs: dict[str, ManufacturingProcess], steps, orders) -> np.ndarray:
     cap = None
     for s in steps:
         own = procs[s].capability(orders)
@@ -89,12 +91,13 @@ def chain_capability(procs: dict[str, Process], steps, orders) -> np.ndarray:
     return cap
 
 
-def select(spec: dict, catalog: str | Path | None = None) -> dict:
-    """Every process and chain against the spec and against its uniform equivalent, cheapest first."""
+def select_processes(spec: Spec, catalog: str | Path | None = None) -> dict:
+    """Every process and chain of ``catalog`` (a TOML file; None: the built-in one) against the spec and against
+    its uniform equivalent, cheapest first. Capabilities and allowed amplitudes in [um]."""
     procs, chains = load_catalog(catalog)
-    orders = [o["order"] for o in spec["orders"]]
-    allowed = np.array([o["max_amplitude_um"] for o in spec["orders"]])
-    u = spec["uniform_equivalent_um"]
+    orders = spec.order_numbers
+    allowed = spec.amplitudes_um
+    u = spec.uniform_equivalent_um
     options = [(p,) for p in procs] + chains
     rows = []
     for steps in options:

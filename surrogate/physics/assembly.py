@@ -1,4 +1,4 @@
-"""Contact mechanics of the shaft on its two opposed bearings (physics.md section 3).
+"""Contact mechanics of the shaft on its two opposed bearings (docs/model.md section 3).
 
 Pure, vectorised functions: the ball-race approach of every ball of both bearings for a batch of shaft
 displacements, the Hertz loads, the resultant force on the shaft, its stiffness matrix, and the static

@@ -11,10 +11,10 @@ from __future__ import annotations
 import hashlib
 import json
 import tomllib
+from dataclasses import fields
 from pathlib import Path
 from typing import Any, Iterable
 
-import tomli_w
 
 from ..errors import InvalidInputError
 from .system import Bearing, Material, Operation, System
@@ -38,35 +38,27 @@ def default_document() -> dict[str, dict[str, Any]]:
 
 
 def system_to_document(system: System) -> dict[str, dict[str, Any]]:
-    """A :class:`System` as the nested dict of its TOML file."""
+    """A :class:`System` as the nested dict of its TOML file, built from the dataclass fields (in their order),
+    so that a field added to a section is in the document, and so in :func:`system_hash`, or refused here."""
     doc: dict[str, dict[str, Any]] = {}
     for section in _SECTIONS:
         obj = getattr(system, section)
+        by_field = {name: (key, scale) for key, (name, scale) in _keymap(section).items()}
         body: dict[str, Any] = {}
-        for key, (name, scale) in _keymap(section).items():
-            value = getattr(obj, name)
-            if name == "wavy_bearings":
+        for f in fields(obj):
+            if f.name not in by_field:
+                raise TypeError(f"{type(obj).__name__}.{f.name} has no configuration key: add it to "
+                                f"{type(obj).__name__}.KEYS so that it is written and hashed")
+            key, scale = by_field[f.name]
+            value = getattr(obj, f.name)
+            if f.name == "wavy_bearings":
                 body[key] = list(value)
-            elif name == "ball_count":
+            elif f.name == "ball_count":
                 body[key] = int(value)
             else:
                 body[key] = float(f"{value / scale:.12g}")
         doc[section] = body
-    # a stable, readable key order: the one of the issue contract
-    order = {"bearing": ["ball_count", "ball_diameter_mm", "pitch_diameter_mm", "inner_groove_radius_mm",
-                         "outer_groove_radius_mm", "contact_angle_deg", "bore_diameter_mm",
-                         "inner_ring_diameter_mm", "outer_ring_diameter_mm"],
-             "material": ["young_modulus_gpa", "poisson_ratio"],
-             "operation": ["speed_rpm", "preload_per_ball_n", "shaft_mass_kg", "radial_load_n", "axial_load_n",
-                           "damping_ratio", "wavy_bearings"]}
-    return {s: {k: doc[s][k] for k in order[s]} for s in order}
-
-
-def default_toml() -> str:
-    """The built-in configuration as TOML text, with a header comment."""
-    head = ("# wavetol configuration: the seed paper's Table 1 bearing (steel assumed).\n"
-            "# Units are in the key names; omit any key to keep this default.\n\n")
-    return head + tomli_w.dumps(default_document())
+    return doc
 
 
 def system_from_document(doc: dict[str, Any], extra_sections: Iterable[str] = ()) -> System:
@@ -106,26 +98,41 @@ def system_from_document(doc: dict[str, Any], extra_sections: Iterable[str] = ()
     return System(**parts)
 
 
-def read_document(path: str | Path, field: str = "--config") -> dict[str, Any]:
-    """Parse a TOML file, turning I/O and syntax problems into one-line input errors."""
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InvalidInputError(field, str(path), "file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InvalidInputError(field, str(path), f"cannot be read ({exc})") from None
+def _is_text(path_or_text) -> bool:
+    return isinstance(path_or_text, str) and ("\n" in path_or_text or path_or_text.lstrip().startswith("["))
+
+
+def read_document(path_or_text: str | Path, field: str = "config") -> dict[str, Any]:
+    """Parse TOML given as a file path or as text (a string holding a newline or starting with ``[``), turning
+    I/O and syntax problems into one-line input errors naming ``field``."""
+    if _is_text(path_or_text):
+        text, where = path_or_text, "the TOML text"
+    else:
+        p = Path(path_or_text)
+        where = str(path_or_text)
+        try:
+            text = p.read_text(encoding="utf-8")
+        except FileNotFoundError:
+            raise InvalidInputError(field, where, "file not found") from None
+        except (OSError, UnicodeDecodeError) as exc:
+            raise InvalidInputError(field, where, f"cannot be read ({exc})") from None
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise InvalidInputError(field, str(path), f"is not valid TOML ({exc})") from None
+        raise InvalidInputError(field, where, f"is not valid TOML ({exc})") from None
 
 
-def load_system(path: str | Path | None = None, extra_sections: Iterable[str] = ()) -> System:
-    """The system of a TOML file, or the built-in Table 1 system when ``path`` is None."""
-    if path is None:
+def load_config(path_or_text: str | Path | None = None, extra_sections: Iterable[str] = ()) -> System:
+    """The bearing system of a TOML configuration (a file path or the TOML text itself); the built-in Table 1
+    system when None. Sections of later stages (``extra_sections``) are passed over."""
+    if path_or_text is None:
         return System()
-    return system_from_document(read_document(path), extra_sections)
+    return system_from_document(read_document(path_or_text), extra_sections)
+
+
+def default_system() -> System:
+    """The seed paper's Table 1 bearing at its operating point (steel assumed)."""
+    return System()
 
 
 def system_hash(system: System) -> str:

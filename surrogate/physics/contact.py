@@ -1,4 +1,4 @@
-"""Hertz point contact between a ball and its raceways (FEq1 of the seed paper; physics.md section 3).
+"""Hertz point contact between a ball and its raceways (FEq1 of the seed paper; docs/model.md section 3).
 
 Q = K delta^1.5 for delta > 0, else 0. The load-deflection constant K comes from the curvature sums of the
 ball-race pair, with the ellipticity found from the exact complete elliptic integrals or from the

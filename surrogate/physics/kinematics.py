@@ -1,6 +1,6 @@
-"""Kinematic frequencies of a ball bearing with a stationary outer ring (physics.md section 2).
+"""Kinematic frequencies of a ball bearing with a stationary outer ring (docs/model.md section 2).
 
-Pure functions, SI in and out. The unloaded contact angle sets gamma, as in physics.md (35.70 Hz cage
+Pure functions, SI in and out. The unloaded contact angle sets gamma, as in docs/model.md (35.70 Hz cage
 frequency for Table 1 at 5000 rpm).
 """
 

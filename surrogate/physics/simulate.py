@@ -2,7 +2,7 @@
 
 A run is a waviness spectrum on one race at one shaft speed. For every run the simulator also computes the
 same system on perfect races at the same speed and on the same time grid, and reports the difference
-(physics.md section 4: with a radial load the ball-pass vibration exists without waviness).
+(docs/model.md section 4: with a radial load the ball-pass vibration exists without waviness).
 """
 
 from __future__ import annotations

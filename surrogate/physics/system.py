@@ -218,5 +218,4 @@ class System:
                 raise InvalidInputError(name, type(getattr(self, name)).__name__, f"must be a {cls.__name__}")
 
 
-TABLE1 = System()
 """The seed paper's Table 1 system (steel assumed), the built-in default."""

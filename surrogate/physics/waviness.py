@@ -1,4 +1,4 @@
-"""Raceway waviness: a spectrum of sinusoidal lobes on one race (physics.md section 2).
+"""Raceway waviness: a spectrum of sinusoidal lobes on one race (docs/model.md section 2).
 
 The height at angle theta of the race is w(theta) = sum_k C_k sin(k theta + phi_k), positive = material
 towards the ball. On the stationary outer race a ball at psi sees w(psi); on the inner race, which turns

@@ -10,9 +10,7 @@ def builtin():
 
 @pytest.fixture(scope="session")
 def default_allocation(builtin):
-    from allocator.allocate import allocate
-    from allocator.settings import Settings
-    from surrogate.physics.system import System
+    import allocator
 
-    spec, problem = allocate(System(), Settings(), builtin)
-    return spec, problem
+    a = allocator.allocate(surrogate=builtin)
+    return a.spec, a.problem

@@ -1,6 +1,5 @@
 """Part acceptance: profile reading, amplitude recovery, the ISO filter, one-line file errors, exit codes."""
 
-import json
 import shutil
 import subprocess
 
@@ -130,7 +129,7 @@ def test_checker_against_the_default_spec(default_allocation):
 def test_cli_exit_codes_and_csv(tmp_path, default_allocation):
     spec, _ = default_allocation
     sp = tmp_path / "spec.json"
-    sp.write_text(json.dumps(spec))
+    spec.save(sp)
     parts = tmp_path / "parts"
     parts.mkdir()
     write_csv(parts / "a.csv", TH, 0.001 * np.sin(np.radians(3 * TH)))

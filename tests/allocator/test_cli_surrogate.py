@@ -38,7 +38,7 @@ def test_campaign_train_predict_round_trip(tmp_path):
     doc = json.loads(p.stdout)
     r = doc["runs"][0]
     assert {"order", "amplitude_um", "speed_rpm", "radial_rms_um", "axial_rms_um", "lines", "uncertainty"} <= set(r)
-    assert r["order"] == 9 and r["radial_rms_um"] > 0.01 and r["uncertainty"]["radial_rms_um"] >= 0
+    assert r["order"] == 9 and r["radial_rms_um"] > 0.01 and 0 < r["uncertainty"]["radial_rms_um"] < 0.05 * r["radial_rms_um"]
     assert r["lines"][0]["frequency_hz"] == pytest.approx(doc["frequencies_hz"]["bpfo"], rel=1e-9)
     p = run("predict", "--surrogate", str(out), "--orders", "9", "--speed-rpm", "7000")
     one_line_error(p, "outside the trained domain")

@@ -7,7 +7,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from allocator.shopfloor.processes import chain_capability, load_catalog, select
+from allocator.shopfloor.processes import chain_capability, load_catalog, select_processes
 from surrogate.errors import InvalidInputError
 
 WAVETOL = shutil.which("wavetol")
@@ -33,7 +33,7 @@ def test_a_chain_keeps_the_residual_of_what_it_receives():
 
 def test_routes_are_ranked_and_explained(default_allocation):
     spec, _ = default_allocation
-    res = select(spec)
+    res = select_processes(spec)
     routes = res["routes"]
     meeting = [r for r in routes if r["meets_spec"]]
     assert meeting and res["cheapest"] == meeting[0]
@@ -50,7 +50,7 @@ def test_a_user_catalog(tmp_path, default_allocation):
     spec, _ = default_allocation
     cat = tmp_path / "c.toml"
     cat.write_text('[[process]]\nname = "magic"\nrelative_cost = 9.0\nbands = [{upr = [1, 500], amplitude_um = 0.0001}]\n')
-    res = select(spec, cat)
+    res = select_processes(spec, cat)
     assert res["cheapest"]["route"] == "magic"
     cat.write_text('[[process]]\nname = "bad"\nrelative_cost = 1.0\n')
     with pytest.raises(InvalidInputError, match="process\\[0\\]"):
@@ -64,7 +64,7 @@ def test_a_user_catalog(tmp_path, default_allocation):
 def test_cli(tmp_path, default_allocation):
     spec, _ = default_allocation
     sp = tmp_path / "spec.json"
-    sp.write_text(json.dumps(spec))
+    spec.save(sp)
     p = subprocess.run([WAVETOL, "processes", "--spec", str(sp)], capture_output=True, text=True)
     assert p.returncode == 0 and "cheapest route meeting the order-resolved spec" in p.stdout
     p = subprocess.run([WAVETOL, "processes", "--spec", str(sp), "--json"], capture_output=True, text=True)

@@ -4,7 +4,7 @@ import tomllib
 
 import pytest
 
-from allocator.config import full_default_toml, load_config
+from allocator.config import full_default_toml, load_case
 from allocator.settings import AvoidBand, Settings, settings_from_document
 from surrogate.errors import InvalidInputError
 from surrogate.physics.system import System
@@ -21,13 +21,13 @@ def test_config_file_with_allocation_sections(tmp_path):
     p.write_text("[operation]\nspeed_rpm = 4000.0\n[limits]\nradial_limit_um = 0.03\nspeed_range_rpm = [3000.0, 5000.0]\n"
                  "[[coupling.avoid]]\nfrequency_hz = 400.0\nmargin = 0.1\n[cost]\nmodel = 'exponential'\n"
                  "[process.floor_per_order_um]\n9 = 0.004\n")
-    system, settings = load_config(p)
+    system, settings = load_case(p)
     assert system.operation.speed_rpm == pytest.approx(4000.0)
     assert settings.limits.radial_limit_um == 0.03 and settings.limits.speed_range_rpm == (3000.0, 5000.0)
     assert settings.coupling.avoid == (AvoidBand(400.0, 0.1),)
     assert settings.cost.model == "exponential"
     assert settings.process.floor(9) == 0.004 and settings.process.floor(8) == settings.process.floor_um
-    assert load_config(None) == (System(), Settings())
+    assert load_case(None) == (System(), Settings())
 
 
 @pytest.mark.parametrize("doc, needle", [

@@ -7,29 +7,30 @@ import json
 import numpy as np
 import pytest
 
-from allocator.allocate import write_outputs
-from allocator.spec import CSV_COLUMNS, load_spec, spec_csv, uniform_equivalent
+from allocator.plots import write_figures
+from allocator.spec import CSV_COLUMNS, Spec, uniform_equivalent
 
 KINDS = {"radial", "axial", "coupling", "roundness", "contact", "process", "radial_velocity", "axial_velocity"}
 
 
 def test_spec_holds_the_promised_fields(default_allocation):
     spec, _ = default_allocation
+    doc = spec.to_document()
     for key in ("orders", "roundness_tolerance_um", "forbidden_orders", "uniform_equivalent_um", "predicted",
                 "limits", "cost", "solver"):
-        assert key in spec
-    assert [o["order"] for o in spec["orders"]] == list(range(2, 35))  # 2 .. 4Z + 2
-    for o in spec["orders"]:
-        assert o["max_amplitude_um"] > 0 and set(o["binding"]) <= KINDS and o["binding"]
-        assert o["line_frequencies_hz"][0] < o["line_frequencies_hz"][1]
-    assert set(spec["solver"]) >= {"name", "status", "iterations", "seconds"}
-    assert spec["solver"]["status"] == "Solve_Succeeded"
+        assert key in doc
+    assert spec.order_numbers == list(range(2, 35))  # 2 .. 4Z + 2
+    for o in spec.orders:
+        assert o.max_amplitude_um > 0 and set(o.binding) <= KINDS and o.binding
+        assert o.line_frequencies_hz[0] < o.line_frequencies_hz[1]
+    assert set(doc["solver"]) >= {"name", "status", "iterations", "seconds"}
+    assert spec.solver.status == "Solve_Succeeded"
 
 
 def test_the_default_case_is_not_trivial(default_allocation):
     """Some orders are held by vibration or coupling, the rest by roundness."""
     spec, _ = default_allocation
-    by = {o["order"]: set(o["binding"]) for o in spec["orders"]}
+    by = {o.order: set(o.binding) for o in spec.orders}
     assert "radial" in by[7] and "radial" in by[9]
     assert "axial" in by[8]
     assert "coupling" in by[15] and "coupling" in by[17]
@@ -38,56 +39,87 @@ def test_the_default_case_is_not_trivial(default_allocation):
 
 def test_fgc2_forbids_the_radially_severe_orders(default_allocation):
     spec, _ = default_allocation
-    forbidden = {f["order"]: f for f in spec["forbidden_orders"]}
+    forbidden = {f.order: f for f in spec.forbidden_orders}
     assert set(forbidden) == {7, 9}, "k = Z +/- 1 (seed paper, FGC2)"
-    assert "radial" in forbidden[7]["reason"]
+    assert "radial" in forbidden[7].reason
     for f in forbidden.values():
-        assert f["max_amplitude_um"] < spec["limits"]["limits"]["forbid_ratio"] * f["roundness_alone_um"]
+        assert f.max_amplitude_um < spec.limits.forbid_ratio * f.roundness_alone_um
 
 
 def test_fgc1_roundness_is_the_worst_case_peak_to_valley(default_allocation):
     spec, _ = default_allocation
-    amps = np.array([o["max_amplitude_um"] for o in spec["orders"]])
-    assert spec["roundness_tolerance_um"] == pytest.approx(2 * amps.sum(), rel=1e-12)
-    assert spec["roundness_tolerance_um"] <= spec["limits"]["limits"]["roundness_limit_um"] * (1 + 1e-6)
+    amps = spec.amplitudes_um
+    assert spec.roundness_tolerance_um == pytest.approx(2 * amps.sum(), rel=1e-12)
+    assert spec.roundness_tolerance_um <= spec.limits.roundness_limit_um * (1 + 1e-6)
 
 
 def test_predicted_vibration_respects_every_limit(default_allocation):
     spec, _ = default_allocation
-    for p in spec["predicted"]:
-        assert p["radial_rms_um"] <= p["radial_limit_um"] * (1 + 1e-6)
-        assert p["axial_rms_um"] <= p["axial_limit_um"] * (1 + 1e-6)
-    for c in spec["coupling_lines"]:
-        assert c["line_um"] <= c["limit_um"] * (1 + 1e-6)
-        assert c["band_hz"][0] <= c["frequency_hz"] <= c["band_hz"][1]
-    assert max(b["used"] for b in spec["budget"].values()) == pytest.approx(1.0, abs=1e-5)
+    for p in spec.predicted:
+        assert p.radial_rms_um <= p.radial_limit_um * (1 + 1e-6)
+        assert p.axial_rms_um <= p.axial_limit_um * (1 + 1e-6)
+    for c in spec.coupling_lines:
+        assert c.line_um <= c.limit_um * (1 + 1e-6)
+        assert c.band_hz[0] <= c.frequency_hz <= c.band_hz[1]
+    assert max(b.used for b in spec.budget.values()) == pytest.approx(1.0, abs=1e-5)
 
 
 def test_uniform_equivalent_is_the_largest_single_cap(default_allocation):
     spec, problem = default_allocation
-    u = spec["uniform_equivalent_um"]
+    u = spec.uniform_equivalent_um
     ev = problem._evaluator_cached()
     ubg = problem.upper_bounds()
     n = len(problem.orders)
     assert np.all(np.array(ev(np.full(n, u))[0]).ravel() <= ubg * (1 + 1e-9))
     assert not np.all(np.array(ev(np.full(n, u * 1.01))[0]).ravel() <= ubg)
     assert u == pytest.approx(uniform_equivalent(problem), rel=1e-12)
-    gain = spec["gain"]
-    assert gain["cost_ratio_uniform_over_allocated"] > 2.0  # the paper's point, in numbers
-    assert gain["median_widening_factor"] > 3.0
-    for o in spec["orders"]:
-        assert o["widening_factor"] == pytest.approx(o["max_amplitude_um"] / u, rel=1e-12)
+    gain = spec.gain
+    assert gain.cost_ratio_uniform_over_allocated > 2.0  # the paper's point, in numbers
+    assert gain.median_widening_factor > 3.0
+    for o in spec.orders:
+        assert o.widening_factor == pytest.approx(o.max_amplitude_um / u, rel=1e-12)
 
 
 def test_spec_files_json_csv_and_plots(default_allocation, tmp_path):
     spec, problem = default_allocation
-    files = write_outputs(spec, problem, tmp_path)
+    files = spec.write(tmp_path) + write_figures(spec, tmp_path)
     names = {f.name for f in files}
     assert {"spec.json", "spec.csv", "amplitudes.png", "amplitudes.svg", "campbell.png", "campbell.svg",
             "budget.png", "budget.svg"} <= names
-    back = load_spec(tmp_path / "spec.json")
-    assert back["orders"] == json.loads(json.dumps(spec["orders"]))
-    rows = list(csv.DictReader(io.StringIO(spec_csv(spec))))
-    assert list(rows[0]) == CSV_COLUMNS and len(rows) == len(spec["orders"])
+    back = Spec.load(tmp_path / "spec.json")
+    assert back == spec
+    assert json.loads((tmp_path / "spec.json").read_text()) == json.loads(json.dumps(spec.to_document()))
+    rows = list(csv.DictReader(io.StringIO(spec.csv())))
+    assert list(rows[0]) == CSV_COLUMNS and len(rows) == len(spec.orders)
     assert (tmp_path / "amplitudes.png").read_bytes()[:4] == b"\x89PNG"
     assert b"<svg" in (tmp_path / "campbell.svg").read_bytes()[:400]
+
+
+def test_a_spec_of_another_format_or_version_is_refused_in_one_line(default_allocation, tmp_path):
+    from surrogate.errors import InvalidInputError
+
+    spec, _ = default_allocation
+    for change, shown in (({"format": "other"}, "'other' version 1"), ({"version": 2}, "'wavetol-spec' version 2")):
+        doc = {**spec.to_document(), **change}
+        with pytest.raises(InvalidInputError, match=f"^spec.format = \"{shown}\" is not allowed: must be"):
+            Spec.from_document(doc)
+    with pytest.raises(InvalidInputError, match="must be a JSON object"):
+        Spec.from_document([1, 2, 3])
+    doc = spec.to_document()
+    del doc["orders"]
+    with pytest.raises(InvalidInputError, match="orders"):
+        Spec.from_document(doc)
+
+
+def test_the_surrogate_is_recorded_as_data(default_allocation):
+    spec, _ = default_allocation
+    assert spec.surrogate.kind == "built-in" and spec.surrogate.path is None
+    doc = spec.to_document()["surrogate"]
+    assert doc["kind"] == "built-in" and doc["source"] == "built-in"
+    # a spec written before the kind was recorded still reads, its label turned into data
+    old = {k: v for k, v in doc.items() if k not in ("kind", "path")}
+    old["source"] = "/data/my.surrogate.json.gz"
+    from allocator.spec import SurrogateSource
+
+    src = SurrogateSource.from_document(old)
+    assert (src.kind, src.path) == ("file", "/data/my.surrogate.json.gz")

@@ -9,7 +9,7 @@ import subprocess
 import pytest
 
 from allocator.settings import Settings
-from allocator.sweep import sweep, sweep_csv
+from allocator.sweeps import sweep, sweep_csv
 from surrogate.errors import InvalidInputError
 from surrogate.physics.system import System
 
@@ -36,7 +36,7 @@ def test_avoided_frequency_sweep_moves_the_coupling():
 
 
 def test_unknown_parameter():
-    with pytest.raises(InvalidInputError, match="--param"):
+    with pytest.raises(InvalidInputError, match="^param = 'colour'"):
         sweep("colour", [1.0], System(), Settings())
 
 
@@ -53,13 +53,13 @@ def test_cli_sweep_writes_table_and_plots(tmp_path):
 
 def test_preload_sweep_builds_a_surrogate_per_system(tmp_path, monkeypatch):
     """A new preload is a new system: its surrogate is built (small grid here) and cached."""
-    from allocator.config import load_config
+    from allocator.config import load_case
 
     monkeypatch.setenv("WAVETOL_CACHE", str(tmp_path / "cache"))
     cfg = tmp_path / "c.toml"
     cfg.write_text("[limits]\norder_max = 10\nspeed_range_rpm = [5000.0, 5300.0]\nspeed_points = 3\n"
                    "[coupling]\navoid = []\n")
-    system, settings = load_config(cfg)
+    system, settings = load_case(cfg)
     res = sweep("preload_per_ball_n", [12.0, 16.0], system, settings)
     assert [r["status"] for r in res["rows"]] == ["optimal", "optimal"]
     assert len(list((tmp_path / "cache" / "surrogates").glob("*/surrogate.json.gz"))) == 2

@@ -1,18 +1,18 @@
 """Verification by full simulation of random-phase profiles at the allowed amplitudes."""
 
-import copy
+from dataclasses import replace
 
 import pytest
 
-from allocator.verify import verify_spec
+from allocator import verify
 from surrogate.errors import InvalidInputError
 
 
 def test_default_spec_passes_verification(default_allocation):
     spec, _ = default_allocation
-    res = verify_spec(spec, samples=4, seed=1)
+    res = verify(spec, samples=4, seed=1)
     assert res["passed"], res["worst"]
-    assert res["runs"] == 4 * len(spec["speeds_rpm"])
+    assert res["runs"] == 4 * len(spec.speeds_rpm)
     assert res["contact_lost_runs"] == 0 and res["not_converged_runs"] == 0
     # the combination rule is conservative: random phases stay under the predicted worst case
     for k in ("radial", "axial"):
@@ -25,14 +25,16 @@ def test_default_spec_passes_verification(default_allocation):
 
 def test_a_spec_with_wider_amplitudes_fails(default_allocation):
     spec, _ = default_allocation
-    wide = copy.deepcopy(spec)
-    for o in wide["orders"]:
-        o["max_amplitude_um"] *= 3.0
-    res = verify_spec(wide, samples=2, seed=0)
+    wide = replace(spec, orders=tuple(replace(o, max_amplitude_um=3.0 * o.max_amplitude_um) for o in spec.orders))
+    res = verify(wide, samples=2, seed=0)
     assert not res["passed"]
     assert not res["worst"]["radial"]["passed"] or not res["worst"]["axial"]["passed"]
 
 
 def test_bad_sample_count(default_allocation):
-    with pytest.raises(InvalidInputError, match="--samples"):
-        verify_spec(default_allocation[0], samples=0)
+    with pytest.raises(InvalidInputError, match="^samples = 0"):
+        verify(default_allocation[0], samples=0)
+    with pytest.raises(InvalidInputError, match="^seed = -1"):
+        verify(default_allocation[0], samples=1, seed=-1)
+    with pytest.raises(InvalidInputError, match="^spec = 'dict'"):
+        verify({"orders": []})

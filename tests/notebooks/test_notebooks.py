@@ -21,5 +21,15 @@ def test_notebook_runs(path, monkeypatch, tmp_path):
     assert not errors
 
 
-def test_there_are_four_notebooks():
-    assert len(NOTEBOOKS) == 4
+ALLOWED_IMPORTS = {"import allocator", "import surrogate", "import os", "import numpy as np",
+                   "import matplotlib.pyplot as plt"}
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.name for p in NOTEBOOKS])
+def test_notebooks_use_the_public_api(path):
+    """One import per package: a notebook reaches wavetol through ``allocator`` and ``surrogate`` only."""
+    nb = nbformat.read(path, as_version=4)
+    lines = [ln.strip() for c in nb.cells if c.cell_type == "code" for ln in c.source.splitlines()]
+    imports = {ln for ln in lines if ln.startswith(("import ", "from "))}
+    assert imports <= ALLOWED_IMPORTS, imports - ALLOWED_IMPORTS
+    assert imports & {"import allocator", "import surrogate"}

@@ -1,4 +1,4 @@
-"""Two-bearing contact mechanics: preload, equilibrium, stiffness, natural frequencies (physics.md 3-4)."""
+"""Two-bearing contact mechanics: preload, equilibrium, stiffness, natural frequencies (docs/model.md 3-4)."""
 
 import math
 
@@ -16,7 +16,7 @@ def test_preload_gives_every_ball_its_load_and_the_loaded_angle(table1):
     eq = static_equilibrium(asm)
     np.testing.assert_allclose(eq.ball_loads, 10.0, rtol=1e-9)
     np.testing.assert_allclose(eq.displacement, 0.0, atol=1e-15)
-    assert math.degrees(asm.preload_contact_angle) == pytest.approx(15.35, abs=0.01), "physics.md section 3"
+    assert math.degrees(asm.preload_contact_angle) == pytest.approx(15.35, abs=0.01), "docs/model.md section 3"
 
 
 @pytest.mark.parametrize("radial, axial", [(100.0, 0.0), (0.0, 60.0), (275.0, 120.0)])
@@ -64,8 +64,8 @@ def test_natural_frequencies_match_closed_form_and_physics_notes(table1):
     f_a = math.sqrt(2 * z * (kn * s2 + kt * c2) / m) / (2 * math.pi)
     assert eq.natural_frequency("radial") == pytest.approx(f_r, rel=1e-6)
     assert eq.natural_frequency("axial") == pytest.approx(f_a, rel=1e-6)
-    assert eq.natural_frequency("radial") == pytest.approx(209.0, rel=0.01), "physics.md section 4: near 209 Hz"
-    assert eq.natural_frequency("axial") == pytest.approx(80.0, rel=0.03), "physics.md section 4: near 80 Hz"
+    assert eq.natural_frequency("radial") == pytest.approx(209.0, rel=0.01), "docs/model.md section 4: near 209 Hz"
+    assert eq.natural_frequency("axial") == pytest.approx(80.0, rel=0.03), "docs/model.md section 4: near 80 Hz"
     kinds = sorted(mode.kind for mode in eq.modes)
     assert kinds == ["axial", "radial", "radial"]
     with pytest.raises(InvalidInputError, match="kind"):
@@ -80,7 +80,7 @@ def test_damping_follows_the_stated_rule(table1):
 
 
 def test_heavy_radial_load_unloads_balls():
-    """physics.md section 1: the shaft's weight (550 N radial) leaves only about 5 of 8 balls loaded."""
+    """docs/model.md section 1: the shaft's weight (550 N radial) leaves only about 5 of 8 balls loaded."""
     system = System(operation=Operation(radial_load=550.0))
     eq = static_equilibrium(Assembly.build(system))
     assert eq.contact_lost

@@ -1,12 +1,10 @@
 """The shipped Table 1 surrogate against fresh simulations, and its refusal of other bearings."""
 
 import numpy as np
-import pytest
 
-from surrogate.builtin import builtin_surrogate, surrogate_for
-from surrogate.errors import InvalidInputError
+from surrogate.builtin import builtin_surrogate
 from surrogate.physics.simulate import Run, simulate
-from surrogate.physics.system import RPM, Operation, System
+from surrogate.physics.system import RPM
 from surrogate.train import SIGNIFICANT, TARGETS
 from surrogate.physics.waviness import Waviness
 
@@ -47,9 +45,3 @@ def test_builtin_matches_fresh_simulations_at_its_stated_error(table1):
                 assert abs(pred - got) <= max(TARGETS["p95_rel"] * got, 2 * p.uncertainty[name][0]), (k, a, rpm, name)
             else:
                 assert abs(pred - got) <= TARGETS["max_abs_frac"] * largest, (k, a, rpm, name)
-
-
-def test_builtin_is_refused_for_another_system():
-    assert surrogate_for(System()) is builtin_surrogate()
-    with pytest.raises(InvalidInputError, match="Table 1 system only"):
-        surrogate_for(System(operation=Operation(preload_per_ball=20.0)))

@@ -163,13 +163,14 @@ def test_numbers_do_not_depend_on_how_runs_are_batched(tmp_path, table1):
 
 
 def test_bad_arguments(tmp_path, table1):
-    with pytest.raises(InvalidInputError, match="--executor"):
+    """The library names its own arguments (the command line maps them to flags)."""
+    with pytest.raises(InvalidInputError, match="^executor = 'slurm'"):
         run_campaign(table1, small_grid(), tmp_path, executor="slurm")
-    with pytest.raises(InvalidInputError, match="--scheduler"):
+    with pytest.raises(InvalidInputError, match="^scheduler = "):
         run_campaign(table1, small_grid(), tmp_path, scheduler="tcp://127.0.0.1:1")
-    with pytest.raises(InvalidInputError, match="--workers"):
+    with pytest.raises(InvalidInputError, match="^workers = 0"):
         run_campaign(table1, small_grid(), tmp_path, workers=0)
-    with pytest.raises(InvalidInputError, match="--amplitudes-um"):
+    with pytest.raises(InvalidInputError, match="^amplitudes_um = "):
         Grid((9,), (0.0,), (5000 * RPM,))
 
 

@@ -3,11 +3,12 @@
 import tomllib
 
 import pytest
+import tomli_w
 
-from surrogate.physics.config import (default_document, default_toml, load_system, system_from_document,
+from surrogate.physics.config import (default_document, load_config, system_from_document,
                               system_hash)
 from surrogate.errors import InvalidInputError
-from surrogate.physics.system import DEG, MM, RPM, System
+from surrogate.physics.system import DEG, MM, RPM, Operation, System
 
 CONTRACT = {
     "bearing": ["ball_count", "ball_diameter_mm", "pitch_diameter_mm", "inner_groove_radius_mm",
@@ -27,19 +28,36 @@ def test_default_document_holds_the_contract_keys_with_table1_values():
 
 
 def test_default_toml_round_trips_to_the_builtin_system():
-    assert system_from_document(tomllib.loads(default_toml())) == System()
+    assert system_from_document(tomllib.loads(tomli_w.dumps(default_document()))) == System()
+
+
+def test_the_document_and_hash_cover_every_field():
+    """A field added to a section is written (and hashed) or refused: the document is built from the fields."""
+    from dataclasses import fields
+
+    doc = default_document()
+    for section in ("bearing", "material", "operation"):
+        assert len(doc[section]) == len(fields(getattr(System(), section)))
+    assert system_hash(System(operation=Operation(damping_ratio=0.03))) != system_hash(System())
+
+
+def test_config_from_text_or_path(tmp_path):
+    text = "[bearing]\nball_count = 10\n"
+    assert load_config(text).bearing.ball_count == 10
+    (tmp_path / "c.toml").write_text(text)
+    assert load_config(tmp_path / "c.toml") == load_config(str(tmp_path / "c.toml")) == load_config(text)
 
 
 def test_missing_keys_keep_defaults_and_units_convert(tmp_path):
     path = tmp_path / "b.toml"
     path.write_text("[bearing]\nball_diameter_mm = 7.5\n[operation]\nspeed_rpm = 3000\nwavy_bearings = [1, 2]\n")
-    s = load_system(path)
+    s = load_config(path)
     assert s.bearing.ball_diameter == pytest.approx(7.5 * MM)
     assert s.bearing.contact_angle == pytest.approx(15 * DEG)
     assert s.operation.speed == pytest.approx(3000 * RPM)
     assert s.operation.wavy_bearings == (1, 2)
     assert system_hash(s) != system_hash(System())
-    assert system_hash(load_system(None)) == system_hash(System())
+    assert system_hash(load_config(None)) == system_hash(System())
 
 
 @pytest.mark.parametrize("doc, key, value, allowed", [
@@ -85,9 +103,9 @@ def test_extra_sections_are_passed_over_when_declared():
 
 def test_file_errors_are_one_line(tmp_path):
     with pytest.raises(InvalidInputError, match="file not found"):
-        load_system(tmp_path / "missing.toml")
+        load_config(tmp_path / "missing.toml")
     bad = tmp_path / "bad.toml"
     bad.write_text("[bearing\nball_count = 8\n")
     with pytest.raises(InvalidInputError, match="not valid TOML") as info:
-        load_system(bad)
+        load_config(bad)
     assert "\n" not in str(info.value)

@@ -1,4 +1,4 @@
-"""Hertz constants against physics.md section 3 (and the ISO/TS 16281 one-line form)."""
+"""Hertz constants against docs/model.md section 3 (and the ISO/TS 16281 one-line form)."""
 
 import math
 
@@ -7,9 +7,9 @@ import pytest
 
 from surrogate.physics.contact import (contact_constants, contact_stiffness, deflection_at_load, exact_ellipticity,
                                hertz_load, series_constant)
-from surrogate.physics.system import MM, Bearing, Material, System
+from surrogate.physics.system import Bearing, Material, System
 
-SRC = "physics.md section 3 (values given to 3 significant figures)"
+SRC = "docs/model.md section 3 (values given to 3 significant figures)"
 
 
 def test_exact_constants_match_physics_notes(table1):
@@ -27,7 +27,7 @@ def test_hamrock_brewe_matches_physics_notes_and_exact_within_one_percent(table1
 
 
 def test_iso_16281_one_line_form():
-    """physics.md quotes ISO/TS 16281's one-line form of K as 8.058e9 N/m^1.5 for Table 1."""
+    """docs/model.md quotes ISO/TS 16281's one-line form of K as 8.058e9 N/m^1.5 for Table 1."""
     b = System().bearing
     ex = contact_constants(b, Material(), "exact").series
     assert ex == pytest.approx(8.058e9, rel=2e-3), SRC
@@ -78,6 +78,12 @@ def test_softer_material_gives_softer_contact():
     assert soft == pytest.approx(stiff / 2, rel=1e-12), "K is proportional to E' (Hertz)"
 
 
-def test_ten_ball_variant_is_valid(ten_balls):
-    assert ten_balls.bearing.ball_count == 10
-    assert ten_balls.bearing.ball_diameter == pytest.approx(6.5 * MM)
+def test_smaller_balls_of_the_same_conformity_give_a_softer_contact(table1, ten_balls):
+    """The 10-ball variant keeps the conformities (f = r / D about 0.515 and 0.577) with 6.5 mm balls: Hertz
+    gives K proportional to E' sqrt(R) for similar contacts, so K drops about as sqrt(6.5 / 8) (not exactly:
+    the race curvatures also change with gamma = D cos(alpha) / d_m)."""
+    k8 = contact_constants(table1.bearing, table1.material).series
+    k10 = contact_constants(ten_balls.bearing, ten_balls.material).series
+    assert ten_balls.bearing.inner_groove_radius / ten_balls.bearing.ball_diameter == pytest.approx(0.515, abs=1e-3)
+    assert k10 < k8
+    assert k10 / k8 == pytest.approx(math.sqrt(6.5 / 8.0), rel=0.05)

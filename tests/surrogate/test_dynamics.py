@@ -15,7 +15,7 @@ from surrogate.physics.simulate import Options, Run, grid_runs, simulate
 from surrogate.physics.system import RPM, Operation, System
 from surrogate.physics.waviness import Waviness
 
-SRC = "physics.md section 4 (small-amplitude force amplitudes)"
+SRC = "docs/model.md section 4 (small-amplitude force amplitudes)"
 
 
 def _forces_on_fixed_shaft(system, order, amp, n=64):
@@ -140,7 +140,7 @@ def test_radial_response_peaks_where_bpfo_meets_the_radial_natural_frequency(tab
     f_n = sim.natural_frequencies()["radial"]
     bpfo_per_rpm = frequencies(table1.bearing, RPM).bpfo
     predicted = f_n / bpfo_per_rpm
-    assert predicted == pytest.approx(3670.0, rel=0.005), "physics.md section 4: near 3670 rpm"
+    assert predicted == pytest.approx(3670.0, rel=0.005), "docs/model.md section 4: near 3670 rpm"
     assert peak_rpm == pytest.approx(predicted, abs=15.0)  # the speed grid is 10 rpm; damping shifts it < 0.3 %
     # zeta = 0.05: 10 x static at resonance, 5.9 x at 0.926 omega_n (3400 rpm): the peak stands 1.7 x above it
     assert rms.max() > 1.5 * rms[0] and rms.max() > 1.5 * rms[-1]

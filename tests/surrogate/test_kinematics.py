@@ -1,4 +1,4 @@
-"""Kinematic frequencies against physics.md section 2 (Table 1 at 5000 rpm)."""
+"""Kinematic frequencies against docs/model.md section 2 (Table 1 at 5000 rpm)."""
 
 import math
 
@@ -11,7 +11,7 @@ from surrogate.physics.system import RPM
 
 def test_table1_frequencies_match_physics_notes(table1):
     f = frequencies(table1.bearing, 5000 * RPM)
-    src = "physics.md section 2"
+    src = "docs/model.md section 2"
     assert f.shaft == pytest.approx(5000 / 60, rel=1e-12)
     assert f.cage == pytest.approx(35.70, abs=0.005), src
     assert f.bpfo == pytest.approx(285.63, abs=0.005), src

@@ -119,8 +119,10 @@ def test_small_amplitude_limit_is_linear_and_matches_the_simulator(trained, tabl
 def test_uncertainty_accompanies_every_prediction(trained):
     model, _, _ = trained
     p = model.predict(9, 0.1, 5000.0)
-    for name in OUTPUTS:
-        assert p.uncertainty[name][0] >= 0
+    for name in OUTPUTS:  # the stated hold-out error, relative plus absolute, around each value
+        un = model.uncertainty_[name]
+        assert p.uncertainty[name][0] == pytest.approx(un["relative"] * p.values[name][0] + un["absolute_um"],
+                                                       rel=1e-12)
     assert p.uncertainty["radial_rms"][0] <= 0.05 * p.values["radial_rms"][0] + 1e-6
 
 

@@ -1,4 +1,4 @@
-"""The seed paper's conclusions (section 3) and physics.md section 4: which orders vibrate, and where.
+"""The seed paper's conclusions (section 3) and docs/model.md section 4: which orders vibrate, and where.
 
 Outer-race waviness of order k drives radial vibration only for k = lZ +/- 1 and axial vibration only for
 k = lZ, at l Z f_c. Checked at 0.05 um on Table 1 (Z = 8) and on a 10-ball bearing, orders 1 to 2Z + 2
@@ -14,7 +14,7 @@ from surrogate.physics.simulate import grid_runs, simulate
 from surrogate.physics.system import RPM
 
 AMP = 0.05e-6
-SRC = "seed paper section 3 / physics.md section 4 (Yhland, Wardle)"
+SRC = "seed paper section 3 / docs/model.md section 4 (Yhland, Wardle)"
 
 
 def _sweep(system, orders):
@@ -73,7 +73,7 @@ def test_low_orders_of_centreless_grinding_barely_vibrate(table1):
 
 def test_half_ball_count_axial_line_is_second_order_hertz(table1):
     """k = Z/2 excites the axial line at Z f_c through the curvature of the Hertz law: it grows with C_p^2,
-    unlike the severe orders, which grow with C_p (physics.md section 4, weak lines)."""
+    unlike the severe orders, which grow with C_p (docs/model.md section 4, weak lines)."""
     sim = simulate(table1, grid_runs([4, 8], [0.025e-6, 0.05e-6], [table1.operation.speed]))
     r = {(x.run.waviness.orders[0], x.run.waviness.amplitudes[0]): x.axial_rms for x in sim.results}
     assert r[(4, 0.05e-6)] / r[(4, 0.025e-6)] == pytest.approx(4.0, rel=0.02)
@@ -87,7 +87,7 @@ def test_half_ball_count_axial_line_is_second_order_hertz(table1):
 
 
 def test_inner_race_lines_follow_the_inner_race_rule(table1):
-    """physics.md section 4 table: inner race, radial k = lZ +/- 1 at l Z f_i +/- f_s, axial k = lZ at l Z f_i."""
+    """docs/model.md section 4 table: inner race, radial k = lZ +/- 1 at l Z f_i +/- f_s, axial k = lZ at l Z f_i."""
     sim = simulate(table1, grid_runs([7, 8, 9], [AMP], [5000 * RPM], race="inner"))
     f = frequencies(table1.bearing, 5000 * RPM)
     fi = f.shaft - f.cage

@@ -14,13 +14,14 @@ from __future__ import annotations
 import csv
 import io
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
 from surrogate.errors import InvalidInputError, SolverError
 from surrogate.physics.system import System
 
-from .allocate import resolve_surrogate
+from .pipeline import resolve_surrogate
 from .problem import AllocationProblem
 from .settings import AvoidBand, Settings, with_overrides
 from .solvers import solve_clarabel, solve_ipopt
@@ -36,7 +37,7 @@ def _point_setup(param, value, system: System, settings: Settings):
     if param == "speed_max_rpm":
         lo = settings.limits.speed_range_rpm[0]
         if value < lo:
-            raise InvalidInputError("--values", value, f"speed_max_rpm must not be below the range start {lo:g} rpm")
+            raise InvalidInputError("values", value, f"speed_max_rpm must not be below the range start {lo:g} rpm")
         return system, with_overrides(settings, speed_range_rpm=(lo, value))
     if param == "avoid_hz":
         margin = settings.coupling.avoid[0].margin if settings.coupling.avoid else 0.05
@@ -45,19 +46,41 @@ def _point_setup(param, value, system: System, settings: Settings):
         return replace(system, operation=replace(system.operation, preload_per_ball=value)), settings
     if param == "ball_count":
         if float(value) != int(value):
-            raise InvalidInputError("--values", value, "ball_count values must be integers")
+            raise InvalidInputError("values", value, "ball_count values must be integers")
         return replace(system, bearing=replace(system.bearing, ball_count=int(value))), settings
-    raise InvalidInputError("--param", param, f"must be one of {', '.join(PARAMS)}")
+    raise InvalidInputError("param", param, f"must be one of {', '.join(PARAMS)}")
 
 
-def sweep(param: str, values, system: System, settings: Settings, surrogate_path=None, progress=None,
-          with_clarabel: bool = False) -> dict:
-    """Allocate at every value; returns the rows and the per-order amplitudes (None where infeasible)."""
+def sweep(param: str, values, system: System | None = None, settings: Settings | None = None, surrogate=None,
+          progress=None, with_clarabel: bool = False) -> dict:
+    """Allocate at every value of one parameter (see the module docstring for ``param``).
+
+    Parameters
+    ----------
+    param : str
+        One of ``PARAMS``.
+    values : sequence of float
+        The parameter's values, in the parameter's unit (um, rpm, Hz, N, or a ball count).
+    system, settings : optional
+        The base case (default: the built-in Table 1 case).
+    surrogate : None, path or WavinessSurrogate
+        For limit, speed and frequency sweeps (see :func:`allocator.pipeline.resolve_surrogate`).
+
+    Returns
+    -------
+    dict : ``param`` and ``rows``, each with ``value``, ``status`` (``optimal`` or ``infeasible: ...``), the cost
+    of both specs and the allowed amplitude per order [um] (empty where infeasible).
+    """
+    system = System() if system is None else system
+    settings = Settings() if settings is None else settings
     if param not in PARAMS:
-        raise InvalidInputError("--param", param, f"must be one of {', '.join(PARAMS)}")
-    values = [float(v) for v in values]
+        raise InvalidInputError("param", param, f"must be one of {', '.join(PARAMS)}")
+    try:
+        values = [float(v) for v in values]
+    except (TypeError, ValueError):
+        raise InvalidInputError("values", values, "must be numbers") from None
     if not values:
-        raise InvalidInputError("--values", [], "must hold at least one value")
+        raise InvalidInputError("values", [], "must hold at least one value")
     rows = []
     base_problem = None
     warm = None
@@ -67,30 +90,30 @@ def sweep(param: str, values, system: System, settings: Settings, surrogate_path
             sys_v, set_v = _point_setup(param, v, system, settings)
             if param in BOUND_PARAMS:
                 if base_problem is None:
-                    model, label = resolve_surrogate(system, settings, surrogate_path)
+                    model, source = resolve_surrogate(system, settings, surrogate)
                     base_problem = AllocationProblem(system, model, settings)
                 problem = base_problem
             else:
-                model, label = resolve_surrogate(sys_v, set_v, surrogate_path)
+                model, source = resolve_surrogate(sys_v, set_v, surrogate)
                 problem = AllocationProblem(sys_v, model, set_v)
                 warm = None
             problem.check_feasible_at_floors(settings=set_v)
             res = solve_ipopt(problem, warm_start=warm, settings=set_v)
             warm = res.amplitudes_um
-            spec = build_spec(problem, res, None, set_v, surrogate_label=label)
-            row.update(status="optimal", cost=spec["gain"]["cost_allocated"], cost_uniform=spec["gain"]["cost_uniform"],
-                       uniform_equivalent_um=spec["uniform_equivalent_um"],
-                       roundness_tolerance_um=spec["roundness_tolerance_um"],
-                       forbidden_orders=[f["order"] for f in spec["forbidden_orders"]],
-                       amplitudes_um={o["order"]: o["max_amplitude_um"] for o in spec["orders"]},
-                       worst_radial_um=max(p["radial_rms_um"] for p in spec["predicted"]),
-                       worst_axial_um=max(p["axial_rms_um"] for p in spec["predicted"]),
+            spec = build_spec(problem, res, None, set_v, source)
+            row.update(status="optimal", cost=spec.gain.cost_allocated, cost_uniform=spec.gain.cost_uniform,
+                       uniform_equivalent_um=spec.uniform_equivalent_um,
+                       roundness_tolerance_um=spec.roundness_tolerance_um,
+                       forbidden_orders=spec.forbidden_order_numbers,
+                       amplitudes_um={o.order: o.max_amplitude_um for o in spec.orders},
+                       worst_radial_um=spec.peak_predicted("radial"),
+                       worst_axial_um=spec.peak_predicted("axial"),
                        ipopt_seconds=res.seconds, ipopt_iterations=res.iterations)
             if with_clarabel:
                 c = solve_clarabel(problem, settings=set_v)
                 row["clarabel_seconds"] = c.seconds
         except (InvalidInputError, SolverError) as exc:
-            if isinstance(exc, InvalidInputError) and exc.field in ("--param", "--values", "--surrogate"):
+            if isinstance(exc, InvalidInputError) and exc.field in ("param", "values", "surrogate"):
                 raise
             row.update(status=f"infeasible: {exc}", cost=None, amplitudes_um={})
             warm = None
@@ -116,19 +139,19 @@ def sweep_csv(result: dict) -> str:
     return buf.getvalue()
 
 
-def plot_sweep(result: dict, directory) -> list:
-    import matplotlib
+def plot_sweep(result: dict, axes=None):
+    """Cost of both specs and the allowed amplitudes against the swept parameter; returns the two Axes.
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    ``axes``: a pair of matplotlib Axes to draw on (default: a new figure).
+    """
+    if axes is None:
+        from matplotlib.figure import Figure
 
-    from pathlib import Path
-
-    d = Path(directory)
-    d.mkdir(parents=True, exist_ok=True)
+        fig = Figure(figsize=(12, 4.5), layout="constrained")
+        axes = fig.subplots(1, 2)
+    ax1, ax2 = axes
     ok = [r for r in result["rows"] if r["status"] == "optimal"]
     x = [r["value"] for r in ok]
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 4.5))
     ax1.plot(x, [r["cost"] for r in ok], "o-", label="order-resolved spec")
     ax1.plot(x, [r["cost_uniform"] if r["cost_uniform"] else np.nan for r in ok], "s--", label="uniform (conventional)")
     ax1.set_xlabel(result["param"])
@@ -154,11 +177,12 @@ def plot_sweep(result: dict, directory) -> list:
     ax2.set_title("Allowed amplitudes (coloured: orders forbidden at some point; grey: the others)")
     ax2.legend(fontsize=7)
     ax2.grid(True, which="both", lw=0.3)
-    fig.tight_layout()
-    out = []
-    for ext in ("png", "svg"):
-        p = d / f"sweep.{ext}"
-        fig.savefig(p, dpi=110)
-        out.append(p)
-    plt.close(fig)
-    return out
+    return ax1, ax2
+
+
+def write_sweep_plot(result: dict, directory) -> list[Path]:
+    """``sweep.png`` and ``sweep.svg`` in ``directory``."""
+    from .plots import save_figure
+
+    ax1, _ = plot_sweep(result)
+    return save_figure(ax1.figure, directory, "sweep")

@@ -11,22 +11,44 @@ from __future__ import annotations
 
 import numpy as np
 
-from surrogate.physics.config import system_from_document
 from surrogate.errors import InvalidInputError
 from surrogate.physics.simulate import Run, simulate
 from surrogate.physics.system import RPM
 from surrogate.physics.waviness import Waviness
 
+from .spec import Spec
 
-def verify_spec(spec: dict, samples: int = 50, seed: int = 0, progress=None) -> dict:
+
+def verify(spec: Spec, samples: int = 50, seed: int = 0, progress=None) -> dict:
+    """Simulate ``samples`` random-phase profiles of the allowed spectrum at every speed of the spec.
+
+    Parameters
+    ----------
+    spec : Spec
+    samples : int
+        Random-phase profiles (>= 1).
+    seed : int
+        Seed of the phases (>= 0).
+    progress : callable(n), optional
+        Called with the number of runs finished.
+
+    Returns
+    -------
+    dict : ``passed``, the worst value per requirement [um] with its speed [rpm], ratios to the limits, the
+    coupling lines and contact statistics.
+    """
     if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
-        raise InvalidInputError("--samples", samples, "must be an integer >= 1")
-    system = system_from_document(spec["system"]["config"])
-    orders = [o["order"] for o in spec["orders"]]
-    amps = [o["max_amplitude_um"] * 1e-6 for o in spec["orders"]]
-    speeds = spec["speeds_rpm"]
-    limits = spec["limits"]["limits"]
-    stated = spec["surrogate"]["stated_relative_error"]
+        raise InvalidInputError("samples", samples, "must be an integer >= 1")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise InvalidInputError("seed", seed, "must be an integer >= 0")
+    if not isinstance(spec, Spec):
+        raise InvalidInputError("spec", type(spec).__name__, "must be an allocator.Spec (Spec.load(path))")
+    system = spec.system
+    orders = spec.order_numbers
+    amps = [a * 1e-6 for a in spec.amplitudes_um]
+    speeds = list(spec.speeds_rpm)
+    limits = {"radial_limit_um": spec.limits.radial_limit_um, "axial_limit_um": spec.limits.axial_limit_um}
+    stated = spec.surrogate.stated_relative_error
     rng = np.random.default_rng(seed)
     phases = rng.uniform(0.0, 2.0 * np.pi, size=(samples, len(orders)))
     runs = [Run(Waviness(tuple(orders), tuple(amps), tuple(ph)), s * RPM) for ph in phases for s in speeds]
@@ -47,22 +69,22 @@ def verify_spec(spec: dict, samples: int = 50, seed: int = 0, progress=None) -> 
         worst[key] = {"value_um": float(vals.max()), "limit_um": lim, "speed_rpm": float(speeds[j]),
                       "sample": int(i), "allowed_with_stated_error_um": lim * (1 + tol), "passed": ok}
     coupling = []
-    for c in spec.get("coupling_lines", []):
-        j = int(np.argmin(np.abs(np.array(speeds) - c["speed_rpm"])))
-        l, d = c["line"], c["direction"]
+    for c in spec.coupling_lines:
+        j = int(np.argmin(np.abs(np.array(speeds) - c.speed_rpm)))
+        l, d = c.line, c.direction
         vals = np.array([getattr(row[j].ball_pass_lines[l - 1], d) * 1e6 for row in res])
         tol = stated.get(f"l{l}_{d}", 0.0)
-        ok = bool(vals.max() <= c["limit_um"] * (1 + tol))
+        ok = bool(vals.max() <= c.limit_um * (1 + tol))
         passed &= ok
-        coupling.append({"constraint": c["constraint"], "value_um": float(vals.max()), "limit_um": c["limit_um"],
-                         "predicted_um": c["line_um"], "passed": ok})
+        coupling.append({"constraint": c.constraint, "value_um": float(vals.max()), "limit_um": c.limit_um,
+                         "predicted_um": c.line_um, "passed": ok})
     if coupling:
         w = max(coupling, key=lambda x: x["value_um"] / x["limit_um"])
         worst["coupling"] = w
     loads = np.array([[r.min_ball_load for r in row] for row in res])
     dist = {k: {"min": float(np.min(v)), "median": float(np.median(v)), "p95": float(np.percentile(v, 95)),
                 "max": float(np.max(v))} for k, v in ratios.items()}
-    predicted_peak = {k: max(p[f"{k}_rms_um"] for p in spec["predicted"]) for k in ("radial", "axial")}
+    predicted_peak = {k: spec.peak_predicted(k) for k in ("radial", "axial")}
     return {"passed": bool(passed), "samples": samples, "runs": len(runs), "seed": seed, "worst": worst,
             "ratio_to_limit": dist, "coupling": coupling,
             "predicted_peak_um": predicted_peak,

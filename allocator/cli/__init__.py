@@ -1,0 +1,58 @@
+"""The ``wavetol`` command line: thin wrappers around the Python API, one module per command group.
+
+- :mod:`.simulation`: ``simulate``, ``campaign``, ``train``, ``predict`` (the surrogate package);
+- :mod:`.allocation`: ``config``, ``allocate``, ``verify``, ``sweep``;
+- :mod:`.shopfloor`: ``check``, ``processes``.
+
+Exit status: 0 success; 1 a numerical failure, a failed verification or a rejected part; 2 bad input (one line
+on stderr naming the flag or key, its value and what is allowed); 130 interrupted. Never a traceback.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from surrogate.errors import InvalidInputError, SolverError, WavetolError
+
+from . import allocation, shopfloor, simulation
+from ._common import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_USAGE, Parser, in_flag_words
+
+__all__ = ["main", "build_parser"]
+
+
+def build_parser() -> Parser:
+    from .. import __version__
+
+    parser = Parser(prog="wavetol", description="Order-resolved waviness tolerances for ball-bearing raceways.",
+                    epilog="exit status: 0 success, 1 numerical failure / failed check, 2 bad input, "
+                           "130 interrupted")
+    parser.add_argument("--version", action="version", version=f"wavetol {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
+    allocation.add_config_parser(sub)
+    simulation.add_parsers(sub)
+    allocation.add_parsers(sub)
+    shopfloor.add_parsers(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help(sys.stderr)
+        return EXIT_USAGE
+    prog = f"wavetol {args.command}"
+    try:
+        return int(args.func(args) or 0)
+    except InvalidInputError as exc:
+        print(f"{prog}: error: {in_flag_words(exc)}", file=sys.stderr)
+        return EXIT_USAGE
+    except (SolverError, WavetolError) as exc:
+        print(f"{prog}: failed: {exc}", file=sys.stderr)
+        return EXIT_FAILURE
+    except KeyboardInterrupt:
+        print(f"{prog}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except Exception as exc:  # last resort: one line, never a traceback
+        print(f"{prog}: internal error: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return EXIT_FAILURE

@@ -1,0 +1,86 @@
+"""What every command shares: the parser class, exit codes, progress bars, and the flag names of the library's
+fields (errors raised by the library name its own argument; the command line shows the flag instead)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import sys
+from pathlib import Path
+
+from surrogate.errors import InvalidInputError
+
+EXIT_OK = 0
+EXIT_FAILURE = 1
+"""A numerical failure, a failed verification, or (check) a rejected part."""
+EXIT_USAGE = 2
+"""Bad input: one line on stderr naming the flag or key, its value and what is allowed."""
+EXIT_INTERRUPTED = 130
+
+FLAGS = {
+    "config": "--config", "surrogate": "--surrogate", "spec": "--spec", "samples": "--samples", "seed": "--seed",
+    "solver": "--solver", "catalog": "--catalog", "cutoff_upr": "--cutoff-upr", "values": "--values",
+    "param": "--param", "campaign": "--campaign", "workers": "--workers", "executor": "--executor",
+    "scheduler": "--scheduler", "holdout": "--holdout", "orders": "--orders", "amplitudes_um": "--amplitudes-um",
+    "speeds_rpm": "--speeds-rpm", "directory": "--out", "path": "--out", "out": "--out",
+    "grid.orders": "--orders", "grid.amplitudes": "--amplitudes-um", "grid.speeds": "--speeds-rpm",
+}
+"""Library field or argument -> the flag that sets it."""
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (exit 2)."""
+
+    def error(self, message):  # noqa: D401 - argparse API
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+
+
+def in_flag_words(exc: InvalidInputError) -> InvalidInputError:
+    """The error with the flag name in place of the library's field name, where a flag sets that field."""
+    flag = FLAGS.get(exc.field)
+    return exc.renamed(flag) if flag else exc
+
+
+def progress_bar(total: int | None, desc: str, unit: str = "run"):
+    """A tqdm bar on stderr, shown on a terminal only, never mixed into stdout."""
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, disable=None, leave=False)
+
+
+def counter(bar):
+    """A progress callback (done, total) for a bar whose total is learnt on the first call."""
+
+    def progress(done, total):
+        if bar.total != total:
+            bar.reset(total=total)
+        bar.update(done - bar.n)
+
+    return progress
+
+
+def command_line() -> str:
+    """The command as typed (recorded in campaign and surrogate files)."""
+    return "wavetol " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+
+
+def print_json(doc) -> None:
+    json.dump(doc, sys.stdout, indent=2)
+    sys.stdout.write("\n")
+
+
+def write_text(path: str | Path, text: str, flag: str = "--out") -> None:
+    """Write a report file, a failure being one input error naming the flag."""
+    try:
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        Path(path).write_text(text)
+    except OSError as exc:
+        raise InvalidInputError(flag, str(path), f"cannot be written ({exc.strerror})") from None
+
+
+def use_file_backend() -> None:
+    """The command line draws files only: a non-interactive matplotlib backend, chosen here, not in the library."""
+    import matplotlib
+
+    matplotlib.use("Agg")

@@ -1,0 +1,184 @@
+"""``wavetol config``, ``allocate``, ``verify`` and ``sweep``: the allocation commands."""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from surrogate.errors import InvalidInputError
+
+from .. import parsing
+from ..config import full_default_toml, load_case
+from ._common import EXIT_FAILURE, counter, print_json, progress_bar, use_file_backend, write_text
+
+
+def add_config_parser(sub):
+    p = sub.add_parser("config", help="print the built-in configuration (Table 1 bearing) as TOML",
+                       description="Print the built-in configuration as TOML, to copy and edit. Exit status 0.")
+    p.set_defaults(func=cmd_config)
+
+
+def add_parsers(sub):
+    p = sub.add_parser("allocate", help="allocate order-resolved waviness tolerances (the main job)",
+                       description="Maximise the allowed waviness amplitude of every order (minimum manufacturing "
+                                   "cost) under the vibration limits, natural-frequency coupling avoidance, "
+                                   "roundness and contact; print the spec and write spec.json, spec.csv and plots.")
+    p.add_argument("--config", metavar="PATH", help="TOML configuration (default: built-in Table 1 case)")
+    p.add_argument("--surrogate", metavar="FILE",
+                   help="surrogate file (default: the built-in one, or one built and cached for the configuration)")
+    p.add_argument("--radial-limit-um", type=float, metavar="X", help="radial RMS limit [um] (what-if)")
+    p.add_argument("--axial-limit-um", type=float, metavar="X", help="axial RMS limit [um] (what-if)")
+    p.add_argument("--speed-rpm", metavar="RANGE",
+                   help="operating speeds [rpm]: min:max, min:max:points, or a list 3000,4500,6000 (what-if)")
+    p.add_argument("--avoid-hz", action="append", metavar="F:MARGIN",
+                   help="avoid a component's natural frequency F [Hz] within a relative MARGIN, e.g. 571:0.05; "
+                        "repeatable; replaces [[coupling.avoid]]; 'none' clears it")
+    p.add_argument("--solver", choices=("ipopt", "clarabel"), default="ipopt",
+                   help="ipopt (nonlinear surrogate, cross-checked by clarabel) or clarabel (convex variant)")
+    p.add_argument("--out", default="wavetol-out", metavar="DIR", help="output directory (default ./wavetol-out)")
+    p.add_argument("--no-plots", action="store_true", help="write spec.json and spec.csv only")
+    p.add_argument("--json", action="store_true", help="print the spec as JSON on stdout instead of the table")
+    p.set_defaults(func=cmd_allocate)
+
+    p = sub.add_parser("verify", help="check a spec by full simulation of random-phase profiles",
+                       description="Simulate profiles with every order at its allowed amplitude and random phases, "
+                                   "at every speed of the spec, and compare with the limits and coupling lines.")
+    p.add_argument("--spec", required=True, metavar="FILE", help="spec.json from wavetol allocate")
+    p.add_argument("--samples", type=int, default=50, metavar="N", help="random-phase profiles (default 50)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the phases (default 0)")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.set_defaults(func=cmd_verify)
+
+    p = sub.add_parser("sweep", help="what-if cost study: re-allocate over a range of one parameter",
+                       description="Re-allocate at every value of one parameter (warm-started) and write a table "
+                                   "and plots of cost and allowed amplitudes against it.")
+    p.add_argument("--param", required=True, help="radial_limit_um, axial_limit_um, roundness_limit_um, "
+                   "line_limit_um, speed_max_rpm, avoid_hz, preload_per_ball_n or ball_count")
+    p.add_argument("--values", required=True, metavar="GRID", help="start:stop:count[:lin|log] or a list")
+    p.add_argument("--config", metavar="PATH", help="TOML configuration (default: built-in Table 1 case)")
+    p.add_argument("--surrogate", metavar="FILE", help="surrogate file (limit, speed and frequency sweeps)")
+    p.add_argument("--out", default="wavetol-out", metavar="DIR", help="output directory (default ./wavetol-out)")
+    p.add_argument("--json", action="store_true", help="print the sweep as JSON")
+    p.set_defaults(func=cmd_sweep)
+
+
+def cmd_config(args) -> int:
+    sys.stdout.write(full_default_toml())
+    return 0
+
+
+def cmd_allocate(args) -> int:
+    from ..pipeline import allocate
+    from ..settings import AvoidBand, with_overrides
+
+    system, settings = load_case(args.config)
+    changes = {"radial_limit_um": args.radial_limit_um, "axial_limit_um": args.axial_limit_um}
+    for flag, val in (("--radial-limit-um", args.radial_limit_um), ("--axial-limit-um", args.axial_limit_um)):
+        if val is not None and not (val > 0 and np.isfinite(val)):
+            raise InvalidInputError(flag, val, "must be a positive number")
+    if args.speed_rpm and ":" not in args.speed_rpm:
+        changes["speeds_rpm"] = tuple(parsing.float_list("--speed-rpm", args.speed_rpm, lo=0.0, lo_open=True))
+        changes["speed_range_rpm"] = (min(changes["speeds_rpm"]), max(changes["speeds_rpm"]))
+    elif args.speed_rpm:
+        parts = args.speed_rpm.split(":")
+        if len(parts) not in (2, 3):
+            raise InvalidInputError("--speed-rpm", args.speed_rpm, "must be min:max or min:max:points")
+        lo, hi = (parsing.float_list("--speed-rpm", x, lo=0.0, lo_open=True)[0] for x in parts[:2])
+        if hi < lo:
+            raise InvalidInputError("--speed-rpm", args.speed_rpm, "max must not be below min")
+        changes["speed_range_rpm"] = (lo, hi)
+        changes["speeds_rpm"] = ()
+        if len(parts) == 3:
+            changes["speed_points"] = parsing.int_list("--speed-rpm", parts[2], lo=1, hi=1000)[0]
+    settings = with_overrides(settings, **changes)
+    if args.avoid_hz:
+        bands = []
+        for item in args.avoid_hz:
+            if item.strip().lower() == "none":
+                continue
+            f, _, m = item.partition(":")
+            freq = parsing.float_list("--avoid-hz", f, lo=0.0, lo_open=True)[0]
+            margin = parsing.float_list("--avoid-hz", m, lo=0.0)[0] if m else 0.05
+            if margin >= 1:
+                raise InvalidInputError("--avoid-hz", item, "margin must lie in [0, 1)")
+            bands.append(AvoidBand(freq, margin))
+        settings = replace(settings, coupling=replace(settings.coupling, avoid=tuple(bands)))
+    if not args.no_plots:
+        use_file_backend()
+    bar = progress_bar(None, "surrogate for this configuration")
+    try:
+        result = allocate(system, settings, surrogate=args.surrogate, solver=args.solver, progress=counter(bar))
+    finally:
+        bar.close()
+    files = result.write(args.out, plots=not args.no_plots)
+    if args.json:
+        print_json(result.spec.to_document())
+    else:
+        sys.stdout.write(result.spec.table())
+        print(f"wrote {', '.join(str(f) for f in files)}")
+    return 0
+
+
+def cmd_verify(args) -> int:
+    from ..spec import Spec
+    from ..verification import verify
+
+    spec = Spec.load(args.spec)
+    n = args.samples * len(spec.speeds_rpm) if args.samples > 0 else 0
+    bar = progress_bar(n, "verify")
+    try:
+        result = verify(spec, samples=args.samples, seed=args.seed, progress=bar.update)
+    finally:
+        bar.close()
+    if args.json:
+        print_json(result)
+    else:
+        print(f"{result['runs']} runs ({result['samples']} random-phase profiles x {len(spec.speeds_rpm)} speeds), "
+              "full model")
+        for k, w in result["worst"].items():
+            print(f"  {k:>8}: worst {w['value_um']:.4g} um against limit {w['limit_um']:.4g} um "
+                  f"({'pass' if w['passed'] else 'FAIL'})")
+        for k, d in result["ratio_to_limit"].items():
+            print(f"  {k:>8} / limit over samples: median {d['median']:.3f}, p95 {d['p95']:.3f}, max {d['max']:.3f}")
+        print(f"  smallest ball load {result['min_ball_load_n']:.2f} N; runs with contact lost: "
+              f"{result['contact_lost_runs']}")
+        print("PASSED" if result["passed"] else "FAILED")
+    return 0 if result["passed"] else EXIT_FAILURE
+
+
+def cmd_sweep(args) -> int:
+    import json
+
+    from ..sweeps import PARAMS, sweep, sweep_csv, write_sweep_plot
+
+    if args.param not in PARAMS:
+        raise InvalidInputError("--param", args.param, f"must be one of {', '.join(PARAMS)}")
+    system, settings = load_case(args.config)
+    values = parsing.grid("--values", args.values, "lin")
+    bar = progress_bar(len(values), f"sweep {args.param}")
+    try:
+        result = sweep(args.param, values, system, settings, args.surrogate, progress=bar.update)
+    finally:
+        bar.close()
+    out = Path(args.out)
+    write_text(out / "sweep.csv", sweep_csv(result))
+    write_text(out / "sweep.json", json.dumps(result, indent=2) + "\n")
+    use_file_backend()
+    files = write_sweep_plot(result, out)
+    if args.json:
+        print_json(result)
+    else:
+        print(f"{args.param:>18} {'cost':>9} {'uniform':>9} {'ratio':>6} {'cap_um':>8}  forbidden / status")
+        for r in result["rows"]:
+            if r["status"] != "optimal":
+                print(f"{r['value']:>18.6g}   {r['status']}")
+                continue
+            cu = r["cost_uniform"]
+            print(f"{r['value']:>18.6g} {r['cost']:>9.4g} {cu if cu else float('nan'):>9.4g} "
+                  f"{(cu / r['cost']) if cu else float('nan'):>6.2f} {r['uniform_equivalent_um'] or float('nan'):>8.4f}  "
+                  f"{','.join(map(str, r['forbidden_orders'])) or '-'}")
+        print(f"wrote {out / 'sweep.csv'}, {out / 'sweep.json'}, {', '.join(str(f) for f in files)}")
+    return 0

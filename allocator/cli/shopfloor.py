@@ -1,0 +1,87 @@
+"""``wavetol check`` and ``processes``: the shop-floor commands."""
+
+from __future__ import annotations
+
+
+from ._common import EXIT_FAILURE, print_json, write_text
+
+
+def add_parsers(sub):
+    p = sub.add_parser("check", help="accept or reject measured parts against a spec",
+                       description="Read measured roundness profiles (CSV with angle_deg,deviation_um, or a plain "
+                                   "two-column instrument export; files or folders), compute the amplitude per UPR "
+                                   "and compare every order with the spec. Exit 0 all pass, 1 some fail, 2 bad input.")
+    p.add_argument("profiles", nargs="+", metavar="PROFILE", help="profile files or folders of them")
+    p.add_argument("--spec", required=True, metavar="FILE", help="spec.json from wavetol allocate")
+    p.add_argument("--cutoff-upr", type=float, metavar="UPR",
+                   help="ISO 16610-21 Gaussian filter cut-off [UPR], e.g. 50 (default: no filter)")
+    p.add_argument("--out", metavar="FILE", help="write every part x order result to a CSV file")
+    p.add_argument("--no-predict", action="store_true", help="skip the surrogate's vibration prediction")
+    p.add_argument("--json", action="store_true", help="print the results as JSON")
+    p.set_defaults(func=cmd_check)
+
+    p = sub.add_parser("processes", help="which raceway processes and chains hold a spec, cheapest first",
+                       description="Compare the capability envelopes of a process catalog (built-in or --catalog) "
+                                   "with the spec and with its conventional uniform equivalent.")
+    p.add_argument("--spec", required=True, metavar="FILE", help="spec.json from wavetol allocate")
+    p.add_argument("--catalog", metavar="FILE", help="process catalog TOML (default: the built-in one)")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.set_defaults(func=cmd_processes)
+
+
+def cmd_check(args) -> int:
+    from ..shopfloor.check import check, results_csv, summarise
+    from ..shopfloor.profiles import collect, read_profile
+    from ..spec import Spec
+
+    spec = Spec.load(args.spec)
+    profiles = [read_profile(f) for f in collect(args.profiles)]  # every file is read (and refused) first
+    results = check(profiles, spec, cutoff_upr=args.cutoff_upr, predict=not args.no_predict)
+    summary = summarise(results)
+    if args.out:
+        write_text(args.out, results_csv(results))
+    if args.json:
+        print_json({"summary": summary, "parts": [{"part": r.part, "passed": r.passed, "rows": r.rows,
+                                                  "predicted": r.predicted} for r in results]})
+    else:
+        if len(results) == 1:
+            r = results[0]
+            print(f"{'order':>9} {'measured_um':>11} {'allowed_um':>10} {'margin_um':>10} status  reason")
+            for row in r.rows:
+                print(f"{str(row['order']):>9} {row['measured_um']:>11.4f} {row['allowed_um']:>10.4f} "
+                      f"{row['margin_um']:>10.4f} {row['status']:>6}  {row['reason']}")
+        for r in results:
+            fails = [x for x in r.rows if x["status"] == "FAIL"]
+            pred = "; ".join(f"{k} {v['value']:.3g} um (limit {v['limit']:.3g}) at {v['speed_rpm']:.0f} rpm"
+                             for k, v in r.predicted.items())
+            detail = ", ".join(f"{x['order']}: {x['measured_um']:.4f} > {x['allowed_um']:.4f}" for x in fails[:5])
+            print(f"{r.part}: {'PASS' if r.passed else 'FAIL'}" + (f" ({detail})" if fails else "")
+                  + (f"; predicted {pred}" if pred else ""))
+        y = summary["yield"]
+        print(f"yield: {summary['passed']} of {summary['parts']} parts ({100 * y:.1f} %)")
+        if summary["rejecting_orders"]:
+            print("orders rejecting parts most often: " + ", ".join(
+                f"{x['order']} ({x['parts']})" for x in summary["rejecting_orders"][:8]))
+    return 0 if summary["failed"] == 0 else EXIT_FAILURE
+
+
+def cmd_processes(args) -> int:
+    from ..shopfloor.processes import select_processes
+    from ..spec import Spec
+
+    res = select_processes(Spec.load(args.spec), args.catalog)
+    if args.json:
+        print_json(res)
+        return 0
+    print(f"{'route':<45} {'cost':>5} {'spec':>5} {'uniform':>7}  governing order (capability / allowed)")
+    for r in res["routes"]:
+        print(f"{r['route']:<45} {r['relative_cost']:>5.2f} {'yes' if r['meets_spec'] else 'no':>5} "
+              f"{'yes' if r['meets_uniform'] else 'no':>7}  {r['governing_order']} ({r['governing_ratio']:.2f})")
+    c, cu = res["cheapest"], res["cheapest_for_uniform_spec"]
+    print("")
+    print(f"cheapest route meeting the order-resolved spec: {c['route']} (cost {c['relative_cost']:.2f})"
+          if c else "no route in the catalog meets the spec")
+    print(f"cheapest route meeting the conventional uniform spec ({res['uniform_equivalent_um']:.4f} um per order): "
+          f"{cu['route']} (cost {cu['relative_cost']:.2f})" if cu else
+          f"no route in the catalog meets the conventional uniform spec ({res['uniform_equivalent_um']:.4f} um)")
+    return 0

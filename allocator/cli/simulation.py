@@ -1,0 +1,310 @@
+"""``wavetol simulate``, ``campaign``, ``train`` and ``predict``: the commands of the surrogate package."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from surrogate.errors import InvalidInputError
+from surrogate.physics.simulate import Options, grid_runs, simulate
+from surrogate.physics.system import RPM
+
+from .. import parsing
+from ..config import load_case
+from ._common import EXIT_FAILURE, EXIT_INTERRUPTED, command_line, print_json, progress_bar
+
+
+def _config_system(path):
+    """The bearing system of a configuration file (which may also hold the allocation sections)."""
+    return load_case(path)[0]
+
+
+def add_parsers(sub):
+    p = sub.add_parser("simulate", help="simulate waviness-induced vibration with the full nonlinear model",
+                       description="Simulate the runs orders x amplitudes x speeds and print the "
+                                   "waviness-induced vibration (the run minus the same run on perfect races).")
+    p.add_argument("--config", metavar="PATH", help="TOML configuration (default: built-in Table 1 bearing)")
+    _run_flags(p, None, "default: operation.speed_rpm of the config")
+    p.add_argument("--race", choices=("outer", "inner"), default="outer", help="wavy race (default outer)")
+    p.add_argument("--method", choices=("auto", "periodic", "transient"), default="auto",
+                   help="steady state by periodic shooting (outer race) or transient integration (default auto)")
+    p.add_argument("--json", action="store_true", help="print one JSON document on stdout instead of a table")
+    p.add_argument("--out", metavar="FILE", help="also write the results to FILE (.json or .csv)")
+    p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("campaign", help="run (or resume) a simulation campaign into a directory",
+                       description="Simulate the runs orders x amplitudes x speeds (plus optional random hold-out "
+                                   "runs), writing each result as it finishes. Running the same command again "
+                                   "resumes: only missing runs are computed.")
+    p.add_argument("--config", metavar="PATH", help="TOML configuration (default: built-in Table 1 bearing)")
+    p.add_argument("--orders", default="1-40", metavar="LIST", help="waviness orders (default 1-40)")
+    p.add_argument("--amplitudes-um", default="0.02:0.8:8", metavar="GRID",
+                   help="amplitudes [um]: start:stop:count[:lin|log] (default geometric) or a list "
+                        "(default 0.02:0.8:8)")
+    p.add_argument("--speeds-rpm", default="2000:6000:5", metavar="GRID",
+                   help="speeds [rpm]: start:stop:count[:lin|log] (default even) or a list (default 2000:6000:5)")
+    p.add_argument("--race", choices=("outer", "inner"), default="outer", help="wavy race (default outer)")
+    p.add_argument("--holdout", type=int, default=0, metavar="N",
+                   help="add N random off-grid runs for validating a surrogate (default 0)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the hold-out draw (default 0)")
+    p.add_argument("--out", required=True, metavar="DIR", help="campaign directory (created, or resumed)")
+    p.add_argument("--workers", type=int, default=None, metavar="N", help="worker processes (default: all cores)")
+    p.add_argument("--executor", choices=("local", "dask"), default="local",
+                   help="local process pool, or a dask.distributed cluster (default local)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="dask scheduler address, e.g. tcp://10.0.0.5:8786 (dask only; default a LocalCluster)")
+    p.set_defaults(func=cmd_campaign)
+
+    p = sub.add_parser("train", help="fit the surrogate to a campaign and validate it on its hold-out runs",
+                       description="Fit the order-resolved surrogate to a campaign's grid runs, validate it on the "
+                                   "campaign's hold-out runs, save it (JSON, gzip when FILE ends in .gz) and a "
+                                   "parity plot beside it.")
+    p.add_argument("--campaign", required=True, metavar="DIR", help="campaign directory (from wavetol campaign)")
+    p.add_argument("--out", required=True, metavar="FILE", help="surrogate file, e.g. table1.surrogate.json.gz")
+    p.add_argument("--json", action="store_true", help="print the validation report as JSON")
+    p.set_defaults(func=cmd_train)
+
+    p = sub.add_parser("predict", help="vibration predicted by the surrogate (fast; same JSON shape as simulate)",
+                       description="Predict the waviness-induced vibration of orders x amplitudes x speeds with a "
+                                   "trained surrogate, each value with its stated uncertainty.")
+    p.add_argument("--surrogate", metavar="FILE", help="surrogate file (default: the built-in Table 1 surrogate)")
+    _run_flags(p, "5000", "default 5000")
+    p.add_argument("--allow-outside", action="store_true",
+                   help="report queries outside the trained domain as null with in_domain false, instead of refusing")
+    p.add_argument("--json", action="store_true", help="print one JSON document on stdout instead of a table")
+    p.set_defaults(func=cmd_predict)
+
+
+def _run_flags(p, speed_default, speed_note):
+    """The orders x amplitudes x speeds flags shared by simulate and predict."""
+    p.add_argument("--orders", default="1-25", metavar="LIST", help="waviness orders, e.g. 1-25 or 7,9,15-17 "
+                   "(default 1-25)")
+    p.add_argument("--amplitude-um", default="0.05", metavar="LIST",
+                   help="waviness amplitudes [um], e.g. 0.05,0.1 (default 0.05)")
+    p.add_argument("--speed-rpm", default=speed_default, metavar="LIST",
+                   help=f"shaft speeds [rpm], e.g. 5000,3000 ({speed_note})")
+
+
+def cmd_simulate(args) -> int:
+    system = _config_system(args.config)
+    orders = parsing.int_list("--orders", args.orders, lo=1, hi=10000)
+    amps_um = parsing.float_list("--amplitude-um", args.amplitude_um, lo=0.0, lo_open=False)
+    if args.speed_rpm is None:
+        speeds_rpm = [system.operation.speed_rpm]
+    else:
+        speeds_rpm = parsing.float_list("--speed-rpm", args.speed_rpm, lo=0.0, lo_open=True)
+    out_path = Path(args.out) if args.out else None
+    if out_path is not None and out_path.suffix.lower() not in (".json", ".csv"):
+        raise InvalidInputError("--out", args.out, "must end in .json or .csv")
+    runs = grid_runs(orders, [a * 1e-6 for a in amps_um], [s * RPM for s in speeds_rpm], args.race)
+    bar = progress_bar(len(runs), "simulate")
+    try:
+        sim = simulate(system, runs, Options(method=args.method, chunk_size=64), progress=bar.update)
+    finally:
+        bar.close()
+    doc = sim.as_dict()
+    if out_path is not None:
+        _write(out_path, doc)
+    if args.json:
+        print_json(doc)
+    else:
+        sys.stdout.write(_table(doc))
+    bad = [r for r in sim.results if not r.converged]
+    if bad:
+        print(f"wavetol simulate: warning: {len(bad)} run(s) did not reach a steady state", file=sys.stderr)
+    return 0
+
+
+def cmd_campaign(args) -> int:
+    from surrogate.campaign import Grid, run_campaign
+
+    system = _config_system(args.config)
+    orders = parsing.int_list("--orders", args.orders, lo=1, hi=10000)
+    amps = parsing.grid("--amplitudes-um", args.amplitudes_um, "log")
+    speeds = parsing.grid("--speeds-rpm", args.speeds_rpm, "lin")
+    if args.workers is not None and args.workers < 1:
+        raise InvalidInputError("--workers", args.workers, "must be an integer >= 1")
+    if args.holdout < 0:
+        raise InvalidInputError("--holdout", args.holdout, "must be an integer >= 0")
+    grid = Grid(tuple(orders), tuple(a * 1e-6 for a in amps), tuple(s * RPM for s in speeds), args.race,
+                args.holdout, args.seed)
+    bar = progress_bar(None, "campaign")
+    state = {"first": True}
+
+    def progress(done, total):
+        if state["first"]:
+            bar.reset(total=total)
+            bar.update(done)
+            bar.refresh()
+            state["first"] = False
+        else:
+            bar.update(done - bar.n)
+
+    try:
+        report = run_campaign(system, grid, args.out, workers=args.workers, executor=args.executor,
+                              scheduler=args.scheduler, progress=progress, command=command_line())
+    except KeyboardInterrupt:
+        bar.close()
+        print(f"wavetol campaign: interrupted; finished runs are in {args.out}; run the same command to resume",
+              file=sys.stderr)
+        return EXIT_INTERRUPTED
+    finally:
+        bar.close()
+    msg = (f"campaign {args.out}: {report.done} of {report.total} runs done "
+           f"({report.already_done} found on disk, {report.computed} computed now)")
+    if report.dropped_torn_row:
+        msg += "; a torn last row from an interrupted run was dropped and recomputed"
+    print(msg)
+    if report.failures:
+        print(f"{len(report.failures)} run(s) failed (listed in {args.out}/failures.csv):", file=sys.stderr)
+        for f in report.failures[:20]:
+            print(f"  run {f['run_id']}: order {f['order']}, {f['amplitude_um']} um, {f['speed_rpm']} rpm: "
+                  f"{f['error']}", file=sys.stderr)
+        return EXIT_FAILURE
+    return 0
+
+
+def cmd_train(args) -> int:
+    from surrogate.train import train
+
+    model, report = train(args.campaign, args.out, command=command_line())
+    if args.json:
+        print_json(report)
+        return 0
+    print(f"surrogate written to {args.out} (parity plot {report['parity_plot']})")
+    print(f"hold-out runs: {report['holdout_runs']} ({report['in_domain']} inside the domain)")
+    print(f"{'output':>11} {'significant':>11} {'median_rel':>10} {'p95_rel':>8} {'max_rel':>8} {'max_abs/largest':>15}  targets")
+    for name, s in report["outputs"].items():
+        def pct(x):
+            return "-" if x is None else f"{100 * x:.2f}%"
+        print(f"{name:>11} {s['significant_runs']:>11} {pct(s['median_rel']):>10} {pct(s['p95_rel']):>8} "
+              f"{pct(s['max_rel']):>8} {pct(s['max_abs_frac']):>15}  {'met' if s['meets_targets'] else 'MISSED'}")
+    return 0
+
+
+def cmd_predict(args) -> int:
+    from surrogate.builtin import builtin_surrogate
+    from surrogate.physics.kinematics import frequencies
+    from surrogate.model import WavinessSurrogate
+
+    model = WavinessSurrogate.load(args.surrogate) if args.surrogate else builtin_surrogate()
+    orders = parsing.int_list("--orders", args.orders, lo=1, hi=10000)
+    amps = parsing.float_list("--amplitude-um", args.amplitude_um, lo=0.0, lo_open=True)
+    speeds = parsing.float_list("--speed-rpm", args.speed_rpm, lo=0.0, lo_open=True)
+    system = model.system_
+    runs = []
+    for k in orders:
+        for a in amps:
+            for rpm in speeds:
+                p = model.predict(k, a, rpm, strict=not args.allow_outside)
+                runs.append(_prediction_run(model, k, a, rpm, p))
+    f0 = frequencies(system.bearing, speeds[0] * RPM)
+    doc = {"frequencies_hz": f0.as_dict(),
+           "natural_frequencies_hz": _natural(system),
+           "surrogate": {"path": args.surrogate or "built-in", "config_hash": model.system_hash_},
+           "runs": runs}
+    if args.json:
+        print_json(doc)
+    else:
+        sys.stdout.write(_prediction_table(doc))
+    return 0
+
+
+def _natural(system) -> dict:
+    from surrogate.physics.assembly import Assembly, static_equilibrium
+
+    eq = static_equilibrium(Assembly.build(system))
+    return {"radial": eq.natural_frequency("radial"), "axial": eq.natural_frequency("axial")}
+
+
+def _prediction_run(model, order, amp_um, rpm, p) -> dict:
+    def val(name):
+        x = float(p.values[name][0])
+        return None if np.isnan(x) else x
+
+    def unc(name):
+        x = float(p.uncertainty[name][0])
+        return None if np.isnan(x) else x
+
+    f_bp = model.frf_.bpfo_per_rpm * rpm
+    lines = [{"l": l, "frequency_hz": l * f_bp, "radial_um": val(f"l{l}_radial"), "axial_um": val(f"l{l}_axial")}
+             for l in (1, 2, 3)]
+    inside = bool(p.in_domain[0])
+    return {"order": order, "amplitude_um": amp_um, "speed_rpm": rpm, "race": "outer",
+            "radial_rms_um": val("radial_rms"), "axial_rms_um": val("axial_rms"), "lines": lines,
+            "min_ball_load_n": val("min_ball_load_n"), "contact_lost": False if inside else None,
+            "in_domain": inside,
+            "uncertainty": {"radial_rms_um": unc("radial_rms"), "axial_rms_um": unc("axial_rms"),
+                            "lines": [{"l": l, "radial_um": unc(f"l{l}_radial"), "axial_um": unc(f"l{l}_axial")}
+                                      for l in (1, 2, 3)]}}
+
+
+def _prediction_table(doc: dict) -> str:
+    f = doc["frequencies_hz"]
+    out = [f"surrogate: {doc['surrogate']['path']}   BPFO {f['bpfo']:.2f} Hz at the first speed", "",
+           f"{'order':>5} {'amp_um':>8} {'speed_rpm':>9} {'radial_rms_um':>13} {'+/-':>9} {'axial_rms_um':>12} "
+           f"{'+/-':>9} {'min_load_n':>10}"]
+    for r in doc["runs"]:
+        if not r["in_domain"]:
+            out.append(f"{r['order']:>5} {r['amplitude_um']:>8.4g} {r['speed_rpm']:>9.1f}   outside the trained domain")
+            continue
+        u = r["uncertainty"]
+        out.append(f"{r['order']:>5} {r['amplitude_um']:>8.4g} {r['speed_rpm']:>9.1f} {r['radial_rms_um']:>13.4e} "
+                   f"{u['radial_rms_um']:>9.1e} {r['axial_rms_um']:>12.4e} {u['axial_rms_um']:>9.1e} "
+                   f"{r['min_ball_load_n']:>10.3f}")
+    return "\n".join(out) + "\n"
+
+
+TABLE_COLUMNS = ("order", "amplitude_um", "speed_rpm", "race", "radial_rms_um", "axial_rms_um",
+               "radial_velocity_rms_mm_s", "axial_velocity_rms_mm_s", "radial_offset_um", "axial_offset_um",
+               "strongest_line_hz", "min_ball_load_n", "contact_lost", "method", "converged")
+
+
+def _run_row(run: dict) -> dict:
+    row = {k: run.get(k) for k in TABLE_COLUMNS if k != "strongest_line_hz"}
+    lines = run["lines"]
+    row["strongest_line_hz"] = (max(lines, key=lambda ln: max(ln["radial_um"], ln["axial_um"]))["frequency_hz"]
+                                if lines else None)
+    return {k: row[k] for k in TABLE_COLUMNS}
+
+
+def _write(path: Path, doc: dict) -> None:
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if path.suffix.lower() == ".json":
+            path.write_text(json.dumps(doc, indent=2) + "\n")
+        else:
+            buf = io.StringIO()
+            writer = csv.DictWriter(buf, fieldnames=TABLE_COLUMNS)
+            writer.writeheader()
+            for run in doc["runs"]:
+                writer.writerow(_run_row(run))
+            path.write_text(buf.getvalue())
+    except OSError as exc:
+        raise InvalidInputError("--out", str(path), f"cannot be written ({exc.strerror})") from None
+
+
+def _table(doc: dict) -> str:
+    f = doc["frequencies_hz"]
+    nat = doc["natural_frequencies_hz"]
+    out = [f"shaft {f['shaft']:.2f} Hz  cage {f['cage']:.2f} Hz  BPFO {f['bpfo']:.2f} Hz  "
+           f"BPFI {f['bpfi']:.2f} Hz  ball spin {f['ball_spin']:.2f} Hz",
+           f"natural frequencies: radial {nat['radial']:.1f} Hz, axial {nat['axial']:.1f} Hz",
+           ""]
+    head = (f"{'order':>5} {'amp_um':>8} {'speed_rpm':>9} {'race':>5} {'radial_rms_um':>13} {'axial_rms_um':>12} "
+            f"{'rad_vel_mm_s':>12} {'ax_vel_mm_s':>11} {'line_hz':>9} {'min_load_n':>10} {'lost':>4}")
+    out.append(head)
+    for run in doc["runs"]:
+        row = _run_row(run)
+        line = row["strongest_line_hz"]
+        out.append(f"{row['order']:>5} {row['amplitude_um']:>8.4g} {row['speed_rpm']:>9.1f} {row['race']:>5} "
+                   f"{row['radial_rms_um']:>13.4e} {row['axial_rms_um']:>12.4e} "
+                   f"{row['radial_velocity_rms_mm_s']:>12.4e} {row['axial_velocity_rms_mm_s']:>11.4e} "
+                   f"{(f'{line:.2f}' if line is not None else '-'):>9} {row['min_ball_load_n']:>10.3f} "
+                   f"{'yes' if row['contact_lost'] else 'no':>4}")
+    return "\n".join(out) + "\n"

@@ -1,0 +1,169 @@
+"""The allocate job: system and settings -> surrogate -> problem -> solve -> :class:`Allocation`.
+
+``allocate()`` with no arguments solves the built-in Table 1 case with the built-in surrogate.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+
+from surrogate.builtin import builtin_surrogate
+from surrogate.errors import InvalidInputError
+from surrogate.model import WavinessSurrogate
+from surrogate.physics.config import system_hash
+from surrogate.physics.system import System
+
+from .autobuild import build_grid, surrogate_for_system
+from .problem import AllocationProblem
+from .settings import Settings
+from .solvers import SOLVERS, SolveResult, solve
+from .spec import Spec, SurrogateSource, build_spec
+
+
+class CrossCheckWarning(UserWarning):
+    """The convex (Clarabel) cross-check of an IPOPT allocation failed; the spec records why."""
+
+
+def resolve_surrogate(system: System, settings: Settings, surrogate=None, progress=None,
+                      workers: int | None = None) -> tuple[WavinessSurrogate, SurrogateSource]:
+    """The surrogate for ``system`` and where it came from.
+
+    Parameters
+    ----------
+    surrogate : None, path or WavinessSurrogate
+        A trained model or its file (refused when trained for another system); None: the built-in one when it
+        covers the system, orders and speeds, else one built and cached for this configuration.
+    progress : callable(done, total), optional
+        Progress of a surrogate build.
+    workers : int, optional
+        Worker processes of a surrogate build (default: all cores).
+    """
+    if surrogate is not None:
+        if isinstance(surrogate, WavinessSurrogate):
+            model, path = surrogate, None
+            kind = "built-in" if surrogate is builtin_surrogate() else "given"
+        else:
+            model, kind, path = WavinessSurrogate.load(surrogate), "file", str(surrogate)
+        if model.system_hash_ != system_hash(system):
+            raise InvalidInputError("surrogate", str(path or "model"), "was trained for another bearing or "
+                                    "operating point than the system; it is never used for another system")
+        return model, _source(model, kind, path)
+    builtin = builtin_surrogate()
+    z = system.bearing.ball_count
+    order_max = max(settings.limits.orders) if settings.limits.orders else (settings.limits.order_max or 4 * z + 2)
+    lo, hi = settings.limits.speed_range_rpm
+    if builtin.system_hash_ == system_hash(system) and order_max <= builtin.orders_.max() \
+            and builtin.speeds_rpm_[0] <= lo and hi <= builtin.speeds_rpm_[-1]:
+        return builtin, _source(builtin, "built-in", None)
+    grid = build_grid(order_max, (lo, hi))
+    model, where = surrogate_for_system(system, grid, workers=workers, progress=progress)
+    return model, _source(model, "built", str(where))
+
+
+def _source(model: WavinessSurrogate, kind: str, path) -> SurrogateSource:
+    return SurrogateSource(kind, None if path is None else str(path), model.system_hash_,
+                           {o: model.uncertainty_[o]["relative"] for o in model.uncertainty_})
+
+
+@dataclass
+class Allocation:
+    """A solved allocation: the spec, the problem it solved and the solver's result.
+
+    Attributes
+    ----------
+    spec : Spec
+    problem : AllocationProblem
+    result : SolveResult
+    """
+
+    spec: Spec
+    problem: AllocationProblem
+    result: SolveResult
+
+    def plot_amplitudes(self, ax=None):
+        """Allowed amplitude per order (see :func:`allocator.plots.plot_amplitudes`); returns the Axes."""
+        from .plots import plot_amplitudes
+
+        return plot_amplitudes(self.spec, ax=ax)
+
+    def plot_campbell(self, ax=None):
+        """Campbell diagram of the ball-pass lines and coupled bands; returns the Axes."""
+        from .plots import plot_campbell
+
+        return plot_campbell(self.spec, ax=ax)
+
+    def plot_budget(self, ax=None):
+        """Share of every requirement used, and predicted vibration against speed; returns the Axes pair."""
+        from .plots import plot_budget
+
+        return plot_budget(self.spec, ax=ax)
+
+    def write(self, directory: str | Path, plots: bool = True) -> list[Path]:
+        """Write ``spec.json``, ``spec.csv`` and (with ``plots``) the three figures as PNG and SVG."""
+        files = self.spec.write(directory)
+        if plots:
+            from .plots import write_figures
+
+            files += write_figures(self.spec, directory)
+        return files
+
+
+def allocate(system: System | None = None, settings: Settings | None = None, *, surrogate=None,
+             solver: str = "ipopt", cross_check: bool = True, progress=None,
+             workers: int | None = None) -> Allocation:
+    """Allocate order-resolved waviness tolerances.
+
+    Parameters
+    ----------
+    system : System, optional
+        The bearing system (default: the seed paper's Table 1).
+    settings : Settings, optional
+        Limits, coupling, cost and process settings (default: the built-in case).
+    surrogate : None, path or WavinessSurrogate
+        See :func:`resolve_surrogate`.
+    solver : {"ipopt", "clarabel"}
+        IPOPT on the nonlinear surrogate (warm-started and cross-checked by Clarabel) or Clarabel alone on the
+        convex variant.
+    cross_check : bool
+        Cross-check IPOPT with Clarabel (a failed cross-check warns with :class:`CrossCheckWarning`).
+
+    Raises
+    ------
+    InvalidInputError
+        Bad input, or requirements no spectrum can meet (:class:`~allocator.problem.InfeasibleError`).
+    SolverError
+        A failed solve: no spec is ever returned from one.
+    """
+    if solver not in SOLVERS:
+        raise InvalidInputError("solver", solver, f"must be one of {', '.join(SOLVERS)}")
+    system = System() if system is None else system
+    settings = Settings() if settings is None else settings
+    if not isinstance(system, System):
+        raise InvalidInputError("system", type(system).__name__, "must be a surrogate.System")
+    if not isinstance(settings, Settings):
+        raise InvalidInputError("settings", type(settings).__name__, "must be an allocator.Settings")
+    model, source = resolve_surrogate(system, settings, surrogate, progress=progress, workers=workers)
+    problem = AllocationProblem(system, model, settings)
+    result, check = solve(problem, solver, cross_check=cross_check and solver == "ipopt")
+    if check is not None and check.get("status") == "failed":
+        warnings.warn(f"the convex cross-check failed ({check['message']}); the IPOPT spec stands unchecked",
+                      CrossCheckWarning, stacklevel=2)
+    return Allocation(build_spec(problem, result, check, settings, source), problem, result)
+
+
+def surrogate_for_spec(spec: Spec) -> WavinessSurrogate:
+    """The surrogate a spec was made with, from its recorded source (rebuilt for the system when a built one
+    has left the cache)."""
+    src = spec.surrogate
+    if src.kind == "file":
+        return resolve_surrogate(spec.system, spec.settings, src.path)[0]
+    if src.kind == "built" and src.path and Path(src.path).exists():
+        return resolve_surrogate(spec.system, spec.settings, src.path)[0]
+    return resolve_surrogate(spec.system, spec.settings, None)[0]
+
+
+def problem_for_spec(spec: Spec) -> AllocationProblem:
+    """The allocation problem a spec was solved on (same system, settings and surrogate)."""
+    return AllocationProblem(spec.system, surrogate_for_spec(spec), spec.settings)
