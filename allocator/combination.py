@@ -74,6 +74,22 @@ def line_of(order: int, ball_count: int) -> int:
     return max(1, round(int(order) / int(ball_count)))
 
 
+FORWARD, BACKWARD = "forward", "backward"
+WHIRLS = (FORWARD, BACKWARD)
+
+
+def whirl_of(order: int, ball_count: int) -> str | None:
+    """The whirl direction of the first-order radial force of outer-race order k (docs/model.md section 4.2):
+    ``forward`` for k = l Z - 1, ``backward`` for k = l Z + 1 (l >= 1), None for every other order (no
+    first-order radial force; its weak radial lines may whirl either way)."""
+    k, z = int(order), int(ball_count)
+    if k >= z - 1 and (k + 1) % z == 0:
+        return FORWARD
+    if k > z and (k - 1) % z == 0:
+        return BACKWARD
+    return None
+
+
 def line_output(line: int, direction: str) -> str:
     """The surrogate output of one ball-pass line in one direction, e.g. ``l2_radial``."""
     return f"l{int(line)}_{direction}"
@@ -131,15 +147,31 @@ class CombinationRule:
         """Every ball-pass line that an order or an intermodulation product drives."""
         return sorted({line_of(k, self.ball_count) for k in self.orders + self.equivalent_orders})
 
-    def _membership(self, orders) -> np.ndarray:
-        lines = self.lines
-        m = np.zeros((len(lines), len(orders)))
+    def rows(self, kind: Kind) -> list[tuple[int, str | None]]:
+        """The groups of a vibration requirement, each summed coherently: (line, whirl) for the radial kinds
+        (a forward and a backward whirl at one frequency add in mean square whatever their phases), (line, None)
+        for the axial ones."""
+        kind = Kind(kind)
+        if kind.direction == "radial":
+            return [(l, w) for l in self.lines for w in WHIRLS]
+        return [(l, None) for l in self.lines]
+
+    def _membership(self, orders, kind: Kind) -> np.ndarray:
+        rows = self.rows(kind)
+        index = {r: i for i, r in enumerate(rows)}
+        m = np.zeros((len(rows), len(orders)))
         for j, k in enumerate(orders):
-            m[lines.index(line_of(k, self.ball_count)), j] = 1.0
+            l = line_of(k, self.ball_count)
+            if kind.direction == "radial":
+                w = whirl_of(k, self.ball_count)
+                for ww in ((w,) if w else WHIRLS):  # unknown whirl: counted in both (an upper bound)
+                    m[index[(l, ww)], j] = 1.0
+            else:
+                m[index[(l, None)], j] = 1.0
         return m
 
     def line_matrices(self, kind: Kind, speed_rpm: float) -> tuple[np.ndarray, np.ndarray]:
-        """(M_orders, M_equivalent): rows are lines; row l holds the weight of each order on that line.
+        """(M_orders, M_equivalent): one row per group (see :meth:`rows`), the weight of each order in it.
 
         The weight is 1 for displacement, 2 pi l f_bp [1/s] x 1e-3 for velocity (um -> mm/s).
         """
@@ -147,10 +179,25 @@ class CombinationRule:
         key = (kind, float(speed_rpm))
         if key not in self._cache:
             scale = np.array([2 * math.pi * l * self.bpfo_per_rpm * speed_rpm * 1e-3 if kind.is_velocity else 1.0
-                              for l in self.lines])
-            self._cache[key] = (scale[:, None] * self._membership(self.orders),
-                                scale[:, None] * self._membership(self.equivalent_orders))
+                              for l, _ in self.rows(kind)])
+            self._cache[key] = (scale[:, None] * self._membership(self.orders, kind),
+                                scale[:, None] * self._membership(self.equivalent_orders, kind))
         return self._cache[key]
+
+    def coupling_weights(self, direction: str) -> tuple[np.ndarray, np.ndarray]:
+        """Weights of the orders' (and equivalent orders') line outputs in a coupling requirement.
+
+        The limited quantity is the line's amplitude along its worst direction, the semi-major axis a + b of the
+        whirl ellipse (a forward, b backward radius). An order with a known whirl contributes its whole line
+        output to a or to b; an order without one (a weak line of output sqrt(a^2 + b^2)) at most
+        sqrt(2) times its output. Axially the line is a plain amplitude: weight 1.
+        """
+        def w(orders):
+            if direction != "radial":
+                return np.ones(len(orders))
+            return np.array([1.0 if whirl_of(k, self.ball_count) else math.sqrt(2.0) for k in orders])
+
+        return w(self.orders), w(self.equivalent_orders)
 
     def line_vector(self, kind: Kind, speed_rpm: float, y_orders, y_equivalent=None):
         """Coherent sums per line of the per-order RMS responses [um] (and of the equivalent orders' responses
@@ -170,13 +217,14 @@ class CombinationRule:
             return ca.sumsqr(v)
         return float(np.dot(v, v))
 
-    @staticmethod
-    def coupling(y_line_orders, y_line_equivalent=None):
-        """One line in one direction inside a coupled band: the coherent sum of the orders' line outputs [um]."""
-        total = matvec(np.ones((1, _length(y_line_orders))), y_line_orders)
-        if y_line_equivalent is not None and _length(y_line_equivalent):
-            total = total + matvec(np.ones((1, _length(y_line_equivalent))), y_line_equivalent)
-        return total[0] if not _is_casadi(total) else total
+    def coupling(self, direction: str, y_line_orders, y_line_equivalent=None):
+        """One line in one direction inside a coupled band: the worst-direction amplitude of the line, the
+        coherent sum of the orders' weighted line outputs (see :meth:`coupling_weights`) [um]."""
+        w_o, w_e = self.coupling_weights(direction)
+        total = matvec(w_o[None, :], y_line_orders)
+        if y_line_equivalent is not None and len(self.equivalent_orders):
+            total = total + matvec(w_e[None, :], y_line_equivalent)
+        return total[0]
 
     @staticmethod
     def roundness(a):

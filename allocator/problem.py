@@ -305,7 +305,7 @@ class AllocationProblem:
                 key = line_output(c.detail["line"], c.detail["direction"])
                 y = [per_speed[c.speed_rpm][j][key] for j in range(len(self.orders))]
                 y_eq = None if eq_vec is None else ca.DM(self.equivalent_gains(c.speed_rpm, key)) * eq_vec
-                out.append(rule.coupling(y, y_eq) / c.limit)
+                out.append(rule.coupling(c.detail["direction"], y, y_eq) / c.limit)
             elif c.kind == Kind.ROUNDNESS:
                 out.append(rule.roundness(a) / c.limit)
             elif c.kind == Kind.CONTACT:
@@ -329,7 +329,7 @@ class AllocationProblem:
                 key = line_output(c.detail["line"], c.detail["direction"])
                 y = np.array([response.gain(k, c.speed_rpm, key) for k in self.orders]) * a
                 y_eq = None if eq is None else self.equivalent_gains(c.speed_rpm, key) * eq
-                out.append(float(rule.coupling(y, y_eq)) / c.limit)
+                out.append(float(rule.coupling(c.detail["direction"], y, y_eq)) / c.limit)
             elif c.kind == Kind.ROUNDNESS:
                 out.append(float(rule.roundness(a)) / c.limit)
             else:

@@ -208,7 +208,7 @@ def convex_values(problem: AllocationProblem, a, response: LinearResponse, eq: d
             key = line_output(c.detail["line"], c.detail["direction"])
             g = np.array([response.gain(k, c.speed_rpm, key) for k in problem.orders]) * w
             y_eq = None if e is None else problem.equivalent_gains(c.speed_rpm, key) * e * w
-            out.append(rule.coupling(cp.multiply(g, a), y_eq))
+            out.append(rule.coupling(c.detail["direction"], cp.multiply(g, a), y_eq))
         elif c.kind == Kind.ROUNDNESS:
             out.append(rule.roundness(a) * w)
         else:

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from allocator.combination import CombinationRule, Kind, line_of
+from allocator.combination import BACKWARD, FORWARD, CombinationRule, Kind, line_of, whirl_of
 from allocator.problem import AllocationProblem
 from allocator.settings import Settings
 from allocator.solvers import convex_values
@@ -15,14 +15,26 @@ def test_line_of_an_order():
     assert line_of(11, 10) == 1 and line_of(19, 10) == 2
 
 
-def test_coherent_within_a_line_rss_across_lines():
-    rule = CombinationRule((7, 9, 15), 8, 0.0571)
-    # 7 and 9 on line 1 add coherently, 15 on line 2 in mean square
-    assert rule.rms_squared(Kind.RADIAL, 5000.0, np.array([1.0, 2.0, 4.0])) == pytest.approx(3.0 ** 2 + 4.0 ** 2)
+def test_whirl_of_each_order():
+    assert [whirl_of(k, 8) for k in (7, 9, 15, 17, 23, 25)] == [FORWARD, BACKWARD] * 3
+    assert all(whirl_of(k, 8) is None for k in (1, 2, 4, 8, 16, 10))
+    assert whirl_of(9, 10) == FORWARD and whirl_of(11, 10) == BACKWARD
+
+
+def test_coherent_per_whirl_and_line_rss_across():
+    """Radially: 7 (forward) and 9 (backward) in mean square, 6 (no first-order whirl) coherent with both,
+    15 (line 2, forward) apart. Axially: coherent within a line, RSS across lines."""
+    rule = CombinationRule((6, 7, 9, 15), 8, 0.0571)
+    y = np.array([0.5, 1.0, 2.0, 4.0])
+    assert rule.rms_squared(Kind.RADIAL, 5000.0, y) == pytest.approx(1.5 ** 2 + 2.5 ** 2 + 4.0 ** 2)
+    assert rule.rms_squared(Kind.AXIAL, 5000.0, y) == pytest.approx(3.5 ** 2 + 4.0 ** 2)
     # velocity: each line times 2 pi l f_bp [1/s], um -> mm/s
-    f = 0.0571 * 5000.0
-    want = (3.0 * 2 * np.pi * f * 1e-3) ** 2 + (4.0 * 2 * np.pi * 2 * f * 1e-3) ** 2
-    assert rule.rms_squared(Kind.RADIAL_VELOCITY, 5000.0, np.array([1.0, 2.0, 4.0])) == pytest.approx(want)
+    w = 2 * np.pi * 0.0571 * 5000.0 * 1e-3
+    want = (1.5 * w) ** 2 + (2.5 * w) ** 2 + (4.0 * 2 * w) ** 2
+    assert rule.rms_squared(Kind.RADIAL_VELOCITY, 5000.0, y) == pytest.approx(want)
+    # coupling: the worst-direction amplitude a + b; an order without a known whirl at most sqrt(2) x its output
+    assert rule.coupling("radial", y) == pytest.approx(0.5 * np.sqrt(2) + 1.0 + 2.0 + 4.0)
+    assert rule.coupling("axial", y) == pytest.approx(7.5)
 
 
 def test_casadi_cvxpy_and_numpy_evaluate_the_same_rule(builtin):

@@ -12,15 +12,19 @@ from surrogate.errors import InvalidInputError, SolverError
 from surrogate.physics.system import System
 
 
-def single_rss_problem(builtin, p=1.0, limit=0.01, orders=(8, 16, 24, 32)):
-    """One radial RMS constraint at one speed; orders 8, 16, 24, 32, each on its own line (RSS)."""
+def single_rss_problem(builtin, p=1.0, limit=0.01, orders=(8, 16, 24, 32), direction="axial"):
+    """One RMS constraint at one speed in ``direction`` (the other limit out of reach); by default orders 8, 16,
+    24, 32, each on its own line (RSS)."""
+    big = 1e3
     settings = Settings(
-        limits=Limits(radial_limit_um=limit, axial_limit_um=1e3, roundness_limit_um=1e4, contact_fraction=0.99,
-                      speed_range_rpm=(5000.0, 5000.0), speed_points=1, orders=orders, intermodulation=False),
+        limits=Limits(radial_limit_um=limit if direction == "radial" else big,
+                      axial_limit_um=limit if direction == "axial" else big, roundness_limit_um=1e4,
+                      contact_fraction=0.99, speed_range_rpm=(5000.0, 5000.0), speed_points=1, orders=orders,
+                      intermodulation=False),
         coupling=Coupling(natural_margin=0.0, avoid=()), cost=CostModel(p=p))
     problem = AllocationProblem(System(), builtin, settings)
     gains = dict(zip(orders, (0.3, 0.05, 0.02, 0.011)))
-    response = LinearResponse(lambda k, rpm, out: gains.get(k, 0.0) if out == "radial_rms" else 0.0)
+    response = LinearResponse(lambda k, rpm, out: gains.get(k, 0.0) if out == f"{direction}_rms" else 0.0)
     return problem, response, gains
 
 
@@ -36,8 +40,20 @@ def test_single_rss_constraint_matches_its_lagrange_closed_form(builtin, p):
 
 
 @pytest.mark.parametrize("p", [1.0, 2.0])
+def test_opposite_whirls_on_one_line_match_the_rss_closed_form(builtin, p):
+    """Radially, 7 (forward) and 9 (backward) share the BPFO line but add in mean square (docs/model.md 4.2):
+    (g7 A7)^2 + (g9 A9)^2 <= L^2, the RSS closed form."""
+    problem, response, gains = single_rss_problem(builtin, p, orders=(7, 9), direction="radial")
+    g = np.array(list(gains.values()))
+    closed = 0.01 * g ** (-2 / (p + 2)) / np.sqrt(np.sum(g ** (2 * p / (p + 2))))
+    for res in (solve_ipopt(problem, response=response), solve_clarabel(problem, response=response)):
+        np.testing.assert_allclose(res.amplitudes_um, closed, rtol=1e-4, err_msg=res.solver)
+
+
+@pytest.mark.parametrize("p", [1.0, 2.0])
 def test_coherent_line_matches_its_lagrange_closed_form(builtin, p):
-    """Orders 7 and 9 share the BPFO line: (g7 A7 + g9 A9)^2 <= L^2 gives A_k = L g_k^(-1/(p+1)) / sum g^(p/(p+1))."""
+    """Axially, orders 7 and 9 on the BPFO line add coherently: (g7 A7 + g9 A9)^2 <= L^2 gives
+    A_k = L g_k^(-1/(p+1)) / sum g^(p/(p+1))."""
     problem, response, gains = single_rss_problem(builtin, p, orders=(7, 9))
     g = np.array(list(gains.values()))
     closed = 0.01 * g ** (-1 / (p + 1)) / np.sum(g ** (p / (p + 1)))
@@ -80,8 +96,10 @@ def test_tighter_limits_never_allow_more(builtin):
             assert res.amplitudes_um[j7] <= prev.amplitudes_um[j7] * (1 + 1e-7)
             assert res.amplitudes_um[j9] <= prev.amplitudes_um[j9] * (1 + 1e-7)
         prev = res
-    # without a binding sum constraint every order is monotone
-    loose = Settings(limits=Limits(roundness_limit_um=1e3, contact_fraction=0.99))
+    # without a binding sum or coupling constraint every order is monotone (a coupling line shared by orders of
+    # several whirls may give 15 and 17 room when tighter RMS limits shrink their neighbours)
+    loose = Settings(limits=Limits(roundness_limit_um=1e3, contact_fraction=0.99),
+                     coupling=Coupling(natural_margin=0.0, avoid=()))
     p2 = AllocationProblem(System(), builtin, loose)
     a = solve_ipopt(p2, settings=loose)
     b = solve_ipopt(p2, settings=with_overrides(loose, radial_limit_um=0.01, axial_limit_um=0.001))

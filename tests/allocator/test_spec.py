@@ -75,7 +75,7 @@ def test_uniform_equivalent_is_the_largest_single_cap(default_allocation):
     assert u == pytest.approx(uniform_equivalent(problem), rel=1e-12)
     gain = spec.gain
     assert gain.cost_ratio_uniform_over_allocated > 2.0  # the paper's point, in numbers
-    assert gain.median_widening_factor > 3.0
+    assert gain.median_widening_factor > 2.5  # the uniform cap gains from the exact worst case too (0.0061 um)
     for o in spec.orders:
         assert o.widening_factor == pytest.approx(o.max_amplitude_um / u, rel=1e-12)
 
