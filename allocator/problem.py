@@ -35,6 +35,49 @@ from .settings import Settings
 DIRECTIONS = ("radial", "axial")
 
 
+BAND_RTOL = 1e-9
+"""Relative tolerance of band membership: a line computed at a band-edge speed lies on the edge to rounding."""
+
+
+def in_band(frequency_hz: float, low_hz: float, high_hz: float) -> bool:
+    """True when a line frequency lies inside a coupled band, its edges included (to ``BAND_RTOL``)."""
+    return low_hz * (1 - BAND_RTOL) <= frequency_hz <= high_hz * (1 + BAND_RTOL)
+
+
+def speed_grid(lo: float, hi: float, points: int) -> np.ndarray:
+    """The even speed grid of a range [rpm]: both ends and every multiple of a 1-2-5 step at or below
+    (hi - lo) / (points - 1) in between. Grids of nested ranges with the same step are nested, so a wider range
+    checks every speed a narrower one did (and its cost never falls)."""
+    if hi <= lo:
+        return np.array([lo])
+    if points <= 1:
+        return np.array([lo, hi])
+    return stepped_grid(lo, hi, grid_step(lo, hi, points))
+
+
+def grid_step(lo: float, hi: float, points: int) -> float:
+    """The 1-2-5 step [rpm] at or below (hi - lo) / (points - 1)."""
+    raw = (hi - lo) / (points - 1)
+    decade = 10.0 ** math.floor(math.log10(raw))
+    return max(m * decade for m in (1.0, 2.0, 5.0) if m * decade <= raw * (1 + 1e-12))
+
+
+def stepped_grid(lo: float, hi: float, step: float) -> np.ndarray:
+    """lo, every multiple of ``step`` strictly inside (lo, hi), and hi [rpm]."""
+    inner = step * np.arange(math.floor(lo / step) + 1, math.ceil(hi / step))
+    inner = inner[(inner > lo * (1 + BAND_RTOL)) & (inner < hi * (1 - BAND_RTOL))]
+    return np.concatenate([[lo], inner, [hi]])
+
+
+def _distinct(speeds: list[float]) -> np.ndarray:
+    """Sorted speeds [rpm] without near-duplicates (closer than BAND_RTOL relative): the first of each kept."""
+    out: list[float] = []
+    for s in speeds:
+        if not out or s > out[-1] * (1 + BAND_RTOL):
+            out.append(s)
+    return np.array(out)
+
+
 class InfeasibleError(InvalidInputError):
     """Requirements that no allowed spectrum can meet; the message names the constraint and the numbers."""
 
@@ -147,14 +190,14 @@ class AllocationProblem:
         if lim.speeds_rpm:
             speeds = set(lim.speeds_rpm)
         else:
-            speeds = set(np.linspace(lo, hi, lim.speed_points).tolist()) if lim.speed_points > 1 else {lo}
+            speeds = set(speed_grid(lo, hi, lim.speed_points).tolist())
         for band in self.bands:
             for l in range(1, settings.coupling.lines + 1):
                 for f in (band["frequency_hz"], band["low_hz"], band["high_hz"]):
                     s = f / (l * self.bpfo_per_rpm)
-                    if lo <= s <= hi:
-                        speeds.add(float(f"{s:.9g}"))
-        self.speeds_rpm = np.array(sorted(speeds))
+                    if lo * (1 - BAND_RTOL) <= s <= hi * (1 + BAND_RTOL):
+                        speeds.add(float(min(max(s, lo), hi)))  # exact: a band edge is checked on its edge
+        self.speeds_rpm = _distinct(sorted(speeds))
         self.lower = np.array([settings.process.floor(k) for k in self.orders])
         self.upper = np.array([float(surrogate.max_amplitude_um(k, self.speeds_rpm).min()) for k in self.orders])
         self.constraints = self._constraints()
@@ -240,7 +283,7 @@ class AllocationProblem:
             for l in range(1, cp.lines + 1):
                 for s in self.speeds_rpm:
                     f = l * self.bpfo_per_rpm * s
-                    if b["low_hz"] * (1 - 1e-12) <= f <= b["high_hz"] * (1 + 1e-12):
+                    if in_band(f, b["low_hz"], b["high_hz"]):
                         for d in b["directions"]:
                             out.append(Constraint(
                                 f"coupling:{b['frequency_hz']:.1f}Hz:l{l}:{d}@{s:.0f}rpm", Kind.COUPLING,

@@ -22,7 +22,7 @@ from surrogate.errors import InvalidInputError, SolverError
 from surrogate.physics.system import System
 
 from .pipeline import resolve_surrogate
-from .problem import AllocationProblem
+from .problem import AllocationProblem, grid_step, speed_grid, stepped_grid
 from .settings import AvoidBand, Settings, with_overrides
 from .solvers import solve_clarabel, solve_ipopt
 from .spec import build_spec
@@ -35,10 +35,17 @@ def _point_setup(param, value, system: System, settings: Settings):
     if param in BOUND_PARAMS:
         return system, with_overrides(settings, **{param: value})
     if param == "speed_max_rpm":
-        lo = settings.limits.speed_range_rpm[0]
+        lim = settings.limits
+        lo, hi = lim.speed_range_rpm
         if value < lo:
             raise InvalidInputError("values", value, f"speed_max_rpm must not be below the range start {lo:g} rpm")
-        return system, with_overrides(settings, speed_range_rpm=(lo, value))
+        # the base grid's step, kept as the range grows: every speed of a narrower range stays checked
+        base = list(lim.speeds_rpm) or speed_grid(lo, hi, lim.speed_points).tolist()
+        step = grid_step(lo, hi, lim.speed_points) if hi > lo and lim.speed_points > 1 else max(hi - lo, 100.0)
+        speeds = [x for x in base if x <= value] + [x for x in stepped_grid(hi, value, step).tolist()
+                                                     if x > hi] + [value]
+        return system, with_overrides(settings, speeds_rpm=tuple(sorted(set(speeds))),
+                                      speed_range_rpm=(lo, value))
     if param == "avoid_hz":
         margin = settings.coupling.avoid[0].margin if settings.coupling.avoid else 0.05
         return system, replace(settings, coupling=replace(settings.coupling, avoid=(AvoidBand(value, margin),)))

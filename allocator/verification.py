@@ -1,44 +1,92 @@
 """Verification of a spec by full simulation (not the surrogate).
 
-Profiles that put every order at its allowed amplitude with random phases are simulated at every speed of
-the spec; the waviness-induced RMS and the coupling lines are compared with the limits. The spec passes when
-no sample exceeds a limit by more than the surrogate's stated error (its 95th-percentile relative error).
-This also checks the combination rule the allocation assumed (coherent within a line, RSS across lines):
-random phases must not beat the worst case it budgets for.
+1. **Random phases over a dense speed grid.** Profiles that put every order at its allowed amplitude with
+   independent uniform random phases are simulated at every speed of the operating range at most
+   ``DENSE_STEP_RPM`` apart, plus every speed of the spec (which holds every crossing and band edge). The
+   waviness-induced RMS and, wherever a ball-pass line lies inside a coupled band, the line's worst-direction
+   amplitude (semi-major axis of its whirl ellipse, radially; its amplitude axially) are compared with the
+   limits.
+2. **Adversarial phases.** At the speeds where the random samples came closest to each limit, a fast linear model
+   (each order simulated alone at phase 0 gives the complex amplitudes of its ball-pass lines; a phase phi_k
+   turns them by e^{i phi_k}, docs/model.md section 4.2) is maximised over the phases from many starts; the best
+   phases found are then simulated with the full model, which is what is reported.
+
+The spec passes when no simulated value exceeds its limit by more than the surrogate's stated error (its
+95th-percentile relative hold-out error). This also checks the combination rule the allocation assumed: the
+adversarial search shows how close to the limits phases can really push the allowed spectrum.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from scipy.optimize import minimize
 
 from surrogate.errors import InvalidInputError
-from surrogate.physics.simulate import Run, simulate
+from surrogate.physics.simulate import BALL_PASS_HARMONICS, Run, simulate
 from surrogate.physics.system import RPM
 from surrogate.physics.waviness import Waviness
 
+from .problem import in_band, stepped_grid
 from .spec import Spec
 
+DENSE_STEP_RPM = 25.0
+"""Largest spacing of the verification speed grid [rpm]."""
+MAX_SAMPLES = 10_000
+ADVERSARIAL_STARTS = 24
+ADVERSARIAL_SPEEDS = 3
 
-def verify(spec: Spec, samples: int = 50, seed: int = 0, progress=None) -> dict:
-    """Simulate ``samples`` random-phase profiles of the allowed spectrum at every speed of the spec.
+
+def verification_speeds(spec: Spec, step_rpm: float = DENSE_STEP_RPM) -> np.ndarray:
+    """Every speed of the spec plus the operating range at most ``step_rpm`` apart [rpm]."""
+    lo, hi = spec.limits.speed_range_rpm
+    dense = stepped_grid(lo, hi, step_rpm) if hi > lo else np.array([lo])
+    return np.unique(np.concatenate([dense, np.asarray(spec.speeds_rpm, dtype=float)]))
+
+
+def _coupled(spec: Spec, speeds: np.ndarray, bpfo_per_rpm: float) -> list[tuple[int, int, str, str, float]]:
+    """(speed index, line l, direction, band source, limit) of every line inside a coupled band."""
+    out = []
+    for i, s in enumerate(speeds):
+        for b in spec.forbidden_frequencies:
+            for l in range(1, min(spec.settings.coupling.lines, BALL_PASS_HARMONICS) + 1):
+                if in_band(l * bpfo_per_rpm * s, b.band_hz[0], b.band_hz[1]):
+                    for d in b.directions:
+                        out.append((i, l, d, b.source, b.line_limit_um))
+    return out
+
+
+def _line_value(result, line: int, direction: str) -> float:
+    """The coupled quantity of one ball-pass line [um]: semi-major axis radially, amplitude axially."""
+    ln = result.ball_pass_lines[line - 1]
+    return (ln.radial_major if direction == "radial" else ln.axial) * 1e6
+
+
+def verify(spec: Spec, samples: int = 50, seed: int = 0, progress=None, adversarial: bool = True) -> dict:
+    """Simulate ``samples`` random-phase profiles of the allowed spectrum over the dense speed grid, and search
+    the phases adversarially.
 
     Parameters
     ----------
     spec : Spec
     samples : int
-        Random-phase profiles (>= 1).
+        Random-phase profiles (1 to ``MAX_SAMPLES``).
     seed : int
-        Seed of the phases (>= 0).
+        Seed of the phases and of the adversarial starts (>= 0).
     progress : callable(n), optional
         Called with the number of runs finished.
+    adversarial : bool
+        Also run the adversarial phase search.
 
     Returns
     -------
-    dict : ``passed``, the worst value per requirement [um] with its speed [rpm], ratios to the limits, the
-    coupling lines and contact statistics.
+    dict : ``passed``; ``worst`` per requirement (value [um], limit [um], speed [rpm]); ``ratio_to_limit`` over
+    the samples; ``coupling`` per coupled (band, line, direction); ``adversarial`` per requirement
+    (``ratio_to_limit``, ``speed_rpm``, ``phases_rad``, ``value_um``); ``speeds_checked``; contact statistics.
     """
-    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
-        raise InvalidInputError("samples", samples, "must be an integer >= 1")
+    if isinstance(samples, bool) or not isinstance(samples, int) or not 1 <= samples <= MAX_SAMPLES:
+        raise InvalidInputError("samples", samples, f"must be an integer from 1 to {MAX_SAMPLES}")
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise InvalidInputError("seed", seed, "must be an integer >= 0")
     if not isinstance(spec, Spec):
@@ -46,47 +94,215 @@ def verify(spec: Spec, samples: int = 50, seed: int = 0, progress=None) -> dict:
     system = spec.system
     orders = spec.order_numbers
     amps = [a * 1e-6 for a in spec.amplitudes_um]
-    speeds = list(spec.speeds_rpm)
-    limits = {"radial_limit_um": spec.limits.radial_limit_um, "axial_limit_um": spec.limits.axial_limit_um}
+    speeds = verification_speeds(spec)
+    lim = spec.limits
+    limits = {"radial": lim.radial_limit_um, "axial": lim.axial_limit_um}
     stated = spec.surrogate.stated_relative_error
     rng = np.random.default_rng(seed)
     phases = rng.uniform(0.0, 2.0 * np.pi, size=(samples, len(orders)))
     runs = [Run(Waviness(tuple(orders), tuple(amps), tuple(ph)), s * RPM) for ph in phases for s in speeds]
     sim = simulate(system, runs, progress=progress)
     res = np.array(sim.results, dtype=object).reshape(samples, len(speeds))
-    worst = {}
-    ratios = {"radial": [], "axial": []}
-    checks = [("radial", "radial_rms", limits["radial_limit_um"]), ("axial", "axial_rms", limits["axial_limit_um"])]
-    passed = True
-    for key, attr, lim in checks:
+    bpfo_per_rpm = _bpfo_per_rpm(system)
+    worst, ratios, passed = {}, {}, True
+    per_speed = {}
+    for key, attr in (("radial", "radial_rms"), ("axial", "axial_rms")):
         vals = np.array([[getattr(r, attr) * 1e6 for r in row] for row in res])
-        per_sample = vals.max(axis=1)
-        ratios[key] = (per_sample / lim).tolist()
+        per_speed[key] = vals.max(axis=0)
+        ratios[key] = (vals.max(axis=1) / limits[key]).tolist()
         i, j = np.unravel_index(np.argmax(vals), vals.shape)
         tol = stated.get(attr, 0.0)
-        ok = bool(vals.max() <= lim * (1 + tol))
+        ok = bool(vals.max() <= limits[key] * (1 + tol))
         passed &= ok
-        worst[key] = {"value_um": float(vals.max()), "limit_um": lim, "speed_rpm": float(speeds[j]),
-                      "sample": int(i), "allowed_with_stated_error_um": lim * (1 + tol), "passed": ok}
-    coupling = []
-    for c in spec.coupling_lines:
-        j = int(np.argmin(np.abs(np.array(speeds) - c.speed_rpm)))
-        l, d = c.line, c.direction
-        vals = np.array([getattr(row[j].ball_pass_lines[l - 1], d) * 1e6 for row in res])
+        worst[key] = {"value_um": float(vals.max()), "limit_um": limits[key], "speed_rpm": float(speeds[j]),
+                      "sample": int(i), "allowed_with_stated_error_um": limits[key] * (1 + tol), "passed": ok}
+    coupling = {}
+    for i, l, d, source, limit in _coupled(spec, speeds, bpfo_per_rpm):
+        vals = np.array([_line_value(row[i], l, d) for row in res])
+        key = (source, l, d)
         tol = stated.get(f"l{l}_{d}", 0.0)
-        ok = bool(vals.max() <= c.limit_um * (1 + tol))
-        passed &= ok
-        coupling.append({"constraint": c.constraint, "value_um": float(vals.max()), "limit_um": c.limit_um,
-                         "predicted_um": c.line_um, "passed": ok})
-    if coupling:
-        w = max(coupling, key=lambda x: x["value_um"] / x["limit_um"])
-        worst["coupling"] = w
+        if key not in coupling or vals.max() > coupling[key]["value_um"]:
+            coupling[key] = {"band": source, "line": l, "direction": d, "value_um": float(vals.max()),
+                             "limit_um": limit, "speed_rpm": float(speeds[i]),
+                             "passed": bool(vals.max() <= limit * (1 + tol))}
+    coupling_list = sorted(coupling.values(), key=lambda c: -c["value_um"] / c["limit_um"])
+    passed &= all(c["passed"] for c in coupling_list)
+    if coupling_list:
+        worst["coupling"] = coupling_list[0]
     loads = np.array([[r.min_ball_load for r in row] for row in res])
     dist = {k: {"min": float(np.min(v)), "median": float(np.median(v)), "p95": float(np.percentile(v, 95)),
                 "max": float(np.max(v))} for k, v in ratios.items()}
-    predicted_peak = {k: spec.peak_predicted(k) for k in ("radial", "axial")}
-    return {"passed": bool(passed), "samples": samples, "runs": len(runs), "seed": seed, "worst": worst,
-            "ratio_to_limit": dist, "coupling": coupling,
-            "predicted_peak_um": predicted_peak,
-            "contact_lost_runs": int((loads <= 0).sum()), "min_ball_load_n": float(loads.min()),
-            "not_converged_runs": int(sum(not r.converged for r in sim.results))}
+    out = {"passed": bool(passed), "samples": samples, "runs": len(runs), "seed": seed,
+           "speeds_checked": int(len(speeds)), "worst": worst, "ratio_to_limit": dist, "coupling": coupling_list,
+           "predicted_peak_um": {k: spec.peak_predicted(k) for k in ("radial", "axial")},
+           "contact_lost_runs": int((loads <= 0).sum()), "min_ball_load_n": float(loads.min()),
+           "not_converged_runs": int(sum(not r.converged for r in sim.results))}
+    if adversarial:
+        samples_at = {k: (worst[k]["speed_rpm"], phases[worst[k]["sample"]]) for k in ("radial", "axial")}
+        if coupling_list:
+            i = int(np.argmin(np.abs(speeds - coupling_list[0]["speed_rpm"])))
+            c = coupling_list[0]
+            vals = [_line_value(row[i], c["line"], c["direction"]) for row in res]
+            samples_at["coupling"] = (float(speeds[i]), phases[int(np.argmax(vals))])
+        adv, single_runs = adversarial_search(spec, speeds, per_speed, coupling_list, rng, bpfo_per_rpm,
+                                              samples_at)
+        for key, a in adv.items():
+            output = {"radial": "radial_rms", "axial": "axial_rms"}.get(key) or f"l{a['line']}_{a['direction']}"
+            a["passed"] = bool(a["ratio_to_limit"] <= 1 + stated.get(output, 0.0))
+            out["passed"] &= a["passed"]
+        out["adversarial"] = adv
+        out["runs"] += single_runs + sum(a["runs"] for a in adv.values())
+    return out
+
+
+def _bpfo_per_rpm(system) -> float:
+    from surrogate.physics.kinematics import frequencies
+
+    return frequencies(system.bearing, 1000.0 * RPM).bpfo / 1000.0
+
+
+# ------------------------------------------------------------------------------------- adversarial phases
+def _phasors(spec: Spec, rpm: float) -> np.ndarray:
+    """Complex amplitudes (orders, lines, 3) [um] of each order alone at phase 0 at ``rpm``."""
+    orders, amps = spec.order_numbers, spec.amplitudes_um
+    sim = simulate(spec.system, [Run(Waviness.single(k, a * 1e-6), rpm * RPM) for k, a in zip(orders, amps)])
+    return np.array([[ln.phasor for ln in r.ball_pass_lines] for r in sim.results]) * 1e6
+
+
+def _objective(p: np.ndarray, what: tuple):
+    """-(value) and its gradient over the phases for the linear model of phasors p (orders, lines, 3)."""
+    kind = what[0]
+
+    def f(phi):
+        e = np.exp(1j * phi)
+        s = np.einsum("klc,k->lc", p, e)  # line sums (lines, 3)
+        if kind == "radial":
+            val = 0.5 * np.sum(np.abs(s[:, 0]) ** 2 + np.abs(s[:, 1]) ** 2)
+            grad = np.einsum("lc,klc->k", np.conj(s[:, :2]), p[:, :, :2] * (1j * e)[:, None, None]).real
+            return -val, -grad
+        if kind == "axial":
+            val = 0.5 * np.sum(np.abs(s[:, 2]) ** 2)
+            grad = np.einsum("l,kl->k", np.conj(s[:, 2]), p[:, :, 2] * (1j * e)[:, None]).real
+            return -val, -grad
+        _, line, direction = what
+        li = line - 1
+        if direction == "axial":
+            u = s[li, 2]
+            du = p[:, li, 2] * 1j * e
+            val = abs(u)
+            grad = (np.conj(u) * du).real / max(val, 1e-300)
+            return -val, -grad
+        fw, bw = (s[li, 0] + 1j * s[li, 1]) / 2, (s[li, 0] - 1j * s[li, 1]) / 2
+        dfw = (p[:, li, 0] + 1j * p[:, li, 1]) / 2 * 1j * e
+        dbw = (p[:, li, 0] - 1j * p[:, li, 1]) / 2 * 1j * e
+        val = abs(fw) + abs(bw)
+        grad = (np.conj(fw) * dfw).real / max(abs(fw), 1e-300) + (np.conj(bw) * dbw).real / max(abs(bw), 1e-300)
+        return -val, -grad
+
+    return f
+
+
+def _maximise(p: np.ndarray, what: tuple, rng, starts: int = ADVERSARIAL_STARTS) -> tuple[np.ndarray, float]:
+    f = _objective(p, what)
+    best_phi, best = None, -math.inf
+    for _ in range(starts):
+        r = minimize(f, rng.uniform(0, 2 * np.pi, p.shape[0]), jac=True, method="L-BFGS-B")
+        if -r.fun > best:
+            best, best_phi = -r.fun, np.mod(r.x, 2 * np.pi)
+    value = math.sqrt(best) if what[0] in ("radial", "axial") else best
+    return best_phi, value
+
+
+def _value(result, what: tuple) -> float:
+    """The requirement's simulated value [um]."""
+    if what[0] == "radial":
+        return result.radial_rms * 1e6
+    if what[0] == "axial":
+        return result.axial_rms * 1e6
+    return _line_value(result, what[1], what[2])
+
+
+def _simulate_phases(spec: Spec, rpm: float, phase_sets) -> list:
+    amps = tuple(a * 1e-6 for a in spec.amplitudes_um)
+    runs = [Run(Waviness(tuple(spec.order_numbers), amps, tuple(float(x) for x in ph)), rpm * RPM)
+            for ph in phase_sets]
+    return simulate(spec.system, runs).results
+
+
+def _ascend(spec: Spec, rpm: float, what: tuple, phi: np.ndarray, value: float, sweeps: int, trials: int):
+    """Coordinate ascent on the full model: every order tried at ``trials`` phase shifts (one batch per sweep),
+    all improving moves taken together when that helps, else the single best one. Returns (phi, value, runs)."""
+    n = len(phi)
+    shifts = 2 * np.pi * np.arange(1, trials) / trials
+    runs = 0
+    for _ in range(sweeps):
+        cand = np.repeat(phi[None, :], n * len(shifts), axis=0)
+        for j in range(n):
+            cand[j * len(shifts):(j + 1) * len(shifts), j] += shifts
+        vals = np.array([_value(r, what) for r in _simulate_phases(spec, rpm, cand)]).reshape(n, len(shifts))
+        runs += cand.shape[0]
+        best_shift = np.argmax(vals, axis=1)
+        gain = vals[np.arange(n), best_shift] > value
+        if not gain.any():
+            break
+        together = phi.copy()
+        together[gain] += shifts[best_shift[gain]]
+        v_together = _value(_simulate_phases(spec, rpm, [together])[0], what)
+        runs += 1
+        j = int(np.argmax(vals.max(axis=1)))
+        v_single = float(vals[j].max())
+        if v_together >= v_single:
+            phi, value = together, v_together
+        else:
+            phi = phi.copy()
+            phi[j] += shifts[best_shift[j]]
+            value = v_single
+    return np.mod(phi, 2 * np.pi), value, runs
+
+
+def adversarial_search(spec: Spec, speeds: np.ndarray, per_speed: dict, coupling: list, rng,
+                       bpfo_per_rpm: float, worst_samples: dict | None = None, sweeps: int = 2,
+                       trials: int = 6) -> tuple[dict, int]:
+    """Worst phases found per requirement, confirmed by full simulation.
+
+    At the speeds where random phases came closest to each limit, a fast linear model of the ball-pass lines is
+    maximised from ``ADVERSARIAL_STARTS`` random starts; the best of its optimum and the worst random sample
+    then climbs on the full model (coordinate ascent, ``sweeps`` batches of every order at ``trials`` phases),
+    which sees what the linear model does not (intermodulation, the Hertz second-order lines).
+
+    Returns (per requirement: value [um], ratio to the limit, speed [rpm], phases [rad], the fast model's value
+    [um] and the full-model ``runs`` spent; the number of single-order runs that built the fast model).
+    """
+    lim = spec.limits
+    worst_samples = worst_samples or {}
+    targets = []
+    for key, limit in (("radial", lim.radial_limit_um), ("axial", lim.axial_limit_um)):
+        top = np.argsort(per_speed[key])[::-1][:ADVERSARIAL_SPEEDS]
+        targets.append((key, (key,), [float(speeds[i]) for i in top], limit))
+    if coupling:
+        c = coupling[0]
+        targets.append(("coupling", ("coupling", c["line"], c["direction"]), [c["speed_rpm"]], c["limit_um"]))
+    phasors: dict[float, np.ndarray] = {}
+    out = {}
+    for key, what, rpms, limit in targets:
+        candidates = []
+        for rpm in rpms:
+            if rpm not in phasors:
+                phasors[rpm] = _phasors(spec, rpm)
+            phi, fast = _maximise(phasors[rpm], what, rng)
+            candidates.append((fast, rpm, phi))
+        if key in worst_samples:
+            rpm, phi = worst_samples[key]
+            candidates.append((math.nan, rpm, np.asarray(phi)))
+        results = [_simulate_phases(spec, rpm, [phi])[0] for _, rpm, phi in candidates]
+        values = [_value(r, what) for r in results]
+        j = int(np.nanargmax(values))
+        fast, rpm, phi = candidates[j]
+        phi, value, runs = _ascend(spec, rpm, what, phi, values[j], sweeps, trials)
+        entry = {"ratio_to_limit": float(value / limit), "value_um": float(value), "limit_um": limit,
+                 "speed_rpm": rpm, "phases_rad": [float(x) for x in phi],
+                 "fast_model_um": None if math.isnan(fast) else float(fast), "runs": len(candidates) + runs}
+        if key == "coupling":
+            entry.update(line=what[1], direction=what[2])
+        out[key] = entry
+    return out, len(spec.order_numbers) * len(phasors)

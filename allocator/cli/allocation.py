@@ -44,11 +44,15 @@ def add_parsers(sub):
     p.set_defaults(func=cmd_allocate)
 
     p = sub.add_parser("verify", help="check a spec by full simulation of random-phase profiles",
-                       description="Simulate profiles with every order at its allowed amplitude and random phases, "
-                                   "at every speed of the spec, and compare with the limits and coupling lines.")
+                       description="Simulate profiles with every order at its allowed amplitude and random phases "
+                                   "over the operating range (at most 25 rpm apart, every crossing and band edge), "
+                                   "search the phases adversarially, and compare with the limits and coupling "
+                                   "lines. Exit 0 passed, 1 failed, 2 bad input.")
     p.add_argument("--spec", required=True, metavar="FILE", help="spec.json from wavetol allocate")
     p.add_argument("--samples", type=int, default=50, metavar="N", help="random-phase profiles (default 50)")
     p.add_argument("--seed", type=int, default=0, help="seed of the phases (default 0)")
+    p.add_argument("--no-adversarial", action="store_true",
+                   help="skip the adversarial phase search (random phases only)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(func=cmd_verify)
 
@@ -127,22 +131,26 @@ def cmd_verify(args) -> int:
     from ..verification import verify
 
     spec = Spec.load(args.spec)
-    n = args.samples * len(spec.speeds_rpm) if args.samples > 0 else 0
-    bar = progress_bar(n, "verify")
+    bar = progress_bar(None, "verify")
     try:
-        result = verify(spec, samples=args.samples, seed=args.seed, progress=bar.update)
+        result = verify(spec, samples=args.samples, seed=args.seed, progress=bar.update,
+                        adversarial=not args.no_adversarial)
     finally:
         bar.close()
     if args.json:
         print_json(result)
     else:
-        print(f"{result['runs']} runs ({result['samples']} random-phase profiles x {len(spec.speeds_rpm)} speeds), "
-              "full model")
+        print(f"{result['runs']} runs ({result['samples']} random-phase profiles x {result['speeds_checked']} "
+              f"speeds, at most 25 rpm apart with every crossing and band edge), full model")
         for k, w in result["worst"].items():
-            print(f"  {k:>8}: worst {w['value_um']:.4g} um against limit {w['limit_um']:.4g} um "
-                  f"({'pass' if w['passed'] else 'FAIL'})")
+            where = f" ({w['band']}, l = {w['line']} {w['direction']})" if k == "coupling" else ""
+            print(f"  {k:>8}: worst {w['value_um']:.4g} um against limit {w['limit_um']:.4g} um at "
+                  f"{w['speed_rpm']:.0f} rpm{where} ({'pass' if w['passed'] else 'FAIL'})")
         for k, d in result["ratio_to_limit"].items():
             print(f"  {k:>8} / limit over samples: median {d['median']:.3f}, p95 {d['p95']:.3f}, max {d['max']:.3f}")
+        for k, a in result.get("adversarial", {}).items():
+            print(f"  {k:>8}: adversarial phases reach {a['ratio_to_limit']:.3f} of the limit at "
+                  f"{a['speed_rpm']:.0f} rpm ({'pass' if a['passed'] else 'FAIL'})")
         print(f"  smallest ball load {result['min_ball_load_n']:.2f} N; runs with contact lost: "
               f"{result['contact_lost_runs']}")
         print("PASSED" if result["passed"] else "FAILED")

@@ -6,7 +6,9 @@ Definitions (also in the README):
 - radial RMS = sqrt(mean(dx^2 + dy^2)), axial RMS = sqrt(mean(dz^2)), likewise for the velocities;
 - a line at frequency f has a radial amplitude sqrt((|X|^2 + |Y|^2) / 2), with X, Y the single-sided complex
   amplitudes of x and y at f. For a circular whirl this is its radius; for any motion the squares of the line
-  amplitudes add up to the radial RMS squared. The axial amplitude is |Z| (peak), so axial RMS^2 = sum |Z|^2 / 2.
+  amplitudes add up to the radial RMS squared. The axial amplitude is |Z| (peak), so axial RMS^2 = sum |Z|^2 / 2;
+- a radial line is a forward whirl of radius a plus a backward one of radius b; its largest amplitude along any
+  fixed direction (the semi-major axis of its ellipse) is a + b (:func:`whirl_radii`).
 """
 
 from __future__ import annotations
@@ -30,6 +32,8 @@ class InducedResponse:
     line_radial, line_axial : ndarray (R, L)  [m]
         Line amplitudes (see module docstring), sorted by frequency; only lines above the threshold are kept by
         :func:`lines_above`.
+    line_spectra : ndarray (R, L, 3) complex  [m]
+        Single-sided complex amplitudes X, Y, Z of each line (x = Re(X e^{i 2 pi f t}), ...).
     """
 
     radial_rms: np.ndarray
@@ -41,6 +45,7 @@ class InducedResponse:
     line_frequencies: np.ndarray
     line_radial: np.ndarray
     line_axial: np.ndarray
+    line_spectra: np.ndarray
 
 
 def induced_response(wavy: np.ndarray, perfect: np.ndarray, step: np.ndarray, periodic: bool) -> InducedResponse:
@@ -76,7 +81,17 @@ def induced_response(wavy: np.ndarray, perfect: np.ndarray, step: np.ndarray, pe
     radial = np.sqrt((np.abs(spec[..., 0]) ** 2 + np.abs(spec[..., 1]) ** 2) / 2.0)
     axial = np.abs(spec[..., 2])
     return InducedResponse(radial_rms, axial_rms, rv, av, np.hypot(mean[:, 0], mean[:, 1]), np.abs(mean[:, 2]),
-                           freqs, radial, axial)
+                           freqs, radial, axial, spec)
+
+
+def whirl_radii(xy) -> tuple[np.ndarray, np.ndarray]:
+    """Forward and backward whirl radii [m] of a radial line with complex amplitudes X, Y (last axis, 2 or 3):
+    z = x + i y = ((X + iY)/2) e^{i w t} + ((X - iY)^*/2) e^{-i w t} (docs/model.md section 4.2).
+
+    The whirl ellipse has semi-axes a + b and |a - b|; its RMS radius is sqrt((a^2 + b^2)) and the line amplitude
+    of the module docstring, sqrt((|X|^2 + |Y|^2) / 2), equals it."""
+    x, y = xy[..., 0], xy[..., 1]
+    return np.abs(x + 1j * y) / 2.0, np.abs(x - 1j * y) / 2.0
 
 
 def _peaks(spec_all: np.ndarray, step: np.ndarray, n: int):

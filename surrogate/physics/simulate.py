@@ -19,7 +19,7 @@ from .dynamics import (Batch, Trajectory, ball_pass_period, excitation, periodic
                        settle_time, steps_per_period, transient)
 from ..errors import InvalidInputError
 from .kinematics import Frequencies, frequencies
-from .response import induced_response, lines_above
+from .response import induced_response, lines_above, whirl_radii
 from .system import RPM, System
 from .waviness import Waviness
 
@@ -101,11 +101,17 @@ class Options:
 
 @dataclass(frozen=True)
 class Line:
-    """A spectral line of the induced response: frequency [Hz], radial and axial amplitudes [m]."""
+    """A spectral line of the induced response: frequency [Hz], radial and axial amplitudes [m].
+
+    For the ball-pass lines of a periodic run also ``radial_major``, the line's largest amplitude along a fixed
+    direction (semi-major axis a + b of its whirl ellipse) [m], and ``phasor``, the complex amplitudes
+    (X, Y, Z) of x, y, z at the line [m]."""
 
     frequency: float
     radial: float
     axial: float
+    radial_major: float = math.nan
+    phasor: tuple = ()
 
 
 @dataclass(frozen=True)
@@ -152,7 +158,8 @@ class RunResult:
             "lines": [{"frequency_hz": ln.frequency, "radial_um": ln.radial * 1e6, "axial_um": ln.axial * 1e6}
                       for ln in self.lines],
             "ball_pass_lines": [{"l": i + 1, "frequency_hz": ln.frequency, "radial_um": ln.radial * 1e6,
-                                 "axial_um": ln.axial * 1e6} for i, ln in enumerate(self.ball_pass_lines)],
+                                 "radial_major_um": ln.radial_major * 1e6, "axial_um": ln.axial * 1e6}
+                                for i, ln in enumerate(self.ball_pass_lines)],
             "min_ball_load_n": self.min_ball_load,
             "contact_lost": self.contact_lost,
             "method": self.method,
@@ -267,7 +274,7 @@ def _simulate_chunk(asm: Assembly, eq: Equilibrium, runs: list[Run], method: str
         lines = lines_above(resp.line_frequencies[j], resp.line_radial[j], resp.line_axial[j],
                             options.line_relative, options.line_absolute)
         bp = _ball_pass_lines(asm, run, resp.line_frequencies[j], resp.line_radial[j], resp.line_axial[j],
-                              periodic)
+                              periodic, resp.line_spectra[j])
         results.append(RunResult(
             run=run, radial_rms=float(resp.radial_rms[j]), axial_rms=float(resp.axial_rms[j]),
             radial_velocity_rms=float(resp.radial_velocity_rms[j]),
@@ -299,7 +306,7 @@ def _transient(asm: Assembly, eq: Equilibrium, batch: Batch, n_steps: int, optio
     return transient(asm, eq, batch, step, settle, window)
 
 
-def _ball_pass_lines(asm: Assembly, run: Run, freqs, radial, axial, periodic: bool) -> tuple[Line, ...]:
+def _ball_pass_lines(asm: Assembly, run: Run, freqs, radial, axial, periodic: bool, spectra) -> tuple[Line, ...]:
     """Amplitudes at l Z f_c from the full spectrum (exact harmonics when the window spans whole periods)."""
     f_bp = 1.0 / float(ball_pass_period(asm, run.speed))
     out = []
@@ -310,9 +317,11 @@ def _ball_pass_lines(asm: Assembly, run: Run, freqs, radial, axial, periodic: bo
             continue
         i = int(np.argmin(np.abs(freqs - f)))
         if abs(freqs[i] - f) > 1e-6 * f:
-            out.append(Line(f, 0.0, 0.0))  # above the resolved band
+            out.append(Line(f, 0.0, 0.0, 0.0, (0j, 0j, 0j)))  # above the resolved band
         else:
-            out.append(Line(f, float(radial[i]), float(axial[i])))
+            a, b = whirl_radii(spectra[i])
+            out.append(Line(f, float(radial[i]), float(axial[i]), float(a + b),
+                            tuple(complex(c) for c in spectra[i])))
     return tuple(out)
 
 

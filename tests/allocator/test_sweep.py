@@ -66,3 +66,11 @@ def test_preload_sweep_builds_a_surrogate_per_system(tmp_path, monkeypatch):
     # a stiffer preload moves the radial resonance up, towards the speed range: orders 7 and 9 get tighter
     a12, a16 = (r["amplitudes_um"] for r in res["rows"])
     assert a16[9] < a12[9]
+
+
+def test_a_wider_speed_range_never_costs_less():
+    """Every speed a narrower range checks stays checked in a wider one (same grid step, band edges exact)."""
+    res = sweep("speed_max_rpm", [5500.0, 6000.0, 6500.0, 7000.0], System(), Settings())
+    costs = [r["cost"] for r in res["rows"]]
+    assert all(r["status"] == "optimal" for r in res["rows"])
+    assert all(b >= a * (1 - 1e-9) for a, b in zip(costs, costs[1:])), costs

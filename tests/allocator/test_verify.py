@@ -2,6 +2,7 @@
 
 from dataclasses import replace
 
+import numpy as np
 import pytest
 
 from allocator import verify
@@ -9,10 +10,22 @@ from surrogate.errors import InvalidInputError
 
 
 def test_default_spec_passes_verification(default_allocation):
+    """Random phases over the dense grid, then adversarial phases: the budget holds and is tight."""
+    from allocator.verification import verification_speeds
+
     spec, _ = default_allocation
     res = verify(spec, samples=4, seed=1)
     assert res["passed"], res["worst"]
-    assert res["runs"] == 4 * len(spec.speeds_rpm)
+    speeds = verification_speeds(spec)
+    assert res["speeds_checked"] == len(speeds) and np.max(np.diff(speeds)) <= 25.0 + 1e-9
+    assert set(spec.speeds_rpm) <= set(speeds.tolist())  # every crossing and band edge
+    assert res["runs"] > 4 * len(speeds)
+    for k in ("radial", "axial", "coupling"):
+        a = res["adversarial"][k]
+        assert a["passed"] and len(a["phases_rad"]) == len(spec.orders)
+        # the exact worst case leaves little room: adversarial phases come within 15 % of every limit
+        assert 0.85 <= a["ratio_to_limit"] <= 1.0 + spec.surrogate.stated_relative_error["radial_rms"] + 0.01, a
+        assert a["ratio_to_limit"] >= res["ratio_to_limit"].get(k, {"max": 0})["max"] - 1e-9
     assert res["contact_lost_runs"] == 0 and res["not_converged_runs"] == 0
     # the combination rule is conservative: random phases stay under the predicted worst case
     for k in ("radial", "axial"):
@@ -26,15 +39,27 @@ def test_default_spec_passes_verification(default_allocation):
 def test_a_spec_with_wider_amplitudes_fails(default_allocation):
     spec, _ = default_allocation
     wide = replace(spec, orders=tuple(replace(o, max_amplitude_um=3.0 * o.max_amplitude_um) for o in spec.orders))
-    res = verify(wide, samples=2, seed=0)
+    res = verify(wide, samples=2, seed=0, adversarial=False)
     assert not res["passed"]
     assert not res["worst"]["radial"]["passed"] or not res["worst"]["axial"]["passed"]
 
 
 def test_bad_sample_count(default_allocation):
+    with pytest.raises(InvalidInputError, match="^samples = 100000000 is not allowed: must be an integer from 1"):
+        verify(default_allocation[0], samples=100_000_000)
     with pytest.raises(InvalidInputError, match="^samples = 0"):
         verify(default_allocation[0], samples=0)
     with pytest.raises(InvalidInputError, match="^seed = -1"):
         verify(default_allocation[0], samples=1, seed=-1)
     with pytest.raises(InvalidInputError, match="^spec = 'dict'"):
         verify({"orders": []})
+
+
+def test_the_band_edges_are_constrained(default_allocation):
+    """The l = 2 line enters 571 Hz - 5 % at 4747.78 rpm: the spec holds a coupling constraint right there."""
+    spec, problem = default_allocation
+    f_lo = 571.0 * 0.95
+    edge = f_lo / (2 * problem.bpfo_per_rpm)
+    at_edge = [c for c in spec.coupling_lines if abs(c.speed_rpm - edge) < 1e-6 and c.line == 2]
+    assert {c.direction for c in at_edge} == {"radial", "axial"}
+    assert all(c.line_um <= c.limit_um * (1 + 1e-6) for c in at_edge)
