@@ -226,6 +226,47 @@ class CombinationRule:
             total = total + matvec(w_e[None, :], y_line_equivalent)
         return total[0]
 
+    def order_scales(self, kind: Kind, speed_rpm: float) -> tuple[np.ndarray, np.ndarray]:
+        """Per order (and equivalent order) the factor from its response to the requirement's unit: 1, or
+        2 pi l f_bp x 1e-3 for velocity."""
+        kind = Kind(kind)
+
+        def scales(orders):
+            return np.array([2 * math.pi * line_of(k, self.ball_count) * self.bpfo_per_rpm * speed_rpm * 1e-3
+                             if kind.is_velocity else 1.0 for k in orders])
+
+        return scales(self.orders), scales(self.equivalent_orders)
+
+    def mean_square_vector(self, kind: Kind, speed_rpm: float, y_orders, y_equivalent=None):
+        """The statistical mode's vector (each order's scaled response, then each equivalent order's): its
+        squared 2-norm is the mean square of the requirement over independent uniform phases (every phasor's
+        cross terms average out), [um or mm/s]. For a coupling line: the orders' line outputs."""
+        s_o, s_e = self.order_scales(kind, speed_rpm) if Kind(kind).is_rms else (
+            np.ones(len(self.orders)), np.ones(len(self.equivalent_orders)))
+        parts = [matvec(np.diag(s_o), y_orders)]
+        if y_equivalent is not None and len(self.equivalent_orders):
+            parts.append(matvec(np.diag(s_e), y_equivalent))
+        if len(parts) == 1:
+            return parts[0]
+        if _is_casadi(parts[0]) or _is_casadi(parts[1]):
+            import casadi as ca
+
+            return ca.vertcat(*parts)
+        if isinstance(parts[0], np.ndarray) and isinstance(parts[1], np.ndarray):
+            return np.concatenate(parts)
+        import cvxpy as cp
+
+        return cp.hstack(parts)
+
+    def mean_square(self, kind: Kind, speed_rpm: float, y_orders, y_equivalent=None):
+        """Squared 2-norm of :meth:`mean_square_vector` (numpy or CasADi)."""
+        v = self.mean_square_vector(kind, speed_rpm, y_orders, y_equivalent)
+        if _is_casadi(v):
+            import casadi as ca
+
+            return ca.sumsqr(v)
+        return float(np.dot(v, v))
+
     @staticmethod
     def roundness(a):
         """FGC1: the worst-case peak-to-valley of the spectrum a [um], 2 sum A_k [um]."""

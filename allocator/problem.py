@@ -206,6 +206,9 @@ class AllocationProblem:
         self.pairs = self._pairs() if settings.limits.intermodulation else {}
         self._linear = LinearResponse.of_surrogate(surrogate, self.speeds_rpm)
         self.rule = CombinationRule(tuple(self.orders), z, self.bpfo_per_rpm, tuple(sorted(self.pairs)))
+        self.statistical = lim.combination == "statistical"
+        self.kappa2 = np.ones(len(self.constraints))
+        """Statistical mode: per constraint, the calibrated p-quantile of value^2 over its mean square."""
 
     def _pairs(self) -> dict[int, list[tuple[int, int]]]:
         """Equivalent order n -> index pairs (i, j), i < j, of allocated orders with |a - b| = n or a + b = n."""
@@ -311,7 +314,7 @@ class AllocationProblem:
         out = []
         for c in self.constraints:
             ratio = values[c.kind] / c.limit
-            out.append(ratio ** 2 if c.kind.is_rms else ratio)
+            out.append(ratio ** 2 if self.squared(c) else ratio)
         return np.array(out)
 
     def band_covers_range(self, band: dict, line: int) -> bool:
@@ -320,9 +323,15 @@ class AllocationProblem:
         return band["low_hz"] <= f_lo and f_hi <= band["high_hz"]
 
     # ---------------------------------------------------------------- expressions
-    def constraint_expressions(self, a, response):
+    def squared(self, c: Constraint) -> bool:
+        """True when the constraint is written as a square (value / limit)^2 <= 1: the RMS kinds, and in the
+        statistical mode the coupling lines too."""
+        return c.kind.is_rms or (self.statistical and c.kind == Kind.COUPLING)
+
+    def constraint_expressions(self, a, response, kappa2=None):
         """Normalised constraint expressions g(A) (list, same order as ``self.constraints``), by the one
-        combination rule (:class:`~allocator.combination.CombinationRule`)."""
+        combination rule (:class:`~allocator.combination.CombinationRule`). ``kappa2``: the statistical mode's
+        calibrated quantile factors, one per constraint (a CasADi symbol or numbers)."""
         import casadi as ca
 
         rule = self.rule
@@ -339,16 +348,23 @@ class AllocationProblem:
             eq_vec = ca.mtimes(ca.DM(e), a[i_idx] * a[j_idx])
         out = []
         for c in self.constraints:
+            i_c = len(out)
             if c.kind.is_rms:
                 output = RMS_OUTPUT[c.kind.direction]
                 y = [per_speed[c.speed_rpm][j][output] for j in range(len(self.orders))]
                 y_eq = None if eq_vec is None else ca.DM(self.equivalent_gains(c.speed_rpm, output)) * eq_vec
-                out.append(rule.rms_squared(c.kind, c.speed_rpm, y, y_eq) / c.limit ** 2)
+                if self.statistical:
+                    out.append(kappa2[i_c] * rule.mean_square(c.kind, c.speed_rpm, y, y_eq) / c.limit ** 2)
+                else:
+                    out.append(rule.rms_squared(c.kind, c.speed_rpm, y, y_eq) / c.limit ** 2)
             elif c.kind == Kind.COUPLING:
                 key = line_output(c.detail["line"], c.detail["direction"])
                 y = [per_speed[c.speed_rpm][j][key] for j in range(len(self.orders))]
                 y_eq = None if eq_vec is None else ca.DM(self.equivalent_gains(c.speed_rpm, key)) * eq_vec
-                out.append(rule.coupling(c.detail["direction"], y, y_eq) / c.limit)
+                if self.statistical:
+                    out.append(kappa2[i_c] * rule.mean_square(c.kind, c.speed_rpm, y, y_eq) / c.limit ** 2)
+                else:
+                    out.append(rule.coupling(c.detail["direction"], y, y_eq) / c.limit)
             elif c.kind == Kind.ROUNDNESS:
                 out.append(rule.roundness(a) / c.limit)
             elif c.kind == Kind.CONTACT:
@@ -362,17 +378,23 @@ class AllocationProblem:
         a = np.asarray(a, dtype=float)
         eq = np.array(list(self.equivalent_amplitudes(a).values())) if self.pairs else None
         out = []
-        for c in self.constraints:
+        for i_c, c in enumerate(self.constraints):
             if c.kind.is_rms:
                 output = RMS_OUTPUT[c.kind.direction]
                 y = np.array([response.gain(k, c.speed_rpm, output) for k in self.orders]) * a
                 y_eq = None if eq is None else self.equivalent_gains(c.speed_rpm, output) * eq
-                out.append(rule.rms_squared(c.kind, c.speed_rpm, y, y_eq) / c.limit ** 2)
+                if self.statistical:
+                    out.append(self.kappa2[i_c] * rule.mean_square(c.kind, c.speed_rpm, y, y_eq) / c.limit ** 2)
+                else:
+                    out.append(rule.rms_squared(c.kind, c.speed_rpm, y, y_eq) / c.limit ** 2)
             elif c.kind == Kind.COUPLING:
                 key = line_output(c.detail["line"], c.detail["direction"])
                 y = np.array([response.gain(k, c.speed_rpm, key) for k in self.orders]) * a
                 y_eq = None if eq is None else self.equivalent_gains(c.speed_rpm, key) * eq
-                out.append(float(rule.coupling(c.detail["direction"], y, y_eq)) / c.limit)
+                if self.statistical:
+                    out.append(self.kappa2[i_c] * rule.mean_square(c.kind, c.speed_rpm, y, y_eq) / c.limit ** 2)
+                else:
+                    out.append(float(rule.coupling(c.detail["direction"], y, y_eq)) / c.limit)
             elif c.kind == Kind.ROUNDNESS:
                 out.append(float(rule.roundness(a)) / c.limit)
             else:
@@ -394,9 +416,10 @@ class AllocationProblem:
         cache = self.__dict__.setdefault("_symbolic", {})
         if key not in cache:
             a = ca.SX.sym("a", len(self.orders))
-            g = ca.vertcat(*self.constraint_expressions(a, response))
-            cache[key] = (a, g, self.cost_expression(a), response)
-        return cache[key][:3]
+            kappa2 = ca.SX.sym("kappa2", len(self.constraints))
+            g = ca.vertcat(*self.constraint_expressions(a, response, kappa2))
+            cache[key] = (a, g, self.cost_expression(a), kappa2, response)
+        return cache[key][:4]
 
     def _evaluator_cached(self, response=None):
         cache = self.__dict__.setdefault("_evaluators", {})
@@ -406,11 +429,13 @@ class AllocationProblem:
         return cache[key]
 
     def evaluator(self, response=None):
-        """CasADi Function A -> (normalised g, cost, dg/dA), for reporting and diagnosis."""
+        """A -> (normalised g, cost, dg/dA) for reporting and diagnosis (a CasADi Function, evaluated with the
+        problem's current statistical factors ``kappa2``)."""
         import casadi as ca
 
-        a, g, f = self.symbolic(response)
-        return ca.Function("evaluate", [a], [g, f, ca.jacobian(g, a)], ["a"], ["g", "cost", "dg"])
+        a, g, f, kappa2 = self.symbolic(response)
+        fun = ca.Function("evaluate", [a, kappa2], [g, f, ca.jacobian(g, a)], ["a", "kappa2"], ["g", "cost", "dg"])
+        return lambda amplitudes: fun(amplitudes, self.kappa2)
 
     # ---------------------------------------------------------------- diagnosis
     def check_feasible_at_floors(self, response=None, settings: Settings | None = None) -> None:
@@ -443,10 +468,9 @@ class AllocationProblem:
                                   f"cannot be met: {c.name} reaches {value:.4g} {c.unit} (limit {limit:.4g} "
                                   f"{c.unit}) even with every order at its process floor{extra}")
 
-    @staticmethod
-    def _physical(c: Constraint, g: float) -> float:
+    def _physical(self, c: Constraint, g: float) -> float:
         """Undo the normalisation: the constraint's value in its own unit."""
-        if c.kind.is_rms:
+        if self.squared(c):
             return math.sqrt(max(g, 0.0)) * c.limit
         return g * c.limit
 

@@ -15,6 +15,7 @@ from surrogate.errors import InvalidInputError
 
 SECTIONS = ("limits", "coupling", "cost", "process")
 COST_MODELS = ("reciprocal_power", "exponential", "table")
+COMBINATIONS = ("worst", "statistical")
 
 
 @dataclass(frozen=True)
@@ -47,6 +48,12 @@ class Limits:
         would allow it [-].
     intermodulation : bool
         Budget for the Hertz second-order interaction of pairs of orders (see allocator.problem).
+    combination : {"worst", "statistical"}
+        ``worst``: every limit holds for every phase combination (the exact worst case of the linear part);
+        ``statistical``: for at least ``yield_target`` of the parts whose orders sit at their allowed amplitudes
+        with independent uniform random phases (docs/model.md section 7).
+    yield_target : float
+        The statistical mode's yield, in (0.5, 1) [-].
     """
 
     radial_limit_um: float = 0.02
@@ -63,8 +70,14 @@ class Limits:
     orders: tuple[int, ...] = ()
     forbid_ratio: float = 1.0 / 3.0
     intermodulation: bool = True
+    combination: str = "worst"
+    yield_target: float = 0.9973
 
     def __post_init__(self):
+        if self.combination not in COMBINATIONS:
+            raise InvalidInputError("limits.combination", self.combination, f"must be one of {', '.join(COMBINATIONS)}")
+        object.__setattr__(self, "yield_target", v.real("limits.yield_target", self.yield_target))
+        v.in_range("limits.yield_target", self.yield_target, 0.5, 1.0, lo_open=True, hi_open=True)
         if not isinstance(self.intermodulation, bool):
             raise InvalidInputError("limits.intermodulation", self.intermodulation, "must be true or false")
         for name in ("radial_limit_um", "axial_limit_um", "roundness_limit_um"):

@@ -70,10 +70,10 @@ def ipopt_solver(problem: AllocationProblem, response=None, tol: float = 1e-10, 
     cache = problem.__dict__.setdefault("_nlpsol", {})
     key = "surrogate" if response is None else id(response)
     if key not in cache:
-        a, g, f = problem.symbolic(response)
+        a, g, f, kappa2 = problem.symbolic(response)
         opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": tol,
                 "ipopt.max_iter": max_iter}
-        cache[key] = ca.nlpsol("allocate", "ipopt", {"x": a, "f": f, "g": g}, opts)
+        cache[key] = ca.nlpsol("allocate", "ipopt", {"x": a, "f": f, "g": g, "p": kappa2}, opts)
     return cache[key]
 
 
@@ -89,7 +89,7 @@ def solve_ipopt(problem: AllocationProblem, warm_start=None, response=None, sett
     else:
         x0 = np.clip(np.asarray(warm_start, dtype=float), lb, ub)
     t0 = time.perf_counter()
-    sol = solver(x0=x0, lbx=lb, ubx=ub, lbg=-np.inf, ubg=problem.upper_bounds(settings))
+    sol = solver(x0=x0, lbx=lb, ubx=ub, lbg=-np.inf, ubg=problem.upper_bounds(settings), p=problem.kappa2)
     seconds = time.perf_counter() - t0
     stats = solver.stats()
     status = stats.get("return_status", "unknown")
@@ -175,7 +175,7 @@ def _clarabel_once(problem, response, settings, a_prev) -> SolveResult:
     mult = scale * np.array([float(np.atleast_1d(c.dual_value)[0]) for c in cons])
     # the SOC rows were written as ||.|| <= sqrt(bound): convert to multipliers of the squared form g <= bound
     for j, c in enumerate(problem.constraints):
-        if c.kind.is_rms and ubg[j] > 0:
+        if problem.squared(c) and ubg[j] > 0:
             mult[j] = mult[j] / (2.0 * math.sqrt(ubg[j]))
     lo, hi = _bounds_active(problem, x, np.asarray(lower.dual_value) * scale / a_ref,
                             np.asarray(upper.dual_value) * scale / a_ref)
@@ -197,18 +197,26 @@ def convex_values(problem: AllocationProblem, a, response: LinearResponse, eq: d
     rule = problem.rule
     e = np.array([eq.get(n, 0.0) for n in rule.equivalent_orders]) if eq else None
     out = []
-    for c in problem.constraints:
+    for i_c, c in enumerate(problem.constraints):
         w = 1.0 / c.limit if normalised else 1.0
+        kappa = math.sqrt(problem.kappa2[i_c]) if problem.statistical else 1.0
         if c.kind.is_rms:
             output = RMS_OUTPUT[c.kind.direction]
             g = np.array([response.gain(k, c.speed_rpm, output) for k in problem.orders]) * w
             y_eq = None if e is None else problem.equivalent_gains(c.speed_rpm, output) * e * w
-            out.append(cp.norm(rule.line_vector(c.kind, c.speed_rpm, cp.multiply(g, a), y_eq), 2))
+            if problem.statistical:
+                v = rule.mean_square_vector(c.kind, c.speed_rpm, cp.multiply(g, a), y_eq)
+            else:
+                v = rule.line_vector(c.kind, c.speed_rpm, cp.multiply(g, a), y_eq)
+            out.append(kappa * cp.norm(v, 2))
         elif c.kind == Kind.COUPLING:
             key = line_output(c.detail["line"], c.detail["direction"])
             g = np.array([response.gain(k, c.speed_rpm, key) for k in problem.orders]) * w
             y_eq = None if e is None else problem.equivalent_gains(c.speed_rpm, key) * e * w
-            out.append(rule.coupling(c.detail["direction"], cp.multiply(g, a), y_eq))
+            if problem.statistical:
+                out.append(kappa * cp.norm(rule.mean_square_vector(c.kind, c.speed_rpm, cp.multiply(g, a), y_eq), 2))
+            else:
+                out.append(rule.coupling(c.detail["direction"], cp.multiply(g, a), y_eq))
         elif c.kind == Kind.ROUNDNESS:
             out.append(rule.roundness(a) * w)
         else:
@@ -220,7 +228,7 @@ def convex_constraints(problem: AllocationProblem, a, response: LinearResponse, 
     """cvxpy constraints value / limit <= bound (RMS kinds: norm / limit <= sqrt(bound))."""
     out = []
     for c, val, bound in zip(problem.constraints, convex_values(problem, a, response, eq, normalised=True), ubg):
-        out.append(val <= (math.sqrt(bound) if c.kind.is_rms else bound))
+        out.append(val <= (math.sqrt(bound) if problem.squared(c) else bound))
     return out
 
 
@@ -251,6 +259,8 @@ def solve(problem: AllocationProblem, solver: str = "ipopt", cross_check: bool =
     if solver not in SOLVERS:
         raise InvalidInputError("solver", solver, f"must be one of {', '.join(SOLVERS)}")
     problem.check_feasible_at_floors(settings=settings)
+    if problem.statistical:
+        return _solve_statistical(problem, solver, cross_check, settings)
     convex, failure = None, None
     if solver == "clarabel" or cross_check:
         try:
@@ -262,6 +272,33 @@ def solve(problem: AllocationProblem, solver: str = "ipopt", cross_check: bool =
     if solver == "clarabel":
         return convex, None
     result = solve_ipopt(problem, warm_start=None if convex is None else convex.amplitudes_um, settings=settings)
+    return result, _cross_check(result, convex, failure)
+
+
+def _solve_statistical(problem: AllocationProblem, solver: str, cross_check: bool, settings):
+    """The statistical mode: quantile factors calibrated by Monte Carlo, re-solved to a fixed point."""
+    from dataclasses import replace
+
+    from .statistical import solve_statistical
+
+    if solver == "clarabel":
+        once = lambda warm: solve_clarabel(problem, settings=settings)  # noqa: E731
+    else:
+        once = lambda warm: solve_ipopt(problem, warm_start=warm, settings=settings)  # noqa: E731
+    result, rounds, change = solve_statistical(problem, once, settings)
+    result = replace(result, stats={**result.stats, "calibration_rounds": rounds, "calibration_change": change})
+    if solver == "clarabel" or not cross_check:
+        return result, None
+    convex, failure = None, None
+    try:
+        convex = solve_clarabel(problem, settings=settings)
+    except SolverError as exc:
+        failure = str(exc)
+    return result, _cross_check(result, convex, failure)
+
+
+def _cross_check(result: SolveResult, convex: SolveResult | None, failure: str | None) -> dict | None:
+    """The cross-check record of an IPOPT result against the convex solution (or its failure)."""
     check = None
     if convex is not None:
         rel = np.abs(convex.amplitudes_um - result.amplitudes_um) / result.amplitudes_um
@@ -272,4 +309,4 @@ def solve(problem: AllocationProblem, solver: str = "ipopt", cross_check: bool =
                          "surrogate's nonlinearity at the allowed amplitudes"}
     elif failure is not None:
         check = {"solver": "clarabel", "status": "failed", "message": failure}
-    return result, check
+    return check

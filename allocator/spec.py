@@ -605,6 +605,12 @@ class Spec:
         if self.forbidden_orders:
             out.append("forbidden orders (FGC2): " + "; ".join(
                 f"{f.order} ({f.max_amplitude_um:.4f} um, {f.reason})" for f in self.forbidden_orders))
+        lim = self.limits
+        if lim.combination == "statistical":
+            out.append(f"combination: statistical, every limit met by {100 * lim.yield_target:.2f} % of parts with "
+                       "random phases (Monte Carlo calibrated)")
+        else:
+            out.append("combination: worst case (every limit met for every phase combination)")
         s = self.solver
         cc = s.cross_check
         line = f"solver: {s.name} {s.status}, {s.iterations} iterations, {s.seconds * 1e3:.0f} ms"

@@ -105,9 +105,10 @@ def verify(spec: Spec, samples: int = 50, seed: int = 0, progress=None, adversar
     res = np.array(sim.results, dtype=object).reshape(samples, len(speeds))
     bpfo_per_rpm = _bpfo_per_rpm(system)
     worst, ratios, passed = {}, {}, True
-    per_speed = {}
+    per_speed, exceeded = {}, {}
     for key, attr in (("radial", "radial_rms"), ("axial", "axial_rms")):
         vals = np.array([[getattr(r, attr) * 1e6 for r in row] for row in res])
+        exceeded[key] = (vals > limits[key]).any(axis=1)
         per_speed[key] = vals.max(axis=0)
         ratios[key] = (vals.max(axis=1) / limits[key]).tolist()
         i, j = np.unravel_index(np.argmax(vals), vals.shape)
@@ -120,6 +121,8 @@ def verify(spec: Spec, samples: int = 50, seed: int = 0, progress=None, adversar
     for i, l, d, source, limit in _coupled(spec, speeds, bpfo_per_rpm):
         vals = np.array([_line_value(row[i], l, d) for row in res])
         key = (source, l, d)
+        name = f"coupling {source} l{l} {d}"
+        exceeded[name] = exceeded.get(name, np.zeros(samples, dtype=bool)) | (vals > limit)
         tol = stated.get(f"l{l}_{d}", 0.0)
         if key not in coupling or vals.max() > coupling[key]["value_um"]:
             coupling[key] = {"band": source, "line": l, "direction": d, "value_um": float(vals.max()),
@@ -137,6 +140,10 @@ def verify(spec: Spec, samples: int = 50, seed: int = 0, progress=None, adversar
            "predicted_peak_um": {k: spec.peak_predicted(k) for k in ("radial", "axial")},
            "contact_lost_runs": int((loads <= 0).sum()), "min_ball_load_n": float(loads.min()),
            "not_converged_runs": int(sum(not r.converged for r in sim.results))}
+    statistical = spec.limits.combination == "statistical"
+    if statistical:
+        out["exceedance"] = exceedance(exceeded, spec.limits.yield_target)
+        out["passed"] = all(e["consistent_with_yield"] for e in out["exceedance"]["limits"].values())
     if adversarial:
         samples_at = {k: (worst[k]["speed_rpm"], phases[worst[k]["sample"]]) for k in ("radial", "axial")}
         if coupling_list:
@@ -149,10 +156,35 @@ def verify(spec: Spec, samples: int = 50, seed: int = 0, progress=None, adversar
         for key, a in adv.items():
             output = {"radial": "radial_rms", "axial": "axial_rms"}.get(key) or f"l{a['line']}_{a['direction']}"
             a["passed"] = bool(a["ratio_to_limit"] <= 1 + stated.get(output, 0.0))
-            out["passed"] &= a["passed"]
+            if not statistical:  # a statistical spec is allowed to exceed for the worst phases
+                out["passed"] &= a["passed"]
         out["adversarial"] = adv
         out["runs"] += single_runs + sum(a["runs"] for a in adv.values())
     return out
+
+
+def exceedance(exceeded: dict[str, np.ndarray], yield_target: float) -> dict:
+    """Fraction of samples exceeding each limit (anywhere in the speed range) and any limit, each with its 95 %
+    Clopper-Pearson interval; a limit is consistent with the yield when its interval reaches down to
+    1 - yield_target."""
+    from scipy.stats import beta
+
+    def ci(k: int, n: int) -> tuple[float, float]:
+        lo = 0.0 if k == 0 else float(beta.ppf(0.025, k, n - k + 1))
+        hi = 1.0 if k == n else float(beta.ppf(0.975, k + 1, n - k))
+        return lo, hi
+
+    allowed = 1.0 - yield_target
+    out = {}
+    for name, flags in exceeded.items():
+        k, n = int(flags.sum()), int(flags.size)
+        lo, hi = ci(k, n)
+        out[name] = {"exceeded": k, "samples": n, "fraction": k / n, "ci95": [lo, hi],
+                     "consistent_with_yield": bool(lo <= allowed)}
+    any_flags = np.any(np.array(list(exceeded.values())), axis=0)
+    k, n = int(any_flags.sum()), int(any_flags.size)
+    return {"yield_target": yield_target, "allowed_fraction": allowed, "limits": out,
+            "any": {"exceeded": k, "samples": n, "fraction": k / n, "ci95": list(ci(k, n))}}
 
 
 def _bpfo_per_rpm(system) -> float:

@@ -36,6 +36,12 @@ def add_parsers(sub):
     p.add_argument("--avoid-hz", action="append", metavar="F:MARGIN",
                    help="avoid a component's natural frequency F [Hz] within a relative MARGIN, e.g. 571:0.05; "
                         "repeatable; replaces [[coupling.avoid]]; 'none' clears it")
+    p.add_argument("--combination", choices=("worst", "statistical"),
+                   help="worst: every limit holds for every phase combination (default, limits.combination); "
+                        "statistical: for at least --yield of parts with random phases")
+    p.add_argument("--yield", dest="yield_target", type=float, metavar="P",
+                   help="statistical mode: fraction of parts that must meet every limit (default 0.9973, "
+                        "limits.yield_target)")
     p.add_argument("--solver", choices=("ipopt", "clarabel"), default="ipopt",
                    help="ipopt (nonlinear surrogate, cross-checked by clarabel) or clarabel (convex variant)")
     p.add_argument("--out", default="wavetol-out", metavar="DIR", help="output directory (default ./wavetol-out)")
@@ -79,7 +85,10 @@ def cmd_allocate(args) -> int:
     from ..settings import AvoidBand, with_overrides
 
     system, settings = load_case(args.config)
-    changes = {"radial_limit_um": args.radial_limit_um, "axial_limit_um": args.axial_limit_um}
+    changes = {"radial_limit_um": args.radial_limit_um, "axial_limit_um": args.axial_limit_um,
+               "combination": args.combination, "yield_target": args.yield_target}
+    if args.yield_target is not None and not 0.5 < args.yield_target < 1.0:
+        raise InvalidInputError("--yield", args.yield_target, "must lie in (0.5, 1)")
     for flag, val in (("--radial-limit-um", args.radial_limit_um), ("--axial-limit-um", args.axial_limit_um)):
         if val is not None and not (val > 0 and np.isfinite(val)):
             raise InvalidInputError(flag, val, "must be a positive number")
