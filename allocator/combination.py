@@ -116,7 +116,7 @@ def matvec(m: np.ndarray, y):
     if _is_casadi(y):
         import casadi as ca
 
-        return ca.mtimes(ca.DM(m), y)
+        return ca.mtimes(ca.sparsify(ca.DM(m)), y)  # structural zeros: no 0 * y terms in the graph
     return m @ y
 
 
