@@ -27,13 +27,13 @@ def main_job_seconds() -> tuple[float, float]:
     """The main job in-process: allocate the built-in case and write spec and plots (target <= 10 s)."""
     import tempfile
 
-    from allocator.pipeline import allocate, write_outputs
+    import allocator
 
     t0 = time.perf_counter()
-    spec, problem = allocate(System(), Settings(), builtin_surrogate())
+    a = allocator.allocate()
     with tempfile.TemporaryDirectory() as tmp:
-        write_outputs(spec, problem, tmp)
-    return time.perf_counter() - t0, spec["solver"]["seconds"]
+        a.write(tmp)
+    return time.perf_counter() - t0, a.spec.solver.seconds
 
 
 def main():
