@@ -13,16 +13,13 @@ from pathlib import Path
 
 import numpy as np
 
-from allocator.pipeline import allocate
+import allocator
 from allocator.shopfloor.check import SpecChecker, summarise
 from allocator.shopfloor.profiles import Profile, harmonic_amplitudes, read_profile
-from allocator.settings import Settings
-from surrogate.builtin import builtin_surrogate
-from surrogate.physics.system import System
 
 
 def main(n=1000, points=3600):
-    spec, _ = allocate(System(), Settings(), builtin_surrogate())
+    spec = allocator.allocate().spec
     th = np.linspace(0.0, 360.0, points, endpoint=False)
     rng = np.random.default_rng(0)
     with tempfile.TemporaryDirectory() as tmp:

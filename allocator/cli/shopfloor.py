@@ -15,6 +15,13 @@ def add_parsers(sub):
     p.add_argument("--spec", required=True, metavar="FILE", help="spec.json from wavetol allocate")
     p.add_argument("--cutoff-upr", type=float, metavar="UPR",
                    help="ISO 16610-21 Gaussian filter cut-off [UPR], e.g. 50 (default: no filter)")
+    p.add_argument("--uncertainty-um", type=float, default=0.0, metavar="U",
+                   help="measurement uncertainty [um] (ISO 14253-1): accept only within limit - U (default 0)")
+    p.add_argument("--units", choices=("um", "nm", "mm"), default="um",
+                   help="unit of the deviation column of instrument exports (default um)")
+    p.add_argument("--partial", action="store_true",
+                   help="accept profiles that do not go all the way round: harmonics fitted by least squares "
+                        "over the arc measured (orders longer than the arc are not resolved)")
     p.add_argument("--out", metavar="FILE", help="write every part x order result to a CSV file")
     p.add_argument("--no-predict", action="store_true", help="skip the surrogate's vibration prediction")
     p.add_argument("--json", action="store_true", help="print the results as JSON")
@@ -35,14 +42,14 @@ def cmd_check(args) -> int:
     from ..spec import Spec
 
     spec = Spec.load(args.spec)
-    profiles = [read_profile(f) for f in collect(args.profiles)]  # every file is read (and refused) first
-    results = check(profiles, spec, cutoff_upr=args.cutoff_upr, predict=not args.no_predict)
+    profiles = [read_profile(f, units=args.units, partial=args.partial) for f in collect(args.profiles)]
+    results = check(profiles, spec, cutoff_upr=args.cutoff_upr, predict=not args.no_predict,
+                    uncertainty_um=args.uncertainty_um)
     summary = summarise(results)
     if args.out:
         write_text(args.out, results_csv(results))
     if args.json:
-        print_json({"summary": summary, "parts": [{"part": r.part, "passed": r.passed, "rows": r.rows,
-                                                  "predicted": r.predicted} for r in results]})
+        print_json({"summary": summary, "parts": [r.to_document() for r in results]})
     else:
         if len(results) == 1:
             r = results[0]
@@ -57,6 +64,10 @@ def cmd_check(args) -> int:
             detail = ", ".join(f"{x['order']}: {x['measured_um']:.4f} > {x['allowed_um']:.4f}" for x in fails[:5])
             print(f"{r.part}: {'PASS' if r.passed else 'FAIL'}" + (f" ({detail})" if fails else "")
                   + (f"; predicted {pred}" if pred else ""))
+        cut = f"Gaussian filter {args.cutoff_upr:g} UPR" if args.cutoff_upr else "no filter"
+        print(f"measurement: {cut}; uncertainty {args.uncertainty_um:g} um (accepted within limit - U); "
+              f"every order each profile resolves checked, those outside the spec's orders against its "
+              f"largest-order limit")
         y = summary["yield"]
         print(f"yield: {summary['passed']} of {summary['parts']} parts ({100 * y:.1f} %)")
         if summary["rejecting_orders"]:

@@ -22,13 +22,22 @@ ALPHA = math.sqrt(math.log(2.0) / math.pi)
 SUFFIXES = (".csv", ".txt", ".dat", ".asc", ".prn")
 
 
+UNITS = {"um": 1.0, "nm": 1e-3, "mm": 1e3}
+"""Deviation units of instrument exports, as micrometres per unit."""
+COVERAGE_GAP_STEPS = 10.0
+COVERAGE_GAP_DEG = 5.0
+"""A gap in the angles wider than both this many mean steps (360 / N) and this many degrees means the profile
+does not go all the way round."""
+
+
 @dataclass(frozen=True)
 class Profile:
-    """Angles [deg] in [0, 360) and deviations [um] of one measured part."""
+    """Angles [deg] in [0, 360) and deviations [um] of one measured part; ``coverage_deg`` the arc measured."""
 
     name: str
     angle_deg: np.ndarray
     deviation_um: np.ndarray
+    coverage_deg: float = 360.0
 
     @property
     def uniform(self) -> bool:
@@ -38,11 +47,28 @@ class Profile:
         return bool(len(a) > 1 and np.max(np.abs(np.diff(a) - step)) < 1e-6 * step)
 
 
-def read_profile(path: str | Path) -> Profile:
+def coverage_deg(angles_deg: np.ndarray) -> float:
+    """The arc [deg] a set of angles covers: 360, or 360 minus the widest circular gap (beyond one mean step) when
+    that gap is wider than ``COVERAGE_GAP_STEPS`` mean steps and ``COVERAGE_GAP_DEG``."""
+    a = np.sort(np.mod(np.asarray(angles_deg, dtype=float), 360.0))
+    if len(a) < 2:
+        return 0.0
+    gaps = np.diff(np.concatenate([a, [a[0] + 360.0]]))
+    step = 360.0 / len(a)
+    widest = float(gaps.max())
+    return 360.0 if widest <= max(COVERAGE_GAP_STEPS * step, COVERAGE_GAP_DEG) else 360.0 - widest + step
+
+
+def read_profile(path: str | Path, units: str = "um", partial: bool = False) -> Profile:
     """Read a profile: CSV with the header ``angle_deg,deviation_um``, or plain two columns (instrument export).
 
     Plain text: leading lines starting with ``#``, ``;`` or holding no number are passed over as the instrument's
     header; after that every line must be two numbers (whitespace, tab, comma or semicolon separated).
+
+    ``units``: the unit of the deviations (``um``, ``nm`` or ``mm``), converted to micrometres. A profile that does
+    not go all the way round is refused unless ``partial`` (its harmonics are then fitted by least squares over
+    the arc measured, and orders whose wavelength exceeds the arc are not resolved). Angles that all lie within
+    0 to 2 pi are refused as radians.
 
     Raises
     ------
@@ -58,12 +84,12 @@ def read_profile(path: str | Path) -> Profile:
         raise InvalidInputError("PROFILE", str(p), f"cannot be read ({exc})") from None
     fast = _fast_csv(text) if p.suffix.lower() == ".csv" else None
     if fast is not None:
-        return _checked_profile(p, fast[0], fast[1], lambda i: i + 2)
+        return _checked_profile(p, fast[0], fast[1], lambda i: i + 2, units, partial)
     rows = _read_csv(p, text) if p.suffix.lower() == ".csv" else _read_plain(p, text)
     if not rows:
         raise InvalidInputError(str(p), "no data", "the profile holds no points")
     return _checked_profile(p, np.array([r[1] for r in rows]), np.array([r[2] for r in rows]),
-                            lambda i: rows[i][0])
+                            lambda i: rows[i][0], units, partial)
 
 
 def _fast_csv(text: str):
@@ -82,7 +108,18 @@ def _fast_csv(text: str):
     return data[:, 0], data[:, 1]
 
 
-def _checked_profile(p: Path, angles: np.ndarray, devs: np.ndarray, line_of) -> Profile:
+def _checked_profile(p: Path, angles: np.ndarray, devs: np.ndarray, line_of, units: str = "um",
+                     partial: bool = False) -> Profile:
+    if units not in UNITS:
+        raise InvalidInputError("units", units, f"must be one of {', '.join(UNITS)}")
+    if len(angles) > 8 and float(np.min(angles)) >= 0.0 and float(np.max(angles)) <= 2 * math.pi + 1e-9:
+        raise InvalidInputError(str(p), f"angles {np.min(angles):.4g} to {np.max(angles):.4g}",
+                                "look like radians (all within 0 to 2 pi); write the angle column in degrees")
+    cover = coverage_deg(angles)
+    if cover < 360.0 and not partial:
+        raise InvalidInputError(str(p), f"{cover:.1f} deg measured", "must cover the whole circle (360 deg); "
+                                "give partial to fit the arc measured")
+    devs = devs * UNITS[units]
     wrapped = np.mod(angles, 360.0)
     order = np.argsort(wrapped, kind="stable")
     sw = wrapped[order]
@@ -91,7 +128,7 @@ def _checked_profile(p: Path, angles: np.ndarray, devs: np.ndarray, line_of) -> 
         i = order[dup[0] + 1] if dup.size else order[-1]
         raise InvalidInputError(f"{p}:{line_of(i)}", f"angle {angles[i]:g}", "repeats an angle already measured "
                                 "(mod 360 deg)")
-    return Profile(p.name, wrapped, devs)
+    return Profile(p.name, wrapped, devs, cover)
 
 
 def _number(where: str, s: str) -> float:

@@ -1,5 +1,6 @@
 """Part acceptance: profile reading, amplitude recovery, the ISO filter, one-line file errors, exit codes."""
 
+import json
 import shutil
 import subprocess
 
@@ -144,3 +145,70 @@ def test_cli_exit_codes_and_csv(tmp_path, default_allocation):
     (parts / "c.csv").write_text("1,2\n")
     bad = subprocess.run([WAVETOL, "check", str(parts), "--spec", str(sp)], capture_output=True, text=True)
     assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1 and "c.csv" in bad.stderr
+
+
+def test_an_order_beyond_the_spec_fails_the_part(default_allocation):
+    """Order 40 = 5Z (axially severe) at 0.15 um lies beyond the spec's orders (2-34): it is measured and held to
+    the spec's largest-order limit, so the part fails with a reason that says so."""
+    spec, _ = default_allocation
+    checker = SpecChecker(spec, predict=False)
+    bad = checker.check(Profile("o40", TH, 0.15 * np.sin(np.radians(40 * TH)) + 0.001 * np.sin(np.radians(3 * TH))))
+    row = next(r for r in bad.rows if r["order"] == 40)
+    assert row["status"] == "FAIL" and "beyond the spec's orders (2-34)" in row["reason"]
+    assert row["allowed_um"] == pytest.approx(spec.tolerance(34).max_amplitude_um)
+    assert not bad.passed and 40 in bad.failing_orders
+    # far above what a 3600-point profile resolves: order 300 too
+    hi = checker.check(Profile("o300", TH, 0.05 * np.sin(np.radians(300 * TH))))
+    assert 300 in hi.failing_orders
+    # small out-of-range content below the largest-order limit passes and leaves nothing unchecked
+    ok = checker.check(Profile("small", TH, 0.004 * np.sin(np.radians(45 * TH)) + 0.001 * np.sin(np.radians(3 * TH))))
+    assert ok.passed and ok.unchecked_orders == [] and ok.to_document()["accepted"] is True
+
+
+def test_measurement_uncertainty_shrinks_the_acceptance_zone(default_allocation):
+    spec, _ = default_allocation
+    a9 = spec.tolerance(9).max_amplitude_um
+    part = Profile("p", TH, 0.9 * a9 * np.sin(np.radians(9 * TH)))
+    assert SpecChecker(spec, predict=False).check(part).passed
+    strict = SpecChecker(spec, predict=False, uncertainty_um=0.2 * a9).check(part)
+    assert not strict.passed and strict.failing_orders == [9] and strict.uncertainty_um == pytest.approx(0.2 * a9)
+    with pytest.raises(InvalidInputError, match="^uncertainty_um = .*tightest allowed amplitude"):
+        SpecChecker(spec, predict=False, uncertainty_um=1.0)
+
+
+def test_profiles_that_cannot_be_read_right_are_refused(tmp_path, default_allocation):
+    spec, _ = default_allocation
+    r = 0.002 * np.sin(np.radians(3 * TH))
+    with pytest.raises(InvalidInputError, match="look like radians"):
+        read_profile(write_csv(tmp_path / "rad.csv", np.radians(TH), r))
+    half = TH[TH < 180.0]
+    with pytest.raises(InvalidInputError, match="must cover the whole circle"):
+        read_profile(write_csv(tmp_path / "half.csv", half, r[: len(half)]))
+    partial = read_profile(write_csv(tmp_path / "half.csv", half, r[: len(half)]), partial=True)
+    assert partial.coverage_deg == pytest.approx(180.0, abs=0.2)
+    mm = read_profile(write_csv(tmp_path / "mm.csv", TH, r * 1e-3))  # the same part written in mm
+    with pytest.raises(InvalidInputError, match="in mm\\? give units = 'mm'"):
+        SpecChecker(spec, predict=False).check(mm)
+    as_mm = read_profile(write_csv(tmp_path / "mm.csv", TH, r * 1e-3), units="mm")
+    assert SpecChecker(spec, predict=False).check(as_mm).passed
+    nm = read_profile(write_csv(tmp_path / "nm.csv", TH, r * 1e5))
+    with pytest.raises(InvalidInputError, match="in nm\\?"):
+        SpecChecker(spec, predict=False).check(nm)
+
+
+def test_cli_check_echoes_the_practice_and_maps_flags(tmp_path, default_allocation):
+    spec, _ = default_allocation
+    sp = tmp_path / "spec.json"
+    spec.save(sp)
+    part = write_csv(tmp_path / "a.csv", TH, 0.001 * np.sin(np.radians(3 * TH)))
+    p = subprocess.run([WAVETOL, "check", str(part), "--spec", str(sp), "--json", "--no-predict",
+                        "--uncertainty-um", "0.0005", "--cutoff-upr", "150"], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    doc = json.loads(p.stdout)
+    part_doc = doc["parts"][0]
+    assert part_doc["mode"] == "spec" and part_doc["accepted"] is True and part_doc["unchecked_orders"] == []
+    assert part_doc["uncertainty_um"] == 0.0005 and part_doc["cutoff_upr"] == 150.0
+    assert doc["summary"]["accepted"] == 1 and doc["summary"]["rejected"] == 0
+    bad = subprocess.run([WAVETOL, "check", str(part), "--spec", str(sp), "--uncertainty-um", "5"],
+                         capture_output=True, text=True)
+    assert bad.returncode == 2 and bad.stderr.startswith("wavetol check: error: --uncertainty-um = 5.0")
