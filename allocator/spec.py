@@ -567,6 +567,13 @@ class Spec:
             raise InvalidInputError("directory", str(d), f"cannot be written ({exc.strerror})") from None
         return [out, d / "spec.csv"]
 
+    def drawing(self, resolution_um: float = 0.001, max_loss: float = 0.25, problem=None):
+        """The spec in UPR bands, rounded down to ``resolution_um`` [um] and checked again
+        (:func:`allocator.drawing.drawing`)."""
+        from .drawing import drawing
+
+        return drawing(self, resolution_um, max_loss, problem)
+
     # ---------------------------------------------------------------- reports
     def csv(self) -> str:
         """One row per order (columns ``CSV_COLUMNS``)."""

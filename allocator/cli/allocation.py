@@ -45,6 +45,11 @@ def add_parsers(sub):
     p.add_argument("--solver", choices=("ipopt", "clarabel"), default="ipopt",
                    help="ipopt (nonlinear surrogate, cross-checked by clarabel) or clarabel (convex variant)")
     p.add_argument("--out", default="wavetol-out", metavar="DIR", help="output directory (default ./wavetol-out)")
+    p.add_argument("--drawing", action="store_true",
+                   help="also print the spec for the drawing (UPR bands, limits rounded down to --resolution-um, "
+                        "checked again) and write drawing.csv")
+    p.add_argument("--resolution-um", type=float, default=0.001, metavar="R",
+                   help="instrument resolution for --drawing [um] (default 0.001)")
     p.add_argument("--no-plots", action="store_true", help="write spec.json and spec.csv only")
     p.add_argument("--json", action="store_true", help="print the spec as JSON on stdout instead of the table")
     p.set_defaults(func=cmd_allocate)
@@ -126,11 +131,17 @@ def cmd_allocate(args) -> int:
         result = allocate(system, settings, surrogate=args.surrogate, solver=args.solver, progress=counter(bar))
     finally:
         bar.close()
+    drawing = result.spec.drawing(args.resolution_um, problem=result.problem) if args.drawing else None
     files = result.write(args.out, plots=not args.no_plots)
+    if drawing is not None:
+        write_text(Path(args.out) / "drawing.csv", drawing.csv())
+        files.append(Path(args.out) / "drawing.csv")
     if args.json:
         print_json(result.spec.to_document())
     else:
         sys.stdout.write(result.spec.table())
+        if drawing is not None:
+            sys.stdout.write("\n" + drawing.table())
         print(f"wrote {', '.join(str(f) for f in files)}")
     return 0
 
