@@ -6,7 +6,6 @@ import json
 import shutil
 import subprocess
 
-import numpy as np
 import pytest
 
 from allocator.drawing import DRAWING_COLUMNS
