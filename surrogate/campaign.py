@@ -330,8 +330,9 @@ class _DaskExecutor:
 
         try:
             from dask.distributed import Client, LocalCluster
-        except ImportError as exc:  # pragma: no cover - declared dependency
-            raise InvalidInputError("executor", "dask", "needs dask[distributed] installed") from exc
+        except ImportError as exc:  # dask is an optional extra
+            raise InvalidInputError("executor", "dask", "needs the dask extra: pip install \"wavetol[dask]\" "
+                                    "(or \".[dask]\" in a checkout)") from exc
         self.cluster = None
         try:
             if address:

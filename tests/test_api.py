@@ -97,3 +97,13 @@ def test_a_failed_cross_check_warns_and_is_recorded(monkeypatch):
     assert a.spec.solver.cross_check["status"] == "failed"
     assert "infeasible_inaccurate" in a.spec.solver.cross_check["message"]
     assert a.spec.solver.status == "Solve_Succeeded" and a.spec.forbidden_order_numbers == [7, 9]
+
+
+def test_the_command_line_starts_without_the_numerical_stack():
+    """`wavetol --help` builds every parser without importing numpy, scipy, casadi, cvxpy, matplotlib or dask:
+    they load where a command uses them."""
+    code = ("import sys; from allocator.cli import build_parser; build_parser(); "
+            "heavy = [m for m in ('numpy', 'scipy', 'casadi', 'cvxpy', 'matplotlib', 'dask') if m in sys.modules]; "
+            "print(heavy)")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0 and p.stdout.strip() == "[]", p.stdout + p.stderr

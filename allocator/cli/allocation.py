@@ -6,12 +6,9 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
-import numpy as np
-
 from surrogate.errors import InvalidInputError
 
 from .. import parsing
-from ..config import full_default_toml, load_case
 from ._common import EXIT_FAILURE, counter, print_json, progress_bar, use_file_backend, write_text
 
 
@@ -81,11 +78,16 @@ def add_parsers(sub):
 
 
 def cmd_config(args) -> int:
+    from ..config import full_default_toml
+
     sys.stdout.write(full_default_toml())
     return 0
 
 
 def cmd_allocate(args) -> int:
+    import numpy as np
+
+    from ..config import load_case
     from ..pipeline import allocate
     from ..settings import AvoidBand, with_overrides
 
@@ -180,6 +182,7 @@ def cmd_verify(args) -> int:
 def cmd_sweep(args) -> int:
     import json
 
+    from ..config import load_case
     from ..sweeps import PARAMS, sweep, sweep_csv, write_sweep_plot
 
     if args.param not in PARAMS:

@@ -8,19 +8,16 @@ import json
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from surrogate.errors import InvalidInputError
-from surrogate.physics.simulate import Options, grid_runs, simulate
-from surrogate.physics.system import RPM
 
 from .. import parsing
-from ..config import load_case
 from ._common import EXIT_FAILURE, EXIT_INTERRUPTED, command_line, print_json, progress_bar
 
 
 def _config_system(path):
     """The bearing system of a configuration file (which may also hold the allocation sections)."""
+    from ..config import load_case
+
     return load_case(path)[0]
 
 
@@ -91,6 +88,9 @@ def _run_flags(p, speed_default, speed_note):
 
 
 def cmd_simulate(args) -> int:
+    from surrogate.physics.simulate import Options, grid_runs, simulate
+    from surrogate.physics.system import RPM
+
     system = _config_system(args.config)
     orders = parsing.int_list("--orders", args.orders, lo=1, hi=10000)
     amps_um = parsing.float_list("--amplitude-um", args.amplitude_um, lo=0.0, lo_open=False)
@@ -121,6 +121,7 @@ def cmd_simulate(args) -> int:
 
 
 def cmd_campaign(args) -> int:
+    from surrogate.physics.system import RPM
     from surrogate.campaign import Grid, run_campaign
 
     system = _config_system(args.config)
@@ -188,6 +189,7 @@ def cmd_train(args) -> int:
 
 
 def cmd_predict(args) -> int:
+    from surrogate.physics.system import RPM
     from surrogate.builtin import builtin_surrogate
     from surrogate.physics.kinematics import frequencies
     from surrogate.model import WavinessSurrogate
@@ -223,6 +225,8 @@ def _natural(system) -> dict:
 
 
 def _prediction_run(model, order, amp_um, rpm, p) -> dict:
+    import numpy as np
+
     def val(name):
         x = float(p.values[name][0])
         return None if np.isnan(x) else x

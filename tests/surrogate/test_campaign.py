@@ -202,3 +202,11 @@ def test_an_unreachable_dask_scheduler_is_a_one_line_error(tmp_path):
     assert res.returncode == 2
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and "--scheduler" in lines[0] and "cannot be reached" in lines[0], res.stderr
+
+
+def test_the_dask_executor_without_dask_is_a_one_line_refusal(tmp_path, table1, monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "dask.distributed", None)  # as if the extra were not installed
+    with pytest.raises(InvalidInputError, match="^executor = 'dask' .*needs the dask extra"):
+        run_campaign(table1, small_grid(), tmp_path, executor="dask")
