@@ -151,8 +151,7 @@ def verify(spec: Spec, samples: int = 50, seed: int = 0, progress=None, adversar
             c = coupling_list[0]
             vals = [_line_value(row[i], c["line"], c["direction"]) for row in res]
             samples_at["coupling"] = (float(speeds[i]), phases[int(np.argmax(vals))])
-        adv, single_runs = adversarial_search(spec, speeds, per_speed, coupling_list, rng, bpfo_per_rpm,
-                                              samples_at)
+        adv, single_runs = adversarial_search(spec, speeds, per_speed, coupling_list, rng, samples_at)
         for key, a in adv.items():
             output = {"radial": "radial_rms", "axial": "axial_rms"}.get(key) or f"l{a['line']}_{a['direction']}"
             a["passed"] = bool(a["ratio_to_limit"] <= 1 + stated.get(output, 0.0))
@@ -293,7 +292,7 @@ def _ascend(spec: Spec, rpm: float, what: tuple, phi: np.ndarray, value: float, 
 
 
 def adversarial_search(spec: Spec, speeds: np.ndarray, per_speed: dict, coupling: list, rng,
-                       bpfo_per_rpm: float, worst_samples: dict | None = None, sweeps: int = 2,
+                       worst_samples: dict | None = None, sweeps: int = 2,
                        trials: int = 6) -> tuple[dict, int]:
     """Worst phases found per requirement, confirmed by full simulation.
 
