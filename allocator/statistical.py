@@ -27,6 +27,13 @@ MAX_ROUNDS = 8
 RTOL = 1e-3
 
 
+def _group(order: int, ball_count: int, radial: bool) -> tuple:
+    """The phasor sum an order joins: (line, whirl) radially (an order without a first-order whirl joins the
+    forward sum: its weak line is one phasor either way), (line, None) axially."""
+    l = line_of(order, ball_count)
+    return (l, whirl_of(order, ball_count) or WHIRLS[0]) if radial else (l, None)
+
+
 def calibrate(problem, a: np.ndarray, samples: int = MONTE_CARLO_SAMPLES, seed: int = 0) -> np.ndarray:
     """kappa^2 per constraint (1 for roundness and contact) at amplitudes ``a`` [um]."""
     lim = problem.settings.limits
@@ -59,24 +66,18 @@ def calibrate(problem, a: np.ndarray, samples: int = MONTE_CARLO_SAMPLES, seed: 
         radial = (c.kind.direction or c.detail.get("direction")) == "radial"
         s_o, _ = problem.rule.order_scales(c.kind, c.speed_rpm) if c.kind.is_rms else (np.ones(n), None)
 
-        def group(k):
-            l = line_of(k, z)
-            if c.kind == Kind.COUPLING:  # one line, split only by whirl
-                return (l, whirl_of(k, z) or WHIRLS[0]) if radial else (l, None)
-            return (l, (whirl_of(k, z) or WHIRLS[0]) if radial else None)
-
         sums: dict = {}
         y = np.array([lin.gain(k, c.speed_rpm, output) for k in orders]) * a * s_o
         for k, yk, col in zip(orders, y, range(n)):
             if yk:
-                g = group(k)
+                g = _group(k, z, radial)
                 sums[g] = sums.get(g, 0) + yk * e[:, col]
         for m_order, amp, ph in pair_terms:
             scale = (2 * np.pi * line_of(m_order, z) * problem.bpfo_per_rpm * c.speed_rpm * 1e-3
                      if c.kind.is_velocity else 1.0)
             yk = lin.gain(m_order, c.speed_rpm, output) * amp * scale
             if yk:
-                g = group(m_order)
+                g = _group(m_order, z, radial)
                 sums[g] = sums.get(g, 0) + yk * ph
         if c.kind.is_rms:
             value2 = sum(np.abs(v) ** 2 for v in sums.values()) if sums else np.zeros(samples)
@@ -96,14 +97,11 @@ def solve_statistical(problem, solve_once, settings=None):
     the last result, the rounds taken and the last relative change of the factors.
     """
     problem.kappa2 = np.ones(len(problem.constraints))
-    result, warm, change = None, None, np.inf
-    for rounds in range(1, MAX_ROUNDS + 1):
-        result = solve_once(warm)
-        warm = result.amplitudes_um
+    warm, change, rounds = None, np.inf, 0
+    while rounds < MAX_ROUNDS and change >= RTOL:
+        rounds += 1
+        warm = solve_once(warm).amplitudes_um
         new = calibrate(problem, warm)
         change = float(np.max(np.abs(new - problem.kappa2) / problem.kappa2))
         problem.kappa2 = new
-        if change < RTOL:
-            break
-    result = solve_once(warm)
-    return result, rounds, change
+    return solve_once(warm), rounds, change
