@@ -128,6 +128,11 @@ def verify(spec: Spec, samples: int = 50, seed: int = 0, progress=None, adversar
             coupling[key] = {"band": source, "line": l, "direction": d, "value_um": float(vals.max()),
                              "limit_um": limit, "speed_rpm": float(speeds[i]),
                              "passed": bool(vals.max() <= limit * (1 + tol))}
+    for (source, l, d), entry in coupling.items():  # the spec's own prediction of the same line
+        own = [c for c in spec.coupling_lines if (c.band, c.line, c.direction) == (source, l, d)]
+        top = max(own, key=lambda c: c.line_um, default=None)
+        entry["constraint"] = top.constraint if top else None
+        entry["predicted_um"] = top.line_um if top else None
     coupling_list = sorted(coupling.values(), key=lambda c: -c["value_um"] / c["limit_um"])
     passed &= all(c["passed"] for c in coupling_list)
     if coupling_list:

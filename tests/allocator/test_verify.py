@@ -20,6 +20,11 @@ def test_default_spec_passes_verification(default_allocation):
     assert res["speeds_checked"] == len(speeds) and np.max(np.diff(speeds)) <= 25.0 + 1e-9
     assert set(spec.speeds_rpm) <= set(speeds.tolist())  # every crossing and band edge
     assert res["runs"] > 4 * len(speeds)
+    for key in ("passed", "samples", "runs", "seed", "worst", "ratio_to_limit", "coupling", "predicted_peak_um",
+                "contact_lost_runs", "min_ball_load_n", "not_converged_runs", "adversarial", "speeds_checked"):
+        assert key in res, key  # the fields of earlier versions kept, the new ones added
+    for c in res["coupling"]:
+        assert {"constraint", "value_um", "limit_um", "predicted_um", "passed"} <= set(c)
     for k in ("radial", "axial", "coupling"):
         a = res["adversarial"][k]
         assert a["passed"] and len(a["phases_rad"]) == len(spec.orders)
