@@ -124,3 +124,12 @@ def test_bad_configurations_give_one_line_errors_with_status_2(tmp_path, body, n
 def test_no_subcommand_prints_help_and_fails():
     proc = run()
     assert proc.returncode == 2 and "simulate" in proc.stderr
+
+
+def test_a_reader_that_goes_away_is_not_an_error():
+    """`wavetol ... | head -1`: the closed pipe ends the command quietly (exit 0, nothing on stderr)."""
+    p = subprocess.run(["bash", "-o", "pipefail", "-c",
+                        "wavetol simulate --orders 1-25 --amplitude-um 0.05,0.1,0.2 --speed-rpm 5000,6000 --json "
+                        "| head -c 10"],
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0 and p.stderr == "", p.stderr
