@@ -8,6 +8,7 @@ none.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -61,65 +62,106 @@ def write_figures(spec: Spec, directory: str | Path) -> list[Path]:
     return files
 
 
+def _readable_log_axis(ax, lo: float, hi: float) -> None:
+    """A log y axis from lo to hi with ticks at 1, 2 and 5 of each decade, printed as plain numbers."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
+    ax.set_yscale("log")
+    ax.set_ylim(lo, hi)
+    ax.yaxis.set_major_locator(LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
+    ax.yaxis.set_major_formatter(FuncFormatter(lambda y, _: f"{y:g}"))
+    ax.yaxis.set_minor_formatter(NullFormatter())
+
+
 def plot_amplitudes(spec: Spec, ax=None):
-    """Allowed amplitude per order [um] (log scale) beside the uniform equivalent; forbidden orders marked.
+    """Allowed amplitude per order [um] (log scale) beside the uniform equivalent and the process floor; bar
+    colour: the dominant binding kind, dots above a bar: every kind that binds it; x: forbidden order.
 
     Returns the Axes.
     """
     ax = _axes(ax, (10, 4.5))
+    from matplotlib.lines import Line2D
     from matplotlib.patches import Rectangle
 
     orders = spec.order_numbers
     amps = spec.amplitudes_um
     colours = [KIND_COLOURS.get(o.binding[0] if o.binding else "roundness", "C0") for o in spec.orders]
     ax.bar(orders, amps, color=colours, edgecolor="k", linewidth=0.4)
+    floors = np.array([spec.settings.process.floor(k) for k in orders])
+    lo = 10 ** math.floor(math.log10(min(floors.min(), amps.min()) * 0.6))
+    hi = 10 ** math.ceil(math.log10(amps.max() * 1.05)) * 1.0
+    _readable_log_axis(ax, lo, hi * 2.5)
+    for k, a, o in zip(orders, amps, spec.orders):  # every binding kind, one dot each, above the bar
+        for i, kind in enumerate(o.binding):
+            ax.plot(k, a * 1.18 ** (i + 1), "o", ms=3.2, color=KIND_COLOURS.get(kind, "0.3"), mec="k", mew=0.3)
     u = spec.uniform_equivalent_um
+    handles = []
     if u:
-        ax.axhline(u, color="k", ls="--", lw=1, label=f"uniform equivalent {u:.4f} um")
+        handles.append(ax.axhline(u, color="k", ls="--", lw=1, label=f"uniform equivalent {u:.4f} um"))
+    handles.append(ax.step(orders, floors, where="mid", color="0.35", lw=1.2, ls=":", label="process floor")[0])
     for f in spec.forbidden_orders:
-        ax.annotate("x", (f.order, f.max_amplitude_um), ha="center", va="bottom", color="red",
+        ax.annotate("x", (f.order, f.max_amplitude_um * 0.72), ha="center", va="top", color="red",
                     fontsize=12, fontweight="bold")
-    ax.set_yscale("log")
-    ax.set_xlabel("waviness order k (undulations per revolution)")
+    ax.set_xlabel("waviness order k (undulations per revolution) [UPR]")
     ax.set_ylabel("allowed amplitude [um]")
-    ax.set_title("Order-resolved waviness tolerance (bar colour: dominant binding constraint; x: forbidden order)")
-    used = {o.binding[0] for o in spec.orders if o.binding}
-    handles = [Rectangle((0, 0), 1, 1, color=c) for k, c in KIND_COLOURS.items() if k in used]
-    labels = [k for k in KIND_COLOURS if k in used]
-    h0, l0 = ax.get_legend_handles_labels()
-    ax.legend(h0 + handles, l0 + labels, fontsize=8, loc="lower right")
-    ax.grid(True, axis="y", which="both", lw=0.3)
+    ax.set_title("Order-resolved waviness tolerance")
+    used = {k for o in spec.orders for k in o.binding}
+    handles += [Rectangle((0, 0), 1, 1, color=c, label=f"held by {k}") for k, c in KIND_COLOURS.items() if k in used]
+    handles += [Line2D([], [], ls="none", marker="o", ms=3.2, color="0.6", mec="k", mew=0.3,
+                       label="dots: every binding kind"),
+                Line2D([], [], ls="none", marker="$x$", ms=7, color="red", label="forbidden order (FGC2)")]
+    ax.legend(handles=handles, fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
+    ax.set_xlim(min(orders) - 1, max(orders) + 1)
+    ax.grid(True, axis="y", which="major", lw=0.3)
     return ax
 
 
-def plot_campbell(spec: Spec, ax=None, lines: int = 4):
-    """Ball-pass lines l Z f_c [Hz] against speed [rpm], with natural and avoided frequencies and their margins.
+def plot_campbell(spec: Spec, ax=None):
+    """Ball-pass lines l Z f_c [Hz] against speed [rpm] (the l the spec checks), with natural and avoided
+    frequencies and their margins; dots: the coupling checks (red: the one that binds), diamonds: band edges.
 
     Returns the Axes.
     """
     ax = _axes(ax, (9, 5))
     from surrogate.physics.kinematics import frequencies
 
+    lines = spec.settings.coupling.lines
     bpfo_per_rpm = frequencies(spec.system.bearing, 1000.0 * 2 * np.pi / 60.0).bpfo / 1000.0
     lo, hi = spec.limits.speed_range_rpm
     s = np.linspace(lo * 0.7, hi * 1.15, 200)
     ax.axvspan(lo, hi, color="0.93", label="operating range")
     for l in range(1, lines + 1):
         ax.plot(s, l * bpfo_per_rpm * s, color="k", lw=1)
-        ax.annotate(f"l = {l}", (s[-1], l * bpfo_per_rpm * s[-1]), fontsize=8, va="bottom", ha="right")
+        ax.annotate(f"l = {l} ({l} Z f_c)", (s[-1] * 0.995, l * bpfo_per_rpm * s[-1]), fontsize=8, va="top",
+                    ha="right")
     for b in spec.forbidden_frequencies:
         colour = ("C3" if b.source.startswith("natural radial") else "C1" if b.source.startswith("natural axial")
                   else "C4")
-        ax.axhspan(b.band_hz[0], b.band_hz[1], color=colour, alpha=0.2)
+        ax.axhspan(b.band_hz[0], b.band_hz[1], color=colour, alpha=0.3, lw=0)
+        for edge in b.band_hz:
+            ax.axhline(edge, color=colour, lw=0.6, ls="--")
         ax.axhline(b.frequency_hz, color=colour, lw=1, label=f"{b.source} {b.frequency_hz:.1f} Hz "
                    f"+/- {100 * (b.band_hz[1] / b.frequency_hz - 1):.0f} %")
-    for c in spec.coupling_lines:
-        ax.plot(c.speed_rpm, c.frequency_hz, "o", color="C4" if c.line_um < c.limit_um * 0.999 else "r", ms=4)
+        for l in range(1, lines + 1):  # where a checked line enters or leaves the band
+            for edge in b.band_hz:
+                rpm = edge / (l * bpfo_per_rpm)
+                if lo <= rpm <= hi:
+                    ax.plot(rpm, edge, "D", color=colour, ms=6, mec="k", mew=0.5, zorder=4)
+    checks = sorted(spec.coupling_lines, key=lambda c: c.line_um / c.limit_um)
+    for c in checks:
+        binds = c.line_um >= c.limit_um * 0.999
+        ax.plot(c.speed_rpm, c.frequency_hz, "o", color="r" if binds else "C4", ms=8 if binds else 4,
+                mec="k", mew=0.5, zorder=5 if binds else 3)
+    if checks and checks[-1].line_um >= checks[-1].limit_um * 0.999:
+        c = checks[-1]
+        ax.annotate(f"binding: l = {c.line} {c.direction} at {c.speed_rpm:.0f} rpm, {c.line_um * 1e3:.2f} nm",
+                    (c.speed_rpm, c.frequency_hz), xytext=(12, -18), textcoords="offset points", fontsize=8,
+                    color="r", arrowprops={"arrowstyle": "-", "color": "r", "lw": 0.6})
     ax.set_xlim(s[0], s[-1])
-    ax.set_ylim(0, lines * bpfo_per_rpm * s[-1] * 1.05)
+    ax.set_ylim(0, lines * bpfo_per_rpm * s[-1] * 1.08)
     ax.set_xlabel("shaft speed [rpm]")
     ax.set_ylabel("frequency [Hz]")
-    ax.set_title("Campbell diagram: ball-pass lines, natural and avoided frequencies (dots: coupling checks)")
+    ax.set_title("Campbell diagram: checked ball-pass lines, natural and avoided frequencies")
     ax.legend(fontsize=7, loc="upper left")
     ax.grid(True, lw=0.3)
     return ax
@@ -133,11 +175,19 @@ def plot_budget(spec: Spec, ax=None):
     used = [spec.budget[k].used for k in kinds]
     ax1.barh(kinds, used, color=[KIND_COLOURS.get(k, "C0") for k in kinds])
     ax1.axvline(1.0, color="k", lw=1)
-    ax1.set_xlabel("used / allowed")
+    ax1.set_xlabel("used / allowed [-]")
+    ax1.set_xlim(0, 2.6)
+    ax1.set_xticks([0, 0.25, 0.5, 0.75, 1.0])
     ax1.set_title("Budget used per requirement (worst case over speed)")
     for y, (k, val) in enumerate(zip(kinds, used)):
-        ax1.annotate(f"{100 * val:.0f} %  {spec.budget[k].constraint}", (min(val, 1.0) * 0.02, y),
-                     va="center", fontsize=7)
+        item = spec.budget[k]
+        ax1.annotate(f"{100 * val:.0f} %", (0.02, y), va="center", fontsize=8, fontweight="bold",
+                     color="white" if val > 0.2 else "k")
+        text = item.constraint
+        if k == "contact":  # the contact limit is not a vibration: say what it is
+            text += (f"\nsum of amplitudes {item.value:.3g} um of {item.limit:.3g} um\n"
+                     f"(= {spec.limits.contact_fraction:g} x preload deflection / cos a0)")
+        ax1.annotate(text, (min(val, 1.0) + 0.03, y), va="center", fontsize=7)
     sp = [p.speed_rpm for p in spec.predicted]
     for key, colour in (("radial", "C3"), ("axial", "C1")):
         vals = [getattr(p, f"{key}_rms_um") for p in spec.predicted]

@@ -29,6 +29,10 @@ from .spec import build_spec
 
 BOUND_PARAMS = {"radial_limit_um", "axial_limit_um", "roundness_limit_um", "line_limit_um"}
 PARAMS = sorted(BOUND_PARAMS | {"speed_max_rpm", "avoid_hz", "preload_per_ball_n", "ball_count"})
+AXIS_LABELS = {"radial_limit_um": "radial RMS limit [um]", "axial_limit_um": "axial RMS limit [um]",
+               "roundness_limit_um": "roundness limit [um]", "line_limit_um": "coupled line limit [um]",
+               "speed_max_rpm": "top of the speed range [rpm]", "avoid_hz": "avoided frequency [Hz]",
+               "preload_per_ball_n": "preload per ball [N]", "ball_count": "ball count Z [-]"}
 
 
 def _point_setup(param, value, system: System, settings: Settings):
@@ -161,27 +165,29 @@ def plot_sweep(result: dict, axes=None):
     x = [r["value"] for r in ok]
     ax1.plot(x, [r["cost"] for r in ok], "o-", label="order-resolved spec")
     ax1.plot(x, [r["cost_uniform"] if r["cost_uniform"] else np.nan for r in ok], "s--", label="uniform (conventional)")
-    ax1.set_xlabel(result["param"])
+    xlabel = AXIS_LABELS.get(result["param"], result["param"])
+    ax1.set_xlabel(xlabel)
     ax1.set_ylabel("manufacturing cost [relative]")
     ax1.set_yscale("log")
-    ax1.set_title("Cost against the parameter" + (" (Pareto front: cost vs limit)"
-                                                 if result["param"] in BOUND_PARAMS else ""))
+    ax1.set_title("Cost (Pareto front: cost against the limit)" if result["param"] in BOUND_PARAMS else "Cost")
     ax1.legend(fontsize=8)
     ax1.grid(True, which="both", lw=0.3)
     orders = sorted({k for r in ok for k in r["amplitudes_um"]})
     n_forb = 0
+    styles = ("o-", "s--", "^-.", "v:", "D-", "x--")  # symmetric pairs (7/9, 15/17) coincide: tell them apart
     for k in orders:
         ys = [r["amplitudes_um"].get(k, np.nan) for r in ok]
         if any(k in r["forbidden_orders"] for r in ok):
-            ax2.plot(x, ys, "-", lw=1.6, color=f"C{n_forb % 10}", label=f"order {k}")
+            ax2.plot(x, ys, styles[n_forb % len(styles)], lw=1.4, ms=5 - (n_forb % 2) * 2, mfc="none",
+                     color=f"C{n_forb % 10}", label=f"order {k}")
             n_forb += 1
         else:
             ax2.plot(x, ys, "-", lw=0.6, color="0.7")
     ax2.plot(x, [r["uniform_equivalent_um"] for r in ok], "k--", lw=1, label="uniform equivalent")
     ax2.set_yscale("log")
-    ax2.set_xlabel(result["param"])
+    ax2.set_xlabel(xlabel)
     ax2.set_ylabel("allowed amplitude [um]")
-    ax2.set_title("Allowed amplitudes (coloured: orders forbidden at some point; grey: the others)")
+    ax2.set_title("Allowed amplitudes (colour: forbidden somewhere)", fontsize=10)
     ax2.legend(fontsize=7)
     ax2.grid(True, which="both", lw=0.3)
     return ax1, ax2

@@ -13,3 +13,44 @@ def test_a_plot_draws_on_the_axes_it_is_given(default_allocation):
     assert len(ax.patches) >= len(spec.orders)  # one bar per order
     ax2 = Figure().subplots(1, 2)
     assert allocator.plot_budget(spec, ax=ax2) == tuple(ax2)
+
+
+def test_every_figure_is_readable(default_allocation, tmp_path):
+    """Rendered from the real spec: no text outside the canvas, every axis label with its unit, the amplitude
+    legend beside the bars and not on them, the forbidden orders well above the axis floor."""
+    from matplotlib.figure import Figure
+
+    import allocator
+    from allocator.sweeps import plot_sweep, sweep
+
+    spec, _ = default_allocation
+    figures = []
+    for func, ncols, size in ((allocator.plot_amplitudes, 1, (10, 4.5)), (allocator.plot_campbell, 1, (9, 5)),
+                              (allocator.plot_budget, 2, (11, 4.2))):
+        fig = Figure(figsize=size, layout="constrained")
+        func(spec, ax=fig.subplots(1, ncols))
+        figures.append(fig)
+    res = sweep("axial_limit_um", [0.002, 0.003])
+    fig = Figure(figsize=(12, 4.5), layout="constrained")
+    plot_sweep(res, fig.subplots(1, 2))
+    figures.append(fig)
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    for fig in figures:
+        FigureCanvasAgg(fig)  # a canvas of its own: no global backend chosen
+        fig.canvas.draw()
+        renderer = fig.canvas.get_renderer()
+        canvas = fig.bbox
+        for ax in fig.axes:  # what is drawn: titles, labels, tick labels in view, legends, annotations
+            box = ax.get_tightbbox(renderer)
+            assert (box.x0 >= canvas.x0 - 1 and box.x1 <= canvas.x1 + 1 and box.y0 >= canvas.y0 - 1
+                    and box.y1 <= canvas.y1 + 1), f"something drawn outside the canvas: {ax.get_title()!r}"
+        for ax in fig.axes:
+            assert ax.get_xlabel(), "every plot names its x axis"
+            for label in (ax.get_xlabel(), ax.get_ylabel()):  # (a category axis carries no label)
+                assert not label or ("[" in label and "]" in label), f"axis label without a unit: {label!r}"
+    amp_ax = figures[0].axes[0]
+    legend_box = amp_ax.get_legend().get_window_extent(figures[0].canvas.get_renderer())
+    assert not legend_box.overlaps(amp_ax.get_window_extent(figures[0].canvas.get_renderer()))
+    y0, _ = amp_ax.get_ylim()
+    assert min(spec.amplitudes_um) >= 3 * y0  # the forbidden orders are bars, not stubs
