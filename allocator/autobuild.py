@@ -18,7 +18,7 @@ from surrogate.campaign import Grid, run_campaign
 from surrogate.physics.config import system_hash
 from surrogate.model import WavinessSurrogate
 from surrogate.physics.system import RPM, System
-from surrogate.train import train
+from surrogate.train import train, validation_table
 
 
 def cache_root() -> Path:
@@ -38,15 +38,26 @@ def build_grid(order_max: int, speed_range_rpm: tuple[float, float], amplitude_p
                 tuple(float(f"{s:.12g}") * RPM for s in np.linspace(lo, hi, n)), holdout=holdout, seed=1)
 
 
-def surrogate_for_system(system: System, grid: Grid, workers: int | None = None, progress=None) -> tuple[WavinessSurrogate, Path]:
-    """Train (or reuse from the cache) the surrogate of ``system`` on ``grid``."""
+def surrogate_for_system(system: System, grid: Grid, workers: int | None = None, progress=None,
+                         report=None) -> tuple[WavinessSurrogate, Path]:
+    """Train (or reuse from the cache) the surrogate of ``system`` on ``grid``.
+
+    ``progress(done, total)`` follows the campaign; ``report(message)`` receives one line when a build starts
+    (runs, cache directory, that it is a one-time build), the training step and the validation table.
+    """
     key = hashlib.sha256(json.dumps({"system": system_hash(system), "grid": grid.as_dict()},
                                     sort_keys=True).encode()).hexdigest()[:16]
     d = cache_root() / "surrogates" / key
     out = d / "surrogate.json.gz"
     if out.exists():
         return WavinessSurrogate.load(out), out
+    say = report or (lambda message: None)
+    n_grid = len(grid.orders) * len(grid.amplitudes) * len(grid.speeds)
+    say(f"building the surrogate for this configuration: {n_grid} simulation runs (+{grid.holdout} hold-out) "
+        f"into {d}; a one-time build, reused from the cache afterwards")
     run_campaign(system, grid, d / "campaign", workers=workers, progress=progress,
                  command="wavetol allocate (automatic surrogate build)")
-    model, _ = train(d / "campaign", out, command="wavetol allocate (automatic surrogate build)")
+    say("training the surrogate on the campaign ...")
+    model, validation = train(d / "campaign", out, command="wavetol allocate (automatic surrogate build)")
+    say(validation_table(validation))
     return model, out

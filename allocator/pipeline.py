@@ -27,7 +27,7 @@ class CrossCheckWarning(UserWarning):
 
 
 def resolve_surrogate(system: System, settings: Settings, surrogate=None, progress=None,
-                      workers: int | None = None) -> tuple[WavinessSurrogate, SurrogateSource]:
+                      workers: int | None = None, report=None) -> tuple[WavinessSurrogate, SurrogateSource]:
     """The surrogate for ``system`` and where it came from.
 
     Parameters
@@ -39,6 +39,8 @@ def resolve_surrogate(system: System, settings: Settings, surrogate=None, progre
         Progress of a surrogate build.
     workers : int, optional
         Worker processes of a surrogate build (default: all cores).
+    report : callable(message), optional
+        Told when a surrogate build starts, trains and how it validated.
     """
     if surrogate is not None:
         if isinstance(surrogate, WavinessSurrogate):
@@ -58,7 +60,7 @@ def resolve_surrogate(system: System, settings: Settings, surrogate=None, progre
             and builtin.speeds_rpm_[0] <= lo and hi <= builtin.speeds_rpm_[-1]:
         return builtin, _source(builtin, "built-in", None)
     grid = build_grid(order_max, (lo, hi))
-    model, where = surrogate_for_system(system, grid, workers=workers, progress=progress)
+    model, where = surrogate_for_system(system, grid, workers=workers, progress=progress, report=report)
     return model, _source(model, "built", str(where))
 
 
@@ -112,7 +114,7 @@ class Allocation:
 
 def allocate(system: System | None = None, settings: Settings | None = None, *, surrogate=None,
              solver: str = "ipopt", cross_check: bool = True, progress=None,
-             workers: int | None = None) -> Allocation:
+             workers: int | None = None, report=None) -> Allocation:
     """Allocate order-resolved waviness tolerances.
 
     Parameters
@@ -128,6 +130,8 @@ def allocate(system: System | None = None, settings: Settings | None = None, *, 
         convex variant.
     cross_check : bool
         Cross-check IPOPT with Clarabel (a failed cross-check warns with :class:`CrossCheckWarning`).
+    progress, workers, report : optional
+        For a surrogate build (see :func:`resolve_surrogate`).
 
     Raises
     ------
@@ -144,7 +148,8 @@ def allocate(system: System | None = None, settings: Settings | None = None, *, 
         raise InvalidInputError("system", type(system).__name__, "must be a surrogate.System")
     if not isinstance(settings, Settings):
         raise InvalidInputError("settings", type(settings).__name__, "must be an allocator.Settings")
-    model, source = resolve_surrogate(system, settings, surrogate, progress=progress, workers=workers)
+    model, source = resolve_surrogate(system, settings, surrogate, progress=progress, workers=workers,
+                                      report=report)
     problem = AllocationProblem(system, model, settings)
     result, check = solve(problem, solver, cross_check=cross_check and solver == "ipopt")
     if check is not None and check.get("status") == "failed":

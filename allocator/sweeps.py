@@ -63,7 +63,7 @@ def _point_setup(param, value, system: System, settings: Settings):
 
 
 def sweep(param: str, values, system: System | None = None, settings: Settings | None = None, surrogate=None,
-          progress=None, with_clarabel: bool = False) -> dict:
+          progress=None, with_clarabel: bool = False, build_progress=None, report=None) -> dict:
     """Allocate at every value of one parameter (see the module docstring for ``param``).
 
     Parameters
@@ -76,6 +76,10 @@ def sweep(param: str, values, system: System | None = None, settings: Settings |
         The base case (default: the built-in Table 1 case).
     surrogate : None, path or WavinessSurrogate
         For limit, speed and frequency sweeps (see :func:`allocator.pipeline.resolve_surrogate`).
+    progress : callable(n), optional
+        Called with 1 after each value.
+    build_progress, report : optional
+        Progress and news of the surrogate builds that preload and ball-count sweeps need.
 
     Returns
     -------
@@ -101,11 +105,13 @@ def sweep(param: str, values, system: System | None = None, settings: Settings |
             sys_v, set_v = _point_setup(param, v, system, settings)
             if param in BOUND_PARAMS:
                 if base_problem is None:
-                    model, source = resolve_surrogate(system, settings, surrogate)
+                    model, source = resolve_surrogate(system, settings, surrogate, progress=build_progress,
+                                                      report=report)
                     base_problem = AllocationProblem(system, model, settings)
                 problem = base_problem
             else:
-                model, source = resolve_surrogate(sys_v, set_v, surrogate)
+                model, source = resolve_surrogate(sys_v, set_v, surrogate, progress=build_progress,
+                                                  report=report)
                 problem = AllocationProblem(sys_v, model, set_v)
                 warm = None
             problem.check_feasible_at_floors(settings=set_v)

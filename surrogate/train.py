@@ -121,3 +121,20 @@ def train(campaign_dir: str | Path, out: str | Path, command: str | None = None)
     plot = parity_plot({**report, "_parity": parity}, out.with_name(f"{name}_parity.png"))
     report["parity_plot"] = str(plot)
     return model, report
+
+
+def validation_table(report: dict) -> str:
+    """The hold-out validation of a trained surrogate as a table (relative errors in per cent); an output with
+    no significant hold-out run reads "not measured", never "met"."""
+
+    def pct(x):
+        return "-" if x is None else f"{100 * x:.2f}%"
+
+    out = [f"hold-out runs: {report['holdout_runs']} ({report['in_domain']} inside the domain)",
+           f"{'output':>11} {'significant':>11} {'median_rel':>10} {'p95_rel':>8} {'max_rel':>8} "
+           f"{'max_abs/largest':>15}  targets"]
+    for name, st in report["outputs"].items():
+        verdict = ("not measured" if not st["significant_runs"] else "met" if st["meets_targets"] else "MISSED")
+        out.append(f"{name:>11} {st['significant_runs']:>11} {pct(st['median_rel']):>10} {pct(st['p95_rel']):>8} "
+                   f"{pct(st['max_rel']):>8} {pct(st['max_abs_frac']):>15}  {verdict}")
+    return "\n".join(out)

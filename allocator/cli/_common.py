@@ -50,6 +50,28 @@ def progress_bar(total: int | None, desc: str, unit: str = "run"):
     return tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, disable=None, leave=False)
 
 
+def build_progress(desc: str):
+    """(progress(done, total), close) for a long build: a tqdm bar on a terminal (refreshed at least every
+    10 s), else one line on stderr per 10 % done, so that logs of unattended runs show it too."""
+    if sys.stderr.isatty():
+        bar = progress_bar(None, desc)
+        bar.maxinterval = 10.0
+        return counter(bar), bar.close
+    state = {"next": 0.1}
+
+    def progress(done, total):
+        if total and done / total >= state["next"] - 1e-12:
+            print(f"{desc}: {done} of {total} runs ({100 * done / total:.0f} %)", file=sys.stderr, flush=True)
+            state["next"] = (int(10 * done / total) + 1) / 10
+
+    return progress, lambda: None
+
+
+def report(message: str) -> None:
+    """A line of news on stderr (stdout stays the result)."""
+    print(message, file=sys.stderr, flush=True)
+
+
 def counter(bar):
     """A progress callback (done, total) for a bar whose total is learnt on the first call."""
 

@@ -9,7 +9,8 @@ from pathlib import Path
 from surrogate.errors import InvalidInputError
 
 from .. import parsing
-from ._common import EXIT_FAILURE, counter, print_json, progress_bar, use_file_backend, write_text
+from ._common import (EXIT_FAILURE, build_progress, print_json, progress_bar, report, use_file_backend,
+                      write_text)
 
 
 def add_config_parser(sub):
@@ -128,11 +129,12 @@ def cmd_allocate(args) -> int:
         settings = replace(settings, coupling=replace(settings.coupling, avoid=tuple(bands)))
     if not args.no_plots:
         use_file_backend()
-    bar = progress_bar(None, "surrogate for this configuration")
+    progress, close = build_progress("surrogate campaign")
     try:
-        result = allocate(system, settings, surrogate=args.surrogate, solver=args.solver, progress=counter(bar))
+        result = allocate(system, settings, surrogate=args.surrogate, solver=args.solver, progress=progress,
+                          report=report)
     finally:
-        bar.close()
+        close()
     drawing = result.spec.drawing(args.resolution_um, problem=result.problem) if args.drawing else None
     files = result.write(args.out, plots=not args.no_plots)
     if drawing is not None:
@@ -191,7 +193,8 @@ def cmd_sweep(args) -> int:
     values = parsing.grid("--values", args.values, "lin")
     bar = progress_bar(len(values), f"sweep {args.param}")
     try:
-        result = sweep(args.param, values, system, settings, args.surrogate, progress=bar.update)
+        result = sweep(args.param, values, system, settings, args.surrogate, progress=bar.update,
+                       build_progress=build_progress("surrogate campaign")[0], report=report)
     finally:
         bar.close()
     out = Path(args.out)

@@ -171,20 +171,14 @@ def cmd_campaign(args) -> int:
 
 
 def cmd_train(args) -> int:
-    from surrogate.train import train
+    from surrogate.train import train, validation_table
 
     model, report = train(args.campaign, args.out, command=command_line())
     if args.json:
         print_json(report)
         return 0
     print(f"surrogate written to {args.out} (parity plot {report['parity_plot']})")
-    print(f"hold-out runs: {report['holdout_runs']} ({report['in_domain']} inside the domain)")
-    print(f"{'output':>11} {'significant':>11} {'median_rel':>10} {'p95_rel':>8} {'max_rel':>8} {'max_abs/largest':>15}  targets")
-    for name, s in report["outputs"].items():
-        def pct(x):
-            return "-" if x is None else f"{100 * x:.2f}%"
-        print(f"{name:>11} {s['significant_runs']:>11} {pct(s['median_rel']):>10} {pct(s['p95_rel']):>8} "
-              f"{pct(s['max_rel']):>8} {pct(s['max_abs_frac']):>15}  {'met' if s['meets_targets'] else 'MISSED'}")
+    print(validation_table(report))
     return 0
 
 

@@ -88,8 +88,16 @@ def test_another_bearing_gets_its_own_surrogate_built_and_cached(tmp_path):
     assert [o["order"] for o in spec["orders"]] == list(range(2, 11))
     cached = list((tmp_path / "cache" / "surrogates").glob("*/surrogate.json.gz"))
     assert len(cached) == 1
+    # the build says what it does even off a terminal: start (runs, where, one-time), progress per 10 %,
+    # training, validation
+    err = p.stderr
+    assert "building the surrogate for this configuration:" in err and "one-time build" in err
+    assert str(cached[0].parent) in err
+    assert "surrogate campaign:" in err and "(100 %)" in err
+    assert "training the surrogate" in err and "hold-out runs:" in err and "median_rel" in err
     again = run("allocate", "--config", str(cfg), "--json", "--no-plots", "--out", str(tmp_path / "o2"), env=env)
     assert again.returncode == 0 and json.loads(again.stdout)["orders"] == spec["orders"]
+    assert "building the surrogate" not in again.stderr  # reused from the cache
 
 
 def test_config_prints_every_section():
