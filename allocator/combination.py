@@ -228,7 +228,7 @@ class CombinationRule:
 
     def order_scales(self, kind: Kind, speed_rpm: float) -> tuple[np.ndarray, np.ndarray]:
         """Per order (and equivalent order) the factor from its response to the requirement's unit: 1, or
-        2 pi l f_bp x 1e-3 for velocity."""
+        2 pi l f_bp x 1e-3 for a velocity limit (l the order's line)."""
         kind = Kind(kind)
 
         def scales(orders):
@@ -241,8 +241,7 @@ class CombinationRule:
         """The statistical mode's vector (each order's scaled response, then each equivalent order's): its
         squared 2-norm is the mean square of the requirement over independent uniform phases (every phasor's
         cross terms average out), [um or mm/s]. For a coupling line: the orders' line outputs."""
-        s_o, s_e = self.order_scales(kind, speed_rpm) if Kind(kind).is_rms else (
-            np.ones(len(self.orders)), np.ones(len(self.equivalent_orders)))
+        s_o, s_e = self.order_scales(kind, speed_rpm)
         parts = [matvec(np.diag(s_o), y_orders)]
         if y_equivalent is not None and len(self.equivalent_orders):
             parts.append(matvec(np.diag(s_e), y_equivalent))

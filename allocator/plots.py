@@ -123,10 +123,8 @@ def plot_campbell(spec: Spec, ax=None):
     Returns the Axes.
     """
     ax = _axes(ax, (9, 5))
-    from surrogate.physics.kinematics import frequencies
-
     lines = spec.settings.coupling.lines
-    bpfo_per_rpm = frequencies(spec.system.bearing, 1000.0 * 2 * np.pi / 60.0).bpfo / 1000.0
+    bpfo_per_rpm = spec.bpfo_per_rpm
     lo, hi = spec.limits.speed_range_rpm
     s = np.linspace(lo * 0.7, hi * 1.15, 200)
     ax.axvspan(lo, hi, color="0.93", label="operating range")

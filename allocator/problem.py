@@ -371,9 +371,11 @@ class AllocationProblem:
                 out.append(rule.contact(a) / c.limit)
         return out
 
-    def linear_constraint_values(self, a: np.ndarray, response=None) -> np.ndarray:
-        """Normalised g(A) in plain numpy with linear responses (the rule evaluated without CasADi or cvxpy)."""
+    def linear_constraint_values(self, a: np.ndarray, response=None, kappa2=None) -> np.ndarray:
+        """Normalised g(A) in plain numpy with linear responses (the rule evaluated without CasADi or cvxpy);
+        ``kappa2``: the statistical factors to use (default the problem's own)."""
         response = response or self._linear
+        kappa2 = self.kappa2 if kappa2 is None else kappa2
         rule = self.rule
         a = np.asarray(a, dtype=float)
         eq = np.array(list(self.equivalent_amplitudes(a).values())) if self.pairs else None
@@ -384,7 +386,7 @@ class AllocationProblem:
                 y = np.array([response.gain(k, c.speed_rpm, output) for k in self.orders]) * a
                 y_eq = None if eq is None else self.equivalent_gains(c.speed_rpm, output) * eq
                 if self.statistical:
-                    out.append(self.kappa2[i_c] * rule.mean_square(c.kind, c.speed_rpm, y, y_eq) / c.limit ** 2)
+                    out.append(kappa2[i_c] * rule.mean_square(c.kind, c.speed_rpm, y, y_eq) / c.limit ** 2)
                 else:
                     out.append(rule.rms_squared(c.kind, c.speed_rpm, y, y_eq) / c.limit ** 2)
             elif c.kind == Kind.COUPLING:
@@ -392,7 +394,7 @@ class AllocationProblem:
                 y = np.array([response.gain(k, c.speed_rpm, key) for k in self.orders]) * a
                 y_eq = None if eq is None else self.equivalent_gains(c.speed_rpm, key) * eq
                 if self.statistical:
-                    out.append(self.kappa2[i_c] * rule.mean_square(c.kind, c.speed_rpm, y, y_eq) / c.limit ** 2)
+                    out.append(kappa2[i_c] * rule.mean_square(c.kind, c.speed_rpm, y, y_eq) / c.limit ** 2)
                 else:
                     out.append(float(rule.coupling(c.detail["direction"], y, y_eq)) / c.limit)
             elif c.kind == Kind.ROUNDNESS:

@@ -286,7 +286,7 @@ def _solve_statistical(problem: AllocationProblem, solver: str, cross_check: boo
         once = lambda warm: solve_clarabel(problem, settings=settings)  # noqa: E731
     else:
         once = lambda warm: solve_ipopt(problem, warm_start=warm, settings=settings)  # noqa: E731
-    result, rounds, change = solve_statistical(problem, once, settings)
+    result, rounds, change = solve_statistical(problem, once)
     result = replace(result, stats={**result.stats, "calibration_rounds": rounds, "calibration_change": change})
     if solver == "clarabel" or not cross_check:
         return result, None

@@ -462,6 +462,14 @@ class Spec:
                 return o
         raise KeyError(order)
 
+    @property
+    def bpfo_per_rpm(self) -> float:
+        """Ball-pass frequency on the outer race per shaft rpm [Hz/rpm] of the spec's bearing."""
+        from surrogate.physics.kinematics import frequencies
+        from surrogate.physics.system import RPM
+
+        return frequencies(self.system.bearing, RPM).bpfo
+
     def peak_predicted(self, direction: str) -> float:
         """Largest predicted RMS [um] over the spec's speeds, ``direction`` radial or axial."""
         return max(getattr(p, f"{direction}_rms_um") for p in self.predicted)

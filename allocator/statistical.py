@@ -45,17 +45,17 @@ def calibrate(problem, a: np.ndarray, samples: int = MONTE_CARLO_SAMPLES, seed: 
     e = np.exp(1j * rng.uniform(0.0, 2.0 * np.pi, (samples, n)))
     lin = problem._linear
     # intermodulation phasors: pair (i, j), i < j (orders ascending): difference phi_j - phi_i, sum phi_i + phi_j
-    pair_terms = []  # (equivalent order, pair index i, j, phasor samples)
+    pair_terms = []  # (index of the equivalent order, its order, equivalent amplitude [um], phasor samples)
     if problem.pairs:
         i_idx, j_idx, eq_orders, emat = problem._pair_matrix()
         for r, m_order in enumerate(eq_orders):
             for m in np.flatnonzero(emat[r]):
                 i, j = i_idx[m], j_idx[m]
                 ph = e[:, j] * np.conj(e[:, i]) if orders[j] - orders[i] == m_order else e[:, i] * e[:, j]
-                pair_terms.append((m_order, emat[r, m] * a[i] * a[j], ph))
+                pair_terms.append((r, m_order, emat[r, m] * a[i] * a[j], ph))
     kappa2 = np.ones(len(problem.constraints))
-    g_now = problem.linear_constraint_values(a) / problem.kappa2.clip(min=1e-300) \
-        if problem.statistical else None
+    # each requirement's mean square over phases, normalised by its limit (the factors set to 1)
+    mean_squares = problem.linear_constraint_values(a, kappa2=kappa2)
     for c_i, c in enumerate(problem.constraints):
         if not (c.kind.is_rms or c.kind == Kind.COUPLING):
             continue
@@ -64,7 +64,7 @@ def calibrate(problem, a: np.ndarray, samples: int = MONTE_CARLO_SAMPLES, seed: 
         else:
             output = line_output(c.detail["line"], c.detail["direction"])
         radial = (c.kind.direction or c.detail.get("direction")) == "radial"
-        s_o, _ = problem.rule.order_scales(c.kind, c.speed_rpm) if c.kind.is_rms else (np.ones(n), None)
+        s_o, s_e = problem.rule.order_scales(c.kind, c.speed_rpm)  # 1 unless a velocity
 
         sums: dict = {}
         y = np.array([lin.gain(k, c.speed_rpm, output) for k in orders]) * a * s_o
@@ -72,25 +72,24 @@ def calibrate(problem, a: np.ndarray, samples: int = MONTE_CARLO_SAMPLES, seed: 
             if yk:
                 g = _group(k, z, radial)
                 sums[g] = sums.get(g, 0) + yk * e[:, col]
-        for m_order, amp, ph in pair_terms:
-            scale = (2 * np.pi * line_of(m_order, z) * problem.bpfo_per_rpm * c.speed_rpm * 1e-3
-                     if c.kind.is_velocity else 1.0)
-            yk = lin.gain(m_order, c.speed_rpm, output) * amp * scale
+        g_eq = problem.equivalent_gains(c.speed_rpm, output) if pair_terms else None
+        for r, m_order, amp, ph in pair_terms:
+            yk = g_eq[r] * amp * s_e[r]
             if yk:
                 g = _group(m_order, z, radial)
                 sums[g] = sums.get(g, 0) + yk * ph
-        if c.kind.is_rms:
-            value2 = sum(np.abs(v) ** 2 for v in sums.values()) if sums else np.zeros(samples)
-        else:
-            value2 = sum(np.abs(v) for v in sums.values()) ** 2 if sums else np.zeros(samples)
-        mean_square = g_now[c_i] * c.limit ** 2 if g_now is not None else None
-        if not mean_square:
+        mean_square = mean_squares[c_i] * c.limit ** 2
+        if not sums or not mean_square:
             continue
+        if c.kind.is_rms:
+            value2 = sum(np.abs(v) ** 2 for v in sums.values())
+        else:
+            value2 = sum(np.abs(v) for v in sums.values()) ** 2
         kappa2[c_i] = float(np.quantile(value2, p)) / mean_square
     return kappa2
 
 
-def solve_statistical(problem, solve_once, settings=None):
+def solve_statistical(problem, solve_once):
     """Solve, recalibrate the quantile factors at the solution, and solve again until they settle.
 
     ``solve_once(warm_start)`` solves with the problem's current ``kappa2``. Returns (result, rounds, change):

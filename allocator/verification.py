@@ -103,7 +103,7 @@ def verify(spec: Spec, samples: int = 50, seed: int = 0, progress=None, adversar
     runs = [Run(Waviness(tuple(orders), tuple(amps), tuple(ph)), s * RPM) for ph in phases for s in speeds]
     sim = simulate(system, runs, progress=progress)
     res = np.array(sim.results, dtype=object).reshape(samples, len(speeds))
-    bpfo_per_rpm = _bpfo_per_rpm(system)
+    bpfo_per_rpm = spec.bpfo_per_rpm
     worst, ratios, passed = {}, {}, True
     per_speed, exceeded = {}, {}
     for key, attr in (("radial", "radial_rms"), ("axial", "axial_rms")):
@@ -117,7 +117,7 @@ def verify(spec: Spec, samples: int = 50, seed: int = 0, progress=None, adversar
         passed &= ok
         worst[key] = {"value_um": float(vals.max()), "limit_um": limits[key], "speed_rpm": float(speeds[j]),
                       "sample": int(i), "allowed_with_stated_error_um": limits[key] * (1 + tol), "passed": ok}
-    coupling = {}
+    coupling, worst_sample = {}, {}
     for i, l, d, source, limit in _coupled(spec, speeds, bpfo_per_rpm):
         vals = np.array([_line_value(row[i], l, d) for row in res])
         key = (source, l, d)
@@ -128,6 +128,7 @@ def verify(spec: Spec, samples: int = 50, seed: int = 0, progress=None, adversar
             coupling[key] = {"band": source, "line": l, "direction": d, "value_um": float(vals.max()),
                              "limit_um": limit, "speed_rpm": float(speeds[i]),
                              "passed": bool(vals.max() <= limit * (1 + tol))}
+            worst_sample[key] = int(np.argmax(vals))
     for (source, l, d), entry in coupling.items():  # the spec's own prediction of the same line
         own = [c for c in spec.coupling_lines if (c.band, c.line, c.direction) == (source, l, d)]
         top = max(own, key=lambda c: c.line_um, default=None)
@@ -152,10 +153,8 @@ def verify(spec: Spec, samples: int = 50, seed: int = 0, progress=None, adversar
     if adversarial:
         samples_at = {k: (worst[k]["speed_rpm"], phases[worst[k]["sample"]]) for k in ("radial", "axial")}
         if coupling_list:
-            i = int(np.argmin(np.abs(speeds - coupling_list[0]["speed_rpm"])))
             c = coupling_list[0]
-            vals = [_line_value(row[i], c["line"], c["direction"]) for row in res]
-            samples_at["coupling"] = (float(speeds[i]), phases[int(np.argmax(vals))])
+            samples_at["coupling"] = (c["speed_rpm"], phases[worst_sample[(c["band"], c["line"], c["direction"])]])
         adv, single_runs = adversarial_search(spec, speeds, per_speed, coupling_list, rng, samples_at)
         for key, a in adv.items():
             output = {"radial": "radial_rms", "axial": "axial_rms"}.get(key) or f"l{a['line']}_{a['direction']}"
@@ -189,12 +188,6 @@ def exceedance(exceeded: dict[str, np.ndarray], yield_target: float) -> dict:
     k, n = int(any_flags.sum()), int(any_flags.size)
     return {"yield_target": yield_target, "allowed_fraction": allowed, "limits": out,
             "any": {"exceeded": k, "samples": n, "fraction": k / n, "ci95": list(ci(k, n))}}
-
-
-def _bpfo_per_rpm(system) -> float:
-    from surrogate.physics.kinematics import frequencies
-
-    return frequencies(system.bearing, 1000.0 * RPM).bpfo / 1000.0
 
 
 # ------------------------------------------------------------------------------------- adversarial phases

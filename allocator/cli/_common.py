@@ -79,6 +79,7 @@ def counter(bar):
         if bar.total != total:
             bar.reset(total=total)
         bar.update(done - bar.n)
+        bar.refresh()  # show runs found on disk at once, before the first batch ends
 
     return progress
 

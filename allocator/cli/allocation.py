@@ -192,10 +192,12 @@ def cmd_sweep(args) -> int:
     system, settings = load_case(args.config)
     values = parsing.grid("--values", args.values, "lin")
     bar = progress_bar(len(values), f"sweep {args.param}")
+    build, close_build = build_progress("surrogate campaign")
     try:
         result = sweep(args.param, values, system, settings, args.surrogate, progress=bar.update,
-                       build_progress=build_progress("surrogate campaign")[0], report=report)
+                       build_progress=build, report=report)
     finally:
+        close_build()
         bar.close()
     out = Path(args.out)
     write_text(out / "sweep.csv", sweep_csv(result))

@@ -11,7 +11,7 @@ from pathlib import Path
 from surrogate.errors import InvalidInputError
 
 from .. import parsing
-from ._common import EXIT_FAILURE, EXIT_INTERRUPTED, command_line, print_json, progress_bar
+from ._common import EXIT_FAILURE, EXIT_INTERRUPTED, command_line, counter, print_json, progress_bar
 
 
 def _config_system(path):
@@ -135,20 +135,9 @@ def cmd_campaign(args) -> int:
     grid = Grid(tuple(orders), tuple(a * 1e-6 for a in amps), tuple(s * RPM for s in speeds), args.race,
                 args.holdout, args.seed)
     bar = progress_bar(None, "campaign")
-    state = {"first": True}
-
-    def progress(done, total):
-        if state["first"]:
-            bar.reset(total=total)
-            bar.update(done)
-            bar.refresh()
-            state["first"] = False
-        else:
-            bar.update(done - bar.n)
-
     try:
         report = run_campaign(system, grid, args.out, workers=args.workers, executor=args.executor,
-                              scheduler=args.scheduler, progress=progress, command=command_line())
+                              scheduler=args.scheduler, progress=counter(bar), command=command_line())
     except KeyboardInterrupt:
         bar.close()
         print(f"wavetol campaign: interrupted; finished runs are in {args.out}; run the same command to resume",
