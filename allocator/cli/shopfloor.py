@@ -3,16 +3,23 @@
 from __future__ import annotations
 
 
-from ._common import EXIT_FAILURE, print_json, write_text
+from ._common import EXIT_FAILURE, build_progress, print_json, report, write_text
 
 
 def add_parsers(sub):
     p = sub.add_parser("check", help="accept or reject measured parts against a spec",
                        description="Read measured roundness profiles (CSV with angle_deg,deviation_um, or a plain "
-                                   "two-column instrument export; files or folders), compute the amplitude per UPR "
-                                   "and compare every order with the spec. Exit 0 all pass, 1 some fail, 2 bad input.")
+                                   "two-column instrument export; files or folders), compute the amplitude and "
+                                   "phase per UPR and accept each part by the spec's per-order limits (--accept "
+                                   "spec) or by its own predicted vibration against every requirement of the spec "
+                                   "(--accept function). Exit 0 all accepted, 1 some rejected, 2 bad input.")
     p.add_argument("profiles", nargs="+", metavar="PROFILE", help="profile files or folders of them")
     p.add_argument("--spec", required=True, metavar="FILE", help="spec.json from wavetol allocate")
+    p.add_argument("--accept", choices=("spec", "function"), default="spec",
+                   help="spec: every order within its allowed amplitude (a sufficient condition; default); "
+                        "function: the part's own vibration, with its measured phases, within every requirement "
+                        "over the operating range (accepts every part that works; the first check of a spec "
+                        "simulates its phasors once, cached)")
     p.add_argument("--cutoff-upr", type=float, metavar="UPR",
                    help="ISO 16610-21 Gaussian filter cut-off [UPR], e.g. 50 (default: no filter)")
     p.add_argument("--uncertainty-um", type=float, default=0.0, metavar="U",
@@ -23,7 +30,8 @@ def add_parsers(sub):
                    help="accept profiles that do not go all the way round: harmonics fitted by least squares "
                         "over the arc measured (orders longer than the arc are not resolved)")
     p.add_argument("--out", metavar="FILE", help="write every part x order result to a CSV file")
-    p.add_argument("--no-predict", action="store_true", help="skip the surrogate's vibration prediction")
+    p.add_argument("--no-predict", action="store_true",
+                   help="spec mode: skip the surrogate's vibration prediction")
     p.add_argument("--json", action="store_true", help="print the results as JSON")
     p.set_defaults(func=cmd_check)
 
@@ -37,43 +45,85 @@ def add_parsers(sub):
 
 
 def cmd_check(args) -> int:
-    from ..shopfloor.check import check, results_csv, summarise
+    from ..shopfloor.check import checker, results_csv, summarise
     from ..shopfloor.profiles import collect, read_profile
     from ..spec import Spec
 
     spec = Spec.load(args.spec)
     profiles = [read_profile(f, units=args.units, partial=args.partial) for f in collect(args.profiles)]
-    results = check(profiles, spec, cutoff_upr=args.cutoff_upr, predict=not args.no_predict,
-                    uncertainty_um=args.uncertainty_um)
+    close = None
+    progress = None
+    if args.accept == "function":
+        from ..shopfloor.function import FunctionModel
+
+        if not FunctionModel.cache_path(spec).exists():
+            n = FunctionModel.runs_needed(spec)
+            report(f"functional acceptance: simulating this spec's line phasors once ({n} single-order runs), "
+                   f"cached in {FunctionModel.cache_path(spec).parent}")
+            step, close = build_progress("phasors")
+            done = {"n": 0}
+
+            def progress(k):
+                done["n"] += k
+                step(done["n"], n)
+    chk = checker(spec, args.accept, args.cutoff_upr, predict=not args.no_predict,
+                  uncertainty_um=args.uncertainty_um, progress=progress)
+    if close:
+        close()
+    results = [chk.check(p) for p in profiles]
     summary = summarise(results)
     if args.out:
         write_text(args.out, results_csv(results))
     if args.json:
         print_json({"summary": summary, "parts": [r.to_document() for r in results]})
     else:
-        if len(results) == 1:
-            r = results[0]
-            print(f"{'order':>9} {'measured_um':>11} {'allowed_um':>10} {'margin_um':>10} status  reason")
-            for row in r.rows:
-                print(f"{str(row['order']):>9} {row['measured_um']:>11.4f} {row['allowed_um']:>10.4f} "
-                      f"{row['margin_um']:>10.4f} {row['status']:>6}  {row['reason']}")
-        for r in results:
-            fails = [x for x in r.rows if x["status"] == "FAIL"]
-            pred = "; ".join(f"{k} {v['value']:.3g} um (limit {v['limit']:.3g}) at {v['speed_rpm']:.0f} rpm"
-                             for k, v in r.predicted.items())
-            detail = ", ".join(f"{x['order']}: {x['measured_um']:.4f} > {x['allowed_um']:.4f}" for x in fails[:5])
-            print(f"{r.part}: {'PASS' if r.passed else 'FAIL'}" + (f" ({detail})" if fails else "")
-                  + (f"; predicted {pred}" if pred else ""))
-        cut = f"Gaussian filter {args.cutoff_upr:g} UPR" if args.cutoff_upr else "no filter"
+        _print_check(args, results, summary)
+    return 0 if summary["rejected"] == 0 else EXIT_FAILURE
+
+
+def _print_check(args, results, summary) -> None:
+    if len(results) == 1:
+        r = results[0]
+        head = "requirement" if r.mode == "function" else "order"
+        value = "predicted" if r.mode == "function" else "measured_um"
+        width = 22 if r.mode == "function" else 9
+        print(f"{head:>{width}} {value:>11} {'allowed':>10} {'margin':>10} status  reason")
+        for row in r.rows:
+            print(f"{str(row['order']):>{width}} {row['measured_um']:>11.4f} {row['allowed_um']:>10.4f} "
+                  f"{row['margin_um']:>10.4f} {row['status']:>6}  {row['reason']}")
+    for r in results:
+        fails = [x for x in r.rows if x["status"] == "FAIL"]
+        if r.mode == "function":
+            worst = max((x for x in r.rows), key=lambda x: x["measured_um"] / x["allowed_um"])
+            detail = ", ".join(f"{x['order']}: {x['measured_um']:.4g} > {x['allowed_um']:.4g}" for x in fails[:5])
+            verdict = "ACCEPT" if r.accepted else "REJECT"
+            print(f"{r.part}: {verdict}" + (f" ({detail})" if fails else
+                                              f" (closest: {worst['order']} at "
+                                              f"{100 * worst['measured_um'] / worst['allowed_um']:.0f} % of its "
+                                              "limit)")
+                  + (f"; unchecked orders {r.unchecked_orders}" if r.unchecked_orders else ""))
+            continue
+        pred = "; ".join(f"{k} {v['value']:.3g} um (limit {v['limit']:.3g}) at {v['speed_rpm']:.0f} rpm"
+                         for k, v in r.predicted.items())
+        detail = ", ".join(f"{x['order']}: {x['measured_um']:.4f} > {x['allowed_um']:.4f}" for x in fails[:5])
+        print(f"{r.part}: {'PASS' if r.passed else 'FAIL'}" + (f" ({detail})" if fails else "")
+              + (f"; predicted {pred}" if pred else ""))
+    cut = f"Gaussian filter {args.cutoff_upr:g} UPR" if args.cutoff_upr else "no filter"
+    if args.accept == "function":
+        print(f"measurement: {cut}; uncertainty {args.uncertainty_um:g} um on every harmonic; acceptance by "
+              "function: each part's predicted vibration with its measured phases, every order it resolves, over "
+              "the spec's whole speed range")
+    else:
         print(f"measurement: {cut}; uncertainty {args.uncertainty_um:g} um (accepted within limit - U); "
               f"every order each profile resolves checked, those outside the spec's orders against its "
               f"largest-order limit")
-        y = summary["yield"]
-        print(f"yield: {summary['passed']} of {summary['parts']} parts ({100 * y:.1f} %)")
-        if summary["rejecting_orders"]:
-            print("orders rejecting parts most often: " + ", ".join(
-                f"{x['order']} ({x['parts']})" for x in summary["rejecting_orders"][:8]))
-    return 0 if summary["failed"] == 0 else EXIT_FAILURE
+    y = summary["yield"]
+    print(f"accepted: {summary['accepted']} of {summary['parts']} parts ({100 * y:.1f} %)")
+    if summary["rejecting_orders"]:
+        print("orders rejecting parts most often: " + ", ".join(
+            f"{x['order']} ({x['parts']})" for x in summary["rejecting_orders"][:8]))
+    if args.accept == "spec" and summary["rejected"]:
+        print("a part rejected here may still work: --accept function judges it by its own predicted vibration")
 
 
 def cmd_processes(args) -> int:

@@ -1,9 +1,15 @@
-"""Part acceptance: measured profiles against an order-resolved spec.
+"""Part acceptance: measured profiles against an order-resolved spec, in one of two modes.
 
-Per part and order: the measured amplitude C_k, the allowed one, the margin (allowed - measured), PASS/FAIL and
-the governing reason (the constraints that bind the order in the spec); the worst-case roundness of the profile
-against the spec's roundness tolerance; and the vibration the surrogate predicts for this part (its measured
-amplitudes through the allocation's own combination rule, worst speed of the spec).
+``spec`` (default): per part and order, the measured amplitude C_k, the allowed one, the margin (allowed - U -
+measured), PASS/FAIL and the governing reason (the constraints that bind the order in the spec); orders outside
+the spec's list against its largest-order limit; the roundness of the profile against the spec's roundness
+tolerance; and the vibration the surrogate predicts for this part (its measured amplitudes through the
+allocation's own combination rule, worst speed of the spec). A per-order spec is a sufficient condition: a part
+that meets it works, but a part that misses it may work too.
+
+``function``: the part's own predicted vibration, with its measured phases, against every requirement of the
+spec over its whole operating range (:mod:`allocator.shopfloor.function`), plus the roundness and contact
+requirements. A part is accepted when it works, whatever its per-order amplitudes.
 """
 
 from __future__ import annotations
@@ -18,9 +24,10 @@ import numpy as np
 from surrogate.errors import InvalidInputError
 
 from ..spec import Spec
-from .profiles import Profile, harmonic_amplitudes, peak_to_valley
+from .profiles import Profile, harmonic_amplitudes, harmonic_coefficients, peak_to_valley
 
 RESULT_COLUMNS = ["part", "order", "measured_um", "allowed_um", "margin_um", "status", "reason"]
+MODES = ("spec", "function")
 
 
 BEYOND_LIMIT_MAX_ORDER = 500
@@ -32,12 +39,32 @@ TOO_SMALL_UM = 1e-4
 """Peak-to-valley deviations outside [TOO_SMALL_UM, TOO_LARGE_UM] um are refused as a unit mistake."""
 
 
+def _plausible(profile: Profile, allowed) -> None:
+    """Refuse deviations that can only be a unit mistake against a spec of ``allowed`` amplitudes [um]."""
+    ptp = float(np.ptp(profile.deviation_um)) if len(profile.deviation_um) else 0.0
+    if ptp > TOO_LARGE_UM:
+        raise InvalidInputError(profile.name, f"deviations spanning {ptp:.4g} um",
+                                f"are far above a spec of {np.min(allowed):.4g}-{np.max(allowed):.4g} "
+                                "um per order: a profile written in nm? give units = 'nm'")
+    if ptp < TOO_SMALL_UM:
+        raise InvalidInputError(profile.name, f"deviations spanning {ptp:.3g} um",
+                                "are far below any instrument's resolution: a profile written in mm? give "
+                                "units = 'mm'")
+
+
+def _top_order(profile: Profile) -> int:
+    """The highest order a profile's sampling resolves (capped for least squares on non-uniform angles)."""
+    n = len(profile.angle_deg)
+    return min((n - 1) // 2, BEYOND_LIMIT_MAX_ORDER if profile.uniform else 150)
+
+
 @dataclass
 class PartResult:
     """The verdict on one part: rows per order (and roundness), the predicted vibration and what was not checked.
 
-    ``mode`` is ``spec`` (every order against its allowed amplitude); ``unchecked_orders`` lists the orders above
-    the noise that no requirement could be checked on (empty for an accepted part).
+    ``mode`` is ``spec`` (every order against its allowed amplitude) or ``function`` (the part's predicted
+    vibration against every requirement: ``function`` holds one entry per requirement); ``unchecked_orders`` lists
+    the orders above the noise that no requirement could be checked on (empty for an accepted part).
     """
 
     part: str
@@ -50,6 +77,7 @@ class PartResult:
     uncertainty_um: float = 0.0
     cutoff_upr: float | None = None
     coverage_deg: float = 360.0
+    function: dict | None = None
 
     @property
     def passed(self) -> bool:
@@ -64,7 +92,7 @@ class PartResult:
         """The JSON record of ``wavetol check --json``."""
         return {"part": self.part, "mode": self.mode, "accepted": self.accepted, "passed": self.passed,
                 "rows": self.rows, "predicted": self.predicted, "unchecked_orders": list(self.unchecked_orders),
-                "uncertainty_um": self.uncertainty_um, "cutoff_upr": self.cutoff_upr,
+                "function": self.function, "uncertainty_um": self.uncertainty_um, "cutoff_upr": self.cutoff_upr,
                 "coverage_deg": self.coverage_deg}
 
     @property
@@ -114,23 +142,23 @@ class SpecChecker:
         return evaluate
 
     def _plausible(self, profile: Profile) -> None:
-        ptp = float(np.ptp(profile.deviation_um)) if len(profile.deviation_um) else 0.0
-        if ptp > TOO_LARGE_UM:
-            raise InvalidInputError(profile.name, f"deviations spanning {ptp:.4g} um",
-                                    f"are far above a spec of {np.min(self.allowed):.4g}-{np.max(self.allowed):.4g} "
-                                    "um per order: a profile written in nm? give units = 'nm'")
-        if ptp < TOO_SMALL_UM:
-            raise InvalidInputError(profile.name, f"deviations spanning {ptp:.3g} um",
-                                    "are far below any instrument's resolution: a profile written in mm? give "
-                                    "units = 'mm'")
+        _plausible(profile, self.allowed)
+
+    def _roundness_row(self, profile: Profile) -> tuple[float, dict]:
+        rnd = peak_to_valley(profile, self.cutoff)
+        rlim, u = self.spec.roundness_tolerance_um, self.uncertainty
+        return rnd, {"part": profile.name, "order": "roundness", "measured_um": rnd, "allowed_um": rlim,
+                     "margin_um": rlim - u - rnd, "status": "PASS" if rnd <= rlim - u else "FAIL",
+                     "reason": "FGC1 roundness tolerance (peak-to-valley about the least-squares centre)"}
 
     def check(self, profile: Profile) -> PartResult:
         """The verdict on one profile (spec mode): every order it resolves is checked, those outside the spec's
         orders against the spec's largest-order limit, each limit shrunk by the measurement uncertainty."""
         self._plausible(profile)
-        n = len(profile.angle_deg)
-        top = min((n - 1) // 2, BEYOND_LIMIT_MAX_ORDER if profile.uniform else 150)
-        amps_all = harmonic_amplitudes(profile, max(self.max_order, top), self.cutoff)
+        amps_all = harmonic_amplitudes(profile, max(self.max_order, _top_order(profile)), self.cutoff)
+        return self._check_amplitudes(profile, amps_all)
+
+    def _check_amplitudes(self, profile: Profile, amps_all: np.ndarray) -> PartResult:
         measured = amps_all[np.array(self.orders) - 1]
         u = self.uncertainty
         rows = []
@@ -149,18 +177,81 @@ class SpecChecker:
             rows.append({"part": profile.name, "order": k, "measured_um": m, "allowed_um": a_out,
                          "margin_um": a_out - u - m, "status": "PASS" if m <= a_out - u else "FAIL",
                          "reason": f"order {where} the spec's orders ({lo}-{hi}): held to the largest-order limit"})
-        rnd = peak_to_valley(profile, self.cutoff)
-        rlim = self.spec.roundness_tolerance_um
-        rows.append({"part": profile.name, "order": "roundness", "measured_um": rnd, "allowed_um": rlim,
-                     "margin_um": rlim - u - rnd, "status": "PASS" if rnd <= rlim - u else "FAIL",
-                     "reason": "FGC1 roundness tolerance (peak-to-valley about the least-squares centre)"})
+        rnd, row = self._roundness_row(profile)
+        rows.append(row)
         predicted = self._evaluate(measured) if self._evaluate else {}
-        return PartResult(profile.name, rows, rnd, rlim, predicted, uncertainty_um=u, cutoff_upr=self.cutoff,
-                          coverage_deg=profile.coverage_deg)
+        return PartResult(profile.name, rows, rnd, row["allowed_um"], predicted, uncertainty_um=u,
+                          cutoff_upr=self.cutoff, coverage_deg=profile.coverage_deg)
+
+
+
+class FunctionModeChecker(SpecChecker):
+    """Accepts a part when it works: its predicted vibration, with its measured phases, meets every requirement
+    of the spec over the operating range (:class:`allocator.shopfloor.function.FunctionChecker`), and its roundness
+    and deepest valley meet the spec's roundness and contact limits."""
+
+    def __init__(self, spec: Spec, cutoff_upr: float | None = None, uncertainty_um: float = 0.0, model=None,
+                 progress=None):
+        super().__init__(spec, cutoff_upr, predict=False, uncertainty_um=uncertainty_um)
+        from .function import FunctionChecker
+
+        self.function = FunctionChecker(spec, model=model, uncertainty_um=self.uncertainty, progress=progress)
+
+    def check(self, profile: Profile) -> PartResult:
+        self._plausible(profile)
+        coef = harmonic_coefficients(profile, max(self.max_order, _top_order(profile)), self.cutoff)
+        return self.check_coefficients(profile, coef)
+
+    def check_coefficients(self, profile: Profile, coef: np.ndarray) -> PartResult:
+        """The verdict from the harmonics c_k [um] (k = 1.., index k - 1) of a profile already read."""
+        f = self.function.evaluate(coef)
+        guard = self.function.guard
+        rows = []
+
+        def row(label, entry, reason):
+            value = entry.get("value_um", entry.get("value_mm_s"))
+            limit = entry.get("limit_um", entry.get("limit_mm_s"))
+            allowed = limit / (1.0 + guard) if "speed_rpm" in entry and entry["speed_rpm"] is not None else limit
+            rows.append({"part": profile.name, "order": label, "measured_um": float(value),
+                         "allowed_um": float(allowed), "margin_um": float(allowed - value),
+                         "status": "PASS" if entry["passed"] else "FAIL", "reason": reason})
+
+        def why(entry, what):
+            tops = ", ".join(str(k) for k in entry["top_orders"])
+            return (f"{what}, worst at {entry['speed_rpm']:.0f} rpm (predicted from the measured harmonics and "
+                    f"phases, {100 * guard:g} % guard band)" + (f"; largest contributions: orders {tops}" if tops
+                                                                 else ""))
+
+        for key, label, what in (("radial", "radial_rms", "radial vibration RMS [um]"),
+                                 ("axial", "axial_rms", "axial vibration RMS [um]"),
+                                 ("radial_velocity", "radial_velocity_rms", "radial velocity RMS [mm/s]"),
+                                 ("axial_velocity", "axial_velocity_rms", "axial velocity RMS [mm/s]")):
+            if key in f:
+                row(label, f[key], why(f[key], what))
+        for c in f["coupling"]:
+            row(f"coupling l{c['line']} {c['direction']}", c,
+                why(c, f"ball-pass line l = {c['line']} inside the band of {c['band']}, {c['direction']} [um]"))
+        row("contact", f["contact"], f["contact"]["meaning"])
+        rnd, rrow = self._roundness_row(profile)
+        rows.append(rrow)
+        doc = {k: v for k, v in f.items() if k != "unchecked_orders"}
+        return PartResult(profile.name, rows, rnd, rrow["allowed_um"], {}, mode="function",
+                          unchecked_orders=f["unchecked_orders"], uncertainty_um=self.uncertainty,
+                          cutoff_upr=self.cutoff, coverage_deg=profile.coverage_deg, function=doc)
+
+
+def checker(spec: Spec, accept: str = "spec", cutoff_upr: float | None = None, predict: bool = True,
+            uncertainty_um: float = 0.0, progress=None) -> SpecChecker:
+    """The checker of one acceptance mode (``spec`` or ``function``), built once for many parts."""
+    if accept not in MODES:
+        raise InvalidInputError("accept", accept, f"must be one of {', '.join(MODES)}")
+    if accept == "function":
+        return FunctionModeChecker(spec, cutoff_upr, uncertainty_um, progress=progress)
+    return SpecChecker(spec, cutoff_upr, predict=predict, uncertainty_um=uncertainty_um)
 
 
 def check(profiles, spec: Spec, cutoff_upr: float | None = None, predict: bool = True,
-          uncertainty_um: float = 0.0) -> list[PartResult]:
+          uncertainty_um: float = 0.0, accept: str = "spec", progress=None) -> list[PartResult]:
     """Accept or reject measured parts against a spec.
 
     Parameters
@@ -171,10 +262,17 @@ def check(profiles, spec: Spec, cutoff_upr: float | None = None, predict: bool =
     cutoff_upr : float, optional
         ISO 16610-21 Gaussian filter cut-off [UPR] (default: no filter).
     predict : bool
-        Also predict each part's vibration with the surrogate (the allocation's combination rule).
+        Spec mode: also predict each part's vibration with the surrogate (the allocation's combination rule).
     uncertainty_um : float
         Measurement uncertainty U [um] (ISO 14253-1): a part is accepted only when every measured amplitude is
-        at least U inside its limit; rejection widens by the same U.
+        at least U inside its limit; rejection widens by the same U. Function mode: every harmonic may be U
+        larger than measured, in any phase.
+    accept : {"spec", "function"}
+        ``spec``: every order within its allowed amplitude (a sufficient condition); ``function``: the part's
+        own predicted vibration within every requirement (accepts every part that works, see the module
+        docstring).
+    progress : callable(n), optional
+        Function mode: called with runs done while the spec's phasors are simulated (first use of a spec only).
 
     Returns
     -------
@@ -185,21 +283,34 @@ def check(profiles, spec: Spec, cutoff_upr: float | None = None, predict: bool =
     if not isinstance(spec, Spec):
         raise InvalidInputError("spec", type(spec).__name__, "must be an allocator.Spec (Spec.load(path))")
     parts = [p if isinstance(p, Profile) else read_profile(p) for p in profiles]
-    checker = SpecChecker(spec, cutoff_upr, predict=predict, uncertainty_um=uncertainty_um)
-    return [checker.check(p) for p in parts]
+    chk = checker(spec, accept, cutoff_upr, predict, uncertainty_um, progress)
+    return [chk.check(p) for p in parts]
 
 
-def summarise(results: list[PartResult]) -> dict:
-    """Yield and the orders that reject parts most often."""
+def summarise(results: list[PartResult], works=None) -> dict:
+    """Yield and the orders that reject parts most often; with ``works`` (one bool per part: the truth, e.g. by
+    full simulation) also the false accepts (accepted, does not work) and false rejects (rejected, works)."""
     n = len(results)
     passed = sum(r.passed for r in results)
     accepted = passed
     rejecting = Counter(k for r in results for k in r.failing_orders)
     roundness_fails = sum(any(x["order"] == "roundness" and x["status"] == "FAIL" for x in r.rows) for r in results)
-    return {"parts": n, "passed": passed, "failed": n - passed, "accepted": accepted, "rejected": n - accepted,
-            "yield": passed / n if n else None,
-            "rejecting_orders": [{"order": k, "parts": c} for k, c in rejecting.most_common()],
-            "roundness_failures": roundness_fails}
+    out = {"parts": n, "passed": passed, "failed": n - passed, "accepted": accepted, "rejected": n - accepted,
+           "yield": passed / n if n else None,
+           "rejecting_orders": [{"order": k, "parts": c} for k, c in rejecting.most_common()],
+           "roundness_failures": roundness_fails,
+           "rejecting_requirements": [{"requirement": k, "parts": c} for k, c in Counter(
+               x["order"] for r in results for x in r.rows
+               if x["status"] == "FAIL" and not isinstance(x["order"], int)).most_common()],
+           "mode": results[0].mode if results else None}
+    if works is not None:
+        works = [bool(w) for w in works]
+        if len(works) != n:
+            raise InvalidInputError("works", len(works), f"needs one truth per part ({n})")
+        out["false_accepts"] = sum(r.accepted and not w for r, w in zip(results, works))
+        out["false_rejects"] = sum(w and not r.accepted for r, w in zip(results, works))
+        out["working_parts"] = sum(works)
+    return out
 
 
 def results_csv(results: list[PartResult]) -> str:

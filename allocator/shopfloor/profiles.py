@@ -208,23 +208,39 @@ def harmonic_amplitudes(profile: Profile, max_order: int, cutoff_upr: float | No
     InvalidInputError
         Fewer points than needed to resolve max_order (2 max_order + 1).
     """
+    return np.abs(harmonic_coefficients(profile, max_order, cutoff_upr))
+
+
+def harmonic_coefficients(profile: Profile, max_order: int, cutoff_upr: float | None = None) -> np.ndarray:
+    """Complex harmonics c_k = C_k e^{i phi_k} [um] of r(theta) = sum_k C_k sin(k theta + phi_k), k = 1..max_order
+    (index k - 1), theta the profile's own angle (the convention of ``surrogate.physics.waviness``).
+
+    Uniform profiles by FFT: the Fourier coefficient of e^{i k theta} is c_k / (2 i); others by least squares of
+    a_k cos + b_k sin, c_k = b_k + i a_k.
+
+    Raises
+    ------
+    InvalidInputError
+        Fewer points than needed to resolve max_order (2 max_order + 1).
+    """
     n = len(profile.angle_deg)
     need = 2 * max_order + 1
     if n < need:
         raise InvalidInputError(profile.name, f"{n} points", f"needs at least {need} to resolve orders up to {max_order}")
+    k = np.arange(1, max_order + 1)
     if profile.uniform:
-        # sorted by angle; a start angle other than 0 rotates the phases only, not |X_k|
-        spec = np.fft.rfft(profile.deviation_um[np.argsort(profile.angle_deg)])
-        amps = 2.0 * np.abs(spec[1:max_order + 1]) / n  # k < n / 2: never the Nyquist bin
+        order = np.argsort(profile.angle_deg)
+        theta0 = math.radians(float(profile.angle_deg[order[0]]))
+        spec = np.fft.rfft(profile.deviation_um[order])[1:max_order + 1] / n  # k < n / 2: never the Nyquist bin
+        coef = 2j * spec * np.exp(-1j * k * theta0)
     else:
         th = np.radians(profile.angle_deg)
-        k = np.arange(1, max_order + 1)
         design = np.concatenate([np.ones((n, 1)), np.cos(np.outer(th, k)), np.sin(np.outer(th, k))], axis=1)
-        coef, *_ = np.linalg.lstsq(design, profile.deviation_um, rcond=None)
-        amps = np.hypot(coef[1:max_order + 1], coef[max_order + 1:])
+        sol, *_ = np.linalg.lstsq(design, profile.deviation_um, rcond=None)
+        coef = sol[max_order + 1:] + 1j * sol[1:max_order + 1]
     if cutoff_upr is not None:
-        amps = amps * gaussian_transmission(np.arange(1, max_order + 1), cutoff_upr)
-    return amps
+        coef = coef * gaussian_transmission(k, cutoff_upr)
+    return coef
 
 
 def peak_to_valley(profile: Profile, cutoff_upr: float | None = None, max_order_nonuniform: int = 150) -> float:

@@ -71,6 +71,9 @@ class Options:
     steps_per_period : int, optional
         Fix the RK4 steps per ball-pass period instead of choosing them from the batch (a campaign fixes them
         from its whole grid, so that a run's numbers do not depend on which runs share its batch).
+    line_harmonics : int
+        Ball-pass lines l Z f_c reported in ``ball_pass_lines``, l = 1 .. line_harmonics (lines above the band
+        the run resolves are reported as zero).
     """
 
     method: str = "auto"
@@ -82,11 +85,12 @@ class Options:
     line_absolute: float = 1e-14
     chunk_size: int = 256
     steps_per_period: int | None = None
+    line_harmonics: int = BALL_PASS_HARMONICS
 
     def __post_init__(self):
         if self.method not in METHODS:
             raise InvalidInputError("method", self.method, f"must be one of {', '.join(METHODS)}")
-        for name, lo in (("points_per_cycle", 8), ("window_periods", 1), ("chunk_size", 1)):
+        for name, lo in (("points_per_cycle", 8), ("window_periods", 1), ("chunk_size", 1), ("line_harmonics", 1)):
             val = getattr(self, name)
             if isinstance(val, bool) or not isinstance(val, int) or val < lo:
                 raise InvalidInputError(name, val, f"must be an integer >= {lo}")
@@ -119,7 +123,7 @@ class RunResult:
     """Waviness-induced response of one run, SI units (see :mod:`surrogate.physics.response` for definitions).
 
     ``min_ball_load`` [N] and ``contact_lost`` describe the run with waviness itself (every ball, both bearings,
-    over the steady window). ``ball_pass_lines`` are the lines at l Z f_c, l = 1 .. BALL_PASS_HARMONICS, whatever
+    over the steady window). ``ball_pass_lines`` are the lines at l Z f_c, l = 1 .. Options.line_harmonics, whatever
     their size (outer race; NaN amplitudes for the inner race, whose lines lie elsewhere).
     """
 
@@ -274,7 +278,7 @@ def _simulate_chunk(asm: Assembly, eq: Equilibrium, runs: list[Run], method: str
         lines = lines_above(resp.line_frequencies[j], resp.line_radial[j], resp.line_axial[j],
                             options.line_relative, options.line_absolute)
         bp = _ball_pass_lines(asm, run, resp.line_frequencies[j], resp.line_radial[j], resp.line_axial[j],
-                              periodic, resp.line_spectra[j])
+                              periodic, resp.line_spectra[j], options.line_harmonics)
         results.append(RunResult(
             run=run, radial_rms=float(resp.radial_rms[j]), axial_rms=float(resp.axial_rms[j]),
             radial_velocity_rms=float(resp.radial_velocity_rms[j]),
@@ -306,11 +310,12 @@ def _transient(asm: Assembly, eq: Equilibrium, batch: Batch, n_steps: int, optio
     return transient(asm, eq, batch, step, settle, window)
 
 
-def _ball_pass_lines(asm: Assembly, run: Run, freqs, radial, axial, periodic: bool, spectra) -> tuple[Line, ...]:
+def _ball_pass_lines(asm: Assembly, run: Run, freqs, radial, axial, periodic: bool, spectra,
+                     harmonics: int = BALL_PASS_HARMONICS) -> tuple[Line, ...]:
     """Amplitudes at l Z f_c from the full spectrum (exact harmonics when the window spans whole periods)."""
     f_bp = 1.0 / float(ball_pass_period(asm, run.speed))
     out = []
-    for l in range(1, BALL_PASS_HARMONICS + 1):
+    for l in range(1, harmonics + 1):
         f = l * f_bp
         if not periodic or run.waviness.race == "inner":
             out.append(Line(f, math.nan, math.nan))

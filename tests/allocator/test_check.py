@@ -140,7 +140,7 @@ def test_cli_exit_codes_and_csv(tmp_path, default_allocation):
     out = tmp_path / "res.csv"
     some = subprocess.run([WAVETOL, "check", str(parts), "--spec", str(sp), "--out", str(out), "--no-predict"],
                           capture_output=True, text=True)
-    assert some.returncode == 1 and "yield: 1 of 2" in some.stdout
+    assert some.returncode == 1 and "accepted: 1 of 2" in some.stdout
     assert out.read_text().splitlines()[0] == "part,order,measured_um,allowed_um,margin_um,status,reason"
     (parts / "c.csv").write_text("1,2\n")
     bad = subprocess.run([WAVETOL, "check", str(parts), "--spec", str(sp)], capture_output=True, text=True)
