@@ -29,6 +29,9 @@ _WHERE = {
     "check": ".shopfloor.check", "PartResult": ".shopfloor.check", "read_profile": ".shopfloor.profiles",
     "harmonic_amplitudes": ".shopfloor.profiles", "summarise": ".shopfloor.check",
     "Profile": ".shopfloor.profiles", "select_processes": ".shopfloor.processes",
+    "harmonic_coefficients": ".shopfloor.profiles", "synthetic_parts": ".shopfloor.population",
+    "SyntheticPart": ".shopfloor.population", "simulated_function": ".shopfloor.function",
+    "FunctionModel": ".shopfloor.function",
     "plot_amplitudes": ".plots", "plot_campbell": ".plots", "plot_budget": ".plots",
 }
 __all__ = sorted(_WHERE) + ["__version__"]

@@ -57,7 +57,7 @@ def table(name, accepted, works):
     n, good = len(works), sum(works)
     fa = sum(a and not w for a, w in zip(accepted, works))
     fr = sum(w and not a for a, w in zip(accepted, works))
-    return (f"{name:<26} {sum(accepted):>4} of {n:<4} {fa:>6} {fr:>6} ({100 * fr / max(good, 1):5.1f} % of "
+    return (f"{name:<31} {sum(accepted):>4} of {n:<4} {fa:>14} {fr:>14} ({100 * fr / max(good, 1):5.1f} % of "
             f"the {good} working)")
 
 
@@ -99,7 +99,7 @@ def main(n_parts=300, seed=0, workers=2, timing_parts=1000):
     uni = uniform_accepts(spec, profiles)
 
     print("")
-    print(f"{'acceptance':<26} {'accepted':>12} {'false accepts':>6} {'false rejects':>6}")
+    print(f"{'acceptance':<31} {'accepted':>12} {'false accepts':>14} {'false rejects':>14}")
     print(table("uniform (roundness-style)", uni, works))
     print(table("order-resolved spec", [r.accepted for r in spec_res], works))
     print(table("functional (--accept function)", [r.accepted for r in func_res], works))

@@ -87,29 +87,54 @@ NOTEBOOKS = {
                       "plt.xlabel('radial limit [um]'); plt.ylabel('cost'); plt.yscale('log'); plt.legend(); plt.show()"),
     ],
     "04_accepting_measured_parts.ipynb": [
-        new_markdown_cell("# 4. Accepting measured parts\n\nSynthetic roundness profiles (centreless grinding's odd "
-                          "lobes, chatter near order 9, random waviness) checked against the spec: amplitude per UPR, "
-                          "PASS/FAIL per order and the vibration the surrogate predicts for each part."),
+        new_markdown_cell("# 4. Accepting measured parts: the two maxims\n\n"
+                          "Functional tolerancing promises that every part meeting the spec works, and that no part "
+                          "that works is rejected. `allocator.check` has two modes:\n\n"
+                          "- `accept='spec'`: every order within its allowed amplitude. A sufficient condition: the "
+                          "allocation made it hold for the worst phases, so it rejects many parts that work.\n"
+                          "- `accept='function'`: the part's own vibration, predicted from its measured harmonics "
+                          "*and phases* over the spec's whole speed range, against every requirement (with a 2 % "
+                          "guard band). It accepts the parts that work.\n\n"
+                          "Below, a population of synthetic parts that look like the built-in catalog's processes is "
+                          "judged both ways, and the truth for each part is decided by full simulation."),
         new_code_cell(QUICK + "import allocator\n"
-                      "Profile = allocator.Profile\n"
                       "spec = allocator.allocate().spec\n"
-                      "th = np.linspace(0, 360, 3600, endpoint=False); r = np.radians(th)\n"
-                      "rng = np.random.default_rng(0)\n"
-                      "parts = [Profile('centreless', th, 0.008 * np.sin(3 * r) + 0.004 * np.sin(5 * r)),\n"
-                      "         Profile('chatter', th, 0.006 * np.sin(9 * r + 1) + 0.002 * np.sin(2 * r))]\n"
-                      "for i in range(3 if QUICK else 20):\n"
-                      "    parts.append(Profile(f'random{i}', th, sum(rng.uniform(0, 0.006) * np.sin(k * r + rng.uniform(0, 6.3))\n"
-                      "                                              for k in range(2, 35))))\n"
-                      "results = allocator.check(parts, spec)\n"
-                      "for res in results:\n"
-                      "    print(res.part, 'PASS' if res.passed else 'FAIL', res.failing_orders,\n"
-                      "          {k: round(v['value'], 4) for k, v in res.predicted.items()})\n"
-                      "print(allocator.summarise(results))"),
-        new_code_cell("a = allocator.harmonic_amplitudes(parts[1], 34)\n"
-                      "allowed = spec.amplitudes_um\n"
-                      "plt.bar(range(1, 35), a, label='measured (chatter part)')\n"
-                      "plt.step(spec.order_numbers, allowed, where='mid', color='r', label='allowed')\n"
-                      "plt.yscale('log'); plt.ylim(1e-5, 0.1); plt.xlabel('UPR'); plt.ylabel('amplitude [um]'); plt.legend(); plt.show()"),
+                      "parts = allocator.synthetic_parts(8 if QUICK else 40, spec.system.bearing.ball_count, seed=3)\n"
+                      "profiles = [p.profile() for p in parts]\n"
+                      "truth = allocator.simulated_function(spec, [p.waviness for p in parts])  # full model\n"
+                      "works = [t['works'] for t in truth]\n"
+                      "print(f'{\"mode\":<10} {\"accepted\":>9} {\"false accepts\":>14} {\"false rejects\":>14}')\n"
+                      "by_mode = {}\n"
+                      "for mode in ('spec', 'function'):\n"
+                      "    by_mode[mode] = allocator.check(profiles, spec, accept=mode, predict=False)\n"
+                      "    s = allocator.summarise(by_mode[mode], works)\n"
+                      "    print(f\"{mode:<10} {s['accepted']:>4} of {s['parts']:<3} {s['false_accepts']:>14} \"\n"
+                      "          f\"{s['false_rejects']:>14}   ({s['working_parts']} parts work)\")"),
+        new_markdown_cell("## A part that fails an order but works\n\n"
+                          "A part rejected on order 7 or 9 is not scrap yet: judge it by function. Its predicted "
+                          "vibration, the speed where it is worst and the orders that contribute most say why it "
+                          "works (or not). On the shop floor: `wavetol check PART.csv --spec spec.json "
+                          "--accept function`."),
+        new_code_cell("spec_res, func_res = by_mode['spec'], by_mode['function']\n"
+                      "i = next((j for j, (a, b) in enumerate(zip(spec_res, func_res)) if b.accepted and not a.accepted), 0)\n"
+                      "print(parts[i].name, 'fails orders', spec_res[i].failing_orders, 'in spec mode;',\n"
+                      "      'by function:', 'ACCEPT' if func_res[i].accepted else 'REJECT')\n"
+                      "for key in ('radial', 'axial'):\n"
+                      "    f = func_res[i].function[key]\n"
+                      "    print(f\"  {key}: {f['value_um']:.4f} um of {f['limit_um']:.4f} at {f['speed_rpm']:.0f} rpm, \"\n"
+                      "          f\"orders {f['top_orders']} contribute most (full model: {truth[i][key]['value']:.4f} um)\")\n"
+                      "for c in func_res[i].function['coupling']:\n"
+                      "    print(f\"  coupling l{c['line']} {c['direction']}: {c['value_um']:.5f} um of {c['limit_um']:.4f}\")"),
+        new_code_cell("a = allocator.harmonic_amplitudes(profiles[i], 34)\n"
+                      "fig, ax = plt.subplots(figsize=(9, 3.5))\n"
+                      "ax.bar(range(1, 35), a, color='0.6', label=f'measured ({parts[i].name})')\n"
+                      "ax.step(spec.order_numbers, spec.amplitudes_um, where='mid', color='r', label='allowed (spec)')\n"
+                      "bad = spec_res[i].failing_orders\n"
+                      "bad_in = [k for k in bad if k <= 34]\n"
+                      "ax.bar(bad_in, a[np.array(bad_in, dtype=int) - 1], color='r', label='failing order')\n"
+                      "ax.set_yscale('log'); ax.set_ylim(1e-5, 0.1); ax.set_xlabel('order [UPR]')\n"
+                      "ax.set_ylabel('amplitude [um]'); ax.legend(loc='upper left', bbox_to_anchor=(1.01, 1.0))\n"
+                      "fig.tight_layout(); plt.show()"),
     ],
 }
 
