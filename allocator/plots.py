@@ -87,7 +87,10 @@ def plot_amplitudes(spec: Spec, ax=None):
     amps = spec.amplitudes_um
     colours = [KIND_COLOURS.get(o.binding[0] if o.binding else "roundness", "C0") for o in spec.orders]
     ax.bar(orders, amps, color=colours, edgecolor="k", linewidth=0.4)
-    floors = np.array([spec.settings.process.floor(k) for k in orders])
+    if spec.process is not None:  # a process-aware spec: the route's capability x factor
+        floors = np.asarray(spec.process["floors_um"], dtype=float)
+    else:
+        floors = np.array([spec.settings.process.floor(k) for k in orders])
     lo = 10 ** math.floor(math.log10(min(floors.min(), amps.min()) * 0.6))
     hi = 10 ** math.ceil(math.log10(amps.max() * 1.05)) * 1.0
     _readable_log_axis(ax, lo, hi * 2.5)
@@ -98,7 +101,9 @@ def plot_amplitudes(spec: Spec, ax=None):
     handles = []
     if u:
         handles.append(ax.axhline(u, color="k", ls="--", lw=1, label=f"uniform equivalent {u:.4f} um"))
-    handles.append(ax.step(orders, floors, where="mid", color="0.35", lw=1.2, ls=":", label="process floor")[0])
+    floor_label = (f"floor: {spec.process['route']} x {spec.process['capability_factor']:g}"
+                   if spec.process is not None else "process floor")
+    handles.append(ax.step(orders, floors, where="mid", color="0.35", lw=1.2, ls=":", label=floor_label)[0])
     for f in spec.forbidden_orders:
         ax.annotate("x", (f.order, f.max_amplitude_um * 0.72), ha="center", va="top", color="red",
                     fontsize=12, fontweight="bold")

@@ -14,7 +14,7 @@ from surrogate import _validate as v
 from surrogate.errors import InvalidInputError
 
 SECTIONS = ("limits", "coupling", "cost", "process")
-COST_MODELS = ("reciprocal_power", "exponential", "table")
+COST_MODELS = ("reciprocal_power", "exponential", "table", "yield")
 COMBINATIONS = ("worst", "statistical")
 
 
@@ -184,7 +184,9 @@ class CostModel:
 
     ``reciprocal_power``: a + b / A^p; ``exponential``: a + b exp(-A / scale_um); ``table``: a user table
     ``table = [[amplitude_um, cost], ...]``, interpolated monotonically in log-log for IPOPT and piecewise-linearly
-    for the convex solver (which needs it convex).
+    for the convex solver (which needs it convex). ``yield``: maximise the spec yield of a process route
+    (``wavetol allocate --process``, :mod:`allocator.routes`); among specs of that yield the widest by
+    a + b / A^p, which is also what its reports price.
     """
 
     model: str = "reciprocal_power"
@@ -221,7 +223,7 @@ class CostModel:
 
     def value(self, amplitude_um, np_=math):
         """Cost of one order (works on floats, numpy arrays with np_=numpy, or CasADi with np_=casadi)."""
-        if self.model == "reciprocal_power":
+        if self.model in ("reciprocal_power", "yield"):
             return self.a + self.b * amplitude_um ** (-self.p)
         if self.model == "exponential":
             return self.a + self.b * np_.exp(-amplitude_um / self.scale_um)

@@ -78,19 +78,77 @@ def ipopt_solver(problem: AllocationProblem, response=None, tol: float = 1e-10, 
     return cache[key]
 
 
-def solve_ipopt(problem: AllocationProblem, warm_start=None, response=None, settings=None) -> SolveResult:
+def yield_solver(problem: AllocationProblem, tol: float = 1e-10, max_iter: int = 500):
+    """The CasADi nlpsol maximising a route's spec yield (:mod:`allocator.routes`): minimise
+    -s sum_k log(1 - exp(-w_k a_k^2)) with w_k = 1 / (2 sigma_k^2) and the scale s as parameters (after the
+    statistical factors), so that every route re-solves the one problem built."""
+    import casadi as ca
+
+    cache = problem.__dict__.setdefault("_nlpsol", {})
+    if "yield" not in cache:
+        a, g, _, kappa2 = problem.symbolic(None)
+        n = len(problem.orders)
+        w = ca.SX.sym("w", n)
+        scale = ca.SX.sym("s")
+        f = -scale * ca.sum1(ca.log(1.0 - ca.exp(-w * a ** 2)))
+        opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": tol,
+                "ipopt.max_iter": max_iter, "ipopt.mu_strategy": "adaptive"}
+        cache["yield"] = ca.nlpsol("allocate_yield", "ipopt",
+                                   {"x": a, "f": f, "g": g, "p": ca.vertcat(kappa2, w, scale)}, opts)
+        # second stage: the widest spec (the cost model) whose yield stays at the optimum found
+        lost = -ca.sum1(ca.log(1.0 - ca.exp(-w * a ** 2))) * scale
+        cache["yield_widen"] = ca.nlpsol("allocate_yield_widen", "ipopt",
+                                         {"x": a, "f": problem.cost_expression(a), "g": ca.vertcat(g, lost),
+                                          "p": ca.vertcat(kappa2, w, scale)}, opts)
+    return cache["yield"], cache["yield_widen"]
+
+
+def log_yield_terms(a, sigma) -> np.ndarray:
+    """log F_k(a_k) of Rayleigh distributions of scale ``sigma`` [um]."""
+    return np.log(-np.expm1(-(np.asarray(a, float) / np.asarray(sigma, float)) ** 2 / 2.0))
+
+
+def solve_ipopt(problem: AllocationProblem, warm_start=None, response=None, settings=None,
+                yield_sigma=None, yield_loss: float = 1e-6, yield_reference: float | None = None) -> SolveResult:
     """IPOPT on the surrogate (or on ``response``, e.g. a :class:`LinearResponse` for cross-checks).
 
     ``settings`` may change limit values (not the structure: orders, speeds, coupling bands) for what-ifs.
+    ``yield_sigma`` [um], one per order: maximise the spec yield of Rayleigh-distributed amplitudes of these
+    scales instead of minimising the cost model (:mod:`allocator.routes`), then widen the spec by the cost model
+    while -log(yield) stays within ``yield_loss`` of its optimum (the yield is flat near 1: without this second
+    stage orders that barely matter would be held tight for a part per billion of yield) and, when given, within
+    ``yield_reference`` (the -log(yield) of another spec that must not be beaten, e.g. the uniform one); the
+    objective reported is the cost model's.
     """
-    solver = ipopt_solver(problem, response)
     lb, ub = problem.lower, problem.upper
     if warm_start is None:
         x0 = np.sqrt(lb * np.maximum(ub, lb))
     else:
         x0 = np.clip(np.asarray(warm_start, dtype=float), lb, ub)
-    t0 = time.perf_counter()
-    sol = solver(x0=x0, lbx=lb, ubx=ub, lbg=-np.inf, ubg=problem.upper_bounds(settings), p=problem.kappa2)
+    ubg = problem.upper_bounds(settings)
+    if yield_sigma is None:
+        solver, p = ipopt_solver(problem, response), problem.kappa2
+        unscale = 1.0
+        t0 = time.perf_counter()
+        sol = solver(x0=x0, lbx=lb, ubx=ub, lbg=-np.inf, ubg=ubg, p=p)
+    else:
+        if response is not None:
+            raise InvalidInputError("response", type(response).__name__, "the yield objective runs on the surrogate")
+        sigma = np.asarray(yield_sigma, dtype=float)
+        unscale = max(1e-300, -float(np.sum(log_yield_terms(lb, sigma))))
+        first, solver = yield_solver(problem)
+        p = np.concatenate([problem.kappa2, 1.0 / (2.0 * sigma ** 2), [1.0 / unscale]])
+        t0 = time.perf_counter()
+        sol = first(x0=x0, lbx=lb, ubx=ub, lbg=-np.inf, ubg=ubg, p=p)
+        if not first.stats().get("success", False):
+            raise SolverError(f"IPOPT (spec yield) failed: {first.stats().get('return_status')}; no spec written")
+        x1 = np.array(sol["x"]).ravel()
+        best = float(sol["f"]) * unscale  # -log(yield) at the optimum
+        bound = best + yield_loss
+        if yield_reference is not None:
+            bound = max(best, min(bound, yield_reference))
+        sol = solver(x0=x1, lbx=lb, ubx=ub, lbg=-np.inf, ubg=np.concatenate([ubg, [bound / unscale]]), p=p)
+        unscale = 1.0
     seconds = time.perf_counter() - t0
     stats = solver.stats()
     status = stats.get("return_status", "unknown")
@@ -100,18 +158,21 @@ def solve_ipopt(problem: AllocationProblem, warm_start=None, response=None, sett
     x = np.array(sol["x"]).ravel()
     lam_x = np.array(sol["lam_x"]).ravel()
     lo, hi = _bounds_active(problem, x, -lam_x, lam_x)
-    return SolveResult("ipopt", True, status, f"IPOPT: {status}", x, float(sol["f"]),
-                       np.maximum(np.array(sol["lam_g"]).ravel(), 0.0), lo, hi,
+    lam_g = np.array(sol["lam_g"]).ravel()[:len(problem.constraints)]
+    return SolveResult("ipopt", True, status, f"IPOPT: {status}", x, float(sol["f"]) * unscale,
+                       np.maximum(lam_g, 0.0) * unscale, lo, hi,
                        int(stats.get("iter_count", 0)), seconds,
                        {"t_wall_total": stats.get("t_wall_total"), "warm_started": warm_start is not None})
 
 
 def solve_clarabel(problem: AllocationProblem, response: LinearResponse | None = None,
-                   settings=None, fixed_point_iterations: int = 4) -> SolveResult:
+                   settings=None, fixed_point_iterations: int = 4, yield_sigma=None) -> SolveResult:
     """cvxpy + Clarabel on the convex variant (linear responses), same normalised constraints and bounds.
 
     The intermodulation terms (bilinear, not convex) enter as constants evaluated at the previous solution:
     the problem is re-solved ``fixed_point_iterations`` times (they are a few per cent of the lines).
+    ``yield_sigma``: maximise the spec yield instead (its concave log written by tangents, see
+    :mod:`allocator.routes`).
     """
     response = response or problem._linear
     total_s = 0.0
@@ -120,7 +181,7 @@ def solve_clarabel(problem: AllocationProblem, response: LinearResponse | None =
     for _ in range(fixed_point_iterations if problem.pairs else 1):
         for _damping in range(8):
             try:
-                res = _clarabel_once(problem, response, settings, a_prev)
+                res = _clarabel_once(problem, response, settings, a_prev, yield_sigma)
                 break
             except SolverError:
                 if a_prev is None:
@@ -139,7 +200,7 @@ def solve_clarabel(problem: AllocationProblem, response: LinearResponse | None =
                        res.multipliers, res.lower_active, res.upper_active, iters, total_s, res.stats)
 
 
-def _clarabel_once(problem, response, settings, a_prev) -> SolveResult:
+def _clarabel_once(problem, response, settings, a_prev, yield_sigma=None) -> SolveResult:
     import cvxpy as cp
 
     ubg = problem.upper_bounds(settings)
@@ -152,15 +213,19 @@ def _clarabel_once(problem, response, settings, a_prev) -> SolveResult:
     lower = x_var >= problem.lower / a_ref
     upper = x_var <= problem.upper / a_ref
     cost = problem.settings.cost
-    if cost.model == "reciprocal_power":
+    extra = []
+    if yield_sigma is not None:
+        objective, extra, scale = _convex_log_yield(problem, a, np.asarray(yield_sigma, dtype=float))
+    elif cost.model == "reciprocal_power":
         objective = n * cost.a + cost.b * a_ref ** (-cost.p) * cp.sum(cp.power(x_var, -cost.p))
     elif cost.model == "exponential":
         objective = n * cost.a + cost.b * cp.sum(cp.exp(-a / cost.scale_um))
     else:
         objective = _convex_table(cost, a, n)
-    # O(1) objective: Clarabel stalls short of full accuracy on the raw ~1e3 cost with ~1e-3 um variables
-    scale = n * float(cost.value(0.01, np_=np))
-    prob = cp.Problem(cp.Minimize(objective / scale), cons + [lower, upper])
+    if yield_sigma is None:
+        # O(1) objective: Clarabel stalls short of full accuracy on the raw ~1e3 cost with ~1e-3 um variables
+        scale = n * float(cost.value(0.01, np_=np))
+    prob = cp.Problem(cp.Minimize(objective / scale), cons + [lower, upper] + extra)
     t0 = time.perf_counter()
     try:
         with warnings.catch_warnings():  # cvxpy warns on inaccurate solutions; the status is checked below
@@ -231,6 +296,27 @@ def convex_constraints(problem: AllocationProblem, a, response: LinearResponse, 
     for c, val, bound in zip(problem.constraints, convex_values(problem, a, response, eq, normalised=True), ubg):
         out.append(val <= (math.sqrt(bound) if problem.squared(c) else bound))
     return out
+
+
+def _convex_log_yield(problem, a, sigma):
+    """(-sum t, tangent constraints, scale): t_k below every tangent of the concave log F_k at a geometric grid
+    of amplitudes from the floor to the upper bound, an outer approximation touching log F_k at each point."""
+    import cvxpy as cp
+
+    from .routes import TANGENTS
+
+    n = len(problem.orders)
+    t = cp.Variable(n, name="log_pass_probability")
+    # above 12 sigma log F < -e^-72: the tangents span the floor to there (or the upper bound)
+    top = np.maximum(np.minimum(problem.upper, 12.0 * sigma), problem.lower * (1 + 1e-9))
+    pts = np.geomspace(problem.lower, top, TANGENTS, axis=1)
+    w = 1.0 / (2.0 * sigma ** 2)
+    e = np.exp(-w[:, None] * pts ** 2)
+    g = np.log(-np.expm1(-w[:, None] * pts ** 2))
+    dg = 2.0 * w[:, None] * pts * e / (-np.expm1(-w[:, None] * pts ** 2))
+    scale = max(1e-300, -float(np.sum(g[:, 0])))
+    cons = [t <= g[:, j] + cp.multiply(dg[:, j], a - pts[:, j]) for j in range(TANGENTS)]
+    return -cp.sum(t), cons, scale
 
 
 def _convex_table(cost, a, n):

@@ -84,8 +84,10 @@ def uniform_equivalent(problem: AllocationProblem, settings=None, iterations: in
 
 
 def build_spec(problem: AllocationProblem, result: SolveResult, cross_check: dict | None, settings=None,
-               source: "SurrogateSource | None" = None) -> "Spec":
-    """The :class:`Spec` of a solved problem (``source``: where its surrogate came from; built-in by default)."""
+               source: "SurrogateSource | None" = None, process: dict | None = None,
+               uniform_um: float | None = None) -> "Spec":
+    """The :class:`Spec` of a solved problem (``source``: where its surrogate came from; built-in by default;
+    ``process``: the route block of a process-aware allocation)."""
     settings = settings or problem.settings
     ev = problem._evaluator_cached()
     a = result.amplitudes_um
@@ -96,7 +98,7 @@ def build_spec(problem: AllocationProblem, result: SolveResult, cross_check: dic
     limits_phys = problem.physical_values(ubg)
     binding, worst_of = binding_of(problem, result, np.asarray(dg))
     lim = settings.limits
-    u = uniform_equivalent(problem, settings)
+    u = uniform_um if uniform_um is not None else uniform_equivalent(problem, settings)
     n = len(problem.orders)
     sum_cap = min(lim.roundness_limit_um / 2.0,
                   lim.contact_fraction * problem.preload_deflection_um / problem.cos_alpha0)
@@ -165,10 +167,27 @@ def build_spec(problem: AllocationProblem, result: SolveResult, cross_check: dic
         "cost": {"model": cost_model.model, "total": cost_alloc},
         "solver": {"name": result.solver, "status": result.status, "iterations": result.iterations,
                    "seconds": result.seconds, "cross_check": cross_check},
+        **({"process": _plain(process)} if process is not None else {}),
     })
 
 
 # ------------------------------------------------------------------------------------------- the typed spec
+PROCESS_KEYS = ("route", "steps", "route_cost", "capability_factor", "spec_yield", "cost_per_good_part",
+                "governing_order", "floors_um", "uniform", "routes")
+
+
+def _process_block(block):
+    """The optional ``process`` block: absent (None) or an object with every key of :data:`PROCESS_KEYS`."""
+    if block is None:
+        return None
+    if not isinstance(block, dict):
+        raise InvalidInputError("process", type(block).__name__, "must be a JSON object")
+    missing = [k for k in PROCESS_KEYS if k not in block]
+    if missing:
+        raise InvalidInputError("process", ", ".join(missing), "keys missing from the process block")
+    return block
+
+
 def _need(doc: dict, key: str, where: str):
     if not isinstance(doc, dict):
         raise InvalidInputError(where, type(doc).__name__, "must be a JSON object")
@@ -417,6 +436,10 @@ class Spec:
     cost : dict
         ``model`` and ``total`` (relative cost units).
     solver : SolverRecord
+    process : dict or None
+        Process-aware allocation only (``wavetol allocate --process``): the route chosen, its cost, capability
+        factor, spec yield and cost per good part, its floors, the uniform spec's best route and every route
+        tried (see :mod:`allocator.routes`).
     """
 
     orders: tuple[OrderTolerance, ...]
@@ -435,6 +458,7 @@ class Spec:
     surrogate: SurrogateSource
     cost: dict
     solver: SolverRecord
+    process: dict | None = None
 
     # ---------------------------------------------------------------- views
     @property
@@ -512,7 +536,8 @@ class Spec:
                    settings=settings, system=system, config_hash=_need(sysdoc, "config_hash", "system"),
                    surrogate=SurrogateSource.from_document(_need(doc, "surrogate", ""), "surrogate"),
                    cost=dict(_need(doc, "cost", "")),
-                   solver=SolverRecord.from_document(_need(doc, "solver", ""), "solver"))
+                   solver=SolverRecord.from_document(_need(doc, "solver", ""), "solver"),
+                   process=_process_block(doc.get("process")))
 
     def to_document(self) -> dict:
         """The JSON document (same keys as format version 1)."""
@@ -533,6 +558,7 @@ class Spec:
             "limits": self.settings.as_document(),
             "cost": dict(self.cost),
             "solver": self.solver.to_document(),
+            **({"process": self.process} if self.process is not None else {}),
         }
 
     def to_json(self) -> str:
@@ -631,7 +657,16 @@ class Spec:
         line = f"solver: {s.name} {s.status}, {s.iterations} iterations, {s.seconds * 1e3:.0f} ms"
         if cc and cc.get("status") == "failed":
             line += f"; convex cross-check (clarabel) FAILED: {cc.get('message')}"
+        elif cc and "relative_difference_yield" in cc:
+            line += (f"; convex cross-check (clarabel) spec yield {100 * cc['spec_yield']:.4f} % against "
+                     f"{100 * cc['ipopt_spec_yield']:.4f} % (rel. difference {cc['relative_difference_yield']:.1e})")
         elif cc:
             line += f"; convex cross-check (clarabel) max rel. difference {cc['max_relative_difference']:.2e}"
         out.append(line)
+        if self.process is not None:
+            from .routes import comparison_line, route_table
+
+            out.append("")
+            out.append(route_table(self.process))
+            out.append(comparison_line(self.process))
         return "\n".join(out) + "\n"

@@ -7,6 +7,10 @@ Parameters and how each point is solved:
   frequency, with the configured margin): a new problem on the same surrogate;
 - ``preload_per_ball_n`` and ``ball_count``: a new system, so a surrogate for it (built and cached the first time).
 A point whose requirements cannot be met is recorded as infeasible with the reason; the sweep goes on.
+
+With ``process`` (``"auto"`` or a route) every point is a process-aware allocation (:mod:`allocator.routes`):
+its rows gain the route, the cost per good part of the order-resolved spec and of the uniform spec's best route,
+and the plot shows both against the parameter: the cost-versus-function curve in process terms.
 """
 
 from __future__ import annotations
@@ -63,7 +67,8 @@ def _point_setup(param, value, system: System, settings: Settings):
 
 
 def sweep(param: str, values, system: System | None = None, settings: Settings | None = None, surrogate=None,
-          progress=None, with_clarabel: bool = False, build_progress=None, report=None) -> dict:
+          progress=None, with_clarabel: bool = False, build_progress=None, report=None, process: str | None = None,
+          catalog=None, capability_factor: float = 1.33) -> dict:
     """Allocate at every value of one parameter (see the module docstring for ``param``).
 
     Parameters
@@ -80,6 +85,8 @@ def sweep(param: str, values, system: System | None = None, settings: Settings |
         Called with 1 after each value.
     build_progress, report : optional
         Progress and news of the surrogate builds that preload and ball-count sweeps need.
+    process, catalog, capability_factor : optional
+        Process-aware points (see the module docstring and :func:`allocator.allocate`).
 
     Returns
     -------
@@ -114,10 +121,17 @@ def sweep(param: str, values, system: System | None = None, settings: Settings |
                                                   report=report)
                 problem = AllocationProblem(sys_v, model, set_v)
                 warm = None
-            problem.check_feasible_at_floors(settings=set_v)
-            res = solve_ipopt(problem, warm_start=warm, settings=set_v)
+            if process is not None:
+                spec, res = _route_point(problem, set_v, source, process, catalog, capability_factor)
+                p = spec.process
+                u = p["uniform"] or {}
+                row.update(route=p["route"], cost_per_good_part=p["cost_per_good_part"], spec_yield=p["spec_yield"],
+                           uniform_route=u.get("route"), uniform_cost_per_good_part=u.get("cost_per_good_part"))
+            else:
+                problem.check_feasible_at_floors(settings=set_v)
+                res = solve_ipopt(problem, warm_start=warm, settings=set_v)
+                spec = build_spec(problem, res, None, set_v, source)
             warm = res.amplitudes_um
-            spec = build_spec(problem, res, None, set_v, source)
             row.update(status="optimal", cost=spec.gain.cost_allocated, cost_uniform=spec.gain.cost_uniform,
                        uniform_equivalent_um=spec.uniform_equivalent_um,
                        roundness_tolerance_um=spec.roundness_tolerance_um,
@@ -140,10 +154,30 @@ def sweep(param: str, values, system: System | None = None, settings: Settings |
     return {"param": param, "rows": rows}
 
 
+def _route_point(problem, settings, source, process, catalog, factor):
+    """One process-aware point on a built problem: (spec, result)."""
+    from .routes import select_route
+    from .spec import uniform_equivalent
+
+    u = uniform_equivalent(problem, settings)
+    chosen = select_route(problem, process, catalog, factor, settings, uniform_um=u)
+    saved = problem.lower
+    problem.lower = chosen["floors"]
+    try:
+        spec = build_spec(problem, chosen["result"], None, settings, source, process=chosen["document"],
+                          uniform_um=u)
+    finally:
+        problem.lower = saved
+    return spec, chosen["result"]
+
+
 def sweep_csv(result: dict) -> str:
     orders = sorted({k for r in result["rows"] for k in r.get("amplitudes_um", {})})
     cols = [result["param"], "status", "cost", "cost_uniform", "uniform_equivalent_um", "roundness_tolerance_um",
             "worst_radial_um", "worst_axial_um", "forbidden_orders"] + [f"A{k}_um" for k in orders]
+    routes = any("route" in r for r in result["rows"])
+    if routes:
+        cols += ["route", "cost_per_good_part", "uniform_route", "uniform_cost_per_good_part"]
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(cols)
@@ -152,8 +186,14 @@ def sweep_csv(result: dict) -> str:
         w.writerow([r["value"], r["status"]] + [(f"{r[c]:.6g}" if ok and r.get(c) is not None else "")
                                                 for c in cols[2:8]]
                    + [";".join(map(str, r.get("forbidden_orders", []))) if ok else ""]
-                   + [(f"{r['amplitudes_um'][k]:.6g}" if ok and k in r["amplitudes_um"] else "") for k in orders])
+                   + [(f"{r['amplitudes_um'][k]:.6g}" if ok and k in r["amplitudes_um"] else "") for k in orders]
+                   + ([r.get("route") or "", _g(r.get("cost_per_good_part")), r.get("uniform_route") or "",
+                       _g(r.get("uniform_cost_per_good_part"))] if routes else []))
     return buf.getvalue()
+
+
+def _g(x) -> str:
+    return "" if x is None else f"{x:.6g}"
 
 
 def plot_sweep(result: dict, axes=None):
@@ -169,11 +209,21 @@ def plot_sweep(result: dict, axes=None):
     ax1, ax2 = axes
     ok = [r for r in result["rows"] if r["status"] == "optimal"]
     x = [r["value"] for r in ok]
-    ax1.plot(x, [r["cost"] for r in ok], "o-", label="order-resolved spec")
-    ax1.plot(x, [r["cost_uniform"] if r["cost_uniform"] else np.nan for r in ok], "s--", label="uniform (conventional)")
     xlabel = AXIS_LABELS.get(result["param"], result["param"])
+    if ok and "cost_per_good_part" in ok[0]:  # process terms: cost per good part of the routes chosen
+        ax1.step(x, [r["cost_per_good_part"] for r in ok], "o-", where="mid", label="order-resolved spec")
+        ax1.step(x, [r["uniform_cost_per_good_part"] or np.nan for r in ok], "s--", where="mid",
+                 label="uniform (conventional)")
+        for r in ok:
+            ax1.annotate(r["route"], (r["value"], r["cost_per_good_part"]), fontsize=6, rotation=30,
+                         xytext=(2, 4), textcoords="offset points")
+        ax1.set_ylabel("cost per good part [relative]")
+    else:
+        ax1.plot(x, [r["cost"] for r in ok], "o-", label="order-resolved spec")
+        ax1.plot(x, [r["cost_uniform"] if r["cost_uniform"] else np.nan for r in ok], "s--",
+                 label="uniform (conventional)")
+        ax1.set_ylabel("manufacturing cost [relative]")
     ax1.set_xlabel(xlabel)
-    ax1.set_ylabel("manufacturing cost [relative]")
     ax1.set_yscale("log")
     ax1.set_title("Cost (Pareto front: cost against the limit)" if result["param"] in BOUND_PARAMS else "Cost")
     ax1.legend(fontsize=8)

@@ -40,6 +40,15 @@ def add_parsers(sub):
     p.add_argument("--yield", dest="yield_target", type=float, metavar="P",
                    help="statistical mode: fraction of parts that must meet every limit (default 0.9973, "
                         "limits.yield_target)")
+    p.add_argument("--process", metavar="ROUTE",
+                   help="process-aware allocation: 'auto' tries every route of the catalog (processes and chains), "
+                        "its capability x --capability-factor as floors, and keeps the lowest cost per good part; "
+                        "a route name ('honing', 'grinding -> superfinishing') forces one (default: none, the "
+                        "cost model alone)")
+    p.add_argument("--catalog", metavar="FILE",
+                   help="process catalog TOML for --process (default: the built-in, illustrative one)")
+    p.add_argument("--capability-factor", type=float, default=1.33, metavar="F",
+                   help="margin of the spec over what the route makes, 1 to 10 (default 1.33)")
     p.add_argument("--solver", choices=("ipopt", "clarabel"), default="ipopt",
                    help="ipopt (nonlinear surrogate, cross-checked by clarabel) or clarabel (convex variant)")
     p.add_argument("--out", default="wavetol-out", metavar="DIR", help="output directory (default ./wavetol-out)")
@@ -73,6 +82,11 @@ def add_parsers(sub):
     p.add_argument("--values", required=True, metavar="GRID", help="start:stop:count[:lin|log] or a list")
     p.add_argument("--config", metavar="PATH", help="TOML configuration (default: built-in Table 1 case)")
     p.add_argument("--surrogate", metavar="FILE", help="surrogate file (limit, speed and frequency sweeps)")
+    p.add_argument("--process", metavar="ROUTE", help="process-aware points ('auto' or a route, as for allocate): "
+                   "plots the cost per good part of both specs")
+    p.add_argument("--catalog", metavar="FILE", help="process catalog TOML for --process (default: built-in)")
+    p.add_argument("--capability-factor", type=float, default=1.33, metavar="F",
+                   help="margin over the route's capability (default 1.33)")
     p.add_argument("--out", default="wavetol-out", metavar="DIR", help="output directory (default ./wavetol-out)")
     p.add_argument("--json", action="store_true", help="print the sweep as JSON")
     p.set_defaults(func=cmd_sweep)
@@ -132,7 +146,8 @@ def cmd_allocate(args) -> int:
     progress, close = build_progress("surrogate campaign")
     try:
         result = allocate(system, settings, surrogate=args.surrogate, solver=args.solver, progress=progress,
-                          report=report)
+                          report=report, process=args.process, catalog=args.catalog,
+                          capability_factor=args.capability_factor)
     finally:
         close()
     drawing = result.spec.drawing(args.resolution_um, problem=result.problem) if args.drawing else None
@@ -195,7 +210,8 @@ def cmd_sweep(args) -> int:
     build, close_build = build_progress("surrogate campaign")
     try:
         result = sweep(args.param, values, system, settings, args.surrogate, progress=bar.update,
-                       build_progress=build, report=report)
+                       build_progress=build, report=report, process=args.process, catalog=args.catalog,
+                       capability_factor=args.capability_factor)
     finally:
         close_build()
         bar.close()
@@ -206,6 +222,17 @@ def cmd_sweep(args) -> int:
     files = write_sweep_plot(result, out)
     if args.json:
         print_json(result)
+    elif args.process:
+        print(f"{args.param:>18} {'route (order-resolved)':<32} {'per good part':>13}   {'route (uniform)':<32} "
+              f"{'per good part':>13}")
+        for r in result["rows"]:
+            if r["status"] != "optimal":
+                print(f"{r['value']:>18.6g}   {r['status']}")
+                continue
+            cu = r["uniform_cost_per_good_part"]
+            print(f"{r['value']:>18.6g} {r['route']:<32} {r['cost_per_good_part']:>13.4f}   "
+                  f"{r['uniform_route'] or 'none':<32} {cu if cu else float('nan'):>13.4f}")
+        print(f"wrote {out / 'sweep.csv'}, {out / 'sweep.json'}, {', '.join(str(f) for f in files)}")
     else:
         print(f"{args.param:>18} {'cost':>9} {'uniform':>9} {'ratio':>6} {'cap_um':>8}  forbidden / status")
         for r in result["rows"]:

@@ -21,6 +21,7 @@ from surrogate.errors import InvalidInputError
 from ..spec import Spec
 
 BUILTIN_CATALOG = "processes.toml"
+DISTRIBUTIONS = ("rayleigh",)
 
 
 @dataclass(frozen=True)
@@ -30,6 +31,11 @@ class ManufacturingProcess:
     residual_fraction: float
     bands: tuple[tuple[int, int, float], ...]
     odd_lobes: tuple[tuple[int, ...], float] | None = None
+    distribution: str = "rayleigh"
+    quantile: float = 0.9973
+    """How the amplitudes a process leaves are distributed per order: a Rayleigh distribution (the amplitude of
+    a harmonic whose sine and cosine parts are independent normal deviations) whose ``quantile`` is the catalog
+    amplitude."""
 
     def capability(self, orders) -> np.ndarray:
         out = []
@@ -64,11 +70,18 @@ def load_catalog(path: str | Path | None = None) -> tuple[dict[str, Manufacturin
             bands = tuple((int(b["upr"][0]), int(b["upr"][1]), float(b["amplitude_um"])) for b in p["bands"])
             odd = p.get("odd_lobes")
             proc = ManufacturingProcess(str(p["name"]), float(p["relative_cost"]), float(p.get("residual_fraction", 0.0)), bands,
-                           (tuple(int(k) for k in odd["orders"]), float(odd["amplitude_um"])) if odd else None)
+                           (tuple(int(k) for k in odd["orders"]), float(odd["amplitude_um"])) if odd else None,
+                           str(p.get("distribution", "rayleigh")), float(p.get("quantile", 0.9973)))
         except (KeyError, TypeError, ValueError, IndexError) as exc:
             raise InvalidInputError(f"process[{i}]", p.get("name", "?"), f"is incomplete or malformed ({exc!r})") from None
         if proc.relative_cost < 0 or not 0 <= proc.residual_fraction <= 1 or any(a <= 0 for _, _, a in bands):
             raise InvalidInputError(f"process {proc.name}", "values", "costs >= 0, residual in [0, 1], amplitudes > 0")
+        if proc.distribution not in DISTRIBUTIONS:
+            raise InvalidInputError(f"process {proc.name}: distribution", proc.distribution,
+                                    f"must be one of {', '.join(DISTRIBUTIONS)}")
+        if not 0.5 <= proc.quantile < 1.0:
+            raise InvalidInputError(f"process {proc.name}: quantile", proc.quantile,
+                                    "must lie in [0.5, 1): the share of parts within the catalog amplitude")
         procs[proc.name] = proc
     if not procs:
         raise InvalidInputError("catalog", where, "lists no [[process]]")
