@@ -176,9 +176,13 @@ def select_route(problem: AllocationProblem, process: str = "auto", catalog=None
         solved.append((route.cost / y, route.name, route, floors, res))
     seconds = time.perf_counter() - t0
     if not solved:
-        why = rows[0]["reason"] if len(rows) == 1 else "; ".join(f"{r['route']}: {r['reason']}" for r in rows[:3])
+        if len(rows) == 1:
+            raise InfeasibleError("process", process, f"cannot hold the function with capability factor {factor:g} "
+                                  f"(floors = its capability x {factor:g}): {_short(rows[0]['reason'])}")
+        near = sorted(rows, key=lambda r: _excess(r["reason"]))[:2]
         raise InfeasibleError("process", process, f"no route can hold the function with capability factor "
-                              f"{factor:g}: {why}")
+                              f"{factor:g}; nearest: " + "; ".join(f"{r['route']}: {_short(r['reason'])}"
+                                                                   for r in near))
     cpgp, _, route, floors, res = min(solved, key=lambda s: (s[0], s[1]))
     p = route.pass_probability(res.amplitudes_um)
     uniform = uniform_comparison(routes, factor, base, uniform_um)

@@ -79,9 +79,11 @@ def ipopt_solver(problem: AllocationProblem, response=None, tol: float = 1e-10, 
 
 
 def yield_solver(problem: AllocationProblem, tol: float = 1e-10, max_iter: int = 500):
-    """The CasADi nlpsol maximising a route's spec yield (:mod:`allocator.routes`): minimise
-    -s sum_k log(1 - exp(-w_k a_k^2)) with w_k = 1 / (2 sigma_k^2) and the scale s as parameters (after the
-    statistical factors), so that every route re-solves the one problem built."""
+    """The CasADi nlpsol of a route's spec yield (:mod:`allocator.routes`), built once per problem for both
+    stages: minimise m_y L(a) + m_c cost(a) subject to g and L(a) <= bound, where
+    L = -s sum_k log(1 - exp(-w_k a_k^2)) with w_k = 1 / (2 sigma_k^2); the parameters (after the statistical
+    factors) are w, the scale s and the stage's weights (m_y, m_c): (1, 0) maximises the yield (bound = inf),
+    (0, 1) widens the spec by the cost model with the yield held by the bound."""
     import casadi as ca
 
     cache = problem.__dict__.setdefault("_nlpsol", {})
@@ -90,17 +92,15 @@ def yield_solver(problem: AllocationProblem, tol: float = 1e-10, max_iter: int =
         n = len(problem.orders)
         w = ca.SX.sym("w", n)
         scale = ca.SX.sym("s")
-        f = -scale * ca.sum1(ca.log(1.0 - ca.exp(-w * a ** 2)))
+        m = ca.SX.sym("m", 2)
+        lost = -scale * ca.sum1(ca.log(1.0 - ca.exp(-w * a ** 2)))
+        f = m[0] * lost + m[1] * problem.cost_expression(a)
         opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": tol,
                 "ipopt.max_iter": max_iter, "ipopt.mu_strategy": "adaptive"}
         cache["yield"] = ca.nlpsol("allocate_yield", "ipopt",
-                                   {"x": a, "f": f, "g": g, "p": ca.vertcat(kappa2, w, scale)}, opts)
-        # second stage: the widest spec (the cost model) whose yield stays at the optimum found
-        lost = -ca.sum1(ca.log(1.0 - ca.exp(-w * a ** 2))) * scale
-        cache["yield_widen"] = ca.nlpsol("allocate_yield_widen", "ipopt",
-                                         {"x": a, "f": problem.cost_expression(a), "g": ca.vertcat(g, lost),
-                                          "p": ca.vertcat(kappa2, w, scale)}, opts)
-    return cache["yield"], cache["yield_widen"]
+                                   {"x": a, "f": f, "g": ca.vertcat(g, lost), "p": ca.vertcat(kappa2, w, scale, m)},
+                                   opts)
+    return cache["yield"]
 
 
 def log_yield_terms(a, sigma) -> np.ndarray:
@@ -136,18 +136,20 @@ def solve_ipopt(problem: AllocationProblem, warm_start=None, response=None, sett
             raise InvalidInputError("response", type(response).__name__, "the yield objective runs on the surrogate")
         sigma = np.asarray(yield_sigma, dtype=float)
         unscale = max(1e-300, -float(np.sum(log_yield_terms(lb, sigma))))
-        first, solver = yield_solver(problem)
+        solver = yield_solver(problem)
         p = np.concatenate([problem.kappa2, 1.0 / (2.0 * sigma ** 2), [1.0 / unscale]])
         t0 = time.perf_counter()
-        sol = first(x0=x0, lbx=lb, ubx=ub, lbg=-np.inf, ubg=ubg, p=p)
-        if not first.stats().get("success", False):
-            raise SolverError(f"IPOPT (spec yield) failed: {first.stats().get('return_status')}; no spec written")
+        sol = solver(x0=x0, lbx=lb, ubx=ub, lbg=-np.inf, ubg=np.concatenate([ubg, [np.inf]]),
+                     p=np.concatenate([p, [1.0, 0.0]]))
+        if not solver.stats().get("success", False):
+            raise SolverError(f"IPOPT (spec yield) failed: {solver.stats().get('return_status')}; no spec written")
         x1 = np.array(sol["x"]).ravel()
         best = float(sol["f"]) * unscale  # -log(yield) at the optimum
         bound = best + yield_loss
         if yield_reference is not None:
             bound = max(best, min(bound, yield_reference))
-        sol = solver(x0=x1, lbx=lb, ubx=ub, lbg=-np.inf, ubg=np.concatenate([ubg, [bound / unscale]]), p=p)
+        sol = solver(x0=x1, lbx=lb, ubx=ub, lbg=-np.inf, ubg=np.concatenate([ubg, [bound / unscale]]),
+                     p=np.concatenate([p, [0.0, 1.0]]))
         unscale = 1.0
     seconds = time.perf_counter() - t0
     stats = solver.stats()

@@ -71,20 +71,31 @@ NOTEBOOKS = {
                       "for k, w in res['worst'].items(): print(k, round(w['value_um'], 5), '<=', w['limit_um'])"),
     ],
     "03_process_selection_and_cost.ipynb": [
-        new_markdown_cell("# 3. Process selection and a what-if cost study\n\nWhich processes hold the spec (with the "
-                          "built-in, illustrative catalog) and how cost falls as the radial limit is relaxed."),
+        new_markdown_cell("# 3. Process selection and a what-if cost study\n\nWhich routes of the built-in, "
+                          "illustrative catalog can hold the function, what a part costs per good part on each, "
+                          "and how that cost falls as the radial limit is relaxed, for the order-resolved spec "
+                          "and for the uniform (conventional) one made with the same catalog and yield model."),
         new_code_cell(QUICK + "import allocator\n"
-                      "spec = allocator.allocate().spec\n"
-                      "sel = allocator.select_processes(spec)\n"
-                      "for r in sel['routes']:\n"
-                      "    print(f\"{r['route']:<42} cost {r['relative_cost']:4.1f}  spec {r['meets_spec']!s:5}  "
-                      "uniform {r['meets_uniform']!s:5}  governing order {r['governing_order']}\")"),
-        new_code_cell("values = np.linspace(0.01, 0.05, 4 if QUICK else 12)\n"
-                      "res = allocator.sweep('radial_limit_um', values)\n"
+                      "a = allocator.allocate(process='auto')\n"
+                      "p = a.spec.process\n"
+                      "for r in p['routes']:\n"
+                      "    cost = f\"{r['cost_per_good_part']:.4f} per good part\" if r['feasible'] else r['reason'].split(': ')[-1]\n"
+                      "    print(f\"{r['route']:<42} {cost}\")\n"
+                      "print()\n"
+                      "print('chosen:', p['route'], '| uniform spec:', p['uniform']['route'])"),
+        new_markdown_cell("The cost-versus-function curve in process terms: each point is a process-aware "
+                          "allocation; the label is the route chosen for the order-resolved spec."),
+        new_code_cell("values = np.linspace(0.01, 0.05, 3 if QUICK else 9)\n"
+                      "res = allocator.sweep('radial_limit_um', values, process='auto')\n"
+                      "fig, ax = plt.subplots(figsize=(7, 4))\n"
                       "ok = [r for r in res['rows'] if r['status'] == 'optimal']\n"
-                      "plt.plot([r['value'] for r in ok], [r['cost'] for r in ok], 'o-', label='order-resolved')\n"
-                      "plt.plot([r['value'] for r in ok], [r['cost_uniform'] for r in ok], 's--', label='uniform')\n"
-                      "plt.xlabel('radial limit [um]'); plt.ylabel('cost'); plt.yscale('log'); plt.legend(); plt.show()"),
+                      "x = [r['value'] for r in ok]\n"
+                      "ax.step(x, [r['cost_per_good_part'] for r in ok], 'o-', where='mid', label='order-resolved spec')\n"
+                      "ax.step(x, [r['uniform_cost_per_good_part'] or np.nan for r in ok], 's--', where='mid', label='uniform spec')\n"
+                      "for r in ok:\n"
+                      "    ax.annotate(r['route'], (r['value'], r['cost_per_good_part']), fontsize=7, xytext=(3, 5), textcoords='offset points')\n"
+                      "ax.set_xlabel('radial RMS limit [um]'); ax.set_ylabel('cost per good part [relative]')\n"
+                      "ax.set_yscale('log'); ax.legend(); fig.tight_layout(); plt.show()"),
     ],
     "04_accepting_measured_parts.ipynb": [
         new_markdown_cell("# 4. Accepting measured parts: the two maxims\n\n"

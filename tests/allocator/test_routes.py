@@ -1,0 +1,165 @@
+"""Process-aware allocation: the yield model, both solvers' formulations, the never-dearer-than-uniform property
+on random catalogs and limits, the spec's process block and the command line."""
+
+import json
+import math
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+from allocator.routes import Route, catalog_routes, select_route, solve_route
+from allocator.settings import with_overrides
+from allocator.shopfloor.processes import load_catalog
+from allocator.solvers import log_yield_terms
+from allocator.spec import Spec, uniform_equivalent
+from surrogate.errors import InvalidInputError
+
+WAVETOL = shutil.which("wavetol")
+
+
+def test_rayleigh_yield_model():
+    r = Route(("p",), 1.0, np.array([0.01, 0.02]))
+    assert r.pass_probability([0.01, 0.02]) == pytest.approx([0.9973, 0.9973])
+    assert r.spec_yield([0.01, 0.02]) == pytest.approx(0.9973 ** 2)
+    # log F is concave and increasing in the amplitude (the formulation both solvers rely on)
+    a = np.geomspace(0.002, 0.2, 400)
+    lf = log_yield_terms(a, np.full_like(a, 0.01 / 3.44))
+    d1 = np.diff(lf) / np.diff(a)
+    assert np.all(d1 >= -1e-15) and np.all(np.diff(d1) <= 1e-9)
+
+
+def test_catalog_distribution_keys(tmp_path):
+    good = tmp_path / "c.toml"
+    good.write_text('[[process]]\nname = "x"\nrelative_cost = 1\nquantile = 0.99\n'
+                    'bands = [{upr = [1, 500], amplitude_um = 0.01}]\n')
+    procs, _ = load_catalog(good)
+    assert procs["x"].quantile == 0.99 and procs["x"].distribution == "rayleigh"
+    bad = tmp_path / "b.toml"
+    bad.write_text('[[process]]\nname = "x"\nrelative_cost = 1\ndistribution = "normal"\n'
+                   'bands = [{upr = [1, 500], amplitude_um = 0.01}]\n')
+    with pytest.raises(InvalidInputError, match="distribution"):
+        load_catalog(bad)
+
+
+def test_default_case_route_and_floors(default_allocation):
+    _, problem = default_allocation
+    u = uniform_equivalent(problem)
+    chosen = select_route(problem, "auto", uniform_um=u)
+    doc = chosen["document"]
+    assert doc["route"] == "superfinishing"  # honing's 1.33 x 0.006 um at orders 7 and 9 breaks the radial limit
+    honing = next(r for r in doc["routes"] if r["route"] == "honing")
+    assert not honing["feasible"] and "radial" in honing["reason"] and "limit 0.02 um" in honing["reason"]
+    a = chosen["result"].amplitudes_um
+    assert np.all(a >= chosen["floors"] * (1 - 1e-8))
+    assert doc["cost_per_good_part"] <= doc["uniform"]["cost_per_good_part"] * (1 + 1e-12)
+    assert np.array_equal(problem.lower, default_allocation[1].lower)  # floors restored
+
+
+def test_both_solvers_agree_on_the_yield(default_allocation):
+    _, problem = default_allocation
+    routes, _ = catalog_routes(problem.orders)
+    route = next(r for r in routes if r.name == "lapping")
+    floors = route.floors_um(1.33, problem.lower)
+    ip = solve_route(problem, route, floors)
+    cl = solve_route(problem, route, floors, solver="clarabel")
+    assert route.spec_yield(cl.amplitudes_um) == pytest.approx(route.spec_yield(ip.amplitudes_um), rel=1e-4)
+    assert np.all(cl.amplitudes_um >= floors * (1 - 1e-6))
+
+
+def _random_catalog(path, rng):
+    lines = []
+    for i in range(4):
+        a1, a2, a3 = np.sort(rng.uniform(0.0008, 0.012, 3))[::-1]
+        lines.append(f'[[process]]\nname = "p{i}"\nrelative_cost = {rng.uniform(0.5, 4):.3f}\n'
+                     f'residual_fraction = {rng.uniform(0, 0.5):.2f}\n'
+                     f'bands = [{{upr = [1, 12], amplitude_um = {a1:.5f}}}, {{upr = [13, 40], amplitude_um = '
+                     f'{a2:.5f}}}, {{upr = [41, 500], amplitude_um = {a3:.5f}}}]\n')
+    lines.append('[[chain]]\nsteps = ["p0", "p1"]\n')
+    path.write_text("\n".join(lines))
+    return path
+
+
+def test_never_dearer_than_the_uniform_spec_on_random_catalogs(default_allocation, tmp_path):
+    """By construction: the uniform cap is a feasible spec for the uniform spec's route, so the order-resolved
+    spec of that route has at least its yield, and the route chosen costs at most as much per good part."""
+    _, problem = default_allocation
+    rng = np.random.default_rng(7)
+    compared = 0
+    for case in range(6):
+        catalog = _random_catalog(tmp_path / f"c{case}.toml", rng)
+        settings = with_overrides(problem.settings, radial_limit_um=float(rng.uniform(0.015, 0.04)),
+                                  axial_limit_um=float(rng.uniform(0.0015, 0.004)))
+        u = uniform_equivalent(problem, settings)
+        try:
+            chosen = select_route(problem, "auto", catalog, 1.33, settings, uniform_um=u)
+        except InvalidInputError as exc:
+            assert "no route can hold the function" in str(exc) and "nearest" in str(exc)
+            continue
+        doc = chosen["document"]
+        assert np.all(chosen["result"].amplitudes_um >= chosen["floors"] * (1 - 1e-8))
+        if doc["uniform"]["route"]:
+            compared += 1
+            assert doc["cost_per_good_part"] <= doc["uniform"]["cost_per_good_part"] * (1 + 1e-9), case
+    assert compared >= 2
+
+
+def test_allocate_with_a_process_writes_the_block(tmp_path):
+    import allocator
+
+    a = allocator.allocate(process="auto")
+    p = a.spec.process
+    for key in ("route", "steps", "route_cost", "capability_factor", "spec_yield", "cost_per_good_part",
+                "governing_order", "floors_um", "uniform", "routes"):
+        assert key in p
+    assert set(p["uniform"]) >= {"route", "route_cost", "spec_yield", "cost_per_good_part", "cap_um"}
+    assert all(set(r) >= {"route", "feasible", "reason", "cost_per_good_part"} for r in p["routes"])
+    assert np.all(a.spec.amplitudes_um >= np.array(p["floors_um"]) * (1 - 1e-8))
+    assert a.spec.uniform_equivalent_um == pytest.approx(allocator.allocate().spec.uniform_equivalent_um)
+    back = Spec.from_document(json.loads(a.spec.to_json()))
+    assert back.process == p
+    assert "process: order-resolved spec by superfinishing" in a.spec.table()
+    assert a.spec.solver.cross_check["relative_difference_yield"] < 1e-4
+    # the yield-optimal spec still holds the function under random phases (full simulation)
+    res = allocator.verify(a.spec, samples=3, adversarial=False)
+    assert res["passed"], res["worst"]
+    with pytest.raises(InvalidInputError, match="process"):
+        Spec.from_document({**json.loads(a.spec.to_json()), "process": {"route": "x"}})
+
+
+def test_cost_model_yield_needs_a_route():
+    import allocator
+    from allocator.settings import CostModel, Settings
+
+    with pytest.raises(InvalidInputError, match="cost.model"):
+        allocator.allocate(settings=Settings(cost=CostModel(model="yield")))
+
+
+def test_cli_process_flags(tmp_path):
+    p = subprocess.run([WAVETOL, "allocate", "--process", "honing", "--no-plots", "--out", str(tmp_path)],
+                       capture_output=True, text=True)
+    assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1
+    assert "--process = 'honing'" in p.stderr and "0.02586" in p.stderr
+    bad = subprocess.run([WAVETOL, "allocate", "--process", "auto", "--capability-factor", "0.5", "--no-plots",
+                          "--out", str(tmp_path)], capture_output=True, text=True)
+    assert bad.returncode == 2 and "--capability-factor" in bad.stderr
+    ok = subprocess.run([WAVETOL, "allocate", "--process", "lapping", "--no-plots", "--out", str(tmp_path)],
+                        capture_output=True, text=True)
+    assert ok.returncode == 0, ok.stderr
+    assert ok.stdout.strip().splitlines()[-2].startswith("process: order-resolved spec by lapping")
+    doc = json.loads((tmp_path / "spec.json").read_text())
+    assert doc["process"]["route"] == "lapping" and math.isclose(doc["process"]["capability_factor"], 1.33)
+
+
+def test_sweep_in_process_terms(builtin):
+    from allocator.sweeps import plot_sweep, sweep, sweep_csv
+
+    res = sweep("radial_limit_um", [0.015, 0.03], surrogate=builtin, process="auto")
+    rows = res["rows"]
+    assert [r["route"] for r in rows] == ["lapping", "honing"]  # a looser limit admits a cheaper process
+    for r in rows:
+        assert r["cost_per_good_part"] <= r["uniform_cost_per_good_part"] * (1 + 1e-9)
+    assert sweep_csv(res).splitlines()[0].endswith("route,cost_per_good_part,uniform_route,uniform_cost_per_good_part")
+    ax1, _ = plot_sweep(res)
+    assert ax1.get_ylabel() == "cost per good part [relative]"
