@@ -188,6 +188,43 @@ def _process_block(block):
     return block
 
 
+def _content_hash(doc: dict) -> str:
+    import hashlib
+
+    return hashlib.sha256(json.dumps(doc, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
+
+
+def _typed(where: str, value, annotation: str):
+    """``value`` checked against a field annotation (``int``, ``float``, ``str``, ``bool``, ``dict``, tuples and
+    lists, ``... | None``): one line naming the key otherwise. Numbers must be finite."""
+    options = [a.strip() for a in annotation.split("|")]
+    if value is None:
+        if "None" in options:
+            return None
+        raise InvalidInputError(where, None, f"must be {options[0]}, not null")
+    for opt in options:
+        base = opt.split("[", 1)[0]
+        if base == "int" and isinstance(value, int) and not isinstance(value, bool):
+            return value
+        if base == "float" and isinstance(value, (int, float)) and not isinstance(value, bool):
+            if not math.isfinite(value):
+                raise InvalidInputError(where, value, "must be a finite number")
+            return float(value)
+        if base == "str" and isinstance(value, str):
+            return value
+        if base == "bool" and isinstance(value, bool):
+            return value
+        if base in ("dict", "Any") and (base == "Any" or isinstance(value, dict)):
+            return value
+        if base in ("tuple", "list") and isinstance(value, list):
+            return value
+    if any(o.split("[", 1)[0] not in ("int", "float", "str", "bool", "dict", "tuple", "list", "None", "Any")
+           for o in options):
+        return value  # a type this check does not know (a record of its own) is checked by its reader
+    raise InvalidInputError(where, value if not isinstance(value, (dict, list)) else type(value).__name__,
+                            f"must be {' or '.join(o for o in options if o != 'None')}")
+
+
 def _need(doc: dict, key: str, where: str):
     if not isinstance(doc, dict):
         raise InvalidInputError(where, type(doc).__name__, "must be a JSON object")
@@ -222,7 +259,7 @@ class _Record:
         values = {}
         for f in fields(cls):
             if f.name in doc:
-                v = doc[f.name]
+                v = _typed(f"{where}.{f.name}", doc[f.name], str(f.type))
                 values[f.name] = tuple(v) if f.name in cls.TUPLES and isinstance(v, list) else v
             elif f.default is MISSING and f.default_factory is MISSING:
                 raise InvalidInputError(f"{where}.{f.name}", InvalidInputError.NO_VALUE, "is missing from the spec")
@@ -523,7 +560,7 @@ class Spec:
                 raise InvalidInputError(key, type(items).__name__, "must be a JSON list")
             return tuple(rec.from_document(x, f"{key}[{i}]") for i, x in enumerate(items))
 
-        return cls(orders=many("orders", OrderTolerance),
+        spec = cls(orders=many("orders", OrderTolerance),
                    roundness_tolerance_um=_need(doc, "roundness_tolerance_um", ""),
                    forbidden_orders=many("forbidden_orders", ForbiddenOrder),
                    forbidden_frequencies=many("forbidden_frequencies_hz", ForbiddenBand),
@@ -538,6 +575,51 @@ class Spec:
                    cost=dict(_need(doc, "cost", "")),
                    solver=SolverRecord.from_document(_need(doc, "solver", ""), "solver"),
                    process=_process_block(doc.get("process")))
+        spec._check_consistent()
+        return spec
+
+    def _check_consistent(self) -> None:
+        """What a spec must satisfy to be trusted: its orders are the system's, its numbers finite and positive,
+        its roundness the sum of its amplitudes, its hash its system's, its coupling lines present when a ball-pass
+        line crosses a coupled band."""
+        lim = self.limits
+        orders = [o.order for o in self.orders]
+        if not orders:
+            raise InvalidInputError("orders", [], "must list the allocated orders")
+        if any(k < 1 for k in orders) or len(set(orders)) != len(orders) or orders != sorted(orders):
+            raise InvalidInputError("orders", orders, "must be distinct positive orders in rising order")
+        z = self.system.bearing.ball_count
+        expected = list(lim.orders) if lim.orders else list(range(lim.order_min, (lim.order_max or 4 * z + 2) + 1))
+        if orders != expected:
+            raise InvalidInputError("orders", f"{orders[0]}-{orders[-1]} ({len(orders)} orders)",
+                                    f"must be the orders the limits give: {expected[0]}-{expected[-1]} "
+                                    f"({len(expected)} orders)")
+        for o in self.orders:
+            if not o.max_amplitude_um > 0:
+                raise InvalidInputError(f"orders[order {o.order}].max_amplitude_um", o.max_amplitude_um,
+                                        "must be a finite amplitude > 0 [um]")
+        total = 2.0 * sum(o.max_amplitude_um for o in self.orders)
+        if not math.isclose(self.roundness_tolerance_um, total, rel_tol=1e-6):
+            raise InvalidInputError("roundness_tolerance_um", self.roundness_tolerance_um,
+                                    f"must be 2 x the sum of the amplitudes ({total:.6g} um)")
+        if self.uniform_equivalent_um is not None and not self.uniform_equivalent_um > 0:
+            raise InvalidInputError("uniform_equivalent_um", self.uniform_equivalent_um, "must be > 0 or null")
+        if self.config_hash != system_hash(self.system):
+            raise InvalidInputError("system.config_hash", self.config_hash,
+                                    f"does not match the system's configuration ({system_hash(self.system)})")
+        known = set(orders)
+        for f in self.forbidden_orders:
+            if f.order not in known:
+                raise InvalidInputError("forbidden_orders", f.order, "must be one of the spec's orders")
+        if self.forbidden_frequencies and not self.coupling_lines:
+            lo, hi = lim.speed_range_rpm
+            for b in self.forbidden_frequencies:
+                for line in range(1, self.settings.coupling.lines + 1):
+                    f_lo, f_hi = line * self.bpfo_per_rpm * lo, line * self.bpfo_per_rpm * hi
+                    if f_lo <= b.band_hz[1] and b.band_hz[0] <= f_hi:
+                        raise InvalidInputError("coupling_lines", [], f"must hold the coupled lines: the l = {line} "
+                                                f"line crosses {b.source}'s band {b.band_hz[0]:.1f}-"
+                                                f"{b.band_hz[1]:.1f} Hz in the speed range")
 
     def to_document(self) -> dict:
         """The JSON document (same keys as format version 1)."""
@@ -564,10 +646,16 @@ class Spec:
     def to_json(self) -> str:
         return json.dumps(self.to_document(), indent=2) + "\n"
 
+    def content_hash(self) -> str:
+        """sha256 of the spec's document (canonical JSON, sorted keys): written into ``spec.json`` by
+        :meth:`save` and checked by :meth:`load`, so a spec edited by hand is detected."""
+        return _content_hash(self.to_document())
+
     @classmethod
-    def load(cls, path: str | Path) -> "Spec":
-        """Read ``spec.json``; a missing, unreadable or foreign file is one :class:`InvalidInputError` naming
-        ``spec``."""
+    def load(cls, path: str | Path, trust_edited: bool = False) -> "Spec":
+        """Read ``spec.json``; a missing, unreadable, foreign or inconsistent file is one
+        :class:`InvalidInputError` naming ``spec``. A file whose content no longer matches the hash recorded when
+        it was written (edited by hand), or that carries none, is refused unless ``trust_edited``."""
         p = Path(path)
         try:
             doc = json.loads(p.read_text(encoding="utf-8"))
@@ -576,17 +664,30 @@ class Spec:
         except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
             raise InvalidInputError("spec", str(path), f"is not readable JSON ({exc})") from None
         try:
-            return cls.from_document(doc)
+            spec = cls.from_document(doc)
         except InvalidInputError as exc:
             inner = exc.field if exc.value is InvalidInputError.NO_VALUE else f"{exc.field} = {exc.value!r}"
             raise InvalidInputError("spec", str(path), f"{inner} {exc.allowed}") from None
+        if not trust_edited:
+            recorded = doc.get("content_hash")
+            if recorded is None:
+                raise InvalidInputError("spec", str(path), "carries no content hash (written by an older wavetol, "
+                                        "or stripped): check it and give trust_edited (--trust-edited) to use it")
+            body = {k: v for k, v in doc.items() if k != "content_hash"}
+            if recorded != _content_hash(body):
+                raise InvalidInputError("spec", str(path), "was edited after it was written (its content hash "
+                                        "does not match): a hand-edited spec could loosen acceptance; give "
+                                        "trust_edited (--trust-edited) if the edit is meant")
+        return spec
 
     def save(self, path: str | Path) -> Path:
         """Write the spec as JSON to ``path`` (and nothing else); returns the path."""
         p = Path(path)
         try:
             p.parent.mkdir(parents=True, exist_ok=True)
-            p.write_text(self.to_json())
+            doc = self.to_document()
+            doc["content_hash"] = _content_hash(doc)
+            p.write_text(json.dumps(doc, indent=2) + "\n")
         except OSError as exc:
             raise InvalidInputError("path", str(p), f"cannot be written ({exc.strerror})") from None
         return p

@@ -25,7 +25,7 @@ FLAGS = {
     "scheduler": "--scheduler", "holdout": "--holdout", "orders": "--orders", "amplitudes_um": "--amplitudes-um",
     "speeds_rpm": "--speeds-rpm", "directory": "--out", "path": "--out", "out": "--out",
     "grid.orders": "--orders", "uncertainty_um": "--uncertainty-um", "units": "--units",
-    "resolution_um": "--resolution-um", "accept": "--accept", "process": "--process",
+    "resolution_um": "--resolution-um", "accept": "--accept", "trust_edited": "--trust-edited", "process": "--process",
     "capability_factor": "--capability-factor", "grid.amplitudes": "--amplitudes-um", "grid.speeds": "--speeds-rpm",
 }
 """Library field or argument -> the flag that sets it."""

@@ -67,6 +67,8 @@ def add_parsers(sub):
                                    "search the phases adversarially, and compare with the limits and coupling "
                                    "lines. Exit 0 passed, 1 failed, 2 bad input.")
     p.add_argument("--spec", required=True, metavar="FILE", help="spec.json from wavetol allocate")
+    p.add_argument("--trust-edited", action="store_true",
+                   help="use a spec whose content no longer matches the hash written with it (edited by hand)")
     p.add_argument("--samples", type=int, default=50, metavar="N", help="random-phase profiles (default 50)")
     p.add_argument("--seed", type=int, default=0, help="seed of the phases (default 0)")
     p.add_argument("--no-adversarial", action="store_true",
@@ -162,6 +164,10 @@ def cmd_allocate(args) -> int:
         if drawing is not None:
             sys.stdout.write("\n" + drawing.table())
         print(f"wrote {', '.join(str(f) for f in files)}")
+        if result.spec.process is not None:  # the comparison in process terms is the last word
+            from ..routes import comparison_line
+
+            print(comparison_line(result.spec.process))
     return 0
 
 
@@ -169,7 +175,7 @@ def cmd_verify(args) -> int:
     from ..spec import Spec
     from ..verification import verify
 
-    spec = Spec.load(args.spec)
+    spec = Spec.load(args.spec, trust_edited=args.trust_edited)
     bar = progress_bar(None, "verify")
     try:
         result = verify(spec, samples=args.samples, seed=args.seed, progress=bar.update,

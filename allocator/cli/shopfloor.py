@@ -15,6 +15,8 @@ def add_parsers(sub):
                                    "(--accept function). Exit 0 all accepted, 1 some rejected, 2 bad input.")
     p.add_argument("profiles", nargs="+", metavar="PROFILE", help="profile files or folders of them")
     p.add_argument("--spec", required=True, metavar="FILE", help="spec.json from wavetol allocate")
+    p.add_argument("--trust-edited", action="store_true",
+                   help="use a spec whose content no longer matches the hash written with it (edited by hand)")
     p.add_argument("--accept", choices=("spec", "function"), default="spec",
                    help="spec: every order within its allowed amplitude (a sufficient condition; default); "
                         "function: the part's own vibration, with its measured phases, within every requirement "
@@ -39,6 +41,8 @@ def add_parsers(sub):
                        description="Compare the capability envelopes of a process catalog (built-in or --catalog) "
                                    "with the spec and with its conventional uniform equivalent.")
     p.add_argument("--spec", required=True, metavar="FILE", help="spec.json from wavetol allocate")
+    p.add_argument("--trust-edited", action="store_true",
+                   help="use a spec whose content no longer matches the hash written with it (edited by hand)")
     p.add_argument("--catalog", metavar="FILE", help="process catalog TOML (default: the built-in one)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(func=cmd_processes)
@@ -49,7 +53,7 @@ def cmd_check(args) -> int:
     from ..shopfloor.profiles import collect, read_profile
     from ..spec import Spec
 
-    spec = Spec.load(args.spec)
+    spec = Spec.load(args.spec, trust_edited=args.trust_edited)
     profiles = [read_profile(f, units=args.units, partial=args.partial) for f in collect(args.profiles)]
     close = None
     progress = None
@@ -130,7 +134,7 @@ def cmd_processes(args) -> int:
     from ..shopfloor.processes import select_processes
     from ..spec import Spec
 
-    res = select_processes(Spec.load(args.spec), args.catalog)
+    res = select_processes(Spec.load(args.spec, trust_edited=args.trust_edited), args.catalog)
     if args.json:
         print_json(res)
         return 0

@@ -88,7 +88,9 @@ def test_spec_files_json_csv_and_plots(default_allocation, tmp_path):
             "budget.png", "budget.svg"} <= names
     back = Spec.load(tmp_path / "spec.json")
     assert back == spec
-    assert json.loads((tmp_path / "spec.json").read_text()) == json.loads(json.dumps(spec.to_document()))
+    written = json.loads((tmp_path / "spec.json").read_text())
+    assert written.pop("content_hash") == spec.content_hash()
+    assert written == json.loads(json.dumps(spec.to_document()))
     rows = list(csv.DictReader(io.StringIO(spec.csv())))
     assert list(rows[0]) == CSV_COLUMNS and len(rows) == len(spec.orders)
     assert (tmp_path / "amplitudes.png").read_bytes()[:4] == b"\x89PNG"
