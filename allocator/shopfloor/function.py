@@ -42,7 +42,6 @@ from pathlib import Path
 
 import numpy as np
 
-from surrogate.errors import InvalidInputError
 from surrogate.physics.assembly import Assembly
 from surrogate.physics.simulate import Options, Run, simulate
 from surrogate.physics.system import RPM
@@ -360,17 +359,6 @@ def _heights(c: np.ndarray) -> np.ndarray:
     spec = np.zeros(n // 2 + 1, dtype=complex)
     spec[2:len(c) + 1] = c[1:] / 2j * n  # w = sum Im(c_k e^{i k theta}) = sum Re(c_k / i e^{i k theta})
     return np.fft.irfft(spec, n)
-
-
-def check_function_coefficients(spec: Spec, coefficients_um: np.ndarray, **kw) -> dict:
-    """One-off evaluation (builds or loads the spec's phasors)."""
-    return FunctionChecker(spec, **kw).evaluate(coefficients_um)
-
-
-def _require_spec(spec) -> Spec:
-    if not isinstance(spec, Spec):
-        raise InvalidInputError("spec", type(spec).__name__, "must be an allocator.Spec (Spec.load(path))")
-    return spec
 
 
 # -------------------------------------------------------------------------------------- full-model truth
