@@ -334,7 +334,6 @@ class AllocationProblem:
         calibrated quantile factors, one per constraint (a CasADi symbol or numbers)."""
         import casadi as ca
 
-        rule = self.rule
         names = (RMS_OUTPUT["radial"], RMS_OUTPUT["axial"]) + tuple(
             line_output(l, d) for l in range(1, 4) for d in DIRECTIONS)
         needs_lines = {c.speed_rpm for c in self.constraints if c.kind == Kind.COUPLING}
@@ -346,62 +345,42 @@ class AllocationProblem:
         if self.pairs:
             i_idx, j_idx, _, e = self._pair_matrix()
             eq_vec = ca.mtimes(ca.DM(e), a[i_idx] * a[j_idx])
-        out = []
-        for c in self.constraints:
-            i_c = len(out)
-            if c.kind.is_rms:
-                output = RMS_OUTPUT[c.kind.direction]
-                y = [per_speed[c.speed_rpm][j][output] for j in range(len(self.orders))]
-                y_eq = None if eq_vec is None else ca.DM(self.equivalent_gains(c.speed_rpm, output)) * eq_vec
-                if self.statistical:
-                    out.append(kappa2[i_c] * rule.mean_square(c.kind, c.speed_rpm, y, y_eq) / c.limit ** 2)
-                else:
-                    out.append(rule.rms_squared(c.kind, c.speed_rpm, y, y_eq) / c.limit ** 2)
-            elif c.kind == Kind.COUPLING:
-                key = line_output(c.detail["line"], c.detail["direction"])
-                y = [per_speed[c.speed_rpm][j][key] for j in range(len(self.orders))]
-                y_eq = None if eq_vec is None else ca.DM(self.equivalent_gains(c.speed_rpm, key)) * eq_vec
-                if self.statistical:
-                    out.append(kappa2[i_c] * rule.mean_square(c.kind, c.speed_rpm, y, y_eq) / c.limit ** 2)
-                else:
-                    out.append(rule.coupling(c.detail["direction"], y, y_eq) / c.limit)
-            elif c.kind == Kind.ROUNDNESS:
-                out.append(rule.roundness(a) / c.limit)
-            elif c.kind == Kind.CONTACT:
-                out.append(rule.contact(a) / c.limit)
-        return out
+        def y_of(c, key):
+            y = [per_speed[c.speed_rpm][j][key] for j in range(len(self.orders))]
+            return y, None if eq_vec is None else ca.DM(self.equivalent_gains(c.speed_rpm, key)) * eq_vec
+
+        return [self._normalised(i_c, c, a, y_of, kappa2) for i_c, c in enumerate(self.constraints)]
+
+    def _normalised(self, i_c: int, c: "Constraint", a, y_of, kappa2):
+        """One constraint's normalised value by the combination rule, for either backend: ``y_of(c, output)``
+        gives the orders' responses and the equivalent orders' (or None) for the constraint's output."""
+        rule = self.rule
+        if c.kind == Kind.ROUNDNESS:
+            return rule.roundness(a) / c.limit
+        if c.kind == Kind.CONTACT:
+            return rule.contact(a) / c.limit
+        rms = c.kind.is_rms
+        y, y_eq = y_of(c, RMS_OUTPUT[c.kind.direction] if rms else line_output(c.detail["line"], c.detail["direction"]))
+        if self.statistical:
+            return kappa2[i_c] * rule.mean_square(c.kind, c.speed_rpm, y, y_eq) / c.limit ** 2
+        if rms:
+            return rule.rms_squared(c.kind, c.speed_rpm, y, y_eq) / c.limit ** 2
+        return rule.coupling(c.detail["direction"], y, y_eq) / c.limit
 
     def linear_constraint_values(self, a: np.ndarray, response=None, kappa2=None) -> np.ndarray:
         """Normalised g(A) in plain numpy with linear responses (the rule evaluated without CasADi or cvxpy);
         ``kappa2``: the statistical factors to use (default the problem's own)."""
         response = response or self._linear
         kappa2 = self.kappa2 if kappa2 is None else kappa2
-        rule = self.rule
         a = np.asarray(a, dtype=float)
         eq = np.array(list(self.equivalent_amplitudes(a).values())) if self.pairs else None
-        out = []
-        for i_c, c in enumerate(self.constraints):
-            if c.kind.is_rms:
-                output = RMS_OUTPUT[c.kind.direction]
-                y = np.array([response.gain(k, c.speed_rpm, output) for k in self.orders]) * a
-                y_eq = None if eq is None else self.equivalent_gains(c.speed_rpm, output) * eq
-                if self.statistical:
-                    out.append(kappa2[i_c] * rule.mean_square(c.kind, c.speed_rpm, y, y_eq) / c.limit ** 2)
-                else:
-                    out.append(rule.rms_squared(c.kind, c.speed_rpm, y, y_eq) / c.limit ** 2)
-            elif c.kind == Kind.COUPLING:
-                key = line_output(c.detail["line"], c.detail["direction"])
-                y = np.array([response.gain(k, c.speed_rpm, key) for k in self.orders]) * a
-                y_eq = None if eq is None else self.equivalent_gains(c.speed_rpm, key) * eq
-                if self.statistical:
-                    out.append(kappa2[i_c] * rule.mean_square(c.kind, c.speed_rpm, y, y_eq) / c.limit ** 2)
-                else:
-                    out.append(float(rule.coupling(c.detail["direction"], y, y_eq)) / c.limit)
-            elif c.kind == Kind.ROUNDNESS:
-                out.append(float(rule.roundness(a)) / c.limit)
-            else:
-                out.append(float(rule.contact(a)) / c.limit)
-        return np.array(out)
+
+        def y_of(c, key):
+            y = np.array([response.gain(k, c.speed_rpm, key) for k in self.orders]) * a
+            return y, None if eq is None else self.equivalent_gains(c.speed_rpm, key) * eq
+
+        return np.array([self._normalised(i_c, c, a, y_of, kappa2) for i_c, c in enumerate(self.constraints)],
+                        dtype=float)
 
     def cost_expression(self, a):
         import casadi as ca
