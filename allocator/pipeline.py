@@ -10,9 +10,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from surrogate.builtin import builtin_surrogate
-import numpy as np
-
-from surrogate.errors import InvalidInputError, SolverError
+from surrogate.errors import InvalidInputError
 from surrogate.model import WavinessSurrogate
 from surrogate.physics.config import system_hash
 from surrogate.physics.system import System
@@ -169,48 +167,15 @@ def allocate(system: System | None = None, settings: Settings | None = None, *, 
                                       report=report)
     problem = AllocationProblem(system, model, settings)
     if process is not None:
-        return _allocate_route(problem, settings, source, process, catalog, capability_factor, cross_check)
+        from .routes import route_spec
+
+        spec, result = route_spec(problem, settings, source, process, catalog, capability_factor, cross_check)
+        return Allocation(spec, problem, result)
     result, check = solve(problem, solver, cross_check=cross_check and solver == "ipopt")
     if check is not None and check.get("status") == "failed":
         warnings.warn(f"the convex cross-check failed ({check['message']}); the IPOPT spec stands unchecked",
                       CrossCheckWarning, stacklevel=2)
     return Allocation(build_spec(problem, result, check, settings, source), problem, result)
-
-
-def _allocate_route(problem: AllocationProblem, settings: Settings, source, process, catalog, factor,
-                    cross_check: bool) -> Allocation:
-    """The process-aware allocation: every route re-solves the one problem with its floors."""
-    from .routes import select_route, solve_route
-    from .spec import uniform_equivalent
-
-    if not isinstance(process, str) or not process.strip():
-        raise InvalidInputError("process", process, "must be 'auto' or a route name of the catalog")
-    u = uniform_equivalent(problem, settings)
-    chosen = select_route(problem, process.strip(), catalog, factor, settings, uniform_um=u)
-    result, route, floors = chosen["result"], chosen["route"], chosen["floors"]
-    check = None
-    if cross_check:
-        try:
-            convex = solve_route(problem, route, floors, settings=settings, solver="clarabel")
-            y_c, y_i = route.spec_yield(convex.amplitudes_um), route.spec_yield(result.amplitudes_um)
-            check = {"solver": "clarabel", "status": convex.status, "seconds": convex.seconds,
-                     "spec_yield": y_c, "ipopt_spec_yield": y_i,
-                     "relative_difference_yield": abs(y_c - y_i) / y_i,
-                     "max_relative_difference": float(np.max(np.abs(convex.amplitudes_um - result.amplitudes_um)
-                                                             / result.amplitudes_um)),
-                     "note": "the yield is flat near 1, so amplitudes of similar yield may differ; the yields "
-                             "are what must agree"}
-        except SolverError as exc:
-            check = {"solver": "clarabel", "status": "failed", "message": str(exc)}
-            warnings.warn(f"the convex cross-check failed ({exc}); the IPOPT spec stands unchecked",
-                          CrossCheckWarning, stacklevel=3)
-    saved = problem.lower
-    problem.lower = floors  # the spec's floors are the route's
-    try:
-        spec = build_spec(problem, result, check, settings, source, process=chosen["document"], uniform_um=u)
-    finally:
-        problem.lower = saved
-    return Allocation(spec, problem, result)
 
 
 def surrogate_for_spec(spec: Spec) -> WavinessSurrogate:

@@ -31,6 +31,8 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -100,6 +102,17 @@ YIELD_LOSS = 1e-6
 """Yield the second stage may give up to widen the spec (1 part per million: cost per good part moves by 1e-6)."""
 
 
+@contextmanager
+def route_floors(problem: AllocationProblem, floors: np.ndarray):
+    """The problem with a route's floors as its lower bounds, restored afterwards."""
+    saved = problem.lower
+    problem.lower = floors
+    try:
+        yield problem
+    finally:
+        problem.lower = saved
+
+
 def solve_route(problem: AllocationProblem, route: Route, floors: np.ndarray, warm_start=None, settings=None,
                 solver: str = "ipopt", uniform_um: float | None = None):
     """Maximise the route's spec yield above ``floors`` subject to the function, then widen within
@@ -107,9 +120,7 @@ def solve_route(problem: AllocationProblem, route: Route, floors: np.ndarray, wa
     it. Returns a SolveResult."""
     from .solvers import solve_clarabel, solve_ipopt
 
-    saved = problem.lower
-    problem.lower = floors
-    try:
+    with route_floors(problem, floors):
         problem.check_feasible_at_floors(settings=settings)
         if solver == "clarabel":
             return solve_clarabel(problem, settings=settings, yield_sigma=route.sigma_um)
@@ -118,8 +129,6 @@ def solve_route(problem: AllocationProblem, route: Route, floors: np.ndarray, wa
             ref = -math.log(route.spec_yield(np.full(len(floors), uniform_um)))
         return solve_ipopt(problem, warm_start=warm_start, settings=settings, yield_sigma=route.sigma_um,
                            yield_loss=YIELD_LOSS, yield_reference=ref)
-    finally:
-        problem.lower = saved
 
 
 def select_route(problem: AllocationProblem, process: str = "auto", catalog=None,
@@ -196,6 +205,41 @@ def select_route(problem: AllocationProblem, process: str = "auto", catalog=None
     if uniform and uniform.get("cost_per_good_part"):
         doc["saving_over_uniform"] = 1.0 - cpgp / uniform["cost_per_good_part"]
     return {"result": res, "route": route, "floors": floors, "document": doc}
+
+
+def route_spec(problem: AllocationProblem, settings, source, process: str, catalog=None,
+               capability_factor: float = DEFAULT_CAPABILITY_FACTOR, cross_check: bool = False):
+    """The spec of a process-aware allocation on a built problem: (Spec, SolveResult). The uniform cap is the
+    problem's own (its settings' floors); ``cross_check`` re-solves the chosen route with Clarabel and records
+    both yields (a failed cross-check warns with ``allocator.CrossCheckWarning``)."""
+    from .spec import build_spec, uniform_equivalent
+
+    if not isinstance(process, str) or not process.strip():
+        raise InvalidInputError("process", process, "must be 'auto' or a route name of the catalog")
+    u = uniform_equivalent(problem, settings)
+    chosen = select_route(problem, process.strip(), catalog, capability_factor, settings, uniform_um=u)
+    result, route, floors = chosen["result"], chosen["route"], chosen["floors"]
+    check = None
+    if cross_check:
+        try:
+            convex = solve_route(problem, route, floors, settings=settings, solver="clarabel")
+            y_c, y_i = route.spec_yield(convex.amplitudes_um), route.spec_yield(result.amplitudes_um)
+            check = {"solver": "clarabel", "status": convex.status, "seconds": convex.seconds,
+                     "spec_yield": y_c, "ipopt_spec_yield": y_i,
+                     "relative_difference_yield": abs(y_c - y_i) / y_i,
+                     "max_relative_difference": float(np.max(np.abs(convex.amplitudes_um - result.amplitudes_um)
+                                                             / result.amplitudes_um)),
+                     "note": "the yield is flat near 1, so amplitudes of similar yield may differ; the yields "
+                             "are what must agree"}
+        except SolverError as exc:
+            from .pipeline import CrossCheckWarning
+
+            check = {"solver": "clarabel", "status": "failed", "message": str(exc)}
+            warnings.warn(f"the convex cross-check failed ({exc}); the IPOPT spec stands unchecked",
+                          CrossCheckWarning, stacklevel=3)
+    with route_floors(problem, floors):  # the spec's floors are the route's
+        spec = build_spec(problem, result, check, settings, source, process=chosen["document"], uniform_um=u)
+    return spec, result
 
 
 def uniform_comparison(routes: list[Route], factor: float, base_um, uniform_um: float | None) -> dict | None:

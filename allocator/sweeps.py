@@ -122,7 +122,9 @@ def sweep(param: str, values, system: System | None = None, settings: Settings |
                 problem = AllocationProblem(sys_v, model, set_v)
                 warm = None
             if process is not None:
-                spec, res = _route_point(problem, set_v, source, process, catalog, capability_factor)
+                from .routes import route_spec
+
+                spec, res = route_spec(problem, set_v, source, process, catalog, capability_factor)
                 p = spec.process
                 u = p["uniform"] or {}
                 row.update(route=p["route"], cost_per_good_part=p["cost_per_good_part"], spec_yield=p["spec_yield"],
@@ -152,23 +154,6 @@ def sweep(param: str, values, system: System | None = None, settings: Settings |
         if progress:
             progress(1)
     return {"param": param, "rows": rows}
-
-
-def _route_point(problem, settings, source, process, catalog, factor):
-    """One process-aware point on a built problem: (spec, result)."""
-    from .routes import select_route
-    from .spec import uniform_equivalent
-
-    u = uniform_equivalent(problem, settings)
-    chosen = select_route(problem, process, catalog, factor, settings, uniform_um=u)
-    saved = problem.lower
-    problem.lower = chosen["floors"]
-    try:
-        spec = build_spec(problem, chosen["result"], None, settings, source, process=chosen["document"],
-                          uniform_um=u)
-    finally:
-        problem.lower = saved
-    return spec, chosen["result"]
 
 
 def sweep_csv(result: dict) -> str:
