@@ -38,6 +38,13 @@ class Parser(argparse.ArgumentParser):
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
 
 
+def add_spec_argument(p) -> None:
+    """``--spec FILE`` and ``--trust-edited``, the same for every command that reads a spec."""
+    p.add_argument("--spec", required=True, metavar="FILE", help="spec.json from wavetol allocate")
+    p.add_argument("--trust-edited", action="store_true",
+                   help="use a spec whose content no longer matches the hash written with it (edited by hand)")
+
+
 def in_flag_words(exc: InvalidInputError) -> InvalidInputError:
     """The error with the flag name in place of the library's field name, where a flag sets that field."""
     flag = FLAGS.get(exc.field)

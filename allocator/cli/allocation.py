@@ -9,7 +9,7 @@ from pathlib import Path
 from surrogate.errors import InvalidInputError
 
 from .. import parsing
-from ._common import (EXIT_FAILURE, build_progress, print_json, progress_bar, report, use_file_backend,
+from ._common import (EXIT_FAILURE, add_spec_argument, build_progress, print_json, progress_bar, report, use_file_backend,
                       write_text)
 
 
@@ -66,9 +66,7 @@ def add_parsers(sub):
                                    "over the operating range (at most 25 rpm apart, every crossing and band edge), "
                                    "search the phases adversarially, and compare with the limits and coupling "
                                    "lines. Exit 0 passed, 1 failed, 2 bad input.")
-    p.add_argument("--spec", required=True, metavar="FILE", help="spec.json from wavetol allocate")
-    p.add_argument("--trust-edited", action="store_true",
-                   help="use a spec whose content no longer matches the hash written with it (edited by hand)")
+    add_spec_argument(p)
     p.add_argument("--samples", type=int, default=50, metavar="N", help="random-phase profiles (default 50)")
     p.add_argument("--seed", type=int, default=0, help="seed of the phases (default 0)")
     p.add_argument("--no-adversarial", action="store_true",
@@ -228,26 +226,24 @@ def cmd_sweep(args) -> int:
     files = write_sweep_plot(result, out)
     if args.json:
         print_json(result)
-    elif args.process:
-        print(f"{args.param:>18} {'route (order-resolved)':<32} {'per good part':>13}   {'route (uniform)':<32} "
-              f"{'per good part':>13}")
-        for r in result["rows"]:
-            if r["status"] != "optimal":
-                print(f"{r['value']:>18.6g}   {r['status']}")
-                continue
-            cu = r["uniform_cost_per_good_part"]
-            print(f"{r['value']:>18.6g} {r['route']:<32} {r['cost_per_good_part']:>13.4f}   "
-                  f"{r['uniform_route'] or 'none':<32} {cu if cu else float('nan'):>13.4f}")
-        print(f"wrote {out / 'sweep.csv'}, {out / 'sweep.json'}, {', '.join(str(f) for f in files)}")
     else:
-        print(f"{args.param:>18} {'cost':>9} {'uniform':>9} {'ratio':>6} {'cap_um':>8}  forbidden / status")
+        if args.process:
+            print(f"{args.param:>18} {'route (order-resolved)':<32} {'per good part':>13}   {'route (uniform)':<32} "
+                  f"{'per good part':>13}")
+        else:
+            print(f"{args.param:>18} {'cost':>9} {'uniform':>9} {'ratio':>6} {'cap_um':>8}  forbidden / status")
         for r in result["rows"]:
             if r["status"] != "optimal":
                 print(f"{r['value']:>18.6g}   {r['status']}")
-                continue
-            cu = r["cost_uniform"]
-            print(f"{r['value']:>18.6g} {r['cost']:>9.4g} {cu if cu else float('nan'):>9.4g} "
-                  f"{(cu / r['cost']) if cu else float('nan'):>6.2f} {r['uniform_equivalent_um'] or float('nan'):>8.4f}  "
-                  f"{','.join(map(str, r['forbidden_orders'])) or '-'}")
+            elif args.process:
+                cu = r["uniform_cost_per_good_part"]
+                print(f"{r['value']:>18.6g} {r['route']:<32} {r['cost_per_good_part']:>13.4f}   "
+                      f"{r['uniform_route'] or 'none':<32} {cu if cu else float('nan'):>13.4f}")
+            else:
+                cu = r["cost_uniform"]
+                print(f"{r['value']:>18.6g} {r['cost']:>9.4g} {cu if cu else float('nan'):>9.4g} "
+                      f"{(cu / r['cost']) if cu else float('nan'):>6.2f} "
+                      f"{r['uniform_equivalent_um'] or float('nan'):>8.4f}  "
+                      f"{','.join(map(str, r['forbidden_orders'])) or '-'}")
         print(f"wrote {out / 'sweep.csv'}, {out / 'sweep.json'}, {', '.join(str(f) for f in files)}")
     return 0

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 
-from ._common import EXIT_FAILURE, build_progress, print_json, report, write_text
+from ._common import EXIT_FAILURE, add_spec_argument, build_progress, print_json, report, write_text
 
 
 def add_parsers(sub):
@@ -14,9 +14,7 @@ def add_parsers(sub):
                                    "spec) or by its own predicted vibration against every requirement of the spec "
                                    "(--accept function). Exit 0 all accepted, 1 some rejected, 2 bad input.")
     p.add_argument("profiles", nargs="+", metavar="PROFILE", help="profile files or folders of them")
-    p.add_argument("--spec", required=True, metavar="FILE", help="spec.json from wavetol allocate")
-    p.add_argument("--trust-edited", action="store_true",
-                   help="use a spec whose content no longer matches the hash written with it (edited by hand)")
+    add_spec_argument(p)
     p.add_argument("--accept", choices=("spec", "function"), default="spec",
                    help="spec: every order within its allowed amplitude (a sufficient condition; default); "
                         "function: the part's own vibration, with its measured phases, within every requirement "
@@ -40,9 +38,7 @@ def add_parsers(sub):
     p = sub.add_parser("processes", help="which raceway processes and chains hold a spec, cheapest first",
                        description="Compare the capability envelopes of a process catalog (built-in or --catalog) "
                                    "with the spec and with its conventional uniform equivalent.")
-    p.add_argument("--spec", required=True, metavar="FILE", help="spec.json from wavetol allocate")
-    p.add_argument("--trust-edited", action="store_true",
-                   help="use a spec whose content no longer matches the hash written with it (edited by hand)")
+    add_spec_argument(p)
     p.add_argument("--catalog", metavar="FILE", help="process catalog TOML (default: the built-in one)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(func=cmd_processes)
