@@ -44,6 +44,18 @@ def in_band(frequency_hz: float, low_hz: float, high_hz: float) -> bool:
     return low_hz * (1 - BAND_RTOL) <= frequency_hz <= high_hz * (1 + BAND_RTOL)
 
 
+def intermodulation_coefficient(asm: Assembly) -> float:
+    """g [1/um]: two orders a, b act, to second order, like waviness of orders |a - b| and a + b of amplitude
+    g A_a A_b (the Hertz curvature, docs/model.md section 4.2)."""
+    return math.cos(asm.preload_contact_angle) / (4.0 * asm.preload_deflection * 1e6)
+
+
+def contact_limit_um(contact_fraction: float, preload_deflection_um: float, contact_angle: float) -> float:
+    """The contact requirement as the largest sum of amplitudes [um]: a waviness reaching it takes
+    ``contact_fraction`` of the preload approach at the unloaded contact angle."""
+    return contact_fraction * preload_deflection_um / math.cos(contact_angle)
+
+
 def speed_grid(lo: float, hi: float, points: int) -> np.ndarray:
     """The even speed grid of a range [rpm]: both ends and every multiple of a 1-2-5 step at or below
     (hi - lo) / (points - 1) in between. Grids of nested ranges with the same step are nested, so a wider range
@@ -179,7 +191,6 @@ class AllocationProblem:
         asm = Assembly.build(system)
         self.equilibrium = static_equilibrium(asm)
         self.preload_deflection_um = asm.preload_deflection * 1e6
-        self.cos_alpha0 = math.cos(system.bearing.contact_angle)
         self.bpfo_per_rpm = surrogate.frf_.bpfo_per_rpm
         lo, hi = lim.speed_range_rpm
         s_lo, s_hi = float(surrogate.speeds_rpm_[0]), float(surrogate.speeds_rpm_[-1])
@@ -201,14 +212,17 @@ class AllocationProblem:
         self.lower = np.array([settings.process.floor(k) for k in self.orders])
         self.upper = np.array([float(surrogate.max_amplitude_um(k, self.speeds_rpm).min()) for k in self.orders])
         self.constraints = self._constraints()
-        self.intermodulation_coefficient = math.cos(asm.preload_contact_angle) / (
-            4.0 * self.preload_deflection_um)  # [1/um]
+        self.intermodulation_coefficient = intermodulation_coefficient(asm)  # [1/um]
         self.pairs = self._pairs() if settings.limits.intermodulation else {}
         self._linear = LinearResponse.of_surrogate(surrogate, self.speeds_rpm)
         self.rule = CombinationRule(tuple(self.orders), z, self.bpfo_per_rpm, tuple(sorted(self.pairs)))
         self.statistical = lim.combination == "statistical"
         self.kappa2 = np.ones(len(self.constraints))
         """Statistical mode: per constraint, the calibrated p-quantile of value^2 over its mean square."""
+
+    def contact_limit_um(self, limits) -> float:
+        """The contact requirement of ``limits`` as the largest sum of amplitudes [um]."""
+        return contact_limit_um(limits.contact_fraction, self.preload_deflection_um, self.system.bearing.contact_angle)
 
     def _pairs(self) -> dict[int, list[tuple[int, int]]]:
         """Equivalent order n -> index pairs (i, j), i < j, of allocated orders with |a - b| = n or a + b = n."""
@@ -294,7 +308,7 @@ class AllocationProblem:
                                 {"line": l, "direction": d, "frequency_hz": f, "band": b["source"],
                                  "band_hz": [b["low_hz"], b["high_hz"]]}))
         out.append(Constraint("roundness", Kind.ROUNDNESS, lim.roundness_limit_um, "um"))
-        out.append(Constraint("contact", Kind.CONTACT, lim.contact_fraction * self.preload_deflection_um / self.cos_alpha0,
+        out.append(Constraint("contact", Kind.CONTACT, self.contact_limit_um(lim),
                               "um", None, {"meaning": "largest sum of amplitudes"}))
         return out
 
@@ -310,7 +324,7 @@ class AllocationProblem:
                   Kind.RADIAL_VELOCITY: lim.radial_velocity_limit_mm_s,
                   Kind.AXIAL_VELOCITY: lim.axial_velocity_limit_mm_s, Kind.COUPLING: cp.line_limit_um,
                   Kind.ROUNDNESS: lim.roundness_limit_um,
-                  Kind.CONTACT: lim.contact_fraction * self.preload_deflection_um / self.cos_alpha0}
+                  Kind.CONTACT: self.contact_limit_um(lim)}
         out = []
         for c in self.constraints:
             ratio = values[c.kind] / c.limit

@@ -101,7 +101,7 @@ def build_spec(problem: AllocationProblem, result: SolveResult, cross_check: dic
     u = uniform_um if uniform_um is not None else uniform_equivalent(problem, settings)
     n = len(problem.orders)
     sum_cap = min(lim.roundness_limit_um / 2.0,
-                  lim.contact_fraction * problem.preload_deflection_um / problem.cos_alpha0)
+                  problem.contact_limit_um(lim))
     roundness_only = np.minimum(sum_cap / n, problem.upper)
     s_lo, s_hi = lim.speed_range_rpm
     orders, forbidden = [], []

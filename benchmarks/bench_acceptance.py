@@ -18,6 +18,7 @@ Run: ``python benchmarks/bench_acceptance.py [--parts 300] [--seed 0] [--workers
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 import tempfile
@@ -37,7 +38,7 @@ def _truth(args):
     spec_json, parts = args
     from allocator.spec import Spec
 
-    spec = Spec.from_document(__import__("json").loads(spec_json))
+    spec = Spec.from_document(json.loads(spec_json))
     return simulated_function(spec, [p.waviness for p in parts])
 
 

@@ -42,11 +42,12 @@ from pathlib import Path
 
 import numpy as np
 
-from surrogate.physics.assembly import Assembly
+from surrogate.physics.assembly import Assembly, static_equilibrium
 from surrogate.physics.simulate import Options, Run, simulate
 from surrogate.physics.system import RPM
 from surrogate.physics.waviness import Waviness
 
+from ..problem import contact_limit_um, intermodulation_coefficient
 from ..spec import Spec
 from ..verification import _coupled, verification_speeds
 
@@ -174,8 +175,6 @@ class FunctionModel:
         radial = np.sqrt((mag[..., 0] ** 2 + mag[..., 1] ** 2) / 2.0)[:, :, l_top - 1]
         top_unit = np.stack([radial.max(axis=0), mag[..., 2][:, :, l_top - 1].max(axis=0)], axis=1)
         asm = Assembly.build(system)
-        from surrogate.physics.assembly import static_equilibrium
-
         f_nat = max(m.frequency for m in static_equilibrium(asm).modes)
         valid = bool((l_top + 1) * spec.bpfo_per_rpm * float(speeds.min()) > 1.5 * f_nat)
         return cls(np.array(orders), speeds, p, q, line_hz, top_unit, valid, k_max, symmetric)
@@ -224,10 +223,9 @@ class FunctionChecker:
         self.guard = float(guard)
         system = spec.system
         asm = Assembly.build(system)
-        delta0_um = asm.preload_deflection * 1e6
-        self.intermod = math.cos(asm.preload_contact_angle) / (4.0 * delta0_um)  # [1/um]
-        lim = spec.limits
-        self.contact_limit_um = lim.contact_fraction * delta0_um / math.cos(system.bearing.contact_angle)
+        self.intermod = intermodulation_coefficient(asm)  # [1/um]
+        self.contact_limit_um = contact_limit_um(spec.limits.contact_fraction, asm.preload_deflection * 1e6,
+                                                 system.bearing.contact_angle)
         self.z = system.bearing.ball_count
         m = self.model
         self.coupled = _coupled(spec, m.speeds_rpm, spec.bpfo_per_rpm)
