@@ -40,6 +40,7 @@ import numpy as np
 from surrogate.errors import InvalidInputError, SolverError
 
 from .problem import AllocationProblem, InfeasibleError
+from .solvers import log_yield_terms
 
 DEFAULT_CAPABILITY_FACTOR = 1.33
 TANGENTS = 40
@@ -66,12 +67,11 @@ class Route:
 
     def pass_probability(self, amplitudes_um) -> np.ndarray:
         """F_k(A_k): the share of the route's parts within each allowed amplitude."""
-        a = np.asarray(amplitudes_um, dtype=float)
-        return -np.expm1(-(a / self.sigma_um) ** 2 / 2.0)
+        return np.exp(log_yield_terms(amplitudes_um, self.sigma_um))
 
     def spec_yield(self, amplitudes_um) -> float:
         """The share of parts that pass every order: prod_k F_k(A_k)."""
-        return float(np.exp(np.sum(np.log(self.pass_probability(amplitudes_um)))))
+        return float(np.exp(np.sum(log_yield_terms(amplitudes_um, self.sigma_um))))
 
     def floors_um(self, factor: float, base_um) -> np.ndarray:
         return np.maximum(np.asarray(base_um, dtype=float), factor * self.capability_um)

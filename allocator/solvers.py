@@ -313,9 +313,8 @@ def _convex_log_yield(problem, a, sigma):
     top = np.maximum(np.minimum(problem.upper, 12.0 * sigma), problem.lower * (1 + 1e-9))
     pts = np.geomspace(problem.lower, top, TANGENTS, axis=1)
     w = 1.0 / (2.0 * sigma ** 2)
-    e = np.exp(-w[:, None] * pts ** 2)
-    g = np.log(-np.expm1(-w[:, None] * pts ** 2))
-    dg = 2.0 * w[:, None] * pts * e / (-np.expm1(-w[:, None] * pts ** 2))
+    g = log_yield_terms(pts, sigma[:, None])
+    dg = 2.0 * w[:, None] * pts * np.exp(-w[:, None] * pts ** 2 - g)  # (log F)' = f / F
     scale = max(1e-300, -float(np.sum(g[:, 0])))
     cons = [t <= g[:, j] + cp.multiply(dg[:, j], a - pts[:, j]) for j in range(TANGENTS)]
     return -cp.sum(t), cons, scale
