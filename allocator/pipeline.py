@@ -54,7 +54,7 @@ def resolve_surrogate(system: System, settings: Settings, surrogate=None, progre
         return model, _source(model, kind, path)
     builtin = builtin_surrogate()
     z = system.bearing.ball_count
-    order_max = max(settings.limits.orders) if settings.limits.orders else (settings.limits.order_max or 4 * z + 2)
+    order_max = max(settings.limits.order_list(z))
     lo, hi = settings.limits.speed_range_rpm
     if builtin.system_hash_ == system_hash(system) and order_max <= builtin.orders_.max() \
             and builtin.speeds_rpm_[0] <= lo and hi <= builtin.speeds_rpm_[-1]:

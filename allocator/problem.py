@@ -177,8 +177,8 @@ class AllocationProblem:
         self.settings = settings
         lim = settings.limits
         z = system.bearing.ball_count
-        order_max = lim.order_max or 4 * z + 2
-        self.orders = list(lim.orders) if lim.orders else list(range(lim.order_min, order_max + 1))
+        order_max = lim.top_order(z)
+        self.orders = lim.order_list(z)
         trained = set(int(k) for k in surrogate.orders_)
         missing = [k for k in self.orders if k not in trained]
         if missing:
@@ -450,18 +450,25 @@ class AllocationProblem:
             c = self.constraints[worst]
             value = self._physical(c, g[worst])
             limit = self._physical(c, ubg[worst])
-            extra = ""
-            if c.kind == "coupling":
-                band = next(b for b in self.bands if b["source"] == c.detail["band"])
-                if self.band_covers_range(band, c.detail["line"]):
-                    extra = (f"; the band {band['low_hz']:.1f}-{band['high_hz']:.1f} Hz holds the l = "
-                             f"{c.detail['line']} line over the whole speed range")
-            key = c.kind.config_key
             lim_s = (settings or self.settings).limits
+            if c.kind == Kind.COUPLING:  # a line in a band: the speed range put it there
+                band = next(b for b in self.bands if b["source"] == c.detail["band"])
+                lo, hi = lim_s.speed_range_rpm
+                where = ("holds the whole speed range" if self.band_covers_range(band, c.detail["line"]) else
+                         f"is crossed at {c.speed_rpm:.0f} rpm")
+                raise InfeasibleError(
+                    "limits.speed_range_rpm", f"{lo:g}:{hi:g}",
+                    f"cannot be met: the {c.detail['direction']} l = {c.detail['line']} ball-pass line meets the "
+                    f"{_band_words(band)} at {band['frequency_hz']:.1f} Hz "
+                    f"(band {band['low_hz']:.1f}-{band['high_hz']:.1f} Hz, which {where}) and reaches "
+                    f"{value:.4g} {c.unit} there against the coupling limit {limit:.4g} {c.unit} even with every "
+                    "order at its process floor; narrow the speed range, move the band, or raise "
+                    "coupling.line_limit_um")
+            key = c.kind.config_key
             shown = {Kind.CONTACT: lim_s.contact_fraction, Kind.ROUNDNESS: lim_s.roundness_limit_um}.get(c.kind, limit)
             raise InfeasibleError(key, float(f"{shown:.6g}"),
                                   f"cannot be met: {c.name} reaches {value:.4g} {c.unit} (limit {limit:.4g} "
-                                  f"{c.unit}) even with every order at its process floor{extra}")
+                                  f"{c.unit}) even with every order at its process floor")
 
     def _physical(self, c: Constraint, g: float) -> float:
         """Undo the normalisation: the constraint's value in its own unit."""
@@ -480,3 +487,10 @@ class AllocationProblem:
 
     def physical_values(self, g: np.ndarray) -> np.ndarray:
         return np.array([self._physical(c, x) for c, x in zip(self.constraints, g)])
+
+
+def _band_words(band: dict) -> str:
+    """A coupled band in words: the bearing's own natural frequency, or the component frequency of the config."""
+    if band["source"].startswith("natural "):
+        return f"shaft's {band['source'].split()[1]} natural frequency"
+    return f"avoided frequency {band['source']}"

@@ -7,6 +7,7 @@ name the key, the value and the allowed range. Defaults are the built-in Table 1
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
@@ -14,6 +15,50 @@ from surrogate import _validate as v
 from surrogate.errors import InvalidInputError
 
 SECTIONS = ("limits", "coupling", "cost", "process")
+RANGES = {
+    # key: (low, high, low_open, high_open): the documented range of each number; wider is refused before any
+    # work starts (a hang, an overflow or a run count past any budget otherwise)
+    "limits.radial_limit_um": (0.0, 100.0, True, False),
+    "limits.axial_limit_um": (0.0, 100.0, True, False),
+    "limits.radial_velocity_limit_mm_s": (0.0, 1000.0, True, False),
+    "limits.axial_velocity_limit_mm_s": (0.0, 1000.0, True, False),
+    "limits.roundness_limit_um": (0.0, 1000.0, True, False),
+    "limits.contact_fraction": (0.0, 1.0, True, False),
+    "limits.speed_range_rpm": (10.0, 100000.0, False, False),
+    "limits.speeds_rpm": (10.0, 100000.0, False, False),
+    "limits.speed_points": (1, 200, False, False),
+    "limits.order_min": (1, 500, False, False),
+    "limits.order_max": (1, 500, False, False),
+    "limits.orders": (1, 500, False, False),
+    "limits.forbid_ratio": (0.0, 1.0, True, True),
+    "limits.yield_target": (0.5, 1.0, True, True),
+    "coupling.line_limit_um": (0.0, 100.0, True, False),
+    "coupling.natural_margin": (0.0, 1.0, False, True),
+    "coupling.lines": (1, 3, False, False),
+    "coupling.avoid.frequency_hz": (0.0, 1.0e6, True, False),
+    "coupling.avoid.margin": (0.0, 1.0, False, True),
+    "cost.a": (0.0, 1.0e12, False, False),
+    "cost.b": (0.0, 1.0e12, True, False),
+    "cost.p": (0.0, 10.0, True, False),
+    "cost.scale_um": (0.0, 1000.0, True, False),
+    "process.floor_um": (0.0, 1000.0, True, False),
+    "process.floor_per_order_um": (0.0, 1000.0, True, False),
+}
+"""Allowed range of every number of the allocation sections (speeds as the bearing's operation.speed_rpm)."""
+
+
+def _check(key: str, value, field_name: str | None = None) -> None:
+    lo, hi, lo_open, hi_open = RANGES[key]
+    v.in_range(field_name or key, value, lo, hi, lo_open=lo_open, hi_open=hi_open)
+
+
+def _real(obj, section: str, name: str) -> None:
+    """Coerce ``obj.name`` to a finite float within its range, naming ``section.name``."""
+    key = f"{section}.{name}"
+    value = v.real(key, getattr(obj, name))
+    _check(key, value)
+    object.__setattr__(obj, name, value)
+
 COST_MODELS = ("reciprocal_power", "exponential", "table", "yield")
 COMBINATIONS = ("worst", "statistical")
 
@@ -39,8 +84,10 @@ class Limits:
     speed_points : int
     speeds_rpm : list of float
         Explicit operating speeds instead of the even grid (empty: the grid); the range is then their span.
-    order_min, order_max : int
-        Orders allocated (default 2 to 4 Z + 2; order_max 0 means 4 Z + 2).
+    order_min : int
+    order_max : int or str
+        Orders allocated, order_min to order_max: a number, or a rule in the ball count Z such as ``"4Z+2"``
+        (the default: the ball-pass groups l = 1..4 and their sidebands); :meth:`top_order` resolves it.
     orders : list of int
         An explicit list of orders instead of the range (empty: the range).
     forbid_ratio : float
@@ -66,7 +113,7 @@ class Limits:
     speed_points: int = 11
     speeds_rpm: tuple[float, ...] = ()
     order_min: int = 2
-    order_max: int = 0
+    order_max: int | str = "4Z+2"
     orders: tuple[int, ...] = ()
     forbid_ratio: float = 1.0 / 3.0
     intermodulation: bool = True
@@ -76,47 +123,81 @@ class Limits:
     def __post_init__(self):
         if self.combination not in COMBINATIONS:
             raise InvalidInputError("limits.combination", self.combination, f"must be one of {', '.join(COMBINATIONS)}")
-        object.__setattr__(self, "yield_target", v.real("limits.yield_target", self.yield_target))
-        v.in_range("limits.yield_target", self.yield_target, 0.5, 1.0, lo_open=True, hi_open=True)
+        _real(self, "limits", "yield_target")
         if not isinstance(self.intermodulation, bool):
             raise InvalidInputError("limits.intermodulation", self.intermodulation, "must be true or false")
-        for name in ("radial_limit_um", "axial_limit_um", "roundness_limit_um"):
-            object.__setattr__(self, name, v.real(f"limits.{name}", getattr(self, name)))
-            v.in_range(f"limits.{name}", getattr(self, name), 0.0, None, lo_open=True)
+        for name in ("radial_limit_um", "axial_limit_um", "roundness_limit_um", "contact_fraction", "forbid_ratio"):
+            _real(self, "limits", name)
         for name in ("radial_velocity_limit_mm_s", "axial_velocity_limit_mm_s"):
-            val = getattr(self, name)
-            if val is not None:
-                val = v.real(f"limits.{name}", val)
-                v.in_range(f"limits.{name}", val, 0.0, None, lo_open=True)
-                object.__setattr__(self, name, val)
-        object.__setattr__(self, "contact_fraction", v.real("limits.contact_fraction", self.contact_fraction))
-        v.in_range("limits.contact_fraction", self.contact_fraction, 0.0, 1.0, lo_open=True)
-        object.__setattr__(self, "forbid_ratio", v.real("limits.forbid_ratio", self.forbid_ratio))
-        v.in_range("limits.forbid_ratio", self.forbid_ratio, 0.0, 1.0, lo_open=True, hi_open=True)
+            if getattr(self, name) is not None:
+                _real(self, "limits", name)
         rng = self.speed_range_rpm
         if isinstance(rng, (str, bytes)) or not hasattr(rng, "__len__") or len(rng) != 2:
             raise InvalidInputError("limits.speed_range_rpm", rng, "must be [min, max] in rpm")
         lo, hi = (v.real("limits.speed_range_rpm", x) for x in rng)
-        if not 0 < lo <= hi:
-            raise InvalidInputError("limits.speed_range_rpm", [lo, hi], "must satisfy 0 < min <= max")
+        if not lo <= hi:
+            raise InvalidInputError("limits.speed_range_rpm", [lo, hi], "must satisfy min <= max")
+        for x in (lo, hi):
+            _check("limits.speed_range_rpm", x)
+        if isinstance(self.speeds_rpm, (str, bytes)) or not hasattr(self.speeds_rpm, "__iter__"):
+            raise InvalidInputError("limits.speeds_rpm", self.speeds_rpm, "must be a list of speeds in rpm")
         speeds = tuple(sorted(v.real("limits.speeds_rpm", x) for x in self.speeds_rpm))
-        if any(x <= 0 for x in speeds):
-            raise InvalidInputError("limits.speeds_rpm", list(speeds), "every speed must be > 0")
+        for x in speeds:
+            _check("limits.speeds_rpm", x)
         if speeds:
             lo, hi = speeds[0], speeds[-1]
         object.__setattr__(self, "speeds_rpm", speeds)
         object.__setattr__(self, "speed_range_rpm", (lo, hi))
-        for name, lo_ in (("speed_points", 1), ("order_min", 1), ("order_max", 0)):
+        for name in ("speed_points", "order_min"):
             object.__setattr__(self, name, v.integer(f"limits.{name}", getattr(self, name)))
-            v.in_range(f"limits.{name}", getattr(self, name), lo_, 10000)
+            _check(f"limits.{name}", getattr(self, name))
+        if self.order_max in (0, "0"):  # the old spelling of the default
+            object.__setattr__(self, "order_max", "4Z+2")
+        if isinstance(self.order_max, str):
+            object.__setattr__(self, "order_max", _order_rule(self.order_max))
+        else:
+            object.__setattr__(self, "order_max", v.integer("limits.order_max", self.order_max))
+            _check("limits.order_max", self.order_max)
+        if isinstance(self.orders, (str, bytes)) or not hasattr(self.orders, "__iter__"):
+            raise InvalidInputError("limits.orders", self.orders, "must be a list of orders")
         orders = tuple(v.integer("limits.orders", k) for k in self.orders)
         for k in orders:
-            v.in_range("limits.orders", k, 1, 10000)
+            _check("limits.orders", k)
         if len(set(orders)) != len(orders):
             raise InvalidInputError("limits.orders", list(orders), "must not repeat an order")
         object.__setattr__(self, "orders", tuple(sorted(orders)))
-        if self.order_max and self.order_max < self.order_min:
+        if isinstance(self.order_max, int) and self.order_max < self.order_min:
             raise InvalidInputError("limits.order_max", self.order_max, f"must be >= order_min ({self.order_min})")
+
+    def top_order(self, ball_count: int) -> int:
+        """order_max for a bearing of ``ball_count`` balls (a rule such as "4Z+2" evaluated)."""
+        if isinstance(self.order_max, int):
+            return self.order_max
+        n, m = _ORDER_RULE.fullmatch(self.order_max).groups()
+        return int(n or 1) * ball_count + int((m or "0").replace(" ", ""))
+
+    def order_list(self, ball_count: int) -> list[int]:
+        """The orders allocated for a bearing of ``ball_count`` balls: ``orders``, else order_min..order_max."""
+        if self.orders:
+            return list(self.orders)
+        top = self.top_order(ball_count)
+        if top < self.order_min:
+            raise InvalidInputError("limits.order_max", f"{self.order_max} = {top}",
+                                    f"must be >= order_min ({self.order_min}) for {ball_count} balls")
+        return list(range(self.order_min, top + 1))
+
+
+_ORDER_RULE = re.compile(r"(\d*)\s*Z\s*([+-]\s*\d+)?")
+
+
+def _order_rule(text: str) -> str:
+    """A rule ``nZ+m`` for order_max, tidied ("4 Z + 2" -> "4Z+2"), or an input error."""
+    match = _ORDER_RULE.fullmatch(text.strip().replace("z", "Z"))
+    if not match or (match.group(1) or "1") == "0":
+        raise InvalidInputError("limits.order_max", text, "must be an order >= 1 or a rule in the ball count "
+                                                          "Z such as \"4Z+2\"")
+    n, m = match.groups()
+    return f"{n}Z{(m or '').replace(' ', '')}"
 
 
 @dataclass(frozen=True)
@@ -127,10 +208,8 @@ class AvoidBand:
     margin: float = 0.05
 
     def __post_init__(self):
-        object.__setattr__(self, "frequency_hz", v.real("coupling.avoid.frequency_hz", self.frequency_hz))
-        v.in_range("coupling.avoid.frequency_hz", self.frequency_hz, 0.0, None, lo_open=True)
-        object.__setattr__(self, "margin", v.real("coupling.avoid.margin", self.margin))
-        v.in_range("coupling.avoid.margin", self.margin, 0.0, 1.0, hi_open=True)
+        _real(self, "coupling.avoid", "frequency_hz")
+        _real(self, "coupling.avoid", "margin")
 
 
 @dataclass(frozen=True)
@@ -155,13 +234,14 @@ class Coupling:
     avoid: tuple[AvoidBand, ...] = (AvoidBand(571.0, 0.05),)
 
     def __post_init__(self):
-        object.__setattr__(self, "line_limit_um", v.real("coupling.line_limit_um", self.line_limit_um))
-        v.in_range("coupling.line_limit_um", self.line_limit_um, 0.0, None, lo_open=True)
-        object.__setattr__(self, "natural_margin", v.real("coupling.natural_margin", self.natural_margin))
-        v.in_range("coupling.natural_margin", self.natural_margin, 0.0, 1.0, hi_open=True)
+        _real(self, "coupling", "line_limit_um")
+        _real(self, "coupling", "natural_margin")
         object.__setattr__(self, "lines", v.integer("coupling.lines", self.lines))
-        v.in_range("coupling.lines", self.lines, 1, 3)
+        _check("coupling.lines", self.lines)
         bands = []
+        if isinstance(self.avoid, (str, bytes, dict)) or not hasattr(self.avoid, "__iter__"):
+            raise InvalidInputError("coupling.avoid", self.avoid,
+                                    "must be a list of tables: [[coupling.avoid]] frequency_hz = ..., margin = ...")
         for b in self.avoid:
             if isinstance(b, AvoidBand):
                 bands.append(b)
@@ -200,12 +280,10 @@ class CostModel:
         if self.model not in COST_MODELS:
             raise InvalidInputError("cost.model", self.model, f"must be one of {', '.join(COST_MODELS)}")
         for name in ("a", "b", "p", "scale_um"):
-            object.__setattr__(self, name, v.real(f"cost.{name}", getattr(self, name)))
-        v.in_range("cost.a", self.a, 0.0, None)
-        v.in_range("cost.b", self.b, 0.0, None, lo_open=True)
-        v.in_range("cost.p", self.p, 0.0, 10.0, lo_open=True)
-        v.in_range("cost.scale_um", self.scale_um, 0.0, None, lo_open=True)
+            _real(self, "cost", name)
         rows = []
+        if isinstance(self.table, (str, bytes, dict)) or not hasattr(self.table, "__iter__"):
+            raise InvalidInputError("cost.table", self.table, "must be a list of [amplitude_um, cost] rows")
         for row in self.table:
             if not hasattr(row, "__len__") or len(row) != 2:
                 raise InvalidInputError("cost.table", row, "rows must be [amplitude_um, cost]")
@@ -267,19 +345,25 @@ class ProcessFloors:
     floor_per_order_um: tuple[tuple[int, float], ...] = ()
 
     def __post_init__(self):
-        object.__setattr__(self, "floor_um", v.real("process.floor_um", self.floor_um))
-        v.in_range("process.floor_um", self.floor_um, 0.0, None, lo_open=True)
+        _real(self, "process", "floor_um")
         items = self.floor_per_order_um
         if isinstance(items, dict):
             items = items.items()
+        elif isinstance(items, (str, bytes)) or not hasattr(items, "__iter__"):
+            raise InvalidInputError("process.floor_per_order_um", items,
+                                    "must be a table of order = amplitude_um, e.g. \"9\" = 0.01")
         out = []
+        items = list(items)
+        if any(not isinstance(it, (tuple, list)) or len(it) != 2 for it in items):
+            raise InvalidInputError("process.floor_per_order_um", self.floor_per_order_um,
+                                    "must be a table of order = amplitude_um, e.g. \"9\" = 0.01")
         for k, val in items:
             try:
                 order = int(k)
             except (TypeError, ValueError):
                 raise InvalidInputError("process.floor_per_order_um", k, "keys must be orders, e.g. \"9\" = 0.01") from None
             val = v.real(f"process.floor_per_order_um.{order}", val)
-            v.in_range(f"process.floor_per_order_um.{order}", val, 0.0, None, lo_open=True)
+            _check("process.floor_per_order_um", val, f"process.floor_per_order_um.{order}")
             out.append((order, val))
         object.__setattr__(self, "floor_per_order_um", tuple(sorted(out)))
 

@@ -589,7 +589,7 @@ class Spec:
         if any(k < 1 for k in orders) or len(set(orders)) != len(orders) or orders != sorted(orders):
             raise InvalidInputError("orders", orders, "must be distinct positive orders in rising order")
         z = self.system.bearing.ball_count
-        expected = list(lim.orders) if lim.orders else list(range(lim.order_min, (lim.order_max or 4 * z + 2) + 1))
+        expected = lim.order_list(z)
         if orders != expected:
             raise InvalidInputError("orders", f"{orders[0]}-{orders[-1]} ({len(orders)} orders)",
                                     f"must be the orders the limits give: {expected[0]}-{expected[-1]} "

@@ -19,6 +19,34 @@ GPA = 1e9
 RPM = 2.0 * math.pi / 60.0  # rad/s per rpm
 
 
+PLAUSIBLE = {
+    # key: (low, high, low_open, high_open) -- the range in which the model is physics (docs/model.md section 1);
+    # a value outside is refused before any run: a hang, an overflow or a silently meaningless number otherwise
+    "bearing.ball_count": (3, 100, False, False),
+    "bearing.ball_diameter_mm": (0.5, 200.0, False, False),
+    "bearing.contact_angle_deg": (0.0, 60.0, False, True),
+    "material.young_modulus_gpa": (50.0, 1000.0, False, False),
+    "material.poisson_ratio": (0.0, 0.5, False, True),
+    "operation.speed_rpm": (10.0, 100000.0, False, False),
+    "operation.preload_per_ball_n": (0.01, 1.0e5, False, False),
+    "operation.shaft_mass_kg": (0.01, 1.0e4, False, False),
+    "operation.radial_load_n": (0.0, 1.0e6, False, False),
+    "operation.axial_load_n": (0.0, 1.0e6, False, False),
+    "operation.damping_ratio": (0.0, 0.5, False, False),
+}
+"""Plausible ranges of the absolute keys; the relative ones (pitch above ball diameter, groove radii as a
+fraction of it: ``GROOVE_CONFORMITY``, ring diameters in order) are checked in the dataclasses."""
+GROOVE_CONFORMITY = (0.505, 0.75)
+"""Groove radius / ball diameter: closer to 0.5 the contact ellipse degenerates (the Hertz root has no
+solution), above 0.75 the raceway hardly guides the ball."""
+
+
+def plausible(key: str, value: float, why: str = "") -> None:
+    """Refuse ``value`` of config ``key`` outside its :data:`PLAUSIBLE` range."""
+    lo, hi, lo_open, hi_open = PLAUSIBLE[key]
+    v.in_range(key, value, lo, hi, lo_open=lo_open, hi_open=hi_open, why=why)
+
+
 def _checked(section: str, obj, keys: dict[str, tuple[str, float]]) -> None:
     """Coerce every field of ``obj`` to float, naming the config key on failure."""
     for name, (key, scale) in keys.items():
@@ -75,17 +103,18 @@ class Bearing:
     def __post_init__(self):
         z = v.integer("bearing.ball_count", self.ball_count)
         object.__setattr__(self, "ball_count", z)
-        v.in_range("bearing.ball_count", z, 3, 200)
+        plausible("bearing.ball_count", z)
         _checked("bearing", self, self.KEYS)
         d_mm = self.ball_diameter / MM
-        v.in_range("bearing.ball_diameter_mm", d_mm, 0.0, None, lo_open=True)
-        v.in_range("bearing.pitch_diameter_mm", self.pitch_diameter / MM, d_mm, None, lo_open=True,
-                   why="larger than the ball diameter")
+        plausible("bearing.ball_diameter_mm", d_mm)
+        v.in_range("bearing.pitch_diameter_mm", self.pitch_diameter / MM, d_mm, 20.0 * d_mm, lo_open=True,
+                   why="larger than the ball diameter, at most 20 of them")
         for side in ("inner", "outer"):
             r_mm = getattr(self, f"{side}_groove_radius") / MM
-            v.in_range(f"bearing.{side}_groove_radius_mm", r_mm, d_mm / 2, d_mm, lo_open=True, hi_open=True,
-                       why="larger than the ball radius, smaller than the ball diameter")
-        v.in_range("bearing.contact_angle_deg", self.contact_angle / DEG, 0.0, 60.0, hi_open=True)
+            lo, hi = GROOVE_CONFORMITY
+            v.in_range(f"bearing.{side}_groove_radius_mm", r_mm, lo * d_mm, hi * d_mm,
+                       why=f"{lo:g} to {hi:g} ball diameters: a groove just larger than the ball radius")
+        plausible("bearing.contact_angle_deg", self.contact_angle / DEG)
         # balls must fit on the pitch circle: the chord between neighbouring ball centres exceeds D
         chord = self.pitch_diameter * math.sin(math.pi / z)
         if chord <= self.ball_diameter:
@@ -132,8 +161,8 @@ class Material:
 
     def __post_init__(self):
         _checked("material", self, self.KEYS)
-        v.in_range("material.young_modulus_gpa", self.young_modulus / GPA, 0.0, None, lo_open=True)
-        v.in_range("material.poisson_ratio", self.poisson_ratio, 0.0, 0.5, hi_open=True)
+        plausible("material.young_modulus_gpa", self.young_modulus / GPA)
+        plausible("material.poisson_ratio", self.poisson_ratio)
 
     @property
     def reduced_modulus(self) -> float:
@@ -182,13 +211,12 @@ class Operation:
 
     def __post_init__(self):
         _checked("operation", self, self.KEYS)
-        v.in_range("operation.speed_rpm", self.speed / RPM, 0.0, 1e6, lo_open=True)
-        v.in_range("operation.preload_per_ball_n", self.preload_per_ball, 0.0, None, lo_open=True,
-                   why="the model is of a preloaded bearing")
-        v.in_range("operation.shaft_mass_kg", self.shaft_mass, 0.0, None, lo_open=True)
-        v.in_range("operation.radial_load_n", self.radial_load, 0.0, None)
-        v.in_range("operation.axial_load_n", self.axial_load, 0.0, None)
-        v.in_range("operation.damping_ratio", self.damping_ratio, 0.0, 1.0, hi_open=True)
+        plausible("operation.speed_rpm", self.speed / RPM)
+        plausible("operation.preload_per_ball_n", self.preload_per_ball, why="the model is of a preloaded bearing")
+        plausible("operation.shaft_mass_kg", self.shaft_mass)
+        plausible("operation.radial_load_n", self.radial_load)
+        plausible("operation.axial_load_n", self.axial_load)
+        plausible("operation.damping_ratio", self.damping_ratio)
         wb = self.wavy_bearings
         if isinstance(wb, (str, bytes)) or not hasattr(wb, "__iter__"):
             raise InvalidInputError("operation.wavy_bearings", wb, "must be a list of bearing numbers, 1 and/or 2")

@@ -1,11 +1,12 @@
 """Allocation settings from TOML: defaults, overrides and one-line errors."""
 
 import tomllib
+from dataclasses import fields, replace
 
 import pytest
 
 from allocator.config import full_default_toml, load_case
-from allocator.settings import AvoidBand, Settings, settings_from_document
+from allocator.settings import AvoidBand, Limits, Settings, settings_from_document
 from surrogate.errors import InvalidInputError
 from surrogate.physics.system import System
 
@@ -13,7 +14,33 @@ from surrogate.physics.system import System
 def test_full_default_toml_round_trips():
     doc = tomllib.loads(full_default_toml())
     assert {"bearing", "material", "operation", "limits", "coupling", "cost", "process"} <= set(doc)
-    assert settings_from_document(doc) == Settings()
+    assert settings_from_document(doc) == replace(Settings(), limits=replace(Limits(), forbid_ratio=0.333333))
+
+
+def test_the_printed_configuration_says_unit_and_range_of_every_key():
+    """Every key on a line of its own with a comment ``[unit] meaning; range``, tidy numbers, no sentinel."""
+    text = full_default_toml()
+    doc = tomllib.loads(text)
+    lines = {ln.split("=")[0].strip("# ").strip(): ln for ln in text.splitlines() if "=" in ln and "  # [" in ln}
+    for key in ("radial_velocity_limit_mm_s", "order_max", "forbid_ratio", "speed_range_rpm", "ball_count",
+                "young_modulus_gpa", "line_limit_um", "floor_um"):
+        assert key in lines, key
+    assert {f.name for f in fields(Limits)} <= set(lines)
+    assert "[mm/s]" in lines["radial_velocity_limit_mm_s"] and lines["radial_velocity_limit_mm_s"].startswith("#")
+    assert "[rpm]" in lines["speed_range_rpm"] and "[10, 100000]" in lines["speed_range_rpm"]
+    assert doc["limits"]["order_max"] == "4Z+2" and doc["limits"]["forbid_ratio"] == 0.333333
+    assert "3333333" not in text and "= 0  #" not in text
+
+
+def test_order_max_is_a_number_or_a_rule_in_the_ball_count():
+    assert Limits().top_order(8) == 34 and Limits(order_max="2Z-1").top_order(10) == 19
+    assert Limits(order_max=0).order_max == "4Z+2"  # the old spelling of the default still reads
+    assert Limits(order_max=12).order_list(8) == list(range(2, 13))
+    for bad in ("4X+2", "0Z", -1, 501):
+        with pytest.raises(InvalidInputError, match="^limits.order_max"):
+            Limits(order_max=bad)
+    with pytest.raises(InvalidInputError, match="must be >= order_min"):
+        Limits(order_min=10, order_max="Z-2").order_list(8)
 
 
 def test_config_file_with_allocation_sections(tmp_path):
