@@ -32,7 +32,18 @@ def build_parser() -> Parser:
     simulation.add_parsers(sub)
     allocation.add_parsers(sub)
     shopfloor.add_parsers(sub)
+    for name, command in sub.choices.items():
+        command.epilog = f"exit status: {EXIT_STATUS.get(name, EXIT_STATUS[None])}"
     return parser
+
+
+EXIT_STATUS = {
+    None: "0 success, 1 numerical failure, 2 bad input (one line on stderr), 130 interrupted",
+    "config": "0 printed",
+    "verify": "0 the spec passed, 1 it failed or a run did not converge, 2 bad input, 130 interrupted",
+    "check": "0 every part accepted, 1 some part rejected, 2 bad input, 130 interrupted",
+}
+"""What the exit status of each command means (shown at the end of its --help)."""
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -45,7 +56,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except InvalidInputError as exc:
-        print(f"{prog}: error: {in_flag_words(exc)}", file=sys.stderr)
+        print(f"{prog}: error: {in_flag_words(exc, argv)}", file=sys.stderr)
         return EXIT_USAGE
     except (SolverError, WavetolError) as exc:
         print(f"{prog}: failed: {exc}", file=sys.stderr)

@@ -22,13 +22,20 @@ FLAGS = {
     "config": "--config", "surrogate": "--surrogate", "spec": "--spec", "samples": "--samples", "seed": "--seed",
     "solver": "--solver", "catalog": "--catalog", "cutoff_upr": "--cutoff-upr", "values": "--values",
     "param": "--param", "campaign": "--campaign", "workers": "--workers", "executor": "--executor",
-    "scheduler": "--scheduler", "holdout": "--holdout", "orders": "--orders", "amplitudes_um": "--amplitudes-um",
-    "speeds_rpm": "--speeds-rpm", "directory": "--out", "path": "--out", "out": "--out",
+    "scheduler": "--scheduler", "holdout": "--holdout", "orders": "--orders", "amplitudes_um": "--amplitude-um",
+    "speeds_rpm": "--speed-rpm", "directory": "--out", "path": "--out", "out": "--out",
     "grid.orders": "--orders", "uncertainty_um": "--uncertainty-um", "units": "--units",
     "resolution_um": "--resolution-um", "accept": "--accept", "trust_edited": "--trust-edited", "process": "--process",
-    "capability_factor": "--capability-factor", "grid.amplitudes": "--amplitudes-um", "grid.speeds": "--speeds-rpm",
+    "capability_factor": "--capability-factor", "grid.amplitudes": "--amplitude-um", "grid.speeds": "--speed-rpm",
 }
-"""Library field or argument -> the flag that sets it."""
+"""Library argument -> the flag that sets it (always renamed: only the flag sets it)."""
+CONFIG_FLAGS = {
+    "limits.speed_range_rpm": "--speed-rpm", "limits.speeds_rpm": "--speed-rpm", "limits.speed_points": "--speed-rpm",
+    "limits.yield_target": "--yield", "limits.combination": "--combination", "coupling.avoid.frequency_hz": "--avoid-hz",
+    "coupling.avoid.margin": "--avoid-hz",
+}
+"""Config key -> the what-if flag that overrides it (renamed only when that flag was given: else the key is
+what the user wrote, in the config file)."""
 
 
 class Parser(argparse.ArgumentParser):
@@ -45,10 +52,18 @@ def add_spec_argument(p) -> None:
                    help="use a spec whose content no longer matches the hash written with it (edited by hand)")
 
 
-def in_flag_words(exc: InvalidInputError) -> InvalidInputError:
-    """The error with the flag name in place of the library's field name, where a flag sets that field."""
+def in_flag_words(exc: InvalidInputError, argv: list[str] | None = None) -> InvalidInputError:
+    """The error with the flag name in place of the library's field name or config key, where a flag set it."""
     flag = FLAGS.get(exc.field)
-    return exc.renamed(flag) if flag else exc
+    if flag:
+        return exc.renamed(flag)
+    from .allocation import LIMIT_FLAGS
+
+    flag = CONFIG_FLAGS.get(exc.field) or {key: f for f, key, _, _ in LIMIT_FLAGS}.get(exc.field)
+    given = argv if argv is not None else sys.argv[1:]
+    if flag and any(a == flag or a.startswith(flag + "=") for a in given):
+        return exc.renamed(flag)
+    return exc
 
 
 def progress_bar(total: int | None, desc: str, unit: str = "run"):

@@ -13,6 +13,57 @@ from ._common import (EXIT_FAILURE, add_spec_argument, build_progress, print_jso
                       write_text)
 
 
+LIMIT_FLAGS = (
+    # flag, config key, type, meaning [unit]
+    ("--radial-limit-um", "limits.radial_limit_um", float, "radial RMS displacement limit [um]"),
+    ("--axial-limit-um", "limits.axial_limit_um", float, "axial RMS displacement limit [um]"),
+    ("--radial-velocity-limit-mm-s", "limits.radial_velocity_limit_mm_s", float, "radial RMS velocity limit [mm/s]"),
+    ("--axial-velocity-limit-mm-s", "limits.axial_velocity_limit_mm_s", float, "axial RMS velocity limit [mm/s]"),
+    ("--roundness-limit-um", "limits.roundness_limit_um", float, "worst-case roundness 2 sum A_k [um]"),
+    ("--contact-fraction", "limits.contact_fraction", float,
+     "worst-case waviness at a ball / preload deflection (no loss of contact) [-]"),
+    ("--order-min", "limits.order_min", int, "lowest order allocated [-]"),
+    ("--order-max", "limits.order_max", str, "highest order allocated, a number or a rule such as 4Z+2 [-]"),
+    ("--orders", "limits.orders", "orders", "explicit orders instead of the range, e.g. 2-20 or 7,9,15-17 [-]"),
+    ("--forbid-ratio", "limits.forbid_ratio", float,
+     "FGC2: forbid an order held below this fraction of its roundness-only amplitude [-]"),
+    ("--line-limit-um", "coupling.line_limit_um", float, "largest ball-pass line inside a coupled band [um]"),
+    ("--natural-margin", "coupling.natural_margin", float,
+     "relative margin around the shaft's natural frequencies, 0 = off [-]"),
+    ("--coupling-lines", "coupling.lines", int, "ball-pass harmonics l = 1..N checked, N from 1 to 3 [-]"),
+)
+"""One flag per limit of the configuration (what-if overrides; each names its key and built-in default)."""
+
+
+def add_limit_flags(p) -> None:
+    from ..settings import Settings
+
+    defaults = Settings().as_document()
+    for flag, key, kind, meaning in LIMIT_FLAGS:
+        section, name = key.split(".")
+        default = defaults[section].get(name)
+        shown = "none" if default is None else ("[] (the range)" if default == [] else f"{default:.6g}"
+                                                if isinstance(default, float) else str(default))
+        p.add_argument(flag, dest=key.replace(".", "__"), type=kind if kind in (float, int) else str,
+                       metavar="LIST" if kind == "orders" else ("N" if kind is int else "X"),
+                       help=f"{meaning} (default: {key} of --config; built in {shown})")
+
+
+def limit_overrides(args) -> dict:
+    """The limit flags given, as with_overrides keyword arguments (validated there, under the flag's name)."""
+    out = {}
+    for flag, key, kind, _ in LIMIT_FLAGS:
+        value = getattr(args, key.replace(".", "__"))
+        if value is None:
+            continue
+        if kind == "orders":
+            value = tuple(parsing.int_list(flag, value, lo=1, hi=500))
+        elif kind is str and value.strip().isdigit():
+            value = int(value)
+        out[key.split(".")[1] if key != "coupling.lines" else "lines"] = value
+    return out
+
+
 def add_config_parser(sub):
     p = sub.add_parser("config", help="print the built-in configuration (Table 1 bearing) as TOML",
                        description="Print the built-in configuration as TOML, to copy and edit. Exit status 0.")
@@ -27,19 +78,21 @@ def add_parsers(sub):
     p.add_argument("--config", metavar="PATH", help="TOML configuration (default: built-in Table 1 case)")
     p.add_argument("--surrogate", metavar="FILE",
                    help="surrogate file (default: the built-in one, or one built and cached for the configuration)")
-    p.add_argument("--radial-limit-um", type=float, metavar="X", help="radial RMS limit [um] (what-if)")
-    p.add_argument("--axial-limit-um", type=float, metavar="X", help="axial RMS limit [um] (what-if)")
+    add_limit_flags(p)
     p.add_argument("--speed-rpm", metavar="RANGE",
-                   help="operating speeds [rpm]: min:max, min:max:points, or a list 3000,4500,6000 (what-if)")
+                   help="operating speeds [rpm]: min:max, min:max:points, or a list 3000,4500,6000 (default: "
+                        "limits.speed_range_rpm and speed_points of --config; built in 4000:6000:11)")
     p.add_argument("--avoid-hz", action="append", metavar="F:MARGIN",
                    help="avoid a component's natural frequency F [Hz] within a relative MARGIN, e.g. 571:0.05; "
-                        "repeatable; replaces [[coupling.avoid]]; 'none' clears it")
+                        "repeatable; MARGIN defaults to 0.05; replaces [[coupling.avoid]]; 'none' clears it "
+                        "(default: [[coupling.avoid]] of --config; built in 571:0.05)")
     p.add_argument("--combination", choices=("worst", "statistical"),
-                   help="worst: every limit holds for every phase combination (default, limits.combination); "
-                        "statistical: for at least --yield of parts with random phases")
+                   help="worst: every limit holds for every phase combination; statistical: for at least "
+                        "--yield of parts with random phases (default: limits.combination of --config; built in "
+                        "worst)")
     p.add_argument("--yield", dest="yield_target", type=float, metavar="P",
-                   help="statistical mode: fraction of parts that must meet every limit (default 0.9973, "
-                        "limits.yield_target)")
+                   help="statistical mode: fraction of parts that must meet every limit [-] (default: "
+                        "limits.yield_target of --config; built in 0.9973)")
     p.add_argument("--process", metavar="ROUTE",
                    help="process-aware allocation: 'auto' tries every route of the catalog (processes and chains), "
                         "its capability x --capability-factor as floors, and keeps the lowest cost per good part; "
@@ -48,9 +101,10 @@ def add_parsers(sub):
     p.add_argument("--catalog", metavar="FILE",
                    help="process catalog TOML for --process (default: the built-in, illustrative one)")
     p.add_argument("--capability-factor", type=float, default=1.33, metavar="F",
-                   help="margin of the spec over what the route makes, 1 to 10 (default 1.33)")
+                   help="margin of the spec over what the route makes, 1 to 10 [-] (default 1.33)")
     p.add_argument("--solver", choices=("ipopt", "clarabel"), default="ipopt",
-                   help="ipopt (nonlinear surrogate, cross-checked by clarabel) or clarabel (convex variant)")
+                   help="ipopt (nonlinear surrogate, cross-checked by clarabel) or clarabel (convex variant) "
+                        "(default ipopt)")
     p.add_argument("--out", default="wavetol-out", metavar="DIR", help="output directory (default ./wavetol-out)")
     p.add_argument("--drawing", action="store_true",
                    help="also print the spec for the drawing (UPR bands, limits rounded down to --resolution-um, "
@@ -81,12 +135,13 @@ def add_parsers(sub):
                    "line_limit_um, speed_max_rpm, avoid_hz, preload_per_ball_n or ball_count")
     p.add_argument("--values", required=True, metavar="GRID", help="start:stop:count[:lin|log] or a list")
     p.add_argument("--config", metavar="PATH", help="TOML configuration (default: built-in Table 1 case)")
-    p.add_argument("--surrogate", metavar="FILE", help="surrogate file (limit, speed and frequency sweeps)")
+    p.add_argument("--surrogate", metavar="FILE", help="surrogate file for limit, speed and frequency sweeps "
+                   "(default: the built-in one, or one built and cached for the configuration)")
     p.add_argument("--process", metavar="ROUTE", help="process-aware points ('auto' or a route, as for allocate): "
-                   "plots the cost per good part of both specs")
+                   "plots the cost per good part of both specs (default: none, the cost model alone)")
     p.add_argument("--catalog", metavar="FILE", help="process catalog TOML for --process (default: built-in)")
     p.add_argument("--capability-factor", type=float, default=1.33, metavar="F",
-                   help="margin over the route's capability (default 1.33)")
+                   help="margin over the route's capability, 1 to 10 [-] (default 1.33)")
     p.add_argument("--out", default="wavetol-out", metavar="DIR", help="output directory (default ./wavetol-out)")
     p.add_argument("--json", action="store_true", help="print the sweep as JSON")
     p.set_defaults(func=cmd_sweep)
@@ -100,20 +155,12 @@ def cmd_config(args) -> int:
 
 
 def cmd_allocate(args) -> int:
-    import numpy as np
-
     from ..config import load_case
     from ..pipeline import allocate
     from ..settings import AvoidBand, with_overrides
 
     system, settings = load_case(args.config)
-    changes = {"radial_limit_um": args.radial_limit_um, "axial_limit_um": args.axial_limit_um,
-               "combination": args.combination, "yield_target": args.yield_target}
-    if args.yield_target is not None and not 0.5 < args.yield_target < 1.0:
-        raise InvalidInputError("--yield", args.yield_target, "must lie in (0.5, 1)")
-    for flag, val in (("--radial-limit-um", args.radial_limit_um), ("--axial-limit-um", args.axial_limit_um)):
-        if val is not None and not (val > 0 and np.isfinite(val)):
-            raise InvalidInputError(flag, val, "must be a positive number")
+    changes = {"combination": args.combination, "yield_target": args.yield_target, **limit_overrides(args)}
     if args.speed_rpm and ":" not in args.speed_rpm:
         changes["speeds_rpm"] = tuple(parsing.float_list("--speed-rpm", args.speed_rpm, lo=0.0, lo_open=True))
         changes["speed_range_rpm"] = (min(changes["speeds_rpm"]), max(changes["speeds_rpm"]))

@@ -29,7 +29,7 @@ def add_parsers(sub):
     p.add_argument("--partial", action="store_true",
                    help="accept profiles that do not go all the way round: harmonics fitted by least squares "
                         "over the arc measured (orders longer than the arc are not resolved)")
-    p.add_argument("--out", metavar="FILE", help="write every part x order result to a CSV file")
+    p.add_argument("--out", metavar="FILE", help="write every part x order result to a CSV file (default: none)")
     p.add_argument("--no-predict", action="store_true",
                    help="spec mode: skip the surrogate's vibration prediction")
     p.add_argument("--json", action="store_true", help="print the results as JSON")

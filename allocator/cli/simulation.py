@@ -31,7 +31,7 @@ def add_parsers(sub):
     p.add_argument("--method", choices=("auto", "periodic", "transient"), default="auto",
                    help="steady state by periodic shooting (outer race) or transient integration (default auto)")
     p.add_argument("--json", action="store_true", help="print one JSON document on stdout instead of a table")
-    p.add_argument("--out", metavar="FILE", help="also write the results to FILE (.json or .csv)")
+    p.add_argument("--out", metavar="FILE", help="also write the results to FILE (.json or .csv; default: none)")
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("campaign", help="run (or resume) a simulation campaign into a directory",
@@ -39,11 +39,11 @@ def add_parsers(sub):
                                    "runs), writing each result as it finishes. Running the same command again "
                                    "resumes: only missing runs are computed.")
     p.add_argument("--config", metavar="PATH", help="TOML configuration (default: built-in Table 1 bearing)")
-    p.add_argument("--orders", default="1-40", metavar="LIST", help="waviness orders (default 1-40)")
-    p.add_argument("--amplitudes-um", default="0.02:0.8:8", metavar="GRID",
+    p.add_argument("--orders", default="1-40", metavar="LIST", help="waviness orders, e.g. 1-40 or 7,9,15-17 (default 1-40)")
+    p.add_argument("--amplitude-um", "--amplitudes-um", dest="amplitudes_um", default="0.02:0.8:8", metavar="GRID",
                    help="amplitudes [um]: start:stop:count[:lin|log] (default geometric) or a list "
                         "(default 0.02:0.8:8)")
-    p.add_argument("--speeds-rpm", default="2000:6000:5", metavar="GRID",
+    p.add_argument("--speed-rpm", "--speeds-rpm", dest="speeds_rpm", default="2000:6000:5", metavar="GRID",
                    help="speeds [rpm]: start:stop:count[:lin|log] (default even) or a list (default 2000:6000:5)")
     p.add_argument("--race", choices=("outer", "inner"), default="outer", help="wavy race (default outer)")
     p.add_argument("--holdout", type=int, default=0, metavar="N",
@@ -126,8 +126,8 @@ def cmd_campaign(args) -> int:
 
     system = _config_system(args.config)
     orders = parsing.int_list("--orders", args.orders, lo=1, hi=10000)
-    amps = parsing.grid("--amplitudes-um", args.amplitudes_um, "log")
-    speeds = parsing.grid("--speeds-rpm", args.speeds_rpm, "lin")
+    amps = parsing.grid("--amplitude-um", args.amplitudes_um, "log")
+    speeds = parsing.grid("--speed-rpm", args.speeds_rpm, "lin")
     if args.workers is not None and args.workers < 1:
         raise InvalidInputError("--workers", args.workers, "must be an integer >= 1")
     if args.holdout < 0:

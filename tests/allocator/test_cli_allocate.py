@@ -60,7 +60,7 @@ def test_allocate_on_a_list_of_speeds(tmp_path):
 
 def test_infeasible_requirements_write_no_spec(tmp_path):
     p = run("allocate", "--radial-limit-um", "0.00001", "--out", str(tmp_path / "o"))
-    one_line_error(p, "limits.radial_limit_um")
+    one_line_error(p, "--radial-limit-um = 1e-05 is not allowed: cannot be met")
     assert "process floor" in p.stderr
     assert not (tmp_path / "o" / "spec.json").exists()
 

@@ -46,7 +46,7 @@ def test_rows_are_written_once_and_a_rerun_computes_nothing(tmp_path, table1):
 
 def test_a_killed_campaign_resumes_with_every_run_exactly_once(tmp_path):
     out = tmp_path / "c"
-    cmd = [WAVETOL, "campaign", "--orders", "1-40", "--amplitudes-um", "0.05,0.1,0.2", "--speeds-rpm",
+    cmd = [WAVETOL, "campaign", "--orders", "1-40", "--amplitude-um", "0.05,0.1,0.2", "--speed-rpm",
            "3000:6000:4", "--out", str(out), "--workers", "2"]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     deadline = time.monotonic() + 120
@@ -177,7 +177,7 @@ def test_bad_arguments(tmp_path, table1):
 def test_ctrl_c_stops_cleanly_and_the_campaign_resumes(tmp_path):
     """SIGINT to the whole process group (a terminal's Ctrl-C): one line, exit 130, nothing finished is lost."""
     out = tmp_path / "c"
-    cmd = [WAVETOL, "campaign", "--orders", "1-40", "--amplitudes-um", "0.05,0.1,0.2", "--speeds-rpm",
+    cmd = [WAVETOL, "campaign", "--orders", "1-40", "--amplitude-um", "0.05,0.1,0.2", "--speed-rpm",
            "2000:6000:9", "--out", str(out), "--workers", "2"]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     deadline = time.monotonic() + 120
