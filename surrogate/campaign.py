@@ -38,7 +38,7 @@ from typing import Callable, Iterator, Sequence
 import numpy as np
 
 from .physics.config import system_from_document, system_hash, system_to_document
-from .errors import InvalidInputError
+from .errors import FileInputError, InvalidInputError
 from .physics.simulate import BALL_PASS_HARMONICS, Options, Run, RunResult, simulate
 from .physics.system import RPM, System
 from .physics.waviness import Waviness
@@ -203,32 +203,34 @@ def read_rows(path: Path, expected: dict[int, tuple[str, Run]] | None = None, re
     for lineno, fields in enumerate(reader, start=1):
         if lineno == 1:
             if fields != RUN_COLUMNS:
-                raise InvalidInputError(f"{path}:1", "header", f"must be the {len(RUN_COLUMNS)} columns "
-                                        f"{','.join(RUN_COLUMNS[:3])},...; this is not a wavetol runs table")
+                raise FileInputError(path, f"the header must be the {len(RUN_COLUMNS)} columns "
+                                           f"{','.join(RUN_COLUMNS[:3])},...; this is not a wavetol runs table", 1)
             continue
-        where = f"{path}:{lineno}"
+        def bad(what):
+            return FileInputError(path, what, lineno)
+
         if len(fields) != len(RUN_COLUMNS):
-            raise InvalidInputError(where, f"{len(fields)} fields", f"a row has {len(RUN_COLUMNS)}; the file is corrupt")
+            raise bad(f"holds {len(fields)} fields, a row has {len(RUN_COLUMNS)}: the file is corrupt")
         if _crc(fields[:-1]) != fields[-1]:
-            raise InvalidInputError(where, f"crc32 {fields[-1]}", "checksum mismatch: the row is corrupt")
-        row = _parse(dict(zip(RUN_COLUMNS, fields)), where)
+            raise bad(f"crc32 {fields[-1]}: checksum mismatch, the row is corrupt")
+        row = _parse(dict(zip(RUN_COLUMNS, fields)), bad)
         rid = row["run_id"]
         if rid in rows:
-            raise InvalidInputError(where, f"run_id {rid}", "appears twice: the file is corrupt")
+            raise bad(f"run_id {rid} appears twice: the file is corrupt")
         if expected is not None:
             if rid not in expected:
-                raise InvalidInputError(where, f"run_id {rid}", f"is not a run of this campaign (0..{len(expected) - 1})")
+                raise bad(f"run_id {rid} is not a run of this campaign (0..{len(expected) - 1})")
             split, run = expected[rid]
             w = run.waviness
             if (row["order"] != w.orders[0] or not math.isclose(row["amplitude_um"], w.amplitudes[0] * 1e6, rel_tol=1e-9)
                     or not math.isclose(row["speed_rpm"], run.speed / RPM, rel_tol=1e-9) or row["race"] != w.race
                     or row["split"] != split):
-                raise InvalidInputError(where, f"run_id {rid}", "parameters differ from the campaign's run")
+                raise bad(f"run_id {rid}: parameters differ from the campaign's run")
         rows[rid] = row
     return rows, torn
 
 
-def _parse(d: dict, where: str) -> dict:
+def _parse(d: dict, bad) -> dict:
     out = {}
     try:
         for k, v in d.items():
@@ -245,7 +247,7 @@ def _parse(d: dict, where: str) -> dict:
             else:
                 out[k] = float(v)
     except ValueError as exc:
-        raise InvalidInputError(where, d.get("run_id"), f"has an unreadable field ({exc})") from None
+        raise bad(f"run_id {d.get('run_id')!r} has an unreadable field ({exc})") from None
     return out
 
 

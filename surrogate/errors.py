@@ -40,5 +40,19 @@ class InvalidInputError(WavetolError, ValueError):
         return new
 
 
+class FileInputError(InvalidInputError):
+    """What is wrong in a file, read as ``FILE: line N: what is wrong`` (``FILE: what is wrong`` when it is the
+    file as a whole). ``field`` is the file's path, ``line`` the 1-based line or None."""
+
+    def __init__(self, path: object, what: str, line: int | None = None, value: object = InvalidInputError.NO_VALUE):
+        InvalidInputError.__init__(self, str(path), value, what)
+        self.line = line
+        shown = "" if value is self.NO_VALUE else f"{value!r}: "
+        Exception.__init__(self, f"{path}: {'' if line is None else f'line {line}: '}{shown}{what}")
+
+    def renamed(self, field: str) -> "FileInputError":  # a file is named by its path, whatever flag gave it
+        return self
+
+
 class SolverError(WavetolError, RuntimeError):
     """A numerical method failed (no convergence, failed optimisation, ...)."""

@@ -15,6 +15,7 @@ requirements. A part is accepted when it works, whatever its per-order amplitude
 from __future__ import annotations
 
 import csv
+import math
 import io
 from collections import Counter
 from dataclasses import dataclass, field
@@ -24,7 +25,8 @@ import numpy as np
 from surrogate.errors import InvalidInputError
 
 from ..spec import Spec
-from .profiles import Profile, harmonic_amplitudes, harmonic_coefficients, peak_to_valley
+from .profiles import (ALPHA, Profile, gaussian_transmission, harmonic_amplitudes, harmonic_coefficients,
+                       peak_to_valley)
 
 RESULT_COLUMNS = ["part", "order", "measured_um", "allowed_um", "margin_um", "status", "reason"]
 MODES = ("spec", "function")
@@ -100,13 +102,51 @@ class PartResult:
         return [r["order"] for r in self.rows if r["status"] == "FAIL" and isinstance(r["order"], int)]
 
 
+REASON_WORDS = {
+    "radial": "the radial vibration limit", "axial": "the axial vibration limit",
+    "radial_velocity": "the radial vibration velocity limit", "axial_velocity": "the axial vibration velocity limit",
+    "coupling": "resonance: its ball-pass line {lo:.0f}-{hi:.0f} Hz meets a natural frequency",
+    "roundness": "its share of the roundness tolerance", "contact": "the ball contact margin (no loss of contact)",
+    "process": "the process floor",
+}
+"""What limits an order, in words for the shop floor (the spec's binding kinds)."""
+
+
+def reason_in_words(order) -> str:
+    """Why an order of the spec is held where it is: "limited by the radial vibration limit and ...", prefixed
+    "critical order" when FGC2 forbids it (held far below its roundness share)."""
+    lo, hi = (order.line_frequencies_hz or (0.0, 0.0))[:2] if order.line_frequencies_hz else (0.0, 0.0)
+    words = [REASON_WORDS.get(b, b).format(lo=lo, hi=hi) for b in order.binding] or ["no requirement binds it"]
+    text = "limited by " + " and ".join(words) if order.binding else words[0]
+    return f"critical order: {text}" if order.forbidden else text
+
+
+FILTER_PASS = 0.9
+"""A filter cut-off must pass every order of the spec at least at this fraction of its amplitude."""
+ISO_CUTOFFS = (15, 50, 150, 500, 1500, 5000, 15000, 50000, 150000, 500000)
+
+
+def minimum_cutoff_upr(top_order: int) -> float:
+    """The lowest Gaussian cut-off [UPR] that passes ``top_order`` at FILTER_PASS: alpha k / sqrt(-ln(p) / pi)."""
+    return ALPHA * top_order / math.sqrt(-math.log(FILTER_PASS) / math.pi)
+
+
 class SpecChecker:
     """Checks profiles against one spec (builds the vibration evaluator once)."""
 
     def __init__(self, spec: Spec, cutoff_upr: float | None = None, predict: bool = True,
                  uncertainty_um: float = 0.0):
-        if cutoff_upr is not None and not cutoff_upr > 0:
+        if cutoff_upr is not None and not (isinstance(cutoff_upr, (int, float)) and 0 < cutoff_upr < 1e6):
             raise InvalidInputError("cutoff_upr", cutoff_upr, "must be a positive number of UPR")
+        if cutoff_upr is not None:
+            top = max(spec.order_numbers)
+            passed = float(gaussian_transmission([top], cutoff_upr)[0])
+            least = minimum_cutoff_upr(top)
+            if passed < FILTER_PASS:
+                raise InvalidInputError("cutoff_upr", cutoff_upr,
+                                        f"would pass the spec's order {top} at {100 * passed:.0f} % of its amplitude "
+                                        f"and so accept parts above its limit; use at least {math.ceil(least)} UPR (the "
+                                        f"ISO 16610-21 series: {next(c for c in ISO_CUTOFFS if c >= least)})")
         if not (isinstance(uncertainty_um, (int, float)) and np.isfinite(uncertainty_um) and uncertainty_um >= 0):
             raise InvalidInputError("uncertainty_um", uncertainty_um, "must be a finite number >= 0 [um]")
         if uncertainty_um >= float(np.min(spec.amplitudes_um)):
@@ -119,7 +159,7 @@ class SpecChecker:
         self.cutoff = cutoff_upr
         self.orders = spec.order_numbers
         self.allowed = spec.amplitudes_um
-        self.reasons = [", ".join(o.binding) for o in spec.orders]
+        self.reasons = [reason_in_words(o) for o in spec.orders]
         self.max_order = max(self.orders)
         self._evaluate = self._evaluator() if predict else None
 

@@ -16,12 +16,17 @@ from pathlib import Path
 
 import numpy as np
 
-from surrogate.errors import InvalidInputError
+from surrogate.errors import FileInputError, InvalidInputError
 
 ALPHA = math.sqrt(math.log(2.0) / math.pi)
 SUFFIXES = (".csv", ".txt", ".dat", ".asc", ".prn")
 
 
+MAX_FILE_BYTES = 64 * 2 ** 20
+"""A profile file larger than this is refused before it is read (a roundness trace of 1e6 points is ~25 MB)."""
+MAX_LSQ_POINTS = 100_000
+"""Non-uniform profiles are fitted by least squares, N x (2K + 1) numbers: beyond this many points it takes
+minutes and gigabytes; resample on a uniform grid (the FFT has no such limit)."""
 UNITS = {"um": 1.0, "nm": 1e-3, "mm": 1e3}
 """Deviation units of instrument exports, as micrometres per unit."""
 COVERAGE_GAP_STEPS = 10.0
@@ -76,20 +81,38 @@ def read_profile(path: str | Path, units: str = "um", partial: bool = False) -> 
         Naming the file and line: no header (CSV), unreadable or non-finite values, duplicate angles, empty.
     """
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise InvalidInputError("PROFILE", str(p), "file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InvalidInputError("PROFILE", str(p), f"cannot be read ({exc})") from None
+    text = _read_text(p)
     fast = _fast_csv(text) if p.suffix.lower() == ".csv" else None
     if fast is not None:
         return _checked_profile(p, fast[0], fast[1], lambda i: i + 2, units, partial)
     rows = _read_csv(p, text) if p.suffix.lower() == ".csv" else _read_plain(p, text)
     if not rows:
-        raise InvalidInputError(str(p), "no data", "the profile holds no points")
+        raise FileInputError(p, "the profile holds no points")
     return _checked_profile(p, np.array([r[1] for r in rows]), np.array([r[2] for r in rows]),
                             lambda i: rows[i][0], units, partial)
+
+
+def _read_text(p: Path) -> str:
+    """The text of a regular file of at most MAX_FILE_BYTES (never a FIFO, a device or a folder)."""
+    import stat
+
+    try:
+        st = p.stat()
+    except FileNotFoundError:
+        raise FileInputError(p, "file not found") from None
+    except OSError as exc:
+        raise FileInputError(p, f"cannot be read ({exc.strerror})") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise FileInputError(p, "is not a regular file (a folder, FIFO or device); give a profile file")
+    if st.st_size > MAX_FILE_BYTES:
+        raise FileInputError(p, f"is {st.st_size / 2 ** 20:.0f} MiB; a profile file may hold at most "
+                                f"{MAX_FILE_BYTES / 2 ** 20:.0f} MiB")
+    try:
+        return p.read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise FileInputError(p, f"is not UTF-8 text (byte {exc.start}); export the profile as text") from None
+    except OSError as exc:
+        raise FileInputError(p, f"cannot be read ({exc.strerror})") from None
 
 
 def _fast_csv(text: str):
@@ -113,12 +136,12 @@ def _checked_profile(p: Path, angles: np.ndarray, devs: np.ndarray, line_of, uni
     if units not in UNITS:
         raise InvalidInputError("units", units, f"must be one of {', '.join(UNITS)}")
     if len(angles) > 8 and float(np.min(angles)) >= 0.0 and float(np.max(angles)) <= 2 * math.pi + 1e-9:
-        raise InvalidInputError(str(p), f"angles {np.min(angles):.4g} to {np.max(angles):.4g}",
-                                "look like radians (all within 0 to 2 pi); write the angle column in degrees")
+        raise FileInputError(p, f"the angles {np.min(angles):.4g} to {np.max(angles):.4g} look like radians (all "
+                                "within 0 to 2 pi); write the angle column in degrees")
     cover = coverage_deg(angles)
     if cover < 360.0 and not partial:
-        raise InvalidInputError(str(p), f"{cover:.1f} deg measured", "must cover the whole circle (360 deg); "
-                                "give partial to fit the arc measured")
+        raise FileInputError(p, f"covers {cover:.1f} deg; a profile must go all the way round (360 deg), or "
+                                "give partial (--partial) to fit the arc measured")
     devs = devs * UNITS[units]
     wrapped = np.mod(angles, 360.0)
     order = np.argsort(wrapped, kind="stable")
@@ -126,42 +149,63 @@ def _checked_profile(p: Path, angles: np.ndarray, devs: np.ndarray, line_of, uni
     dup = np.flatnonzero(np.isclose(np.diff(sw), 0.0, atol=1e-9))
     if dup.size or (len(sw) > 1 and np.isclose(sw[-1] - 360.0, sw[0], atol=1e-9)):
         i = order[dup[0] + 1] if dup.size else order[-1]
-        raise InvalidInputError(f"{p}:{line_of(i)}", f"angle {angles[i]:g}", "repeats an angle already measured "
-                                "(mod 360 deg)")
+        raise FileInputError(p, f"angle {angles[i]:g} repeats an angle already measured (mod 360 deg)", line_of(i))
     return Profile(p.name, wrapped, devs, cover)
 
 
-def _number(where: str, s: str) -> float:
+def _number(p: Path, line: int, what: str, s: str) -> float:
     try:
         v = float(s)
     except ValueError:
-        raise InvalidInputError(where, s, "is not a number") from None
+        raise FileInputError(p, f"{what} {s[:40]!r} is not a number", line) from None
     if not math.isfinite(v):
-        raise InvalidInputError(where, s, "must be a finite number (NaN or infinity found)")
+        raise FileInputError(p, f"{what} {s[:40]!r} must be a finite number (NaN or infinity found)", line)
     return v
+
+
+def _decimal_comma(p: Path, line: int, text: str) -> None:
+    """Refuse a line written with decimal commas (``12,0;0,0123``): read with a point, it means other numbers."""
+    raise FileInputError(p, f"{text[:40]!r} looks like decimal commas; export with a decimal point "
+                            "(angle and deviation separated by a comma, tab or spaces)", line)
 
 
 def _read_csv(p: Path, text: str) -> list[tuple[int, float, float]]:
     reader = csv.reader(text.splitlines())
     header = None
     rows = []
-    for lineno, fields in enumerate(reader, start=1):
-        if not fields or all(not f.strip() for f in fields):
-            continue
-        cells = [f.strip() for f in fields]
-        if header is None:
-            header = [c.lower() for c in cells]
-            if "angle_deg" not in header or "deviation_um" not in header:
-                raise InvalidInputError(f"{p}:{lineno}", ",".join(cells)[:60],
-                                        "the first line must be a header naming angle_deg and deviation_um")
-            ia, idv = header.index("angle_deg"), header.index("deviation_um")
-            continue
-        if len(cells) < len(header):
-            raise InvalidInputError(f"{p}:{lineno}", ",".join(cells), f"needs {len(header)} fields")
-        rows.append((lineno, _number(f"{p}:{lineno} angle_deg", cells[ia]),
-                     _number(f"{p}:{lineno} deviation_um", cells[idv])))
+    lineno = 0
+    try:
+        for lineno, fields in enumerate(reader, start=1):
+            if not fields or all(not f.strip() for f in fields):
+                continue
+            cells = [f.strip() for f in fields]
+            if header is None:
+                header = [c.lower() for c in cells]
+                if ";" in ",".join(cells) and any("angle_deg" in c for c in header):
+                    raise FileInputError(p, "the header is separated by semicolons; a profile CSV is "
+                                            "angle_deg,deviation_um with decimal points", lineno)
+                if "angle_deg" not in header or "deviation_um" not in header:
+                    if ";" in ",".join(cells):
+                        _decimal_comma(p, lineno, ",".join(fields))
+                    raise FileInputError(p, f"{','.join(cells)[:60]!r}: the first line must be the header "
+                                            "angle_deg,deviation_um", lineno)
+                extra = [c for c in header if c not in ("angle_deg", "deviation_um")]
+                if extra:
+                    raise FileInputError(p, f"column {extra[0]!r} is not read; a profile CSV holds exactly the "
+                                            "columns angle_deg,deviation_um", lineno)
+                ia, idv = header.index("angle_deg"), header.index("deviation_um")
+                continue
+            if len(cells) != len(header):
+                if len(cells) > len(header) and ";" in ",".join(fields):
+                    _decimal_comma(p, lineno, ",".join(fields))
+                raise FileInputError(p, f"holds {len(cells)} fields; each line holds {len(header)} "
+                                        "(angle_deg,deviation_um)", lineno)
+            rows.append((lineno, _number(p, lineno, "angle_deg", cells[ia]),
+                         _number(p, lineno, "deviation_um", cells[idv])))
+    except csv.Error as exc:
+        raise FileInputError(p, f"cannot be read as CSV ({exc})", lineno + 1) from None
     if header is None:
-        raise InvalidInputError(str(p), "empty", "the file is empty (a header angle_deg,deviation_um is required)")
+        raise FileInputError(p, "the file is empty (a header angle_deg,deviation_um is required)")
     return rows
 
 
@@ -180,9 +224,12 @@ def _read_plain(p: Path, text: str) -> list[tuple[int, float, float]]:
             started = True
         if s.startswith(("#", ";")):
             continue
-        if len(parts) < 2:
-            raise InvalidInputError(f"{p}:{lineno}", s[:40], "must hold two numbers: angle [deg] and deviation [um]")
-        rows.append((lineno, _number(f"{p}:{lineno}", parts[0]), _number(f"{p}:{lineno}", parts[1])))
+        if ";" in s and "," in s or (len(parts) == 4 and s.count(",") == 2):
+            _decimal_comma(p, lineno, s)
+        if len(parts) != 2:
+            raise FileInputError(p, f"{s[:40]!r} holds {len(parts)} fields; each line holds two numbers: angle "
+                                    "[deg] and deviation", lineno)
+        rows.append((lineno, _number(p, lineno, "angle", parts[0]), _number(p, lineno, "deviation", parts[1])))
     return rows
 
 
@@ -226,7 +273,7 @@ def harmonic_coefficients(profile: Profile, max_order: int, cutoff_upr: float | 
     n = len(profile.angle_deg)
     need = 2 * max_order + 1
     if n < need:
-        raise InvalidInputError(profile.name, f"{n} points", f"needs at least {need} to resolve orders up to {max_order}")
+        raise FileInputError(profile.name, f"holds {n} points; at least {need} resolve orders up to {max_order}")
     k = np.arange(1, max_order + 1)
     if profile.uniform:
         order = np.argsort(profile.angle_deg)
@@ -234,6 +281,7 @@ def harmonic_coefficients(profile: Profile, max_order: int, cutoff_upr: float | 
         spec = np.fft.rfft(profile.deviation_um[order])[1:max_order + 1] / n  # k < n / 2: never the Nyquist bin
         coef = 2j * spec * np.exp(-1j * k * theta0)
     else:
+        _lsq_size(profile)
         th = np.radians(profile.angle_deg)
         design = np.concatenate([np.ones((n, 1)), np.cos(np.outer(th, k)), np.sin(np.outer(th, k))], axis=1)
         sol, *_ = np.linalg.lstsq(design, profile.deviation_um, rcond=None)
@@ -254,6 +302,7 @@ def peak_to_valley(profile: Profile, cutoff_upr: float | None = None, max_order_
         if cutoff_upr is not None:
             spec = spec * gaussian_transmission(np.arange(len(spec)), cutoff_upr)
         return float(np.ptp(np.fft.irfft(spec, n)))
+    _lsq_size(profile)
     k_max = min((n - 1) // 2, max_order_nonuniform)
     th = np.radians(profile.angle_deg)
     k = np.arange(1, k_max + 1)
@@ -264,6 +313,12 @@ def peak_to_valley(profile: Profile, cutoff_upr: float | None = None, max_order_
     grid = np.radians(np.linspace(0, 360, max(3600, 20 * k_max), endpoint=False))
     r = np.cos(np.outer(grid, k)) @ (coef[1:k_max + 1] * t) + np.sin(np.outer(grid, k)) @ (coef[k_max + 1:] * t)
     return float(np.ptp(r))
+
+
+def _lsq_size(profile: Profile) -> None:
+    if len(profile.angle_deg) > MAX_LSQ_POINTS:
+        raise FileInputError(profile.name, f"holds {len(profile.angle_deg)} points at uneven angles; a least-squares "
+                                           f"fit takes at most {MAX_LSQ_POINTS} (resample it on equal steps)")
 
 
 def collect(paths) -> list[Path]:
@@ -279,5 +334,5 @@ def collect(paths) -> list[Path]:
         elif p.exists():
             out.append(p)
         else:
-            raise InvalidInputError("PROFILE", str(p), "file not found")
+            raise FileInputError(p, "file not found")
     return out

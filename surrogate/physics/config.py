@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any, Iterable
 
 
-from ..errors import InvalidInputError
+from ..errors import FileInputError, InvalidInputError
 from .system import Bearing, Material, Operation, System
 
 _SECTIONS = {"bearing": Bearing, "material": Material, "operation": Operation}
@@ -119,7 +119,13 @@ def read_document(path_or_text: str | Path, field: str = "config") -> dict[str, 
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise InvalidInputError(field, where, f"is not valid TOML ({exc})") from None
+        import re
+
+        match = re.search(r"\s*\(at line (\d+), column (\d+)\)", str(exc))
+        if not match:
+            raise FileInputError(where, f"is not valid TOML ({exc})") from None
+        what = str(exc)[:match.start()] + str(exc)[match.end():]
+        raise FileInputError(where, f"column {match.group(2)}: not valid TOML: {what}", int(match.group(1))) from None
 
 
 def load_config(path_or_text: str | Path | None = None, extra_sections: Iterable[str] = ()) -> System:

@@ -88,28 +88,78 @@ def test_gaussian_filter_follows_iso_16610_21():
 
 
 @pytest.mark.parametrize("body, suffix, needle", [
-    ("1.0,0.1\n2.0,0.2\n", ".csv", "header"),
-    ("angle_deg,deviation_um\n0,0.1\n1,nan\n", ".csv", ":3"),
-    ("angle_deg,deviation_um\n0,0.1\n1,abc\n", ".csv", "not a number"),
-    ("angle_deg,deviation_um\n0,0.1\n90,0.2\n360,0.3\n", ".csv", "repeats an angle"),
-    ("angle_deg,deviation_um\n0,0.1\n0.0,0.3\n", ".csv", ":3"),
-    ("", ".csv", "empty"),
-    ("# only comments\n", ".txt", "no points"),
-    ("0 0.1\n1\n", ".txt", ":2"),
+    ("1.0,0.1\n2.0,0.2\n", ".csv", ": line 1: '1.0,0.1': the first line must be the header"),
+    ("angle_deg,deviation_um\n0,0.1\n1,nan\n", ".csv", ": line 3: deviation_um 'nan' must be a finite number"),
+    ("angle_deg,deviation_um\n0,0.1\n1,abc\n", ".csv", ": line 3: deviation_um 'abc' is not a number"),
+    ("angle_deg,deviation_um\n0,0.1\n90,0.2\n360,0.3\n", ".csv", ": line 4: angle 360 repeats an angle"),
+    ("angle_deg,deviation_um\n0,0.1\n0.0,0.3\n", ".csv", ": line 3:"),
+    ("", ".csv", ": the file is empty"),
+    ("# only comments\n", ".txt", ": the profile holds no points"),
+    ("0 0.1\n1\n", ".txt", ": line 2: '1' holds 1 fields"),
+    # what a hostile user found read silently wrong: decimal commas, extra columns
+    ("12,0;0,0123\n13,0;0,02\n", ".txt", ": line 1: '12,0;0,0123' looks like decimal commas"),
+    ("12,0;0,0123\n13,0;0,02\n", ".csv", ": line 1: '12,0;0,0123' looks like decimal commas"),
+    ("angle_deg;deviation_um\n12,0;0,0123\n", ".csv", ": line 1: the header is separated by semicolons"),
+    ("12,5 0,0123\n13,5 0,02\n", ".txt", "looks like decimal commas"),
+    ("0 0.1 7\n1 0.2 7\n", ".txt", ": line 1: '0 0.1 7' holds 3 fields"),
+    ("angle_deg,deviation_um,note\n0,0.1,a\n", ".csv", ": line 1: column 'note' is not read"),
+    ("angle_deg,deviation_um\n0,0.1,5\n", ".csv", ": line 2: holds 3 fields"),
+    ("angle_deg,deviation_um\n0,\"" + "9" * 200_000 + "\"\n", ".csv", "cannot be read as CSV (field larger"),
+    (b"angle_deg,deviation_um\n0,\xb5m\n", ".csv", "is not UTF-8 text"),
 ])
 def test_bad_files_are_named_with_their_line(tmp_path, body, suffix, needle):
     p = tmp_path / f"bad{suffix}"
-    p.write_text(body)
+    p.write_bytes(body) if isinstance(body, bytes) else p.write_text(body)
     with pytest.raises(InvalidInputError) as info:
         read_profile(p)
     msg = str(info.value)
-    assert needle in msg and "bad" in msg and "\n" not in msg
+    assert msg.startswith(str(p) + ":") and needle in msg and "\n" not in msg
+
+
+def test_what_is_not_a_profile_file_is_refused_before_it_is_read(tmp_path, monkeypatch):
+    import os
+
+    from allocator.shopfloor import profiles
+
+    fifo = tmp_path / "pipe.csv"
+    os.mkfifo(fifo)
+    for path in (fifo, "/dev/zero", tmp_path):
+        with pytest.raises(InvalidInputError, match="is not a regular file"):
+            read_profile(path)
+    big = tmp_path / "big.csv"
+    big.write_text("angle_deg,deviation_um\n" + "0,0\n" * 100)
+    monkeypatch.setattr(profiles, "MAX_FILE_BYTES", 200)
+    with pytest.raises(InvalidInputError, match="at most 0 MiB"):
+        read_profile(big)
+
+
+def test_uneven_profiles_too_large_for_least_squares_are_refused(tmp_path, monkeypatch):
+    from allocator.shopfloor import profiles
+
+    th = np.sort(np.random.default_rng(1).uniform(0, 360, 400))
+    prof = profiles.Profile("uneven.csv", th, np.sin(np.radians(9 * th)))
+    monkeypatch.setattr(profiles, "MAX_LSQ_POINTS", 300)
+    with pytest.raises(InvalidInputError, match="uneven.csv: holds 400 points at uneven angles"):
+        harmonic_amplitudes(prof, 20)
+
+
+def test_a_filter_cut_off_that_would_hide_orders_of_the_spec_is_refused(default_allocation):
+    """--cutoff-upr 1 once made a bad part PASS: a cut-off must pass every order of the spec at >= 90 %."""
+    from allocator.shopfloor.check import SpecChecker, minimum_cutoff_upr
+
+    spec, _ = default_allocation
+    top = max(spec.order_numbers)
+    assert minimum_cutoff_upr(top) == pytest.approx(87.2, abs=0.1)  # alpha 34 / sqrt(ln(1/0.9) / pi)
+    for bad in (1.0, 50.0, 87.0):
+        with pytest.raises(InvalidInputError, match=f"order {top} at .* use at least 88 UPR .*150"):
+            SpecChecker(spec, cutoff_upr=bad, predict=False)
+    SpecChecker(spec, cutoff_upr=150.0, predict=False)
 
 
 def test_too_few_points_for_the_orders(tmp_path):
     th = np.linspace(0, 360, 20, endpoint=False)
     prof = read_profile(write_csv(tmp_path / "few.csv", th, np.sin(np.radians(3 * th))))
-    with pytest.raises(InvalidInputError, match="needs at least 69"):
+    with pytest.raises(InvalidInputError, match="holds 20 points; at least 69 resolve orders up to 34"):
         harmonic_amplitudes(prof, 34)
 
 
@@ -120,7 +170,7 @@ def test_checker_against_the_default_spec(default_allocation):
     bad = checker.check(Profile("bad", TH, 0.006 * np.sin(np.radians(9 * TH))))
     assert good.passed and not bad.passed and bad.failing_orders == [9]
     row9 = next(r for r in bad.rows if r["order"] == 9)
-    assert row9["measured_um"] == pytest.approx(0.006, rel=1e-9) and "radial" in row9["reason"]
+    assert row9["measured_um"] == pytest.approx(0.006, rel=1e-9) and row9["reason"] == "critical order: limited by the radial vibration limit"
     # the part's predicted vibration: order 9 at 0.006 um is about twice the allowed 0.003 um
     assert bad.predicted["radial_rms_um"]["value"] > good.predicted["radial_rms_um"]["value"]
     s = summarise([good, bad])
@@ -182,7 +232,7 @@ def test_profiles_that_cannot_be_read_right_are_refused(tmp_path, default_alloca
     with pytest.raises(InvalidInputError, match="look like radians"):
         read_profile(write_csv(tmp_path / "rad.csv", np.radians(TH), r))
     half = TH[TH < 180.0]
-    with pytest.raises(InvalidInputError, match="must cover the whole circle"):
+    with pytest.raises(InvalidInputError, match="covers 180.1 deg; a profile must go all the way round"):
         read_profile(write_csv(tmp_path / "half.csv", half, r[: len(half)]))
     partial = read_profile(write_csv(tmp_path / "half.csv", half, r[: len(half)]), partial=True)
     assert partial.coverage_deg == pytest.approx(180.0, abs=0.2)

@@ -89,12 +89,12 @@ def test_a_corrupt_row_is_detected_and_named(tmp_path, table1):
     lines = path.read_text().splitlines(keepends=True)
     lines[3] = lines[3].replace(",0.1,", ",0.2,", 1)  # a changed amplitude, checksum left as it was
     path.write_text("".join(lines))
-    with pytest.raises(InvalidInputError, match=r"runs.csv:4.*checksum mismatch"):
+    with pytest.raises(InvalidInputError, match=r"runs.csv: line 4: crc32 .*checksum mismatch"):
         load_campaign(tmp_path)
     with pytest.raises(InvalidInputError, match="checksum"):
         run_campaign(table1, small_grid(holdout=0), tmp_path, workers=1)
     path.write_text("".join(lines[:2]) + lines[2][:-1] + ",extra\n" + "".join(lines[4:]))
-    with pytest.raises(InvalidInputError, match="runs.csv:3"):
+    with pytest.raises(InvalidInputError, match="runs.csv: line 3: holds"):
         read_rows(path)
 
 
