@@ -206,8 +206,8 @@ def read_rows(path: Path, expected: dict[int, tuple[str, Run]] | None = None, re
                 raise FileInputError(path, f"the header must be the {len(RUN_COLUMNS)} columns "
                                            f"{','.join(RUN_COLUMNS[:3])},...; this is not a wavetol runs table", 1)
             continue
-        def bad(what):
-            return FileInputError(path, what, lineno)
+        def bad(what, line=lineno):
+            return FileInputError(path, what, line)
 
         if len(fields) != len(RUN_COLUMNS):
             raise bad(f"holds {len(fields)} fields, a row has {len(RUN_COLUMNS)}: the file is corrupt")

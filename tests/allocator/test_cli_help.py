@@ -36,9 +36,9 @@ def test_every_flag_states_its_default_and_unit_and_every_command_its_exit_codes
 def test_one_flag_name_per_quantity_across_commands():
     """A quantity is spelt the same in every command (campaign's plural spellings stay as aliases)."""
     seen = {}
-    for name, command in _commands().items():
+    for command in _commands().values():
         for action in command._actions:
-            for flag in action.option_strings:
+            if action.option_strings:
                 seen.setdefault(action.dest, set()).add(action.option_strings[0])
     assert seen["amplitudes_um"] | seen.get("amplitude_um", set()) == {"--amplitude-um"}
     assert {"--speed-rpm"} == {f for d in ("speeds_rpm", "speed_rpm") for f in seen.get(d, ())}
