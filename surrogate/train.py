@@ -69,40 +69,54 @@ def validate(model: WavinessSurrogate, data: CampaignData) -> dict:
 
 
 def parity_plot(report: dict, path: Path) -> Path:
-    """Predicted against simulated RMS on the hold-out runs (log-log), PNG."""
-    import matplotlib
+    """:func:`parity_figure` saved as PNG at ``path``."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    parity_figure(report).savefig(path, dpi=110)
+    return path
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4.6))
+def parity_figure(report: dict):
+    """Relative error of the surrogate against the simulated RMS on the hold-out runs (no pyplot: no backend
+    is chosen). x: the simulated value (log); y: (surrogate - simulated) / max(simulated, 1 % of the largest) in
+    per cent, so that the +/- 2 % (median) and +/- 5 % (p95) targets are lines one can read, and runs too small to
+    count are shown against the absolute floor that judges them."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(11, 4.6), layout="constrained")
+    axes = fig.subplots(1, 2)
+    clipped = 0
     for ax, o in zip(axes, ("radial_rms", "axial_rms")):
-        t, q = (np.array(x) for x in report["_parity"][o])
+        t, q = (np.array(x, dtype=float) for x in report["_parity"][o])
         big = report["outputs"][o]["largest_um"]
         sig = t > SIGNIFICANT * big
-        pos = (t > 0) & (q > 0)
-        ax.loglog(t[pos & ~sig], q[pos & ~sig], ".", color="0.6", ms=4, label="< 1 % of largest")
-        ax.loglog(t[pos & sig], q[pos & sig], "o", color="C0", ms=4, label="significant")
-        lo = max(min(t[pos].min(), q[pos].min()), big * 1e-8) if pos.any() else big * 1e-6
-        ax.plot([lo, big * 2], [lo, big * 2], "k-", lw=0.8)
-        ax.plot([lo, big * 2], [lo * 1.05, big * 2.1], "k:", lw=0.6)
-        ax.plot([lo, big * 2], [lo / 1.05, big * 2 / 1.05], "k:", lw=0.6, label="+/- 5 %")
-        ax.set_xlim(lo, big * 2)
-        ax.set_ylim(lo, big * 2)
+        err = 100.0 * (q - t) / np.maximum(t, SIGNIFICANT * big)
+        pos = np.isfinite(t) & np.isfinite(q)
+        floor = 1e-4 * big  # smaller values (orders that hardly excite this output) drawn at the axis' left edge
+        x = np.maximum(t, floor)
+        ax.semilogx(x[pos & ~sig], err[pos & ~sig], ".", color="0.6", ms=4,
+                    label=f"< 1 % of largest: error / {SIGNIFICANT * big:.2g} um")
+        ax.semilogx(x[pos & sig], err[pos & sig], "o", color="C0", ms=4, label="significant: error / simulated")
+        ax.set_xlim(floor / 1.5, 2 * big)
+        for y, style, label in ((2.0, "--", "+/- 2 % (median target)"), (5.0, ":", "+/- 5 % (p95)")):
+            ax.axhline(y, color="k", ls=style, lw=0.8, label=label)
+            ax.axhline(-y, color="k", ls=style, lw=0.8)
+        ax.axhline(0.0, color="k", lw=0.5)
+        ax.axvline(SIGNIFICANT * big, color="0.5", lw=0.6)
+        worst = float(np.max(np.abs(err[pos]))) if pos.any() else 0.0
+        lim = max(6.0, min(1.2 * worst, 50.0))
+        ax.set_ylim(-lim, lim)
+        clipped += int(np.sum(np.abs(err[pos]) > lim))
         s = report["outputs"][o]
         med = s["median_rel"]
         ax.set_title(f"{o.replace('_', ' ')}: median {100 * med:.2f} %, p95 {100 * s['p95_rel']:.2f} %"
-                     if med is not None else o)
-        ax.set_xlabel("simulated [um]")
-        ax.set_ylabel("surrogate [um]")
+                     if med is not None else f"{o.replace('_', ' ')}: no significant hold-out run", fontsize=10)
+        ax.set_xlabel(f"simulated RMS [um] (below {floor:.1g} um: at the left edge)")
+        ax.set_ylabel("surrogate error [%]")
         ax.grid(True, which="both", lw=0.3)
-        ax.legend(loc="upper left", fontsize=8)
-    fig.suptitle(f"Surrogate against {report['in_domain']} hold-out simulations")
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, fontsize=7, frameon=False)
+    fig.suptitle(f"Surrogate against {report['in_domain']} hold-out simulations"
+                 + (f" ({clipped} beyond +/- 50 %, off the axis)" if clipped else ""))
+    return fig
 
 
 def train(campaign_dir: str | Path, out: str | Path, command: str | None = None) -> tuple[WavinessSurrogate, dict]:

@@ -13,7 +13,7 @@ from surrogate.errors import InvalidInputError
 from surrogate.model import OUTPUTS, OutOfDomainError, WavinessSurrogate
 from surrogate.physics.simulate import grid_runs, simulate
 from surrogate.physics.system import RPM
-from surrogate.train import TARGETS, train
+from surrogate.train import TARGETS, train, validate
 
 
 @pytest.fixture(scope="module")
@@ -43,6 +43,26 @@ def test_parity_plot_is_written(trained):
     png = d / "s_parity.png"
     assert report["parity_plot"] == str(png)
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_parity_figure_shows_the_relative_error_against_its_targets(trained):
+    """The +/- 5 % lines must be readable: a relative-error axis of tens of per cent, not ten decades."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from surrogate.train import parity_figure
+
+    model, _, d = trained
+    report = validate(model, load_campaign(d))
+    fig = parity_figure(report)
+    FigureCanvasAgg(fig).draw()
+    for ax in fig.axes:
+        lo, hi = ax.get_ylim()
+        assert -50 <= lo <= -6 and 6 <= hi <= 50 and "[%]" in ax.get_ylabel() and "[um]" in ax.get_xlabel()
+        levels = sorted({round(abs(line.get_ydata()[0]), 6) for line in ax.get_lines()
+                         if len(set(line.get_ydata())) == 1})
+        assert {2.0, 5.0} <= set(levels)
+        box = ax.get_tightbbox(fig.canvas.get_renderer())
+        assert fig.bbox.x0 - 1 <= box.x0 and box.x1 <= fig.bbox.x1 + 1 and box.y1 <= fig.bbox.y1 + 1
 
 
 def test_grid_nodes_are_reproduced(trained, table1):
