@@ -18,8 +18,8 @@ SECTIONS = ("limits", "coupling", "cost", "process")
 RANGES = {
     # key: (low, high, low_open, high_open): the documented range of each number; wider is refused before any
     # work starts (a hang, an overflow or a run count past any budget otherwise)
-    "limits.radial_limit_um": (0.0, 100.0, True, False),
-    "limits.axial_limit_um": (0.0, 100.0, True, False),
+    "limits.radial_limit_um": (0.0, 1000.0, True, False),
+    "limits.axial_limit_um": (0.0, 1000.0, True, False),
     "limits.radial_velocity_limit_mm_s": (0.0, 1000.0, True, False),
     "limits.axial_velocity_limit_mm_s": (0.0, 1000.0, True, False),
     "limits.roundness_limit_um": (0.0, 1000.0, True, False),
@@ -32,7 +32,7 @@ RANGES = {
     "limits.orders": (1, 500, False, False),
     "limits.forbid_ratio": (0.0, 1.0, True, True),
     "limits.yield_target": (0.5, 1.0, True, True),
-    "coupling.line_limit_um": (0.0, 100.0, True, False),
+    "coupling.line_limit_um": (0.0, 1000.0, True, False),
     "coupling.natural_margin": (0.0, 1.0, False, True),
     "coupling.lines": (1, 3, False, False),
     "coupling.avoid.frequency_hz": (0.0, 1.0e6, True, False),
