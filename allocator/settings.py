@@ -22,7 +22,7 @@ RANGES = {
     "limits.axial_limit_um": (0.0, 1000.0, True, False),
     "limits.radial_velocity_limit_mm_s": (0.0, 1000.0, True, False),
     "limits.axial_velocity_limit_mm_s": (0.0, 1000.0, True, False),
-    "limits.roundness_limit_um": (0.0, 1000.0, True, False),
+    "limits.roundness_limit_um": (0.0, 10000.0, True, False),
     "limits.contact_fraction": (0.0, 1.0, True, False),
     "limits.speed_range_rpm": (10.0, 100000.0, False, False),
     "limits.speeds_rpm": (10.0, 100000.0, False, False),
