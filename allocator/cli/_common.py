@@ -112,9 +112,29 @@ def command_line() -> str:
     return "wavetol " + " ".join(shlex.quote(a) for a in sys.argv[1:])
 
 
+def json_safe(obj):
+    """``obj`` with every NaN or infinity replaced by null (JSON has no such numbers; a reader of ours or of any
+    other tool would choke on the ``NaN`` token), numpy scalars as plain numbers."""
+    import math
+
+    if isinstance(obj, dict):
+        return {k: json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_safe(v) for v in obj]
+    if hasattr(obj, "item") and not isinstance(obj, (str, bytes)):  # numpy scalar
+        obj = obj.item()
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
+def json_text(doc) -> str:
+    """Strict JSON (no NaN / Infinity tokens), indented, with a final newline."""
+    return json.dumps(json_safe(doc), indent=2, allow_nan=False) + "\n"
+
+
 def print_json(doc) -> None:
-    json.dump(doc, sys.stdout, indent=2)
-    sys.stdout.write("\n")
+    sys.stdout.write(json_text(doc))
 
 
 def write_text(path: str | Path, text: str, flag: str = "--out") -> None:

@@ -9,8 +9,8 @@ from pathlib import Path
 from surrogate.errors import InvalidInputError
 
 from .. import parsing
-from ._common import (EXIT_FAILURE, add_spec_argument, build_progress, print_json, progress_bar, report, use_file_backend,
-                      write_text)
+from ._common import (EXIT_FAILURE, add_spec_argument, build_progress, json_text, print_json, progress_bar, report,
+                      use_file_backend, write_text)
 
 
 LIMIT_FLAGS = (
@@ -248,7 +248,6 @@ def cmd_verify(args) -> int:
 
 
 def cmd_sweep(args) -> int:
-    import json
 
     from ..config import load_case
     from ..sweeps import PARAMS, sweep, sweep_csv, write_sweep_plot
@@ -268,7 +267,7 @@ def cmd_sweep(args) -> int:
         bar.close()
     out = Path(args.out)
     write_text(out / "sweep.csv", sweep_csv(result))
-    write_text(out / "sweep.json", json.dumps(result, indent=2) + "\n")
+    write_text(out / "sweep.json", json_text(result))
     use_file_backend()
     files = write_sweep_plot(result, out)
     if args.json:

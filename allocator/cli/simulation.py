@@ -4,14 +4,13 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import sys
 from pathlib import Path
 
 from surrogate.errors import InvalidInputError
 
 from .. import parsing
-from ._common import EXIT_FAILURE, EXIT_INTERRUPTED, command_line, counter, print_json, progress_bar
+from ._common import EXIT_FAILURE, EXIT_INTERRUPTED, command_line, counter, json_text, print_json, progress_bar
 
 
 def _config_system(path):
@@ -108,6 +107,7 @@ def cmd_simulate(args) -> int:
     finally:
         bar.close()
     doc = sim.as_dict()
+    doc["runs"] = [_reported(run) for run in doc["runs"]]
     if out_path is not None:
         _write(out_path, doc)
     if args.json:
@@ -252,6 +252,18 @@ TABLE_COLUMNS = ("order", "amplitude_um", "speed_rpm", "race", "radial_rms_um", 
                "strongest_line_hz", "min_ball_load_n", "contact_lost", "method", "converged")
 
 
+RESPONSE_KEYS = ("radial_rms_um", "axial_rms_um", "radial_velocity_rms_mm_s", "axial_velocity_rms_mm_s",
+                 "radial_offset_um", "axial_offset_um", "min_ball_load_n")
+
+
+def _reported(run: dict) -> dict:
+    """A run as reported: one that did not reach a steady state has null values (and no lines), never numbers
+    that look like results."""
+    if run["converged"]:
+        return run
+    return {**run, **{k: None for k in RESPONSE_KEYS}, "lines": [], "ball_pass_lines": []}
+
+
 def _run_row(run: dict) -> dict:
     row = {k: run.get(k) for k in TABLE_COLUMNS if k != "strongest_line_hz"}
     lines = run["lines"]
@@ -264,7 +276,7 @@ def _write(path: Path, doc: dict) -> None:
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         if path.suffix.lower() == ".json":
-            path.write_text(json.dumps(doc, indent=2) + "\n")
+            path.write_text(json_text(doc))
         else:
             buf = io.StringIO()
             writer = csv.DictWriter(buf, fieldnames=TABLE_COLUMNS)
@@ -289,6 +301,10 @@ def _table(doc: dict) -> str:
     for run in doc["runs"]:
         row = _run_row(run)
         line = row["strongest_line_hz"]
+        if row["radial_rms_um"] is None:
+            out.append(f"{row['order']:>5} {row['amplitude_um']:>8.4g} {row['speed_rpm']:>9.1f} {row['race']:>5} "
+                       "  no steady state reached: no values")
+            continue
         out.append(f"{row['order']:>5} {row['amplitude_um']:>8.4g} {row['speed_rpm']:>9.1f} {row['race']:>5} "
                    f"{row['radial_rms_um']:>13.4e} {row['axial_rms_um']:>12.4e} "
                    f"{row['radial_velocity_rms_mm_s']:>12.4e} {row['axial_velocity_rms_mm_s']:>11.4e} "
