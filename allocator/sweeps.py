@@ -103,6 +103,12 @@ def sweep(param: str, values, system: System | None = None, settings: Settings |
         raise InvalidInputError("values", values, "must be numbers") from None
     if not values:
         raise InvalidInputError("values", [], "must hold at least one value")
+    for v in values:  # a value outside what the model takes is bad input, refused before any work
+        try:
+            _point_setup(param, v, system, settings)
+        except InvalidInputError as exc:
+            raise InvalidInputError("values", v, f"{exc.field} {exc.allowed}" if exc.field != "values"
+                                    else exc.allowed) from None
     rows = []
     base_problem = None
     warm = None

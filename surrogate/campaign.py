@@ -94,6 +94,12 @@ class Grid:
             raise InvalidInputError("amplitudes_um", [a * 1e6 for a in self.amplitudes], "every value must be > 0")
         if isinstance(self.holdout, bool) or not isinstance(self.holdout, int) or self.holdout < 0:
             raise InvalidInputError("holdout", self.holdout, "must be an integer >= 0")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or not 0 <= self.seed < 2 ** 63:
+            raise InvalidInputError("seed", self.seed, "must be an integer from 0 to 2^63 - 1")
+        n = len(self.orders) * len(self.amplitudes) * len(self.speeds) + self.holdout
+        if n > MAX_CAMPAIGN_RUNS:
+            raise InvalidInputError("grid", f"{n} runs", f"exceeds the budget of {MAX_CAMPAIGN_RUNS} runs per campaign "
+                                                         "(days on one machine); split it into several campaigns")
 
     def runs(self) -> list[tuple[str, Run]]:
         """(split, run) for every run id 0 .. N-1: grid runs first (orders, then amplitudes, then speeds)."""
@@ -118,6 +124,10 @@ class Grid:
     def from_dict(cls, d: dict) -> "Grid":
         return cls(tuple(d["orders"]), tuple(a * 1e-6 for a in d["amplitudes_um"]),
                    tuple(s * RPM for s in d["speeds_rpm"]), d["race"], d["holdout"], d["seed"])
+
+
+MAX_CAMPAIGN_RUNS = 1_000_000
+"""Run budget of one campaign (about 3 hours at 100 runs/s on 2 cores; the built-in surrogate took 21,000)."""
 
 
 def _round_sig(x: float) -> float:

@@ -39,7 +39,7 @@ from scipy.interpolate import NdBSpline, make_interp_spline
 from .physics.assembly import Assembly, static_equilibrium
 from .campaign import CampaignData
 from .physics.config import system_from_document, system_hash, system_to_document
-from .errors import InvalidInputError
+from .errors import FileInputError, InvalidInputError
 from .physics.kinematics import frequencies
 from .physics.system import RPM, System
 
@@ -133,9 +133,11 @@ class WavinessSurrogate:
         g = data.grid
         if g.race != "outer":
             raise InvalidInputError("campaign race", g.race, "the surrogate models outer-race waviness")
-        if len(g.amplitudes) < 2 or len(g.speeds) < 2:
+        need = self.degree + 1
+        if len(g.amplitudes) < need or len(g.speeds) < need:
             raise InvalidInputError("campaign grid", f"{len(g.amplitudes)} amplitudes x {len(g.speeds)} speeds",
-                                    "needs at least 2 of each")
+                                    f"needs at least {need} of each for splines of degree {self.degree} (the "
+                                    "allocation's CasADi form is cubic: 4 amplitudes and 4 speeds)")
         amps_um = np.array(sorted(a * 1e6 for a in g.amplitudes))
         rpms = np.array(sorted(s / RPM for s in g.speeds))
         orders = sorted(g.orders)
@@ -511,23 +513,35 @@ class WavinessSurrogate:
 
     @classmethod
     def load(cls, path: str | Path) -> "WavinessSurrogate":
+        """Read a surrogate file (gzip when it ends in ``.gz``), at most ``MAX_FILE_BYTES`` of JSON once
+        decompressed; anything else is one input error naming the file."""
+        import stat
+        import zlib
+
         path = Path(path)
         try:
+            if not stat.S_ISREG(path.stat().st_mode):
+                raise FileInputError(path, "is not a regular file (a folder, FIFO or device); give a surrogate file")
             if path.suffix == ".gz":
-                with gzip.open(path, "rt", encoding="utf-8") as fh:
-                    doc = json.load(fh)
+                with gzip.open(path, "rb") as fh:
+                    raw = fh.read(MAX_FILE_BYTES + 1)  # a gzip bomb stops here, not in memory
             else:
-                doc = json.loads(path.read_text())
+                with open(path, "rb") as fh:
+                    raw = fh.read(MAX_FILE_BYTES + 1)
+            if len(raw) > MAX_FILE_BYTES:
+                raise FileInputError(path, f"holds more than {MAX_FILE_BYTES // 2 ** 20} MiB of JSON (decompressed); "
+                                           "a surrogate is a few MiB: not a surrogate file")
+            doc = json.loads(raw.decode("utf-8"))
         except FileNotFoundError:
-            raise InvalidInputError("surrogate", str(path), "file not found") from None
-        except (OSError, ValueError, EOFError) as exc:
-            raise InvalidInputError("surrogate", str(path), f"is not a readable surrogate ({exc})") from None
+            raise FileInputError(path, "file not found") from None
+        except (OSError, ValueError, EOFError, zlib.error) as exc:
+            raise FileInputError(path, f"is not a readable surrogate ({type(exc).__name__}: {exc})") from None
         return cls.from_document(doc, str(path))
 
     @classmethod
     def from_document(cls, doc: dict, where: str = "surrogate") -> "WavinessSurrogate":
-        if doc.get("format") != FORMAT or doc.get("version") != VERSION:
-            raise InvalidInputError("surrogate", where, f"must be a {FORMAT} file of version {VERSION}")
+        if not isinstance(doc, dict) or doc.get("format") != FORMAT or doc.get("version") != VERSION:
+            raise FileInputError(where, f"must be a {FORMAT} document (a JSON object) of version {VERSION}")
         try:
             m = cls(degree=max(doc["spline"]["degree"]))
             m.orders_ = np.array(doc["orders"], dtype=int)
@@ -546,9 +560,52 @@ class WavinessSurrogate:
             m.uncertainty_ = doc["uncertainty"]
             m.validation_ = doc["validation"]
             m.provenance_ = doc["provenance"]
-        except (KeyError, TypeError, ValueError) as exc:
-            raise InvalidInputError("surrogate", where, f"is damaged or incomplete ({exc!r})") from None
+        except InvalidInputError as exc:
+            raise FileInputError(where, f"holds a configuration that is refused: {exc}") from None
+        except (KeyError, TypeError, ValueError, AttributeError) as exc:
+            raise FileInputError(where, f"is damaged or incomplete ({type(exc).__name__}: {exc})") from None
+        _check_consistent(m, where)
         if system_hash(m.system_) != m.system_hash_:
-            raise InvalidInputError("surrogate", where, "config_hash does not match its configuration")
-        m._build_numpy()
+            raise FileInputError(where, "config_hash does not match its configuration")
+        try:
+            m._build_numpy()
+        except (ValueError, IndexError, TypeError) as exc:
+            raise FileInputError(where, f"is inconsistent ({type(exc).__name__}: {exc})") from None
         return m
+
+
+MAX_FILE_BYTES = 256 * 2 ** 20
+"""Largest surrogate document read, decompressed (the built-in one is about 2 MiB)."""
+
+
+def _check_consistent(m: "WavinessSurrogate", where: str) -> None:
+    """Shapes, degrees, knots and indices of a loaded surrogate agree with each other (else one input error)."""
+
+    def bad(what):
+        return FileInputError(where, f"is inconsistent: {what}")
+
+    n_o, n_a, n_s = len(m.orders_), len(m.amplitudes_um_), len(m.speeds_rpm_)
+    if m.orders_.ndim != 1 or n_o < 1 or len(set(m.orders_.tolist())) != n_o or m.orders_.min() < 1:
+        raise bad("orders must be distinct positive integers")
+    for name, arr in (("amplitudes_um", m.amplitudes_um_), ("speeds_rpm", m.speeds_rpm_)):
+        if arr.ndim != 1 or len(arr) < 2 or not np.all(np.isfinite(arr)) or not np.all(np.diff(arr) > 0) \
+                or arr[0] <= 0:
+            raise bad(f"{name} must be at least 2 rising positive numbers")
+    if len(m.spline_degree_) != 2 or any(not isinstance(d, int) or not 1 <= d <= 5 for d in m.spline_degree_):
+        raise bad(f"spline degree {list(m.spline_degree_)} must be two integers from 1 to 5")
+    if len(m.knots_) != 2:
+        raise bad("the spline needs two knot vectors")
+    n_coef = []
+    for t, d in zip(m.knots_, m.spline_degree_):
+        if t.ndim != 1 or len(t) < 2 * (d + 1) or not np.all(np.isfinite(t)) or np.any(np.diff(t) < 0):
+            raise bad(f"a knot vector must be at least {2 * (d + 1)} non-decreasing finite numbers")
+        n_coef.append(len(t) - d - 1)
+    want = (n_o, len(QUANTITIES), n_coef[0], n_coef[1])
+    if m.coefficients_.shape != want or not np.all(np.isfinite(m.coefficients_)):
+        raise bad(f"coefficients of shape {m.coefficients_.shape} (finite) expected {want}")
+    if m.harmonic_.shape != (n_o, len(QUANTITIES)) or m.harmonic_.min() < 0:
+        raise bad(f"harmonic of shape {m.harmonic_.shape} expected {(n_o, len(QUANTITIES))}, non-negative")
+    if m.floor_um_.shape != (len(QUANTITIES),) or not np.all(np.isfinite(m.floor_um_)):
+        raise bad(f"floor_um of shape {m.floor_um_.shape} expected ({len(QUANTITIES)},)")
+    if m.amax_index_.shape != (n_o, n_s) or m.amax_index_.min() < 0 or m.amax_index_.max() >= n_a:
+        raise bad(f"amplitude_max_index of shape {m.amax_index_.shape} expected {(n_o, n_s)}, indices 0..{n_a - 1}")

@@ -91,7 +91,7 @@ def cmd_simulate(args) -> int:
     from surrogate.physics.system import RPM
 
     system = _config_system(args.config)
-    orders = parsing.int_list("--orders", args.orders, lo=1, hi=10000)
+    orders = parsing.int_list("--orders", args.orders, lo=1, hi=500)
     amps_um = parsing.float_list("--amplitude-um", args.amplitude_um, lo=0.0, lo_open=False)
     if args.speed_rpm is None:
         speeds_rpm = [system.operation.speed_rpm]
@@ -125,7 +125,7 @@ def cmd_campaign(args) -> int:
     from surrogate.campaign import Grid, run_campaign
 
     system = _config_system(args.config)
-    orders = parsing.int_list("--orders", args.orders, lo=1, hi=10000)
+    orders = parsing.int_list("--orders", args.orders, lo=1, hi=500)
     amps = parsing.grid("--amplitude-um", args.amplitudes_um, "log")
     speeds = parsing.grid("--speed-rpm", args.speeds_rpm, "lin")
     if args.workers is not None and args.workers < 1:
@@ -178,7 +178,7 @@ def cmd_predict(args) -> int:
     from surrogate.model import WavinessSurrogate
 
     model = WavinessSurrogate.load(args.surrogate) if args.surrogate else builtin_surrogate()
-    orders = parsing.int_list("--orders", args.orders, lo=1, hi=10000)
+    orders = parsing.int_list("--orders", args.orders, lo=1, hi=500)
     amps = parsing.float_list("--amplitude-um", args.amplitude_um, lo=0.0, lo_open=True)
     speeds = parsing.float_list("--speed-rpm", args.speed_rpm, lo=0.0, lo_open=True)
     system = model.system_

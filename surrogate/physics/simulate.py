@@ -20,7 +20,7 @@ from .dynamics import (Batch, Trajectory, ball_pass_period, excitation, periodic
 from ..errors import InvalidInputError
 from .kinematics import Frequencies, frequencies
 from .response import induced_response, lines_above, whirl_radii
-from .system import RPM, System
+from .system import RPM, System, plausible
 from .waviness import Waviness
 
 METHODS = ("auto", "periodic", "transient")
@@ -40,6 +40,7 @@ class Run:
             raise InvalidInputError("waviness", type(self.waviness).__name__, "must be a Waviness")
         if not (isinstance(self.speed, (int, float)) and math.isfinite(self.speed) and self.speed > 0):
             raise InvalidInputError("speed_rpm", self.speed, "must be a positive number")
+        plausible("operation.speed_rpm", self.speed / RPM, field="speed_rpm")
 
 
 def grid_runs(orders: Iterable[int], amplitudes: Iterable[float], speeds: Iterable[float],
@@ -199,6 +200,13 @@ class Simulation:
                 "runs": [r.as_dict() for r in self.results]}
 
 
+MAX_RUNS = 20_000
+"""Runs per :func:`simulate` call (minutes on 2 cores); larger jobs are campaigns, which resume."""
+MAX_STEPS_PER_PERIOD = 200_000
+"""RK4 steps per ball-pass period: the steps resolve twice the highest natural frequency, so a ball-pass frequency
+far below it (a speed of 1 rpm, a shaft of 1 mg) needs millions and looks like a hang."""
+
+
 def simulate(system: System, runs: Sequence[Run], options: Options | None = None,
              progress: Callable[[int], None] | None = None) -> Simulation:
     """Simulate every run and return the waviness-induced responses in the order given.
@@ -222,6 +230,9 @@ def simulate(system: System, runs: Sequence[Run], options: Options | None = None
     runs = list(runs)
     if not runs:
         raise InvalidInputError("runs", [], "must hold at least one run")
+    if len(runs) > MAX_RUNS:
+        raise InvalidInputError("runs", f"{len(runs)} runs", f"exceeds the budget of {MAX_RUNS} runs per simulate "
+                                                             "call; a campaign resumes and can take more")
     asm = Assembly.build(system)
     eq = static_equilibrium(asm)
     inner = np.array([r.waviness.race == "inner" for r in runs])
@@ -230,6 +241,12 @@ def simulate(system: System, runs: Sequence[Run], options: Options | None = None
     periodic = (~inner) & (options.method != "transient")
     full = Batch.from_runs([(r.waviness, r.speed) for r in runs])
     n_steps = options.steps_per_period or steps_per_period(asm, eq, full, options.points_per_cycle)
+    if n_steps > MAX_STEPS_PER_PERIOD:
+        f_n = max(m.frequency for m in eq.modes)
+        raise InvalidInputError("speed_rpm", float(f"{min(r.speed for r in runs) / RPM:.6g}"),
+                                f"needs {n_steps} RK4 steps per ball-pass period (budget {MAX_STEPS_PER_PERIOD}): the "
+                                f"{f_n:.4g} Hz natural frequency is resolved at a ball-pass frequency far below it; "
+                                "raise the speed (or the shaft mass)")
     out: list[RunResult | None] = [None] * len(runs)
     for mask, method in ((periodic, "periodic"), (~periodic, "transient")):
         idx = np.flatnonzero(mask)

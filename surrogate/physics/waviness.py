@@ -18,6 +18,12 @@ from ..errors import InvalidInputError
 RACES = ("outer", "inner")
 
 
+MAX_ORDER = 500
+"""Highest waviness order modelled (the Hertz contact treats a lobe as long against the contact ellipse)."""
+MAX_AMPLITUDE_UM = 100.0
+"""Largest amplitude of one order [um]: far past loss of contact on any preloaded bearing."""
+
+
 @dataclass(frozen=True)
 class Waviness:
     """Waviness spectrum of one race.
@@ -49,10 +55,10 @@ class Waviness:
                                     f"needs one amplitude and phase per order ({len(orders)} orders)")
         orders = tuple(v.integer("order", k) for k in orders)
         for k in orders:
-            v.in_range("order", k, 1, 10000)
+            v.in_range("order", k, 1, MAX_ORDER)
         amps = tuple(v.real("amplitude_m", a) for a in amps)
         for a in amps:
-            v.in_range("amplitude_um", a * 1e6, 0.0, None)
+            v.in_range("amplitude_um", a * 1e6, 0.0, MAX_AMPLITUDE_UM, why="raceway waviness is micrometres")
         phases = tuple(v.real("phase_rad", p) for p in phases)
         if self.race not in RACES:
             raise InvalidInputError("race", self.race, "must be 'outer' or 'inner'")

@@ -179,10 +179,68 @@ def test_unfitted_model_refuses_to_predict():
 
 
 def test_training_needs_hold_out_runs(tmp_path, table1):
-    g = Grid((9,), (0.05e-6, 0.1e-6), (4000 * RPM, 5000 * RPM))
+    g = Grid((9,), tuple(a * 1e-6 for a in (0.02, 0.05, 0.1, 0.2)), tuple(s * RPM for s in (4000, 4500, 5000, 5500)))
     run_campaign(table1, g, tmp_path, workers=1)
     with pytest.raises(InvalidInputError, match="--holdout"):
         train(tmp_path, tmp_path / "s.json")
+
+
+def test_training_refuses_a_grid_the_allocation_could_not_use(tmp_path, table1):
+    """3 amplitudes cannot make the cubic splines the allocation's CasADi form needs: refused when training,
+    not later by allocate."""
+    g = Grid((9,), (0.05e-6, 0.1e-6, 0.2e-6), tuple(s * RPM for s in (4000, 4500, 5000, 5500)), holdout=2)
+    run_campaign(table1, g, tmp_path, workers=1)
+    with pytest.raises(InvalidInputError, match="3 amplitudes x 4 speeds.*needs at least 4 of each"):
+        train(tmp_path, tmp_path / "s.json")
+
+
+def _damaged(doc, path):
+    import copy
+
+    d = copy.deepcopy(doc)
+    path(d)
+    return d
+
+
+@pytest.mark.parametrize("damage, needle", [
+    (lambda d: d["spline"].update(degree=[3, 9]), "spline degree [3, 9]"),
+    (lambda d: d["spline"]["knots"][0].pop(), "coefficients of shape"),
+    (lambda d: d["spline"]["knots"][1].reverse(), "knot vector must be"),
+    (lambda d: d["spline"]["coefficients"].update({"7": [[1.0]]}), "damaged or incomplete (ValueError"),
+    (lambda d: d.update(floor_um=[0.0]), "floor_um of shape"),
+    (lambda d: d["amplitude_max_index"].update({"7": [99] * len(d["speeds_rpm"])}), "amplitude_max_index"),
+    (lambda d: d.update(amplitudes_um=[0.1, 0.05]), "amplitudes_um must be"),
+    (lambda d: d.update(orders=[7, 7, 9]), "orders must be distinct"),
+    (lambda d: d.pop("harmonic"), "damaged or incomplete"),
+    (lambda d: d["config"]["bearing"].update(ball_count=2), "configuration that is refused"),
+])
+def test_damaged_surrogate_files_are_one_line_refusals(trained, tmp_path, damage, needle):
+    model, _, _ = trained
+    doc = json.loads(json.dumps(model.to_document()))
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps(_damaged(doc, damage)))
+    with pytest.raises(InvalidInputError) as info:
+        WavinessSurrogate.load(path)
+    msg = str(info.value)
+    assert msg.startswith(f"{path}: ") and needle in msg and "\n" not in msg
+
+
+def test_unreadable_surrogate_files_are_refused_by_name(tmp_path, monkeypatch):
+    from surrogate import model as model_module
+
+    cases = {"list.json": b"[1, 2, 3]", "null.json": b"null", "latin.json": b"\xe9\xe8",
+             "zlib.json.gz": gzip.compress(b"{}" * 100)[:30] + b"\x00" * 40}
+    for name, body in cases.items():
+        (tmp_path / name).write_bytes(body)
+        with pytest.raises(InvalidInputError, match=f"^{tmp_path / name}: "):
+            WavinessSurrogate.load(tmp_path / name)
+    bomb = tmp_path / "bomb.json.gz"
+    bomb.write_bytes(gzip.compress(b" " * (2 * 2 ** 20)))  # 2 MiB of blanks in a few kB
+    monkeypatch.setattr(model_module, "MAX_FILE_BYTES", 2 ** 20)
+    with pytest.raises(InvalidInputError, match="holds more than 1 MiB of JSON"):
+        WavinessSurrogate.load(bomb)
+    with pytest.raises(InvalidInputError, match="is not a regular file"):
+        WavinessSurrogate.load(tmp_path)
 
 
 def test_symbolic_speed_path_agrees_with_numeric_speed_path(trained):
