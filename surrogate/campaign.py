@@ -48,6 +48,9 @@ VERSION = 1
 MANIFEST = "manifest.json"
 RUNS = "runs.csv"
 FAILURES = "failures.csv"
+LOCK = ".lock"
+"""Held (flock) by the process running a campaign, with its pid inside; released by the kernel when it ends,
+however it ends (kill -9 included)."""
 
 RUN_COLUMNS = (
     ["run_id", "split", "order", "amplitude_um", "speed_rpm", "race", "radial_rms_um", "axial_rms_um",
@@ -403,11 +406,67 @@ def load_manifest(directory: str | Path) -> dict:
         doc = json.loads(path.read_text())
     except FileNotFoundError:
         raise InvalidInputError("campaign", str(directory), f"has no {MANIFEST}: not a wavetol campaign") from None
-    except (OSError, json.JSONDecodeError) as exc:
-        raise InvalidInputError(str(path), "manifest", f"cannot be read ({exc})") from None
-    if doc.get("format") != FORMAT or doc.get("version") != VERSION:
-        raise InvalidInputError(str(path), doc.get("format"), f"must be a {FORMAT} manifest of version {VERSION}")
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise FileInputError(path, f"cannot be read ({type(exc).__name__}: {exc})") from None
+    if not isinstance(doc, dict) or doc.get("format") != FORMAT or doc.get("version") != VERSION:
+        raise FileInputError(path, f"must be a {FORMAT} manifest (a JSON object) of version {VERSION}")
     return doc
+
+
+def _write_atomically(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file and a rename: a crash leaves the old file or the new
+    one, never a torn one."""
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "w") as fh:
+        fh.write(text)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+def _acquire_lock(directory: Path):
+    """The campaign's lock on ``directory`` (an open file; closing it releases), or an input error naming the pid
+    of the process that holds it."""
+    try:
+        import fcntl
+    except ImportError:  # no flock on this platform: run unlocked
+        return None
+    fh = open(directory / LOCK, "a+")
+    try:
+        fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        fh.seek(0)
+        holder = fh.read().strip() or "unknown"
+        fh.close()
+        raise InvalidInputError("directory", str(directory), f"is in use by another campaign (pid {holder}); wait "
+                                                             "for it to finish, or choose another --out") from None
+    fh.truncate(0)
+    fh.write(f"{os.getpid()}\n")
+    fh.flush()
+    return fh
+
+
+def _data_rows(path: Path) -> int:
+    """Complete data rows in a runs table (lines after the header)."""
+    if not path.exists():
+        return 0
+    raw = path.read_bytes()
+    return max(raw.count(b"\n") - 1, 0)
+
+
+def _disk_error(exc: OSError, path: Path, report: "CampaignReport | None" = None) -> Exception:
+    """An OSError while writing a campaign as one named error: bad input (exit 2) for a directory that cannot be
+    written, a failure (exit 1) that says how to resume for a full disk."""
+    import errno
+
+    from .errors import WavetolError
+
+    if exc.errno in (errno.ENOSPC, errno.EDQUOT):
+        done = f" after {report.done} of {report.total} runs" if report else ""
+        return WavetolError(f"{path}: no space left on the device{done}; every finished run is kept: free space and "
+                            "run the same command again to resume")
+    return InvalidInputError("directory", str(path.parent if path.suffix else path),
+                             f"cannot be written ({exc.strerror}): choose a writable --out")
 
 
 def run_campaign(system: System, grid: Grid, directory: str | Path, workers: int | None = None,
@@ -443,35 +502,60 @@ def run_campaign(system: System, grid: Grid, directory: str | Path, workers: int
     workers = os.cpu_count() or 1 if workers is None else workers
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise InvalidInputError("workers", workers, "must be an integer >= 1")
+    if not str(directory).strip():
+        raise InvalidInputError("directory", str(directory), "must name a directory (an empty name would be the "
+                                                             "current one)")
     directory = Path(directory)
     manifest = manifest_for(system, grid, options)
     runs = grid.runs()
     expected = {i: sr for i, sr in enumerate(runs)}
     try:
         directory.mkdir(parents=True, exist_ok=True)
+        lock = _acquire_lock(directory)
     except OSError as exc:
-        raise InvalidInputError("directory", str(directory), f"cannot be created ({exc.strerror})") from None
+        raise InvalidInputError("directory", str(directory), f"cannot be created or written ({exc.strerror})") from None
+    try:
+        return _run_locked(system, grid, directory, manifest, runs, expected, workers, executor, scheduler,
+                           options, batch_size, progress, dask_processes, command)
+    finally:
+        if lock is not None:
+            lock.close()
+
+
+def _run_locked(system, grid, directory, manifest, runs, expected, workers, executor, scheduler, options,
+                batch_size, progress, dask_processes, command) -> CampaignReport:
     mpath, rpath = directory / MANIFEST, directory / RUNS
-    if mpath.exists():
-        old = load_manifest(directory)
-        for key, what in (("config_hash", "configuration"), ("grid", "run grid"), ("simulator", "simulator settings")):
-            if old.get(key) != manifest[key]:
-                raise InvalidInputError("directory", str(directory),
-                                        f"holds a campaign with another {what}; resume it with the same command "
-                                        "or choose a new --out directory")
-    else:
+    if command:
+        manifest["command"] = command
+    try:
+        if mpath.exists() and not _manifest_damaged(mpath):
+            old = load_manifest(directory)
+            for key, what in (("config_hash", "configuration"), ("grid", "run grid"),
+                              ("simulator", "simulator settings")):
+                if old.get(key) != manifest[key]:
+                    raise InvalidInputError("directory", str(directory),
+                                            f"holds a campaign with another {what}; resume it with the same command "
+                                            "or choose a new --out directory")
+        elif mpath.exists() and _data_rows(rpath):  # damaged, and runs on disk that it alone can vouch for
+            raise FileInputError(mpath, f"is empty or damaged and {_data_rows(rpath)} runs are on disk whose "
+                                        "configuration it held; restore it from a copy, or keep the runs aside and "
+                                        f"start again: mv {directory} {directory}.damaged && "
+                                        f"{command or 'wavetol campaign ...'}")
+        else:
+            if rpath.exists() and not mpath.exists() and not _torn_header(rpath):
+                raise InvalidInputError("directory", str(directory), f"has a {RUNS} without a {MANIFEST}; choose a "
+                                                                     "new directory")
+            _write_atomically(mpath, json.dumps(manifest, indent=2) + "\n")  # new, or damaged with nothing lost
+        if rpath.exists() and _torn_header(rpath):
+            rpath.unlink()  # an empty or torn header and no run: nothing to lose, written again below
+        torn = False
         if rpath.exists():
-            raise InvalidInputError("directory", str(directory), f"has a {RUNS} without a {MANIFEST}; choose a new directory")
-        if command:
-            manifest["command"] = command
-        mpath.write_text(json.dumps(manifest, indent=2) + "\n")
-    torn = False
-    if rpath.exists():
-        rows, torn = read_rows(rpath, expected, repair_torn=True)
-    else:
-        rows = {}
-        with open(rpath, "w") as fh:
-            fh.write(_csv_line(RUN_COLUMNS))
+            rows, torn = read_rows(rpath, expected, repair_torn=True)
+        else:
+            rows = {}
+            _write_atomically(rpath, _csv_line(RUN_COLUMNS))
+    except OSError as exc:
+        raise _disk_error(exc, mpath) from None
     todo = [(i, sp, r) for i, (sp, r) in enumerate(runs) if i not in rows]
     report = CampaignReport(directory, len(runs), len(rows), 0, dropped_torn_row=torn)
     if progress:
@@ -489,10 +573,30 @@ def run_campaign(system: System, grid: Grid, directory: str | Path, workers: int
                     report.failures += fails
                     if progress:
                         progress(report.done, report.total)
+        except OSError as exc:  # a full disk mid-campaign: the rows written stay, a torn one is cut on resume
+            raise _disk_error(exc, rpath, report) from None
         finally:
             ex.close()
-    _write_failures(directory / FAILURES, report.failures)
+    try:
+        _write_failures(directory / FAILURES, report.failures)
+    except OSError as exc:
+        raise _disk_error(exc, directory / FAILURES, report) from None
     return report
+
+
+def _torn_header(path: Path) -> bool:
+    """True when a runs table is empty or holds only part of its header (a crash while it was created)."""
+    raw = path.read_bytes()
+    return b"\n" not in raw and _csv_line(RUN_COLUMNS).encode().startswith(raw)
+
+
+def _manifest_damaged(path: Path) -> bool:
+    """True when the manifest is empty or not a JSON object (a torn write by an older version, a full disk)."""
+    try:
+        doc = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        return True
+    return not isinstance(doc, dict)
 
 
 def _write_failures(path: Path, failures: list[dict]) -> None:

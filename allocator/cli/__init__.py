@@ -27,6 +27,8 @@ def build_parser() -> Parser:
                     epilog="exit status: 0 success, 1 numerical failure / failed check, 2 bad input, "
                            "130 interrupted")
     parser.add_argument("--version", action="version", version=f"wavetol {__version__}")
+    parser.add_argument("--debug", action="store_true",
+                        help="on an internal error (a bug), show its traceback (also WAVETOL_DEBUG=1)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     allocation.add_config_parser(sub)
     simulation.add_parsers(sub)
@@ -53,6 +55,9 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help(sys.stderr)
         return EXIT_USAGE
     prog = f"wavetol {args.command}"
+    if getattr(args, "out", None) is not None and not str(args.out).strip():
+        print(f"{prog}: error: --out = {args.out!r} is not allowed: must name a file or directory", file=sys.stderr)
+        return EXIT_USAGE
     try:
         return int(args.func(args) or 0)
     except InvalidInputError as exc:
@@ -69,6 +74,13 @@ def main(argv: list[str] | None = None) -> int:
 
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
-    except Exception as exc:  # last resort: one line, never a traceback
-        print(f"{prog}: internal error: {type(exc).__name__}: {exc}", file=sys.stderr)
+    except Exception as exc:  # last resort, for bugs only: one line, the traceback on request
+        import os
+
+        if args.debug or os.environ.get("WAVETOL_DEBUG", "") not in ("", "0"):
+            import traceback
+
+            traceback.print_exc()
+        print(f"{prog}: internal error: {type(exc).__name__}: {exc} (a bug: please report it with the output of "
+              "--debug)", file=sys.stderr)
         return EXIT_FAILURE

@@ -195,9 +195,12 @@ def cmd_allocate(args) -> int:
         result = allocate(system, settings, surrogate=args.surrogate, solver=args.solver, progress=progress,
                           report=report, process=args.process, catalog=args.catalog,
                           capability_factor=args.capability_factor)
+        drawing = result.spec.drawing(args.resolution_um, problem=result.problem) if args.drawing else None
+    except BaseException:
+        set_aside_earlier_results(args.out)  # "no spec written" must be true of the directory too
+        raise
     finally:
         close()
-    drawing = result.spec.drawing(args.resolution_um, problem=result.problem) if args.drawing else None
     files = result.write(args.out, plots=not args.no_plots)
     if drawing is not None:
         write_text(Path(args.out) / "drawing.csv", drawing.csv())
@@ -214,6 +217,25 @@ def cmd_allocate(args) -> int:
 
             print(comparison_line(result.spec.process))
     return 0
+
+
+RESULT_FILES = ("spec.json", "spec.csv", "drawing.csv") + tuple(f"{n}.{e}" for n in ("amplitudes", "campbell", "budget")
+                                                              for e in ("png", "svg"))
+
+
+def set_aside_earlier_results(directory) -> list[Path]:
+    """Rename the spec and figures an earlier allocate left in ``directory`` to ``*.stale``: after a failed
+    allocate no spec stands there to be mistaken for its result."""
+    moved = []
+    for name in RESULT_FILES:
+        p = Path(directory) / name
+        if p.is_file():
+            try:
+                p.replace(p.with_name(p.name + ".stale"))
+                moved.append(p)
+            except OSError:
+                pass  # a read-only directory: its old files are not ours to change
+    return moved
 
 
 def cmd_verify(args) -> int:

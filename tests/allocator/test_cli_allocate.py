@@ -59,10 +59,37 @@ def test_allocate_on_a_list_of_speeds(tmp_path):
 
 
 def test_infeasible_requirements_write_no_spec(tmp_path):
-    p = run("allocate", "--radial-limit-um", "0.00001", "--out", str(tmp_path / "o"))
+    """... and leave none from an earlier run standing in the directory: it is set aside as spec.json.stale."""
+    from allocator.cli import main
+
+    out = tmp_path / "o"
+    assert main(["allocate", "--out", str(out), "--no-plots", "--json"]) == 0
+    earlier = (out / "spec.json").read_text()
+    p = run("allocate", "--radial-limit-um", "0.00001", "--out", str(out))
     one_line_error(p, "--radial-limit-um = 1e-05 is not allowed: cannot be met")
     assert "process floor" in p.stderr
-    assert not (tmp_path / "o" / "spec.json").exists()
+    assert not (out / "spec.json").exists() and not (out / "spec.csv").exists()
+    assert (out / "spec.json.stale").read_text() == earlier
+
+
+def test_debug_shows_the_traceback_of_an_internal_error_only(monkeypatch, capsys):
+    from allocator.cli import build_parser, main
+
+    def bug(args):
+        raise ZeroDivisionError("a bug")
+
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction")
+    sub.choices["config"].set_defaults(func=bug)
+    monkeypatch.setattr("allocator.cli.build_parser", lambda: parser)
+    assert main(["config"]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "internal error: ZeroDivisionError: a bug" in err and "Traceback" not in err
+    assert main(["--debug", "config"]) == 1
+    assert "Traceback (most recent call last)" in capsys.readouterr().err
+    monkeypatch.setenv("WAVETOL_DEBUG", "1")
+    assert main(["config"]) == 1
+    assert "Traceback" in capsys.readouterr().err
 
 
 def test_a_surrogate_of_another_bearing_is_refused(tmp_path):

@@ -210,3 +210,63 @@ def test_the_dask_executor_without_dask_is_a_one_line_refusal(tmp_path, table1, 
     monkeypatch.setitem(sys.modules, "dask.distributed", None)  # as if the extra were not installed
     with pytest.raises(InvalidInputError, match="^executor = 'dask' .*needs the dask extra"):
         run_campaign(table1, small_grid(), tmp_path, executor="dask")
+
+
+def test_a_directory_in_use_is_refused_at_once_naming_the_holder(tmp_path, table1):
+    """Two concurrent campaigns once both exited 0 with every run twice; now the second is refused."""
+    held = campaign_mod._acquire_lock(tmp_path)
+    try:
+        with pytest.raises(InvalidInputError, match=rf"is in use by another campaign \(pid {os.getpid()}\)"):
+            run_campaign(table1, small_grid(), tmp_path, workers=1)
+    finally:
+        held.close()
+    report = run_campaign(table1, small_grid(), tmp_path, workers=1)  # released: the campaign runs
+    assert report.computed == 14 and sorted(ids(tmp_path)) == list(range(14))
+
+
+def test_torn_headers_and_empty_manifests_are_repaired_when_nothing_was_lost(tmp_path, table1):
+    g = small_grid(holdout=0)
+    for torn_header in (b"", b"run_id,spl"):
+        d = tmp_path / f"h{len(torn_header)}"
+        d.mkdir()
+        (d / RUNS).write_bytes(torn_header)  # a crash while the header was written
+        assert run_campaign(table1, g, d, workers=1).computed == 12
+        (d / MANIFEST).write_text("")  # a torn manifest with runs on disk: refused, with the way out
+        with pytest.raises(InvalidInputError, match=rf"manifest.json: is empty or damaged and 12 runs are on disk.*"
+                                                    rf"mv {d} {d}.damaged"):
+            run_campaign(table1, g, d, workers=1)
+    d = tmp_path / "empty"
+    d.mkdir()
+    (d / MANIFEST).write_text('{"form')  # damaged, but no run on disk: nothing lost, repaired
+    assert run_campaign(table1, g, d, workers=1).computed == 12
+
+
+def test_a_full_disk_is_a_named_failure_and_the_campaign_resumes(tmp_path, table1, monkeypatch):
+    import errno
+
+    from surrogate.errors import WavetolError
+
+    calls = {"n": 0}
+    real_fsync = os.fsync
+
+    def failing_fsync(fd):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        real_fsync(fd)
+
+    monkeypatch.setattr(campaign_mod.os, "fsync", failing_fsync)
+    with pytest.raises(WavetolError, match=r"runs.csv: no space left on the device after \d+ of 14 runs.*resume"):
+        run_campaign(table1, small_grid(), tmp_path, workers=1, batch_size=2)
+    monkeypatch.setattr(campaign_mod.os, "fsync", real_fsync)
+    report = run_campaign(table1, small_grid(), tmp_path, workers=1)
+    assert report.already_done > 0 and sorted(ids(tmp_path)) == list(range(14))
+
+
+def test_unwritable_or_empty_directories_are_input_errors(tmp_path, table1):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    with pytest.raises(InvalidInputError, match="cannot be created or written"):
+        run_campaign(table1, small_grid(), blocker / "sub", workers=1)
+    with pytest.raises(InvalidInputError, match="must name a directory"):
+        run_campaign(table1, small_grid(), "", workers=1)
