@@ -359,6 +359,17 @@ def results_csv(results: list[PartResult]) -> str:
     w.writeheader()
     for r in results:
         for row in r.rows:
-            w.writerow({**row, "measured_um": f"{row['measured_um']:.6g}", "allowed_um": f"{row['allowed_um']:.6g}",
+            w.writerow({**row, "part": text_cell(row["part"]), "reason": text_cell(row["reason"]),
+                        "measured_um": f"{row['measured_um']:.6g}", "allowed_um": f"{row['allowed_um']:.6g}",
                         "margin_um": f"{row['margin_um']:.6g}"})
     return buf.getvalue()
+
+
+FORMULA_STARTS = ("=", "+", "-", "@", "\t", "\r")
+
+
+def text_cell(value):
+    """A text cell a spreadsheet will not run as a formula (a part file named ``=HYPERLINK(...).csv``): a leading
+    ``'`` before =, +, -, @, tab or CR (the OWASP rule); numbers are written by the caller, unchanged."""
+    text = "" if value is None else str(value)
+    return "'" + text if text.startswith(FORMULA_STARTS) else text

@@ -262,3 +262,23 @@ def test_cli_check_echoes_the_practice_and_maps_flags(tmp_path, default_allocati
     bad = subprocess.run([WAVETOL, "check", str(part), "--spec", str(sp), "--uncertainty-um", "5"],
                          capture_output=True, text=True)
     assert bad.returncode == 2 and bad.stderr.startswith("wavetol check: error: --uncertainty-um = 5.0")
+
+
+def test_csv_results_neutralise_formulas_from_file_names(default_allocation, tmp_path):
+    """A part file named like a formula must not run in the spreadsheet that opens results.csv."""
+    import csv as csv_module
+    import io
+
+    from allocator.shopfloor.check import check, results_csv
+
+    spec, _ = default_allocation
+    th = np.arange(0, 360, 0.5)
+    names = ["=HYPERLINK(evil).csv", "+1.csv", "-2.csv", "@SUM(A1).csv", "plain.csv"]
+    for name in names:
+        (tmp_path / name).write_text("angle_deg,deviation_um\n" + "".join(f"{a},{0.001 * np.sin(np.radians(9 * a))}\n"
+                                                                        for a in th))
+    results = check([tmp_path / n for n in names], spec, predict=False)
+    rows = list(csv_module.DictReader(io.StringIO(results_csv(results))))
+    parts = {r["part"] for r in rows}
+    assert parts == {"'=HYPERLINK(evil).csv", "'+1.csv", "'-2.csv", "'@SUM(A1).csv", "plain.csv"}
+    assert all(float(r["margin_um"]) == float(r["margin_um"]) for r in rows)  # numbers stay numbers, "-" and all
