@@ -160,6 +160,9 @@ def allocate(system: System | None = None, settings: Settings | None = None, *, 
     if settings.cost.model == "yield" and process is None:
         raise InvalidInputError("cost.model", "yield", "needs a process route whose yield it maximises: give "
                                 "process = 'auto' or a route name")
+    from .routes import _validate_factor
+
+    _validate_factor(capability_factor)  # with or without a route: a bad value is bad input either way
     if process is not None and solver != "ipopt":
         raise InvalidInputError("solver", solver, "must be 'ipopt' with a process route (Clarabel cross-checks "
                                 "the route's yield)")

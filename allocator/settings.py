@@ -290,13 +290,12 @@ class CostModel:
             a_, c_ = v.real("cost.table", row[0]), v.real("cost.table", row[1])
             rows.append((a_, c_))
         rows.sort()
-        if self.model == "table":
-            if len(rows) < 2:
-                raise InvalidInputError("cost.table", list(self.table), "needs at least 2 rows for model = 'table'")
-            if any(a_ <= 0 for a_, _ in rows) or len({a_ for a_, _ in rows}) != len(rows):
-                raise InvalidInputError("cost.table", rows, "amplitudes must be positive and distinct")
-            if any(c2 > c1 for (_, c1), (_, c2) in zip(rows, rows[1:])):
-                raise InvalidInputError("cost.table", rows, "cost must not rise with the allowed amplitude")
+        if self.model == "table" and len(rows) < 2:
+            raise InvalidInputError("cost.table", list(self.table), "needs at least 2 rows for model = 'table'")
+        if any(a_ <= 0 for a_, _ in rows) or len({a_ for a_, _ in rows}) != len(rows):  # whatever the model
+            raise InvalidInputError("cost.table", rows, "amplitudes must be positive and distinct")
+        if any(c2 > c1 for (_, c1), (_, c2) in zip(rows, rows[1:])):
+            raise InvalidInputError("cost.table", rows, "cost must not rise with the allowed amplitude")
         object.__setattr__(self, "table", tuple(rows))
 
     def value(self, amplitude_um, np_=math):

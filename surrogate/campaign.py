@@ -591,12 +591,13 @@ def _torn_header(path: Path) -> bool:
 
 
 def _manifest_damaged(path: Path) -> bool:
-    """True when the manifest is empty or not a JSON object (a torn write by an older version, a full disk)."""
+    """True when the manifest is empty or not JSON at all (a torn write by an older version, a full disk); a JSON
+    document that is not our manifest is foreign, not damaged, and is refused by :func:`load_manifest`."""
     try:
-        doc = json.loads(path.read_text())
+        json.loads(path.read_text())
     except (OSError, UnicodeDecodeError, json.JSONDecodeError):
         return True
-    return not isinstance(doc, dict)
+    return False
 
 
 def _write_failures(path: Path, failures: list[dict]) -> None:

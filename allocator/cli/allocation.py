@@ -60,6 +60,8 @@ def limit_overrides(args) -> dict:
             value = tuple(parsing.int_list(flag, value, lo=1, hi=500))
         elif kind is str and value.strip().isdigit():
             value = int(value)
+            if value == 0:  # 0 is the configuration's old spelling of "4Z+2"; on the command line it is a mistake
+                raise InvalidInputError(flag, value, "must be an order >= 1 or a rule in Z such as 4Z+2")
         out[key.split(".")[1] if key != "coupling.lines" else "lines"] = value
     return out
 

@@ -1,0 +1,481 @@
+"""A seeded corpus of bad inputs, as a hostile user would type them, and the harness that runs them through the
+``wavetol`` command line in-process.
+
+Six classes: configs, flags, profiles, specs, surrogate files, campaign directories. Every input is bad by
+construction (outside a documented range, of the wrong type or shape, damaged, or a part with an order above its
+limit), so the only right outcomes are a one-line refusal with exit 2, exit 1 for a genuine numerical failure or
+a rejected part, and never an internal error, a NaN in JSON, a hang or a PASS of a bad part. A case that runs
+longer than its time budget was accepted as if good: that is a failure too.
+
+Used by ``tests/allocator/test_fuzz.py`` (the default run, a few hundred cases) and ``benchmarks/bench_fuzz.py`` (more).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import gzip
+import io
+import json
+import os
+import signal
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+CLASSES = ("config", "flag", "profile", "spec", "surrogate", "campaign")
+
+
+@dataclass
+class Case:
+    kind: str
+    argv: list[str]
+    note: str
+    allowed: tuple[int, ...] = (2,)
+    bad_part: bool = False  # a part with an order above its limit: must not be accepted
+    hold: object = None  # an open file held for the case (a campaign lock), closed after it
+
+
+@dataclass
+class Outcome:
+    case: Case
+    status: int | None
+    stderr: str
+    stdout: str
+    seconds: float
+    problems: list[str] = field(default_factory=list)
+
+
+class _Timeout(BaseException):
+    """Raised by the alarm: not an Exception, so the command line's last-resort handler cannot swallow it."""
+
+
+def run_case(case: Case, timeout_s: float = 10.0) -> Outcome:
+    """Run one case through ``allocator.cli.main`` and judge it."""
+    from allocator.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+
+    def alarm(signum, frame):
+        raise _Timeout
+
+    old = signal.signal(signal.SIGALRM, alarm)
+    signal.setitimer(signal.ITIMER_REAL, timeout_s)
+    t0 = time.perf_counter()
+    status = None
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            status = main(case.argv)
+    except _Timeout:
+        status = None
+    except SystemExit as exc:  # argparse's own refusals
+        status = exc.code if isinstance(exc.code, int) else 2
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
+        if case.hold is not None:  # the lock another "campaign" held over the directory
+            case.hold.close()
+    res = Outcome(case, status, err.getvalue(), out.getvalue(), time.perf_counter() - t0)
+    res.problems = judge(res, timeout_s)
+    return res
+
+
+def judge(res: Outcome, timeout_s: float) -> list[str]:
+    problems = []
+    if res.status is None:
+        problems.append(f"no answer within {timeout_s:g} s (a bad input accepted as good)")
+        return problems
+    if "internal error" in res.stderr:
+        problems.append("internal error")
+    if "Traceback" in res.stderr:
+        problems.append("traceback")
+    if res.status not in res.case.allowed:
+        problems.append(f"exit {res.status}, expected {' or '.join(map(str, res.case.allowed))}")
+    lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
+    if res.status == 2 and len(lines) != 1:
+        problems.append(f"{len(lines)} lines on stderr, expected 1")
+    for token in ("NaN", "Infinity"):
+        if token in res.stdout and res.stdout.lstrip().startswith(("{", "[")):
+            problems.append(f"{token} in JSON output")
+    if res.case.bad_part and res.status == 0:
+        problems.append("a part with an order above its limit was accepted")
+    return problems
+
+
+# ------------------------------------------------------------------------------------------------ the corpus
+def corpus(rng: np.random.Generator, work: Path, spec_path: Path, per_class: int) -> list[Case]:
+    """``per_class`` cases of each class (the generators cycle through their mutations, drawing values at
+    random), in ``work`` (files are written there)."""
+    work.mkdir(parents=True, exist_ok=True)
+    makers = {"config": _configs, "flag": _flags, "profile": _profiles, "spec": _specs, "surrogate": _surrogates,
+              "campaign": _campaigns}
+    cases = []
+    for kind in CLASSES:
+        gen = makers[kind](rng, work / kind, spec_path)
+        cases += [next(gen) for _ in range(per_class)]
+    return cases
+
+
+BAD_SCALARS = ['"text"', "true", "[1, 2]", "{ a = 1 }", "nan", "inf", "-inf", "1e400", '""', "[]"]
+
+
+def _config_keys():
+    from allocator.settings import RANGES
+    from surrogate.physics.system import PLAUSIBLE
+
+    keys = dict(PLAUSIBLE)
+    keys.update({k: v for k, v in RANGES.items() if not k.startswith("coupling.avoid") and k != "limits.speeds_rpm"
+                 and k != "process.floor_per_order_um"})
+    return keys
+
+
+def _out_of_range(rng, lo, hi, lo_open, hi_open) -> str:
+    """A number just or far outside [lo, hi] (the open ends themselves included)."""
+    choices = [hi * 10 + 1, 1e300, -1e300, lo - max(1.0, abs(lo))]
+    if lo_open:
+        choices.append(lo)
+    elif lo > 0:
+        choices.append(lo / 2)
+    if hi_open:
+        choices.append(hi)
+    return repr(float(rng.choice(choices)))
+
+
+def _configs(rng, d: Path, spec_path):
+    d.mkdir(parents=True, exist_ok=True)
+    keys = list(_config_keys().items())
+    special = [("limits.order_max", '"4X+2"'), ("limits.order_max", "0.5"), ("limits.combination", '"best"'),
+               ("cost.model", '"free"'), ("operation.wavy_bearings", "[3]"), ("operation.wavy_bearings", '"1"'),
+               ("limits.speeds_rpm", "5000"), ("limits.orders", "7"), ("coupling.avoid", "5"), ("cost.table", "3"),
+               ("process.floor_per_order_um", "3"), ("limits.speed_range_rpm", "[6000.0, 4000.0]"),
+               ("limits.orders", "[7, 7]"), ("limits.intermodulation", '"yes"'), ("bearing.foo_mm", "1.0"),
+               ("bearing.inner_groove_radius_mm", "4.000001"), ("bearing.ball_count", "30"),
+               ("bearing.pitch_diameter_mm", "7.0"), ("cost.table", "[[0.1, 1.0], [0.1, 2.0]]")]
+    broken = ["[limits\nx = 1\n", "not toml at all", "[bearing]\nball_count = 8\n[bearing]\n", "\x00\x01",
+              "[unknown]\nx = 1\n", "bearing = 5\n"]
+    i = 0
+    while True:
+        i += 1
+        path = d / f"c{i}.toml"
+        pick = rng.integers(0, 10)
+        if pick < 5:
+            key, (lo, hi, lo_open, hi_open) = keys[int(rng.integers(len(keys)))]
+            value = _out_of_range(rng, lo, hi, lo_open, hi_open) if rng.random() < 0.6 else \
+                str(rng.choice(BAD_SCALARS))
+            if key == "bearing.ball_count" and value in ("nan", "inf", "-inf", "1e400"):
+                value = "2.5"
+            note = f"{key} = {value}"
+        elif pick < 9:
+            key, value = special[int(rng.integers(len(special)))]
+            note = f"{key} = {value}"
+        else:
+            text = broken[int(rng.integers(len(broken)))]
+            path.write_bytes(text.encode("utf-8", "surrogateescape"))
+            yield Case("config", ["allocate", "--config", str(path), "--out", str(d / "o"), "--no-plots"],
+                       f"broken TOML {text[:20]!r}")
+            continue
+        section, name = key.split(".", 1)
+        if name.count("."):
+            section, name = key.rsplit(".", 1)
+        path.write_text(f"[{section}]\n{name} = {value}\n")
+        yield Case("config", ["allocate", "--config", str(path), "--out", str(d / "o"), "--no-plots"], note)
+
+
+def _flags(rng, d: Path, spec_path):
+    from allocator.cli.allocation import LIMIT_FLAGS
+
+    out = str(d / "o")
+    bad_numbers = ["-1", "0", "nan", "inf", "1e300", "x", "", "-0"]
+    fixed = [
+        ["allocate", "--speed-rpm", "1e9:1e10"], ["allocate", "--speed-rpm", "6000:4000"],
+        ["allocate", "--speed-rpm", "a:b"], ["allocate", "--speed-rpm", "1:2:3:4"], ["allocate", "--speed-rpm", "0"],
+        ["allocate", "--speed-rpm", "4000:6000:0"], ["allocate", "--speed-rpm", "4000:6000:100000"],
+        ["allocate", "--avoid-hz", "x"], ["allocate", "--avoid-hz", "571:2"], ["allocate", "--avoid-hz", "-5"],
+        ["allocate", "--yield", "1.5"], ["allocate", "--yield", "0"], ["allocate", "--process", "nonsense"],
+        ["allocate", "--capability-factor", "0"], ["allocate", "--capability-factor", "100"],
+        ["allocate", "--drawing", "--resolution-um", "-1"], ["allocate", "--solver", "gurobi"],
+        ["allocate", "--orders", "1-10000"], ["allocate", "--orders", "0"], ["allocate", "--order-max", "4Q"],
+        ["allocate", "--radial-limit-um", "0.00001"], ["allocate", "--speed-rpm", "3000:6000"],
+        ["simulate", "--orders", "0"], ["simulate", "--orders", "1-10000"], ["simulate", "--orders", "x"],
+        ["simulate", "--orders", "9-3"], ["simulate", "--amplitude-um", "-1"], ["simulate", "--amplitude-um", "1e300"],
+        ["simulate", "--amplitude-um", "nan"], ["simulate", "--speed-rpm", "1"], ["simulate", "--speed-rpm", "0"],
+        ["simulate", "--speed-rpm", "nan"], ["simulate", "--method", "euler"], ["simulate", "--race", "ball"],
+        ["simulate", "--race", "inner", "--method", "periodic"], ["simulate", "--out", str(d / "x.xlsx")],
+        ["verify", "--spec", str(spec_path), "--samples", "0"], ["verify", "--spec", str(spec_path), "--samples", "-1"],
+        ["verify", "--spec", str(spec_path), "--samples", "100000000"],
+        ["verify", "--spec", str(spec_path), "--seed", "-1"], ["verify", "--spec", str(spec_path), "--seed", "x"],
+        ["sweep", "--param", "bogus", "--values", "1"], ["sweep", "--param", "ball_count", "--values", "2"],
+        ["sweep", "--param", "ball_count", "--values", "8.5"], ["sweep", "--param", "radial_limit_um", "--values", "x"],
+        ["sweep", "--param", "radial_limit_um", "--values", "1:2:0"],
+        ["sweep", "--param", "preload_per_ball_n", "--values", "1e300"],
+        ["predict", "--orders", "0"], ["predict", "--amplitude-um", "-1"], ["predict", "--speed-rpm", "1e9"],
+        ["campaign", "--out", str(d / "c"), "--orders", "1-500", "--amplitude-um", "0.01:1:50",
+         "--speed-rpm", "1000:5000:100"], ["campaign", "--out", str(d / "c"), "--seed", "-1", "--holdout", "2"],
+        ["campaign", "--out", str(d / "c"), "--workers", "0"], ["campaign", "--out", str(d / "c"), "--holdout", "-3"],
+        ["campaign", "--out", ""], ["allocate", "--out", ""], ["check", str(spec_path), "--spec", str(spec_path),
+                                                               "--units", "in"],
+        ["processes", "--spec", str(spec_path), "--catalog", str(d / "missing.toml")],
+        ["train", "--campaign", str(d / "none"), "--out", str(d / "s.json")],
+    ]
+    i = 0
+    while True:
+        i += 1
+        if rng.random() < 0.5:
+            flag, key, kind, _ = LIMIT_FLAGS[int(rng.integers(len(LIMIT_FLAGS)))]
+            value = str(rng.choice(bad_numbers if kind is not str else ["x", "-1", "0", "0Z", "Z-100", "501"]))
+            if kind == "orders":
+                value = str(rng.choice(["0", "1-10000", "x", "3-1", "", "1,,2"]))
+            if flag in ("--natural-margin",) and value in ("0", "-0"):
+                value = "-1"
+            argv = ["allocate", f"{flag}={value}", "--out", out, "--no-plots"]
+        else:
+            argv = list(fixed[int(rng.integers(len(fixed)))])
+            if argv[0] == "allocate" and "--out" not in argv:
+                argv += ["--out", out, "--no-plots"]
+            if argv[0] == "sweep":
+                argv += ["--out", out]
+        yield Case("flag", argv, " ".join(argv[:3]))
+
+
+def _bad_part(spec_path: Path) -> tuple[np.ndarray, np.ndarray, int]:
+    """A uniform profile with order 9 at twice its allowed amplitude (and every other order well inside)."""
+    from allocator.spec import Spec
+
+    spec = Spec.load(spec_path)
+    a9 = dict(zip(spec.order_numbers, spec.amplitudes_um))[9]
+    th = np.arange(0.0, 360.0, 0.5)
+    r = 2.0 * a9 * np.sin(np.radians(9 * th)) + 0.2 * a9 * np.sin(np.radians(3 * th) + 1.0)
+    return th, r, 9
+
+
+def _profiles(rng, d: Path, spec_path):
+    d.mkdir(parents=True, exist_ok=True)
+    th, r, _ = _bad_part(spec_path)
+
+    def csv_text(a, v, sep=",", dec=".", header="angle_deg,deviation_um"):
+        rows = [f"{x:.6f}".replace(".", dec) + sep + f"{y:.8f}".replace(".", dec) for x, y in zip(a, v)]
+        return (header + "\n" if header else "") + "\n".join(rows) + "\n"
+
+    def mutate(kind):
+        if kind == "plain":
+            return csv_text(th, r), ".csv", (1,)
+        if kind == "decimal_comma":
+            return csv_text(th, r, sep=";", dec=",", header=None), rng.choice([".csv", ".txt"]), (2,)
+        if kind == "semicolon_header":
+            return csv_text(th, r, sep=";", dec=",", header="angle_deg;deviation_um"), ".csv", (2,)
+        if kind == "extra_column":
+            return "angle_deg,deviation_um,note\n" + "".join(f"{x},{y},a\n" for x, y in zip(th, r)), ".csv", (2,)
+        if kind == "three_fields":
+            return "".join(f"{x} {y} 7\n" for x, y in zip(th, r)), ".txt", (2,)
+        if kind == "radians":
+            return csv_text(np.radians(th), r), ".csv", (2,)
+        if kind == "half":
+            keep = th < 180
+            return csv_text(th[keep], r[keep]), ".csv", (2,)
+        if kind == "nan":
+            v = r.copy()
+            v[int(rng.integers(len(v)))] = np.nan
+            return csv_text(th, v), ".csv", (2,)
+        if kind == "duplicate":
+            return csv_text(np.concatenate([th, th[:1]]), np.concatenate([r, r[:1]])), ".csv", (2,)
+        if kind == "text_cell":
+            text = csv_text(th, r).splitlines()
+            text[int(rng.integers(2, len(text)))] = "12.5,abc"
+            return "\n".join(text) + "\n", ".csv", (2,)
+        if kind == "empty":
+            return "", ".csv", (2,)
+        if kind == "header_only":
+            return "angle_deg,deviation_um\n", ".csv", (2,)
+        if kind == "nm_as_um":  # deviations written in nm but read as um: a bigger bad part, still rejected
+            return csv_text(th, r * 1000.0), ".csv", (1,)
+        if kind == "crlf_bom":
+            return "\ufeff" + csv_text(th, r).replace("\n", "\r\n"), ".csv", (1,)
+        if kind == "shuffled":
+            perm = rng.permutation(len(th))
+            return csv_text(th[perm], r[perm]), ".csv", (1,)
+        if kind == "uneven":
+            keep = rng.random(len(th)) > 0.2
+            return csv_text(th[keep], r[keep]), ".csv", (1,)
+        if kind == "huge_field":
+            return "angle_deg,deviation_um\n0,\"" + "9" * 200_000 + "\"\n", ".csv", (2,)
+        if kind == "binary":
+            return bytes(rng.integers(128, 256, 200, dtype=np.uint8)), ".csv", (2,)
+        raise AssertionError(kind)
+
+    kinds = ["plain", "decimal_comma", "semicolon_header", "extra_column", "three_fields", "radians", "half",
+             "nan", "duplicate", "text_cell", "empty", "header_only", "nm_as_um", "crlf_bom", "shuffled", "uneven",
+             "huge_field", "binary"]
+    i = 0
+    while True:
+        i += 1
+        kind = kinds[i % len(kinds)] if i <= len(kinds) else str(rng.choice(kinds))
+        body, suffix, allowed = mutate(kind)
+        path = d / f"p{i}_{kind}{suffix}"
+        path.write_bytes(body) if isinstance(body, bytes) else path.write_text(body, encoding="utf-8")
+        extra = [] if rng.random() < 0.7 else ["--cutoff-upr", str(rng.choice(["1", "50", "0", "-5", "nan"]))]
+        if extra:
+            allowed = (2,)  # every such cut-off is below the spec's orders or not a number
+        argv = ["check", str(path), "--spec", str(spec_path), "--no-predict"] + extra
+        if rng.random() < 0.3:
+            argv.append("--json")
+        yield Case("profile", argv, kind + (" " + " ".join(extra) if extra else ""), allowed, bad_part=True)
+    # (FIFOs and devices: /dev/zero is in the campaign-free special cases of _specs)
+
+
+def _specs(rng, d: Path, spec_path):
+    d.mkdir(parents=True, exist_ok=True)
+    doc = json.loads(spec_path.read_text())
+    th, r, _ = _bad_part(spec_path)
+    part = d / "bad_part.csv"
+    part.write_text("angle_deg,deviation_um\n" + "".join(f"{x},{y}\n" for x, y in zip(th, r)))
+
+    def edit(name, fn):
+        new = json.loads(json.dumps(doc))
+        fn(new)
+        return new, name
+
+    edits = [
+        lambda: ([1, 2, 3], "top level list"),
+        lambda: (None, "null"),
+        lambda: edit("amplitude inf", lambda x: x["orders"][7].update(max_amplitude_um=float("inf"))),
+        lambda: edit("amplitude negative", lambda x: x["orders"][7].update(max_amplitude_um=-1.0)),
+        lambda: edit("amplitude text", lambda x: x["orders"][7].update(max_amplitude_um="big")),
+        lambda: edit("order 0", lambda x: x["orders"][0].update(order=0)),
+        lambda: edit("orders missing", lambda x: x.pop("orders")),
+        lambda: edit("limits missing", lambda x: x.pop("limits")),
+        lambda: edit("coupling lines deleted", lambda x: x.update(coupling_lines=[])),
+        lambda: edit("loosened by hand", lambda x: x["orders"][7].update(max_amplitude_um=1.0)),
+        lambda: edit("hash removed", lambda x: x.pop("content_hash")),
+        lambda: edit("format", lambda x: x.update(format="other")),
+        lambda: edit("version", lambda x: x.update(version=99)),
+        lambda: edit("system hash", lambda x: x["system"].update(config_hash="0" * 64)),
+        lambda: edit("roundness", lambda x: x.update(roundness_tolerance_um=5.0)),
+        lambda: edit("orders reversed", lambda x: x["orders"].reverse()),
+        lambda: edit("order duplicated", lambda x: x["orders"].append(x["orders"][-1])),
+    ]
+    i = 0
+    while True:
+        i += 1
+        path = d / f"s{i}.json"
+        pick = rng.integers(0, 20)
+        if pick < 16:
+            new, name = edits[i % len(edits)]() if i <= len(edits) else edits[int(rng.integers(len(edits)))]()
+            path.write_text(json.dumps(new))
+        elif pick < 18:
+            name = "latin-1 bytes"
+            path.write_bytes("{\"format\": \"wavetol-spec\", \"caf\xe9\": 1}".encode("latin-1"))
+        else:
+            name = "truncated"
+            path.write_text(spec_path.read_text()[: int(rng.integers(1, 2000))])
+        command = str(rng.choice(["check", "verify", "processes"]))
+        argv = {"check": ["check", str(part), "--spec", str(path), "--no-predict"],
+                "verify": ["verify", "--spec", str(path), "--samples", "1"],
+                "processes": ["processes", "--spec", str(path)]}[command]
+        allowed = (2,)
+        if command == "check" and rng.random() < 0.4:  # the edit trusted: the spec's own checks must still hold
+            argv.append("--trust-edited")
+            allowed = (1, 2)  # a consistent spec may be used: the bad part is then rejected, never accepted
+        yield Case("spec", argv, f"{command}: {name}{' (trusted)' if len(allowed) > 1 else ''}", allowed,
+                   bad_part=command == "check")
+
+
+def _surrogates(rng, d: Path, spec_path):
+    d.mkdir(parents=True, exist_ok=True)
+    from surrogate.builtin import builtin_surrogate
+
+    doc = builtin_surrogate().to_document()
+    text = json.dumps(doc)
+
+    def edited(fn):
+        new = json.loads(text)
+        fn(new)
+        return json.dumps(new).encode()
+
+    makers = [
+        ("list", lambda: b"[1, 2, 3]"), ("null", lambda: b"null"), ("latin-1", lambda: b"\xe9\xe8\xe7"),
+        ("truncated", lambda: text[: int(rng.integers(10, 5000))].encode()),
+        ("degree", lambda: edited(lambda x: x["spline"].update(degree=[3, 9]))),
+        ("knots", lambda: edited(lambda x: x["spline"]["knots"][1].reverse())),
+        ("short knots", lambda: edited(lambda x: x["spline"]["knots"][0].pop())),
+        ("coefficients", lambda: edited(lambda x: x["spline"]["coefficients"].update({"9": [[1.0]]}))),
+        ("floor", lambda: edited(lambda x: x.update(floor_um=[0.0]))),
+        ("index", lambda: edited(lambda x: x["amplitude_max_index"].update({"9": [99] * len(x["speeds_rpm"])}))),
+        ("orders", lambda: edited(lambda x: x.update(orders=[1, 1]))),
+        ("config", lambda: edited(lambda x: x["config"]["bearing"].update(ball_count=2))),
+        ("hash", lambda: edited(lambda x: x.update(config_hash="0" * 64))),
+        ("format", lambda: edited(lambda x: x.update(format="x"))),
+    ]
+    i = 0
+    while True:
+        i += 1
+        name, make = makers[i % len(makers)] if i <= len(makers) else makers[int(rng.integers(len(makers)))]
+        body = make()
+        gz = rng.random() < 0.4
+        path = d / f"m{i}.json{'.gz' if gz else ''}"
+        if gz and rng.random() < 0.25:
+            path.write_bytes(gzip.compress(body)[: 40] + b"\x00" * 30)  # a zlib error inside
+            name += " (broken gzip)"
+        else:
+            path.write_bytes(gzip.compress(body) if gz else body)
+        command = str(rng.choice(["predict", "allocate"]))
+        argv = (["predict", "--surrogate", str(path), "--orders", "9"] if command == "predict" else
+                ["allocate", "--surrogate", str(path), "--out", str(d / "o"), "--no-plots"])
+        yield Case("surrogate", argv, f"{command}: {name}")
+
+
+def _campaigns(rng, d: Path, spec_path):
+    from surrogate.campaign import LOCK, MANIFEST, RUNS
+
+    d.mkdir(parents=True, exist_ok=True)
+    base = ["campaign", "--orders", "9", "--amplitude-um", "0.05", "--speed-rpm", "5000"]
+    i = 0
+    kinds = ["foreign runs", "runs without manifest", "bad manifest", "manifest of another grid", "file as dir",
+             "locked", "empty out", "manifest list", "corrupt row"]
+    while True:
+        i += 1
+        kind = kinds[i % len(kinds)] if i <= len(kinds) else str(rng.choice(kinds))
+        c = d / f"d{i}"
+        c.mkdir(parents=True, exist_ok=True)
+        hold = None
+        out = str(c)
+        if kind == "foreign runs":
+            (c / RUNS).write_text("a,b\n1,2\n")
+        elif kind == "runs without manifest":
+            (c / RUNS).write_text("run_id,split\n0,grid\n")
+        elif kind == "bad manifest":
+            (c / MANIFEST).write_text('{"format": "wavetol-campaign", "version": 99}')
+        elif kind == "manifest of another grid":
+            (c / MANIFEST).write_text(json.dumps({"format": "wavetol-campaign", "version": 1, "config_hash": "x",
+                                                  "grid": {}, "simulator": {}}))
+        elif kind == "file as dir":
+            (c / "f").write_text("x")
+            out = str(c / "f" / "sub")
+        elif kind == "locked":
+            import fcntl
+
+            hold = open(c / LOCK, "a+")
+            fcntl.flock(hold, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            hold.write(f"{os.getpid()}\n")
+            hold.flush()
+        elif kind == "empty out":
+            out = ""
+        elif kind == "manifest list":
+            (c / MANIFEST).write_text("[]")
+        elif kind == "corrupt row":
+            (c / MANIFEST).write_text("")
+            (c / RUNS).write_text("run_id,split\n0,grid\n1,grid\n")
+        yield Case("campaign", base + ["--out", out], kind, hold=hold)
+
+
+def summary(outcomes: list[Outcome]) -> str:
+    """The table of outcomes: per class, how many cases, exit codes, problems, slowest."""
+    rows = [f"{'class':<10} {'cases':>5} {'exit 2':>6} {'exit 1':>6} {'exit 0':>6} {'problems':>8} {'slowest s':>9}"]
+    for kind in CLASSES:
+        mine = [o for o in outcomes if o.case.kind == kind]
+        if not mine:
+            continue
+        rows.append(f"{kind:<10} {len(mine):>5} {sum(o.status == 2 for o in mine):>6} "
+                    f"{sum(o.status == 1 for o in mine):>6} {sum(o.status == 0 for o in mine):>6} "
+                    f"{sum(bool(o.problems) for o in mine):>8} {max(o.seconds for o in mine):>9.2f}")
+    return "\n".join(rows)

@@ -1,0 +1,51 @@
+"""Every bad input a clear refusal: a seeded corpus of 360 bad inputs over the six classes (configs, flags,
+profiles, specs, surrogate files, campaign directories), run through the command line in-process. Each must end
+with exit 2 and one line on stderr (or exit 1 for a rejected part), never an internal error, a NaN in JSON, a
+hang or a PASS of a part with an order above its limit. ``benchmarks/bench_fuzz.py`` runs more."""
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+
+def _corpus_module():
+    """tests/allocator/fuzz_corpus.py, loaded by path (the tests are not a package; the benchmark loads it too)."""
+    spec = importlib.util.spec_from_file_location("fuzz_corpus", Path(__file__).with_name("fuzz_corpus.py"))
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["fuzz_corpus"] = module  # (its dataclasses look their module up)
+    spec.loader.exec_module(module)
+    return module
+
+
+fuzz = _corpus_module()
+CLASSES, corpus, run_case, summary = fuzz.CLASSES, fuzz.corpus, fuzz.run_case, fuzz.summary
+
+PER_CLASS = 60
+SEED = 20261215
+
+
+@pytest.fixture(scope="module")
+def outcomes(default_allocation, tmp_path_factory):
+    spec, _ = default_allocation
+    work = tmp_path_factory.mktemp("fuzz")
+    spec_path = work / "spec.json"
+    spec.save(spec_path)
+    cases = corpus(np.random.default_rng(SEED), work, spec_path, PER_CLASS)
+    return [run_case(c, timeout_s=15.0) for c in cases]
+
+
+def test_the_corpus_covers_every_class(outcomes):
+    assert len(outcomes) >= 300
+    assert {o.case.kind for o in outcomes} == set(CLASSES)
+    assert len({(o.case.kind, o.case.note) for o in outcomes}) >= 150  # varied, not one input repeated
+
+
+@pytest.mark.parametrize("kind", CLASSES)
+def test_every_bad_input_is_a_clear_refusal(outcomes, kind):
+    bad = [f"{o.case.note!r} ({' '.join(o.case.argv)[:120]}): {'; '.join(o.problems)}: {o.stderr.strip()[:200]}"
+           for o in outcomes if o.case.kind == kind and o.problems]
+    assert not bad, f"{len(bad)} of {PER_CLASS} {kind} inputs went wrong:\n" + "\n".join(bad[:15]) + "\n" + \
+        summary(outcomes)
