@@ -390,7 +390,7 @@ def campaign_options(system: System, grid: Grid, options: Options | None = None)
     asm = Assembly.build(system)
     eq = static_equilibrium(asm)
     probe = Batch.from_runs([(Waviness.single(max(grid.orders), max(grid.amplitudes), grid.race), s)
-                             for s in grid.speeds])
+                             for s in grid.speeds], asm.ball_count)
     return replace(options, steps_per_period=steps_per_period(asm, eq, probe, options.points_per_cycle))
 
 

@@ -26,7 +26,11 @@ def add_parsers(sub):
                                    "waviness-induced vibration (the run minus the same run on perfect races).")
     p.add_argument("--config", metavar="PATH", help="TOML configuration (default: built-in Table 1 bearing)")
     _run_flags(p, None, "default: operation.speed_rpm of the config")
-    p.add_argument("--race", choices=("outer", "inner"), default="outer", help="wavy race (default outer)")
+    p.add_argument("--race", choices=("outer", "inner", "ball"), default="outer",
+                   help="wavy part: outer or inner race, or the balls (every ball the same spectrum, independent "
+                        "random phases drawn with --ball-seed; default outer)")
+    p.add_argument("--ball-seed", type=int, default=0, metavar="S",
+                   help="seed of the balls' random phases, --race ball (default 0)")
     p.add_argument("--method", choices=("auto", "periodic", "transient"), default="auto",
                    help="steady state by periodic shooting (outer race) or transient integration (default auto)")
     p.add_argument("--json", action="store_true", help="print one JSON document on stdout instead of a table")
@@ -100,7 +104,10 @@ def cmd_simulate(args) -> int:
     out_path = Path(args.out) if args.out else None
     if out_path is not None and out_path.suffix.lower() not in (".json", ".csv"):
         raise InvalidInputError("--out", args.out, "must end in .json or .csv")
-    runs = grid_runs(orders, [a * 1e-6 for a in amps_um], [s * RPM for s in speeds_rpm], args.race)
+    if not 0 <= args.ball_seed < 2 ** 63:
+        raise InvalidInputError("--ball-seed", args.ball_seed, "must be an integer from 0 to 2^63 - 1")
+    runs = grid_runs(orders, [a * 1e-6 for a in amps_um], [s * RPM for s in speeds_rpm], args.race,
+                     seed=args.ball_seed if args.race == "ball" else 0)
     bar = progress_bar(len(runs), "simulate")
     try:
         sim = simulate(system, runs, Options(method=args.method, chunk_size=64), progress=bar.update)

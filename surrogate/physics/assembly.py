@@ -94,7 +94,7 @@ class Assembly:
 
 
 def approach(asm: Assembly, disp: np.ndarray, cos_psi: np.ndarray, sin_psi: np.ndarray,
-             waviness: np.ndarray | None = None):
+             waviness: np.ndarray | None = None, ball: np.ndarray | None = None):
     """Radial/axial geometry of every ball.
 
     Parameters
@@ -105,6 +105,8 @@ def approach(asm: Assembly, disp: np.ndarray, cos_psi: np.ndarray, sin_psi: np.n
         Ball positions.
     waviness : ndarray, shape (R, 2, Z), optional
         Waviness height at each ball of each bearing [m].
+    ball : ndarray, shape (R, 2, Z), optional
+        Change of each ball's diameter along its contact line [m] (ball waviness): it adds to the approach.
 
     Returns
     -------
@@ -129,13 +131,15 @@ def approach(asm: Assembly, disp: np.ndarray, cos_psi: np.ndarray, sin_psi: np.n
     # A - A0 = (p^2 + q^2 - A0^2) / (A + A0), expanded so that no two large numbers are subtracted
     num = u_r * (2.0 * asm.a0_cos + u_r) + u_a * (2.0 * asm.a0_sin + u_a)
     delta = num / (big_a + asm.a0)
+    if ball is not None:
+        delta = delta + ball  # a ball larger by d between the races: the groove-centre distance A0 - d unloaded
     return p, q, delta, big_a
 
 
 def contact_forces(asm: Assembly, disp: np.ndarray, cos_psi: np.ndarray, sin_psi: np.ndarray,
-                   waviness: np.ndarray | None = None, return_loads: bool = False):
+                   waviness: np.ndarray | None = None, return_loads: bool = False, ball: np.ndarray | None = None):
     """Resultant bearing force on the shaft [N], shape (R, 3); with ``return_loads`` also Q, shape (R, 2, Z)."""
-    p, q, delta, big_a = approach(asm, disp, cos_psi, sin_psi, waviness)
+    p, q, delta, big_a = approach(asm, disp, cos_psi, sin_psi, waviness, ball)
     dpos = np.maximum(delta, 0.0)
     load = asm.hertz_constant * dpos * np.sqrt(dpos)
     qa = load / big_a

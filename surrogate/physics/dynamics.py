@@ -51,6 +51,8 @@ class Batch:
         Waviness orders, amplitudes [m] and phases [rad]; padding has amplitude 0.
     inner : ndarray (R,) of bool
         True where the waviness is on the inner race.
+    ball : ndarray (R,) of bool, optional
+        True where the waviness is on the balls; ``ball_phases`` (R, Z, K) then holds each ball's phases.
     """
 
     speed: np.ndarray
@@ -58,16 +60,24 @@ class Batch:
     amplitudes: np.ndarray
     phases: np.ndarray
     inner: np.ndarray
+    ball: np.ndarray | None = None
+    ball_phases: np.ndarray | None = None
 
     @classmethod
-    def from_runs(cls, runs) -> "Batch":
-        """Build from a sequence of (Waviness, speed [rad/s]) pairs (speed-only perfect runs: waviness None)."""
+    def from_runs(cls, runs, ball_count: int | None = None) -> "Batch":
+        """Build from a sequence of (Waviness, speed [rad/s]) pairs (speed-only perfect runs: waviness None);
+        ``ball_count`` is needed when a run has ball waviness (its phases are per ball)."""
         kmax = max([len(w.orders) for w, _ in runs if w is not None] + [1])
         r = len(runs)
         orders = np.ones((r, kmax))
         amps = np.zeros((r, kmax))
         phases = np.zeros((r, kmax))
         inner = np.zeros(r, dtype=bool)
+        ball = np.zeros(r, dtype=bool)
+        has_ball = any(w is not None and w.race == "ball" for w, _ in runs)
+        if has_ball and ball_count is None:
+            raise InvalidInputError("ball_count", None, "is needed to build a batch with ball waviness")
+        ball_phases = np.zeros((r, ball_count, kmax)) if has_ball else None
         speed = np.empty(r)
         for i, (w, s) in enumerate(runs):
             speed[i] = s
@@ -78,13 +88,23 @@ class Batch:
             amps[i, :n] = w.amplitudes
             phases[i, :n] = w.phases
             inner[i] = w.race == "inner"
-        return cls(speed, orders, amps, phases, inner)
+            if w.race == "ball":
+                ball[i] = True
+                ball_phases[i, :, :n] = w.phases_per_ball(ball_count)
+        return cls(speed, orders, amps, phases, inner, ball if has_ball else None, ball_phases)
 
     def __len__(self) -> int:
         return len(self.speed)
 
     def take(self, idx) -> "Batch":
-        return Batch(self.speed[idx], self.orders[idx], self.amplitudes[idx], self.phases[idx], self.inner[idx])
+        return Batch(self.speed[idx], self.orders[idx], self.amplitudes[idx], self.phases[idx], self.inner[idx],
+                     None if self.ball is None else self.ball[idx],
+                     None if self.ball_phases is None else self.ball_phases[idx])
+
+    @property
+    def race_amplitudes(self) -> np.ndarray:
+        """Amplitudes of the race waviness (zero on ball-waviness runs)."""
+        return self.amplitudes if self.ball is None else self.amplitudes * (~self.ball)[:, None]
 
 
 def excitation(asm: Assembly, batch: Batch, t: np.ndarray):
@@ -105,8 +125,29 @@ def excitation(asm: Assembly, batch: Batch, t: np.ndarray):
     psi = wc[:, None] * t[:, None] + (2.0 * np.pi / z) * np.arange(z)[None, :]
     theta = psi - np.where(batch.inner, batch.speed * t, 0.0)[:, None]
     arg = batch.orders[:, None, :] * theta[:, :, None] + batch.phases[:, None, :]
-    w = (batch.amplitudes[:, None, :] * np.sin(arg)).sum(axis=2)
+    w = (batch.race_amplitudes[:, None, :] * np.sin(arg)).sum(axis=2)
     return np.cos(psi), np.sin(psi), w[:, None, :] * asm.wavy_mask[None, :, None]
+
+
+def ball_excitation(asm: Assembly, batch: Batch, t: np.ndarray) -> np.ndarray | None:
+    """Change of every ball's diameter along its contact line at times t [m], shape (R, 2, Z), or None when no
+    run of the batch has ball waviness.
+
+    Ball j spins at omega_b relative to the cage (about an axis normal to its contact line); its contact points
+    with the two races are diametrically opposite on the great circle it rolls on, at spin angles omega_b t and
+    omega_b t + pi, so the diameter between them is D + w_j(omega_b t) + w_j(omega_b t + pi): for order k,
+    C_k sin(k omega_b t + phi_jk) (1 + (-1)^k). The same balls run in every wavy bearing.
+    """
+    if batch.ball is None:
+        return None
+    b = asm.system.bearing
+    omega_b = batch.speed * b.pitch_diameter / (2.0 * b.ball_diameter) * (1.0 - b.gamma ** 2)
+    k = batch.orders[:, None, :]
+    arg = k * (omega_b * t)[:, None, None] + batch.ball_phases
+    both = 1.0 + np.cos(np.pi * k)  # w(theta) + w(theta + pi): 2 for even k, 0 for odd
+    amp = batch.amplitudes * batch.ball[:, None]
+    d = (amp[:, None, :] * both * np.sin(arg)).sum(axis=2)
+    return d[:, None, :] * asm.wavy_mask[None, :, None]
 
 
 class _Rhs:
@@ -118,8 +159,8 @@ class _Rhs:
         self.c_diag = np.diag(eq.damping).copy()
         self.f_ext = asm.external_force
 
-    def __call__(self, state, cos_psi, sin_psi, wav):
-        f = contact_forces(self.asm, state[:, :3], cos_psi, sin_psi, wav)
+    def __call__(self, state, cos_psi, sin_psi, wav, ball=None):
+        f = contact_forces(self.asm, state[:, :3], cos_psi, sin_psi, wav, ball=ball)
         acc = (f + self.f_ext - state[:, 3:] * self.c_diag) * self.inv_m
         return np.concatenate([state[:, 3:], acc], axis=1)
 
@@ -205,9 +246,16 @@ def steps_per_period(asm: Assembly, eq: Equilibrium, batch: Batch, points_per_cy
     ``points_per_cycle`` steps per cycle.
     """
     z = asm.ball_count
-    k_max = float(np.max(np.where(batch.amplitudes > 0, batch.orders, 1.0)))
+    race_orders = np.where(batch.race_amplitudes > 0, batch.orders, 1.0)
+    k_max = float(np.max(race_orders))
     f_bp = 1.0 / ball_pass_period(asm, batch.speed)
     harmonic = k_max / z + 3.0
+    if batch.ball is not None and np.any(batch.ball):
+        # ball order k: lines at k f_b +/- f_c and their Hertz harmonics; f_b / f_bp = d_m (1 + gamma) / (D Z)
+        b = asm.system.bearing
+        spin_per_bp = b.pitch_diameter * (1.0 + b.gamma) / (b.ball_diameter * z)
+        k_ball = float(np.max(np.where(batch.ball[:, None] & (batch.amplitudes > 0), batch.orders, 1.0)))
+        harmonic = max(harmonic, 2.0 * k_ball * spin_per_bp + 3.0)
     f_nat = max(m.frequency for m in eq.modes)
     ratio = np.maximum(harmonic, 2.0 * f_nat / f_bp)
     n = int(math.ceil(float(np.max(ratio)) * points_per_cycle / 8.0) * 8)
@@ -228,8 +276,9 @@ def periodic_steady_state(asm: Assembly, eq: Equilibrium, batch: Batch, n_steps:
         The shooting residual |Phi_T(X0) - X0| must fall below rtol times the run's waviness amplitude (velocity:
         times that amplitude and the top angular frequency resolved) [-].
     """
-    if np.any(batch.inner):
-        raise InvalidInputError("race", "inner", "has no ball-pass-periodic steady state; use method='transient'")
+    if np.any(batch.inner) or (batch.ball is not None and np.any(batch.ball)):
+        raise InvalidInputError("race", "inner" if np.any(batch.inner) else "ball",
+                                "has no ball-pass-periodic steady state; use method='transient'")
     r = len(batch)
     period = ball_pass_period(asm, batch.speed)
     h = period / n_steps
@@ -337,7 +386,8 @@ def transient(asm: Assembly, eq: Equilibrium, batch: Batch, step: np.ndarray, se
     offset = {"n": 0}
 
     def exc_at(i):
-        return excitation(asm, batch, (offset["n"] * 2 + i) * step / 2.0)
+        t = (offset["n"] * 2 + i) * step / 2.0
+        return excitation(asm, batch, t) + ((ball_excitation(asm, batch, t),) if batch.ball is not None else ())
 
     _, x = _rk4(rhs, x0, step, settle_steps, exc_at, record=False)
     offset["n"] = settle_steps

@@ -15,7 +15,7 @@ from typing import Callable, Iterable, Sequence
 import numpy as np
 
 from .assembly import Assembly, Equilibrium, contact_forces, static_equilibrium
-from .dynamics import (Batch, Trajectory, ball_pass_period, excitation, periodic_steady_state,
+from .dynamics import (Batch, Trajectory, ball_excitation, ball_pass_period, excitation, periodic_steady_state,
                        settle_time, steps_per_period, transient)
 from ..errors import InvalidInputError
 from .kinematics import Frequencies, frequencies
@@ -44,9 +44,11 @@ class Run:
 
 
 def grid_runs(orders: Iterable[int], amplitudes: Iterable[float], speeds: Iterable[float],
-              race: str = "outer") -> list[Run]:
-    """Single-order runs for the product orders x amplitudes [m] x speeds [rad/s], in that nesting order."""
-    return [Run(Waviness.single(k, a, race), s) for k, a, s in itertools.product(orders, amplitudes, speeds)]
+              race: str = "outer", seed: int = 0) -> list[Run]:
+    """Single-order runs for the product orders x amplitudes [m] x speeds [rad/s], in that nesting order
+    (``seed``: of the ball phases, ``race = "ball"``)."""
+    return [Run(Waviness((k,), (a,), (0.0,), race, seed=seed), s)
+            for k, a, s in itertools.product(orders, amplitudes, speeds)]
 
 
 @dataclass(frozen=True)
@@ -235,11 +237,13 @@ def simulate(system: System, runs: Sequence[Run], options: Options | None = None
                                                              "call; a campaign resumes and can take more")
     asm = Assembly.build(system)
     eq = static_equilibrium(asm)
-    inner = np.array([r.waviness.race == "inner" for r in runs])
-    if options.method == "periodic" and inner.any():
-        raise InvalidInputError("race", "inner", "has no ball-pass-periodic steady state; use method 'transient'")
-    periodic = (~inner) & (options.method != "transient")
-    full = Batch.from_runs([(r.waviness, r.speed) for r in runs])
+    race = np.array([r.waviness.race for r in runs])
+    outer = race == "outer"
+    if options.method == "periodic" and not outer.all():
+        raise InvalidInputError("race", str(race[~outer][0]), "has no ball-pass-periodic steady state; use method "
+                                                              "'transient'")
+    periodic = outer & (options.method != "transient")
+    full = Batch.from_runs([(r.waviness, r.speed) for r in runs], asm.ball_count)
     n_steps = options.steps_per_period or steps_per_period(asm, eq, full, options.points_per_cycle)
     if n_steps > MAX_STEPS_PER_PERIOD:
         f_n = max(m.frequency for m in eq.modes)
@@ -248,7 +252,9 @@ def simulate(system: System, runs: Sequence[Run], options: Options | None = None
                                 f"{f_n:.4g} Hz natural frequency is resolved at a ball-pass frequency far below it; "
                                 "raise the speed (or the shaft mass)")
     out: list[RunResult | None] = [None] * len(runs)
-    for mask, method in ((periodic, "periodic"), (~periodic, "transient")):
+    groups = ((periodic, "periodic"), (outer & ~periodic, "transient"), (race == "inner", "transient"),
+              (race == "ball", "transient"))  # a transient batch holds one race: its step and window follow it
+    for mask, method in groups:
         idx = np.flatnonzero(mask)
         for start in range(0, idx.size, options.chunk_size):
             chunk = idx[start:start + options.chunk_size]
@@ -264,14 +270,14 @@ def _simulate_chunk(asm: Assembly, eq: Equilibrium, runs: list[Run], method: str
                     options: Options) -> list[RunResult]:
     speeds = sorted({r.speed for r in runs})
     ref_index = {s: i for i, s in enumerate(speeds)}
-    batch = Batch.from_runs([(None, s) for s in speeds] + [(r.waviness, r.speed) for r in runs])
-    inner_group = any(r.waviness.race == "inner" for r in runs)
+    batch = Batch.from_runs([(None, s) for s in speeds] + [(r.waviness, r.speed) for r in runs], asm.ball_count)
+    group = runs[0].waviness.race
     if method == "periodic":
         traj = periodic_steady_state(asm, eq, batch, n_steps)
         periodic = True
     else:
-        traj = _transient(asm, eq, batch, n_steps, options, inner_group)
-        periodic = not inner_group
+        traj = _transient(asm, eq, batch, n_steps, options, group)
+        periodic = group == "outer"
     ref = np.array([ref_index[r.speed] for r in runs])
     n_ref = len(speeds)
     failed = [j for j in range(len(runs)) if not traj.converged[n_ref + j]]
@@ -308,14 +314,15 @@ def _simulate_chunk(asm: Assembly, eq: Equilibrium, runs: list[Run], method: str
 
 
 def _transient(asm: Assembly, eq: Equilibrium, batch: Batch, n_steps: int, options: Options,
-               inner: bool) -> Trajectory:
+               race: str = "outer") -> Trajectory:
     """Transient integration on a grid that depends only on speed (so reference and wavy runs share it)."""
     t_settle = settle_time(eq, asm.system.operation.damping_ratio, options.settle_decay) * options.settle_scale
-    if not inner:
+    if race in ("outer", "ball"):
         period = ball_pass_period(asm, batch.speed)
         step = period / n_steps
         settle = int(math.ceil(t_settle / float(period.min()))) * n_steps
-        window = options.window_periods * n_steps
+        # balls: lines at 2l f_b and 2l f_b +/- f_c: window_periods cage revolutions resolve the sidebands
+        window = options.window_periods * n_steps * (asm.ball_count if race == "ball" else 1)
     else:
         # inner race: lines at l Z f_i +/- f_s; give l Z f_i + f_s the steps a ball-pass harmonic gets outside
         fs = batch.speed / (2 * np.pi)
@@ -334,7 +341,7 @@ def _ball_pass_lines(asm: Assembly, run: Run, freqs, radial, axial, periodic: bo
     out = []
     for l in range(1, harmonics + 1):
         f = l * f_bp
-        if not periodic or run.waviness.race == "inner":
+        if not periodic or run.waviness.race != "outer":
             out.append(Line(f, math.nan, math.nan))
             continue
         i = int(np.argmin(np.abs(freqs - f)))
@@ -372,6 +379,7 @@ def _min_ball_load(asm: Assembly, batch: Batch, states: np.ndarray, step: np.nda
     low = np.full(r, np.inf)
     for k in range(0, n, stride):
         c, s, w = excitation(asm, batch, t_start + k * step)
-        _, load = contact_forces(asm, states[:, k, :3], c, s, w, return_loads=True)
+        _, load = contact_forces(asm, states[:, k, :3], c, s, w, return_loads=True,
+                                 ball=ball_excitation(asm, batch, t_start + k * step))
         low = np.minimum(low, load.min(axis=(1, 2)))
     return low

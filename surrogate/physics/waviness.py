@@ -1,8 +1,13 @@
-"""Raceway waviness: a spectrum of sinusoidal lobes on one race (docs/model.md section 2).
+"""Waviness: a spectrum of sinusoidal lobes on one race, or on the balls (docs/model.md sections 2 and 4.5).
 
 The height at angle theta of the race is w(theta) = sum_k C_k sin(k theta + phi_k), positive = material
 towards the ball. On the stationary outer race a ball at psi sees w(psi); on the inner race, which turns
 with the shaft, it sees w(psi - omega_s t).
+
+Ball waviness (``race = "ball"``) is the same kind of spectrum on the great circle a ball rolls on, with a phase
+per ball and order: w_j(theta) = sum_k C_k sin(k theta + phi_k + phi_jk). The ball spins at omega_b (relative to
+the cage) and touches the two races at diametrically opposite points, so its diameter along the contact line
+changes by w_j(omega_b t) + w_j(omega_b t + pi): twice the even orders, nothing of the odd ones.
 """
 
 from __future__ import annotations
@@ -15,7 +20,7 @@ import numpy as np
 from .. import _validate as v
 from ..errors import InvalidInputError
 
-RACES = ("outer", "inner")
+RACES = ("outer", "inner", "ball")
 
 
 MAX_ORDER = 500
@@ -36,13 +41,20 @@ class Waviness:
         Amplitudes C_k [m] (half the peak-to-valley height of each harmonic).
     phases : tuple of float
         Phases phi_k [rad]; default all zero.
-    race : {"outer", "inner"}
+    race : {"outer", "inner", "ball"}
+    ball_phases : tuple of tuples of float, optional
+        Ball waviness only: the phase phi_jk of order k on ball j [rad], one row per ball (Z rows of len(orders));
+        default independent uniform random phases drawn with ``seed`` (every ball carries the same spectrum).
+    seed : int
+        Seed of the default ball phases.
     """
 
     orders: tuple[int, ...]
     amplitudes: tuple[float, ...]
     phases: tuple[float, ...] | None = None
     race: str = "outer"
+    ball_phases: tuple[tuple[float, ...], ...] | None = None
+    seed: int = 0
 
     def __post_init__(self):
         orders = tuple(np.atleast_1d(self.orders).tolist())
@@ -61,7 +73,17 @@ class Waviness:
             v.in_range("amplitude_um", a * 1e6, 0.0, MAX_AMPLITUDE_UM, why="raceway waviness is micrometres")
         phases = tuple(v.real("phase_rad", p) for p in phases)
         if self.race not in RACES:
-            raise InvalidInputError("race", self.race, "must be 'outer' or 'inner'")
+            raise InvalidInputError("race", self.race, "must be 'outer', 'inner' or 'ball'")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or not 0 <= self.seed < 2 ** 63:
+            raise InvalidInputError("seed", self.seed, "must be an integer from 0 to 2^63 - 1")
+        if self.ball_phases is not None:
+            if self.race != "ball":
+                raise InvalidInputError("ball_phases", "given", "belong to race = 'ball'")
+            rows = tuple(tuple(v.real("ball_phases", x) for x in np.atleast_1d(row)) for row in self.ball_phases)
+            if not rows or any(len(row) != len(orders) for row in rows):
+                raise InvalidInputError("ball_phases", f"{len(rows)} rows",
+                                        f"needs one row per ball of {len(orders)} phases (one per order)")
+            object.__setattr__(self, "ball_phases", rows)
         object.__setattr__(self, "orders", orders)
         object.__setattr__(self, "amplitudes", amps)
         object.__setattr__(self, "phases", phases)
@@ -70,6 +92,17 @@ class Waviness:
     def single(cls, order: int, amplitude: float, race: str = "outer", phase: float = 0.0) -> "Waviness":
         """One order k with amplitude C_k [m]."""
         return cls((order,), (amplitude,), (phase,), race)
+
+    def phases_per_ball(self, ball_count: int) -> np.ndarray:
+        """phi_k + phi_jk [rad], shape (Z, K): the given ball phases, or uniform random ones from ``seed``."""
+        if self.ball_phases is not None:
+            if len(self.ball_phases) != ball_count:
+                raise InvalidInputError("ball_phases", f"{len(self.ball_phases)} rows",
+                                        f"needs one row per ball ({ball_count} balls)")
+            own = np.array(self.ball_phases, dtype=float)
+        else:
+            own = np.random.default_rng(self.seed).uniform(0.0, 2.0 * math.pi, (ball_count, len(self.orders)))
+        return own + np.asarray(self.phases)[None, :]
 
     @property
     def total_amplitude(self) -> float:
