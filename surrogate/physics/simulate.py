@@ -290,7 +290,8 @@ def _simulate_chunk(asm: Assembly, eq: Equilibrium, runs: list[Run], method: str
         traj.states[n_ref + np.array(failed)] = traj.states[ref[failed]]
     wavy = traj.states[n_ref:]
     resp = induced_response(wavy, traj.states[ref], traj.step[n_ref:], periodic=periodic)
-    steady = np.ones(len(runs), dtype=bool) if method == "periodic" else _steady(wavy - traj.states[ref])
+    steady = (np.ones(len(runs), dtype=bool) if method == "periodic" else
+              _steady(wavy - traj.states[ref], floor=ZERO_RESPONSE * batch.amplitudes[n_ref:].sum(axis=1)))
     min_load = _min_ball_load(asm, batch.take(np.arange(n_ref, len(batch))), wavy, traj.step[n_ref:],
                               traj.t_start[n_ref:])
     results = []
@@ -354,20 +355,40 @@ def _ball_pass_lines(asm: Assembly, run: Run, freqs, radial, axial, periodic: bo
     return tuple(out)
 
 
-def _steady(d: np.ndarray, rtol: float = 0.01) -> np.ndarray:
-    """A transient window is steady when the RMS of its two halves agree to ``rtol`` (per run, radial and axial).
+NEGLIGIBLE = 1e-3
+"""A direction whose response is below this fraction of the run's largest is not judged by the steadiness check."""
+ZERO_RESPONSE = 1e-6
+"""A response below this fraction of the run's waviness amplitude is zero for the steadiness check: what is left
+of the switch-on transient of an order that excites nothing (1e-8 um of an inner-race order 6 at 0.05 um)."""
 
-    A window whose response still drifts or is not periodic (past loss of contact the motion can bifurcate)
-    fails the check; such runs are reported with ``converged = False``.
+
+def _steady(d: np.ndarray, rtol: float = 0.01, floor=0.0) -> np.ndarray:
+    """A transient window is steady when the Hann-weighted RMS of its two halves agree to ``rtol`` (per run,
+    radial and axial).
+
+    A steady response is a sum of lines of constant amplitude, periodic or not (the inner race's l Z f_i +/- f_s
+    and the balls' k f_b +/- f_c are not harmonics of one period). With plain means, two lines whose beat does not
+    fit a whole number of times into a half make the halves' RMS differ by a few per cent although nothing
+    drifts; a Hann weight suppresses those cross terms (its spectrum falls as 1/f^3 beyond two bins), so only a
+    real change shows: a response still decaying or growing, or one past loss of contact that bifurcates. Such
+    runs are reported with ``converged = False``.
     """
     n = d.shape[1] // 2
-    ok = np.ones(d.shape[0], dtype=bool)
+    w = np.hanning(n)[None, :, None]
+    rms = {}
     for cols in ((0, 1), (2,)):
-        a = np.sqrt(np.mean(np.sum((d[:, :n, cols] - d[:, :n, cols].mean(axis=1, keepdims=True)) ** 2, axis=2), axis=1))
-        b = np.sqrt(np.mean(np.sum((d[:, n:2 * n, cols] - d[:, n:2 * n, cols].mean(axis=1, keepdims=True)) ** 2,
-                                   axis=2), axis=1))
-        scale = np.maximum(np.maximum(a, b), 1e-12 * np.abs(d).max(initial=0.0) + 1e-30)
-        ok &= np.abs(a - b) <= rtol * scale + 1e-18
+        halves = []
+        for part in (d[:, :n, cols], d[:, n:2 * n, cols]):
+            centred = part - (w * part).sum(axis=1, keepdims=True) / w.sum()
+            halves.append(np.sqrt((w * centred ** 2).sum(axis=(1, 2)) / w.sum()))
+        rms[cols] = halves
+    big = np.maximum.reduce([np.maximum(a, b) for a, b in rms.values()])
+    ok = np.ones(d.shape[0], dtype=bool)
+    for a, b in rms.values():
+        size = np.maximum(a, b)
+        # a direction with next to no response (order 7's axial: round-off, 1e-6 of the radial) is not judged:
+        # its halves differ by noise; the run's own motion is judged in the direction that carries it
+        ok &= (np.abs(a - b) <= rtol * size) | (size < NEGLIGIBLE * big) | (size < floor) | (big < 1e-30)
     return ok
 
 

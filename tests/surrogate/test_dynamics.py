@@ -195,3 +195,17 @@ def test_runs_shooting_cannot_settle_fall_back_to_the_transient_alone(table1):
     assert methods[(0.05, 3670)] == methods[(0.05, 5000)] == "periodic"
     bad = [r for r in sim.results if r.run.waviness.amplitudes[0] > 1e-6 and round(r.run.speed / RPM) == 3670][0]
     assert bad.contact_lost and np.isfinite(bad.radial_rms)
+
+
+def test_converged_means_a_steady_state_was_reached_also_when_it_is_not_periodic(table1):
+    """Inner-race lines l Z f_i +/- f_s are no harmonics of one period: the steadiness check must not read their
+    beats as drift (orders 7 and 9 were once reported unconverged although their RMS was right to 1 %), and must
+    still refuse a window recorded before the switch-on transient has decayed."""
+    from surrogate.physics.simulate import Options, grid_runs, simulate
+
+    runs = grid_runs([6, 7, 8, 9], [0.05e-6], [5000 * RPM], "inner")
+    settled = simulate(table1, runs).results
+    assert all(r.converged for r in settled)
+    assert settled[1].radial_rms > 1e-8 and settled[3].radial_rms > 1e-9  # real responses, judged
+    early = simulate(table1, runs[1:2], Options(settle_scale=0.02, window_periods=6)).results[0]
+    assert not early.converged  # the 209 Hz mode still rings down through the window
