@@ -38,10 +38,19 @@ def save_figure(fig, directory: str | Path, name: str, formats=FORMATS, dpi: int
     out = []
     try:
         d.mkdir(parents=True, exist_ok=True)
-        for ext in formats:
-            p = d / f"{name}.{ext}"
-            fig.savefig(p, dpi=dpi)
-            out.append(p)
+        engine = fig.get_layout_engine()
+        try:
+            for i, ext in enumerate(formats):
+                p = d / f"{name}.{ext}"
+                fig.savefig(p, dpi=dpi)
+                out.append(p)
+                if i == 0 and engine is not None:
+                    # the layout is solved: the other formats keep it instead of solving it again (0.3 s of a
+                    # cold allocate's 2.4 s of figures)
+                    fig.set_layout_engine("none")
+        finally:
+            if engine is not None:
+                fig.set_layout_engine(engine)
     except OSError as exc:
         raise InvalidInputError("directory", str(d), f"cannot be written ({exc.strerror})") from None
     return out

@@ -54,3 +54,24 @@ def test_every_figure_is_readable(default_allocation, tmp_path):
     assert not legend_box.overlaps(amp_ax.get_window_extent(figures[0].canvas.get_renderer()))
     y0, _ = amp_ax.get_ylim()
     assert min(spec.amplitudes_um) >= 3 * y0  # the forbidden orders are bars, not stubs
+
+
+def test_both_formats_share_one_layout_and_the_figure_keeps_its_engine(default_allocation, tmp_path):
+    """save_figure solves the constrained layout once (for the PNG) and the SVG reuses it."""
+    import re
+
+    from matplotlib.figure import Figure
+    from matplotlib.layout_engine import ConstrainedLayoutEngine
+
+    import allocator
+    from allocator.plots import save_figure
+
+    spec, _ = default_allocation
+    fig = Figure(figsize=(10, 4.5), layout="constrained")
+    allocator.plot_amplitudes(spec, ax=fig.subplots())
+    png, svg = save_figure(fig, tmp_path, "a")
+    assert isinstance(fig.get_layout_engine(), ConstrainedLayoutEngine)
+    x0, y0, w, h = fig.axes[0].get_position().bounds
+    assert 0.02 < x0 < 0.2 and 0.5 < w < 0.95  # laid out (not the default subplot box), legend to the right
+    width_pt = float(re.search(r'width="([\d.]+)pt"', svg.read_text()).group(1))
+    assert width_pt == 720.0 and png.read_bytes()[:4] == b"\x89PNG"
