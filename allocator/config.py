@@ -11,6 +11,7 @@ import json
 import math
 from pathlib import Path
 
+from surrogate._validate import interval_text
 from surrogate.physics.config import default_document, read_document, system_from_document
 from surrogate.physics.system import GROOVE_CONFORMITY, PLAUSIBLE, System
 
@@ -113,8 +114,7 @@ def comment(name: str) -> str:
     note = NOTES[name].format(lo=GROOVE_CONFORMITY[0], hi=GROOVE_CONFORMITY[1])
     bounds = PLAUSIBLE.get(name) or RANGES.get(name)
     if bounds:
-        lo, hi, lo_open, hi_open = bounds
-        note += f"; {'(' if lo_open else '['}{_number(lo)}, {_number(hi)}{')' if hi_open else ']'}"
+        note += f"; {interval_text(*bounds)}"
     return f"[{unit}] {note}"
 
 

@@ -13,6 +13,7 @@ from typing import Any
 
 from surrogate import _validate as v
 from surrogate.errors import InvalidInputError
+from surrogate.physics.system import PLAUSIBLE
 
 SECTIONS = ("limits", "coupling", "cost", "process")
 RANGES = {
@@ -24,8 +25,8 @@ RANGES = {
     "limits.axial_velocity_limit_mm_s": (0.0, 1000.0, True, False),
     "limits.roundness_limit_um": (0.0, 10000.0, True, False),
     "limits.contact_fraction": (0.0, 1.0, True, False),
-    "limits.speed_range_rpm": (10.0, 100000.0, False, False),
-    "limits.speeds_rpm": (10.0, 100000.0, False, False),
+    "limits.speed_range_rpm": PLAUSIBLE["operation.speed_rpm"],
+    "limits.speeds_rpm": PLAUSIBLE["operation.speed_rpm"],
     "limits.speed_points": (1, 200, False, False),
     "limits.order_min": (1, 500, False, False),
     "limits.order_max": (1, 500, False, False),
@@ -48,8 +49,7 @@ RANGES = {
 
 
 def _check(key: str, value, field_name: str | None = None) -> None:
-    lo, hi, lo_open, hi_open = RANGES[key]
-    v.in_range(field_name or key, value, lo, hi, lo_open=lo_open, hi_open=hi_open)
+    v.within(RANGES, key, value, field_name)
 
 
 def _real(obj, section: str, name: str) -> None:

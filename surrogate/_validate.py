@@ -44,14 +44,24 @@ def in_range(field: str, value: float, lo: float | None = None, hi: float | None
         ok &= value < hi if hi_open else value <= hi
     if ok:
         return
-    left = "(" if lo_open else "["
-    right = ")" if hi_open or hi is None else "]"
-    lo_s = "-inf" if lo is None else f"{lo:g}"
-    hi_s = "inf" if hi is None else f"{hi:g}"
-    allowed = f"must lie in {left}{lo_s}, {hi_s}{right}"
+    allowed = f"must lie in {interval_text(lo, hi, lo_open, hi_open)}"
     if why:
         allowed += f" ({why})"
     raise InvalidInputError(field, value, allowed)
+
+
+def interval_text(lo: float | None, hi: float | None, lo_open: bool = False, hi_open: bool = False) -> str:
+    """``[lo, hi)`` and the like, numbers to 6 significant digits (None: an infinite end)."""
+    left = "(" if lo_open else "["
+    right = ")" if hi_open or hi is None else "]"
+    return f"{left}{'-inf' if lo is None else f'{lo:g}'}, {'inf' if hi is None else f'{hi:g}'}{right}"
+
+
+def within(ranges: dict, key: str, value: float, field: str | None = None, why: str = "") -> None:
+    """Refuse ``value`` of config ``key`` outside its range in ``ranges`` (key -> (lo, hi, lo_open, hi_open)),
+    the error naming ``field`` if given, else the key."""
+    lo, hi, lo_open, hi_open = ranges[key]
+    in_range(field or key, value, lo, hi, lo_open=lo_open, hi_open=hi_open, why=why)
 
 
 def _tidy(value: float) -> float | int:

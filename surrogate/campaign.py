@@ -536,8 +536,8 @@ def _run_locked(system, grid, directory, manifest, runs, expected, workers, exec
                     raise InvalidInputError("directory", str(directory),
                                             f"holds a campaign with another {what}; resume it with the same command "
                                             "or choose a new --out directory")
-        elif mpath.exists() and _data_rows(rpath):  # damaged, and runs on disk that it alone can vouch for
-            raise FileInputError(mpath, f"is empty or damaged and {_data_rows(rpath)} runs are on disk whose "
+        elif mpath.exists() and (on_disk := _data_rows(rpath)):  # damaged, with runs that it alone vouched for
+            raise FileInputError(mpath, f"is empty or damaged and {on_disk} runs are on disk whose "
                                         "configuration it held; restore it from a copy, or keep the runs aside and "
                                         f"start again: mv {directory} {directory}.damaged && "
                                         f"{command or 'wavetol campaign ...'}")

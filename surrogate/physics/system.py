@@ -43,8 +43,7 @@ solution), above 0.75 the raceway hardly guides the ball."""
 
 def plausible(key: str, value: float, why: str = "", field: str | None = None) -> None:
     """Refuse ``value`` of config ``key`` outside its :data:`PLAUSIBLE` range (named ``field`` if given)."""
-    lo, hi, lo_open, hi_open = PLAUSIBLE[key]
-    v.in_range(field or key, value, lo, hi, lo_open=lo_open, hi_open=hi_open, why=why)
+    v.within(PLAUSIBLE, key, value, field, why)
 
 
 def _checked(section: str, obj, keys: dict[str, tuple[str, float]]) -> None:

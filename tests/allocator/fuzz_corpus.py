@@ -310,7 +310,7 @@ def _profiles(rng, d: Path, spec_path):
     i = 0
     while True:
         i += 1
-        kind = kinds[i % len(kinds)] if i <= len(kinds) else str(rng.choice(kinds))
+        kind = _pick(rng, kinds, i)
         body, suffix, allowed = mutate(kind)
         path = d / f"p{i}_{kind}{suffix}"
         path.write_bytes(body) if isinstance(body, bytes) else path.write_text(body, encoding="utf-8")
@@ -321,7 +321,6 @@ def _profiles(rng, d: Path, spec_path):
         if rng.random() < 0.3:
             argv.append("--json")
         yield Case("profile", argv, kind + (" " + " ".join(extra) if extra else ""), allowed, bad_part=True)
-    # (FIFOs and devices: /dev/zero is in the campaign-free special cases of _specs)
 
 
 def _specs(rng, d: Path, spec_path):
@@ -361,7 +360,7 @@ def _specs(rng, d: Path, spec_path):
         path = d / f"s{i}.json"
         pick = rng.integers(0, 20)
         if pick < 16:
-            new, name = edits[i % len(edits)]() if i <= len(edits) else edits[int(rng.integers(len(edits)))]()
+            new, name = _pick(rng, edits, i)()
             path.write_text(json.dumps(new))
         elif pick < 18:
             name = "latin-1 bytes"
@@ -410,7 +409,7 @@ def _surrogates(rng, d: Path, spec_path):
     i = 0
     while True:
         i += 1
-        name, make = makers[i % len(makers)] if i <= len(makers) else makers[int(rng.integers(len(makers)))]
+        name, make = _pick(rng, makers, i)
         body = make()
         gz = rng.random() < 0.4
         path = d / f"m{i}.json{'.gz' if gz else ''}"
@@ -435,7 +434,7 @@ def _campaigns(rng, d: Path, spec_path):
              "locked", "empty out", "manifest list", "corrupt row"]
     while True:
         i += 1
-        kind = kinds[i % len(kinds)] if i <= len(kinds) else str(rng.choice(kinds))
+        kind = _pick(rng, kinds, i)
         c = d / f"d{i}"
         c.mkdir(parents=True, exist_ok=True)
         hold = None
@@ -467,6 +466,11 @@ def _campaigns(rng, d: Path, spec_path):
             (c / MANIFEST).write_text("")
             (c / RUNS).write_text("run_id,split\n0,grid\n1,grid\n")
         yield Case("campaign", base + ["--out", out], kind, hold=hold)
+
+
+def _pick(rng, items: list, i: int):
+    """The i-th case's choice (1-based): every item once in turn, then items at random."""
+    return items[i % len(items)] if i <= len(items) else items[int(rng.integers(len(items)))]
 
 
 def summary(outcomes: list[Outcome]) -> str:
