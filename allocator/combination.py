@@ -199,14 +199,36 @@ class CombinationRule:
 
         return w(self.orders), w(self.equivalent_orders)
 
-    def line_vector(self, kind: Kind, speed_rpm: float, y_orders, y_equivalent=None):
-        """Coherent sums per line of the per-order RMS responses [um] (and of the equivalent orders' responses
-        [um]); the 2-norm of this vector is the requirement's value [um or mm/s]."""
-        m_o, m_e = self.line_matrices(kind, speed_rpm)
+    def linear_map(self, kind: Kind, speed_rpm: float | None, statistical: bool = False,
+                   direction: str | None = None) -> tuple[np.ndarray, np.ndarray, bool]:
+        """(M_orders, M_equivalent, squared): a vibration or coupling requirement's vector is
+        M_orders @ y_orders + M_equivalent @ y_equivalent, and its value that vector's squared 2-norm (``squared``)
+        or its one element. The worst-case RMS kinds: the coherent line sums (:meth:`line_matrices`); a coupling
+        line (``direction`` radial or axial): one row of weights (:meth:`coupling_weights`); the statistical
+        mode: each order's and equivalent order's scaled response as its own row (:meth:`order_scales`)."""
+        kind = Kind(kind)
+        if statistical:
+            s_o, s_e = self.order_scales(kind, speed_rpm)
+            n_o, n_e = len(s_o), len(s_e)
+            return (np.vstack([np.diag(s_o), np.zeros((n_e, n_o))]),
+                    np.vstack([np.zeros((n_o, n_e)), np.diag(s_e)]), True)
+        if kind.is_rms:
+            m_o, m_e = self.line_matrices(kind, speed_rpm)
+            return m_o, m_e, True
+        w_o, w_e = self.coupling_weights(direction)
+        return w_o[None, :], w_e[None, :], False
+
+    def _apply(self, maps, y_orders, y_equivalent):
+        m_o, m_e, _ = maps
         v = matvec(m_o, y_orders)
         if y_equivalent is not None and len(self.equivalent_orders):
             v = v + matvec(m_e, y_equivalent)
         return v
+
+    def line_vector(self, kind: Kind, speed_rpm: float, y_orders, y_equivalent=None):
+        """Coherent sums per line of the per-order RMS responses [um] (and of the equivalent orders' responses
+        [um]); the 2-norm of this vector is the requirement's value [um or mm/s]."""
+        return self._apply(self.linear_map(kind, speed_rpm), y_orders, y_equivalent)
 
     def rms_squared(self, kind: Kind, speed_rpm: float, y_orders, y_equivalent=None):
         """The requirement's value squared: sum over lines of the squared coherent sums (numpy or CasADi)."""
@@ -220,11 +242,8 @@ class CombinationRule:
     def coupling(self, direction: str, y_line_orders, y_line_equivalent=None):
         """One line in one direction inside a coupled band: the worst-direction amplitude of the line, the
         coherent sum of the orders' weighted line outputs (see :meth:`coupling_weights`) [um]."""
-        w_o, w_e = self.coupling_weights(direction)
-        total = matvec(w_o[None, :], y_line_orders)
-        if y_line_equivalent is not None and len(self.equivalent_orders):
-            total = total + matvec(w_e[None, :], y_line_equivalent)
-        return total[0]
+        return self._apply(self.linear_map(Kind.COUPLING, None, direction=direction), y_line_orders,
+                           y_line_equivalent)[0]
 
     def order_scales(self, kind: Kind, speed_rpm: float) -> tuple[np.ndarray, np.ndarray]:
         """Per order (and equivalent order) the factor from its response to the requirement's unit: 1, or
@@ -241,21 +260,7 @@ class CombinationRule:
         """The statistical mode's vector (each order's scaled response, then each equivalent order's): its
         squared 2-norm is the mean square of the requirement over independent uniform phases (every phasor's
         cross terms average out), [um or mm/s]. For a coupling line: the orders' line outputs."""
-        s_o, s_e = self.order_scales(kind, speed_rpm)
-        parts = [matvec(np.diag(s_o), y_orders)]
-        if y_equivalent is not None and len(self.equivalent_orders):
-            parts.append(matvec(np.diag(s_e), y_equivalent))
-        if len(parts) == 1:
-            return parts[0]
-        if _is_casadi(parts[0]) or _is_casadi(parts[1]):
-            import casadi as ca
-
-            return ca.vertcat(*parts)
-        if isinstance(parts[0], np.ndarray) and isinstance(parts[1], np.ndarray):
-            return np.concatenate(parts)
-        import cvxpy as cp
-
-        return cp.hstack(parts)
+        return self._apply(self.linear_map(kind, speed_rpm, statistical=True), y_orders, y_equivalent)
 
     def mean_square(self, kind: Kind, speed_rpm: float, y_orders, y_equivalent=None):
         """Squared 2-norm of :meth:`mean_square_vector` (numpy or CasADi)."""

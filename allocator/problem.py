@@ -125,11 +125,13 @@ class LinearResponse:
             self._cache[key] = float(self._gains(order, rpm, output))
         return self._cache[key]
 
-    def outputs(self, order, a, rpm, names):
-        return [self.gain(order, rpm, n) * a for n in names]
+    def rows(self, a, columns, rows):
+        """The outputs ``rows`` = (order, rpm, output) as one CasADi column: gain x amplitude (see
+        :meth:`surrogate.model.WavinessSurrogate.casadi_rows`)."""
+        import casadi as ca
 
-    def outputs_at(self, order, a, rpms, names_per_speed):
-        return [self.outputs(order, a, r, names) for r, names in zip(rpms, names_per_speed)]
+        gains = [self.gain(order, rpm, name) for order, rpm, name in rows]
+        return ca.DM(gains) * a[list(columns)]
 
     @classmethod
     def of_surrogate(cls, surrogate: WavinessSurrogate, rpms=None) -> "LinearResponse":
@@ -151,11 +153,8 @@ class SurrogateResponse:
     def __init__(self, surrogate: WavinessSurrogate):
         self.surrogate = surrogate
 
-    def outputs(self, order, a, rpm, names):
-        return self.surrogate.casadi_outputs(order, a, float(rpm), names)
-
-    def outputs_at(self, order, a, rpms, names_per_speed):
-        return self.surrogate.casadi_outputs_at(order, a, [float(r) for r in rpms], names_per_speed)
+    def rows(self, a, columns, rows):
+        return self.surrogate.casadi_rows(a, columns, rows)
 
 
 class AllocationProblem:
@@ -342,28 +341,71 @@ class AllocationProblem:
         statistical mode the coupling lines too."""
         return c.kind.is_rms or (self.statistical and c.kind == Kind.COUPLING)
 
-    def constraint_expressions(self, a, response, kappa2=None):
-        """Normalised constraint expressions g(A) (list, same order as ``self.constraints``), by the one
-        combination rule (:class:`~allocator.combination.CombinationRule`). ``kappa2``: the statistical mode's
-        calibrated quantile factors, one per constraint (a CasADi symbol or numbers)."""
+    def constraint_vector(self, a, response, kappa2=None):
+        """Normalised constraints g(A) as one CasADi column (same order as ``self.constraints``), by the one
+        combination rule (:meth:`~allocator.combination.CombinationRule.linear_map`), vectorised: every response
+        the constraints use is one expression ``y`` (:meth:`SurrogateResponse.rows`), every requirement's vector
+        a block of rows of V = R_y y + R_p (a_i a_j) + R_a a (intermodulation products and amplitudes), and
+        g = S_sq (V o V) + S_lin V. A few dozen vector operations whatever the size of the problem: the exact
+        Hessian is built in hundredths of a second and evaluated in about 1 ms. ``kappa2``: the statistical
+        mode's calibrated quantile factors, one per constraint (a CasADi symbol or numbers)."""
         import casadi as ca
 
-        names = (RMS_OUTPUT["radial"], RMS_OUTPUT["axial"]) + tuple(
-            line_output(l, d) for l in range(1, 4) for d in DIRECTIONS)
-        needs_lines = {c.speed_rpm for c in self.constraints if c.kind == Kind.COUPLING}
-        wanted = [names if s in needs_lines else names[:2] for s in self.speeds_rpm]
-        per_order = [response.outputs_at(k, a[j], list(self.speeds_rpm), wanted) for j, k in enumerate(self.orders)]
-        per_speed = {s: [dict(zip(wanted[i], per_order[j][i])) for j in range(len(self.orders))]
-                     for i, s in enumerate(self.speeds_rpm)}
-        eq_vec = None
+        n = len(self.orders)
+        index: dict[tuple[float, str], int] = {}  # (speed, output) -> first of its n rows of y
+        rows, columns = [], []
         if self.pairs:
             i_idx, j_idx, _, e = self._pair_matrix()
-            eq_vec = ca.mtimes(ca.DM(e), a[i_idx] * a[j_idx])
-        def y_of(c, key):
-            y = [per_speed[c.speed_rpm][j][key] for j in range(len(self.orders))]
-            return y, None if eq_vec is None else ca.DM(self.equivalent_gains(c.speed_rpm, key)) * eq_vec
+        trip = {"y": ([], [], []), "p": ([], [], []), "a": ([], [], [])}
+        sq, lin = ([], [], []), ([], [], [])  # (constraint, row of V, 1)
+        n_v = 0
 
-        return [self._normalised(i_c, c, a, y_of, kappa2) for i_c, c in enumerate(self.constraints)]
+        def put(name, block, row0, col0=0):
+            r, q = np.nonzero(block)
+            trip[name][0].extend(r + row0)
+            trip[name][1].extend(q + col0)
+            trip[name][2].extend(block[r, q])
+
+        scaled = np.ones(len(self.constraints), dtype=bool)
+        for i_c, c in enumerate(self.constraints):
+            if c.kind in (Kind.ROUNDNESS, Kind.CONTACT):
+                row = (self.rule.roundness if c.kind == Kind.ROUNDNESS else self.rule.contact)(np.eye(n))
+                put("a", np.atleast_2d(row) / c.limit, n_v)
+                lin[0].append(i_c), lin[1].append(n_v), lin[2].append(1.0)
+                scaled[i_c] = False
+                n_v += 1
+                continue
+            key = RMS_OUTPUT[c.kind.direction] if c.kind.is_rms else line_output(c.detail["line"],
+                                                                                c.detail["direction"])
+            if (float(c.speed_rpm), key) not in index:
+                index[(float(c.speed_rpm), key)] = len(rows)
+                rows.extend((k, c.speed_rpm, key) for k in self.orders)
+                columns.extend(range(n))
+            m_o, m_e, squared = self.rule.linear_map(c.kind, c.speed_rpm, self.statistical,
+                                                     c.detail.get("direction"))
+            put("y", m_o / c.limit, n_v, index[(float(c.speed_rpm), key)])
+            if self.pairs:
+                put("p", (m_e * self.equivalent_gains(c.speed_rpm, key)) @ e / c.limit, n_v)
+            target = sq if squared else lin
+            for r in range(m_o.shape[0]):
+                target[0].append(i_c), target[1].append(n_v + r), target[2].append(1.0)
+            n_v += m_o.shape[0]
+
+        def sparse(name_or_trip, n_rows, n_cols):
+            r, q, v = trip[name_or_trip] if isinstance(name_or_trip, str) else name_or_trip
+            return ca.DM.triplet([int(x) for x in r], [int(x) for x in q], ca.DM([float(x) for x in v]), n_rows,
+                                 n_cols)
+
+        v = ca.mtimes(sparse("y", n_v, len(rows)), response.rows(a, columns, rows))
+        v = v + ca.mtimes(sparse("a", n_v, n), a)
+        if self.pairs:
+            v = v + ca.mtimes(sparse("p", n_v, len(i_idx)), a[i_idx] * a[j_idx])
+        n_c = len(self.constraints)
+        g = ca.mtimes(sparse(sq, n_c, n_v), v * v) + ca.mtimes(sparse(lin, n_c, n_v), v)
+        if self.statistical and kappa2 is not None:
+            mask = ca.DM(scaled.astype(float))
+            g = g * (mask * kappa2 + (1.0 - mask))
+        return g
 
     def _normalised(self, i_c: int, c: "Constraint", a, y_of, kappa2):
         """One constraint's normalised value by the combination rule, for either backend: ``y_of(c, output)``
@@ -410,9 +452,11 @@ class AllocationProblem:
         key = id(response) if not isinstance(response, SurrogateResponse) else "surrogate"
         cache = self.__dict__.setdefault("_symbolic", {})
         if key not in cache:
-            a = ca.SX.sym("a", len(self.orders))
-            kappa2 = ca.SX.sym("kappa2", len(self.constraints))
-            g = ca.vertcat(*self.constraint_expressions(a, response, kappa2))
+            # MX: the responses are a few vector operations, whose exact Hessian CasADi builds in a few
+            # hundredths of a second (an SX graph of the same problem took 2 s)
+            a = ca.MX.sym("a", len(self.orders))
+            kappa2 = ca.MX.sym("kappa2", len(self.constraints))
+            g = self.constraint_vector(a, response, kappa2)
             cache[key] = (a, g, self.cost_expression(a), kappa2, response)
         return cache[key][:4]
 

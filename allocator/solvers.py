@@ -90,9 +90,9 @@ def yield_solver(problem: AllocationProblem, tol: float = 1e-10, max_iter: int =
     if "yield" not in cache:
         a, g, _, kappa2 = problem.symbolic(None)
         n = len(problem.orders)
-        w = ca.SX.sym("w", n)
-        scale = ca.SX.sym("s")
-        m = ca.SX.sym("m", 2)
+        w = ca.MX.sym("w", n)
+        scale = ca.MX.sym("s")
+        m = ca.MX.sym("m", 2)
         lost = -scale * ca.sum1(ca.log(1.0 - ca.exp(-w * a ** 2)))
         f = m[0] * lost + m[1] * problem.cost_expression(a)
         opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": tol,
@@ -257,7 +257,7 @@ def convex_values(problem: AllocationProblem, a, response: LinearResponse, eq: d
                   normalised: bool = False) -> list:
     """The constraint values as cvxpy expressions of the amplitudes ``a`` [um], by the one combination rule:
     the RMS kinds as the 2-norm of the line vector (so that ``value <= limit`` is a second-order cone), the
-    others as in :meth:`AllocationProblem.constraint_expressions`. Intermodulation enters through the equivalent
+    others as in :meth:`AllocationProblem.constraint_vector`. Intermodulation enters through the equivalent
     amplitudes ``eq`` (constants: the convex variant takes them at the previous iterate). ``normalised``
     divides every value by its limit inside the expression (better conditioned cones for Clarabel)."""
     import cvxpy as cp

@@ -381,36 +381,66 @@ class WavinessSurrogate:
         """
         import casadi as ca
 
+        rows = [(order, rpm, name) for rpm, names in zip(rpms, outputs_per_speed) for name in names]
+        y = self._fixed_speed_outputs(ca.log(amplitude_um), rows)
+        out, pos = [], 0
+        for names in outputs_per_speed:
+            out.append([y[pos + m] for m in range(len(names))])
+            pos += len(names)
+        return out
+
+    def casadi_rows(self, amplitudes_um, columns, rows):
+        """Many outputs of many orders as one vectorised CasADi expression (what the allocation builds on).
+
+        Parameters
+        ----------
+        amplitudes_um : casadi MX or SX column  [um]
+            The amplitudes of the problem's orders.
+        columns : sequence of int
+            For each row, the element of ``amplitudes_um`` that carries its order.
+        rows : sequence of (order, rpm, output)
+            The outputs wanted, each at a numeric speed.
+
+        Returns
+        -------
+        casadi column (len(rows)) [um]. With MX the graph has a few dozen vector operations whatever the number
+        of rows (an SX graph of the same rows has one node per row and basis term, whose exact Hessian took 2 s
+        to build for the built-in problem).
+        """
+        import casadi as ca
+
+        if not rows:
+            return ca.MX(0, 1) if isinstance(amplitudes_um, ca.MX) else ca.SX(0, 1)
+        return self._fixed_speed_outputs(ca.log(amplitudes_um)[list(columns)], rows)
+
+    def _fixed_speed_outputs(self, u, rows):
+        """Outputs [um] of ``rows`` = (order, rpm, output) at log-amplitudes ``u`` (a CasADi scalar shared by every
+        row, or one element per row), from the spline cut at each row's speed (see :meth:`_pp_table`)."""
+        import casadi as ca
+
         self._check_fitted()
-        i = self._order_index(order)
-        u0, u1 = math.log(self.amplitudes_um_[0]), math.log(self.amplitudes_um_[-1])
-        u = ca.log(amplitude_um)
-        uc = ca.fmin(ca.fmax(u, u0), u1)
-        x = self._breaks()
-        t = uc - x[0]
-        basis = ca.vertcat(1.0, t, t ** 2, t ** 3, *[ca.fmax(uc - xj, 0.0) ** 3 for xj in x[1:-1]])
-        # every (speed, output) of this order as one matrix product: rows of weights, offsets, slopes, gains
-        rows, z_u0, slope, lg, floor, shape = [], [], [], [], [], []
-        for rpm, names in zip(rpms, outputs_per_speed):
+        weights, z_u0, slope, lg, floor = [], [], [], [], []
+        for order, rpm, name in rows:
+            i, o = self._order_index(order), OUTPUTS.index(name)
             rc = float(np.clip(rpm, self.speeds_rpm_[0], self.speeds_rpm_[-1]))
             table = self._pp_table(rc / 1000.0)
-            shape.append(len(names))
-            for name in names:
-                o = OUTPUTS.index(name)
-                rows.append(table["power"][:, i, o])
-                z_u0.append(table["z_u0"][i, o])
-                slope.append(np.clip(table["slope"][i, o], P_MIN, P_MAX))
-                lg.append(self.frf_.log_gain(DIRECTION[name], self.harmonic_[i, o], rc))
-                floor.append(self.floor_um_[o])
-        z_in = ca.mtimes(ca.DM(np.array(rows)), basis)
+            weights.append(table["power"][:, i, o])
+            z_u0.append(table["z_u0"][i, o])
+            slope.append(np.clip(table["slope"][i, o], P_MIN, P_MAX))
+            lg.append(self.frf_.log_gain(DIRECTION[name], self.harmonic_[i, o], rc))
+            floor.append(self.floor_um_[o])
+        weights = np.array(weights)
+        u0, u1 = math.log(self.amplitudes_um_[0]), math.log(self.amplitudes_um_[-1])
+        x = self._breaks()
+        uc = ca.fmin(ca.fmax(u, u0), u1)
+        t = uc - x[0]
+        basis = [None, t, t ** 2, t ** 3] + [ca.fmax(uc - xj, 0.0) ** 3 for xj in x[1:-1]]
+        z_in = ca.DM(weights[:, 0])
+        for b in range(1, len(basis)):
+            z_in = z_in + ca.DM(weights[:, b]) * basis[b]
         z_lo = ca.DM(z_u0) + ca.DM(slope) * (u - u0)
         z = ca.if_else(u < u0, z_lo, z_in)
-        y = ca.fmax(ca.exp(z + ca.DM(lg)) - ca.DM(floor), 0.0)
-        out, pos = [], 0
-        for n in shape:
-            out.append([y[pos + m] for m in range(n)])
-            pos += n
-        return out
+        return ca.fmax(ca.exp(z + ca.DM(lg)) - ca.DM(floor), 0.0)
 
     def _breaks(self) -> np.ndarray:
         tu = self.knots_[0]

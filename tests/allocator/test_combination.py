@@ -58,3 +58,21 @@ def test_casadi_cvxpy_and_numpy_evaluate_the_same_rule(builtin):
         np.testing.assert_allclose(g_casadi, g_numpy, rtol=1e-10)
         np.testing.assert_allclose(g_cvxpy, g_numpy, rtol=1e-9)
         assert g_numpy.max() > 0.1  # the amplitudes load the constraints: a real comparison
+
+
+def test_vectorised_constraints_match_the_rule_in_the_statistical_mode(builtin):
+    """The vectorised CasADi constraints (one expression for every requirement) equal the per-requirement numpy
+    evaluation of the rule in the statistical mode too, with calibrated factors kappa^2 other than 1 on the
+    vibration and coupling rows and none on roundness and contact."""
+    from allocator.settings import with_overrides
+
+    problem = AllocationProblem(System(), builtin, with_overrides(Settings(), combination="statistical"))
+    assert problem.statistical and problem.pairs
+    rng = np.random.default_rng(5)
+    problem.kappa2 = rng.uniform(0.5, 3.0, len(problem.constraints))
+    ev = problem.evaluator(problem._linear)
+    a = rng.uniform(0.002, 0.02, len(problem.orders))
+    g_casadi = np.array(ev(a)[0]).ravel()
+    np.testing.assert_allclose(g_casadi, problem.linear_constraint_values(a), rtol=1e-10)
+    plain = [i for i, c in enumerate(problem.constraints) if c.kind in (Kind.ROUNDNESS, Kind.CONTACT)]
+    assert plain and np.all(problem.kappa2[plain] != 1.0)  # their factors are ignored, as the rule says

@@ -90,6 +90,33 @@ def test_numpy_and_casadi_agree(trained):
                 np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-14)
 
 
+def test_vectorised_rows_agree_with_the_scalar_form(trained):
+    """casadi_rows (one MX vector for many orders, speeds and outputs, what the allocation builds on) gives the
+    same values and derivatives as predict, inside the grid and below A_min."""
+    model, _, _ = trained
+    orders = [7, 8, 9]
+    a_sym = ca.MX.sym("a", len(orders))
+    rows, columns = [], []
+    for rpm in (4100.0, 5000.0, 5900.0):
+        for j, k in enumerate(orders):
+            for name in ("radial_rms", "axial_rms", "l1_radial"):
+                rows.append((k, rpm, name))
+                columns.append(j)
+    y = model.casadi_rows(a_sym, columns, rows)
+    f = ca.Function("f", [a_sym], [y, ca.jacobian(y, a_sym)])
+    a = np.array([0.03, 0.005, 0.08])  # order 8 below A_min
+    got, jac = (np.array(v) for v in f(a))
+    want = [model.predict(k, a[orders.index(k)], rpm).values[name][0] for k, rpm, name in rows]
+    np.testing.assert_allclose(got.ravel(), want, rtol=1e-9, atol=1e-14)
+    h = 1e-6 * a
+    for j in range(len(orders)):
+        e = np.zeros(len(orders))
+        e[j] = h[j]
+        fd = (np.array(f(a + e)[0]) - np.array(f(a - e)[0])).ravel() / (2 * h[j])
+        np.testing.assert_allclose(jac[:, j], fd, rtol=1e-5, atol=1e-9)
+    assert ca.jacobian(y, a_sym).sparsity().nnz() == len(rows)  # each row depends on its own order alone
+
+
 def test_casadi_gradient_is_exact(trained):
     model, _, _ = trained
     a_sym = ca.MX.sym("a")
