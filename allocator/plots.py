@@ -57,13 +57,30 @@ def save_figure(fig, directory: str | Path, name: str, formats=FORMATS, dpi: int
 
 
 def write_figures(spec: Spec, directory: str | Path) -> list[Path]:
-    """The three figures of a spec as PNG and SVG in ``directory`` (no pyplot, no backend needed)."""
+    """The three figures of a spec as PNG and SVG in ``directory`` (no pyplot, no backend needed).
+
+    The first figure is drawn here and the other two in a process beside this one (:mod:`allocator.background`):
+    drawing is most of a main job's time, and the figures are independent."""
+    import matplotlib.figure  # noqa: F401 - imported once, before the fork: the child shares it
+
+    from .background import beside, parallel_available
+
+    if not parallel_available():
+        return _draw(spec, directory, FIGURES)
+    pending = beside(_draw, spec, directory, FIGURES[1:])
+    try:
+        files = _draw(spec, directory, FIGURES[:1])
+    except BaseException:
+        pending.cancel()
+        raise
+    return files + pending.result()
+
+
+def _draw(spec: Spec, directory, figures) -> list[Path]:
     from matplotlib.figure import Figure
 
     files = []
-    for name, func, size, ncols in (("amplitudes", plot_amplitudes, (10, 4.5), 1),
-                                    ("campbell", plot_campbell, (9, 5), 1),
-                                    ("budget", plot_budget, (11, 4.2), 2)):
+    for name, func, size, ncols in figures:
         fig = Figure(figsize=size, layout="constrained")
         ax = fig.subplots(1, ncols)
         func(spec, ax=ax)
@@ -103,9 +120,13 @@ def plot_amplitudes(spec: Spec, ax=None):
     lo = 10 ** math.floor(math.log10(min(floors.min(), amps.min()) * 0.6))
     hi = 10 ** math.ceil(math.log10(amps.max() * 1.05)) * 1.0
     _readable_log_axis(ax, lo, hi * 2.5)
-    for k, a, o in zip(orders, amps, spec.orders):  # every binding kind, one dot each, above the bar
+    dots: dict[str, list] = {}  # every binding kind, one dot each, above the bar: one artist per kind
+    for k, a, o in zip(orders, amps, spec.orders):
         for i, kind in enumerate(o.binding):
-            ax.plot(k, a * 1.18 ** (i + 1), "o", ms=3.2, color=KIND_COLOURS.get(kind, "0.3"), mec="k", mew=0.3)
+            dots.setdefault(kind, []).append((k, a * 1.18 ** (i + 1)))
+    for kind, xy in dots.items():
+        x, y = zip(*xy)
+        ax.plot(x, y, "o", ls="none", ms=3.2, color=KIND_COLOURS.get(kind, "0.3"), mec="k", mew=0.3)
     u = spec.uniform_equivalent_um
     handles = []
     if u:
@@ -160,10 +181,12 @@ def plot_campbell(spec: Spec, ax=None):
                 if lo <= rpm <= hi:
                     ax.plot(rpm, edge, "D", color=colour, ms=6, mec="k", mew=0.5, zorder=4)
     checks = sorted(spec.coupling_lines, key=lambda c: c.line_um / c.limit_um)
-    for c in checks:
-        binds = c.line_um >= c.limit_um * 0.999
-        ax.plot(c.speed_rpm, c.frequency_hz, "o", color="r" if binds else "C4", ms=8 if binds else 4,
-                mec="k", mew=0.5, zorder=5 if binds else 3)
+    for binds in (False, True):  # the coupling checks, one artist for those that bind and one for the others
+        xy = [(c.speed_rpm, c.frequency_hz) for c in checks if (c.line_um >= c.limit_um * 0.999) == binds]
+        if xy:
+            x, y = zip(*xy)
+            ax.plot(x, y, "o", ls="none", color="r" if binds else "C4", ms=8 if binds else 4, mec="k", mew=0.5,
+                    zorder=5 if binds else 3)
     if checks and checks[-1].line_um >= checks[-1].limit_um * 0.999:
         c = checks[-1]
         ax.annotate(f"binding: l = {c.line} {c.direction} at {c.speed_rpm:.0f} rpm, {c.line_um * 1e3:.2f} nm",
@@ -214,3 +237,7 @@ def plot_budget(spec: Spec, ax=None):
     ax2.grid(True, which="both", lw=0.3)
     return ax1, ax2
 
+
+FIGURES = (("amplitudes", plot_amplitudes, (10, 4.5), 1), ("campbell", plot_campbell, (9, 5), 1),
+           ("budget", plot_budget, (11, 4.2), 2))
+"""The figures of a spec: file name, plotting function, size [in] and number of Axes."""

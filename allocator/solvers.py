@@ -177,13 +177,14 @@ def solve_clarabel(problem: AllocationProblem, response: LinearResponse | None =
     :mod:`allocator.routes`).
     """
     response = response or problem._linear
+    model = _ConvexModel(problem, response, settings, yield_sigma)
     total_s = 0.0
     a_prev = None
     iters = 0
     for _ in range(fixed_point_iterations if problem.pairs else 1):
         for _damping in range(8):
             try:
-                res = _clarabel_once(problem, response, settings, a_prev, yield_sigma)
+                res = model.solve(a_prev)
                 break
             except SolverError:
                 if a_prev is None:
@@ -202,55 +203,72 @@ def solve_clarabel(problem: AllocationProblem, response: LinearResponse | None =
                        res.multipliers, res.lower_active, res.upper_active, iters, total_s, res.stats)
 
 
-def _clarabel_once(problem, response, settings, a_prev, yield_sigma=None) -> SolveResult:
-    import cvxpy as cp
+class _ConvexModel:
+    """The convex variant as one cvxpy problem, built once: the intermodulation fixed point only changes the
+    equivalent amplitudes, a cvxpy Parameter, so the problem is canonicalised once (DPP) and every later solve
+    goes straight to Clarabel (4 solves: 0.50 s -> 0.2 s on the built-in case)."""
 
-    ubg = problem.upper_bounds(settings)
-    eq = problem.equivalent_amplitudes(a_prev) if a_prev is not None else {}
-    n = len(problem.orders)
-    x_var = cp.Variable(n, name="amplitude_per_ref")
-    a_ref = float(np.sqrt(problem.lower * np.maximum(problem.upper, problem.lower)).mean())
-    a = a_ref * x_var  # variables of order 1 (Clarabel stalls on ~1e-3 um variables with a ~1e3 cost)
-    cons = convex_constraints(problem, a, response, ubg, eq)
-    lower = x_var >= problem.lower / a_ref
-    upper = x_var <= problem.upper / a_ref
-    cost = problem.settings.cost
-    extra = []
-    if yield_sigma is not None:
-        objective, extra, scale = _convex_log_yield(problem, a, np.asarray(yield_sigma, dtype=float))
-    elif cost.model == "reciprocal_power":
-        objective = n * cost.a + cost.b * a_ref ** (-cost.p) * cp.sum(cp.power(x_var, -cost.p))
-    elif cost.model == "exponential":
-        objective = n * cost.a + cost.b * cp.sum(cp.exp(-a / cost.scale_um))
-    else:
-        objective = _convex_table(cost, a, n)
-    if yield_sigma is None:
-        # O(1) objective: Clarabel stalls short of full accuracy on the raw ~1e3 cost with ~1e-3 um variables
-        scale = n * float(cost.value(0.01, np_=np))
-    prob = cp.Problem(cp.Minimize(objective / scale), cons + [lower, upper] + extra)
-    t0 = time.perf_counter()
-    try:
-        with warnings.catch_warnings():  # cvxpy warns on inaccurate solutions; the status is checked below
-            warnings.simplefilter("ignore", UserWarning)
-            prob.solve(solver=cp.CLARABEL)
-    except cp.error.SolverError as exc:
-        raise SolverError(f"Clarabel failed: {exc}; no spec written") from None
-    seconds = time.perf_counter() - t0
-    status = prob.status
-    if status not in (cp.OPTIMAL,):
-        raise SolverError(f"Clarabel failed: status {status}; no spec written")
-    x = a_ref * np.asarray(x_var.value, dtype=float)
-    mult = scale * np.array([float(np.atleast_1d(c.dual_value)[0]) for c in cons])
-    # the SOC rows were written as ||.|| <= sqrt(bound): convert to multipliers of the squared form g <= bound
-    for j, c in enumerate(problem.constraints):
-        if problem.squared(c) and ubg[j] > 0:
-            mult[j] = mult[j] / (2.0 * math.sqrt(ubg[j]))
-    lo, hi = _bounds_active(problem, x, np.asarray(lower.dual_value) * scale / a_ref,
-                            np.asarray(upper.dual_value) * scale / a_ref)
-    st = prob.solver_stats
-    return SolveResult("clarabel", True, status, f"Clarabel: {status}", x, float(prob.value) * scale,
-                       np.maximum(mult, 0.0), lo, hi, int(st.num_iters or 0), seconds,
-                       {"solve_time": st.solve_time})
+    def __init__(self, problem, response, settings, yield_sigma=None):
+        import cvxpy as cp
+
+        self.problem = problem
+        self.ubg = ubg = problem.upper_bounds(settings)
+        n = len(problem.orders)
+        x_var = cp.Variable(n, name="amplitude_per_ref")
+        self.a_ref = a_ref = float(np.sqrt(problem.lower * np.maximum(problem.upper, problem.lower)).mean())
+        a = a_ref * x_var  # variables of order 1 (Clarabel stalls on ~1e-3 um variables with a ~1e3 cost)
+        n_eq = len(problem.rule.equivalent_orders)
+        self.eq = cp.Parameter(n_eq, name="equivalent_amplitude_um", value=np.zeros(n_eq)) if n_eq else None
+        self.cons = convex_constraints(problem, a, response, ubg, self.eq)
+        self.lower = x_var >= problem.lower / a_ref
+        self.upper = x_var <= problem.upper / a_ref
+        cost = problem.settings.cost
+        extra = []
+        if yield_sigma is not None:
+            objective, extra, scale = _convex_log_yield(problem, a, np.asarray(yield_sigma, dtype=float))
+        elif cost.model == "reciprocal_power":
+            objective = n * cost.a + cost.b * a_ref ** (-cost.p) * cp.sum(cp.power(x_var, -cost.p))
+        elif cost.model == "exponential":
+            objective = n * cost.a + cost.b * cp.sum(cp.exp(-a / cost.scale_um))
+        else:
+            objective = _convex_table(cost, a, n)
+        if yield_sigma is None:
+            # O(1) objective: Clarabel stalls short of full accuracy on the raw ~1e3 cost with ~1e-3 um variables
+            scale = n * float(cost.value(0.01, np_=np))
+        self.scale = scale
+        self.x_var = x_var
+        self.prob = cp.Problem(cp.Minimize(objective / scale), self.cons + [self.lower, self.upper] + extra)
+
+    def solve(self, a_prev) -> SolveResult:
+        import cvxpy as cp
+
+        problem, scale, a_ref = self.problem, self.scale, self.a_ref
+        if self.eq is not None:
+            eq = problem.equivalent_amplitudes(a_prev) if a_prev is not None else {}
+            self.eq.value = np.array([eq.get(m, 0.0) for m in problem.rule.equivalent_orders])
+        t0 = time.perf_counter()
+        try:
+            with warnings.catch_warnings():  # cvxpy warns on inaccurate solutions; the status is checked below
+                warnings.simplefilter("ignore", UserWarning)
+                self.prob.solve(solver=cp.CLARABEL)
+        except cp.error.SolverError as exc:
+            raise SolverError(f"Clarabel failed: {exc}; no spec written") from None
+        seconds = time.perf_counter() - t0
+        status = self.prob.status
+        if status not in (cp.OPTIMAL,):
+            raise SolverError(f"Clarabel failed: status {status}; no spec written")
+        x = a_ref * np.asarray(self.x_var.value, dtype=float)
+        mult = scale * np.array([float(np.atleast_1d(c.dual_value)[0]) for c in self.cons])
+        # the SOC rows were written as ||.|| <= sqrt(bound): convert to multipliers of the squared form g <= bound
+        for j, c in enumerate(problem.constraints):
+            if problem.squared(c) and self.ubg[j] > 0:
+                mult[j] = mult[j] / (2.0 * math.sqrt(self.ubg[j]))
+        lo, hi = _bounds_active(problem, x, np.asarray(self.lower.dual_value) * scale / a_ref,
+                                np.asarray(self.upper.dual_value) * scale / a_ref)
+        st = self.prob.solver_stats
+        return SolveResult("clarabel", True, status, f"Clarabel: {status}", x, float(self.prob.value) * scale,
+                           np.maximum(mult, 0.0), lo, hi, int(st.num_iters or 0), seconds,
+                           {"solve_time": st.solve_time})
 
 
 def convex_values(problem: AllocationProblem, a, response: LinearResponse, eq: dict[int, float],
@@ -263,7 +281,10 @@ def convex_values(problem: AllocationProblem, a, response: LinearResponse, eq: d
     import cvxpy as cp
 
     rule = problem.rule
-    e = np.array([eq.get(n, 0.0) for n in rule.equivalent_orders]) if eq else None
+    if isinstance(eq, dict):
+        e = np.array([eq.get(n, 0.0) for n in rule.equivalent_orders]) if eq else None
+    else:  # a cvxpy Parameter (or None): the fixed point's equivalent amplitudes, one per equivalent order
+        e = eq
     out = []
     for i_c, c in enumerate(problem.constraints):
         w = 1.0 / c.limit if normalised else 1.0
@@ -271,7 +292,7 @@ def convex_values(problem: AllocationProblem, a, response: LinearResponse, eq: d
         if c.kind.is_rms:
             output = RMS_OUTPUT[c.kind.direction]
             g = np.array([response.gain(k, c.speed_rpm, output) for k in problem.orders]) * w
-            y_eq = None if e is None else problem.equivalent_gains(c.speed_rpm, output) * e * w
+            y_eq = None if e is None else cp.multiply(problem.equivalent_gains(c.speed_rpm, output) * w, e)
             if problem.statistical:
                 v = rule.mean_square_vector(c.kind, c.speed_rpm, cp.multiply(g, a), y_eq)
             else:
@@ -280,7 +301,7 @@ def convex_values(problem: AllocationProblem, a, response: LinearResponse, eq: d
         elif c.kind == Kind.COUPLING:
             key = line_output(c.detail["line"], c.detail["direction"])
             g = np.array([response.gain(k, c.speed_rpm, key) for k in problem.orders]) * w
-            y_eq = None if e is None else problem.equivalent_gains(c.speed_rpm, key) * e * w
+            y_eq = None if e is None else cp.multiply(problem.equivalent_gains(c.speed_rpm, key) * w, e)
             if problem.statistical:
                 out.append(kappa * cp.norm(rule.mean_square_vector(c.kind, c.speed_rpm, cp.multiply(g, a), y_eq), 2))
             else:
@@ -337,30 +358,56 @@ SOLVERS = {"ipopt": solve_ipopt, "clarabel": solve_clarabel}
 
 
 def solve(problem: AllocationProblem, solver: str = "ipopt", cross_check: bool = True, settings=None):
-    """Solve with the named backend; IPOPT is warm-started from Clarabel and cross-checked against it.
+    """Solve with the named backend; IPOPT is cross-checked against Clarabel.
+
+    The cross-check runs in a process beside IPOPT (:mod:`allocator.background`; in this process where fork is
+    not available, and then IPOPT is warm-started from it). Should a cold IPOPT fail, it is run again from the
+    convex solution before the failure is reported.
 
     Returns
     -------
     (SolveResult, dict or None) : the result and the cross-check. A failed cross-check is recorded as
-    ``{"solver": "clarabel", "status": "failed", "message": ...}`` (IPOPT then starts cold).
+    ``{"solver": "clarabel", "status": "failed", "message": ...}``.
     """
     if solver not in SOLVERS:
         raise InvalidInputError("solver", solver, f"must be one of {', '.join(SOLVERS)}")
-    problem.check_feasible_at_floors(settings=settings)
-    if problem.statistical:
-        return _solve_statistical(problem, solver, cross_check, settings)
-    convex, failure = None, None
-    if solver == "clarabel" or cross_check:
-        try:
-            convex = solve_clarabel(problem, settings=settings)
-        except SolverError as exc:
-            if solver == "clarabel":
-                raise
-            failure = str(exc)
-    if solver == "clarabel":
-        return convex, None
-    result = solve_ipopt(problem, warm_start=None if convex is None else convex.amplitudes_um, settings=settings)
+    from .background import beside, parallel_available
+
+    parallel = solver == "ipopt" and cross_check and not problem.statistical and parallel_available()
+    if not parallel:
+        problem.check_feasible_at_floors(settings=settings)
+        if problem.statistical:
+            return _solve_statistical(problem, solver, cross_check, settings)
+        if solver == "clarabel":
+            return solve_clarabel(problem, settings=settings), None
+        if not cross_check:
+            return solve_ipopt(problem, settings=settings), None
+        convex, failure = _convex_or_failure(problem, settings)
+        warm = None if convex is None else convex.amplitudes_um
+        result = solve_ipopt(problem, warm_start=warm, settings=settings)
+        return result, _cross_check(result, convex, failure)
+    pending = beside(_convex_or_failure, problem, settings)
+    try:
+        problem.check_feasible_at_floors(settings=settings)
+        result = solve_ipopt(problem, settings=settings)
+    except SolverError:
+        convex, failure = pending.result()
+        if convex is None:
+            raise
+        result = solve_ipopt(problem, warm_start=convex.amplitudes_um, settings=settings)
+    except BaseException:
+        pending.cancel()
+        raise
+    convex, failure = pending.result()
     return result, _cross_check(result, convex, failure)
+
+
+def _convex_or_failure(problem: AllocationProblem, settings) -> tuple[SolveResult | None, str | None]:
+    """(Clarabel's result, None) or (None, why it failed): a failed cross-check is a record, not an error."""
+    try:
+        return solve_clarabel(problem, settings=settings), None
+    except SolverError as exc:
+        return None, str(exc)
 
 
 def _solve_statistical(problem: AllocationProblem, solver: str, cross_check: bool, settings):
@@ -377,12 +424,7 @@ def _solve_statistical(problem: AllocationProblem, solver: str, cross_check: boo
     result = replace(result, stats={**result.stats, "calibration_rounds": rounds, "calibration_change": change})
     if solver == "clarabel" or not cross_check:
         return result, None
-    convex, failure = None, None
-    try:
-        convex = solve_clarabel(problem, settings=settings)
-    except SolverError as exc:
-        failure = str(exc)
-    return result, _cross_check(result, convex, failure)
+    return result, _cross_check(result, *_convex_or_failure(problem, settings))
 
 
 def _cross_check(result: SolveResult, convex: SolveResult | None, failure: str | None) -> dict | None:

@@ -10,6 +10,16 @@ from __future__ import annotations
 class WavetolError(Exception):
     """Base class of all wavetol errors."""
 
+    def __reduce__(self):  # picklable whatever the subclass's __init__ takes (errors cross process boundaries)
+        return _rebuild, (type(self), str(self), dict(self.__dict__))
+
+
+def _rebuild(cls, message: str, state: dict) -> WavetolError:
+    error = cls.__new__(cls)
+    Exception.__init__(error, message)
+    error.__dict__.update(state)
+    return error
+
 
 class InvalidInputError(WavetolError, ValueError):
     """Input outside what the model accepts.

@@ -72,10 +72,18 @@ def test_solvers_agree_where_the_convex_variant_is_exact(builtin):
     assert a.objective == pytest.approx(b.objective, rel=1e-6)
 
 
-def test_ipopt_is_warm_started_and_cross_checked(builtin):
+def test_ipopt_is_cross_checked_beside_or_warm_started(builtin, monkeypatch):
+    """The cross-check runs in a process beside IPOPT (which then starts cold) or, serially, first (and IPOPT
+    starts from it): the same spec either way."""
+    monkeypatch.setenv("WAVETOL_SERIAL", "1")
+    serial, check_serial = solve(AllocationProblem(System(), builtin, Settings()))
+    assert serial.stats["warm_started"] and check_serial["status"] == "optimal"
+    monkeypatch.delenv("WAVETOL_SERIAL")
     problem = AllocationProblem(System(), builtin, Settings())
     res, check = solve(problem)
-    assert res.solver == "ipopt" and res.status == "Solve_Succeeded" and res.stats["warm_started"]
+    assert res.solver == "ipopt" and res.status == "Solve_Succeeded" and not res.stats["warm_started"]
+    np.testing.assert_allclose(res.amplitudes_um, serial.amplitudes_um, rtol=1e-8)
+    assert check["max_relative_difference"] == pytest.approx(check_serial["max_relative_difference"], rel=1e-6)
     assert check["solver"] == "clarabel" and check["status"] == "optimal"
     assert check["max_relative_difference"] < 0.1  # the surrogate's mild nonlinearity at these amplitudes
     ev = problem.evaluator()
