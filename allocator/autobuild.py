@@ -25,33 +25,70 @@ def cache_root() -> Path:
     return Path(os.environ.get("WAVETOL_CACHE", Path.home() / ".cache" / "wavetol"))
 
 
-def build_grid(order_max: int, speed_range_rpm: tuple[float, float], amplitude_points: int = 9,
-               speed_step_rpm: float = 125.0, holdout: int = 200) -> Grid:
+GRID_LEVELS = ((4, 500.0), (6, 250.0), (9, 125.0))
+"""(amplitude points, speed step [rpm]) of the automatic build, coarsest first. The first level whose hold-out
+validation meets every target is used; the last is the built-in surrogate's resolution. The allocation lives at
+small amplitudes where the FRF-normalised response is nearly flat in amplitude and smooth in speed (the FRF
+carries the resonances), so the coarsest level usually suffices: on Table 1 its 880 runs give a spec within
+0.1 % per order of the built-in surrogate's 21,000-run spec (benchmarks/bench_new_bearing.py)."""
+
+
+def build_grid(order_max: int, speed_range_rpm: tuple[float, float], amplitude_points: int = GRID_LEVELS[0][0],
+               speed_step_rpm: float = GRID_LEVELS[0][1], holdout: int = 200) -> Grid:
     """Orders 1..order_max, amplitudes 0.01-1.0 um geometric, the speed range at least every ``speed_step_rpm``
-    (the built-in surrogate's resolution) and at least 4 nodes."""
+    and at least 5 nodes (cubic splines need 4)."""
     lo, hi = speed_range_rpm
     if hi <= lo:  # a single speed: a narrow band around it (the spline needs 4 nodes)
         lo, hi = lo * 0.97, lo * 1.03
-    n = max(4, int(math.ceil((hi - lo) / speed_step_rpm)) + 1)
+    n = max(5, int(math.ceil((hi - lo) / speed_step_rpm)) + 1)
     amps = np.geomspace(0.01, 1.0, amplitude_points)
     return Grid(tuple(range(1, order_max + 1)), tuple(float(f"{a:.12g}") * 1e-6 for a in amps),
                 tuple(float(f"{s:.12g}") * RPM for s in np.linspace(lo, hi, n)), holdout=holdout, seed=1)
 
 
-def surrogate_for_system(system: System, grid: Grid, workers: int | None = None, progress=None,
-                         report=None) -> tuple[WavinessSurrogate, Path]:
-    """Train (or reuse from the cache) the surrogate of ``system`` on ``grid``.
+def build_grids(order_max: int, speed_range_rpm: tuple[float, float]) -> list[Grid]:
+    """The grids of :data:`GRID_LEVELS` for these orders and speeds, coarsest first."""
+    return [build_grid(order_max, speed_range_rpm, a, step) for a, step in GRID_LEVELS]
 
-    ``progress(done, total)`` follows the campaign; ``report(message)`` receives one line when a build starts
-    (runs, cache directory, that it is a one-time build), the training step and the validation table.
+
+def meets_targets(validation: dict | None) -> bool:
+    """True when a surrogate's stored hold-out validation meets every target on every output."""
+    return bool(validation) and all(o.get("meets_targets") for o in validation.get("outputs", {}).values())
+
+
+def surrogate_for_system(system: System, grids, workers: int | None = None, progress=None,
+                         report=None) -> tuple[WavinessSurrogate, Path]:
+    """Train (or reuse from the cache) the surrogate of ``system``: on the first of ``grids`` (a Grid or a list,
+    coarsest first) whose hold-out validation meets the targets (the last one whatever its validation, which its
+    table then shows).
+
+    ``progress(done, total)`` follows each campaign; ``report(message)`` receives one line when a build starts
+    (runs, cache directory, that it is a one-time build), the training step, the validation table and, when a
+    grid misses the targets, the refinement.
     """
+    grids = [grids] if isinstance(grids, Grid) else list(grids)
+    say = report or (lambda message: None)
+    for level, grid in enumerate(grids):
+        model, out = _build_one(system, grid, workers, progress, say)
+        if meets_targets(model.validation_) or level == len(grids) - 1:
+            return model, out
+        n_next = _grid_runs(grids[level + 1])
+        say(f"the surrogate on {_grid_runs(grid)} runs misses its hold-out targets; refining the grid to "
+            f"{n_next} runs")
+    raise AssertionError("unreachable")  # pragma: no cover
+
+
+def _grid_runs(grid: Grid) -> int:
+    return len(grid.orders) * len(grid.amplitudes) * len(grid.speeds) + grid.holdout
+
+
+def _build_one(system: System, grid: Grid, workers, progress, say) -> tuple[WavinessSurrogate, Path]:
     key = hashlib.sha256(json.dumps({"system": system_hash(system), "grid": grid.as_dict()},
                                     sort_keys=True).encode()).hexdigest()[:16]
     d = cache_root() / "surrogates" / key
     out = d / "surrogate.json.gz"
     if out.exists():
         return WavinessSurrogate.load(out), out
-    say = report or (lambda message: None)
     n_grid = len(grid.orders) * len(grid.amplitudes) * len(grid.speeds)
     say(f"building the surrogate for this configuration: {n_grid} simulation runs (+{grid.holdout} hold-out) "
         f"into {d}; a one-time build, reused from the cache afterwards")

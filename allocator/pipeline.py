@@ -15,7 +15,7 @@ from surrogate.model import WavinessSurrogate
 from surrogate.physics.config import system_hash
 from surrogate.physics.system import System
 
-from .autobuild import build_grid, surrogate_for_system
+from .autobuild import build_grids, surrogate_for_system
 from .problem import AllocationProblem
 from .settings import Settings
 from .solvers import SOLVERS, SolveResult, solve
@@ -59,8 +59,8 @@ def resolve_surrogate(system: System, settings: Settings, surrogate=None, progre
     if builtin.system_hash_ == system_hash(system) and order_max <= builtin.orders_.max() \
             and builtin.speeds_rpm_[0] <= lo and hi <= builtin.speeds_rpm_[-1]:
         return builtin, _source(builtin, "built-in", None)
-    grid = build_grid(order_max, (lo, hi))
-    model, where = surrogate_for_system(system, grid, workers=workers, progress=progress, report=report)
+    grids = build_grids(order_max, (lo, hi))
+    model, where = surrogate_for_system(system, grids, workers=workers, progress=progress, report=report)
     return model, _source(model, "built", str(where))
 
 

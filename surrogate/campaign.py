@@ -471,7 +471,7 @@ def _disk_error(exc: OSError, path: Path, report: "CampaignReport | None" = None
 
 def run_campaign(system: System, grid: Grid, directory: str | Path, workers: int | None = None,
                  executor: str = "local", scheduler: str | None = None, options: Options | None = None,
-                 batch_size: int = 32, progress: Callable[[int, int], None] | None = None,
+                 batch_size: int = 256, progress: Callable[[int, int], None] | None = None,
                  dask_processes: bool = True, command: str | None = None) -> CampaignReport:
     """Run (or resume) a campaign into ``directory``.
 
@@ -483,7 +483,8 @@ def run_campaign(system: System, grid: Grid, directory: str | Path, workers: int
     scheduler : str, optional
         Address of a running dask scheduler (dask only).
     batch_size : int
-        Runs per task; each task is one vectorised simulator call.
+        Most runs per task (default 256, the simulator's chunk); each task is one vectorised simulator call, and
+        every worker gets at least two tasks.
     progress : callable(done, total), optional
         Called with the runs done after each finished task (first with the runs found on disk).
     command : str, optional
@@ -562,7 +563,9 @@ def _run_locked(system, grid, directory, manifest, runs, expected, workers, exec
         progress(report.done, report.total)
     if todo:
         ex = _LocalExecutor(workers) if executor == "local" else _DaskExecutor(workers, scheduler, dask_processes)
-        size = max(1, min(batch_size, math.ceil(len(todo) / (4 * workers))))
+        # large tasks: a batch's cost is mostly per RK4 step, not per run (32 runs 37 ms/run, 256 runs 7.6 ms/run
+        # here), so each worker takes at least two tasks (progress, balance) of up to batch_size runs
+        size = max(1, min(batch_size, math.ceil(len(todo) / (2 * workers))))
         try:
             with open(rpath, "a") as fh:
                 for new_rows, fails in ex.run(simulate_task, [(system, options, c) for c in _chunks(todo, size)]):

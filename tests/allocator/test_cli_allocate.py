@@ -5,8 +5,12 @@ import os
 import shutil
 import subprocess
 import tomllib
+from pathlib import Path
 
 import pytest
+
+from allocator.autobuild import GRID_LEVELS, meets_targets
+from surrogate.model import WavinessSurrogate
 
 WAVETOL = shutil.which("wavetol")
 
@@ -114,12 +118,16 @@ def test_another_bearing_gets_its_own_surrogate_built_and_cached(tmp_path):
     assert spec["surrogate"]["source"].startswith("built for this configuration")
     assert [o["order"] for o in spec["orders"]] == list(range(2, 11))
     cached = list((tmp_path / "cache" / "surrogates").glob("*/surrogate.json.gz"))
-    assert len(cached) == 1
+    used = Path(spec["surrogate"]["path"])
+    assert used in cached and 1 <= len(cached) <= len(GRID_LEVELS)
+    # the surrogate used meets its hold-out targets (a coarser grid that missed them was refined, and said so)
+    assert meets_targets(WavinessSurrogate.load(used).validation_)
+    err = p.stderr
+    assert err.count("misses its hold-out targets; refining the grid") == len(cached) - 1
     # the build says what it does even off a terminal: start (runs, where, one-time), progress per 10 %,
     # training, validation
-    err = p.stderr
     assert "building the surrogate for this configuration:" in err and "one-time build" in err
-    assert str(cached[0].parent) in err
+    assert all(str(c.parent) in err for c in cached)
     assert "surrogate campaign:" in err and "(100 %)" in err
     assert "training the surrogate" in err and "hold-out runs:" in err and "median_rel" in err
     again = run("allocate", "--config", str(cfg), "--json", "--no-plots", "--out", str(tmp_path / "o2"), env=env)

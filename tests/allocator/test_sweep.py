@@ -62,7 +62,10 @@ def test_preload_sweep_builds_a_surrogate_per_system(tmp_path, monkeypatch):
     system, settings = load_case(cfg)
     res = sweep("preload_per_ball_n", [12.0, 16.0], system, settings)
     assert [r["status"] for r in res["rows"]] == ["optimal", "optimal"]
-    assert len(list((tmp_path / "cache" / "surrogates").glob("*/surrogate.json.gz"))) == 2
+    from surrogate.model import WavinessSurrogate
+
+    cached = [WavinessSurrogate.load(p) for p in (tmp_path / "cache" / "surrogates").glob("*/surrogate.json.gz")]
+    assert len({m.system_hash_ for m in cached}) == 2  # one system each (a grid refined for it adds files)
     # a stiffer preload moves the radial resonance up, towards the speed range: orders 7 and 9 get tighter
     a12, a16 = (r["amplitudes_um"] for r in res["rows"])
     assert a16[9] < a12[9]
