@@ -9,7 +9,8 @@ fine-step reference (the periodic orbit at 4x the default steps per cycle). The 
 of runs (it takes seconds per run) and the mean per-run time is used. Errors are relative to the reference,
 floored at 1e-3 of the strongest response at the same amplitude.
 
-Prints: per-run times, the speed-up, accuracy of both against the reference, and the batch's peak memory.
+Prints: per-run times, the speed-up (target >= 1000x), accuracy of both against the reference, the shooting with
+the compiled kernel against the same shooting with the numpy right-hand side, and the batch's peak memory.
 Run: ``python benchmarks/bench_simulate.py [--baseline-runs N]``.
 """
 
@@ -40,6 +41,19 @@ def main(argv=None):
     sim = simulate(system, runs)
     t_batch = time.perf_counter() - t0
     per_run = t_batch / len(runs)
+
+    # the same shooting with the numpy right-hand side (the simulator before the compiled kernel)
+    from surrogate.physics.dynamics import Batch, periodic_steady_state
+
+    asm0 = Assembly.build(system)
+    eq0 = static_equilibrium(asm0)
+    batch = Batch.from_runs([(r.waviness, r.speed) for r in runs])
+    t0 = time.perf_counter()
+    periodic_steady_state(asm0, eq0, batch, sim.steps_per_period, compiled=False)
+    t_numpy = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    periodic_steady_state(asm0, eq0, batch, sim.steps_per_period)
+    t_compiled = time.perf_counter() - t0
 
     tracemalloc.start()
     simulate(system, runs)
@@ -84,7 +98,9 @@ def main(argv=None):
           f"{sim.steps_per_period} steps/period, max rel. RMS error vs reference {max(errs):.2e}")
     print(f"  solve_ivp RK45 baseline: {base_per_run:.3f} s/run (mean of {len(pick)} runs, "
           f"{np.mean(nfev):.0f} RHS evaluations/run), max rel. RMS error vs reference {max(base_errs):.2e}")
-    print(f"  speed-up per run: {base_per_run / per_run:.0f}x (target >= 100x)")
+    print(f"  speed-up per run: {base_per_run / per_run:.0f}x (target >= 1000x)")
+    print(f"  the shooting alone, compiled kernel against the numpy right-hand side: {t_compiled:.3f} s against "
+          f"{t_numpy:.3f} s ({t_numpy / t_compiled:.1f}x)")
     print(f"  peak traced memory of the batch: {peak / 2**20:.1f} MiB; process max RSS "
           f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**10:.0f} MiB (target < 2048 MiB)")
     ok = max(errs) < 0.01 and max(base_errs) < 0.01

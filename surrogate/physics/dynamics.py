@@ -263,7 +263,7 @@ def steps_per_period(asm: Assembly, eq: Equilibrium, batch: Batch, points_per_cy
 
 
 def periodic_steady_state(asm: Assembly, eq: Equilibrium, batch: Batch, n_steps: int,
-                          rtol: float = 1e-9, max_iter: int = 60) -> Trajectory:
+                          rtol: float = 1e-9, max_iter: int = 60, compiled: bool = True) -> Trajectory:
     """Periodic orbit of every run by chord-Newton shooting over one ball-pass period.
 
     Only valid for outer-race waviness (see the module docstring); raises for inner-race runs.
@@ -275,6 +275,9 @@ def periodic_steady_state(asm: Assembly, eq: Equilibrium, batch: Batch, n_steps:
     rtol : float
         The shooting residual |Phi_T(X0) - X0| must fall below rtol times the run's waviness amplitude (velocity:
         times that amplitude and the top angular frequency resolved) [-].
+    compiled : bool
+        Integrate the periods with the compiled kernel (default) or the numpy right-hand side (same numbers to
+        round-off; kept as the reference the kernel is tested against).
     """
     if np.any(batch.inner) or (batch.ball is not None and np.any(batch.ball)):
         raise InvalidInputError("race", "inner" if np.any(batch.inner) else "ball",
@@ -288,7 +291,7 @@ def periodic_steady_state(asm: Assembly, eq: Equilibrium, batch: Batch, n_steps:
     wav_all = np.empty((2 * n_steps + 1, r, 2, asm.ball_count))
     for i in range(2 * n_steps + 1):
         cos_all[i], sin_all[i], wav_all[i] = excitation(asm, batch, i * h / 2.0)
-    rhs = _Rhs(asm, eq)
+    tables = _PeriodTables(asm, eq, n_steps, cos_all, sin_all, wav_all, compiled)
     x0 = np.tile(np.concatenate([eq.displacement, np.zeros(3)]), (r, 1))
     amp = batch.amplitudes.sum(axis=1)
     scale = np.maximum(amp, 1e-6 * asm.preload_deflection)
@@ -306,11 +309,8 @@ def periodic_steady_state(asm: Assembly, eq: Equilibrium, batch: Batch, n_steps:
         if active.size == 0:
             break
 
-        def exc_at(i, idx=active):
-            return cos_all[i][idx], sin_all[i][idx], wav_all[i][idx]
-
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-            samples, xn = _rk4(rhs, x0[active], h[active], n_steps, exc_at)
+            samples, xn = tables.integrate(x0[active], h[active], active)
         states[active] = samples
         iterations[active] += 1
         res = xn - x0[active]
@@ -327,8 +327,7 @@ def periodic_steady_state(asm: Assembly, eq: Equilibrium, batch: Batch, n_steps:
         if np.any(slow):
             idx = active[slow]
             with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-                jac[idx] = _fd_monodromy(rhs, x0[idx], h[idx], n_steps, cos_all, sin_all, wav_all, idx,
-                                         tol[idx]) - np.eye(6)[None]
+                jac[idx] = _fd_monodromy(tables, x0[idx], h[idx], idx, tol[idx]) - np.eye(6)[None]
             finite_difference_done[idx] = True
         prev_norm[active] = norm
         keep = ~done
@@ -344,7 +343,7 @@ def periodic_steady_state(asm: Assembly, eq: Equilibrium, batch: Batch, n_steps:
                       t_start=np.zeros(r))
 
 
-def _fd_monodromy(rhs, x0, h, n_steps, cos_all, sin_all, wav_all, idx, tol):
+def _fd_monodromy(tables: "_PeriodTables", x0, h, idx, tol):
     """Monodromy of the nonlinear period map at x0 by forward differences, shape (len(idx), 6, 6)."""
     m = len(idx)
     eps = np.maximum(1e3 * tol, 1e-12 * np.abs(x0) + 1e-30)  # per state component, well above the residual
@@ -352,14 +351,40 @@ def _fd_monodromy(rhs, x0, h, n_steps, cos_all, sin_all, wav_all, idx, tol):
     for c in range(6):
         pert[:, c + 1, c] += eps[:, c]
     pert = pert.reshape(m * 7, 6)
-    rep = np.repeat(idx, 7)
-
-    def exc_at(i):
-        return cos_all[i][rep], sin_all[i][rep], wav_all[i][rep]
-
-    _, xn = _rk4(rhs, pert, np.repeat(h, 7), n_steps, exc_at, record=False)
+    _, xn = tables.integrate(pert, np.repeat(h, 7), np.repeat(idx, 7), record=False)
     xn = xn.reshape(m, 7, 6)
     return ((xn[:, 1:, :] - xn[:, :1, :]) / eps[:, :, None]).transpose(0, 2, 1)
+
+
+class _PeriodTables:
+    """One ball-pass period of RK4 over the excitation tables a shooting precomputed (half step i: ball
+    positions ``cos_all[i]``, ``sin_all[i]`` (R, Z) and waviness ``wav_all[i]`` (R, 2, Z)), compiled
+    (:mod:`surrogate.physics._compiled`, the default) or with the numpy right-hand side."""
+
+    def __init__(self, asm: Assembly, eq: Equilibrium, n_steps: int, cos_all, sin_all, wav_all, compiled=True):
+        self.n_steps = n_steps
+        self.cos_all, self.sin_all, self.wav_all = cos_all, sin_all, wav_all
+        self.compiled = compiled
+        self.rhs = _Rhs(asm, eq)
+        self.constants = np.concatenate([[asm.a0_cos, asm.a0_sin, asm.a0, asm.preload_offset, asm.hertz_constant,
+                                          1.0 / asm.mass], np.diag(eq.damping), asm.external_force]).astype(float)
+
+    def integrate(self, x0, h, rows, record=True):
+        """(samples (M, n_steps, 6) of the state at the start of each step or None, final states (M, 6)) of the
+        runs x0 (M, 6), steps h (M,), reading excitation row ``rows[m]``."""
+        if self.compiled:
+            from ._compiled import rk4_tables
+
+            out = np.empty((x0.shape[0], self.n_steps if record else 0, 6))
+            final = rk4_tables(np.ascontiguousarray(x0, dtype=float), np.ascontiguousarray(h, dtype=float),
+                               self.n_steps, self.cos_all, self.sin_all, self.wav_all,
+                               np.ascontiguousarray(rows, dtype=np.int64), self.constants, out)
+            return (out if record else None), final
+
+        def exc_at(i):
+            return self.cos_all[i][rows], self.sin_all[i][rows], self.wav_all[i][rows]
+
+        return _rk4(self.rhs, x0, h, self.n_steps, exc_at, record=record)
 
 
 def settle_time(eq: Equilibrium, damping_ratio: float, decay: float = 1e-4) -> float:

@@ -209,3 +209,25 @@ def test_converged_means_a_steady_state_was_reached_also_when_it_is_not_periodic
     assert settled[1].radial_rms > 1e-8 and settled[3].radial_rms > 1e-9  # real responses, judged
     early = simulate(table1, runs[1:2], Options(settle_scale=0.02, window_periods=6)).results[0]
     assert not early.converged  # the 209 Hz mode still rings down through the window
+
+
+def test_compiled_shooting_equals_the_numpy_right_hand_side(table1):
+    """The compiled period integration does the numpy right-hand side's arithmetic: same orbits (to the
+    shooting tolerance), same iterations, with and without a radial load (a perfect run that vibrates)."""
+    from surrogate.physics.dynamics import periodic_steady_state, steps_per_period
+    from surrogate.physics.waviness import Waviness
+
+    for system in (table1, System(operation=Operation(radial_load=200.0))):
+        asm = Assembly.build(system)
+        eq = static_equilibrium(asm)
+        batch = Batch.from_runs([(Waviness((k,), (a,), (0.3,)), s * RPM) for k in (2, 7, 8, 9, 17, 24)
+                                 for a in (0.05e-6, 0.4e-6) for s in (1000, 5000)])
+        n = steps_per_period(asm, eq, batch)
+        fast = periodic_steady_state(asm, eq, batch, n)
+        ref = periodic_steady_state(asm, eq, batch, n, compiled=False)
+        assert fast.converged.all() and ref.converged.all()
+        np.testing.assert_array_equal(fast.iterations, ref.iterations)
+        # within 1e-9 of each run's amplitude: the shooting tolerance, far inside the discretisation error
+        amp = batch.amplitudes.sum(axis=1)
+        err = np.abs(fast.states[:, :, :3] - ref.states[:, :, :3]).max(axis=(1, 2)) / amp
+        assert err.max() < 1e-9
