@@ -127,8 +127,8 @@ def allocate(system: System | None = None, settings: Settings | None = None, *, 
     surrogate : None, path or WavinessSurrogate
         See :func:`resolve_surrogate`.
     solver : {"ipopt", "clarabel"}
-        IPOPT on the nonlinear surrogate (warm-started and cross-checked by Clarabel) or Clarabel alone on the
-        convex variant.
+        IPOPT on the nonlinear surrogate (cross-checked by Clarabel, see :func:`allocator.solvers.solve`) or
+        Clarabel alone on the convex variant.
     cross_check : bool
         Cross-check IPOPT with Clarabel (a failed cross-check warns with :class:`CrossCheckWarning`).
     progress, workers, report : optional

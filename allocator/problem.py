@@ -347,7 +347,7 @@ class AllocationProblem:
         the constraints use is one expression ``y`` (:meth:`SurrogateResponse.rows`), every requirement's vector
         a block of rows of V = R_y y + R_p (a_i a_j) + R_a a (intermodulation products and amplitudes), and
         g = S_sq (V o V) + S_lin V. A few dozen vector operations whatever the size of the problem: the exact
-        Hessian is built in hundredths of a second and evaluated in about 1 ms. ``kappa2``: the statistical
+        Hessian is built in about 0.2 s and evaluated in a few milliseconds. ``kappa2``: the statistical
         mode's calibrated quantile factors, one per constraint (a CasADi symbol or numbers)."""
         import casadi as ca
 
@@ -445,15 +445,15 @@ class AllocationProblem:
         return ca.sum1(ca.vertcat(*[cost.value(a[j], np_=ca) for j in range(len(self.orders))]))
 
     def symbolic(self, response=None):
-        """(a, g, f): the SX decision vector, the normalised constraints and the cost, built once per response."""
+        """(a, g, f): the MX decision vector, the normalised constraints and the cost, built once per response."""
         import casadi as ca
 
         response = response or SurrogateResponse(self.surrogate)
         key = id(response) if not isinstance(response, SurrogateResponse) else "surrogate"
         cache = self.__dict__.setdefault("_symbolic", {})
         if key not in cache:
-            # MX: the responses are a few vector operations, whose exact Hessian CasADi builds in a few
-            # hundredths of a second (an SX graph of the same problem took 2 s)
+            # MX: the responses are a few vector operations, whose exact Hessian CasADi builds in about 0.2 s
+            # (the per-constraint SX graph of the same problem took 2 s)
             a = ca.MX.sym("a", len(self.orders))
             kappa2 = ca.MX.sym("kappa2", len(self.constraints))
             g = self.constraint_vector(a, response, kappa2)
