@@ -357,53 +357,55 @@ class AllocationProblem:
         if self.pairs:
             i_idx, j_idx, _, e = self._pair_matrix()
         trip = {"y": ([], [], []), "p": ([], [], []), "a": ([], [], [])}
-        sq, lin = ([], [], []), ([], [], [])  # (constraint, row of V, 1)
-        n_v = 0
+        owner, squared_row = [], []  # per row of V: its constraint, and whether it enters squared
 
-        def put(name, block, row0, col0=0):
+        def put(name, block, col0=0):
             r, q = np.nonzero(block)
-            trip[name][0].extend(r + row0)
+            trip[name][0].extend(r + len(owner))
             trip[name][1].extend(q + col0)
             trip[name][2].extend(block[r, q])
 
-        scaled = np.ones(len(self.constraints), dtype=bool)
+        plain = (Kind.ROUNDNESS, Kind.CONTACT)
         for i_c, c in enumerate(self.constraints):
-            if c.kind in (Kind.ROUNDNESS, Kind.CONTACT):
-                row = (self.rule.roundness if c.kind == Kind.ROUNDNESS else self.rule.contact)(np.eye(n))
-                put("a", np.atleast_2d(row) / c.limit, n_v)
-                lin[0].append(i_c), lin[1].append(n_v), lin[2].append(1.0)
-                scaled[i_c] = False
-                n_v += 1
-                continue
-            key = RMS_OUTPUT[c.kind.direction] if c.kind.is_rms else line_output(c.detail["line"],
-                                                                                c.detail["direction"])
-            if (float(c.speed_rpm), key) not in index:
-                index[(float(c.speed_rpm), key)] = len(rows)
-                rows.extend((k, c.speed_rpm, key) for k in self.orders)
-                columns.extend(range(n))
-            m_o, m_e, squared = self.rule.linear_map(c.kind, c.speed_rpm, self.statistical,
-                                                     c.detail.get("direction"))
-            put("y", m_o / c.limit, n_v, index[(float(c.speed_rpm), key)])
-            if self.pairs:
-                put("p", (m_e * self.equivalent_gains(c.speed_rpm, key)) @ e / c.limit, n_v)
-            target = sq if squared else lin
-            for r in range(m_o.shape[0]):
-                target[0].append(i_c), target[1].append(n_v + r), target[2].append(1.0)
-            n_v += m_o.shape[0]
+            if c.kind in plain:
+                block = np.atleast_2d((self.rule.roundness if c.kind == Kind.ROUNDNESS else self.rule.contact)(
+                    np.eye(n))) / c.limit
+                put("a", block)
+                squared = False
+            else:
+                key = RMS_OUTPUT[c.kind.direction] if c.kind.is_rms else line_output(c.detail["line"],
+                                                                                    c.detail["direction"])
+                where = (float(c.speed_rpm), key)
+                if where not in index:
+                    index[where] = len(rows)
+                    rows.extend((k, c.speed_rpm, key) for k in self.orders)
+                    columns.extend(range(n))
+                m_o, m_e, squared = self.rule.linear_map(c.kind, c.speed_rpm, self.statistical,
+                                                         c.detail.get("direction"))
+                put("y", m_o / c.limit, index[where])
+                if self.pairs:
+                    put("p", (m_e * self.equivalent_gains(c.speed_rpm, key)) @ e / c.limit)
+                block = m_o
+            owner.extend([i_c] * block.shape[0])
+            squared_row.extend([squared] * block.shape[0])
 
-        def sparse(name_or_trip, n_rows, n_cols):
-            r, q, v = trip[name_or_trip] if isinstance(name_or_trip, str) else name_or_trip
+        n_v, n_c = len(owner), len(self.constraints)
+
+        def sparse(r, q, v, n_rows, n_cols):
             return ca.DM.triplet([int(x) for x in r], [int(x) for x in q], ca.DM([float(x) for x in v]), n_rows,
                                  n_cols)
 
-        v = ca.mtimes(sparse("y", n_v, len(rows)), response.rows(a, columns, rows))
-        v = v + ca.mtimes(sparse("a", n_v, n), a)
+        def summing(sq):  # S: each constraint the sum of its rows of V (or of their squares)
+            picked = [r for r in range(n_v) if squared_row[r] == sq]
+            return sparse([owner[r] for r in picked], picked, [1.0] * len(picked), n_c, n_v)
+
+        v = ca.mtimes(sparse(*trip["y"], n_v, len(rows)), response.rows(a, columns, rows))
+        v = v + ca.mtimes(sparse(*trip["a"], n_v, n), a)
         if self.pairs:
-            v = v + ca.mtimes(sparse("p", n_v, len(i_idx)), a[i_idx] * a[j_idx])
-        n_c = len(self.constraints)
-        g = ca.mtimes(sparse(sq, n_c, n_v), v * v) + ca.mtimes(sparse(lin, n_c, n_v), v)
-        if self.statistical and kappa2 is not None:
-            mask = ca.DM(scaled.astype(float))
+            v = v + ca.mtimes(sparse(*trip["p"], n_v, len(i_idx)), a[i_idx] * a[j_idx])
+        g = ca.mtimes(summing(True), v * v) + ca.mtimes(summing(False), v)
+        if self.statistical and kappa2 is not None:  # the calibrated factors scale every requirement but these
+            mask = ca.DM([0.0 if c.kind in plain else 1.0 for c in self.constraints])
             g = g * (mask * kappa2 + (1.0 - mask))
         return g
 
