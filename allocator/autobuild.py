@@ -9,20 +9,16 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
 from pathlib import Path
 
 import numpy as np
 
+from surrogate.cache import cache_root
 from surrogate.campaign import Grid, run_campaign
 from surrogate.physics.config import system_hash
 from surrogate.model import WavinessSurrogate
 from surrogate.physics.system import RPM, System
 from surrogate.train import train, validation_table
-
-
-def cache_root() -> Path:
-    return Path(os.environ.get("WAVETOL_CACHE", Path.home() / ".cache" / "wavetol"))
 
 
 GRID_LEVELS = ((4, 500.0), (6, 250.0), (9, 125.0))
@@ -69,14 +65,13 @@ def surrogate_for_system(system: System, grids, workers: int | None = None, prog
     """
     grids = [grids] if isinstance(grids, Grid) else list(grids)
     say = report or (lambda message: None)
-    for level, grid in enumerate(grids):
+    for grid, finer in zip(grids, grids[1:]):
         model, out = _build_one(system, grid, workers, progress, say)
-        if meets_targets(model.validation_) or level == len(grids) - 1:
+        if meets_targets(model.validation_):
             return model, out
-        n_next = _grid_runs(grids[level + 1])
         say(f"the surrogate on {_grid_runs(grid)} runs misses its hold-out targets; refining the grid to "
-            f"{n_next} runs")
-    raise AssertionError("unreachable")  # pragma: no cover
+            f"{_grid_runs(finer)} runs")
+    return _build_one(system, grids[-1], workers, progress, say)
 
 
 def _grid_runs(grid: Grid) -> int:

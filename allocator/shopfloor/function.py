@@ -69,7 +69,7 @@ def spec_digest(spec: Spec) -> str:
 
 
 def _cache_dir() -> Path:
-    from ..autobuild import cache_root
+    from surrogate.cache import cache_root
 
     return cache_root() / "function"
 

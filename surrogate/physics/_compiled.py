@@ -7,8 +7,8 @@ ball, in one compiled loop over runs, steps and RK4 stages: the same model and s
 excitation read from the tables the shooting precomputes, results equal to round-off (tested against the numpy
 path).
 
-The first call compiles (a few seconds) and caches the machine code next to this file (numba ``cache=True``);
-later processes load it.
+The first call compiles (a few seconds) and caches the machine code in ``$WAVETOL_CACHE/numba`` (numba
+``cache=True``; ``NUMBA_CACHE_DIR``, when set, wins); later processes load it.
 """
 
 from __future__ import annotations
@@ -17,6 +17,14 @@ import math
 
 import numpy as np
 from numba import njit
+from numba.core import config
+
+from ..cache import cache_root
+
+# the cache directory is fixed when a function is decorated: set for this module's kernels only, then restored
+_numba_cache_dir = config.CACHE_DIR
+if not _numba_cache_dir:
+    config.CACHE_DIR = str(cache_root() / "numba")
 
 
 @njit(cache=True, fastmath=False)
@@ -91,3 +99,6 @@ def rk4_tables(x0, h, n_steps, cos_all, sin_all, wav_all, rows, k, out):
         for c in range(6):
             final[m, c] = s[c]
     return final
+
+
+config.CACHE_DIR = _numba_cache_dir

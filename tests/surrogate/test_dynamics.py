@@ -231,3 +231,23 @@ def test_compiled_shooting_equals_the_numpy_right_hand_side(table1):
         amp = batch.amplitudes.sum(axis=1)
         err = np.abs(fast.states[:, :, :3] - ref.states[:, :, :3]).max(axis=(1, 2)) / amp
         assert err.max() < 1e-9
+
+
+def test_the_compiled_kernel_caches_under_the_wavetol_cache_not_in_the_package(tmp_path):
+    """Its machine code goes to $WAVETOL_CACHE/numba: a cache file inside the installed package would outlive an
+    uninstall and shadow a later editable install."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import surrogate
+
+    code = ("from surrogate.physics.simulate import simulate, grid_runs\n"
+            "from surrogate.physics.system import System, RPM\n"
+            "simulate(System(), grid_runs([7], [1e-7], [5000 * RPM]))\n")
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    env["WAVETOL_CACHE"] = str(tmp_path)
+    subprocess.run([sys.executable, "-c", code], check=True, env=env, timeout=300)
+    assert list((tmp_path / "numba").rglob("*rk4_tables*.nbi"))
+    assert not list(Path(surrogate.__file__).parent.rglob("*.nbi"))
