@@ -115,7 +115,7 @@ class Allocation:
 def allocate(system: System | None = None, settings: Settings | None = None, *, surrogate=None,
              solver: str = "ipopt", cross_check: bool = True, progress=None,
              workers: int | None = None, report=None, process: str | None = None, catalog=None,
-             capability_factor: float = 1.33) -> Allocation:
+             capability_factor: float = 1.33, idle=None) -> Allocation:
     """Allocate order-resolved waviness tolerances.
 
     Parameters
@@ -141,6 +141,9 @@ def allocate(system: System | None = None, settings: Settings | None = None, *, 
         Process catalog TOML (default: the built-in, illustrative one).
     capability_factor : float
         Margin of a spec over what its route makes (1 to 10; default 1.33).
+    idle : callable, optional
+        Called once while the cross-check runs beside a finished IPOPT (see :func:`allocator.solvers.solve`);
+        the command line imports matplotlib there when it will draw.
 
     Raises
     ------
@@ -174,7 +177,7 @@ def allocate(system: System | None = None, settings: Settings | None = None, *, 
 
         spec, result = route_spec(problem, settings, source, process, catalog, capability_factor, cross_check)
         return Allocation(spec, problem, result)
-    result, check = solve(problem, solver, cross_check=cross_check and solver == "ipopt")
+    result, check = solve(problem, solver, cross_check=cross_check and solver == "ipopt", idle=idle)
     if check is not None and check.get("status") == "failed":
         warnings.warn(f"the convex cross-check failed ({check['message']}); the IPOPT spec stands unchecked",
                       CrossCheckWarning, stacklevel=2)

@@ -31,7 +31,13 @@ def _axes(ax, figsize, ncols=1):
 
 
 def save_figure(fig, directory: str | Path, name: str, formats=FORMATS, dpi: int = 110) -> list[Path]:
-    """Save ``fig`` as ``directory/name.png`` and ``.svg``; returns the paths."""
+    """Save ``fig`` as ``directory/name.png`` and ``.svg``; returns the paths.
+
+    A figure with a layout engine (constrained layout) is laid out once, for the first format, and the others
+    keep that layout; the figure gets its engine back afterwards. SVG text is written as text (selectable and
+    editable, a third of the file), not as glyph outlines."""
+    import matplotlib
+
     from surrogate.errors import InvalidInputError
 
     d = Path(directory)
@@ -42,14 +48,15 @@ def save_figure(fig, directory: str | Path, name: str, formats=FORMATS, dpi: int
         try:
             for i, ext in enumerate(formats):
                 p = d / f"{name}.{ext}"
-                fig.savefig(p, dpi=dpi)
+                with matplotlib.rc_context({"svg.fonttype": "none"}):
+                    fig.savefig(p, dpi=dpi)
                 out.append(p)
                 if i == 0 and engine is not None:
-                    # the layout is solved: the other formats keep it instead of solving it again (0.3 s of a
-                    # cold allocate's 2.4 s of figures)
-                    fig.set_layout_engine("none")
+                    # the layout is solved: the other formats keep it (None, not "none": a placeholder engine
+                    # would still cost a draw without rendering per format)
+                    fig.set_layout_engine(None)
         finally:
-            if engine is not None:
+            if engine is not None and fig.get_layout_engine() is not engine:
                 fig.set_layout_engine(engine)
     except OSError as exc:
         raise InvalidInputError("directory", str(d), f"cannot be written ({exc.strerror})") from None
@@ -59,32 +66,60 @@ def save_figure(fig, directory: str | Path, name: str, formats=FORMATS, dpi: int
 def write_figures(spec: Spec, directory: str | Path) -> list[Path]:
     """The three figures of a spec as PNG and SVG in ``directory`` (no pyplot, no backend needed).
 
-    The first figure is drawn here and the other two in a process beside this one (:mod:`allocator.background`):
-    drawing is most of a main job's time, and the figures are independent."""
+    Two figures are drawn here and one in a process beside this one (:mod:`allocator.background`): drawing is
+    most of a main job's time, and the figures are independent."""
     import matplotlib.figure  # noqa: F401 - imported once, before the fork: the child shares it
 
     from .background import beside, parallel_available
 
+    names = [f[0] for f in FIGURES]
     if not parallel_available():
-        return _draw(spec, directory, FIGURES)
-    pending = beside(_draw, spec, directory, FIGURES[1:])
+        return _draw(spec, directory, names)
+    pending = beside(_draw, spec, directory, names[2:])  # the budget: about as long as the other two
     try:
-        files = _draw(spec, directory, FIGURES[:1])
+        files = _draw(spec, directory, names[:2])
     except BaseException:
         pending.cancel()
         raise
     return files + pending.result()
 
 
-def _draw(spec: Spec, directory, figures) -> list[Path]:
+def figure(spec: Spec, name: str):
+    """The figure ``name`` (one of :data:`FIGURES`) of a spec, drawn and laid out as :func:`write_figures`
+    saves it: a plain :class:`matplotlib.figure.Figure` with an Agg canvas.
+
+    The margins are fixed per figure, with the two that depend on the spec's words (the amplitude legend's
+    width, the budget's longest requirement name) measured from those words alone: a general layout engine
+    would measure every artist of the figure, twice per format, for most of a main job's drawing time."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
+    entry = {f[0]: f for f in FIGURES}.get(name)
+    if entry is None:
+        raise ValueError(f"figure {name!r}: must be one of {', '.join(f[0] for f in FIGURES)}")
+    _, func, size, ncols, margins = entry
+    fig = Figure(figsize=size)
+    FigureCanvasAgg(fig)
+    ax = fig.subplots(1, ncols)
+    func(spec, ax=ax)
+    margins = dict(margins)
+    renderer = fig.canvas.get_renderer()
+    width_px = fig.bbox.width
+    pad_px = 8 * fig.dpi / 72
+    if name == "amplitudes":  # the legend stands right of the axes: the axes end where it begins
+        legend = ax.get_legend()
+        margins["right"] = 1 - (legend.get_window_extent(renderer).width + 2 * pad_px) / width_px
+    elif name == "budget":  # the requirement names label the bars from the left
+        widest = max((t.get_window_extent(renderer).width for t in ax[0].get_yticklabels()), default=0.0)
+        margins["left"] = (widest + 2 * pad_px) / width_px
+    fig.subplots_adjust(**margins)
+    return fig
+
+
+def _draw(spec: Spec, directory, names) -> list[Path]:
     files = []
-    for name, func, size, ncols in figures:
-        fig = Figure(figsize=size, layout="constrained")
-        ax = fig.subplots(1, ncols)
-        func(spec, ax=ax)
-        files += save_figure(fig, directory, name)
+    for name in names:
+        files += save_figure(figure(spec, name), directory, name)
     return files
 
 
@@ -238,6 +273,8 @@ def plot_budget(spec: Spec, ax=None):
     return ax1, ax2
 
 
-FIGURES = (("amplitudes", plot_amplitudes, (10, 4.5), 1), ("campbell", plot_campbell, (9, 5), 1),
-           ("budget", plot_budget, (11, 4.2), 2))
-"""The figures of a spec: file name, plotting function, size [in] and number of Axes."""
+FIGURES = (("amplitudes", plot_amplitudes, (10, 4.5), 1, {"left": 0.075, "bottom": 0.11, "top": 0.935}),
+           ("campbell", plot_campbell, (9, 5), 1, {"left": 0.08, "right": 0.985, "bottom": 0.10, "top": 0.94}),
+           ("budget", plot_budget, (11, 4.2), 2, {"right": 0.99, "bottom": 0.115, "top": 0.93, "wspace": 0.18}))
+"""The figures of a spec: file name, plotting function, size [in], number of Axes and margins (figure
+fractions; :func:`figure` measures the amplitude figure's right and the budget's left one)."""

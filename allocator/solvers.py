@@ -357,12 +357,14 @@ def _convex_table(cost, a, n):
 SOLVERS = {"ipopt": solve_ipopt, "clarabel": solve_clarabel}
 
 
-def solve(problem: AllocationProblem, solver: str = "ipopt", cross_check: bool = True, settings=None):
+def solve(problem: AllocationProblem, solver: str = "ipopt", cross_check: bool = True, settings=None, idle=None):
     """Solve with the named backend; IPOPT is cross-checked against Clarabel.
 
     The cross-check runs in a process beside IPOPT (:mod:`allocator.background`; in this process where fork is
     not available, and then IPOPT is warm-started from it). Should a cold IPOPT fail, it is run again from the
-    convex solution before the failure is reported.
+    convex solution before the failure is reported. ``idle``, a callable, is called once when IPOPT is done, before
+    the cross-check running beside it is waited for (the command line imports its plotting library there);
+    never when nothing runs beside.
 
     Returns
     -------
@@ -398,6 +400,12 @@ def solve(problem: AllocationProblem, solver: str = "ipopt", cross_check: bool =
     except BaseException:
         pending.cancel()
         raise
+    if idle is not None:
+        try:
+            idle()
+        except BaseException:
+            pending.cancel()
+            raise
     convex, failure = pending.result()
     return result, _cross_check(result, convex, failure)
 

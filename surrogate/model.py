@@ -34,7 +34,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.interpolate import NdBSpline, make_interp_spline
 
 from .physics.assembly import Assembly, static_equilibrium
 from .campaign import CampaignData
@@ -175,6 +174,7 @@ class WavinessSurrogate:
         v = rpms / 1000.0
         ku, kv = min(self.degree, len(u) - 1), min(self.degree, len(v) - 1)
         coefs = np.empty((len(orders), len(QUANTITIES), len(u), len(v)))
+        from scipy.interpolate import make_interp_spline  # here, not at import: 0.5 s of a cold main job
         tu = tv = None
         for i in range(len(orders)):
             for o, name in enumerate(QUANTITIES):
@@ -219,9 +219,11 @@ class WavinessSurrogate:
         if not hasattr(self, "coefficients_"):
             raise InvalidInputError("surrogate", "unfitted", "call fit() or load a saved surrogate first")
 
-    def _spline(self, i: int, o: int) -> NdBSpline:
+    def _spline(self, i: int, o: int):
+        """The numpy (scipy ``NdBSpline``) evaluation of quantity ``o`` of order index ``i``."""
         key = (i, o)
         if key not in self._np_splines:
+            from scipy.interpolate import NdBSpline
             self._np_splines[key] = NdBSpline(self.knots_, self.coefficients_[i, o], self.spline_degree_)
         return self._np_splines[key]
 

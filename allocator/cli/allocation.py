@@ -156,6 +156,12 @@ def cmd_config(args) -> int:
     return 0
 
 
+def import_figure() -> None:
+    """What drawing needs, imported while the cross-check still runs (0.4 s of a cold job otherwise waited)."""
+    import matplotlib.figure  # noqa: F401
+    from matplotlib.backends import backend_agg  # noqa: F401
+
+
 def cmd_allocate(args) -> int:
     from ..config import load_case
     from ..pipeline import allocate
@@ -196,7 +202,7 @@ def cmd_allocate(args) -> int:
     try:
         result = allocate(system, settings, surrogate=args.surrogate, solver=args.solver, progress=progress,
                           report=report, process=args.process, catalog=args.catalog,
-                          capability_factor=args.capability_factor)
+                          capability_factor=args.capability_factor, idle=None if args.no_plots else import_figure)
         drawing = result.spec.drawing(args.resolution_um, problem=result.problem) if args.drawing else None
     except BaseException:
         set_aside_earlier_results(args.out)  # "no spec written" must be true of the directory too

@@ -20,16 +20,11 @@ def test_every_figure_is_readable(default_allocation, tmp_path):
     legend beside the bars and not on them, the forbidden orders well above the axis floor."""
     from matplotlib.figure import Figure
 
-    import allocator
+    from allocator.plots import FIGURES, figure
     from allocator.sweeps import plot_sweep, sweep
 
     spec, _ = default_allocation
-    figures = []
-    for func, ncols, size in ((allocator.plot_amplitudes, 1, (10, 4.5)), (allocator.plot_campbell, 1, (9, 5)),
-                              (allocator.plot_budget, 2, (11, 4.2))):
-        fig = Figure(figsize=size, layout="constrained")
-        func(spec, ax=fig.subplots(1, ncols))
-        figures.append(fig)
+    figures = [figure(spec, name) for name, *_ in FIGURES]  # as written, with their fixed margins
     res = sweep("axial_limit_um", [0.002, 0.003])
     fig = Figure(figsize=(12, 4.5), layout="constrained")
     plot_sweep(res, fig.subplots(1, 2))
@@ -56,8 +51,36 @@ def test_every_figure_is_readable(default_allocation, tmp_path):
     assert min(spec.amplitudes_um) >= 3 * y0  # the forbidden orders are bars, not stubs
 
 
+def test_the_measured_margins_follow_the_words_of_the_spec(default_allocation):
+    """The margins that depend on the spec (the amplitude legend, the budget's requirement names) are measured:
+    a process spec's legend and a velocity requirement's longer name stay on the canvas and off the axes."""
+    from dataclasses import replace
+
+    from allocator import allocate
+    from allocator.plots import figure
+
+    spec, _ = default_allocation
+    base = spec.settings
+    wide = allocate(settings=replace(base, limits=replace(base.limits, radial_velocity_limit_mm_s=0.05)),
+                    process="auto", cross_check=False).spec
+    assert "radial_velocity" in wide.budget
+    for name in ("amplitudes", "budget"):
+        plain, long = figure(spec, name), figure(wide, name)
+        for fig in (plain, long):
+            fig.canvas.draw()
+            renderer = fig.canvas.get_renderer()
+            for ax in fig.axes:
+                box = ax.get_tightbbox(renderer)
+                assert fig.bbox.x0 - 1 <= box.x0 and box.x1 <= fig.bbox.x1 + 1, (name, ax.get_title())
+            if name == "amplitudes":  # the legend beside the bars, wherever its width puts them
+                ax = fig.axes[0]
+                assert not ax.get_legend().get_window_extent(renderer).overlaps(ax.get_window_extent(renderer))
+        if name == "budget":  # "radial_velocity" is longer than "roundness"
+            assert long.axes[0].get_position().x0 > plain.axes[0].get_position().x0
+
+
 def test_both_formats_share_one_layout_and_the_figure_keeps_its_engine(default_allocation, tmp_path):
-    """save_figure solves the constrained layout once (for the PNG) and the SVG reuses it."""
+    """save_figure solves a constrained layout once (for the PNG), the SVG reuses it, and its text stays text."""
     import re
 
     from matplotlib.figure import Figure
@@ -75,3 +98,4 @@ def test_both_formats_share_one_layout_and_the_figure_keeps_its_engine(default_a
     assert 0.02 < x0 < 0.2 and 0.5 < w < 0.95  # laid out (not the default subplot box), legend to the right
     width_pt = float(re.search(r'width="([\d.]+)pt"', svg.read_text()).group(1))
     assert width_pt == 720.0 and png.read_bytes()[:4] == b"\x89PNG"
+    assert ">Order-resolved waviness tolerance</text>" in svg.read_text()

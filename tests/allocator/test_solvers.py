@@ -1,10 +1,12 @@
 """Solvers: Lagrange closed form, agreement where the convex variant is exact, monotonicity, failures."""
 
+import os
 from dataclasses import replace
 
 import numpy as np
 import pytest
 
+from allocator.background import parallel_available
 from allocator.problem import AllocationProblem, InfeasibleError, LinearResponse
 from allocator.settings import Coupling, CostModel, Limits, Settings, with_overrides
 from allocator.solvers import solve, solve_clarabel, solve_ipopt
@@ -75,12 +77,18 @@ def test_solvers_agree_where_the_convex_variant_is_exact(builtin):
 def test_ipopt_is_cross_checked_beside_or_warm_started(builtin, monkeypatch):
     """The cross-check runs in a process beside IPOPT (which then starts cold) or, serially, first (and IPOPT
     starts from it): the same spec either way."""
+    idle_calls = []
     monkeypatch.setenv("WAVETOL_SERIAL", "1")
-    serial, check_serial = solve(AllocationProblem(System(), builtin, Settings()))
+    serial, check_serial = solve(AllocationProblem(System(), builtin, Settings()), idle=lambda: idle_calls.append(0))
     assert serial.stats["warm_started"] and check_serial["status"] == "optimal"
+    assert idle_calls == []  # nothing ran beside: nothing to wait for
     monkeypatch.delenv("WAVETOL_SERIAL")
     problem = AllocationProblem(System(), builtin, Settings())
-    res, check = solve(problem)
+    if parallel_available():
+        res, check = solve(problem, idle=lambda: idle_calls.append(os.getpid()))
+        assert idle_calls == [os.getpid()]  # once, in this process, while the cross-check ran beside
+    else:
+        res, check = solve(problem)
     assert res.solver == "ipopt" and res.status == "Solve_Succeeded" and not res.stats["warm_started"]
     np.testing.assert_allclose(res.amplitudes_um, serial.amplitudes_um, rtol=1e-8)
     assert check["max_relative_difference"] == pytest.approx(check_serial["max_relative_difference"], rel=1e-6)
