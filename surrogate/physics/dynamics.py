@@ -17,6 +17,16 @@ monodromy M of the RK4 map of the linearised system (exact for the linear part).
 a few periods; if the chord stalls, the true monodromy is built by finite differences (6 extra trajectories).
 No transient is integrated at all, so none has to be removed.
 
+*Relative-periodic steady state by shooting* (inner-race waviness on an axisymmetric system: no radial load).
+Ball j sits at psi_j = omega_c t + 2 pi j / Z and meets the inner race at theta_j = psi_j - omega_s t. After
+T_i = 1 / (Z f_i), f_i = f_s - f_c, theta_j(t + T_i) = theta_{j-1}(t) and psi_j(t + T_i) = psi_{j-1}(t) +
+omega_s T_i: the whole excitation is the one at t turned by alpha = omega_s T_i about the shaft axis. A system
+that looks the same from every angle then has a steady response with u(t + T_i) = R(alpha) u(t) (x, y and their
+velocities turned, z unchanged), and shooting solves Phi_T(X0) = R X0 with the Jacobian M - R. In the frame
+turning with the shaft this is an ordinary periodic orbit; the fixed-frame lines follow from it exactly: the
+radial motion x + i y = e^{i alpha t / T} p(t) with p T-periodic has lines at f_s + m Z f_i (m any integer: the
+l Z f_i + f_s and l Z f_i - f_s of the literature), the axial motion the harmonics l Z f_i.
+
 *Transient* (any waviness, used for the inner race and as an independent check). Fixed-step RK4 from the static
 equilibrium for a settle time t_s = ln(1 / eps) / (zeta omega_min), which lets the slowest free mode decay by
 eps (default 1e-4), then a recorded window. The waviness excitation is switched on at t = 0.
@@ -221,6 +231,8 @@ class Trajectory:
     converged : ndarray (R,) of bool
     iterations : ndarray (R,) of int
         Shooting iterations (periods integrated), or steps integrated for a transient.
+    t_start : ndarray (R,)
+        Time of the first sample [s].
     """
 
     states: np.ndarray
@@ -229,12 +241,56 @@ class Trajectory:
     converged: np.ndarray
     iterations: np.ndarray
     t_start: np.ndarray
+    turn: np.ndarray | None = None
+    """Per run, the angle [rad] by which the orbit of a shooting closes turned (0: periodic; an inner-race run's
+    omega_s T_i); None for a transient window."""
 
 
 def ball_pass_period(asm: Assembly, speed) -> np.ndarray:
     """T = 1 / (Z f_c) [s], the period of the steady state with outer-race waviness."""
     wc = cage_speed(asm.system.bearing, np.asarray(speed, dtype=float))
     return 2.0 * np.pi / (asm.ball_count * wc)
+
+
+def inner_pass_period(asm: Assembly, speed) -> np.ndarray:
+    """T_i = 1 / (Z f_i) [s], f_i = f_s - f_c: the period after which inner-race waviness repeats turned by
+    omega_s T_i (see the module docstring)."""
+    speed = np.asarray(speed, dtype=float)
+    return 2.0 * np.pi / (asm.ball_count * (speed - cage_speed(asm.system.bearing, speed)))
+
+
+def axisymmetric(asm: Assembly) -> bool:
+    """True when the system looks the same from every angle about the shaft axis (no radial external force),
+    the condition of the inner race's relative-periodic steady state."""
+    return bool(np.all(np.abs(asm.external_force[:2]) <= 1e-12 * max(1.0, abs(float(asm.external_force[2])))))
+
+
+def shooting_period(asm: Assembly, batch: "Batch") -> tuple[np.ndarray, np.ndarray]:
+    """(T [s], alpha [rad]) per run of a shooting: the ball-pass period and no turn for the outer race, T_i and
+    the turn omega_s T_i for the inner race."""
+    outer = ball_pass_period(asm, batch.speed)
+    inner = inner_pass_period(asm, batch.speed)
+    period = np.where(batch.inner, inner, outer)
+    return period, np.where(batch.inner, batch.speed * inner, 0.0)
+
+
+def turn(x: np.ndarray, alpha: np.ndarray) -> np.ndarray:
+    """States (R, 6) turned by alpha (R,) [rad] about the shaft axis: (x, y) and (vx, vy) rotated, z kept."""
+    c, s = np.cos(alpha), np.sin(alpha)
+    out = x.copy()
+    for i in (0, 3):
+        out[:, i] = c * x[:, i] - s * x[:, i + 1]
+        out[:, i + 1] = s * x[:, i] + c * x[:, i + 1]
+    return out
+
+
+def turn_matrix(alpha: np.ndarray) -> np.ndarray:
+    """The (R, 6, 6) matrices of :func:`turn`."""
+    m = np.repeat(np.eye(6)[None], len(alpha), axis=0)
+    c, s = np.cos(alpha), np.sin(alpha)
+    for i in (0, 3):
+        m[:, i, i], m[:, i, i + 1], m[:, i + 1, i], m[:, i + 1, i + 1] = c, -s, s, c
+    return m
 
 
 def steps_per_period(asm: Assembly, eq: Equilibrium, batch: Batch, points_per_cycle: int = 24,
@@ -249,7 +305,9 @@ def steps_per_period(asm: Assembly, eq: Equilibrium, batch: Batch, points_per_cy
     race_orders = np.where(batch.race_amplitudes > 0, batch.orders, 1.0)
     k_max = float(np.max(race_orders))
     f_bp = 1.0 / ball_pass_period(asm, batch.speed)
-    harmonic = k_max / z + 3.0
+    # an inner-race run's steps span T_i < T: its top line (k_max / Z + 2) Z f_i + f_s stays below
+    # (k_max / Z + 4) Z f_i, which is fewer ball-pass harmonics of its own period than of the outer one's
+    harmonic = k_max / z + (4.0 if np.any(batch.inner & (batch.race_amplitudes.sum(axis=1) > 0)) else 3.0)
     if batch.ball is not None and np.any(batch.ball):
         # ball order k: lines at k f_b +/- f_c and their Hertz harmonics; f_b / f_bp = d_m (1 + gamma) / (D Z)
         b = asm.system.bearing
@@ -264,9 +322,10 @@ def steps_per_period(asm: Assembly, eq: Equilibrium, batch: Batch, points_per_cy
 
 def periodic_steady_state(asm: Assembly, eq: Equilibrium, batch: Batch, n_steps: int,
                           rtol: float = 1e-9, max_iter: int = 60, compiled: bool = True) -> Trajectory:
-    """Periodic orbit of every run by chord-Newton shooting over one ball-pass period.
+    """Periodic orbit of every run by chord-Newton shooting over one ball-pass period (outer race), or its
+    relative-periodic orbit over T_i (inner race, axisymmetric systems only; see the module docstring).
 
-    Only valid for outer-race waviness (see the module docstring); raises for inner-race runs.
+    Raises for ball waviness, and for inner-race runs on a system with a radial load.
 
     Parameters
     ----------
@@ -279,11 +338,13 @@ def periodic_steady_state(asm: Assembly, eq: Equilibrium, batch: Batch, n_steps:
         Integrate the periods with the compiled kernel (default) or the numpy right-hand side (same numbers to
         round-off; kept as the reference the kernel is tested against).
     """
-    if np.any(batch.inner) or (batch.ball is not None and np.any(batch.ball)):
-        raise InvalidInputError("race", "inner" if np.any(batch.inner) else "ball",
-                                "has no ball-pass-periodic steady state; use method='transient'")
+    if batch.ball is not None and np.any(batch.ball):
+        raise InvalidInputError("race", "ball", "has no ball-pass-periodic steady state; use method='transient'")
+    if np.any(batch.inner) and not axisymmetric(asm):
+        raise InvalidInputError("race", "inner", "has no periodic steady state under a radial load; use "
+                                                 "method='transient'")
     r = len(batch)
-    period = ball_pass_period(asm, batch.speed)
+    period, alpha = shooting_period(asm, batch)
     h = period / n_steps
     # excitation at every half step: index i <-> t = i h / 2; precomputed once, reused by every iteration
     cos_all = np.empty((2 * n_steps + 1, r, asm.ball_count))
@@ -298,7 +359,8 @@ def periodic_steady_state(asm: Assembly, eq: Equilibrium, batch: Batch, n_steps:
     w_top = np.pi / h  # Nyquist of the step, an upper bound on any resolved angular frequency
     tol = np.concatenate([np.repeat((rtol * scale)[:, None], 3, axis=1),
                           np.repeat((rtol * scale * w_top)[:, None], 3, axis=1)], axis=1)
-    jac = rk4_monodromy(linear_state_matrix(asm, eq), h, n_steps) - np.eye(6)[None]
+    back = turn_matrix(alpha)  # the orbit closes on the start turned by alpha (identity for the outer race)
+    jac = rk4_monodromy(linear_state_matrix(asm, eq), h, n_steps) - back
     converged = np.zeros(r, dtype=bool)
     iterations = np.zeros(r, dtype=int)
     states = np.empty((r, n_steps, 6))
@@ -313,7 +375,7 @@ def periodic_steady_state(asm: Assembly, eq: Equilibrium, batch: Batch, n_steps:
             samples, xn = tables.integrate(x0[active], h[active], active)
         states[active] = samples
         iterations[active] += 1
-        res = xn - x0[active]
+        res = xn - turn(x0[active], alpha[active])
         norm = np.max(np.abs(res) / tol[active], axis=1)
         finite = np.isfinite(norm) & np.all(np.isfinite(samples), axis=(1, 2))
         norm = np.where(finite, norm, np.inf)
@@ -327,7 +389,7 @@ def periodic_steady_state(asm: Assembly, eq: Equilibrium, batch: Batch, n_steps:
         if np.any(slow):
             idx = active[slow]
             with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-                jac[idx] = _fd_monodromy(tables, x0[idx], h[idx], idx, tol[idx]) - np.eye(6)[None]
+                jac[idx] = _fd_monodromy(tables, x0[idx], h[idx], idx, tol[idx]) - back[idx]
             finite_difference_done[idx] = True
         prev_norm[active] = norm
         keep = ~done
@@ -340,7 +402,7 @@ def periodic_steady_state(asm: Assembly, eq: Equilibrium, batch: Batch, n_steps:
                     break
         active = idx
     return Trajectory(states=states, step=h, period=period, converged=converged, iterations=iterations,
-                      t_start=np.zeros(r))
+                      t_start=np.zeros(r), turn=alpha)
 
 
 def _fd_monodromy(tables: "_PeriodTables", x0, h, idx, tol):

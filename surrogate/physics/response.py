@@ -48,7 +48,8 @@ class InducedResponse:
     line_spectra: np.ndarray
 
 
-def induced_response(wavy: np.ndarray, perfect: np.ndarray, step: np.ndarray, periodic: bool) -> InducedResponse:
+def induced_response(wavy: np.ndarray, perfect: np.ndarray, step: np.ndarray, periodic: bool,
+                     turn: np.ndarray | None = None) -> InducedResponse:
     """Differences of two sampled trajectories on the same time grid.
 
     Parameters
@@ -60,8 +61,14 @@ def induced_response(wavy: np.ndarray, perfect: np.ndarray, step: np.ndarray, pe
     periodic : bool
         True when the N samples span exactly one period (lines are then the exact Fourier harmonics); else a
         Hann-windowed spectrum is searched for peaks.
+    turn : ndarray (R,), optional
+        Periodic runs whose orbit closes turned by this angle about the shaft axis [rad] (inner race, see
+        :mod:`surrogate.physics.dynamics`): their response is evaluated over all time, see
+        :func:`_turned_response`. Zero entries: plain periodic runs.
     """
     d = wavy - perfect
+    if periodic and turn is not None and np.any(turn != 0):
+        return _turned_response(d, step, turn)
     mean = d.mean(axis=1)
     f = d - mean[:, None, :]
     radial_rms = np.sqrt(np.mean(f[..., 0] ** 2 + f[..., 1] ** 2, axis=1))
@@ -82,6 +89,51 @@ def induced_response(wavy: np.ndarray, perfect: np.ndarray, step: np.ndarray, pe
     axial = np.abs(spec[..., 2])
     return InducedResponse(radial_rms, axial_rms, rv, av, np.hypot(mean[:, 0], mean[:, 1]), np.abs(mean[:, 2]),
                            freqs, radial, axial, spec)
+
+
+def _turned_response(d: np.ndarray, step: np.ndarray, turn: np.ndarray) -> InducedResponse:
+    """The response of runs whose N samples span one period T after which the motion repeats turned by alpha
+    (``turn``): u(t + T) = R(alpha) u(t).
+
+    The radial motion xi = x + i y is e^{i alpha t / T} p(t) with p T-periodic, so its lines are the complex
+    Fourier coefficients P_m of p, at frequencies nu_m = alpha / (2 pi T) + m / T: a forward whirl of radius |P_m|
+    at nu_m > 0, a backward one at -nu_m otherwise. Over all time xi has no mean (no nu_m is zero but by
+    coincidence) and RMS sqrt(sum |P_m|^2); the axial motion is T-periodic, as for the outer race. Lines come
+    radial first (every m), then axial (every harmonic), each with its complex amplitudes X, Y, Z."""
+    r, n, _ = d.shape
+    phase = np.exp(-1j * turn[:, None] * np.arange(n)[None, :] / n)
+    p = (d[..., 0] + 1j * d[..., 1]) * phase
+    pv = (d[..., 3] + 1j * d[..., 4]) * phase
+    z = d[..., 2] - d[..., 2].mean(axis=1, keepdims=True)
+    vz = d[..., 5] - d[..., 5].mean(axis=1, keepdims=True)
+    big = np.fft.fft(p, axis=1) / n  # P_m, m = 0 .. n-1 (m >= n/2 standing for m - n)
+    m = np.fft.fftfreq(n, 1.0 / n)
+    period = n * step
+    nu = (turn[:, None] / (2 * np.pi) + m[None, :]) / period[:, None]
+    keep = np.abs(m) < n / 2  # the Nyquist bin is not a line
+    forward = nu >= 0
+    # x = Re(X e^{i w t}), y = Re(Y e^{i w t}) at w = 2 pi |nu|: X = P, Y = -i P forward; X = P*, Y = i P* backward
+    pc = np.where(forward, big, np.conj(big))
+    x_amp = pc
+    y_amp = np.where(forward, -1j * big, 1j * np.conj(big))
+    zs = np.fft.rfft(z, axis=1) * (2.0 / n)
+    zs = zs[:, 1:(n - 1) // 2 + 1]
+    fz = np.arange(1, zs.shape[1] + 1)[None, :] / period[:, None]
+    n_rad = int(keep.sum())
+    freqs = np.concatenate([np.abs(nu[:, keep]), fz], axis=1)
+    spec = np.zeros((r, n_rad + zs.shape[1], 3), dtype=complex)
+    spec[:, :n_rad, 0] = x_amp[:, keep]
+    spec[:, :n_rad, 1] = y_amp[:, keep]
+    spec[:, n_rad:, 2] = zs
+    order = np.argsort(freqs, axis=1, kind="stable")
+    freqs = np.take_along_axis(freqs, order, axis=1)
+    spec = np.take_along_axis(spec, order[..., None], axis=1)
+    radial = np.sqrt((np.abs(spec[..., 0]) ** 2 + np.abs(spec[..., 1]) ** 2) / 2.0)
+    axial = np.abs(spec[..., 2])
+    radial_rms = np.sqrt((np.abs(p) ** 2).mean(axis=1))
+    rv = np.sqrt((np.abs(pv) ** 2).mean(axis=1))
+    return InducedResponse(radial_rms, np.sqrt((z ** 2).mean(axis=1)), rv, np.sqrt((vz ** 2).mean(axis=1)),
+                           np.zeros(r), np.abs(d[..., 2].mean(axis=1)), freqs, radial, axial, spec)
 
 
 def whirl_radii(xy) -> tuple[np.ndarray, np.ndarray]:
@@ -144,11 +196,10 @@ def lines_above(freqs: np.ndarray, radial: np.ndarray, axial: np.ndarray, relati
 
     Returns
     -------
-    list of (frequency [Hz], radial [m], axial [m]), by frequency.
+    list of (frequency [Hz], radial [m], axial [m], index into the arrays), by frequency.
     """
     strongest = float(max(radial.max(initial=0.0), axial.max(initial=0.0)))
     floor = max(absolute, relative * strongest)
-    keep = (np.maximum(radial, axial) >= floor) & (np.maximum(radial, axial) > 0)
-    order = np.argsort(freqs[keep])
-    return [(float(f), float(a), float(b)) for f, a, b in
-            zip(freqs[keep][order], radial[keep][order], axial[keep][order])]
+    keep = np.flatnonzero((np.maximum(radial, axial) >= floor) & (np.maximum(radial, axial) > 0))
+    keep = keep[np.argsort(freqs[keep], kind="stable")]
+    return [(float(freqs[i]), float(radial[i]), float(axial[i]), int(i)) for i in keep]

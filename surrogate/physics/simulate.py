@@ -9,14 +9,14 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable, Iterable, Sequence
 
 import numpy as np
 
 from .assembly import Assembly, Equilibrium, contact_forces, static_equilibrium
-from .dynamics import (Batch, Trajectory, ball_excitation, ball_pass_period, excitation, periodic_steady_state,
-                       settle_time, steps_per_period, transient)
+from .dynamics import (Batch, Trajectory, axisymmetric, ball_excitation, ball_pass_period, excitation,
+                       periodic_steady_state, settle_time, steps_per_period, transient)
 from ..errors import InvalidInputError
 from .kinematics import Frequencies, frequencies
 from .response import induced_response, lines_above, whirl_radii
@@ -58,7 +58,8 @@ class Options:
     Attributes
     ----------
     method : {"auto", "periodic", "transient"}
-        "auto" is periodic shooting for the outer race and the transient for the inner race.
+        "auto" is shooting for the outer race, and for the inner race on a system without a radial load (its
+        relative-periodic orbit, :mod:`surrogate.physics.dynamics`), the transient otherwise and for balls.
     points_per_cycle : int
         RK4 steps per cycle of the highest frequency resolved (see :func:`steps_per_period`).
     settle_decay : float
@@ -110,7 +111,7 @@ class Options:
 class Line:
     """A spectral line of the induced response: frequency [Hz], radial and axial amplitudes [m].
 
-    For the ball-pass lines of a periodic run also ``radial_major``, the line's largest amplitude along a fixed
+    For the lines of a periodic run (and its ball-pass lines) also ``radial_major``, the line's largest amplitude along a fixed
     direction (semi-major axis a + b of its whirl ellipse) [m], and ``phasor``, the complex amplitudes
     (X, Y, Z) of x, y, z at the line [m]."""
 
@@ -239,10 +240,12 @@ def simulate(system: System, runs: Sequence[Run], options: Options | None = None
     eq = static_equilibrium(asm)
     race = np.array([r.waviness.race for r in runs])
     outer = race == "outer"
-    if options.method == "periodic" and not outer.all():
-        raise InvalidInputError("race", str(race[~outer][0]), "has no ball-pass-periodic steady state; use method "
-                                                              "'transient'")
-    periodic = outer & (options.method != "transient")
+    shootable = outer | ((race == "inner") & axisymmetric(asm))
+    if options.method == "periodic" and not shootable.all():
+        bad = str(race[~shootable][0])
+        raise InvalidInputError("race", bad, "has no periodic steady state" + (
+            " under a radial load" if bad == "inner" else "") + "; use method 'transient'")
+    periodic = shootable & (options.method != "transient")
     full = Batch.from_runs([(r.waviness, r.speed) for r in runs], asm.ball_count)
     n_steps = options.steps_per_period or steps_per_period(asm, eq, full, options.points_per_cycle)
     if n_steps > MAX_STEPS_PER_PERIOD:
@@ -252,8 +255,10 @@ def simulate(system: System, runs: Sequence[Run], options: Options | None = None
                                 f"{f_n:.4g} Hz natural frequency is resolved at a ball-pass frequency far below it; "
                                 "raise the speed (or the shaft mass)")
     out: list[RunResult | None] = [None] * len(runs)
-    groups = ((periodic, "periodic"), (outer & ~periodic, "transient"), (race == "inner", "transient"),
-              (race == "ball", "transient"))  # a transient batch holds one race: its step and window follow it
+    inner = race == "inner"
+    groups = ((periodic & outer, "periodic"), (periodic & inner, "periodic"), (outer & ~periodic, "transient"),
+              (inner & ~periodic, "transient"), (race == "ball", "transient"))
+    # a batch holds one race: its period (shooting) or its step and window (transient) follow it
     for mask, method in groups:
         idx = np.flatnonzero(mask)
         for start in range(0, idx.size, options.chunk_size):
@@ -273,6 +278,8 @@ def _simulate_chunk(asm: Assembly, eq: Equilibrium, runs: list[Run], method: str
     batch = Batch.from_runs([(None, s) for s in speeds] + [(r.waviness, r.speed) for r in runs], asm.ball_count)
     group = runs[0].waviness.race
     if method == "periodic":
+        if group == "inner":  # the perfect runs on the inner race's period, so that both share one time grid
+            batch = replace(batch, inner=np.ones(len(batch), dtype=bool))
         traj = periodic_steady_state(asm, eq, batch, n_steps)
         periodic = True
     else:
@@ -289,7 +296,8 @@ def _simulate_chunk(asm: Assembly, eq: Equilibrium, runs: list[Run], method: str
                                                 options)))
         traj.states[n_ref + np.array(failed)] = traj.states[ref[failed]]
     wavy = traj.states[n_ref:]
-    resp = induced_response(wavy, traj.states[ref], traj.step[n_ref:], periodic=periodic)
+    resp = induced_response(wavy, traj.states[ref], traj.step[n_ref:], periodic=periodic,
+                            turn=None if traj.turn is None else traj.turn[n_ref:])
     steady = (np.ones(len(runs), dtype=bool) if method == "periodic" else
               _steady(wavy - traj.states[ref], floor=ZERO_RESPONSE * batch.amplitudes[n_ref:].sum(axis=1)))
     min_load = _min_ball_load(asm, batch.take(np.arange(n_ref, len(batch))), wavy, traj.step[n_ref:],
@@ -299,8 +307,9 @@ def _simulate_chunk(asm: Assembly, eq: Equilibrium, runs: list[Run], method: str
         if j in redo:
             results.append(redo[j])
             continue
-        lines = lines_above(resp.line_frequencies[j], resp.line_radial[j], resp.line_axial[j],
-                            options.line_relative, options.line_absolute)
+        lines = [_line(f, a, b, resp.line_spectra[j, i] if periodic else None) for f, a, b, i in
+                 lines_above(resp.line_frequencies[j], resp.line_radial[j], resp.line_axial[j],
+                             options.line_relative, options.line_absolute)]
         bp = _ball_pass_lines(asm, run, resp.line_frequencies[j], resp.line_radial[j], resp.line_axial[j],
                               periodic, resp.line_spectra[j], options.line_harmonics)
         results.append(RunResult(
@@ -308,10 +317,18 @@ def _simulate_chunk(asm: Assembly, eq: Equilibrium, runs: list[Run], method: str
             radial_velocity_rms=float(resp.radial_velocity_rms[j]),
             axial_velocity_rms=float(resp.axial_velocity_rms[j]),
             radial_offset=float(resp.radial_offset[j]), axial_offset=float(resp.axial_offset[j]),
-            lines=tuple(Line(*ln) for ln in lines), ball_pass_lines=bp, min_ball_load=float(min_load[j]),
+            lines=tuple(lines), ball_pass_lines=bp, min_ball_load=float(min_load[j]),
             contact_lost=bool(min_load[j] <= 0.0), method=method,
             converged=bool(traj.converged[n_ref + j]) and bool(steady[j])))
     return results
+
+
+def _line(frequency, radial, axial, phasor) -> Line:
+    """A line of the spectrum; a periodic run's exact line also keeps its whirl (``radial_major``, ``phasor``)."""
+    if phasor is None:
+        return Line(frequency, radial, axial)
+    a, b = whirl_radii(phasor)
+    return Line(frequency, radial, axial, float(a + b), tuple(complex(c) for c in phasor))
 
 
 def _transient(asm: Assembly, eq: Equilibrium, batch: Batch, n_steps: int, options: Options,

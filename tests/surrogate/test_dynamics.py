@@ -1,6 +1,8 @@
 """Properties of the simulator: analytic small-amplitude forces and responses, linearity, zero waviness,
 step and settle-time independence, agreement of the two steady-state methods, resonance, loss of contact."""
 
+from dataclasses import replace
+
 import math
 
 import numpy as np
@@ -171,9 +173,13 @@ def test_spectrum_of_two_orders_adds_in_the_linear_range(table1):
     assert both.axial_rms == pytest.approx(single[1].axial_rms, rel=0.01)
 
 
-def test_periodic_method_refuses_inner_race(table1):
-    with pytest.raises(InvalidInputError, match="race"):
-        simulate(table1, grid_runs([9], [0.05e-6], [5000 * RPM], race="inner"), Options(method="periodic"))
+def test_periodic_method_refuses_inner_race_under_a_radial_load(table1):
+    """The inner race's relative-periodic orbit needs a system that looks the same from every angle."""
+    loaded = replace(table1, operation=replace(table1.operation, radial_load=50.0))
+    with pytest.raises(InvalidInputError, match="race = 'inner' .*no periodic steady state under a radial load"):
+        simulate(loaded, grid_runs([9], [0.05e-6], [5000 * RPM], race="inner"), Options(method="periodic"))
+    with pytest.raises(InvalidInputError, match="race = 'ball'"):
+        simulate(table1, grid_runs([2], [0.05e-6], [5000 * RPM], race="ball"), Options(method="periodic"))
 
 
 def test_transient_needs_damping():
@@ -204,10 +210,11 @@ def test_converged_means_a_steady_state_was_reached_also_when_it_is_not_periodic
     from surrogate.physics.simulate import Options, grid_runs, simulate
 
     runs = grid_runs([6, 7, 8, 9], [0.05e-6], [5000 * RPM], "inner")
-    settled = simulate(table1, runs).results
-    assert all(r.converged for r in settled)
+    settled = simulate(table1, runs, Options(method="transient")).results  # (the default shoots them)
+    assert all(r.converged and r.method == "transient" for r in settled)
     assert settled[1].radial_rms > 1e-8 and settled[3].radial_rms > 1e-9  # real responses, judged
-    early = simulate(table1, runs[1:2], Options(settle_scale=0.02, window_periods=6)).results[0]
+    early = simulate(table1, runs[1:2], Options(method="transient", settle_scale=0.02,
+                                                window_periods=6)).results[0]
     assert not early.converged  # the 209 Hz mode still rings down through the window
 
 

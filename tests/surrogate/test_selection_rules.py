@@ -96,5 +96,5 @@ def test_inner_race_lines_follow_the_inner_race_rule(table1):
         k = r.run.waviness.orders[0]
         comp, freq = expect[k]
         top = max(r.lines, key=lambda ln: getattr(ln, comp))
-        assert top.frequency == pytest.approx(freq, rel=1e-3), f"inner race order {k}"
-        assert r.method == "transient"
+        assert top.frequency == pytest.approx(freq, rel=1e-9), f"inner race order {k}"
+        assert r.method == "periodic" and r.converged  # the relative-periodic orbit: exact line frequencies
