@@ -48,6 +48,10 @@ def resolve_surrogate(system: System, settings: Settings, surrogate=None, progre
             kind = "built-in" if surrogate is builtin_surrogate() else "given"
         else:
             model, kind, path = WavinessSurrogate.load(surrogate), "file", str(surrogate)
+        if model.race_ != "outer":
+            raise InvalidInputError("surrogate", str(path or "model"), f"models {model.race_}-race waviness; the "
+                                    "allocator allocates the outer race (a joint allocation of every part is not "
+                                    "built yet)")
         if model.system_hash_ != system_hash(system):
             raise InvalidInputError("surrogate", str(path or "model"), "was trained for another bearing or "
                                     "operating point than the system; it is never used for another system")

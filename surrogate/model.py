@@ -2,12 +2,15 @@
 
 Form (chosen from the physics)
 ------------------------------
-For each order k and output y (radial / axial RMS, and the radial / axial lines at l Z f_c, l = 1, 2, 3):
+For each order k and output y (radial / axial RMS, and the radial / axial lines l = 1, 2, 3: at l Z f_c for
+outer-race waviness; for the inner race's, radially at l Z f_i + s f_s with s = +1 or -1 by the order
+(:func:`~surrogate.physics.kinematics.inner_sideband`) and axially at l Z f_i):
 
     y(A, s) = exp(S_k(log A, s)) * H(n f_bp(s)) - floor
 
 - H(f) = 1 / |k_d - m (2 pi f)^2 + i c_d 2 pi f| is the shaft's own frequency response in the output's
-  direction d (radial or axial), at the harmonic n of the ball-pass frequency that carries the output (n = l for
+  direction d (radial or axial), at the harmonic n of the ball-pass frequency that carries the output (inner
+  race: n BPFI + s f_s radially, n = 0 for an order whose radial RMS is mostly its f_s whirl; n = l for
   a line; for an RMS, the harmonic with most energy in the campaign). Dividing it out removes the resonance
   peaks, which a grid in speed could not resolve, and leaves a smooth remainder.
 - S_k is an interpolating tensor-product cubic B-spline (not-a-knot) through the campaign's grid nodes of
@@ -39,7 +42,7 @@ from .physics.assembly import Assembly, static_equilibrium
 from .campaign import CampaignData
 from .physics.config import system_from_document, system_hash, system_to_document
 from .errors import FileInputError, InvalidInputError
-from .physics.kinematics import frequencies
+from .physics.kinematics import frequencies, inner_sideband
 from .physics.system import RPM, System
 
 FORMAT = "wavetol-surrogate"
@@ -51,6 +54,8 @@ LOAD = "load_drop"
 """Modelled besides the outputs: preload - smallest ball load [N], which sets the domain (loss of contact)."""
 QUANTITIES = OUTPUTS + (LOAD,)
 DIRECTION[LOAD] = "none"
+RACES = ("outer", "inner")
+"""Races a surrogate models (its document's ``race``; the outer race where a document has none)."""
 FLOOR_REL = 1e-9
 P_MIN, P_MAX = 1.0, 4.0
 
@@ -69,20 +74,30 @@ class Frf:
     k_axial: float
     c_axial: float
     bpfo_per_rpm: float  # [Hz / rpm]
+    race: str = "outer"
+    bpfi_per_rpm: float = 0.0  # [Hz / rpm]
 
     @classmethod
-    def of(cls, system: System) -> "Frf":
+    def of(cls, system: System, race: str = "outer") -> "Frf":
         eq = static_equilibrium(Assembly.build(system))
+        f = frequencies(system.bearing, RPM)
         return cls(system.operation.shaft_mass, float(eq.stiffness[0, 0]), float(eq.damping[0, 0]),
-                   float(eq.stiffness[2, 2]), float(eq.damping[2, 2]),
-                   frequencies(system.bearing, RPM).bpfo)
+                   float(eq.stiffness[2, 2]), float(eq.damping[2, 2]), f.bpfo, race, f.bpfi)
 
-    def log_gain(self, direction: str, harmonic, rpm, np_=np):
-        """log |H| [log(m/N)] at the harmonic n of BPFO, speed [rpm]; ``np_`` may be the casadi module."""
+    def line_hz_per_rpm(self, harmonic, sideband=0):
+        """Frequency per rpm [Hz/rpm] of the line an output follows: n BPFO (outer race), n BPFI + s f_s (inner
+        race, s = -1, 0, +1; docs/model.md section 4.6)."""
+        if self.race == "inner":
+            return self.bpfi_per_rpm * harmonic + sideband / 60.0
+        return self.bpfo_per_rpm * harmonic
+
+    def log_gain(self, direction: str, harmonic, rpm, np_=np, sideband=0):
+        """log |H| [log(m/N)] at the line of :meth:`line_hz_per_rpm`, speed [rpm]; ``np_`` may be the casadi
+        module."""
         if direction == "none":
             return 0.0 * rpm
         k, c = (self.k_radial, self.c_radial) if direction == "radial" else (self.k_axial, self.c_axial)
-        w = 2.0 * math.pi * self.bpfo_per_rpm * harmonic * rpm
+        w = 2.0 * math.pi * self.line_hz_per_rpm(harmonic, sideband) * rpm
         re = k - self.mass * w * w
         return -0.5 * np_.log(re * re + (c * w) ** 2)
 
@@ -125,13 +140,14 @@ class WavinessSurrogate:
         Raises
         ------
         InvalidInputError
-            An incomplete grid, an inner-race campaign, or fewer than 2 amplitudes or speeds.
+            An incomplete grid, a ball campaign, or fewer than 2 amplitudes or speeds.
         """
         if not isinstance(self.degree, int) or not 1 <= self.degree <= 5:
             raise InvalidInputError("degree", self.degree, "must be an integer in [1, 5]")
         g = data.grid
-        if g.race != "outer":
-            raise InvalidInputError("campaign race", g.race, "the surrogate models outer-race waviness")
+        if g.race not in RACES:
+            raise InvalidInputError("campaign race", g.race, f"the surrogate models {' and '.join(RACES)}-race "
+                                    "waviness (ball waviness: not yet)")
         need = self.degree + 1
         if len(g.amplitudes) < need or len(g.speeds) < need:
             raise InvalidInputError("campaign grid", f"{len(g.amplitudes)} amplitudes x {len(g.speeds)} speeds",
@@ -159,17 +175,27 @@ class WavinessSurrogate:
         if missing:
             raise InvalidInputError("campaign", f"{missing} missing grid runs",
                                     "the campaign is incomplete; rerun the campaign command to finish it")
-        frf = Frf.of(data.system)
+        frf = Frf.of(data.system, g.race)
         floor = FLOOR_REL * np.nanmax(y.reshape(len(QUANTITIES), -1), axis=1) + 1e-30
         floor[-1] = 1e-6 * preload
         harmonic = np.ones((len(orders), len(QUANTITIES)), dtype=int)
+        sideband = np.zeros((len(orders), len(QUANTITIES)), dtype=int)
+        z = data.system.bearing.ball_count
         for o, name in enumerate(OUTPUTS):
+            if g.race == "inner" and DIRECTION[name] == "radial":  # radial lines at n BPFI + s f_s
+                sideband[:, o] = [inner_sideband(k, z) for k in orders]
             if name.startswith("l"):
                 harmonic[:, o] = int(name[1])
             else:
                 d = DIRECTION[name]
-                energy = np.stack([(y[OUTPUTS.index(f"l{l}_{d}")] ** 2).sum(axis=(1, 2)) for l in (1, 2, 3)])
-                harmonic[:, o] = np.argmax(energy, axis=0) + 1
+                energy = [(y[OUTPUTS.index(f"l{l}_{d}")] ** 2).sum(axis=(1, 2)) / 2 ** (d == "axial")
+                          for l in (1, 2, 3)]
+                if g.race == "inner" and d == "radial":
+                    # the inner race's order 1 whirls at f_s (n = 0), outside every line l >= 1
+                    energy.insert(0, np.maximum((y[o] ** 2).sum(axis=(1, 2)) - sum(energy), 0.0))
+                    harmonic[:, o] = np.argmax(np.stack(energy), axis=0)
+                else:
+                    harmonic[:, o] = np.argmax(np.stack(energy), axis=0) + 1
         u = np.log(amps_um)
         v = rpms / 1000.0
         ku, kv = min(self.degree, len(u) - 1), min(self.degree, len(v) - 1)
@@ -178,7 +204,7 @@ class WavinessSurrogate:
         tu = tv = None
         for i in range(len(orders)):
             for o, name in enumerate(QUANTITIES):
-                lg = frf.log_gain(DIRECTION[name], harmonic[i, o], rpms)
+                lg = frf.log_gain(DIRECTION[name], harmonic[i, o], rpms, sideband=sideband[i, o])
                 z = np.log(y[o, i] + floor[o]) - lg[None, :]
                 su = make_interp_spline(u, z, k=ku, axis=0)
                 sv = make_interp_spline(v, su.c, k=kv, axis=1)
@@ -198,6 +224,8 @@ class WavinessSurrogate:
         self.spline_degree_ = (ku, kv)
         self.coefficients_ = coefs
         self.harmonic_ = harmonic
+        self.sideband_ = sideband
+        self.race_ = g.race
         self.floor_um_ = floor
         self.amax_index_ = amax
         self.frf_ = frf
@@ -311,7 +339,7 @@ class WavinessSurrogate:
                 p0 = np.stack([np.full(below.sum(), u0), v.ravel()[below]], axis=1)
                 slope = np.clip(sp(p0, nu=(1, 0)), P_MIN, P_MAX)
                 z[below] = sp(p0) + slope * (u.ravel()[below] - u0)
-            lg = self.frf_.log_gain(DIRECTION[name], self.harmonic_[i, o], rc.ravel())
+            lg = self.frf_.log_gain(DIRECTION[name], self.harmonic_[i, o], rc.ravel(), sideband=self.sideband_[i, o])
             y = np.maximum(np.exp(z + lg) - self.floor_um_[o], 0.0).reshape(a.shape)
             out[name] = np.where(a > 0, y, 0.0)
         return out
@@ -364,7 +392,8 @@ class WavinessSurrogate:
             f, df = self._casadi_spline(i, o)
             slope = ca.fmin(ca.fmax(df(ca.vertcat(u0, v)), P_MIN), P_MAX)
             z = ca.if_else(u < u0, f(ca.vertcat(u0, v)) + slope * (u - u0), f(ca.vertcat(uc, v)))
-            lg = self.frf_.log_gain(DIRECTION[name], float(self.harmonic_[i, o]), v * 1000.0, np_=ca)
+            lg = self.frf_.log_gain(DIRECTION[name], float(self.harmonic_[i, o]), v * 1000.0, np_=ca,
+                                    sideband=float(self.sideband_[i, o]))
             out.append(ca.fmax(ca.exp(z + lg) - self.floor_um_[o], 0.0))
         return out
 
@@ -429,7 +458,7 @@ class WavinessSurrogate:
             weights.append(table["power"][:, i, o])
             z_u0.append(table["z_u0"][i, o])
             slope.append(np.clip(table["slope"][i, o], P_MIN, P_MAX))
-            lg.append(self.frf_.log_gain(DIRECTION[name], self.harmonic_[i, o], rc))
+            lg.append(self.frf_.log_gain(DIRECTION[name], self.harmonic_[i, o], rc, sideband=self.sideband_[i, o]))
             floor.append(self.floor_um_[o])
         weights = np.array(weights)
         u0, u1 = math.log(self.amplitudes_um_[0]), math.log(self.amplitudes_um_[-1])
@@ -519,7 +548,9 @@ class WavinessSurrogate:
                        "degree": list(self.spline_degree_), "knots": [t.tolist() for t in self.knots_],
                        "coefficients": {str(int(k)): self.coefficients_[i].tolist()
                                         for i, k in enumerate(self.orders_)}},
+            "race": self.race_,
             "harmonic": {str(int(k)): self.harmonic_[i].tolist() for i, k in enumerate(self.orders_)},
+            "sideband": {str(int(k)): self.sideband_[i].tolist() for i, k in enumerate(self.orders_)},
             "floor_um": self.floor_um_.tolist(),
             "amplitude_max_index": {str(int(k)): self.amax_index_[i].tolist() for i, k in enumerate(self.orders_)},
             "frf": self.frf_.__dict__,
@@ -583,6 +614,10 @@ class WavinessSurrogate:
             m.knots_ = tuple(np.array(t) for t in doc["spline"]["knots"])
             m.coefficients_ = np.array([doc["spline"]["coefficients"][str(k)] for k in m.orders_])
             m.harmonic_ = np.array([doc["harmonic"][str(k)] for k in m.orders_], dtype=int)
+            m.race_ = doc.get("race", "outer")  # (documents before the inner race: outer, no sidebands)
+            sb = doc.get("sideband")
+            m.sideband_ = (np.zeros_like(m.harmonic_) if sb is None else
+                           np.array([sb[str(k)] for k in m.orders_], dtype=int))
             m.floor_um_ = np.array(doc["floor_um"])
             m.amax_index_ = np.array([doc["amplitude_max_index"][str(k)] for k in m.orders_], dtype=int)
             m.frf_ = Frf(**doc["frf"])
@@ -637,6 +672,11 @@ def _check_consistent(m: "WavinessSurrogate", where: str) -> None:
         raise bad(f"coefficients of shape {m.coefficients_.shape} (finite) expected {want}")
     if m.harmonic_.shape != (n_o, len(QUANTITIES)) or m.harmonic_.min() < 0:
         raise bad(f"harmonic of shape {m.harmonic_.shape} expected {(n_o, len(QUANTITIES))}, non-negative")
+    if m.race_ not in RACES or m.frf_.race != m.race_:
+        raise bad(f"race {m.race_!r} (its frequency response: {m.frf_.race!r}) must be one of {', '.join(RACES)}")
+    if m.sideband_.shape != m.harmonic_.shape or not np.all(np.isin(m.sideband_, (-1, 0, 1))) \
+            or (m.race_ == "outer" and np.any(m.sideband_)):
+        raise bad("sideband must be -1, 0 or +1 per order and quantity (0 throughout for the outer race)")
     if m.floor_um_.shape != (len(QUANTITIES),) or not np.all(np.isfinite(m.floor_um_)):
         raise bad(f"floor_um of shape {m.floor_um_.shape} expected ({len(QUANTITIES)},)")
     if m.amax_index_.shape != (n_o, n_s) or m.amax_index_.min() < 0 or m.amax_index_.max() >= n_a:

@@ -375,8 +375,9 @@ def periodic_steady_state(asm: Assembly, eq: Equilibrium, batch: Batch, n_steps:
             samples, xn = tables.integrate(x0[active], h[active], active)
         states[active] = samples
         iterations[active] += 1
-        res = xn - turn(x0[active], alpha[active])
-        norm = np.max(np.abs(res) / tol[active], axis=1)
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # a diverged iterate: inf, given up
+            res = xn - turn(x0[active], alpha[active])
+            norm = np.max(np.abs(res) / tol[active], axis=1)
         finite = np.isfinite(norm) & np.all(np.isfinite(samples), axis=(1, 2))
         norm = np.where(finite, norm, np.inf)
         done = norm <= 1.0

@@ -54,3 +54,10 @@ def frequencies(bearing: Bearing, shaft_speed: float) -> Frequencies:
 def cage_speed(bearing: Bearing, shaft_speed):
     """Cage angular speed omega_c = omega_s (1 - gamma) / 2 [rad/s] (works on arrays)."""
     return 0.5 * shaft_speed * (1.0 - bearing.gamma)
+
+
+def inner_sideband(order: int, ball_count: int) -> int:
+    """The side f_s of l Z f_i on which inner-race order k puts its radial lines: +1 (l Z f_i + f_s, forward
+    whirl) for k = l Z + r with 0 <= r <= Z / 2, -1 (l Z f_i - f_s, backward) otherwise; the linear rule's
+    k = l Z + 1 and l Z - 1 are the two cases (docs/model.md section 4.6)."""
+    return 1 if int(order) % int(ball_count) <= ball_count // 2 else -1

@@ -16,9 +16,9 @@ import numpy as np
 
 from .assembly import Assembly, Equilibrium, contact_forces, static_equilibrium
 from .dynamics import (Batch, Trajectory, axisymmetric, ball_excitation, ball_pass_period, excitation,
-                       periodic_steady_state, settle_time, steps_per_period, transient)
+                       inner_pass_period, periodic_steady_state, settle_time, steps_per_period, transient)
 from ..errors import InvalidInputError
-from .kinematics import Frequencies, frequencies
+from .kinematics import Frequencies, frequencies, inner_sideband
 from .response import induced_response, lines_above, whirl_radii
 from .system import RPM, System, plausible
 from .waviness import Waviness
@@ -128,7 +128,8 @@ class RunResult:
 
     ``min_ball_load`` [N] and ``contact_lost`` describe the run with waviness itself (every ball, both bearings,
     over the steady window). ``ball_pass_lines`` are the lines at l Z f_c, l = 1 .. Options.line_harmonics, whatever
-    their size (outer race; NaN amplitudes for the inner race, whose lines lie elsewhere).
+    their size (outer race; for the inner race its lines l Z f_i +/- f_s and l Z f_i, see
+    :func:`_ball_pass_lines`; NaN amplitudes where the run is a transient).
     """
 
     run: Run
@@ -354,21 +355,41 @@ def _transient(asm: Assembly, eq: Equilibrium, batch: Batch, n_steps: int, optio
 
 def _ball_pass_lines(asm: Assembly, run: Run, freqs, radial, axial, periodic: bool, spectra,
                      harmonics: int = BALL_PASS_HARMONICS) -> tuple[Line, ...]:
-    """Amplitudes at l Z f_c from the full spectrum (exact harmonics when the window spans whole periods)."""
-    f_bp = 1.0 / float(ball_pass_period(asm, run.speed))
+    """The run's lines l = 1 .. harmonics from its full spectrum (exact harmonics of a periodic run).
+
+    Outer race: at l Z f_c, radial and axial. Inner race (relative-periodic runs): radially at l Z f_i + s f_s
+    (s = :func:`~surrogate.physics.kinematics.inner_sideband` of the order), axially at l Z f_i; ``frequency`` is
+    the radial line's and ``phasor`` holds X and Y of the radial line and Z of the axial one. An inner-race
+    transient reports the peaks of its windowed spectrum within 0.2 % of those frequencies (to about 1 %; 0 where
+    none is). NaN amplitudes where the run has no such lines (balls; an outer-race transient's window spans whole
+    periods and has exact ones)."""
+    race = run.waviness.race
+    speed = np.array([run.speed])
+    if race == "inner":
+        f_base = 1.0 / float(inner_pass_period(asm, speed)[0])
+        offset = inner_sideband(run.waviness.orders[0], asm.ball_count) * run.speed / (2 * np.pi)
+    else:
+        f_base, offset = 1.0 / float(ball_pass_period(asm, speed)[0]), 0.0
     out = []
     for l in range(1, harmonics + 1):
-        f = l * f_bp
-        if not periodic or run.waviness.race != "outer":
+        f, f_ax = l * f_base + offset, l * f_base
+        if race == "ball" or (not periodic and race == "outer"):
             out.append(Line(f, math.nan, math.nan))
             continue
+        if not periodic:  # an inner-race transient (radial load, or past loss of contact): the peaks found there
+            near = [int(np.argmin(np.abs(freqs - x))) for x in (f, f_ax)]
+            amp = [float(arr[i]) if abs(freqs[i] - x) <= 2e-3 * x else 0.0
+                   for arr, i, x in ((radial, near[0], f), (axial, near[1], f_ax))]
+            out.append(Line(f, amp[0], amp[1]))
+            continue
         i = int(np.argmin(np.abs(freqs - f)))
-        if abs(freqs[i] - f) > 1e-6 * f:
+        i_ax = int(np.argmin(np.abs(freqs - f_ax)))
+        if abs(freqs[i] - f) > 1e-6 * f or abs(freqs[i_ax] - f_ax) > 1e-6 * f_ax:
             out.append(Line(f, 0.0, 0.0, 0.0, (0j, 0j, 0j)))  # above the resolved band
         else:
             a, b = whirl_radii(spectra[i])
-            out.append(Line(f, float(radial[i]), float(axial[i]), float(a + b),
-                            tuple(complex(c) for c in spectra[i])))
+            out.append(Line(f, float(radial[i]), float(axial[i_ax]), float(a + b),
+                            (complex(spectra[i][0]), complex(spectra[i][1]), complex(spectra[i_ax][2]))))
     return tuple(out)
 
 
