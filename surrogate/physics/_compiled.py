@@ -28,7 +28,7 @@ if not _numba_cache_dir:
 
 
 @njit(cache=True, fastmath=False)
-def _accel(x, y, z, vx, vy, vz, cos_t, sin_t, wav_t, row, k):
+def _accel(x, y, z, vx, vy, vz, cos_t, sin_t, wav_t, ball_t, row, k):
     """Acceleration of one run's shaft at one half step (the contact forces of both bearings' balls)."""
     a0c, a0s, a0, off, hertz, inv_m = k[0], k[1], k[2], k[3], k[4], k[5]
     fx = k[9]
@@ -46,7 +46,7 @@ def _accel(x, y, z, vx, vy, vz, cos_t, sin_t, wav_t, row, k):
             u_r = x * cp + y * sp + wav_t[row, b, j]
             p = a0c + u_r
             big_a = math.sqrt(p * p + q * q)
-            delta = (u_r * (2.0 * a0c + u_r) + na) / (big_a + a0)
+            delta = (u_r * (2.0 * a0c + u_r) + na) / (big_a + a0) + ball_t[row, b, j]
             if delta > 0.0:
                 qa = hertz * delta * math.sqrt(delta) / big_a
                 fx -= qa * p * cp
@@ -56,9 +56,10 @@ def _accel(x, y, z, vx, vy, vz, cos_t, sin_t, wav_t, row, k):
 
 
 @njit(cache=True)
-def rk4_tables(x0, h, n_steps, cos_all, sin_all, wav_all, rows, k, out):
+def rk4_tables(x0, h, n_steps, cos_all, sin_all, wav_all, ball_all, rows, k, out):
     """RK4 over ``n_steps`` steps for runs ``x0`` (M, 6) with steps ``h`` (M,); run m reads row ``rows[m]`` of the
-    excitation tables (half step i: ``cos_all[i]``, ``sin_all[i]`` (R, Z), ``wav_all[i]`` (R, 2, Z)).
+    excitation tables (half step i: ``cos_all[i]``, ``sin_all[i]`` (R, Z), race waviness ``wav_all[i]`` and ball
+    diameter change ``ball_all[i]`` (R, 2, Z)).
     ``k``: a0 cos, a0 sin, a0, preload offset, Hertz constant, 1 / mass, damping (3), external force (3).
     Writes the state at the start of every step into ``out`` (M, n_steps, 6) when it has n_steps columns (else
     nothing); returns the final states (M, 6)."""
@@ -76,23 +77,24 @@ def rk4_tables(x0, h, n_steps, cos_all, sin_all, wav_all, rows, k, out):
                 for c in range(6):
                     out[m, n, c] = s[c]
             i0 = 2 * n
-            a1 = _accel(s[0], s[1], s[2], s[3], s[4], s[5], cos_all[i0], sin_all[i0], wav_all[i0], row, k)
+            a1 = _accel(s[0], s[1], s[2], s[3], s[4], s[5], cos_all[i0], sin_all[i0], wav_all[i0], ball_all[i0],
+                        row, k)
             k1 = (s[3], s[4], s[5], a1[0], a1[1], a1[2])
             t = np.empty(6)
             for c in range(6):
                 t[c] = s[c] + 0.5 * hm * k1[c]
             a2 = _accel(t[0], t[1], t[2], t[3], t[4], t[5], cos_all[i0 + 1], sin_all[i0 + 1], wav_all[i0 + 1],
-                        row, k)
+                        ball_all[i0 + 1], row, k)
             k2 = (t[3], t[4], t[5], a2[0], a2[1], a2[2])
             for c in range(6):
                 t[c] = s[c] + 0.5 * hm * k2[c]
             a3 = _accel(t[0], t[1], t[2], t[3], t[4], t[5], cos_all[i0 + 1], sin_all[i0 + 1], wav_all[i0 + 1],
-                        row, k)
+                        ball_all[i0 + 1], row, k)
             k3 = (t[3], t[4], t[5], a3[0], a3[1], a3[2])
             for c in range(6):
                 t[c] = s[c] + hm * k3[c]
             a4 = _accel(t[0], t[1], t[2], t[3], t[4], t[5], cos_all[i0 + 2], sin_all[i0 + 2], wav_all[i0 + 2],
-                        row, k)
+                        ball_all[i0 + 2], row, k)
             k4 = (t[3], t[4], t[5], a4[0], a4[1], a4[2])
             for c in range(6):
                 s[c] = s[c] + (hm / 6.0) * (k1[c] + 2.0 * k2[c] + 2.0 * k3[c] + k4[c])

@@ -27,6 +27,11 @@ turning with the shaft this is an ordinary periodic orbit; the fixed-frame lines
 radial motion x + i y = e^{i alpha t / T} p(t) with p T-periodic has lines at f_s + m Z f_i (m any integer: the
 l Z f_i + f_s and l Z f_i - f_s of the literature), the axial motion the harmonics l Z f_i.
 
+*Ball waviness* is relative-periodic in the same way: after T_b = 2 pi / (g omega_b) (g the greatest common
+divisor of the even ball orders; odd orders change no diameter) every ball's diameter is back where it was and
+the balls have moved on by alpha = omega_c T_b, so u(t + T_b) = R(alpha) u(t): lines at f_c + m g f_b radially
+(k f_b + f_c and k f_b - f_c for one order k), m g f_b axially.
+
 *Transient* (any waviness, used for the inner race and as an independent check). Fixed-step RK4 from the static
 equilibrium for a settle time t_s = ln(1 / eps) / (zeta omega_min), which lets the slowest free mode decay by
 eps (default 1e-4), then a recorded window. The waviness excitation is switched on at t = 0.
@@ -41,7 +46,7 @@ import numpy as np
 
 from .assembly import Assembly, Equilibrium, contact_forces
 from ..errors import InvalidInputError, SolverError
-from .kinematics import cage_speed
+from .kinematics import ball_spin_speed, cage_speed
 
 DISCRETISATION_RTOL = 1e-4
 """Stated time-discretisation error of the default step (24 RK4 steps per cycle of the top frequency): halving
@@ -150,8 +155,7 @@ def ball_excitation(asm: Assembly, batch: Batch, t: np.ndarray) -> np.ndarray | 
     """
     if batch.ball is None:
         return None
-    b = asm.system.bearing
-    omega_b = batch.speed * b.pitch_diameter / (2.0 * b.ball_diameter) * (1.0 - b.gamma ** 2)
+    omega_b = ball_spin_speed(asm.system.bearing, batch.speed)
     k = batch.orders[:, None, :]
     arg = k * (omega_b * t)[:, None, None] + batch.ball_phases
     both = 1.0 + np.cos(np.pi * k)  # w(theta) + w(theta + pi): 2 for even k, 0 for odd
@@ -265,13 +269,28 @@ def axisymmetric(asm: Assembly) -> bool:
     return bool(np.all(np.abs(asm.external_force[:2]) <= 1e-12 * max(1.0, abs(float(asm.external_force[2])))))
 
 
+def ball_spin_period(asm: Assembly, batch: "Batch") -> np.ndarray:
+    """T_b = 2 pi / (g omega_b) [s] per run, g the greatest common divisor of the run's even ball orders (2 where
+    it has none): after T_b every ball's diameter is back where it was, and the balls have moved on by
+    omega_c T_b (see the module docstring)."""
+    g = np.full(len(batch), 2)
+    if batch.ball is not None:
+        for r in np.flatnonzero(batch.ball):
+            even = [int(k) for k, a in zip(batch.orders[r], batch.amplitudes[r]) if a > 0 and int(k) % 2 == 0]
+            g[r] = math.gcd(*even) if even else 2
+    return 2.0 * np.pi / (g * ball_spin_speed(asm.system.bearing, batch.speed))
+
+
 def shooting_period(asm: Assembly, batch: "Batch") -> tuple[np.ndarray, np.ndarray]:
-    """(T [s], alpha [rad]) per run of a shooting: the ball-pass period and no turn for the outer race, T_i and
-    the turn omega_s T_i for the inner race."""
-    outer = ball_pass_period(asm, batch.speed)
-    inner = inner_pass_period(asm, batch.speed)
-    period = np.where(batch.inner, inner, outer)
-    return period, np.where(batch.inner, batch.speed * inner, 0.0)
+    """(T [s], alpha [rad]) per run of a shooting: the ball-pass period and no turn for the outer race; T_i and
+    the turn omega_s T_i for the inner race; T_b and the turn omega_c T_b for the balls."""
+    period = np.where(batch.inner, inner_pass_period(asm, batch.speed), ball_pass_period(asm, batch.speed))
+    alpha = np.where(batch.inner, batch.speed * period, 0.0)
+    if batch.ball is not None and np.any(batch.ball):
+        t_b = ball_spin_period(asm, batch)
+        period = np.where(batch.ball, t_b, period)
+        alpha = np.where(batch.ball, cage_speed(asm.system.bearing, batch.speed) * t_b, alpha)
+    return period, alpha
 
 
 def turn(x: np.ndarray, alpha: np.ndarray) -> np.ndarray:
@@ -316,6 +335,10 @@ def steps_per_period(asm: Assembly, eq: Equilibrium, batch: Batch, points_per_cy
         harmonic = max(harmonic, 2.0 * k_ball * spin_per_bp + 3.0)
     f_nat = max(m.frequency for m in eq.modes)
     ratio = np.maximum(harmonic, 2.0 * f_nat / f_bp)
+    if batch.ball is not None and np.any(batch.ball):
+        # a shot ball run spreads the steps over T_b: never a coarser step than over a ball-pass period
+        stretch = ball_spin_period(asm, batch) * f_bp
+        ratio = ratio * np.max(np.where(batch.ball, np.maximum(stretch, 1.0), 1.0))
     n = int(math.ceil(float(np.max(ratio)) * points_per_cycle / 8.0) * 8)
     return max(minimum, n)
 
@@ -338,11 +361,10 @@ def periodic_steady_state(asm: Assembly, eq: Equilibrium, batch: Batch, n_steps:
         Integrate the periods with the compiled kernel (default) or the numpy right-hand side (same numbers to
         round-off; kept as the reference the kernel is tested against).
     """
-    if batch.ball is not None and np.any(batch.ball):
-        raise InvalidInputError("race", "ball", "has no ball-pass-periodic steady state; use method='transient'")
-    if np.any(batch.inner) and not axisymmetric(asm):
-        raise InvalidInputError("race", "inner", "has no periodic steady state under a radial load; use "
-                                                 "method='transient'")
+    has_ball = batch.ball is not None and bool(np.any(batch.ball))
+    if (np.any(batch.inner) or has_ball) and not axisymmetric(asm):
+        raise InvalidInputError("race", "ball" if has_ball else "inner", "has no periodic steady state under a "
+                                                                         "radial load; use method='transient'")
     r = len(batch)
     period, alpha = shooting_period(asm, batch)
     h = period / n_steps
@@ -350,9 +372,12 @@ def periodic_steady_state(asm: Assembly, eq: Equilibrium, batch: Batch, n_steps:
     cos_all = np.empty((2 * n_steps + 1, r, asm.ball_count))
     sin_all = np.empty_like(cos_all)
     wav_all = np.empty((2 * n_steps + 1, r, 2, asm.ball_count))
+    ball_all = np.zeros((2 * n_steps + 1, r, 2, asm.ball_count))
     for i in range(2 * n_steps + 1):
         cos_all[i], sin_all[i], wav_all[i] = excitation(asm, batch, i * h / 2.0)
-    tables = _PeriodTables(asm, eq, n_steps, cos_all, sin_all, wav_all, compiled)
+        if has_ball:
+            ball_all[i] = ball_excitation(asm, batch, i * h / 2.0)
+    tables = _PeriodTables(asm, eq, n_steps, cos_all, sin_all, wav_all, compiled, ball_all)
     x0 = np.tile(np.concatenate([eq.displacement, np.zeros(3)]), (r, 1))
     amp = batch.amplitudes.sum(axis=1)
     scale = np.maximum(amp, 1e-6 * asm.preload_deflection)
@@ -420,13 +445,16 @@ def _fd_monodromy(tables: "_PeriodTables", x0, h, idx, tol):
 
 
 class _PeriodTables:
-    """One ball-pass period of RK4 over the excitation tables a shooting precomputed (half step i: ball
-    positions ``cos_all[i]``, ``sin_all[i]`` (R, Z) and waviness ``wav_all[i]`` (R, 2, Z)), compiled
+    """One period of RK4 over the excitation tables a shooting precomputed (half step i: ball positions
+    ``cos_all[i]``, ``sin_all[i]`` (R, Z), race waviness ``wav_all[i]`` and ball diameter change ``ball_all[i]``
+    (R, 2, Z)), compiled
     (:mod:`surrogate.physics._compiled`, the default) or with the numpy right-hand side."""
 
-    def __init__(self, asm: Assembly, eq: Equilibrium, n_steps: int, cos_all, sin_all, wav_all, compiled=True):
+    def __init__(self, asm: Assembly, eq: Equilibrium, n_steps: int, cos_all, sin_all, wav_all, compiled=True,
+                 ball_all=None):
         self.n_steps = n_steps
         self.cos_all, self.sin_all, self.wav_all = cos_all, sin_all, wav_all
+        self.ball_all = np.zeros_like(wav_all) if ball_all is None else ball_all
         self.compiled = compiled
         self.rhs = _Rhs(asm, eq)
         self.constants = np.concatenate([[asm.a0_cos, asm.a0_sin, asm.a0, asm.preload_offset, asm.hertz_constant,
@@ -440,12 +468,12 @@ class _PeriodTables:
 
             out = np.empty((x0.shape[0], self.n_steps if record else 0, 6))
             final = rk4_tables(np.ascontiguousarray(x0, dtype=float), np.ascontiguousarray(h, dtype=float),
-                               self.n_steps, self.cos_all, self.sin_all, self.wav_all,
+                               self.n_steps, self.cos_all, self.sin_all, self.wav_all, self.ball_all,
                                np.ascontiguousarray(rows, dtype=np.int64), self.constants, out)
             return (out if record else None), final
 
         def exc_at(i):
-            return self.cos_all[i][rows], self.sin_all[i][rows], self.wav_all[i][rows]
+            return self.cos_all[i][rows], self.sin_all[i][rows], self.wav_all[i][rows], self.ball_all[i][rows]
 
         return _rk4(self.rhs, x0, h, self.n_steps, exc_at, record=record)
 

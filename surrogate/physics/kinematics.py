@@ -51,6 +51,12 @@ def frequencies(bearing: Bearing, shaft_speed: float) -> Frequencies:
     return Frequencies(shaft=fs, cage=fc, bpfo=z * fc, bpfi=z * (fs - fc), ball_spin=fb)
 
 
+def ball_spin_speed(bearing: Bearing, shaft_speed):
+    """Ball spin omega_b = omega_s d_m / (2 D) (1 - gamma^2) about its own axis, relative to the cage [rad/s]
+    (works on arrays)."""
+    return shaft_speed * bearing.pitch_diameter / (2.0 * bearing.ball_diameter) * (1.0 - bearing.gamma ** 2)
+
+
 def cage_speed(bearing: Bearing, shaft_speed):
     """Cage angular speed omega_c = omega_s (1 - gamma) / 2 [rad/s] (works on arrays)."""
     return 0.5 * shaft_speed * (1.0 - bearing.gamma)

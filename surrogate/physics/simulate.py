@@ -58,8 +58,8 @@ class Options:
     Attributes
     ----------
     method : {"auto", "periodic", "transient"}
-        "auto" is shooting for the outer race, and for the inner race on a system without a radial load (its
-        relative-periodic orbit, :mod:`surrogate.physics.dynamics`), the transient otherwise and for balls.
+        "auto" is shooting for the outer race, and for the inner race and the balls on a system without a radial
+        load (their relative-periodic orbits, :mod:`surrogate.physics.dynamics`), the transient otherwise.
     points_per_cycle : int
         RK4 steps per cycle of the highest frequency resolved (see :func:`steps_per_period`).
     settle_decay : float
@@ -241,11 +241,11 @@ def simulate(system: System, runs: Sequence[Run], options: Options | None = None
     eq = static_equilibrium(asm)
     race = np.array([r.waviness.race for r in runs])
     outer = race == "outer"
-    shootable = outer | ((race == "inner") & axisymmetric(asm))
+    shootable = outer | ((race != "outer") & axisymmetric(asm))
     if options.method == "periodic" and not shootable.all():
         bad = str(race[~shootable][0])
-        raise InvalidInputError("race", bad, "has no periodic steady state" + (
-            " under a radial load" if bad == "inner" else "") + "; use method 'transient'")
+        raise InvalidInputError("race", bad, "has no periodic steady state under a radial load; use method "
+                                             "'transient'")
     periodic = shootable & (options.method != "transient")
     full = Batch.from_runs([(r.waviness, r.speed) for r in runs], asm.ball_count)
     n_steps = options.steps_per_period or steps_per_period(asm, eq, full, options.points_per_cycle)
@@ -256,9 +256,9 @@ def simulate(system: System, runs: Sequence[Run], options: Options | None = None
                                 f"{f_n:.4g} Hz natural frequency is resolved at a ball-pass frequency far below it; "
                                 "raise the speed (or the shaft mass)")
     out: list[RunResult | None] = [None] * len(runs)
-    inner = race == "inner"
-    groups = ((periodic & outer, "periodic"), (periodic & inner, "periodic"), (outer & ~periodic, "transient"),
-              (inner & ~periodic, "transient"), (race == "ball", "transient"))
+    inner, ball = race == "inner", race == "ball"
+    groups = ((periodic & outer, "periodic"), (periodic & inner, "periodic"), (periodic & ball, "periodic"),
+              (outer & ~periodic, "transient"), (inner & ~periodic, "transient"), (ball & ~periodic, "transient"))
     # a batch holds one race: its period (shooting) or its step and window (transient) follow it
     for mask, method in groups:
         idx = np.flatnonzero(mask)

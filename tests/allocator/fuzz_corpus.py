@@ -187,6 +187,9 @@ def _flags(rng, d: Path, spec_path):
 
     out = str(d / "o")
     bad_numbers = ["-1", "0", "nan", "inf", "1e300", "x", "", "-0"]
+    d.mkdir(parents=True, exist_ok=True)
+    loaded = d / "radial_load.toml"  # no symmetry about the shaft axis: no periodic inner-race or ball orbit
+    loaded.write_text("[operation]\nradial_load_n = 50.0\n")
     fixed = [
         ["allocate", "--speed-rpm", "1e9:1e10"], ["allocate", "--speed-rpm", "6000:4000"],
         ["allocate", "--speed-rpm", "a:b"], ["allocate", "--speed-rpm", "1:2:3:4"], ["allocate", "--speed-rpm", "0"],
@@ -201,7 +204,8 @@ def _flags(rng, d: Path, spec_path):
         ["simulate", "--orders", "9-3"], ["simulate", "--amplitude-um", "-1"], ["simulate", "--amplitude-um", "1e300"],
         ["simulate", "--amplitude-um", "nan"], ["simulate", "--speed-rpm", "1"], ["simulate", "--speed-rpm", "0"],
         ["simulate", "--speed-rpm", "nan"], ["simulate", "--method", "euler"], ["simulate", "--race", "cage"],
-        ["simulate", "--race", "inner", "--method", "periodic"], ["simulate", "--race", "ball", "--method", "periodic"],
+        ["simulate", "--config", str(loaded), "--race", "inner", "--method", "periodic"],
+        ["simulate", "--config", str(loaded), "--race", "ball", "--method", "periodic"],
         ["simulate", "--race", "ball", "--ball-seed", "-1"], ["simulate", "--out", str(d / "x.xlsx")],
         ["verify", "--spec", str(spec_path), "--samples", "0"], ["verify", "--spec", str(spec_path), "--samples", "-1"],
         ["verify", "--spec", str(spec_path), "--samples", "100000000"],

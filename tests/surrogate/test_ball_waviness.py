@@ -1,7 +1,9 @@
 """Ball waviness in the simulator: the selection rules of the literature and the linear response of
-docs/model.md section 4.5 (k = 2l: axial at 2l f_b, radial at 2l f_b +/- f_c; odd orders cancel)."""
+docs/model.md section 4.5 (k = 2l: axial at 2l f_b, radial at 2l f_b +/- f_c; odd orders cancel), from the
+relative-periodic orbit the simulator shoots (docs/model.md 4.6) and checked against the transient."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -15,7 +17,7 @@ from surrogate.physics.waviness import Waviness
 
 SPEED = 5000 * RPM
 AMP = 0.01e-6
-OPTIONS = Options(settle_decay=3e-3, window_periods=4)  # shorter than the default; within 0.6 % here
+TRANSIENT = Options(method="transient", settle_decay=3e-3, window_periods=4)  # shorter than the default
 
 
 @pytest.fixture(scope="module")
@@ -24,8 +26,26 @@ def runs_and_results(table1):
     in_phase = tuple((0.3,) for _ in range(z))
     runs = [Run(Waviness.single(2, AMP, "ball"), SPEED), Run(Waviness.single(3, AMP, "ball"), SPEED),
             Run(Waviness.single(4, AMP, "ball"), SPEED),
-            Run(Waviness((2,), (AMP,), (0.0,), "ball", ball_phases=in_phase), SPEED)]
-    return runs, simulate(table1, runs, OPTIONS).results
+            Run(Waviness((2,), (AMP,), (0.0,), "ball", ball_phases=in_phase), SPEED),
+            Run(Waviness((2, 4), (AMP, AMP), (0.0, 1.0), "ball", seed=4), SPEED)]
+    return runs, simulate(table1, runs).results
+
+
+def test_the_shot_orbit_agrees_with_the_transient(table1, runs_and_results):
+    """The independent method: RMS to 0.1 % (its window and settle error at these short options), the lines to
+    1 % (its off-bin peaks); one order and two orders (period 2 pi / (gcd omega_b))."""
+    runs, shot = runs_and_results
+    picked = [0, 2, 4]
+    slow = simulate(table1, [runs[i] for i in picked], TRANSIENT).results
+    for i, b in zip(picked, slow):
+        a = shot[i]
+        assert a.method == "periodic" and b.method == "transient" and a.converged
+        assert a.radial_rms == pytest.approx(b.radial_rms, rel=1e-3)
+        assert a.axial_rms == pytest.approx(b.axial_rms, rel=1e-3)
+        for ln in sorted(a.lines, key=lambda x: -max(x.radial, x.axial))[:3]:
+            kind = "axial" if ln.axial > ln.radial else "radial"
+            got, _ = _line(b, ln.frequency, kind)
+            assert got == pytest.approx(getattr(ln, kind), rel=0.01), (runs[i].waviness.orders, ln.frequency)
 
 
 def _line(result, f, kind):
@@ -61,11 +81,11 @@ def test_even_orders_give_axial_lines_at_2l_fb_and_radial_at_2l_fb_plus_minus_fc
     for run, res in zip(runs[:3:2], results[:3:2]):  # orders 2 and 4
         k = run.waviness.orders[0]
         strongest_axial = max(res.lines, key=lambda ln: ln.axial)
-        assert strongest_axial.frequency == pytest.approx(k * fr.ball_spin, rel=1e-3)
+        assert strongest_axial.frequency == pytest.approx(k * fr.ball_spin, rel=1e-9)
         radial = sorted(res.lines, key=lambda ln: -ln.radial)[:2]
         assert sorted(ln.frequency for ln in radial) == pytest.approx(
-            [k * fr.ball_spin - fr.cage, k * fr.ball_spin + fr.cage], rel=1e-3)
-        assert res.converged and not res.contact_lost and res.method == "transient"
+            [k * fr.ball_spin - fr.cage, k * fr.ball_spin + fr.cage], rel=1e-9)
+        assert res.converged and not res.contact_lost and res.method == "periodic"
     assert 2 * fr.ball_spin + fr.cage == pytest.approx(586.7, abs=0.05)  # in the 571 Hz +/- 5 % band
     assert 571 * 0.95 < 2 * fr.ball_spin + fr.cage < 571 * 1.05
 
@@ -79,7 +99,7 @@ def test_odd_orders_cancel_between_the_two_contacts(runs_and_results):
 def test_the_linear_response_matches_the_closed_form(table1, runs_and_results):
     fr = frequencies(table1.bearing, SPEED)
     runs, results = runs_and_results
-    for run, res in zip(runs, results):
+    for run, res in zip(runs[:4], results[:4]):
         k = run.waviness.orders[0]
         if k % 2:
             continue
@@ -105,8 +125,9 @@ def test_ball_waviness_input_is_checked(table1):
         Waviness((2,), (AMP,), race="outer", ball_phases=((0.0,),) * 8)
     with pytest.raises(InvalidInputError, match="one row per ball"):
         simulate(table1, [Run(Waviness((2,), (AMP,), race="ball", ball_phases=((0.0,),) * 7), SPEED)])
-    with pytest.raises(InvalidInputError, match="periodic"):
-        simulate(table1, [Run(Waviness.single(2, AMP, "ball"), SPEED)], Options(method="periodic"))
+    loaded = replace(table1, operation=replace(table1.operation, radial_load=50.0))
+    with pytest.raises(InvalidInputError, match="no periodic steady state under a radial load"):
+        simulate(loaded, [Run(Waviness.single(2, AMP, "ball"), SPEED)], Options(method="periodic"))
     a, b = Waviness.single(2, AMP, "ball").phases_per_ball(8), Waviness((2,), (AMP,), race="ball", seed=1)
     assert not np.allclose(a, b.phases_per_ball(8)) and np.allclose(a, Waviness.single(2, AMP, "ball")
                                                                      .phases_per_ball(8))

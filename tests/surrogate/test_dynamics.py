@@ -173,13 +173,14 @@ def test_spectrum_of_two_orders_adds_in_the_linear_range(table1):
     assert both.axial_rms == pytest.approx(single[1].axial_rms, rel=0.01)
 
 
-def test_periodic_method_refuses_inner_race_under_a_radial_load(table1):
-    """The inner race's relative-periodic orbit needs a system that looks the same from every angle."""
+def test_periodic_method_refuses_inner_race_and_balls_under_a_radial_load(table1):
+    """The relative-periodic orbits of the inner race and the balls need a system that looks the same from every
+    angle."""
     loaded = replace(table1, operation=replace(table1.operation, radial_load=50.0))
     with pytest.raises(InvalidInputError, match="race = 'inner' .*no periodic steady state under a radial load"):
         simulate(loaded, grid_runs([9], [0.05e-6], [5000 * RPM], race="inner"), Options(method="periodic"))
-    with pytest.raises(InvalidInputError, match="race = 'ball'"):
-        simulate(table1, grid_runs([2], [0.05e-6], [5000 * RPM], race="ball"), Options(method="periodic"))
+    with pytest.raises(InvalidInputError, match="race = 'ball' .*under a radial load"):
+        simulate(loaded, grid_runs([2], [0.05e-6], [5000 * RPM], race="ball"), Options(method="periodic"))
 
 
 def test_transient_needs_damping():
@@ -238,6 +239,17 @@ def test_compiled_shooting_equals_the_numpy_right_hand_side(table1):
         amp = batch.amplitudes.sum(axis=1)
         err = np.abs(fast.states[:, :, :3] - ref.states[:, :, :3]).max(axis=(1, 2)) / amp
         assert err.max() < 1e-9
+    # the turned orbits of the inner race and the balls (their ball table is the kernel's other input)
+    asm = Assembly.build(table1)
+    eq = static_equilibrium(asm)
+    batch = Batch.from_runs([(Waviness((k,), (0.1e-6,), (0.3,), race), 4000 * RPM) for k in (2, 4, 7, 9)
+                             for race in ("inner", "ball")], asm.ball_count)
+    n = steps_per_period(asm, eq, batch)
+    fast = periodic_steady_state(asm, eq, batch, n)
+    ref = periodic_steady_state(asm, eq, batch, n, compiled=False)
+    assert fast.converged.all() and np.all(fast.turn != 0)
+    np.testing.assert_array_equal(fast.iterations, ref.iterations)
+    assert (np.abs(fast.states[:, :, :3] - ref.states[:, :, :3]).max() / 0.1e-6) < 1e-9
 
 
 def test_the_compiled_kernel_caches_under_the_wavetol_cache_not_in_the_package(tmp_path):
