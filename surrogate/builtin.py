@@ -1,4 +1,5 @@
-"""The surrogate that ships with wavetol: the seed paper's Table 1 bearing (see ``data/README.md``)."""
+"""The surrogates that ship with wavetol: the seed paper's Table 1 bearing, outer and inner race (see
+``data/README.md``)."""
 
 from __future__ import annotations
 
@@ -8,13 +9,16 @@ from importlib import resources
 from .errors import InvalidInputError
 from .model import WavinessSurrogate
 
-BUILTIN_FILE = "table1.surrogate.json.gz"
+BUILTIN_FILES = {"outer": "table1.surrogate.json.gz", "inner": "table1_inner.surrogate.json.gz"}
+BUILTIN_FILE = BUILTIN_FILES["outer"]
 
 
-@lru_cache(maxsize=1)
-def builtin_surrogate() -> WavinessSurrogate:
-    """The shipped Table 1 surrogate (loaded once)."""
-    ref = resources.files("surrogate") / "data" / BUILTIN_FILE
+@lru_cache(maxsize=len(BUILTIN_FILES))
+def builtin_surrogate(race: str = "outer") -> WavinessSurrogate:
+    """The shipped Table 1 surrogate of ``race`` ("outer", the default, or "inner"), loaded once."""
+    if race not in BUILTIN_FILES:
+        raise InvalidInputError("race", race, f"has no built-in surrogate; built in: {', '.join(BUILTIN_FILES)}")
+    ref = resources.files("surrogate") / "data" / BUILTIN_FILES[race]
     with resources.as_file(ref) as path:
         if not path.exists():
             raise InvalidInputError("built-in surrogate", str(path), "is missing from this installation")

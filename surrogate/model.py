@@ -344,6 +344,16 @@ class WavinessSurrogate:
             out[name] = np.where(a > 0, y, 0.0)
         return out
 
+    def line_frequency_hz(self, order: int, output: str, rpm) -> np.ndarray:
+        """Frequency [Hz] of the line a line output (``l2_radial``) of ``order`` follows at speeds [rpm]: l Z f_c
+        (outer race); l Z f_i + s f_s radially and l Z f_i axially (inner race)."""
+        self._check_fitted()
+        if output not in OUTPUTS or not output.startswith("l"):
+            raise InvalidInputError("output", output, "must be a line output, one of "
+                                    + ", ".join(o for o in OUTPUTS if o.startswith("l")))
+        i, o = self._order_index(order), QUANTITIES.index(output)
+        return self.frf_.line_hz_per_rpm(int(output[1]), int(self.sideband_[i, o])) * np.asarray(rpm, dtype=float)
+
     def sensitivity_table(self, orders, rpms) -> dict:
         """{(order, rpm): {output: sensitivity}} for every order and speed, one vectorised call per order."""
         a0 = self.amplitudes_um_[0]

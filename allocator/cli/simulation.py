@@ -72,7 +72,10 @@ def add_parsers(sub):
     p = sub.add_parser("predict", help="vibration predicted by the surrogate (fast; same JSON shape as simulate)",
                        description="Predict the waviness-induced vibration of orders x amplitudes x speeds with a "
                                    "trained surrogate, each value with its stated uncertainty.")
-    p.add_argument("--surrogate", metavar="FILE", help="surrogate file (default: the built-in Table 1 surrogate)")
+    p.add_argument("--surrogate", metavar="FILE", help="surrogate file (default: the built-in Table 1 surrogate "
+                   "of --race)")
+    p.add_argument("--race", choices=("outer", "inner"), help="wavy race of the built-in surrogate (default outer; "
+                   "a --surrogate file models the race it was trained on)")
     _run_flags(p, "5000", "default 5000")
     p.add_argument("--allow-outside", action="store_true",
                    help="report queries outside the trained domain as null with in_domain false, instead of refusing")
@@ -184,7 +187,10 @@ def cmd_predict(args) -> int:
     from surrogate.physics.kinematics import frequencies
     from surrogate.model import WavinessSurrogate
 
-    model = WavinessSurrogate.load(args.surrogate) if args.surrogate else builtin_surrogate()
+    model = WavinessSurrogate.load(args.surrogate) if args.surrogate else builtin_surrogate(args.race or "outer")
+    if args.race and model.race_ != args.race:
+        raise InvalidInputError("--race", args.race, f"the surrogate {args.surrogate} models {model.race_}-race "
+                                "waviness")
     orders = parsing.int_list("--orders", args.orders, lo=1, hi=500)
     amps = parsing.float_list("--amplitude-um", args.amplitude_um, lo=0.0, lo_open=True)
     speeds = parsing.float_list("--speed-rpm", args.speed_rpm, lo=0.0, lo_open=True)
@@ -198,7 +204,8 @@ def cmd_predict(args) -> int:
     f0 = frequencies(system.bearing, speeds[0] * RPM)
     doc = {"frequencies_hz": f0.as_dict(),
            "natural_frequencies_hz": _natural(system),
-           "surrogate": {"path": args.surrogate or "built-in", "config_hash": model.system_hash_},
+           "surrogate": {"path": args.surrogate or "built-in", "race": model.race_,
+                         "config_hash": model.system_hash_},
            "runs": runs}
     if args.json:
         print_json(doc)
@@ -225,11 +232,15 @@ def _prediction_run(model, order, amp_um, rpm, p) -> dict:
         x = float(p.uncertainty[name][0])
         return None if np.isnan(x) else x
 
-    f_bp = model.frf_.bpfo_per_rpm * rpm
-    lines = [{"l": l, "frequency_hz": l * f_bp, "radial_um": val(f"l{l}_radial"), "axial_um": val(f"l{l}_axial")}
-             for l in (1, 2, 3)]
+    def line(l):
+        f_r = float(model.line_frequency_hz(order, f"l{l}_radial", rpm))
+        f_a = float(model.line_frequency_hz(order, f"l{l}_axial", rpm))
+        return {"l": l, "frequency_hz": f_r, "radial_frequency_hz": f_r, "axial_frequency_hz": f_a,
+                "radial_um": val(f"l{l}_radial"), "axial_um": val(f"l{l}_axial")}
+
+    lines = [line(l) for l in (1, 2, 3)]
     inside = bool(p.in_domain[0])
-    return {"order": order, "amplitude_um": amp_um, "speed_rpm": rpm, "race": "outer",
+    return {"order": order, "amplitude_um": amp_um, "speed_rpm": rpm, "race": model.race_,
             "radial_rms_um": val("radial_rms"), "axial_rms_um": val("axial_rms"), "lines": lines,
             "min_ball_load_n": val("min_ball_load_n"), "contact_lost": False if inside else None,
             "in_domain": inside,
@@ -240,7 +251,9 @@ def _prediction_run(model, order, amp_um, rpm, p) -> dict:
 
 def _prediction_table(doc: dict) -> str:
     f = doc["frequencies_hz"]
-    out = [f"surrogate: {doc['surrogate']['path']}   BPFO {f['bpfo']:.2f} Hz at the first speed", "",
+    race = doc["runs"][0]["race"] if doc["runs"] else "outer"
+    base = f"BPFI {f['bpfi']:.2f} Hz" if race == "inner" else f"BPFO {f['bpfo']:.2f} Hz"
+    out = [f"surrogate: {doc['surrogate']['path']} ({race} race)   {base} at the first speed", "",
            f"{'order':>5} {'amp_um':>8} {'speed_rpm':>9} {'radial_rms_um':>13} {'+/-':>9} {'axial_rms_um':>12} "
            f"{'+/-':>9} {'min_load_n':>10}"]
     for r in doc["runs"]:

@@ -56,6 +56,31 @@ def test_predict_with_the_builtin_surrogate():
     assert p.returncode == 0 and "radial_rms_um" in p.stdout
 
 
+def test_predict_with_the_builtin_inner_race_surrogate():
+    """Its lines where the inner race puts them: order 7 radially at 8 f_i - f_s, order 8 axially at 8 f_i."""
+    p = run("predict", "--race", "inner", "--orders", "7,8", "--amplitude-um", "0.05", "--speed-rpm", "5000",
+            "--json")
+    assert p.returncode == 0, p.stderr
+    doc = json.loads(p.stdout)
+    f = doc["frequencies_hz"]
+    r7, r8 = doc["runs"]
+    assert doc["surrogate"]["race"] == "inner" and r7["race"] == "inner"
+    assert r7["lines"][0]["radial_frequency_hz"] == pytest.approx(f["bpfi"] - f["shaft"], rel=1e-9)
+    assert r8["lines"][0]["axial_frequency_hz"] == pytest.approx(f["bpfi"], rel=1e-9)
+    assert r7["radial_rms_um"] == pytest.approx(0.024056, rel=1e-3)  # the shot orbit: 2.4056e-2 um
+    assert r8["axial_rms_um"] == pytest.approx(0.0030553, rel=1e-3)
+    p = run("predict", "--race", "inner", "--surrogate", _builtin_outer_file(), "--orders", "7")
+    one_line_error(p, "models outer-race waviness")
+
+
+def _builtin_outer_file() -> str:
+    from importlib import resources
+
+    from surrogate.builtin import BUILTIN_FILES
+
+    return str(resources.files("surrogate") / "data" / BUILTIN_FILES["outer"])
+
+
 @pytest.mark.parametrize("args, needle", [
     (["campaign", "--out", "x", "--amplitudes-um", "0.2:0.1:3"], "stop must exceed start"),
     (["campaign", "--out", "x", "--amplitudes-um", "0.1:0.2:x"], "count"),
