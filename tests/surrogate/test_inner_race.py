@@ -27,7 +27,7 @@ def shot(table1):
 
 def test_shooting_agrees_with_the_transient(table1, shot):
     """Orders 7 (radial) and 8 (axial): RMS to 1e-4 (the transient's settle and window error), the strongest
-    line to 1 % (the transient's off-bin peak estimate), 40 times fewer steps than the transient here."""
+    line to 1 % (the transient's off-bin peak estimate)."""
     runs = [r.run for r in shot.results if r.run.waviness.orders[0] in (7, 8)]
     slow = simulate(table1, runs, Options(method="transient")).results
     fast = [r for r in shot.results if r.run.waviness.orders[0] in (7, 8)]
