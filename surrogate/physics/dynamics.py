@@ -32,7 +32,8 @@ divisor of the even ball orders; odd orders change no diameter) every ball's dia
 the balls have moved on by alpha = omega_c T_b, so u(t + T_b) = R(alpha) u(t): lines at f_c + m g f_b radially
 (k f_b + f_c and k f_b - f_c for one order k), m g f_b axially.
 
-*Transient* (any waviness, used for the inner race and as an independent check). Fixed-step RK4 from the static
+*Transient* (any waviness; used for the inner race and the balls under a radial load, for runs the shooting
+cannot settle, and as an independent check). Fixed-step RK4 from the static
 equilibrium for a settle time t_s = ln(1 / eps) / (zeta omega_min), which lets the slowest free mode decay by
 eps (default 1e-4), then a recorded window. The waviness excitation is switched on at t = 0.
 """
@@ -246,8 +247,8 @@ class Trajectory:
     iterations: np.ndarray
     t_start: np.ndarray
     turn: np.ndarray | None = None
-    """Per run, the angle [rad] by which the orbit of a shooting closes turned (0: periodic; an inner-race run's
-    omega_s T_i); None for a transient window."""
+    """Per run, the angle [rad] by which the orbit of a shooting closes turned (0: periodic; omega_s T_i for an
+    inner-race run, omega_c T_b for a ball run); None for a transient window."""
 
 
 def ball_pass_period(asm: Assembly, speed) -> np.ndarray:
@@ -265,7 +266,7 @@ def inner_pass_period(asm: Assembly, speed) -> np.ndarray:
 
 def axisymmetric(asm: Assembly) -> bool:
     """True when the system looks the same from every angle about the shaft axis (no radial external force),
-    the condition of the inner race's relative-periodic steady state."""
+    the condition of the inner race's and the balls' relative-periodic steady states."""
     return bool(np.all(np.abs(asm.external_force[:2]) <= 1e-12 * max(1.0, abs(float(asm.external_force[2])))))
 
 
@@ -346,9 +347,8 @@ def steps_per_period(asm: Assembly, eq: Equilibrium, batch: Batch, points_per_cy
 def periodic_steady_state(asm: Assembly, eq: Equilibrium, batch: Batch, n_steps: int,
                           rtol: float = 1e-9, max_iter: int = 60, compiled: bool = True) -> Trajectory:
     """Periodic orbit of every run by chord-Newton shooting over one ball-pass period (outer race), or its
-    relative-periodic orbit over T_i (inner race, axisymmetric systems only; see the module docstring).
-
-    Raises for ball waviness, and for inner-race runs on a system with a radial load.
+    relative-periodic orbit over T_i (inner race, axisymmetric systems only; see the module docstring) or its
+    relative-periodic orbit over T_b (balls); raises for inner-race and ball runs on a system with a radial load.
 
     Parameters
     ----------
@@ -372,7 +372,7 @@ def periodic_steady_state(asm: Assembly, eq: Equilibrium, batch: Batch, n_steps:
     cos_all = np.empty((2 * n_steps + 1, r, asm.ball_count))
     sin_all = np.empty_like(cos_all)
     wav_all = np.empty((2 * n_steps + 1, r, 2, asm.ball_count))
-    ball_all = np.zeros((2 * n_steps + 1, r, 2, asm.ball_count))
+    ball_all = np.empty((2 * n_steps + 1, r, 2, asm.ball_count)) if has_ball else None
     for i in range(2 * n_steps + 1):
         cos_all[i], sin_all[i], wav_all[i] = excitation(asm, batch, i * h / 2.0)
         if has_ball:
@@ -454,7 +454,8 @@ class _PeriodTables:
                  ball_all=None):
         self.n_steps = n_steps
         self.cos_all, self.sin_all, self.wav_all = cos_all, sin_all, wav_all
-        self.ball_all = np.zeros_like(wav_all) if ball_all is None else ball_all
+        # no ball waviness: a zero-stride view of one zero (no memory; the tables are MiB for a large batch)
+        self.ball_all = np.broadcast_to(np.zeros(()), wav_all.shape) if ball_all is None else ball_all
         self.compiled = compiled
         self.rhs = _Rhs(asm, eq)
         self.constants = np.concatenate([[asm.a0_cos, asm.a0_sin, asm.a0, asm.preload_offset, asm.hertz_constant,
