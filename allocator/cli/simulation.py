@@ -32,7 +32,8 @@ def add_parsers(sub):
     p.add_argument("--ball-seed", type=int, default=0, metavar="S",
                    help="seed of the balls' random phases, --race ball (default 0)")
     p.add_argument("--method", choices=("auto", "periodic", "transient"), default="auto",
-                   help="steady state by periodic shooting (outer race) or transient integration (default auto)")
+                   help="steady state by shooting (outer race; inner race and balls without a radial load) or "
+                   "transient integration (default auto: shooting where it applies)")
     p.add_argument("--json", action="store_true", help="print one JSON document on stdout instead of a table")
     p.add_argument("--out", metavar="FILE", help="also write the results to FILE (.json or .csv; default: none)")
     p.set_defaults(func=cmd_simulate)
