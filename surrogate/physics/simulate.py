@@ -111,9 +111,9 @@ class Options:
 class Line:
     """A spectral line of the induced response: frequency [Hz], radial and axial amplitudes [m].
 
-    For the lines of a periodic run (and its ball-pass lines) also ``radial_major``, the line's largest amplitude along a fixed
-    direction (semi-major axis a + b of its whirl ellipse) [m], and ``phasor``, the complex amplitudes
-    (X, Y, Z) of x, y, z at the line [m]."""
+    For the lines of a periodic run (and its ball-pass lines) also ``radial_major``, the line's largest amplitude
+    along a fixed direction (semi-major axis a + b of its whirl ellipse) [m], and ``phasor``, the complex
+    amplitudes (X, Y, Z) of x, y, z at the line [m]."""
 
     frequency: float
     radial: float
@@ -128,8 +128,8 @@ class RunResult:
 
     ``min_ball_load`` [N] and ``contact_lost`` describe the run with waviness itself (every ball, both bearings,
     over the steady window). ``ball_pass_lines`` are the lines at l Z f_c, l = 1 .. Options.line_harmonics, whatever
-    their size (outer race; for the inner race its lines l Z f_i +/- f_s and l Z f_i, see
-    :func:`_ball_pass_lines`; NaN amplitudes where the run is a transient).
+    their size (outer race; for the inner race its lines l Z f_i + s f_s and l Z f_i, see
+    :func:`_ball_pass_lines`; NaN amplitudes for ball waviness, whose lines are k f_b +/- f_c in ``lines``).
     """
 
     run: Run
