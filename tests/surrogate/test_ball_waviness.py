@@ -131,3 +131,33 @@ def test_ball_waviness_input_is_checked(table1):
     a, b = Waviness.single(2, AMP, "ball").phases_per_ball(8), Waviness((2,), (AMP,), race="ball", seed=1)
     assert not np.allclose(a, b.phases_per_ball(8)) and np.allclose(a, Waviness.single(2, AMP, "ball")
                                                                      .phases_per_ball(8))
+
+
+def test_three_phase_patterns_bound_every_phase_set(table1):
+    """docs/model.md 4.5: in phase -> axial only, phi_j = -/+ 2 pi j / Z -> one whirl only, each the closed form's
+    Z times one ball's line (simulated); the closed form of any random phase set stays below every pattern's line,
+    and the three squared phase sums of a set add to at most Z^2 (Parseval)."""
+    z = table1.bearing.ball_count
+    beta = 2 * np.pi * np.arange(z) / z
+    patterns = {"in phase": (np.zeros(z), 0), "forward": (-beta, 1), "backward": (beta, 2)}
+    waviness = {name: Waviness((2,), (AMP,), (0.0,), "ball", ball_phases=tuple((p,) for p in ph))
+                for name, (ph, _) in patterns.items()}
+    res = dict(zip(patterns, simulate(table1, [Run(w, SPEED) for w in waviness.values()]).results))
+    fr = frequencies(table1.bearing, SPEED)
+    freqs = ((2 * fr.ball_spin, "axial"), (2 * fr.ball_spin + fr.cage, "radial"), (2 * fr.ball_spin - fr.cage, "radial"))
+    worst = {}
+    for name, (ph, which) in patterns.items():
+        sums = [abs(np.exp(1j * (ph + n * beta)).sum()) for n in (0, 1, -1)]
+        assert sums[which] == pytest.approx(z) and sum(sums) == pytest.approx(z)  # all of Z in one line
+        expected = closed_form(table1, waviness[name])
+        got = [_line(res[name], f, kind)[0] for f, kind in freqs]
+        assert got[which] == pytest.approx(expected[which], rel=0.01), name
+        assert all(g < 1e-3 * got[which] for i, g in enumerate(got) if i != which), name
+        worst[which] = got[which]
+    rng = np.random.default_rng(11)
+    for _ in range(50):
+        phi = rng.uniform(0, 2 * np.pi, z)
+        s0, s1, sm1 = (abs(np.exp(1j * (phi + n * beta)).sum()) for n in (0, 1, -1))
+        assert max(s0, s1, sm1) <= z + 1e-9 and s0 ** 2 + s1 ** 2 + sm1 ** 2 <= z ** 2 + 1e-9
+        lines = closed_form(table1, Waviness((2,), (AMP,), (0.0,), "ball", ball_phases=tuple((p,) for p in phi)))
+        assert all(x <= worst[i] * 1.01 for i, x in enumerate(lines))
