@@ -41,7 +41,7 @@ from .physics.config import system_from_document, system_hash, system_to_documen
 from .errors import FileInputError, InvalidInputError
 from .physics.simulate import BALL_PASS_HARMONICS, Options, Run, RunResult, simulate
 from .physics.system import RPM, System
-from .physics.waviness import Waviness
+from .physics.waviness import BALL_PATTERNS, Waviness
 
 FORMAT = "wavetol-campaign"
 VERSION = 1
@@ -72,12 +72,15 @@ class Grid:
         [m]
     speeds : tuple of float
         [rad/s]
-    race : {"outer", "inner"}
+    race : {"outer", "inner", "ball"}
     holdout : int
         Extra runs at random orders (from ``orders``), log-uniform amplitudes and uniform speeds inside the grid's
         ranges, for validating a surrogate away from the grid nodes.
     seed : int
         Seed of the hold-out draw.
+    ball_pattern : {"in_phase", "forward", "backward"}
+        Balls only (and then needed): the phase pattern every run's balls carry (see
+        :class:`~surrogate.physics.waviness.Waviness`); a ball surrogate models one pattern.
     """
 
     orders: tuple[int, ...]
@@ -86,6 +89,7 @@ class Grid:
     race: str = "outer"
     holdout: int = 0
     seed: int = 0
+    ball_pattern: str | None = None
 
     def __post_init__(self):
         for name in ("orders", "amplitudes", "speeds"):
@@ -95,6 +99,10 @@ class Grid:
             object.__setattr__(self, name, vals)
         if any(a <= 0 for a in self.amplitudes):
             raise InvalidInputError("amplitudes_um", [a * 1e6 for a in self.amplitudes], "every value must be > 0")
+        if self.race != "ball" and self.ball_pattern is not None:
+            raise InvalidInputError("ball_pattern", self.ball_pattern, "belongs to a ball campaign (race 'ball')")
+        if self.race == "ball" and self.ball_pattern not in BALL_PATTERNS:
+            raise InvalidInputError("ball_pattern", self.ball_pattern, f"must be one of {', '.join(BALL_PATTERNS)}")
         if isinstance(self.holdout, bool) or not isinstance(self.holdout, int) or self.holdout < 0:
             raise InvalidInputError("holdout", self.holdout, "must be an integer >= 0")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or not 0 <= self.seed < 2 ** 63:
@@ -106,7 +114,7 @@ class Grid:
 
     def runs(self) -> list[tuple[str, Run]]:
         """(split, run) for every run id 0 .. N-1: grid runs first (orders, then amplitudes, then speeds)."""
-        out = [("grid", Run(Waviness.single(k, a, self.race), s))
+        out = [("grid", Run(self._waviness(k, a), s))
                for k, a, s in itertools.product(self.orders, self.amplitudes, self.speeds)]
         if self.holdout:
             rng = np.random.default_rng(self.seed)
@@ -115,18 +123,25 @@ class Grid:
                 k = int(rng.choice(self.orders))
                 a = float(math.exp(rng.uniform(lo, hi)))
                 s = float(rng.uniform(min(self.speeds), max(self.speeds)))
-                out.append(("holdout", Run(Waviness.single(k, _round_sig(a), self.race), _round_sig(s))))
+                out.append(("holdout", Run(self._waviness(k, _round_sig(a)), _round_sig(s))))
         return out
 
+    def _waviness(self, order: int, amplitude: float) -> Waviness:
+        return Waviness.single(order, amplitude, self.race, ball_pattern=self.ball_pattern)
+
     def as_dict(self) -> dict:
-        return {"orders": list(self.orders), "amplitudes_um": [_round_sig(a * 1e6) for a in self.amplitudes],
-                "speeds_rpm": [_round_sig(s / RPM) for s in self.speeds], "race": self.race,
-                "holdout": self.holdout, "seed": self.seed}
+        out = {"orders": list(self.orders), "amplitudes_um": [_round_sig(a * 1e6) for a in self.amplitudes],
+               "speeds_rpm": [_round_sig(s / RPM) for s in self.speeds], "race": self.race,
+               "holdout": self.holdout, "seed": self.seed}
+        if self.ball_pattern is not None:  # (race grids keep the layout they always had)
+            out["ball_pattern"] = self.ball_pattern
+        return out
 
     @classmethod
     def from_dict(cls, d: dict) -> "Grid":
         return cls(tuple(d["orders"]), tuple(a * 1e-6 for a in d["amplitudes_um"]),
-                   tuple(s * RPM for s in d["speeds_rpm"]), d["race"], d["holdout"], d["seed"])
+                   tuple(s * RPM for s in d["speeds_rpm"]), d["race"], d["holdout"], d["seed"],
+                   d.get("ball_pattern"))
 
 
 MAX_CAMPAIGN_RUNS = 1_000_000
@@ -389,8 +404,8 @@ def campaign_options(system: System, grid: Grid, options: Options | None = None)
         return options
     asm = Assembly.build(system)
     eq = static_equilibrium(asm)
-    probe = Batch.from_runs([(Waviness.single(max(grid.orders), max(grid.amplitudes), grid.race), s)
-                             for s in grid.speeds], asm.ball_count)
+    probe = Batch.from_runs([(grid._waviness(k, max(grid.amplitudes)), s) for s in grid.speeds
+                             for k in sorted({min(grid.orders), max(grid.orders)})], asm.ball_count)
     return replace(options, steps_per_period=steps_per_period(asm, eq, probe, options.points_per_cycle))
 
 

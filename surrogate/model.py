@@ -44,6 +44,7 @@ from .physics.config import system_from_document, system_hash, system_to_documen
 from .errors import FileInputError, InvalidInputError
 from .physics.kinematics import frequencies, inner_sideband
 from .physics.system import RPM, System
+from .physics.waviness import BALL_PATTERNS
 
 FORMAT = "wavetol-surrogate"
 VERSION = 1
@@ -54,7 +55,7 @@ LOAD = "load_drop"
 """Modelled besides the outputs: preload - smallest ball load [N], which sets the domain (loss of contact)."""
 QUANTITIES = OUTPUTS + (LOAD,)
 DIRECTION[LOAD] = "none"
-RACES = ("outer", "inner")
+RACES = ("outer", "inner", "ball")
 """Races a surrogate models (its document's ``race``; the outer race where a document has none)."""
 FLOOR_REL = 1e-9
 P_MIN, P_MAX = 1.0, 4.0
@@ -76,19 +77,23 @@ class Frf:
     bpfo_per_rpm: float  # [Hz / rpm]
     race: str = "outer"
     bpfi_per_rpm: float = 0.0  # [Hz / rpm]
+    ball_spin_per_rpm: float = 0.0  # [Hz / rpm]
+    cage_per_rpm: float = 0.0  # [Hz / rpm]
 
     @classmethod
     def of(cls, system: System, race: str = "outer") -> "Frf":
         eq = static_equilibrium(Assembly.build(system))
         f = frequencies(system.bearing, RPM)
         return cls(system.operation.shaft_mass, float(eq.stiffness[0, 0]), float(eq.damping[0, 0]),
-                   float(eq.stiffness[2, 2]), float(eq.damping[2, 2]), f.bpfo, race, f.bpfi)
+                   float(eq.stiffness[2, 2]), float(eq.damping[2, 2]), f.bpfo, race, f.bpfi, f.ball_spin, f.cage)
 
     def line_hz_per_rpm(self, harmonic, sideband=0):
         """Frequency per rpm [Hz/rpm] of the line an output follows: n BPFO (outer race), n BPFI + s f_s (inner
-        race, s = -1, 0, +1; docs/model.md section 4.6)."""
+        race, s = -1, 0, +1; docs/model.md section 4.6), n f_b + s f_c (balls: n = l k for line l of order k)."""
         if self.race == "inner":
             return self.bpfi_per_rpm * harmonic + sideband / 60.0
+        if self.race == "ball":
+            return self.ball_spin_per_rpm * harmonic + sideband * self.cage_per_rpm
         return self.bpfo_per_rpm * harmonic
 
     def log_gain(self, direction: str, harmonic, rpm, np_=np, sideband=0):
@@ -140,14 +145,13 @@ class WavinessSurrogate:
         Raises
         ------
         InvalidInputError
-            An incomplete grid, a ball campaign, or fewer than 2 amplitudes or speeds.
+            An incomplete grid, or fewer than 2 amplitudes or speeds.
         """
         if not isinstance(self.degree, int) or not 1 <= self.degree <= 5:
             raise InvalidInputError("degree", self.degree, "must be an integer in [1, 5]")
         g = data.grid
         if g.race not in RACES:
-            raise InvalidInputError("campaign race", g.race, f"the surrogate models {' and '.join(RACES)}-race "
-                                    "waviness (ball waviness: not yet)")
+            raise InvalidInputError("campaign race", g.race, f"must be one of {', '.join(RACES)}")
         need = self.degree + 1
         if len(g.amplitudes) < need or len(g.speeds) < need:
             raise InvalidInputError("campaign grid", f"{len(g.amplitudes)} amplitudes x {len(g.speeds)} speeds",
@@ -181,11 +185,14 @@ class WavinessSurrogate:
         harmonic = np.ones((len(orders), len(QUANTITIES)), dtype=int)
         sideband = np.zeros((len(orders), len(QUANTITIES)), dtype=int)
         z = data.system.bearing.ball_count
+        step = np.array(orders) if g.race == "ball" else np.ones(len(orders), dtype=int)  # line l: n = l k
         for o, name in enumerate(OUTPUTS):
             if g.race == "inner" and DIRECTION[name] == "radial":  # radial lines at n BPFI + s f_s
                 sideband[:, o] = [inner_sideband(k, z) for k in orders]
+            if g.race == "ball" and DIRECTION[name] == "radial":  # at n f_b + s f_c, s by the phase pattern
+                sideband[:, o] = -1 if g.ball_pattern == "backward" else 1
             if name.startswith("l"):
-                harmonic[:, o] = int(name[1])
+                harmonic[:, o] = int(name[1]) * step
             else:
                 d = DIRECTION[name]
                 energy = [(y[OUTPUTS.index(f"l{l}_{d}")] ** 2).sum(axis=(1, 2)) / 2 ** (d == "axial")
@@ -195,7 +202,7 @@ class WavinessSurrogate:
                     energy.insert(0, np.maximum((y[o] ** 2).sum(axis=(1, 2)) - sum(energy), 0.0))
                     harmonic[:, o] = np.argmax(np.stack(energy), axis=0)
                 else:
-                    harmonic[:, o] = np.argmax(np.stack(energy), axis=0) + 1
+                    harmonic[:, o] = (np.argmax(np.stack(energy), axis=0) + 1) * step
         u = np.log(amps_um)
         v = rpms / 1000.0
         ku, kv = min(self.degree, len(u) - 1), min(self.degree, len(v) - 1)
@@ -226,6 +233,7 @@ class WavinessSurrogate:
         self.harmonic_ = harmonic
         self.sideband_ = sideband
         self.race_ = g.race
+        self.ball_pattern_ = g.ball_pattern
         self.floor_um_ = floor
         self.amax_index_ = amax
         self.frf_ = frf
@@ -346,13 +354,15 @@ class WavinessSurrogate:
 
     def line_frequency_hz(self, order: int, output: str, rpm) -> np.ndarray:
         """Frequency [Hz] of the line a line output (``l2_radial``) of ``order`` follows at speeds [rpm]: l Z f_c
-        (outer race); l Z f_i + s f_s radially and l Z f_i axially (inner race)."""
+        (outer race); l Z f_i + s f_s radially and l Z f_i axially (inner race); l k f_b + s f_c and l k f_b
+        (balls)."""
         self._check_fitted()
         if output not in OUTPUTS or not output.startswith("l"):
             raise InvalidInputError("output", output, "must be a line output, one of "
                                     + ", ".join(o for o in OUTPUTS if o.startswith("l")))
         i, o = self._order_index(order), QUANTITIES.index(output)
-        return self.frf_.line_hz_per_rpm(int(output[1]), int(self.sideband_[i, o])) * np.asarray(rpm, dtype=float)
+        return self.frf_.line_hz_per_rpm(int(self.harmonic_[i, o]), int(self.sideband_[i, o])) \
+            * np.asarray(rpm, dtype=float)
 
     def sensitivity_table(self, orders, rpms) -> dict:
         """{(order, rpm): {output: sensitivity}} for every order and speed, one vectorised call per order."""
@@ -559,6 +569,7 @@ class WavinessSurrogate:
                        "coefficients": {str(int(k)): self.coefficients_[i].tolist()
                                         for i, k in enumerate(self.orders_)}},
             "race": self.race_,
+            **({"ball_pattern": self.ball_pattern_} if self.race_ == "ball" else {}),
             "harmonic": {str(int(k)): self.harmonic_[i].tolist() for i, k in enumerate(self.orders_)},
             "sideband": {str(int(k)): self.sideband_[i].tolist() for i, k in enumerate(self.orders_)},
             "floor_um": self.floor_um_.tolist(),
@@ -625,6 +636,7 @@ class WavinessSurrogate:
             m.coefficients_ = np.array([doc["spline"]["coefficients"][str(k)] for k in m.orders_])
             m.harmonic_ = np.array([doc["harmonic"][str(k)] for k in m.orders_], dtype=int)
             m.race_ = doc.get("race", "outer")  # (documents before the inner race: outer, no sidebands)
+            m.ball_pattern_ = doc.get("ball_pattern")
             sb = doc.get("sideband")
             m.sideband_ = (np.zeros_like(m.harmonic_) if sb is None else
                            np.array([sb[str(k)] for k in m.orders_], dtype=int))
@@ -684,6 +696,9 @@ def _check_consistent(m: "WavinessSurrogate", where: str) -> None:
         raise bad(f"harmonic of shape {m.harmonic_.shape} expected {(n_o, len(QUANTITIES))}, non-negative")
     if m.race_ not in RACES or m.frf_.race != m.race_:
         raise bad(f"race {m.race_!r} (its frequency response: {m.frf_.race!r}) must be one of {', '.join(RACES)}")
+    if (m.race_ == "ball") != (m.ball_pattern_ in BALL_PATTERNS):
+        raise bad(f"ball_pattern {m.ball_pattern_!r}: a ball surrogate has one of {', '.join(BALL_PATTERNS)}, "
+                  "a race surrogate none")
     if m.sideband_.shape != m.harmonic_.shape or not np.all(np.isin(m.sideband_, (-1, 0, 1))) \
             or (m.race_ == "outer" and np.any(m.sideband_)):
         raise bad("sideband must be -1, 0 or +1 per order and quantity (0 throughout for the outer race)")

@@ -1,6 +1,7 @@
 """The train job: fit the surrogate to a campaign's grid runs and validate it on its hold-out runs.
 
-Validation metrics, per output, over the hold-out runs inside the surrogate's domain:
+Validation metrics, per output, over the hold-out runs inside the surrogate's domain (an output the campaign
+does not excite, below 1e-4 of its largest RMS, is reported as such and not judged):
 - where the simulated value exceeds 1 % of that output's largest value in the campaign: the median and the
   95th percentile of the relative error (targets 2 % and 5 %);
 - elsewhere: the largest absolute error as a fraction of that largest value (target 1 %).
@@ -19,6 +20,11 @@ from .model import OUTPUTS, WavinessSurrogate
 
 TARGETS = {"median_rel": 0.02, "p95_rel": 0.05, "max_abs_frac": 0.01}
 SIGNIFICANT = 0.01
+NOT_EXCITED = 1e-4
+"""An output whose largest value in the campaign stays below this fraction of the campaign's largest RMS is
+negligible for every requirement (it could not reach 1 % of the dominant response amplified a hundredfold: the
+axial outputs of a ball whirl pattern, 3e-6 of its radial one, the lines of orders nothing drives); it is reported
+as "not excited", not judged against the targets, which judge each output on its own scale."""
 
 
 def validate(model: WavinessSurrogate, data: CampaignData) -> dict:
@@ -45,12 +51,14 @@ def validate(model: WavinessSurrogate, data: CampaignData) -> dict:
               "significant_fraction": SIGNIFICANT, "outputs": {}}
     if used == 0:
         raise InvalidInputError("campaign", f"{len(hold)} hold-out runs", "none lies inside the surrogate's domain")
+    scale = max(largest["radial_rms"], largest["axial_rms"])
     for o in OUTPUTS:
         t, q = np.array(truth[o]), np.array(pred[o])
         sig = t > SIGNIFICANT * largest[o]
         rel = np.abs(q[sig] - t[sig]) / t[sig]
         absf = np.abs(q[~sig] - t[~sig]) / largest[o]
-        out = {"largest_um": largest[o], "significant_runs": int(sig.sum()),
+        out = {"largest_um": largest[o], "excited": bool(largest[o] >= NOT_EXCITED * scale),
+               "significant_runs": int(sig.sum()),
                "median_rel": float(np.median(rel)) if rel.size else None,
                "p95_rel": float(np.percentile(rel, 95)) if rel.size else None,
                "max_rel": float(rel.max()) if rel.size else None,
@@ -58,6 +66,8 @@ def validate(model: WavinessSurrogate, data: CampaignData) -> dict:
         out["meets_targets"] = bool((rel.size == 0 or (out["median_rel"] <= TARGETS["median_rel"]
                                                        and out["p95_rel"] <= TARGETS["p95_rel"]))
                                     and (absf.size == 0 or out["max_abs_frac"] <= TARGETS["max_abs_frac"]))
+        if not out["excited"]:
+            out["meets_targets"] = True  # nothing to model: zero to round-off in every run
         abs_err = np.abs(q[~sig] - t[~sig])
         model.uncertainty_[o] = {
             "relative": float(np.percentile(rel, 95)) if rel.size else 0.0,
@@ -148,7 +158,8 @@ def validation_table(report: dict) -> str:
            f"{'output':>11} {'significant':>11} {'median_rel':>10} {'p95_rel':>8} {'max_rel':>8} "
            f"{'max_abs/largest':>15}  targets"]
     for name, st in report["outputs"].items():
-        verdict = ("not measured" if not st["significant_runs"] else "met" if st["meets_targets"] else "MISSED")
+        verdict = ("not excited" if not st.get("excited", True) else "not measured" if not st["significant_runs"]
+                   else "met" if st["meets_targets"] else "MISSED")
         out.append(f"{name:>11} {st['significant_runs']:>11} {pct(st['median_rel']):>10} {pct(st['p95_rel']):>8} "
                    f"{pct(st['max_rel']):>8} {pct(st['max_abs_frac']):>15}  {verdict}")
     return "\n".join(out)

@@ -49,7 +49,11 @@ def add_parsers(sub):
                         "(default 0.02:0.8:8)")
     p.add_argument("--speed-rpm", "--speeds-rpm", dest="speeds_rpm", default="2000:6000:5", metavar="GRID",
                    help="speeds [rpm]: start:stop:count[:lin|log] (default even) or a list (default 2000:6000:5)")
-    p.add_argument("--race", choices=("outer", "inner"), default="outer", help="wavy race (default outer)")
+    p.add_argument("--race", choices=("outer", "inner", "ball"), default="outer",
+                   help="wavy race, or the balls (default outer)")
+    p.add_argument("--ball-pattern", choices=("in_phase", "forward", "backward"),
+                   help="balls: the phase pattern every run's balls carry (needed with --race ball): in_phase "
+                        "bounds the axial line, forward and backward the two whirls (docs/model.md 4.5)")
     p.add_argument("--holdout", type=int, default=0, metavar="N",
                    help="add N random off-grid runs for validating a surrogate (default 0)")
     p.add_argument("--seed", type=int, default=0, help="seed of the hold-out draw (default 0)")
@@ -143,8 +147,12 @@ def cmd_campaign(args) -> int:
         raise InvalidInputError("--workers", args.workers, "must be an integer >= 1")
     if args.holdout < 0:
         raise InvalidInputError("--holdout", args.holdout, "must be an integer >= 0")
+    if args.race == "ball" and args.ball_pattern is None:
+        raise InvalidInputError("--ball-pattern", None, "is needed with --race ball: in_phase, forward or backward")
+    if args.race != "ball" and args.ball_pattern is not None:
+        raise InvalidInputError("--ball-pattern", args.ball_pattern, "belongs to --race ball")
     grid = Grid(tuple(orders), tuple(a * 1e-6 for a in amps), tuple(s * RPM for s in speeds), args.race,
-                args.holdout, args.seed)
+                args.holdout, args.seed, args.ball_pattern)
     bar = progress_bar(None, "campaign")
     try:
         report = run_campaign(system, grid, args.out, workers=args.workers, executor=args.executor,

@@ -21,7 +21,7 @@ from ..errors import InvalidInputError
 from .kinematics import Frequencies, frequencies, inner_sideband
 from .response import induced_response, lines_above, whirl_radii
 from .system import RPM, System, plausible
-from .waviness import Waviness
+from .waviness import Waviness, ball_sideband
 
 METHODS = ("auto", "periodic", "transient")
 BALL_PASS_HARMONICS = 3
@@ -129,7 +129,7 @@ class RunResult:
     ``min_ball_load`` [N] and ``contact_lost`` describe the run with waviness itself (every ball, both bearings,
     over the steady window). ``ball_pass_lines`` are the lines at l Z f_c, l = 1 .. Options.line_harmonics, whatever
     their size (outer race; for the inner race its lines l Z f_i + s f_s and l Z f_i, see
-    :func:`_ball_pass_lines`; NaN amplitudes for ball waviness, whose lines are k f_b +/- f_c in ``lines``).
+    :func:`_ball_pass_lines`; for balls l g f_b + s f_c and l g f_b; NaN amplitudes for a ball transient).
     """
 
     run: Run
@@ -358,22 +358,28 @@ def _ball_pass_lines(asm: Assembly, run: Run, freqs, radial, axial, periodic: bo
     """The run's lines l = 1 .. harmonics from its full spectrum (exact harmonics of a periodic run).
 
     Outer race: at l Z f_c, radial and axial. Inner race (relative-periodic runs): radially at l Z f_i + s f_s
-    (s = :func:`~surrogate.physics.kinematics.inner_sideband` of the order), axially at l Z f_i; ``frequency`` is
-    the radial line's and ``phasor`` holds X and Y of the radial line and Z of the axial one. An inner-race
+    (s = :func:`~surrogate.physics.kinematics.inner_sideband` of the order), axially at l Z f_i. Balls (shot):
+    radially at l g f_b + s f_c (g the gcd of the even orders, s =
+    :func:`~surrogate.physics.waviness.ball_sideband`: the side of the stronger first line), axially at l g f_b.
+    ``frequency`` is the radial line's and ``phasor`` holds X and Y of the radial line and Z of the axial one. An inner-race
     transient reports the peaks of its windowed spectrum within 0.2 % of those frequencies (to about 1 %; 0 where
-    none is). NaN amplitudes where the run has no such lines (balls; an outer-race transient's window spans whole
-    periods and has exact ones)."""
+    none is). NaN amplitudes for a ball transient."""
     race = run.waviness.race
     speed = np.array([run.speed])
     if race == "inner":
         f_base = 1.0 / float(inner_pass_period(asm, speed)[0])
         offset = inner_sideband(run.waviness.orders[0], asm.ball_count) * run.speed / (2 * np.pi)
+    elif race == "ball":
+        fr = frequencies(asm.system.bearing, run.speed)
+        even = [k for k, a in zip(run.waviness.orders, run.waviness.amplitudes) if k % 2 == 0 and a > 0]
+        f_base = (math.gcd(*even) if even else 2) * fr.ball_spin
+        offset = ball_sideband(run.waviness, asm.ball_count) * fr.cage
     else:
         f_base, offset = 1.0 / float(ball_pass_period(asm, speed)[0]), 0.0
     out = []
     for l in range(1, harmonics + 1):
         f, f_ax = l * f_base + offset, l * f_base
-        if race == "ball" or (not periodic and race == "outer"):
+        if not periodic and race != "inner":  # (an outer-race transient's window spans whole periods: periodic)
             out.append(Line(f, math.nan, math.nan))
             continue
         if not periodic:  # an inner-race transient (radial load, or past loss of contact): the peaks found there

@@ -29,6 +29,23 @@ MAX_AMPLITUDE_UM = 100.0
 """Largest amplitude of one order [um]: far past loss of contact on any preloaded bearing."""
 
 
+BALL_PATTERNS = ("in_phase", "forward", "backward")
+"""The ball phase patterns that bound every set of ball phases, one line each (docs/model.md section 4.5)."""
+
+
+def ball_sideband(waviness: "Waviness", ball_count: int) -> int:
+    """The side of k f_b on which ball waviness puts its stronger radial line: +1 (k f_b + f_c, forward) when
+    |sum_j e^{i(phi_j + 2 pi j / Z)}| >= |sum_j e^{i(phi_j - 2 pi j / Z)}| for its first even order, else -1; from
+    the phases alone (the pattern ``backward`` gives -1, ``forward`` and ``in_phase`` +1)."""
+    even = [i for i, k in enumerate(waviness.orders) if k % 2 == 0]
+    if not even:
+        return 1
+    phi = waviness.phases_per_ball(ball_count)[:, even[0]]
+    beta = 2.0 * math.pi * np.arange(ball_count) / ball_count
+    fwd, bwd = abs(np.exp(1j * (phi + beta)).sum()), abs(np.exp(1j * (phi - beta)).sum())
+    return 1 if fwd >= bwd - 1e-9 * ball_count else -1
+
+
 @dataclass(frozen=True)
 class Waviness:
     """Waviness spectrum of one race.
@@ -47,6 +64,11 @@ class Waviness:
         default independent uniform random phases drawn with ``seed`` (every ball carries the same spectrum).
     seed : int
         Seed of the default ball phases.
+    ball_pattern : {"in_phase", "forward", "backward"}, optional
+        Ball waviness only, instead of ``ball_phases``: one of the three phase patterns that bound every phase
+        set (docs/model.md section 4.5): every ball in phase (the axial line at its largest, no radial one),
+        phi_j = -2 pi j / Z (the forward whirl at k f_b + f_c at its largest) or +2 pi j / Z (the backward whirl
+        at k f_b - f_c).
     """
 
     orders: tuple[int, ...]
@@ -55,6 +77,7 @@ class Waviness:
     race: str = "outer"
     ball_phases: tuple[tuple[float, ...], ...] | None = None
     seed: int = 0
+    ball_pattern: str | None = None
 
     def __post_init__(self):
         orders = tuple(np.atleast_1d(self.orders).tolist())
@@ -84,18 +107,29 @@ class Waviness:
                 raise InvalidInputError("ball_phases", f"{len(rows)} rows",
                                         f"needs one row per ball of {len(orders)} phases (one per order)")
             object.__setattr__(self, "ball_phases", rows)
+        if self.ball_pattern is not None:
+            if self.race != "ball" or self.ball_phases is not None:
+                raise InvalidInputError("ball_pattern", self.ball_pattern, "belongs to race = 'ball', instead of "
+                                        "ball_phases")
+            if self.ball_pattern not in BALL_PATTERNS:
+                raise InvalidInputError("ball_pattern", self.ball_pattern, f"must be one of {', '.join(BALL_PATTERNS)}")
         object.__setattr__(self, "orders", orders)
         object.__setattr__(self, "amplitudes", amps)
         object.__setattr__(self, "phases", phases)
 
     @classmethod
-    def single(cls, order: int, amplitude: float, race: str = "outer", phase: float = 0.0) -> "Waviness":
-        """One order k with amplitude C_k [m]."""
-        return cls((order,), (amplitude,), (phase,), race)
+    def single(cls, order: int, amplitude: float, race: str = "outer", phase: float = 0.0,
+               ball_pattern: str | None = None) -> "Waviness":
+        """One order k with amplitude C_k [m] (balls: with the phase pattern ``ball_pattern``, if given)."""
+        return cls((order,), (amplitude,), (phase,), race, ball_pattern=ball_pattern)
 
     def phases_per_ball(self, ball_count: int) -> np.ndarray:
         """phi_k + phi_jk [rad], shape (Z, K): the given ball phases, or uniform random ones from ``seed``."""
-        if self.ball_phases is not None:
+        if self.ball_pattern is not None:
+            sign = {"in_phase": 0.0, "forward": -1.0, "backward": 1.0}[self.ball_pattern]
+            own = np.repeat((sign * 2.0 * math.pi * np.arange(ball_count) / ball_count)[:, None], len(self.orders),
+                            axis=1)
+        elif self.ball_phases is not None:
             if len(self.ball_phases) != ball_count:
                 raise InvalidInputError("ball_phases", f"{len(self.ball_phases)} rows",
                                         f"needs one row per ball ({ball_count} balls)")

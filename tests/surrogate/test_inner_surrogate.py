@@ -83,21 +83,6 @@ def test_the_race_and_sidebands_survive_a_round_trip(inner, tmp_path):
     assert float(p.values["l1_radial"][0]) == float(q.values["l1_radial"][0])
 
 
-def test_a_ball_campaign_is_refused_by_name(tmp_path, table1):
-    g = Grid((2,), (0.05e-6, 0.1e-6), (5000 * RPM, 5500 * RPM), race="ball")
-    with pytest.raises(InvalidInputError, match="campaign race"):
-        WavinessSurrogate().fit(_fake_data(g, table1))
-
-
-def _fake_data(grid, system):
-    class Data:  # fit looks at the grid before any row
-        pass
-
-    data = Data()
-    data.grid, data.system, data.rows = grid, system, {}
-    return data
-
-
 def test_the_allocator_refuses_an_inner_race_surrogate_by_name(inner, table1):
     """Until the parts are allocated jointly the allocator allocates the outer race only: an inner-race model
     is refused, not read as an outer one."""
