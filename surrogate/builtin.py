@@ -1,5 +1,5 @@
-"""The surrogates that ship with wavetol: the seed paper's Table 1 bearing, outer and inner race (see
-``data/README.md``)."""
+"""The surrogates that ship with wavetol: the seed paper's Table 1 bearing, outer race, inner race and balls (one
+per ball phase pattern; see ``data/README.md``)."""
 
 from __future__ import annotations
 
@@ -8,17 +8,27 @@ from importlib import resources
 
 from .errors import InvalidInputError
 from .model import WavinessSurrogate
+from .physics.waviness import BALL_PATTERNS
 
-BUILTIN_FILES = {"outer": "table1.surrogate.json.gz", "inner": "table1_inner.surrogate.json.gz"}
-BUILTIN_FILE = BUILTIN_FILES["outer"]
+BUILTIN_FILES = {("outer", None): "table1.surrogate.json.gz", ("inner", None): "table1_inner.surrogate.json.gz",
+                 **{("ball", p): f"table1_ball_{p}.surrogate.json.gz" for p in BALL_PATTERNS}}
+BUILTIN_FILE = BUILTIN_FILES[("outer", None)]
 
 
 @lru_cache(maxsize=len(BUILTIN_FILES))
-def builtin_surrogate(race: str = "outer") -> WavinessSurrogate:
-    """The shipped Table 1 surrogate of ``race`` ("outer", the default, or "inner"), loaded once."""
-    if race not in BUILTIN_FILES:
-        raise InvalidInputError("race", race, f"has no built-in surrogate; built in: {', '.join(BUILTIN_FILES)}")
-    ref = resources.files("surrogate") / "data" / BUILTIN_FILES[race]
+def builtin_surrogate(race: str = "outer", ball_pattern: str | None = None) -> WavinessSurrogate:
+    """The shipped Table 1 surrogate of ``race`` ("outer", the default, "inner" or "ball" with its
+    ``ball_pattern``: "in_phase", "forward" or "backward"), loaded once."""
+    if race == "ball" and ball_pattern not in BALL_PATTERNS:
+        raise InvalidInputError("ball_pattern", ball_pattern, f"must be one of {', '.join(BALL_PATTERNS)} for the "
+                                "balls' built-in surrogates")
+    key = (race, ball_pattern if race == "ball" else None)
+    if race != "ball" and ball_pattern is not None:
+        raise InvalidInputError("ball_pattern", ball_pattern, "belongs to race 'ball'")
+    if key not in BUILTIN_FILES:
+        races = sorted({r for r, _ in BUILTIN_FILES})
+        raise InvalidInputError("race", race, f"has no built-in surrogate; built in: {', '.join(races)}")
+    ref = resources.files("surrogate") / "data" / BUILTIN_FILES[key]
     with resources.as_file(ref) as path:
         if not path.exists():
             raise InvalidInputError("built-in surrogate", str(path), "is missing from this installation")

@@ -79,8 +79,10 @@ def add_parsers(sub):
                                    "trained surrogate, each value with its stated uncertainty.")
     p.add_argument("--surrogate", metavar="FILE", help="surrogate file (default: the built-in Table 1 surrogate "
                    "of --race)")
-    p.add_argument("--race", choices=("outer", "inner"), help="wavy race of the built-in surrogate (default outer; "
-                   "a --surrogate file models the race it was trained on)")
+    p.add_argument("--race", choices=("outer", "inner", "ball"), help="wavy race (or the balls) of the built-in "
+                   "surrogate (default outer; a --surrogate file models the part it was trained on)")
+    p.add_argument("--ball-pattern", choices=("in_phase", "forward", "backward"),
+                   help="with --race ball: the phase pattern of the built-in ball surrogate (docs/model.md 4.5)")
     _run_flags(p, "5000", "default 5000")
     p.add_argument("--allow-outside", action="store_true",
                    help="report queries outside the trained domain as null with in_domain false, instead of refusing")
@@ -196,10 +198,18 @@ def cmd_predict(args) -> int:
     from surrogate.physics.kinematics import frequencies
     from surrogate.model import WavinessSurrogate
 
-    model = WavinessSurrogate.load(args.surrogate) if args.surrogate else builtin_surrogate(args.race or "outer")
-    if args.race and model.race_ != args.race:
-        raise InvalidInputError("--race", args.race, f"the surrogate {args.surrogate} models {model.race_}-race "
-                                "waviness")
+    if args.ball_pattern is not None and args.race != "ball":
+        raise InvalidInputError("--ball-pattern", args.ball_pattern, "belongs to --race ball")
+    if args.surrogate:
+        model = WavinessSurrogate.load(args.surrogate)
+        if args.race and model.race_ != args.race:
+            raise InvalidInputError("--race", args.race, f"the surrogate {args.surrogate} models {model.race_}-race "
+                                    "waviness")
+    else:
+        if args.race == "ball" and args.ball_pattern is None:
+            raise InvalidInputError("--ball-pattern", None, "is needed with --race ball: in_phase, forward or "
+                                                            "backward")
+        model = builtin_surrogate(args.race or "outer", args.ball_pattern)
     orders = parsing.int_list("--orders", args.orders, lo=1, hi=500)
     amps = parsing.float_list("--amplitude-um", args.amplitude_um, lo=0.0, lo_open=True)
     speeds = parsing.float_list("--speed-rpm", args.speed_rpm, lo=0.0, lo_open=True)
@@ -214,6 +224,7 @@ def cmd_predict(args) -> int:
     doc = {"frequencies_hz": f0.as_dict(),
            "natural_frequencies_hz": _natural(system),
            "surrogate": {"path": args.surrogate or "built-in", "race": model.race_,
+                         "ball_pattern": model.ball_pattern_,
                          "config_hash": model.system_hash_},
            "runs": runs}
     if args.json:
@@ -261,7 +272,10 @@ def _prediction_run(model, order, amp_um, rpm, p) -> dict:
 def _prediction_table(doc: dict) -> str:
     f = doc["frequencies_hz"]
     race = doc["runs"][0]["race"] if doc["runs"] else "outer"
-    base = f"BPFI {f['bpfi']:.2f} Hz" if race == "inner" else f"BPFO {f['bpfo']:.2f} Hz"
+    base = {"inner": f"BPFI {f['bpfi']:.2f} Hz", "ball": f"ball spin {f['ball_spin']:.2f} Hz"}.get(
+        race, f"BPFO {f['bpfo']:.2f} Hz")
+    if doc["surrogate"].get("ball_pattern"):
+        race += f", pattern {doc['surrogate']['ball_pattern']}"
     out = [f"surrogate: {doc['surrogate']['path']} ({race} race)   {base} at the first speed", "",
            f"{'order':>5} {'amp_um':>8} {'speed_rpm':>9} {'radial_rms_um':>13} {'+/-':>9} {'axial_rms_um':>12} "
            f"{'+/-':>9} {'min_load_n':>10}"]

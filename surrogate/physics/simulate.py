@@ -129,7 +129,7 @@ class RunResult:
     ``min_ball_load`` [N] and ``contact_lost`` describe the run with waviness itself (every ball, both bearings,
     over the steady window). ``ball_pass_lines`` are the lines at l Z f_c, l = 1 .. Options.line_harmonics, whatever
     their size (outer race; for the inner race its lines l Z f_i + s f_s and l Z f_i, see
-    :func:`_ball_pass_lines`; for balls l g f_b + s f_c and l g f_b; NaN amplitudes for a ball transient).
+    :func:`_ball_pass_lines`; for balls l g f_b + s f_c and l g f_b).
     """
 
     run: Run
@@ -361,9 +361,9 @@ def _ball_pass_lines(asm: Assembly, run: Run, freqs, radial, axial, periodic: bo
     (s = :func:`~surrogate.physics.kinematics.inner_sideband` of the order), axially at l Z f_i. Balls (shot):
     radially at l g f_b + s f_c (g the gcd of the even orders, s =
     :func:`~surrogate.physics.waviness.ball_sideband`: the side of the stronger first line), axially at l g f_b.
-    ``frequency`` is the radial line's and ``phasor`` holds X and Y of the radial line and Z of the axial one. An inner-race
-    transient reports the peaks of its windowed spectrum within 0.2 % of those frequencies (to about 1 %; 0 where
-    none is). NaN amplitudes for a ball transient."""
+    ``frequency`` is the radial line's and ``phasor`` holds X and Y of the radial line and Z of the axial one.
+    An inner-race or ball transient reports the peaks of its windowed spectrum within 0.2 % of those frequencies
+    (to about 1 %; 0 where none is)."""
     race = run.waviness.race
     speed = np.array([run.speed])
     if race == "inner":
@@ -379,10 +379,8 @@ def _ball_pass_lines(asm: Assembly, run: Run, freqs, radial, axial, periodic: bo
     out = []
     for l in range(1, harmonics + 1):
         f, f_ax = l * f_base + offset, l * f_base
-        if not periodic and race != "inner":  # (an outer-race transient's window spans whole periods: periodic)
-            out.append(Line(f, math.nan, math.nan))
-            continue
-        if not periodic:  # an inner-race transient (radial load, or past loss of contact): the peaks found there
+        if not periodic:  # an inner-race or ball transient (radial load, or past loss of contact): its peaks
+            # (an outer-race transient's window spans whole periods: its lines are exact, ``periodic``)
             near = [int(np.argmin(np.abs(freqs - x))) for x in (f, f_ax)]
             amp = [float(arr[i]) if abs(freqs[i] - x) <= 2e-3 * x else 0.0
                    for arr, i, x in ((radial, near[0], f), (axial, near[1], f_ax))]

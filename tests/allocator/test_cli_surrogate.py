@@ -73,12 +73,26 @@ def test_predict_with_the_builtin_inner_race_surrogate():
     one_line_error(p, "models outer-race waviness")
 
 
+def test_predict_with_a_builtin_ball_surrogate():
+    """The in-phase pattern's axial line at 2 f_b; a ball query needs its pattern."""
+    p = run("predict", "--race", "ball", "--ball-pattern", "in_phase", "--orders", "2", "--amplitude-um", "0.05",
+            "--speed-rpm", "5000", "--json")
+    assert p.returncode == 0, p.stderr
+    doc = json.loads(p.stdout)
+    r = doc["runs"][0]
+    assert doc["surrogate"]["ball_pattern"] == "in_phase" and r["race"] == "ball"
+    assert r["lines"][0]["axial_frequency_hz"] == pytest.approx(2 * doc["frequencies_hz"]["ball_spin"], rel=1e-9)
+    assert r["axial_rms_um"] > 100 * (r["radial_rms_um"] or 0.0)
+    one_line_error(run("predict", "--race", "ball", "--orders", "2"), "--ball-pattern")
+    one_line_error(run("predict", "--ball-pattern", "forward", "--orders", "2"), "belongs to --race ball")
+
+
 def _builtin_outer_file() -> str:
     from importlib import resources
 
-    from surrogate.builtin import BUILTIN_FILES
+    from surrogate.builtin import BUILTIN_FILE
 
-    return str(resources.files("surrogate") / "data" / BUILTIN_FILES["outer"])
+    return str(resources.files("surrogate") / "data" / BUILTIN_FILE)
 
 
 @pytest.mark.parametrize("args, needle", [
@@ -89,6 +103,8 @@ def _builtin_outer_file() -> str:
     (["campaign", "--out", "x", "--executor", "slurm"], "--executor"),
     (["campaign", "--out", "x", "--scheduler", "tcp://127.0.0.1:1"], "--scheduler"),
     (["campaign"], "--out"),
+    (["campaign", "--out", "x", "--race", "ball"], "--ball-pattern"),
+    (["campaign", "--out", "x", "--ball-pattern", "forward"], "belongs to --race ball"),
     (["train", "--campaign", "/no/such/dir", "--out", "s.json"], "not a wavetol campaign"),
     (["predict", "--surrogate", "/no/such.json"], "file not found"),
     (["predict", "--orders", "50"], "order"),
