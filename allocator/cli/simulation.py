@@ -31,6 +31,9 @@ def add_parsers(sub):
                         "random phases drawn with --ball-seed; default outer)")
     p.add_argument("--ball-seed", type=int, default=0, metavar="S",
                    help="seed of the balls' random phases, --race ball (default 0)")
+    p.add_argument("--ball-pattern", choices=("in_phase", "forward", "backward"),
+                   help="--race ball: the balls' phases as one of the patterns that bound every phase set, "
+                        "instead of random ones (docs/model.md 4.5; default: random phases from --ball-seed)")
     p.add_argument("--method", choices=("auto", "periodic", "transient"), default="auto",
                    help="steady state by shooting (outer race; inner race and balls without a radial load) or "
                    "transient integration (default auto: shooting where it applies)")
@@ -52,8 +55,8 @@ def add_parsers(sub):
     p.add_argument("--race", choices=("outer", "inner", "ball"), default="outer",
                    help="wavy race, or the balls (default outer)")
     p.add_argument("--ball-pattern", choices=("in_phase", "forward", "backward"),
-                   help="balls: the phase pattern every run's balls carry (needed with --race ball): in_phase "
-                        "bounds the axial line, forward and backward the two whirls (docs/model.md 4.5)")
+                   help="balls: the phase pattern every run's balls carry: in_phase bounds the axial line, forward "
+                        "and backward the two whirls (docs/model.md 4.5; no default: needed with --race ball)")
     p.add_argument("--holdout", type=int, default=0, metavar="N",
                    help="add N random off-grid runs for validating a surrogate (default 0)")
     p.add_argument("--seed", type=int, default=0, help="seed of the hold-out draw (default 0)")
@@ -82,7 +85,8 @@ def add_parsers(sub):
     p.add_argument("--race", choices=("outer", "inner", "ball"), help="wavy race (or the balls) of the built-in "
                    "surrogate (default outer; a --surrogate file models the part it was trained on)")
     p.add_argument("--ball-pattern", choices=("in_phase", "forward", "backward"),
-                   help="with --race ball: the phase pattern of the built-in ball surrogate (docs/model.md 4.5)")
+                   help="with --race ball: the phase pattern of the built-in ball surrogate (docs/model.md 4.5; no "
+                        "default: needed with --race ball)")
     _run_flags(p, "5000", "default 5000")
     p.add_argument("--allow-outside", action="store_true",
                    help="report queries outside the trained domain as null with in_domain false, instead of refusing")
@@ -116,8 +120,10 @@ def cmd_simulate(args) -> int:
         raise InvalidInputError("--out", args.out, "must end in .json or .csv")
     if not 0 <= args.ball_seed < 2 ** 63:
         raise InvalidInputError("--ball-seed", args.ball_seed, "must be an integer from 0 to 2^63 - 1")
+    if args.ball_pattern is not None and args.race != "ball":
+        raise InvalidInputError("--ball-pattern", args.ball_pattern, "belongs to --race ball")
     runs = grid_runs(orders, [a * 1e-6 for a in amps_um], [s * RPM for s in speeds_rpm], args.race,
-                     seed=args.ball_seed if args.race == "ball" else 0)
+                     seed=args.ball_seed if args.race == "ball" else 0, ball_pattern=args.ball_pattern)
     bar = progress_bar(len(runs), "simulate")
     try:
         sim = simulate(system, runs, Options(method=args.method, chunk_size=64), progress=bar.update)
@@ -203,8 +209,11 @@ def cmd_predict(args) -> int:
     if args.surrogate:
         model = WavinessSurrogate.load(args.surrogate)
         if args.race and model.race_ != args.race:
-            raise InvalidInputError("--race", args.race, f"the surrogate {args.surrogate} models {model.race_}-race "
-                                    "waviness")
+            part = "ball" if model.race_ == "ball" else f"{model.race_}-race"
+            raise InvalidInputError("--race", args.race, f"the surrogate {args.surrogate} models {part} waviness")
+        if args.ball_pattern and model.ball_pattern_ != args.ball_pattern:
+            raise InvalidInputError("--ball-pattern", args.ball_pattern, f"the surrogate {args.surrogate} models "
+                                    f"the pattern {model.ball_pattern_}")
     else:
         if args.race == "ball" and args.ball_pattern is None:
             raise InvalidInputError("--ball-pattern", None, "is needed with --race ball: in_phase, forward or "

@@ -44,10 +44,10 @@ class Run:
 
 
 def grid_runs(orders: Iterable[int], amplitudes: Iterable[float], speeds: Iterable[float],
-              race: str = "outer", seed: int = 0) -> list[Run]:
+              race: str = "outer", seed: int = 0, ball_pattern: str | None = None) -> list[Run]:
     """Single-order runs for the product orders x amplitudes [m] x speeds [rad/s], in that nesting order
-    (``seed``: of the ball phases, ``race = "ball"``)."""
-    return [Run(Waviness((k,), (a,), (0.0,), race, seed=seed), s)
+    (``seed``: of the random ball phases, ``race = "ball"``; ``ball_pattern``: a phase pattern instead)."""
+    return [Run(Waviness((k,), (a,), (0.0,), race, seed=seed, ball_pattern=ball_pattern), s)
             for k, a, s in itertools.product(orders, amplitudes, speeds)]
 
 

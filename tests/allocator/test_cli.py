@@ -64,6 +64,24 @@ def test_simulate_json_contract():
     assert runs[0]["axial_rms_um"] > 100 * runs[2]["axial_rms_um"]
 
 
+def test_simulate_ball_patterns_put_each_line_at_its_largest():
+    """--ball-pattern in_phase: the axial line at 2 f_b only; backward: the whirl at 2 f_b - f_c only."""
+    out = {}
+    for pattern in ("in_phase", "backward"):
+        proc = run("simulate", "--race", "ball", "--ball-pattern", pattern, "--orders", "2", "--amplitude-um", "0.05",
+                   "--speed-rpm", "5000", "--json", check_rc=0)
+        doc = json.loads(proc.stdout)
+        out[pattern] = doc["runs"][0]
+        f = doc["frequencies_hz"]
+    top = {p: max(r["lines"], key=lambda ln: max(ln["radial_um"], ln["axial_um"])) for p, r in out.items()}
+    assert top["in_phase"]["frequency_hz"] == pytest.approx(2 * f["ball_spin"], rel=1e-9)
+    assert out["in_phase"]["radial_rms_um"] < 1e-6 * out["in_phase"]["axial_rms_um"]
+    assert top["backward"]["frequency_hz"] == pytest.approx(2 * f["ball_spin"] - f["cage"], rel=1e-9)
+    assert out["backward"]["axial_rms_um"] < 1e-6 * out["backward"]["radial_rms_um"]
+    proc = run("simulate", "--ball-pattern", "forward", "--orders", "2")
+    assert proc.returncode == 2 and "belongs to --race ball" in proc.stderr
+
+
 def test_simulate_table_and_output_files(tmp_path):
     out_csv = tmp_path / "runs.csv"
     proc = run("simulate", "--orders", "7-9", "--out", str(out_csv), check_rc=0)

@@ -85,6 +85,13 @@ def test_predict_with_a_builtin_ball_surrogate():
     assert r["axial_rms_um"] > 100 * (r["radial_rms_um"] or 0.0)
     one_line_error(run("predict", "--race", "ball", "--orders", "2"), "--ball-pattern")
     one_line_error(run("predict", "--ball-pattern", "forward", "--orders", "2"), "belongs to --race ball")
+    from importlib import resources
+
+    from surrogate.builtin import BUILTIN_FILES
+
+    forward = str(resources.files("surrogate") / "data" / BUILTIN_FILES[("ball", "forward")])
+    one_line_error(run("predict", "--surrogate", forward, "--race", "ball", "--ball-pattern", "in_phase",
+                       "--orders", "2"), "models the pattern forward")
 
 
 def _builtin_outer_file() -> str:

@@ -85,5 +85,5 @@ def test_the_pattern_survives_a_round_trip_and_is_required(patterns, tmp_path):
 def test_the_allocator_refuses_a_ball_surrogate(patterns, table1):
     from allocator import allocate
 
-    with pytest.raises(InvalidInputError, match="models ball-race waviness"):
+    with pytest.raises(InvalidInputError, match="models ball waviness"):
         allocate(table1, surrogate=patterns["forward"][0])
