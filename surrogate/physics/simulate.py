@@ -74,7 +74,8 @@ class Options:
         Runs integrated together in one vectorised batch (memory grows linearly with it).
     steps_per_period : int, optional
         Fix the RK4 steps per ball-pass period instead of choosing them from the batch (a campaign fixes them
-        from its whole grid, so that a run's numbers do not depend on which runs share its batch).
+        from its whole grid, so that a run's numbers do not depend on which runs share its batch). A run the
+        shooting cannot settle goes to the transient on the steps it needs by itself, whatever this is.
     line_harmonics : int
         Ball-pass lines l Z f_c reported in ``ball_pass_lines``, l = 1 .. line_harmonics (lines above the band
         the run resolves are reported as zero).
@@ -293,8 +294,16 @@ def _simulate_chunk(asm: Assembly, eq: Equilibrium, runs: list[Run], method: str
     if method == "periodic" and failed:
         # shooting could not settle these runs (typically past loss of contact): the transient takes them over;
         # their (possibly non-finite) shooting iterates are not post-processed
-        redo = dict(zip(failed, _simulate_chunk(asm, eq, [runs[j] for j in failed], "transient", n_steps,
-                                                options)))
+        # on the steps each run needs by itself, not the batch's (a campaign fixes those for its highest order:
+        # 11 times as many for an order-2 ball run, which its long transient window pays for every step), so a
+        # fallback's numbers still do not depend on its batch
+        own = {}
+        for j in failed:
+            alone = Batch.from_runs([(runs[j].waviness, runs[j].speed)], asm.ball_count)
+            own.setdefault(steps_per_period(asm, eq, alone, options.points_per_cycle), []).append(j)
+        redo = {}
+        for n_own, js in own.items():
+            redo.update(zip(js, _simulate_chunk(asm, eq, [runs[j] for j in js], "transient", n_own, options)))
         traj.states[n_ref + np.array(failed)] = traj.states[ref[failed]]
     wavy = traj.states[n_ref:]
     resp = induced_response(wavy, traj.states[ref], traj.step[n_ref:], periodic=periodic,

@@ -202,6 +202,13 @@ def test_runs_shooting_cannot_settle_fall_back_to_the_transient_alone(table1):
     assert methods[(0.05, 3670)] == methods[(0.05, 5000)] == "periodic"
     bad = [r for r in sim.results if r.run.waviness.amplitudes[0] > 1e-6 and round(r.run.speed / RPM) == 3670][0]
     assert bad.contact_lost and np.isfinite(bad.radial_rms)
+    # the transient takes it on the steps it needs by itself: the same numbers alone and beside order 40, and
+    # under a campaign's fixed steps for a higher order
+    alone = simulate(table1, grid_runs([9], [1.2e-6], [3670 * RPM])).results[0]
+    beside = simulate(table1, grid_runs([9], [1.2e-6], [3670 * RPM]) + grid_runs([40], [0.05e-6], [3670 * RPM]),
+                      Options(steps_per_period=4 * sim.steps_per_period)).results[0]
+    assert alone.method == beside.method == "transient"
+    assert beside.radial_rms == alone.radial_rms == bad.radial_rms
 
 
 def test_converged_means_a_steady_state_was_reached_also_when_it_is_not_periodic(table1):
