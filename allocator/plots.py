@@ -35,7 +35,7 @@ def save_figure(fig, directory: str | Path, name: str, formats=FORMATS, dpi: int
 
     A figure with a layout engine (constrained layout) is laid out once, for the first format, and the others
     keep that layout; the figure gets its engine back afterwards. SVG text is written as text (selectable and
-    editable, a third of the file), not as glyph outlines."""
+    editable, under half the file), not as glyph outlines."""
     import matplotlib
 
     from surrogate.errors import InvalidInputError
