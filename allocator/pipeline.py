@@ -49,8 +49,7 @@ def resolve_surrogate(system: System, settings: Settings, surrogate=None, progre
         else:
             model, kind, path = WavinessSurrogate.load(surrogate), "file", str(surrogate)
         if model.race_ != "outer":
-            part = "ball" if model.race_ == "ball" else f"{model.race_}-race"
-            raise InvalidInputError("surrogate", str(path or "model"), f"models {part} waviness; the "
+            raise InvalidInputError("surrogate", str(path or "model"), f"models {model.part} waviness; the "
                                     "allocator allocates the outer race (a joint allocation of every part is not "
                                     "built yet)")
         if model.system_hash_ != system_hash(system):

@@ -195,8 +195,7 @@ class WavinessSurrogate:
                 harmonic[:, o] = int(name[1]) * step
             else:
                 d = DIRECTION[name]
-                energy = [(y[OUTPUTS.index(f"l{l}_{d}")] ** 2).sum(axis=(1, 2)) / 2 ** (d == "axial")
-                          for l in (1, 2, 3)]
+                energy = [(y[OUTPUTS.index(f"l{l}_{d}")] ** 2).sum(axis=(1, 2)) for l in (1, 2, 3)]
                 if g.race == "inner" and d == "radial":
                     # the inner race's order 1 whirls at f_s (n = 0), outside every line l >= 1
                     energy.insert(0, np.maximum((y[o] ** 2).sum(axis=(1, 2)) - sum(energy), 0.0))
@@ -351,6 +350,11 @@ class WavinessSurrogate:
             y = np.maximum(np.exp(z + lg) - self.floor_um_[o], 0.0).reshape(a.shape)
             out[name] = np.where(a > 0, y, 0.0)
         return out
+
+    @property
+    def part(self) -> str:
+        """What the surrogate models, in words: "outer-race", "inner-race" or "ball" (as in "... waviness")."""
+        return "ball" if self.race_ == "ball" else f"{self.race_}-race"
 
     def line_frequency_hz(self, order: int, output: str, rpm) -> np.ndarray:
         """Frequency [Hz] of the line a line output (``l2_radial``) of ``order`` follows at speeds [rpm]: l Z f_c

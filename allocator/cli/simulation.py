@@ -12,6 +12,9 @@ from surrogate.errors import InvalidInputError
 from .. import parsing
 from ._common import EXIT_FAILURE, EXIT_INTERRUPTED, command_line, counter, json_text, print_json, progress_bar
 
+BALL_PATTERNS = ("in_phase", "forward", "backward")
+"""surrogate.physics.waviness.BALL_PATTERNS, written out: importing it would import numpy for --help."""
+
 
 def _config_system(path):
     """The bearing system of a configuration file (which may also hold the allocation sections)."""
@@ -31,7 +34,7 @@ def add_parsers(sub):
                         "random phases drawn with --ball-seed; default outer)")
     p.add_argument("--ball-seed", type=int, default=0, metavar="S",
                    help="seed of the balls' random phases, --race ball (default 0)")
-    p.add_argument("--ball-pattern", choices=("in_phase", "forward", "backward"),
+    p.add_argument("--ball-pattern", choices=BALL_PATTERNS,
                    help="--race ball: the balls' phases as one of the patterns that bound every phase set, "
                         "instead of random ones (docs/model.md 4.5; default: random phases from --ball-seed)")
     p.add_argument("--method", choices=("auto", "periodic", "transient"), default="auto",
@@ -54,7 +57,7 @@ def add_parsers(sub):
                    help="speeds [rpm]: start:stop:count[:lin|log] (default even) or a list (default 2000:6000:5)")
     p.add_argument("--race", choices=("outer", "inner", "ball"), default="outer",
                    help="wavy race, or the balls (default outer)")
-    p.add_argument("--ball-pattern", choices=("in_phase", "forward", "backward"),
+    p.add_argument("--ball-pattern", choices=BALL_PATTERNS,
                    help="balls: the phase pattern every run's balls carry: in_phase bounds the axial line, forward "
                         "and backward the two whirls (docs/model.md 4.5; no default: needed with --race ball)")
     p.add_argument("--holdout", type=int, default=0, metavar="N",
@@ -84,7 +87,7 @@ def add_parsers(sub):
                    "of --race)")
     p.add_argument("--race", choices=("outer", "inner", "ball"), help="wavy race (or the balls) of the built-in "
                    "surrogate (default outer; a --surrogate file models the part it was trained on)")
-    p.add_argument("--ball-pattern", choices=("in_phase", "forward", "backward"),
+    p.add_argument("--ball-pattern", choices=BALL_PATTERNS,
                    help="with --race ball: the phase pattern of the built-in ball surrogate (docs/model.md 4.5; no "
                         "default: needed with --race ball)")
     _run_flags(p, "5000", "default 5000")
@@ -92,6 +95,14 @@ def add_parsers(sub):
                    help="report queries outside the trained domain as null with in_domain false, instead of refusing")
     p.add_argument("--json", action="store_true", help="print one JSON document on stdout instead of a table")
     p.set_defaults(func=cmd_predict)
+
+
+def _check_ball_pattern(args, needed: bool) -> None:
+    """--ball-pattern belongs to --race ball, and is ``needed`` there."""
+    if args.race != "ball" and args.ball_pattern is not None:
+        raise InvalidInputError("--ball-pattern", args.ball_pattern, "belongs to --race ball")
+    if needed and args.race == "ball" and args.ball_pattern is None:
+        raise InvalidInputError("--ball-pattern", None, f"is needed with --race ball: {', '.join(BALL_PATTERNS)}")
 
 
 def _run_flags(p, speed_default, speed_note):
@@ -120,8 +131,7 @@ def cmd_simulate(args) -> int:
         raise InvalidInputError("--out", args.out, "must end in .json or .csv")
     if not 0 <= args.ball_seed < 2 ** 63:
         raise InvalidInputError("--ball-seed", args.ball_seed, "must be an integer from 0 to 2^63 - 1")
-    if args.ball_pattern is not None and args.race != "ball":
-        raise InvalidInputError("--ball-pattern", args.ball_pattern, "belongs to --race ball")
+    _check_ball_pattern(args, needed=False)
     runs = grid_runs(orders, [a * 1e-6 for a in amps_um], [s * RPM for s in speeds_rpm], args.race,
                      seed=args.ball_seed if args.race == "ball" else 0, ball_pattern=args.ball_pattern)
     bar = progress_bar(len(runs), "simulate")
@@ -155,10 +165,7 @@ def cmd_campaign(args) -> int:
         raise InvalidInputError("--workers", args.workers, "must be an integer >= 1")
     if args.holdout < 0:
         raise InvalidInputError("--holdout", args.holdout, "must be an integer >= 0")
-    if args.race == "ball" and args.ball_pattern is None:
-        raise InvalidInputError("--ball-pattern", None, "is needed with --race ball: in_phase, forward or backward")
-    if args.race != "ball" and args.ball_pattern is not None:
-        raise InvalidInputError("--ball-pattern", args.ball_pattern, "belongs to --race ball")
+    _check_ball_pattern(args, needed=True)
     grid = Grid(tuple(orders), tuple(a * 1e-6 for a in amps), tuple(s * RPM for s in speeds), args.race,
                 args.holdout, args.seed, args.ball_pattern)
     bar = progress_bar(None, "campaign")
@@ -204,20 +211,16 @@ def cmd_predict(args) -> int:
     from surrogate.physics.kinematics import frequencies
     from surrogate.model import WavinessSurrogate
 
-    if args.ball_pattern is not None and args.race != "ball":
-        raise InvalidInputError("--ball-pattern", args.ball_pattern, "belongs to --race ball")
+    _check_ball_pattern(args, needed=not args.surrogate)
     if args.surrogate:
         model = WavinessSurrogate.load(args.surrogate)
         if args.race and model.race_ != args.race:
-            part = "ball" if model.race_ == "ball" else f"{model.race_}-race"
-            raise InvalidInputError("--race", args.race, f"the surrogate {args.surrogate} models {part} waviness")
+            raise InvalidInputError("--race", args.race, f"the surrogate {args.surrogate} models {model.part} "
+                                    "waviness")
         if args.ball_pattern and model.ball_pattern_ != args.ball_pattern:
             raise InvalidInputError("--ball-pattern", args.ball_pattern, f"the surrogate {args.surrogate} models "
                                     f"the pattern {model.ball_pattern_}")
     else:
-        if args.race == "ball" and args.ball_pattern is None:
-            raise InvalidInputError("--ball-pattern", None, "is needed with --race ball: in_phase, forward or "
-                                                            "backward")
         model = builtin_surrogate(args.race or "outer", args.ball_pattern)
     orders = parsing.int_list("--orders", args.orders, lo=1, hi=500)
     amps = parsing.float_list("--amplitude-um", args.amplitude_um, lo=0.0, lo_open=True)

@@ -48,6 +48,7 @@ import numpy as np
 from .assembly import Assembly, Equilibrium, contact_forces
 from ..errors import InvalidInputError, SolverError
 from .kinematics import ball_spin_speed, cage_speed
+from .waviness import ball_spin_divisor
 
 DISCRETISATION_RTOL = 1e-4
 """Stated time-discretisation error of the default step (24 RK4 steps per cycle of the top frequency): halving
@@ -277,8 +278,7 @@ def ball_spin_period(asm: Assembly, batch: "Batch") -> np.ndarray:
     g = np.full(len(batch), 2)
     if batch.ball is not None:
         for r in np.flatnonzero(batch.ball):
-            even = [int(k) for k, a in zip(batch.orders[r], batch.amplitudes[r]) if a > 0 and int(k) % 2 == 0]
-            g[r] = math.gcd(*even) if even else 2
+            g[r] = ball_spin_divisor(batch.orders[r], batch.amplitudes[r])
     return 2.0 * np.pi / (g * ball_spin_speed(asm.system.bearing, batch.speed))
 
 
@@ -296,16 +296,11 @@ def shooting_period(asm: Assembly, batch: "Batch") -> tuple[np.ndarray, np.ndarr
 
 def turn(x: np.ndarray, alpha: np.ndarray) -> np.ndarray:
     """States (R, 6) turned by alpha (R,) [rad] about the shaft axis: (x, y) and (vx, vy) rotated, z kept."""
-    c, s = np.cos(alpha), np.sin(alpha)
-    out = x.copy()
-    for i in (0, 3):
-        out[:, i] = c * x[:, i] - s * x[:, i + 1]
-        out[:, i + 1] = s * x[:, i] + c * x[:, i + 1]
-    return out
+    return np.einsum("rij,rj->ri", turn_matrix(alpha), x)
 
 
 def turn_matrix(alpha: np.ndarray) -> np.ndarray:
-    """The (R, 6, 6) matrices of :func:`turn`."""
+    """The (R, 6, 6) matrices of :func:`turn`: R(alpha) on (x, y) and on (vx, vy), 1 on z and vz."""
     m = np.repeat(np.eye(6)[None], len(alpha), axis=0)
     c, s = np.cos(alpha), np.sin(alpha)
     for i in (0, 3):
@@ -401,7 +396,7 @@ def periodic_steady_state(asm: Assembly, eq: Equilibrium, batch: Batch, n_steps:
         states[active] = samples
         iterations[active] += 1
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # a diverged iterate: inf, given up
-            res = xn - turn(x0[active], alpha[active])
+            res = xn - np.einsum("rij,rj->ri", back[active], x0[active])
             norm = np.max(np.abs(res) / tol[active], axis=1)
         finite = np.isfinite(norm) & np.all(np.isfinite(samples), axis=(1, 2))
         norm = np.where(finite, norm, np.inf)

@@ -44,10 +44,9 @@ def frequencies(bearing: Bearing, shaft_speed: float) -> Frequencies:
         f_b = d_m / (2 D) (1 - gamma^2) f_s [Hz].
     """
     fs = shaft_speed / (2.0 * math.pi)
-    g = bearing.gamma
-    fc = 0.5 * fs * (1.0 - g)
+    fc = cage_speed(bearing, fs)
     z = bearing.ball_count
-    fb = bearing.pitch_diameter / (2.0 * bearing.ball_diameter) * (1.0 - g * g) * fs
+    fb = ball_spin_speed(bearing, fs)
     return Frequencies(shaft=fs, cage=fc, bpfo=z * fc, bpfi=z * (fs - fc), ball_spin=fb)
 
 

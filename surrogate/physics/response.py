@@ -113,8 +113,7 @@ def _turned_response(d: np.ndarray, step: np.ndarray, turn: np.ndarray) -> Induc
     keep = np.abs(m) < n / 2  # the Nyquist bin is not a line
     forward = nu >= 0
     # x = Re(X e^{i w t}), y = Re(Y e^{i w t}) at w = 2 pi |nu|: X = P, Y = -i P forward; X = P*, Y = i P* backward
-    pc = np.where(forward, big, np.conj(big))
-    x_amp = pc
+    x_amp = np.where(forward, big, np.conj(big))
     y_amp = np.where(forward, -1j * big, 1j * np.conj(big))
     zs = np.fft.rfft(z, axis=1) * (2.0 / n)
     zs = zs[:, 1:(n - 1) // 2 + 1]

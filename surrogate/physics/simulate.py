@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Callable, Iterable, Sequence
 
 import numpy as np
@@ -21,7 +21,7 @@ from ..errors import InvalidInputError
 from .kinematics import Frequencies, frequencies, inner_sideband
 from .response import induced_response, lines_above, whirl_radii
 from .system import RPM, System, plausible
-from .waviness import Waviness, ball_sideband
+from .waviness import Waviness, ball_sideband, ball_spin_divisor
 
 METHODS = ("auto", "periodic", "transient")
 BALL_PASS_HARMONICS = 3
@@ -280,8 +280,8 @@ def _simulate_chunk(asm: Assembly, eq: Equilibrium, runs: list[Run], method: str
     batch = Batch.from_runs([(None, s) for s in speeds] + [(r.waviness, r.speed) for r in runs], asm.ball_count)
     group = runs[0].waviness.race
     if method == "periodic":
-        if group == "inner":  # the perfect runs on the inner race's period, so that both share one time grid
-            batch = replace(batch, inner=np.ones(len(batch), dtype=bool))
+        # (a turned orbit exists on an axisymmetric system only, whose perfect run is the static equilibrium at
+        # every time: the reference fits whatever the period its samples span)
         traj = periodic_steady_state(asm, eq, batch, n_steps)
         periodic = True
     else:
@@ -380,8 +380,7 @@ def _ball_pass_lines(asm: Assembly, run: Run, freqs, radial, axial, periodic: bo
         offset = inner_sideband(run.waviness.orders[0], asm.ball_count) * run.speed / (2 * np.pi)
     elif race == "ball":
         fr = frequencies(asm.system.bearing, run.speed)
-        even = [k for k, a in zip(run.waviness.orders, run.waviness.amplitudes) if k % 2 == 0 and a > 0]
-        f_base = (math.gcd(*even) if even else 2) * fr.ball_spin
+        f_base = ball_spin_divisor(run.waviness.orders, run.waviness.amplitudes) * fr.ball_spin
         offset = ball_sideband(run.waviness, asm.ball_count) * fr.cage
     else:
         f_base, offset = 1.0 / float(ball_pass_period(asm, speed)[0]), 0.0

@@ -33,6 +33,14 @@ BALL_PATTERNS = ("in_phase", "forward", "backward")
 """The ball phase patterns that bound every set of ball phases, one line each (docs/model.md section 4.5)."""
 
 
+def ball_spin_divisor(orders, amplitudes) -> int:
+    """g, the greatest common divisor of the even ball orders with an amplitude (2 where there is none): every
+    ball's diameter repeats after 2 pi / (g omega_b), and its lines lie at multiples of g f_b (odd orders change
+    no diameter)."""
+    even = [int(k) for k, a in zip(orders, amplitudes) if a > 0 and int(k) % 2 == 0]
+    return math.gcd(*even) if even else 2
+
+
 def ball_sideband(waviness: "Waviness", ball_count: int) -> int:
     """The side of k f_b on which ball waviness puts its stronger radial line: +1 (k f_b + f_c, forward) when
     |sum_j e^{i(phi_j + 2 pi j / Z)}| >= |sum_j e^{i(phi_j - 2 pi j / Z)}| for its first even order, else -1; from

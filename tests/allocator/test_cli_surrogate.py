@@ -120,3 +120,10 @@ def _builtin_outer_file() -> str:
 def test_bad_flags_give_one_line_errors(tmp_path, args, needle):
     proc = subprocess.run([WAVETOL, *args], capture_output=True, text=True, timeout=120, cwd=tmp_path)
     one_line_error(proc, needle)
+
+
+def test_the_command_line_offers_the_ball_patterns_the_simulator_knows():
+    from allocator.cli.simulation import BALL_PATTERNS as offered
+    from surrogate.physics.waviness import BALL_PATTERNS
+
+    assert offered == BALL_PATTERNS
