@@ -6,7 +6,7 @@ import pytest
 
 from surrogate.campaign import Grid, run_campaign
 from surrogate.errors import InvalidInputError
-from surrogate.model import WavinessSurrogate
+from surrogate.model import QUANTITIES, WavinessSurrogate
 from surrogate.physics.kinematics import frequencies, inner_sideband
 from surrogate.physics.simulate import grid_runs, simulate
 from surrogate.physics.system import RPM
@@ -48,8 +48,6 @@ def test_lines_are_normalised_where_the_rule_puts_them(inner, table1):
     for k, want in ((7, z * fi - f.shaft), (9, z * fi + f.shaft)):
         i = model._order_index(k)
         o = list(model.harmonic_[i])
-        from surrogate.model import QUANTITIES
-
         got = model.frf_.line_hz_per_rpm(o[QUANTITIES.index("l1_radial")],
                                          model.sideband_[i, QUANTITIES.index("l1_radial")]) * 1000
         assert got == pytest.approx(want, rel=1e-12), k
