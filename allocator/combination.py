@@ -121,91 +121,214 @@ def matvec(m: np.ndarray, y):
 
 
 @dataclass(frozen=True)
+class Term:
+    """One response of the problem, as the rule sees it: the decision variable it follows and its lines.
+
+    Attributes
+    ----------
+    column : int
+        The amplitude (decision variable) that drives it; -1 for an equivalent order (intermodulation).
+    key : object
+        What the responses are asked for (the order itself for the outer race, ``(source, order)`` otherwise).
+    rms_hz_per_rpm : (float, float)
+        Frequency per rpm [Hz/rpm] of the line its radial and its axial RMS follow (the line it drives most).
+    whirl : str or None
+        ``forward`` / ``backward`` for a radial line of known whirl direction, None when it may whirl either way.
+    line_hz_per_rpm : dict output -> float
+        Frequency per rpm of each line output (``l1_radial`` ...).
+    mean_square_share : float
+        Its mean square over independent random phases per worst-case square: 1, or 1 / Z for a ball phase pattern
+        (docs/model.md section 4.5).
+    """
+
+    column: int
+    key: object
+    rms_hz_per_rpm: tuple[float, float]
+    whirl: str | None
+    line_hz_per_rpm: dict
+    mean_square_share: float = 1.0
+
+    @classmethod
+    def outer(cls, column: int, order: int, ball_count: int, bpfo_per_rpm: float, lines: int = 3) -> "Term":
+        """An outer-race order: its lines at l Z f_c, the RMS at its own line l (:func:`line_of`)."""
+        f = line_of(order, ball_count) * bpfo_per_rpm
+        return cls(column, int(order), (f, f), whirl_of(order, ball_count),
+                   {line_output(m, d): m * bpfo_per_rpm for m in range(1, lines + 1) for d in ("radial", "axial")})
+
+
+LINE_RTOL = 1e-9
+"""Two lines whose frequencies differ by less than this (relative) are one line: they add coherently."""
+
+
+def _canonical(values) -> dict[float, float]:
+    """Each frequency per rpm -> the representative of its group (values within ``LINE_RTOL`` are one line)."""
+    out, last = {}, None
+    for x in sorted(set(float(v) for v in values)):
+        if last is None or x > last * (1 + LINE_RTOL) + 1e-300:
+            last = x
+        out[x] = last
+    return out
+
+
+@dataclass(frozen=True)
 class CombinationRule:
-    """The combination rule of one problem: its orders, the intermodulation products and the bearing.
+    """The combination rule of one problem: its responses, the intermodulation products and the bearing.
 
     Parameters
     ----------
     orders : tuple of int
-        Allocated orders (columns of the per-order responses).
+        Allocated orders of the outer race (columns of the per-order responses).
     ball_count : int
         Z.
     bpfo_per_rpm : float
         Ball-pass frequency on the outer race per shaft rpm [Hz/rpm].
     equivalent_orders : tuple of int
-        Orders imitated by intermodulation products (columns of the equivalent responses).
+        Outer-race orders imitated by intermodulation products (columns of the equivalent responses).
+    terms : tuple of Term, optional
+        Every response of a whole-bearing problem (outer race, inner race, ball patterns), instead of one per
+        order of ``orders``; the rule is the same: responses that share a line (frequency and, radially, whirl)
+        add coherently, different lines in mean square.
     """
 
     orders: tuple[int, ...]
     ball_count: int
     bpfo_per_rpm: float
     equivalent_orders: tuple[int, ...] = ()
+    terms: tuple[Term, ...] | None = None
     _cache: dict = field(default_factory=dict, compare=False, repr=False)
+
+    def __post_init__(self):
+        if self.terms is None:
+            object.__setattr__(self, "terms", tuple(Term.outer(j, k, self.ball_count, self.bpfo_per_rpm)
+                                                    for j, k in enumerate(self.orders)))
+        object.__setattr__(self, "equivalent_terms", tuple(Term.outer(-1, k, self.ball_count, self.bpfo_per_rpm)
+                                                           for k in self.equivalent_orders))
+        every = self.terms + self.equivalent_terms
+        freqs = [f for t in every for f in t.rms_hz_per_rpm] + [f for t in every for f in t.line_hz_per_rpm.values()]
+        object.__setattr__(self, "_line", _canonical(freqs))
 
     @property
     def lines(self) -> list[int]:
-        """Every ball-pass line that an order or an intermodulation product drives."""
+        """Every ball-pass line of the outer race that an order or an intermodulation product drives."""
         return sorted({line_of(k, self.ball_count) for k in self.orders + self.equivalent_orders})
 
-    def rows(self, kind: Kind) -> list[tuple[int, str | None]]:
-        """The groups of a vibration requirement, each summed coherently: (line, whirl) for the radial kinds
-        (a forward and a backward whirl at one frequency add in mean square whatever their phases), (line, None)
-        for the axial ones."""
+    def rows(self, kind: Kind) -> list[tuple[float, str | None]]:
+        """The groups of a vibration requirement, each summed coherently: (line frequency per rpm, whirl) for the
+        radial kinds (a forward and a backward whirl at one frequency add in mean square whatever their phases),
+        (line frequency per rpm, None) for the axial ones."""
         kind = Kind(kind)
-        if kind.direction == "radial":
-            return [(l, w) for l in self.lines for w in WHIRLS]
-        return [(l, None) for l in self.lines]
+        d = 0 if kind.direction == "radial" else 1
+        lines = sorted({self._line[t.rms_hz_per_rpm[d]] for t in self.terms + self.equivalent_terms})
+        if d == 0:
+            return [(f, w) for f in lines for w in WHIRLS]
+        return [(f, None) for f in lines]
 
-    def _membership(self, orders, kind: Kind) -> np.ndarray:
+    def _membership(self, terms, kind: Kind) -> np.ndarray:
         rows = self.rows(kind)
         index = {r: i for i, r in enumerate(rows)}
-        m = np.zeros((len(rows), len(orders)))
-        for j, k in enumerate(orders):
-            l = line_of(k, self.ball_count)
-            if kind.direction == "radial":
-                w = whirl_of(k, self.ball_count)
-                for ww in ((w,) if w else WHIRLS):  # unknown whirl: counted in both (an upper bound)
-                    m[index[(l, ww)], j] = 1.0
+        radial = kind.direction == "radial"
+        m = np.zeros((len(rows), len(terms)))
+        for j, t in enumerate(terms):
+            f = self._line[t.rms_hz_per_rpm[0 if radial else 1]]
+            if radial:
+                for ww in ((t.whirl,) if t.whirl else WHIRLS):  # unknown whirl: counted in both (an upper bound)
+                    m[index[(f, ww)], j] = 1.0
             else:
-                m[index[(l, None)], j] = 1.0
+                m[index[(f, None)], j] = 1.0
         return m
 
     def line_matrices(self, kind: Kind, speed_rpm: float) -> tuple[np.ndarray, np.ndarray]:
-        """(M_orders, M_equivalent): one row per group (see :meth:`rows`), the weight of each order in it.
+        """(M_orders, M_equivalent): one row per group (see :meth:`rows`), the weight of each response in it.
 
-        The weight is 1 for displacement, 2 pi l f_bp [1/s] x 1e-3 for velocity (um -> mm/s).
+        The weight is 1 for displacement, 2 pi f_line [1/s] x 1e-3 for velocity (um -> mm/s).
         """
         kind = Kind(kind)
         key = (kind, float(speed_rpm))
         if key not in self._cache:
-            scale = np.array([2 * math.pi * l * self.bpfo_per_rpm * speed_rpm * 1e-3 if kind.is_velocity else 1.0
-                              for l, _ in self.rows(kind)])
-            self._cache[key] = (scale[:, None] * self._membership(self.orders, kind),
-                                scale[:, None] * self._membership(self.equivalent_orders, kind))
+            scale = np.array([2 * math.pi * f * speed_rpm * 1e-3 if kind.is_velocity else 1.0
+                              for f, _ in self.rows(kind)])
+            self._cache[key] = (scale[:, None] * self._membership(self.terms, kind),
+                                scale[:, None] * self._membership(self.equivalent_terms, kind))
         return self._cache[key]
 
-    def coupling_weights(self, direction: str) -> tuple[np.ndarray, np.ndarray]:
-        """Weights of the orders' (and equivalent orders') line outputs in a coupling requirement.
+    def coupling_weights(self, direction: str, hz_per_rpm: float | None = None,
+                         output: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Weights of the responses' (and equivalent orders') line outputs ``output`` in a coupling requirement
+        on the line at ``hz_per_rpm`` (default: every response, the outer race's one line per harmonic).
 
         The limited quantity is the line's amplitude along its worst direction, the semi-major axis a + b of the
-        whirl ellipse (a forward, b backward radius). An order with a known whirl contributes its whole line
-        output to a or to b; an order without one (a weak line of output sqrt(a^2 + b^2)) at most
-        sqrt(2) times its output. Axially the line is a plain amplitude: weight 1.
+        whirl ellipse (a forward, b backward radius). A response with a known whirl contributes its whole line
+        output to a or to b; one without (a weak line of output sqrt(a^2 + b^2)) at most sqrt(2) times its
+        output. Axially the line is a plain amplitude: weight 1. Responses whose ``output`` follows another line
+        weigh 0.
         """
-        def w(orders):
-            if direction != "radial":
-                return np.ones(len(orders))
-            return np.array([1.0 if whirl_of(k, self.ball_count) else math.sqrt(2.0) for k in orders])
+        def w(terms):
+            out = np.array([1.0 if (direction != "radial" or t.whirl) else math.sqrt(2.0) for t in terms])
+            if hz_per_rpm is not None:
+                target = self._line.get(float(hz_per_rpm), float(hz_per_rpm))
+                out = out * np.array([output in t.line_hz_per_rpm and self._line[t.line_hz_per_rpm[output]] == target
+                                      for t in terms], dtype=float)
+            return out
 
-        return w(self.orders), w(self.equivalent_orders)
+        return w(self.terms), w(self.equivalent_terms)
+
+    def coupling_outputs(self, direction: str, hz_per_rpm: float) -> list[str]:
+        """The line outputs in ``direction`` some response has on the line at ``hz_per_rpm`` (a ball order's
+        second harmonic may share a frequency with another order's first)."""
+        target = self._line.get(float(hz_per_rpm), float(hz_per_rpm))
+        names = {o for t in self.terms + self.equivalent_terms for o, f in t.line_hz_per_rpm.items()
+                 if o.endswith(direction) and self._line[f] == target}
+        return sorted(names, key=lambda o: int(o[1:].split("_")[0]))
+
+    def coupling_lines(self, lines: int) -> list[tuple[float, int, str]]:
+        """(frequency per rpm, harmonic, direction) of every distinct line output of harmonics 1..``lines``: the
+        lines a coupled band is checked against."""
+        out = {}
+        for t in self.terms + self.equivalent_terms:
+            for o, f in t.line_hz_per_rpm.items():
+                m, d = int(o[1:].split("_")[0]), o.split("_")[1]
+                if m <= lines:
+                    key = (self._line[f], d)
+                    out[key] = min(out.get(key, m), m)
+        return sorted((f, m, d) for (f, d), m in out.items())
+
+    def blocks(self, kind: Kind, speed_rpm: float | None, statistical: bool = False,
+               direction: str | None = None, hz_per_rpm: float | None = None, line: int | None = None):
+        """([(output, M_responses, M_equivalent)], squared): a vibration or coupling requirement's vector is the
+        sum over the blocks of M_responses @ y_output + M_equivalent @ y_equivalent_output, and its value that
+        vector's squared 2-norm (``squared``) or its one element. RMS kinds: one block of the coherent line sums
+        (:meth:`line_matrices`), or in the statistical mode each response's scaled RMS as its own row
+        (:meth:`order_scales`); a coupling line: one row of weights per line output on it."""
+        kind = Kind(kind)
+        if kind.is_rms:
+            m_o, m_e, squared = self.linear_map(kind, speed_rpm, statistical)
+            return [(RMS_OUTPUT[kind.direction], m_o, m_e)], squared
+        if hz_per_rpm is None:
+            outputs = [line_output(line, direction)]
+        else:
+            outputs = self.coupling_outputs(direction, hz_per_rpm)
+        out = []
+        for o in outputs:
+            if statistical:
+                w_o, w_e = self.coupling_weights(direction, hz_per_rpm, o)
+                w_o, w_e = (w_o > 0) * np.sqrt([t.mean_square_share for t in self.terms]), \
+                    (w_e > 0) * 1.0
+                n_o, n_e = len(w_o), len(w_e)
+                out.append((o, np.vstack([np.diag(w_o), np.zeros((n_e, n_o))]),
+                            np.vstack([np.zeros((n_o, n_e)), np.diag(w_e)])))
+            else:
+                w_o, w_e = self.coupling_weights(direction, hz_per_rpm, o if hz_per_rpm is not None else None)
+                out.append((o, w_o[None, :], w_e[None, :]))
+        return out, statistical
 
     def linear_map(self, kind: Kind, speed_rpm: float | None, statistical: bool = False,
                    direction: str | None = None) -> tuple[np.ndarray, np.ndarray, bool]:
-        """(M_orders, M_equivalent, squared): a vibration or coupling requirement's vector is
+        """(M_orders, M_equivalent, squared) of one output: a vibration or coupling requirement's vector is
         M_orders @ y_orders + M_equivalent @ y_equivalent, and its value that vector's squared 2-norm (``squared``)
         or its one element. The worst-case RMS kinds: the coherent line sums (:meth:`line_matrices`); a coupling
-        line (``direction`` radial or axial): one row of weights (:meth:`coupling_weights`); the statistical
-        mode: each order's and equivalent order's scaled response as its own row (:meth:`order_scales`)."""
+        line of the outer race (``direction`` radial or axial): one row of weights (:meth:`coupling_weights`); the
+        statistical mode: each response's and equivalent order's scaled response as its own row
+        (:meth:`order_scales`)."""
         kind = Kind(kind)
         if statistical:
             s_o, s_e = self.order_scales(kind, speed_rpm)
@@ -226,8 +349,8 @@ class CombinationRule:
         return v
 
     def line_vector(self, kind: Kind, speed_rpm: float, y_orders, y_equivalent=None):
-        """Coherent sums per line of the per-order RMS responses [um] (and of the equivalent orders' responses
-        [um]); the 2-norm of this vector is the requirement's value [um or mm/s]."""
+        """Coherent sums per line of the per-response RMS [um] (and of the equivalent orders' responses [um]);
+        the 2-norm of this vector is the requirement's value [um or mm/s]."""
         return self._apply(self.linear_map(kind, speed_rpm), y_orders, y_equivalent)
 
     def rms_squared(self, kind: Kind, speed_rpm: float, y_orders, y_equivalent=None):
@@ -240,21 +363,23 @@ class CombinationRule:
         return float(np.dot(v, v))
 
     def coupling(self, direction: str, y_line_orders, y_line_equivalent=None):
-        """One line in one direction inside a coupled band: the worst-direction amplitude of the line, the
-        coherent sum of the orders' weighted line outputs (see :meth:`coupling_weights`) [um]."""
+        """One outer-race line in one direction inside a coupled band: the worst-direction amplitude of the line,
+        the coherent sum of the orders' weighted line outputs (see :meth:`coupling_weights`) [um]."""
         return self._apply(self.linear_map(Kind.COUPLING, None, direction=direction), y_line_orders,
                            y_line_equivalent)[0]
 
     def order_scales(self, kind: Kind, speed_rpm: float) -> tuple[np.ndarray, np.ndarray]:
-        """Per order (and equivalent order) the factor from its response to the requirement's unit: 1, or
-        2 pi l f_bp x 1e-3 for a velocity limit (l the order's line)."""
+        """Per response (and equivalent order) the factor from its response to the requirement's unit in the
+        statistical mode: 1, or 2 pi f_line x 1e-3 for a velocity limit, times the square root of its mean
+        square share (1 / Z for a ball phase pattern)."""
         kind = Kind(kind)
+        d = 0 if kind.direction != "axial" else 1
 
-        def scales(orders):
-            return np.array([2 * math.pi * line_of(k, self.ball_count) * self.bpfo_per_rpm * speed_rpm * 1e-3
-                             if kind.is_velocity else 1.0 for k in orders])
+        def scales(terms):
+            return np.array([(2 * math.pi * t.rms_hz_per_rpm[d] * speed_rpm * 1e-3 if kind.is_velocity else 1.0)
+                             * math.sqrt(t.mean_square_share) for t in terms])
 
-        return scales(self.orders), scales(self.equivalent_orders)
+        return scales(self.terms), scales(self.equivalent_terms)
 
     def mean_square_vector(self, kind: Kind, speed_rpm: float, y_orders, y_equivalent=None):
         """The statistical mode's vector (each order's scaled response, then each equivalent order's): its

@@ -50,6 +50,7 @@ NOTES = {
     "limits.orders": "explicit list of orders instead of order_min..order_max; [] = the range",
     "limits.forbid_ratio": "FGC2: an order is forbidden below this fraction (1/3 by default) of its roundness-only amplitude",
     "limits.intermodulation": "budget the Hertz second-order interaction of pairs of orders: true or false",
+    "limits.parts": "parts allocated together: [\"outer\"] (default) or [\"outer\", \"inner\", \"ball\"]",
     "limits.combination": "\"worst\" (every phase combination) or \"statistical\" (yield_target of random phases)",
     "limits.yield_target": "statistical mode: fraction of parts meeting every limit",
     "coupling.line_limit_um": "largest ball-pass line allowed inside a coupled band",

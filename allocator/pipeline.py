@@ -50,8 +50,8 @@ def resolve_surrogate(system: System, settings: Settings, surrogate=None, progre
             model, kind, path = WavinessSurrogate.load(surrogate), "file", str(surrogate)
         if model.race_ != "outer":
             raise InvalidInputError("surrogate", str(path or "model"), f"models {model.part} waviness; the "
-                                    "allocator allocates the outer race (a joint allocation of every part is not "
-                                    "built yet)")
+                                    "surrogate of an allocation is the outer race's (the other parts' go to "
+                                    "part_surrogates, with limits.parts)")
         if model.system_hash_ != system_hash(system):
             raise InvalidInputError("surrogate", str(path or "model"), "was trained for another bearing or "
                                     "operating point than the system; it is never used for another system")
@@ -66,6 +66,42 @@ def resolve_surrogate(system: System, settings: Settings, surrogate=None, progre
     grids = build_grids(order_max, (lo, hi))
     model, where = surrogate_for_system(system, grids, workers=workers, progress=progress, report=report)
     return model, _source(model, "built", str(where))
+
+
+def resolve_part_surrogates(system: System, settings: Settings, outer: WavinessSurrogate,
+                            part_surrogates=None) -> dict[str, WavinessSurrogate]:
+    """Every surrogate a whole-bearing allocation needs (``limits.parts``; :func:`allocator.whole_bearing.sources`):
+    ``part_surrogates`` maps a source (``inner``, ``ball:forward``, ...) to a model or its file; a source not
+    given is the built-in Table 1 one when the system is Table 1's. Each is refused when trained for another
+    system."""
+    from .whole_bearing import PART_WORDS, builtin_part_surrogates, sources
+
+    given = dict(part_surrogates or {})
+    wanted = [src for p in settings.limits.parts if p != "outer" for src in sources(p)]
+    unknown = sorted(set(given) - set(wanted))
+    if unknown:
+        raise InvalidInputError("part_surrogates", unknown[0], f"must be one of the sources the parts need: "
+                                f"{', '.join(wanted) or 'none (limits.parts is outer alone)'}")
+    out = {"outer": outer}
+    h = system_hash(system)
+    for src in wanted:
+        model = given.get(src)
+        if model is None:
+            if builtin_surrogate().system_hash_ != h:
+                part = src.split(":")[0]
+                raise InvalidInputError("limits.parts", ",".join(settings.limits.parts),
+                                        f"needs a {src} surrogate for this bearing (the built-in {PART_WORDS[part]} "
+                                        f"surrogates are Table 1's): train one with `wavetol campaign --race "
+                                        f"{part}{' --ball-pattern ' + src.split(':')[1] if part == 'ball' else ''}`"
+                                        f" and `wavetol train`, and give it as --part-surrogate {src}=FILE")
+            model = builtin_part_surrogates([src.split(":")[0]])[src]
+        elif not isinstance(model, WavinessSurrogate):
+            model = WavinessSurrogate.load(model)
+        if model.system_hash_ != h:
+            raise InvalidInputError(f"part_surrogates[{src!r}]", model.system_hash_[:12], "was trained for another "
+                                    "bearing or operating point than the system")
+        out[src] = model
+    return out
 
 
 def _source(model: WavinessSurrogate, kind: str, path) -> SurrogateSource:
@@ -119,7 +155,7 @@ class Allocation:
 def allocate(system: System | None = None, settings: Settings | None = None, *, surrogate=None,
              solver: str = "ipopt", cross_check: bool = True, progress=None,
              workers: int | None = None, report=None, process: str | None = None, catalog=None,
-             capability_factor: float = 1.33, idle=None) -> Allocation:
+             capability_factor: float = 1.33, idle=None, part_surrogates=None) -> Allocation:
     """Allocate order-resolved waviness tolerances.
 
     Parameters
@@ -148,6 +184,10 @@ def allocate(system: System | None = None, settings: Settings | None = None, *, 
     idle : callable, optional
         Called once while the cross-check runs beside a finished IPOPT (see :func:`allocator.solvers.solve`);
         the command line imports matplotlib there when it will draw.
+    part_surrogates : dict, optional
+        With ``settings.limits.parts`` beyond the outer race: the inner race's and the balls' surrogates, keyed
+        ``inner``, ``ball:in_phase``, ``ball:forward``, ``ball:backward`` (a model or its file; default the
+        built-in Table 1 ones), see :func:`resolve_part_surrogates` and :mod:`allocator.whole_bearing`.
 
     Raises
     ------
@@ -173,9 +213,22 @@ def allocate(system: System | None = None, settings: Settings | None = None, *, 
     if process is not None and solver != "ipopt":
         raise InvalidInputError("solver", solver, "must be 'ipopt' with a process route (Clarabel cross-checks "
                                 "the route's yield)")
+    whole = len(settings.limits.parts) > 1
+    if whole and process is not None:
+        raise InvalidInputError("process", process, "allocates the outer race alone; a whole-bearing allocation "
+                                "(limits.parts) takes the cost model (process routes per part are not built)")
+    if part_surrogates and not whole:
+        raise InvalidInputError("part_surrogates", ", ".join(part_surrogates), "need limits.parts beyond outer "
+                                "(e.g. outer, inner, ball)")
     model, source = resolve_surrogate(system, settings, surrogate, progress=progress, workers=workers,
                                       report=report)
-    problem = AllocationProblem(system, model, settings)
+    if whole:
+        from .whole_bearing import WholeBearingProblem
+
+        problem = WholeBearingProblem(system, resolve_part_surrogates(system, settings, model, part_surrogates),
+                                      settings)
+    else:
+        problem = AllocationProblem(system, model, settings)
     if process is not None:
         from .routes import route_spec
 
@@ -200,5 +253,16 @@ def surrogate_for_spec(spec: Spec) -> WavinessSurrogate:
 
 
 def problem_for_spec(spec: Spec) -> AllocationProblem:
-    """The allocation problem a spec was solved on (same system, settings and surrogate)."""
-    return AllocationProblem(spec.system, surrogate_for_spec(spec), spec.settings)
+    """The allocation problem a spec was solved on (same system, settings and surrogates; a whole-bearing spec's
+    other parts with the built-in surrogates when the spec's record names them)."""
+    if len(spec.settings.limits.parts) == 1:
+        return AllocationProblem(spec.system, surrogate_for_spec(spec), spec.settings)
+    from .whole_bearing import WholeBearingProblem
+
+    outer = surrogate_for_spec(spec)
+    surrogates = resolve_part_surrogates(spec.system, spec.settings, outer)
+    for src, rec in (spec.part_surrogates or {}).items():
+        if src in surrogates and surrogates[src].system_hash_ != rec.get("config_hash"):
+            raise InvalidInputError("part_surrogates", src, "the spec's surrogate of this part is not available "
+                                    "(only the built-in ones are found again)")
+    return WholeBearingProblem(spec.system, surrogates, spec.settings)

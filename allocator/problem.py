@@ -29,11 +29,15 @@ from surrogate.errors import InvalidInputError
 from surrogate.model import WavinessSurrogate
 from surrogate.physics.system import System
 
-from .combination import RMS_OUTPUT, CombinationRule, Kind, line_of, line_output
+from .combination import CombinationRule, Kind, Term, line_of
 from .settings import Settings
 
 DIRECTIONS = ("radial", "axial")
 
+
+NEGLIGIBLE_UM = 1e-9
+"""A response below this at every allowed amplitude [um] (a millionth of the smallest limit anyone sets) is left
+out of the constraints' expressions."""
 
 BAND_RTOL = 1e-9
 """Relative tolerance of band membership: a line computed at a band-edge speed lies on the edge to rounding."""
@@ -197,27 +201,77 @@ class AllocationProblem:
             raise InvalidInputError("limits.speed_range_rpm", [lo, hi],
                                     f"must lie inside the surrogate's trained speeds {s_lo:g}-{s_hi:g} rpm")
         self.bands = self._bands()
-        if lim.speeds_rpm:
-            speeds = set(lim.speeds_rpm)
-        else:
-            speeds = set(speed_grid(lo, hi, lim.speed_points).tolist())
-        for band in self.bands:
-            for l in range(1, settings.coupling.lines + 1):
-                for f in (band["frequency_hz"], band["low_hz"], band["high_hz"]):
-                    s = f / (l * self.bpfo_per_rpm)
-                    if lo * (1 - BAND_RTOL) <= s <= hi * (1 + BAND_RTOL):
-                        speeds.add(float(min(max(s, lo), hi)))  # exact: a band edge is checked on its edge
-        self.speeds_rpm = _distinct(sorted(speeds))
+        self.intermodulation_coefficient = intermodulation_coefficient(asm)  # [1/um]
+        self.pairs = self._pairs() if settings.limits.intermodulation else {}
+        self.rule = CombinationRule(tuple(self.orders), z, self.bpfo_per_rpm, tuple(sorted(self.pairs)))
+        self.speeds_rpm = self._speeds()
         self.lower = np.array([settings.process.floor(k) for k in self.orders])
         self.upper = np.array([float(surrogate.max_amplitude_um(k, self.speeds_rpm).min()) for k in self.orders])
         self.constraints = self._constraints()
-        self.intermodulation_coefficient = intermodulation_coefficient(asm)  # [1/um]
-        self.pairs = self._pairs() if settings.limits.intermodulation else {}
         self._linear = LinearResponse.of_surrogate(surrogate, self.speeds_rpm)
-        self.rule = CombinationRule(tuple(self.orders), z, self.bpfo_per_rpm, tuple(sorted(self.pairs)))
         self.statistical = lim.combination == "statistical"
         self.kappa2 = np.ones(len(self.constraints))
         """Statistical mode: per constraint, the calibrated p-quantile of value^2 over its mean square."""
+
+    # ------------------------------------------------------------- what a whole-bearing problem changes
+    parts = ("outer",)
+    """The parts whose waviness the problem allocates (:class:`~allocator.whole_bearing.WholeBearingProblem`: more)."""
+
+    @property
+    def columns(self) -> list[tuple[str, int]]:
+        """(part, order) of every allowed amplitude, the decision vector's order."""
+        return [("outer", k) for k in self.orders]
+
+    @property
+    def terms(self) -> tuple[Term, ...]:
+        """The responses the constraints combine (one per order here), see :class:`~allocator.combination.Term`."""
+        return self.rule.terms
+
+    def _term_columns(self) -> list[int]:
+        return [t.column for t in self.terms]
+
+    def main_line(self, j: int) -> tuple[int, float]:
+        """(l, frequency per rpm [Hz/rpm]) of the line amplitude ``j`` drives most: l Z f_c for the outer race."""
+        l = self.line_of[self.orders[j]]
+        return l, l * self.bpfo_per_rpm
+
+    def _surrogate_response(self) -> "SurrogateResponse":
+        """The nonlinear responses the problem is solved on (one per problem)."""
+        if "_nonlinear" not in self.__dict__:
+            self._nonlinear = SurrogateResponse(self.surrogate)
+        return self._nonlinear
+
+    def _plain_row(self, c: "Constraint") -> np.ndarray:
+        """Roundness (2 sum A_k) and contact (sum A_k) as one row over the amplitudes [um / um]."""
+        n = len(self.orders)
+        return np.full(n, 2.0) if c.kind == Kind.ROUNDNESS else np.ones(n)
+
+    def _negligible(self, term: int, speed_rpm: float, output: str) -> bool:
+        """True when response ``term``'s ``output`` stays below ``NEGLIGIBLE_UM`` at every allowed amplitude, so
+        the constraints leave it out (none here; the balls' odd orders in a whole-bearing problem)."""
+        return False
+
+    def _line_label(self, hz_per_rpm: float, harmonic: int) -> str:
+        """A coupling line in a constraint's name: ``l2`` (the outer race's l Z f_c)."""
+        return f"l{harmonic}"
+
+    def _intermodulating(self) -> list[int]:
+        """Indices of the orders whose pairs intermodulate (budgeted through the outer race's sensitivities)."""
+        return list(range(len(self.orders)))
+
+    def _speeds(self) -> np.ndarray:
+        """The even grid (or the given speeds) plus every speed where a coupling line meets a band's frequency
+        or edge."""
+        lim = self.settings.limits
+        lo, hi = lim.speed_range_rpm
+        speeds = set(lim.speeds_rpm) if lim.speeds_rpm else set(speed_grid(lo, hi, lim.speed_points).tolist())
+        for band in self.bands:
+            for hz_per_rpm, _, _ in self.rule.coupling_lines(self.settings.coupling.lines):
+                for f in (band["frequency_hz"], band["low_hz"], band["high_hz"]):
+                    s = f / hz_per_rpm
+                    if lo * (1 - BAND_RTOL) <= s <= hi * (1 + BAND_RTOL):
+                        speeds.add(float(min(max(s, lo), hi)))  # exact: a band edge is checked on its edge
+        return _distinct(sorted(speeds))
 
     def contact_limit_um(self, limits) -> float:
         """The contact requirement of ``limits`` as the largest sum of amplitudes [um]."""
@@ -227,8 +281,10 @@ class AllocationProblem:
         """Equivalent order n -> index pairs (i, j), i < j, of allocated orders with |a - b| = n or a + b = n."""
         trained = set(int(k) for k in self.surrogate.orders_)
         out: dict[int, list[tuple[int, int]]] = {}
-        for i, a in enumerate(self.orders):
-            for j in range(i + 1, len(self.orders)):
+        cols = self._intermodulating()
+        for m, i in enumerate(cols):
+            a = self.orders[i]
+            for j in cols[m + 1:]:
                 b = self.orders[j]
                 for n in {b - a, a + b}:
                     if n in trained:
@@ -295,21 +351,31 @@ class AllocationProblem:
             if lim.axial_velocity_limit_mm_s:
                 out.append(Constraint(f"axial_velocity@{s:.0f}rpm", Kind.AXIAL_VELOCITY,
                                       lim.axial_velocity_limit_mm_s, "mm/s", s))
+        lines: dict[float, tuple[int, list[str]]] = {}
+        for hz_per_rpm, m, d in self.rule.coupling_lines(cp.lines):
+            lines.setdefault(hz_per_rpm, (m, []))[1].append(d)
         for b in self.bands:
-            for l in range(1, cp.lines + 1):
+            for hz_per_rpm, (l, dirs) in lines.items():
                 for s in self.speeds_rpm:
-                    f = l * self.bpfo_per_rpm * s
+                    f = hz_per_rpm * s
                     if in_band(f, b["low_hz"], b["high_hz"]):
                         for d in b["directions"]:
+                            if d not in dirs:
+                                continue
                             out.append(Constraint(
-                                f"coupling:{b['frequency_hz']:.1f}Hz:l{l}:{d}@{s:.0f}rpm", Kind.COUPLING,
-                                cp.line_limit_um, "um", s,
+                                f"coupling:{b['frequency_hz']:.1f}Hz:{self._line_label(hz_per_rpm, l)}:{d}@{s:.0f}rpm",
+                                Kind.COUPLING, cp.line_limit_um, "um", s,
                                 {"line": l, "direction": d, "frequency_hz": f, "band": b["source"],
-                                 "band_hz": [b["low_hz"], b["high_hz"]]}))
-        out.append(Constraint("roundness", Kind.ROUNDNESS, lim.roundness_limit_um, "um"))
-        out.append(Constraint("contact", Kind.CONTACT, self.contact_limit_um(lim),
-                              "um", None, {"meaning": "largest sum of amplitudes"}))
+                                 "band_hz": [b["low_hz"], b["high_hz"]], "hz_per_rpm": hz_per_rpm,
+                                 "label": self._line_label(hz_per_rpm, l)}))
+        out.extend(self._plain_constraints())
         return out
+
+    def _plain_constraints(self) -> list[Constraint]:
+        lim = self.settings.limits
+        return [Constraint("roundness", Kind.ROUNDNESS, lim.roundness_limit_um, "um"),
+                Constraint("contact", Kind.CONTACT, self.contact_limit_um(lim), "um", None,
+                           {"meaning": "largest sum of amplitudes"})]
 
     def upper_bounds(self, settings: Settings | None = None) -> np.ndarray:
         """ubg of the normalised constraints for (possibly changed) limit values; the structure is fixed.
@@ -330,9 +396,10 @@ class AllocationProblem:
             out.append(ratio ** 2 if self.squared(c) else ratio)
         return np.array(out)
 
-    def band_covers_range(self, band: dict, line: int) -> bool:
+    def band_covers_range(self, band: dict, hz_per_rpm: float) -> bool:
+        """True when the line at ``hz_per_rpm`` [Hz/rpm] stays inside ``band`` over the whole speed range."""
         lo, hi = self.settings.limits.speed_range_rpm
-        f_lo, f_hi = line * self.bpfo_per_rpm * lo, line * self.bpfo_per_rpm * hi
+        f_lo, f_hi = hz_per_rpm * lo, hz_per_rpm * hi
         return band["low_hz"] <= f_lo and f_hi <= band["high_hz"]
 
     # ---------------------------------------------------------------- expressions
@@ -352,8 +419,24 @@ class AllocationProblem:
         import casadi as ca
 
         n = len(self.orders)
-        index: dict[tuple[float, str], int] = {}  # (speed, output) -> first of its n rows of y
+        plain = (Kind.ROUNDNESS, Kind.CONTACT)
+        terms = self.terms
+        term_columns = self._term_columns()
+        # y holds, per (speed, output), the responses some constraint weighs (a coupling line weighs only those
+        # on it): index[(speed, output)] maps a response to its row of y
+        blocks_of = {i_c: self._blocks(c) for i_c, c in enumerate(self.constraints) if c.kind not in plain}
+        needed: dict[tuple[float, str], set] = {}
+        for i_c, (blocks, _) in blocks_of.items():
+            for key, m_o, _ in blocks:
+                speed = float(self.constraints[i_c].speed_rpm)
+                needed.setdefault((speed, key), set()).update(
+                    t for t in np.flatnonzero(np.any(m_o != 0, axis=0)).tolist() if not self._negligible(t, speed, key))
+        index: dict[tuple[float, str], dict[int, int]] = {}
         rows, columns = [], []
+        for (speed, key), used in needed.items():
+            index[(speed, key)] = {t: len(rows) + m for m, t in enumerate(sorted(used))}
+            rows.extend((terms[t].key, speed, key) for t in sorted(used))
+            columns.extend(term_columns[t] for t in sorted(used))
         if self.pairs:
             i_idx, j_idx, _, e = self._pair_matrix()
         trip = {"y": ([], [], []), "p": ([], [], []), "a": ([], [], [])}
@@ -365,27 +448,23 @@ class AllocationProblem:
             trip[name][1].extend(q + col0)
             trip[name][2].extend(block[r, q])
 
-        plain = (Kind.ROUNDNESS, Kind.CONTACT)
         for i_c, c in enumerate(self.constraints):
             if c.kind in plain:
-                block = np.atleast_2d((self.rule.roundness if c.kind == Kind.ROUNDNESS else self.rule.contact)(
-                    np.eye(n))) / c.limit
+                block = self._plain_row(c)[None, :] / c.limit
                 put("a", block)
                 squared = False
             else:
-                key = RMS_OUTPUT[c.kind.direction] if c.kind.is_rms else line_output(c.detail["line"],
-                                                                                    c.detail["direction"])
-                where = (float(c.speed_rpm), key)
-                if where not in index:
-                    index[where] = len(rows)
-                    rows.extend((k, c.speed_rpm, key) for k in self.orders)
-                    columns.extend(range(n))
-                m_o, m_e, squared = self.rule.linear_map(c.kind, c.speed_rpm, self.statistical,
-                                                         c.detail.get("direction"))
-                put("y", m_o / c.limit, index[where])
-                if self.pairs:
-                    put("p", (m_e * self.equivalent_gains(c.speed_rpm, key)) @ e / c.limit)
-                block = m_o
+                blocks, squared = blocks_of[i_c]
+                for key, m_o, m_e in blocks:
+                    where = index[(float(c.speed_rpm), key)]
+                    for r, q in zip(*np.nonzero(m_o)):
+                        if q in where:  # not a negligible response
+                            trip["y"][0].append(r + len(owner))
+                            trip["y"][1].append(where[q])
+                            trip["y"][2].append(m_o[r, q] / c.limit)
+                    if self.pairs:
+                        put("p", (m_e * self.equivalent_gains(c.speed_rpm, key)) @ e / c.limit)
+                block = blocks[0][1]
             owner.extend([i_c] * block.shape[0])
             squared_row.extend([squared] * block.shape[0])
 
@@ -409,21 +488,25 @@ class AllocationProblem:
             g = g * (mask * kappa2 + (1.0 - mask))
         return g
 
+    def _blocks(self, c: "Constraint"):
+        """The rule's blocks of a vibration or coupling constraint (:meth:`CombinationRule.blocks`)."""
+        return self.rule.blocks(c.kind, c.speed_rpm, self.statistical, c.detail.get("direction"),
+                                c.detail.get("hz_per_rpm"), c.detail.get("line"))
+
     def _normalised(self, i_c: int, c: "Constraint", a, y_of, kappa2):
-        """One constraint's normalised value by the combination rule, for either backend: ``y_of(c, output)``
-        gives the orders' responses and the equivalent orders' (or None) for the constraint's output."""
-        rule = self.rule
-        if c.kind == Kind.ROUNDNESS:
-            return rule.roundness(a) / c.limit
-        if c.kind == Kind.CONTACT:
-            return rule.contact(a) / c.limit
-        rms = c.kind.is_rms
-        y, y_eq = y_of(c, RMS_OUTPUT[c.kind.direction] if rms else line_output(c.detail["line"], c.detail["direction"]))
-        if self.statistical:
-            return kappa2[i_c] * rule.mean_square(c.kind, c.speed_rpm, y, y_eq) / c.limit ** 2
-        if rms:
-            return rule.rms_squared(c.kind, c.speed_rpm, y, y_eq) / c.limit ** 2
-        return rule.coupling(c.detail["direction"], y, y_eq) / c.limit
+        """One constraint's normalised value by the combination rule, in numpy: ``y_of(c, output)`` gives the
+        responses and the equivalent orders' (or None) for one output."""
+        if c.kind in (Kind.ROUNDNESS, Kind.CONTACT):
+            return float(self._plain_row(c) @ a) / c.limit
+        blocks, squared = self._blocks(c)
+        v = 0.0
+        for key, m_o, m_e in blocks:
+            y, y_eq = y_of(c, key)
+            v = v + m_o @ y + (m_e @ y_eq if y_eq is not None and m_e.size else 0.0)
+        if not squared:
+            return float(v[0]) / c.limit
+        value = float(np.dot(v, v)) / c.limit ** 2
+        return kappa2[i_c] * value if self.statistical else value
 
     def linear_constraint_values(self, a: np.ndarray, response=None, kappa2=None) -> np.ndarray:
         """Normalised g(A) in plain numpy with linear responses (the rule evaluated without CasADi or cvxpy);
@@ -433,8 +516,10 @@ class AllocationProblem:
         a = np.asarray(a, dtype=float)
         eq = np.array(list(self.equivalent_amplitudes(a).values())) if self.pairs else None
 
+        a_terms = a[self._term_columns()]
+
         def y_of(c, key):
-            y = np.array([response.gain(k, c.speed_rpm, key) for k in self.orders]) * a
+            y = np.array([response.gain(t.key, c.speed_rpm, key) for t in self.terms]) * a_terms
             return y, None if eq is None else self.equivalent_gains(c.speed_rpm, key) * eq
 
         return np.array([self._normalised(i_c, c, a, y_of, kappa2) for i_c, c in enumerate(self.constraints)],
@@ -450,8 +535,8 @@ class AllocationProblem:
         """(a, g, f): the MX decision vector, the normalised constraints and the cost, built once per response."""
         import casadi as ca
 
-        response = response or SurrogateResponse(self.surrogate)
-        key = id(response) if not isinstance(response, SurrogateResponse) else "surrogate"
+        response = response or self._surrogate_response()
+        key = "surrogate" if response is self._surrogate_response() else id(response)
         cache = self.__dict__.setdefault("_symbolic", {})
         if key not in cache:
             # MX: the responses are a few vector operations, whose exact Hessian CasADi builds in about 0.2 s
@@ -500,11 +585,11 @@ class AllocationProblem:
             if c.kind == Kind.COUPLING:  # a line in a band: the speed range put it there
                 band = next(b for b in self.bands if b["source"] == c.detail["band"])
                 lo, hi = lim_s.speed_range_rpm
-                where = ("holds the whole speed range" if self.band_covers_range(band, c.detail["line"]) else
+                where = ("holds the whole speed range" if self.band_covers_range(band, c.detail["hz_per_rpm"]) else
                          f"is crossed at {c.speed_rpm:.0f} rpm")
                 raise InfeasibleError(
                     "limits.speed_range_rpm", f"{lo:g}:{hi:g}",
-                    f"cannot be met: the {c.detail['direction']} l = {c.detail['line']} ball-pass line meets the "
+                    f"cannot be met: the {c.detail['direction']} {self._line_words(c)} meets the "
                     f"{_band_words(band)} at {band['frequency_hz']:.1f} Hz "
                     f"(band {band['low_hz']:.1f}-{band['high_hz']:.1f} Hz, which {where}) and reaches "
                     f"{value:.4g} {c.unit} there against the coupling limit {limit:.4g} {c.unit} even with every "
@@ -515,6 +600,10 @@ class AllocationProblem:
             raise InfeasibleError(key, float(f"{shown:.6g}"),
                                   f"cannot be met: {c.name} reaches {value:.4g} {c.unit} (limit {limit:.4g} "
                                   f"{c.unit}) even with every order at its process floor")
+
+    def _line_words(self, c: Constraint) -> str:
+        """A coupling constraint's line in words: ``l = 2 ball-pass line`` (the outer race's)."""
+        return f"l = {c.detail['line']} ball-pass line"
 
     def _physical(self, c: Constraint, g: float) -> float:
         """Undo the normalisation: the constraint's value in its own unit."""

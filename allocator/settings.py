@@ -101,6 +101,9 @@ class Limits:
         with independent uniform random phases (docs/model.md section 7).
     yield_target : float
         The statistical mode's yield, in (0.5, 1) [-].
+    parts : list of str
+        The parts whose waviness is allocated, sharing every limit: ``outer`` (the default), or the whole bearing
+        ``["outer", "inner", "ball"]`` (any of them with the outer race; see allocator.whole_bearing).
     """
 
     radial_limit_um: float = 0.02
@@ -119,8 +122,10 @@ class Limits:
     intermodulation: bool = True
     combination: str = "worst"
     yield_target: float = 0.9973
+    parts: tuple[str, ...] = ("outer",)
 
     def __post_init__(self):
+        object.__setattr__(self, "parts", _parts(self.parts))
         if self.combination not in COMBINATIONS:
             raise InvalidInputError("limits.combination", self.combination, f"must be one of {', '.join(COMBINATIONS)}")
         _real(self, "limits", "yield_target")
@@ -185,6 +190,27 @@ class Limits:
             raise InvalidInputError("limits.order_max", f"{self.order_max} = {top}",
                                     f"must be >= order_min ({self.order_min}) for {ball_count} balls")
         return list(range(self.order_min, top + 1))
+
+
+PARTS = ("outer", "inner", "ball")
+"""The parts of a bearing whose waviness can be allocated, in the order a spec lists them."""
+
+
+def _parts(value) -> tuple[str, ...]:
+    """``limits.parts`` as a tuple in the order of :data:`PARTS` (a comma-separated string or a list)."""
+    items = value.split(",") if isinstance(value, str) else value
+    if isinstance(items, (bytes, dict)) or not hasattr(items, "__iter__"):
+        raise InvalidInputError("limits.parts", value, "must be a list of parts: outer, inner, ball")
+    names = [str(x).strip() for x in items]
+    bad = [x for x in names if x not in PARTS]
+    if bad or not names:
+        raise InvalidInputError("limits.parts", ",".join(names), "must name parts among outer, inner, ball")
+    if len(set(names)) != len(names):
+        raise InvalidInputError("limits.parts", ",".join(names), "must not repeat a part")
+    if "outer" not in names:
+        raise InvalidInputError("limits.parts", ",".join(names), "must include outer (the inner race and the balls "
+                                "are allocated beside the outer race)")
+    return tuple(p for p in PARTS if p in names)
 
 
 _ORDER_RULE = re.compile(r"(\d*)\s*Z\s*([+-]\s*\d+)?")
@@ -382,7 +408,7 @@ class Settings:
             out = {}
             for f in fields(obj):
                 val = getattr(obj, f.name)
-                if val is None:
+                if val is None or (f.name == "parts" and val == ("outer",)):  # one part: the layout of one part
                     continue
                 if f.name == "avoid":
                     val = [{"frequency_hz": b.frequency_hz, "margin": b.margin} for b in val]

@@ -21,7 +21,7 @@ import numpy as np
 
 from surrogate.errors import InvalidInputError, SolverError
 
-from .combination import RMS_OUTPUT, Kind, line_output
+from .combination import Kind
 from .problem import AllocationProblem, LinearResponse
 
 
@@ -285,31 +285,23 @@ def convex_values(problem: AllocationProblem, a, response: LinearResponse, eq: d
         e = np.array([eq.get(n, 0.0) for n in rule.equivalent_orders]) if eq else None
     else:  # a cvxpy Parameter (or None): the fixed point's equivalent amplitudes, one per equivalent order
         e = eq
+    columns = problem._term_columns()
+    a_terms = a if columns == list(range(len(problem.orders))) else a[columns]
     out = []
     for i_c, c in enumerate(problem.constraints):
         w = 1.0 / c.limit if normalised else 1.0
         kappa = math.sqrt(problem.kappa2[i_c]) if problem.statistical else 1.0
-        if c.kind.is_rms:
-            output = RMS_OUTPUT[c.kind.direction]
-            g = np.array([response.gain(k, c.speed_rpm, output) for k in problem.orders]) * w
-            y_eq = None if e is None else cp.multiply(problem.equivalent_gains(c.speed_rpm, output) * w, e)
-            if problem.statistical:
-                v = rule.mean_square_vector(c.kind, c.speed_rpm, cp.multiply(g, a), y_eq)
-            else:
-                v = rule.line_vector(c.kind, c.speed_rpm, cp.multiply(g, a), y_eq)
-            out.append(kappa * cp.norm(v, 2))
-        elif c.kind == Kind.COUPLING:
-            key = line_output(c.detail["line"], c.detail["direction"])
-            g = np.array([response.gain(k, c.speed_rpm, key) for k in problem.orders]) * w
-            y_eq = None if e is None else cp.multiply(problem.equivalent_gains(c.speed_rpm, key) * w, e)
-            if problem.statistical:
-                out.append(kappa * cp.norm(rule.mean_square_vector(c.kind, c.speed_rpm, cp.multiply(g, a), y_eq), 2))
-            else:
-                out.append(rule.coupling(c.detail["direction"], cp.multiply(g, a), y_eq))
-        elif c.kind == Kind.ROUNDNESS:
-            out.append(rule.roundness(a) * w)
-        else:
-            out.append(rule.contact(a) * w)
+        if c.kind in (Kind.ROUNDNESS, Kind.CONTACT):
+            out.append((problem._plain_row(c) * w) @ a)
+            continue
+        blocks, squared = problem._blocks(c)
+        v = 0
+        for key, m_o, m_e in blocks:
+            g = np.array([response.gain(t.key, c.speed_rpm, key) for t in problem.terms]) * w
+            v = v + m_o @ cp.multiply(g, a_terms)
+            if e is not None and m_e.size:
+                v = v + m_e @ cp.multiply(problem.equivalent_gains(c.speed_rpm, key) * w, e)
+        out.append(kappa * cp.norm(v, 2) if squared else v[0])
     return out
 
 

@@ -36,6 +36,8 @@ from .solvers import SolveResult
 BINDING_SHARE = 0.10
 FORMAT = "wavetol-spec"
 VERSION = 1
+PART_TITLES = {"outer": "outer race", "inner": "inner race", "ball": "balls (every ball the same spectrum, any "
+                                                                  "phases)"}
 CSV_COLUMNS = ["order", "max_amplitude_um", "binding", "line", "line_frequency_min_hz", "line_frequency_max_hz",
                "widening_factor", "forbidden", "reason"]
 
@@ -100,26 +102,31 @@ def build_spec(problem: AllocationProblem, result: SolveResult, cross_check: dic
     lim = settings.limits
     u = uniform_um if uniform_um is not None else uniform_equivalent(problem, settings)
     n = len(problem.orders)
-    sum_cap = min(lim.roundness_limit_um / 2.0,
-                  problem.contact_limit_um(lim))
-    roundness_only = np.minimum(sum_cap / n, problem.upper)
+    if len(problem.parts) == 1:
+        sum_cap = min(lim.roundness_limit_um / 2.0, problem.contact_limit_um(lim))
+        roundness_only = np.minimum(sum_cap / n, problem.upper)
+    else:
+        roundness_only = problem.roundness_only_um(settings)
     s_lo, s_hi = lim.speed_range_rpm
-    orders, forbidden = [], []
+    tables = {p: {"orders": [], "forbidden_orders": []} for p in problem.parts}
     cost_model = settings.cost
-    for j, k in enumerate(problem.orders):
-        l = problem.line_of[k]
-        f_lo, f_hi = l * problem.bpfo_per_rpm * s_lo, l * problem.bpfo_per_rpm * s_hi
+    for j, (part, k) in enumerate(problem.columns):
+        l, hz_per_rpm = problem.main_line(j)
+        f_lo, f_hi = hz_per_rpm * s_lo, hz_per_rpm * s_hi
         is_forbidden = bool(a[j] < lim.forbid_ratio * roundness_only[j])
         reason = None
         if is_forbidden:
             why = [b for b in binding[j] if b not in ("roundness", "contact")] or binding[j]
             reason = f"held by {', '.join(why)}" + (f" ({worst_of[j]})" if worst_of[j] else "")
-            forbidden.append({"order": k, "max_amplitude_um": float(a[j]),
-                              "roundness_alone_um": float(roundness_only[j]), "reason": reason})
-        orders.append({"order": k, "max_amplitude_um": float(a[j]), "binding": binding[j], "line": l,
-                       "line_frequencies_hz": [f_lo, f_hi],
-                       "widening_factor": (float(a[j] / u) if u else None),
-                       "forbidden": is_forbidden, "reason": reason})
+            tables[part]["forbidden_orders"].append({"order": k, "max_amplitude_um": float(a[j]),
+                                                     "roundness_alone_um": float(roundness_only[j]),
+                                                     "reason": reason})
+        tables[part]["orders"].append({"order": k, "max_amplitude_um": float(a[j]), "binding": binding[j],
+                                       "line": l, "line_frequencies_hz": [f_lo, f_hi],
+                                       "widening_factor": (float(a[j] / u) if u else None),
+                                       "forbidden": is_forbidden, "reason": reason})
+    for table in tables.values():
+        table["roundness_tolerance_um"] = float(2.0 * sum(o["max_amplitude_um"] for o in table["orders"]))
     predicted = []
     for s in problem.speeds_rpm:
         row = {"speed_rpm": float(s)}
@@ -133,7 +140,8 @@ def build_spec(problem: AllocationProblem, result: SolveResult, cross_check: dic
         predicted.append(row)
     coupling = [{"constraint": c.name, "band": c.detail["band"], "band_hz": c.detail["band_hz"],
                  "line": c.detail["line"], "direction": c.detail["direction"], "speed_rpm": float(c.speed_rpm),
-                 "frequency_hz": c.detail["frequency_hz"], "line_um": float(val), "limit_um": float(limv)}
+                 "frequency_hz": c.detail["frequency_hz"], "line_um": float(val), "limit_um": float(limv),
+                 **({} if c.detail["label"].startswith("l") else {"part_line": c.detail["label"]})}
                 for c, val, limv in zip(problem.constraints, phys, limits_phys) if c.kind == "coupling"]
     budget = {str(kind): {"used": used, "constraint": problem.constraints[i].name, "value": float(phys[i]),
                      "limit": float(limits_phys[i])}
@@ -147,9 +155,7 @@ def build_spec(problem: AllocationProblem, result: SolveResult, cross_check: dic
         "system": {"config": system_to_document(problem.system), "config_hash": system_hash(problem.system)},
         "surrogate": {"kind": kind, "path": path, "config_hash": sur.system_hash_,
                       "stated_relative_error": {o: sur.uncertainty_[o]["relative"] for o in sur.uncertainty_}},
-        "orders": orders,
-        "roundness_tolerance_um": float(2.0 * a.sum()),
-        "forbidden_orders": forbidden,
+        **(tables["outer"] if len(tables) == 1 else {"parts": tables}),
         "forbidden_frequencies_hz": [{"source": b["source"], "frequency_hz": b["frequency_hz"],
                                       "band_hz": [b["low_hz"], b["high_hz"]],
                                       "line_limit_um": settings.coupling.line_limit_um,
@@ -158,13 +164,17 @@ def build_spec(problem: AllocationProblem, result: SolveResult, cross_check: dic
         "gain": {"cost_allocated": cost_alloc, "cost_uniform": cost_uniform,
                  "cost_ratio_uniform_over_allocated": (cost_uniform / cost_alloc) if cost_uniform else None,
                  "median_widening_factor": (float(np.median(a / u)) if u else None),
-                 "roundness_uniform_um": (2.0 * n * u) if u else None},
+                 "roundness_uniform_um": (2.0 * (n // len(problem.parts)) * u) if u else None},
         "predicted": predicted,
         "coupling_lines": coupling,
         "budget": budget,
         "speeds_rpm": problem.speeds_rpm.tolist(),
         "limits": settings.as_document(),
         "cost": {"model": cost_model.model, "total": cost_alloc},
+        **({"part_surrogates": {src: {"config_hash": m.system_hash_, "stated_relative_error":
+                                      {o: m.uncertainty_[o]["relative"] for o in m.uncertainty_}}
+                                for src, m in problem.surrogates.items() if src != "outer"}}
+           if len(tables) > 1 else {}),
         "solver": {"name": result.solver, "status": result.status, "iterations": result.iterations,
                    "seconds": result.seconds, "cross_check": cross_check},
         **({"process": _plain(process)} if process is not None else {}),
@@ -316,6 +326,41 @@ class ForbiddenOrder(_Record):
 
 
 @dataclass(frozen=True)
+class PartTable:
+    """One part's order table in a whole-bearing spec (JSON ``parts.<part>``): its orders, roundness (FGC1:
+    2 sum A_k of that part) and forbidden orders (FGC2)."""
+
+    orders: tuple[OrderTolerance, ...]
+    roundness_tolerance_um: float
+    forbidden_orders: tuple[ForbiddenOrder, ...]
+
+    @classmethod
+    def from_document(cls, doc: dict, where: str) -> "PartTable":
+        def many(key, rec):
+            items = _need(doc, key, where)
+            if not isinstance(items, list):
+                raise InvalidInputError(f"{where}.{key}", type(items).__name__, "must be a JSON list")
+            return tuple(rec.from_document(x, f"{where}.{key}[{i}]") for i, x in enumerate(items))
+
+        return cls(many("orders", OrderTolerance),
+                   _typed(f"{where}.roundness_tolerance_um", _need(doc, "roundness_tolerance_um", where), "float"),
+                   many("forbidden_orders", ForbiddenOrder))
+
+    def to_document(self) -> dict:
+        return {"orders": _plain(self.orders), "roundness_tolerance_um": self.roundness_tolerance_um,
+                "forbidden_orders": _plain(self.forbidden_orders)}
+
+    @property
+    def order_numbers(self) -> list[int]:
+        return [o.order for o in self.orders]
+
+    @property
+    def amplitudes_um(self) -> np.ndarray:
+        """Allowed amplitude per order [um]."""
+        return np.array([o.max_amplitude_um for o in self.orders])
+
+
+@dataclass(frozen=True)
 class ForbiddenBand(_Record):
     """A coupled frequency band: no excited line inside frequency_hz (1 +/- margin) above line_limit_um."""
 
@@ -340,7 +385,11 @@ class CouplingLine(_Record):
     frequency_hz: float
     line_um: float
     limit_um: float
+    part_line: str | None = None
     TUPLES = ("band_hz",)
+
+    def to_document(self) -> dict:
+        return {k: v for k, v in super().to_document().items() if k != "part_line" or v is not None}
 
 
 @dataclass(frozen=True)
@@ -477,6 +526,11 @@ class Spec:
         Process-aware allocation only (``wavetol allocate --process``): the route chosen, its cost, capability
         factor, spec yield and cost per good part, its floors, the uniform spec's best route and every route
         tried (see :mod:`allocator.routes`).
+    more_parts : dict of str -> PartTable
+        A whole-bearing spec (``limits.parts`` beyond the outer race): the inner race's and the balls' order
+        tables (``orders`` and the fields beside it are the outer race's). JSON: every part under ``parts``.
+    part_surrogates : dict or None
+        A whole-bearing spec: the other parts' surrogates (config hash and stated error per source).
     """
 
     orders: tuple[OrderTolerance, ...]
@@ -496,12 +550,34 @@ class Spec:
     cost: dict
     solver: SolverRecord
     process: dict | None = None
+    more_parts: dict = field(default_factory=dict)
+    part_surrogates: dict | None = None
 
     # ---------------------------------------------------------------- views
     @property
     def limits(self) -> Limits:
         """The functional requirements the spec was allocated for."""
         return self.settings.limits
+
+    @property
+    def parts(self) -> dict[str, PartTable]:
+        """Every part's order table, the outer race first."""
+        outer = PartTable(self.orders, self.roundness_tolerance_um, self.forbidden_orders)
+        return {"outer": outer, **self.more_parts}
+
+    def require_one_part(self, what: str) -> None:
+        """Refuse ``what`` (a job built for the outer race alone) on a whole-bearing spec, by name."""
+        if self.more_parts:
+            raise InvalidInputError("spec", f"parts {', '.join(self.parts)}",
+                                    f"{what} of a whole-bearing spec is not built yet (it would judge the outer "
+                                    "race alone against limits the parts share); allocate with --parts outer")
+
+    def part(self, name: str) -> PartTable:
+        """One part's order table (``outer``, ``inner``, ``ball``); an input error naming the spec's parts."""
+        tables = self.parts
+        if name not in tables:
+            raise InvalidInputError("part", name, f"must be one of the spec's parts: {', '.join(tables)}")
+        return tables[name]
 
     @property
     def order_numbers(self) -> list[int]:
@@ -560,9 +636,20 @@ class Spec:
                 raise InvalidInputError(key, type(items).__name__, "must be a JSON list")
             return tuple(rec.from_document(x, f"{key}[{i}]") for i, x in enumerate(items))
 
-        spec = cls(orders=many("orders", OrderTolerance),
-                   roundness_tolerance_um=_need(doc, "roundness_tolerance_um", ""),
-                   forbidden_orders=many("forbidden_orders", ForbiddenOrder),
+        more = {}
+        if "parts" in doc:
+            tables = doc["parts"]
+            if not isinstance(tables, dict) or "outer" not in tables:
+                raise InvalidInputError("parts", type(tables).__name__, "must be a JSON object with the outer "
+                                        "race's table (\"outer\") and the other parts'")
+            outer = PartTable.from_document(tables["outer"], "parts.outer")
+            more = {p: PartTable.from_document(t, f"parts.{p}") for p, t in tables.items() if p != "outer"}
+        else:
+            outer = PartTable(many("orders", OrderTolerance), _need(doc, "roundness_tolerance_um", ""),
+                              many("forbidden_orders", ForbiddenOrder))
+        spec = cls(orders=outer.orders,
+                   roundness_tolerance_um=outer.roundness_tolerance_um,
+                   forbidden_orders=outer.forbidden_orders,
                    forbidden_frequencies=many("forbidden_frequencies_hz", ForbiddenBand),
                    uniform_equivalent_um=_need(doc, "uniform_equivalent_um", ""),
                    gain=Gain.from_document(_need(doc, "gain", ""), "gain"),
@@ -574,7 +661,8 @@ class Spec:
                    surrogate=SurrogateSource.from_document(_need(doc, "surrogate", ""), "surrogate"),
                    cost=dict(_need(doc, "cost", "")),
                    solver=SolverRecord.from_document(_need(doc, "solver", ""), "solver"),
-                   process=_process_block(doc.get("process")))
+                   process=_process_block(doc.get("process")), more_parts=more,
+                   part_surrogates=doc.get("part_surrogates"))
         spec._check_consistent()
         return spec
 
@@ -583,34 +671,19 @@ class Spec:
         its roundness the sum of its amplitudes, its hash its system's, its coupling lines present when a ball-pass
         line crosses a coupled band."""
         lim = self.limits
-        orders = [o.order for o in self.orders]
-        if not orders:
-            raise InvalidInputError("orders", [], "must list the allocated orders")
-        if any(k < 1 for k in orders) or len(set(orders)) != len(orders) or orders != sorted(orders):
-            raise InvalidInputError("orders", orders, "must be distinct positive orders in rising order")
-        z = self.system.bearing.ball_count
-        expected = lim.order_list(z)
-        if orders != expected:
-            raise InvalidInputError("orders", f"{orders[0]}-{orders[-1]} ({len(orders)} orders)",
-                                    f"must be the orders the limits give: {expected[0]}-{expected[-1]} "
-                                    f"({len(expected)} orders)")
-        for o in self.orders:
-            if not o.max_amplitude_um > 0:
-                raise InvalidInputError(f"orders[order {o.order}].max_amplitude_um", o.max_amplitude_um,
-                                        "must be a finite amplitude > 0 [um]")
-        total = 2.0 * sum(o.max_amplitude_um for o in self.orders)
-        if not math.isclose(self.roundness_tolerance_um, total, rel_tol=1e-6):
-            raise InvalidInputError("roundness_tolerance_um", self.roundness_tolerance_um,
-                                    f"must be 2 x the sum of the amplitudes ({total:.6g} um)")
+        if tuple(self.parts) != tuple(lim.parts):
+            raise InvalidInputError("parts", ", ".join(self.parts), f"must be the parts the limits give: "
+                                    f"{', '.join(lim.parts)}")
+        if len(lim.parts) > 1 and not isinstance(self.part_surrogates, dict):
+            raise InvalidInputError("part_surrogates", self.part_surrogates, "must record the other parts' "
+                                    "surrogates of a whole-bearing spec")
+        for name, table in self.parts.items():
+            self._check_table(table, f"parts.{name}." if self.more_parts else "")
         if self.uniform_equivalent_um is not None and not self.uniform_equivalent_um > 0:
             raise InvalidInputError("uniform_equivalent_um", self.uniform_equivalent_um, "must be > 0 or null")
         if self.config_hash != system_hash(self.system):
             raise InvalidInputError("system.config_hash", self.config_hash,
                                     f"does not match the system's configuration ({system_hash(self.system)})")
-        known = set(orders)
-        for f in self.forbidden_orders:
-            if f.order not in known:
-                raise InvalidInputError("forbidden_orders", f.order, "must be one of the spec's orders")
         if self.forbidden_frequencies and not self.coupling_lines:
             lo, hi = lim.speed_range_rpm
             for b in self.forbidden_frequencies:
@@ -621,15 +694,40 @@ class Spec:
                                                 f"line crosses {b.source}'s band {b.band_hz[0]:.1f}-"
                                                 f"{b.band_hz[1]:.1f} Hz in the speed range")
 
+    def _check_table(self, table: PartTable, where: str) -> None:
+        """One part's table: the orders the limits give, positive amplitudes, roundness = 2 sum A_k, forbidden
+        orders among its orders."""
+        orders = table.order_numbers
+        if not orders:
+            raise InvalidInputError(f"{where}orders", [], "must list the allocated orders")
+        if any(k < 1 for k in orders) or len(set(orders)) != len(orders) or orders != sorted(orders):
+            raise InvalidInputError(f"{where}orders", orders, "must be distinct positive orders in rising order")
+        expected = self.limits.order_list(self.system.bearing.ball_count)
+        if orders != expected:
+            raise InvalidInputError(f"{where}orders", f"{orders[0]}-{orders[-1]} ({len(orders)} orders)",
+                                    f"must be the orders the limits give: {expected[0]}-{expected[-1]} "
+                                    f"({len(expected)} orders)")
+        for o in table.orders:
+            if not o.max_amplitude_um > 0:
+                raise InvalidInputError(f"{where}orders[order {o.order}].max_amplitude_um", o.max_amplitude_um,
+                                        "must be a finite amplitude > 0 [um]")
+        total = 2.0 * sum(o.max_amplitude_um for o in table.orders)
+        if not math.isclose(table.roundness_tolerance_um, total, rel_tol=1e-6):
+            raise InvalidInputError(f"{where}roundness_tolerance_um", table.roundness_tolerance_um,
+                                    f"must be 2 x the sum of the amplitudes ({total:.6g} um)")
+        known = set(orders)
+        for f in table.forbidden_orders:
+            if f.order not in known:
+                raise InvalidInputError(f"{where}forbidden_orders", f.order, "must be one of the spec's orders")
+
     def to_document(self) -> dict:
-        """The JSON document (same keys as format version 1)."""
+        """The JSON document (same keys as format version 1; a whole-bearing spec's tables under ``parts``)."""
         return {
             "format": FORMAT, "version": VERSION,
             "system": {"config": system_to_document(self.system), "config_hash": self.config_hash},
             "surrogate": self.surrogate.to_document(),
-            "orders": _plain(self.orders),
-            "roundness_tolerance_um": self.roundness_tolerance_um,
-            "forbidden_orders": _plain(self.forbidden_orders),
+            **({"parts": {p: t.to_document() for p, t in self.parts.items()}} if self.more_parts else
+               self.parts["outer"].to_document()),
             "forbidden_frequencies_hz": _plain(self.forbidden_frequencies),
             "uniform_equivalent_um": self.uniform_equivalent_um,
             "gain": self.gain.to_document(),
@@ -641,6 +739,7 @@ class Spec:
             "cost": dict(self.cost),
             "solver": self.solver.to_document(),
             **({"process": self.process} if self.process is not None else {}),
+            **({"part_surrogates": self.part_surrogates} if self.part_surrogates is not None else {}),
         }
 
     def to_json(self) -> str:
@@ -707,16 +806,19 @@ class Spec:
         (:func:`allocator.drawing.drawing`)."""
         from .drawing import drawing
 
+        self.require_one_part("the drawing spec (--drawing)")
         return drawing(self, resolution_um, max_loss, problem)
 
     # ---------------------------------------------------------------- reports
     def csv(self) -> str:
-        """One row per order (columns ``CSV_COLUMNS``)."""
+        """One row per order (columns ``CSV_COLUMNS``; a whole-bearing spec: a ``part`` column first, one row per
+        part and order)."""
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")
-        w.writerow(CSV_COLUMNS)
-        for o in self.orders:
-            w.writerow([o.order, f"{o.max_amplitude_um:.6g}", ";".join(o.binding), o.line,
+        whole = bool(self.more_parts)
+        w.writerow((["part"] if whole else []) + CSV_COLUMNS)
+        for part, o in ((p, o) for p, t in self.parts.items() for o in t.orders):
+            w.writerow(([part] if whole else []) + [o.order, f"{o.max_amplitude_um:.6g}", ";".join(o.binding), o.line,
                         f"{o.line_frequencies_hz[0]:.6g}", f"{o.line_frequencies_hz[1]:.6g}",
                         "" if o.widening_factor is None else f"{o.widening_factor:.4g}",
                         "true" if o.forbidden else "false", o.reason or ""])
@@ -725,17 +827,27 @@ class Spec:
     def table(self) -> str:
         """A readable table of the spec and its gain over the uniform (roundness-only) spec."""
         u = self.uniform_equivalent_um
-        out = [f"{'order':>5} {'max_amp_um':>10} {'x uniform':>9} {'line':>4} {'line_hz':>15}  binding"]
-        for o in self.orders:
-            f = o.line_frequencies_hz
-            w = "-" if o.widening_factor is None else f"{o.widening_factor:.2f}"
-            mark = "  FORBIDDEN" if o.forbidden else ""
-            out.append(f"{o.order:>5} {o.max_amplitude_um:>10.4f} {w:>9} {o.line:>4} "
-                       f"{f[0]:>7.1f}-{f[1]:<7.1f}  {', '.join(o.binding) or '-'}{mark}")
+        out = []
+        for part, t in self.parts.items():
+            if self.more_parts:
+                out.append(f"{PART_TITLES[part]}:")
+            out.append(f"{'order':>5} {'max_amp_um':>10} {'x uniform':>9} {'line':>4} {'line_hz':>15}  binding")
+            for o in t.orders:
+                f = o.line_frequencies_hz
+                w = "-" if o.widening_factor is None else f"{o.widening_factor:.2f}"
+                mark = "  FORBIDDEN" if o.forbidden else ""
+                out.append(f"{o.order:>5} {o.max_amplitude_um:>10.4f} {w:>9} {o.line:>4} "
+                           f"{f[0]:>7.1f}-{f[1]:<7.1f}  {', '.join(o.binding) or '-'}{mark}")
+            if self.more_parts:
+                out.append(f"{part} roundness tolerance: {t.roundness_tolerance_um:.3f} um; forbidden orders: "
+                           + ("; ".join(f"{x.order} ({x.max_amplitude_um:.4f} um, {x.reason})"
+                                        for x in t.forbidden_orders) or "none"))
+                out.append("")
         g = self.gain
-        out.append("")
-        out.append(f"roundness tolerance (worst-case peak-to-valley of the allowed spectrum): "
-                   f"{self.roundness_tolerance_um:.3f} um")
+        if not self.more_parts:
+            out.append("")
+            out.append(f"roundness tolerance (worst-case peak-to-valley of the allowed spectrum): "
+                       f"{self.roundness_tolerance_um:.3f} um")
         if u:
             out.append(f"conventional spec (one cap for every order, same requirements): {u:.4f} um per order, "
                        f"roundness {g.roundness_uniform_um:.3f} um")
@@ -744,7 +856,7 @@ class Spec:
                        f"(uniform / allocated = {g.cost_ratio_uniform_over_allocated:.2f})")
         else:
             out.append("conventional spec: no single cap meets the requirements")
-        if self.forbidden_orders:
+        if self.forbidden_orders and not self.more_parts:
             out.append("forbidden orders (FGC2): " + "; ".join(
                 f"{f.order} ({f.max_amplitude_um:.4f} um, {f.reason})" for f in self.forbidden_orders))
         lim = self.limits

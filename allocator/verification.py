@@ -91,6 +91,7 @@ def verify(spec: Spec, samples: int = 50, seed: int = 0, progress=None, adversar
         raise InvalidInputError("seed", seed, "must be an integer >= 0")
     if not isinstance(spec, Spec):
         raise InvalidInputError("spec", type(spec).__name__, "must be an allocator.Spec (Spec.load(path))")
+    spec.require_one_part("verify")
     system = spec.system
     orders = spec.order_numbers
     amps = [a * 1e-6 for a in spec.amplitudes_um]

@@ -84,6 +84,12 @@ def add_parsers(sub):
     p.add_argument("--speed-rpm", metavar="RANGE",
                    help="operating speeds [rpm]: min:max, min:max:points, or a list 3000,4500,6000 (default: "
                         "limits.speed_range_rpm and speed_points of --config; built in 4000:6000:11)")
+    p.add_argument("--parts", metavar="LIST",
+                   help="parts allocated together, sharing every limit: outer, or the whole bearing "
+                        "outer,inner,ball (default: limits.parts of --config; built in outer)")
+    p.add_argument("--part-surrogate", action="append", metavar="SOURCE=FILE",
+                   help="with --parts: the surrogate of one part's source (inner, ball:in_phase, ball:forward, "
+                        "ball:backward); repeatable (default: the built-in Table 1 ones)")
     p.add_argument("--avoid-hz", action="append", metavar="F:MARGIN",
                    help="avoid a component's natural frequency F [Hz] within a relative MARGIN, e.g. 571:0.05; "
                         "repeatable; MARGIN defaults to 0.05; replaces [[coupling.avoid]]; 'none' clears it "
@@ -162,6 +168,16 @@ def import_figure() -> None:
     from matplotlib.backends import backend_agg  # noqa: F401
 
 
+def _flag_parts(text: str) -> tuple[str, ...]:
+    """``--parts outer,inner,ball`` checked under the flag's name."""
+    from ..settings import _parts
+
+    try:
+        return _parts(text)
+    except InvalidInputError as exc:
+        raise InvalidInputError("--parts", text, exc.allowed) from None
+
+
 def cmd_allocate(args) -> int:
     from ..config import load_case
     from ..pipeline import allocate
@@ -169,6 +185,14 @@ def cmd_allocate(args) -> int:
 
     system, settings = load_case(args.config)
     changes = {"combination": args.combination, "yield_target": args.yield_target, **limit_overrides(args)}
+    if args.parts is not None:
+        changes["parts"] = _flag_parts(args.parts)
+    part_surrogates = {}
+    for item in args.part_surrogate or ():
+        src, eq, path = item.partition("=")
+        if not eq or not path.strip():
+            raise InvalidInputError("--part-surrogate", item, "must be SOURCE=FILE, e.g. inner=inner.surrogate.json.gz")
+        part_surrogates[src.strip()] = path.strip()
     if args.speed_rpm and ":" not in args.speed_rpm:
         changes["speeds_rpm"] = tuple(parsing.float_list("--speed-rpm", args.speed_rpm, lo=0.0, lo_open=True))
         changes["speed_range_rpm"] = (min(changes["speeds_rpm"]), max(changes["speeds_rpm"]))
@@ -202,7 +226,8 @@ def cmd_allocate(args) -> int:
     try:
         result = allocate(system, settings, surrogate=args.surrogate, solver=args.solver, progress=progress,
                           report=report, process=args.process, catalog=args.catalog,
-                          capability_factor=args.capability_factor, idle=None if args.no_plots else import_figure)
+                          capability_factor=args.capability_factor, idle=None if args.no_plots else import_figure,
+                          part_surrogates=part_surrogates or None)
         drawing = result.spec.drawing(args.resolution_um, problem=result.problem) if args.drawing else None
     except BaseException:
         set_aside_earlier_results(args.out)  # "no spec written" must be true of the directory too

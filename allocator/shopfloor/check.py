@@ -286,6 +286,7 @@ def checker(spec: Spec, accept: str = "spec", cutoff_upr: float | None = None, p
     if accept not in MODES:
         raise InvalidInputError("accept", accept, f"must be one of {', '.join(MODES)}")
     if accept == "function":
+        spec.require_one_part("acceptance by function")
         return FunctionModeChecker(spec, cutoff_upr, uncertainty_um, progress=progress)
     return SpecChecker(spec, cutoff_upr, predict=predict, uncertainty_um=uncertainty_um)
 

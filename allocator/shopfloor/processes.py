@@ -107,6 +107,7 @@ def chain_capability(procs: dict[str, ManufacturingProcess], steps, orders) -> n
 def select_processes(spec: Spec, catalog: str | Path | None = None) -> dict:
     """Every process and chain of ``catalog`` (a TOML file; None: the built-in one) against the spec and against
     its uniform equivalent, cheapest first. Capabilities and allowed amplitudes in [um]."""
+    spec.require_one_part("process selection")
     procs, chains = load_catalog(catalog)
     orders = spec.order_numbers
     allowed = spec.amplitudes_um

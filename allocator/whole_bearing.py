@@ -1,0 +1,322 @@
+"""The whole bearing: outer race, inner race and balls allocated together (docs/model.md section 8).
+
+One optimisation over the orders of every listed part (``limits.parts``), sharing the vibration limits and the
+coupling bands. Every response is a :class:`~allocator.combination.Term` of the one combination rule, with the
+line it follows:
+
+- an outer-race order k: l Z f_c (l = max(1, round(k / Z))), whirl forward for k = l Z - 1, backward for
+  k = l Z + 1;
+- an inner-race order k: radially l Z f_i + s f_s (s = +1 forward for k = l Z + 1, s = -1 backward for
+  k = l Z - 1), axially l Z f_i; its lines as the inner-race surrogate records them;
+- a ball order k: three responses, one per bounding phase pattern (in phase: the axial line at k f_b; forward:
+  the radial whirl at k f_b + f_c; backward: at k f_b - f_c), each at its own pattern's worst case. Every set of
+  ball phases puts at most that much into each line at once (|S_0|, |S_1|, |S_-1| <= Z, docs/model.md 4.5), so
+  the worst case of the three together bounds every part with balls of that spectrum.
+
+Responses on one line (same frequency and, radially, whirl) add coherently, different lines in mean square: an
+inner-race line and an outer-race line add in mean square unless their frequencies coincide, which the rule
+checks numerically (to 1e-9). Roundness is one requirement per part (FGC1 on each part's own drawing); contact
+is one requirement for the bearing: the worst-case loss of approach at one ball is the sum of the outer race's
+amplitudes, the inner race's and twice the ball's even orders (a ball's diameter changes by twice its even
+orders and not at all by its odd ones). Intermodulation is budgeted among the outer race's orders, as for the
+outer race alone.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from surrogate.errors import InvalidInputError
+from surrogate.model import OUTPUTS, QUANTITIES, WavinessSurrogate
+from surrogate.physics.assembly import Assembly, static_equilibrium
+from surrogate.physics.system import System
+from surrogate.physics.waviness import BALL_PATTERNS
+
+from .combination import BACKWARD, FORWARD, CombinationRule, Kind, Term, line_of
+from .problem import (NEGLIGIBLE_UM, AllocationProblem, Constraint, LinearResponse, SurrogateResponse,
+                      contact_limit_um, intermodulation_coefficient)
+from .settings import PARTS, Settings
+
+PART_WORDS = {"outer": "outer race", "inner": "inner race", "ball": "balls"}
+LINE_OUTPUTS = tuple(o for o in OUTPUTS if o.startswith("l"))
+
+
+def sources(part: str) -> list[str]:
+    """The surrogates a part needs: its own (``outer``, ``inner``), or one per ball phase pattern (``ball:P``)."""
+    return [f"ball:{p}" for p in BALL_PATTERNS] if part == "ball" else [part]
+
+
+def builtin_part_surrogates(parts) -> dict[str, WavinessSurrogate]:
+    """The built-in Table 1 surrogate of every source of ``parts`` (see :func:`sources`)."""
+    from surrogate.builtin import builtin_surrogate
+
+    out = {}
+    for part in parts:
+        for src in sources(part):
+            race, _, pattern = src.partition(":")
+            out[src] = builtin_surrogate(race, pattern or None)
+    return out
+
+
+class PartResponse(SurrogateResponse):
+    """The nonlinear responses of several surrogates as one CasADi column: each row ``(key, rpm, output)`` goes
+    to the surrogate its key names (an int: the outer race's order; ``(source, order)`` otherwise)."""
+
+    def __init__(self, surrogates: dict[str, WavinessSurrogate]):
+        self.surrogates = surrogates
+        self.surrogate = surrogates["outer"]
+
+    def rows(self, a, columns, rows):
+        import casadi as ca
+
+        groups: dict[str, list[int]] = {}
+        for i, (key, _, _) in enumerate(rows):
+            groups.setdefault("outer" if isinstance(key, (int, np.integer)) else key[0], []).append(i)
+        parts, order = [], []
+        for src, idx in groups.items():
+            sub = [(rows[i][0] if src == "outer" else rows[i][0][1], rows[i][1], rows[i][2]) for i in idx]
+            parts.append(self.surrogates[src].casadi_rows(a, [columns[i] for i in idx], sub))
+            order.extend(idx)
+        stacked = ca.vertcat(*parts)
+        n = len(rows)
+        perm = ca.DM.triplet(order, list(range(n)), ca.DM.ones(n), n, n)  # row order[p] <- stacked row p
+        return ca.mtimes(perm, stacked)
+
+
+def _linear_of(surrogates: dict[str, WavinessSurrogate], rpms) -> LinearResponse:
+    """Small-amplitude sensitivities of every source, keyed like :class:`PartResponse` rows."""
+    tables = {src: s.sensitivity_table(s.orders_, rpms) for src, s in surrogates.items()}
+
+    def gains(key, rpm, output):
+        src, order = ("outer", key) if isinstance(key, (int, np.integer)) else key
+        k = (int(order), float(rpm))
+        if k not in tables[src]:
+            tables[src].update(surrogates[src].sensitivity_table([order], [rpm]))
+        return tables[src][k][output]
+
+    return LinearResponse(gains)
+
+
+class WholeBearingProblem(AllocationProblem):
+    """The allocation of every part of ``settings.limits.parts`` at once (see the module docstring).
+
+    Parameters
+    ----------
+    system : System
+    surrogates : dict source -> WavinessSurrogate
+        ``outer``, ``inner`` and ``ball:in_phase``, ``ball:forward``, ``ball:backward`` as the parts need
+        (:func:`builtin_part_surrogates` for Table 1).
+    settings : Settings
+
+    Attributes
+    ----------
+    orders : list of int
+        The order of every allowed amplitude (the outer race's, then the inner race's, then the balls').
+    columns : list of (part, order)
+    """
+
+    def __init__(self, system: System, surrogates: dict[str, WavinessSurrogate], settings: Settings):
+        self.system = system
+        self.settings = settings
+        lim = settings.limits
+        self.parts = tuple(lim.parts)
+        if lim.combination != "worst":
+            raise InvalidInputError("limits.combination", lim.combination,
+                                    "must be worst with several parts (the statistical mode allocates the outer "
+                                    "race alone)")
+        self.surrogates = dict(surrogates)
+        for part in self.parts:
+            for src in sources(part):
+                if src not in self.surrogates:
+                    raise InvalidInputError("surrogates", src, f"is missing: the {PART_WORDS[part]} needs "
+                                            f"{', '.join(sources(part))}")
+                race = src.split(":")[0]
+                s = self.surrogates[src]
+                if s.race_ != race or (race == "ball" and s.ball_pattern_ != src.split(":")[1]):
+                    raise InvalidInputError(f"surrogates[{src!r}]", f"a {s.part} surrogate",
+                                            f"must model {src.replace(':', ' waviness, pattern ')}")
+        self.surrogate = self.surrogates["outer"]
+        z = system.bearing.ball_count
+        self.ball_count = z
+        part_orders = lim.order_list(z)
+        self._columns = [(p, k) for p in self.parts for k in part_orders]
+        self.orders = [k for _, k in self._columns]
+        lo, hi = lim.speed_range_rpm
+        for src in {src for p in self.parts for src in sources(p)}:
+            s = self.surrogates[src]
+            missing = [k for k in part_orders if k not in set(int(x) for x in s.orders_)]
+            if missing:
+                raise InvalidInputError("limits.orders" if lim.orders else "limits.order_max",
+                                        list(lim.orders) if lim.orders else lim.top_order(z),
+                                        f"orders {missing[0]}..{missing[-1]} are not in the {src} surrogate")
+            s_lo, s_hi = float(s.speeds_rpm_[0]), float(s.speeds_rpm_[-1])
+            if lo < s_lo * (1 - 1e-12) or hi > s_hi * (1 + 1e-12):
+                raise InvalidInputError("limits.speed_range_rpm", [lo, hi], f"must lie inside the {src} "
+                                        f"surrogate's trained speeds {s_lo:g}-{s_hi:g} rpm")
+        self.line_of = {k: line_of(k, z) for k in part_orders}
+        asm = Assembly.build(system)
+        self.equilibrium = static_equilibrium(asm)
+        self.preload_deflection_um = asm.preload_deflection * 1e6
+        self.bpfo_per_rpm = self.surrogate.frf_.bpfo_per_rpm
+        self.bands = self._bands()
+        self.intermodulation_coefficient = intermodulation_coefficient(asm)
+        self.pairs = self._pairs() if lim.intermodulation else {}
+        self._labels: dict[float, str] = {}
+        terms = self._make_terms(settings.coupling.lines)
+        outer = [k for p, k in self._columns if p == "outer"]
+        self.rule = CombinationRule(tuple(outer), z, self.bpfo_per_rpm, tuple(sorted(self.pairs)), terms=terms)
+        self._labels = {self.rule._line[f]: name for f, name in self._labels.items()}
+        self.speeds_rpm = self._speeds()
+        self.lower = np.array([settings.process.floor(k) for k in self.orders])
+        self.upper = np.array([min(float(self.surrogates[src].max_amplitude_um(k, self.speeds_rpm).min())
+                                   for src in sources(p)) for p, k in self._columns])
+        self.constraints = self._constraints()
+        self._linear = _linear_of(self.surrogates, self.speeds_rpm)
+        self.statistical = False
+        self.kappa2 = np.ones(len(self.constraints))
+
+    # ---------------------------------------------------------------- the parts
+    @property
+    def columns(self) -> list[tuple[str, int]]:
+        return list(self._columns)
+
+    def part_columns(self, part: str) -> list[int]:
+        """Indices of one part's amplitudes in the decision vector."""
+        return [j for j, (p, _) in enumerate(self._columns) if p == part]
+
+    def main_line(self, j: int) -> tuple[int, float]:
+        """(l, frequency per rpm [Hz/rpm]) of amplitude ``j``'s main line: l Z f_c (outer race), l Z f_i +/- f_s
+        (inner race, its radial line), k f_b + f_c (a ball order k: the forward whirl; the backward one lies 2 f_c
+        below, the axial line f_c below)."""
+        part, k = self._columns[j]
+        if part == "outer":
+            return super().main_line(j)
+        term = next(t for t in self.terms if t.column == j and (part != "ball" or t.key[0] == "ball:forward"))
+        return (line_of(k, self.ball_count) if part == "inner" else 1), term.rms_hz_per_rpm[0]
+
+    def roundness_only_um(self, settings: Settings | None = None) -> np.ndarray:
+        """What roundness and contact alone would allow each amplitude [um] (FGC2's reference): the cost model's
+        optimum under the plain requirements only (every vibration and coupling limit dropped), by IPOPT."""
+        import casadi as ca
+
+        settings = settings or self.settings
+        plain = [i for i, c in enumerate(self.constraints) if c.kind in (Kind.ROUNDNESS, Kind.CONTACT)]
+        rows = np.array([self._plain_row(self.constraints[i]) / self.constraints[i].limit for i in plain])
+        a = ca.MX.sym("a", len(self.orders))
+        nlp = {"x": a, "f": self.cost_expression(a), "g": ca.mtimes(ca.DM(rows), a)}
+        solver = ca.nlpsol("roundness_only", "ipopt", nlp, {"ipopt.print_level": 0, "print_time": False,
+                                                             "ipopt.sb": "yes", "ipopt.tol": 1e-10})
+        ubg = self.upper_bounds(settings)[plain]
+        sol = solver(x0=self.lower, lbx=self.lower, ubx=self.upper, lbg=-np.inf, ubg=ubg)
+        if not solver.stats().get("success", False):
+            from surrogate.errors import SolverError
+
+            raise SolverError(f"IPOPT (roundness-only reference) failed: {solver.stats().get('return_status')}; "
+                              "no spec written")
+        return np.array(sol["x"]).ravel()
+
+    def _surrogate_response(self) -> SurrogateResponse:
+        if "_nonlinear" not in self.__dict__:
+            self._nonlinear = PartResponse(self.surrogates)
+        return self._nonlinear
+
+    def _intermodulating(self) -> list[int]:
+        return self.part_columns("outer")
+
+    def _make_terms(self, lines: int) -> tuple[Term, ...]:
+        z, out = self.ball_count, []
+        for j, (part, k) in enumerate(self._columns):
+            if part == "outer":
+                t = Term.outer(j, k, z, self.bpfo_per_rpm, lines)
+                for m in range(1, lines + 1):
+                    self._labels[m * self.bpfo_per_rpm] = f"l{m}"
+                out.append(t)
+                continue
+            for src in sources(part):
+                s = self.surrogates[src]
+                i = s._order_index(k)
+                hz = {}
+                for name in ("radial_rms", "axial_rms") + LINE_OUTPUTS:
+                    o = QUANTITIES.index(name)
+                    h, sb = int(s.harmonic_[i, o]), int(s.sideband_[i, o])
+                    hz[name] = s.frf_.line_hz_per_rpm(h, sb)
+                    self._labels.setdefault(hz[name], _line_name(part, h, sb))
+                if part == "inner":
+                    r = k % z
+                    whirl = FORWARD if r == 1 else BACKWARD if r == z - 1 else None
+                    share = 1.0
+                else:
+                    pattern = src.split(":")[1]
+                    whirl = {"forward": FORWARD, "backward": BACKWARD}.get(pattern)
+                    share = 1.0 / z  # random ball phases: |S|^2 has mean Z against Z^2 for the pattern
+                out.append(Term(j, (src, k), (hz["radial_rms"], hz["axial_rms"]), whirl,
+                                {o: hz[o] for o in LINE_OUTPUTS if int(o[1]) <= lines}, share))
+        return tuple(out)
+
+    def _negligible(self, term: int, speed_rpm: float, output: str) -> bool:
+        """A ball or inner-race response whose output stays below ``NEGLIGIBLE_UM`` both by its sensitivity and by
+        the surrogate at the upper bound (a ball's odd orders change no diameter: every output is zero)."""
+        t = self.terms[term]
+        if isinstance(t.key, (int, np.integer)):
+            return False
+        top = float(self.upper[t.column])
+        if self._linear.gain(t.key, speed_rpm, output) * top >= NEGLIGIBLE_UM:
+            return False
+        cache = self.__dict__.setdefault("_at_top", {})
+        if t.key not in cache:
+            src, k = t.key
+            pred = self.surrogates[src].predict(k, np.full(len(self.speeds_rpm), top), self.speeds_rpm)
+            cache[t.key] = {o: dict(zip(self.speeds_rpm.tolist(), v)) for o, v in pred.values.items()}
+        return cache[t.key][output].get(float(speed_rpm), np.inf) < NEGLIGIBLE_UM
+
+    def _line_label(self, hz_per_rpm: float, harmonic: int) -> str:
+        return self._labels.get(hz_per_rpm, f"l{harmonic}")
+
+    def _line_words(self, c: Constraint) -> str:
+        label = c.detail.get("label", "")
+        if label.startswith("l"):
+            return super()._line_words(c)
+        part, _, formula = label.partition(":")
+        return f"{PART_WORDS[part]}' line {formula}" if part == "ball" else f"{PART_WORDS[part]}'s line {formula}"
+
+    def _plain_constraints(self) -> list[Constraint]:
+        lim = self.settings.limits
+        out = [Constraint(f"roundness:{p}", Kind.ROUNDNESS, lim.roundness_limit_um, "um", None, {"part": p})
+               for p in self.parts]
+        out.append(Constraint("contact", Kind.CONTACT, self.contact_limit_um(lim), "um", None,
+                              {"meaning": "largest loss of approach at one ball: outer + inner + 2 x the balls' "
+                                          "even orders"}))
+        return out
+
+    def _plain_row(self, c: Constraint) -> np.ndarray:
+        if c.kind == Kind.ROUNDNESS:
+            return np.array([2.0 if p == c.detail["part"] else 0.0 for p, _ in self._columns])
+        return np.array([contact_weight(p, k) for p, k in self._columns])
+
+    def contact_limit_um(self, limits) -> float:
+        return contact_limit_um(limits.contact_fraction, self.preload_deflection_um,
+                                self.system.bearing.contact_angle)
+
+
+def contact_weight(part: str, order: int) -> float:
+    """How much of an amplitude [um] of ``part``'s order reaches the approach of one ball's contacts: 1 on a race,
+    2 for an even ball order (both of its contacts), 0 for an odd one (it changes no diameter)."""
+    if part != "ball":
+        return 1.0
+    return 2.0 if order % 2 == 0 else 0.0
+
+
+def _line_name(part: str, harmonic: int, sideband: int) -> str:
+    """``inner:1Zfi+fs``, ``inner:2Zfi``, ``ball:2fb+fc``, ``ball:4fb``: a line in a constraint's name."""
+    sign = {1: "+", -1: "-", 0: ""}[int(math.copysign(1, sideband)) if sideband else 0]
+    if part == "inner":
+        base = "" if harmonic == 0 else f"{harmonic}Zfi"
+        side = f"{sign}fs" if sideband else ""
+        return f"inner:{base}{side}".replace(":+", ":")
+    side = f"{sign}fc" if sideband else ""
+    return f"ball:{harmonic}fb{side}"
+
+
+__all__ = ["PARTS", "WholeBearingProblem", "builtin_part_surrogates", "contact_weight", "sources"]

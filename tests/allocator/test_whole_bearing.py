@@ -1,0 +1,174 @@
+"""The whole bearing: outer race, inner race and balls allocated together under one set of limits."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from allocator.combination import BACKWARD, FORWARD, CombinationRule, Kind, Term
+from allocator.settings import Settings, with_overrides
+from allocator.solvers import convex_values, solve
+from allocator.spec import Spec, build_spec
+from allocator.whole_bearing import WholeBearingProblem, builtin_part_surrogates, contact_weight
+from surrogate.errors import InvalidInputError
+from surrogate.physics.system import System
+
+PARTS = ("outer", "inner", "ball")
+
+
+@pytest.fixture(scope="module")
+def whole():
+    settings = with_overrides(Settings(), parts=PARTS)
+    problem = WholeBearingProblem(System(), builtin_part_surrogates(PARTS), settings)
+    result, check = solve(problem)
+    return problem, result, check
+
+
+def test_lines_of_different_parts_add_in_mean_square_and_one_line_coherently():
+    """Two responses on one frequency and whirl add coherently, whatever part they come from; an inner-race line
+    beside an outer-race line of another frequency adds in mean square; an unknown whirl counts in both sums."""
+    bpfo = 0.0571
+    outer = Term.outer(0, 7, 8, bpfo)  # forward whirl at 8 f_c
+    same = Term(1, ("inner", 7), (bpfo, bpfo), FORWARD, {"l1_radial": bpfo, "l1_axial": bpfo})
+    other = Term(2, ("inner", 9), (0.0833, 0.0762), BACKWARD, {"l1_radial": 0.0833, "l1_axial": 0.0762})
+    weak = Term(3, ("ball:in_phase", 2), (0.12, 0.11), None, {"l1_radial": 0.12, "l1_axial": 0.11})
+    rule = CombinationRule((7,), 8, bpfo, terms=(outer, same, other, weak))
+    y = np.array([1.0, 2.0, 4.0, 0.5])
+    # (1 + 2) coherent, 4 alone, 0.5 in both whirls of its own line
+    assert rule.rms_squared(Kind.RADIAL, 5000.0, y) == pytest.approx(3.0 ** 2 + 4.0 ** 2 + 2 * 0.5 ** 2)
+    # axially 7's and the first inner order's lines coincide too; the others are separate lines
+    assert rule.rms_squared(Kind.AXIAL, 5000.0, y) == pytest.approx(3.0 ** 2 + 4.0 ** 2 + 0.5 ** 2)
+    # a coupling line takes only the responses on it
+    blocks, squared = rule.blocks(Kind.COUPLING, 5000.0, direction="radial", hz_per_rpm=bpfo)
+    assert not squared and [b[0] for b in blocks] == ["l1_radial"]
+    np.testing.assert_allclose(blocks[0][1], [[1.0, 1.0, 0.0, 0.0]])
+    blocks, _ = rule.blocks(Kind.COUPLING, 5000.0, direction="radial", hz_per_rpm=0.12)
+    np.testing.assert_allclose(blocks[0][1], [[0.0, 0.0, 0.0, math.sqrt(2.0)]])
+
+
+def test_contact_weights_follow_the_balls_diameter():
+    assert [contact_weight("outer", 3), contact_weight("inner", 3)] == [1.0, 1.0]
+    assert [contact_weight("ball", 2), contact_weight("ball", 3)] == [2.0, 0.0]
+
+
+def test_every_backend_evaluates_the_same_whole_bearing_rule(whole):
+    """CasADi (linear responses), cvxpy and numpy give the same normalised constraints of the joint problem."""
+    import cvxpy as cp
+
+    problem, _, _ = whole
+    ev = problem.evaluator(problem._linear)
+    rng = np.random.default_rng(7)
+    a = rng.uniform(0.002, 0.02, len(problem.orders))
+    g_numpy = problem.linear_constraint_values(a)
+    # the CasADi form leaves out responses below 1e-9 um (the balls' odd orders): equal to that
+    np.testing.assert_allclose(np.array(ev(a)[0]).ravel(), g_numpy, rtol=1e-6)
+    values = convex_values(problem, cp.Constant(a), problem._linear, problem.equivalent_amplitudes(a))
+    g_cvxpy = np.array([float(v.value) / c.limit for v, c in zip(values, problem.constraints)])
+    g_cvxpy = np.array([x ** 2 if problem.squared(c) else x for x, c in zip(g_cvxpy, problem.constraints)])
+    np.testing.assert_allclose(g_cvxpy, g_numpy, rtol=1e-9)
+    assert g_numpy.max() > 0.1
+    # the nonlinear surrogates agree with their sensitivities at small amplitudes
+    g_nl = np.array(problem.evaluator()(np.full(len(problem.orders), 1e-3))[0]).ravel()
+    g_lin = problem.linear_constraint_values(np.full(len(problem.orders), 1e-3))
+    assert np.max(np.abs(g_nl - g_lin)) < 1e-3 * max(1.0, g_lin.max())
+
+
+def test_the_joint_problem_holds_every_part_and_shares_the_limits(whole):
+    problem, result, check = whole
+    assert [p for p, _ in problem.columns][:1] == ["outer"] and set(p for p, _ in problem.columns) == set(PARTS)
+    names = [c.name for c in problem.constraints]
+    assert {"roundness:outer", "roundness:inner", "roundness:ball", "contact"} <= set(names)
+    # the inner race's and the balls' lines cross the 571 Hz band at their own speeds
+    assert any(":inner:" in n for n in names if n.startswith("coupling"))
+    assert any(":ball:2fb+fc:" in n for n in names if n.startswith("coupling"))
+    a = result.amplitudes_um
+    g = np.array(problem._evaluator_cached()(a)[0]).ravel()
+    assert np.all(g <= problem.upper_bounds() * (1 + 1e-6))
+    contact = next(i for i, c in enumerate(problem.constraints) if c.kind == Kind.CONTACT)
+    want = sum(contact_weight(p, k) * a[j] for j, (p, k) in enumerate(problem.columns))
+    assert problem.physical_values(g)[contact] == pytest.approx(want, rel=1e-9)
+    ball = problem.part_columns("ball")
+    even = [a[j] for j in ball if problem.orders[j] % 2 == 0]
+    odd = [a[j] for j in ball if problem.orders[j] % 2 == 1]
+    assert max(even) < 0.5 * min(odd)  # even ball orders move both contacts and make lines; odd ones neither
+    ball_round = next(i for i, c in enumerate(problem.constraints) if c.name == "roundness:ball")
+    assert g[ball_round] == pytest.approx(1.0, rel=1e-6)  # the odd orders take what roundness leaves
+    assert check is not None and check["max_relative_difference"] < 0.05
+
+
+def test_the_whole_bearing_spec_holds_one_table_per_part(whole, tmp_path):
+    problem, result, check = whole
+    spec = build_spec(problem, result, check)
+    doc = spec.to_document()
+    assert set(doc["parts"]) == set(PARTS) and "orders" not in doc
+    assert doc["limits"]["limits"]["parts"] == list(PARTS)
+    back = Spec.load(spec.save(tmp_path / "spec.json"))
+    assert back.to_document() == doc
+    for part, table in back.parts.items():
+        cols = problem.part_columns(part)
+        np.testing.assert_allclose(table.amplitudes_um, result.amplitudes_um[cols])
+        assert table.roundness_tolerance_um == pytest.approx(2 * result.amplitudes_um[cols].sum())
+    assert back.part("ball").order_numbers == back.order_numbers
+    with pytest.raises(InvalidInputError, match="part = 'cage'"):
+        back.part("cage")
+    text = back.table()
+    assert "inner race:" in text and "balls" in text
+    rows = back.csv().splitlines()
+    assert rows[0].startswith("part,order") and len(rows) == 1 + len(problem.orders)
+    # a part's table edited to break its roundness is refused by name
+    bad = json.loads(json.dumps(doc))
+    bad["parts"]["inner"]["roundness_tolerance_um"] = 9.0
+    with pytest.raises(InvalidInputError, match="parts.inner.roundness_tolerance_um"):
+        Spec.from_document(bad)
+    bad = json.loads(json.dumps(doc))
+    del bad["parts"]["ball"]
+    with pytest.raises(InvalidInputError, match="parts"):
+        Spec.from_document(bad)
+
+
+def test_one_part_keeps_the_layout_of_one_part(builtin):
+    from allocator import allocate
+
+    doc = allocate(cross_check=False).spec.to_document()
+    assert "parts" not in doc and "orders" in doc and "parts" not in doc["limits"]["limits"]
+
+
+@pytest.mark.parametrize("value, needle", [
+    ("inner,ball", "must include outer"),
+    ("outer,cage", "must name parts among outer, inner, ball"),
+    ("outer,outer", "must not repeat a part"),
+])
+def test_bad_parts_are_refused_by_name(value, needle):
+    with pytest.raises(InvalidInputError, match=needle) as exc:
+        with_overrides(Settings(), parts=value)
+    assert exc.value.field == "limits.parts"
+
+
+def test_a_whole_bearing_allocation_needs_a_surrogate_per_part():
+    from allocator import allocate
+
+    settings = with_overrides(Settings(), parts=PARTS)
+    with pytest.raises(InvalidInputError, match="must be worst with several parts"):
+        allocate(settings=with_overrides(settings, combination="statistical"))
+    with pytest.raises(InvalidInputError, match="allocates the outer race alone"):
+        allocate(settings=settings, process="auto")
+    with pytest.raises(InvalidInputError, match="must be one of the sources"):
+        allocate(settings=settings, part_surrogates={"cage": "x"})
+    sur = builtin_part_surrogates(("outer", "inner"))
+    with pytest.raises(InvalidInputError, match="must model inner"):
+        WholeBearingProblem(System(), {**sur, "inner": sur["outer"]}, with_overrides(Settings(), parts="outer,inner"))
+
+
+def test_jobs_built_for_the_outer_race_alone_refuse_a_whole_bearing_spec(whole):
+    from allocator.shopfloor.check import checker
+    from allocator.shopfloor.processes import select_processes
+    from allocator.verification import verify
+
+    problem, result, check = whole
+    spec = build_spec(problem, result, check)
+    for job in (lambda: verify(spec), lambda: select_processes(spec), lambda: spec.drawing(),
+                lambda: checker(spec, accept="function")):
+        with pytest.raises(InvalidInputError, match="of a whole-bearing spec is not built yet"):
+            job()
+    assert checker(spec, accept="spec") is not None  # an outer ring against the outer race's table
