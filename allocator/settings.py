@@ -408,7 +408,7 @@ class Settings:
             out = {}
             for f in fields(obj):
                 val = getattr(obj, f.name)
-                if val is None or (f.name == "parts" and val == ("outer",)):  # one part: the layout of one part
+                if val is None:
                     continue
                 if f.name == "avoid":
                     val = [{"frequency_hz": b.frequency_hz, "margin": b.margin} for b in val]

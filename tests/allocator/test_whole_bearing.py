@@ -131,7 +131,7 @@ def test_one_part_keeps_the_layout_of_one_part(builtin):
     from allocator import allocate
 
     doc = allocate(cross_check=False).spec.to_document()
-    assert "parts" not in doc and "orders" in doc and "parts" not in doc["limits"]["limits"]
+    assert "parts" not in doc and "orders" in doc and doc["limits"]["limits"]["parts"] == ["outer"]
 
 
 @pytest.mark.parametrize("value, needle", [
