@@ -179,6 +179,10 @@ class AllocationProblem:
         self.surrogate = surrogate
         self.settings = settings
         lim = settings.limits
+        if len(lim.parts) > 1:
+            raise InvalidInputError("limits.parts", ",".join(lim.parts), "are allocated by the whole-bearing problem "
+                                    "(allocator.allocate builds it); this job allocates the outer race alone: give "
+                                    "limits.parts = [\"outer\"]")
         z = system.bearing.ball_count
         order_max = lim.top_order(z)
         self.orders = lim.order_list(z)

@@ -172,3 +172,12 @@ def test_jobs_built_for_the_outer_race_alone_refuse_a_whole_bearing_spec(whole):
         with pytest.raises(InvalidInputError, match="of a whole-bearing spec is not built yet"):
             job()
     assert checker(spec, accept="spec") is not None  # an outer ring against the outer race's table
+
+
+def test_a_job_of_the_outer_race_alone_refuses_several_parts(builtin):
+    """Sweeps and other jobs build the outer race's problem: with several parts they refuse instead of allocating
+    the outer race alone against limits meant for the whole bearing."""
+    from allocator.problem import AllocationProblem
+
+    with pytest.raises(InvalidInputError, match="are allocated by the whole-bearing problem"):
+        AllocationProblem(System(), builtin, with_overrides(Settings(), parts=PARTS))
