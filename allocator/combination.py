@@ -309,13 +309,10 @@ class CombinationRule:
             outputs = self.coupling_outputs(direction, hz_per_rpm)
         out = []
         for o in outputs:
-            if statistical:
+            if statistical:  # each response on the line its own row, at its mean-square share
                 w_o, w_e = self.coupling_weights(direction, hz_per_rpm, o)
-                w_o, w_e = (w_o > 0) * np.sqrt([t.mean_square_share for t in self.terms]), \
-                    (w_e > 0) * 1.0
-                n_o, n_e = len(w_o), len(w_e)
-                out.append((o, np.vstack([np.diag(w_o), np.zeros((n_e, n_o))]),
-                            np.vstack([np.zeros((n_o, n_e)), np.diag(w_e)])))
+                share = np.sqrt([t.mean_square_share for t in self.terms])
+                out.append((o, *_own_rows((w_o > 0) * share, (w_e > 0) * 1.0)))
             else:
                 w_o, w_e = self.coupling_weights(direction, hz_per_rpm, o if hz_per_rpm is not None else None)
                 out.append((o, w_o[None, :], w_e[None, :]))
@@ -331,10 +328,7 @@ class CombinationRule:
         (:meth:`order_scales`)."""
         kind = Kind(kind)
         if statistical:
-            s_o, s_e = self.order_scales(kind, speed_rpm)
-            n_o, n_e = len(s_o), len(s_e)
-            return (np.vstack([np.diag(s_o), np.zeros((n_e, n_o))]),
-                    np.vstack([np.zeros((n_o, n_e)), np.diag(s_e)]), True)
+            return (*_own_rows(*self.order_scales(kind, speed_rpm)), True)
         if kind.is_rms:
             m_o, m_e = self.line_matrices(kind, speed_rpm)
             return m_o, m_e, True
@@ -405,6 +399,13 @@ class CombinationRule:
     def contact(a):
         """The worst-case waviness at one ball, sum A_k [um] (its limit carries the cos(alpha_0))."""
         return matvec(np.ones((1, _length(a))), a)[0]
+
+
+def _own_rows(s_o: np.ndarray, s_e: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(M_responses, M_equivalent) that put every response, then every equivalent order, on a row of its own,
+    scaled by ``s_o`` and ``s_e`` (the statistical mode: no two phasors add coherently)."""
+    n_o, n_e = len(s_o), len(s_e)
+    return (np.vstack([np.diag(s_o), np.zeros((n_e, n_o))]), np.vstack([np.zeros((n_o, n_e)), np.diag(s_e)]))
 
 
 def _length(y) -> int:

@@ -68,12 +68,13 @@ def resolve_surrogate(system: System, settings: Settings, surrogate=None, progre
     return model, _source(model, "built", str(where))
 
 
-def resolve_part_surrogates(system: System, settings: Settings, outer: WavinessSurrogate,
-                            part_surrogates=None) -> dict[str, WavinessSurrogate]:
-    """Every surrogate a whole-bearing allocation needs (``limits.parts``; :func:`allocator.whole_bearing.sources`):
-    ``part_surrogates`` maps a source (``inner``, ``ball:forward``, ...) to a model or its file; a source not
-    given is the built-in Table 1 one when the system is Table 1's. Each is refused when trained for another
-    system."""
+def resolve_part_surrogates(system: System, settings: Settings, part_surrogates=None) -> dict[str, WavinessSurrogate]:
+    """The surrogates a whole-bearing allocation needs besides the outer race's (``limits.parts``;
+    :func:`allocator.whole_bearing.sources`): ``part_surrogates`` maps a source (``inner``, ``ball:forward``, ...)
+    to a model or its file; a source not given is the built-in Table 1 one when the system is Table 1's. Each is
+    refused when trained for another system or when it does not cover the limits' orders and speeds (before the
+    outer race's surrogate is built: no campaign is run for an allocation that cannot go on)."""
+    from .problem import check_covers
     from .whole_bearing import PART_WORDS, builtin_part_surrogates, sources
 
     given = dict(part_surrogates or {})
@@ -82,7 +83,7 @@ def resolve_part_surrogates(system: System, settings: Settings, outer: WavinessS
     if unknown:
         raise InvalidInputError("part_surrogates", unknown[0], f"must be one of the sources the parts need: "
                                 f"{', '.join(wanted) or 'none (limits.parts is outer alone)'}")
-    out = {"outer": outer}
+    out = {}
     h = system_hash(system)
     for src in wanted:
         model = given.get(src)
@@ -100,6 +101,7 @@ def resolve_part_surrogates(system: System, settings: Settings, outer: WavinessS
         if model.system_hash_ != h:
             raise InvalidInputError(f"part_surrogates[{src!r}]", model.system_hash_[:12], "was trained for another "
                                     "bearing or operating point than the system")
+        check_covers(model, settings.limits, system.bearing.ball_count, f"{src} surrogate")
         out[src] = model
     return out
 
@@ -220,13 +222,13 @@ def allocate(system: System | None = None, settings: Settings | None = None, *, 
     if part_surrogates and not whole:
         raise InvalidInputError("part_surrogates", ", ".join(part_surrogates), "need limits.parts beyond outer "
                                 "(e.g. outer, inner, ball)")
+    others = resolve_part_surrogates(system, settings, part_surrogates) if whole else {}
     model, source = resolve_surrogate(system, settings, surrogate, progress=progress, workers=workers,
                                       report=report)
     if whole:
         from .whole_bearing import WholeBearingProblem
 
-        problem = WholeBearingProblem(system, resolve_part_surrogates(system, settings, model, part_surrogates),
-                                      settings)
+        problem = WholeBearingProblem(system, {"outer": model, **others}, settings)
     else:
         problem = AllocationProblem(system, model, settings)
     if process is not None:
@@ -259,8 +261,7 @@ def problem_for_spec(spec: Spec) -> AllocationProblem:
         return AllocationProblem(spec.system, surrogate_for_spec(spec), spec.settings)
     from .whole_bearing import WholeBearingProblem
 
-    outer = surrogate_for_spec(spec)
-    surrogates = resolve_part_surrogates(spec.system, spec.settings, outer)
+    surrogates = {"outer": surrogate_for_spec(spec), **resolve_part_surrogates(spec.system, spec.settings)}
     for src, rec in (spec.part_surrogates or {}).items():
         if src in surrogates and surrogates[src].system_hash_ != rec.get("config_hash"):
             raise InvalidInputError("part_surrogates", src, "the spec's surrogate of this part is not available "

@@ -94,6 +94,23 @@ def _distinct(speeds: list[float]) -> np.ndarray:
     return np.array(out)
 
 
+def check_covers(surrogate: WavinessSurrogate, limits, ball_count: int, name: str = "surrogate") -> None:
+    """Refuse limits whose orders or speed range the surrogate ``name`` was not trained on, naming the key."""
+    orders = limits.order_list(ball_count)
+    trained = set(int(k) for k in surrogate.orders_)
+    missing = [k for k in orders if k not in trained]
+    if missing:
+        raise InvalidInputError("limits.orders" if limits.orders else "limits.order_max",
+                                list(limits.orders) if limits.orders else limits.top_order(ball_count),
+                                f"orders {missing[0]}..{missing[-1]} are not in the {name} "
+                                f"(trained {min(trained)}-{max(trained)})")
+    lo, hi = limits.speed_range_rpm
+    s_lo, s_hi = float(surrogate.speeds_rpm_[0]), float(surrogate.speeds_rpm_[-1])
+    if lo < s_lo * (1 - 1e-12) or hi > s_hi * (1 + 1e-12):
+        raise InvalidInputError("limits.speed_range_rpm", [lo, hi],
+                                f"must lie inside the {name}'s trained speeds {s_lo:g}-{s_hi:g} rpm")
+
+
 class InfeasibleError(InvalidInputError):
     """Requirements that no allowed spectrum can meet; the message names the constraint and the numbers."""
 
@@ -184,26 +201,14 @@ class AllocationProblem:
                                     "(allocator.allocate builds it); this job allocates the outer race alone: give "
                                     "limits.parts = [\"outer\"]")
         z = system.bearing.ball_count
-        order_max = lim.top_order(z)
         self.orders = lim.order_list(z)
-        trained = set(int(k) for k in surrogate.orders_)
-        missing = [k for k in self.orders if k not in trained]
-        if missing:
-            raise InvalidInputError("limits.orders" if lim.orders else "limits.order_max",
-                                    list(lim.orders) if lim.orders else order_max,
-                                    f"orders {missing[0]}..{missing[-1]} are not in the surrogate "
-                                    f"(trained {min(trained)}-{max(trained)})")
+        check_covers(surrogate, lim, z)
         self.ball_count = z
         self.line_of = {k: line_of(k, z) for k in self.orders}
         asm = Assembly.build(system)
         self.equilibrium = static_equilibrium(asm)
         self.preload_deflection_um = asm.preload_deflection * 1e6
         self.bpfo_per_rpm = surrogate.frf_.bpfo_per_rpm
-        lo, hi = lim.speed_range_rpm
-        s_lo, s_hi = float(surrogate.speeds_rpm_[0]), float(surrogate.speeds_rpm_[-1])
-        if lo < s_lo * (1 - 1e-12) or hi > s_hi * (1 + 1e-12):
-            raise InvalidInputError("limits.speed_range_rpm", [lo, hi],
-                                    f"must lie inside the surrogate's trained speeds {s_lo:g}-{s_hi:g} rpm")
         self.bands = self._bands()
         self.intermodulation_coefficient = intermodulation_coefficient(asm)  # [1/um]
         self.pairs = self._pairs() if settings.limits.intermodulation else {}

@@ -581,12 +581,13 @@ class Spec:
 
     @property
     def order_numbers(self) -> list[int]:
-        return [o.order for o in self.orders]
+        """The outer race's orders."""
+        return self.parts["outer"].order_numbers
 
     @property
     def amplitudes_um(self) -> np.ndarray:
         """Allowed amplitude per order of :attr:`order_numbers` [um]."""
-        return np.array([o.max_amplitude_um for o in self.orders])
+        return self.parts["outer"].amplitudes_um
 
     @property
     def forbidden_order_numbers(self) -> list[int]:

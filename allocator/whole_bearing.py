@@ -36,7 +36,7 @@ from surrogate.physics.waviness import BALL_PATTERNS
 
 from .combination import BACKWARD, FORWARD, CombinationRule, Kind, Term, line_of
 from .problem import (NEGLIGIBLE_UM, AllocationProblem, Constraint, LinearResponse, SurrogateResponse,
-                      contact_limit_um, intermodulation_coefficient)
+                      check_covers, intermodulation_coefficient)
 from .settings import PARTS, Settings
 
 PART_WORDS = {"outer": "outer race", "inner": "inner race", "ball": "balls"}
@@ -87,14 +87,11 @@ class PartResponse(SurrogateResponse):
 
 def _linear_of(surrogates: dict[str, WavinessSurrogate], rpms) -> LinearResponse:
     """Small-amplitude sensitivities of every source, keyed like :class:`PartResponse` rows."""
-    tables = {src: s.sensitivity_table(s.orders_, rpms) for src, s in surrogates.items()}
+    each = {src: LinearResponse.of_surrogate(s, rpms) for src, s in surrogates.items()}
 
     def gains(key, rpm, output):
         src, order = ("outer", key) if isinstance(key, (int, np.integer)) else key
-        k = (int(order), float(rpm))
-        if k not in tables[src]:
-            tables[src].update(surrogates[src].sensitivity_table([order], [rpm]))
-        return tables[src][k][output]
+        return each[src].gain(order, rpm, output)
 
     return LinearResponse(gains)
 
@@ -143,18 +140,8 @@ class WholeBearingProblem(AllocationProblem):
         part_orders = lim.order_list(z)
         self._columns = [(p, k) for p in self.parts for k in part_orders]
         self.orders = [k for _, k in self._columns]
-        lo, hi = lim.speed_range_rpm
-        for src in {src for p in self.parts for src in sources(p)}:
-            s = self.surrogates[src]
-            missing = [k for k in part_orders if k not in set(int(x) for x in s.orders_)]
-            if missing:
-                raise InvalidInputError("limits.orders" if lim.orders else "limits.order_max",
-                                        list(lim.orders) if lim.orders else lim.top_order(z),
-                                        f"orders {missing[0]}..{missing[-1]} are not in the {src} surrogate")
-            s_lo, s_hi = float(s.speeds_rpm_[0]), float(s.speeds_rpm_[-1])
-            if lo < s_lo * (1 - 1e-12) or hi > s_hi * (1 + 1e-12):
-                raise InvalidInputError("limits.speed_range_rpm", [lo, hi], f"must lie inside the {src} "
-                                        f"surrogate's trained speeds {s_lo:g}-{s_hi:g} rpm")
+        for src in sorted({src for p in self.parts for src in sources(p)}):
+            check_covers(self.surrogates[src], lim, z, f"{src} surrogate")
         self.line_of = {k: line_of(k, z) for k in part_orders}
         asm = Assembly.build(system)
         self.equilibrium = static_equilibrium(asm)
@@ -227,12 +214,11 @@ class WholeBearingProblem(AllocationProblem):
 
     def _make_terms(self, lines: int) -> tuple[Term, ...]:
         z, out = self.ball_count, []
+        for m in range(1, lines + 1):
+            self._labels[m * self.bpfo_per_rpm] = f"l{m}"
         for j, (part, k) in enumerate(self._columns):
             if part == "outer":
-                t = Term.outer(j, k, z, self.bpfo_per_rpm, lines)
-                for m in range(1, lines + 1):
-                    self._labels[m * self.bpfo_per_rpm] = f"l{m}"
-                out.append(t)
+                out.append(Term.outer(j, k, z, self.bpfo_per_rpm, lines))
                 continue
             for src in sources(part):
                 s = self.surrogates[src]
@@ -294,10 +280,6 @@ class WholeBearingProblem(AllocationProblem):
         if c.kind == Kind.ROUNDNESS:
             return np.array([2.0 if p == c.detail["part"] else 0.0 for p, _ in self._columns])
         return np.array([contact_weight(p, k) for p, k in self._columns])
-
-    def contact_limit_um(self, limits) -> float:
-        return contact_limit_um(limits.contact_fraction, self.preload_deflection_um,
-                                self.system.bearing.contact_angle)
 
 
 def contact_weight(part: str, order: int) -> float:

@@ -27,13 +27,14 @@ FLAGS = {
     "order": "--orders", "directory": "--out", "path": "--out", "out": "--out",
     "grid.orders": "--orders", "uncertainty_um": "--uncertainty-um", "units": "--units",
     "resolution_um": "--resolution-um", "accept": "--accept", "trust_edited": "--trust-edited", "process": "--process",
+    "part_surrogates": "--part-surrogate",
     "capability_factor": "--capability-factor", "grid.amplitudes": "--amplitude-um", "grid.speeds": "--speed-rpm",
 }
 """Library argument -> the flag that sets it (always renamed: only the flag sets it)."""
 CONFIG_FLAGS = {
     "limits.speed_range_rpm": "--speed-rpm", "limits.speeds_rpm": "--speed-rpm", "limits.speed_points": "--speed-rpm",
     "limits.yield_target": "--yield", "limits.combination": "--combination", "coupling.avoid.frequency_hz": "--avoid-hz",
-    "coupling.avoid.margin": "--avoid-hz",
+    "coupling.avoid.margin": "--avoid-hz", "limits.parts": "--parts",
 }
 """Config key -> the what-if flag that overrides it (renamed only when that flag was given: else the key is
 what the user wrote, in the config file)."""

@@ -168,16 +168,6 @@ def import_figure() -> None:
     from matplotlib.backends import backend_agg  # noqa: F401
 
 
-def _flag_parts(text: str) -> tuple[str, ...]:
-    """``--parts outer,inner,ball`` checked under the flag's name."""
-    from ..settings import _parts
-
-    try:
-        return _parts(text)
-    except InvalidInputError as exc:
-        raise InvalidInputError("--parts", text, exc.allowed) from None
-
-
 def cmd_allocate(args) -> int:
     from ..config import load_case
     from ..pipeline import allocate
@@ -186,7 +176,7 @@ def cmd_allocate(args) -> int:
     system, settings = load_case(args.config)
     changes = {"combination": args.combination, "yield_target": args.yield_target, **limit_overrides(args)}
     if args.parts is not None:
-        changes["parts"] = _flag_parts(args.parts)
+        changes["parts"] = args.parts
     part_surrogates = {}
     for item in args.part_surrogate or ():
         src, eq, path = item.partition("=")

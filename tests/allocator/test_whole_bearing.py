@@ -181,3 +181,17 @@ def test_a_job_of_the_outer_race_alone_refuses_several_parts(builtin):
 
     with pytest.raises(InvalidInputError, match="are allocated by the whole-bearing problem"):
         AllocationProblem(System(), builtin, with_overrides(Settings(), parts=PARTS))
+
+
+def test_a_part_surrogate_that_cannot_cover_the_orders_stops_before_any_build(monkeypatch):
+    """Orders past the built-in inner race's are refused before the outer race's surrogate is resolved (which
+    would run a campaign for orders the built-in outer surrogate lacks)."""
+    import allocator.pipeline as pipeline
+
+    def no_build(*args, **kwargs):
+        raise AssertionError("the outer surrogate was resolved first")
+
+    monkeypatch.setattr(pipeline, "resolve_surrogate", no_build)
+    settings = with_overrides(Settings(), parts=PARTS, orders=tuple(range(1, 46)))
+    with pytest.raises(InvalidInputError, match="orders 41..45 are not in the inner surrogate"):
+        pipeline.allocate(settings=settings)
