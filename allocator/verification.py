@@ -65,7 +65,8 @@ def _line_value(result, line: int, direction: str) -> float:
 
 def verify(spec: Spec, samples: int = 50, seed: int = 0, progress=None, adversarial: bool = True) -> dict:
     """Simulate ``samples`` random-phase profiles of the allowed spectrum over the dense speed grid, and search
-    the phases adversarially.
+    the phases adversarially. A whole-bearing spec is verified with every part wavy at once
+    (:func:`allocator.whole_verification.verify_whole_bearing`, whose report adds ``parts`` and ``all_at_once``).
 
     Parameters
     ----------
@@ -91,7 +92,10 @@ def verify(spec: Spec, samples: int = 50, seed: int = 0, progress=None, adversar
         raise InvalidInputError("seed", seed, "must be an integer >= 0")
     if not isinstance(spec, Spec):
         raise InvalidInputError("spec", type(spec).__name__, "must be an allocator.Spec (Spec.load(path))")
-    spec.require_one_part("verify")
+    if spec.more_parts:  # the whole bearing: every part wavy at once
+        from .whole_verification import verify_whole_bearing
+
+        return verify_whole_bearing(spec, samples=samples, seed=seed, progress=progress, adversarial=adversarial)
     system = spec.system
     orders = spec.order_numbers
     amps = [a * 1e-6 for a in spec.amplitudes_um]

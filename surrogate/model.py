@@ -23,9 +23,9 @@ outer-race waviness; for the inner race's, radially at l Z f_i + s f_s with s = 
 - floor = 1e-9 of the output's largest value in the campaign keeps the logarithm finite for outputs that are
   numerically zero (a radial output of an axial order).
 
-The numpy evaluation uses scipy's ``NdBSpline``; the CasADi one ``casadi.Function.bspline`` with the same
-knots and coefficients, so both are exact evaluations of one spline (they agree to rounding) and CasADi has
-exact derivatives. Saved as gzip-compressed JSON (``FORMAT``), loadable without the campaign.
+The spline is fitted with scipy (``make_interp_spline``) and evaluated by CasADi (``casadi.Function.bspline``
+with the same knots and coefficients), numerically and symbolically: one evaluation of one spline, with exact
+derivatives, and a main job that never imports scipy.interpolate (0.6 s of a cold start). Saved as gzip-compressed JSON (``FORMAT``), loadable without the campaign.
 """
 
 from __future__ import annotations
@@ -254,13 +254,21 @@ class WavinessSurrogate:
         if not hasattr(self, "coefficients_"):
             raise InvalidInputError("surrogate", "unfitted", "call fit() or load a saved surrogate first")
 
-    def _spline(self, i: int, o: int):
-        """The numpy (scipy ``NdBSpline``) evaluation of quantity ``o`` of order index ``i``."""
-        key = (i, o)
-        if key not in self._np_splines:
-            from scipy.interpolate import NdBSpline
-            self._np_splines[key] = NdBSpline(self.knots_, self.coefficients_[i, o], self.spline_degree_)
-        return self._np_splines[key]
+    def _order_spline(self, i: int):
+        """Every quantity's spline of order index ``i`` and its slope in u, as one CasADi Function of a column
+        (u, v) -> (values, d/du), each a column over :data:`QUANTITIES` (the B-spline with the quantities as its
+        outputs: one evaluation per point for all of them). A numeric 2 x N argument evaluates N points."""
+        if i not in self._np_splines:
+            import casadi as ca
+
+            tu, tv = self.knots_
+            c = self.coefficients_[i]  # (quantity, u, v): the quantity varies fastest in CasADi's layout
+            f = ca.Function.bspline(f"order_{i}", [tu.tolist(), tv.tolist()], c.ravel(order="F").tolist(),
+                                    list(self.spline_degree_), c.shape[0], {})
+            x = ca.MX.sym("x", 2)
+            y = f(x)
+            self._np_splines[i] = ca.Function(f"order_{i}_du", [x], [y, ca.jacobian(y, x)[:, 0]])
+        return self._np_splines[i]
 
     # ------------------------------------------------------------------ domain
     def max_amplitude_um(self, order: int, rpm) -> np.ndarray:
@@ -336,16 +344,19 @@ class WavinessSurrogate:
         u0, u1 = math.log(self.amplitudes_um_[0]), math.log(self.amplitudes_um_[-1])
         uc = np.clip(u, u0, u1)
         v = rc / 1000.0
-        pts = np.stack([uc.ravel(), v.ravel()], axis=1)
         below = (u < u0).ravel()
+        spline = self._order_spline(i)
+        if a.size:
+            z_all = np.asarray(spline(np.stack([uc.ravel(), v.ravel()]))[0], dtype=float).reshape(len(QUANTITIES), -1)
+        else:
+            z_all = np.zeros((len(QUANTITIES), 0))
+        if below.any():
+            at_u0, slope_u0 = (np.asarray(r, dtype=float).reshape(len(QUANTITIES), -1) for r in
+                               spline(np.stack([np.full(below.sum(), u0), v.ravel()[below]])))
+            z_all[:, below] = at_u0 + np.clip(slope_u0, P_MIN, P_MAX) * (u.ravel()[below] - u0)
         out = {}
         for o, name in enumerate(QUANTITIES):
-            sp = self._spline(i, o)
-            z = sp(pts)
-            if below.any():
-                p0 = np.stack([np.full(below.sum(), u0), v.ravel()[below]], axis=1)
-                slope = np.clip(sp(p0, nu=(1, 0)), P_MIN, P_MAX)
-                z[below] = sp(p0) + slope * (u.ravel()[below] - u0)
+            z = z_all[o]
             lg = self.frf_.log_gain(DIRECTION[name], self.harmonic_[i, o], rc.ravel(), sideband=self.sideband_[i, o])
             y = np.maximum(np.exp(z + lg) - self.floor_um_[o], 0.0).reshape(a.shape)
             out[name] = np.where(a > 0, y, 0.0)
@@ -505,26 +516,59 @@ class WavinessSurrogate:
     def _pp_table(self, v: float) -> dict:
         """At speed v, for every (order, quantity): the spline in u in the truncated-power basis
         S(u) = w0 + w1 t + w2 t^2 + w3 t^3 + sum_j w_(3+j) (u - x_j)_+^3, t = u - x_0 (interior breaks x_j),
-        and its value and slope at u_min. One vector-valued B-spline evaluation per speed."""
-        from scipy.interpolate import BSpline
+        and its value and slope at u_min. Each of these is a linear functional of the u-spline's coefficients,
+        which at speed v are the tensor coefficients times the v-basis at v: one matrix product per speed.
 
+        The B-spline bases are CasADi's (``Function.bspline`` with unit coefficients), not scipy's: the cold main
+        job would otherwise import scipy.interpolate (0.6 s) for these few numbers."""
         cache = self._casadi.setdefault("pp", {})
         if v not in cache:
+            tv, kv = self.knots_[1], self.spline_degree_[1]
+            if not tv[kv] <= v <= tv[-kv - 1]:
+                raise InvalidInputError("speed_rpm", 1000.0 * v, f"must lie in the surrogate's range "
+                                        f"{1000.0 * tv[kv]:g} to {1000.0 * tv[-kv - 1]:g} rpm")
+            functionals, v_basis = self._pp_functionals()
+            basis = np.asarray(v_basis(v), dtype=float).ravel()
+            cu = np.moveaxis(self.coefficients_ @ basis, -1, 0)  # (n_coef_u, orders, quantities)
+            power, at_u0, slope_u0 = (np.tensordot(f, cu, axes=(-1, 0)) for f in functionals)
+            cache[v] = {"power": power, "z_u0": at_u0, "slope": slope_u0}
+        return cache[v]
+
+    def _pp_functionals(self):
+        """The rows that map u-spline coefficients to the truncated-power weights, the value and the slope at
+        u_min; and the v-basis as a CasADi Function (both built once per model)."""
+        if "pp_functionals" not in self._casadi:
+            import casadi as ca
+
             tu, tv = self.knots_
             ku, kv = self.spline_degree_
-            basis = BSpline.design_matrix(np.array([v]), tv, kv).toarray()[0]
-            cu = np.moveaxis(self.coefficients_ @ basis, -1, 0)  # (n_coef_u, orders, quantities)
-            spl = BSpline(tu, cu, ku)
-            x = self._breaks()
             if ku != 3:
                 raise InvalidInputError("spline degree", ku, "the CasADi fixed-speed form needs cubic splines")
-            first = [spl(x[0], nu=m) / math.factorial(m) for m in range(4)]
+            s = ca.MX.sym("s")
+
+            def basis(name, knots, degree, derivatives):
+                n = len(knots) - degree - 1
+                f = ca.Function.bspline(name, [[float(t) for t in knots]], np.eye(n).ravel().tolist(), [degree],
+                                        n, {})
+                outs = [f(s)]
+                for _ in range(derivatives):
+                    outs.append(ca.jacobian(outs[-1], s))
+                return ca.Function(name, [s], outs)
+
+            u_basis = basis("u_basis", tu, ku, 3)
+
+            def rows(u):
+                return [np.asarray(r, dtype=float).ravel() for r in u_basis(float(u))]
+
+            x = self._breaks()
+            first = [r / math.factorial(m) for m, r in enumerate(rows(x[0]))]
             # third-derivative jumps at the interior breaks give the truncated-power weights
-            jumps = [(spl(xj + 1e-9 * (1 + abs(xj)), nu=3) - spl(xj - 1e-9 * (1 + abs(xj)), nu=3)) / 6.0
+            jumps = [(rows(xj + 1e-9 * (1 + abs(xj)))[3] - rows(xj - 1e-9 * (1 + abs(xj)))[3]) / 6.0
                      for xj in x[1:-1]]
-            u0 = math.log(self.amplitudes_um_[0])
-            cache[v] = {"power": np.stack(first + jumps), "z_u0": spl(u0), "slope": spl(u0, nu=1)}
-        return cache[v]
+            at_u0 = rows(math.log(self.amplitudes_um_[0]))
+            self._casadi["pp_functionals"] = ((np.stack(first + jumps), at_u0[0], at_u0[1]),
+                                              basis("v_basis", tv, kv, 0))
+        return self._casadi["pp_functionals"]
 
     def _casadi_spline(self, i: int, o: int):
         import casadi as ca

@@ -275,8 +275,9 @@ def cmd_verify(args) -> int:
     if args.json:
         print_json(result)
     else:
-        print(f"{result['runs']} runs ({result['samples']} random-phase profiles x {result['speeds_checked']} "
-              f"speeds, at most 25 rpm apart with every crossing and band edge), full model")
+        per_part = f" of each of {len(result['parts'])} parts" if "parts" in result else ""
+        print(f"{result['runs']} runs ({result['samples']} random-phase profiles{per_part} x "
+              f"{result['speeds_checked']} speeds, at most 25 rpm apart with every crossing and band edge), full model")
         for k, w in result["worst"].items():
             where = f" ({w['band']}, l = {w['line']} {w['direction']})" if k == "coupling" else ""
             print(f"  {k:>8}: worst {w['value_um']:.4g} um against limit {w['limit_um']:.4g} um at "
@@ -286,6 +287,13 @@ def cmd_verify(args) -> int:
         for k, a in result.get("adversarial", {}).items():
             print(f"  {k:>8}: adversarial phases reach {a['ratio_to_limit']:.3f} of the limit at "
                   f"{a['speed_rpm']:.0f} rpm ({'pass' if a['passed'] else 'FAIL'})")
+        if "all_at_once" in result:
+            print(f"  all parts wavy at once ({', '.join(result['parts'])}; the random samples above are the parts' "
+                  "runs superposed):")
+            for c in result["all_at_once"]:
+                print(f"  {c['requirement']:>8}, {c['phases']}: {c['value_um']:.4g} um against {c['limit_um']:.4g} "
+                      f"um at {c['speed_rpm']:.0f} rpm, superposition {c['superposed_um']:.4g} um "
+                      f"({'pass' if c['passed'] else 'FAIL'})")
         print(f"  smallest ball load {result['min_ball_load_n']:.2f} N; runs with contact lost: "
               f"{result['contact_lost_runs']}")
         print("PASSED" if result["passed"] else "FAILED")

@@ -11,8 +11,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
-from scipy.special import ellipe, ellipk
 
 from ..errors import InvalidInputError
 from .system import Bearing, Material
@@ -57,8 +55,33 @@ def _constant(kappa: float, e_int: float, k_int: float, curvature_sum: float, re
     return math.pi * kappa * reduced_modulus * math.sqrt(2.0 * e_int / (9.0 * curvature_sum * k_int ** 3))
 
 
+def complete_elliptic_integrals(m: float) -> tuple[float, float]:
+    """K(m) and E(m), the complete elliptic integrals of the first and second kind (parameter m = k^2 < 1).
+
+    Gauss's arithmetic-geometric mean (Abramowitz and Stegun 17.6): a_0 = 1, b_0 = sqrt(1 - m), c_0 = sqrt(m);
+    a_(n+1) = (a_n + b_n) / 2, b_(n+1) = sqrt(a_n b_n), c_(n+1) = (a_n - b_n) / 2; then K = pi / (2 a_N) and
+    E = K (1 - sum_n 2^(n-1) c_n^2). The mean converges quadratically: five to six steps reach machine precision
+    for the ellipticities of ball bearings (k up to about 0.9999). Closed form here, not scipy.special: solving one
+    bearing's ellipticity must not cost a cold main job the 0.6 s of importing scipy (tests compare both)."""
+    if not 0.0 <= m < 1.0:
+        raise InvalidInputError("elliptic parameter m", m, "must lie in [0, 1)")
+    a, b, c2 = 1.0, math.sqrt(1.0 - m), m
+    total, weight = 0.5 * c2, 0.5
+    for _ in range(64):
+        if abs(a - b) <= 1e-16 * a:
+            break
+        a, b, c = 0.5 * (a + b), math.sqrt(a * b), 0.5 * (a - b)
+        weight *= 2.0
+        total += weight * c * c
+    k_int = math.pi / (2.0 * a)
+    return k_int, k_int * (1.0 - total)
+
+
 def exact_ellipticity(curvature_difference: float) -> tuple[float, float, float]:
     """Solve F(rho) = [(k^2 + 1) E(m) - 2 K(m)] / [(k^2 - 1) E(m)], m = 1 - 1/k^2, for k.
+
+    The right-hand side rises monotonically from 0 (k -> 1) towards 1 (k -> infinity), so bisection on ln k
+    over (1, 1000] finds the root to the last bits in about 55 halvings.
 
     Returns
     -------
@@ -69,13 +92,24 @@ def exact_ellipticity(curvature_difference: float) -> tuple[float, float, float]
         raise InvalidInputError("curvature difference F(rho)", f_rho, "must lie in (0, 1)")
 
     def residual(kappa):
-        m = 1.0 - 1.0 / kappa ** 2
-        e = ellipe(m)
-        return ((kappa ** 2 + 1) * e - 2 * ellipk(m)) / ((kappa ** 2 - 1) * e) - f_rho
+        k_int, e_int = complete_elliptic_integrals(1.0 - 1.0 / kappa ** 2)
+        return ((kappa ** 2 + 1) * e_int - 2 * k_int) / ((kappa ** 2 - 1) * e_int) - f_rho
 
-    kappa = brentq(residual, 1.0 + 1e-9, 1e3, xtol=1e-14, rtol=1e-14)
-    m = 1.0 - 1.0 / kappa ** 2
-    return kappa, float(ellipe(m)), float(ellipk(m))
+    lo, hi = math.log(1.0 + 1e-9), math.log(1e3)
+    if residual(math.exp(hi)) < 0.0:
+        raise InvalidInputError("curvature difference F(rho)", f_rho, "gives an ellipticity above 1000 (a "
+                                "degenerate groove conformity)")
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if hi - lo <= 1e-15 * abs(mid) or mid in (lo, hi):
+            break
+        if residual(math.exp(mid)) < 0.0:
+            lo = mid
+        else:
+            hi = mid
+    kappa = math.exp(0.5 * (lo + hi))
+    k_int, e_int = complete_elliptic_integrals(1.0 - 1.0 / kappa ** 2)
+    return kappa, e_int, k_int
 
 
 def race_constant(bearing: Bearing, material: Material, race: str, method: str = "exact") -> tuple[float, float]:

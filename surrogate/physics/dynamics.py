@@ -48,7 +48,10 @@ import numpy as np
 from .assembly import Assembly, Equilibrium, contact_forces
 from ..errors import InvalidInputError, SolverError
 from .kinematics import ball_spin_speed, cage_speed
-from .waviness import ball_spin_divisor
+from .waviness import RACES, Waviness, ball_spin_divisor
+
+PART_CODES = {race: code for code, race in enumerate(RACES)}
+"""The part of an order in a batch of runs with several parts wavy at once (:attr:`Batch.part`)."""
 
 DISCRETISATION_RTOL = 1e-4
 """Stated time-discretisation error of the default step (24 RK4 steps per cycle of the top frequency): halving
@@ -70,6 +73,10 @@ class Batch:
         True where the waviness is on the inner race.
     ball : ndarray (R,) of bool, optional
         True where the waviness is on the balls; ``ball_phases`` (R, Z, K) then holds each ball's phases.
+    part : ndarray (R, K) of int, optional
+        Runs with waviness on several parts at once (``Run.also``): the part of every order, 0 outer race,
+        1 inner race, 2 balls. Such a run has ``inner`` and ``ball`` False (it has no single-race period); without
+        ``part`` every order of a run is on the run's one race.
     """
 
     speed: np.ndarray
@@ -79,36 +86,46 @@ class Batch:
     inner: np.ndarray
     ball: np.ndarray | None = None
     ball_phases: np.ndarray | None = None
+    part: np.ndarray | None = None
 
     @classmethod
     def from_runs(cls, runs, ball_count: int | None = None) -> "Batch":
-        """Build from a sequence of (Waviness, speed [rad/s]) pairs (speed-only perfect runs: waviness None);
-        ``ball_count`` is needed when a run has ball waviness (its phases are per ball)."""
-        kmax = max([len(w.orders) for w, _ in runs if w is not None] + [1])
+        """Build from a sequence of (waviness, speed [rad/s]) pairs: a Waviness, a tuple of Waviness on distinct
+        parts (all wavy at once), or None (a speed-only perfect run); ``ball_count`` is needed when a run has
+        ball waviness (its phases are per ball)."""
+        parts_of = [() if w is None else ((w,) if isinstance(w, Waviness) else tuple(w)) for w, _ in runs]
+        kmax = max([sum(len(w.orders) for w in ws) for ws in parts_of] + [1])
         r = len(runs)
         orders = np.ones((r, kmax))
         amps = np.zeros((r, kmax))
         phases = np.zeros((r, kmax))
         inner = np.zeros(r, dtype=bool)
         ball = np.zeros(r, dtype=bool)
-        has_ball = any(w is not None and w.race == "ball" for w, _ in runs)
+        has_ball = any(w.race == "ball" for ws in parts_of for w in ws)
         if has_ball and ball_count is None:
             raise InvalidInputError("ball_count", None, "is needed to build a batch with ball waviness")
         ball_phases = np.zeros((r, ball_count, kmax)) if has_ball else None
+        several = any(len(ws) > 1 for ws in parts_of)
+        part = np.zeros((r, kmax), dtype=int) if several else None
         speed = np.empty(r)
-        for i, (w, s) in enumerate(runs):
+        for i, ((_, s), ws) in enumerate(zip(runs, parts_of)):
             speed[i] = s
-            if w is None:
-                continue
-            n = len(w.orders)
-            orders[i, :n] = w.orders
-            amps[i, :n] = w.amplitudes
-            phases[i, :n] = w.phases
-            inner[i] = w.race == "inner"
-            if w.race == "ball":
-                ball[i] = True
-                ball_phases[i, :, :n] = w.phases_per_ball(ball_count)
-        return cls(speed, orders, amps, phases, inner, ball if has_ball else None, ball_phases)
+            start = 0
+            for w in ws:
+                n = len(w.orders)
+                cols = slice(start, start + n)
+                orders[i, cols] = w.orders
+                amps[i, cols] = w.amplitudes
+                phases[i, cols] = w.phases
+                if w.race == "ball":
+                    ball_phases[i, :, cols] = w.phases_per_ball(ball_count)
+                if part is not None:
+                    part[i, cols] = PART_CODES[w.race]
+                start += n
+            if len(ws) == 1:
+                inner[i] = ws[0].race == "inner"
+                ball[i] = ws[0].race == "ball"
+        return cls(speed, orders, amps, phases, inner, ball if has_ball else None, ball_phases, part)
 
     def __len__(self) -> int:
         return len(self.speed)
@@ -116,12 +133,33 @@ class Batch:
     def take(self, idx) -> "Batch":
         return Batch(self.speed[idx], self.orders[idx], self.amplitudes[idx], self.phases[idx], self.inner[idx],
                      None if self.ball is None else self.ball[idx],
-                     None if self.ball_phases is None else self.ball_phases[idx])
+                     None if self.ball_phases is None else self.ball_phases[idx],
+                     None if self.part is None else self.part[idx])
+
+    @property
+    def inner_orders(self) -> np.ndarray:
+        """(R, K): True for the orders on the inner race."""
+        return self.inner[:, None] if self.part is None else self.part == PART_CODES["inner"]
+
+    @property
+    def ball_orders(self) -> np.ndarray:
+        """(R, K): True for the orders on the balls."""
+        if self.part is not None:
+            return self.part == PART_CODES["ball"]
+        return np.zeros((len(self), 1), dtype=bool) if self.ball is None else self.ball[:, None]
+
+    @property
+    def several_parts(self) -> np.ndarray:
+        """(R,): True for the runs with waviness on more than one part (no single-race period: transient)."""
+        if self.part is None:
+            return np.zeros(len(self), dtype=bool)
+        used = [((self.part == c) & (self.amplitudes > 0)).any(axis=1) for c in PART_CODES.values()]
+        return np.sum(used, axis=0) > 1
 
     @property
     def race_amplitudes(self) -> np.ndarray:
-        """Amplitudes of the race waviness (zero on ball-waviness runs)."""
-        return self.amplitudes if self.ball is None else self.amplitudes * (~self.ball)[:, None]
+        """Amplitudes of the race waviness (zero for ball orders)."""
+        return self.amplitudes * ~self.ball_orders
 
 
 def excitation(asm: Assembly, batch: Batch, t: np.ndarray):
@@ -140,10 +178,21 @@ def excitation(asm: Assembly, batch: Batch, t: np.ndarray):
     z = asm.ball_count
     wc = cage_speed(asm.system.bearing, batch.speed)
     psi = wc[:, None] * t[:, None] + (2.0 * np.pi / z) * np.arange(z)[None, :]
-    theta = psi - np.where(batch.inner, batch.speed * t, 0.0)[:, None]
-    arg = batch.orders[:, None, :] * theta[:, :, None] + batch.phases[:, None, :]
-    w = (batch.race_amplitudes[:, None, :] * np.sin(arg)).sum(axis=2)
+    # a ball meets the outer race at psi and the inner race, turning with the shaft, at psi - omega_s t
+    cols = _columns(batch, batch.race_amplitudes)
+    amps = batch.race_amplitudes[:, cols]
+    theta = psi[:, :, None] - (batch.inner_orders[:, cols] * (batch.speed * t)[:, None])[:, None, :]
+    arg = batch.orders[:, None, cols] * theta + batch.phases[:, None, cols]
+    w = (amps[:, None, :] * np.sin(arg)).sum(axis=2)
     return np.cos(psi), np.sin(psi), w[:, None, :] * asm.wavy_mask[None, :, None]
+
+
+def _columns(batch: Batch, amplitudes: np.ndarray):
+    """The order columns an excitation sums: every column, or for a batch with several parts at once only those
+    some run excites (a third of a whole-bearing run's columns are another part's; the sums are the same)."""
+    if batch.part is None:
+        return slice(None)
+    return np.flatnonzero((amplitudes != 0).any(axis=0))
 
 
 def ball_excitation(asm: Assembly, batch: Batch, t: np.ndarray) -> np.ndarray | None:
@@ -158,11 +207,13 @@ def ball_excitation(asm: Assembly, batch: Batch, t: np.ndarray) -> np.ndarray | 
     if batch.ball is None:
         return None
     omega_b = ball_spin_speed(asm.system.bearing, batch.speed)
-    k = batch.orders[:, None, :]
-    arg = k * (omega_b * t)[:, None, None] + batch.ball_phases
+    amp = batch.amplitudes * batch.ball_orders
+    # odd orders change no diameter (both = 0 below): a batch with several parts leaves them out with the others
+    cols = _columns(batch, amp * (batch.orders % 2 == 0))
+    k = batch.orders[:, None, cols]
+    arg = k * (omega_b * t)[:, None, None] + batch.ball_phases[:, :, cols]
     both = 1.0 + np.cos(np.pi * k)  # w(theta) + w(theta + pi): 2 for even k, 0 for odd
-    amp = batch.amplitudes * batch.ball[:, None]
-    d = (amp[:, None, :] * both * np.sin(arg)).sum(axis=2)
+    d = (amp[:, None, cols] * both * np.sin(arg)).sum(axis=2)
     return d[:, None, :] * asm.wavy_mask[None, :, None]
 
 
@@ -322,13 +373,23 @@ def steps_per_period(asm: Assembly, eq: Equilibrium, batch: Batch, points_per_cy
     f_bp = 1.0 / ball_pass_period(asm, batch.speed)
     # an inner-race run's steps span T_i < T: its top line (k_max / Z + 2) Z f_i + f_s stays below
     # (k_max / Z + 4) Z f_i, which is fewer ball-pass harmonics of its own period than of the outer one's
-    harmonic = k_max / z + (4.0 if np.any(batch.inner & (batch.race_amplitudes.sum(axis=1) > 0)) else 3.0)
-    if batch.ball is not None and np.any(batch.ball):
+    harmonic = k_max / z + (4.0 if np.any(batch.inner_orders & (batch.race_amplitudes > 0)) else 3.0)
+    if batch.ball is not None and np.any(batch.ball_orders & (batch.amplitudes > 0)):
         # ball order k: lines at k f_b +/- f_c and their Hertz harmonics; f_b / f_bp = d_m (1 + gamma) / (D Z)
         b = asm.system.bearing
         spin_per_bp = b.pitch_diameter * (1.0 + b.gamma) / (b.ball_diameter * z)
-        k_ball = float(np.max(np.where(batch.ball[:, None] & (batch.amplitudes > 0), batch.orders, 1.0)))
+        k_ball = float(np.max(np.where(batch.ball_orders & (batch.amplitudes > 0), batch.orders, 1.0)))
         harmonic = max(harmonic, 2.0 * k_ball * spin_per_bp + 3.0)
+    if np.any(batch.several_parts):
+        # several parts at once share the ball-pass step: it must also resolve the inner race's top line
+        # (k_max / Z + 2) Z f_i + f_s, which lies above (k_max / Z + 4) Z f_c where f_i > f_c
+        on_inner = batch.inner_orders & (batch.race_amplitudes > 0) & batch.several_parts[:, None]
+        if on_inner.any():
+            k_in = np.max(np.where(on_inner, batch.orders, 1.0), axis=1)
+            fs = batch.speed / (2.0 * np.pi)
+            fc = cage_speed(asm.system.bearing, batch.speed) / (2.0 * np.pi)
+            top = (k_in / z + 2.0) * (fs - fc) / fc + fs / f_bp + 1.0
+            harmonic = np.maximum(harmonic, np.where(on_inner.any(axis=1), top, 0.0))
     f_nat = max(m.frequency for m in eq.modes)
     ratio = np.maximum(harmonic, 2.0 * f_nat / f_bp)
     if batch.ball is not None and np.any(batch.ball):
@@ -483,27 +544,73 @@ def settle_time(eq: Equilibrium, damping_ratio: float, decay: float = 1e-4) -> f
     return math.log(1.0 / decay) / (damping_ratio * w_min)
 
 
+TRANSIENT_CHUNK = 1024
+"""Steps of a transient integrated per compiled call (its excitation tables: 2 x 1024 + 1 half steps)."""
+
+
 def transient(asm: Assembly, eq: Equilibrium, batch: Batch, step: np.ndarray, settle_steps: int,
-              window_steps: int) -> Trajectory:
+              window_steps: int, compiled: bool = True) -> Trajectory:
     """Fixed-step RK4 from the static equilibrium; returns the window after ``settle_steps`` steps.
 
     Parameters
     ----------
     step : ndarray (R,)
         Step h of each run [s].
+    compiled : bool
+        Integrate with the compiled kernel of the shooting, ``TRANSIENT_CHUNK`` steps at a time over excitation
+        tables computed per chunk (default), or with the numpy right-hand side (same numbers to round-off; the
+        reference the kernel is tested against).
     """
     r = len(batch)
-    rhs = _Rhs(asm, eq)
     x0 = np.tile(np.concatenate([eq.displacement, np.zeros(3)]), (r, 1))
-    offset = {"n": 0}
+    has_ball = batch.ball is not None
 
-    def exc_at(i):
-        t = (offset["n"] * 2 + i) * step / 2.0
-        return excitation(asm, batch, t) + ((ball_excitation(asm, batch, t),) if batch.ball is not None else ())
+    def exc_at(i, first_step):
+        t = (first_step * 2 + i) * step / 2.0
+        return excitation(asm, batch, t) + ((ball_excitation(asm, batch, t),) if has_ball else ())
 
-    _, x = _rk4(rhs, x0, step, settle_steps, exc_at, record=False)
-    offset["n"] = settle_steps
-    states, _ = _rk4(rhs, x, step, window_steps, exc_at)
+    if compiled:
+        # half steps per excitation call: about 2 million (run, ball, order) terms at a time
+        block = int(max(1, min(2 * TRANSIENT_CHUNK + 1, 2_000_000 // max(1, r * asm.ball_count *
+                                                                          batch.orders.shape[1]))))
+        repeated = batch.take(np.tile(np.arange(r), block))
+
+        def integrate(x, first_step, n_steps, record):
+            out = np.empty((r, n_steps, 6)) if record else None
+            done = 0
+            while done < n_steps:
+                c = min(TRANSIENT_CHUNK, n_steps - done)
+                # the chunk's excitation at its 2c + 1 half steps, many half steps per numpy call: the batch
+                # repeated once per half step of a block evaluates a block in one call
+                n_half = 2 * c + 1
+                cos_all = np.empty((n_half, r, asm.ball_count))
+                sin_all = np.empty_like(cos_all)
+                wav_all = np.empty((n_half, r, 2, asm.ball_count))
+                ball_all = np.empty_like(wav_all) if has_ball else None
+                for lo in range(0, n_half, block):
+                    hi = min(n_half, lo + block)
+                    rep = repeated if hi - lo == block else batch.take(np.tile(np.arange(r), hi - lo))
+                    t = (((first_step + done) * 2 + np.arange(lo, hi))[:, None] * step[None, :] / 2.0).ravel()
+                    c_, s_, w_ = excitation(asm, rep, t)
+                    cos_all[lo:hi] = c_.reshape(hi - lo, r, -1)
+                    sin_all[lo:hi] = s_.reshape(hi - lo, r, -1)
+                    wav_all[lo:hi] = w_.reshape(hi - lo, r, 2, -1)
+                    if has_ball:
+                        ball_all[lo:hi] = ball_excitation(asm, rep, t).reshape(hi - lo, r, 2, -1)
+                tables = _PeriodTables(asm, eq, c, cos_all, sin_all, wav_all, True, ball_all)
+                states, x = tables.integrate(x, step, np.arange(r), record=record)
+                if record:
+                    out[:, done:done + c] = states
+                done += c
+            return out, x
+    else:
+        rhs = _Rhs(asm, eq)
+
+        def integrate(x, first_step, n_steps, record):
+            return _rk4(rhs, x, step, n_steps, lambda i: exc_at(i, first_step), record=record)
+
+    _, x = integrate(x0, 0, settle_steps, False)
+    states, _ = integrate(x, settle_steps, window_steps, True)
     if not np.all(np.isfinite(states)):
         raise SolverError("transient integration diverged (non-finite state); reduce the step")
     return Trajectory(states=states, step=step, period=None, converged=np.ones(r, dtype=bool),

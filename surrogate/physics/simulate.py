@@ -30,10 +30,15 @@ BALL_PASS_HARMONICS = 3
 
 @dataclass(frozen=True)
 class Run:
-    """One simulation: a waviness spectrum at a shaft speed [rad/s]."""
+    """One simulation: a waviness spectrum at a shaft speed [rad/s].
+
+    ``also`` holds the waviness of further parts in the same run (the whole bearing wavy at once: outer race,
+    inner race and balls, each at most once). Such a run has no single-race steady-state period and is
+    integrated as a transient; its lines are the peaks of its windowed spectrum."""
 
     waviness: Waviness
     speed: float
+    also: tuple = ()
 
     def __post_init__(self):
         if not isinstance(self.waviness, Waviness):
@@ -41,6 +46,24 @@ class Run:
         if not (isinstance(self.speed, (int, float)) and math.isfinite(self.speed) and self.speed > 0):
             raise InvalidInputError("speed_rpm", self.speed, "must be a positive number")
         plausible("operation.speed_rpm", self.speed / RPM, field="speed_rpm")
+        also = tuple(self.also)
+        if any(not isinstance(w, Waviness) for w in also):
+            raise InvalidInputError("also", [type(w).__name__ for w in also], "must hold Waviness objects")
+        races = [w.race for w in self.parts] if also else []
+        if len(set(races)) != len(races):
+            raise InvalidInputError("also", ", ".join(races), "must put each part (outer, inner, ball) in a run "
+                                                              "once")
+        object.__setattr__(self, "also", also)
+
+    @property
+    def parts(self) -> tuple[Waviness, ...]:
+        """The waviness of every part of the run, the run's own first."""
+        return (self.waviness,) + self.also
+
+    @property
+    def excitation(self):
+        """What :meth:`Batch.from_runs` takes: the Waviness, or all of them when several parts are wavy."""
+        return self.parts if self.also else self.waviness
 
 
 def grid_runs(orders: Iterable[int], amplitudes: Iterable[float], speeds: Iterable[float],
@@ -158,7 +181,10 @@ class RunResult:
             "amplitudes_um": [_echo(a * 1e6) for a in w.amplitudes],
             "phases_rad": list(w.phases),
             "speed_rpm": _echo(self.run.speed / RPM),
-            "race": w.race,
+            "race": "+".join(p.race for p in self.run.parts),
+            **({"parts": [{"race": p.race, "orders": list(p.orders), "amplitudes_um": [_echo(a * 1e6) for a in
+                                                                                      p.amplitudes],
+                           "phases_rad": list(p.phases)} for p in self.run.parts]} if self.run.also else {}),
             "radial_rms_um": self.radial_rms * 1e6,
             "axial_rms_um": self.axial_rms * 1e6,
             "radial_velocity_rms_mm_s": self.radial_velocity_rms * 1e3,
@@ -240,15 +266,20 @@ def simulate(system: System, runs: Sequence[Run], options: Options | None = None
                                                              "call; a campaign resumes and can take more")
     asm = Assembly.build(system)
     eq = static_equilibrium(asm)
-    race = np.array([r.waviness.race for r in runs])
+    race = np.array(["whole" if r.also else r.waviness.race for r in runs])
     outer = race == "outer"
-    shootable = outer | ((race != "outer") & axisymmetric(asm))
+    whole = race == "whole"
+    shootable = outer | ((race != "outer") & ~whole & axisymmetric(asm))
     if options.method == "periodic" and not shootable.all():
         bad = str(race[~shootable][0])
+        if bad == "whole":
+            raise InvalidInputError("race", "+".join(w.race for w in runs[int(np.argmax(whole))].parts),
+                                    "several parts wavy at once have no periodic steady state; use method "
+                                    "'transient' (or 'auto')")
         raise InvalidInputError("race", bad, "has no periodic steady state under a radial load; use method "
                                              "'transient'")
     periodic = shootable & (options.method != "transient")
-    full = Batch.from_runs([(r.waviness, r.speed) for r in runs], asm.ball_count)
+    full = Batch.from_runs([(r.excitation, r.speed) for r in runs], asm.ball_count)
     n_steps = options.steps_per_period or steps_per_period(asm, eq, full, options.points_per_cycle)
     if n_steps > MAX_STEPS_PER_PERIOD:
         f_n = max(m.frequency for m in eq.modes)
@@ -259,7 +290,8 @@ def simulate(system: System, runs: Sequence[Run], options: Options | None = None
     out: list[RunResult | None] = [None] * len(runs)
     inner, ball = race == "inner", race == "ball"
     groups = ((periodic & outer, "periodic"), (periodic & inner, "periodic"), (periodic & ball, "periodic"),
-              (outer & ~periodic, "transient"), (inner & ~periodic, "transient"), (ball & ~periodic, "transient"))
+              (outer & ~periodic, "transient"), (inner & ~periodic, "transient"), (ball & ~periodic, "transient"),
+              (whole, "transient"))
     # a batch holds one race: its period (shooting) or its step and window (transient) follow it
     for mask, method in groups:
         idx = np.flatnonzero(mask)
@@ -277,8 +309,8 @@ def _simulate_chunk(asm: Assembly, eq: Equilibrium, runs: list[Run], method: str
                     options: Options) -> list[RunResult]:
     speeds = sorted({r.speed for r in runs})
     ref_index = {s: i for i, s in enumerate(speeds)}
-    batch = Batch.from_runs([(None, s) for s in speeds] + [(r.waviness, r.speed) for r in runs], asm.ball_count)
-    group = runs[0].waviness.race
+    batch = Batch.from_runs([(None, s) for s in speeds] + [(r.excitation, r.speed) for r in runs], asm.ball_count)
+    group = "whole" if runs[0].also else runs[0].waviness.race
     if method == "periodic":
         # (a turned orbit exists on an axisymmetric system only, whose perfect run is the static equilibrium at
         # every time: the reference fits whatever the period its samples span)
@@ -299,7 +331,7 @@ def _simulate_chunk(asm: Assembly, eq: Equilibrium, runs: list[Run], method: str
         # fallback's numbers still do not depend on its batch
         own = {}
         for j in failed:
-            alone = Batch.from_runs([(runs[j].waviness, runs[j].speed)], asm.ball_count)
+            alone = Batch.from_runs([(runs[j].excitation, runs[j].speed)], asm.ball_count)
             own.setdefault(steps_per_period(asm, eq, alone, options.points_per_cycle), []).append(j)
         redo = {}
         for n_own, js in own.items():
@@ -317,7 +349,7 @@ def _simulate_chunk(asm: Assembly, eq: Equilibrium, runs: list[Run], method: str
         if j in redo:
             results.append(redo[j])
             continue
-        lines = [_line(f, a, b, resp.line_spectra[j, i] if periodic else None) for f, a, b, i in
+        lines = [_line(f, a, b, resp.line_spectra[j, i] if periodic or group == "whole" else None) for f, a, b, i in
                  lines_above(resp.line_frequencies[j], resp.line_radial[j], resp.line_axial[j],
                              options.line_relative, options.line_absolute)]
         bp = _ball_pass_lines(asm, run, resp.line_frequencies[j], resp.line_radial[j], resp.line_axial[j],
@@ -345,21 +377,31 @@ def _transient(asm: Assembly, eq: Equilibrium, batch: Batch, n_steps: int, optio
                race: str = "outer") -> Trajectory:
     """Transient integration on a grid that depends only on speed (so reference and wavy runs share it)."""
     t_settle = settle_time(eq, asm.system.operation.damping_ratio, options.settle_decay) * options.settle_scale
+    # several parts at once: the balls' plan (n_steps per ball-pass period, which steps_per_period makes resolve
+    # every part's lines, over window_periods cage revolutions, the longest window any part needs)
+    step, settle, window = _window_plan(asm, batch.speed, n_steps, options, "ball" if race == "whole" else race,
+                                        t_settle)
+    return transient(asm, eq, batch, step, settle, window)
+
+
+def _window_plan(asm: Assembly, speed: np.ndarray, n_steps: int, options: Options, race: str,
+                 t_settle: float) -> tuple[np.ndarray, int, int]:
+    """(step per run [s], settle steps, window steps) of a transient of waviness on ``race``."""
     if race in ("outer", "ball"):
-        period = ball_pass_period(asm, batch.speed)
+        period = ball_pass_period(asm, speed)
         step = period / n_steps
         settle = int(math.ceil(t_settle / float(period.min()))) * n_steps
         # balls: lines at 2l f_b and 2l f_b +/- f_c: window_periods cage revolutions resolve the sidebands
         window = options.window_periods * n_steps * (asm.ball_count if race == "ball" else 1)
     else:
         # inner race: lines at l Z f_i +/- f_s; give l Z f_i + f_s the steps a ball-pass harmonic gets outside
-        fs = batch.speed / (2 * np.pi)
+        fs = speed / (2 * np.pi)
         fc = 0.5 * fs * (1.0 - asm.system.bearing.gamma)
         bpfi = asm.ball_count * (fs - fc)
         step = 1.0 / (n_steps * (bpfi + fs))
         settle = int(math.ceil(t_settle / float(step.min())))
         window = int(math.ceil(options.window_periods / float((fs * step).min())))
-    return transient(asm, eq, batch, step, settle, window)
+    return step, settle, window
 
 
 def _ball_pass_lines(asm: Assembly, run: Run, freqs, radial, axial, periodic: bool, spectra,

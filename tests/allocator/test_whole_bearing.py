@@ -163,11 +163,9 @@ def test_a_whole_bearing_allocation_needs_a_surrogate_per_part():
 def test_jobs_built_for_the_outer_race_alone_refuse_a_whole_bearing_spec(whole):
     from allocator.shopfloor.check import checker
     from allocator.shopfloor.processes import select_processes
-    from allocator.verification import verify
-
     problem, result, check = whole
     spec = build_spec(problem, result, check)
-    for job in (lambda: verify(spec), lambda: select_processes(spec), lambda: spec.drawing(),
+    for job in (lambda: select_processes(spec), lambda: spec.drawing(),
                 lambda: checker(spec, accept="function")):
         with pytest.raises(InvalidInputError, match="of a whole-bearing spec is not built yet"):
             job()

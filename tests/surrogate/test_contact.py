@@ -5,8 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from surrogate.physics.contact import (contact_constants, contact_stiffness, deflection_at_load, exact_ellipticity,
-                               hertz_load, series_constant)
+from surrogate.errors import InvalidInputError
+from surrogate.physics.contact import (complete_elliptic_integrals, contact_constants, contact_stiffness,
+                                       deflection_at_load, exact_ellipticity, hertz_load, series_constant)
 from surrogate.physics.system import Bearing, Material, System
 
 SRC = "docs/model.md section 3 (values given to 3 significant figures)"
@@ -87,3 +88,31 @@ def test_smaller_balls_of_the_same_conformity_give_a_softer_contact(table1, ten_
     assert ten_balls.bearing.inner_groove_radius / ten_balls.bearing.ball_diameter == pytest.approx(0.515, abs=1e-3)
     assert k10 < k8
     assert k10 / k8 == pytest.approx(math.sqrt(6.5 / 8.0), rel=0.05)
+
+
+@pytest.mark.parametrize("m", [0.0, 1e-8, 0.25, 0.5, 0.9, 0.99, 0.9999, 1 - 1e-8])
+def test_complete_elliptic_integrals_match_scipy(m):
+    """The arithmetic-geometric-mean form against scipy.special, from a circle (m = 0) to k = 0.99999999."""
+    from scipy.special import ellipe, ellipk
+
+    k_int, e_int = complete_elliptic_integrals(m)
+    assert k_int == pytest.approx(ellipk(m), rel=1e-13) and e_int == pytest.approx(ellipe(m), rel=1e-13)
+
+
+def test_complete_elliptic_integrals_refuse_m_outside_zero_one():
+    for m in (-0.1, 1.0, 2.0):
+        with pytest.raises(InvalidInputError, match="elliptic parameter m"):
+            complete_elliptic_integrals(m)
+
+
+def test_ellipticity_matches_a_library_root_finder():
+    from scipy.optimize import brentq
+    from scipy.special import ellipe, ellipk
+
+    for f_rho in (0.01, 0.3, 0.9, 0.97, 0.999):
+        def residual(k, f=f_rho):
+            m = 1 - 1 / k ** 2
+            return ((k * k + 1) * ellipe(m) - 2 * ellipk(m)) / ((k * k - 1) * ellipe(m)) - f
+
+        assert exact_ellipticity(f_rho)[0] == pytest.approx(brentq(residual, 1 + 1e-9, 1e3, xtol=1e-14,
+                                                                   rtol=1e-14), rel=1e-12)

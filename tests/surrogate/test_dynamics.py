@@ -259,6 +259,27 @@ def test_compiled_shooting_equals_the_numpy_right_hand_side(table1):
     assert (np.abs(fast.states[:, :, :3] - ref.states[:, :, :3]).max() / 0.1e-6) < 1e-9
 
 
+def test_compiled_transient_equals_the_numpy_right_hand_side(table1):
+    """The transient on the compiled kernel (excitation tables per chunk of steps) does the numpy path's
+    arithmetic: a perfect run, one race, a ball run and all three parts at once, at two speeds and steps, over
+    more than one chunk and a chunk's remainder, with and without a radial load."""
+    from surrogate.physics.dynamics import TRANSIENT_CHUNK, transient
+
+    outer = Waviness((7, 15), (5e-9, 7e-9), (0.3, 1.0))
+    inner = Waviness((7, 9), (6e-9, 9e-9), (0.5, 2.2), "inner")
+    ball = Waviness((2, 3, 4), (5e-9, 2.6e-8, 5e-9), race="ball", seed=4)
+    for system in (table1, System(operation=Operation(radial_load=200.0))):
+        asm = Assembly.build(system)
+        eq = static_equilibrium(asm)
+        batch = Batch.from_runs([(None, 5000 * RPM), (outer, 5000 * RPM), (ball, 4000 * RPM),
+                                 ((outer, inner, ball), 4000 * RPM)], asm.ball_count)
+        step = np.array([1.0e-5, 1.0e-5, 1.2e-5, 1.2e-5])
+        fast = transient(asm, eq, batch, step, TRANSIENT_CHUNK + 7, 300)
+        ref = transient(asm, eq, batch, step, TRANSIENT_CHUNK + 7, 300, compiled=False)
+        scale = np.abs(ref.states - ref.states[[0]]).max()
+        assert scale > 0 and np.abs(fast.states - ref.states).max() < 1e-12 * scale
+
+
 def test_the_compiled_kernel_caches_under_the_wavetol_cache_not_in_the_package(tmp_path):
     """Its machine code goes to $WAVETOL_CACHE/numba: a cache file inside the installed package would outlive an
     uninstall and shadow a later editable install."""

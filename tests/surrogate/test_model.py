@@ -281,3 +281,41 @@ def test_symbolic_speed_path_agrees_with_numeric_speed_path(trained):
                                    rtol=1e-10, atol=1e-15)
     x = ca.SX.sym("x")
     assert isinstance(model.casadi_outputs(8, x, 5000.0)[0], ca.SX)
+
+
+def test_casadi_evaluation_is_the_fitted_scipy_spline(trained):
+    """The spline is fitted by scipy and evaluated by CasADi: both evaluations of the same knots and coefficients
+    agree to rounding, in the grid and for the slope below A_min; the fixed-speed tables equal scipy's cut."""
+    from scipy.interpolate import BSpline, NdBSpline
+
+    model, _, _ = trained
+    rng = np.random.default_rng(5)
+    tu, tv = model.knots_
+    u = rng.uniform(tu[0], tu[-1], 50)
+    v = rng.uniform(tv[0], tv[-1], 50)
+    for i in range(len(model.orders_)):
+        values, slopes = (np.asarray(x) for x in model._order_spline(i)(np.stack([u, v])))
+        for o in range(model.coefficients_.shape[1]):
+            ref = NdBSpline(model.knots_, model.coefficients_[i, o], model.spline_degree_)
+            np.testing.assert_allclose(values[o], ref(np.stack([u, v], axis=1)), rtol=0, atol=1e-12)
+            np.testing.assert_allclose(slopes[o], ref(np.stack([u, v], axis=1), nu=(1, 0)), rtol=0, atol=1e-11)
+    speed = 5.123
+    table = model._pp_table(speed)
+    basis = BSpline.design_matrix(np.array([speed]), tv, model.spline_degree_[1]).toarray()[0]
+    cut = BSpline(tu, np.moveaxis(model.coefficients_ @ basis, -1, 0), model.spline_degree_[0])
+    u0 = math.log(model.amplitudes_um_[0])
+    np.testing.assert_allclose(table["z_u0"], cut(u0), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(table["slope"], cut(u0, nu=1), rtol=0, atol=1e-11)
+    x = model._breaks()
+    t = np.linspace(x[0], x[-1], 17)[:, None, None] - x[0]
+    power = table["power"]
+    series = power[0] + power[1] * t + power[2] * t ** 2 + power[3] * t ** 3
+    for j, xj in enumerate(x[1:-1]):
+        series = series + power[4 + j] * np.maximum(t + x[0] - xj, 0.0) ** 3
+    np.testing.assert_allclose(series, cut(np.linspace(x[0], x[-1], 17)), rtol=0, atol=1e-9)
+
+
+def test_fixed_speed_tables_refuse_speeds_outside_the_grid(trained):
+    model, _, _ = trained
+    with pytest.raises(InvalidInputError, match="speed_rpm.*surrogate's range 4000 to 6000 rpm"):
+        model._pp_table(7.0)
