@@ -168,7 +168,8 @@ def verify_whole_bearing(spec: Spec, samples: int = 20, seed: int = 0, progress=
     requirements = [(k, (k,), limits[k], f"{k}_rms") for k in ("radial", "axial")]
     for b in spec.forbidden_frequencies:
         for d in b.directions:
-            requirements.append((f"coupling {b.source} {d}", ("coupling", b.band_hz[0], b.band_hz[1], d),
+            requirements.append((f"coupling {b.source.removeprefix('coupling.')} {d}",
+                                 ("coupling", b.band_hz[0], b.band_hz[1], d),
                                  b.line_limit_um, f"l1_{d}"))
     worst, ratios, passed, targets = {}, {}, True, []
     for key, what, limit, output in requirements:

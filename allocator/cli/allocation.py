@@ -285,8 +285,9 @@ def cmd_verify(args) -> int:
         for k, d in result["ratio_to_limit"].items():
             print(f"  {k:>8} / limit over samples: median {d['median']:.3f}, p95 {d['p95']:.3f}, max {d['max']:.3f}")
         for k, a in result.get("adversarial", {}).items():
+            how = ", superposed; all at once below" if "all_at_once_um" in a else ""
             print(f"  {k:>8}: adversarial phases reach {a['ratio_to_limit']:.3f} of the limit at "
-                  f"{a['speed_rpm']:.0f} rpm ({'pass' if a['passed'] else 'FAIL'})")
+                  f"{a['speed_rpm']:.0f} rpm{how} ({'pass' if a['passed'] else 'FAIL'})")
         if "all_at_once" in result:
             print(f"  all parts wavy at once ({', '.join(result['parts'])}; the random samples above are the parts' "
                   "runs superposed):")

@@ -193,3 +193,40 @@ def test_a_part_surrogate_that_cannot_cover_the_orders_stops_before_any_build(mo
     settings = with_overrides(Settings(), parts=PARTS, orders=tuple(range(1, 46)))
     with pytest.raises(InvalidInputError, match="orders 41..45 are not in the inner surrogate"):
         pipeline.allocate(settings=settings)
+
+
+@pytest.fixture(scope="module")
+def small_whole_spec():
+    """A whole-bearing spec over orders 2-12 and 4900-5100 rpm (a verification in seconds): the default limits
+    and the 571 Hz band, which the balls' order-2 lines cross near 4900 rpm."""
+    settings = with_overrides(Settings(), parts=PARTS, order_max=12, speed_range_rpm=(4900.0, 5100.0))
+    problem = WholeBearingProblem(System(), builtin_part_surrogates(PARTS), settings)
+    result, check = solve(problem)
+    return build_spec(problem, result, check)
+
+
+def test_a_whole_bearing_spec_is_verified_with_every_part_wavy_at_once(small_whole_spec):
+    """The random samples superpose the parts' exact steady states; the worst sample and the adversarial phases
+    of every requirement are then run with all three parts wavy at once, and those runs decide. Radially they
+    agree with the superposition to a few per mille; the verdict is every check's."""
+    from allocator.verification import verify
+    from allocator.whole_verification import verify_whole_bearing
+
+    spec = small_whole_spec
+    out = verify_whole_bearing(spec, samples=3, seed=1, sweeps=1, trials=3)
+    assert out["parts"] == list(PARTS)
+    assert {"radial", "axial"} <= set(out["worst"]) and {"radial", "axial"} <= set(out["adversarial"])
+    assert any(k.startswith("coupling") for k in out["worst"])  # the balls' order-2 lines cross 571 Hz
+    assert out["passed"] == (all(w["passed"] for w in out["worst"].values())
+                             and all(c["passed"] for c in out["all_at_once"]))
+    kinds = {(c["requirement"], c["phases"]) for c in out["all_at_once"]}
+    assert kinds == {(k, p) for k in out["worst"] for p in ("worst sample", "adversarial")}
+    for c in out["all_at_once"]:
+        assert c["converged"] and c["value_um"] == pytest.approx(c["superposed_um"], rel=0.1)
+        if c["requirement"] == "radial":
+            assert abs(c["interaction"]) < 0.01, c
+    for key, a in out["adversarial"].items():  # the search climbs from the random sample it starts from
+        assert a["value_um"] >= out["worst"][key]["value_um"] * (1 - 1e-9)
+    assert out["contact_lost_runs"] == 0 and out["not_converged_runs"] == 0
+    with pytest.raises(InvalidInputError, match="samples"):
+        verify(spec, samples=0)
