@@ -64,24 +64,32 @@ def save_figure(fig, directory: str | Path, name: str, formats=FORMATS, dpi: int
 
 
 def write_figures(spec: Spec, directory: str | Path) -> list[Path]:
-    """The three figures of a spec as PNG and SVG in ``directory`` (no pyplot, no backend needed).
+    """The figures of a spec (:func:`figure_names`) as PNG and SVG in ``directory`` (no pyplot, no backend
+    needed).
 
-    Two figures are drawn here and one in a process beside this one (:mod:`allocator.background`): drawing is
-    most of a main job's time, and the figures are independent."""
+    About half of them are drawn here and the others in a process beside this one (:mod:`allocator.background`):
+    drawing is most of a main job's time, and the figures are independent."""
     import matplotlib.figure  # noqa: F401 - imported once, before the fork: the child shares it
 
     from .background import beside, parallel_available
 
-    names = [f[0] for f in FIGURES]
+    names = figure_names(spec)
     if not parallel_available():
         return _draw(spec, directory, names)
-    pending = beside(_draw, spec, directory, names[2:])  # the budget: about as long as the other two
+    here = names[:2] if len(names) == 3 else names[:1] + names[3:]  # the budget (and Campbell) beside
+    pending = beside(_draw, spec, directory, [n for n in names if n not in here])
     try:
-        files = _draw(spec, directory, names[:2])
+        files = _draw(spec, directory, here)
     except BaseException:
         pending.cancel()
         raise
     return files + pending.result()
+
+
+def figure_names(spec: Spec) -> list[str]:
+    """The figures :func:`write_figures` draws: :data:`FIGURES`, and for a whole-bearing spec the allowed
+    amplitudes of every other part (``amplitudes_inner``, ``amplitudes_ball``)."""
+    return [f[0] for f in FIGURES] + [f"amplitudes_{p}" for p in spec.parts if p != "outer"]
 
 
 def figure(spec: Spec, name: str):
@@ -94,19 +102,20 @@ def figure(spec: Spec, name: str):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    entry = {f[0]: f for f in FIGURES}.get(name)
-    if entry is None:
-        raise ValueError(f"figure {name!r}: must be one of {', '.join(f[0] for f in FIGURES)}")
+    base, _, part = name.partition("_")
+    entry = {f[0]: f for f in FIGURES}.get(base)
+    if entry is None or (part and (base != "amplitudes" or part not in spec.parts)):
+        raise ValueError(f"figure {name!r}: must be one of {', '.join(figure_names(spec))}")
     _, func, size, ncols, margins = entry
     fig = Figure(figsize=size)
     FigureCanvasAgg(fig)
     ax = fig.subplots(1, ncols)
-    func(spec, ax=ax)
+    func(spec, ax=ax, **({"part": part} if part else {}))
     margins = dict(margins)
     renderer = fig.canvas.get_renderer()
     width_px = fig.bbox.width
     pad_px = 8 * fig.dpi / 72
-    if name == "amplitudes":  # the legend stands right of the axes: the axes end where it begins
+    if base == "amplitudes":  # the legend stands right of the axes: the axes end where it begins
         legend = ax.get_legend()
         margins["right"] = 1 - (legend.get_window_extent(renderer).width + 2 * pad_px) / width_px
     elif name == "budget":  # the requirement names label the bars from the left
@@ -134,7 +143,7 @@ def _readable_log_axis(ax, lo: float, hi: float) -> None:
     ax.yaxis.set_minor_formatter(NullFormatter())
 
 
-def plot_amplitudes(spec: Spec, ax=None):
+def plot_amplitudes(spec: Spec, ax=None, part: str = "outer"):
     """Allowed amplitude per order [um] (log scale) beside the uniform equivalent and the process floor; bar
     colour: the dominant binding kind, dots above a bar: every kind that binds it; x: forbidden order.
 
@@ -144,11 +153,12 @@ def plot_amplitudes(spec: Spec, ax=None):
     from matplotlib.lines import Line2D
     from matplotlib.patches import Rectangle
 
-    orders = spec.order_numbers
-    amps = spec.amplitudes_um
-    colours = [KIND_COLOURS.get(o.binding[0] if o.binding else "roundness", "C0") for o in spec.orders]
+    table = spec.part(part)
+    orders = table.order_numbers
+    amps = table.amplitudes_um
+    colours = [KIND_COLOURS.get(o.binding[0] if o.binding else "roundness", "C0") for o in table.orders]
     ax.bar(orders, amps, color=colours, edgecolor="k", linewidth=0.4)
-    if spec.process is not None:  # a process-aware spec: the route's capability x factor
+    if spec.process is not None and part == "outer":  # a process-aware spec: the route's capability x factor
         floors = np.asarray(spec.process["floors_um"], dtype=float)
     else:
         floors = np.array([spec.settings.process.floor(k) for k in orders])
@@ -156,7 +166,7 @@ def plot_amplitudes(spec: Spec, ax=None):
     hi = 10 ** math.ceil(math.log10(amps.max() * 1.05)) * 1.0
     _readable_log_axis(ax, lo, hi * 2.5)
     dots: dict[str, list] = {}  # every binding kind, one dot each, above the bar: one artist per kind
-    for k, a, o in zip(orders, amps, spec.orders):
+    for k, a, o in zip(orders, amps, table.orders):
         for i, kind in enumerate(o.binding):
             dots.setdefault(kind, []).append((k, a * 1.18 ** (i + 1)))
     for kind, xy in dots.items():
@@ -167,15 +177,16 @@ def plot_amplitudes(spec: Spec, ax=None):
     if u:
         handles.append(ax.axhline(u, color="k", ls="--", lw=1, label=f"uniform equivalent {u:.4f} um"))
     floor_label = (f"floor: {spec.process['route']} x {spec.process['capability_factor']:g}"
-                   if spec.process is not None else "process floor")
+                   if spec.process is not None and part == "outer" else "process floor")
     handles.append(ax.step(orders, floors, where="mid", color="0.35", lw=1.2, ls=":", label=floor_label)[0])
-    for f in spec.forbidden_orders:
+    for f in table.forbidden_orders:
         ax.annotate("x", (f.order, f.max_amplitude_um * 0.72), ha="center", va="top", color="red",
                     fontsize=12, fontweight="bold")
     ax.set_xlabel("waviness order k (undulations per revolution) [UPR]")
     ax.set_ylabel("allowed amplitude [um]")
-    ax.set_title("Order-resolved waviness tolerance")
-    used = {k for o in spec.orders for k in o.binding}
+    whose = {"outer": "outer race", "inner": "inner race", "ball": "balls"}[part]
+    ax.set_title("Order-resolved waviness tolerance" + (f": {whose}" if len(spec.parts) > 1 else ""))
+    used = {k for o in table.orders for k in o.binding}
     handles += [Rectangle((0, 0), 1, 1, color=c, label=f"held by {k}") for k, c in KIND_COLOURS.items() if k in used]
     handles += [Line2D([], [], ls="none", marker="o", ms=3.2, color="0.6", mec="k", mew=0.3,
                        label="dots: every binding kind"),
@@ -215,6 +226,13 @@ def plot_campbell(spec: Spec, ax=None):
                 rpm = edge / (l * bpfo_per_rpm)
                 if lo <= rpm <= hi:
                     ax.plot(rpm, edge, "D", color=colour, ms=6, mec="k", mew=0.5, zorder=4)
+    part_lines = {}  # a whole-bearing spec: every other part's checked line, as frequency per rpm
+    for c in spec.coupling_lines:
+        if c.part_line and not c.part_line.startswith("outer"):
+            part_lines.setdefault(c.part_line, c.frequency_hz / c.speed_rpm)
+    for i, (label, per_rpm) in enumerate(sorted(part_lines.items(), key=lambda x: x[1])):
+        colour = "C2" if label.startswith("inner") else "C9"
+        ax.plot(s, per_rpm * s, color=colour, lw=0.8, ls="--", label=label if i < 8 else None)
     checks = sorted(spec.coupling_lines, key=lambda c: c.line_um / c.limit_um)
     for binds in (False, True):  # the coupling checks, one artist for those that bind and one for the others
         xy = [(c.speed_rpm, c.frequency_hz) for c in checks if (c.line_um >= c.limit_um * 0.999) == binds]
@@ -228,10 +246,11 @@ def plot_campbell(spec: Spec, ax=None):
                     (c.speed_rpm, c.frequency_hz), xytext=(12, -18), textcoords="offset points", fontsize=8,
                     color="r", arrowprops={"arrowstyle": "-", "color": "r", "lw": 0.6})
     ax.set_xlim(s[0], s[-1])
-    ax.set_ylim(0, lines * bpfo_per_rpm * s[-1] * 1.08)
+    ax.set_ylim(0, max([lines * bpfo_per_rpm] + list(part_lines.values())) * s[-1] * 1.08)
     ax.set_xlabel("shaft speed [rpm]")
     ax.set_ylabel("frequency [Hz]")
-    ax.set_title("Campbell diagram: checked ball-pass lines, natural and avoided frequencies")
+    ax.set_title("Campbell diagram: checked " + ("lines of every part" if part_lines else "ball-pass lines")
+                 + ", natural and avoided frequencies")
     ax.legend(fontsize=7, loc="upper left")
     ax.grid(True, lw=0.3)
     return ax

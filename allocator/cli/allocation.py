@@ -242,8 +242,9 @@ def cmd_allocate(args) -> int:
     return 0
 
 
-RESULT_FILES = ("spec.json", "spec.csv", "drawing.csv") + tuple(f"{n}.{e}" for n in ("amplitudes", "campbell", "budget")
-                                                              for e in ("png", "svg"))
+RESULT_FILES = ("spec.json", "spec.csv", "drawing.csv") + tuple(
+    f"{n}.{e}" for n in ("amplitudes", "campbell", "budget", "amplitudes_inner", "amplitudes_ball")
+    for e in ("png", "svg"))
 
 
 def set_aside_earlier_results(directory) -> list[Path]:

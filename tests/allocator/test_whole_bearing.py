@@ -230,3 +230,28 @@ def test_a_whole_bearing_spec_is_verified_with_every_part_wavy_at_once(small_who
     assert out["contact_lost_runs"] == 0 and out["not_converged_runs"] == 0
     with pytest.raises(InvalidInputError, match="samples"):
         verify(spec, samples=0)
+
+
+def test_the_figures_of_a_whole_bearing_spec_show_every_part(whole, tmp_path):
+    """One amplitude figure per part (its own orders and forbidden orders), and the Campbell diagram with the
+    other parts' checked lines at their own frequencies per rpm."""
+    from allocator.plots import figure, figure_names, write_figures
+
+    problem, result, check = whole
+    spec = build_spec(problem, result, check)
+    assert figure_names(spec) == ["amplitudes", "campbell", "budget", "amplitudes_inner", "amplitudes_ball"]
+    files = write_figures(spec, tmp_path)
+    assert sorted(f.name for f in files) == sorted(f"{n}.{e}" for n in figure_names(spec) for e in ("png", "svg"))
+    for part in ("inner", "ball"):
+        ax = figure(spec, f"amplitudes_{part}").axes[0]
+        heights = sorted(round(b.get_height(), 12) for b in ax.patches if b.get_width() < 1)
+        assert heights == sorted(round(a, 12) for a in spec.part(part).amplitudes_um)
+        assert ax.get_title().endswith({"inner": "inner race", "ball": "balls"}[part])
+    ax = figure(spec, "campbell").axes[0]
+    checked = {c.part_line: c.frequency_hz / c.speed_rpm for c in spec.coupling_lines
+               if c.part_line and not c.part_line.startswith("outer")}
+    drawn = {ln.get_label(): ln.get_ydata()[-1] / ln.get_xdata()[-1] for ln in ax.get_lines()
+             if ln.get_label() in checked}
+    assert drawn and all(drawn[k] == pytest.approx(checked[k], rel=1e-9) for k in drawn)
+    with pytest.raises(ValueError, match="amplitudes_inner"):
+        figure(spec, "amplitudes_rollers")
