@@ -126,11 +126,12 @@ class Allocation:
     problem: AllocationProblem
     result: SolveResult
 
-    def plot_amplitudes(self, ax=None):
-        """Allowed amplitude per order (see :func:`allocator.plots.plot_amplitudes`); returns the Axes."""
+    def plot_amplitudes(self, ax=None, part: str = "outer"):
+        """Allowed amplitude per order of one part (see :func:`allocator.plots.plot_amplitudes`); returns the
+        Axes."""
         from .plots import plot_amplitudes
 
-        return plot_amplitudes(self.spec, ax=ax)
+        return plot_amplitudes(self.spec, ax=ax, part=part)
 
     def plot_campbell(self, ax=None):
         """Campbell diagram of the ball-pass lines and coupled bands; returns the Axes."""
@@ -145,7 +146,8 @@ class Allocation:
         return plot_budget(self.spec, ax=ax)
 
     def write(self, directory: str | Path, plots: bool = True) -> list[Path]:
-        """Write ``spec.json``, ``spec.csv`` and (with ``plots``) the three figures as PNG and SVG."""
+        """Write ``spec.json``, ``spec.csv`` and (with ``plots``) the figures as PNG and SVG (three, and one more
+        per further part of a whole-bearing spec)."""
         files = self.spec.write(directory)
         if plots:
             from .plots import write_figures

@@ -99,7 +99,7 @@ NOTEBOOKS = {
     "02_allocation_walkthrough.ipynb": [
         new_markdown_cell("# 2. Allocation walkthrough\n\nLimits and coupling, the order-resolved spec, its gain over "
                           "a single cap (the conventional, roundness-only spec) and its verification by simulation."),
-        new_code_cell(QUICK + "import allocator\n"
+        new_code_cell(QUICK + "import allocator\nimport surrogate\n"
                       "settings = allocator.Settings()\n"
                       "print(settings.limits)\nprint(settings.coupling)\n"
                       "a = allocator.allocate(settings=settings)\n"
@@ -112,6 +112,39 @@ NOTEBOOKS = {
         new_code_cell("res = allocator.verify(spec, samples=2 if QUICK else 20)\n"
                       "print('passed:', res['passed'])\n"
                       "for k, w in res['worst'].items(): print(k, round(w['value_um'], 5), '<=', w['limit_um'])"),
+        new_markdown_cell("## The whole bearing\n\nThe outer race, the inner race and the balls under the same "
+                          "limits and bands (`limits.parts`, `wavetol allocate --parts outer,inner,ball`). Contact "
+                          "is one requirement for the bearing: the races' amplitudes and twice the balls' even "
+                          "orders share the approach of one ball, and that holds most orders here. A ball's odd "
+                          "orders change no diameter and take the ball's roundness."),
+        new_code_cell("whole = allocator.allocate(settings=allocator.with_overrides(settings, parts=('outer', 'inner', 'ball')))\n"
+                      "print(whole.spec.table())\n"
+                      "for part in ('inner', 'ball'):\n"
+                      "    whole.plot_amplitudes(part=part); plt.show()\n"
+                      "whole.plot_campbell(); plt.show()"),
+        new_markdown_cell("Ball order 2 has its radial lines at 2 f_b +/- f_c and its axial line at 2 f_b. At "
+                          "5000 rpm the forward whirl 2 f_b + f_c lies inside the 571 Hz +/- 5 % band, so the "
+                          "allocation checks it at every speed where a ball line crosses the band. What holds "
+                          "the order is the bearing's contact requirement, which keeps every even ball order "
+                          "below what the band would allow."),
+        new_code_cell("f = surrogate.frequencies(whole.spec.system.bearing, 5000 * surrogate.RPM)\n"
+                      "band = [b for b in whole.spec.forbidden_frequencies if b.frequency_hz == 571.0][0]\n"
+                      "print(f'2 f_b + f_c at 5000 rpm = {2 * f.ball_spin + f.cage:.1f} Hz, band {band.band_hz[0]:.1f}-{band.band_hz[1]:.1f} Hz')\n"
+                      "ball2 = [o for o in whole.spec.part('ball').orders if o.order == 2][0]\n"
+                      "print('ball order 2:', round(ball2.max_amplitude_um, 5), 'um, held by', ', '.join(ball2.binding))\n"
+                      "checks = [c for c in whole.spec.coupling_lines if (c.part_line or '').startswith('ball:2fb')]\n"
+                      "top = max(checks, key=lambda c: c.line_um / c.limit_um)\n"
+                      "print(f'{len(checks)} checks of its lines in the band; the highest: {top.part_line} {top.direction} '\n"
+                      "      f'at {top.speed_rpm:.0f} rpm, {1e3 * top.line_um:.3f} nm of {1e3 * top.limit_um:.1f} nm')"),
+        new_markdown_cell("Verifying the whole bearing simulates every part wavy at once (about four minutes "
+                          "for two samples on two cores; the quick test run of this notebook skips it, the test "
+                          "suite verifies a smaller whole-bearing case)."),
+        new_code_cell("if not QUICK:\n"
+                      "    res = allocator.verify(whole.spec, samples=2)\n"
+                      "    print('passed:', res['passed'])\n"
+                      "    for c in res['all_at_once']:\n"
+                      "        print(c['requirement'], c['phases'], round(c['value_um'], 5), '<=', c['limit_um'],\n"
+                      "              '(superposition', round(c['superposed_um'], 5), ')')"),
     ],
     "03_process_selection_and_cost.ipynb": [
         new_markdown_cell("# 3. Process selection and a what-if cost study\n\nWhich routes of the built-in, "
