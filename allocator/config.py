@@ -50,6 +50,8 @@ NOTES = {
     "limits.orders": "explicit list of orders instead of order_min..order_max; [] = the range",
     "limits.forbid_ratio": "FGC2: an order is forbidden below this fraction (1/3 by default) of its roundness-only amplitude",
     "limits.intermodulation": "budget the Hertz second-order interaction of pairs of orders: true or false",
+    "limits.part_roundness_um": "whole bearing: roundness limit of the inner race or the balls instead of "
+                                "roundness_limit_um, e.g. {{ball = 0.25}}",
     "limits.parts": "parts allocated together: [\"outer\"] (default) or [\"outer\", \"inner\", \"ball\"]",
     "limits.combination": "\"worst\" (every phase combination) or \"statistical\" (yield_target of random phases)",
     "limits.yield_target": "statistical mode: fraction of parts meeting every limit",

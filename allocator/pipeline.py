@@ -186,8 +186,10 @@ def allocate(system: System | None = None, settings: Settings | None = None, *, 
     capability_factor : float
         Margin of a spec over what its route makes (1 to 10; default 1.33).
     idle : callable, optional
-        Called once while the cross-check runs beside a finished IPOPT (see :func:`allocator.solvers.solve`);
-        the command line imports matplotlib there when it will draw.
+        Called once, while the cross-check runs beside a finished IPOPT (see :func:`allocator.solvers.solve`),
+        with the spec as IPOPT made it (its ``solver["cross_check"]`` still None; the returned spec has it):
+        the command line draws the figures there, which do not depend on the cross-check. Never called when
+        nothing runs beside (then draw from the returned spec).
     part_surrogates : dict, optional
         With ``settings.limits.parts`` beyond the outer race: the inner race's and the balls' surrogates, keyed
         ``inner``, ``ball:in_phase``, ``ball:forward``, ``ball:backward`` (a model or its file; default the
@@ -238,7 +240,8 @@ def allocate(system: System | None = None, settings: Settings | None = None, *, 
 
         spec, result = route_spec(problem, settings, source, process, catalog, capability_factor, cross_check)
         return Allocation(spec, problem, result)
-    result, check = solve(problem, solver, cross_check=cross_check and solver == "ipopt", idle=idle)
+    provisional = None if idle is None else lambda r: idle(build_spec(problem, r, None, settings, source))
+    result, check = solve(problem, solver, cross_check=cross_check and solver == "ipopt", idle=provisional)
     if check is not None and check.get("status") == "failed":
         warnings.warn(f"the convex cross-check failed ({check['message']}); the IPOPT spec stands unchecked",
                       CrossCheckWarning, stacklevel=2)

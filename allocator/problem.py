@@ -401,7 +401,8 @@ class AllocationProblem:
                   Kind.CONTACT: self.contact_limit_um(lim)}
         out = []
         for c in self.constraints:
-            ratio = values[c.kind] / c.limit
+            part = (c.detail or {}).get("part") if c.kind == Kind.ROUNDNESS else None
+            ratio = (lim.roundness_um(part) if part else values[c.kind]) / c.limit
             out.append(ratio ** 2 if self.squared(c) else ratio)
         return np.array(out)
 
@@ -606,6 +607,9 @@ class AllocationProblem:
                     "coupling.line_limit_um")
             key = c.kind.config_key
             shown = {Kind.CONTACT: lim_s.contact_fraction, Kind.ROUNDNESS: lim_s.roundness_limit_um}.get(c.kind, limit)
+            part = (c.detail or {}).get("part") if c.kind == Kind.ROUNDNESS else None
+            if part and dict(lim_s.part_roundness_um).get(part) is not None:
+                key, shown = f"limits.part_roundness_um.{part}", lim_s.roundness_um(part)
             raise InfeasibleError(key, float(f"{shown:.6g}"),
                                   f"cannot be met: {c.name} reaches {value:.4g} {c.unit} (limit {limit:.4g} "
                                   f"{c.unit}) even with every order at its process floor")

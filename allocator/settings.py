@@ -24,6 +24,7 @@ RANGES = {
     "limits.radial_velocity_limit_mm_s": (0.0, 1000.0, True, False),
     "limits.axial_velocity_limit_mm_s": (0.0, 1000.0, True, False),
     "limits.roundness_limit_um": (0.0, 10000.0, True, False),
+    "limits.part_roundness_um": (0.0, 10000.0, True, False),
     "limits.contact_fraction": (0.0, 1.0, True, False),
     "limits.speed_range_rpm": PLAUSIBLE["operation.speed_rpm"],
     "limits.speeds_rpm": PLAUSIBLE["operation.speed_rpm"],
@@ -104,6 +105,10 @@ class Limits:
     parts : list of str
         The parts whose waviness is allocated, sharing every limit: ``outer`` (the default), or the whole bearing
         ``["outer", "inner", "ball"]`` (any of them with the outer race; see allocator.whole_bearing).
+    part_roundness_um : {part: float}
+        A whole-bearing allocation: the roundness limit (FGC1) of the inner race or the balls instead of
+        ``roundness_limit_um`` [um], e.g. ``{"ball": 0.25}`` for balls of a finer grade than the rings (the outer
+        race always takes ``roundness_limit_um``). Given as a mapping, pairs or ``"ball=0.25,inner=0.5"``.
     """
 
     radial_limit_um: float = 0.02
@@ -123,9 +128,15 @@ class Limits:
     combination: str = "worst"
     yield_target: float = 0.9973
     parts: tuple[str, ...] = ("outer",)
+    part_roundness_um: tuple[tuple[str, float], ...] = ()
 
     def __post_init__(self):
         object.__setattr__(self, "parts", _parts(self.parts))
+        object.__setattr__(self, "part_roundness_um", _part_roundness(self.part_roundness_um))
+        stray = [p for p, _ in self.part_roundness_um if p not in self.parts]
+        if stray:
+            raise InvalidInputError("limits.part_roundness_um", ",".join(stray), "names parts not allocated "
+                                    f"(limits.parts: {', '.join(self.parts)})")
         if self.combination not in COMBINATIONS:
             raise InvalidInputError("limits.combination", self.combination, f"must be one of {', '.join(COMBINATIONS)}")
         _real(self, "limits", "yield_target")
@@ -174,6 +185,10 @@ class Limits:
         if isinstance(self.order_max, int) and self.order_max < self.order_min:
             raise InvalidInputError("limits.order_max", self.order_max, f"must be >= order_min ({self.order_min})")
 
+    def roundness_um(self, part: str) -> float:
+        """The roundness limit (FGC1) of one part [um]: ``part_roundness_um``'s, else ``roundness_limit_um``."""
+        return dict(self.part_roundness_um).get(part, self.roundness_limit_um)
+
     def top_order(self, ball_count: int) -> int:
         """order_max for a bearing of ``ball_count`` balls (a rule such as "4Z+2" evaluated)."""
         if isinstance(self.order_max, int):
@@ -211,6 +226,42 @@ def _parts(value) -> tuple[str, ...]:
         raise InvalidInputError("limits.parts", ",".join(names), "must include outer (the inner race and the balls "
                                 "are allocated beside the outer race)")
     return tuple(p for p in PARTS if p in names)
+
+
+def _part_roundness(value) -> tuple[tuple[str, float], ...]:
+    """``limits.part_roundness_um`` as (part, um) pairs in the order of :data:`PARTS`, from a mapping, pairs or
+    ``"ball=0.25,inner=0.5"``."""
+    key = "limits.part_roundness_um"
+    if isinstance(value, str):
+        items = []
+        for item in (x for x in value.split(",") if x.strip()):
+            part, eq, um = item.partition("=")
+            if not eq:
+                raise InvalidInputError(key, value, "must list PART=UM items, e.g. ball=0.25,inner=0.5")
+            items.append((part.strip(), um.strip()))
+    elif isinstance(value, dict):
+        items = list(value.items())
+    elif hasattr(value, "__iter__") and not isinstance(value, bytes):
+        items = [tuple(x) for x in value]
+        if any(len(x) != 2 for x in items):
+            raise InvalidInputError(key, value, "must map parts to limits, e.g. {ball = 0.25}")
+    else:
+        raise InvalidInputError(key, value, "must map parts to limits, e.g. {ball = 0.25}")
+    out = {}
+    for part, um in items:
+        part = str(part).strip()
+        if part not in ("inner", "ball"):
+            raise InvalidInputError(key, part, "must name inner or ball (the outer race takes "
+                                               "limits.roundness_limit_um)")
+        if part in out:
+            raise InvalidInputError(key, part, "must not repeat a part")
+        try:
+            val = v.real(f"{key}.{part}", float(um) if isinstance(um, str) else um)
+        except ValueError:
+            raise InvalidInputError(f"{key}.{part}", um, "must be a number [um]") from None
+        _check(key, val, f"{key}.{part}")
+        out[part] = val
+    return tuple((p, out[p]) for p in PARTS if p in out)
 
 
 _ORDER_RULE = re.compile(r"(\d*)\s*Z\s*([+-]\s*\d+)?")
@@ -412,7 +463,7 @@ class Settings:
                     continue
                 if f.name == "avoid":
                     val = [{"frequency_hz": b.frequency_hz, "margin": b.margin} for b in val]
-                elif f.name == "floor_per_order_um":
+                elif f.name in ("floor_per_order_um", "part_roundness_um"):
                     val = {str(k): x for k, x in val}
                 elif f.name == "table":
                     val = [list(r) for r in val]

@@ -354,9 +354,9 @@ def solve(problem: AllocationProblem, solver: str = "ipopt", cross_check: bool =
 
     The cross-check runs in a process beside IPOPT (:mod:`allocator.background`; in this process where fork is
     not available, and then IPOPT is warm-started from it). Should a cold IPOPT fail, it is run again from the
-    convex solution before the failure is reported. ``idle``, a callable, is called once when IPOPT is done, before
-    the cross-check running beside it is waited for (the command line imports its plotting library there);
-    never when nothing runs beside.
+    convex solution before the failure is reported. ``idle``, a callable, is called once with IPOPT's result when
+    IPOPT is done, before the cross-check running beside it is waited for (the command line draws its figures
+    there); never when nothing runs beside.
 
     Returns
     -------
@@ -394,7 +394,7 @@ def solve(problem: AllocationProblem, solver: str = "ipopt", cross_check: bool =
         raise
     if idle is not None:
         try:
-            idle()
+            idle(result)
         except BaseException:
             pending.cancel()
             raise

@@ -269,7 +269,7 @@ class WholeBearingProblem(AllocationProblem):
 
     def _plain_constraints(self) -> list[Constraint]:
         lim = self.settings.limits
-        out = [Constraint(f"roundness:{p}", Kind.ROUNDNESS, lim.roundness_limit_um, "um", None, {"part": p})
+        out = [Constraint(f"roundness:{p}", Kind.ROUNDNESS, lim.roundness_um(p), "um", None, {"part": p})
                for p in self.parts]
         out.append(Constraint("contact", Kind.CONTACT, self.contact_limit_um(lim), "um", None,
                               {"meaning": "largest loss of approach at one ball: outer + inner + 2 x the balls' "

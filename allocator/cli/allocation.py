@@ -87,6 +87,10 @@ def add_parsers(sub):
     p.add_argument("--parts", metavar="LIST",
                    help="parts allocated together, sharing every limit: outer, or the whole bearing "
                         "outer,inner,ball (default: limits.parts of --config; built in outer)")
+    p.add_argument("--part-roundness-um", metavar="LIST",
+                   help="with --parts: roundness limits of the inner race or the balls instead of "
+                        "--roundness-limit-um, e.g. ball=0.25,inner=0.5 [um] (default: limits.part_roundness_um "
+                        "of --config; built in none)")
     p.add_argument("--part-surrogate", action="append", metavar="SOURCE=FILE",
                    help="with --parts: the surrogate of one part's source (inner, ball:in_phase, ball:forward, "
                         "ball:backward); repeatable (default: the built-in Table 1 ones)")
@@ -162,10 +166,20 @@ def cmd_config(args) -> int:
     return 0
 
 
-def import_figure() -> None:
-    """What drawing needs, imported while the cross-check still runs (0.4 s of a cold job otherwise waited)."""
-    import matplotlib.figure  # noqa: F401
-    from matplotlib.backends import backend_agg  # noqa: F401
+class FiguresBeside:
+    """The figures of a main job, drawn while the cross-check still runs beside IPOPT (about 1 s of a cold job
+    otherwise spent after it): from the spec as IPOPT made it, which the figures share with the final one (they
+    show no cross-check). ``files`` stays None when nothing ran beside (serial mode, process routes): the job
+    then draws from the final spec."""
+
+    def __init__(self, directory):
+        self.directory = directory
+        self.files = None
+
+    def __call__(self, provisional) -> None:
+        from ..plots import write_figures
+
+        self.files = write_figures(provisional, self.directory)
 
 
 def cmd_allocate(args) -> int:
@@ -177,6 +191,8 @@ def cmd_allocate(args) -> int:
     changes = {"combination": args.combination, "yield_target": args.yield_target, **limit_overrides(args)}
     if args.parts is not None:
         changes["parts"] = args.parts
+    if args.part_roundness_um is not None:
+        changes["part_roundness_um"] = args.part_roundness_um
     part_surrogates = {}
     for item in args.part_surrogate or ():
         src, eq, path = item.partition("=")
@@ -213,10 +229,11 @@ def cmd_allocate(args) -> int:
     if not args.no_plots:
         use_file_backend()
     progress, close = build_progress("surrogate campaign")
+    figures = None if args.no_plots else FiguresBeside(args.out)
     try:
         result = allocate(system, settings, surrogate=args.surrogate, solver=args.solver, progress=progress,
                           report=report, process=args.process, catalog=args.catalog,
-                          capability_factor=args.capability_factor, idle=None if args.no_plots else import_figure,
+                          capability_factor=args.capability_factor, idle=figures,
                           part_surrogates=part_surrogates or None)
         drawing = result.spec.drawing(args.resolution_um, problem=result.problem) if args.drawing else None
     except BaseException:
@@ -224,7 +241,8 @@ def cmd_allocate(args) -> int:
         raise
     finally:
         close()
-    files = result.write(args.out, plots=not args.no_plots)
+    drawn = figures is not None and figures.files is not None
+    files = result.write(args.out, plots=not args.no_plots and not drawn) + (figures.files if drawn else [])
     if drawing is not None:
         write_text(Path(args.out) / "drawing.csv", drawing.csv())
         files.append(Path(args.out) / "drawing.csv")

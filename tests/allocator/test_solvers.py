@@ -79,14 +79,14 @@ def test_ipopt_is_cross_checked_beside_or_warm_started(builtin, monkeypatch):
     starts from it): the same spec either way."""
     idle_calls = []
     monkeypatch.setenv("WAVETOL_SERIAL", "1")
-    serial, check_serial = solve(AllocationProblem(System(), builtin, Settings()), idle=lambda: idle_calls.append(0))
+    serial, check_serial = solve(AllocationProblem(System(), builtin, Settings()), idle=lambda r: idle_calls.append(0))
     assert serial.stats["warm_started"] and check_serial["status"] == "optimal"
     assert idle_calls == []  # nothing ran beside: nothing to wait for
     monkeypatch.delenv("WAVETOL_SERIAL")
     problem = AllocationProblem(System(), builtin, Settings())
     if parallel_available():
-        res, check = solve(problem, idle=lambda: idle_calls.append(os.getpid()))
-        assert idle_calls == [os.getpid()]  # once, in this process, while the cross-check ran beside
+        res, check = solve(problem, idle=lambda r: idle_calls.append((os.getpid(), r.status)))
+        assert idle_calls == [(os.getpid(), res.status)]  # once, here, with IPOPT's result, while the check ran
     else:
         res, check = solve(problem)
     assert res.solver == "ipopt" and res.status == "Solve_Succeeded" and not res.stats["warm_started"]

@@ -255,3 +255,37 @@ def test_the_figures_of_a_whole_bearing_spec_show_every_part(whole, tmp_path):
     assert drawn and all(drawn[k] == pytest.approx(checked[k], rel=1e-9) for k in drawn)
     with pytest.raises(ValueError, match="amplitudes_inner"):
         figure(spec, "amplitudes_rollers")
+
+
+def test_balls_of_a_finer_grade_take_their_own_roundness_limit():
+    """limits.part_roundness_um: the balls' roundness limit binds at its own value, the rings keep theirs; the
+    limit survives the settings document and a what-if bound change."""
+    from allocator.settings import settings_from_document
+
+    settings = with_overrides(Settings(), parts=PARTS, part_roundness_um="ball=0.25")
+    assert settings.limits.part_roundness_um == (("ball", 0.25),) and settings.limits.roundness_um("inner") == 1.0
+    assert settings_from_document(settings.as_document()) == settings
+    problem = WholeBearingProblem(System(), builtin_part_surrogates(PARTS), settings)
+    np.testing.assert_allclose(problem.upper_bounds(), 1.0)  # every bound at its own limit
+    result, check = solve(problem)
+    spec = build_spec(problem, result, check)
+    assert spec.part("ball").roundness_tolerance_um == pytest.approx(0.25, rel=1e-6)
+    assert spec.part("outer").roundness_tolerance_um <= 1.0 + 1e-9
+    assert max(spec.part("ball").amplitudes_um) < 0.25 / 2 / 16  # 33 orders share 0.125 um of sum A_k
+    looser = with_overrides(settings, part_roundness_um={"ball": 0.5})
+    ball_row = [i for i, c in enumerate(problem.constraints) if c.name == "roundness:ball"][0]
+    assert problem.upper_bounds(looser)[ball_row] == pytest.approx(2.0)
+
+
+@pytest.mark.parametrize("value, needle", [
+    ("outer=0.5", "must name inner or ball"), ("rollers=0.5", "must name inner or ball"),
+    ("ball=-1", "part_roundness_um.ball = -1.0 is not allowed"), ("ball", "PART=UM"),
+    ("ball=x", "must be a number"), ({"ball": 0.2, "inner": 0.4, "extra": 1}, "must name inner or ball")])
+def test_bad_part_roundness_limits_are_refused_by_name(value, needle):
+    with pytest.raises(InvalidInputError, match=needle):
+        with_overrides(Settings(), parts=PARTS, part_roundness_um=value)
+
+
+def test_a_part_roundness_limit_needs_its_part_allocated():
+    with pytest.raises(InvalidInputError, match="names parts not allocated"):
+        with_overrides(Settings(), part_roundness_um="ball=0.25")
