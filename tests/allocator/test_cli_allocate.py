@@ -155,3 +155,30 @@ def test_config_prints_every_section():
 def test_bad_allocate_flags(tmp_path, args, needle):
     (tmp_path / "x.json").write_text("{}")
     one_line_error(run(*args, cwd=tmp_path), needle)
+
+
+def test_the_figures_are_drawn_while_the_cross_check_runs(tmp_path, monkeypatch):
+    """With the cross-check beside IPOPT, the figures come from the spec as IPOPT made it (no cross-check yet),
+    and they are the final spec's figures; serially they are drawn from the final spec."""
+    from allocator import plots
+    from allocator.background import parallel_available
+    from allocator.cli import main
+    from allocator.spec import Spec
+
+    seen = []
+    real = plots.write_figures
+
+    def recording(spec, directory):
+        seen.append(spec.solver.cross_check)
+        return real(spec, directory)
+
+    monkeypatch.setattr(plots, "write_figures", recording)
+    assert main(["allocate", "--out", str(tmp_path / "beside")]) == 0
+    final = Spec.load(tmp_path / "beside" / "spec.json")
+    assert final.solver.cross_check["status"] == "optimal"
+    assert seen == ([None] if parallel_available() else [final.solver.cross_check])
+    monkeypatch.setenv("WAVETOL_SERIAL", "1")
+    assert main(["allocate", "--out", str(tmp_path / "serial")]) == 0
+    assert seen[-1]["status"] == "optimal" and len(seen) == 2
+    for name in ("amplitudes.png", "campbell.png", "budget.png"):
+        assert (tmp_path / "beside" / name).read_bytes() == (tmp_path / "serial" / name).read_bytes()
