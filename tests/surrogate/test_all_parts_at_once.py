@@ -68,3 +68,28 @@ def test_runs_with_several_parts_are_checked():
 def test_parts_at_once_have_no_periodic_steady_state(table1):
     with pytest.raises(InvalidInputError, match="race.*outer\\+inner.*no periodic steady state"):
         simulate(table1, [Run(OUTER, 5000 * RPM, (INNER,))], Options(method="periodic"))
+
+
+def test_the_races_intermodulate_into_axial_lines_no_race_makes_alone(table1):
+    """Outer order a and inner order b at the same ball: the Hertz contact's second-order term w_o w_i holds
+    cos(a psi + b theta_i), and the sum over the balls keeps a + b = l Z axially, at |(a + b) f_c - b f_s|. For
+    a = b = 8 at 4900 rpm: |2 Z f_c - 8 f_s| = 93.5 Hz, next to the 81.7 Hz axial mode; neither race alone has it,
+    and it grows with the product of the amplitudes (docs/model.md section 7.2)."""
+    from surrogate.physics.kinematics import frequencies
+
+    speed = 4900 * RPM
+    f = frequencies(table1.bearing, speed)
+    expected = abs(2 * table1.bearing.ball_count * f.cage - 8 * f.shaft)
+    runs = []
+    for a in (0.02e-6, 0.01e-6):
+        outer, inner = Waviness((8,), (a,), (0.3,)), Waviness((8,), (a,), (1.1,), "inner")
+        runs += [Run(outer, speed, (inner,)), Run(outer, speed), Run(inner, speed)]
+    res = simulate(table1, runs, SHORT).results
+
+    def near(result):
+        return max([ln.axial for ln in result.lines if abs(ln.frequency / expected - 1) < 2e-3], default=0.0)
+
+    big, small = near(res[0]), near(res[3])
+    assert res[0].converged and big > 0.05 * res[0].axial_rms
+    assert near(res[1]) == near(res[2]) == near(res[4]) == near(res[5]) == 0.0
+    assert big / small == pytest.approx(4.0, rel=0.05)
