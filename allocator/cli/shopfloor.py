@@ -32,6 +32,9 @@ def add_parsers(sub):
     p.add_argument("--out", metavar="FILE", help="write every part x order result to a CSV file (default: none)")
     p.add_argument("--no-predict", action="store_true",
                    help="spec mode: skip the surrogate's vibration prediction")
+    p.add_argument("--part", choices=("outer", "inner", "ball"), default="outer",
+                   help="a whole-bearing spec: the part the profiles are of, checked against its table (spec mode; "
+                        "the prediction puts the other parts at their allowed amplitudes; default outer)")
     p.add_argument("--json", action="store_true", help="print the results as JSON")
     p.set_defaults(func=cmd_check)
 
@@ -67,7 +70,7 @@ def cmd_check(args) -> int:
                 done["n"] += k
                 step(done["n"], n)
     chk = checker(spec, args.accept, args.cutoff_upr, predict=not args.no_predict,
-                  uncertainty_um=args.uncertainty_um, progress=progress)
+                  uncertainty_um=args.uncertainty_um, progress=progress, part=args.part)
     if close:
         close()
     results = [chk.check(p) for p in profiles]

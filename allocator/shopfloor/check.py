@@ -135,11 +135,12 @@ class SpecChecker:
     """Checks profiles against one spec (builds the vibration evaluator once)."""
 
     def __init__(self, spec: Spec, cutoff_upr: float | None = None, predict: bool = True,
-                 uncertainty_um: float = 0.0):
+                 uncertainty_um: float = 0.0, part: str = "outer"):
+        table = spec.part(part)  # a whole-bearing spec: the table of the part measured
         if cutoff_upr is not None and not (isinstance(cutoff_upr, (int, float)) and 0 < cutoff_upr < 1e6):
             raise InvalidInputError("cutoff_upr", cutoff_upr, "must be a positive number of UPR")
         if cutoff_upr is not None:
-            top = max(spec.order_numbers)
+            top = max(table.order_numbers)
             passed = float(gaussian_transmission([top], cutoff_upr)[0])
             least = minimum_cutoff_upr(top)
             if passed < FILTER_PASS:
@@ -149,17 +150,19 @@ class SpecChecker:
                                         f"ISO 16610-21 series: {next(c for c in ISO_CUTOFFS if c >= least)})")
         if not (isinstance(uncertainty_um, (int, float)) and np.isfinite(uncertainty_um) and uncertainty_um >= 0):
             raise InvalidInputError("uncertainty_um", uncertainty_um, "must be a finite number >= 0 [um]")
-        if uncertainty_um >= float(np.min(spec.amplitudes_um)):
+        if uncertainty_um >= float(np.min(table.amplitudes_um)):
             raise InvalidInputError("uncertainty_um", uncertainty_um,
-                                    f"must be below the tightest allowed amplitude {np.min(spec.amplitudes_um):.4g} "
+                                    f"must be below the tightest allowed amplitude {np.min(table.amplitudes_um):.4g} "
                                     "um, or no part can be accepted")
         self.uncertainty = float(uncertainty_um)
-        self.largest_order_limit = float(spec.amplitudes_um[int(np.argmax(spec.order_numbers))])
+        self.largest_order_limit = float(table.amplitudes_um[int(np.argmax(table.order_numbers))])
         self.spec = spec
+        self.part = part
+        self.table = table
         self.cutoff = cutoff_upr
-        self.orders = spec.order_numbers
-        self.allowed = spec.amplitudes_um
-        self.reasons = [reason_in_words(o) for o in spec.orders]
+        self.orders = table.order_numbers
+        self.allowed = table.amplitudes_um
+        self.reasons = [reason_in_words(o) for o in table.orders]
         self.max_order = max(self.orders)
         self._evaluate = self._evaluator() if predict else None
 
@@ -170,9 +173,15 @@ class SpecChecker:
         ev = problem._evaluator_cached()
         limits = problem.physical_values(problem.upper_bounds())
         lower = 1e-6
+        # a whole-bearing spec: the part measured in a bearing whose other parts sit at their allowed amplitudes
+        allowed = {(p, o.order): o.max_amplitude_um for p, t in self.spec.parts.items() for o in t.orders}
+        base = np.array([allowed[c] for c in problem.columns])
+        mine = np.array([i for i, (p, _) in enumerate(problem.columns) if p == self.part])
 
         def evaluate(amps):
-            phys = problem.physical_values(np.array(ev(np.maximum(amps, lower))[0]).ravel())
+            full = base.copy()
+            full[mine] = amps
+            phys = problem.physical_values(np.array(ev(np.maximum(full, lower))[0]).ravel())
             worst = problem.worst_per_kind(phys, limits)
             return {f"{kind}_rms_um": {"value": float(phys[worst[kind][0]]),
                                        "speed_rpm": float(problem.constraints[worst[kind][0]].speed_rpm),
@@ -186,7 +195,7 @@ class SpecChecker:
 
     def _roundness_row(self, profile: Profile) -> tuple[float, dict]:
         rnd = peak_to_valley(profile, self.cutoff)
-        rlim, u = self.spec.roundness_tolerance_um, self.uncertainty
+        rlim, u = self.table.roundness_tolerance_um, self.uncertainty
         return rnd, {"part": profile.name, "order": "roundness", "measured_um": rnd, "allowed_um": rlim,
                      "margin_um": rlim - u - rnd, "status": "PASS" if rnd <= rlim - u else "FAIL",
                      "reason": "FGC1 roundness tolerance (peak-to-valley about the least-squares centre)"}
@@ -281,18 +290,19 @@ class FunctionModeChecker(SpecChecker):
 
 
 def checker(spec: Spec, accept: str = "spec", cutoff_upr: float | None = None, predict: bool = True,
-            uncertainty_um: float = 0.0, progress=None) -> SpecChecker:
-    """The checker of one acceptance mode (``spec`` or ``function``), built once for many parts."""
+            uncertainty_um: float = 0.0, progress=None, part: str = "outer") -> SpecChecker:
+    """The checker of one acceptance mode (``spec`` or ``function``), built once for many parts; ``part``: which
+    table of a whole-bearing spec the profiles are checked against (``outer``, ``inner`` or ``ball``; spec mode)."""
     if accept not in MODES:
         raise InvalidInputError("accept", accept, f"must be one of {', '.join(MODES)}")
     if accept == "function":
         spec.require_one_part("acceptance by function")
         return FunctionModeChecker(spec, cutoff_upr, uncertainty_um, progress=progress)
-    return SpecChecker(spec, cutoff_upr, predict=predict, uncertainty_um=uncertainty_um)
+    return SpecChecker(spec, cutoff_upr, predict=predict, uncertainty_um=uncertainty_um, part=part)
 
 
 def check(profiles, spec: Spec, cutoff_upr: float | None = None, predict: bool = True,
-          uncertainty_um: float = 0.0, accept: str = "spec", progress=None) -> list[PartResult]:
+          uncertainty_um: float = 0.0, accept: str = "spec", progress=None, part: str = "outer") -> list[PartResult]:
     """Accept or reject measured parts against a spec.
 
     Parameters
@@ -314,6 +324,9 @@ def check(profiles, spec: Spec, cutoff_upr: float | None = None, predict: bool =
         docstring).
     progress : callable(n), optional
         Function mode: called with runs done while the spec's phasors are simulated (first use of a spec only).
+    part : {"outer", "inner", "ball"}
+        A whole-bearing spec: the part the profiles are of (its order table and roundness; the predicted
+        vibration is of a bearing whose other parts sit at their allowed amplitudes). Spec mode only.
 
     Returns
     -------
@@ -324,7 +337,7 @@ def check(profiles, spec: Spec, cutoff_upr: float | None = None, predict: bool =
     if not isinstance(spec, Spec):
         raise InvalidInputError("spec", type(spec).__name__, "must be an allocator.Spec (Spec.load(path))")
     parts = [p if isinstance(p, Profile) else read_profile(p) for p in profiles]
-    chk = checker(spec, accept, cutoff_upr, predict, uncertainty_um, progress)
+    chk = checker(spec, accept, cutoff_upr, predict, uncertainty_um, progress, part=part)
     return [chk.check(p) for p in parts]
 
 

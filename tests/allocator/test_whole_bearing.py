@@ -172,6 +172,35 @@ def test_jobs_built_for_the_outer_race_alone_refuse_a_whole_bearing_spec(whole):
     assert checker(spec, accept="spec") is not None  # an outer ring against the outer race's table
 
 
+def test_rings_and_balls_are_checked_against_their_own_tables(whole):
+    """check --part: a measured inner ring (or ball) against its part's orders and roundness; the predicted
+    vibration is of a bearing whose other parts sit at their allowed amplitudes, so a part at its own allowed
+    spectrum predicts what the spec allows, and a round one less."""
+    from allocator.shopfloor.check import checker
+    from allocator.shopfloor.profiles import Profile
+
+    problem, result, check = whole
+    spec = build_spec(problem, result, check)
+    theta = np.arange(0.0, 360.0, 0.25)
+    for part in ("inner", "ball"):
+        table = spec.part(part)
+        chk = checker(spec, accept="spec", part=part)
+        at_limit = sum(0.999 * o.max_amplitude_um * np.sin(np.radians(o.order * theta) + 0.3 * o.order)
+                       for o in table.orders)
+        res = chk.check(Profile(f"{part} at its limits", theta, at_limit))
+        rows = {r["order"]: r for r in res.rows}
+        assert all(rows[o.order]["allowed_um"] == o.max_amplitude_um for o in table.orders)
+        assert rows["roundness"]["allowed_um"] == table.roundness_tolerance_um
+        assert all(rows[o.order]["status"] == "PASS" for o in table.orders)
+        nearly = 0.02 * np.sin(np.radians(theta))  # eccentricity only: no waviness order of the spec
+        perfect = chk.check(Profile(f"{part} nearly perfect", theta, nearly))
+        full = res.predicted["radial_rms_um"]
+        assert full["value"] <= full["limit"] * (1 + 1e-6)
+        assert perfect.predicted["radial_rms_um"]["value"] <= full["value"] * (1 + 1e-9)
+    with pytest.raises(InvalidInputError, match="part = 'rollers'"):
+        checker(spec, accept="spec", part="rollers")
+
+
 def test_a_job_of_the_outer_race_alone_refuses_several_parts(builtin):
     """Sweeps and other jobs build the outer race's problem: with several parts they refuse instead of allocating
     the outer race alone against limits meant for the whole bearing."""
