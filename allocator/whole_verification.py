@@ -69,10 +69,10 @@ class Combined:
     """The whole bearing's response at one speed, from the parts' runs at that speed (step 1 of the module)."""
 
     def __init__(self, results):
-        self.results = list(results)
-        radial2 = sum((r.radial_rms * 1e6) ** 2 for r in self.results)
-        axial2 = sum((r.axial_rms * 1e6) ** 2 for r in self.results)
-        tagged = sorted((f, p, i) for i, r in enumerate(self.results) for f, p in _lines(r))
+        results = list(results)
+        radial2 = sum((r.radial_rms * 1e6) ** 2 for r in results)
+        axial2 = sum((r.axial_rms * 1e6) ** 2 for r in results)
+        tagged = sorted((f, p, i) for i, r in enumerate(results) for f, p in _lines(r))
         groups, current = [], []
         for f, p, i in tagged:
             if current and f > current[0][0] * (1 + LINE_RTOL):
@@ -183,7 +183,7 @@ def verify_whole_bearing(spec: Spec, samples: int = 20, seed: int = 0, progress=
         worst[key] = {"value_um": float(vals.max()), "limit_um": limit, "speed_rpm": float(speeds[j]),
                       "sample": int(s), "allowed_with_stated_error_um": limit * (1 + tol), "passed": ok}
         ratios[key] = (vals.max(axis=1) / limit).tolist()
-        targets.append((key, what, limit, tol, int(s), float(speeds[j])))
+        targets.append((key, what, limit, tol, int(s), int(j)))
     dist = {k: {"min": float(np.min(v)), "median": float(np.median(v)), "p95": float(np.percentile(v, 95)),
                 "max": float(np.max(v))} for k, v in ratios.items()}
     loads = np.array([[r.min_ball_load for r in results[p].ravel()] for p in parts])
@@ -191,11 +191,12 @@ def verify_whole_bearing(spec: Spec, samples: int = 20, seed: int = 0, progress=
     # adversarial phases per requirement, then every candidate with all parts wavy at once
     at_once = []
     adv = {}
-    for key, what, limit, tol, s, rpm in targets:
+    for key, what, limit, tol, s, j in targets:
+        rpm = float(speeds[j])
         start = {p: phases[p][s] for p in parts}
-        start_results = {p: results[p][s, list(speeds).index(rpm)] for p in parts}
+        start_results = {p: results[p][s, j] for p in parts}
         at_once.append((key, "worst sample", what, limit, tol, rpm, start, int(ball_seeds[s]), None,
-                        Combined(start_results.values()).value(what)))
+                        combined[s][j].value(what)))
         if adversarial:
             phi, pattern, value, n = _ascend(spec, rpm, what, start, start_results, int(ball_seeds[s]), sweeps,
                                              trials, options)

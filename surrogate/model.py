@@ -421,12 +421,14 @@ class WavinessSurrogate:
         uc = ca.fmin(ca.fmax(u, u0), u1)
         v0, v1 = self.speeds_rpm_[0] / 1000.0, self.speeds_rpm_[-1] / 1000.0
         v = ca.fmin(ca.fmax(rpm / 1000.0, v0), v1)
+        spline = self._order_spline(i)
+        at_u0, slope_u0 = spline(ca.vertcat(u0, v))
+        inside, _ = spline(ca.vertcat(uc, v))
         out = []
         for name in outputs:
             o = OUTPUTS.index(name)
-            f, df = self._casadi_spline(i, o)
-            slope = ca.fmin(ca.fmax(df(ca.vertcat(u0, v)), P_MIN), P_MAX)
-            z = ca.if_else(u < u0, f(ca.vertcat(u0, v)) + slope * (u - u0), f(ca.vertcat(uc, v)))
+            slope = ca.fmin(ca.fmax(slope_u0[o], P_MIN), P_MAX)
+            z = ca.if_else(u < u0, at_u0[o] + slope * (u - u0), inside[o])
             lg = self.frf_.log_gain(DIRECTION[name], float(self.harmonic_[i, o]), v * 1000.0, np_=ca,
                                     sideband=float(self.sideband_[i, o]))
             out.append(ca.fmax(ca.exp(z + lg) - self.floor_um_[o], 0.0))
@@ -569,20 +571,6 @@ class WavinessSurrogate:
             self._casadi["pp_functionals"] = ((np.stack(first + jumps), at_u0[0], at_u0[1]),
                                               basis("v_basis", tv, kv, 0))
         return self._casadi["pp_functionals"]
-
-    def _casadi_spline(self, i: int, o: int):
-        import casadi as ca
-
-        key = (i, o)
-        if key not in self._casadi:
-            tu, tv = self.knots_
-            c = self.coefficients_[i, o]
-            f = ca.Function.bspline(f"s_{i}_{o}", [tu.tolist(), tv.tolist()], c.ravel(order="F").tolist(),
-                                    list(self.spline_degree_), 1, {})
-            x = ca.MX.sym("x", 2)
-            df = ca.Function(f"ds_{i}_{o}", [x], [ca.jacobian(f(x), x)[0]])
-            self._casadi[key] = (f, df)
-        return self._casadi[key]
 
     def casadi_function(self, orders=None, rpms=(5000.0,), outputs=("radial_rms", "axial_rms")):
         """One CasADi (SX) Function: amplitudes [um] of ``orders`` -> outputs, shape (len(outputs) * len(rpms), n).

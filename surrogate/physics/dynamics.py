@@ -564,11 +564,6 @@ def transient(asm: Assembly, eq: Equilibrium, batch: Batch, step: np.ndarray, se
     r = len(batch)
     x0 = np.tile(np.concatenate([eq.displacement, np.zeros(3)]), (r, 1))
     has_ball = batch.ball is not None
-
-    def exc_at(i, first_step):
-        t = (first_step * 2 + i) * step / 2.0
-        return excitation(asm, batch, t) + ((ball_excitation(asm, batch, t),) if has_ball else ())
-
     if compiled:
         # half steps per excitation call: about 2 million (run, ball, order) terms at a time
         block = int(max(1, min(2 * TRANSIENT_CHUNK + 1, 2_000_000 // max(1, r * asm.ball_count *
@@ -605,6 +600,10 @@ def transient(asm: Assembly, eq: Equilibrium, batch: Batch, step: np.ndarray, se
             return out, x
     else:
         rhs = _Rhs(asm, eq)
+
+        def exc_at(i, first_step):
+            t = (first_step * 2 + i) * step / 2.0
+            return excitation(asm, batch, t) + ((ball_excitation(asm, batch, t),) if has_ball else ())
 
         def integrate(x, first_step, n_steps, record):
             return _rk4(rhs, x, step, n_steps, lambda i: exc_at(i, first_step), record=record)

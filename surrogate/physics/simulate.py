@@ -377,31 +377,23 @@ def _transient(asm: Assembly, eq: Equilibrium, batch: Batch, n_steps: int, optio
                race: str = "outer") -> Trajectory:
     """Transient integration on a grid that depends only on speed (so reference and wavy runs share it)."""
     t_settle = settle_time(eq, asm.system.operation.damping_ratio, options.settle_decay) * options.settle_scale
-    # several parts at once: the balls' plan (n_steps per ball-pass period, which steps_per_period makes resolve
-    # every part's lines, over window_periods cage revolutions, the longest window any part needs)
-    step, settle, window = _window_plan(asm, batch.speed, n_steps, options, "ball" if race == "whole" else race,
-                                        t_settle)
-    return transient(asm, eq, batch, step, settle, window)
-
-
-def _window_plan(asm: Assembly, speed: np.ndarray, n_steps: int, options: Options, race: str,
-                 t_settle: float) -> tuple[np.ndarray, int, int]:
-    """(step per run [s], settle steps, window steps) of a transient of waviness on ``race``."""
-    if race in ("outer", "ball"):
-        period = ball_pass_period(asm, speed)
+    # several parts at once take the balls' plan: n_steps per ball-pass period, which steps_per_period makes
+    # resolve every part's lines, over window_periods cage revolutions, the longest window any part needs
+    if race in ("outer", "ball", "whole"):
+        period = ball_pass_period(asm, batch.speed)
         step = period / n_steps
         settle = int(math.ceil(t_settle / float(period.min()))) * n_steps
         # balls: lines at 2l f_b and 2l f_b +/- f_c: window_periods cage revolutions resolve the sidebands
-        window = options.window_periods * n_steps * (asm.ball_count if race == "ball" else 1)
+        window = options.window_periods * n_steps * (1 if race == "outer" else asm.ball_count)
     else:
         # inner race: lines at l Z f_i +/- f_s; give l Z f_i + f_s the steps a ball-pass harmonic gets outside
-        fs = speed / (2 * np.pi)
+        fs = batch.speed / (2 * np.pi)
         fc = 0.5 * fs * (1.0 - asm.system.bearing.gamma)
         bpfi = asm.ball_count * (fs - fc)
         step = 1.0 / (n_steps * (bpfi + fs))
         settle = int(math.ceil(t_settle / float(step.min())))
         window = int(math.ceil(options.window_periods / float((fs * step).min())))
-    return step, settle, window
+    return transient(asm, eq, batch, step, settle, window)
 
 
 def _ball_pass_lines(asm: Assembly, run: Run, freqs, radial, axial, periodic: bool, spectra,
