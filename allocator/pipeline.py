@@ -187,7 +187,7 @@ def allocate(system: System | None = None, settings: Settings | None = None, *, 
         Margin of a spec over what its route makes (1 to 10; default 1.33).
     idle : callable, optional
         Called once, while the cross-check runs beside a finished IPOPT (see :func:`allocator.solvers.solve`),
-        with the spec as IPOPT made it (its ``solver["cross_check"]`` still None; the returned spec has it):
+        with the spec as IPOPT made it (its ``solver.cross_check`` still None; the returned spec has it):
         the command line draws the figures there, which do not depend on the cross-check. Never called when
         nothing runs beside (then draw from the returned spec).
     part_surrogates : dict, optional
