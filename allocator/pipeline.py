@@ -240,12 +240,20 @@ def allocate(system: System | None = None, settings: Settings | None = None, *, 
 
         spec, result = route_spec(problem, settings, source, process, catalog, capability_factor, cross_check)
         return Allocation(spec, problem, result)
-    provisional = None if idle is None else lambda r: idle(build_spec(problem, r, None, settings, source))
-    result, check = solve(problem, solver, cross_check=cross_check and solver == "ipopt", idle=provisional)
+    uniform = {}  # the uniform equivalent depends on the problem alone: the provisional spec's is the final one's
+
+    def provisional(r):
+        spec = build_spec(problem, r, None, settings, source)
+        uniform["um"] = spec.uniform_equivalent_um
+        idle(spec)
+
+    result, check = solve(problem, solver, cross_check=cross_check and solver == "ipopt",
+                          idle=None if idle is None else provisional)
     if check is not None and check.get("status") == "failed":
         warnings.warn(f"the convex cross-check failed ({check['message']}); the IPOPT spec stands unchecked",
                       CrossCheckWarning, stacklevel=2)
-    return Allocation(build_spec(problem, result, check, settings, source), problem, result)
+    return Allocation(build_spec(problem, result, check, settings, source, uniform_um=uniform.get("um")), problem,
+                      result)
 
 
 def surrogate_for_spec(spec: Spec) -> WavinessSurrogate:

@@ -63,27 +63,51 @@ def save_figure(fig, directory: str | Path, name: str, formats=FORMATS, dpi: int
     return out
 
 
+DRAW_CPU_S = {"amplitudes": (0.06, 0.23, 0.09), "campbell": (0.03, 0.18, 0.07), "budget": (0.04, 0.26, 0.13)}
+"""CPU seconds to build each figure and to save it as PNG and as SVG (development machine, warm process): what
+:func:`write_figures` balances its two processes by."""
+
+
 def write_figures(spec: Spec, directory: str | Path) -> list[Path]:
     """The figures of a spec (:func:`figure_names`) as PNG and SVG in ``directory`` (no pyplot, no backend
     needed).
 
-    About half of them are drawn here and the others in a process beside this one (:mod:`allocator.background`):
-    drawing is most of a main job's time, and the figures are independent."""
+    About half of the files are drawn here and the others in a process beside this one
+    (:mod:`allocator.background`): drawing is most of a main job's time, and the files are independent
+    (:func:`split_drawing`). The files come back in the order of the figures, PNG before SVG."""
     import matplotlib.figure  # noqa: F401 - imported once, before the fork: the child shares it
 
     from .background import beside, parallel_available
 
     names = figure_names(spec)
+    everything = [(n, FORMATS) for n in names]
     if not parallel_available():
-        return _draw(spec, directory, names)
-    here = names[:2] if len(names) == 3 else names[:1] + names[3:]  # the budget (and Campbell) beside
-    pending = beside(_draw, spec, directory, [n for n in names if n not in here])
+        return _draw(spec, directory, everything)
+    here, there = split_drawing(names)
+    pending = beside(_draw, spec, directory, there)
     try:
         files = _draw(spec, directory, here)
     except BaseException:
         pending.cancel()
         raise
-    return files + pending.result()
+    files += pending.result()
+    rank = {(n, f): i for i, (n, f) in enumerate((n, f) for n in names for f in FORMATS)}
+    return sorted(files, key=lambda p: rank[(p.stem, p.suffix[1:])])
+
+
+def split_drawing(names) -> tuple[list, list]:
+    """Two lists of (figure, formats) of about equal CPU (:data:`DRAW_CPU_S`): the files, largest first, each to
+    the lighter list, a figure's build counted once per list that saves it."""
+    load = [0.0, 0.0]
+    parts: list[dict] = [{}, {}]
+    units = sorted(((n, i, DRAW_CPU_S[n.partition("_")[0]]) for n in names for i in range(len(FORMATS))),
+                   key=lambda u: -u[2][1 + u[1]])
+    for name, i, cost in units:
+        extra = [cost[1 + i] + (0.0 if name in part else cost[0]) for part in parts]
+        j = min((0, 1), key=lambda j: load[j] + extra[j])
+        load[j] += extra[j]
+        parts[j].setdefault(name, []).append(FORMATS[i])
+    return tuple([(n, tuple(f for f in FORMATS if f in part[n])) for n in names if n in part] for part in parts)
 
 
 def figure_names(spec: Spec) -> list[str]:
@@ -110,7 +134,10 @@ def figure(spec: Spec, name: str):
     fig = Figure(figsize=size)
     FigureCanvasAgg(fig)
     ax = fig.subplots(1, ncols)
-    func(spec, ax=ax, **({"part": part} if part else {}))
+    import matplotlib
+
+    with matplotlib.rc_context({"axes.titley": 1.0}):  # where matplotlib would put it, without measuring
+        func(spec, ax=ax, **({"part": part} if part else {}))
     margins = dict(margins)
     renderer = fig.canvas.get_renderer()
     width_px = fig.bbox.width
@@ -125,10 +152,11 @@ def figure(spec: Spec, name: str):
     return fig
 
 
-def _draw(spec: Spec, directory, names) -> list[Path]:
+def _draw(spec: Spec, directory, tasks) -> list[Path]:
+    """Draw and save ``tasks``, a list of (figure name, formats)."""
     files = []
-    for name in names:
-        files += save_figure(figure(spec, name), directory, name)
+    for name, formats in tasks:
+        files += save_figure(figure(spec, name), directory, name, formats=formats)
     return files
 
 

@@ -158,14 +158,33 @@ class LinearResponse:
     def of_surrogate(cls, surrogate: WavinessSurrogate, rpms=None) -> "LinearResponse":
         """Sensitivities of the surrogate; ``rpms`` precomputes every order at those speeds in one pass."""
         table = surrogate.sensitivity_table(surrogate.orders_, rpms) if rpms is not None else {}
+        return cls(SurrogateGains(surrogate, table))
 
-        def gains(order, rpm, output):
-            key = (int(order), float(rpm))
-            if key not in table:
-                table.update(surrogate.sensitivity_table([order], [rpm]))
-            return table[key][output]
+    def detached(self) -> "LinearResponse":
+        """The same gains without the surrogate behind them (a table: what was computed so far), to pickle for
+        another process; asking it for a gain outside the table is an error, not a silent value."""
+        twin = LinearResponse(self._gains.detached())
+        twin._cache = dict(self._cache)
+        return twin
 
-        return cls(gains)
+
+class SurrogateGains:
+    """``gains(order, rpm, output)`` of a surrogate, from a table computed in one pass and filled on demand."""
+
+    def __init__(self, surrogate: WavinessSurrogate | None, table: dict):
+        self.surrogate = surrogate
+        self.table = table
+
+    def __call__(self, order, rpm, output) -> float:
+        key = (int(order), float(rpm))
+        if key not in self.table:
+            if self.surrogate is None:
+                raise KeyError(f"order {key[0]} at {key[1]:g} rpm: not in the table of a detached linear response")
+            self.table.update(self.surrogate.sensitivity_table([order], [rpm]))
+        return self.table[key][output]
+
+    def detached(self) -> "SurrogateGains":
+        return SurrogateGains(None, dict(self.table))
 
 
 class SurrogateResponse:
@@ -176,6 +195,10 @@ class SurrogateResponse:
 
     def rows(self, a, columns, rows):
         return self.surrogate.casadi_rows(a, columns, rows)
+
+
+_ATTACHED = ("surrogate", "surrogates", "_nonlinear", "_symbolic", "_nlpsol", "_evaluators")
+"""What :meth:`AllocationProblem.detached` leaves behind: the surrogates and everything CasADi built from them."""
 
 
 class AllocationProblem:
@@ -235,6 +258,17 @@ class AllocationProblem:
     def terms(self) -> tuple[Term, ...]:
         """The responses the constraints combine (one per order here), see :class:`~allocator.combination.Term`."""
         return self.rule.terms
+
+    def detached(self) -> "AllocationProblem":
+        """A copy to pickle for another process (the convex cross-check's): without the surrogates and the
+        CasADi graphs, its linear response a table at the problem's speeds (:meth:`LinearResponse.detached`),
+        which is all the convex variant reads; about 0.1 MB against the surrogate's 10."""
+        import copy
+
+        twin = copy.copy(self)
+        twin.__dict__ = {k: v for k, v in self.__dict__.items() if k not in _ATTACHED}
+        twin._linear = self._linear.detached()
+        return twin
 
     def _term_columns(self) -> list[int]:
         return [t.column for t in self.terms]

@@ -22,6 +22,7 @@ import numpy as np
 from surrogate.errors import InvalidInputError, SolverError
 
 from .combination import Kind
+from .cvxpy_loader import load_cvxpy
 from .problem import AllocationProblem, LinearResponse
 
 
@@ -209,7 +210,7 @@ class _ConvexModel:
     goes straight to Clarabel (4 solves: 0.50 s -> 0.2 s on the built-in case)."""
 
     def __init__(self, problem, response, settings, yield_sigma=None):
-        import cvxpy as cp
+        cp = load_cvxpy()
 
         self.problem = problem
         self.ubg = ubg = problem.upper_bounds(settings)
@@ -240,7 +241,7 @@ class _ConvexModel:
         self.prob = cp.Problem(cp.Minimize(objective / scale), self.cons + [self.lower, self.upper] + extra)
 
     def solve(self, a_prev) -> SolveResult:
-        import cvxpy as cp
+        cp = load_cvxpy()
 
         problem, scale, a_ref = self.problem, self.scale, self.a_ref
         if self.eq is not None:
@@ -278,7 +279,7 @@ def convex_values(problem: AllocationProblem, a, response: LinearResponse, eq: d
     others as in :meth:`AllocationProblem.constraint_vector`. Intermodulation enters through the equivalent
     amplitudes ``eq`` (constants: the convex variant takes them at the previous iterate). ``normalised``
     divides every value by its limit inside the expression (better conditioned cones for Clarabel)."""
-    import cvxpy as cp
+    cp = load_cvxpy()
 
     rule = problem.rule
     if isinstance(eq, dict):
@@ -286,7 +287,7 @@ def convex_values(problem: AllocationProblem, a, response: LinearResponse, eq: d
     else:  # a cvxpy Parameter (or None): the fixed point's equivalent amplitudes, one per equivalent order
         e = eq
     columns = problem._term_columns()
-    a_terms = a if columns == list(range(len(problem.orders))) else a[columns]
+    n = len(problem.orders)
     out = []
     for i_c, c in enumerate(problem.constraints):
         w = 1.0 / c.limit if normalised else 1.0
@@ -294,13 +295,20 @@ def convex_values(problem: AllocationProblem, a, response: LinearResponse, eq: d
         if c.kind in (Kind.ROUNDNESS, Kind.CONTACT):
             out.append((problem._plain_row(c) * w) @ a)
             continue
+        # the line vector v = M a + E e, its matrices summed over the rule's blocks in numpy: one product per
+        # constraint for cvxpy to canonicalise, not one per block and term
         blocks, squared = problem._blocks(c)
-        v = 0
+        m_total = np.zeros((blocks[0][1].shape[0], n))
+        e_total = None
         for key, m_o, m_e in blocks:
             g = np.array([response.gain(t.key, c.speed_rpm, key) for t in problem.terms]) * w
-            v = v + m_o @ cp.multiply(g, a_terms)
+            np.add.at(m_total.T, columns, (m_o * g).T)
             if e is not None and m_e.size:
-                v = v + m_e @ cp.multiply(problem.equivalent_gains(c.speed_rpm, key) * w, e)
+                e_block = m_e * (problem.equivalent_gains(c.speed_rpm, key) * w)
+                e_total = e_block if e_total is None else e_total + e_block
+        v = m_total @ a
+        if e_total is not None:
+            v = v + e_total @ e
         out.append(kappa * cp.norm(v, 2) if squared else v[0])
     return out
 
@@ -316,7 +324,7 @@ def convex_constraints(problem: AllocationProblem, a, response: LinearResponse, 
 def _convex_log_yield(problem, a, sigma):
     """(-sum t, tangent constraints, scale): t_k below every tangent of the concave log F_k at a geometric grid
     of amplitudes from the floor to the upper bound, an outer approximation touching log F_k at each point."""
-    import cvxpy as cp
+    cp = load_cvxpy()
 
     from .routes import TANGENTS
 
@@ -334,7 +342,7 @@ def _convex_log_yield(problem, a, sigma):
 
 
 def _convex_table(cost, a, n):
-    import cvxpy as cp
+    cp = load_cvxpy()
 
     xs = [r[0] for r in cost.table]
     ys = [r[1] for r in cost.table]
@@ -365,9 +373,10 @@ def solve(problem: AllocationProblem, solver: str = "ipopt", cross_check: bool =
     """
     if solver not in SOLVERS:
         raise InvalidInputError("solver", solver, f"must be one of {', '.join(SOLVERS)}")
-    from .background import beside, parallel_available
+    from .background import beside, parallel_available, take
 
     parallel = solver == "ipopt" and cross_check and not problem.statistical and parallel_available()
+    prepared = take(CROSS_CHECK) if parallel else None
     if not parallel:
         problem.check_feasible_at_floors(settings=settings)
         if problem.statistical:
@@ -380,7 +389,10 @@ def solve(problem: AllocationProblem, solver: str = "ipopt", cross_check: bool =
         warm = None if convex is None else convex.amplitudes_um
         result = solve_ipopt(problem, warm_start=warm, settings=settings)
         return result, _cross_check(result, convex, failure)
-    pending = beside(_convex_or_failure, problem, settings)
+    if prepared is not None:  # a process that imported cvxpy while the problem was built: the problem goes to it
+        pending = prepared.send(_convex_or_failure, problem.detached(), settings)
+    else:
+        pending = beside(_convex_or_failure, problem, settings)
     try:
         problem.check_feasible_at_floors(settings=settings)
         result = solve_ipopt(problem, settings=settings)
@@ -400,6 +412,25 @@ def solve(problem: AllocationProblem, solver: str = "ipopt", cross_check: bool =
             raise
     convex, failure = pending.result()
     return result, _cross_check(result, convex, failure)
+
+
+CROSS_CHECK = "convex cross-check"
+"""The kind of prepared process (:func:`allocator.background.prepare`) :func:`solve` sends its cross-check to:
+prepare it with :func:`prepare_cross_check`."""
+
+
+def prepare_cross_check() -> None:
+    """Fork the convex cross-check's process now, importing cvxpy (about 0.7 s of CPU) while this process
+    builds the problem; the next :func:`solve` with a cross-check beside IPOPT sends it the problem. The caller
+    ends with :func:`allocator.background.release`."""
+    from .background import prepare
+
+    prepare(CROSS_CHECK, _import_convex)
+
+
+def _import_convex() -> None:
+    load_cvxpy()
+    import clarabel  # noqa: F401
 
 
 def _convex_or_failure(problem: AllocationProblem, settings) -> tuple[SolveResult | None, str | None]:

@@ -87,13 +87,21 @@ class PartResponse(SurrogateResponse):
 
 def _linear_of(surrogates: dict[str, WavinessSurrogate], rpms) -> LinearResponse:
     """Small-amplitude sensitivities of every source, keyed like :class:`PartResponse` rows."""
-    each = {src: LinearResponse.of_surrogate(s, rpms) for src, s in surrogates.items()}
+    return LinearResponse(PartGains({src: LinearResponse.of_surrogate(s, rpms) for src, s in surrogates.items()}))
 
-    def gains(key, rpm, output):
+
+class PartGains:
+    """``gains(key, rpm, output)`` of every source: ``key`` an outer-race order or a (source, order) pair."""
+
+    def __init__(self, each: dict[str, LinearResponse]):
+        self.each = each
+
+    def __call__(self, key, rpm, output) -> float:
         src, order = ("outer", key) if isinstance(key, (int, np.integer)) else key
-        return each[src].gain(order, rpm, output)
+        return self.each[src].gain(order, rpm, output)
 
-    return LinearResponse(gains)
+    def detached(self) -> "PartGains":
+        return PartGains({src: r.detached() for src, r in self.each.items()})
 
 
 class WholeBearingProblem(AllocationProblem):

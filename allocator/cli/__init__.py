@@ -48,7 +48,18 @@ EXIT_STATUS = {
 """What the exit status of each command means (shown at the end of its --help)."""
 
 
+SINGLE_THREADED_BLAS = {"OPENBLAS_NUM_THREADS": "1"}
+"""Set (unless the user set them) before numpy is imported: the command line's linear algebra is a few small
+matrices, and OpenBLAS threads, one per core in every process a job starts, only compete with the job's own
+processes (about 0.15 s of CPU at start-up each, and oversubscription under ``--workers``)."""
+
+
 def main(argv: list[str] | None = None) -> int:
+    if "numpy" not in sys.modules:
+        import os
+
+        for key, value in SINGLE_THREADED_BLAS.items():
+            os.environ.setdefault(key, value)
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import shlex
 import sys
 from pathlib import Path
@@ -149,7 +150,12 @@ def write_text(path: str | Path, text: str, flag: str = "--out") -> None:
 
 
 def use_file_backend() -> None:
-    """The command line draws files only: a non-interactive matplotlib backend, chosen here, not in the library."""
+    """The command line draws files only: a non-interactive matplotlib backend, chosen here, not in the library
+    (through the environment when matplotlib is not imported yet: importing it is 0.1 s of a cold job's start,
+    and the processes the job starts inherit the choice)."""
+    if "matplotlib" not in sys.modules:
+        os.environ["MPLBACKEND"] = "Agg"
+        return
     import matplotlib
 
     matplotlib.use("Agg")

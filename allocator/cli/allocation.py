@@ -169,23 +169,70 @@ def cmd_config(args) -> int:
 class FiguresBeside:
     """The figures of a main job, drawn while the cross-check still runs beside IPOPT (about 1 s of a cold job
     otherwise spent after it): from the spec as IPOPT made it, which the figures share with the final one (they
-    show no cross-check). ``files`` stays None when nothing ran beside (serial mode, process routes): the job
-    then draws from the final spec."""
+    show no cross-check). Their process is forked when the job starts and imports matplotlib while this one
+    builds the problem (:func:`allocator.background.ready`). ``files`` stays None when nothing ran beside (serial
+    mode, process routes): the job then draws from the final spec."""
 
     def __init__(self, directory):
+        from ..background import parallel_available, ready
+
         self.directory = directory
-        self.files = None
+        self._drawing = ready(_prepare_figures) if parallel_available() else None
 
     def __call__(self, provisional) -> None:
-        from ..plots import write_figures
+        if self._drawing is not None:
+            self._drawing.send(_write_figures, provisional, self.directory)
 
-        self.files = write_figures(provisional, self.directory)
+    @property
+    def files(self) -> list[Path] | None:
+        """The files drawn beside (waited for), or None when the job must draw them."""
+        if self._drawing is None or not self._drawing.sent:
+            return None
+        return self._drawing.result()
+
+    def close(self) -> None:
+        """Stop the drawing process if it was never used."""
+        if self._drawing is not None and not self._drawing.sent:
+            self._drawing.cancel()
+
+
+def _prepare_figures() -> None:
+    """The figures' imports (about 0.5 s of CPU, on a core the job does not use yet). Nothing is drawn: a font
+    matplotlib opens before a fork must not be used after it (the processes would read one file descriptor)."""
+    import matplotlib.backends.backend_agg  # noqa: F401
+    import matplotlib.figure  # noqa: F401
+
+    from .. import plots  # noqa: F401
+
+
+def _write_figures(spec, directory):
+    from ..plots import write_figures
+
+    return write_figures(spec, directory)
 
 
 def cmd_allocate(args) -> int:
+    from ..background import release
+
+    if not args.no_plots:
+        use_file_backend()
+    figures = None
+    try:
+        from ..pipeline import allocate  # noqa: F401 - imported before the forks below: they share it
+
+        figures = None if args.no_plots else FiguresBeside(args.out)  # forked now: imports matplotlib beside us
+        return _allocate(args, figures)
+    finally:
+        if figures is not None:
+            figures.close()
+        release()
+
+
+def _allocate(args, figures) -> int:
     from ..config import load_case
     from ..pipeline import allocate
     from ..settings import AvoidBand, with_overrides
+    from ..solvers import prepare_cross_check
 
     system, settings = load_case(args.config)
     changes = {"combination": args.combination, "yield_target": args.yield_target, **limit_overrides(args)}
@@ -226,23 +273,22 @@ def cmd_allocate(args) -> int:
                 raise InvalidInputError("--avoid-hz", item, "margin must lie in [0, 1)")
             bands.append(AvoidBand(freq, margin))
         settings = replace(settings, coupling=replace(settings.coupling, avoid=tuple(bands)))
-    if not args.no_plots:
-        use_file_backend()
+    if args.solver == "ipopt" and args.process is None and settings.limits.combination == "worst":
+        prepare_cross_check()  # cvxpy imported beside us while the problem is built
     progress, close = build_progress("surrogate campaign")
-    figures = None if args.no_plots else FiguresBeside(args.out)
     try:
         result = allocate(system, settings, surrogate=args.surrogate, solver=args.solver, progress=progress,
                           report=report, process=args.process, catalog=args.catalog,
                           capability_factor=args.capability_factor, idle=figures,
                           part_surrogates=part_surrogates or None)
         drawing = result.spec.drawing(args.resolution_um, problem=result.problem) if args.drawing else None
+        drawn = None if figures is None else figures.files  # a failure to draw is a failure of the job
     except BaseException:
         set_aside_earlier_results(args.out)  # "no spec written" must be true of the directory too
         raise
     finally:
         close()
-    drawn = figures is not None and figures.files is not None
-    files = result.write(args.out, plots=not args.no_plots and not drawn) + (figures.files if drawn else [])
+    files = result.write(args.out, plots=not args.no_plots and drawn is None) + (drawn or [])
     if drawing is not None:
         write_text(Path(args.out) / "drawing.csv", drawing.csv())
         files.append(Path(args.out) / "drawing.csv")

@@ -165,20 +165,24 @@ def test_the_figures_are_drawn_while_the_cross_check_runs(tmp_path, monkeypatch)
     from allocator.cli import main
     from allocator.spec import Spec
 
-    seen = []
+    record = tmp_path / "seen.jsonl"  # the figures are drawn in another process: it writes what it saw here
     real = plots.write_figures
 
-    def recording(spec, directory):
-        seen.append(spec.solver.cross_check)
-        return real(spec, directory)
+    def recording(spec, directory, **kwargs):
+        with open(record, "a") as f:
+            f.write(json.dumps(spec.solver.cross_check) + "\n")
+        return real(spec, directory, **kwargs)
+
+    def seen():
+        return [json.loads(line) for line in record.read_text().splitlines()]
 
     monkeypatch.setattr(plots, "write_figures", recording)
     assert main(["allocate", "--out", str(tmp_path / "beside")]) == 0
     final = Spec.load(tmp_path / "beside" / "spec.json")
     assert final.solver.cross_check["status"] == "optimal"
-    assert seen == ([None] if parallel_available() else [final.solver.cross_check])
+    assert seen() == ([None] if parallel_available() else [final.solver.cross_check])
     monkeypatch.setenv("WAVETOL_SERIAL", "1")
     assert main(["allocate", "--out", str(tmp_path / "serial")]) == 0
-    assert seen[-1]["status"] == "optimal" and len(seen) == 2
+    assert seen()[-1]["status"] == "optimal" and len(seen()) == 2
     for name in ("amplitudes.png", "campbell.png", "budget.png"):
         assert (tmp_path / "beside" / name).read_bytes() == (tmp_path / "serial" / name).read_bytes()

@@ -99,6 +99,33 @@ def test_ipopt_is_cross_checked_beside_or_warm_started(builtin, monkeypatch):
     assert np.all(g <= problem.upper_bounds() * (1 + 1e-6))
 
 
+def test_a_prepared_cross_check_gets_the_detached_problem_and_agrees(builtin):
+    """The cross-check's process prepared before the problem exists (prepare_cross_check) is sent the problem
+    without its surrogate (pickled): the same cross-check as the process forked with the whole problem."""
+    import pickle
+
+    from allocator.background import release, take
+    from allocator.solvers import CROSS_CHECK, prepare_cross_check
+
+    problem = AllocationProblem(System(), builtin, Settings())
+    detached = pickle.loads(pickle.dumps(problem.detached()))
+    assert not hasattr(detached, "surrogate") and len(pickle.dumps(problem.detached())) < 1_000_000
+    alone = solve_clarabel(problem)
+    np.testing.assert_array_equal(solve_clarabel(detached).amplitudes_um, alone.amplitudes_um)
+    with pytest.raises(KeyError, match="not in the table"):
+        detached._linear.gain(problem.orders[0], 1234.5, "radial_rms")  # a speed the problem never asked for
+    forked, check_forked = solve(problem)
+    try:
+        prepare_cross_check()
+        res, check = solve(AllocationProblem(System(), builtin, Settings()))
+        assert take(CROSS_CHECK) is None  # used
+    finally:
+        release()
+    np.testing.assert_array_equal(res.amplitudes_um, forked.amplitudes_um)
+    assert check["objective"] == pytest.approx(check_forked["objective"], rel=1e-12)
+    assert check["max_relative_difference"] == pytest.approx(check_forked["max_relative_difference"], rel=1e-9)
+
+
 def test_tighter_limits_never_allow_more(builtin):
     problem = AllocationProblem(System(), builtin, Settings())
     prev = None
