@@ -22,6 +22,11 @@ import sys
 import traceback
 
 
+BESIDE_NICENESS = 10
+"""How much lower the processes beside run than the one that started them (``os.nice``): the starting process
+is a job's critical path while it works (the problem, IPOPT), and the processes beside use what it leaves.
+A prepared process may ask for less (:func:`ready`); the processes a process beside starts keep its priority."""
+
 def parallel_available() -> bool:
     """True when :func:`beside` forks (Linux, and ``WAVETOL_SERIAL`` not set)."""
     return sys.platform.startswith("linux") and os.environ.get("WAVETOL_SERIAL", "") in ("", "0")
@@ -86,7 +91,7 @@ class Pending:
 class Ready(Pending):
     """A process forked and prepared (:func:`ready`) that runs a call once :meth:`send` gives it."""
 
-    def __init__(self, prepare):
+    def __init__(self, prepare, niceness=BESIDE_NICENESS):
         self._process = self._conn = self._calls = None
         self._done = False
         self._value = self._error = None
@@ -96,7 +101,7 @@ class Ready(Pending):
 
             receive, self._calls = mp.get_context("fork").Pipe(duplex=False)
             # not a daemon: the call may start processes beside itself (the figures do); cancel() stops it
-            self._start(_ready_child, (receive, self._calls, prepare), daemon=False)
+            self._start(_ready_child, (receive, self._calls, prepare, niceness), daemon=False)
             receive.close()
 
     def send(self, fn, *args, **kwargs) -> "Ready":
@@ -120,11 +125,11 @@ class Ready(Pending):
         super().cancel()
 
 
-def ready(prepare=None) -> Ready:
+def ready(prepare=None, niceness: int = BESIDE_NICENESS) -> Ready:
     """Fork a process now that runs ``prepare()`` (imports, caches) and then waits for one call
-    (:meth:`Ready.send`). In serial mode nothing is forked and the call runs here when it is sent (``prepare`` is
-    not needed: the call imports what it uses)."""
-    return Ready(prepare)
+    (:meth:`Ready.send`), at ``niceness`` below this process. In serial mode nothing is forked and the call runs
+    here when it is sent (``prepare`` is not needed: the call imports what it uses)."""
+    return Ready(prepare, niceness)
 
 
 _PREPARED: dict[str, Ready] = {}
@@ -161,14 +166,16 @@ def _call(fn, args, kwargs):
         return False, exc
 
 
-BESIDE_NICENESS = 10
-"""How much lower the processes beside run than the one that started them (``os.nice``): the starting process
-is a job's critical path while it works (the problem, IPOPT), and the processes beside use what it leaves."""
+_beside = False  # True in a process started by this module
 
 
-def _lower_priority() -> None:
+def _lower_priority(niceness: int = BESIDE_NICENESS) -> None:
+    global _beside
+    if _beside:
+        return
+    _beside = True
     try:
-        os.nice(BESIDE_NICENESS)
+        os.nice(niceness)
     except OSError:  # a platform or sandbox that refuses: same result, other timing
         pass
 
@@ -183,13 +190,13 @@ def _forget_fonts() -> None:
         mathtext.MathTextParser._parse_cached.cache_clear()
 
 
-def _ready_child(conn, calls, parents_end, preparation):
+def _ready_child(conn, calls, parents_end, preparation, niceness):
     import pickle
     import threading
 
     parents_end.close()  # else the parent's closing it would never reach this process as the end of the pipe
     _forget_fonts()
-    _lower_priority()
+    _lower_priority(niceness)
     received = []
 
     def receive():  # the call is read as it comes, or the parent's send would wait for the preparation
@@ -209,6 +216,11 @@ def _ready_child(conn, calls, parents_end, preparation):
     calls.close()
     if not received:
         os._exit(0)
+    if niceness < BESIDE_NICENESS:  # prepared ahead of the others; the call itself runs beside them as equals
+        try:
+            os.nice(BESIDE_NICENESS - niceness)
+        except OSError:
+            pass
     fn, args, kwargs = pickle.loads(received[0])
     _child(conn, fn, args, kwargs)
 
@@ -217,8 +229,7 @@ def _child(conn, fn, args, kwargs):
     import pickle
 
     _forget_fonts()
-    if os.getpriority(os.PRIO_PROCESS, 0) < BESIDE_NICENESS:  # a process of a process beside: once is enough
-        _lower_priority()
+    _lower_priority()
     ok, payload = _call(fn, args, kwargs)
     try:
         message = pickle.dumps((ok, payload))

@@ -145,14 +145,15 @@ class Allocation:
 
         return plot_budget(self.spec, ax=ax)
 
-    def write(self, directory: str | Path, plots: bool = True) -> list[Path]:
-        """Write ``spec.json``, ``spec.csv`` and (with ``plots``) the figures as PNG and SVG (three, and one more
-        per further part of a whole-bearing spec)."""
+    def write(self, directory: str | Path, plots: bool = True, formats=None) -> list[Path]:
+        """Write ``spec.json``, ``spec.csv`` and (with ``plots``) the figures (three, and one more per further part
+        of a whole-bearing spec) in ``formats`` (default PNG; ``("png", "svg")`` adds vector files, see
+        :func:`allocator.plots.write_figures`)."""
         files = self.spec.write(directory)
         if plots:
-            from .plots import write_figures
+            from .plots import JOB_FORMATS, write_figures
 
-            files += write_figures(self.spec, directory)
+            files += write_figures(self.spec, directory, formats or JOB_FORMATS)
         return files
 
 

@@ -18,6 +18,11 @@ from .spec import Spec
 KIND_COLOURS = {"radial": "C3", "axial": "C1", "coupling": "C4", "roundness": "C0", "contact": "C2",
                 "process": "0.5", "radial_velocity": "C5", "axial_velocity": "C6"}
 FORMATS = ("png", "svg")
+"""The formats :func:`save_figure` writes by default."""
+JOB_FORMATS = ("png",)
+"""The formats :func:`write_figures` (a main job's figures) writes unless asked for more: PNG to look at; SVG
+(vector, text as text, for reports and drawings) on request, ``formats=FORMATS`` or ``wavetol allocate --svg``
+(its drawing is about a quarter of a cold job's CPU)."""
 
 
 def _axes(ax, figsize, ncols=1):
@@ -68,22 +73,24 @@ DRAW_CPU_S = {"amplitudes": (0.06, 0.23, 0.09), "campbell": (0.03, 0.18, 0.07), 
 :func:`write_figures` balances its two processes by."""
 
 
-def write_figures(spec: Spec, directory: str | Path) -> list[Path]:
-    """The figures of a spec (:func:`figure_names`) as PNG and SVG in ``directory`` (no pyplot, no backend
-    needed).
+def write_figures(spec: Spec, directory: str | Path, formats=JOB_FORMATS) -> list[Path]:
+    """The figures of a spec (:func:`figure_names`) in ``directory``, in ``formats`` (default PNG; any of
+    :data:`FORMATS`); no pyplot, no backend needed.
 
     About half of the files are drawn here and the others in a process beside this one
     (:mod:`allocator.background`): drawing is most of a main job's time, and the files are independent
-    (:func:`split_drawing`). The files come back in the order of the figures, PNG before SVG."""
+    (:func:`split_drawing`). The files come back in the order of the figures, then of ``formats``."""
     import matplotlib.figure  # noqa: F401 - imported once, before the fork: the child shares it
 
     from .background import beside, parallel_available
 
+    formats = tuple(formats)
+    if not formats or any(f not in FORMATS for f in formats):
+        raise ValueError(f"formats {formats!r}: must be some of {', '.join(FORMATS)}")
     names = figure_names(spec)
-    everything = [(n, FORMATS) for n in names]
     if not parallel_available():
-        return _draw(spec, directory, everything)
-    here, there = split_drawing(names)
+        return _draw(spec, directory, [(n, formats) for n in names])
+    here, there = split_drawing(names, formats)
     pending = beside(_draw, spec, directory, there)
     try:
         files = _draw(spec, directory, here)
@@ -91,23 +98,24 @@ def write_figures(spec: Spec, directory: str | Path) -> list[Path]:
         pending.cancel()
         raise
     files += pending.result()
-    rank = {(n, f): i for i, (n, f) in enumerate((n, f) for n in names for f in FORMATS)}
+    rank = {(n, f): i for i, (n, f) in enumerate((n, f) for n in names for f in formats)}
     return sorted(files, key=lambda p: rank[(p.stem, p.suffix[1:])])
 
 
-def split_drawing(names) -> tuple[list, list]:
+def split_drawing(names, formats=JOB_FORMATS) -> tuple[list, list]:
     """Two lists of (figure, formats) of about equal CPU (:data:`DRAW_CPU_S`): the files, largest first, each to
     the lighter list, a figure's build counted once per list that saves it."""
     load = [0.0, 0.0]
     parts: list[dict] = [{}, {}]
-    units = sorted(((n, i, DRAW_CPU_S[n.partition("_")[0]]) for n in names for i in range(len(FORMATS))),
-                   key=lambda u: -u[2][1 + u[1]])
-    for name, i, cost in units:
-        extra = [cost[1 + i] + (0.0 if name in part else cost[0]) for part in parts]
+    column = {f: 1 + FORMATS.index(f) for f in formats}
+    units = sorted(((n, f, DRAW_CPU_S[n.partition("_")[0]]) for n in names for f in formats),
+                   key=lambda u: -u[2][column[u[1]]])
+    for name, f, cost in units:
+        extra = [cost[column[f]] + (0.0 if name in part else cost[0]) for part in parts]
         j = min((0, 1), key=lambda j: load[j] + extra[j])
         load[j] += extra[j]
-        parts[j].setdefault(name, []).append(FORMATS[i])
-    return tuple([(n, tuple(f for f in FORMATS if f in part[n])) for n in names if n in part] for part in parts)
+        parts[j].setdefault(name, []).append(f)
+    return tuple([(n, tuple(f for f in formats if f in part[n])) for n in names if n in part] for part in parts)
 
 
 def figure_names(spec: Spec) -> list[str]:

@@ -1,9 +1,10 @@
 """The cold main job (issue 13, item 3): ``wavetol allocate`` in a fresh process, with its baselines side by side.
 
 1. ``wavetol --help`` in a fresh process: target < 0.3 s.
-2. ``wavetol allocate`` (built-in case, plots included) in a fresh process, best of ``--repeat``: target <= 2 s;
-   beside it the same command with ``WAVETOL_SERIAL=1`` (the cross-check and the figures in the one process,
-   as before the work beside it), and the same with ``--no-plots``.
+2. ``wavetol allocate`` (built-in case, plots included: the PNG figures) in a fresh process, best of
+   ``--repeat``: target <= 2 s; beside it the same command with ``WAVETOL_SERIAL=1`` (the cross-check and the
+   figures in the one process, as before the work beside it), with ``--svg`` (the vector figures too) and with
+   ``--no-plots``.
 3. In this process: the CasADi problem built as MX (what the solver uses) against the same constraints as an SX
    graph (the earlier form): nlpsol construction and one IPOPT solve each.
 
@@ -67,9 +68,11 @@ def main(argv=None):
     print(f"bench_cold_start: wavetol --help {t_help:.2f} s (target < 0.3 s)")
     t_job = fresh(["allocate"], repeat=args.repeat)
     t_serial = fresh(["allocate"], {"WAVETOL_SERIAL": "1"}, repeat=args.repeat)
+    t_svg = fresh(["allocate", "--svg"], repeat=args.repeat)
     t_noplots = fresh(["allocate", "--no-plots"], repeat=args.repeat)
     print(f"  wavetol allocate (built-in case, plots): {t_job:.2f} s (target <= 2 s); all in one process "
-          f"(WAVETOL_SERIAL=1): {t_serial:.2f} s ({t_serial / t_job:.2f}x); without plots {t_noplots:.2f} s")
+          f"(WAVETOL_SERIAL=1): {t_serial:.2f} s ({t_serial / t_job:.2f}x); with --svg {t_svg:.2f} s "
+          f"({t_svg / t_job:.2f}x); without plots {t_noplots:.2f} s ({t_noplots / t_job:.2f}x)")
     import casadi as ca
 
     mx = nlpsol_build(ca.MX)

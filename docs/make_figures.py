@@ -17,9 +17,7 @@ HERE = Path(__file__).parent / "figures"
 
 def main() -> None:
     spec = allocator.allocate().spec
-    for path in write_figures(spec, HERE):
-        if path.suffix == ".svg":
-            path.unlink()  # the README shows PNGs; the tool writes both
+    write_figures(spec, HERE)  # PNG, as `wavetol allocate` writes them
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(12, 4.5), layout="constrained")

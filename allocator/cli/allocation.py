@@ -123,7 +123,11 @@ def add_parsers(sub):
                         "checked again) and write drawing.csv")
     p.add_argument("--resolution-um", type=float, default=0.001, metavar="R",
                    help="instrument resolution for --drawing [um] (default 0.001)")
-    p.add_argument("--no-plots", action="store_true", help="write spec.json and spec.csv only")
+    p.add_argument("--no-plots", action="store_true", help="write spec.json and spec.csv only (default: and the "
+                                                             "figures as PNG)")
+    p.add_argument("--svg", action="store_true",
+                   help="also write every figure as SVG, vector with text as text, for reports and drawings "
+                        "(default: PNG only)")
     p.add_argument("--json", action="store_true", help="print the spec as JSON on stdout instead of the table")
     p.set_defaults(func=cmd_allocate)
 
@@ -166,6 +170,11 @@ def cmd_config(args) -> int:
     return 0
 
 
+FIGURES_NICENESS = 5
+"""The figures' process runs below the job (niceness 0) and above the cross-check (10): the figures wait for
+its imports, which must be done when IPOPT is, and are the job's last step."""
+
+
 class FiguresBeside:
     """The figures of a main job, drawn while the cross-check still runs beside IPOPT (about 1 s of a cold job
     otherwise spent after it): from the spec as IPOPT made it, which the figures share with the final one (they
@@ -173,15 +182,17 @@ class FiguresBeside:
     builds the problem (:func:`allocator.background.ready`). ``files`` stays None when nothing ran beside (serial
     mode, process routes): the job then draws from the final spec."""
 
-    def __init__(self, directory):
+    def __init__(self, directory, formats):
         from ..background import parallel_available, ready
 
         self.directory = directory
-        self._drawing = ready(_prepare_figures) if parallel_available() else None
+        self.formats = formats
+        # ahead of the cross-check's process (niceness 10): its imports must be done when IPOPT is
+        self._drawing = ready(_prepare_figures, niceness=FIGURES_NICENESS) if parallel_available() else None
 
     def __call__(self, provisional) -> None:
         if self._drawing is not None:
-            self._drawing.send(_write_figures, provisional, self.directory)
+            self._drawing.send(_write_figures, provisional, self.directory, self.formats)
 
     @property
     def files(self) -> list[Path] | None:
@@ -205,10 +216,15 @@ def _prepare_figures() -> None:
     from .. import plots  # noqa: F401
 
 
-def _write_figures(spec, directory):
+def _write_figures(spec, directory, formats):
     from ..plots import write_figures
 
-    return write_figures(spec, directory)
+    return write_figures(spec, directory, formats)
+
+
+def job_formats(args) -> tuple[str, ...]:
+    """The figure formats of ``wavetol allocate`` (PNG, and SVG with --svg)."""
+    return ("png", "svg") if args.svg else ("png",)
 
 
 def cmd_allocate(args) -> int:
@@ -220,7 +236,7 @@ def cmd_allocate(args) -> int:
     try:
         from ..pipeline import allocate  # noqa: F401 - imported before the forks below: they share it
 
-        figures = None if args.no_plots else FiguresBeside(args.out)  # forked now: imports matplotlib beside us
+        figures = None if args.no_plots else FiguresBeside(args.out, job_formats(args))  # imports matplotlib now
         return _allocate(args, figures)
     finally:
         if figures is not None:
@@ -288,7 +304,9 @@ def _allocate(args, figures) -> int:
         raise
     finally:
         close()
-    files = result.write(args.out, plots=not args.no_plots and drawn is None) + (drawn or [])
+    files = result.write(args.out, plots=not args.no_plots and drawn is None, formats=job_formats(args))
+    files += drawn or []
+    set_aside_earlier_results(args.out, keep=files)  # an earlier job's SVG or part figures are not this spec's
     if drawing is not None:
         write_text(Path(args.out) / "drawing.csv", drawing.csv())
         files.append(Path(args.out) / "drawing.csv")
@@ -311,13 +329,16 @@ RESULT_FILES = ("spec.json", "spec.csv", "drawing.csv") + tuple(
     for e in ("png", "svg"))
 
 
-def set_aside_earlier_results(directory) -> list[Path]:
-    """Rename the spec and figures an earlier allocate left in ``directory`` to ``*.stale``: after a failed
-    allocate no spec stands there to be mistaken for its result."""
+def set_aside_earlier_results(directory, keep=()) -> list[Path]:
+    """Rename the spec and figures an earlier allocate left in ``directory`` to ``*.stale``, but for ``keep``
+    (the files this job wrote): after a failed allocate no spec stands there to be mistaken for its result, and
+    after a successful one no figure of another spec (an SVG an earlier ``--svg`` wrote, a part figure of an
+    earlier whole-bearing spec)."""
     moved = []
+    kept = {Path(p).name for p in keep}
     for name in RESULT_FILES:
         p = Path(directory) / name
-        if p.is_file():
+        if name not in kept and p.is_file():
             try:
                 p.replace(p.with_name(p.name + ".stale"))
                 moved.append(p)

@@ -31,8 +31,9 @@ def test_allocate_with_no_arguments_writes_the_spec(tmp_path):
     assert p.returncode == 0, p.stderr
     assert "FORBIDDEN" in p.stdout and "conventional spec" in p.stdout
     out = tmp_path / "wavetol-out"
-    for name in ("spec.json", "spec.csv", "amplitudes.png", "amplitudes.svg", "campbell.png", "budget.svg"):
+    for name in ("spec.json", "spec.csv", "amplitudes.png", "campbell.png", "budget.png"):
         assert (out / name).exists(), name
+    assert not list(out.glob("*.svg"))  # vector figures on request (--svg)
     spec = json.loads((out / "spec.json").read_text())
     assert spec["surrogate"]["source"] == "built-in"
     v = run("verify", "--spec", str(out / "spec.json"), "--samples", "2", "--json")
@@ -74,6 +75,25 @@ def test_infeasible_requirements_write_no_spec(tmp_path):
     assert "process floor" in p.stderr
     assert not (out / "spec.json").exists() and not (out / "spec.csv").exists()
     assert (out / "spec.json.stale").read_text() == earlier
+
+
+def test_svg_figures_on_request_and_an_earlier_jobs_figures_set_aside(tmp_path, capsys):
+    """--svg adds a vector copy of every figure (text as text); a later job without it sets those SVGs aside as
+    *.stale, since they show the earlier spec, and --no-plots does the same with the PNGs."""
+    from allocator.cli import main
+
+    out = tmp_path / "o"
+    assert main(["allocate", "--out", str(out), "--svg"]) == 0
+    wrote = capsys.readouterr().out.strip().splitlines()[-1]
+    assert wrote.endswith("budget.png, " + str(out / "budget.svg"))
+    svg = (out / "amplitudes.svg").read_text()
+    assert "<svg" in svg[:400] and ">Order-resolved waviness tolerance</text>" in svg
+    assert main(["allocate", "--out", str(out), "--radial-limit-um", "0.03"]) == 0
+    assert sorted(p.name for p in out.glob("*.svg")) == []
+    assert sorted(p.name for p in out.glob("*.svg.stale")) == ["amplitudes.svg.stale", "budget.svg.stale",
+                                                               "campbell.svg.stale"]
+    assert main(["allocate", "--out", str(out), "--no-plots"]) == 0
+    assert not list(out.glob("*.png")) and (out / "amplitudes.png.stale").exists() and (out / "spec.json").exists()
 
 
 def test_debug_shows_the_traceback_of_an_internal_error_only(monkeypatch, capsys):
@@ -168,10 +188,10 @@ def test_the_figures_are_drawn_while_the_cross_check_runs(tmp_path, monkeypatch)
     record = tmp_path / "seen.jsonl"  # the figures are drawn in another process: it writes what it saw here
     real = plots.write_figures
 
-    def recording(spec, directory, **kwargs):
+    def recording(spec, directory, *args, **kwargs):
         with open(record, "a") as f:
             f.write(json.dumps(spec.solver.cross_check) + "\n")
-        return real(spec, directory, **kwargs)
+        return real(spec, directory, *args, **kwargs)
 
     def seen():
         return [json.loads(line) for line in record.read_text().splitlines()]

@@ -82,10 +82,14 @@ def test_uniform_equivalent_is_the_largest_single_cap(default_allocation):
 
 def test_spec_files_json_csv_and_plots(default_allocation, tmp_path):
     spec, problem = default_allocation
-    files = spec.write(tmp_path) + write_figures(spec, tmp_path)
-    names = {f.name for f in files}
-    assert {"spec.json", "spec.csv", "amplitudes.png", "amplitudes.svg", "campbell.png", "campbell.svg",
-            "budget.png", "budget.svg"} <= names
+    files = spec.write(tmp_path) + write_figures(spec, tmp_path, formats=("png", "svg"))
+    names = [f.name for f in files]
+    assert names == ["spec.json", "spec.csv", "amplitudes.png", "amplitudes.svg", "campbell.png", "campbell.svg",
+                     "budget.png", "budget.svg"]
+    assert [f.name for f in write_figures(spec, tmp_path / "png")] == ["amplitudes.png", "campbell.png",
+                                                                        "budget.png"]  # PNG unless asked
+    with pytest.raises(ValueError, match="must be some of png, svg"):
+        write_figures(spec, tmp_path, formats=("pdf",))
     back = Spec.load(tmp_path / "spec.json")
     assert back == spec
     written = json.loads((tmp_path / "spec.json").read_text())
