@@ -160,6 +160,11 @@ LINE_RTOL = 1e-9
 """Two lines whose frequencies differ by less than this (relative) are one line: they add coherently."""
 
 
+def equivalent_key_order(key):
+    """Sort key of the equivalent responses: outer-race orders (ints) first, then the races' pairs (tuples)."""
+    return (0, key, ()) if isinstance(key, int) else (1, 0, key)
+
+
 def _canonical(values) -> dict[float, float]:
     """Each frequency per rpm -> the representative of its group (values within ``LINE_RTOL`` are one line)."""
     out, last = {}, None
@@ -182,27 +187,35 @@ class CombinationRule:
         Z.
     bpfo_per_rpm : float
         Ball-pass frequency on the outer race per shaft rpm [Hz/rpm].
-    equivalent_orders : tuple of int
-        Outer-race orders imitated by intermodulation products (columns of the equivalent responses).
+    equivalent_orders : tuple
+        The intermodulation products' keys (columns of the equivalent responses): outer-race orders they imitate,
+        and in a whole-bearing problem the races' pairs (see ``equivalent_terms``).
     terms : tuple of Term, optional
         Every response of a whole-bearing problem (outer race, inner race, ball patterns), instead of one per
         order of ``orders``; the rule is the same: responses that share a line (frequency and, radially, whirl)
         add coherently, different lines in mean square.
+    equivalent_terms : tuple of Term, optional
+        One per key of ``equivalent_orders`` with the line it follows, instead of an outer-race order's (a pair
+        of an outer and an inner race order follows a line of its own).
     """
 
     orders: tuple[int, ...]
     ball_count: int
     bpfo_per_rpm: float
-    equivalent_orders: tuple[int, ...] = ()
+    equivalent_orders: tuple = ()
     terms: tuple[Term, ...] | None = None
+    equivalent_terms: tuple[Term, ...] | None = None
     _cache: dict = field(default_factory=dict, compare=False, repr=False)
 
     def __post_init__(self):
         if self.terms is None:
             object.__setattr__(self, "terms", tuple(Term.outer(j, k, self.ball_count, self.bpfo_per_rpm)
                                                     for j, k in enumerate(self.orders)))
-        object.__setattr__(self, "equivalent_terms", tuple(Term.outer(-1, k, self.ball_count, self.bpfo_per_rpm)
-                                                           for k in self.equivalent_orders))
+        if self.equivalent_terms is None:
+            object.__setattr__(self, "equivalent_terms", tuple(Term.outer(-1, k, self.ball_count, self.bpfo_per_rpm)
+                                                               for k in self.equivalent_orders))
+        elif len(self.equivalent_terms) != len(self.equivalent_orders):
+            raise ValueError("one equivalent term per equivalent order")
         every = self.terms + self.equivalent_terms
         freqs = [f for t in every for f in t.rms_hz_per_rpm] + [f for t in every for f in t.line_hz_per_rpm.values()]
         object.__setattr__(self, "_line", _canonical(freqs))
@@ -210,7 +223,8 @@ class CombinationRule:
     @property
     def lines(self) -> list[int]:
         """Every ball-pass line of the outer race that an order or an intermodulation product drives."""
-        return sorted({line_of(k, self.ball_count) for k in self.orders + self.equivalent_orders})
+        return sorted({line_of(k, self.ball_count) for k in self.orders + tuple(
+            k for k in self.equivalent_orders if isinstance(k, int))})
 
     def rows(self, kind: Kind) -> list[tuple[float, str | None]]:
         """The groups of a vibration requirement, each summed coherently: (line frequency per rpm, whirl) for the

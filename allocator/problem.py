@@ -29,7 +29,7 @@ from surrogate.errors import InvalidInputError
 from surrogate.model import WavinessSurrogate
 from surrogate.physics.system import System
 
-from .combination import CombinationRule, Kind, Term, line_of
+from .combination import CombinationRule, Kind, Term, equivalent_key_order, line_of
 from .settings import Settings
 
 DIRECTIONS = ("radial", "axial")
@@ -339,7 +339,7 @@ class AllocationProblem:
         if "_pair_matrix_cache" not in self.__dict__:
             pairs = sorted({p for ps in self.pairs.values() for p in ps})
             index = {p: m for m, p in enumerate(pairs)}
-            eq_orders = sorted(self.pairs)
+            eq_orders = sorted(self.pairs, key=equivalent_key_order)
             e = np.zeros((len(eq_orders), len(pairs)))
             for r, n in enumerate(eq_orders):
                 for p in self.pairs[n]:

@@ -34,7 +34,7 @@ from surrogate.physics.assembly import Assembly, static_equilibrium
 from surrogate.physics.system import System
 from surrogate.physics.waviness import BALL_PATTERNS
 
-from .combination import BACKWARD, FORWARD, CombinationRule, Kind, Term, line_of
+from .combination import BACKWARD, FORWARD, CombinationRule, Kind, Term, equivalent_key_order, line_of
 from .problem import (NEGLIGIBLE_UM, AllocationProblem, Constraint, LinearResponse, SurrogateResponse,
                       check_covers, intermodulation_coefficient)
 from .settings import PARTS, Settings
@@ -157,11 +157,14 @@ class WholeBearingProblem(AllocationProblem):
         self.bpfo_per_rpm = self.surrogate.frf_.bpfo_per_rpm
         self.bands = self._bands()
         self.intermodulation_coefficient = intermodulation_coefficient(asm)
-        self.pairs = self._pairs() if lim.intermodulation else {}
         self._labels: dict[float, str] = {}
+        self.pairs = {**self._pairs(), **self._race_pairs(settings.coupling.lines)} if lim.intermodulation else {}
         terms = self._make_terms(settings.coupling.lines)
         outer = [k for p, k in self._columns if p == "outer"]
-        self.rule = CombinationRule(tuple(outer), z, self.bpfo_per_rpm, tuple(sorted(self.pairs)), terms=terms)
+        keys = tuple(sorted(self.pairs, key=equivalent_key_order))
+        self.rule = CombinationRule(tuple(outer), z, self.bpfo_per_rpm, keys, terms=terms,
+                                    equivalent_terms=tuple(self._equivalent_term(key, settings.coupling.lines)
+                                                           for key in keys))
         self._labels = {self.rule._line[f]: name for f, name in self._labels.items()}
         self.speeds_rpm = self._speeds()
         self.lower = np.array([settings.process.floor(k) for k in self.orders])
@@ -220,6 +223,60 @@ class WholeBearingProblem(AllocationProblem):
     def _intermodulating(self) -> list[int]:
         return self.part_columns("outer")
 
+    # ---------------------------------------------------------------- the races' intermodulation
+    def _race_pairs(self, lines: int) -> dict[tuple, list[tuple[int, int]]]:
+        """("races", a, b) -> [(i, j)]: each outer-race order a and inner-race order b with a + b = l Z (columns
+        i, j), whose product drives an axial line of its own at |l Z f_c - b f_s| (docs/model.md section 7.2).
+        Kept where the outer race's surrogate knows the order l Z it is gauged by."""
+        if "inner" not in self.parts:
+            return {}
+        z, trained = self.ball_count, set(int(k) for k in self.surrogate.orders_)
+        out = {}
+        for i in self.part_columns("outer"):
+            a = self._columns[i][1]
+            for j in self.part_columns("inner"):
+                b = self._columns[j][1]
+                if (a + b) % z == 0 and a + b in trained and self._race_line_hz_per_rpm(a, b) > 0:
+                    out[("races", a, b)] = [(i, j)]
+        return out
+
+    def _race_line_hz_per_rpm(self, a: int, b: int) -> float:
+        """|l Z f_c - b f_s| per rpm [Hz/rpm] of the races' pair (a, b), a + b = l Z."""
+        return abs((a + b) // self.ball_count * self.bpfo_per_rpm - b / 60.0)
+
+    def _equivalent_term(self, key, lines: int) -> Term:
+        """The line an intermodulation product follows: an outer-race order's (an int key), or for the races'
+        pair ("races", a, b) its own axial line (no radial response; a line output l{l}_axial for the coupled
+        bands when l is a checked harmonic)."""
+        z = self.ball_count
+        if isinstance(key, int):
+            return Term.outer(-1, key, z, self.bpfo_per_rpm, lines)
+        _, a, b = key
+        l, hz = (a + b) // z, self._race_line_hz_per_rpm(a, b)
+        self._labels.setdefault(hz, f"races:{l}Zfc-{b}fs")
+        return Term(-1, key, (hz, hz), None, {f"l{l}_axial": hz} if l <= lines else {})
+
+    def equivalent_gains(self, speed_rpm: float, output: str) -> np.ndarray:
+        """Sensitivities [um/um] of the intermodulation products' equivalent amplitudes for one output: an outer
+        order's own; for the races' pair (a, b) the outer race's order l Z on its line l (the same selection by
+        the ball sum), moved from l Z f_c to the pair's frequency f_ab through the axial frequency response:
+        gain(l Z) |H_ax(f_ab)| / |H_ax(l Z f_c)|. A pair drives the axial direction only."""
+        _, _, keys, _ = self._pair_matrix()
+        out = np.zeros(len(keys))
+        frf = self.surrogate.frf_
+        for r, key in enumerate(keys):
+            if isinstance(key, int):
+                out[r] = self._linear.gain(key, speed_rpm, output)
+                continue
+            _, a, b = key
+            l = (a + b) // self.ball_count
+            if output not in ("axial_rms", f"l{l}_axial"):
+                continue
+            move = math.exp(frf.log_gain_hz("axial", self._race_line_hz_per_rpm(a, b) * speed_rpm)
+                            - frf.log_gain_hz("axial", l * self.bpfo_per_rpm * speed_rpm))
+            out[r] = self._linear.gain(a + b, speed_rpm, output) * move
+        return out
+
     def _make_terms(self, lines: int) -> tuple[Term, ...]:
         z, out = self.ball_count, []
         for m in range(1, lines + 1):
@@ -273,6 +330,8 @@ class WholeBearingProblem(AllocationProblem):
         if label.startswith("l"):
             return super()._line_words(c)
         part, _, formula = label.partition(":")
+        if part == "races":
+            return f"races' intermodulation line {formula}"
         return f"{PART_WORDS[part]}' line {formula}" if part == "ball" else f"{PART_WORDS[part]}'s line {formula}"
 
     def _plain_constraints(self) -> list[Constraint]:

@@ -101,8 +101,12 @@ class Frf:
         module."""
         if direction == "none":
             return 0.0 * rpm
+        return self.log_gain_hz(direction, self.line_hz_per_rpm(harmonic, sideband) * rpm, np_)
+
+    def log_gain_hz(self, direction: str, hz, np_=np):
+        """log |H| [log(m/N)] of ``direction`` (radial, axial) at the frequency ``hz`` [Hz]."""
         k, c = (self.k_radial, self.c_radial) if direction == "radial" else (self.k_axial, self.c_axial)
-        w = 2.0 * math.pi * self.line_hz_per_rpm(harmonic, sideband) * rpm
+        w = 2.0 * math.pi * hz
         re = k - self.mass * w * w
         return -0.5 * np_.log(re * re + (c * w) ** 2)
 

@@ -47,6 +47,37 @@ def test_lines_of_different_parts_add_in_mean_square_and_one_line_coherently():
     np.testing.assert_allclose(blocks[0][1], [[0.0, 0.0, 0.0, math.sqrt(2.0)]])
 
 
+def test_the_races_intermodulation_is_budgeted_on_its_own_axial_lines(whole):
+    """An outer order a and an inner order b with a + b = l Z drive an axial line at |l Z f_c - b f_s| (the ball
+    sum selects it; docs/model.md 7.2): each pair is an intermodulation product of its own, g A_a A_b, gauged by
+    the outer race's order l Z on line l and moved to the pair's frequency by the axial FRF. For a = b = 8 at
+    4900 rpm and 0.02 um: the 93.5 Hz line of 0.000454 um that the closed form gives (the simulation: 0.000485,
+    section 7.2), in mean square beside every other line, and nothing radial."""
+    problem, _, _ = whole
+    z = problem.ball_count
+    key = ("races", 8, 8)
+    assert key in problem.pairs and all((a + b) % z == 0 for _, a, b in
+                                        (k for k in problem.pairs if not isinstance(k, int)))
+    keys = problem._pair_matrix()[2]
+    r = keys.index(key)
+    hz_per_rpm = abs(2 * problem.bpfo_per_rpm - 8 / 60.0)
+    term = problem.rule.equivalent_terms[list(problem.rule.equivalent_orders).index(key)]
+    assert term.rms_hz_per_rpm == (hz_per_rpm, hz_per_rpm) and term.line_hz_per_rpm == {"l2_axial": hz_per_rpm}
+    assert 4900 * hz_per_rpm == pytest.approx(93.5, abs=0.1)
+    g = problem.intermodulation_coefficient
+    line = problem.equivalent_gains(4900.0, "l2_axial")[r] * g * 0.02 * 0.02
+    assert line == pytest.approx(0.000454, rel=0.005)
+    frf = problem.surrogate.frf_
+    move = math.exp(frf.log_gain_hz("axial", 4900 * hz_per_rpm) - frf.log_gain_hz("axial", 4900 * 2 * problem.bpfo_per_rpm))
+    assert problem.equivalent_gains(4900.0, "axial_rms")[r] == pytest.approx(
+        problem._linear.gain(16, 4900.0, "axial_rms") * move, rel=1e-12)
+    assert problem.equivalent_gains(4900.0, "radial_rms")[r] == 0.0
+    # its own row of the axial RMS: with only this product, the axial value is its RMS squared
+    m_o, m_e = problem.rule.line_matrices(Kind.AXIAL, 4900.0)
+    assert m_e[:, r].sum() == 1.0 and all(m_e[np.flatnonzero(m_e[:, r]), q].sum() == 0
+                                          for q in range(len(keys)) if q != r)
+
+
 def test_contact_weights_follow_the_balls_diameter():
     assert [contact_weight("outer", 3), contact_weight("inner", 3)] == [1.0, 1.0]
     assert [contact_weight("ball", 2), contact_weight("ball", 3)] == [2.0, 0.0]
@@ -254,6 +285,12 @@ def test_a_whole_bearing_spec_is_verified_with_every_part_wavy_at_once(small_who
         assert c["converged"] and c["value_um"] == pytest.approx(c["superposed_um"], rel=0.1)
         if c["requirement"] == "radial":
             assert abs(c["interaction"]) < 0.01, c
+    # axially the races intermodulate (3.5-5.5 % more RMS all at once than superposed, here where the axial
+    # limit binds); the allocation budgets the outer x inner pairs, so the spec holds all at once (before it
+    # did not: 2.7-3.9 % over the axial limit with adversarial phases)
+    axial = [c for c in out["all_at_once"] if c["requirement"] == "axial"]
+    assert all(c["interaction"] > 0.01 for c in axial), axial
+    assert out["passed"] and all(c["passed"] for c in out["all_at_once"]), out["all_at_once"]
     for key, a in out["adversarial"].items():  # the search climbs from the random sample it starts from
         assert a["value_um"] >= out["worst"][key]["value_um"] * (1 - 1e-9)
     assert out["contact_lost_runs"] == 0 and out["not_converged_runs"] == 0
@@ -270,7 +307,7 @@ def test_the_figures_of_a_whole_bearing_spec_show_every_part(whole, tmp_path):
     spec = build_spec(problem, result, check)
     assert figure_names(spec) == ["amplitudes", "campbell", "budget", "amplitudes_inner", "amplitudes_ball"]
     files = write_figures(spec, tmp_path)
-    assert sorted(f.name for f in files) == sorted(f"{n}.{e}" for n in figure_names(spec) for e in ("png", "svg"))
+    assert sorted(f.name for f in files) == sorted(f"{n}.png" for n in figure_names(spec))  # SVG on request
     for part in ("inner", "ball"):
         ax = figure(spec, f"amplitudes_{part}").axes[0]
         heights = sorted(round(b.get_height(), 12) for b in ax.patches if b.get_width() < 1)
