@@ -295,10 +295,12 @@ class CombinationRule:
         return sorted(names, key=lambda o: int(o[1:].split("_")[0]))
 
     def coupling_lines(self, lines: int) -> list[tuple[float, int, str]]:
-        """(frequency per rpm, harmonic, direction) of every distinct line output of harmonics 1..``lines``: the
-        lines a coupled band is checked against."""
+        """(frequency per rpm, harmonic, direction) of every distinct line output of harmonics 1..``lines`` of
+        the responses: the lines a coupled band is checked against at every speed of the grid. (An outer-race
+        equivalent order's lines are every outer order's; the races' pairs, second order, are checked where they
+        cross a band, :meth:`allocator.whole_bearing.WholeBearingProblem.race_coupling_speeds`.)"""
         out = {}
-        for t in self.terms + self.equivalent_terms:
+        for t in self.terms:
             for o, f in t.line_hz_per_rpm.items():
                 m, d = int(o[1:].split("_")[0]), o.split("_")[1]
                 if m <= lines:

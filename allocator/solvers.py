@@ -123,7 +123,11 @@ def solve_ipopt(problem: AllocationProblem, warm_start=None, response=None, sett
     """
     lb, ub = problem.lower, problem.upper
     if warm_start is None:
-        x0 = np.sqrt(lb * np.maximum(ub, lb))
+        # a cold start a quarter of the way from the floors to the bounds (log scale): the geometric mean of the
+        # two breaks the limits fifty-fold, and on the whole bearing, whose races' products grow with the
+        # amplitudes squared, IPOPT spent 40 of its 56 iterations regaining feasibility (9 from here; outer
+        # race alone 9 instead of 12, same optimum)
+        x0 = lb ** 0.75 * np.maximum(ub, lb) ** 0.25
     else:
         x0 = np.clip(np.asarray(warm_start, dtype=float), lb, ub)
     ubg = problem.upper_bounds(settings)

@@ -36,7 +36,7 @@ from surrogate.physics.waviness import BALL_PATTERNS
 
 from .combination import BACKWARD, FORWARD, CombinationRule, Kind, Term, equivalent_key_order, line_of
 from .problem import (NEGLIGIBLE_UM, AllocationProblem, Constraint, LinearResponse, SurrogateResponse,
-                      check_covers, intermodulation_coefficient)
+                      check_covers, in_band, intermodulation_coefficient)
 from .settings import PARTS, Settings
 
 PART_WORDS = {"outer": "outer race", "inner": "inner race", "ball": "balls"}
@@ -143,6 +143,7 @@ class WholeBearingProblem(AllocationProblem):
                     raise InvalidInputError(f"surrogates[{src!r}]", f"a {s.part} surrogate",
                                             f"must model {src.replace(':', ' waviness, pattern ')}")
         self.surrogate = self.surrogates["outer"]
+        self.axial_frf = self.surrogate.frf_  # the races' pairs move through it (kept by a detached problem)
         z = system.bearing.ball_count
         self.ball_count = z
         part_orders = lim.order_list(z)
@@ -171,7 +172,10 @@ class WholeBearingProblem(AllocationProblem):
         self.upper = np.array([min(float(self.surrogates[src].max_amplitude_um(k, self.speeds_rpm).min())
                                    for src in sources(p)) for p, k in self._columns])
         self.constraints = self._constraints()
-        self._linear = _linear_of(self.surrogates, self.speeds_rpm)
+        self.constraints += self._race_coupling_constraints()
+        extra = sorted({float(c.speed_rpm) for c in self.constraints if c.speed_rpm is not None}
+                       - set(self.speeds_rpm.tolist()))
+        self._linear = _linear_of(self.surrogates, np.concatenate([self.speeds_rpm, extra]))
         self.statistical = False
         self.kappa2 = np.ones(len(self.constraints))
 
@@ -244,6 +248,43 @@ class WholeBearingProblem(AllocationProblem):
         """|l Z f_c - b f_s| per rpm [Hz/rpm] of the races' pair (a, b), a + b = l Z."""
         return abs((a + b) // self.ball_count * self.bpfo_per_rpm - b / 60.0)
 
+    def race_coupling_speeds(self, hz_per_rpm: float, band: dict) -> list[float]:
+        """Where a races' pair line at ``hz_per_rpm`` is checked in ``band``: at the band's frequency (a natural
+        mode's peak) and edges where the line meets them inside the speed range, and at the range's ends when it
+        is in the band there. Not at every speed of the grid: each pair's line is a second-order line of its
+        own, and a grid speed for each would multiply the problem's speeds (26 -> 71 on Table 1)."""
+        lo, hi = self.settings.limits.speed_range_rpm
+        out = set()
+        for f in (band["frequency_hz"], band["low_hz"], band["high_hz"]):
+            s = f / hz_per_rpm
+            if lo <= s <= hi:
+                out.add(float(s))
+        for s in (lo, hi):
+            if in_band(hz_per_rpm * s, band["low_hz"], band["high_hz"]):
+                out.add(float(s))
+        return sorted(out)
+
+    def _race_coupling_constraints(self) -> list[Constraint]:
+        """The coupling requirement on the races' pair lines in every band with an axial direction (a pair drives
+        no radial line), at :meth:`race_coupling_speeds`."""
+        cp, out = self.settings.coupling, []
+        for key, term in zip(self.rule.equivalent_orders, self.rule.equivalent_terms):
+            if isinstance(key, int) or not term.line_hz_per_rpm:
+                continue
+            (output, hz_per_rpm), = term.line_hz_per_rpm.items()
+            l = int(output[1:].split("_")[0])
+            label = self._labels[hz_per_rpm]
+            for b in self.bands:
+                if "axial" not in b["directions"]:
+                    continue
+                for s in self.race_coupling_speeds(hz_per_rpm, b):
+                    out.append(Constraint(
+                        f"coupling:{b['frequency_hz']:.1f}Hz:{label}:axial@{s:.0f}rpm", Kind.COUPLING,
+                        cp.line_limit_um, "um", s,
+                        {"line": l, "direction": "axial", "frequency_hz": hz_per_rpm * s, "band": b["source"],
+                         "band_hz": [b["low_hz"], b["high_hz"]], "hz_per_rpm": hz_per_rpm, "label": label}))
+        return out
+
     def _equivalent_term(self, key, lines: int) -> Term:
         """The line an intermodulation product follows: an outer-race order's (an int key), or for the races'
         pair ("races", a, b) its own axial line (no radial response; a line output l{l}_axial for the coupled
@@ -263,7 +304,7 @@ class WholeBearingProblem(AllocationProblem):
         gain(l Z) |H_ax(f_ab)| / |H_ax(l Z f_c)|. A pair drives the axial direction only."""
         _, _, keys, _ = self._pair_matrix()
         out = np.zeros(len(keys))
-        frf = self.surrogate.frf_
+        frf = self.axial_frf
         for r, key in enumerate(keys):
             if isinstance(key, int):
                 out[r] = self._linear.gain(key, speed_rpm, output)

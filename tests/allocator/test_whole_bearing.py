@@ -72,6 +72,34 @@ def test_the_races_intermodulation_is_budgeted_on_its_own_axial_lines(whole):
     assert problem.equivalent_gains(4900.0, "axial_rms")[r] == pytest.approx(
         problem._linear.gain(16, 4900.0, "axial_rms") * move, rel=1e-12)
     assert problem.equivalent_gains(4900.0, "radial_rms")[r] == 0.0
+    # in a coupled axial band its line is checked where it meets the band's frequency (the mode's peak) and
+    # edges: at the allowed spectrum it uses about a ninth of the line limit at the 81.7 Hz axial mode
+    _, result, _ = whole
+    checks = [(i, c) for i, c in enumerate(problem.constraints) if c.kind == Kind.COUPLING
+              and c.detail["label"] == "races:2Zfc-8fs"]
+    natural = [(i, c) for i, c in checks if c.detail["band"] == "natural axial mode"]
+    band = next(b for b in problem.bands if b["source"] == "natural axial mode")
+    assert sorted(round(c.detail["frequency_hz"], 6) for _, c in natural) == sorted(
+        round(f, 6) for f in (band["low_hz"], band["frequency_hz"], band["high_hz"]))
+    a = result.amplitudes_um
+    (i8, j8), = problem.pairs[key]
+    values = problem.linear_constraint_values(a)
+    for i, c in natural:
+        line = problem.equivalent_gains(c.speed_rpm, "l2_axial")[r] * g * a[i8] * a[j8]
+        assert values[i] == pytest.approx(line / c.limit, rel=1e-9)
+    assert 0.05 < max(values[i] for i, _ in natural) < 0.2
+    assert not any(c.detail.get("label", "").startswith("races") and c.speed_rpm in problem.speeds_rpm[1:-1]
+                   and c.detail["frequency_hz"] not in (band["low_hz"], band["frequency_hz"], band["high_hz"])
+                   for c in problem.constraints)  # no grid speed of their own
+    # the cross-check's process gets the problem without its surrogates: the same gains, the same solution
+    import pickle
+
+    from allocator.solvers import solve_clarabel
+
+    detached = pickle.loads(pickle.dumps(problem.detached()))
+    np.testing.assert_array_equal(detached.equivalent_gains(4900.0, "l2_axial"),
+                                  problem.equivalent_gains(4900.0, "l2_axial"))
+    np.testing.assert_array_equal(solve_clarabel(detached).amplitudes_um, solve_clarabel(problem).amplitudes_um)
     # its own row of the axial RMS: with only this product, the axial value is its RMS squared
     m_o, m_e = problem.rule.line_matrices(Kind.AXIAL, 4900.0)
     assert m_e[:, r].sum() == 1.0 and all(m_e[np.flatnonzero(m_e[:, r]), q].sum() == 0
