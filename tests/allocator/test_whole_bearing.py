@@ -383,3 +383,20 @@ def test_bad_part_roundness_limits_are_refused_by_name(value, needle):
 def test_a_part_roundness_limit_needs_its_part_allocated():
     with pytest.raises(InvalidInputError, match="names parts not allocated"):
         with_overrides(Settings(), part_roundness_um="ball=0.25")
+
+
+def test_the_command_line_allocates_the_whole_bearing_with_its_cross_check(tmp_path, capsys):
+    """wavetol allocate --parts outer,inner,ball: the cross-check's process, prepared while the problem is built,
+    gets the whole-bearing problem without its surrogates and checks it (this once ended in an internal error)."""
+    from allocator.cli import main
+
+    out = tmp_path / "whole"
+    assert main(["allocate", "--parts", "outer,inner,ball", "--order-max", "12", "--speed-rpm", "4900:5100",
+                 "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "inner race:" in printed and "balls" in printed
+    spec = Spec.load(out / "spec.json")
+    assert list(spec.parts) == list(PARTS) and spec.solver.cross_check["status"] == "optimal"
+    assert spec.solver.cross_check["max_relative_difference"] < 0.1
+    assert sorted(p.name for p in out.glob("*.png")) == sorted(
+        f"{n}.png" for n in ("amplitudes", "campbell", "budget", "amplitudes_inner", "amplitudes_ball"))
