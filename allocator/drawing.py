@@ -14,7 +14,7 @@ from __future__ import annotations
 import csv
 import io
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -40,46 +40,64 @@ class DrawingBand:
         return str(self.first_order) if self.first_order == self.last_order else f"{self.first_order}-{self.last_order}"
 
 
+PART_TITLES = {"outer": "outer race", "inner": "inner race", "ball": "balls (every ball)"}
+
+
 @dataclass(frozen=True)
 class Drawing:
     """The drawing's waviness callout: bands, the rounded roundness tolerance, and the check after rounding.
 
     ``used`` holds, per kind of requirement, the largest share of its limit the drawing's amplitudes use
-    (<= 1: every requirement still met)."""
+    (<= 1: every requirement still met). A whole-bearing spec's drawing holds the outer race in ``bands`` and
+    ``roundness_tolerance_um`` and every other part (the inner ring's drawing, the balls') in ``more_parts``:
+    part -> (bands, roundness tolerance); the check after rounding is of all parts at once."""
 
     bands: tuple[DrawingBand, ...]
     resolution_um: float
     roundness_tolerance_um: float
     used: dict
+    more_parts: dict = field(default_factory=dict)
 
-    def amplitude(self, order: int) -> float:
-        """The drawing's limit for one order [um]."""
-        for b in self.bands:
+    @property
+    def parts(self) -> dict[str, tuple[tuple[DrawingBand, ...], float]]:
+        """part -> (bands, roundness tolerance [um]), the outer race first."""
+        return {"outer": (self.bands, self.roundness_tolerance_um), **self.more_parts}
+
+    def amplitude(self, order: int, part: str = "outer") -> float:
+        """The drawing's limit for one order of one part [um]."""
+        for b in self.parts[part][0]:
             if b.first_order <= order <= b.last_order:
                 return b.max_amplitude_um
         raise KeyError(order)
 
     def table(self) -> str:
-        """The callout a drafter copies."""
+        """The callout a drafter copies (one per part: each part has a drawing of its own)."""
         digits = max(0, -int(math.floor(math.log10(self.resolution_um))))
-        out = [f"waviness per UPR band (limits rounded down to {self.resolution_um:g} um)",
-               f"{'UPR':>9} {'max amplitude um':>17}  note"]
-        for b in self.bands:
-            note = f"FORBIDDEN: {b.reason}" if b.forbidden else b.reason
-            out.append(f"{b.upr:>9} {b.max_amplitude_um:>17.{digits}f}  {note}")
-        out.append(f"{'roundness':>9} {self.roundness_tolerance_um:>17.{digits}f}  peak-to-valley (FGC1)")
-        out.append("checked after rounding: " + ", ".join(f"{k} {100 * v:.0f} %" for k, v in self.used.items())
-                   + " of the limits used")
+        out = []
+        for part, (bands, roundness) in self.parts.items():
+            head = f"waviness per UPR band (limits rounded down to {self.resolution_um:g} um)"
+            out += [f"{PART_TITLES[part]}: {head}" if self.more_parts else head,
+                    f"{'UPR':>9} {'max amplitude um':>17}  note"]
+            for b in bands:
+                note = f"FORBIDDEN: {b.reason}" if b.forbidden else b.reason
+                out.append(f"{b.upr:>9} {b.max_amplitude_um:>17.{digits}f}  {note}")
+            out.append(f"{'roundness':>9} {roundness:>17.{digits}f}  peak-to-valley (FGC1)")
+        out.append("checked after rounding" + (" (every part at its limits at once)" if self.more_parts else "")
+                   + ": " + ", ".join(f"{k} {100 * v:.0f} %" for k, v in self.used.items()) + " of the limits used")
         return "\n".join(out) + "\n"
 
     def csv(self) -> str:
+        """One row per band and one for the roundness (a whole-bearing drawing: a ``part`` column first)."""
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")
-        w.writerow(DRAWING_COLUMNS)
-        for b in self.bands:
-            w.writerow([b.first_order, b.last_order, f"{b.max_amplitude_um:.6g}", "true" if b.forbidden else "false",
-                        b.reason])
-        w.writerow(["roundness", "", f"{self.roundness_tolerance_um:.6g}", "false", "peak-to-valley (FGC1)"])
+        whole = bool(self.more_parts)
+        w.writerow((["part"] if whole else []) + DRAWING_COLUMNS)
+        for part, (bands, roundness) in self.parts.items():
+            first = [part] if whole else []
+            for b in bands:
+                w.writerow(first + [b.first_order, b.last_order, f"{b.max_amplitude_um:.6g}",
+                                    "true" if b.forbidden else "false", b.reason])
+            w.writerow(first + ["roundness", "", f"{roundness:.6g}", "false", "peak-to-valley (FGC1)"])
         return buf.getvalue()
 
 
@@ -104,7 +122,60 @@ def drawing(spec: Spec, resolution_um: float = 0.001, max_loss: float = 0.25, pr
         raise InvalidInputError("resolution_um", resolution_um, "must be a positive number [um]")
     if not (isinstance(max_loss, (int, float)) and 0.0 <= max_loss < 1.0):
         raise InvalidInputError("max_loss", max_loss, "must lie in [0, 1)")
-    orders = spec.orders
+    tables = spec.parts
+    whole = len(tables) > 1
+    per_part = {}
+    for part, t in tables.items():
+        bands = _bands(t.orders, resolution_um, max_loss)
+        zero = [b for b in bands if b.max_amplitude_um <= 0]
+        if zero:
+            b = zero[0]
+            allowed = next(o.max_amplitude_um for o in t.orders if o.order == b.first_order)
+            raise InvalidInputError("resolution_um", resolution_um,
+                                    f"rounds the limit of {_whose(part, whole)}UPR {b.upr} ({allowed:.4g} um) down to "
+                                    "0: give a finer instrument resolution")
+        per_part[part] = (tuple(bands), _round_down(t.roundness_tolerance_um, resolution_um))
+    if problem is None:
+        from .pipeline import problem_for_spec
+
+        problem = problem_for_spec(spec)
+    columns = problem.columns if whole else [("outer", k) for k in problem.orders]
+
+    def limit(part, k):
+        return next(b.max_amplitude_um for b in per_part[part][0] if b.first_order <= k <= b.last_order)
+
+    a = np.array([limit(p, k) for p, k in columns])
+    below = np.flatnonzero(a < problem.lower * (1 - 1e-9))
+    if below.size:
+        j = int(below[0])
+        raise InvalidInputError("resolution_um", resolution_um,
+                                f"banding and rounding hold {_whose(columns[j][0], whole)}order {columns[j][1]} to "
+                                f"{a[j]:.4g} um, below its process floor {problem.lower[j]:.4g} um: give a finer "
+                                "resolution or a smaller max_loss")
+    g = np.array(problem._evaluator_cached()(a)[0]).ravel()
+    ubg = problem.upper_bounds(spec.settings)
+    phys, lim = problem.physical_values(g), problem.physical_values(ubg)
+    used = {str(kind): float(share) for kind, (_, share) in problem.worst_per_kind(phys, lim).items()}
+    broken = {k: v for k, v in used.items() if v > 1 + 1e-9}
+    for part, (_, roundness) in per_part.items():  # each part's own drawing: its limits within its roundness
+        total = 2 * sum(a[j] for j, (p, _) in enumerate(columns) if p == part)
+        if not broken and total > roundness * (1 + 1e-9) + resolution_um:
+            broken = {f"{_whose(part, whole)}roundness".strip(): total / roundness}
+    if broken:
+        kind, share = max(broken.items(), key=lambda kv: kv[1])
+        raise InvalidInputError("resolution_um", resolution_um,
+                                f"the banded, rounded limits break the {kind} requirement ({100 * share:.1f} % of it)")
+    outer_bands, outer_roundness = per_part.pop("outer")
+    return Drawing(outer_bands, float(resolution_um), outer_roundness, used, per_part)
+
+
+def _whose(part: str, whole: bool) -> str:
+    """``"inner race "`` before an order or UPR in a whole-bearing drawing's messages; nothing otherwise."""
+    return f"{PART_TITLES[part].split(' (')[0]} " if whole else ""
+
+
+def _bands(orders, resolution_um: float, max_loss: float) -> list[DrawingBand]:
+    """One part's orders in UPR bands (see the module docstring)."""
     bands, run = [], []
 
     def close(run):
@@ -130,33 +201,4 @@ def drawing(spec: Spec, resolution_um: float = 0.001, max_loss: float = 0.25, pr
             close(run)
             run = [o]
     close(run)
-    zero = [b for b in bands if b.max_amplitude_um <= 0]
-    if zero:
-        b = zero[0]
-        raise InvalidInputError("resolution_um", resolution_um,
-                                f"rounds the limit of UPR {b.upr} ({spec.tolerance(b.first_order).max_amplitude_um:.4g}"
-                                " um) down to 0: give a finer instrument resolution")
-    roundness = _round_down(spec.roundness_tolerance_um, resolution_um)
-    if problem is None:
-        from .pipeline import problem_for_spec
-
-        problem = problem_for_spec(spec)
-    a = np.array([next(b.max_amplitude_um for b in bands if b.first_order <= k <= b.last_order)
-                  for k in problem.orders])
-    below = np.flatnonzero(a < problem.lower * (1 - 1e-9))
-    if below.size:
-        j = int(below[0])
-        raise InvalidInputError("resolution_um", resolution_um,
-                                f"banding and rounding hold order {problem.orders[j]} to {a[j]:.4g} um, below its "
-                                f"process floor {problem.lower[j]:.4g} um: give a finer resolution or a smaller "
-                                "max_loss")
-    g = np.array(problem._evaluator_cached()(a)[0]).ravel()
-    ubg = problem.upper_bounds(spec.settings)
-    phys, lim = problem.physical_values(g), problem.physical_values(ubg)
-    used = {str(kind): float(share) for kind, (_, share) in problem.worst_per_kind(phys, lim).items()}
-    broken = {k: v for k, v in used.items() if v > 1 + 1e-9}
-    if broken or 2 * a.sum() > roundness * (1 + 1e-9) + resolution_um:
-        kind, share = max(broken.items(), key=lambda kv: kv[1]) if broken else ("roundness", 2 * a.sum() / roundness)
-        raise InvalidInputError("resolution_um", resolution_um,
-                                f"the banded, rounded limits break the {kind} requirement ({100 * share:.1f} % of it)")
-    return Drawing(tuple(bands), float(resolution_um), roundness, used)
+    return bands

@@ -807,7 +807,6 @@ class Spec:
         (:func:`allocator.drawing.drawing`)."""
         from .drawing import drawing
 
-        self.require_one_part("the drawing spec (--drawing)")
         return drawing(self, resolution_um, max_loss, problem)
 
     # ---------------------------------------------------------------- reports

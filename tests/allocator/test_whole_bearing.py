@@ -224,8 +224,7 @@ def test_jobs_built_for_the_outer_race_alone_refuse_a_whole_bearing_spec(whole):
     from allocator.shopfloor.processes import select_processes
     problem, result, check = whole
     spec = build_spec(problem, result, check)
-    for job in (lambda: select_processes(spec), lambda: spec.drawing(),
-                lambda: checker(spec, accept="function")):
+    for job in (lambda: select_processes(spec), lambda: checker(spec, accept="function")):
         with pytest.raises(InvalidInputError, match="of a whole-bearing spec is not built yet"):
             job()
     assert checker(spec, accept="spec") is not None  # an outer ring against the outer race's table
@@ -400,3 +399,28 @@ def test_the_command_line_allocates_the_whole_bearing_with_its_cross_check(tmp_p
     assert spec.solver.cross_check["max_relative_difference"] < 0.1
     assert sorted(p.name for p in out.glob("*.png")) == sorted(
         f"{n}.png" for n in ("amplitudes", "campbell", "budget", "amplitudes_inner", "amplitudes_ball"))
+
+
+def test_the_drawing_of_a_whole_bearing_spec_has_one_callout_per_part(whole):
+    """--drawing of a whole-bearing spec: each part (outer ring, inner ring, balls) in its own UPR bands and
+    roundness, never above its own table, and the rounded limits of all parts checked again at once."""
+    problem, result, check = whole
+    spec = build_spec(problem, result, check)
+    d = spec.drawing(0.001, problem=problem)
+    assert list(d.parts) == list(PARTS)
+    for part, (bands, roundness) in d.parts.items():
+        table = spec.part(part)
+        assert roundness <= table.roundness_tolerance_um
+        covered = [k for b in bands for k in range(b.first_order, b.last_order + 1)]
+        assert covered == table.order_numbers
+        for o in table.orders:
+            assert d.amplitude(o.order, part) <= o.max_amplitude_um * (1 + 1e-12)
+    a = np.array([d.amplitude(k, p) for p, k in problem.columns])
+    g = np.array(problem._evaluator_cached()(a)[0]).ravel()
+    assert np.all(g <= problem.upper_bounds() * (1 + 1e-9)) and max(d.used.values()) <= 1 + 1e-9
+    text, rows = d.table(), d.csv().splitlines()
+    assert "inner race: waviness per UPR band" in text and "balls (every ball): waviness" in text
+    assert "every part at its limits at once" in text
+    assert rows[0].startswith("part,first_order") and {r.split(",")[0] for r in rows[1:]} == set(PARTS)
+    with pytest.raises(InvalidInputError, match="resolution_um"):
+        spec.drawing(0.05, problem=problem)  # rounds some limit down to 0
