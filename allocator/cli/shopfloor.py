@@ -43,6 +43,9 @@ def add_parsers(sub):
                                    "with the spec and with its conventional uniform equivalent.")
     add_spec_argument(p)
     p.add_argument("--catalog", metavar="FILE", help="process catalog TOML (default: the built-in one)")
+    p.add_argument("--part", choices=("outer", "inner", "ball"), default="outer",
+                   help="a whole-bearing spec: the part whose table the routes must hold (the balls need a "
+                        "--catalog of ball processes; default outer)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(func=cmd_processes)
 
@@ -133,10 +136,15 @@ def cmd_processes(args) -> int:
     from ..shopfloor.processes import select_processes
     from ..spec import Spec
 
-    res = select_processes(Spec.load(args.spec, trust_edited=args.trust_edited), args.catalog)
+    spec = Spec.load(args.spec, trust_edited=args.trust_edited)
+    res = select_processes(spec, args.catalog, part=args.part)
     if args.json:
         print_json(res)
         return 0
+    if len(spec.parts) > 1:
+        from ..whole_bearing import PART_WORDS
+
+        print(f"{PART_WORDS[args.part]}:")
     print(f"{'route':<45} {'cost':>5} {'spec':>5} {'uniform':>7}  governing order (capability / allowed)")
     for r in res["routes"]:
         print(f"{r['route']:<45} {r['relative_cost']:>5.2f} {'yes' if r['meets_spec'] else 'no':>5} "

@@ -1,4 +1,4 @@
-"""Process selection: which raceway processes and chains hold a spec, cheapest first.
+"""Process selection: which raceway processes and chains hold a spec (one part's table of it), cheapest first.
 
 A process's capability is an amplitude per order (its band, raised on its odd lobes); a chain applies its steps
 in turn, each leaving max(own capability, residual_fraction x incoming). A process (or chain) meets a spec when
@@ -104,13 +104,18 @@ def chain_capability(procs: dict[str, ManufacturingProcess], steps, orders) -> n
     return cap
 
 
-def select_processes(spec: Spec, catalog: str | Path | None = None) -> dict:
-    """Every process and chain of ``catalog`` (a TOML file; None: the built-in one) against the spec and against
-    its uniform equivalent, cheapest first. Capabilities and allowed amplitudes in [um]."""
-    spec.require_one_part("process selection")
+def select_processes(spec: Spec, catalog: str | Path | None = None, part: str = "outer") -> dict:
+    """Every process and chain of ``catalog`` (a TOML file; None: the built-in one) against one part's table of
+    the spec (``part``: the outer race, or for a whole-bearing spec ``inner`` or ``ball``) and against the spec's
+    uniform equivalent, cheapest first. Capabilities and allowed amplitudes in [um]. The built-in catalog holds
+    raceway processes: the balls need a catalog of their own."""
+    table = spec.part(part)
+    if part == "ball" and catalog is None:
+        raise InvalidInputError("part", part, "the built-in catalog holds raceway processes (grinding, honing, "
+                                              "superfinishing): give the balls a catalog of their own (--catalog)")
     procs, chains = load_catalog(catalog)
-    orders = spec.order_numbers
-    allowed = spec.amplitudes_um
+    orders = table.order_numbers
+    allowed = table.amplitudes_um
     u = spec.uniform_equivalent_um
     options = [(p,) for p in procs] + chains
     rows = []
@@ -129,5 +134,5 @@ def select_processes(spec: Spec, catalog: str | Path | None = None) -> dict:
     rows.sort(key=lambda r: (not r["meets_spec"], r["relative_cost"], r["governing_ratio"]))
     cheapest = next((r for r in rows if r["meets_spec"]), None)
     cheapest_uniform = min((r for r in rows if r["meets_uniform"]), key=lambda r: r["relative_cost"], default=None)
-    return {"routes": rows, "cheapest": cheapest, "cheapest_for_uniform_spec": cheapest_uniform,
+    return {"part": part, "routes": rows, "cheapest": cheapest, "cheapest_for_uniform_spec": cheapest_uniform,
             "uniform_equivalent_um": u}

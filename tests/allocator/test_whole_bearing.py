@@ -221,12 +221,11 @@ def test_a_whole_bearing_allocation_needs_a_surrogate_per_part():
 
 def test_jobs_built_for_the_outer_race_alone_refuse_a_whole_bearing_spec(whole):
     from allocator.shopfloor.check import checker
-    from allocator.shopfloor.processes import select_processes
+
     problem, result, check = whole
     spec = build_spec(problem, result, check)
-    for job in (lambda: select_processes(spec), lambda: checker(spec, accept="function")):
-        with pytest.raises(InvalidInputError, match="of a whole-bearing spec is not built yet"):
-            job()
+    with pytest.raises(InvalidInputError, match="of a whole-bearing spec is not built yet"):
+        checker(spec, accept="function")
     assert checker(spec, accept="spec") is not None  # an outer ring against the outer race's table
 
 
@@ -424,3 +423,28 @@ def test_the_drawing_of_a_whole_bearing_spec_has_one_callout_per_part(whole):
     assert rows[0].startswith("part,first_order") and {r.split(",")[0] for r in rows[1:]} == set(PARTS)
     with pytest.raises(InvalidInputError, match="resolution_um"):
         spec.drawing(0.05, problem=problem)  # rounds some limit down to 0
+
+
+def test_processes_are_selected_per_part_of_a_whole_bearing_spec(whole, tmp_path, capsys):
+    """wavetol processes --part inner: the raceway routes against the inner race's own table; the balls need a
+    catalog of ball processes (the built-in one is of raceway processes), and a part the spec lacks is named."""
+    from allocator.cli import main
+    from allocator.shopfloor.processes import chain_capability, load_catalog, select_processes
+
+    problem, result, check = whole
+    spec = build_spec(problem, result, check)
+    path = spec.save(tmp_path / "spec.json")
+    procs, _ = load_catalog()
+    for part in ("outer", "inner"):
+        res = select_processes(spec, part=part)
+        table = spec.part(part)
+        assert res["part"] == part and res["routes"]
+        for r in res["routes"]:
+            cap = chain_capability(procs, r["steps"], table.order_numbers)
+            assert r["meets_spec"] == bool(np.all(cap <= table.amplitudes_um))
+    with pytest.raises(InvalidInputError, match="part = 'ball'.*catalog of their own"):
+        select_processes(spec, part="ball")
+    assert main(["processes", "--spec", str(path), "--part", "inner"]) == 0
+    assert capsys.readouterr().out.startswith("inner race:\n")
+    assert main(["processes", "--spec", str(path), "--part", "ball"]) == 2
+    assert "--catalog" in capsys.readouterr().err
