@@ -40,6 +40,10 @@ def add_parsers(sub):
     p.add_argument("--method", choices=("auto", "periodic", "transient"), default="auto",
                    help="steady state by shooting (outer race; inner race and balls without a radial load) or "
                    "transient integration (default auto: shooting where it applies)")
+    p.add_argument("--also", action="append", metavar="PART=ORDERS:AMP",
+                   help="another part wavy in every run at once, e.g. inner=8:0.02 or ball=2,4:0.05 (orders at "
+                        "AMP um, phase 0; the balls' phases from --ball-seed); repeatable, each part once; such "
+                        "runs are transients (docs/model.md 7.2; default: the --race part alone)")
     p.add_argument("--json", action="store_true", help="print one JSON document on stdout instead of a table")
     p.add_argument("--out", metavar="FILE", help="also write the results to FILE (.json or .csv; default: none)")
     p.set_defaults(func=cmd_simulate)
@@ -97,6 +101,31 @@ def add_parsers(sub):
     p.set_defaults(func=cmd_predict)
 
 
+def _also_parts(args) -> tuple:
+    """The --also parts as Waviness (phase 0 per order; the balls' phases by --ball-seed / --ball-pattern)."""
+    from surrogate.physics.waviness import Waviness
+
+    out, seen = [], {args.race}
+    for item in args.also or ():
+        part, eq, rest = item.partition("=")
+        part = part.strip()
+        orders_text, colon, amp_text = rest.rpartition(":")
+        if not eq or not colon or part not in ("outer", "inner", "ball"):
+            raise InvalidInputError("--also", item, "must be PART=ORDERS:AMP with PART outer, inner or ball, e.g. "
+                                                    "inner=8:0.02")
+        if part in seen:
+            raise InvalidInputError("--also", item, f"puts the {part} part in a run twice (--race is {args.race})")
+        seen.add(part)
+        orders = parsing.int_list("--also", orders_text, lo=1, hi=500)
+        amp = parsing.float_list("--also", amp_text, lo=0.0, lo_open=True)
+        if len(amp) != 1:
+            raise InvalidInputError("--also", item, "must give one amplitude [um] after the colon")
+        ball = part == "ball"
+        out.append(Waviness(tuple(orders), (amp[0] * 1e-6,) * len(orders), (0.0,) * len(orders), part,
+                            seed=args.ball_seed if ball else 0, ball_pattern=args.ball_pattern if ball else None))
+    return tuple(out)
+
+
 def _check_ball_pattern(args, needed: bool) -> None:
     """--ball-pattern belongs to --race ball, and is ``needed`` there."""
     if args.race != "ball" and args.ball_pattern is not None:
@@ -134,6 +163,14 @@ def cmd_simulate(args) -> int:
     _check_ball_pattern(args, needed=False)
     runs = grid_runs(orders, [a * 1e-6 for a in amps_um], [s * RPM for s in speeds_rpm], args.race,
                      seed=args.ball_seed if args.race == "ball" else 0, ball_pattern=args.ball_pattern)
+    also = _also_parts(args)
+    if also:
+        from dataclasses import replace
+
+        if args.method == "periodic":
+            raise InvalidInputError("--method", "periodic", "cannot shoot runs with several parts wavy at once "
+                                                            "(--also): use auto or transient")
+        runs = [replace(r, also=also) for r in runs]
     bar = progress_bar(len(runs), "simulate")
     try:
         sim = simulate(system, runs, Options(method=args.method, chunk_size=64), progress=bar.update)

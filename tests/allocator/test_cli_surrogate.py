@@ -116,6 +116,10 @@ def _builtin_outer_file() -> str:
     (["predict", "--surrogate", "/no/such.json"], "file not found"),
     (["predict", "--orders", "50"], "order"),
     (["predict", "--amplitude-um", "0"], "--amplitude-um"),
+    (["simulate", "--orders", "8", "--also", "inner:8:0.02"], "must be PART=ORDERS:AMP"),
+    (["simulate", "--orders", "8", "--also", "outer=8:0.02"], "puts the outer part in a run twice"),
+    (["simulate", "--orders", "8", "--also", "inner=8:0"], "--also"),
+    (["simulate", "--orders", "8", "--also", "inner=8:0.02", "--method", "periodic"], "--method = 'periodic'"),
 ])
 def test_bad_flags_give_one_line_errors(tmp_path, args, needle):
     proc = subprocess.run([WAVETOL, *args], capture_output=True, text=True, timeout=120, cwd=tmp_path)
@@ -127,3 +131,22 @@ def test_the_command_line_offers_the_ball_patterns_the_simulator_knows():
     from surrogate.physics.waviness import BALL_PATTERNS
 
     assert offered == BALL_PATTERNS
+
+
+def test_simulate_with_several_parts_wavy_at_once_shows_the_races_intermodulation():
+    """--also inner=8:0.02 beside outer order 8 at 0.02 um, 4900 rpm: the axial line at |2 Z f_c - 8 f_s| =
+    93.5 Hz that neither race makes alone (docs/model.md 7.2; the allocation budgets it at 0.000454 um)."""
+    both = run("simulate", "--orders", "8", "--amplitude-um", "0.02", "--speed-rpm", "4900", "--also",
+               "inner=8:0.02", "--json")
+    alone = run("simulate", "--orders", "8", "--amplitude-um", "0.02", "--speed-rpm", "4900", "--method",
+                "transient", "--json")
+    assert both.returncode == 0 and alone.returncode == 0, both.stderr + alone.stderr
+    r = json.loads(both.stdout)["runs"][0]
+    assert r["race"] == "outer+inner" and r["converged"]
+    assert [p["race"] for p in r["parts"]] == ["outer", "inner"]
+
+    def line(run):
+        return max((ln["axial_um"] for ln in run["lines"] if abs(ln["frequency_hz"] - 93.5) < 1.0), default=0.0)
+
+    assert line(r) == pytest.approx(0.000485, rel=0.03)
+    assert line(json.loads(alone.stdout)["runs"][0]) < 1e-6
