@@ -266,9 +266,15 @@ def plot_campbell(spec: Spec, ax=None):
     for c in spec.coupling_lines:
         if c.part_line and not c.part_line.startswith("outer"):
             part_lines.setdefault(c.part_line, c.frequency_hz / c.speed_rpm)
+    pair_lines = {k: v for k, v in part_lines.items() if k.startswith("races")}  # second order: drawn faint
+    for i, (label, per_rpm) in enumerate(sorted(pair_lines.items(), key=lambda x: x[1])):
+        ax.plot(s, per_rpm * s, color="0.55", lw=0.5, ls=":",
+                label="races' intermodulation (a + b = l Z)" if i == 0 else None)
+    part_lines = {k: v for k, v in part_lines.items() if k not in pair_lines}
     for i, (label, per_rpm) in enumerate(sorted(part_lines.items(), key=lambda x: x[1])):
         colour = "C2" if label.startswith("inner") else "C9"
         ax.plot(s, per_rpm * s, color=colour, lw=0.8, ls="--", label=label if i < 8 else None)
+    part_lines.update(pair_lines)
     checks = sorted(spec.coupling_lines, key=lambda c: c.line_um / c.limit_um)
     for binds in (False, True):  # the coupling checks, one artist for those that bind and one for the others
         xy = [(c.speed_rpm, c.frequency_hz) for c in checks if (c.line_um >= c.limit_um * 0.999) == binds]

@@ -145,6 +145,23 @@ NOTEBOOKS = {
                       "    for c in res['all_at_once']:\n"
                       "        print(c['requirement'], c['phases'], round(c['value_um'], 5), '<=', c['limit_um'],\n"
                       "              '(superposition', round(c['superposed_um'], 5), ')')"),
+        new_markdown_cell("The parts interact where the verification found it: at one ball the approach holds the "
+                          "outer race's waviness and the inner race's, and the Hertz contact's second-order term "
+                          "has their product. An outer order a and an inner order b with a + b = l Z drive an axial "
+                          "line at |l Z f_c - b f_s| that neither race makes alone, some of them next to the "
+                          "81.7 Hz axial mode. The allocation budgets each such pair on its own line (through the "
+                          "axial frequency response) and checks it where it crosses a coupled axial band."),
+        new_code_cell("pairs = [c for c in whole.spec.coupling_lines if (c.part_line or '').startswith('races')]\n"
+                      "top = max(pairs, key=lambda c: c.line_um / c.limit_um)\n"
+                      "print(f'{len(pairs)} checks of the races\\' pair lines in coupled bands; the highest: {top.part_line} '\n"
+                      "      f'at {top.frequency_hz:.1f} Hz, {top.speed_rpm:.0f} rpm: {1e3 * top.line_um:.3f} nm of {1e3 * top.limit_um:.1f} nm')"),
+        new_markdown_cell("Each part goes on a drawing of its own: the spec in UPR bands rounded down to the "
+                          "instrument's resolution, all parts checked again at once; and each race has its own "
+                          "cheapest raceway route."),
+        new_code_cell("print(whole.spec.drawing(0.001, problem=whole.problem).table())\n"
+                      "for part in ('outer', 'inner'):\n"
+                      "    best = allocator.select_processes(whole.spec, part=part)['cheapest']\n"
+                      "    print(part, 'race: cheapest route', best['route'] if best else 'none in the catalog')"),
     ],
     "03_process_selection_and_cost.ipynb": [
         new_markdown_cell("# 3. Process selection and a what-if cost study\n\nWhich routes of the built-in, "

@@ -345,6 +345,10 @@ def test_the_figures_of_a_whole_bearing_spec_show_every_part(whole, tmp_path):
     drawn = {ln.get_label(): ln.get_ydata()[-1] / ln.get_xdata()[-1] for ln in ax.get_lines()
              if ln.get_label() in checked}
     assert drawn and all(drawn[k] == pytest.approx(checked[k], rel=1e-9) for k in drawn)
+    pairs = {k: v for k, v in checked.items() if k.startswith("races")}  # the races' pair lines: faint, one label
+    faint = sorted(ln.get_ydata()[-1] / ln.get_xdata()[-1] for ln in ax.get_lines() if ln.get_linestyle() == ":")
+    assert pairs and faint == pytest.approx(sorted(pairs.values()), rel=1e-9)
+    assert [t.get_text() for t in ax.get_legend().get_texts()].count("races' intermodulation (a + b = l Z)") == 1
     with pytest.raises(ValueError, match="amplitudes_inner"):
         figure(spec, "amplitudes_rollers")
 
