@@ -267,7 +267,7 @@ def plot_campbell(spec: Spec, ax=None):
         if c.part_line and not c.part_line.startswith("outer"):
             part_lines.setdefault(c.part_line, c.frequency_hz / c.speed_rpm)
     pair_lines = {k: v for k, v in part_lines.items() if k.startswith("races")}  # second order: drawn faint
-    for i, (label, per_rpm) in enumerate(sorted(pair_lines.items(), key=lambda x: x[1])):
+    for i, per_rpm in enumerate(sorted(pair_lines.values())):
         ax.plot(s, per_rpm * s, color="0.55", lw=0.5, ls=":",
                 label="races' intermodulation (a + b = l Z)" if i == 0 else None)
     part_lines = {k: v for k, v in part_lines.items() if k not in pair_lines}
