@@ -197,7 +197,8 @@ class SurrogateResponse:
         return self.surrogate.casadi_rows(a, columns, rows)
 
 
-_ATTACHED = ("surrogate", "surrogates", "_nonlinear", "_symbolic", "_nlpsol", "_evaluators")
+_ATTACHED = ("surrogate", "surrogates", "_nonlinear", "_symbolic", "_nlpsol", "_evaluators", "_constraint_values",
+             "_nlp_jacobian")
 """What :meth:`AllocationProblem.detached` leaves behind: the surrogates and everything CasADi built from them."""
 
 
@@ -599,13 +600,38 @@ class AllocationProblem:
         return cache[key]
 
     def evaluator(self, response=None):
-        """A -> (normalised g, cost, dg/dA) for reporting and diagnosis (a CasADi Function, evaluated with the
-        problem's current statistical factors ``kappa2``)."""
+        """A -> (normalised g, cost, dg/dA) for reporting and diagnosis (CasADi, evaluated with the problem's
+        current statistical factors ``kappa2``). Once IPOPT's problem is built its constraint Jacobian is reused
+        (:func:`allocator.solvers.ipopt_solver` leaves it here; on the whole bearing differentiating the graph
+        once more took 0.2 s)."""
         import casadi as ca
 
         a, g, f, kappa2 = self.symbolic(response)
+        key = "surrogate" if response is None or response is self._surrogate_response() else id(response)
+        jacobian = self.__dict__.get("_nlp_jacobian", {}).get(key)
+        if jacobian is not None:
+            cost = ca.Function("cost", [a], [f])
+
+            def evaluate(amplitudes):
+                values, dg = jacobian(amplitudes, self.kappa2)
+                return values, cost(amplitudes), dg
+
+            return evaluate
         fun = ca.Function("evaluate", [a, kappa2], [g, f, ca.jacobian(g, a)], ["a", "kappa2"], ["g", "cost", "dg"])
         return lambda amplitudes: fun(amplitudes, self.kappa2)
+
+    def constraint_values(self, response=None):
+        """A -> the normalised constraints g (a numpy vector; no derivatives): what a feasibility check or a
+        bisection asks, at a seventh of the evaluator's cost on the whole bearing (1 against 7 ms)."""
+        import casadi as ca
+
+        cache = self.__dict__.setdefault("_constraint_values", {})
+        key = "surrogate" if response is None else id(response)
+        if key not in cache:
+            a, g, _, kappa2 = self.symbolic(response)
+            fun = ca.Function("constraints", [a, kappa2], [g])
+            cache[key] = lambda amplitudes: np.array(fun(amplitudes, self.kappa2)).ravel()
+        return cache[key]
 
     # ---------------------------------------------------------------- diagnosis
     def check_feasible_at_floors(self, response=None, settings: Settings | None = None) -> None:
@@ -617,8 +643,7 @@ class AllocationProblem:
             raise InfeasibleError(f"process.floor (order {k})", self.lower[j],
                                   f"exceeds {self.upper[j]:.3g} um, the largest amplitude at which no ball loses "
                                   "contact somewhere in the speed range")
-        ev = self._evaluator_cached(response)
-        g = np.array(ev(self.lower)[0]).ravel()
+        g = self.constraint_values(response)(self.lower)
         ubg = self.upper_bounds(settings)
         worst = int(np.argmax(g / ubg))
         if g[worst] > ubg[worst] * (1.0 + 1e-9):

@@ -76,6 +76,8 @@ def ipopt_solver(problem: AllocationProblem, response=None, tol: float = 1e-10, 
         opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": tol,
                 "ipopt.max_iter": max_iter, "ipopt.mu_strategy": "adaptive"}
         cache[key] = ca.nlpsol("allocate", "ipopt", {"x": a, "f": f, "g": g, "p": kappa2}, opts)
+        # its constraint Jacobian, (x, p) -> (g, dg/dx), serves the problem's evaluator (no second derivation)
+        problem.__dict__.setdefault("_nlp_jacobian", {})[key] = cache[key].get_function("nlp_jac_g")
     return cache[key]
 
 

@@ -66,12 +66,12 @@ def binding_of(problem: AllocationProblem, result: SolveResult, dg: np.ndarray):
 
 def uniform_equivalent(problem: AllocationProblem, settings=None, iterations: int = 60) -> float | None:
     """Largest u with every order at u meeting every requirement (bisection; None if even the floors fail)."""
-    ev = problem._evaluator_cached()
+    values = problem.constraint_values()
     ubg = problem.upper_bounds(settings)
     n = len(problem.orders)
 
     def ok(u):
-        return bool(np.all(np.array(ev(np.full(n, u))[0]).ravel() <= ubg * (1 + 1e-12)))
+        return bool(np.all(values(np.full(n, u)) <= ubg * (1 + 1e-12)))
 
     lo = float(problem.lower.max())
     hi = float(problem.upper.min())

@@ -183,3 +183,21 @@ def test_cost_models(builtin):
     with pytest.raises(InvalidInputError, match="not convex"):
         st = replace(Settings(), cost=CostModel(model="table", table=((0.002, 100.0), (0.01, 99.0), (0.02, 10.0), (1.0, 1.0))))
         solve(AllocationProblem(System(), builtin, st), "clarabel")
+
+
+def test_the_evaluator_reuses_ipopts_jacobian_and_the_constraints_come_alone(builtin):
+    """After IPOPT the problem's evaluator takes its constraint Jacobian from the nlpsol (no second derivation):
+    the same g, cost and dg/dA as the evaluator that differentiates the graph itself; constraint_values gives g
+    alone, equal to both."""
+    problem = AllocationProblem(System(), builtin, Settings())
+    own = problem.evaluator()  # built before IPOPT: differentiates the graph
+    res = solve_ipopt(problem)
+    assert "surrogate" in problem._nlp_jacobian
+    reused = problem.evaluator()
+    for a in (res.amplitudes_um, problem.lower, np.sqrt(problem.lower * problem.upper)):
+        g1, f1, d1 = (np.array(x) for x in own(a))
+        g2, f2, d2 = (np.array(x) for x in reused(a))
+        np.testing.assert_allclose(g2, g1, rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(d2, d1, rtol=1e-10, atol=1e-13)
+        assert f2.item() == pytest.approx(f1.item(), rel=1e-14)
+        np.testing.assert_allclose(problem.constraint_values()(a), g1.ravel(), rtol=1e-12, atol=1e-15)
