@@ -54,11 +54,19 @@ def _remove_stand_in() -> None:
 
 
 def load_cvxpy():
-    """The ``cvxpy`` module (imported once per process; see the module's docstring)."""
+    """The ``cvxpy`` module (imported once per process; see the module's docstring). Should cvxpy's import fail
+    with the stand-in (a later cvxpy importing a submodule of ``scipy.stats``, say), what it imported is dropped
+    and cvxpy is imported plainly."""
     if "cvxpy" in sys.modules or DEFERRED in sys.modules:
         return importlib.import_module("cvxpy")
     sys.modules[DEFERRED] = _Deferred(DEFERRED, "stand-in while cvxpy imports (allocator.cvxpy_loader)")
     try:
+        return importlib.import_module("cvxpy")
+    except ImportError:
+        for name in [m for m in sys.modules if m == "cvxpy" or m.startswith("cvxpy.")]:
+            del sys.modules[name]
+        if isinstance(sys.modules.get(DEFERRED), _Deferred):
+            _remove_stand_in()
         return importlib.import_module("cvxpy")
     finally:
         if isinstance(sys.modules.get(DEFERRED), _Deferred):

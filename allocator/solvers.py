@@ -13,6 +13,7 @@ solution.
 from __future__ import annotations
 
 import math
+import pickle
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -395,9 +396,13 @@ def solve(problem: AllocationProblem, solver: str = "ipopt", cross_check: bool =
         warm = None if convex is None else convex.amplitudes_um
         result = solve_ipopt(problem, warm_start=warm, settings=settings)
         return result, _cross_check(result, convex, failure)
+    pending = None
     if prepared is not None:  # a process that imported cvxpy while the problem was built: the problem goes to it
-        pending = prepared.send(_convex_or_failure, problem.detached(), settings)
-    else:
+        try:
+            pending = prepared.send(_convex_or_failure, problem.detached(), settings)
+        except (pickle.PicklingError, TypeError, AttributeError):  # a problem that cannot travel: fork instead
+            prepared.cancel()
+    if pending is None:
         pending = beside(_convex_or_failure, problem, settings)
     try:
         problem.check_feasible_at_floors(settings=settings)

@@ -206,6 +206,15 @@ class FiguresBeside:
         if self._drawing is not None and not self._drawing.sent:
             self._drawing.cancel()
 
+    def settle(self) -> None:
+        """A failed job: let figures already sent finish (their process and the one beside it write files), so
+        that setting the directory's results aside afterwards catches them too."""
+        if self._drawing is not None and self._drawing.sent:
+            try:
+                self._drawing.result()
+            except Exception:  # noqa: BLE001 - the job's own failure is the one reported
+                pass
+
 
 def _prepare_figures() -> None:
     """The figures' imports (about 0.5 s of CPU, on a core the job does not use yet). Nothing is drawn: a font
@@ -300,6 +309,8 @@ def _allocate(args, figures) -> int:
         drawing = result.spec.drawing(args.resolution_um, problem=result.problem) if args.drawing else None
         drawn = None if figures is None else figures.files  # a failure to draw is a failure of the job
     except BaseException:
+        if figures is not None:
+            figures.settle()
         set_aside_earlier_results(args.out)  # "no spec written" must be true of the directory too
         raise
     finally:

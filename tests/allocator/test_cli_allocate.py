@@ -96,6 +96,20 @@ def test_svg_figures_on_request_and_an_earlier_jobs_figures_set_aside(tmp_path, 
     assert not list(out.glob("*.png")) and (out / "amplitudes.png.stale").exists() and (out / "spec.json").exists()
 
 
+def test_a_job_that_fails_after_its_figures_were_sent_leaves_no_figure_standing(tmp_path, capsys):
+    """The figures are drawn beside the job from IPOPT's spec; when the job fails later (here the drawing's
+    rounding breaks the spec), those figures are waited for and set aside with the rest: no figure of a spec
+    that was not written stands in the directory."""
+    from allocator.cli import main
+
+    out = tmp_path / "o"
+    assert main(["allocate", "--out", str(out), "--drawing", "--resolution-um", "0.05"]) == 2
+    assert "--resolution-um" in capsys.readouterr().err
+    assert not list(out.glob("*.png")) and not (out / "spec.json").exists()
+    assert sorted(p.name for p in out.glob("*.png.stale")) == ["amplitudes.png.stale", "budget.png.stale",
+                                                                "campbell.png.stale"]
+
+
 def test_debug_shows_the_traceback_of_an_internal_error_only(monkeypatch, capsys):
     from allocator.cli import build_parser, main
 
