@@ -86,7 +86,9 @@ def write_figures(spec: Spec, directory: str | Path, formats=JOB_FORMATS) -> lis
 
     formats = tuple(formats)
     if not formats or any(f not in FORMATS for f in formats):
-        raise ValueError(f"formats {formats!r}: must be some of {', '.join(FORMATS)}")
+        from surrogate.errors import InvalidInputError
+
+        raise InvalidInputError("formats", list(formats), f"must be some of {', '.join(FORMATS)}")
     names = figure_names(spec)
     if not parallel_available():
         return _draw(spec, directory, [(n, formats) for n in names])
