@@ -53,7 +53,7 @@ def nlpsol_build(symbol) -> tuple[float, float, int]:
                        {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": 1e-10,
                         "ipopt.mu_strategy": "adaptive"})
     t_build = time.perf_counter() - t0
-    x0 = (problem.lower * problem.upper) ** 0.5
+    x0 = problem.lower ** 0.75 * problem.upper ** 0.25  # the cold start solve_ipopt takes
     t0 = time.perf_counter()
     solver(x0=x0, lbx=problem.lower, ubx=problem.upper, ubg=problem.upper_bounds(), p=problem.kappa2)
     t_solve = time.perf_counter() - t0
