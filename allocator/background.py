@@ -21,11 +21,11 @@ import os
 import sys
 import traceback
 
-
 BESIDE_NICENESS = 10
 """How much lower the processes beside run than the one that started them (``os.nice``): the starting process
 is a job's critical path while it works (the problem, IPOPT), and the processes beside use what it leaves.
 A prepared process may ask for less (:func:`ready`); the processes a process beside starts keep its priority."""
+
 
 def parallel_available() -> bool:
     """True when :func:`beside` forks (Linux, and ``WAVETOL_SERIAL`` not set)."""

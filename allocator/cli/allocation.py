@@ -123,8 +123,8 @@ def add_parsers(sub):
                         "checked again) and write drawing.csv")
     p.add_argument("--resolution-um", type=float, default=0.001, metavar="R",
                    help="instrument resolution for --drawing [um] (default 0.001)")
-    p.add_argument("--no-plots", action="store_true", help="write spec.json and spec.csv only (default: and the "
-                                                             "figures as PNG)")
+    p.add_argument("--no-plots", action="store_true", help="write spec.json and spec.csv only (default: the "
+                                                             "figures too, as PNG)")
     p.add_argument("--svg", action="store_true",
                    help="also write every figure as SVG, vector with text as text, for reports and drawings "
                         "(default: PNG only)")
