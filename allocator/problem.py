@@ -205,6 +205,9 @@ _ATTACHED = ("surrogate", "surrogates", "_nonlinear", "_symbolic", "_nlpsol", "_
 class AllocationProblem:
     """The problem for one system, surrogate and settings (see the module docstring).
 
+    ``hessian``: IPOPT's ``hessian_approximation``, ``exact`` (CasADi builds the Lagrangian's Hessian: 9-12
+    iterations) or ``limited-memory`` (see :class:`allocator.whole_bearing.WholeBearingProblem`).
+
     Attributes
     ----------
     orders : list of int
@@ -214,6 +217,8 @@ class AllocationProblem:
         Bounds on A_k [um].
     constraints : list of Constraint
     """
+
+    hessian = "exact"
 
     def __init__(self, system: System, surrogate: WavinessSurrogate, settings: Settings):
         self.system = system
@@ -263,7 +268,8 @@ class AllocationProblem:
     def detached(self) -> "AllocationProblem":
         """A copy to pickle for another process (the convex cross-check's): without the surrogates and the
         CasADi graphs, its linear response a table at the problem's speeds (:meth:`LinearResponse.detached`),
-        which is all the convex variant reads; about 0.1 MB against the surrogate's 10."""
+        which is all the convex variant reads: 0.18 MB pickled for the outer race (1.4 MB for the whole bearing)
+        against its surrogate's 10.6 MB."""
         import copy
 
         twin = copy.copy(self)
@@ -539,14 +545,14 @@ class AllocationProblem:
                                 c.detail.get("hz_per_rpm"), c.detail.get("line"))
 
     def _normalised(self, i_c: int, c: "Constraint", a, y_of, kappa2):
-        """One constraint's normalised value by the combination rule, in numpy: ``y_of(c, output)`` gives the
+        """One constraint's normalised value by the combination rule, in numpy: ``y_of(c, output, used)`` gives the
         responses and the equivalent orders' (or None) for one output."""
         if c.kind in (Kind.ROUNDNESS, Kind.CONTACT):
             return float(self._plain_row(c) @ a) / c.limit
         blocks, squared = self._blocks(c)
         v = 0.0
         for key, m_o, m_e in blocks:
-            y, y_eq = y_of(c, key)
+            y, y_eq = y_of(c, key, np.flatnonzero(np.any(m_o != 0, axis=0)))
             v = v + m_o @ y + (m_e @ y_eq if y_eq is not None and m_e.size else 0.0)
         if not squared:
             return float(v[0]) / c.limit
@@ -563,9 +569,10 @@ class AllocationProblem:
 
         a_terms = a[self._term_columns()]
 
-        def y_of(c, key):
-            y = np.array([response.gain(t.key, c.speed_rpm, key) for t in self.terms]) * a_terms
-            return y, None if eq is None else self.equivalent_gains(c.speed_rpm, key) * eq
+        def y_of(c, key, used):  # the responses the block weighs (a pair's line is no response's output)
+            y = np.zeros(len(self.terms))
+            y[used] = [response.gain(self.terms[t].key, c.speed_rpm, key) for t in used]
+            return y * a_terms, None if eq is None else self.equivalent_gains(c.speed_rpm, key) * eq
 
         return np.array([self._normalised(i_c, c, a, y_of, kappa2) for i_c, c in enumerate(self.constraints)],
                         dtype=float)

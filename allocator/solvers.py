@@ -75,7 +75,8 @@ def ipopt_solver(problem: AllocationProblem, response=None, tol: float = 1e-10, 
         a, g, f, kappa2 = problem.symbolic(response)
         # adaptive barrier updates: 9 iterations instead of 18 on the default case, same optimum
         opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": tol,
-                "ipopt.max_iter": max_iter, "ipopt.mu_strategy": "adaptive"}
+                "ipopt.max_iter": max_iter, "ipopt.mu_strategy": "adaptive",
+                "ipopt.hessian_approximation": problem.hessian}
         cache[key] = ca.nlpsol("allocate", "ipopt", {"x": a, "f": f, "g": g, "p": kappa2}, opts)
         # its constraint Jacobian, (x, p) -> (g, dg/dx), serves the problem's evaluator (no second derivation)
         problem.__dict__.setdefault("_nlp_jacobian", {})[key] = cache[key].get_function("nlp_jac_g")
@@ -308,8 +309,10 @@ def convex_values(problem: AllocationProblem, a, response: LinearResponse, eq: d
         m_total = np.zeros((blocks[0][1].shape[0], n))
         e_total = None
         for key, m_o, m_e in blocks:
-            g = np.array([response.gain(t.key, c.speed_rpm, key) for t in problem.terms]) * w
-            np.add.at(m_total.T, columns, (m_o * g).T)
+            g = np.zeros(len(problem.terms))  # the responses the block weighs (a pair's line is no response's)
+            used = np.flatnonzero(np.any(m_o != 0, axis=0))
+            g[used] = [response.gain(problem.terms[t].key, c.speed_rpm, key) for t in used]
+            np.add.at(m_total.T, columns, (m_o * g * w).T)
             if e is not None and m_e.size:
                 e_block = m_e * (problem.equivalent_gains(c.speed_rpm, key) * w)
                 e_total = e_block if e_total is None else e_total + e_block

@@ -107,6 +107,11 @@ class PartGains:
 class WholeBearingProblem(AllocationProblem):
     """The allocation of every part of ``settings.limits.parts`` at once (see the module docstring).
 
+    IPOPT approximates the Hessian (L-BFGS): with the races' 136 pair products the exact one took 0.83 s to
+    build for 12 iterations in 0.49 s; the approximation builds in 0.28 s and takes 34 iterations in 0.53 s to
+    the same optimum (amplitudes to 2e-13, multipliers to 1e-12 of their size; with binding vibration limits
+    15 against 85 iterations, 0.62 against 1.07 s; Table 1).
+
     Parameters
     ----------
     system : System
@@ -121,6 +126,8 @@ class WholeBearingProblem(AllocationProblem):
         The order of every allowed amplitude (the outer race's, then the inner race's, then the balls').
     columns : list of (part, order)
     """
+
+    hessian = "limited-memory"
 
     def __init__(self, system: System, surrogates: dict[str, WavinessSurrogate], settings: Settings):
         self.system = system
@@ -144,6 +151,7 @@ class WholeBearingProblem(AllocationProblem):
                                             f"must model {src.replace(':', ' waviness, pattern ')}")
         self.surrogate = self.surrogates["outer"]
         self.axial_frf = self.surrogate.frf_  # the races' pairs move through it (kept by a detached problem)
+        self.outer_trained = frozenset(int(k) for k in self.surrogate.orders_)  # and are gauged by these
         z = system.bearing.ball_count
         self.ball_count = z
         part_orders = lim.order_list(z)
@@ -172,10 +180,10 @@ class WholeBearingProblem(AllocationProblem):
         self.upper = np.array([min(float(self.surrogates[src].max_amplitude_um(k, self.speeds_rpm).min())
                                    for src in sources(p)) for p, k in self._columns])
         self.constraints = self._constraints()
-        self.constraints += self._race_coupling_constraints()
-        extra = sorted({float(c.speed_rpm) for c in self.constraints if c.speed_rpm is not None}
-                       - set(self.speeds_rpm.tolist()))
+        races = self._race_coupling_constraints()
+        extra = sorted({float(c.speed_rpm) for c in races} - set(self.speeds_rpm.tolist()))
         self._linear = _linear_of(self.surrogates, np.concatenate([self.speeds_rpm, extra]))
+        self.constraints += [c for c in races if self._race_check_can_bind(c)]
         self.statistical = False
         self.kappa2 = np.ones(len(self.constraints))
 
@@ -230,19 +238,27 @@ class WholeBearingProblem(AllocationProblem):
     # ---------------------------------------------------------------- the races' intermodulation
     def _race_pairs(self, lines: int) -> dict[tuple, list[tuple[int, int]]]:
         """("races", a, b) -> [(i, j)]: each outer-race order a and inner-race order b with a + b = l Z (columns
-        i, j), whose product drives an axial line of its own at |l Z f_c - b f_s| (docs/model.md section 7.2).
-        Kept where the outer race's surrogate knows the order l Z it is gauged by."""
+        i, j), whose product drives an axial line of its own at |l Z f_c - b f_s| (docs/model.md section 7.2)."""
         if "inner" not in self.parts:
             return {}
-        z, trained = self.ball_count, set(int(k) for k in self.surrogate.orders_)
-        out = {}
+        z, out = self.ball_count, {}
         for i in self.part_columns("outer"):
             a = self._columns[i][1]
             for j in self.part_columns("inner"):
                 b = self._columns[j][1]
-                if (a + b) % z == 0 and a + b in trained and self._race_line_hz_per_rpm(a, b) > 0:
+                if (a + b) % z == 0 and self._race_line_hz_per_rpm(a, b) > 0:
                     out[("races", a, b)] = [(i, j)]
         return out
+
+    def _race_gauge(self, l: int) -> int:
+        """The outer-race order that gauges a races' pair of line l: l Z where the outer surrogate knows it, else
+        the highest multiple of Z it knows. The ball sum's axial force per unit waviness, the response over the
+        axial FRF at the line, is the same for every l (2.65e7 per um on Table 1 for l = 1-5, to four digits,
+        at 4000-6000 rpm), so the highest known one carries it to the lines above."""
+        z, trained = self.ball_count, self.outer_trained
+        if l * z in trained:
+            return l * z
+        return max(m * z for m in range(1, l) if m * z in trained)
 
     def _race_line_hz_per_rpm(self, a: int, b: int) -> float:
         """|l Z f_c - b f_s| per rpm [Hz/rpm] of the races' pair (a, b), a + b = l Z."""
@@ -285,6 +301,18 @@ class WholeBearingProblem(AllocationProblem):
                          "band_hz": [b["low_hz"], b["high_hz"]], "hz_per_rpm": hz_per_rpm, "label": label}))
         return out
 
+    def _race_check_can_bind(self, c: Constraint) -> bool:
+        """False when a races' pair line provably stays below its limit in ``c``: the contact requirement holds
+        A_a + A_b within its limit C, so A_a A_b <= C^2 / 4 and the line within gain g C^2 / 4 (on Table 1 this
+        drops the 96 checks in the 571 Hz band, at most 0.52 of the limit, and keeps the 20 at the axial mode)."""
+        key = next(k for k, t in zip(self.rule.equivalent_orders, self.rule.equivalent_terms)
+                   if not isinstance(k, int) and t.line_hz_per_rpm.get(f"l{c.detail['line']}_axial") ==
+                   c.detail["hz_per_rpm"])
+        r = list(self._pair_matrix()[2]).index(key)
+        gain = self.equivalent_gains(c.speed_rpm, f"l{c.detail['line']}_axial")[r]
+        bound = gain * self.intermodulation_coefficient * self.contact_limit_um(self.settings.limits) ** 2 / 4.0
+        return bound >= c.limit
+
     def _equivalent_term(self, key, lines: int) -> Term:
         """The line an intermodulation product follows: an outer-race order's (an int key), or for the races'
         pair ("races", a, b) its own axial line (no radial response; a line output l{l}_axial for the coupled
@@ -295,27 +323,32 @@ class WholeBearingProblem(AllocationProblem):
         _, a, b = key
         l, hz = (a + b) // z, self._race_line_hz_per_rpm(a, b)
         self._labels.setdefault(hz, f"races:{l}Zfc-{b}fs")
-        return Term(-1, key, (hz, hz), None, {f"l{l}_axial": hz} if l <= lines else {})
+        return Term(-1, key, (hz, hz), None, {f"l{l}_axial": hz})
 
     def equivalent_gains(self, speed_rpm: float, output: str) -> np.ndarray:
         """Sensitivities [um/um] of the intermodulation products' equivalent amplitudes for one output: an outer
         order's own; for the races' pair (a, b) the outer race's order l Z on its line l (the same selection by
         the ball sum), moved from l Z f_c to the pair's frequency f_ab through the axial frequency response:
-        gain(l Z) |H_ax(f_ab)| / |H_ax(l Z f_c)|. A pair drives the axial direction only."""
+        gain(l Z) |H_ax(f_ab)| / |H_ax(l Z f_c)| (above the outer surrogate's orders, its highest multiple of Z:
+        :meth:`_race_gauge`). A pair drives the axial direction only."""
         _, _, keys, _ = self._pair_matrix()
         out = np.zeros(len(keys))
         frf = self.axial_frf
         for r, key in enumerate(keys):
-            if isinstance(key, int):
-                out[r] = self._linear.gain(key, speed_rpm, output)
+            if isinstance(key, int):  # an outer order has no output on a pair's line (l4_axial, ...)
+                out[r] = self._linear.gain(key, speed_rpm, output) if output in OUTPUTS else 0.0
                 continue
             _, a, b = key
             l = (a + b) // self.ball_count
             if output not in ("axial_rms", f"l{l}_axial"):
                 continue
+            gauge = self._race_gauge(l)
             move = math.exp(frf.log_gain_hz("axial", self._race_line_hz_per_rpm(a, b) * speed_rpm)
-                            - frf.log_gain_hz("axial", l * self.bpfo_per_rpm * speed_rpm))
-            out[r] = self._linear.gain(a + b, speed_rpm, output) * move
+                            - frf.log_gain_hz("axial", gauge // self.ball_count * self.bpfo_per_rpm * speed_rpm))
+            if output == "axial_rms" or (gauge == a + b and output in LINE_OUTPUTS):
+                out[r] = self._linear.gain(gauge, speed_rpm, output) * move
+            else:  # a line the surrogate has no output for: the gauge's one line, sqrt(2) times its RMS
+                out[r] = math.sqrt(2.0) * self._linear.gain(gauge, speed_rpm, "axial_rms") * move
         return out
 
     def _make_terms(self, lines: int) -> tuple[Term, ...]:

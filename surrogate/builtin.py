@@ -15,10 +15,16 @@ BUILTIN_FILES = {("outer", None): "table1.surrogate.json.gz", ("inner", None): "
 BUILTIN_FILE = BUILTIN_FILES[("outer", None)]
 
 
-@lru_cache(maxsize=len(BUILTIN_FILES))
 def builtin_surrogate(race: str = "outer", ball_pattern: str | None = None) -> WavinessSurrogate:
     """The shipped Table 1 surrogate of ``race`` ("outer", the default, "inner" or "ball" with its
-    ``ball_pattern``: "in_phase", "forward" or "backward"), loaded once."""
+    ``ball_pattern``: "in_phase", "forward" or "backward"), loaded once per process: every spelling of a call
+    (``builtin_surrogate()``, ``builtin_surrogate("outer", None)``) returns the same model, so that a spec can
+    tell the built-in one from a model handed over."""
+    return _load(race, ball_pattern)
+
+
+@lru_cache(maxsize=None)  # one entry per file: the wrapper passes both arguments, whatever the caller's spelling
+def _load(race: str, ball_pattern: str | None) -> WavinessSurrogate:
     if race == "ball" and ball_pattern not in BALL_PATTERNS:
         raise InvalidInputError("ball_pattern", ball_pattern, f"must be one of {', '.join(BALL_PATTERNS)} for the "
                                 "balls' built-in surrogates")

@@ -91,6 +91,19 @@ def test_the_races_intermodulation_is_budgeted_on_its_own_axial_lines(whole):
     assert not any(c.detail.get("label", "").startswith("races") and c.speed_rpm in problem.speeds_rpm[1:-1]
                    and c.detail["frequency_hz"] not in (band["low_hz"], band["frequency_hz"], band["high_hz"])
                    for c in problem.constraints)  # no grid speed of their own
+    # beyond the outer surrogate's orders (1-40) a pair is gauged by its highest multiple of Z, 40: the axial
+    # force per unit waviness, response over FRF at the line, is the same for every l
+    assert ("races", 31, 25) in problem.pairs and problem._race_gauge(7) == 40
+    r7 = keys.index(("races", 31, 25))
+    f7 = abs(7 * problem.bpfo_per_rpm - 25 / 60.0) * 5000.0
+    force = {l: problem._linear.gain(l * z, 5000.0, "axial_rms") / math.exp(frf.log_gain_hz(
+        "axial", l * problem.bpfo_per_rpm * 5000.0)) for l in (4, 5)}
+    assert force[4] == pytest.approx(force[5], rel=1e-3)
+    assert problem.equivalent_gains(5000.0, "axial_rms")[r7] == pytest.approx(
+        force[5] * math.exp(frf.log_gain_hz("axial", f7)), rel=1e-9)
+    # a check that the contact requirement keeps below its limit is not made: none in the 571 Hz band
+    assert all(c.detail["band"] == "natural axial mode" for c in problem.constraints
+               if c.kind == Kind.COUPLING and c.detail["label"].startswith("races"))
     # the cross-check's process gets the problem without its surrogates: the same gains, the same solution
     import pickle
 

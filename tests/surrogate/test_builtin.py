@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from surrogate.builtin import builtin_surrogate
+from surrogate.physics.waviness import BALL_PATTERNS
 from surrogate.physics.simulate import Run, simulate
 from surrogate.physics.system import RPM
 from surrogate.train import NOT_EXCITED, SIGNIFICANT, TARGETS
@@ -63,3 +64,18 @@ def test_builtin_matches_fresh_simulations_at_its_stated_error(table1, part):
                 assert abs(pred - got) <= max(TARGETS["p95_rel"] * got, 2 * p.uncertainty[name][0]), (k, a, rpm, name)
             else:
                 assert abs(pred - got) <= TARGETS["max_abs_frac"] * largest, (k, a, rpm, name)
+
+
+def test_every_spelling_returns_the_one_model_even_after_every_part_was_loaded():
+    """A spec records the built-in outer surrogate by identity (``surrogate is builtin_surrogate()``): loading the
+    inner race's and the three ball patterns' must not evict it (a cache of five keyed by spelling did, and a
+    later allocation was recorded as made with a model handed over)."""
+    outer = builtin_surrogate()
+    for pattern in BALL_PATTERNS:
+        builtin_surrogate("ball", pattern)
+        builtin_surrogate(race="ball", ball_pattern=pattern)
+    builtin_surrogate("inner")
+    builtin_surrogate("inner", None)
+    builtin_surrogate("outer", None)
+    assert builtin_surrogate() is outer and builtin_surrogate("outer") is outer
+    assert builtin_surrogate(race="outer", ball_pattern=None) is outer
