@@ -20,6 +20,7 @@ import numpy as np
 
 from surrogate.errors import InvalidInputError
 
+from .settings import PART_WORDS
 from .spec import Spec
 
 DRAWING_COLUMNS = ["first_order", "last_order", "max_amplitude_um", "forbidden", "reason"]
@@ -40,7 +41,7 @@ class DrawingBand:
         return str(self.first_order) if self.first_order == self.last_order else f"{self.first_order}-{self.last_order}"
 
 
-PART_TITLES = {"outer": "outer race", "inner": "inner race", "ball": "balls (every ball)"}
+PART_TITLES = {**PART_WORDS, "ball": "balls (every ball)"}
 
 
 @dataclass(frozen=True)
@@ -171,7 +172,7 @@ def drawing(spec: Spec, resolution_um: float = 0.001, max_loss: float = 0.25, pr
 
 def _whose(part: str, whole: bool) -> str:
     """``"inner race "`` before an order or UPR in a whole-bearing drawing's messages; nothing otherwise."""
-    return f"{PART_TITLES[part].split(' (')[0]} " if whole else ""
+    return f"{PART_WORDS[part]} " if whole else ""
 
 
 def _bands(orders, resolution_um: float, max_loss: float) -> list[DrawingBand]:

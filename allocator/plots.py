@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .settings import PART_WORDS
 from .spec import Spec
 
 KIND_COLOURS = {"radial": "C3", "axial": "C1", "coupling": "C4", "roundness": "C0", "contact": "C2",
@@ -222,7 +223,7 @@ def plot_amplitudes(spec: Spec, ax=None, part: str = "outer"):
                     fontsize=12, fontweight="bold")
     ax.set_xlabel("waviness order k (undulations per revolution) [UPR]")
     ax.set_ylabel("allowed amplitude [um]")
-    whose = {"outer": "outer race", "inner": "inner race", "ball": "balls"}[part]
+    whose = PART_WORDS[part]
     ax.set_title("Order-resolved waviness tolerance" + (f": {whose}" if len(spec.parts) > 1 else ""))
     used = {k for o in table.orders for k in o.binding}
     handles += [Rectangle((0, 0), 1, 1, color=c, label=f"held by {k}") for k, c in KIND_COLOURS.items() if k in used]

@@ -285,6 +285,11 @@ class AllocationProblem:
         l = self.line_of[self.orders[j]]
         return l, l * self.bpfo_per_rpm
 
+    def response_key(self, response) -> object:
+        """What the CasADi objects built for ``response`` are cached under (on the problem): ``"surrogate"`` for
+        the problem's own nonlinear responses (None or that object), else the response's identity."""
+        return "surrogate" if response is None or response is self._surrogate_response() else id(response)
+
     def _surrogate_response(self) -> "SurrogateResponse":
         """The nonlinear responses the problem is solved on (one per problem)."""
         if "_nonlinear" not in self.__dict__:
@@ -545,14 +550,14 @@ class AllocationProblem:
                                 c.detail.get("hz_per_rpm"), c.detail.get("line"))
 
     def _normalised(self, i_c: int, c: "Constraint", a, y_of, kappa2):
-        """One constraint's normalised value by the combination rule, in numpy: ``y_of(c, output, used)`` gives the
-        responses and the equivalent orders' (or None) for one output."""
+        """One constraint's normalised value by the combination rule, in numpy: ``y_of(c, output, m_o)`` gives the
+        responses a block weighs and the equivalent orders' (or None) for one output."""
         if c.kind in (Kind.ROUNDNESS, Kind.CONTACT):
             return float(self._plain_row(c) @ a) / c.limit
         blocks, squared = self._blocks(c)
         v = 0.0
         for key, m_o, m_e in blocks:
-            y, y_eq = y_of(c, key, np.flatnonzero(np.any(m_o != 0, axis=0)))
+            y, y_eq = y_of(c, key, m_o)
             v = v + m_o @ y + (m_e @ y_eq if y_eq is not None and m_e.size else 0.0)
         if not squared:
             return float(v[0]) / c.limit
@@ -569,13 +574,20 @@ class AllocationProblem:
 
         a_terms = a[self._term_columns()]
 
-        def y_of(c, key, used):  # the responses the block weighs (a pair's line is no response's output)
-            y = np.zeros(len(self.terms))
-            y[used] = [response.gain(self.terms[t].key, c.speed_rpm, key) for t in used]
-            return y * a_terms, None if eq is None else self.equivalent_gains(c.speed_rpm, key) * eq
+        def y_of(c, key, m_o):
+            y = self.weighed_gains(response, c, key, m_o) * a_terms
+            return y, None if eq is None else self.equivalent_gains(c.speed_rpm, key) * eq
 
         return np.array([self._normalised(i_c, c, a, y_of, kappa2) for i_c, c in enumerate(self.constraints)],
                         dtype=float)
+
+    def weighed_gains(self, response, c: "Constraint", output: str, m_o: np.ndarray) -> np.ndarray:
+        """The responses' sensitivities for ``output`` at ``c``'s speed, one per term: those the block ``m_o``
+        weighs, 0 for the others (which need not have the output: a races' pair line is no response's)."""
+        g = np.zeros(len(self.terms))
+        for t in np.flatnonzero(np.any(m_o != 0, axis=0)):
+            g[t] = response.gain(self.terms[t].key, c.speed_rpm, output)
+        return g
 
     def cost_expression(self, a):
         import casadi as ca
@@ -588,7 +600,7 @@ class AllocationProblem:
         import casadi as ca
 
         response = response or self._surrogate_response()
-        key = "surrogate" if response is self._surrogate_response() else id(response)
+        key = self.response_key(response)
         cache = self.__dict__.setdefault("_symbolic", {})
         if key not in cache:
             # MX: the responses are a few vector operations, whose exact Hessian CasADi builds in about 0.2 s
@@ -601,7 +613,7 @@ class AllocationProblem:
 
     def _evaluator_cached(self, response=None):
         cache = self.__dict__.setdefault("_evaluators", {})
-        key = "surrogate" if response is None else id(response)
+        key = self.response_key(response)
         if key not in cache:
             cache[key] = self.evaluator(response)
         return cache[key]
@@ -614,7 +626,7 @@ class AllocationProblem:
         import casadi as ca
 
         a, g, f, kappa2 = self.symbolic(response)
-        key = "surrogate" if response is None or response is self._surrogate_response() else id(response)
+        key = self.response_key(response)
         jacobian = self.__dict__.get("_nlp_jacobian", {}).get(key)
         if jacobian is not None:
             cost = ca.Function("cost", [a], [f])
@@ -633,7 +645,7 @@ class AllocationProblem:
         import casadi as ca
 
         cache = self.__dict__.setdefault("_constraint_values", {})
-        key = "surrogate" if response is None else id(response)
+        key = self.response_key(response)
         if key not in cache:
             a, g, _, kappa2 = self.symbolic(response)
             fun = ca.Function("constraints", [a, kappa2], [g])

@@ -208,6 +208,8 @@ class Limits:
 
 
 PARTS = ("outer", "inner", "ball")
+PART_WORDS = {"outer": "outer race", "inner": "inner race", "ball": "balls"}
+"""Each part in words, for tables, titles and messages."""
 """The parts of a bearing whose waviness can be allocated, in the order a spec lists them."""
 
 

@@ -70,7 +70,7 @@ def ipopt_solver(problem: AllocationProblem, response=None, tol: float = 1e-10, 
     import casadi as ca
 
     cache = problem.__dict__.setdefault("_nlpsol", {})
-    key = "surrogate" if response is None else id(response)
+    key = problem.response_key(response)
     if key not in cache:
         a, g, f, kappa2 = problem.symbolic(response)
         # adaptive barrier updates: 9 iterations instead of 18 on the default case, same optimum
@@ -309,9 +309,7 @@ def convex_values(problem: AllocationProblem, a, response: LinearResponse, eq: d
         m_total = np.zeros((blocks[0][1].shape[0], n))
         e_total = None
         for key, m_o, m_e in blocks:
-            g = np.zeros(len(problem.terms))  # the responses the block weighs (a pair's line is no response's)
-            used = np.flatnonzero(np.any(m_o != 0, axis=0))
-            g[used] = [response.gain(problem.terms[t].key, c.speed_rpm, key) for t in used]
+            g = problem.weighed_gains(response, c, key, m_o)
             np.add.at(m_total.T, columns, (m_o * g * w).T)
             if e is not None and m_e.size:
                 e_block = m_e * (problem.equivalent_gains(c.speed_rpm, key) * w)

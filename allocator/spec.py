@@ -30,14 +30,13 @@ from surrogate.physics.system import System
 
 from .combination import Kind
 from .problem import AllocationProblem
-from .settings import Limits, Settings, settings_from_document
+from .settings import PART_WORDS, Limits, Settings, settings_from_document
 from .solvers import SolveResult
 
 BINDING_SHARE = 0.10
 FORMAT = "wavetol-spec"
 VERSION = 1
-PART_TITLES = {"outer": "outer race", "inner": "inner race", "ball": "balls (every ball the same spectrum, any "
-                                                                  "phases)"}
+PART_TITLES = {**PART_WORDS, "ball": "balls (every ball the same spectrum, any phases)"}
 CSV_COLUMNS = ["order", "max_amplitude_um", "binding", "line", "line_frequency_min_hz", "line_frequency_max_hz",
                "widening_factor", "forbidden", "reason"]
 

@@ -37,9 +37,8 @@ from surrogate.physics.waviness import BALL_PATTERNS
 from .combination import BACKWARD, FORWARD, CombinationRule, Kind, Term, equivalent_key_order, line_of
 from .problem import (NEGLIGIBLE_UM, AllocationProblem, Constraint, LinearResponse, SurrogateResponse,
                       check_covers, in_band, intermodulation_coefficient)
-from .settings import PARTS, Settings
+from .settings import PART_WORDS, PARTS, Settings
 
-PART_WORDS = {"outer": "outer race", "inner": "inner race", "ball": "balls"}
 LINE_OUTPUTS = tuple(o for o in OUTPUTS if o.startswith("l"))
 
 
@@ -167,7 +166,7 @@ class WholeBearingProblem(AllocationProblem):
         self.bands = self._bands()
         self.intermodulation_coefficient = intermodulation_coefficient(asm)
         self._labels: dict[float, str] = {}
-        self.pairs = {**self._pairs(), **self._race_pairs(settings.coupling.lines)} if lim.intermodulation else {}
+        self.pairs = {**self._pairs(), **self._race_pairs()} if lim.intermodulation else {}
         terms = self._make_terms(settings.coupling.lines)
         outer = [k for p, k in self._columns if p == "outer"]
         keys = tuple(sorted(self.pairs, key=equivalent_key_order))
@@ -181,9 +180,9 @@ class WholeBearingProblem(AllocationProblem):
                                    for src in sources(p)) for p, k in self._columns])
         self.constraints = self._constraints()
         races = self._race_coupling_constraints()
-        extra = sorted({float(c.speed_rpm) for c in races} - set(self.speeds_rpm.tolist()))
+        extra = sorted({float(c.speed_rpm) for _, c in races} - set(self.speeds_rpm.tolist()))
         self._linear = _linear_of(self.surrogates, np.concatenate([self.speeds_rpm, extra]))
-        self.constraints += [c for c in races if self._race_check_can_bind(c)]
+        self.constraints += [c for key, c in races if self._race_check_can_bind(key, c)]
         self.statistical = False
         self.kappa2 = np.ones(len(self.constraints))
 
@@ -236,7 +235,7 @@ class WholeBearingProblem(AllocationProblem):
         return self.part_columns("outer")
 
     # ---------------------------------------------------------------- the races' intermodulation
-    def _race_pairs(self, lines: int) -> dict[tuple, list[tuple[int, int]]]:
+    def _race_pairs(self) -> dict[tuple, list[tuple[int, int]]]:
         """("races", a, b) -> [(i, j)]: each outer-race order a and inner-race order b with a + b = l Z (columns
         i, j), whose product drives an axial line of its own at |l Z f_c - b f_s| (docs/model.md section 7.2)."""
         if "inner" not in self.parts:
@@ -280,9 +279,9 @@ class WholeBearingProblem(AllocationProblem):
                 out.add(float(s))
         return sorted(out)
 
-    def _race_coupling_constraints(self) -> list[Constraint]:
-        """The coupling requirement on the races' pair lines in every band with an axial direction (a pair drives
-        no radial line), at :meth:`race_coupling_speeds`."""
+    def _race_coupling_constraints(self) -> list[tuple[tuple, Constraint]]:
+        """(pair, constraint): the coupling requirement on the races' pair lines in every band with an axial
+        direction (a pair drives no radial line), at :meth:`race_coupling_speeds`."""
         cp, out = self.settings.coupling, []
         for key, term in zip(self.rule.equivalent_orders, self.rule.equivalent_terms):
             if isinstance(key, int) or not term.line_hz_per_rpm:
@@ -294,29 +293,26 @@ class WholeBearingProblem(AllocationProblem):
                 if "axial" not in b["directions"]:
                     continue
                 for s in self.race_coupling_speeds(hz_per_rpm, b):
-                    out.append(Constraint(
+                    out.append((key, Constraint(
                         f"coupling:{b['frequency_hz']:.1f}Hz:{label}:axial@{s:.0f}rpm", Kind.COUPLING,
                         cp.line_limit_um, "um", s,
                         {"line": l, "direction": "axial", "frequency_hz": hz_per_rpm * s, "band": b["source"],
-                         "band_hz": [b["low_hz"], b["high_hz"]], "hz_per_rpm": hz_per_rpm, "label": label}))
+                         "band_hz": [b["low_hz"], b["high_hz"]], "hz_per_rpm": hz_per_rpm, "label": label})))
         return out
 
-    def _race_check_can_bind(self, c: Constraint) -> bool:
-        """False when a races' pair line provably stays below its limit in ``c``: the contact requirement holds
-        A_a + A_b within its limit C, so A_a A_b <= C^2 / 4 and the line within gain g C^2 / 4 (on Table 1 this
-        drops the 96 checks in the 571 Hz band, at most 0.52 of the limit, and keeps the 20 at the axial mode)."""
-        key = next(k for k, t in zip(self.rule.equivalent_orders, self.rule.equivalent_terms)
-                   if not isinstance(k, int) and t.line_hz_per_rpm.get(f"l{c.detail['line']}_axial") ==
-                   c.detail["hz_per_rpm"])
-        r = list(self._pair_matrix()[2]).index(key)
-        gain = self.equivalent_gains(c.speed_rpm, f"l{c.detail['line']}_axial")[r]
+    def _race_check_can_bind(self, key: tuple, c: Constraint) -> bool:
+        """False when the line of the races' pair ``key`` provably stays below its limit in ``c``: the contact
+        requirement holds A_a + A_b within its limit C, so A_a A_b <= C^2 / 4 and the line within gain g C^2 / 4
+        (on Table 1 this drops the 96 checks in the 571 Hz band, at most 0.52 of the limit, and keeps the 20 at
+        the axial mode)."""
+        gain = self._equivalent_gain(key, c.speed_rpm, f"l{c.detail['line']}_axial")
         bound = gain * self.intermodulation_coefficient * self.contact_limit_um(self.settings.limits) ** 2 / 4.0
         return bound >= c.limit
 
     def _equivalent_term(self, key, lines: int) -> Term:
         """The line an intermodulation product follows: an outer-race order's (an int key), or for the races'
         pair ("races", a, b) its own axial line (no radial response; a line output l{l}_axial for the coupled
-        bands when l is a checked harmonic)."""
+        bands, whatever l: the pair's line lies low, |l Z f_c - b f_s|)."""
         z = self.ball_count
         if isinstance(key, int):
             return Term.outer(-1, key, z, self.bpfo_per_rpm, lines)
@@ -332,24 +328,23 @@ class WholeBearingProblem(AllocationProblem):
         gain(l Z) |H_ax(f_ab)| / |H_ax(l Z f_c)| (above the outer surrogate's orders, its highest multiple of Z:
         :meth:`_race_gauge`). A pair drives the axial direction only."""
         _, _, keys, _ = self._pair_matrix()
-        out = np.zeros(len(keys))
-        frf = self.axial_frf
-        for r, key in enumerate(keys):
-            if isinstance(key, int):  # an outer order has no output on a pair's line (l4_axial, ...)
-                out[r] = self._linear.gain(key, speed_rpm, output) if output in OUTPUTS else 0.0
-                continue
-            _, a, b = key
-            l = (a + b) // self.ball_count
-            if output not in ("axial_rms", f"l{l}_axial"):
-                continue
-            gauge = self._race_gauge(l)
-            move = math.exp(frf.log_gain_hz("axial", self._race_line_hz_per_rpm(a, b) * speed_rpm)
-                            - frf.log_gain_hz("axial", gauge // self.ball_count * self.bpfo_per_rpm * speed_rpm))
-            if output == "axial_rms" or (gauge == a + b and output in LINE_OUTPUTS):
-                out[r] = self._linear.gain(gauge, speed_rpm, output) * move
-            else:  # a line the surrogate has no output for: the gauge's one line, sqrt(2) times its RMS
-                out[r] = math.sqrt(2.0) * self._linear.gain(gauge, speed_rpm, "axial_rms") * move
-        return out
+        return np.array([self._equivalent_gain(key, speed_rpm, output) for key in keys])
+
+    def _equivalent_gain(self, key, speed_rpm: float, output: str) -> float:
+        """One intermodulation product's sensitivity (see :meth:`equivalent_gains`)."""
+        if isinstance(key, int):  # an outer order has no output on a pair's line (l4_axial, ...)
+            return self._linear.gain(key, speed_rpm, output) if output in OUTPUTS else 0.0
+        _, a, b = key
+        l = (a + b) // self.ball_count
+        if output not in ("axial_rms", f"l{l}_axial"):
+            return 0.0
+        gauge, frf = self._race_gauge(l), self.axial_frf
+        move = math.exp(frf.log_gain_hz("axial", self._race_line_hz_per_rpm(a, b) * speed_rpm)
+                        - frf.log_gain_hz("axial", gauge // self.ball_count * self.bpfo_per_rpm * speed_rpm))
+        if output == "axial_rms" or (gauge == a + b and output in LINE_OUTPUTS):
+            return self._linear.gain(gauge, speed_rpm, output) * move
+        # a line the surrogate has no output for: the gauge's one line, sqrt(2) times its RMS
+        return math.sqrt(2.0) * self._linear.gain(gauge, speed_rpm, "axial_rms") * move
 
     def _make_terms(self, lines: int) -> tuple[Term, ...]:
         z, out = self.ball_count, []
