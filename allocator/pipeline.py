@@ -268,16 +268,18 @@ def surrogate_for_spec(spec: Spec) -> WavinessSurrogate:
     return resolve_surrogate(spec.system, spec.settings, None)[0]
 
 
-def problem_for_spec(spec: Spec) -> AllocationProblem:
+def problem_for_spec(spec: Spec, settings: Settings | None = None) -> AllocationProblem:
     """The allocation problem a spec was solved on (same system, settings and surrogates; a whole-bearing spec's
-    other parts with the built-in surrogates when the spec's record names them)."""
-    if len(spec.settings.limits.parts) == 1:
-        return AllocationProblem(spec.system, surrogate_for_spec(spec), spec.settings)
+    other parts with the built-in surrogates when the spec's record names them); ``settings``: the spec's with
+    some values changed (e.g. denser speeds), same parts and orders."""
+    settings = settings or spec.settings
+    if len(settings.limits.parts) == 1:
+        return AllocationProblem(spec.system, surrogate_for_spec(spec), settings)
     from .whole_bearing import WholeBearingProblem
 
-    surrogates = {"outer": surrogate_for_spec(spec), **resolve_part_surrogates(spec.system, spec.settings)}
+    surrogates = {"outer": surrogate_for_spec(spec), **resolve_part_surrogates(spec.system, settings)}
     for src, rec in (spec.part_surrogates or {}).items():
         if src in surrogates and surrogates[src].system_hash_ != rec.get("config_hash"):
             raise InvalidInputError("part_surrogates", src, "the spec's surrogate of this part is not available "
                                     "(only the built-in ones are found again)")
-    return WholeBearingProblem(spec.system, surrogates, spec.settings)
+    return WholeBearingProblem(spec.system, surrogates, settings)

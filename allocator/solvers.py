@@ -65,18 +65,28 @@ def _bounds_active(problem, a, mult_lower=None, mult_upper=None):
     return lo, hi
 
 
-def ipopt_solver(problem: AllocationProblem, response=None, tol: float = 1e-10, max_iter: int = 500):
-    """The CasADi nlpsol of a problem, built once and cached on it (its construction dominates a solve)."""
+LIMITED_MEMORY_ITERATIONS = 200
+"""Iterations an IPOPT with a limited-memory Hessian gets before the exact Hessian takes over (the whole bearing
+takes 34 on Table 1, 85 with limits that bind; where it stalls, it stalls for hundreds)."""
+
+
+def ipopt_solver(problem: AllocationProblem, response=None, tol: float = 1e-10, max_iter: int = 500,
+                 hessian: str | None = None):
+    """The CasADi nlpsol of a problem, built once and cached on it (its construction dominates a solve);
+    ``hessian``: IPOPT's Hessian approximation, the problem's own (``problem.hessian``) by default."""
     import casadi as ca
 
+    hessian = hessian or problem.hessian
     cache = problem.__dict__.setdefault("_nlpsol", {})
     key = problem.response_key(response)
+    if hessian != problem.hessian:
+        key = (key, hessian)
     if key not in cache:
         a, g, f, kappa2 = problem.symbolic(response)
         # adaptive barrier updates: 9 iterations instead of 18 on the default case, same optimum
         opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": tol,
-                "ipopt.max_iter": max_iter, "ipopt.mu_strategy": "adaptive",
-                "ipopt.hessian_approximation": problem.hessian}
+                "ipopt.max_iter": max_iter if hessian == "exact" else min(max_iter, LIMITED_MEMORY_ITERATIONS),
+                "ipopt.mu_strategy": "adaptive", "ipopt.hessian_approximation": hessian}
         cache[key] = ca.nlpsol("allocate", "ipopt", {"x": a, "f": f, "g": g, "p": kappa2}, opts)
         # its constraint Jacobian, (x, p) -> (g, dg/dx), serves the problem's evaluator (no second derivation)
         problem.__dict__.setdefault("_nlp_jacobian", {})[key] = cache[key].get_function("nlp_jac_g")
@@ -138,13 +148,21 @@ def solve_ipopt(problem: AllocationProblem, warm_start=None, response=None, sett
     if yield_sigma is None:
         solver, p = ipopt_solver(problem, response), problem.kappa2
         unscale = 1.0
+        hessian = problem.hessian
         t0 = time.perf_counter()
         sol = solver(x0=x0, lbx=lb, ubx=ub, lbg=-np.inf, ubg=ubg, p=p)
+        if not solver.stats().get("success", False) and problem.hessian != "exact":
+            # a limited-memory Hessian can stall where limits bind hard (the whole bearing at a radial limit of
+            # 0.004 um: 500 iterations; the exact one converges in 41): the exact Hessian decides
+            hessian = "exact"
+            solver = ipopt_solver(problem, response, hessian=hessian)
+            sol = solver(x0=x0, lbx=lb, ubx=ub, lbg=-np.inf, ubg=ubg, p=p)
     else:
         if response is not None:
             raise InvalidInputError("response", type(response).__name__, "the yield objective runs on the surrogate")
         sigma = np.asarray(yield_sigma, dtype=float)
         unscale = max(1e-300, -float(np.sum(log_yield_terms(lb, sigma))))
+        hessian = "exact"
         solver = yield_solver(problem)
         p = np.concatenate([problem.kappa2, 1.0 / (2.0 * sigma ** 2), [1.0 / unscale]])
         t0 = time.perf_counter()
@@ -173,7 +191,8 @@ def solve_ipopt(problem: AllocationProblem, warm_start=None, response=None, sett
     return SolveResult("ipopt", True, status, f"IPOPT: {status}", x, float(sol["f"]) * unscale,
                        np.maximum(lam_g, 0.0) * unscale, lo, hi,
                        int(stats.get("iter_count", 0)), seconds,
-                       {"t_wall_total": stats.get("t_wall_total"), "warm_started": warm_start is not None})
+                       {"t_wall_total": stats.get("t_wall_total"), "warm_started": warm_start is not None,
+                        "hessian": hessian})
 
 
 def solve_clarabel(problem: AllocationProblem, response: LinearResponse | None = None,

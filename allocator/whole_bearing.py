@@ -197,13 +197,16 @@ class WholeBearingProblem(AllocationProblem):
 
     def main_line(self, j: int) -> tuple[int, float]:
         """(l, frequency per rpm [Hz/rpm]) of amplitude ``j``'s main line: l Z f_c (outer race), l Z f_i +/- f_s
-        (inner race, its radial line), k f_b + f_c (a ball order k: the forward whirl; the backward one lies 2 f_c
-        below, the axial line f_c below)."""
+        (inner race, the radial line of k = l Z +/- 1 and every order off the ball-pass groups) or l Z f_i (its
+        axial line, k = l Z), k f_b + f_c (a ball order k: the forward whirl; the backward one lies 2 f_c below,
+        the axial line f_c below)."""
         part, k = self._columns[j]
         if part == "outer":
             return super().main_line(j)
         term = next(t for t in self.terms if t.column == j and (part != "ball" or t.key[0] == "ball:forward"))
-        return (line_of(k, self.ball_count) if part == "inner" else 1), term.rms_hz_per_rpm[0]
+        if part == "ball":
+            return 1, term.rms_hz_per_rpm[0]
+        return line_of(k, self.ball_count), term.rms_hz_per_rpm[1 if k % self.ball_count == 0 else 0]
 
     def roundness_only_um(self, settings: Settings | None = None) -> np.ndarray:
         """What roundness and contact alone would allow each amplitude [um] (FGC2's reference): the cost model's

@@ -19,7 +19,8 @@ def add_parsers(sub):
                    help="spec: every order within its allowed amplitude (a sufficient condition; default); "
                         "function: the part's own vibration, with its measured phases, within every requirement "
                         "over the operating range (accepts every part that works; the first check of a spec "
-                        "simulates its phasors once, cached)")
+                        "simulates its phasors once, cached; a part of a whole-bearing spec: its amplitudes at "
+                        "their worst phases, with the other parts at their allowed amplitudes)")
     p.add_argument("--cutoff-upr", type=float, metavar="UPR",
                    help="ISO 16610-21 Gaussian filter cut-off [UPR], e.g. 50 (default: no filter)")
     p.add_argument("--uncertainty-um", type=float, default=0.0, metavar="U",
@@ -33,8 +34,9 @@ def add_parsers(sub):
     p.add_argument("--no-predict", action="store_true",
                    help="spec mode: skip the surrogate's vibration prediction")
     p.add_argument("--part", choices=("outer", "inner", "ball"), default="outer",
-                   help="a whole-bearing spec: the part the profiles are of, checked against its table (spec mode; "
-                        "the prediction puts the other parts at their allowed amplitudes; default outer)")
+                   help="a whole-bearing spec: the part the profiles are of, checked against its table (spec mode) "
+                        "or in a bearing whose other parts sit at their allowed amplitudes (the prediction, and "
+                        "function mode; default outer)")
     p.add_argument("--json", action="store_true", help="print the results as JSON")
     p.set_defaults(func=cmd_check)
 
@@ -59,7 +61,7 @@ def cmd_check(args) -> int:
     profiles = [read_profile(f, units=args.units, partial=args.partial) for f in collect(args.profiles)]
     close = None
     progress = None
-    if args.accept == "function":
+    if args.accept == "function" and len(spec.parts) == 1:
         from ..shopfloor.function import FunctionModel
 
         if not FunctionModel.cache_path(spec).exists():
@@ -115,7 +117,13 @@ def _print_check(args, results, summary) -> None:
         print(f"{r.part}: {'PASS' if r.passed else 'FAIL'}" + (f" ({detail})" if fails else "")
               + (f"; predicted {pred}" if pred else ""))
     cut = f"Gaussian filter {args.cutoff_upr:g} UPR" if args.cutoff_upr else "no filter"
-    if args.accept == "function":
+    whole = bool(results) and (results[0].function or {}).get("phases") == "worst case"
+    if args.accept == "function" and whole:
+        print(f"measurement: {cut}; uncertainty {args.uncertainty_um:g} um on every harmonic; acceptance by "
+              f"function: the bearing each {args.part} part makes with the other parts at their allowed "
+              "amplitudes, its own amplitudes at their worst phases, over the spec's whole speed range; orders "
+              "beyond the spec's against its largest-order limit")
+    elif args.accept == "function":
         print(f"measurement: {cut}; uncertainty {args.uncertainty_um:g} um on every harmonic; acceptance by "
               "function: each part's predicted vibration with its measured phases, every order it resolves, over "
               "the spec's whole speed range")

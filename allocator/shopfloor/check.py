@@ -292,11 +292,15 @@ class FunctionModeChecker(SpecChecker):
 def checker(spec: Spec, accept: str = "spec", cutoff_upr: float | None = None, predict: bool = True,
             uncertainty_um: float = 0.0, progress=None, part: str = "outer") -> SpecChecker:
     """The checker of one acceptance mode (``spec`` or ``function``), built once for many parts; ``part``: which
-    table of a whole-bearing spec the profiles are checked against (``outer``, ``inner`` or ``ball``; spec mode)."""
+    part of a whole-bearing spec the profiles are of (``outer``, ``inner`` or ``ball``): spec mode checks its
+    table, function mode the bearing it makes with conforming mates (:mod:`allocator.shopfloor.whole_function`)."""
     if accept not in MODES:
         raise InvalidInputError("accept", accept, f"must be one of {', '.join(MODES)}")
     if accept == "function":
-        spec.require_one_part("acceptance by function")
+        if len(spec.parts) > 1:  # a part of a whole bearing, with conforming mates (amplitudes, worst phases)
+            from .whole_function import WholeBearingFunctionChecker
+
+            return WholeBearingFunctionChecker(spec, part, cutoff_upr, uncertainty_um)
         return FunctionModeChecker(spec, cutoff_upr, uncertainty_um, progress=progress)
     return SpecChecker(spec, cutoff_upr, predict=predict, uncertainty_um=uncertainty_um, part=part)
 

@@ -465,3 +465,108 @@ def test_processes_are_selected_per_part_of_a_whole_bearing_spec(whole, tmp_path
     assert capsys.readouterr().out.startswith("inner race:\n")
     assert main(["processes", "--spec", str(path), "--part", "ball"]) == 2
     assert "--catalog" in capsys.readouterr().err
+
+
+def test_a_stalled_limited_memory_hessian_hands_over_to_the_exact_one(monkeypatch):
+    """IPOPT with L-BFGS that does not converge within LIMITED_MEMORY_ITERATIONS is run again with the exact
+    Hessian, to the exact Hessian's optimum (it stalled for 500 iterations on Table 1 at a radial limit of
+    0.004 um; a spec from the failed solve would not have been written at all)."""
+    from dataclasses import replace
+
+    from allocator import solvers
+
+    settings = with_overrides(Settings(), parts=PARTS, order_max=12, speed_range_rpm=(4900.0, 5100.0))
+    surrogates = builtin_part_surrogates(PARTS)
+    exact = WholeBearingProblem(System(), surrogates, settings)
+    exact.hessian = "exact"
+    want = solvers.solve_ipopt(exact)
+    assert want.stats["hessian"] == "exact"
+    normal = solvers.solve_ipopt(WholeBearingProblem(System(), surrogates, settings))
+    assert normal.stats["hessian"] == "limited-memory" and normal.iterations > 2
+    monkeypatch.setattr(solvers, "LIMITED_MEMORY_ITERATIONS", 2)
+    stalled = WholeBearingProblem(System(), surrogates, settings)
+    got = solvers.solve_ipopt(stalled)
+    assert got.stats["hessian"] == "exact" and got.iterations == want.iterations
+    np.testing.assert_allclose(got.amplitudes_um, want.amplitudes_um, rtol=1e-9)
+    np.testing.assert_allclose(normal.amplitudes_um, want.amplitudes_um, rtol=1e-6)
+    assert replace(settings.limits) == stalled.settings.limits  # the problem itself is unchanged
+
+
+def test_the_inner_race_radial_selection_orders_follow_the_radial_mode():
+    """Inner orders 7 and 9 drive the same radial force ((Z/2) k_n C cos^2 alpha) on lines 8 f_i - f_s and
+    8 f_i + f_s; the response is that force over the radial mode's dynamic stiffness, so order 9 responds less by
+    |1 - (f_9 / f_n)^2| / |1 - (f_7 / f_n)^2|: 7.3 at 4000 rpm, 3.8 at 5000, 3.2 at 6000 (f_n = 209.5 Hz)."""
+    from surrogate.builtin import builtin_surrogate
+    from surrogate.physics.kinematics import frequencies
+    from surrogate.physics.system import RPM
+
+    inner = builtin_surrogate("inner")
+    bearing = System().bearing
+    for rpm in (4000.0, 5000.0, 6000.0):
+        f = frequencies(bearing, rpm * RPM)
+        lines = {k: 8 * (f.shaft - f.cage) + s * f.shaft for k, s in ((7, -1), (9, +1))}
+        closed = abs(1 - (lines[9] / 209.5) ** 2) / abs(1 - (lines[7] / 209.5) ** 2)
+        s7, s9 = (inner.sensitivity(k, rpm)["radial_rms"] for k in (7, 9))
+        assert s7 / s9 == pytest.approx(closed, rel=0.1), rpm
+
+
+@pytest.fixture(scope="module")
+def binding_whole():
+    """Table 1, the whole bearing, vibration limits ten times the defaults' tightness (radial 0.002 um, axial
+    0.0002 um) on a process able to hold 0.0002 um (default floor 0.002 um: those limits could not be met)."""
+    from dataclasses import replace
+
+    from allocator.settings import ProcessFloors
+
+    settings = with_overrides(Settings(), parts=PARTS, radial_limit_um=0.002, axial_limit_um=0.0002)
+    settings = replace(settings, process=ProcessFloors(floor_um=0.0002))
+    problem = WholeBearingProblem(System(), builtin_part_surrogates(PARTS), settings)
+    result, check = solve(problem, cross_check=False)
+    return problem, build_spec(problem, result, check)
+
+
+def test_limits_that_bind_forbid_the_inner_races_ball_pass_orders(binding_whole):
+    """Inner orders 7 and 9 forbidden by the radial limit and 8 by the axial one, every forbidden inner order
+    one of the selection rule's (k = l Z, l Z +/- 1), with its line at l Z f_i + s f_s; order 9 (line further
+    above the radial mode) is allowed about three times order 7's amplitude."""
+    from surrogate.physics.kinematics import frequencies
+    from surrogate.physics.system import RPM
+
+    problem, spec = binding_whole
+    z = problem.system.bearing.ball_count
+    inner = spec.parts["inner"]
+    forbidden = {f.order: f.reason for f in inner.forbidden_orders}
+    assert {7, 8, 9} <= set(forbidden), forbidden
+    assert "radial" in forbidden[7] and "radial" in forbidden[9] and "axial" in forbidden[8], forbidden
+    assert all(k % z in (0, 1, z - 1) for k in forbidden), forbidden
+    by_order = {o.order: o for o in inner.orders}
+    assert 2.0 < by_order[9].max_amplitude_um / by_order[7].max_amplitude_um < 5.0
+    lo, hi = spec.limits.speed_range_rpm
+    for k, s in ((7, -1), (8, 0), (9, +1)):
+        want = [z * (f.shaft - f.cage) + s * f.shaft for f in (frequencies(problem.system.bearing, r * RPM)
+                                                                for r in (lo, hi))]
+        np.testing.assert_allclose(by_order[k].line_frequencies_hz, want, rtol=1e-9)
+    # the outer race's 7, 8 and 9 too; orders away from every ball-pass line keep what contact leaves them
+    assert {7, 8, 9} <= {f.order for f in spec.parts["outer"].forbidden_orders}
+    for part in ("outer", "inner"):
+        assert all(not o.forbidden for o in spec.parts[part].orders if o.order % z in range(2, z - 1))
+
+
+def test_a_coupling_limit_that_binds_holds_ball_order_2_by_the_571_hz_band():
+    """The balls' order 2 puts its forward whirl at 2 f_b + f_c, inside 571 Hz +/- 5 % near 5000 rpm; with a line
+    limit that binds (0.0004 um) that band holds it, below every other even order; the odd orders, which change
+    no diameter and drive no line, take the ball's roundness share."""
+    from allocator.spec import binding_of
+
+    settings = with_overrides(Settings(), parts=PARTS, line_limit_um=0.0004)
+    problem = WholeBearingProblem(System(), builtin_part_surrogates(PARTS), settings)
+    result, _ = solve(problem, cross_check=False)
+    g, _, dg = problem._evaluator_cached()(result.amplitudes_um)
+    kinds, worst = binding_of(problem, result, np.asarray(dg))
+    j = problem.columns.index(("ball", 2))
+    assert kinds[j][0] == "coupling" and worst[j].startswith("coupling:571"), (kinds[j], worst[j])
+    ball = {k: result.amplitudes_um[i] for i, (p, k) in enumerate(problem.columns) if p == "ball"}
+    even = [a for k, a in ball.items() if k % 2 == 0 and k != 2]
+    odd = [a for k, a in ball.items() if k % 2]
+    assert ball[2] < 0.6 * min(even)
+    assert max(even) < 0.3 * min(odd) and min(odd) > 0.95 * max(odd)

@@ -1,0 +1,138 @@
+"""Acceptance by function of one part of a whole-bearing spec: the bearing it makes with conforming mates
+(allocator.shopfloor.whole_function)."""
+
+import numpy as np
+import pytest
+
+from allocator.settings import Settings, with_overrides
+from allocator.shopfloor.check import checker
+from allocator.shopfloor.profiles import Profile
+from allocator.shopfloor.whole_function import loss_of_approach_um
+from allocator.solvers import solve
+from allocator.spec import Spec, build_spec
+from allocator.whole_bearing import WholeBearingProblem, builtin_part_surrogates
+from surrogate.physics.system import System
+
+PARTS = ("outer", "inner", "ball")
+THETA = np.linspace(0.0, 360.0, 1024, endpoint=False)
+
+
+@pytest.fixture(scope="module")
+def small_spec():
+    """Orders 2-12, 4900-5100 rpm (the balls' order-2 lines cross the 571 Hz band): verified in seconds."""
+    settings = with_overrides(Settings(), parts=PARTS, order_max=12, speed_range_rpm=(4900.0, 5100.0))
+    problem = WholeBearingProblem(System(), builtin_part_surrogates(PARTS), settings)
+    result, check = solve(problem, cross_check=False)
+    return build_spec(problem, result, check)
+
+
+@pytest.fixture(scope="module")
+def inner_checker(small_spec):
+    return checker(small_spec, "function", part="inner")
+
+
+def profile(name, amplitudes, phase=0.3):
+    return Profile(name, THETA, sum(a * np.sin(np.radians(k * THETA) + phase * k) for k, a in amplitudes.items()))
+
+
+def table(spec, part):
+    return {o.order: o.max_amplitude_um for o in spec.parts[part].orders}
+
+
+@pytest.mark.parametrize("part", PARTS)
+def test_a_part_within_its_table_is_accepted_by_function(small_spec, part):
+    """Mates within their tables and this part within its own: the allocation's own rule holds, whatever the
+    phases (the spec's first maxim in function mode too)."""
+    chk = checker(small_spec, "function", part=part)
+    for phase in (0.0, 0.3, 2.0):
+        res = chk.check(profile(f"{part} at its limits", {k: 0.999 * a for k, a in table(small_spec, part).items()},
+                                phase))
+        assert res.mode == "function" and res.accepted, [r for r in res.rows if r["status"] == "FAIL"]
+        labels = {r["order"] for r in res.rows}
+        assert {"radial_rms", "axial_rms", "contact", "roundness"} <= labels
+
+
+def test_a_part_over_its_table_that_works_is_accepted_and_its_bearing_verified(small_spec, inner_checker):
+    """Inner order 5 (no ball-pass line: held by contact alone) at 1.8 times its limit, the rest at 0.8: spec mode
+    rejects the ring, function mode accepts it (the second maxim), and the bearing it makes with mates at their
+    allowed amplitudes passes the full verification (every part wavy at once, random and adversarial phases)."""
+    from allocator.whole_verification import verify_whole_bearing
+
+    tab = table(small_spec, "inner")
+    amps = {k: 0.8 * a for k, a in tab.items()}
+    amps[5] = 1.8 * tab[5]
+    ring = profile("inner ring, order 5 high", amps)
+    assert not checker(small_spec, "spec", part="inner").check(ring).accepted
+    res = inner_checker.check(ring)
+    assert res.accepted, [r for r in res.rows if r["status"] == "FAIL"]
+    doc = small_spec.to_document()
+    for o in doc["parts"]["inner"]["orders"]:
+        o["max_amplitude_um"] = amps[o["order"]]
+    doc["parts"]["inner"]["roundness_tolerance_um"] = 2.0 * sum(amps.values())
+    bearing = Spec.from_document(doc)
+    out = verify_whole_bearing(bearing, samples=2, seed=3, sweeps=1, trials=3)
+    assert out["passed"], (out["worst"], out["all_at_once"])
+
+
+def test_a_part_over_its_table_on_a_ball_pass_order_is_rejected_by_the_requirement_it_breaks(small_spec,
+                                                                                            inner_checker):
+    tab = table(small_spec, "inner")
+    res = inner_checker.check(profile("inner 8 high", {**{k: 0.5 * a for k, a in tab.items()}, 8: 3.0 * tab[8]}))
+    fails = {r["order"] for r in res.rows if r["status"] == "FAIL"}
+    assert not res.accepted and "axial_rms" in fails and "radial_rms" not in fails
+
+
+def test_what_the_model_does_not_cover_is_not_accepted_by_function(small_spec, inner_checker):
+    """An amplitude above the surrogate's trained range is beyond the model; an order beyond the spec's orders is
+    held to the largest-order limit (its vibration was never budgeted)."""
+    tab = table(small_spec, "inner")
+    top = float(inner_checker._upper[list(tab).index(6)])
+    res = inner_checker.check(profile("order 6 beyond the model", {**{k: 0.3 * a for k, a in tab.items()},
+                                                                   6: 1.2 * top}))
+    beyond = [r for r in res.rows if r["order"] == 6]
+    assert not res.accepted and beyond and "beyond the model" in beyond[0]["reason"]
+    res = inner_checker.check(profile("order 20", {**{k: 0.3 * a for k, a in tab.items()}, 20: 3.0 * tab[12]}))
+    high = [r for r in res.rows if r["order"] == 20]
+    assert not res.accepted and high and high[0]["status"] == "FAIL" and "largest-order" in high[0]["reason"]
+
+
+def test_the_contact_row_counts_a_balls_diameter_and_the_mates(small_spec):
+    """A ball's loss of approach is the deepest valley of w(theta) + w(theta + pi): twice its even orders,
+    nothing of its odd ones; the mates add their worst sum."""
+    c = np.zeros(12, dtype=complex)
+    c[2] = 0.01  # order 3 (odd)
+    assert loss_of_approach_um(c, "ball") == pytest.approx(0.0, abs=1e-12)
+    assert loss_of_approach_um(c, "outer") == pytest.approx(0.01, rel=1e-3)
+    c[3] = 0.01j  # order 4 (even)
+    assert loss_of_approach_um(c, "ball") == pytest.approx(0.02, rel=1e-3)
+    chk = checker(small_spec, "function", part="ball")
+    weights = {"outer": 1.0, "inner": 1.0}
+    mates = sum(w * a for p, w in weights.items() for a in table(small_spec, p).values())
+    assert chk.mates_contact_um == pytest.approx(mates, rel=1e-12)
+
+
+def test_uncertainty_adds_to_every_amplitude(small_spec):
+    tab = table(small_spec, "inner")
+    ring = profile("ring", {k: 0.9 * a for k, a in tab.items()})
+    plain = checker(small_spec, "function", part="inner").check(ring)
+    unsure = checker(small_spec, "function", part="inner", uncertainty_um=0.2 * min(tab.values())).check(ring)
+    value = {r["order"]: r["measured_um"] for r in plain.rows}
+    more = {r["order"]: r["measured_um"] for r in unsure.rows}
+    assert more["radial_rms"] > value["radial_rms"] and more["contact"] > value["contact"]
+
+
+def test_the_command_line_accepts_a_ring_of_a_whole_bearing_by_function(small_spec, tmp_path, capsys):
+    from allocator.cli import main
+
+    path = small_spec.save(tmp_path / "spec.json")
+    tab = table(small_spec, "inner")
+    amps = {k: 0.8 * a for k, a in tab.items()}
+    amps[5] = 1.8 * tab[5]
+    w = profile("ring", amps).deviation_um
+    f = tmp_path / "ring.csv"
+    np.savetxt(f, np.c_[THETA, w], delimiter=",", header="angle_deg,deviation_um", comments="")
+    assert main(["check", str(f), "--spec", str(path), "--part", "inner"]) == 1  # spec mode: order 5 over
+    capsys.readouterr()
+    assert main(["check", str(f), "--spec", str(path), "--part", "inner", "--accept", "function"]) == 0
+    out = capsys.readouterr().out
+    assert "ring.csv: ACCEPT" in out and "other parts at their allowed amplitudes" in out
