@@ -564,13 +564,6 @@ class Spec:
         outer = PartTable(self.orders, self.roundness_tolerance_um, self.forbidden_orders)
         return {"outer": outer, **self.more_parts}
 
-    def require_one_part(self, what: str) -> None:
-        """Refuse ``what`` (a job built for the outer race alone) on a whole-bearing spec, by name."""
-        if self.more_parts:
-            raise InvalidInputError("spec", f"parts {', '.join(self.parts)}",
-                                    f"{what} of a whole-bearing spec is not built yet (it would judge the outer "
-                                    "race alone against limits the parts share); allocate with --parts outer")
-
     def part(self, name: str) -> PartTable:
         """One part's order table (``outer``, ``inner``, ``ball``); an input error naming the spec's parts."""
         tables = self.parts

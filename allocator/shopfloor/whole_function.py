@@ -1,4 +1,4 @@
-"""Acceptance by function of one part of a whole-bearing spec (docs/model.md section 9.4).
+"""Acceptance by function of one part of a whole-bearing spec (docs/model.md section 9.1).
 
 A ring or a ball set of a whole bearing works when the bearing it goes into meets every requirement, whatever
 its mates are, as long as they meet their own tables. So the part measured is judged in a bearing whose other
@@ -18,6 +18,12 @@ verification's: the range at most 25 rpm apart, every crossing and band edge):
   trained range is rejected as beyond the model, and an order beyond the spec's orders is held to the part's
   largest-order limit, as in spec mode (its vibration was never budgeted);
 - the part's own roundness against its table's (FGC1 stays a drawing requirement).
+
+A ball is judged as if every ball of its set had its spectrum. That is sound for a set of balls each accepted so:
+the balls' lines are bounded through |S_n| <= sum_j C_j = Z mean_j C_j (docs/model.md section 4.5), so the set
+acts at most like Z balls of the per-order mean spectrum, and the rule is convex in the amplitudes (norms of
+responses that grow with them), so by Jensen the mean of accepted spectra is accepted; contact is decided at one
+ball, the deepest.
 
 A requirement is met when its value times (1 + guard) is within the limit. The guard is 0 by default: the
 rule is the one the spec was allocated by, so a part within its table with mates within theirs is accepted (a

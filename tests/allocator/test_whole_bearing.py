@@ -232,13 +232,19 @@ def test_a_whole_bearing_allocation_needs_a_surrogate_per_part():
         WholeBearingProblem(System(), {**sur, "inner": sur["outer"]}, with_overrides(Settings(), parts="outer,inner"))
 
 
-def test_jobs_built_for_the_outer_race_alone_refuse_a_whole_bearing_spec(whole):
-    from allocator.shopfloor.check import checker
+def test_acceptance_by_function_of_a_whole_bearing_spec_judges_the_part_with_its_mates(whole):
+    """Not the outer race's phasor model (built for the outer race alone, against limits the parts share): the
+    whole bearing's checker, for the part named (tests/allocator/test_whole_function.py)."""
+    from allocator.shopfloor.check import FunctionModeChecker, checker
+    from allocator.shopfloor.whole_function import WholeBearingFunctionChecker
 
     problem, result, check = whole
     spec = build_spec(problem, result, check)
-    with pytest.raises(InvalidInputError, match="of a whole-bearing spec is not built yet"):
-        checker(spec, accept="function")
+    chk = checker(spec, accept="function")
+    assert isinstance(chk, WholeBearingFunctionChecker) and not isinstance(chk, FunctionModeChecker)
+    assert chk.part == "outer" and checker(spec, accept="function", part="ball").part == "ball"
+    with pytest.raises(InvalidInputError, match="must be one of the spec's parts"):
+        checker(spec, accept="function", part="cage")
     assert checker(spec, accept="spec") is not None  # an outer ring against the outer race's table
 
 
