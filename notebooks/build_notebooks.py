@@ -162,6 +162,45 @@ NOTEBOOKS = {
                       "for part in ('outer', 'inner'):\n"
                       "    best = allocator.select_processes(whole.spec, part=part)['cheapest']\n"
                       "    print(part, 'race: cheapest route', best['route'] if best else 'none in the catalog')"),
+        new_markdown_cell("## Limits that bind: the races' ball-pass orders\n\nWith the default limits contact "
+                          "holds nearly every order of the whole bearing. Ten times tighter vibration limits "
+                          "(radial 0.002 um, axial 0.0002 um, on a process able to hold 0.0002 um) forbid the "
+                          "races' ball-pass orders: the inner race's 7 and 9 by the radial limit (lines "
+                          "8 f_i - f_s and 8 f_i + f_s) and 8 by the axial one (8 f_i). Its 9 keeps about three "
+                          "times its 7: both drive the same radial force, but 8 f_i + f_s lies further above the "
+                          "209 Hz radial mode."),
+        new_code_cell("over = allocator.with_overrides(settings, parts=('outer', 'inner', 'ball'), radial_limit_um=0.002,\n"
+                      "                                axial_limit_um=0.0002)\n"
+                      "tight = allocator.Settings(limits=over.limits, coupling=over.coupling, cost=over.cost,\n"
+                      "                           process=allocator.ProcessFloors(floor_um=0.0002))\n"
+                      "bound = allocator.allocate(settings=tight, cross_check=False)\n"
+                      "for part in ('outer', 'inner'):\n"
+                      "    print(part, 'race forbids', '; '.join(f'{f.order} ({f.reason})' for f in bound.spec.part(part).forbidden_orders))\n"
+                      "inner = {o.order: o for o in bound.spec.part('inner').orders}\n"
+                      "for k in (7, 8, 9):\n"
+                      "    lo, hi = inner[k].line_frequencies_hz\n"
+                      "    print(f'inner order {k}: {inner[k].max_amplitude_um:.5f} um, line {lo:.0f}-{hi:.0f} Hz')"),
+        new_markdown_cell("A coupling line limit that binds (0.0004 um instead of 0.0015 um) makes the 571 Hz band "
+                          "hold ball order 2, below every other even order."),
+        new_code_cell("held = allocator.allocate(settings=allocator.with_overrides(settings, parts=('outer', 'inner', 'ball'),\n"
+                      "                                                        line_limit_um=0.0004), cross_check=False)\n"
+                      "b2 = [o for o in held.spec.part('ball').orders if o.order == 2][0]\n"
+                      "print('ball order 2:', round(b2.max_amplitude_um, 5), 'um, held by', ', '.join(b2.binding))"),
+        new_markdown_cell("## A ring of the whole bearing accepted by function\n\nA ring works when the bearing it "
+                          "goes into meets every requirement with any mates within their tables. `check(..., "
+                          "accept='function', part='inner')` judges it so: its measured amplitudes at their worst "
+                          "phases and the other parts at their allowed amplitudes, every requirement on the dense "
+                          "speed grid. This inner ring has order 5 (no ball-pass line) at 1.8 times its limit: the "
+                          "table rejects it, function accepts it."),
+        new_code_cell("theta = np.linspace(0.0, 360.0, 1024, endpoint=False)\n"
+                      "limits = {o.order: o.max_amplitude_um for o in whole.spec.part('inner').orders}\n"
+                      "amps = {k: 0.8 * a for k, a in limits.items()}\n"
+                      "amps[5] = 1.8 * limits[5]\n"
+                      "ring = allocator.Profile('inner ring, order 5 high', theta,\n"
+                      "                         sum(a * np.sin(np.radians(k * theta) + k) for k, a in amps.items()))\n"
+                      "for mode in ('spec', 'function'):\n"
+                      "    r = allocator.check([ring], whole.spec, accept=mode, part='inner')[0]\n"
+                      "    print(mode, 'ACCEPT' if r.accepted else 'REJECT', [x['order'] for x in r.rows if x['status'] == 'FAIL'])"),
     ],
     "03_process_selection_and_cost.ipynb": [
         new_markdown_cell("# 3. Process selection and a what-if cost study\n\nWhich routes of the built-in, "
