@@ -301,6 +301,7 @@ def checker(spec: Spec, accept: str = "spec", cutoff_upr: float | None = None, p
             from .whole_function import WholeBearingFunctionChecker
 
             return WholeBearingFunctionChecker(spec, part, cutoff_upr, uncertainty_um)
+        spec.part(part)  # a spec of the outer race alone judges outer rings only, by name
         return FunctionModeChecker(spec, cutoff_upr, uncertainty_um, progress=progress)
     return SpecChecker(spec, cutoff_upr, predict=predict, uncertainty_um=uncertainty_um, part=part)
 

@@ -136,3 +136,14 @@ def test_the_command_line_accepts_a_ring_of_a_whole_bearing_by_function(small_sp
     assert main(["check", str(f), "--spec", str(path), "--part", "inner", "--accept", "function"]) == 0
     out = capsys.readouterr().out
     assert "ring.csv: ACCEPT" in out and "other parts at their allowed amplitudes" in out
+
+
+def test_a_spec_of_the_outer_race_alone_judges_outer_rings_only(default_allocation):
+    """An inner ring against a spec of the outer race alone is refused by name in both modes (it was judged as an
+    outer ring by function)."""
+    from surrogate.errors import InvalidInputError
+
+    spec, _ = default_allocation
+    for accept in ("spec", "function"):
+        with pytest.raises(InvalidInputError, match="must be one of the spec's parts: outer"):
+            checker(spec, accept, part="inner")
