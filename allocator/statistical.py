@@ -20,64 +20,95 @@ from __future__ import annotations
 
 import numpy as np
 
-from .combination import RMS_OUTPUT, WHIRLS, Kind, line_of, line_output, whirl_of
+from .combination import WHIRLS, Kind
 
 MONTE_CARLO_SAMPLES = 4000
 MAX_ROUNDS = 8
 RTOL = 1e-3
 
 
-def _group(order: int, ball_count: int, radial: bool) -> tuple:
-    """The phasor sum an order joins: (line, whirl) radially (an order without a first-order whirl joins the
-    forward sum: its weak line is one phasor either way), (line, None) axially."""
-    l = line_of(order, ball_count)
-    return (l, whirl_of(order, ball_count) or WHIRLS[0]) if radial else (l, None)
+def _phasors(problem, rng, samples: int) -> tuple[np.ndarray, np.ndarray]:
+    """Random phasors of every column (samples, n) and of every response (samples, terms): a race order's response
+    turns with its order's phase; a ball pattern's (its worst case, Z balls lined up) becomes S_n / Z of the
+    balls' own random phases phi_b, S_n = sum_b e^{i (phi_b + n 2 pi b / Z)}, n = 0 in phase (axial), +1 forward,
+    -1 backward (docs/model.md section 4.5): mean square 1 / Z of the pattern's."""
+    n = len(problem.orders)
+    e = np.exp(1j * rng.uniform(0.0, 2.0 * np.pi, (samples, n)))
+    terms = problem.terms
+    out = e[:, [t.column for t in terms]]
+    z = problem.ball_count
+    balls = {t.column for t in terms if isinstance(t.key, tuple) and str(t.key[0]).startswith("ball:")}
+    if balls:
+        turn = 2.0 * np.pi * np.arange(z) / z
+        each = {j: rng.uniform(0.0, 2.0 * np.pi, (samples, z)) for j in sorted(balls)}
+        for m, t in enumerate(terms):
+            if t.column in balls and isinstance(t.key, tuple):
+                shift = BALL_SHIFT[t.key[0].split(":")[1]]
+                out[:, m] = np.exp(1j * (each[t.column] + shift * turn)).sum(axis=1) / z
+    return e, out
+
+
+BALL_SHIFT = {"in_phase": 0, "forward": 1, "backward": -1}
+"""The DFT index n of each ball phase pattern's phase sum S_n."""
+
+
+def _equivalent_phasors(problem, a: np.ndarray, e: np.ndarray) -> np.ndarray:
+    """Complex equivalent amplitudes (samples, products) [um] of the intermodulation products: each pair (i, j)
+    with its phase, phi_j - phi_i for an outer-race difference order, phi_i + phi_j otherwise."""
+    i_idx, j_idx, keys, emat = problem._pair_matrix()
+    orders = problem.orders
+    out = np.zeros((e.shape[0], len(keys)), dtype=complex)
+    for r, key in enumerate(keys):
+        for m in np.flatnonzero(emat[r]):
+            i, j = i_idx[m], j_idx[m]
+            diff = isinstance(key, int) and orders[j] - orders[i] == key
+            ph = e[:, j] * np.conj(e[:, i]) if diff else e[:, i] * e[:, j]
+            out[:, r] += emat[r, m] * a[i] * a[j] * ph
+    return out
+
+
+def _groups(problem, c, terms) -> list:
+    """The phasor sum each response (or product) joins in constraint ``c``: its line (and, radially, its whirl;
+    a response of unknown whirl joins the forward sum: a weak line, one phasor either way)."""
+    radial = (c.kind.direction or c.detail.get("direction")) == "radial"
+    line = problem.rule._line
+    if c.kind.is_rms:
+        return [(line[t.rms_hz_per_rpm[0 if radial else 1]], (t.whirl or WHIRLS[0]) if radial else None)
+                for t in terms]
+    return [(t.whirl or WHIRLS[0]) if radial else None for t in terms]  # a coupled line: one frequency
 
 
 def calibrate(problem, a: np.ndarray, samples: int = MONTE_CARLO_SAMPLES, seed: int = 0) -> np.ndarray:
-    """kappa^2 per constraint (1 for roundness and contact) at amplitudes ``a`` [um]."""
-    lim = problem.settings.limits
-    p = lim.yield_target
+    """kappa^2 per constraint (1 for roundness and contact) at amplitudes ``a`` [um]: the p-quantile of each
+    requirement's value^2 over independent uniform phases (per ball for the balls), over its mean square."""
+    p = problem.settings.limits.yield_target
     rng = np.random.default_rng(seed)
-    orders = problem.orders
-    z = problem.ball_count
-    n = len(orders)
-    e = np.exp(1j * rng.uniform(0.0, 2.0 * np.pi, (samples, n)))
+    a = np.asarray(a, dtype=float)
+    e, ph = _phasors(problem, rng, samples)
+    eq = _equivalent_phasors(problem, a, e) if problem.pairs else None
     lin = problem._linear
-    # intermodulation phasors: pair (i, j), i < j (orders ascending): difference phi_j - phi_i, sum phi_i + phi_j
-    pair_terms = []  # (index of the equivalent order, its order, equivalent amplitude [um], phasor samples)
-    if problem.pairs:
-        i_idx, j_idx, eq_orders, emat = problem._pair_matrix()
-        for r, m_order in enumerate(eq_orders):
-            for m in np.flatnonzero(emat[r]):
-                i, j = i_idx[m], j_idx[m]
-                ph = e[:, j] * np.conj(e[:, i]) if orders[j] - orders[i] == m_order else e[:, i] * e[:, j]
-                pair_terms.append((r, m_order, emat[r, m] * a[i] * a[j], ph))
+    a_terms = a[[t.column for t in problem.terms]]
     kappa2 = np.ones(len(problem.constraints))
-    # each requirement's mean square over phases, normalised by its limit (the factors set to 1)
-    mean_squares = problem.linear_constraint_values(a, kappa2=kappa2)
+    mean_squares = problem.linear_constraint_values(a, kappa2=kappa2)  # normalised: the factors set to 1
     for c_i, c in enumerate(problem.constraints):
         if not (c.kind.is_rms or c.kind == Kind.COUPLING):
             continue
-        if c.kind.is_rms:
-            output = RMS_OUTPUT[c.kind.direction]
-        else:
-            output = line_output(c.detail["line"], c.detail["direction"])
-        radial = (c.kind.direction or c.detail.get("direction")) == "radial"
-        s_o, s_e = problem.rule.order_scales(c.kind, c.speed_rpm)  # 1 unless a velocity
-
+        blocks, _ = problem.rule.blocks(c.kind, c.speed_rpm, False, c.detail.get("direction"),
+                                        c.detail.get("hz_per_rpm"), c.detail.get("line"))
+        s_o, s_e = problem.rule.order_scales(c.kind, c.speed_rpm)
+        s_o = s_o / np.sqrt([t.mean_square_share for t in problem.terms])  # the velocity factor alone
         sums: dict = {}
-        y = np.array([lin.gain(k, c.speed_rpm, output) for k in orders]) * a * s_o
-        for k, yk, col in zip(orders, y, range(n)):
-            if yk:
-                g = _group(k, z, radial)
-                sums[g] = sums.get(g, 0) + yk * e[:, col]
-        g_eq = problem.equivalent_gains(c.speed_rpm, output) if pair_terms else None
-        for r, m_order, amp, ph in pair_terms:
-            yk = g_eq[r] * amp * s_e[r]
-            if yk:
-                g = _group(m_order, z, radial)
-                sums[g] = sums.get(g, 0) + yk * ph
+        g_terms = _groups(problem, c, problem.terms)
+        g_eq = _groups(problem, c, problem.rule.equivalent_terms) if eq is not None else []
+        for output, m_o, m_e in blocks:
+            y = problem.weighed_gains(lin, c, output, m_o) * a_terms * s_o
+            for m in np.flatnonzero(y):
+                sums[g_terms[m]] = sums.get(g_terms[m], 0) + y[m] * ph[:, m]
+            if eq is not None and m_e.size:
+                on = np.any(m_e != 0, axis=0)
+                y_e = problem.equivalent_gains(c.speed_rpm, output) * s_e * on
+                for r in np.flatnonzero(y_e):
+                    sums[g_eq[r]] = sums.get(g_eq[r], 0) + y_e[r] * eq[:, r]
         mean_square = mean_squares[c_i] * c.limit ** 2
         if not sums or not mean_square:
             continue

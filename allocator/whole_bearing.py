@@ -133,10 +133,6 @@ class WholeBearingProblem(AllocationProblem):
         self.settings = settings
         lim = settings.limits
         self.parts = tuple(lim.parts)
-        if lim.combination != "worst":
-            raise InvalidInputError("limits.combination", lim.combination,
-                                    "must be worst with several parts (the statistical mode allocates the outer "
-                                    "race alone)")
         self.surrogates = dict(surrogates)
         for part in self.parts:
             for src in sources(part):
@@ -183,7 +179,7 @@ class WholeBearingProblem(AllocationProblem):
         extra = sorted({float(c.speed_rpm) for _, c in races} - set(self.speeds_rpm.tolist()))
         self._linear = _linear_of(self.surrogates, np.concatenate([self.speeds_rpm, extra]))
         self.constraints += [c for key, c in races if self._race_check_can_bind(key, c)]
-        self.statistical = False
+        self.statistical = lim.combination == "statistical"
         self.kappa2 = np.ones(len(self.constraints))
 
     # ---------------------------------------------------------------- the parts

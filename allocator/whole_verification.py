@@ -20,6 +20,11 @@ every part wavy at once. Three steps (docs/model.md section 7.2):
    them, and no superposed sample, exceeds a limit by more than the stated surrogate error; the report gives the
    superposition's error against them (``interaction``), which shows how little the parts interact at the
    allowed amplitudes.
+
+A statistical spec (``limits.combination = "statistical"``) may exceed a limit for a share of the phases: its
+verdict is the exceedance, as for the outer race alone (:func:`allocator.verification.exceedance`): per
+requirement the random samples that exceed it at some speed (by superposition, or all at once for the worst
+sample), each limit's fraction consistent with the yield; the adversarial phases are reported, not decisive.
 """
 
 from __future__ import annotations
@@ -36,7 +41,7 @@ from surrogate.physics.waviness import Waviness
 
 from .problem import in_band
 from .spec import Spec
-from .verification import MAX_SAMPLES, verification_speeds
+from .verification import MAX_SAMPLES, exceedance, verification_speeds
 
 RACE_PARTS = ("outer", "inner")
 """Parts whose phases the adversarial search moves order by order (a ball's phases are per ball: patterns)."""
@@ -172,6 +177,8 @@ def verify_whole_bearing(spec: Spec, samples: int = 20, seed: int = 0, progress=
                                  ("coupling", b.band_hz[0], b.band_hz[1], d),
                                  b.line_limit_um, f"l1_{d}"))
     worst, ratios, passed, targets = {}, {}, True, []
+    statistical = lim.combination == "statistical"
+    exceeded = {}  # the statistical mode: per requirement, the samples exceeding it at some speed
     for key, what, limit, output in requirements:
         vals = np.array([[c.value(what) for c in row] for row in combined])
         if what[0] == "coupling" and not vals.any():
@@ -179,6 +186,7 @@ def verify_whole_bearing(spec: Spec, samples: int = 20, seed: int = 0, progress=
         s, j = np.unravel_index(np.argmax(vals), vals.shape)
         tol = stated.get(output, 0.0)
         ok = bool(vals.max() <= limit * (1 + tol))
+        exceeded[key] = vals.max(axis=1) > limit * (1 + tol)
         passed &= ok
         worst[key] = {"value_um": float(vals.max()), "limit_um": limit, "speed_rpm": float(speeds[j]),
                       "sample": int(s), "allowed_with_stated_error_um": limit * (1 + tol), "passed": ok}
@@ -215,9 +223,10 @@ def verify_whole_bearing(spec: Spec, samples: int = 20, seed: int = 0, progress=
     for (key, kind, what, limit, tol, rpm, _, _, pattern, superposed), r in zip(at_once, sim.results):
         value = _all_at_once_value(r, what)
         ok = bool(value <= limit * (1 + tol))
-        statistical = lim.combination == "statistical"
         if not (statistical and kind == "adversarial"):
             passed &= ok
+        if statistical and kind == "worst sample" and not ok:
+            exceeded[key][worst[key]["sample"]] = True  # the superposition missed what the parts do together
         confirmed.append({"requirement": key, "phases": kind, "speed_rpm": rpm, "value_um": value,
                           "superposed_um": superposed, "limit_um": limit, "ratio_to_limit": value / limit,
                           "interaction": (value / superposed - 1.0) if superposed > 0 else None,
@@ -226,7 +235,11 @@ def verify_whole_bearing(spec: Spec, samples: int = 20, seed: int = 0, progress=
             adv[key]["all_at_once_um"] = value
             adv[key]["passed"] = ok
     interaction = [abs(c["interaction"]) for c in confirmed if c["interaction"] is not None]
-    return {"passed": bool(passed), "parts": parts, "samples": samples, "runs": runs_done, "seed": seed,
+    extra = {}
+    if statistical:  # a statistical spec may exceed for a share of the phases: the exceedance decides
+        extra["exceedance"] = exceedance(exceeded, lim.yield_target)
+        passed = all(e["consistent_with_yield"] for e in extra["exceedance"]["limits"].values())
+    return {**extra, "passed": bool(passed), "parts": parts, "samples": samples, "runs": runs_done, "seed": seed,
             "speeds_checked": int(len(speeds)), "worst": worst, "ratio_to_limit": dist, "adversarial": adv,
             "all_at_once": confirmed,
             "interaction": {"max_abs": max(interaction, default=0.0),

@@ -392,6 +392,13 @@ def cmd_verify(args) -> int:
                 print(f"  {c['requirement']:>8}, {c['phases']}: {c['value_um']:.4g} um against {c['limit_um']:.4g} "
                       f"um at {c['speed_rpm']:.0f} rpm, superposition {c['superposed_um']:.4g} um "
                       f"({'pass' if c['passed'] else 'FAIL'})")
+        if "exceedance" in result:  # a statistical spec: the exceedance decides
+            ex = result["exceedance"]
+            for k, e in ex["limits"].items():
+                lo, hi = e["ci95"]
+                print(f"  {k:>8}: exceeded by {e['exceeded']} of {e['samples']} samples ({100 * e['fraction']:.1f} %, "
+                      f"95 % interval {100 * lo:.1f}-{100 * hi:.1f} %; allowed {100 * ex['allowed_fraction']:.2f} %: "
+                      f"{'consistent' if e['consistent_with_yield'] else 'NOT consistent'} with the yield)")
         print(f"  smallest ball load {result['min_ball_load_n']:.2f} N; runs with contact lost: "
               f"{result['contact_lost_runs']}")
         print("PASSED" if result["passed"] else "FAILED")

@@ -221,8 +221,6 @@ def test_a_whole_bearing_allocation_needs_a_surrogate_per_part():
     from allocator import allocate
 
     settings = with_overrides(Settings(), parts=PARTS)
-    with pytest.raises(InvalidInputError, match="must be worst with several parts"):
-        allocate(settings=with_overrides(settings, combination="statistical"))
     with pytest.raises(InvalidInputError, match="allocates the outer race alone"):
         allocate(settings=settings, process="auto")
     with pytest.raises(InvalidInputError, match="must be one of the sources"):
@@ -576,3 +574,58 @@ def test_a_coupling_limit_that_binds_holds_ball_order_2_by_the_571_hz_band():
     odd = [a for k, a in ball.items() if k % 2]
     assert ball[2] < 0.6 * min(even)
     assert max(even) < 0.3 * min(odd) and min(odd) > 0.95 * max(odd)
+
+
+@pytest.fixture(scope="module")
+def small_statistical():
+    """The small whole-bearing case (orders 2-12, 4900-5100 rpm) in the statistical mode, and its worst case."""
+    out = {}
+    for combination in ("worst", "statistical"):
+        settings = with_overrides(Settings(), parts=PARTS, order_max=12, speed_range_rpm=(4900.0, 5100.0),
+                                  combination=combination, radial_limit_um=0.01, axial_limit_um=0.001)
+        problem = WholeBearingProblem(System(), builtin_part_surrogates(PARTS), settings)
+        result, check = solve(problem, cross_check=False)
+        out[combination] = (problem, result, build_spec(problem, result, check))
+    return out
+
+
+def test_the_statistical_mode_allocates_the_whole_bearing(small_statistical):
+    """Random phases per race order and per ball: the balls' pattern responses count at 1 / Z of their worst
+    case in the mean square, and their quantile factor is that of |S_1|^2 / Z for Z random ball phasors (drawn
+    here independently); the statistical spec costs less than the worst-case one."""
+    from allocator.statistical import calibrate
+
+    worst, stat = small_statistical["worst"], small_statistical["statistical"]
+    problem, result, spec = stat
+    assert problem.statistical and spec.limits.combination == "statistical"
+    assert result.objective < worst[1].objective
+    # a coupling check of the balls' order-2 forward whirl alone: one ball pattern term on its line
+    z = problem.ball_count
+    j = problem.columns.index(("ball", 2))
+    alone = [i for i, c in enumerate(problem.constraints) if c.kind == Kind.COUPLING
+             and c.detail.get("label", "").startswith("ball:2fb+fc")]
+    assert alone, [c.name for c in problem.constraints if c.kind == Kind.COUPLING]
+    rng = np.random.default_rng(12345)
+    s1 = np.exp(1j * (rng.uniform(0, 2 * np.pi, (200000, z)) + 2 * np.pi * np.arange(z) / z)).sum(axis=1)
+    want = np.quantile(np.abs(s1) ** 2 / z, problem.settings.limits.yield_target)
+    kappa2 = calibrate(problem, result.amplitudes_um, samples=20000, seed=7)
+    for i in alone:
+        assert kappa2[i] == pytest.approx(want, rel=0.05), problem.constraints[i].name
+    # the balls' order 2 gets more room than in the worst case (its share of the mean square is 1 / Z)
+    assert result.amplitudes_um[j] > worst[1].amplitudes_um[j]
+
+
+def test_a_statistical_whole_bearing_spec_is_verified_by_its_exceedance(small_statistical, tmp_path, capsys):
+    """wavetol verify of a statistical whole-bearing spec: every part wavy, the exceedance of each limit over the
+    random samples decides (and is printed)."""
+    from allocator.cli import main
+
+    path = small_statistical["statistical"][2].save(tmp_path / "spec.json")
+    code = main(["verify", "--spec", str(path), "--samples", "3", "--seed", "2", "--no-adversarial"])
+    out = capsys.readouterr().out
+    exceed = [ln for ln in out.splitlines() if "exceeded by" in ln]
+    assert any(ln.strip().startswith("radial:") for ln in exceed) and any(ln.strip().startswith("axial:")
+                                                                            for ln in exceed), out
+    assert "all parts wavy at once" in out
+    assert code == 0 and out.rstrip().endswith("PASSED")
+    assert all("consistent with the yield" in ln and "NOT" not in ln for ln in exceed)

@@ -82,8 +82,8 @@ def test_the_race_and_sidebands_survive_a_round_trip(inner, tmp_path):
 
 
 def test_the_allocator_refuses_an_inner_race_surrogate_by_name(inner, table1):
-    """Until the parts are allocated jointly the allocator allocates the outer race only: an inner-race model
-    is refused, not read as an outer one."""
+    """The outer race's surrogate of an allocation (``surrogate=``) must model the outer race: an inner-race
+    model is refused, not read as an outer one (a whole bearing takes its parts' models by ``part_surrogates``)."""
     from allocator import allocate
 
     model, _, d = inner
