@@ -221,9 +221,6 @@ def allocate(system: System | None = None, settings: Settings | None = None, *, 
         raise InvalidInputError("solver", solver, "must be 'ipopt' with a process route (Clarabel cross-checks "
                                 "the route's yield)")
     whole = len(settings.limits.parts) > 1
-    if whole and process is not None:
-        raise InvalidInputError("process", process, "allocates the outer race alone; a whole-bearing allocation "
-                                "(limits.parts) takes the cost model (process routes per part are not built)")
     if part_surrogates and not whole:
         raise InvalidInputError("part_surrogates", ", ".join(part_surrogates), "need limits.parts beyond outer "
                                 "(e.g. outer, inner, ball)")

@@ -197,8 +197,11 @@ def plot_amplitudes(spec: Spec, ax=None, part: str = "outer"):
     amps = table.amplitudes_um
     colours = [KIND_COLOURS.get(o.binding[0] if o.binding else "roundness", "C0") for o in table.orders]
     ax.bar(orders, amps, color=colours, edgecolor="k", linewidth=0.4)
-    if spec.process is not None and part == "outer":  # a process-aware spec: the route's capability x factor
-        floors = np.asarray(spec.process["floors_um"], dtype=float)
+    routed = spec.process is not None and (part in spec.process.get("parts", {}) or
+                                          ("parts" not in spec.process and part == "outer"))
+    if routed:  # a process-aware spec: the route's capability x factor (a whole bearing's: per ring)
+        block = spec.process["parts"][part] if "parts" in spec.process else spec.process
+        floors = np.asarray(block["floors_um"], dtype=float)
     else:
         floors = np.array([spec.settings.process.floor(k) for k in orders])
     lo = 10 ** math.floor(math.log10(min(floors.min(), amps.min()) * 0.6))
@@ -215,8 +218,8 @@ def plot_amplitudes(spec: Spec, ax=None, part: str = "outer"):
     handles = []
     if u:
         handles.append(ax.axhline(u, color="k", ls="--", lw=1, label=f"uniform equivalent {u:.4f} um"))
-    floor_label = (f"floor: {spec.process['route']} x {spec.process['capability_factor']:g}"
-                   if spec.process is not None and part == "outer" else "process floor")
+    floor_label = (f"floor: {block['route']} x {spec.process['capability_factor']:g}" if routed
+                   else "process floor")
     handles.append(ax.step(orders, floors, where="mid", color="0.35", lw=1.2, ls=":", label=floor_label)[0])
     for f in table.forbidden_orders:
         ax.annotate("x", (f.order, f.max_amplitude_um * 0.72), ha="center", va="top", color="red",

@@ -29,6 +29,7 @@ is a feasible spec above the route's floors, the order-resolved spec of the same
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 import warnings
@@ -75,6 +76,62 @@ class Route:
 
     def floors_um(self, factor: float, base_um) -> np.ndarray:
         return np.maximum(np.asarray(base_um, dtype=float), factor * self.capability_um)
+
+
+@dataclass(frozen=True)
+class PartsRoute(Route):
+    """One route per ring of a whole bearing (``per_part``: part -> Route over the part's orders), its
+    capability laid out over the problem's columns; the balls (no route: the catalog holds raceway processes)
+    keep, as their floors, what the cost model alone allocates them (:func:`select_route`) and take no share of
+    the yield (a Rayleigh scale of ``NO_ROUTE_SIGMA_SHARE`` of
+    their floor: every allowed amplitude passes). The cost per good bearing is the rings' sum of route cost / yield."""
+
+    per_part: tuple = ()
+    columns: tuple = ()
+
+    @property
+    def name(self) -> str:
+        return "; ".join(f"{p}: {r.name}" for p, r in self.per_part)
+
+    def part_yield(self, amplitudes_um) -> dict[str, float]:
+        a = np.asarray(amplitudes_um, dtype=float)
+        out = {}
+        for p, r in self.per_part:
+            cols = [j for j, (q, _) in enumerate(self.columns) if q == p]
+            out[p] = r.spec_yield(a[cols])
+        return out
+
+    @property
+    def routed(self) -> np.ndarray:
+        """Which columns a route makes (the rings')."""
+        rings = {p for p, _ in self.per_part}
+        return np.array([p in rings for p, _ in self.columns])
+
+    def cost_per_good_bearing(self, amplitudes_um) -> float:
+        y = self.part_yield(amplitudes_um)
+        return float(sum(r.cost / y[p] for p, r in self.per_part))
+
+
+BALL_ROOM = 1e-3
+"""The balls' floors of a whole bearing's process-aware allocation sit this far (relative) below the cost model's
+amplitudes, which put the balls' roundness on its limit: IPOPT needs room inside (at 1e-6 it declared the
+problem infeasible where the uniform spec showed a feasible point)."""
+NO_ROUTE_SIGMA_SHARE = 0.1
+"""Rayleigh scale of an order no route makes (the balls of a whole bearing), as a share of its floor: at the floor
+F = 1 - e^-50, so it takes no share of the yield (a smaller scale only stiffens IPOPT's problem)."""
+
+
+def parts_route(problem, per_part: dict[str, Route]) -> PartsRoute:
+    """The composite route of a whole-bearing problem with ``per_part`` (part -> Route) on its rings."""
+    q0 = 0.9973
+    to_cap = math.sqrt(-2.0 * math.log(1.0 - q0))
+    cap = np.asarray(problem.lower, dtype=float) * NO_ROUTE_SIGMA_SHARE * to_cap
+    for part, route in per_part.items():
+        cols = problem.part_columns(part)
+        cap[cols] = route.sigma_um * to_cap  # the same scales, written at one quantile
+    ordered = tuple((p, per_part[p]) for p in problem.parts if p in per_part)
+    return PartsRoute(tuple(f"{p}: {r.name}" for p, r in ordered), float(sum(r.cost for _, r in ordered)), cap, q0,
+                      ordered, tuple(problem.columns))
 
 
 def catalog_routes(orders, catalog=None) -> tuple[list[Route], str]:
@@ -125,7 +182,8 @@ def solve_route(problem: AllocationProblem, route: Route, floors: np.ndarray, wa
         if solver == "clarabel":
             return solve_clarabel(problem, settings=settings, yield_sigma=route.sigma_um)
         ref = None
-        if uniform_um and np.all(floors <= uniform_um * (1 + 1e-12)):
+        made = getattr(route, "routed", np.ones(len(floors), dtype=bool))  # a whole bearing: the rings' orders
+        if uniform_um and np.all(floors[made] <= uniform_um * (1 + 1e-12)):
             ref = -math.log(route.spec_yield(np.full(len(floors), uniform_um)))
         return solve_ipopt(problem, warm_start=warm_start, settings=settings, yield_sigma=route.sigma_um,
                            yield_loss=YIELD_LOSS, yield_reference=ref)
@@ -151,7 +209,9 @@ def select_route(problem: AllocationProblem, process: str = "auto", catalog=None
         No route (or the named one) can hold the function; the message names the requirement and the numbers.
     """
     factor = _validate_factor(capability_factor)
-    routes, label = catalog_routes(problem.orders, catalog)
+    whole = len(getattr(problem, "parts", ("outer",))) > 1
+    part_orders = [k for p, k in problem.columns if p == "outer"] if whole else problem.orders
+    routes, label = catalog_routes(part_orders, catalog)
     names = [r.name for r in routes]
     if process != "auto":
         wanted = process.replace("->", " -> ").replace("  ", " ").strip()
@@ -162,14 +222,36 @@ def select_route(problem: AllocationProblem, process: str = "auto", catalog=None
         candidates = chosen
     else:
         candidates = routes
+    if whole:  # one route per ring, every combination (the balls keep the cost model's floors), cheapest first
+        rings = [p for p in problem.parts if p != "ball"]
+        candidates = sorted((parts_route(problem, dict(zip(rings, combo)))
+                             for combo in itertools.product(candidates, repeat=len(rings))),
+                            key=lambda r: (r.cost, r.name))
     base = problem.lower.copy()
+    if whole:  # the balls keep what the cost model gives them (their floors): the rings' yield must not take it
+        from .solvers import solve_ipopt
+
+        balls = np.array([p == "ball" for p, _ in problem.columns])
+        if balls.any():
+            alone = solve_ipopt(problem, settings=settings).amplitudes_um[balls] * (1 - BALL_ROOM)  # off the limits
+            base[balls] = np.maximum(base[balls], alone)
     rows, solved = [], []
     t0 = time.perf_counter()
     warm = None
     for route in candidates:
         floors = route.floors_um(factor, base)
+        best = min((s_[0] for s_ in solved), default=math.inf)
+        if whole and route.cost >= best:  # its cost per good bearing is at least its route cost
+            rows.append({"route": route.name, "feasible": None, "skipped": True, "route_cost": route.cost,
+                         "reason": f"not solved: its route cost {route.cost:.2f} is already at least the best cost "
+                                   f"per good bearing found ({best:.4f})", "cost_per_good_part": None,
+                         "spec_yield": None})
+            continue
+        start = warm
+        if whole and uniform_um and np.all(floors[route.routed] <= uniform_um * (1 + 1e-12)):
+            start = np.maximum(uniform_um, floors)  # the uniform spec, the balls at their own floors
         try:
-            res = solve_route(problem, route, floors, warm, settings, uniform_um=uniform_um)
+            res = solve_route(problem, route, floors, start, settings, uniform_um=uniform_um)
         except InfeasibleError as exc:
             rows.append({"route": route.name, "feasible": False, "reason": str(exc), "route_cost": route.cost,
                          "cost_per_good_part": None, "spec_yield": None})
@@ -180,9 +262,10 @@ def select_route(problem: AllocationProblem, process: str = "auto", catalog=None
             continue
         warm = res.amplitudes_um
         y = route.spec_yield(res.amplitudes_um)
+        per_good = route.cost_per_good_bearing(res.amplitudes_um) if whole else route.cost / y
         rows.append({"route": route.name, "feasible": True, "reason": None, "route_cost": route.cost,
-                     "cost_per_good_part": route.cost / y, "spec_yield": y})
-        solved.append((route.cost / y, route.name, route, floors, res))
+                     "cost_per_good_part": per_good, "spec_yield": y})
+        solved.append((per_good, route.name, route, floors, res))
     seconds = time.perf_counter() - t0
     if not solved:
         if len(rows) == 1:
@@ -194,14 +277,23 @@ def select_route(problem: AllocationProblem, process: str = "auto", catalog=None
                                                                    for r in near))
     cpgp, _, route, floors, res = min(solved, key=lambda s: (s[0], s[1]))
     p = route.pass_probability(res.amplitudes_um)
-    uniform = uniform_comparison(routes, factor, base, uniform_um)
+    uniform = (uniform_comparison_parts(problem, routes, factor, base, uniform_um) if whole
+               else uniform_comparison(routes, factor, base, uniform_um))
     doc = {"route": route.name, "steps": list(route.steps), "route_cost": route.cost,
            "capability_factor": factor, "spec_yield": route.spec_yield(res.amplitudes_um),
            "cost_per_good_part": cpgp, "governing_order": int(problem.orders[int(np.argmin(p))]),
+           **({"governing_part": problem.columns[int(np.argmin(p))][0]} if whole else {}),
            "floors_um": [float(x) for x in floors], "distribution": "rayleigh", "quantile": route.quantile,
            "catalog": label, "uniform": uniform,
            "routes": sorted(rows, key=lambda r: (not r["feasible"], r["cost_per_good_part"] or math.inf)),
            "seconds": seconds}
+    if whole:
+        y = route.part_yield(res.amplitudes_um)
+        doc["per"] = "bearing"
+        doc["parts"] = {q: {"route": r.name, "steps": list(r.steps), "route_cost": r.cost, "spec_yield": y[q],
+                            "cost_per_good_part": r.cost / y[q],
+                            "floors_um": [float(floors[j]) for j in problem.part_columns(q)]}
+                        for q, r in route.per_part}
     if uniform and uniform.get("cost_per_good_part"):
         doc["saving_over_uniform"] = 1.0 - cpgp / uniform["cost_per_good_part"]
     return {"result": res, "route": route, "floors": floors, "document": doc}
@@ -260,10 +352,33 @@ def uniform_comparison(routes: list[Route], factor: float, base_um, uniform_um: 
                     "reason": f"no route's floors (capability x {factor:g}) lie within the uniform cap"}
 
 
+def uniform_comparison_parts(problem, routes: list[Route], factor: float, base_um, uniform_um: float | None):
+    """The uniform spec (cap ``uniform_um`` on every order of every part) with each ring made by its cheapest
+    route per good part whose floors lie within the cap: the cost per good bearing is the rings' sum."""
+    if not uniform_um:
+        return None
+    rings = [p for p in problem.parts if p != "ball"]
+    chosen, total = {}, 0.0
+    for part in rings:
+        base = np.asarray(base_um, dtype=float)[problem.part_columns(part)]
+        best = uniform_comparison(routes, factor, base, uniform_um)
+        if not best or not best.get("route"):
+            return {"route": None, "route_cost": None, "spec_yield": None, "cost_per_good_part": None,
+                    "cap_um": float(uniform_um), "reason": f"no route's floors (capability x {factor:g}) lie "
+                    f"within the uniform cap on the {part} race"}
+        chosen[part] = best
+        total += best["cost_per_good_part"]
+    y = float(np.prod([b["spec_yield"] for b in chosen.values()]))
+    return {"route": "; ".join(f"{p}: {b['route']}" for p, b in chosen.items()),
+            "route_cost": float(sum(b["route_cost"] for b in chosen.values())), "spec_yield": y,
+            "cost_per_good_part": total, "cap_um": float(uniform_um), "parts": chosen}
+
+
 def route_table(doc: dict) -> str:
     """Every route tried: cost, feasibility, spec yield and cost per good part, or why it cannot hold the function."""
+    per = f"per good {doc.get('per', 'part')}"
     lines = [f"process routes (capability x {doc['capability_factor']:g} as floors, {doc['catalog']} catalog):",
-             f"  {'route':<42} {'cost':>5} {'yield %':>9} {'per good part':>13}  why not"]
+             f"  {'route':<42} {'cost':>5} {'yield %':>9} {per:>13}  why not"]
     for r in doc["routes"]:
         if r["feasible"]:
             lines.append(f"  {r['route']:<42} {r['route_cost']:>5.2f} {100 * r['spec_yield']:>9.4f} "
@@ -290,15 +405,16 @@ def _short(reason: str) -> str:
 def comparison_line(doc: dict) -> str:
     """One line comparing the order-resolved and the uniform spec in process terms."""
     u = doc.get("uniform") or {}
-    head = (f"process: order-resolved spec by {doc['route']} at {doc['cost_per_good_part']:.4f} per good part "
+    per = f"per good {doc.get('per', 'part')}"
+    head = (f"process: order-resolved spec by {doc['route']} at {doc['cost_per_good_part']:.4f} {per} "
             f"(route cost {doc['route_cost']:.2f}, spec yield {100 * doc['spec_yield']:.4f} %)")
     if not u.get("route"):
         return head + f"; the uniform spec ({u.get('cap_um', float('nan')):.4f} um) cannot be made by any route"
     saving = doc.get("saving_over_uniform", 0.0)
     tail = (f"; uniform spec ({u['cap_um']:.4f} um per order) by {u['route']} at {u['cost_per_good_part']:.4f} "
-            f"per good part")
+            f"{per}")
     if saving > 1e-3:
-        return head + tail + f": {100 * saving:.1f} % cheaper per good part"
+        return head + tail + f": {100 * saving:.1f} % cheaper {per}"
     cheaper = [r for r in doc["routes"] if not r["feasible"] and r["route_cost"] < doc["route_cost"]]
     why = ""
     if cheaper:

@@ -108,8 +108,9 @@ def add_parsers(sub):
     p.add_argument("--process", metavar="ROUTE",
                    help="process-aware allocation: 'auto' tries every route of the catalog (processes and chains), "
                         "its capability x --capability-factor as floors, and keeps the lowest cost per good part; "
-                        "a route name ('honing', 'grinding -> superfinishing') forces one (default: none, the "
-                        "cost model alone)")
+                        "a route name ('honing', 'grinding -> superfinishing') forces one; with --parts, one "
+                        "route per ring (every pair, cheapest per good bearing; the balls keep the cost model) "
+                        "(default: none, the cost model alone)")
     p.add_argument("--catalog", metavar="FILE",
                    help="process catalog TOML for --process (default: the built-in, illustrative one)")
     p.add_argument("--capability-factor", type=float, default=1.33, metavar="F",

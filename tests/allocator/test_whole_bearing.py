@@ -221,8 +221,6 @@ def test_a_whole_bearing_allocation_needs_a_surrogate_per_part():
     from allocator import allocate
 
     settings = with_overrides(Settings(), parts=PARTS)
-    with pytest.raises(InvalidInputError, match="allocates the outer race alone"):
-        allocate(settings=settings, process="auto")
     with pytest.raises(InvalidInputError, match="must be one of the sources"):
         allocate(settings=settings, part_surrogates={"cage": "x"})
     sur = builtin_part_surrogates(("outer", "inner"))
@@ -629,3 +627,60 @@ def test_a_statistical_whole_bearing_spec_is_verified_by_its_exceedance(small_st
     assert "all parts wavy at once" in out
     assert code == 0 and out.rstrip().endswith("PASSED")
     assert all("consistent with the yield" in ln and "NOT" not in ln for ln in exceed)
+
+
+@pytest.fixture(scope="module")
+def routed_whole():
+    """The small whole-bearing case allocated per ring route (--process auto)."""
+    from allocator import allocate
+
+    settings = with_overrides(Settings(), parts=PARTS, order_max=12, speed_range_rpm=(4900.0, 5100.0))
+    return allocate(settings=settings, process="auto", cross_check=False)
+
+
+def test_process_aware_allocation_gives_each_ring_its_route(routed_whole):
+    """One route per ring, every pair tried cheapest first: the spec sits above each ring's route floors, its cost
+    per good bearing is the rings' sum of route cost / yield (recomputed here from the catalog's capabilities), a
+    pair is skipped only when its route cost alone reaches the best found, the balls keep the cost model's
+    allocation, and the spec is never dearer than the uniform one made by the same catalog."""
+    from allocator.routes import catalog_routes
+
+    spec, problem = routed_whole.spec, routed_whole.problem
+    doc = spec.process
+    assert doc["per"] == "bearing" and set(doc["parts"]) == {"outer", "inner"}
+    orders = spec.part("outer").order_numbers
+    routes = {r.name: r for r in catalog_routes(orders)[0]}
+    total = 0.0
+    for part, block in doc["parts"].items():
+        amps = np.array(spec.part(part).amplitudes_um)
+        route = routes[block["route"]]
+        floors = np.maximum(1.33 * route.capability_um, Settings().process.floor_um)
+        np.testing.assert_allclose(block["floors_um"], floors, rtol=1e-12)
+        assert np.all(amps >= floors * (1 - 1e-7))
+        sigma = route.capability_um / math.sqrt(-2 * math.log(1 - route.quantile))
+        y = float(np.prod(1 - np.exp(-amps ** 2 / (2 * sigma ** 2))))
+        assert block["spec_yield"] == pytest.approx(y, rel=1e-9)
+        total += route.cost / y
+    assert doc["cost_per_good_part"] == pytest.approx(total, rel=1e-9)
+    # the balls (no route in a raceway catalog) keep what the cost model alone gives them
+    from allocator.routes import BALL_ROOM
+    from allocator.solvers import solve_ipopt
+
+    alone = solve_ipopt(problem).amplitudes_um[problem.part_columns("ball")]
+    assert np.all(np.array(spec.part("ball").amplitudes_um) >= alone * (1 - BALL_ROOM) * (1 - 1e-9))
+    assert doc["cost_per_good_part"] <= doc["uniform"]["cost_per_good_part"] * (1 + 1e-9)
+    for row in doc["routes"]:
+        if row.get("skipped"):
+            assert row["route_cost"] >= doc["cost_per_good_part"]
+        elif row["feasible"]:
+            assert row["cost_per_good_part"] >= doc["cost_per_good_part"]
+    assert any(r.get("skipped") for r in doc["routes"])  # most pairs never need a solve
+
+
+def test_a_named_route_makes_both_rings(routed_whole):
+    from allocator import allocate
+
+    settings = routed_whole.spec.settings
+    spec = allocate(settings=settings, process="lapping", cross_check=False).spec
+    assert {b["route"] for b in spec.process["parts"].values()} == {"lapping"}
+    assert spec.process["route"] == "outer: lapping; inner: lapping"
