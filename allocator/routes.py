@@ -82,8 +82,8 @@ class Route:
 class PartsRoute(Route):
     """One route per ring of a whole bearing (``per_part``: part -> Route over the part's orders), its
     capability laid out over the problem's columns; the balls (no route: the catalog holds raceway processes)
-    keep, as their floors, what the cost model alone allocates them (:func:`select_route`) and take no share of
-    the yield (a Rayleigh scale of ``NO_ROUTE_SIGMA_SHARE`` of
+    keep what the cost model alone allocates them (:func:`select_route`; fixed there: a flat direction of the
+    yield, IPOPT took 451 iterations over it) and take no share of the yield (a Rayleigh scale of ``NO_ROUTE_SIGMA_SHARE`` of
     their floor: every allowed amplitude passes). The cost per good bearing is the rings' sum of route cost / yield."""
 
     per_part: tuple = ()
@@ -112,6 +112,9 @@ class PartsRoute(Route):
         return float(sum(r.cost / y[p] for p, r in self.per_part))
 
 
+UNIFORM_INSIDE = 0.01
+"""A whole bearing's route solve starts this far (relative) inside the uniform spec, which is feasible but on a
+limit (from on it IPOPT declared the problem infeasible)."""
 BALL_ROOM = 1e-3
 """The balls' floors of a whole bearing's process-aware allocation sit this far (relative) below the cost model's
 amplitudes, which put the balls' roundness on its limit: IPOPT needs room inside (at 1e-6 it declared the
@@ -160,14 +163,17 @@ YIELD_LOSS = 1e-6
 
 
 @contextmanager
-def route_floors(problem: AllocationProblem, floors: np.ndarray):
-    """The problem with a route's floors as its lower bounds, restored afterwards."""
-    saved = problem.lower
+def route_floors(problem: AllocationProblem, floors: np.ndarray, fixed=None):
+    """The problem with a route's floors as its lower bounds (and as the upper bounds of the ``fixed`` columns:
+    a whole bearing's balls, which no route makes), restored afterwards."""
+    saved, saved_upper = problem.lower, problem.upper
     problem.lower = floors
+    if fixed is not None and np.any(fixed):
+        problem.upper = np.where(fixed, floors, saved_upper)
     try:
         yield problem
     finally:
-        problem.lower = saved
+        problem.lower, problem.upper = saved, saved_upper
 
 
 def solve_route(problem: AllocationProblem, route: Route, floors: np.ndarray, warm_start=None, settings=None,
@@ -177,12 +183,12 @@ def solve_route(problem: AllocationProblem, route: Route, floors: np.ndarray, wa
     it. Returns a SolveResult."""
     from .solvers import solve_clarabel, solve_ipopt
 
-    with route_floors(problem, floors):
+    made = getattr(route, "routed", np.ones(len(floors), dtype=bool))  # a whole bearing: the rings' orders
+    with route_floors(problem, floors, fixed=~made):
         problem.check_feasible_at_floors(settings=settings)
         if solver == "clarabel":
             return solve_clarabel(problem, settings=settings, yield_sigma=route.sigma_um)
         ref = None
-        made = getattr(route, "routed", np.ones(len(floors), dtype=bool))  # a whole bearing: the rings' orders
         if uniform_um and np.all(floors[made] <= uniform_um * (1 + 1e-12)):
             ref = -math.log(route.spec_yield(np.full(len(floors), uniform_um)))
         return solve_ipopt(problem, warm_start=warm_start, settings=settings, yield_sigma=route.sigma_um,
@@ -249,7 +255,8 @@ def select_route(problem: AllocationProblem, process: str = "auto", catalog=None
             continue
         start = warm
         if whole and uniform_um and np.all(floors[route.routed] <= uniform_um * (1 + 1e-12)):
-            start = np.maximum(uniform_um, floors)  # the uniform spec, the balls at their own floors
+            # just inside the uniform spec (which sits on a limit), the balls at their own floors
+            start = np.maximum(uniform_um * (1 - UNIFORM_INSIDE), floors)
         try:
             res = solve_route(problem, route, floors, start, settings, uniform_um=uniform_um)
         except InfeasibleError as exc:
@@ -294,6 +301,10 @@ def select_route(problem: AllocationProblem, process: str = "auto", catalog=None
                             "cost_per_good_part": r.cost / y[q],
                             "floors_um": [float(floors[j]) for j in problem.part_columns(q)]}
                         for q, r in route.per_part}
+        if "ball" in problem.parts:  # no route: held where the cost model alone puts them ("process" in binding)
+            doc["balls"] = {"route": None, "held_at": "the cost model's allocation without routes (the catalog "
+                            "holds raceway processes)",
+                            "floors_um": [float(floors[j]) for j in problem.part_columns("ball")]}
     if uniform and uniform.get("cost_per_good_part"):
         doc["saving_over_uniform"] = 1.0 - cpgp / uniform["cost_per_good_part"]
     return {"result": res, "route": route, "floors": floors, "document": doc}
