@@ -684,3 +684,18 @@ def test_a_named_route_makes_both_rings(routed_whole):
     spec = allocate(settings=settings, process="lapping", cross_check=False).spec
     assert {b["route"] for b in spec.process["parts"].values()} == {"lapping"}
     assert spec.process["route"] == "outer: lapping; inner: lapping"
+
+
+def test_a_what_if_sweep_follows_the_whole_bearing():
+    """wavetol sweep with limits.parts: a limit swept over the whole bearing's problem (its cost falls as the
+    limit opens); a parameter that changes the bearing is refused by name (part surrogates exist for Table 1)."""
+    from allocator.sweeps import sweep
+
+    settings = with_overrides(Settings(), parts=PARTS, order_max=12, speed_range_rpm=(4900.0, 5100.0))
+    out = sweep("axial_limit_um", [0.001, 0.002], settings=settings)
+    costs = [r["cost"] for r in out["rows"]]
+    assert all(r["status"] == "optimal" for r in out["rows"]) and costs[1] < costs[0]
+    one = sweep("axial_limit_um", [0.001], settings=with_overrides(settings, parts=("outer",)))
+    assert one["rows"][0]["cost"] < costs[0]  # the outer race alone costs less than the whole bearing
+    with pytest.raises(InvalidInputError, match="changes the bearing"):
+        sweep("ball_count", [8, 9], settings=settings)
