@@ -81,10 +81,11 @@ class Route:
 @dataclass(frozen=True)
 class PartsRoute(Route):
     """One route per ring of a whole bearing (``per_part``: part -> Route over the part's orders), its
-    capability laid out over the problem's columns; the balls (no route: the catalog holds raceway processes)
-    keep what the cost model alone allocates them (:func:`select_route`; fixed there: a flat direction of the
-    yield, IPOPT took 451 iterations over it) and take no share of the yield (a Rayleigh scale of ``NO_ROUTE_SIGMA_SHARE`` of
-    their floor: every allowed amplitude passes). The cost per good bearing is the rings' sum of route cost / yield."""
+    capability laid out over the problem's columns. The balls (no route: the catalog holds raceway processes)
+    keep what the cost model alone allocates them (:func:`select_route`; fixed in the route solves: a flat
+    direction of the yield, over which IPOPT took 451 iterations) and take no share of the yield (a Rayleigh
+    scale of ``NO_ROUTE_SIGMA_SHARE`` of their floor: every allowed amplitude passes). The cost per good bearing
+    is the rings' sum of route cost / yield."""
 
     per_part: tuple = ()
     columns: tuple = ()

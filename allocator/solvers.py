@@ -93,9 +93,6 @@ def ipopt_solver(problem: AllocationProblem, response=None, tol: float = 1e-10, 
     return cache[key]
 
 
-YIELD_HESSIAN = "exact"
-
-
 def yield_solver(problem: AllocationProblem, tol: float = 1e-10, max_iter: int = 500):
     """The CasADi nlpsol of a route's spec yield (:mod:`allocator.routes`), built once per problem for both
     stages: minimise m_y L(a) + m_c cost(a) subject to g and L(a) <= bound, where
@@ -114,8 +111,7 @@ def yield_solver(problem: AllocationProblem, tol: float = 1e-10, max_iter: int =
         lost = -scale * ca.sum1(ca.log(1.0 - ca.exp(-w * a ** 2)))
         f = m[0] * lost + m[1] * problem.cost_expression(a)
         opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": tol,
-                "ipopt.max_iter": max_iter, "ipopt.mu_strategy": "adaptive",
-                "ipopt.hessian_approximation": YIELD_HESSIAN}
+                "ipopt.max_iter": max_iter, "ipopt.mu_strategy": "adaptive"}
         cache["yield"] = ca.nlpsol("allocate_yield", "ipopt",
                                    {"x": a, "f": f, "g": ca.vertcat(g, lost), "p": ca.vertcat(kappa2, w, scale, m)},
                                    opts)
