@@ -95,7 +95,7 @@ class WholeBearingFunctionChecker:
         self._base = np.array([allowed[c] for c in problem.columns])
         self._mine = np.array([i for i, (p, _) in enumerate(problem.columns) if p == part])
         self._upper = problem.upper[self._mine]
-        self._weights = weights = np.array([contact_weight(p, k) for p, k in problem.columns])
+        weights = np.array([contact_weight(p, k) for p, k in problem.columns])
         others = np.ones(len(problem.columns), dtype=bool)
         others[self._mine] = False
         self.mates_contact_um = float(weights[others] @ self._base[others])
@@ -178,20 +178,6 @@ class WholeBearingFunctionChecker:
         return PartResult(name, rows, rnd, rrow["allowed_um"], {}, mode="function", uncertainty_um=u,
                           cutoff_upr=self.cutoff, coverage_deg=profile.coverage_deg,
                           function={"part": self.part, "requirements": doc, "phases": "worst case"})
-
-    def check_amplitudes(self, amplitudes_um) -> bool:
-        """Whether amplitudes of the table's orders [um] (no profile) work with conforming mates: every vibration
-        requirement within its guarded limit and the contact margin kept at their worst phases."""
-        measured = np.asarray(amplitudes_um, dtype=float) + self.uncertainty
-        if np.any(measured > self._upper * (1 + 1e-9)):
-            return False
-        full = self._base.copy()
-        full[self._mine] = measured
-        g = self._values(np.maximum(full, LOWEST_UM))
-        vib = np.concatenate([idx for _, _, idx in self._groups])
-        weights = self._weights[self._mine]
-        return bool(np.all(g[vib] * (1 + self.guard) <= self._ubg[vib] * (1 + TOLERANCE))
-                    and weights @ measured + self.mates_contact_um <= self.contact_limit_um)
 
 
 __all__ = ["WholeBearingFunctionChecker", "dense_problem", "loss_of_approach_um"]

@@ -675,6 +675,7 @@ def test_process_aware_allocation_gives_each_ring_its_route(routed_whole):
         elif row["feasible"]:
             assert row["cost_per_good_part"] >= doc["cost_per_good_part"]
     assert any(r.get("skipped") for r in doc["routes"])  # most pairs never need a solve
+    assert Spec.from_document(json.loads(spec.to_json())).process == doc  # the spec keeps every ring's route
 
 
 def test_a_named_route_makes_both_rings(routed_whole):
