@@ -206,7 +206,8 @@ class AllocationProblem:
     """The problem for one system, surrogate and settings (see the module docstring).
 
     ``hessian``: IPOPT's ``hessian_approximation``, ``exact`` (CasADi builds the Lagrangian's Hessian: 9-12
-    iterations) or ``limited-memory`` (see :class:`allocator.whole_bearing.WholeBearingProblem`).
+    iterations) or ``limited-memory`` (see :class:`allocator.whole_bearing.WholeBearingProblem`);
+    ``yield_tol``: IPOPT's tolerance on a route's spec-yield problem (:mod:`allocator.routes`).
 
     Attributes
     ----------
@@ -219,6 +220,7 @@ class AllocationProblem:
     """
 
     hessian = "exact"
+    yield_tol = 1e-10
 
     def __init__(self, system: System, surrogate: WavinessSurrogate, settings: Settings):
         self.system = system

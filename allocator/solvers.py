@@ -93,7 +93,7 @@ def ipopt_solver(problem: AllocationProblem, response=None, tol: float = 1e-10, 
     return cache[key]
 
 
-def yield_solver(problem: AllocationProblem, tol: float = 1e-10, max_iter: int = 500):
+def yield_solver(problem: AllocationProblem, tol: float | None = None, max_iter: int = 500):
     """The CasADi nlpsol of a route's spec yield (:mod:`allocator.routes`), built once per problem for both
     stages: minimise m_y L(a) + m_c cost(a) subject to g and L(a) <= bound, where
     L = -s sum_k log(1 - exp(-w_k a_k^2)) with w_k = 1 / (2 sigma_k^2); the parameters (after the statistical
@@ -110,8 +110,9 @@ def yield_solver(problem: AllocationProblem, tol: float = 1e-10, max_iter: int =
         m = ca.MX.sym("m", 2)
         lost = -scale * ca.sum1(ca.log(1.0 - ca.exp(-w * a ** 2)))
         f = m[0] * lost + m[1] * problem.cost_expression(a)
-        opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": tol,
-                "ipopt.max_iter": max_iter, "ipopt.mu_strategy": "adaptive"}
+        opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+                "ipopt.tol": problem.yield_tol if tol is None else tol, "ipopt.max_iter": max_iter,
+                "ipopt.mu_strategy": "adaptive"}
         cache["yield"] = ca.nlpsol("allocate_yield", "ipopt",
                                    {"x": a, "f": f, "g": ca.vertcat(g, lost), "p": ca.vertcat(kappa2, w, scale, m)},
                                    opts)

@@ -109,7 +109,9 @@ class WholeBearingProblem(AllocationProblem):
     IPOPT approximates the Hessian (L-BFGS): with the races' 136 pair products the exact one took 0.83 s to
     build for 12 iterations in 0.49 s; the approximation builds in 0.28 s and takes 34 iterations in 0.53 s to
     the same optimum (amplitudes to 2e-13, multipliers to 1e-12 of their size; with binding vibration limits
-    15 against 85 iterations, 0.62 against 1.07 s; Table 1).
+    15 against 85 iterations, 0.62 against 1.07 s; Table 1). A route's spec yield (``--process``) is solved to
+    1e-8: at 1e-10 IPOPT took 365 iterations (17 s) to stop at its acceptable level, at 1e-8 41 (1.7 s), the cost
+    per good bearing 2e-6 higher (Table 1, superfinishing on both rings).
 
     Parameters
     ----------
@@ -127,6 +129,7 @@ class WholeBearingProblem(AllocationProblem):
     """
 
     hessian = "limited-memory"
+    yield_tol = 1e-8
 
     def __init__(self, system: System, surrogates: dict[str, WavinessSurrogate], settings: Settings):
         self.system = system
