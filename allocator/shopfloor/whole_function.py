@@ -10,7 +10,9 @@ verification's: the range at most 25 rpm apart, every crossing and band edge):
   one's too (its measured phases are not used: a phase-resolved prediction needs the inner race's and the balls'
   line phasors in their own frames, which are not built). Accepting on the worst case keeps the first maxim (an
   accepted part works with any conforming mates, mounted any way round); it accepts every part whose
-  amplitudes work, whatever its per-order table says (the second maxim, up to the phases);
+  amplitudes work, whatever its per-order table says (the second maxim, up to the phases, which on an axially
+  symmetric bearing only the intermodulation products and the weak off-group lines feel: at first order each
+  line and whirl is one order's);
 - **measurement uncertainty** U adds to every measured amplitude;
 - **contact**: the part's own deepest loss of approach (a race: its deepest valley; a ball: the deepest valley of
   w(theta) + w(theta + pi), its diameter) plus U (2 U on a ball) plus the mates' worst sum;
