@@ -31,21 +31,26 @@ the full-resolution grid's (benchmarks/bench_new_bearing.py)."""
 
 
 def build_grid(order_max: int, speed_range_rpm: tuple[float, float], amplitude_points: int = GRID_LEVELS[0][0],
-               speed_step_rpm: float = GRID_LEVELS[0][1], holdout: int = 200) -> Grid:
+               speed_step_rpm: float = GRID_LEVELS[0][1], holdout: int = 200, race: str = "outer",
+               ball_pattern: str | None = None) -> Grid:
     """Orders 1..order_max, amplitudes 0.01-1.0 um geometric, the speed range at least every ``speed_step_rpm``
-    and at least 5 nodes (cubic splines need 4)."""
+    and at least 5 nodes (cubic splines need 4); waviness on ``race`` (the balls with their ``ball_pattern``)."""
     lo, hi = speed_range_rpm
     if hi <= lo:  # a single speed: a narrow band around it (the spline needs 4 nodes)
         lo, hi = lo * 0.97, lo * 1.03
     n = max(5, int(math.ceil((hi - lo) / speed_step_rpm)) + 1)
     amps = np.geomspace(0.01, 1.0, amplitude_points)
     return Grid(tuple(range(1, order_max + 1)), tuple(float(f"{a:.12g}") * 1e-6 for a in amps),
-                tuple(float(f"{s:.12g}") * RPM for s in np.linspace(lo, hi, n)), holdout=holdout, seed=1)
+                tuple(float(f"{s:.12g}") * RPM for s in np.linspace(lo, hi, n)), holdout=holdout, seed=1,
+                race=race, ball_pattern=ball_pattern)
 
 
-def build_grids(order_max: int, speed_range_rpm: tuple[float, float]) -> list[Grid]:
-    """The grids of :data:`GRID_LEVELS` for these orders and speeds, coarsest first."""
-    return [build_grid(order_max, speed_range_rpm, a, step) for a, step in GRID_LEVELS]
+def build_grids(order_max: int, speed_range_rpm: tuple[float, float], source: str = "outer") -> list[Grid]:
+    """The grids of :data:`GRID_LEVELS` for these orders and speeds, coarsest first; ``source``: ``outer``,
+    ``inner`` or ``ball:<pattern>`` (the surrogates a whole-bearing allocation needs)."""
+    race, _, pattern = source.partition(":")
+    return [build_grid(order_max, speed_range_rpm, a, step, race=race, ball_pattern=pattern or None)
+            for a, step in GRID_LEVELS]
 
 
 def meets_targets(validation: dict | None) -> bool:

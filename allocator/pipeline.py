@@ -68,12 +68,15 @@ def resolve_surrogate(system: System, settings: Settings, surrogate=None, progre
     return model, _source(model, "built", str(where))
 
 
-def resolve_part_surrogates(system: System, settings: Settings, part_surrogates=None) -> dict[str, WavinessSurrogate]:
+def resolve_part_surrogates(system: System, settings: Settings, part_surrogates=None, progress=None,
+                            workers: int | None = None, report=None) -> dict[str, WavinessSurrogate]:
     """The surrogates a whole-bearing allocation needs besides the outer race's (``limits.parts``;
     :func:`allocator.whole_bearing.sources`): ``part_surrogates`` maps a source (``inner``, ``ball:forward``, ...)
-    to a model or its file; a source not given is the built-in Table 1 one when the system is Table 1's. Each is
-    refused when trained for another system or when it does not cover the limits' orders and speeds (before the
-    outer race's surrogate is built: no campaign is run for an allocation that cannot go on)."""
+    to a model or its file; a source not given is the built-in Table 1 one when it covers the system, orders and
+    speeds, else one built and cached for this configuration like the outer race's (``progress``, ``workers``,
+    ``report``: as :func:`resolve_surrogate`'s). A given one is refused when trained for another system or when it
+    does not cover the limits' orders and speeds (before any surrogate is built: no campaign is run for an
+    allocation that cannot go on)."""
     from .problem import check_covers
     from .whole_bearing import PART_WORDS, builtin_part_surrogates, sources
 
@@ -83,27 +86,47 @@ def resolve_part_surrogates(system: System, settings: Settings, part_surrogates=
     if unknown:
         raise InvalidInputError("part_surrogates", unknown[0], f"must be one of the sources the parts need: "
                                 f"{', '.join(wanted) or 'none (limits.parts is outer alone)'}")
-    out = {}
+    out, build = {}, []
     h = system_hash(system)
+    z = system.bearing.ball_count
     for src in wanted:
         model = given.get(src)
         if model is None:
-            if builtin_surrogate().system_hash_ != h:
-                part = src.split(":")[0]
-                raise InvalidInputError("limits.parts", ",".join(settings.limits.parts),
-                                        f"needs a {src} surrogate for this bearing (the built-in {PART_WORDS[part]} "
-                                        f"surrogates are Table 1's): train one with `wavetol campaign --race "
-                                        f"{part}{' --ball-pattern ' + src.split(':')[1] if part == 'ball' else ''}`"
-                                        f" and `wavetol train`, and give it as --part-surrogate {src}=FILE")
-            model = builtin_part_surrogates([src.split(":")[0]])[src]
+            builtin = builtin_part_surrogates([src.split(":")[0]])[src] if builtin_surrogate().system_hash_ == h \
+                else None
+            if builtin is None or not _covers(builtin, settings.limits, z):
+                build.append(src)  # built below, once every given one has been checked
+                continue
+            model = builtin
         elif not isinstance(model, WavinessSurrogate):
             model = WavinessSurrogate.load(model)
         if model.system_hash_ != h:
             raise InvalidInputError(f"part_surrogates[{src!r}]", model.system_hash_[:12], "was trained for another "
                                     "bearing or operating point than the system")
-        check_covers(model, settings.limits, system.bearing.ball_count, f"{src} surrogate")
+        check_covers(model, settings.limits, z, f"{src} surrogate")
         out[src] = model
-    return out
+    order_max = max(settings.limits.order_list(z))
+    for src in build:
+        label = f"{PART_WORDS['ball']}' surrogate ({src})" if src.startswith("ball") else f"{PART_WORDS[src]}'s surrogate"
+
+        def tagged(message, label=label):  # one-line news names the part; tables go as they are
+            if report is not None:
+                report(message if "\n" in message else f"{label}: {message}")
+
+        out[src], _ = surrogate_for_system(system, build_grids(order_max, settings.limits.speed_range_rpm, src),
+                                           workers=workers, progress=progress, report=tagged)
+    return {src: out[src] for src in wanted}
+
+
+def _covers(model: WavinessSurrogate, limits, ball_count: int) -> bool:
+    """Whether a surrogate covers the limits' orders and speeds."""
+    from .problem import check_covers
+
+    try:
+        check_covers(model, limits, ball_count, "surrogate")
+    except InvalidInputError:
+        return False
+    return True
 
 
 def _source(model: WavinessSurrogate, kind: str, path) -> SurrogateSource:
@@ -224,7 +247,8 @@ def allocate(system: System | None = None, settings: Settings | None = None, *, 
     if part_surrogates and not whole:
         raise InvalidInputError("part_surrogates", ", ".join(part_surrogates), "need limits.parts beyond outer "
                                 "(e.g. outer, inner, ball)")
-    others = resolve_part_surrogates(system, settings, part_surrogates) if whole else {}
+    others = resolve_part_surrogates(system, settings, part_surrogates, progress=progress, workers=workers,
+                                     report=report) if whole else {}
     model, source = resolve_surrogate(system, settings, surrogate, progress=progress, workers=workers,
                                       report=report)
     if whole:

@@ -609,7 +609,9 @@ class AllocationProblem:
             # (the per-constraint SX graph of the same problem took 2 s)
             a = ca.MX.sym("a", len(self.orders))
             kappa2 = ca.MX.sym("kappa2", len(self.constraints))
-            g = self.constraint_vector(a, response, kappa2)
+            # dense: a check whose every response is negligible (a coupled line only the balls' odd orders or
+            # orders beyond the allocated ones would drive) is a structural zero IPOPT refuses in g
+            g = ca.densify(self.constraint_vector(a, response, kappa2))
             cache[key] = (a, g, self.cost_expression(a), kappa2, response)
         return cache[key][:4]
 

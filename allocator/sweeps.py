@@ -66,18 +66,16 @@ def _point_setup(param, value, system: System, settings: Settings):
     raise InvalidInputError("param", param, f"must be one of {', '.join(PARAMS)}")
 
 
-SYSTEM_PARAMS = {"preload_per_ball_n", "ball_count"}
-"""Parameters that change the bearing (a new surrogate per value)."""
-
-
-def _problem(system: System, model, settings: Settings) -> AllocationProblem:
-    """The allocation problem of one sweep point: the outer race's, or the whole bearing's (limits.parts)."""
+def _problem(system: System, model, settings: Settings, progress=None, report=None) -> AllocationProblem:
+    """The allocation problem of one sweep point: the outer race's, or the whole bearing's (limits.parts; its
+    part surrogates built and cached for a new bearing, with ``progress`` and ``report``)."""
     if len(settings.limits.parts) == 1:
         return AllocationProblem(system, model, settings)
     from .pipeline import resolve_part_surrogates
     from .whole_bearing import WholeBearingProblem
 
-    return WholeBearingProblem(system, {"outer": model, **resolve_part_surrogates(system, settings)}, settings)
+    others = resolve_part_surrogates(system, settings, progress=progress, report=report)
+    return WholeBearingProblem(system, {"outer": model, **others}, settings)
 
 
 def sweep(param: str, values, system: System | None = None, settings: Settings | None = None, surrogate=None,
@@ -123,10 +121,6 @@ def sweep(param: str, values, system: System | None = None, settings: Settings |
         except InvalidInputError as exc:
             raise InvalidInputError("values", v, f"{exc.field} {exc.allowed}" if exc.field != "values"
                                     else exc.allowed) from None
-    if len(settings.limits.parts) > 1 and param in SYSTEM_PARAMS:
-        raise InvalidInputError("param", param, f"changes the bearing, which a whole-bearing sweep (limits.parts: "
-                                f"{', '.join(settings.limits.parts)}) cannot follow: the inner race's and the balls' "
-                                "surrogates are built in for Table 1 only; sweep a limit, the speed or a frequency")
     rows = []
     base_problem = None
     warm = None
@@ -138,12 +132,12 @@ def sweep(param: str, values, system: System | None = None, settings: Settings |
                 if base_problem is None:
                     model, source = resolve_surrogate(system, settings, surrogate, progress=build_progress,
                                                       report=report)
-                    base_problem = _problem(system, model, settings)
+                    base_problem = _problem(system, model, settings, build_progress, report)
                 problem = base_problem
             else:
                 model, source = resolve_surrogate(sys_v, set_v, surrogate, progress=build_progress,
                                                   report=report)
-                problem = _problem(sys_v, model, set_v)
+                problem = _problem(sys_v, model, set_v, build_progress, report)
                 warm = None
             if process is not None:
                 from .routes import route_spec

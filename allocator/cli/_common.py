@@ -83,9 +83,12 @@ def build_progress(desc: str):
         bar = progress_bar(None, desc)
         bar.maxinterval = 10.0
         return counter(bar), bar.close
-    state = {"next": 0.1}
+    state = {"next": 0.1, "done": 0}
 
     def progress(done, total):
+        if done < state["done"]:  # the next build of several (a whole bearing's part surrogates)
+            state["next"] = 0.1
+        state["done"] = done
         if total and done / total >= state["next"] - 1e-12:
             print(f"{desc}: {done} of {total} runs ({100 * done / total:.0f} %)", file=sys.stderr, flush=True)
             state["next"] = (int(10 * done / total) + 1) / 10
@@ -102,7 +105,7 @@ def counter(bar):
     """A progress callback (done, total) for a bar whose total is learnt on the first call."""
 
     def progress(done, total):
-        if bar.total != total:
+        if bar.total != total or done < bar.n:  # learnt, or the next build of several
             bar.reset(total=total)
         bar.update(done - bar.n)
         bar.refresh()  # show runs found on disk at once, before the first batch ends

@@ -51,3 +51,44 @@ def test_the_last_grid_stands_whatever_its_validation(monkeypatch):
     monkeypatch.setattr(autobuild, "_build_one", fake_build)
     model, _ = autobuild.surrogate_for_system(None, grids)
     assert model.level == len(grids) - 1  # its table (printed by the build) shows what it missed
+
+
+def test_the_grids_of_a_whole_bearing_carry_their_race_and_ball_pattern():
+    for source, race, pattern in (("outer", "outer", None), ("inner", "inner", None),
+                                  ("ball:forward", "ball", "forward")):
+        grids = build_grids(12, (4000.0, 6000.0), source)
+        assert {(g.race, g.ball_pattern) for g in grids} == {(race, pattern)}
+    keys = {str(build_grids(12, (4000.0, 6000.0), s)[0].as_dict()) for s in ("outer", "inner", "ball:in_phase")}
+    assert len(keys) == 3  # one cache entry per part surrogate
+
+
+def test_a_new_bearing_builds_the_part_surrogates_it_lacks(monkeypatch):
+    """A whole-bearing allocation of a bearing with no built-in part surrogates builds every missing one (as the
+    outer race's), naming the part in its news; a part surrogate given is used as it is."""
+    from dataclasses import replace
+
+    from allocator import pipeline
+    from allocator.settings import Settings, with_overrides
+    from surrogate.builtin import builtin_surrogate
+    from surrogate.physics.system import System
+
+    system = System()
+    system = replace(system, bearing=replace(system.bearing, ball_count=9))
+    built, said = [], []
+
+    def fake(system_, grids, workers=None, progress=None, report=None):
+        g = grids[0]
+        built.append((g.race, g.ball_pattern))
+        report(f"building {g.race}")
+        return SimpleNamespace(race=g.race), None
+
+    monkeypatch.setattr(pipeline, "surrogate_for_system", fake)
+    settings = with_overrides(Settings(), parts=("outer", "inner", "ball"))
+    out = pipeline.resolve_part_surrogates(system, settings, report=said.append)
+    assert list(out) == ["inner", "ball:in_phase", "ball:forward", "ball:backward"]
+    assert built == [("inner", None), ("ball", "in_phase"), ("ball", "forward"), ("ball", "backward")]
+    assert said[0] == "inner race's surrogate: building inner" and said[2].startswith("balls' surrogate (ball:fo")
+    # Table 1: the built-in part surrogates, nothing built
+    built.clear()
+    table1 = pipeline.resolve_part_surrogates(System(), settings)
+    assert not built and table1["inner"] is builtin_surrogate("inner")

@@ -689,7 +689,7 @@ def test_a_named_route_makes_both_rings(routed_whole):
 
 def test_a_what_if_sweep_follows_the_whole_bearing():
     """wavetol sweep with limits.parts: a limit swept over the whole bearing's problem (its cost falls as the
-    limit opens); a parameter that changes the bearing is refused by name (part surrogates exist for Table 1)."""
+    limit opens)."""
     from allocator.sweeps import sweep
 
     settings = with_overrides(Settings(), parts=PARTS, order_max=12, speed_range_rpm=(4900.0, 5100.0))
@@ -698,5 +698,36 @@ def test_a_what_if_sweep_follows_the_whole_bearing():
     assert all(r["status"] == "optimal" for r in out["rows"]) and costs[1] < costs[0]
     one = sweep("axial_limit_um", [0.001], settings=with_overrides(settings, parts=("outer",)))
     assert one["rows"][0]["cost"] < costs[0]  # the outer race alone costs less than the whole bearing
-    with pytest.raises(InvalidInputError, match="changes the bearing"):
-        sweep("ball_count", [8, 9], settings=settings)
+
+
+def test_a_whole_bearing_of_another_bearing_builds_its_part_surrogates(tmp_path, monkeypatch):
+    """A 7-ball bearing (orders 2-9, 4900-5100 rpm): every part's surrogate is built and cached like the outer
+    race's, the allocation runs, and a later job on the spec finds them in the cache (no campaign again)."""
+    from dataclasses import replace
+
+    import allocator.autobuild as autobuild
+    from allocator import allocate
+    from allocator.pipeline import problem_for_spec
+    from surrogate.physics.config import system_hash
+
+    monkeypatch.setenv("WAVETOL_CACHE", str(tmp_path / "cache"))
+    system = System()
+    system = replace(system, bearing=replace(system.bearing, ball_count=7))
+    settings = with_overrides(Settings(), parts=PARTS, order_max=9, speed_range_rpm=(4900.0, 5100.0))
+    said = []
+    spec = allocate(system, settings, cross_check=False, report=said.append).spec
+    assert set(spec.parts) == set(PARTS) and set(spec.part_surrogates) == {"inner", "ball:in_phase",
+                                                                           "ball:forward", "ball:backward"}
+    assert {r["config_hash"] for r in spec.part_surrogates.values()} == {system_hash(system)}
+    builds = [m.split(": building")[0] for m in said if "building the surrogate" in m]
+    assert {"inner race's surrogate", "balls' surrogate (ball:forward)"} <= set(builds) and len(builds) >= 5
+    # the 7-ball selection rule: order 7 (= Z) is the outer race's axial order
+    outer = {o.order: o for o in spec.part("outer").orders}
+    assert "axial" in outer[7].binding
+
+    def no_campaign(*args, **kwargs):
+        raise AssertionError("a cached surrogate was simulated again")
+
+    monkeypatch.setattr(autobuild, "run_campaign", no_campaign)
+    problem = problem_for_spec(spec)
+    assert problem.ball_count == 7 and list(problem.parts) == list(PARTS)
