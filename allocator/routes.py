@@ -196,6 +196,21 @@ def solve_route(problem: AllocationProblem, route: Route, floors: np.ndarray, wa
                            yield_loss=YIELD_LOSS, yield_reference=ref)
 
 
+def _solve_route_mode(problem: AllocationProblem, route: Route, floors, start, settings, uniform_um):
+    """:func:`solve_route` in the problem's combination mode: the statistical mode recalibrates its quantile
+    factors at the route's spec and solves again until they settle (:func:`allocator.statistical.
+    solve_statistical`; without it the factors stayed 1, the mean square alone, far below the yield asked)."""
+    if not problem.statistical:
+        return solve_route(problem, route, floors, start, settings, uniform_um=uniform_um)
+    from dataclasses import replace
+
+    from .statistical import solve_statistical
+
+    res, rounds, change = solve_statistical(problem, lambda warm: solve_route(
+        problem, route, floors, start if warm is None else warm, settings, uniform_um=uniform_um))
+    return replace(res, stats={**res.stats, "calibration_rounds": rounds, "calibration_change": change})
+
+
 def select_route(problem: AllocationProblem, process: str = "auto", catalog=None,
                  capability_factor: float = DEFAULT_CAPABILITY_FACTOR, settings=None,
                  uniform_um: float | None = None) -> dict:
@@ -259,7 +274,7 @@ def select_route(problem: AllocationProblem, process: str = "auto", catalog=None
             # just inside the uniform spec (which sits on a limit), the balls at their own floors
             start = np.maximum(uniform_um * (1 - UNIFORM_INSIDE), floors)
         try:
-            res = solve_route(problem, route, floors, start, settings, uniform_um=uniform_um)
+            res = _solve_route_mode(problem, route, floors, start, settings, uniform_um)
         except InfeasibleError as exc:
             rows.append({"route": route.name, "feasible": False, "reason": str(exc), "route_cost": route.cost,
                          "cost_per_good_part": None, "spec_yield": None})
@@ -273,7 +288,7 @@ def select_route(problem: AllocationProblem, process: str = "auto", catalog=None
         per_good = route.cost_per_good_bearing(res.amplitudes_um) if whole else route.cost / y
         rows.append({"route": route.name, "feasible": True, "reason": None, "route_cost": route.cost,
                      "cost_per_good_part": per_good, "spec_yield": y})
-        solved.append((per_good, route.name, route, floors, res))
+        solved.append((per_good, route.name, route, floors, res, problem.kappa2.copy()))
     seconds = time.perf_counter() - t0
     if not solved:
         if len(rows) == 1:
@@ -283,7 +298,8 @@ def select_route(problem: AllocationProblem, process: str = "auto", catalog=None
         raise InfeasibleError("process", process, f"no route can hold the function with capability factor "
                               f"{factor:g}; nearest: " + "; ".join(f"{r['route']}: {_short(r['reason'])}"
                                                                    for r in near))
-    cpgp, _, route, floors, res = min(solved, key=lambda s: (s[0], s[1]))
+    cpgp, _, route, floors, res, kappa2 = min(solved, key=lambda s: (s[0], s[1]))
+    problem.kappa2 = kappa2  # the statistical mode: the chosen route's quantile factors
     p = route.pass_probability(res.amplitudes_um)
     uniform = (uniform_comparison_parts(problem, routes, factor, base, uniform_um) if whole
                else uniform_comparison(routes, factor, base, uniform_um))
@@ -320,6 +336,10 @@ def route_spec(problem: AllocationProblem, settings, source, process: str, catal
 
     if not isinstance(process, str) or not process.strip():
         raise InvalidInputError("process", process, "must be 'auto' or a route name of the catalog")
+    if problem.statistical:  # quantile factors at the cost model's statistical spec, for the uniform cap
+        from .solvers import solve
+
+        solve(problem, "ipopt", cross_check=False, settings=settings)
     u = uniform_equivalent(problem, settings)
     chosen = select_route(problem, process.strip(), catalog, capability_factor, settings, uniform_um=u)
     result, route, floors = chosen["result"], chosen["route"], chosen["floors"]

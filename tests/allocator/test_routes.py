@@ -163,3 +163,21 @@ def test_sweep_in_process_terms(builtin):
     assert sweep_csv(res).splitlines()[0].endswith("route,cost_per_good_part,uniform_route,uniform_cost_per_good_part")
     ax1, _ = plot_sweep(res)
     assert ax1.get_ylabel() == "cost per good part [relative]"
+
+
+def test_a_statistical_route_allocation_calibrates_its_quantile_factors():
+    """--combination statistical with --process: the route's spec carries quantile factors calibrated at itself
+    (they stayed 1 before, the mean square alone, far short of the yield asked), and its limits hold with them."""
+    import numpy as np
+
+    import allocator
+    from allocator.settings import Settings, with_overrides
+    from allocator.statistical import RTOL, calibrate
+
+    a = allocator.allocate(settings=with_overrides(Settings(), combination="statistical"), process="auto",
+                           cross_check=False)
+    problem, amps = a.problem, np.asarray(a.spec.amplitudes_um)
+    rms = [i for i, c in enumerate(problem.constraints) if c.kind.is_rms]
+    assert problem.statistical and np.all(problem.kappa2[rms] > 1.0)
+    np.testing.assert_allclose(calibrate(problem, amps), problem.kappa2, rtol=3 * RTOL)
+    assert np.all(problem.linear_constraint_values(amps) <= problem.upper_bounds() * (1 + 1e-3))
