@@ -21,6 +21,10 @@ verification's: the range at most 25 rpm apart, every crossing and band edge):
   largest-order limit, as in spec mode (its vibration was never budgeted);
 - the part's own roundness against its table's (FGC1 stays a drawing requirement).
 
+A statistical spec is judged by its own rule: every limit for the yield fraction of the phases, with the
+quantile factors calibrated at the allowed spectrum (as the allocation's own fixed point; the factors move
+little with the amplitudes), instead of the worst case.
+
 A ball is judged as if every ball of its set had its spectrum. That is sound for a set of balls each accepted so:
 the balls' lines are bounded through |S_n| <= sum_j C_j = Z mean_j C_j (docs/model.md section 4.5), so the set
 acts at most like Z balls of the per-order mean spectrum, and the rule is convex in the amplitudes (norms of
@@ -90,11 +94,15 @@ class WholeBearingFunctionChecker:
         self.table = spec.part(part)
         self.orders = list(self.table.order_numbers)
         self.problem = problem = dense_problem(spec)
+        allowed = {(p, o.order): o.max_amplitude_um for p, t in spec.parts.items() for o in t.orders}
+        self._base = np.array([allowed[c] for c in problem.columns])
+        if problem.statistical:  # a statistical spec: its quantile factors, at the allowed spectrum
+            from ..statistical import calibrate
+
+            problem.kappa2 = calibrate(problem, self._base)
         self._values = problem.constraint_values()
         self._ubg = problem.upper_bounds()
         self._limits = problem.physical_values(self._ubg)
-        allowed = {(p, o.order): o.max_amplitude_um for p, t in spec.parts.items() for o in t.orders}
-        self._base = np.array([allowed[c] for c in problem.columns])
         self._mine = np.array([i for i, (p, _) in enumerate(problem.columns) if p == part])
         self._upper = problem.upper[self._mine]
         weights = np.array([contact_weight(p, k) for p, k in problem.columns])
@@ -144,8 +152,9 @@ class WholeBearingFunctionChecker:
 
         beyond = measured > self._upper * (1 + 1e-9)
         for k, m, hi in zip(np.array(self.orders)[beyond], measured[beyond], self._upper[beyond]):
-            row(int(k), m - u, hi - u, False, f"beyond the model: the {PART_WORDS[self.part]}' surrogate is trained "
-                f"up to {hi:.4g} um on order {k}; a part this wavy cannot be judged by function")
+            whose = PART_WORDS[self.part] + ("'" if self.part == "ball" else "'s")
+            row(int(k), m - u, hi - u, False, f"beyond the model: the {whose} surrogate is trained up to {hi:.4g} "
+                f"um on order {k}; a part this wavy cannot be judged by function")
         full = self._base.copy()
         full[self._mine] = np.minimum(measured, self._upper)
         g = self._values(np.maximum(full, LOWEST_UM))

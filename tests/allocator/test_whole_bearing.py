@@ -282,18 +282,34 @@ def test_a_job_of_the_outer_race_alone_refuses_several_parts(builtin):
         AllocationProblem(System(), builtin, with_overrides(Settings(), parts=PARTS))
 
 
-def test_a_part_surrogate_that_cannot_cover_the_orders_stops_before_any_build(monkeypatch):
-    """Orders past the built-in inner race's are refused before the outer race's surrogate is resolved (which
-    would run a campaign for orders the built-in outer surrogate lacks)."""
+def test_orders_past_the_built_in_part_surrogates_build_their_own(monkeypatch):
+    """Orders past the built-in inner race's (1-40): the part surrogates are built for them like the outer
+    race's, the parts' first, before the outer race's surrogate is resolved; a part surrogate given that cannot
+    cover the orders is refused by name before any build."""
     import allocator.pipeline as pipeline
 
-    def no_build(*args, **kwargs):
+    class Stop(Exception):
+        pass
+
+    asked = []
+
+    def build(system, grids, **kwargs):
+        asked.append((grids[0].race, max(grids[0].orders)))
+        raise Stop
+
+    def no_outer(*args, **kwargs):
         raise AssertionError("the outer surrogate was resolved first")
 
-    monkeypatch.setattr(pipeline, "resolve_surrogate", no_build)
+    monkeypatch.setattr(pipeline, "surrogate_for_system", build)
+    monkeypatch.setattr(pipeline, "resolve_surrogate", no_outer)
     settings = with_overrides(Settings(), parts=PARTS, orders=tuple(range(1, 46)))
-    with pytest.raises(InvalidInputError, match="orders 41..45 are not in the inner surrogate"):
+    with pytest.raises(Stop):
         pipeline.allocate(settings=settings)
+    assert asked == [("inner", 45)]
+    inner = builtin_part_surrogates(("inner",))["inner"]
+    with pytest.raises(InvalidInputError, match="orders 41..45 are not in the inner surrogate"):
+        pipeline.allocate(settings=settings, part_surrogates={"inner": inner})
+    assert asked == [("inner", 45)]  # refused before any build
 
 
 @pytest.fixture(scope="module")

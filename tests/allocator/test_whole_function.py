@@ -147,3 +147,19 @@ def test_a_spec_of_the_outer_race_alone_judges_outer_rings_only(default_allocati
     for accept in ("spec", "function"):
         with pytest.raises(InvalidInputError, match="must be one of the spec's parts: outer"):
             checker(spec, accept, part="inner")
+
+
+def test_a_statistical_spec_is_judged_by_its_own_rule():
+    """A statistical whole-bearing spec: the checker's quantile factors are calibrated (they were left at 1, the
+    mean square alone), so the bearing's predicted values match the allocation's own at the allowed spectrum."""
+    settings = with_overrides(Settings(), parts=PARTS, order_max=12, speed_range_rpm=(4900.0, 5100.0),
+                              combination="statistical", radial_limit_um=0.01, axial_limit_um=0.001)
+    problem = WholeBearingProblem(System(), builtin_part_surrogates(PARTS), settings)
+    result, check = solve(problem, cross_check=False)
+    spec = build_spec(problem, result, check)
+    chk = checker(spec, "function", part="inner")
+    rms = [i for i, c in enumerate(chk.problem.constraints) if c.kind.is_rms]
+    assert chk.problem.statistical and np.all(chk.problem.kappa2[rms] > 1.0)
+    res = chk.check(profile("inner at its limits", {k: 0.999 * a for k, a in table(spec, "inner").items()}))
+    radial = next(r for r in res.rows if r["order"] == "radial_rms")
+    assert res.accepted and radial["measured_um"] / radial["allowed_um"] > 0.9  # the limit binds, and holds
