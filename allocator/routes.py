@@ -202,13 +202,10 @@ def _solve_route_mode(problem: AllocationProblem, route: Route, floors, start, s
     solve_statistical`; without it the factors stayed 1, the mean square alone, far below the yield asked)."""
     if not problem.statistical:
         return solve_route(problem, route, floors, start, settings, uniform_um=uniform_um)
-    from dataclasses import replace
-
     from .statistical import solve_statistical
 
-    res, rounds, change = solve_statistical(problem, lambda warm: solve_route(
+    return solve_statistical(problem, lambda warm: solve_route(
         problem, route, floors, start if warm is None else warm, settings, uniform_um=uniform_um))
-    return replace(res, stats={**res.stats, "calibration_rounds": rounds, "calibration_change": change})
 
 
 def select_route(problem: AllocationProblem, process: str = "auto", catalog=None,

@@ -475,16 +475,13 @@ def _convex_or_failure(problem: AllocationProblem, settings) -> tuple[SolveResul
 
 def _solve_statistical(problem: AllocationProblem, solver: str, cross_check: bool, settings):
     """The statistical mode: quantile factors calibrated by Monte Carlo, re-solved to a fixed point."""
-    from dataclasses import replace
-
     from .statistical import solve_statistical
 
     if solver == "clarabel":
         once = lambda warm: solve_clarabel(problem, settings=settings)  # noqa: E731
     else:
         once = lambda warm: solve_ipopt(problem, warm_start=warm, settings=settings)  # noqa: E731
-    result, rounds, change = solve_statistical(problem, once)
-    result = replace(result, stats={**result.stats, "calibration_rounds": rounds, "calibration_change": change})
+    result = solve_statistical(problem, once)
     if solver == "clarabel" or not cross_check:
         return result, None
     return result, _cross_check(result, *_convex_or_failure(problem, settings))

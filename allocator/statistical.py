@@ -123,9 +123,12 @@ def calibrate(problem, a: np.ndarray, samples: int = MONTE_CARLO_SAMPLES, seed: 
 def solve_statistical(problem, solve_once):
     """Solve, recalibrate the quantile factors at the solution, and solve again until they settle.
 
-    ``solve_once(warm_start)`` solves with the problem's current ``kappa2``. Returns (result, rounds, change):
-    the last result, the rounds taken and the last relative change of the factors.
+    ``solve_once(warm_start)`` solves with the problem's current ``kappa2``. Returns the last result with the
+    calibration in its stats: ``calibration_rounds`` (the rounds taken) and ``calibration_change`` (the last
+    relative change of the factors).
     """
+    from dataclasses import replace
+
     problem.kappa2 = np.ones(len(problem.constraints))
     warm, change, rounds = None, np.inf, 0
     while rounds < MAX_ROUNDS and change >= RTOL:
@@ -134,4 +137,5 @@ def solve_statistical(problem, solve_once):
         new = calibrate(problem, warm)
         change = float(np.max(np.abs(new - problem.kappa2) / problem.kappa2))
         problem.kappa2 = new
-    return solve_once(warm), rounds, change
+    result = solve_once(warm)
+    return replace(result, stats={**result.stats, "calibration_rounds": rounds, "calibration_change": change})
