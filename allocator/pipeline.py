@@ -17,7 +17,7 @@ from surrogate.physics.system import System
 
 from .autobuild import build_grids, surrogate_for_system
 from .problem import AllocationProblem
-from .settings import Settings
+from .settings import Settings, part_possessive
 from .solvers import SOLVERS, SolveResult, solve
 from .spec import Spec, SurrogateSource, build_spec
 
@@ -78,7 +78,7 @@ def resolve_part_surrogates(system: System, settings: Settings, part_surrogates=
     does not cover the limits' orders and speeds (before any surrogate is built: no campaign is run for an
     allocation that cannot go on)."""
     from .problem import check_covers
-    from .whole_bearing import PART_WORDS, builtin_part_surrogates, sources
+    from .whole_bearing import builtin_part_surrogates, sources
 
     given = dict(part_surrogates or {})
     wanted = [src for p in settings.limits.parts if p != "outer" for src in sources(p)]
@@ -107,7 +107,8 @@ def resolve_part_surrogates(system: System, settings: Settings, part_surrogates=
         out[src] = model
     order_max = max(settings.limits.order_list(z))
     for src in build:
-        label = f"{PART_WORDS['ball']}' surrogate ({src})" if src.startswith("ball") else f"{PART_WORDS[src]}'s surrogate"
+        part = src.split(":")[0]
+        label = f"{part_possessive(part)} surrogate" + (f" ({src})" if part == "ball" else "")
 
         def tagged(message, label=label):  # one-line news names the part; tables go as they are
             if report is not None:

@@ -208,9 +208,15 @@ class Limits:
 
 
 PARTS = ("outer", "inner", "ball")
+"""The parts of a bearing whose waviness can be allocated, in the order a spec lists them."""
 PART_WORDS = {"outer": "outer race", "inner": "inner race", "ball": "balls"}
 """Each part in words, for tables, titles and messages."""
-"""The parts of a bearing whose waviness can be allocated, in the order a spec lists them."""
+
+
+def part_possessive(part: str) -> str:
+    """A part's words as a possessive: "inner race's", "balls'"."""
+    words = PART_WORDS[part]
+    return words + ("'" if words.endswith("s") else "'s")
 
 
 def _parts(value) -> tuple[str, ...]:

@@ -37,7 +37,7 @@ from surrogate.physics.waviness import BALL_PATTERNS
 from .combination import BACKWARD, FORWARD, CombinationRule, Kind, Term, equivalent_key_order, line_of
 from .problem import (NEGLIGIBLE_UM, AllocationProblem, Constraint, LinearResponse, SurrogateResponse,
                       check_covers, in_band, intermodulation_coefficient)
-from .settings import PART_WORDS, PARTS, Settings
+from .settings import PART_WORDS, PARTS, Settings, part_possessive
 
 LINE_OUTPUTS = tuple(o for o in OUTPUTS if o.startswith("l"))
 
@@ -403,7 +403,7 @@ class WholeBearingProblem(AllocationProblem):
         part, _, formula = label.partition(":")
         if part == "races":
             return f"races' intermodulation line {formula}"
-        return f"{PART_WORDS[part]}' line {formula}" if part == "ball" else f"{PART_WORDS[part]}'s line {formula}"
+        return f"{part_possessive(part)} line {formula}"
 
     def _plain_constraints(self) -> list[Constraint]:
         lim = self.settings.limits

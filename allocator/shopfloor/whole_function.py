@@ -43,7 +43,7 @@ import numpy as np
 
 from ..combination import Kind
 from ..whole_bearing import contact_weight
-from ..settings import PART_WORDS
+from ..settings import PART_WORDS, part_possessive
 from ..spec import Spec
 from .profiles import Profile, harmonic_coefficients
 
@@ -152,8 +152,7 @@ class WholeBearingFunctionChecker:
 
         beyond = measured > self._upper * (1 + 1e-9)
         for k, m, hi in zip(np.array(self.orders)[beyond], measured[beyond], self._upper[beyond]):
-            whose = PART_WORDS[self.part] + ("'" if self.part == "ball" else "'s")
-            row(int(k), m - u, hi - u, False, f"beyond the model: the {whose} surrogate is trained up to {hi:.4g} "
+            row(int(k), m - u, hi - u, False, f"beyond the model: the {part_possessive(self.part)} surrogate is trained up to {hi:.4g} "
                 f"um on order {k}; a part this wavy cannot be judged by function")
         full = self._base.copy()
         full[self._mine] = np.minimum(measured, self._upper)
