@@ -252,12 +252,7 @@ def allocate(system: System | None = None, settings: Settings | None = None, *, 
                                      report=report) if whole else {}
     model, source = resolve_surrogate(system, settings, surrogate, progress=progress, workers=workers,
                                       report=report)
-    if whole:
-        from .whole_bearing import WholeBearingProblem
-
-        problem = WholeBearingProblem(system, {"outer": model, **others}, settings)
-    else:
-        problem = AllocationProblem(system, model, settings)
+    problem = problem_of(system, model, settings, others)
     if process is not None:
         from .routes import route_spec
 
@@ -290,18 +285,26 @@ def surrogate_for_spec(spec: Spec) -> WavinessSurrogate:
     return resolve_surrogate(spec.system, spec.settings, None)[0]
 
 
+def problem_of(system: System, model: WavinessSurrogate, settings: Settings, others=None) -> AllocationProblem:
+    """The allocation problem of ``settings.limits.parts``: the outer race's on ``model``, or the whole bearing's
+    with the other parts' surrogates ``others`` (source -> model, :func:`resolve_part_surrogates`)."""
+    if len(settings.limits.parts) == 1:
+        return AllocationProblem(system, model, settings)
+    from .whole_bearing import WholeBearingProblem
+
+    return WholeBearingProblem(system, {"outer": model, **(others or {})}, settings)
+
+
 def problem_for_spec(spec: Spec, settings: Settings | None = None) -> AllocationProblem:
     """The allocation problem a spec was solved on (same system, settings and surrogates; a whole-bearing spec's
     other parts with the built-in surrogates when the spec's record names them); ``settings``: the spec's with
     some values changed (e.g. denser speeds), same parts and orders."""
     settings = settings or spec.settings
     if len(settings.limits.parts) == 1:
-        return AllocationProblem(spec.system, surrogate_for_spec(spec), settings)
-    from .whole_bearing import WholeBearingProblem
-
-    surrogates = {"outer": surrogate_for_spec(spec), **resolve_part_surrogates(spec.system, settings)}
+        return problem_of(spec.system, surrogate_for_spec(spec), settings)
+    others = resolve_part_surrogates(spec.system, settings)
     for src, rec in (spec.part_surrogates or {}).items():
-        if src in surrogates and surrogates[src].system_hash_ != rec.get("config_hash"):
+        if src in others and others[src].system_hash_ != rec.get("config_hash"):
             raise InvalidInputError("part_surrogates", src, "the spec's surrogate of this part is not available "
                                     "(only the built-in ones are found again)")
-    return WholeBearingProblem(spec.system, surrogates, settings)
+    return problem_of(spec.system, surrogate_for_spec(spec), settings, others)

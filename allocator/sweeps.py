@@ -69,13 +69,11 @@ def _point_setup(param, value, system: System, settings: Settings):
 def _problem(system: System, model, settings: Settings, progress=None, report=None) -> AllocationProblem:
     """The allocation problem of one sweep point: the outer race's, or the whole bearing's (limits.parts; its
     part surrogates built and cached for a new bearing, with ``progress`` and ``report``)."""
-    if len(settings.limits.parts) == 1:
-        return AllocationProblem(system, model, settings)
-    from .pipeline import resolve_part_surrogates
-    from .whole_bearing import WholeBearingProblem
+    from .pipeline import problem_of, resolve_part_surrogates
 
-    others = resolve_part_surrogates(system, settings, progress=progress, report=report)
-    return WholeBearingProblem(system, {"outer": model, **others}, settings)
+    whole = len(settings.limits.parts) > 1
+    others = resolve_part_surrogates(system, settings, progress=progress, report=report) if whole else None
+    return problem_of(system, model, settings, others)
 
 
 def sweep(param: str, values, system: System | None = None, settings: Settings | None = None, surrogate=None,
