@@ -58,12 +58,9 @@ def resolve_surrogate(system: System, settings: Settings, surrogate=None, progre
         return model, _source(model, kind, path)
     builtin = builtin_surrogate()
     z = system.bearing.ball_count
-    order_max = max(settings.limits.order_list(z))
-    lo, hi = settings.limits.speed_range_rpm
-    if builtin.system_hash_ == system_hash(system) and order_max <= builtin.orders_.max() \
-            and builtin.speeds_rpm_[0] <= lo and hi <= builtin.speeds_rpm_[-1]:
+    if builtin.system_hash_ == system_hash(system) and _covers(builtin, settings.limits, z):
         return builtin, _source(builtin, "built-in", None)
-    grids = build_grids(order_max, (lo, hi))
+    grids = build_grids(max(settings.limits.order_list(z)), settings.limits.speed_range_rpm)
     model, where = surrogate_for_system(system, grids, workers=workers, progress=progress, report=report)
     return model, _source(model, "built", str(where))
 
