@@ -200,6 +200,23 @@ class SpecChecker:
                      "margin_um": rlim - u - rnd, "status": "PASS" if rnd <= rlim - u else "FAIL",
                      "reason": "FGC1 roundness tolerance (peak-to-valley about the least-squares centre)"}
 
+    def _outside_rows(self, profile: Profile, amps_all: np.ndarray) -> list[dict]:
+        """Rows of the orders a profile resolves outside the spec's list (from ``SHOWN_SHARE`` of the limit),
+        each held to the spec's largest-order limit shrunk by the uncertainty."""
+        listed, u = set(self.orders), self.uncertainty
+        a_out = self.largest_order_limit
+        lo, hi = min(self.orders), max(self.orders)
+        rows = []
+        for k in range(2, len(amps_all) + 1):
+            m = float(amps_all[k - 1])
+            if k in listed or m < SHOWN_SHARE * a_out:
+                continue
+            where = "beyond" if k > hi else "outside"
+            rows.append({"part": profile.name, "order": k, "measured_um": m, "allowed_um": a_out,
+                         "margin_um": a_out - u - m, "status": "PASS" if m <= a_out - u else "FAIL",
+                         "reason": f"order {where} the spec's orders ({lo}-{hi}): held to the largest-order limit"})
+        return rows
+
     def check(self, profile: Profile) -> PartResult:
         """The verdict on one profile (spec mode): every order it resolves is checked, those outside the spec's
         orders against the spec's largest-order limit, each limit shrunk by the measurement uncertainty."""
@@ -215,17 +232,7 @@ class SpecChecker:
             status = "PASS" if m <= a - u else "FAIL"
             rows.append({"part": profile.name, "order": k, "measured_um": float(m), "allowed_um": float(a),
                          "margin_um": float(a - u - m), "status": status, "reason": why})
-        listed = set(self.orders)
-        a_out = self.largest_order_limit
-        lo, hi = min(self.orders), max(self.orders)
-        for k in range(2, len(amps_all) + 1):
-            m = float(amps_all[k - 1])
-            if k in listed or m < SHOWN_SHARE * a_out:
-                continue
-            where = "beyond" if k > hi else "outside"
-            rows.append({"part": profile.name, "order": k, "measured_um": m, "allowed_um": a_out,
-                         "margin_um": a_out - u - m, "status": "PASS" if m <= a_out - u else "FAIL",
-                         "reason": f"order {where} the spec's orders ({lo}-{hi}): held to the largest-order limit"})
+        rows += self._outside_rows(profile, amps_all)
         rnd, row = self._roundness_row(profile)
         rows.append(row)
         predicted = self._evaluate(measured) if self._evaluate else {}

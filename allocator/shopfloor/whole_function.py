@@ -175,14 +175,7 @@ class WholeBearingFunctionChecker:
             depth + self.mates_contact_um <= self.contact_limit_um,
             f"deepest loss of approach of the measured {PART_WORDS[self.part]} ({depth:.4g} um) plus the other "
             f"parts' worst at their allowed amplitudes ({self.mates_contact_um:.4g} um), against the contact margin")
-        a_out, listed = self._spec_mode.largest_order_limit, set(self.orders)
-        lo, hi = min(self.orders), max(self.orders)
-        for k in range(2, len(amps) + 1):
-            if k in listed or amps[k - 1] < 0.1 * a_out:
-                continue
-            row(k, amps[k - 1], a_out - u, amps[k - 1] <= a_out - u,
-                f"order beyond the spec's orders ({lo}-{hi}), whose vibration no requirement budgeted: held to the "
-                "largest-order limit")
+        rows += self._spec_mode._outside_rows(profile, amps)  # never budgeted: the largest-order limit, as in spec mode
         rnd, rrow = self._spec_mode._roundness_row(profile)
         rows.append(rrow)
         return PartResult(name, rows, rnd, rrow["allowed_um"], {}, mode="function", uncertainty_um=u,
