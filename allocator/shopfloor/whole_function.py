@@ -152,8 +152,8 @@ class WholeBearingFunctionChecker:
 
         beyond = measured > self._upper * (1 + 1e-9)
         for k, m, hi in zip(np.array(self.orders)[beyond], measured[beyond], self._upper[beyond]):
-            row(int(k), m - u, hi - u, False, f"beyond the model: the {part_possessive(self.part)} surrogate is trained up to {hi:.4g} "
-                f"um on order {k}; a part this wavy cannot be judged by function")
+            row(int(k), m - u, hi - u, False, f"beyond the model: the {part_possessive(self.part)} surrogate is "
+                f"trained up to {hi:.4g} um on order {k}; a part this wavy cannot be judged by function")
         full = self._base.copy()
         full[self._mine] = np.minimum(measured, self._upper)
         g = self._values(np.maximum(full, LOWEST_UM))
@@ -175,7 +175,7 @@ class WholeBearingFunctionChecker:
             depth + self.mates_contact_um <= self.contact_limit_um,
             f"deepest loss of approach of the measured {PART_WORDS[self.part]} ({depth:.4g} um) plus the other "
             f"parts' worst at their allowed amplitudes ({self.mates_contact_um:.4g} um), against the contact margin")
-        rows += self._spec_mode._outside_rows(profile, amps)  # never budgeted: the largest-order limit, as in spec mode
+        rows += self._spec_mode._outside_rows(profile, amps)  # never budgeted: held as in spec mode
         rnd, rrow = self._spec_mode._roundness_row(profile)
         rows.append(rrow)
         return PartResult(name, rows, rnd, rrow["allowed_um"], {}, mode="function", uncertainty_um=u,
