@@ -91,8 +91,8 @@ class WholeBearingFunctionChecker:
         self.spec, self.part = spec, part
         self.cutoff, self.uncertainty = cutoff_upr, self._spec_mode.uncertainty
         self.guard = float(guard)
-        self.table = spec.part(part)
-        self.orders = list(self.table.order_numbers)
+        self.table = self._spec_mode.table
+        self.orders = list(self._spec_mode.orders)
         self.problem = problem = dense_problem(spec)
         allowed = {(p, o.order): o.max_amplitude_um for p, t in spec.parts.items() for o in t.orders}
         self._base = np.array([allowed[c] for c in problem.columns])
