@@ -180,22 +180,11 @@ def _lower_priority(niceness: int = BESIDE_NICENESS) -> None:
         pass
 
 
-def _forget_fonts() -> None:
-    """Drop the fonts matplotlib opened before the fork, in the child. A FreeType font reads its file through a
-    descriptor the fork shares, so two processes using one font corrupt each other's glyphs ("FT_Load_Glyph
-    failed: invalid outline"). matplotlib empties its own font cache in a forked child; its mathtext cache (the
-    forbidden-order marker's ``$x$`` path) keeps fonts too, and is emptied here."""
-    mathtext = sys.modules.get("matplotlib.mathtext")
-    if mathtext is not None:
-        mathtext.MathTextParser._parse_cached.cache_clear()
-
-
 def _ready_child(conn, calls, parents_end, preparation, niceness):
     import pickle
     import threading
 
     parents_end.close()  # else the parent's closing it would never reach this process as the end of the pipe
-    _forget_fonts()
     _lower_priority(niceness)
     received = []
 
@@ -228,7 +217,6 @@ def _ready_child(conn, calls, parents_end, preparation, niceness):
 def _child(conn, fn, args, kwargs):
     import pickle
 
-    _forget_fonts()
     _lower_priority()
     ok, payload = _call(fn, args, kwargs)
     try:

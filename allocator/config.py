@@ -12,7 +12,7 @@ import math
 from pathlib import Path
 
 from surrogate._validate import interval_text
-from surrogate.physics.config import default_document, read_document, system_from_document
+from surrogate.physics.config import default_document, errors_located, read_document, system_from_document
 from surrogate.physics.system import GROOVE_CONFORMITY, PLAUSIBLE, System
 
 from .settings import RANGES, SECTIONS, Settings, settings_from_document
@@ -80,7 +80,8 @@ def load_case(path_or_text: str | Path | None = None) -> tuple[System, Settings]
     if path_or_text is None:
         return System(), Settings()
     doc = read_document(path_or_text)
-    return system_from_document(doc, extra_sections=SECTIONS), settings_from_document(doc)
+    with errors_located(path_or_text):
+        return system_from_document(doc, extra_sections=SECTIONS), settings_from_document(doc)
 
 
 def load_settings(path_or_text: str | Path | None = None) -> Settings:

@@ -18,12 +18,8 @@ from surrogate.physics.system import System
 from .autobuild import build_grids, surrogate_for_system
 from .problem import AllocationProblem
 from .settings import Settings, part_possessive
-from .solvers import SOLVERS, SolveResult, solve
+from .solvers import SOLVERS, CrossCheckWarning, SolveResult, cross_check_disagreement, solve
 from .spec import Spec, SurrogateSource, build_spec
-
-
-class CrossCheckWarning(UserWarning):
-    """The convex (Clarabel) cross-check of an IPOPT allocation failed; the spec records why."""
 
 
 def resolve_surrogate(system: System, settings: Settings, surrogate=None, progress=None,
@@ -196,7 +192,8 @@ def allocate(system: System | None = None, settings: Settings | None = None, *, 
         IPOPT on the nonlinear surrogate (cross-checked by Clarabel, see :func:`allocator.solvers.solve`) or
         Clarabel alone on the convex variant.
     cross_check : bool
-        Cross-check IPOPT with Clarabel (a failed cross-check warns with :class:`CrossCheckWarning`).
+        Cross-check IPOPT with Clarabel (a failed cross-check, or one beyond its tolerance, warns with
+        :class:`CrossCheckWarning`).
     progress, workers, report : optional
         For a surrogate build (see :func:`resolve_surrogate`).
     process : None, "auto" or a route name
@@ -228,6 +225,12 @@ def allocate(system: System | None = None, settings: Settings | None = None, *, 
         raise InvalidInputError("solver", solver, f"must be one of {', '.join(SOLVERS)}")
     system = System() if system is None else system
     settings = Settings() if settings is None else settings
+    if isinstance(system, (str, Path)):
+        raise InvalidInputError("system", str(system), "must be a surrogate.System: read a configuration file "
+                                "with surrogate.load_config(path)")
+    if isinstance(settings, (str, Path)):
+        raise InvalidInputError("settings", str(settings), "must be an allocator.Settings: read a configuration "
+                                "file with allocator.load_settings(path)")
     if not isinstance(system, System):
         raise InvalidInputError("system", type(system).__name__, "must be a surrogate.System")
     if not isinstance(settings, Settings):
@@ -264,9 +267,9 @@ def allocate(system: System | None = None, settings: Settings | None = None, *, 
 
     result, check = solve(problem, solver, cross_check=cross_check and solver == "ipopt",
                           idle=None if idle is None else provisional)
-    if check is not None and check.get("status") == "failed":
-        warnings.warn(f"the convex cross-check failed ({check['message']}); the IPOPT spec stands unchecked",
-                      CrossCheckWarning, stacklevel=2)
+    disagreement = cross_check_disagreement(check)
+    if disagreement is not None:
+        warnings.warn(disagreement, CrossCheckWarning, stacklevel=2)
     return Allocation(build_spec(problem, result, check, settings, source, uniform_um=uniform.get("um")), problem,
                       result)
 

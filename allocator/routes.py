@@ -41,7 +41,8 @@ import numpy as np
 from surrogate.errors import InvalidInputError, SolverError
 
 from .problem import AllocationProblem, InfeasibleError
-from .solvers import log_yield_terms
+from .solvers import (YIELD_CROSS_CHECK_TOLERANCE, CrossCheckWarning, cross_check_disagreement,
+                      log_yield_terms)
 
 DEFAULT_CAPABILITY_FACTOR = 1.33
 TANGENTS = 40
@@ -350,14 +351,15 @@ def route_spec(problem: AllocationProblem, settings, source, process: str, catal
                      "relative_difference_yield": abs(y_c - y_i) / y_i,
                      "max_relative_difference": float(np.max(np.abs(convex.amplitudes_um - result.amplitudes_um)
                                                              / result.amplitudes_um)),
+                     "tolerance": YIELD_CROSS_CHECK_TOLERANCE,
+                     "within_tolerance": bool(abs(y_c - y_i) / y_i <= YIELD_CROSS_CHECK_TOLERANCE),
                      "note": "the yield is flat near 1, so amplitudes of similar yield may differ; the yields "
                              "are what must agree"}
         except SolverError as exc:
-            from .pipeline import CrossCheckWarning
-
             check = {"solver": "clarabel", "status": "failed", "message": str(exc)}
-            warnings.warn(f"the convex cross-check failed ({exc}); the IPOPT spec stands unchecked",
-                          CrossCheckWarning, stacklevel=3)
+        disagreement = cross_check_disagreement(check)
+        if disagreement is not None:
+            warnings.warn(disagreement, CrossCheckWarning, stacklevel=3)
     with route_floors(problem, floors):  # the spec's floors are the route's
         spec = build_spec(problem, result, check, settings, source, process=chosen["document"], uniform_um=u)
     return spec, result

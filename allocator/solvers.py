@@ -23,7 +23,6 @@ import numpy as np
 from surrogate.errors import InvalidInputError, SolverError
 
 from .combination import Kind
-from .cvxpy_loader import load_cvxpy
 from .problem import AllocationProblem, LinearResponse
 
 
@@ -185,7 +184,7 @@ def solve_ipopt(problem: AllocationProblem, warm_start=None, response=None, sett
     success = bool(stats.get("success", False))
     if not success:
         raise SolverError(f"IPOPT failed: {status} after {stats.get('iter_count', '?')} iterations; no spec written")
-    x = np.array(sol["x"]).ravel()
+    x = within_limits(problem, np.array(sol["x"]).ravel(), ubg, response)
     lam_x = np.array(sol["lam_x"]).ravel()
     lo, hi = _bounds_active(problem, x, -lam_x, lam_x)
     lam_g = np.array(sol["lam_g"]).ravel()[:len(problem.constraints)]
@@ -194,6 +193,27 @@ def solve_ipopt(problem: AllocationProblem, warm_start=None, response=None, sett
                        int(stats.get("iter_count", 0)), seconds,
                        {"t_wall_total": stats.get("t_wall_total"), "warm_started": warm_start is not None,
                         "hessian": hessian})
+
+
+ROUND_OFF = 1e-6
+"""The largest relative excess over a limit that :func:`within_limits` takes for the solver's round-off (IPOPT
+relaxes every bound by 1e-8 of its value); more is a real violation and is left for the caller's checks."""
+
+
+def within_limits(problem: AllocationProblem, x: np.ndarray, ubg: np.ndarray, response=None) -> np.ndarray:
+    """``x`` [um] moved towards the floors until no requirement exceeds its limit: a spec never states a
+    tolerance above its own limit (IPOPT's solution may exceed a limit by its round-off, a roundness of
+    1.00000001 um for a limit of 1 um). Each amplitude keeps its floor; the amplitudes above it shrink by one
+    factor (every requirement grows with the amplitudes), at most :data:`ROUND_OFF` relative."""
+    lower = np.minimum(problem.lower, x)
+    values = problem.constraint_values(response)
+    positive = ubg > 0
+    for shrink in (0.0, 2e-9, 1e-8, 1e-7, ROUND_OFF):
+        y = lower + (1.0 - shrink) * (x - lower)
+        g = values(y)
+        if np.all(g[positive] <= ubg[positive]):
+            return y
+    return x
 
 
 def solve_clarabel(problem: AllocationProblem, response: LinearResponse | None = None,
@@ -238,7 +258,7 @@ class _ConvexModel:
     goes straight to Clarabel (4 solves: 0.50 s -> 0.2 s on the built-in case)."""
 
     def __init__(self, problem, response, settings, yield_sigma=None):
-        cp = load_cvxpy()
+        import cvxpy as cp
 
         self.problem = problem
         self.ubg = ubg = problem.upper_bounds(settings)
@@ -269,7 +289,7 @@ class _ConvexModel:
         self.prob = cp.Problem(cp.Minimize(objective / scale), self.cons + [self.lower, self.upper] + extra)
 
     def solve(self, a_prev) -> SolveResult:
-        cp = load_cvxpy()
+        import cvxpy as cp
 
         problem, scale, a_ref = self.problem, self.scale, self.a_ref
         if self.eq is not None:
@@ -307,7 +327,7 @@ def convex_values(problem: AllocationProblem, a, response: LinearResponse, eq: d
     others as in :meth:`AllocationProblem.constraint_vector`. Intermodulation enters through the equivalent
     amplitudes ``eq`` (constants: the convex variant takes them at the previous iterate). ``normalised``
     divides every value by its limit inside the expression (better conditioned cones for Clarabel)."""
-    cp = load_cvxpy()
+    import cvxpy as cp
 
     rule = problem.rule
     if isinstance(eq, dict):
@@ -352,7 +372,7 @@ def convex_constraints(problem: AllocationProblem, a, response: LinearResponse, 
 def _convex_log_yield(problem, a, sigma):
     """(-sum t, tangent constraints, scale): t_k below every tangent of the concave log F_k at a geometric grid
     of amplitudes from the floor to the upper bound, an outer approximation touching log F_k at each point."""
-    cp = load_cvxpy()
+    import cvxpy as cp
 
     from .routes import TANGENTS
 
@@ -370,7 +390,7 @@ def _convex_log_yield(problem, a, sigma):
 
 
 def _convex_table(cost, a, n):
-    cp = load_cvxpy()
+    import cvxpy as cp
 
     xs = [r[0] for r in cost.table]
     ys = [r[1] for r in cost.table]
@@ -416,7 +436,7 @@ def solve(problem: AllocationProblem, solver: str = "ipopt", cross_check: bool =
         convex, failure = _convex_or_failure(problem, settings)
         warm = None if convex is None else convex.amplitudes_um
         result = solve_ipopt(problem, warm_start=warm, settings=settings)
-        return result, _cross_check(result, convex, failure)
+        return result, _cross_check(result, convex, failure, problem)
     pending = None
     if prepared is not None:  # a process that imported cvxpy while the problem was built: the problem goes to it
         try:
@@ -443,7 +463,7 @@ def solve(problem: AllocationProblem, solver: str = "ipopt", cross_check: bool =
             pending.cancel()
             raise
     convex, failure = pending.result()
-    return result, _cross_check(result, convex, failure)
+    return result, _cross_check(result, convex, failure, problem)
 
 
 CROSS_CHECK = "convex cross-check"
@@ -461,8 +481,8 @@ def prepare_cross_check() -> None:
 
 
 def _import_convex() -> None:
-    load_cvxpy()
     import clarabel  # noqa: F401
+    import cvxpy  # noqa: F401
 
 
 def _convex_or_failure(problem: AllocationProblem, settings) -> tuple[SolveResult | None, str | None]:
@@ -484,17 +504,67 @@ def _solve_statistical(problem: AllocationProblem, solver: str, cross_check: boo
     result = solve_statistical(problem, once)
     if solver == "clarabel" or not cross_check:
         return result, None
-    return result, _cross_check(result, *_convex_or_failure(problem, settings))
+    return result, _cross_check(result, *_convex_or_failure(problem, settings), problem)
 
 
-def _cross_check(result: SolveResult, convex: SolveResult | None, failure: str | None) -> dict | None:
+class CrossCheckWarning(UserWarning):
+    """The convex (Clarabel) cross-check of an IPOPT allocation failed, or differs from it beyond its tolerance
+    (:data:`CROSS_CHECK_TOLERANCE`, :data:`YIELD_CROSS_CHECK_TOLERANCE`); the spec records the cross-check."""
+
+
+CROSS_CHECK_TOLERANCE = 0.10
+"""The largest relative difference per order between the IPOPT spec and the convex (Clarabel) solution that the
+cross-check accepts. The convex variant takes the surrogate's small-amplitude sensitivities and intermodulation
+as a fixed point, so the two differ by the surrogate's nonlinearity at the allowed amplitudes: 3 % on the
+built-in case, 46 % at a radial limit of 0.01 um, where orders 7 and 9 sit on their floors and intermodulation
+of the other orders takes most of the radial budget. Beyond the tolerance the cross-check warns
+(:class:`allocator.CrossCheckWarning`): the spec then rests on the nonlinear surrogate alone."""
+
+YIELD_CROSS_CHECK_TOLERANCE = 1e-3
+"""The largest relative difference of the spec yields (IPOPT against Clarabel) a route's cross-check accepts."""
+
+
+def cross_check_disagreement(check: dict | None) -> str | None:
+    """Why a cross-check record does not confirm its spec (failed, or beyond its tolerance); None when it does
+    or when there is none."""
+    if not check:
+        return None
+    if check.get("status") == "failed":
+        return f"the convex cross-check failed ({check.get('message')}); the IPOPT spec stands unchecked"
+    if check.get("within_tolerance", True):
+        return None
+    if "relative_difference_yield" in check:
+        return (f"the convex cross-check's spec yield differs from the IPOPT spec's by "
+                f"{check['relative_difference_yield']:.1e} (relative), more than its tolerance "
+                f"{check['tolerance']:.0e}; the IPOPT spec stands, checked by the nonlinear surrogate alone")
+    return (f"the convex cross-check differs from the IPOPT spec by {100 * check['max_relative_difference']:.0f} % "
+            f"at order {check['worst_order']}, more than its tolerance {100 * check['tolerance']:.0f} %: the convex "
+            "variant's linear responses do not hold at these amplitudes; the IPOPT spec stands, checked by the "
+            "nonlinear surrogate alone (verify it by full simulation)")
+
+
+def _order_label(problem: AllocationProblem, j: int):
+    """Order ``j`` of the problem's amplitudes as a person names it: ``7``, or ``inner 7`` on a whole bearing."""
+    columns = getattr(problem, "columns", None)
+    if columns and len({part for part, _ in columns}) > 1:
+        part, order = columns[j]
+        return f"{part} {order}"
+    return int(problem.orders[j])
+
+
+def _cross_check(result: SolveResult, convex: SolveResult | None, failure: str | None,
+                 problem: AllocationProblem) -> dict | None:
     """The cross-check record of an IPOPT result against the convex solution (or its failure)."""
     check = None
     if convex is not None:
         rel = np.abs(convex.amplitudes_um - result.amplitudes_um) / result.amplitudes_um
+        worst = int(np.argmax(rel))
         check = {"solver": "clarabel", "status": convex.status, "seconds": convex.seconds,
                  "objective": convex.objective, "max_relative_difference": float(rel.max()),
                  "median_relative_difference": float(np.median(rel)),
+                 "worst_order": _order_label(problem, worst),
+                 "tolerance": CROSS_CHECK_TOLERANCE,
+                 "within_tolerance": bool(rel.max() <= CROSS_CHECK_TOLERANCE),
                  "note": "the convex variant uses small-amplitude sensitivities; differences measure the "
                          "surrogate's nonlinearity at the allowed amplitudes"}
     elif failure is not None:

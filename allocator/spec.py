@@ -867,6 +867,8 @@ class Spec:
                      f"{100 * cc['ipopt_spec_yield']:.4f} % (rel. difference {cc['relative_difference_yield']:.1e})")
         elif cc:
             line += f"; convex cross-check (clarabel) max rel. difference {cc['max_relative_difference']:.2e}"
+        if cc and cc.get("within_tolerance") is False:
+            line += f" (BEYOND its tolerance {cc['tolerance']:g}: the spec rests on the nonlinear surrogate alone)"
         out.append(line)
         if self.process is not None:
             from .routes import comparison_line, route_table
@@ -875,3 +877,14 @@ class Spec:
             out.append(route_table(self.process))
             out.append(comparison_line(self.process))
         return "\n".join(out) + "\n"
+
+
+def as_spec(spec, name: str = "spec") -> "Spec":
+    """``spec`` as a :class:`Spec`: a Spec, or the path of a ``spec.json`` (read by :meth:`Spec.load`, whose
+    content hash must match); anything else is refused naming the argument ``name``."""
+    if isinstance(spec, Spec):
+        return spec
+    if isinstance(spec, (str, Path)):
+        return Spec.load(spec)
+    raise InvalidInputError(name, type(spec).__name__, "must be an allocator.Spec or the path of a spec.json "
+                            "(Spec.load(path, trust_edited=True) reads an edited one)")

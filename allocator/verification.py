@@ -29,7 +29,7 @@ from surrogate.physics.system import RPM
 from surrogate.physics.waviness import Waviness
 
 from .problem import in_band, stepped_grid
-from .spec import Spec
+from .spec import Spec, as_spec
 
 DENSE_STEP_RPM = 25.0
 """Largest spacing of the verification speed grid [rpm]."""
@@ -90,8 +90,7 @@ def verify(spec: Spec, samples: int = 50, seed: int = 0, progress=None, adversar
         raise InvalidInputError("samples", samples, f"must be an integer from 1 to {MAX_SAMPLES}")
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise InvalidInputError("seed", seed, "must be an integer >= 0")
-    if not isinstance(spec, Spec):
-        raise InvalidInputError("spec", type(spec).__name__, "must be an allocator.Spec (Spec.load(path))")
+    spec = as_spec(spec)
     if spec.more_parts:  # the whole bearing: every part wavy at once
         from .whole_verification import verify_whole_bearing
 

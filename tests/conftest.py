@@ -16,3 +16,18 @@ def ten_balls():
     mm = 1e-3
     return System(bearing=Bearing(ball_count=10, ball_diameter=6.5 * mm, inner_groove_radius=3.35 * mm,
                                   outer_groove_radius=3.75 * mm))
+
+
+@pytest.fixture(scope="session")
+def builtin():
+    from surrogate.builtin import builtin_surrogate
+
+    return builtin_surrogate()
+
+
+@pytest.fixture(scope="session")
+def default_allocation(builtin):
+    import allocator
+
+    a = allocator.allocate(surrogate=builtin)
+    return a.spec, a.problem

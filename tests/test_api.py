@@ -5,6 +5,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).parents[1]
@@ -40,13 +41,95 @@ def test_every_public_name_resolves_and_is_documented(package):
 
 
 def test_importing_wavetol_leaves_the_matplotlib_backend_alone():
-    code = ("import matplotlib; before = matplotlib.rcParams._get_backend_or_none(); "
-            "import allocator, surrogate; from allocator import plots, pipeline, sweeps; "
+    """Importing every module that draws neither imports pyplot (which resolves a backend) nor changes one the
+    user chose; drawing a spec's figures (write_figures: plain Figures) keeps the user's backend too."""
+    code = ("import sys, matplotlib; import allocator, surrogate; from allocator import plots, pipeline, sweeps; "
             "from allocator.shopfloor import check; "
-            "assert matplotlib.rcParams._get_backend_or_none() == before, matplotlib.get_backend()")
-    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+            "assert 'matplotlib.pyplot' not in sys.modules, 'pyplot imported'; "
+            "matplotlib.use('svg'); "
+            "import tempfile; a = allocator.allocate(cross_check=False); "
+            "plots.write_figures(a.spec, tempfile.mkdtemp()); "
+            "assert matplotlib.get_backend() == 'svg', matplotlib.get_backend()")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
                        env={"PATH": "/usr/bin:/bin", "HOME": str(ROOT)})
     assert p.returncode == 0, p.stderr
+
+
+ERRORS = ("WavetolError", "InvalidInputError", "SolverError", "FileInputError", "OutOfDomainError",
+          "InfeasibleError", "CrossCheckWarning")
+
+
+def test_every_error_a_caller_may_catch_comes_from_the_front_door():
+    import allocator
+    import surrogate
+
+    for name in ERRORS:
+        error = getattr(allocator, name)
+        assert issubclass(error, Exception), name
+    assert issubclass(allocator.InvalidInputError, ValueError) and issubclass(allocator.SolverError, RuntimeError)
+    assert issubclass(allocator.InfeasibleError, allocator.InvalidInputError)
+    assert allocator.InvalidInputError is surrogate.InvalidInputError
+    assert issubclass(allocator.FileInputError, allocator.InvalidInputError)
+
+
+def test_a_path_is_taken_where_a_spec_or_profiles_are_expected(tmp_path, default_allocation):
+    import allocator
+    import numpy as np
+
+    spec = default_allocation[0]
+    path = tmp_path / "spec.json"
+    spec.save(path)
+    th = np.arange(3600) * 0.1
+    part = tmp_path / "part.csv"
+    part.write_text("angle_deg,deviation_um\n" + "\n".join(f"{a:.2f},{0.002 * np.sin(np.radians(9 * a)):.8f}"
+                                                          for a in th) + "\n")
+    one = allocator.check(str(part), str(path))  # one path, not its characters
+    assert len(one) == 1 and one[0].passed
+    assert [r.passed for r in allocator.check([part, part], path, predict=False)] == [True, True]
+    routes = allocator.select_processes(str(path))
+    assert routes == allocator.select_processes(spec)
+    with pytest.raises(allocator.InvalidInputError, match="^spec = 'dict' is not allowed: must be an allocator.Spec or the path"):
+        allocator.check(str(part), {"orders": []})
+    with pytest.raises(allocator.InvalidInputError, match="^profiles = 'int' is not allowed: must be a Profile, a path"):
+        allocator.check(3, spec)
+    with pytest.raises(allocator.InvalidInputError, match="^settings = 'x.toml' is not allowed: .*allocator.load_settings"):
+        allocator.allocate(settings="x.toml")
+    with pytest.raises(allocator.InvalidInputError, match="^system = 'x.toml' is not allowed: .*surrogate.load_config"):
+        allocator.allocate(system="x.toml")
+
+
+def test_a_spec_never_states_a_tolerance_above_its_own_limit(default_allocation):
+    """IPOPT meets each limit to its round-off (it relaxes bounds by 1e-8); the spec must meet it exactly."""
+    import allocator
+    from allocator.settings import Settings, with_overrides
+
+    spec, problem = default_allocation
+    assert spec.roundness_tolerance_um <= spec.limits.roundness_limit_um
+    g = problem.constraint_values()(spec.amplitudes_um)
+    assert np.all(g <= problem.upper_bounds()), "a requirement above its limit"
+    for limit in (0.5, 0.8):
+        s = allocator.allocate(settings=with_overrides(Settings(), roundness_limit_um=limit),
+                               cross_check=False).spec
+        assert s.roundness_tolerance_um <= limit and s.roundness_tolerance_um > limit * (1 - 1e-6)
+
+
+def test_a_cross_check_beyond_its_tolerance_warns_every_time():
+    """At a radial limit of 0.01 um orders 7 and 9 sit on their floors and intermodulation takes most of the
+    radial budget: the convex variant (linear responses) differs from IPOPT by far more than its tolerance."""
+    import allocator
+    from allocator.settings import Settings, with_overrides
+    from allocator.solvers import CROSS_CHECK_TOLERANCE
+
+    settings = with_overrides(Settings(), radial_limit_um=0.01)
+    for _ in range(2):
+        with pytest.warns(allocator.CrossCheckWarning, match=r"differs from the IPOPT spec by \d+ % at order \d+, "
+                          r"more than its tolerance 10 %"):
+            a = allocator.allocate(settings=settings)
+        cc = a.spec.solver.cross_check
+        assert cc["max_relative_difference"] > CROSS_CHECK_TOLERANCE and cc["within_tolerance"] is False
+    # the built-in case agrees: no warning (filterwarnings = error would fail the test)
+    cc = allocator.allocate().spec.solver.cross_check
+    assert cc["within_tolerance"] and cc["max_relative_difference"] < CROSS_CHECK_TOLERANCE
 
 
 def test_no_flag_names_outside_the_command_line():

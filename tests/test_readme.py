@@ -31,10 +31,6 @@ def console_examples() -> list[tuple[int, str, list[str]]]:
     return out
 
 
-ROUND_OFF = 1e-9
-"""Printed values below this are round-off (an RMS of 1e-13 um is zero) and compare as equal to each other."""
-
-
 def _norm(line: str) -> str:
     return TIMING.sub("<time>", line.rstrip())
 
@@ -58,7 +54,7 @@ def same_line(want: str, got: str) -> bool:
             fx, fy = float(x.rstrip(",;%")), float(y.rstrip(",;%"))
         except ValueError:
             return False
-        if not (abs(fx - fy) <= 1.01 * _half_ulp(x.rstrip(",;%")) or max(abs(fx), abs(fy)) < ROUND_OFF):
+        if not (abs(fx - fy) <= 1.01 * _half_ulp(x.rstrip(",;%"))):
             return False
     return True
 
@@ -79,24 +75,53 @@ def test_readme_console_example(lineno, command, expected, tmp_path, monkeypatch
     main(argv[1:])
     captured = capsys.readouterr()
     actual = [_norm(x) for x in (captured.out + captured.err).splitlines()]
-    at = 0
-    for want in expected:
-        if want.strip() in ("...", ""):
-            continue
-        want = _norm(want)
-        found = next((i for i in range(at, len(actual)) if same_line(want, actual[i])), None)
-        if found is not None:
-            at = found + 1
-        else:
-            near = "\n".join(actual[max(0, at - 2):at + 6])
-            pytest.fail(f"README line {lineno} `{command}`: the line\n{want}\nis not printed (in order); "
-                        f"printed near there:\n{near}")
+    mismatch = match_block(expected, actual)
+    if mismatch is not None:
+        pytest.fail(f"README line {lineno} `{command}`: {mismatch}")
+
+
+def match_block(expected: list[str], actual: list[str]) -> str | None:
+    """None when ``actual`` shows ``expected``: its lines one after another, a ``...`` line standing for any
+    number of lines left out (so a block that does not start or end with ``...`` shows the first or last lines
+    printed); else what differs."""
+    want = [_norm(w) for w in expected if w.strip()]
+    starts = [0] if not want or want[0].strip() != "..." else list(range(len(actual) + 1))
+
+    def fits(i: int, at: int) -> bool:
+        if i == len(want):
+            return at == len(actual)
+        if want[i].strip() == "...":
+            return any(fits(i + 1, j) for j in range(at, len(actual) + 1))
+        return at < len(actual) and same_line(want[i], actual[at]) and fits(i + 1, at + 1)
+
+    for s in starts:
+        if fits(0, s):
+            return None
+    shown = [w for w in want if w.strip() != "..."]
+    for w in shown:
+        if not any(same_line(w, a) for a in actual):
+            return f"the line\n{w}\nis not printed; printed:\n" + "\n".join(actual[:40])
+    return ("every line is printed, but not one after another as shown (a line left out needs a `...` in its "
+            "place); printed:\n" + "\n".join(actual[:60]))
+
+
+def test_a_block_shows_lines_one_after_another_or_says_where_some_are_left_out():
+    printed = ["a 1", "b 2", "c 3", "d 4"]
+    assert match_block(["a 1", "b 2", "c 3", "d 4"], printed) is None
+    assert match_block(["a 1", "...", "d 4"], printed) is None
+    assert match_block(["...", "c 3", "d 4"], printed) is None
+    assert match_block(["a 1", "b 2", "..."], printed) is None
+    assert match_block(["a 1", "c 3", "d 4"], printed) is not None  # b left out without ...
+    assert match_block(["a 1", "b 2", "c 3"], printed) is not None  # the last line left out without ...
+    assert match_block(["b 2", "c 3", "d 4"], printed) is not None  # the first line left out without ...
+    assert match_block(["a 1", "...", "c 3", "b 2"], printed) is not None  # out of order
 
 
 def test_the_comparison_is_to_the_printed_precision():
     assert same_line("  7  2.8443e-02  9.033  no", "  7  2.84434e-02  9.0334  no")
     assert not same_line("  7  2.8443e-02  9.033  no", "  7  2.8446e-02  9.033  no")
-    assert same_line("x 5.2510e-14", "x 5.2511e-14") and not same_line("x 0.0042 um", "x 0.006399 um")
+    assert not same_line("x 5.2510e-14", "x 5.2512e-14") and not same_line("x 0.0042 um", "x 0.006399 um")
+    assert same_line("x <1e-9 um", "x <1e-9 um") and not same_line("x <1e-9 um", "x 1.0000e-09 um")
     assert not same_line("radial PASS", "radial FAIL")
 
 

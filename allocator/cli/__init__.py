@@ -69,8 +69,15 @@ def main(argv: list[str] | None = None) -> int:
     if getattr(args, "out", None) is not None and not str(args.out).strip():
         print(f"{prog}: error: --out = {args.out!r} is not allowed: must name a file or directory", file=sys.stderr)
         return EXIT_USAGE
+    import warnings
+
+    def one_line(message, category, filename, lineno, file=None, line=None):  # a warning as a user reads it
+        print(f"{prog}: warning: {message}", file=sys.stderr)
+
     try:
-        return int(args.func(args) or 0)
+        with warnings.catch_warnings():
+            warnings.showwarning = one_line
+            return int(args.func(args) or 0)
     except InvalidInputError as exc:
         print(f"{prog}: error: {in_flag_words(exc, argv)}", file=sys.stderr)
         return EXIT_USAGE

@@ -328,11 +328,7 @@ def _allocate(args, figures) -> int:
         sys.stdout.write(result.spec.table())
         if drawing is not None:
             sys.stdout.write("\n" + drawing.table())
-        print(f"wrote {', '.join(str(f) for f in files)}")
-        if result.spec.process is not None:  # the comparison in process terms is the last word
-            from ..routes import comparison_line
-
-            print(comparison_line(result.spec.process))
+        print(f"wrote {', '.join(str(f) for f in files)}")  # the table ends on the process comparison
     return 0
 
 

@@ -380,6 +380,15 @@ def _write(path: Path, doc: dict) -> None:
         raise InvalidInputError("--out", str(path), f"cannot be written ({exc.strerror})") from None
 
 
+RESOLUTION = 1e-9
+"""Responses below this [um, mm/s] are printed as ``<1e-9``: far below any limit, and round-off of the
+integration whose digits change from one machine or library version to the next (the JSON and CSV keep them)."""
+
+
+def _value(x: float, width: int) -> str:
+    return f"{'<1e-9':>{width}}" if abs(x) < RESOLUTION else f"{x:>{width}.4e}"
+
+
 def _table(doc: dict) -> str:
     f = doc["frequencies_hz"]
     nat = doc["natural_frequencies_hz"]
@@ -387,19 +396,20 @@ def _table(doc: dict) -> str:
            f"BPFI {f['bpfi']:.2f} Hz  ball spin {f['ball_spin']:.2f} Hz",
            f"natural frequencies: radial {nat['radial']:.1f} Hz, axial {nat['axial']:.1f} Hz",
            ""]
-    head = (f"{'order':>5} {'amp_um':>8} {'speed_rpm':>9} {'race':>5} {'radial_rms_um':>13} {'axial_rms_um':>12} "
+    w = max([5] + [len(str(run["race"])) for run in doc["runs"]])  # "outer+inner" with --also
+    head = (f"{'order':>5} {'amp_um':>8} {'speed_rpm':>9} {'race':>{w}} {'radial_rms_um':>13} {'axial_rms_um':>12} "
             f"{'rad_vel_mm_s':>12} {'ax_vel_mm_s':>11} {'line_hz':>9} {'min_load_n':>10} {'lost':>4}")
     out.append(head)
     for run in doc["runs"]:
         row = _run_row(run)
         line = row["strongest_line_hz"]
         if row["radial_rms_um"] is None:
-            out.append(f"{row['order']:>5} {row['amplitude_um']:>8.4g} {row['speed_rpm']:>9.1f} {row['race']:>5} "
+            out.append(f"{row['order']:>5} {row['amplitude_um']:>8.4g} {row['speed_rpm']:>9.1f} {row['race']:>{w}} "
                        "  no steady state reached: no values")
             continue
-        out.append(f"{row['order']:>5} {row['amplitude_um']:>8.4g} {row['speed_rpm']:>9.1f} {row['race']:>5} "
-                   f"{row['radial_rms_um']:>13.4e} {row['axial_rms_um']:>12.4e} "
-                   f"{row['radial_velocity_rms_mm_s']:>12.4e} {row['axial_velocity_rms_mm_s']:>11.4e} "
+        out.append(f"{row['order']:>5} {row['amplitude_um']:>8.4g} {row['speed_rpm']:>9.1f} {row['race']:>{w}} "
+                   f"{_value(row['radial_rms_um'], 13)} {_value(row['axial_rms_um'], 12)} "
+                   f"{_value(row['radial_velocity_rms_mm_s'], 12)} {_value(row['axial_velocity_rms_mm_s'], 11)} "
                    f"{(f'{line:.2f}' if line is not None else '-'):>9} {row['min_ball_load_n']:>10.3f} "
                    f"{'yes' if row['contact_lost'] else 'no':>4}")
     return "\n".join(out) + "\n"

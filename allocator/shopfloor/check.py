@@ -19,12 +19,13 @@ import math
 import io
 from collections import Counter
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
 from surrogate.errors import InvalidInputError
 
-from ..spec import Spec
+from ..spec import Spec, as_spec
 from .profiles import (ALPHA, Profile, gaussian_transmission, harmonic_amplitudes, harmonic_coefficients,
                        peak_to_valley)
 
@@ -301,6 +302,7 @@ def checker(spec: Spec, accept: str = "spec", cutoff_upr: float | None = None, p
     """The checker of one acceptance mode (``spec`` or ``function``), built once for many parts; ``part``: which
     part of a whole-bearing spec the profiles are of (``outer``, ``inner`` or ``ball``): spec mode checks its
     table, function mode the bearing it makes with conforming mates (:mod:`allocator.shopfloor.whole_function`)."""
+    spec = as_spec(spec)
     if accept not in MODES:
         raise InvalidInputError("accept", accept, f"must be one of {', '.join(MODES)}")
     if accept == "function":
@@ -319,9 +321,10 @@ def check(profiles, spec: Spec, cutoff_upr: float | None = None, predict: bool =
 
     Parameters
     ----------
-    profiles : iterable of Profile or path
+    profiles : Profile, path, or a list of them
         Measured profiles (``allocator.shopfloor.profiles.Profile``) or their files (CSV or instrument text).
-    spec : Spec
+    spec : Spec or path
+        The spec, or its ``spec.json``.
     cutoff_upr : float, optional
         ISO 16610-21 Gaussian filter cut-off [UPR] (default: no filter).
     predict : bool
@@ -346,8 +349,17 @@ def check(profiles, spec: Spec, cutoff_upr: float | None = None, predict: bool =
     """
     from .profiles import read_profile
 
-    if not isinstance(spec, Spec):
-        raise InvalidInputError("spec", type(spec).__name__, "must be an allocator.Spec (Spec.load(path))")
+    spec = as_spec(spec)
+    if isinstance(profiles, (str, Path, Profile)):  # one part (a string is a path, never its characters)
+        profiles = [profiles]
+    try:
+        profiles = list(profiles)
+    except TypeError:
+        raise InvalidInputError("profiles", type(profiles).__name__, "must be a Profile, a path or a list of "
+                                "them") from None
+    for p in profiles:
+        if not isinstance(p, (str, Path, Profile)):
+            raise InvalidInputError("profiles", type(p).__name__, "each must be a Profile or a path")
     parts = [p if isinstance(p, Profile) else read_profile(p) for p in profiles]
     chk = checker(spec, accept, cutoff_upr, predict, uncertainty_um, progress, part=part)
     return [chk.check(p) for p in parts]

@@ -18,7 +18,7 @@ import numpy as np
 
 from surrogate.errors import InvalidInputError
 
-from ..spec import Spec
+from ..spec import Spec, as_spec
 
 BUILTIN_CATALOG = "processes.toml"
 DISTRIBUTIONS = ("rayleigh",)
@@ -109,6 +109,7 @@ def select_processes(spec: Spec, catalog: str | Path | None = None, part: str = 
     the spec (``part``: the outer race, or for a whole-bearing spec ``inner`` or ``ball``) and against the spec's
     uniform equivalent, cheapest first. Capabilities and allowed amplitudes in [um]. The built-in catalog holds
     raceway processes: the balls need a catalog of their own."""
+    spec = as_spec(spec)
     table = spec.part(part)
     if part == "ball" and catalog is None:
         raise InvalidInputError("part", part, "the built-in catalog holds raceway processes (grinding, honing, "

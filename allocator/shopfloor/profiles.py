@@ -65,10 +65,16 @@ def coverage_deg(angles_deg: np.ndarray) -> float:
 
 
 def read_profile(path: str | Path, units: str = "um", partial: bool = False) -> Profile:
-    """Read a profile: CSV with the header ``angle_deg,deviation_um``, or plain two columns (instrument export).
+    """Read a profile file, whatever its name ends with: the format is read from the content.
 
-    Plain text: leading lines starting with ``#``, ``;`` or holding no number are passed over as the instrument's
-    header; after that every line must be two numbers (whitespace, tab, comma or semicolon separated).
+    - Blank lines and lines starting with ``#`` or ``;`` (an instrument's comments) are passed over anywhere.
+    - A first line (after comments) that names an angle or a deviation is a column header, and must be
+      ``angle_deg,deviation_um`` (comma separated, in either order, no other column: a header naming another
+      unit is refused, never read as micrometres); every line after it holds those two fields (CSV, quoting
+      allowed).
+    - Otherwise plain two columns (an instrument export): leading lines that hold no pair of numbers are passed
+      over as the instrument's header; after that every line must be two numbers, angle [deg] and deviation
+      (whitespace, tab, comma or semicolon separated).
 
     ``units``: the unit of the deviations (``um``, ``nm`` or ``mm``), converted to micrometres. A profile that does
     not go all the way round is refused unless ``partial`` (its harmonics are then fitted by least squares over
@@ -78,18 +84,28 @@ def read_profile(path: str | Path, units: str = "um", partial: bool = False) -> 
     Raises
     ------
     InvalidInputError
-        Naming the file and line: no header (CSV), unreadable or non-finite values, duplicate angles, empty.
+        Naming the file and line: unreadable or non-finite values, duplicate angles, a header with other columns,
+        decimal commas, no points.
     """
     p = Path(path)
     text = _read_text(p)
-    fast = _fast_csv(text) if p.suffix.lower() == ".csv" else None
+    fast = _fast_csv(text)
     if fast is not None:
         return _checked_profile(p, fast[0], fast[1], lambda i: i + 2, units, partial)
-    rows = _read_csv(p, text) if p.suffix.lower() == ".csv" else _read_plain(p, text)
+    lines = text.splitlines()
+    first = next((i for i, line in enumerate(lines) if line.strip() and not _comment(line)), None)
+    if first is None:
+        raise FileInputError(p, "the file is empty" if not text.strip() else "the profile holds no points")
+    head = lines[first].lower()
+    rows = _read_csv(p, lines, first) if ("angle" in head or "deviation" in head) else _read_plain(p, lines)
     if not rows:
         raise FileInputError(p, "the profile holds no points")
     return _checked_profile(p, np.array([r[1] for r in rows]), np.array([r[2] for r in rows]),
                             lambda i: rows[i][0], units, partial)
+
+
+def _comment(line: str) -> bool:
+    return line.lstrip().startswith(("#", ";"))
 
 
 def _read_text(p: Path) -> str:
@@ -169,25 +185,23 @@ def _decimal_comma(p: Path, line: int, text: str) -> None:
                             "(angle and deviation separated by a comma, tab or spaces)", line)
 
 
-def _read_csv(p: Path, text: str) -> list[tuple[int, float, float]]:
-    reader = csv.reader(text.splitlines())
+def _read_csv(p: Path, lines: list[str], first: int) -> list[tuple[int, float, float]]:
+    """The rows of a file whose line ``first`` (0-based) is its column header."""
     header = None
     rows = []
-    lineno = 0
+    lineno = first
     try:
-        for lineno, fields in enumerate(reader, start=1):
-            if not fields or all(not f.strip() for f in fields):
+        for lineno, fields in enumerate(csv.reader(lines[first:]), start=first + 1):
+            if not fields or all(not f.strip() for f in fields) or _comment(",".join(fields)):
                 continue
             cells = [f.strip() for f in fields]
             if header is None:
                 header = [c.lower() for c in cells]
-                if ";" in ",".join(cells) and any("angle_deg" in c for c in header):
+                if ";" in ",".join(cells):
                     raise FileInputError(p, "the header is separated by semicolons; a profile CSV is "
                                             "angle_deg,deviation_um with decimal points", lineno)
                 if "angle_deg" not in header or "deviation_um" not in header:
-                    if ";" in ",".join(cells):
-                        _decimal_comma(p, lineno, ",".join(fields))
-                    raise FileInputError(p, f"{','.join(cells)[:60]!r}: the first line must be the header "
+                    raise FileInputError(p, f"{','.join(cells)[:60]!r}: a header names the columns "
                                             "angle_deg,deviation_um", lineno)
                 extra = [c for c in header if c not in ("angle_deg", "deviation_um")]
                 if extra:
@@ -204,26 +218,22 @@ def _read_csv(p: Path, text: str) -> list[tuple[int, float, float]]:
                          _number(p, lineno, "deviation_um", cells[idv])))
     except csv.Error as exc:
         raise FileInputError(p, f"cannot be read as CSV ({exc})", lineno + 1) from None
-    if header is None:
-        raise FileInputError(p, "the file is empty (a header angle_deg,deviation_um is required)")
     return rows
 
 
-def _read_plain(p: Path, text: str) -> list[tuple[int, float, float]]:
+def _read_plain(p: Path, lines: list[str]) -> list[tuple[int, float, float]]:
     rows = []
     started = False
-    for lineno, line in enumerate(text.splitlines(), start=1):
+    for lineno, line in enumerate(lines, start=1):
         s = line.strip()
-        if not s:
+        if not s or _comment(s):
             continue
         parts = s.replace(",", " ").replace(";", " ").replace("\t", " ").split()
         numeric = len(parts) >= 2 and all(_is_number(x) for x in parts[:2])
         if not started:
-            if s.startswith(("#", ";")) or not numeric:
+            if not numeric and not (";" in s and "," in s):
                 continue
             started = True
-        if s.startswith(("#", ";")):
-            continue
         if ";" in s and "," in s or (len(parts) == 4 and s.count(",") == 2):
             _decimal_comma(p, lineno, s)
         if len(parts) != 2:

@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import hashlib
 import json
+import re
 import tomllib
+from contextlib import contextmanager
 from dataclasses import fields
 from pathlib import Path
 from typing import Any, Iterable
@@ -119,8 +121,6 @@ def read_document(path_or_text: str | Path, field: str = "config") -> dict[str, 
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        import re
-
         match = re.search(r"\s*\(at line (\d+), column (\d+)\)", str(exc))
         if not match:
             raise FileInputError(where, f"is not valid TOML ({exc})") from None
@@ -133,7 +133,65 @@ def load_config(path_or_text: str | Path | None = None, extra_sections: Iterable
     system when None. Sections of later stages (``extra_sections``) are passed over."""
     if path_or_text is None:
         return System()
-    return system_from_document(read_document(path_or_text), extra_sections)
+    doc = read_document(path_or_text)
+    with errors_located(path_or_text):
+        return system_from_document(doc, extra_sections)
+
+
+@contextmanager
+def errors_located(path_or_text: str | Path):
+    """Within it, an input error about a key of the configuration file ``path_or_text`` reads
+    ``FILE: line N: key = value is not allowed: ...`` (the key's line, or its section's); TOML text given as
+    text keeps the error as it is."""
+    try:
+        yield
+    except FileInputError:
+        raise
+    except InvalidInputError as exc:
+        if _is_text(path_or_text):
+            raise
+        try:
+            text = Path(path_or_text).read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError):
+            raise exc from None
+        raise FileInputError(path_or_text, str(exc), key_line(text, exc.field)) from None
+
+
+_HEADER = re.compile(r"^\s*(\[\[?)\s*([^\]]+?)\s*\]\]?\s*(#.*)?$")
+_KEY = re.compile(r"^\s*([A-Za-z0-9_\"'-]+)\s*=")
+
+
+def key_line(text: str, field: str) -> int | None:
+    """The 1-based line of TOML ``text`` that sets the configuration key ``field`` (``limits.radial_limit_um``;
+    ``coupling.avoid[1].margin`` or ``coupling.avoid.margin`` for an array of tables, the first entry that sets
+    it when no index is given), else the line of its section's header, else None."""
+    m = re.match(r"^([A-Za-z_]+)\.([A-Za-z_]+)(?:\[(\d+)\])?(?:\.([A-Za-z_]+))?", str(field))
+    if not m:
+        return None
+    section, key, index, sub = m.groups()
+    index = None if index is None else int(index)
+    current, counts, section_line = None, {}, None
+    for n, line in enumerate(text.splitlines(), 1):
+        header = _HEADER.match(line)
+        if header:
+            name = re.sub(r"[\"'\s]", "", header.group(2))
+            if header.group(1) == "[[":
+                counts[name] = counts.get(name, -1) + 1
+                current = (name, counts[name])
+            else:
+                current = (name, None)
+            if name == section and section_line is None:
+                section_line = n
+            continue
+        found = _KEY.match(line)
+        if not found or current is None:
+            continue
+        name = found.group(1).strip("\"'")
+        if current == (section, None) and name == key:
+            return n
+        if sub is not None and current[0] == f"{section}.{key}" and index in (None, current[1]) and name == sub:
+            return n
+    return section_line
 
 
 def default_system() -> System:

@@ -61,6 +61,24 @@ def test_synthetic_profiles_recover_their_amplitudes(tmp_path, kind, sampling):
     assert np.all(np.abs(got[~big] - truth[~big]) < 1e-4)
 
 
+@pytest.mark.parametrize("suffix", [".csv", ".txt", ".dat", ""])
+def test_the_format_is_read_from_the_content_not_the_name(tmp_path, suffix):
+    """One reader: the same bytes give the same profile whatever the file's name ends with (a CSV that starts
+    with an instrument's comment line among them)."""
+    body = "\n".join(f"{a:.4f},{b:.8f}" for a, b in zip(TH, chatter(TH)))
+    variants = {"header": "angle_deg,deviation_um\n" + body,
+                "comment, header": "# exported 2026-12-17 by the rig\nangle_deg,deviation_um\n" + body,
+                "comment, reversed header": "# x\ndeviation_um,angle_deg\n" + "\n".join(
+                    f"{b:.8f},{a:.4f}" for a, b in zip(TH, chatter(TH))),
+                "two columns": "Roundness report\n; units deg um\n" + body.replace(",", "\t")}
+    for name, text in variants.items():
+        p = tmp_path / f"part{suffix}"
+        p.write_text(text + "\n")
+        prof = read_profile(p)
+        assert len(prof.angle_deg) == 3600, name
+        assert harmonic_amplitudes(prof, 12)[8] == pytest.approx(0.01, rel=1e-3), name
+
+
 def test_plain_instrument_export_is_read(tmp_path):
     p = tmp_path / "part.txt"
     p.write_text("Roundness report\n# probe 2 um\n; units: deg um\n" +
@@ -88,7 +106,8 @@ def test_gaussian_filter_follows_iso_16610_21():
 
 
 @pytest.mark.parametrize("body, suffix, needle", [
-    ("1.0,0.1\n2.0,0.2\n", ".csv", ": line 1: '1.0,0.1': the first line must be the header"),
+    ("angle_deg,deviation_nm\n1.0,0.1\n2.0,0.2\n", ".csv", ": line 1: 'angle_deg,deviation_nm': a header names the columns angle_deg,deviation_um"),
+    ("# exported\nangle,deviation\n1.0,0.1\n", ".txt", ": line 2: 'angle,deviation': a header names the columns"),
     ("angle_deg,deviation_um\n0,0.1\n1,nan\n", ".csv", ": line 3: deviation_um 'nan' must be a finite number"),
     ("angle_deg,deviation_um\n0,0.1\n1,abc\n", ".csv", ": line 3: deviation_um 'abc' is not a number"),
     ("angle_deg,deviation_um\n0,0.1\n90,0.2\n360,0.3\n", ".csv", ": line 4: angle 360 repeats an angle"),
@@ -190,7 +209,7 @@ def test_cli_exit_codes_and_csv(tmp_path, default_allocation):
     out = tmp_path / "res.csv"
     some = subprocess.run([WAVETOL, "check", str(parts), "--spec", str(sp), "--out", str(out), "--no-predict"],
                           capture_output=True, text=True)
-    assert some.returncode == 1 and "accepted: 1 of 2" in some.stdout
+    assert some.returncode == 1 and "accepted: 1 of 2" in some.stdout, some.stderr
     assert out.read_text().splitlines()[0] == "part,order,measured_um,allowed_um,margin_um,status,reason"
     (parts / "c.csv").write_text("1,2\n")
     bad = subprocess.run([WAVETOL, "check", str(parts), "--spec", str(sp)], capture_output=True, text=True)

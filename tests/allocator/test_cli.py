@@ -33,7 +33,7 @@ def test_help_lists_the_subcommands(launcher):
         proc = run("--help", check_rc=0)
     else:
         proc = subprocess.run([sys.executable, "-m", "allocator", "--help"], capture_output=True, text=True)
-        assert proc.returncode == 0
+        assert proc.returncode == 0, proc.stderr
     for sub in ("config", "simulate"):
         assert sub in proc.stdout
 

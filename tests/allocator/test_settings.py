@@ -77,3 +77,27 @@ def test_bad_settings_are_named(doc, needle):
     with pytest.raises(InvalidInputError) as info:
         settings_from_document(doc)
     assert needle in str(info.value) and "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize("body, line, start", [
+    ("[bearing]\nball_count = 0\n", 2, "bearing.ball_count = 0 is not allowed"),
+    ("[bearing]\nball_count = 8\n\n[limits]\naxial_limit_um = 0.002\nradial_limit_um = -1\n", 6,
+     "limits.radial_limit_um = -1.0 is not allowed"),
+    ("[limits]\nradial_limit_um = 0.02\n[[coupling.avoid]]\nfrequency_hz = 500\n[[coupling.avoid]]\n"
+     "frequency_hz = 600\nmargin = 3\n", 7, "coupling.avoid.margin = 3.0 is not allowed"),
+    ("[operation]\n# a comment\n  preload_per_ball_n = -5  # N\n", 3, "operation.preload_per_ball_n"),
+])
+def test_a_configuration_files_errors_name_the_file_and_line(tmp_path, body, line, start):
+    """README: a file's errors read ``FILE: line N: what is wrong``; the same TOML given as text names the key
+    alone."""
+    from allocator.config import load_case
+    from surrogate.errors import FileInputError
+
+    path = tmp_path / "case.toml"
+    path.write_text(body)
+    with pytest.raises(FileInputError) as info:
+        load_case(path)
+    assert str(info.value).startswith(f"{path}: line {line}: {start}"), str(info.value)
+    with pytest.raises(InvalidInputError) as info:
+        load_case(body)
+    assert str(info.value).startswith(start.split(" = ")[0])

@@ -322,6 +322,7 @@ def small_whole_spec():
     return build_spec(problem, result, check)
 
 
+@pytest.mark.slow  # full simulation of every part at once, 20-40 s: `pytest -m slow`
 def test_a_whole_bearing_spec_is_verified_with_every_part_wavy_at_once(small_whole_spec):
     """The random samples superpose the parts' exact steady states; the worst sample and the adversarial phases
     of every requirement are then run with all three parts wavy at once, and those runs decide. Radially they
@@ -629,6 +630,7 @@ def test_the_statistical_mode_allocates_the_whole_bearing(small_statistical):
     assert result.amplitudes_um[j] > worst[1].amplitudes_um[j]
 
 
+@pytest.mark.slow  # full simulation of every part at once, 20-40 s: `pytest -m slow`
 def test_a_statistical_whole_bearing_spec_is_verified_by_its_exceedance(small_statistical, tmp_path, capsys):
     """wavetol verify of a statistical whole-bearing spec: every part wavy, the exceedance of each limit over the
     random samples decides (and is printed)."""

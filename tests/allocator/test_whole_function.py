@@ -52,6 +52,7 @@ def test_a_part_within_its_table_is_accepted_by_function(small_spec, part):
         assert {"radial_rms", "axial_rms", "contact", "roundness"} <= labels
 
 
+@pytest.mark.slow  # full simulation of every part at once, 20-40 s: `pytest -m slow`
 def test_a_part_over_its_table_that_works_is_accepted_and_its_bearing_verified(small_spec, inner_checker):
     """Inner order 5 (no ball-pass line: held by contact alone) at 1.8 times its limit, the rest at 0.8: spec mode
     rejects the ring, function mode accepts it (the second maxim), and the bearing it makes with mates at their

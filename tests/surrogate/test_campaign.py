@@ -191,7 +191,7 @@ def test_ctrl_c_stops_cleanly_and_the_campaign_resumes(tmp_path):
                                         "command to resume"]
     before = len(ids(out))
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
-    assert res.returncode == 0 and f"({before} found on disk, {1080 - before} computed now)" in res.stdout
+    assert res.returncode == 0 and f"({before} found on disk, {1080 - before} computed now)" in res.stdout, res.stderr
     assert sorted(ids(out)) == list(range(1080))
 
 

@@ -295,6 +295,7 @@ def test_the_compiled_kernel_caches_under_the_wavetol_cache_not_in_the_package(t
             "simulate(System(), grid_runs([7], [1e-7], [5000 * RPM]))\n")
     env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
     env["WAVETOL_CACHE"] = str(tmp_path)
-    subprocess.run([sys.executable, "-c", code], check=True, env=env, timeout=300)
+    p = subprocess.run([sys.executable, "-c", code], env=env, timeout=300, capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
     assert list((tmp_path / "numba").rglob("*rk4_tables*.nbi"))
     assert not list(Path(surrogate.__file__).parent.rglob("*.nbi"))
