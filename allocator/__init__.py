@@ -27,7 +27,7 @@ _WHERE = {
     "Kind": ".combination", "CombinationRule": ".combination", "line_of": ".combination",
     "SolveResult": ".solvers", "solve": ".solvers",
     "Spec": ".spec", "OrderTolerance": ".spec", "SurrogateSource": ".spec",
-    "verify": ".verification", "sweep": ".sweeps", "Drawing": ".drawing", "DrawingBand": ".drawing",
+    "verify": ".verification", "sweep": ".sweeps", "plot_sweep": ".sweeps", "Drawing": ".drawing", "DrawingBand": ".drawing",
     "check": ".shopfloor.check", "PartResult": ".shopfloor.check", "read_profile": ".shopfloor.profiles",
     "harmonic_amplitudes": ".shopfloor.profiles", "summarise": ".shopfloor.check",
     "Profile": ".shopfloor.profiles", "select_processes": ".shopfloor.processes",

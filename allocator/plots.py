@@ -36,7 +36,12 @@ def _axes(ax, figsize, ncols=1):
     return ax
 
 
-def save_figure(fig, directory: str | Path, name: str, formats=FORMATS, dpi: int = 110) -> list[Path]:
+DPI = 110
+"""Resolution of the PNG figures [dots per inch]; :func:`figure` lays a figure out at this resolution, since text
+widths do not scale in proportion to it (hinting: a label 195 px wide at 100 dpi is 229 px at 110)."""
+
+
+def save_figure(fig, directory: str | Path, name: str, formats=FORMATS, dpi: int = DPI) -> list[Path]:
     """Save ``fig`` as ``directory/name.png`` and ``.svg``; returns the paths.
 
     A figure with a layout engine (constrained layout) is laid out once, for the first format, and the others
@@ -142,7 +147,7 @@ def figure(spec: Spec, name: str):
     if entry is None or (part and (base != "amplitudes" or part not in spec.parts)):
         raise ValueError(f"figure {name!r}: must be one of {', '.join(figure_names(spec))}")
     _, func, size, ncols, margins = entry
-    fig = Figure(figsize=size)
+    fig = Figure(figsize=size, dpi=DPI)
     FigureCanvasAgg(fig)
     ax = fig.subplots(1, ncols)
     import matplotlib
@@ -171,20 +176,59 @@ def _draw(spec: Spec, directory, tasks) -> list[Path]:
     return files
 
 
-def _readable_log_axis(ax, lo: float, hi: float) -> None:
-    """A log y axis from lo to hi with ticks at 1, 2 and 5 of each decade, printed as plain numbers."""
+def _readable_log_axis(ax, lo: float, hi: float, axis: str = "y") -> None:
+    """A log axis from lo to hi with ticks at 1, 2 and 5 of each decade (and 1.5, 3, 7 where it spans less than
+    one decade), printed as plain numbers, never as powers of ten."""
     from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
-    ax.set_yscale("log")
-    ax.set_ylim(lo, hi)
-    ax.yaxis.set_major_locator(LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
-    ax.yaxis.set_major_formatter(FuncFormatter(lambda y, _: f"{y:g}"))
-    ax.yaxis.set_minor_formatter(NullFormatter())
+    which = ax.yaxis if axis == "y" else ax.xaxis
+    (ax.set_yscale if axis == "y" else ax.set_xscale)("log")
+    (ax.set_ylim if axis == "y" else ax.set_xlim)(lo, hi)
+    subs = (1.0, 2.0, 5.0) if hi / lo > 10.0 else (1.0, 1.5, 2.0, 3.0, 5.0, 7.0)
+    which.set_major_locator(LogLocator(base=10.0, subs=subs))
+    which.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    which.set_minor_formatter(NullFormatter())
+
+
+def plain_log_ticks(ax, axis: str = "y") -> None:
+    """Plain numbers on a log axis already drawn (its limits kept): :func:`_readable_log_axis`."""
+    lo, hi = ax.get_ylim() if axis == "y" else ax.get_xlim()
+    _readable_log_axis(ax, lo, hi, axis)
+
+
+def band_words(source: str, frequency_hz: float) -> str:
+    """A coupled band as a person names it: ``natural radial mode 209.0 Hz``, ``571 Hz component`` (the spec's
+    ``coupling.avoid[0]`` is an identifier of the configuration, not a name)."""
+    if source.startswith("coupling.avoid"):
+        return f"{frequency_hz:.0f} Hz component"
+    return f"{source} {frequency_hz:.1f} Hz"
+
+
+KIND_WORDS = {"radial": "radial RMS", "axial": "axial RMS", "radial_velocity": "radial RMS velocity",
+              "axial_velocity": "axial RMS velocity"}
+
+
+def requirement_words(name: str) -> str:
+    """A constraint id in a few words, after its kind: ``radial@4000rpm`` -> ``at 4000 rpm``,
+    ``coupling:571.0Hz:l2:radial@4748rpm`` -> ``l = 2 radial line, 571 Hz band, 4748 rpm``."""
+    import re
+
+    m = re.fullmatch(r"([a-z_]+)@([\d.]+)rpm", name)
+    if m:
+        return f"at {float(m.group(2)):.0f} rpm"
+    m = re.fullmatch(r"coupling:([\d.]+)Hz:l(\d+):([a-z_]+)@([\d.]+)rpm", name)
+    if m:
+        return f"l = {m.group(2)} {m.group(3)} line, {float(m.group(1)):.0f} Hz band, {float(m.group(4)):.0f} rpm"
+    m = re.fullmatch(r"coupling:([\d.]+)Hz:(.+)@([\d.]+)rpm", name)
+    if m:
+        return f"{m.group(2).replace(':', ' ')} line, {float(m.group(1)):.0f} Hz band, {float(m.group(3)):.0f} rpm"
+    return name.replace("_", " ")
 
 
 def plot_amplitudes(spec: Spec, ax=None, part: str = "outer"):
     """Allowed amplitude per order [um] (log scale) beside the uniform equivalent and the process floor; bar
-    colour: the dominant binding kind, dots above a bar: every kind that binds it; x: forbidden order.
+    colour: the dominant binding kind; the strip along the top: every requirement that binds the order (one row
+    per kind); red outline and x at the bar's top: a forbidden order (FGC2).
 
     Returns the Axes.
     """
@@ -196,7 +240,10 @@ def plot_amplitudes(spec: Spec, ax=None, part: str = "outer"):
     orders = table.order_numbers
     amps = table.amplitudes_um
     colours = [KIND_COLOURS.get(o.binding[0] if o.binding else "roundness", "C0") for o in table.orders]
-    ax.bar(orders, amps, color=colours, edgecolor="k", linewidth=0.4)
+    forbidden = {f.order for f in table.forbidden_orders}
+    edges = ["red" if k in forbidden else "k" for k in orders]
+    widths = [1.8 if k in forbidden else 0.4 for k in orders]
+    ax.bar(orders, amps, color=colours, edgecolor=edges, linewidth=widths)
     routed = spec.process is not None and (part in spec.process.get("parts", {}) or
                                           ("parts" not in spec.process and part == "outer"))
     if routed:  # a process-aware spec: the route's capability x factor (a whole bearing's: per ring)
@@ -204,35 +251,40 @@ def plot_amplitudes(spec: Spec, ax=None, part: str = "outer"):
         floors = np.asarray(block["floors_um"], dtype=float)
     else:
         floors = np.array([spec.settings.process.floor(k) for k in orders])
-    lo = 10 ** math.floor(math.log10(min(floors.min(), amps.min()) * 0.6))
-    hi = 10 ** math.ceil(math.log10(amps.max() * 1.05)) * 1.0
-    _readable_log_axis(ax, lo, hi * 2.5)
-    dots: dict[str, list] = {}  # every binding kind, one dot each, above the bar: one artist per kind
-    for k, a, o in zip(orders, amps, table.orders):
-        for i, kind in enumerate(o.binding):
-            dots.setdefault(kind, []).append((k, a * 1.18 ** (i + 1)))
-    for kind, xy in dots.items():
-        x, y = zip(*xy)
-        ax.plot(x, y, "o", ls="none", ms=3.2, color=KIND_COLOURS.get(kind, "0.3"), mec="k", mew=0.3)
+    used = [k for k in KIND_COLOURS if any(k in o.binding for o in table.orders)]
     u = spec.uniform_equivalent_um
+    # the bars fill the axes up to the strip of binding kinds (rows of 5 % of the axes height each)
+    strip = 0.055 * len(used) + 0.02
+    top_data = max(float(amps.max()), u or 0.0) * 1.08
+    lo = 10 ** math.floor(math.log10(min(floors.min(), amps.min()) * 0.8))
+    hi = 10 ** (math.log10(lo) + (math.log10(top_data) - math.log10(lo)) / (1.0 - strip))
+    _readable_log_axis(ax, lo, hi)
+    strip_axes = ax.get_xaxis_transform()  # x in orders, y in axes fractions
+    for i, kind in enumerate(used):
+        y = 1.0 - 0.055 * (i + 0.5) - 0.01
+        ks = [k for k, o in zip(orders, table.orders) if kind in o.binding]
+        ax.plot(ks, [y] * len(ks), "s", ls="none", ms=4.2, color=KIND_COLOURS.get(kind, "0.3"), mec="k", mew=0.3,
+                transform=strip_axes, clip_on=False)
+    ax.axhline(10 ** (math.log10(lo) + (1.0 - strip) * (math.log10(hi) - math.log10(lo))), color="0.6", lw=0.6)
     handles = []
     if u:
         handles.append(ax.axhline(u, color="k", ls="--", lw=1, label=f"uniform equivalent {u:.4f} um"))
-    floor_label = (f"floor: {block['route']} x {spec.process['capability_factor']:g}" if routed
-                   else "process floor")
-    handles.append(ax.step(orders, floors, where="mid", color="0.35", lw=1.2, ls=":", label=floor_label)[0])
-    for f in table.forbidden_orders:
-        ax.annotate("x", (f.order, f.max_amplitude_um * 0.72), ha="center", va="top", color="red",
-                    fontsize=12, fontweight="bold")
+    floor_label = (f"route floors: {block['route']} x {spec.process['capability_factor']:g}" if routed
+                   else (f"process floor {floors[0]:.4g} um" if np.ptp(floors) == 0 else "process floors"))
+    handles.append(ax.step(orders, floors, where="mid", color="0.15", lw=1.5, ls="-.", label=floor_label)[0])
+    fk = [f.order for f in table.forbidden_orders]
+    if fk:
+        ax.plot(fk, [f.max_amplitude_um for f in table.forbidden_orders], "x", ls="none", color="red", ms=9, mew=2.2)
     ax.set_xlabel("waviness order k (undulations per revolution) [UPR]")
     ax.set_ylabel("allowed amplitude [um]")
     whose = PART_WORDS[part]
     ax.set_title("Order-resolved waviness tolerance" + (f": {whose}" if len(spec.parts) > 1 else ""))
-    used = {k for o in table.orders for k in o.binding}
-    handles += [Rectangle((0, 0), 1, 1, color=c, label=f"held by {k}") for k, c in KIND_COLOURS.items() if k in used]
-    handles += [Line2D([], [], ls="none", marker="o", ms=3.2, color="0.6", mec="k", mew=0.3,
-                       label="dots: every binding kind"),
-                Line2D([], [], ls="none", marker="$x$", ms=7, color="red", label="forbidden order (FGC2)")]
+    handles += [Rectangle((0, 0), 1, 1, color=KIND_COLOURS[k], label=f"held by {k}") for k in used]
+    handles += [Line2D([], [], ls="none", marker="s", ms=4.2, color="0.6", mec="k", mew=0.3,
+                       label="top strip: every requirement\nthat binds the order")]
+    if fk:
+        handles.append(Line2D([], [], ls="none", marker="x", ms=9, mew=2.2, color="red",
+                              label="forbidden order (FGC2),\nat its allowed amplitude"))
     ax.legend(handles=handles, fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     ax.set_xlim(min(orders) - 1, max(orders) + 1)
     ax.grid(True, axis="y", which="major", lw=0.3)
@@ -241,11 +293,14 @@ def plot_amplitudes(spec: Spec, ax=None, part: str = "outer"):
 
 def plot_campbell(spec: Spec, ax=None):
     """Ball-pass lines l Z f_c [Hz] against speed [rpm] (the l the spec checks), with natural and avoided
-    frequencies and their margins; dots: the coupling checks (red: the one that binds), diamonds: band edges.
+    frequencies and their margins; circles: the coupling checks (red: the one that binds), diamonds: where a
+    line enters or leaves a band.
 
     Returns the Axes.
     """
     ax = _axes(ax, (9, 5))
+    from matplotlib.lines import Line2D
+
     lines = spec.settings.coupling.lines
     bpfo_per_rpm = spec.bpfo_per_rpm
     lo, hi = spec.limits.speed_range_rpm
@@ -253,21 +308,25 @@ def plot_campbell(spec: Spec, ax=None):
     ax.axvspan(lo, hi, color="0.93", label="operating range")
     for l in range(1, lines + 1):
         ax.plot(s, l * bpfo_per_rpm * s, color="k", lw=1)
-        ax.annotate(f"l = {l} ({l} Z f_c)", (s[-1] * 0.995, l * bpfo_per_rpm * s[-1]), fontsize=8, va="top",
-                    ha="right")
+        # above its own line, at the right end: a line rising to the right stays below the label
+        ax.annotate(f"l = {l} ({l} Z f_c)", (s[-1], l * bpfo_per_rpm * s[-1]), xytext=(-6, 7),
+                    textcoords="offset points", fontsize=8, va="bottom", ha="right",
+                    bbox={"boxstyle": "square,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.85})
+    crossings = False
     for b in spec.forbidden_frequencies:
         colour = ("C3" if b.source.startswith("natural radial") else "C1" if b.source.startswith("natural axial")
                   else "C4")
         ax.axhspan(b.band_hz[0], b.band_hz[1], color=colour, alpha=0.3, lw=0)
         for edge in b.band_hz:
             ax.axhline(edge, color=colour, lw=0.6, ls="--")
-        ax.axhline(b.frequency_hz, color=colour, lw=1, label=f"{b.source} {b.frequency_hz:.1f} Hz "
+        ax.axhline(b.frequency_hz, color=colour, lw=1, label=f"{band_words(b.source, b.frequency_hz)} "
                    f"+/- {100 * (b.band_hz[1] / b.frequency_hz - 1):.0f} %")
         for l in range(1, lines + 1):  # where a checked line enters or leaves the band
             for edge in b.band_hz:
                 rpm = edge / (l * bpfo_per_rpm)
                 if lo <= rpm <= hi:
                     ax.plot(rpm, edge, "D", color=colour, ms=6, mec="k", mew=0.5, zorder=4)
+                    crossings = True
     part_lines = {}  # a whole-bearing spec: every other part's checked line, as frequency per rpm
     for c in spec.coupling_lines:
         if c.part_line and not c.part_line.startswith("outer"):
@@ -282,24 +341,37 @@ def plot_campbell(spec: Spec, ax=None):
         ax.plot(s, per_rpm * s, color=colour, lw=0.8, ls="--", label=label if i < 8 else None)
     part_lines.update(pair_lines)
     checks = sorted(spec.coupling_lines, key=lambda c: c.line_um / c.limit_um)
+    kinds = set()
     for binds in (False, True):  # the coupling checks, one artist for those that bind and one for the others
         xy = [(c.speed_rpm, c.frequency_hz) for c in checks if (c.line_um >= c.limit_um * 0.999) == binds]
         if xy:
             x, y = zip(*xy)
             ax.plot(x, y, "o", ls="none", color="r" if binds else "C4", ms=8 if binds else 4, mec="k", mew=0.5,
                     zorder=5 if binds else 3)
+            kinds.add(binds)
     if checks and checks[-1].line_um >= checks[-1].limit_um * 0.999:
         c = checks[-1]
-        ax.annotate(f"binding: l = {c.line} {c.direction} at {c.speed_rpm:.0f} rpm, {c.line_um * 1e3:.2f} nm",
-                    (c.speed_rpm, c.frequency_hz), xytext=(12, -18), textcoords="offset points", fontsize=8,
-                    color="r", arrowprops={"arrowstyle": "-", "color": "r", "lw": 0.6})
+        ax.annotate(f"binding: l = {c.line} {c.direction} line at {c.speed_rpm:.0f} rpm, {c.line_um:.4f} um",
+                    (c.speed_rpm, c.frequency_hz), xytext=(14, -22), textcoords="offset points", fontsize=8,
+                    color="r", arrowprops={"arrowstyle": "-", "color": "r", "lw": 0.6},
+                    bbox={"boxstyle": "square,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.85})
     ax.set_xlim(s[0], s[-1])
-    ax.set_ylim(0, max([lines * bpfo_per_rpm] + list(part_lines.values())) * s[-1] * 1.08)
+    ax.set_ylim(0, max([lines * bpfo_per_rpm] + list(part_lines.values())) * s[-1] * 1.12)
     ax.set_xlabel("shaft speed [rpm]")
     ax.set_ylabel("frequency [Hz]")
     ax.set_title("Campbell diagram: checked " + ("lines of every part" if part_lines else "ball-pass lines")
                  + ", natural and avoided frequencies")
-    ax.legend(fontsize=7, loc="upper left")
+    handles, _ = ax.get_legend_handles_labels()
+    if False in kinds:
+        handles.append(Line2D([], [], ls="none", marker="o", ms=4, color="C4", mec="k", mew=0.5,
+                              label="coupling check (a line in a band)"))
+    if True in kinds:
+        handles.append(Line2D([], [], ls="none", marker="o", ms=8, color="r", mec="k", mew=0.5,
+                              label="coupling check that binds"))
+    if crossings:
+        handles.append(Line2D([], [], ls="none", marker="D", ms=6, color="0.6", mec="k", mew=0.5,
+                              label="a line enters or leaves a band"))
+    ax.legend(handles=handles, fontsize=7, loc="upper left")
     ax.grid(True, lw=0.3)
     return ax
 
@@ -310,38 +382,47 @@ def plot_budget(spec: Spec, ax=None):
     ax1, ax2 = _axes(ax, (11, 4.2), ncols=2)
     kinds = list(spec.budget)
     used = [spec.budget[k].used for k in kinds]
-    ax1.barh(kinds, used, color=[KIND_COLOURS.get(k, "C0") for k in kinds])
+    labels = []
+    for k in kinds:  # what each requirement is, in words, beside its bar's name
+        item = spec.budget[k]
+        if k == "contact":
+            words = f"sum A_k {item.value:.3f} of {item.limit:.3f} um"
+        elif k == "roundness":
+            words = f"2 sum A_k {item.value:.3f} of {item.limit:.3f} um"
+        else:
+            words = requirement_words(item.constraint)
+        labels.append(f"{KIND_WORDS.get(k, k.replace('_', ' '))}\n{words}")
+    ax1.barh(range(len(kinds)), used, color=[KIND_COLOURS.get(k, "C0") for k in kinds])
+    ax1.set_yticks(range(len(kinds)), labels, fontsize=7.5)
     ax1.axvline(1.0, color="k", lw=1)
     ax1.set_xlabel("used / allowed [-]")
-    ax1.set_xlim(0, 2.6)
+    ax1.set_xlim(0, max(1.08, max(used) * 1.05))
     ax1.set_xticks([0, 0.25, 0.5, 0.75, 1.0])
     ax1.set_title("Budget used per requirement (worst case over speed)")
-    for y, (k, val) in enumerate(zip(kinds, used)):
-        item = spec.budget[k]
+    for y, val in enumerate(used):
         ax1.annotate(f"{100 * val:.0f} %", (0.02, y), va="center", fontsize=8, fontweight="bold",
                      color="white" if val > 0.2 else "k")
-        text = item.constraint
-        if k == "contact":  # the contact limit is not a vibration: say what it is
-            text += (f"\nsum of amplitudes {item.value:.3g} um of {item.limit:.3g} um\n"
-                     f"(= {spec.limits.contact_fraction:g} x preload deflection / cos a0)")
-        ax1.annotate(text, (min(val, 1.0) + 0.03, y), va="center", fontsize=7)
     sp = [p.speed_rpm for p in spec.predicted]
+    values = []
     for key, colour in (("radial", "C3"), ("axial", "C1")):
         vals = [getattr(p, f"{key}_rms_um") for p in spec.predicted]
         lim = [getattr(p, f"{key}_limit_um") for p in spec.predicted]
         ax2.plot(sp, vals, "o-", color=colour, ms=3, label=f"{key} RMS")
         ax2.plot(sp, lim, "--", color=colour, lw=1, label=f"{key} limit")
-    ax2.set_yscale("log")
+        values += vals + lim
+    positive = [v for v in values if v > 0]
+    if positive:  # the limits inside the frame, not on it
+        _readable_log_axis(ax2, min(positive) / 1.6, max(positive) * 1.6)
     ax2.set_xlabel("shaft speed [rpm]")
     ax2.set_ylabel("waviness-induced RMS [um]")
     ax2.set_title("Predicted vibration of the allowed spectrum")
-    ax2.legend(fontsize=8)
+    ax2.legend(fontsize=8, loc="best")
     ax2.grid(True, which="both", lw=0.3)
     return ax1, ax2
 
 
 FIGURES = (("amplitudes", plot_amplitudes, (10, 4.5), 1, {"left": 0.075, "bottom": 0.11, "top": 0.935}),
            ("campbell", plot_campbell, (9, 5), 1, {"left": 0.08, "right": 0.985, "bottom": 0.10, "top": 0.94}),
-           ("budget", plot_budget, (11, 4.2), 2, {"right": 0.99, "bottom": 0.115, "top": 0.93, "wspace": 0.18}))
+           ("budget", plot_budget, (11, 4.2), 2, {"right": 0.99, "bottom": 0.115, "top": 0.93, "wspace": 0.32}))
 """The figures of a spec: file name, plotting function, size [in], number of Axes and margins (figure
 fractions; :func:`figure` measures the amplitude figure's right and the budget's left one)."""

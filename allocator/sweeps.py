@@ -200,8 +200,12 @@ def _g(x) -> str:
 def plot_sweep(result: dict, axes=None):
     """Cost of both specs and the allowed amplitudes against the swept parameter; returns the two Axes.
 
-    ``axes``: a pair of matplotlib Axes to draw on (default: a new figure).
+    ``axes``: a pair of matplotlib Axes to draw on (default: a new figure). Where both specs cost the same (the
+    same route), the order-resolved curve is drawn on top of the wider, lighter uniform one, so both show; a
+    route is named where it changes.
     """
+    from .plots import plain_log_ticks
+
     if axes is None:
         from matplotlib.figure import Figure
 
@@ -211,23 +215,28 @@ def plot_sweep(result: dict, axes=None):
     ok = [r for r in result["rows"] if r["status"] == "optimal"]
     x = [r["value"] for r in ok]
     xlabel = AXIS_LABELS.get(result["param"], result["param"])
+    under = {"color": "C1", "lw": 5, "alpha": 0.35, "zorder": 2, "label": "uniform (conventional)"}
+    over = {"color": "C0", "lw": 1.4, "ms": 4, "zorder": 3, "label": "order-resolved spec"}
     if ok and "cost_per_good_part" in ok[0]:  # process terms: cost per good part of the routes chosen
-        ax1.step(x, [r["cost_per_good_part"] for r in ok], "o-", where="mid", label="order-resolved spec")
-        ax1.step(x, [r["uniform_cost_per_good_part"] or np.nan for r in ok], "s--", where="mid",
-                 label="uniform (conventional)")
-        for r in ok:
-            ax1.annotate(r["route"], (r["value"], r["cost_per_good_part"]), fontsize=6, rotation=30,
-                         xytext=(2, 4), textcoords="offset points")
+        ax1.step(x, [r["uniform_cost_per_good_part"] or np.nan for r in ok], "-", where="mid", **under)
+        ax1.step(x, [r["cost_per_good_part"] for r in ok], "o-", where="mid", **over)
+        previous = None
+        for n, r in enumerate(ok):  # the route where it changes (one label per run of equal routes)
+            if r["route"] != previous:
+                ax1.annotate(r["route"], (r["value"], r["cost_per_good_part"]), fontsize=7,
+                             xytext=(4, 6 if n % 2 == 0 else -12), textcoords="offset points",
+                             bbox={"boxstyle": "square,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.85})
+                previous = r["route"]
         ax1.set_ylabel("cost per good part [relative]")
     else:
-        ax1.plot(x, [r["cost"] for r in ok], "o-", label="order-resolved spec")
-        ax1.plot(x, [r["cost_uniform"] if r["cost_uniform"] else np.nan for r in ok], "s--",
-                 label="uniform (conventional)")
+        ax1.plot(x, [r["cost_uniform"] if r["cost_uniform"] else np.nan for r in ok], "-", **under)
+        ax1.plot(x, [r["cost"] for r in ok], "o-", **over)
         ax1.set_ylabel("manufacturing cost [relative]")
     ax1.set_xlabel(xlabel)
     ax1.set_yscale("log")
+    ax1.margins(y=0.15)
     ax1.set_title("Cost (Pareto front: cost against the limit)" if result["param"] in BOUND_PARAMS else "Cost")
-    ax1.legend(fontsize=8)
+    ax1.legend(fontsize=8, loc="best")
     ax1.grid(True, which="both", lw=0.3)
     orders = sorted({k for r in ok for k in r["amplitudes_um"]})
     n_forb = 0
@@ -236,17 +245,22 @@ def plot_sweep(result: dict, axes=None):
         ys = [r["amplitudes_um"].get(k, np.nan) for r in ok]
         if any(k in r["forbidden_orders"] for r in ok):
             ax2.plot(x, ys, styles[n_forb % len(styles)], lw=1.4, ms=5 - (n_forb % 2) * 2, mfc="none",
-                     color=f"C{n_forb % 10}", label=f"order {k}")
+                     color=f"C{n_forb % 10}", label=f"order {k}", zorder=3)
             n_forb += 1
         else:
-            ax2.plot(x, ys, "-", lw=0.6, color="0.7")
-    ax2.plot(x, [r["uniform_equivalent_um"] for r in ok], "k--", lw=1, label="uniform equivalent")
+            ax2.plot(x, ys, "-", lw=0.6, color="0.7", zorder=1)
+    ax2.plot(x, [r["uniform_equivalent_um"] for r in ok], "k--", lw=1, label="uniform equivalent", zorder=2)
+    ax2.plot([], [], "-", lw=0.6, color="0.7", label="other orders")
     ax2.set_yscale("log")
     ax2.set_xlabel(xlabel)
     ax2.set_ylabel("allowed amplitude [um]")
     ax2.set_title("Allowed amplitudes (colour: forbidden somewhere)", fontsize=10)
-    ax2.legend(fontsize=7)
+    entries = n_forb + 2  # beside the data, however many orders are forbidden somewhere
+    ax2.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0,
+               ncols=1 if entries <= 14 else 2)
     ax2.grid(True, which="both", lw=0.3)
+    for ax in (ax1, ax2):
+        plain_log_ticks(ax)
     return ax1, ax2
 
 

@@ -61,7 +61,7 @@ NOTEBOOKS = {
         new_markdown_cell("The ratios are large for the l = 1, 2 severe orders; higher l lines are far above both "
                           "natural frequencies (mass-controlled) and approach the Hertz second-order line of k = Z/2 "
                           "axially. The paper's 'most severe when BPF matches a natural frequency' is the resonance "
-                          "at 3670 rpm: try `speeds = [3670 * RPM]` above."),
+                          "at 3658 rpm: try `speeds = [3658 * RPM]` above."),
         new_markdown_cell("## The other parts: inner race and balls\n\n"
                           "The same rules for the other wavy parts (docs/model.md sections 4.5 and 4.6): inner-race "
                           "order k = lZ + 1 whirls forward at l Z f_i + f_s, k = lZ - 1 backward at l Z f_i - f_s, "
@@ -219,15 +219,9 @@ NOTEBOOKS = {
                           "allocation; the label is the route chosen for the order-resolved spec."),
         new_code_cell("values = np.linspace(0.01, 0.05, 3 if QUICK else 9)\n"
                       "res = allocator.sweep('radial_limit_um', values, process='auto')\n"
-                      "fig, ax = plt.subplots(figsize=(7, 4))\n"
-                      "ok = [r for r in res['rows'] if r['status'] == 'optimal']\n"
-                      "x = [r['value'] for r in ok]\n"
-                      "ax.step(x, [r['cost_per_good_part'] for r in ok], 'o-', where='mid', label='order-resolved spec')\n"
-                      "ax.step(x, [r['uniform_cost_per_good_part'] or np.nan for r in ok], 's--', where='mid', label='uniform spec')\n"
-                      "for r in ok:\n"
-                      "    ax.annotate(r['route'], (r['value'], r['cost_per_good_part']), fontsize=7, xytext=(3, 5), textcoords='offset points')\n"
-                      "ax.set_xlabel('radial RMS limit [um]'); ax.set_ylabel('cost per good part [relative]')\n"
-                      "ax.set_yscale('log'); ax.legend(); fig.tight_layout(); plt.show()"),
+                      "fig, axes = plt.subplots(1, 2, figsize=(12, 4.5), layout='constrained')\n"
+                      "allocator.plot_sweep(res, axes)  # the route named where it changes; both curves visible where they coincide\n"
+                      "plt.show()"),
     ],
     "04_accepting_measured_parts.ipynb": [
         new_markdown_cell("# 4. Accepting measured parts: the two maxims\n\n"
@@ -283,6 +277,8 @@ NOTEBOOKS = {
 
 for name, cells in NOTEBOOKS.items():
     nb = new_notebook(cells=cells)
+    for i, cell in enumerate(nb.cells):  # ids from the position: a rebuild changes only what changed
+        cell.id = f"cell-{i:02d}"
     nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
     nbformat.write(nb, HERE / name)
     print("wrote", HERE / name)

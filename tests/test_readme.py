@@ -128,3 +128,42 @@ def test_the_comparison_is_to_the_printed_precision():
 def test_the_readme_shows_the_main_job_and_its_refusals():
     commands = [c for _, c, _ in EXAMPLES]
     assert "wavetol allocate" in commands and "wavetol allocate --radial-limit-um 0.00001" in commands
+
+
+def _flags_of(command: str) -> set[str]:
+    from allocator.cli import build_parser
+
+    parser = build_parser()  # its help is the public record of its flags
+    import contextlib
+    import io
+
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.suppress(SystemExit):
+        parser.parse_args([command, "--help"])
+    return set(re.findall(r"(?m)^\s+(--[a-z][a-z-]*)", out.getvalue())) - {"--help"}
+
+
+def test_the_readme_flag_table_of_allocate_lists_every_flag():
+    text = README.read_text()
+    start = text.index("### `wavetol allocate` flags")
+    table = text[start:text.index("\n\n", text.index("|---|", start))]
+    listed = set(re.findall(r"(--[a-z][a-z-]*)", table))
+    missing = _flags_of("allocate") - listed
+    assert not missing, f"README's allocate flag table lacks {sorted(missing)}"
+
+
+def test_the_readme_layout_names_every_module():
+    text = README.read_text()
+    layout = text[text.index("## Layout"):]
+    layout = layout[:layout.index("```", layout.index("```") + 3)]
+    root = README.parent
+    missing = []
+    for package in ("surrogate", "allocator"):
+        for path in sorted((root / package).rglob("*.py")):
+            if path.name == "__init__.py" or path.name.startswith("_") and path.name != "__main__.py":
+                continue
+            if path.name == "__main__.py":
+                continue
+            if path.stem not in layout:
+                missing.append(str(path.relative_to(root)))
+    assert not missing, f"README's Layout section lacks {missing}"

@@ -75,8 +75,11 @@ def test_the_measured_margins_follow_the_words_of_the_spec(default_allocation):
             if name == "amplitudes":  # the legend beside the bars, wherever its width puts them
                 ax = fig.axes[0]
                 assert not ax.get_legend().get_window_extent(renderer).overlaps(ax.get_window_extent(renderer))
-        if name == "budget":  # "radial_velocity" is longer than "roundness"
-            assert long.axes[0].get_position().x0 > plain.axes[0].get_position().x0
+        if name == "budget":  # the margin is the widest requirement's words: measured, neither cut nor loose
+            for fig in (plain, long):
+                renderer = fig.canvas.get_renderer()
+                left = min(t.get_window_extent(renderer).x0 for t in fig.axes[0].get_yticklabels())
+                assert 0 <= left <= 3 * 8 * fig.dpi / 72, left
 
 
 def test_both_formats_share_one_layout_and_the_figure_keeps_its_engine(default_allocation, tmp_path):

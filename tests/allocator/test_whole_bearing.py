@@ -514,7 +514,7 @@ def test_a_stalled_limited_memory_hessian_hands_over_to_the_exact_one(monkeypatc
 def test_the_inner_race_radial_selection_orders_follow_the_radial_mode():
     """Inner orders 7 and 9 drive the same radial force ((Z/2) k_n C cos^2 alpha) on lines 8 f_i - f_s and
     8 f_i + f_s; the response is that force over the radial mode's dynamic stiffness, so order 9 responds less by
-    |1 - (f_9 / f_n)^2| / |1 - (f_7 / f_n)^2|: 7.3 at 4000 rpm, 3.8 at 5000, 3.2 at 6000 (f_n = 209.5 Hz)."""
+    |1 - (f_9 / f_n)^2| / |1 - (f_7 / f_n)^2|: 7.3 at 4000 rpm, 3.8 at 5000, 3.2 at 6000 (f_n = 209.0 Hz)."""
     from surrogate.builtin import builtin_surrogate
     from surrogate.physics.kinematics import frequencies
     from surrogate.physics.system import RPM
@@ -524,7 +524,7 @@ def test_the_inner_race_radial_selection_orders_follow_the_radial_mode():
     for rpm in (4000.0, 5000.0, 6000.0):
         f = frequencies(bearing, rpm * RPM)
         lines = {k: 8 * (f.shaft - f.cage) + s * f.shaft for k, s in ((7, -1), (9, +1))}
-        closed = abs(1 - (lines[9] / 209.5) ** 2) / abs(1 - (lines[7] / 209.5) ** 2)
+        closed = abs(1 - (lines[9] / 209.0) ** 2) / abs(1 - (lines[7] / 209.0) ** 2)
         s7, s9 = (inner.sensitivity(k, rpm)["radial_rms"] for k in (7, 9))
         assert s7 / s9 == pytest.approx(closed, rel=0.1), rpm
 

@@ -142,7 +142,7 @@ def test_radial_response_peaks_where_bpfo_meets_the_radial_natural_frequency(tab
     f_n = sim.natural_frequencies()["radial"]
     bpfo_per_rpm = frequencies(table1.bearing, RPM).bpfo
     predicted = f_n / bpfo_per_rpm
-    assert predicted == pytest.approx(3670.0, rel=0.005), "docs/model.md section 4: near 3670 rpm"
+    assert predicted == pytest.approx(3658.0, rel=1e-3), "docs/model.md section 4.3: 209.0 Hz / BPFO per rpm = 3658 rpm"
     assert peak_rpm == pytest.approx(predicted, abs=15.0)  # the speed grid is 10 rpm; damping shifts it < 0.3 %
     # zeta = 0.05: 10 x static at resonance, 5.9 x at 0.926 omega_n (3400 rpm): the peak stands 1.7 x above it
     assert rms.max() > 1.5 * rms[0] and rms.max() > 1.5 * rms[-1]
