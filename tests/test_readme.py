@@ -85,6 +85,7 @@ def match_block(expected: list[str], actual: list[str]) -> str | None:
     number of lines left out (so a block that does not start or end with ``...`` shows the first or last lines
     printed); else what differs."""
     want = [_norm(w) for w in expected if w.strip()]
+    actual = [a for a in actual if a.strip()]  # blank lines separate, they do not count
     starts = [0] if not want or want[0].strip() != "..." else list(range(len(actual) + 1))
 
     def fits(i: int, at: int) -> bool:
@@ -133,14 +134,8 @@ def test_the_readme_shows_the_main_job_and_its_refusals():
 def _flags_of(command: str) -> set[str]:
     from allocator.cli import build_parser
 
-    parser = build_parser()  # its help is the public record of its flags
-    import contextlib
-    import io
-
-    out = io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.suppress(SystemExit):
-        parser.parse_args([command, "--help"])
-    return set(re.findall(r"(?m)^\s+(--[a-z][a-z-]*)", out.getvalue())) - {"--help"}
+    flags = build_parser().commands[command].flags
+    return {f for a in flags for f in a.option_strings if f.startswith("--")} - {"--help"}
 
 
 def test_the_readme_flag_table_of_allocate_lists_every_flag():

@@ -34,7 +34,7 @@ def build_parser() -> Parser:
     simulation.add_parsers(sub)
     allocation.add_parsers(sub)
     shopfloor.add_parsers(sub)
-    for name, command in sub.choices.items():
+    for name, command in parser.commands.items():
         command.epilog = f"exit status: {EXIT_STATUS.get(name, EXIT_STATUS[None])}"
     return parser
 

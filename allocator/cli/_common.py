@@ -42,10 +42,38 @@ what the user wrote, in the config file)."""
 
 
 class Parser(argparse.ArgumentParser):
-    """argparse with one-line errors (exit 2)."""
+    """argparse with one-line errors (exit 2) that keeps a record of what it was given: ``flags``, the actions
+    its ``add_argument`` returned, and ``commands``, the parser of each command added through
+    :meth:`add_subparsers` (what the help and the tests read, without argparse's internals)."""
+
+    def __init__(self, *args, **kwargs):
+        self.flags: list[argparse.Action] = []  # before argparse's own __init__, which adds --help
+        self.commands: dict[str, Parser] = {}
+        super().__init__(*args, **kwargs)
+
+    def add_argument(self, *args, **kwargs):
+        action = super().add_argument(*args, **kwargs)
+        self.flags.append(action)
+        return action
+
+    def add_subparsers(self, **kwargs):
+        return _Commands(self, super().add_subparsers(**kwargs))
 
     def error(self, message):  # noqa: D401 - argparse API
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+
+
+class _Commands:
+    """What :meth:`Parser.add_subparsers` returns: ``add_parser`` as argparse's, each new parser recorded in
+    the parent's ``commands``."""
+
+    def __init__(self, parent: Parser, action):
+        self._parent, self._action = parent, action
+
+    def add_parser(self, name: str, **kwargs) -> "Parser":
+        parser = self._action.add_parser(name, **kwargs)
+        self._parent.commands[name] = parser
+        return parser
 
 
 def add_spec_argument(p) -> None:

@@ -13,16 +13,14 @@ UNIT_SUFFIXES = {"-um": "[um]", "-rpm": "[rpm]", "-hz": "[Hz]", "-mm-s": "[mm/s]
 
 
 def _commands():
-    parser = build_parser()
-    sub = next(a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction")
-    return sub.choices
+    return build_parser().commands
 
 
 @pytest.mark.parametrize("name", list(_commands()))
 def test_every_flag_states_its_default_and_unit_and_every_command_its_exit_codes(name):
     command = _commands()[name]
     assert re.search(r"exit status: 0 .*2 bad input", command.format_help().replace("\n", " ")) or name == "config"
-    for action in command._actions:
+    for action in command.flags:
         if not action.option_strings or action.dest == "help" or action.nargs == 0:
             continue  # switches are off unless given
         flag = action.option_strings[0]
@@ -37,7 +35,7 @@ def test_one_flag_name_per_quantity_across_commands():
     """A quantity is spelt the same in every command (campaign's plural spellings stay as aliases)."""
     seen = {}
     for command in _commands().values():
-        for action in command._actions:
+        for action in command.flags:
             if action.option_strings:
                 seen.setdefault(action.dest, set()).add(action.option_strings[0])
     assert seen["amplitudes_um"] | seen.get("amplitude_um", set()) == {"--amplitude-um"}
