@@ -147,7 +147,9 @@ def test_cli_process_flags(tmp_path):
     ok = subprocess.run([WAVETOL, "allocate", "--process", "lapping", "--no-plots", "--out", str(tmp_path)],
                         capture_output=True, text=True)
     assert ok.returncode == 0, ok.stderr
-    assert ok.stdout.strip().splitlines()[-1].startswith("process: order-resolved spec by lapping")
+    lines = ok.stdout.strip().splitlines()  # the comparison in process terms, once, before the files written
+    assert [ln for ln in lines if ln.startswith("process:")] == [lines[-2]] and lines[-1].startswith("wrote ")
+    assert lines[-2].startswith("process: order-resolved spec by lapping")
     doc = json.loads((tmp_path / "spec.json").read_text())
     assert doc["process"]["route"] == "lapping" and math.isclose(doc["process"]["capability_factor"], 1.33)
 
