@@ -152,7 +152,7 @@ class LinearResponse:
         import casadi as ca
 
         gains = [self.gain(order, rpm, name) for order, rpm, name in rows]
-        return ca.DM(gains) * a[list(columns)]
+        return ca.DM(gains) * ca.vec(a[list(columns)])  # (a column also for a single order)
 
     @classmethod
     def of_surrogate(cls, surrogate: WavinessSurrogate, rpms=None) -> "LinearResponse":

@@ -451,4 +451,5 @@ def comparison_line(doc: dict) -> str:
     if cheaper:
         c = min(cheaper, key=lambda r: (_excess(r["reason"]), -r["route_cost"]))
         why = f"; no cheaper route holds the function ({c['route']}: {_short(c['reason'])})"
-    return head + tail + f": {100 * saving:.4f} % cheaper" + why
+    shown = 100 * saving if abs(100 * saving) >= 5e-5 else 0.0  # (round-off: never "-0.0000 %")
+    return head + tail + f": {shown:.4f} % cheaper" + why

@@ -483,7 +483,8 @@ class WavinessSurrogate:
 
         if not rows:
             return ca.MX(0, 1) if isinstance(amplitudes_um, ca.MX) else ca.SX(0, 1)
-        return self._fixed_speed_outputs(ca.log(amplitudes_um)[list(columns)], rows)
+        # ca.vec: indexing a 1 x 1 MX (a single order) by a list gives a row; every row here is a column entry
+        return self._fixed_speed_outputs(ca.vec(ca.log(amplitudes_um)[list(columns)]), rows)
 
     def _fixed_speed_outputs(self, u, rows):
         """Outputs [um] of ``rows`` = (order, rpm, output) at log-amplitudes ``u`` (a CasADi scalar shared by every

@@ -201,3 +201,21 @@ def test_the_evaluator_reuses_ipopts_jacobian_and_the_constraints_come_alone(bui
         np.testing.assert_allclose(d2, d1, rtol=1e-10, atol=1e-13)
         assert f2.item() == pytest.approx(f1.item(), rel=1e-14)
         np.testing.assert_allclose(problem.constraint_values()(a), g1.ravel(), rtol=1e-12, atol=1e-15)
+
+
+@pytest.mark.parametrize("orders", [(9,), (1,), (8,)])
+def test_a_single_order_is_a_problem_like_any_other(builtin, orders):
+    """One order is a valid allocation (it ended in a CasADi dimension error: indexing a 1 x 1 MX by a list gives a
+    row): both solvers agree, and the order sits where its binding requirement is met exactly."""
+    settings = with_overrides(Settings(), orders=orders)
+    problem = AllocationProblem(System(), builtin, settings)
+    ipopt, check = solve(problem)
+    convex = solve_clarabel(problem)
+    assert ipopt.success and convex.success and len(ipopt.amplitudes_um) == 1
+    assert check["within_tolerance"]
+    np.testing.assert_allclose(ipopt.amplitudes_um, convex.amplitudes_um, rtol=1e-3)  # one order: linear enough
+    g = problem.constraint_values()(ipopt.amplitudes_um)
+    ub = problem.upper_bounds()
+    at_bound = ipopt.upper_active[0] or ipopt.lower_active[0]
+    assert at_bound or np.max(g / ub) == pytest.approx(1.0, abs=1e-6)  # a requirement binds, else a bound
+    assert np.all(g <= ub)
