@@ -1,9 +1,16 @@
-"""Parsing of the list and range flags of the command line (``1-25``, ``7,9,15-17``, ``0.05,0.1``)."""
+"""Parsing of the numbers a person types on the command line: single values, lists and ranges (``1-25``,
+``7,9,15-17``, ``0.05,0.1``, ``start:stop:count``).
+
+Every number is a plain decimal number (:func:`surrogate._validate.parse_number`): ``0_02`` (Python's float()
+reads 2.0), ``0,02`` where one value is expected, ``nan`` and ``inf`` are refused naming the flag, never read as
+another number.
+"""
 
 from __future__ import annotations
 
-import math
+import argparse
 
+from surrogate._validate import INTEGER_RULE, NUMBER_RULE, parse_integer, parse_number
 from surrogate.errors import InvalidInputError
 
 MAX_ITEMS = 100_000
@@ -34,12 +41,9 @@ def float_list(flag: str, text: str, lo: float | None = None, lo_open: bool = Fa
     """Finite floats from a comma-separated list, each above ``lo`` (strictly when ``lo_open``)."""
     out = []
     for item in _items(flag, text):
-        try:
-            v = float(item)
-        except ValueError:
-            raise InvalidInputError(flag, text, f"'{item}' is not a number; give a comma-separated list") from None
-        if not math.isfinite(v):
-            raise InvalidInputError(flag, text, f"'{item}' is not finite")
+        v = parse_number(item)
+        if v is None:
+            raise InvalidInputError(flag, text, f"'{item}' is not {NUMBER_RULE}; a list is comma-separated")
         if lo is not None and (v <= lo if lo_open else v < lo):
             raise InvalidInputError(flag, text, f"every value must be {'>' if lo_open else '>='} {lo:g} (got {v:g})")
         out.append(v)
@@ -54,10 +58,33 @@ def _items(flag: str, text: str) -> list[str]:
 
 
 def _int(flag: str, s: str, text: str) -> int:
-    try:
-        return int(s)
-    except ValueError:
-        raise InvalidInputError(flag, text, f"'{s}' is not an integer; use e.g. 1-25 or 7,9,15-17") from None
+    v = parse_integer(s)
+    if v is None:
+        raise InvalidInputError(flag, text, f"'{s.strip()}' is not {INTEGER_RULE}; use e.g. 1-25 or 7,9,15-17")
+    return v
+
+
+def number(flag: str, text: str, lo: float | None = None, lo_open: bool = False) -> float:
+    """One number (not a list: ``571,5`` is refused, not read as 571)."""
+    if "," in str(text):
+        raise InvalidInputError(flag, text, f"must be one number, {NUMBER_RULE}")
+    return float_list(flag, text, lo=lo, lo_open=lo_open)[0]
+
+
+def strict_float(text: str) -> float:
+    """argparse ``type`` of a number flag: :data:`NUMBER_RULE`, or a one-line usage error."""
+    v = parse_number(text)
+    if v is None:
+        raise argparse.ArgumentTypeError(f"{text!r} is not {NUMBER_RULE}")
+    return v
+
+
+def strict_int(text: str) -> int:
+    """argparse ``type`` of an integer flag: :data:`INTEGER_RULE`, or a one-line usage error."""
+    v = parse_integer(text)
+    if v is None:
+        raise argparse.ArgumentTypeError(f"{text!r} is not {INTEGER_RULE}")
+    return v
 
 
 def grid(flag: str, text: str, spacing: str, lo: float = 0.0) -> list[float]:
@@ -75,11 +102,10 @@ def grid(flag: str, text: str, spacing: str, lo: float = 0.0) -> list[float]:
         spacing = parts[3]
         if spacing not in ("lin", "log"):
             raise InvalidInputError(flag, text, f"spacing '{spacing}' must be lin or log")
-    start, stop = (float_list(flag, p, lo=lo, lo_open=True)[0] for p in parts[:2])
-    try:
-        count = int(parts[2])
-    except ValueError:
-        raise InvalidInputError(flag, text, f"count '{parts[2]}' must be an integer >= 1") from None
+    start, stop = (number(flag, p, lo=lo, lo_open=True) for p in parts[:2])
+    count = parse_integer(parts[2])
+    if count is None:
+        raise InvalidInputError(flag, text, f"count '{parts[2]}' must be an integer >= 1")
     if count < 1 or count > MAX_ITEMS:
         raise InvalidInputError(flag, text, f"count must lie in [1, {MAX_ITEMS}]")
     if count == 1:

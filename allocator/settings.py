@@ -263,10 +263,12 @@ def _part_roundness(value) -> tuple[tuple[str, float], ...]:
                                                "limits.roundness_limit_um)")
         if part in out:
             raise InvalidInputError(key, part, "must not repeat a part")
-        try:
-            val = v.real(f"{key}.{part}", float(um) if isinstance(um, str) else um)
-        except ValueError:
-            raise InvalidInputError(f"{key}.{part}", um, "must be a number [um]") from None
+        if isinstance(um, str):
+            number = v.parse_number(um)
+            if number is None:
+                raise InvalidInputError(f"{key}.{part}", um, f"must be {v.NUMBER_RULE} [um]")
+            um = number
+        val = v.real(f"{key}.{part}", um)
         _check(key, val, f"{key}.{part}")
         out[part] = val
     return tuple((p, out[p]) for p in PARTS if p in out)

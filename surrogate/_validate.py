@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import re
 
 from .errors import InvalidInputError
 
@@ -69,3 +70,26 @@ def _tidy(value: float) -> float | int:
     if isinstance(value, numbers.Integral):
         return int(value)
     return float(f"{value:.12g}")
+
+
+_PLAIN_NUMBER = re.compile(r"[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?")
+_PLAIN_INTEGER = re.compile(r"[+-]?\d+")
+NUMBER_RULE = "a plain decimal number (digits, one decimal point, an optional exponent: 0.02, 2e-2; no underscores, " \
+              "no decimal commas, finite)"
+INTEGER_RULE = "a plain integer (digits only: 1000, not 1_000 or 1e3)"
+
+
+def parse_number(text: str) -> float | None:
+    """The finite float a person typed as ``text``, or None when it is not a plain decimal number: Python's own
+    float() reads ``0_02`` as 2.0 and accepts ``nan`` and ``inf``, which no user means as a limit."""
+    s = str(text).strip()
+    if not _PLAIN_NUMBER.fullmatch(s):
+        return None
+    v = float(s)
+    return v if math.isfinite(v) else None
+
+
+def parse_integer(text: str) -> int | None:
+    """The int a person typed as ``text``, or None when it is not digits with an optional sign."""
+    s = str(text).strip()
+    return int(s) if _PLAIN_INTEGER.fullmatch(s) else None

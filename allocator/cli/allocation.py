@@ -44,7 +44,7 @@ def add_limit_flags(p) -> None:
         default = defaults[section].get(name)
         shown = "none" if default is None else ("[] (the range)" if default == [] else f"{default:.6g}"
                                                 if isinstance(default, float) else str(default))
-        p.add_argument(flag, dest=key.replace(".", "__"), type=kind if kind in (float, int) else str,
+        p.add_argument(flag, dest=key.replace(".", "__"), type={float: parsing.strict_float, int: parsing.strict_int}.get(kind, str),
                        metavar="LIST" if kind == "orders" else ("N" if kind is int else "X"),
                        help=f"{meaning} (default: {key} of --config; built in {shown})")
 
@@ -102,7 +102,7 @@ def add_parsers(sub):
                    help="worst: every limit holds for every phase combination; statistical: for at least "
                         "--yield of parts with random phases (default: limits.combination of --config; built in "
                         "worst)")
-    p.add_argument("--yield", dest="yield_target", type=float, metavar="P",
+    p.add_argument("--yield", dest="yield_target", type=parsing.strict_float, metavar="P",
                    help="statistical mode: fraction of parts that must meet every limit [-] (default: "
                         "limits.yield_target of --config; built in 0.9973)")
     p.add_argument("--process", metavar="ROUTE",
@@ -113,7 +113,7 @@ def add_parsers(sub):
                         "(default: none, the cost model alone)")
     p.add_argument("--catalog", metavar="FILE",
                    help="process catalog TOML for --process (default: the built-in, illustrative one)")
-    p.add_argument("--capability-factor", type=float, default=1.33, metavar="F",
+    p.add_argument("--capability-factor", type=parsing.strict_float, default=1.33, metavar="F",
                    help="margin of the spec over what the route makes, 1 to 10 [-] (default 1.33)")
     p.add_argument("--solver", choices=("ipopt", "clarabel"), default="ipopt",
                    help="ipopt (nonlinear surrogate, cross-checked by clarabel) or clarabel (convex variant) "
@@ -122,7 +122,7 @@ def add_parsers(sub):
     p.add_argument("--drawing", action="store_true",
                    help="also print the spec for the drawing (UPR bands, limits rounded down to --resolution-um, "
                         "checked again) and write drawing.csv")
-    p.add_argument("--resolution-um", type=float, default=0.001, metavar="R",
+    p.add_argument("--resolution-um", type=parsing.strict_float, default=0.001, metavar="R",
                    help="instrument resolution for --drawing [um] (default 0.001)")
     p.add_argument("--no-plots", action="store_true", help="write spec.json and spec.csv only (default: the "
                                                              "figures too, as PNG)")
@@ -138,8 +138,8 @@ def add_parsers(sub):
                                    "search the phases adversarially, and compare with the limits and coupling "
                                    "lines. Exit 0 passed, 1 failed, 2 bad input.")
     add_spec_argument(p)
-    p.add_argument("--samples", type=int, default=50, metavar="N", help="random-phase profiles (default 50)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the phases (default 0)")
+    p.add_argument("--samples", type=parsing.strict_int, default=50, metavar="N", help="random-phase profiles (default 50)")
+    p.add_argument("--seed", type=parsing.strict_int, default=0, help="seed of the phases (default 0)")
     p.add_argument("--no-adversarial", action="store_true",
                    help="skip the adversarial phase search (random phases only)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
@@ -157,7 +157,7 @@ def add_parsers(sub):
     p.add_argument("--process", metavar="ROUTE", help="process-aware points ('auto' or a route, as for allocate): "
                    "plots the cost per good part of both specs (default: none, the cost model alone)")
     p.add_argument("--catalog", metavar="FILE", help="process catalog TOML for --process (default: built-in)")
-    p.add_argument("--capability-factor", type=float, default=1.33, metavar="F",
+    p.add_argument("--capability-factor", type=parsing.strict_float, default=1.33, metavar="F",
                    help="margin over the route's capability, 1 to 10 [-] (default 1.33)")
     p.add_argument("--out", default="wavetol-out", metavar="DIR", help="output directory (default ./wavetol-out)")
     p.add_argument("--json", action="store_true", help="print the sweep as JSON")
@@ -279,13 +279,16 @@ def _allocate(args, figures) -> int:
         parts = args.speed_rpm.split(":")
         if len(parts) not in (2, 3):
             raise InvalidInputError("--speed-rpm", args.speed_rpm, "must be min:max or min:max:points")
-        lo, hi = (parsing.float_list("--speed-rpm", x, lo=0.0, lo_open=True)[0] for x in parts[:2])
+        lo, hi = (parsing.number("--speed-rpm", x, lo=0.0, lo_open=True) for x in parts[:2])
         if hi < lo:
             raise InvalidInputError("--speed-rpm", args.speed_rpm, "max must not be below min")
         changes["speed_range_rpm"] = (lo, hi)
         changes["speeds_rpm"] = ()
         if len(parts) == 3:
-            changes["speed_points"] = parsing.int_list("--speed-rpm", parts[2], lo=1, hi=1000)[0]
+            points = parsing.int_list("--speed-rpm", parts[2], lo=1, hi=1000)
+            if len(points) != 1 or "-" in parts[2]:
+                raise InvalidInputError("--speed-rpm", args.speed_rpm, "the number of points must be one integer")
+            changes["speed_points"] = points[0]
     settings = with_overrides(settings, **changes)
     if args.avoid_hz:
         bands = []
@@ -293,8 +296,8 @@ def _allocate(args, figures) -> int:
             if item.strip().lower() == "none":
                 continue
             f, _, m = item.partition(":")
-            freq = parsing.float_list("--avoid-hz", f, lo=0.0, lo_open=True)[0]
-            margin = parsing.float_list("--avoid-hz", m, lo=0.0)[0] if m else 0.05
+            freq = parsing.number("--avoid-hz", f, lo=0.0, lo_open=True)
+            margin = parsing.number("--avoid-hz", m, lo=0.0) if m else 0.05
             if margin >= 1:
                 raise InvalidInputError("--avoid-hz", item, "margin must lie in [0, 1)")
             bands.append(AvoidBand(freq, margin))

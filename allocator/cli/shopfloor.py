@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 
+from .. import parsing
 from ._common import EXIT_FAILURE, add_spec_argument, build_progress, print_json, report, write_text
 
 
@@ -21,9 +22,9 @@ def add_parsers(sub):
                         "over the operating range (accepts every part that works; the first check of a spec "
                         "simulates its phasors once, cached; a part of a whole-bearing spec: its amplitudes at "
                         "their worst phases, with the other parts at their allowed amplitudes)")
-    p.add_argument("--cutoff-upr", type=float, metavar="UPR",
+    p.add_argument("--cutoff-upr", type=parsing.strict_float, metavar="UPR",
                    help="ISO 16610-21 Gaussian filter cut-off [UPR], e.g. 50 (default: no filter)")
-    p.add_argument("--uncertainty-um", type=float, default=0.0, metavar="U",
+    p.add_argument("--uncertainty-um", type=parsing.strict_float, default=0.0, metavar="U",
                    help="measurement uncertainty [um] (ISO 14253-1): accept only within limit - U (default 0)")
     p.add_argument("--units", choices=("um", "nm", "mm"), default="um",
                    help="unit of the deviation column of instrument exports (default um)")

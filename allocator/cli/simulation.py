@@ -32,7 +32,7 @@ def add_parsers(sub):
     p.add_argument("--race", choices=("outer", "inner", "ball"), default="outer",
                    help="wavy part: outer or inner race, or the balls (every ball the same spectrum, independent "
                         "random phases drawn with --ball-seed; default outer)")
-    p.add_argument("--ball-seed", type=int, default=0, metavar="S",
+    p.add_argument("--ball-seed", type=parsing.strict_int, default=0, metavar="S",
                    help="seed of the balls' random phases, --race ball (default 0)")
     p.add_argument("--ball-pattern", choices=BALL_PATTERNS,
                    help="--race ball: the balls' phases as one of the patterns that bound every phase set, "
@@ -64,11 +64,11 @@ def add_parsers(sub):
     p.add_argument("--ball-pattern", choices=BALL_PATTERNS,
                    help="balls: the phase pattern every run's balls carry: in_phase bounds the axial line, forward "
                         "and backward the two whirls (docs/model.md 4.5; no default: needed with --race ball)")
-    p.add_argument("--holdout", type=int, default=0, metavar="N",
+    p.add_argument("--holdout", type=parsing.strict_int, default=0, metavar="N",
                    help="add N random off-grid runs for validating a surrogate (default 0)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the hold-out draw (default 0)")
+    p.add_argument("--seed", type=parsing.strict_int, default=0, help="seed of the hold-out draw (default 0)")
     p.add_argument("--out", required=True, metavar="DIR", help="campaign directory (created, or resumed)")
-    p.add_argument("--workers", type=int, default=None, metavar="N", help="worker processes (default: all cores)")
+    p.add_argument("--workers", type=parsing.strict_int, default=None, metavar="N", help="worker processes (default: all cores)")
     p.add_argument("--executor", choices=("local", "dask"), default="local",
                    help="local process pool, or a dask.distributed cluster (default local)")
     p.add_argument("--scheduler", metavar="ADDRESS",

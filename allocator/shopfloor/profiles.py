@@ -11,11 +11,13 @@ from __future__ import annotations
 
 import csv
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from surrogate._validate import parse_number
 from surrogate.errors import FileInputError, InvalidInputError
 
 ALPHA = math.sqrt(math.log(2.0) / math.pi)
@@ -131,10 +133,15 @@ def _read_text(p: Path) -> str:
         raise FileInputError(p, f"cannot be read ({exc.strerror})") from None
 
 
+_NOT_PLAIN = re.compile(r"[^0-9eE+\-.,\s]")
+
+
 def _fast_csv(text: str):
     """Vectorised read of a well-formed ``angle_deg,deviation_um`` file; None sends it to the careful parser."""
     head, _, body = text.partition("\n")
     if [c.strip().lower() for c in head.split(",")] != ["angle_deg", "deviation_um"] or not body.strip():
+        return None
+    if _NOT_PLAIN.search(body):  # numpy reads 1_000 and other digits too: the careful parser names the line
         return None
     try:
         data = np.array(body.replace(",", " ").split(), dtype=float)
@@ -170,13 +177,16 @@ def _checked_profile(p: Path, angles: np.ndarray, devs: np.ndarray, line_of, uni
 
 
 def _number(p: Path, line: int, what: str, s: str) -> float:
+    v = parse_number(s)
+    if v is not None:
+        return v
     try:
-        v = float(s)
+        float(s)
     except ValueError:
         raise FileInputError(p, f"{what} {s[:40]!r} is not a number", line) from None
-    if not math.isfinite(v):
-        raise FileInputError(p, f"{what} {s[:40]!r} must be a finite number (NaN or infinity found)", line)
-    return v
+    if "_" in s:
+        raise FileInputError(p, f"{what} {s[:40]!r} holds an underscore; write plain digits (1000, not 1_000)", line)
+    raise FileInputError(p, f"{what} {s[:40]!r} must be a finite number (NaN or infinity found)", line)
 
 
 def _decimal_comma(p: Path, line: int, text: str) -> None:
@@ -245,7 +255,7 @@ def _read_plain(p: Path, lines: list[str]) -> list[tuple[int, float, float]]:
 
 def _is_number(s: str) -> bool:
     try:
-        float(s)
+        float(s)  # (any spelling: what is not plain is refused by _number, naming its line)
     except ValueError:
         return False
     return True

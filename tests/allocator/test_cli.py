@@ -104,9 +104,9 @@ def _write_config(tmp_path):
 @pytest.mark.parametrize("args, needle", [
     (["simulate", "--orders", "9-2"], "--orders = '9-2'"),
     (["simulate", "--orders", "0"], "--orders"),
-    (["simulate", "--orders", "a,b"], "not an integer"),
+    (["simulate", "--orders", "a,b"], "is not a plain integer"),
     (["simulate", "--amplitude-um", "-0.1"], "--amplitude-um"),
-    (["simulate", "--amplitude-um", "nan"], "not finite"),
+    (["simulate", "--amplitude-um", "nan"], "is not a plain decimal number"),
     (["simulate", "--speed-rpm", "0"], "--speed-rpm"),
     (["simulate", "--race", "middle"], "--race"),
     (["simulate", "--config", "/no/such.toml"], "file not found"),
@@ -151,3 +151,33 @@ def test_a_reader_that_goes_away_is_not_an_error():
                         "| head -c 10"],
                        capture_output=True, text=True, timeout=300)
     assert p.returncode == 0 and p.stderr == "", p.stderr
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["--radial-limit-um", "0_02"], "'0_02' is not a plain decimal number"),  # float() reads 2.0
+    (["--radial-limit-um", "nan"], "'nan' is not a plain decimal number"),
+    (["--radial-limit-um", "0,02"], "'0,02' is not a plain decimal number"),
+    (["--speed-rpm", "4000,5:6000"], "--speed-rpm = '4000,5' is not allowed: must be one number"),
+    (["--speed-rpm", "4000:6000:5,6"], "the number of points must be one integer"),
+    (["--avoid-hz", "571,5"], "--avoid-hz = '571,5' is not allowed: must be one number"),
+    (["--coupling-lines", "1_0"], "'1_0' is not a plain integer"),
+    (["--capability-factor", "1.3_3"], "'1.3_3' is not a plain decimal number"),
+])
+def test_numbers_are_read_as_typed_or_refused(args, needle, tmp_path):
+    """A number a person types is a plain decimal number: one Python's float() would read otherwise (0_02 is 2.0,
+    a 100 times looser limit), a list where one value belongs, NaN: refused in one line, never misread."""
+    proc = run("allocate", "--no-plots", "--out", str(tmp_path), *args)
+    assert proc.returncode == 2, proc.stdout
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0], proc.stderr
+    assert not (tmp_path / "spec.json").exists()
+
+
+def test_a_profile_number_with_an_underscore_is_named_with_its_line(tmp_path):
+    from allocator.shopfloor.profiles import read_profile
+    from surrogate.errors import FileInputError
+
+    p = tmp_path / "part.csv"
+    p.write_text("angle_deg,deviation_um\n0,0.001\n1,1_000\n")
+    with pytest.raises(FileInputError, match=r"line 3: deviation_um '1_000' holds an underscore"):
+        read_profile(p)
