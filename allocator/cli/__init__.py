@@ -15,7 +15,7 @@ import sys
 from surrogate.errors import InvalidInputError, SolverError, WavetolError
 
 from . import allocation, shopfloor, simulation
-from ._common import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_USAGE, Parser, in_flag_words
+from ._common import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_USAGE, Parser, in_flag_words, refuse_outputs_over_inputs
 
 __all__ = ["main", "build_parser"]
 
@@ -77,6 +77,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         with warnings.catch_warnings():
             warnings.showwarning = one_line
+            refuse_outputs_over_inputs(args.command, args)
             return int(args.func(args) or 0)
     except InvalidInputError as exc:
         print(f"{prog}: error: {in_flag_words(exc, argv)}", file=sys.stderr)

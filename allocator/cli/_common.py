@@ -190,3 +190,65 @@ def use_file_backend() -> None:
     import matplotlib
 
     matplotlib.use("Agg")
+
+
+INPUT_FLAGS = (("config", "--config"), ("surrogate", "--surrogate"), ("catalog", "--catalog"), ("spec", "--spec"),
+               ("campaign", "--campaign"), ("part_surrogate", "--part-surrogate"), ("profiles", "PROFILE"))
+"""The arguments that name files a command reads (a folder: every file in it)."""
+
+DIRECTORY_OUTPUTS = {
+    "allocate": ("spec.json", "spec.csv", "drawing.csv") + tuple(
+        f"{n}.{e}" for n in ("amplitudes", "campbell", "budget", "amplitudes_inner", "amplitudes_ball")
+        for e in ("png", "svg")),
+    "sweep": ("sweep.csv", "sweep.json", "sweep.png", "sweep.svg"),
+}
+"""The files a command with an output directory writes there (each may also be set aside as ``NAME.stale``)."""
+
+
+def _input_paths(args) -> list[tuple[str, Path]]:
+    out = []
+    for attr, flag in INPUT_FLAGS:
+        value = getattr(args, attr, None)
+        if not value:
+            continue
+        for item in value if isinstance(value, (list, tuple)) else [value]:
+            text = str(item)
+            if attr == "part_surrogate" and "=" in text:
+                text = text.partition("=")[2]
+            if text.strip():
+                out.append((flag, Path(text.strip())))
+    return out
+
+
+def _same(a: Path, b: Path) -> bool:
+    try:
+        return a.resolve() == b.resolve() or (a.exists() and b.exists() and os.path.samefile(a, b))
+    except OSError:
+        return False
+
+
+def refuse_outputs_over_inputs(command: str, args) -> None:
+    """Refuse, before anything is computed, an output that would replace or land inside one of the command's
+    inputs: ``check part.csv --spec spec.json --out spec.json`` replaced the spec with the results, ``train
+    --campaign camp --out camp/manifest.json`` the campaign's manifest. Paths are compared resolved (links and
+    ``..`` followed, hard links by inode)."""
+    out = getattr(args, "out", None)
+    if out is None or command == "campaign":  # a campaign's --out is its directory, created or resumed
+        return
+    out = Path(str(out))
+    names = DIRECTORY_OUTPUTS.get(command)
+    written = [out / n for n in names] + [out / f"{n}.stale" for n in names] if names else [out]
+    for flag, path in _input_paths(args):
+        for w in written:
+            if _same(w, path):
+                raise InvalidInputError("--out", str(args.out), f"would replace {flag} {path} (an input of this "
+                                        "command): write the output elsewhere")
+            try:
+                inside = path.is_dir() and w.resolve().is_relative_to(path.resolve())
+            except OSError:
+                inside = False
+            # a folder of profiles is read whole (a results CSV there would be read as a part next time); in
+            # any other folder read (a campaign's) a new file may go, an existing one is not replaced
+            if inside and (flag == "PROFILE" or w.exists()):
+                raise InvalidInputError("--out", str(args.out), f"lies inside {flag} {path}, which this command "
+                                        "reads: write the output elsewhere")

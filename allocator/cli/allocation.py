@@ -9,7 +9,7 @@ from pathlib import Path
 from surrogate.errors import InvalidInputError
 
 from .. import parsing
-from ._common import (EXIT_FAILURE, add_spec_argument, build_progress, json_text, print_json, progress_bar, report,
+from ._common import (DIRECTORY_OUTPUTS, EXIT_FAILURE, add_spec_argument, build_progress, json_text, print_json, progress_bar, report,
                       use_file_backend, write_text)
 
 
@@ -335,9 +335,7 @@ def _allocate(args, figures) -> int:
     return 0
 
 
-RESULT_FILES = ("spec.json", "spec.csv", "drawing.csv") + tuple(
-    f"{n}.{e}" for n in ("amplitudes", "campbell", "budget", "amplitudes_inner", "amplitudes_ball")
-    for e in ("png", "svg"))
+RESULT_FILES = DIRECTORY_OUTPUTS["allocate"]
 
 
 def set_aside_earlier_results(directory, keep=()) -> list[Path]:

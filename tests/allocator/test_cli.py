@@ -181,3 +181,38 @@ def test_a_profile_number_with_an_underscore_is_named_with_its_line(tmp_path):
     p.write_text("angle_deg,deviation_um\n0,0.001\n1,1_000\n")
     with pytest.raises(FileInputError, match=r"line 3: deviation_um '1_000' holds an underscore"):
         read_profile(p)
+
+
+def test_an_output_never_replaces_an_input(tmp_path, default_allocation):
+    """check --out spec.json replaced the spec, --out part.csv the profile, train --out camp/manifest.json the
+    campaign's manifest: each is refused before anything is written, the inputs byte for byte as they were."""
+    import numpy as np
+
+    spec = default_allocation[0]
+    sp = tmp_path / "spec.json"
+    spec.save(sp)
+    part = tmp_path / "part.csv"
+    th = np.arange(360.0)
+    part.write_text("angle_deg,deviation_um\n" + "\n".join(f"{a},{0.001 * np.sin(np.radians(3 * a)):.6f}"
+                                                          for a in th) + "\n")
+    (tmp_path / "link.json").symlink_to(sp)
+    camp = tmp_path / "camp"
+    camp.mkdir()
+    (camp / "manifest.json").write_text("{}")
+    cfg = tmp_path / "case.toml"
+    cfg.write_text("[limits]\nradial_limit_um = 0.02\n")
+    before = {p: p.read_bytes() for p in (sp, part, camp / "manifest.json", cfg)}
+    cases = [
+        (["check", str(part), "--spec", str(sp), "--out", str(sp)], "would replace --spec"),
+        (["check", str(part), "--spec", str(sp), "--out", str(part)], "would replace PROFILE"),
+        (["check", str(part), "--spec", str(sp), "--out", str(tmp_path / "link.json")], "would replace --spec"),
+        (["check", str(tmp_path), "--spec", str(sp), "--out", str(tmp_path / "results.csv")], "lies inside PROFILE"),
+        (["train", "--campaign", str(camp), "--out", str(camp / "manifest.json")], "lies inside --campaign"),
+        (["simulate", "--config", str(cfg), "--out", str(cfg)], "would replace --config"),
+        (["allocate", "--config", str(tmp_path / "spec.json"), "--out", str(tmp_path)], "would replace --config"),
+    ]
+    for args, needle in cases:
+        proc = run(*args)
+        assert proc.returncode == 2 and needle in proc.stderr and len(proc.stderr.strip().splitlines()) == 1, \
+            (args, proc.stderr)
+    assert {p: p.read_bytes() for p in before} == before
