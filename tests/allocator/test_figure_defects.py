@@ -190,7 +190,7 @@ def test_the_sweep_figures_have_no_defect():
     from allocator.sweeps import plot_sweep, sweep
 
     for kwargs in ({}, {"process": "auto"}):
-        res = sweep("radial_limit_um", list(np.linspace(0.006, 0.05, 5)), **kwargs)
+        res = sweep("radial_limit_um", [0.006, 0.017, 0.03, 0.05], **kwargs)  # infeasible, lapping, honing
         fig = Figure(figsize=(12, 4.5), layout="constrained")
         plot_sweep(res, fig.subplots(1, 2))
         assert defects(fig) == [], kwargs

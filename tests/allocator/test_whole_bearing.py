@@ -408,7 +408,7 @@ def test_balls_of_a_finer_grade_take_their_own_roundness_limit():
 @pytest.mark.parametrize("value, needle", [
     ("outer=0.5", "must name inner or ball"), ("rollers=0.5", "must name inner or ball"),
     ("ball=-1", "part_roundness_um.ball = -1.0 is not allowed"), ("ball", "PART=UM"),
-    ("ball=x", "must be a number"), ({"ball": 0.2, "inner": 0.4, "extra": 1}, "must name inner or ball")])
+    ("ball=x", "must be a plain decimal number"), ({"ball": 0.2, "inner": 0.4, "extra": 1}, "must name inner or ball")])
 def test_bad_part_roundness_limits_are_refused_by_name(value, needle):
     with pytest.raises(InvalidInputError, match=needle):
         with_overrides(Settings(), parts=PARTS, part_roundness_um=value)
@@ -718,6 +718,7 @@ def test_a_what_if_sweep_follows_the_whole_bearing():
     assert one["rows"][0]["cost"] < costs[0]  # the outer race alone costs less than the whole bearing
 
 
+@pytest.mark.slow  # five real surrogate builds, 20 s: `pytest -m slow` (the outer race's build stays in the default suite)
 def test_a_whole_bearing_of_another_bearing_builds_its_part_surrogates(tmp_path, monkeypatch):
     """A 7-ball bearing (orders 2-9, 4900-5100 rpm): every part's surrogate is built and cached like the outer
     race's, the allocation runs, and a later job on the spec finds them in the cache (no campaign again)."""
