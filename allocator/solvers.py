@@ -515,10 +515,9 @@ class CrossCheckWarning(UserWarning):
 CROSS_CHECK_TOLERANCE = 0.10
 """The largest relative difference per order between the IPOPT spec and the convex (Clarabel) solution that the
 cross-check accepts. The convex variant takes the surrogate's small-amplitude sensitivities and intermodulation
-as a fixed point, so the two differ by the surrogate's nonlinearity at the allowed amplitudes: 3 % on the
-built-in case, 46 % at a radial limit of 0.01 um, where orders 7 and 9 sit on their floors and intermodulation
-of the other orders takes most of the radial budget. Beyond the tolerance the cross-check warns
-(:class:`allocator.CrossCheckWarning`): the spec then rests on the nonlinear surrogate alone."""
+as a fixed point, so the two differ by the surrogate's nonlinearity at the allowed amplitudes, which grows where
+intermodulation takes much of a budget (docs/model.md section 7, with figures). Beyond the tolerance the
+cross-check warns (:class:`allocator.CrossCheckWarning`): the spec then rests on the nonlinear surrogate alone."""
 
 YIELD_CROSS_CHECK_TOLERANCE = 1e-3
 """The largest relative difference of the spec yields (IPOPT against Clarabel) a route's cross-check accepts."""

@@ -102,12 +102,13 @@ def test_a_prepared_call_is_sent_once_and_runs_here_in_serial_mode(monkeypatch):
 
 def test_figures_drawn_beside_a_process_that_drew_before_are_intact(default_allocation, tmp_path):
     """Fonts opened before a fork must not be read by both processes (glyphs corrupted, 'FT_Load_Glyph failed'):
-    a process that drew the forbidden-order marker (mathtext) draws the figures beside itself, again and again,
-    byte-equal to the figures drawn in one process."""
+    a process that drew a figure draws the figures beside itself, again and again, byte-equal to the figures
+    drawn in one process (matplotlib empties its font cache in a forked child; the figures use no mathtext, whose
+    own cache of fonts it does not empty)."""
     from allocator.plots import figure, write_figures
 
     spec = default_allocation[0]
-    figure(spec, "amplitudes").savefig(tmp_path / "before.png")  # fonts and the mathtext cache filled here
+    figure(spec, "amplitudes").savefig(tmp_path / "before.png")  # fonts opened here
     files = [write_figures(spec, tmp_path / f"beside{i}") for i in range(3)]
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("WAVETOL_SERIAL", "1")

@@ -102,3 +102,19 @@ def test_both_formats_share_one_layout_and_the_figure_keeps_its_engine(default_a
     width_pt = float(re.search(r'width="([\d.]+)pt"', svg.read_text()).group(1))
     assert width_pt == 720.0 and png.read_bytes()[:4] == b"\x89PNG"
     assert ">Order-resolved waviness tolerance</text>" in svg.read_text()
+
+
+def test_the_figures_use_no_mathtext(default_allocation):
+    """A forked child must not read fonts its parent opened: matplotlib empties its font cache after a fork, not
+    mathtext's, so no figure text or marker of a spec may be mathtext (``$...$``)."""
+    from matplotlib.text import Text
+
+    from allocator.plots import FIGURES, figure
+
+    spec = default_allocation[0]
+    for name, *_ in FIGURES:
+        fig = figure(spec, name)
+        fig.canvas.draw()
+        texts = [t.get_text() for t in fig.findobj(Text)]
+        markers = [str(ln.get_marker()) for ax in fig.axes for ln in ax.lines]
+        assert not [t for t in texts + markers if t.count("$") >= 2], name
