@@ -216,3 +216,15 @@ def test_an_output_never_replaces_an_input(tmp_path, default_allocation):
         assert proc.returncode == 2 and needle in proc.stderr and len(proc.stderr.strip().splitlines()) == 1, \
             (args, proc.stderr)
     assert {p: p.read_bytes() for p in before} == before
+
+
+def test_the_simulate_table_keeps_its_columns_with_several_parts():
+    """--also names the race 'outer+inner': the race column widens, every value stays under its heading."""
+    proc = run("simulate", "--orders", "7", "--speed-rpm", "5000", "--also", "inner=8:0.02", check_rc=0)
+    lines = proc.stdout.splitlines()
+    head = next(ln for ln in lines if ln.startswith("order"))
+    row = next(ln for ln in lines if ln.strip().startswith("7 "))
+    assert len(row.split()) == len(head.split())
+    for name in ("race", "radial_rms_um", "axial_rms_um", "lost"):  # right-aligned: value and heading end together
+        end = head.index(name) + len(name)
+        assert row[end - 1] != " " and (end == len(row) or row[end] == " "), (name, head, row)
