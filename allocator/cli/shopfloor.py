@@ -90,6 +90,10 @@ def cmd_check(args) -> int:
     return 0 if summary["rejected"] == 0 else EXIT_FAILURE
 
 
+def _num(value, width: int) -> str:
+    return f"{'-':>{width}}" if value is None else f"{value:>{width}.4f}"
+
+
 def _print_check(args, results, summary) -> None:
     if len(results) == 1:
         r = results[0]
@@ -98,16 +102,17 @@ def _print_check(args, results, summary) -> None:
         width = 22 if r.mode == "function" else 9
         print(f"{head:>{width}} {value:>11} {'allowed':>10} {'margin':>10} status  reason")
         for row in r.rows:
-            print(f"{str(row['order']):>{width}} {row['measured_um']:>11.4f} {row['allowed_um']:>10.4f} "
-                  f"{row['margin_um']:>10.4f} {row['status']:>6}  {row['reason']}")
+            print(f"{str(row['order']):>{width}} {_num(row['measured_um'], 11)} {row['allowed_um']:>10.4f} "
+                  f"{_num(row['margin_um'], 10)} {row['status']:>6}  {row['reason']}")
     for r in results:
         fails = [x for x in r.rows if x["status"] == "FAIL"]
         if r.mode == "function":
-            worst = max((x for x in r.rows), key=lambda x: x["measured_um"] / x["allowed_um"])
+            measured = [x for x in r.rows if x["measured_um"] is not None]
+            worst = max(measured, key=lambda x: x["measured_um"] / x["allowed_um"]) if measured else None
             detail = ", ".join(f"{x['order']}: {x['measured_um']:.4g} > {x['allowed_um']:.4g}" for x in fails[:5])
             verdict = "ACCEPT" if r.accepted else "REJECT"
             print(f"{r.part}: {verdict}" + (f" ({detail})" if fails else
-                                              f" (closest: {worst['order']} at "
+                                              "" if worst is None else f" (closest: {worst['order']} at "
                                               f"{100 * worst['measured_um'] / worst['allowed_um']:.0f} % of its "
                                               "limit)")
                   + (f"; unchecked orders {r.unchecked_orders}" if r.unchecked_orders else ""))
@@ -116,7 +121,9 @@ def _print_check(args, results, summary) -> None:
                          for k, v in r.predicted.items())
         detail = ", ".join(f"{x['order']}: {x['measured_um']:.4f} > {x['allowed_um']:.4f}" for x in fails[:5])
         print(f"{r.part}: {'PASS' if r.passed else 'FAIL'}" + (f" ({detail})" if fails else "")
-              + (f"; predicted {pred}" if pred else ""))
+              + (f"; predicted {pred}" if pred else "")
+              + (f"; {len(r.unchecked_orders)} orders not resolved by the {r.coverage_deg:.1f} deg measured "
+                 "(not accepted on them)" if r.unchecked_orders else ""))
     cut = f"Gaussian filter {args.cutoff_upr:g} UPR" if args.cutoff_upr else "no filter"
     whole = bool(results) and (results[0].function or {}).get("phases") == "worst case"
     if args.accept == "function" and whole:
@@ -137,7 +144,10 @@ def _print_check(args, results, summary) -> None:
     if summary["rejecting_orders"]:
         print("orders rejecting parts most often: " + ", ".join(
             f"{x['order']} ({x['parts']})" for x in summary["rejecting_orders"][:8]))
-    if args.accept == "spec" and summary["rejected"]:
+    if any(r.unchecked_orders and r.coverage_deg < 360.0 for r in results):
+        print("a part measured over a partial arc is not accepted on the orders the arc does not resolve: "
+              "measure the whole circle")
+    elif args.accept == "spec" and summary["rejected"]:
         print("a part rejected here may still work: --accept function judges it by its own predicted vibration")
 
 

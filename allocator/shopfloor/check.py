@@ -26,8 +26,8 @@ import numpy as np
 from surrogate.errors import InvalidInputError
 
 from ..spec import Spec, as_spec
-from .profiles import (ALPHA, Profile, gaussian_transmission, harmonic_amplitudes, harmonic_coefficients,
-                       peak_to_valley)
+from .profiles import (ALPHA, RESOLVE_VARIANCE, Profile, gaussian_transmission, harmonic_amplitudes,
+                       harmonic_coefficients, peak_to_valley, resolved_orders)
 
 RESULT_COLUMNS = ["part", "order", "measured_um", "allowed_um", "margin_um", "status", "reason"]
 MODES = ("spec", "function")
@@ -53,6 +53,12 @@ def _plausible(profile: Profile, allowed) -> None:
         raise InvalidInputError(profile.name, f"deviations spanning {ptp:.3g} um",
                                 "are far below any instrument's resolution: a profile written in mm? give "
                                 "units = 'mm'")
+
+
+def _unresolved(profile: Profile, top: int) -> list[int]:
+    """The orders 2..top a profile's sampling does not resolve (:func:`resolved_orders`; order 1 is centring)."""
+    resolved = resolved_orders(profile, top)
+    return [k for k in range(2, top + 1) if not resolved[k - 1]]
 
 
 def _top_order(profile: Profile) -> int:
@@ -134,6 +140,8 @@ def minimum_cutoff_upr(top_order: int) -> float:
 
 class SpecChecker:
     """Checks profiles against one spec (builds the vibration evaluator once)."""
+
+    mode = "spec"
 
     def __init__(self, spec: Spec, cutoff_upr: float | None = None, predict: bool = True,
                  uncertainty_um: float = 0.0, part: str = "outer"):
@@ -220,10 +228,32 @@ class SpecChecker:
 
     def check(self, profile: Profile) -> PartResult:
         """The verdict on one profile (spec mode): every order it resolves is checked, those outside the spec's
-        orders against the spec's largest-order limit, each limit shrunk by the measurement uncertainty."""
+        orders against the spec's largest-order limit, each limit shrunk by the measurement uncertainty. An order
+        the sampling does not resolve (a partial arc: :func:`resolved_orders`) is unchecked, and the part is not
+        accepted on it."""
         self._plausible(profile)
-        amps_all = harmonic_amplitudes(profile, max(self.max_order, _top_order(profile)), self.cutoff)
+        top = max(self.max_order, _top_order(profile))
+        unresolved = _unresolved(profile, top)
+        if unresolved:
+            return self.unresolved_result(profile, unresolved)
+        amps_all = harmonic_amplitudes(profile, top, self.cutoff)
         return self._check_amplitudes(profile, amps_all)
+
+    def unresolved_result(self, profile: Profile, unresolved: list[int], mode: str | None = None) -> PartResult:
+        """The verdict on a profile whose sampling does not resolve ``unresolved`` orders: not accepted, every
+        requirement that depends on them unchecked (no number is stated for what was not measured)."""
+        why = (f"not resolved by the {profile.coverage_deg:.1f} deg measured: its harmonic is not told apart from "
+               f"the others (least-squares variance above {RESOLVE_VARIANCE:g} x a full circle's)")
+        rows = [{"part": profile.name, "order": k, "measured_um": None, "allowed_um": float(a),
+                 "margin_um": None, "status": "UNCHECKED", "reason": why}
+                for k, a in zip(self.orders, self.allowed) if k in set(unresolved)]
+        rows.append({"part": profile.name, "order": "roundness", "measured_um": None,
+                     "allowed_um": float(self.table.roundness_tolerance_um), "margin_um": None,
+                     "status": "UNCHECKED", "reason": "FGC1 roundness: the arc measured does not give the whole "
+                                                     "profile"})
+        return PartResult(profile.name, rows, float("nan"), float(self.table.roundness_tolerance_um), {},
+                          mode=mode or self.mode, unchecked_orders=list(unresolved), uncertainty_um=self.uncertainty,
+                          cutoff_upr=self.cutoff, coverage_deg=profile.coverage_deg)
 
     def _check_amplitudes(self, profile: Profile, amps_all: np.ndarray) -> PartResult:
         measured = amps_all[np.array(self.orders) - 1]
@@ -254,9 +284,15 @@ class FunctionModeChecker(SpecChecker):
 
         self.function = FunctionChecker(spec, model=model, uncertainty_um=self.uncertainty, progress=progress)
 
+    mode = "function"
+
     def check(self, profile: Profile) -> PartResult:
         self._plausible(profile)
-        coef = harmonic_coefficients(profile, max(self.max_order, _top_order(profile)), self.cutoff)
+        top = max(self.max_order, _top_order(profile))
+        unresolved = _unresolved(profile, top)
+        if unresolved:
+            return self.unresolved_result(profile, unresolved)
+        coef = harmonic_coefficients(profile, top, self.cutoff)
         return self.check_coefficients(profile, coef)
 
     def check_coefficients(self, profile: Profile, coef: np.ndarray) -> PartResult:
@@ -398,9 +434,14 @@ def results_csv(results: list[PartResult]) -> str:
     for r in results:
         for row in r.rows:
             w.writerow({**row, "part": text_cell(row["part"]), "reason": text_cell(row["reason"]),
-                        "measured_um": f"{row['measured_um']:.6g}", "allowed_um": f"{row['allowed_um']:.6g}",
-                        "margin_um": f"{row['margin_um']:.6g}"})
+                        "measured_um": _cell(row["measured_um"]), "allowed_um": _cell(row["allowed_um"]),
+                        "margin_um": _cell(row["margin_um"])})
     return buf.getvalue()
+
+
+def _cell(value) -> str:
+    """A number cell: empty for a value not measured (never ``nan``)."""
+    return "" if value is None else f"{value:.6g}"
 
 
 FORMULA_STARTS = ("=", "+", "-", "@", "\t", "\r")

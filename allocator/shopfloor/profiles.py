@@ -80,7 +80,7 @@ def read_profile(path: str | Path, units: str = "um", partial: bool = False) -> 
 
     ``units``: the unit of the deviations (``um``, ``nm`` or ``mm``), converted to micrometres. A profile that does
     not go all the way round is refused unless ``partial`` (its harmonics are then fitted by least squares over
-    the arc measured, and orders whose wavelength exceeds the arc are not resolved). Angles that all lie within
+    the arc measured; :func:`resolved_orders` tells which of them the arc determines). Angles that all lie within
     0 to 2 pi are refused as radians.
 
     Raises
@@ -309,6 +309,43 @@ def harmonic_coefficients(profile: Profile, max_order: int, cutoff_upr: float | 
     if cutoff_upr is not None:
         coef = coef * gaussian_transmission(k, cutoff_upr)
     return coef
+
+
+RESOLVE_VARIANCE = 4.0
+"""An order is resolved by a least-squares fit of uneven or partial sampling when the variance of its two
+coefficients is at most this many times what the same number of points spread evenly over the whole circle gives
+(2 sigma^2 / n each): its standard error at most twice a full measurement's. On an arc short of the circle the
+harmonics are nearly collinear (of 2K harmonics, about 2K x arc / 360 are well determined): over 345 deg with
+orders to 60 the variance of every order is 10^3-10^4 times the full circle's, and a part's order 9 read 0.00425
+um where it is 0.00549. Such an order is not measured, whatever number the fit gives."""
+
+_RESOLUTION_CACHE: dict = {}
+
+
+def resolved_orders(profile: Profile, max_order: int) -> np.ndarray:
+    """True for each order k = 1..max_order (index k - 1) whose harmonic the profile's sampling determines
+    (:data:`RESOLVE_VARIANCE`): every order of an even sampling of the whole circle; for other samplings, from
+    the diagonal of the least-squares fit's (A^T A)^-1, the fit :func:`harmonic_coefficients` makes. Cached per
+    sampling (the angles), which a batch of parts from one instrument shares."""
+    if profile.uniform:
+        return np.ones(max_order, dtype=bool)
+    key = (hash(np.asarray(profile.angle_deg, dtype=float).tobytes()), len(profile.angle_deg), int(max_order))
+    if key not in _RESOLUTION_CACHE:
+        if len(_RESOLUTION_CACHE) > 64:
+            _RESOLUTION_CACHE.clear()
+        n = len(profile.angle_deg)
+        th = np.radians(profile.angle_deg)
+        k = np.arange(1, max_order + 1)
+        design = np.concatenate([np.ones((n, 1)), np.cos(np.outer(th, k)), np.sin(np.outer(th, k))], axis=1)
+        _, sv, vt = np.linalg.svd(design, full_matrices=False)
+        with np.errstate(divide="ignore", over="ignore"):
+            inv_diag = np.sum((vt / np.where(sv > 0, sv, np.inf)[:, None]) ** 2, axis=0)
+        tiny = sv <= sv[0] * 1e-12  # a direction the points do not see at all: nothing along it is resolved
+        if tiny.any():
+            inv_diag = inv_diag + np.sum(vt[tiny] ** 2, axis=0) * 1e300
+        variance_ratio = 0.5 * (inv_diag[1:max_order + 1] + inv_diag[max_order + 1:]) * (n / 2.0)
+        _RESOLUTION_CACHE[key] = variance_ratio <= RESOLVE_VARIANCE
+    return _RESOLUTION_CACHE[key].copy()
 
 
 def peak_to_valley(profile: Profile, cutoff_upr: float | None = None, max_order_nonuniform: int = 150) -> float:

@@ -134,10 +134,13 @@ class WholeBearingFunctionChecker:
         return [(label, reasons[label], np.array(idx)) for label, idx in groups.items()]
 
     def check(self, profile: Profile):
-        from .check import PartResult, _plausible, _top_order
+        from .check import PartResult, _plausible, _top_order, _unresolved
 
         _plausible(profile, self.table.amplitudes_um)
         top = max(max(self.orders), _top_order(profile))
+        unresolved = _unresolved(profile, top)
+        if unresolved:  # a partial arc: not accepted on what it did not measure
+            return self._spec_mode.unresolved_result(profile, unresolved, mode="function")
         coef = harmonic_coefficients(profile, top, self.cutoff)
         amps = np.abs(coef)
         u = self.uncertainty

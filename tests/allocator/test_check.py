@@ -301,3 +301,61 @@ def test_csv_results_neutralise_formulas_from_file_names(default_allocation, tmp
     parts = {r["part"] for r in rows}
     assert parts == {"'=HYPERLINK(evil).csv", "'+1.csv", "'-2.csv", "'@SUM(A1).csv", "plain.csv"}
     assert all(float(r["margin_um"]) == float(r["margin_um"]) for r in rows)  # numbers stay numbers, "-" and all
+
+
+def _spectrum_part(spec, th_deg, over9=1.1, rest=0.5, seed=0):
+    """Every spec order at ``rest`` x its limit with random phases, order 9 at ``over9`` x its limit [um]."""
+    rng = np.random.default_rng(seed)
+    r = np.radians(th_deg)
+    dev = np.zeros_like(r)
+    for o in spec.orders:
+        share = over9 if o.order == 9 else rest
+        dev += share * o.max_amplitude_um * np.sin(o.order * r + rng.uniform(0, 2 * np.pi))
+    return dev
+
+
+@pytest.mark.parametrize("arc", [30.0, 90.0, 180.0, 300.0, 345.0, 350.0, 355.0])
+def test_a_partial_arc_never_accepts_a_part_on_orders_it_does_not_resolve(default_allocation, arc):
+    """Over a partial arc the harmonics are nearly collinear (a least-squares fit of orders to 150 over 345 deg
+    has variances 10^3 times and more a full circle's): such orders are unchecked, no number is stated for them
+    and the part is not accepted, whatever the fit gives. Here order 9 is 1.1 x its limit: over 345 deg the fit
+    read it within its limit (0.00425 against 0.00549 um) and the part PASSED."""
+    from allocator import check
+
+    spec = default_allocation[0]
+    th = np.linspace(0.0, arc, int(3600 * arc / 360.0))
+    part = Profile("arc", th, _spectrum_part(spec, th), coverage_deg=arc)
+    result = check([part], spec, predict=False)[0]
+    assert not result.accepted and result.unchecked_orders
+    rows = {r["order"]: r for r in result.rows}
+    assert rows[9]["status"] == "UNCHECKED" and rows[9]["measured_um"] is None, rows[9]
+    assert all(r["status"] in ("UNCHECKED", "FAIL") for r in result.rows)  # nothing PASSES that was not measured
+    doc = json.dumps(result.to_document(), allow_nan=False, default=str)  # no NaN written for what is not known
+    assert '"status": "UNCHECKED"' in doc
+
+
+def test_an_arc_that_resolves_the_orders_is_checked_as_a_full_profile(default_allocation):
+    """Nearly the whole circle on uneven points (359 deg, 0.1 deg steps): every order is resolved, the amplitudes
+    are the part's to 1 %, and the verdicts follow them (order 9 at 1.1 x fails; at 0.9 x the part passes)."""
+    from allocator import check
+
+    spec = default_allocation[0]
+    th = np.arange(0.0, 359.0, 0.1)
+    for over9, accepted in ((1.1, False), (0.9, True)):
+        part = Profile("near", th, _spectrum_part(spec, th, over9=over9), coverage_deg=359.0)
+        result = check([part], spec, predict=False)[0]
+        assert not result.unchecked_orders and result.accepted == accepted
+        rows = {r["order"]: r for r in result.rows}
+        limit9 = next(o.max_amplitude_um for o in spec.orders if o.order == 9)
+        assert rows[9]["measured_um"] == pytest.approx(over9 * limit9, rel=0.01)
+
+
+def test_a_partial_arc_is_not_accepted_by_function_either(default_allocation):
+    """Acceptance by function needs the part's harmonics and phases: over 345 deg it has neither."""
+    from allocator import check
+
+    spec = default_allocation[0]
+    th = np.linspace(0.0, 345.0, 3450)
+    part = Profile("arc", th, _spectrum_part(spec, th, over9=0.5), coverage_deg=345.0)
+    result = check([part], spec, accept="function")[0]
+    assert result.mode == "function" and not result.accepted and 9 in result.unchecked_orders
