@@ -15,7 +15,8 @@ import sys
 from surrogate.errors import InvalidInputError, SolverError, WavetolError
 
 from . import allocation, shopfloor, simulation
-from ._common import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_USAGE, Parser, in_flag_words, refuse_outputs_over_inputs
+from ._common import (EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_USAGE, Parser, in_flag_words,
+                      refuse_flags_without_effect, refuse_outputs_over_inputs)
 
 __all__ = ["main", "build_parser"]
 
@@ -78,6 +79,7 @@ def main(argv: list[str] | None = None) -> int:
         with warnings.catch_warnings():
             warnings.showwarning = one_line
             refuse_outputs_over_inputs(args.command, args)
+            refuse_flags_without_effect(args.command, args)
             return int(args.func(args) or 0)
     except InvalidInputError as exc:
         print(f"{prog}: error: {in_flag_words(exc, argv)}", file=sys.stderr)

@@ -252,3 +252,22 @@ def refuse_outputs_over_inputs(command: str, args) -> None:
             if inside and (flag == "PROFILE" or w.exists()):
                 raise InvalidInputError("--out", str(args.out), f"lies inside {flag} {path}, which this command "
                                         "reads: write the output elsewhere")
+
+
+NEEDS = {
+    "allocate": (("catalog", "--catalog", "process", "--process"),
+                 ("capability_factor", "--capability-factor", "process", "--process"),
+                 ("resolution_um", "--resolution-um", "drawing", "--drawing")),
+    "sweep": (("catalog", "--catalog", "process", "--process"),
+              ("capability_factor", "--capability-factor", "process", "--process")),
+}
+"""(flag's argument, flag, the argument without which it has no effect, its flag), per command."""
+
+
+def refuse_flags_without_effect(command: str, args) -> None:
+    """A flag that does nothing without another is refused naming both (it was silently ignored: a catalog or a
+    capability factor without --process, a resolution without --drawing)."""
+    for dest, flag, needed, needed_flag in NEEDS.get(command, ()):
+        if getattr(args, dest, None) is not None and not getattr(args, needed, None):
+            raise InvalidInputError(flag, getattr(args, dest), f"has no effect without {needed_flag}: give "
+                                    f"{needed_flag} too, or leave {flag} out")

@@ -113,7 +113,7 @@ def add_parsers(sub):
                         "(default: none, the cost model alone)")
     p.add_argument("--catalog", metavar="FILE",
                    help="process catalog TOML for --process (default: the built-in, illustrative one)")
-    p.add_argument("--capability-factor", type=parsing.strict_float, default=1.33, metavar="F",
+    p.add_argument("--capability-factor", type=parsing.strict_float, default=None, metavar="F",
                    help="margin of the spec over what the route makes, 1 to 10 [-] (default 1.33)")
     p.add_argument("--solver", choices=("ipopt", "clarabel"), default="ipopt",
                    help="ipopt (nonlinear surrogate, cross-checked by clarabel) or clarabel (convex variant) "
@@ -122,7 +122,7 @@ def add_parsers(sub):
     p.add_argument("--drawing", action="store_true",
                    help="also print the spec for the drawing (UPR bands, limits rounded down to --resolution-um, "
                         "checked again) and write drawing.csv")
-    p.add_argument("--resolution-um", type=parsing.strict_float, default=0.001, metavar="R",
+    p.add_argument("--resolution-um", type=parsing.strict_float, default=None, metavar="R",
                    help="instrument resolution for --drawing [um] (default 0.001)")
     p.add_argument("--no-plots", action="store_true", help="write spec.json and spec.csv only (default: the "
                                                              "figures too, as PNG)")
@@ -157,7 +157,7 @@ def add_parsers(sub):
     p.add_argument("--process", metavar="ROUTE", help="process-aware points ('auto' or a route, as for allocate): "
                    "plots the cost per good part of both specs (default: none, the cost model alone)")
     p.add_argument("--catalog", metavar="FILE", help="process catalog TOML for --process (default: built-in)")
-    p.add_argument("--capability-factor", type=parsing.strict_float, default=1.33, metavar="F",
+    p.add_argument("--capability-factor", type=parsing.strict_float, default=None, metavar="F",
                    help="margin over the route's capability, 1 to 10 [-] (default 1.33)")
     p.add_argument("--out", default="wavetol-out", metavar="DIR", help="output directory (default ./wavetol-out)")
     p.add_argument("--json", action="store_true", help="print the sweep as JSON")
@@ -237,6 +237,11 @@ def job_formats(args) -> tuple[str, ...]:
     return ("png", "svg") if args.svg else ("png",)
 
 
+def _factor(args) -> dict:
+    """The capability factor as a keyword, when given (else the library's default)."""
+    return {} if args.capability_factor is None else {"capability_factor": args.capability_factor}
+
+
 def cmd_allocate(args) -> int:
     from ..background import release
 
@@ -308,9 +313,10 @@ def _allocate(args, figures) -> int:
     try:
         result = allocate(system, settings, surrogate=args.surrogate, solver=args.solver, progress=progress,
                           report=report, process=args.process, catalog=args.catalog,
-                          capability_factor=args.capability_factor, idle=figures,
+                          idle=figures, **_factor(args),
                           part_surrogates=part_surrogates or None)
-        drawing = result.spec.drawing(args.resolution_um, problem=result.problem) if args.drawing else None
+        given = {} if args.resolution_um is None else {"resolution_um": args.resolution_um}
+        drawing = result.spec.drawing(problem=result.problem, **given) if args.drawing else None
         drawn = None if figures is None else figures.files  # a failure to draw is a failure of the job
     except BaseException:
         if figures is not None:
@@ -417,7 +423,7 @@ def cmd_sweep(args) -> int:
     try:
         result = sweep(args.param, values, system, settings, args.surrogate, progress=bar.update,
                        build_progress=build, report=report, process=args.process, catalog=args.catalog,
-                       capability_factor=args.capability_factor)
+                       **_factor(args))
     finally:
         close_build()
         bar.close()

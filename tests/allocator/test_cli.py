@@ -228,3 +228,18 @@ def test_the_simulate_table_keeps_its_columns_with_several_parts():
     for name in ("race", "radial_rms_um", "axial_rms_um", "lost"):  # right-aligned: value and heading end together
         end = head.index(name) + len(name)
         assert row[end - 1] != " " and (end == len(row) or row[end] == " "), (name, head, row)
+
+
+@pytest.mark.parametrize("args, flag, needed", [
+    (["--catalog", "x.toml"], "--catalog", "--process"),
+    (["--capability-factor", "1.5"], "--capability-factor", "--process"),
+    (["--resolution-um", "0.002"], "--resolution-um", "--drawing"),
+])
+def test_a_flag_without_the_flag_it_needs_is_refused_naming_both(args, flag, needed, tmp_path):
+    proc = run("allocate", "--no-plots", "--out", str(tmp_path), *args)
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1
+    assert proc.stderr.startswith(f"wavetol allocate: error: {flag} = ") and f"has no effect without {needed}" \
+        in proc.stderr, proc.stderr
+    sweep = run("sweep", "--param", "radial_limit_um", "--values", "0.02", "--out", str(tmp_path), *args)
+    assert sweep.returncode == 2 and (flag == "--resolution-um" or f"without {needed}" in sweep.stderr), \
+        sweep.stderr
