@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from surrogate._validate import parse_nested, read_text_file
 from surrogate.errors import InvalidInputError
 from surrogate.physics.config import system_from_document, system_hash, system_to_document
 from surrogate.physics.system import System
@@ -748,12 +749,10 @@ class Spec:
         """Read ``spec.json``; a missing, unreadable, foreign or inconsistent file is one
         :class:`InvalidInputError` naming ``spec``. A file whose content no longer matches the hash recorded when
         it was written (edited by hand), or that carries none, is refused unless ``trust_edited``."""
-        p = Path(path)
+        text = read_text_file(path, "spec")
         try:
-            doc = json.loads(p.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise InvalidInputError("spec", str(path), "file not found") from None
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+            doc = parse_nested(json.loads, text, "spec", str(path))
+        except json.JSONDecodeError as exc:
             raise InvalidInputError("spec", str(path), f"is not readable JSON ({exc})") from None
         try:
             spec = cls.from_document(doc)

@@ -93,3 +93,52 @@ def parse_integer(text: str) -> int | None:
     """The int a person typed as ``text``, or None when it is not digits with an optional sign."""
     s = str(text).strip()
     return int(s) if _PLAIN_INTEGER.fullmatch(s) else None
+
+
+MAX_DOCUMENT_BYTES = 16 * 2 ** 20
+"""The largest configuration, spec or catalog file read [bytes]: the built-in ones are a few kB, a spec of the
+whole bearing under 1 MB; past this a file is not one of them (``--config /dev/zero`` read 3.5 GB)."""
+
+
+def read_text_file(path, field: str, max_bytes: int = MAX_DOCUMENT_BYTES, encoding: str = "utf-8") -> str:
+    """The text of a regular file of at most ``max_bytes`` [bytes], or one line naming ``field`` and why not: not
+    found, a link loop, a folder, FIFO or device (a FIFO blocked forever, a device read without end), too large,
+    not text. Reads at most ``max_bytes`` + 1 bytes whatever the file claims."""
+    import errno
+    import os
+    import stat
+
+    p = str(path)
+    try:
+        st = os.stat(p)
+    except FileNotFoundError:
+        raise InvalidInputError(field, p, "file not found") from None
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            raise InvalidInputError(field, p, "is a loop of symbolic links") from None
+        raise InvalidInputError(field, p, f"cannot be read ({exc.strerror})") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise InvalidInputError(field, p, "is not a regular file (a folder, FIFO or device): give a file")
+    if st.st_size > max_bytes:
+        raise InvalidInputError(field, p, f"is {st.st_size / 2 ** 20:.1f} MiB; at most {max_bytes / 2 ** 20:.0f} MiB "
+                                "is read")
+    try:
+        with open(p, "rb") as fh:
+            raw = fh.read(max_bytes + 1)
+    except OSError as exc:
+        raise InvalidInputError(field, p, f"cannot be read ({exc.strerror})") from None
+    if len(raw) > max_bytes:
+        raise InvalidInputError(field, p, f"holds more than {max_bytes / 2 ** 20:.0f} MiB")
+    try:
+        return raw.decode(encoding)
+    except UnicodeDecodeError as exc:
+        raise InvalidInputError(field, p, f"is not UTF-8 text (byte {exc.start})") from None
+
+
+def parse_nested(parse, text: str, field: str, where: str):
+    """``parse(text)`` (json.loads, tomllib.loads) with a document nested too deeply for the parser refused in
+    one line instead of a RecursionError."""
+    try:
+        return parse(text)
+    except RecursionError:
+        raise InvalidInputError(field, where, "is nested too deeply to be a wavetol file") from None

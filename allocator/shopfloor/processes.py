@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from surrogate._validate import parse_nested, read_text_file
 from surrogate.errors import InvalidInputError
 
 from ..spec import Spec, as_spec
@@ -55,13 +56,10 @@ def load_catalog(path: str | Path | None = None) -> tuple[dict[str, Manufacturin
         text = (resources.files("allocator.shopfloor") / "data" / BUILTIN_CATALOG).read_text()
         where = "built-in catalog"
     else:
-        try:
-            text = Path(path).read_text()
-        except FileNotFoundError:
-            raise InvalidInputError("catalog", str(path), "file not found") from None
+        text = read_text_file(path, "catalog")
         where = str(path)
     try:
-        doc = tomllib.loads(text)
+        doc = parse_nested(tomllib.loads, text, "catalog", where)
     except tomllib.TOMLDecodeError as exc:
         raise InvalidInputError("catalog", where, f"is not valid TOML ({exc})") from None
     procs = {}

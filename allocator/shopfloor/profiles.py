@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from surrogate._validate import parse_number
+from surrogate._validate import parse_number, read_text_file
 from surrogate.errors import FileInputError, InvalidInputError
 
 ALPHA = math.sqrt(math.log(2.0) / math.pi)
@@ -111,26 +111,14 @@ def _comment(line: str) -> bool:
 
 
 def _read_text(p: Path) -> str:
-    """The text of a regular file of at most MAX_FILE_BYTES (never a FIFO, a device or a folder)."""
-    import stat
-
+    """The text of a regular file of at most MAX_FILE_BYTES (never a FIFO, a device or a folder), its errors
+    read as ``FILE: what is wrong``."""
     try:
-        st = p.stat()
-    except FileNotFoundError:
-        raise FileInputError(p, "file not found") from None
-    except OSError as exc:
-        raise FileInputError(p, f"cannot be read ({exc.strerror})") from None
-    if not stat.S_ISREG(st.st_mode):
-        raise FileInputError(p, "is not a regular file (a folder, FIFO or device); give a profile file")
-    if st.st_size > MAX_FILE_BYTES:
-        raise FileInputError(p, f"is {st.st_size / 2 ** 20:.0f} MiB; a profile file may hold at most "
-                                f"{MAX_FILE_BYTES / 2 ** 20:.0f} MiB")
-    try:
-        return p.read_text(encoding="utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise FileInputError(p, f"is not UTF-8 text (byte {exc.start}); export the profile as text") from None
-    except OSError as exc:
-        raise FileInputError(p, f"cannot be read ({exc.strerror})") from None
+        return read_text_file(p, "profile", MAX_FILE_BYTES, encoding="utf-8-sig")
+    except FileInputError:
+        raise
+    except InvalidInputError as exc:
+        raise FileInputError(p, exc.allowed) from None
 
 
 _NOT_PLAIN = re.compile(r"[^0-9eE+\-.,\s]")

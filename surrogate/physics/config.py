@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any, Iterable
 
 
+from .._validate import parse_nested, read_text_file
 from ..errors import FileInputError, InvalidInputError
 from .system import Bearing, Material, Operation, System
 
@@ -110,16 +111,10 @@ def read_document(path_or_text: str | Path, field: str = "config") -> dict[str, 
     if _is_text(path_or_text):
         text, where = path_or_text, "the TOML text"
     else:
-        p = Path(path_or_text)
         where = str(path_or_text)
-        try:
-            text = p.read_text(encoding="utf-8")
-        except FileNotFoundError:
-            raise InvalidInputError(field, where, "file not found") from None
-        except (OSError, UnicodeDecodeError) as exc:
-            raise InvalidInputError(field, where, f"cannot be read ({exc})") from None
+        text = read_text_file(path_or_text, field)
     try:
-        return tomllib.loads(text)
+        return parse_nested(tomllib.loads, text, field, where)
     except tomllib.TOMLDecodeError as exc:
         match = re.search(r"\s*\(at line (\d+), column (\d+)\)", str(exc))
         if not match:

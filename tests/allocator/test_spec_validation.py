@@ -78,7 +78,7 @@ def test_a_spec_edited_by_hand_is_detected(tmp_path, default_allocation):
 def test_latin1_bytes_are_one_line(tmp_path):
     p = tmp_path / "spec.json"
     p.write_bytes("{\"format\": \"wavetol-spec\", \"x\": \"caf\xe9\"}".encode("latin-1"))
-    with pytest.raises(InvalidInputError, match="not readable"):
+    with pytest.raises(InvalidInputError, match="is not UTF-8 text"):
         Spec.load(p)
 
 
@@ -98,3 +98,33 @@ def test_cli_refuses_an_edited_spec_unless_trusted(tmp_path, default_allocation)
     ok = subprocess.run([WAVETOL, "check", str(part), "--spec", str(path), "--no-predict", "--trust-edited"],
                         capture_output=True, text=True)
     assert ok.returncode == 0, ok.stderr
+
+
+def test_what_is_not_a_small_regular_file_is_refused_before_it_is_read(tmp_path):
+    """A FIFO blocked forever, /dev/zero was read without end (3.5 GB), a link loop read as 'file not found',
+    a deeply nested document a RecursionError: each is one line naming the argument."""
+    import os
+
+    from allocator import Spec
+    from allocator.config import load_case
+    from allocator.shopfloor.processes import load_catalog
+
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    (tmp_path / "loop").symlink_to(tmp_path / "loop")
+    deep = tmp_path / "deep.json"
+    deep.write_text("[" * 100_000 + "]" * 100_000)
+    deep_toml = tmp_path / "deep.toml"
+    deep_toml.write_text("a = " + "[" * 100_000 + "]" * 100_000 + "\n")
+    cases = [(lambda p: Spec.load(p), "spec"), (load_case, "config"), (load_catalog, "catalog")]
+    for read, field in cases:
+        for path, needle in ((fifo, "is not a regular file"), ("/dev/zero", "is not a regular file"),
+                             (tmp_path, "is not a regular file"), (tmp_path / "loop", "loop of symbolic links")):
+            with pytest.raises(InvalidInputError, match=needle) as info:
+                read(path)
+            assert str(info.value).startswith(f"{field} = ") and "\n" not in str(info.value)
+    with pytest.raises(InvalidInputError, match="nested too deeply"):
+        Spec.load(deep)
+    for read in (load_case, load_catalog):
+        with pytest.raises(InvalidInputError, match="nested too deeply|not valid TOML"):
+            read(deep_toml)
