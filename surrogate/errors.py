@@ -66,3 +66,8 @@ class FileInputError(InvalidInputError):
 
 class SolverError(WavetolError, RuntimeError):
     """A numerical method failed (no convergence, failed optimisation, ...)."""
+
+
+class CacheWarning(UserWarning):
+    """A cached artefact was damaged, edited or built from something else, and is rebuilt (the message says
+    which file)."""

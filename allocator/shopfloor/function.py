@@ -37,6 +37,8 @@ import hashlib
 import math
 import os
 import tempfile
+import zipfile
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -59,13 +61,23 @@ EXTRA_ORDERS_Z = 2
 """Phasors cover the spec's orders and the line orders up to this many ball counts above them."""
 MOUNT_ANGLES = 96
 """Mounting angles searched (each side) when a radial load makes the part's orientation matter."""
-MODEL_VERSION = 1
+MODEL_VERSION = 2
 TOP_CONTRIBUTORS = 3
 
 
 def spec_digest(spec: Spec) -> str:
     """Content hash of a spec (its JSON), the key of its cached phasors."""
     return hashlib.sha256(spec.to_json().encode()).hexdigest()[:20]
+
+
+def _content(arrays: dict) -> str:
+    """SHA-256 of the arrays of a cache file (names, shapes, types and bytes, in name order)."""
+    h = hashlib.sha256()
+    for name in sorted(arrays):
+        a = np.ascontiguousarray(arrays[name])
+        h.update(f"{name}:{a.dtype.str}:{a.shape}".encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
 
 
 def _cache_dir() -> Path:
@@ -126,8 +138,13 @@ class FunctionModel:
         if cache and path.exists():
             try:
                 return cls.load(path, digest)
-            except (OSError, ValueError, KeyError):
-                pass  # a damaged cache entry is rebuilt
+            except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
+                import warnings
+
+                from surrogate.errors import CacheWarning
+
+                warnings.warn(f"the cached function-acceptance phasors {path} are {exc}; rebuilding them",
+                              CacheWarning, stacklevel=2)
         model = cls.build(spec, progress)
         model.digest = digest
         if cache:
@@ -183,18 +200,30 @@ class FunctionModel:
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz")
         os.close(fd)
-        np.savez_compressed(tmp, orders=self.orders, speeds_rpm=self.speeds_rpm, p=self.p, q=self.q,
-                            line_hz=self.line_hz, top_unit=self.top_unit,
-                            meta=np.array([self.top_bound_valid, self.max_order, self.symmetric], dtype=np.int64))
-        os.replace(tmp, path)
+        arrays = self._arrays()
+        np.savez_compressed(tmp, **arrays, built_from=np.array(self.digest), content=np.array(_content(arrays)))
+        os.replace(tmp, path)  # whole or not at all
         return path
+
+    def _arrays(self) -> dict:
+        return {"orders": np.asarray(self.orders), "speeds_rpm": np.asarray(self.speeds_rpm), "p": self.p,
+                "q": self.q, "line_hz": self.line_hz, "top_unit": self.top_unit,
+                "meta": np.array([self.top_bound_valid, self.max_order, self.symmetric], dtype=np.int64)}
 
     @classmethod
     def load(cls, path: Path, digest: str = "") -> "FunctionModel":
-        with np.load(path) as f:
-            valid, k_max, symmetric = (int(x) for x in f["meta"])
-            return cls(f["orders"], f["speeds_rpm"], f["p"], f["q"], f["line_hz"], f["top_unit"], bool(valid),
-                       k_max, bool(symmetric), digest)
+        """The phasors cached at ``path``; ValueError when the file is not what was written (its content hash)
+        or not what ``digest`` (the spec's) was built from: a damaged or edited file is never used."""
+        with open(path, "rb") as fh, np.load(fh, allow_pickle=False) as f:  # (the file closed on any failure)
+            arrays = {k: f[k] for k in ("orders", "speeds_rpm", "p", "q", "line_hz", "top_unit", "meta")}
+            content, built_from = str(f["content"]), str(f["built_from"])
+        if content != _content(arrays):
+            raise ValueError("damaged or edited (their content hash does not match)")
+        if digest and built_from != digest:
+            raise ValueError("of another spec")
+        valid, k_max, symmetric = (int(x) for x in arrays["meta"])
+        return cls(arrays["orders"], arrays["speeds_rpm"], arrays["p"], arrays["q"], arrays["line_hz"],
+                   arrays["top_unit"], bool(valid), k_max, bool(symmetric), digest)
 
 
 # ------------------------------------------------------------------------------------------------ evaluate

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from allocator.shopfloor.check import FunctionModeChecker, SpecChecker, checker, summarise
-from allocator.shopfloor.function import FunctionModel, intermodulation_coefficients, simulated_function
+from allocator.shopfloor.function import FunctionModel, intermodulation_coefficients, simulated_function, spec_digest
 from allocator.shopfloor.population import RAYLEIGH_Q9973, synthetic_parts
 from allocator.shopfloor.profiles import Profile, harmonic_coefficients
 from surrogate.errors import InvalidInputError
@@ -218,3 +218,35 @@ def test_cli_function_mode_json_and_exit_codes(tmp_path, monkeypatch, spec, mode
     bad = subprocess.run([WAVETOL, "check", str(parts), "--spec", str(sp), "--accept", "vibes"],
                          capture_output=True, text=True, env=env)
     assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
+
+
+def test_a_damaged_or_edited_phasor_cache_is_rebuilt_never_trusted(spec, model, tmp_path, monkeypatch):
+    """A truncated, flipped or empty cache file ended in BadZipFile; one rewritten as a valid file of zeros
+    ACCEPTED a failing part. Each is now refused by its content hash and rebuilt, with one warning naming it."""
+    from surrogate.errors import CacheWarning
+
+    monkeypatch.setenv("WAVETOL_CACHE", str(tmp_path))
+    path = FunctionModel.cache_path(spec)
+    model.digest = spec_digest(spec)
+    model.save(path)
+    good = path.read_bytes()
+    zeros = FunctionModel(model.orders, model.speeds_rpm, np.zeros_like(model.p), np.zeros_like(model.q),
+                          model.line_hz, model.top_unit, model.top_bound_valid, model.max_order, model.symmetric)
+    np.savez_compressed(tmp_path / "zeros.npz", **zeros._arrays(), built_from=np.array(model.digest),
+                        content=np.array("0" * 64))
+    damaged = {"truncated": good[: len(good) // 2], "flipped": good[:100] + bytes([good[100] ^ 0xFF]) + good[101:],
+               "empty": b"", "zeros with a forged hash": (tmp_path / "zeros.npz").read_bytes()}
+    calls = {"n": 0}
+
+    def build(cls, spec_, progress=None):
+        calls["n"] += 1
+        return model
+
+    monkeypatch.setattr(FunctionModel, "build", classmethod(build))
+    for name, data in damaged.items():
+        path.write_bytes(data)
+        with pytest.warns(CacheWarning, match="rebuilding them"):
+            got = FunctionModel.for_spec(spec)
+        assert got is model, name
+        assert np.array_equal(FunctionModel.load(path, model.digest).p, model.p), name  # rewritten whole
+    assert calls["n"] == len(damaged)
