@@ -325,12 +325,14 @@ def resolved_orders(profile: Profile, max_order: int) -> np.ndarray:
         th = np.radians(profile.angle_deg)
         k = np.arange(1, max_order + 1)
         design = np.concatenate([np.ones((n, 1)), np.cos(np.outer(th, k)), np.sin(np.outer(th, k))], axis=1)
-        _, sv, vt = np.linalg.svd(design, full_matrices=False)
-        with np.errstate(divide="ignore", over="ignore"):
-            inv_diag = np.sum((vt / np.where(sv > 0, sv, np.inf)[:, None]) ** 2, axis=0)
-        tiny = sv <= sv[0] * 1e-12  # a direction the points do not see at all: nothing along it is resolved
-        if tiny.any():
-            inv_diag = inv_diag + np.sum(vt[tiny] ** 2, axis=0) * 1e300
+        # diag (A^T A)^-1 = row norms of R^-1 squared, A = QR (half an SVD's work); a direction the points do not
+        # see at all (R singular) resolves nothing along it
+        r = np.linalg.qr(design, mode="r")
+        d = np.abs(np.diag(r))
+        if d.min() <= d.max() * 1e-12:
+            inv_diag = np.full(design.shape[1], np.inf)
+        else:
+            inv_diag = np.sum(np.linalg.inv(r) ** 2, axis=1)
         variance_ratio = 0.5 * (inv_diag[1:max_order + 1] + inv_diag[max_order + 1:]) * (n / 2.0)
         _RESOLUTION_CACHE[key] = variance_ratio <= RESOLVE_VARIANCE
     return _RESOLUTION_CACHE[key].copy()
