@@ -66,9 +66,9 @@ def test_cli(tmp_path, default_allocation):
     sp = tmp_path / "spec.json"
     spec.save(sp)
     p = subprocess.run([WAVETOL, "processes", "--spec", str(sp)], capture_output=True, text=True)
-    assert p.returncode == 0 and "cheapest route meeting the order-resolved spec" in p.stdout
+    assert p.returncode == 0 and "cheapest route meeting the order-resolved spec" in p.stdout, p.stderr
     p = subprocess.run([WAVETOL, "processes", "--spec", str(sp), "--json"], capture_output=True, text=True)
-    assert json.loads(p.stdout)["routes"]
+    assert p.returncode == 0 and json.loads(p.stdout)["routes"], p.stderr
     p = subprocess.run([WAVETOL, "processes", "--spec", str(sp), "--catalog", "/nope.toml"], capture_output=True,
                        text=True)
     assert p.returncode == 2 and "file not found" in p.stderr
