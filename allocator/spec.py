@@ -85,6 +85,10 @@ def uniform_equivalent(problem: AllocationProblem, settings=None, iterations: in
     return lo
 
 
+MAX_AMPLITUDE_UM = 100.0
+"""The largest allowed amplitude a spec may state [um] (the largest any command takes)."""
+
+
 def build_spec(problem: AllocationProblem, result: SolveResult, cross_check: dict | None, settings=None,
                source: "SurrogateSource | None" = None, process: dict | None = None,
                uniform_um: float | None = None) -> "Spec":
@@ -611,7 +615,8 @@ class Spec:
         """Read a parsed ``spec.json``; refuses another format or version with one line."""
         if not isinstance(doc, dict):
             raise InvalidInputError("spec", type(doc).__name__, f"must be a JSON object of format {FORMAT}")
-        if doc.get("format") != FORMAT or doc.get("version") != VERSION:
+        version = doc.get("version")
+        if doc.get("format") != FORMAT or type(version) is not int or version != VERSION:  # (True == 1 in Python)
             raise InvalidInputError("spec.format", f"{doc.get('format')!r} version {doc.get('version')!r}",
                                     f"must be {FORMAT!r} version {VERSION}")
         sysdoc = _need(doc, "system", "")
@@ -702,9 +707,9 @@ class Spec:
                                     f"must be the orders the limits give: {expected[0]}-{expected[-1]} "
                                     f"({len(expected)} orders)")
         for o in table.orders:
-            if not o.max_amplitude_um > 0:
+            if not 0 < o.max_amplitude_um <= MAX_AMPLITUDE_UM:  # (an order at 1e308 made the roundness infinite)
                 raise InvalidInputError(f"{where}orders[order {o.order}].max_amplitude_um", o.max_amplitude_um,
-                                        "must be a finite amplitude > 0 [um]")
+                                        f"must be a finite amplitude in (0, {MAX_AMPLITUDE_UM:g}] [um]")
         total = 2.0 * sum(o.max_amplitude_um for o in table.orders)
         if not math.isclose(table.roundness_tolerance_um, total, rel_tol=1e-6):
             raise InvalidInputError(f"{where}roundness_tolerance_um", table.roundness_tolerance_um,

@@ -211,19 +211,29 @@ class SpecChecker:
 
     def _outside_rows(self, profile: Profile, amps_all: np.ndarray) -> list[dict]:
         """Rows of the orders a profile resolves outside the spec's list (from ``SHOWN_SHARE`` of the limit),
-        each held to the spec's largest-order limit shrunk by the uncertainty."""
+        each held to the spec's largest-order limit shrunk by the uncertainty. An order the filter passes at less
+        than ``FILTER_PASS`` is held on its unfiltered amplitude (the filtered ``amps_all`` divided by the
+        transmission): a cut-off just above the spec's orders (88 UPR) passed a part with order 100 at twice the
+        largest-order limit, read at 41 % of it."""
         listed, u = set(self.orders), self.uncertainty
         a_out = self.largest_order_limit
         lo, hi = min(self.orders), max(self.orders)
+        k_all = np.arange(1, len(amps_all) + 1)
+        t_all = gaussian_transmission(k_all, self.cutoff) if self.cutoff is not None else np.ones(len(k_all))
         rows = []
         for k in range(2, len(amps_all) + 1):
-            m = float(amps_all[k - 1])
+            t = float(t_all[k - 1])
+            raw = t < FILTER_PASS and t > 1e-250
+            m = float(amps_all[k - 1]) / (t if raw else 1.0)
             if k in listed or m < SHOWN_SHARE * a_out:
                 continue
             where = "beyond" if k > hi else "outside"
+            reason = f"order {where} the spec's orders ({lo}-{hi}): held to the largest-order limit"
+            if raw:
+                reason += f", unfiltered (the filter passes it at {100 * t:.0f} %)"
             rows.append({"part": profile.name, "order": k, "measured_um": m, "allowed_um": a_out,
                          "margin_um": a_out - u - m, "status": "PASS" if m <= a_out - u else "FAIL",
-                         "reason": f"order {where} the spec's orders ({lo}-{hi}): held to the largest-order limit"})
+                         "reason": reason})
         return rows
 
     def check(self, profile: Profile) -> PartResult:

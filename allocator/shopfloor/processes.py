@@ -9,6 +9,7 @@ would demand.
 
 from __future__ import annotations
 
+import math
 import tomllib
 from dataclasses import dataclass
 from importlib import resources
@@ -72,8 +73,18 @@ def load_catalog(path: str | Path | None = None) -> tuple[dict[str, Manufacturin
                            str(p.get("distribution", "rayleigh")), float(p.get("quantile", 0.9973)))
         except (KeyError, TypeError, ValueError, IndexError) as exc:
             raise InvalidInputError(f"process[{i}]", p.get("name", "?"), f"is incomplete or malformed ({exc!r})") from None
+        numbers = [proc.relative_cost, proc.residual_fraction, proc.quantile] + [a for _, _, a in bands] + (
+            [proc.odd_lobes[1]] if proc.odd_lobes else [])
+        if not all(math.isfinite(x) for x in numbers):  # NaN passed every comparison below and reached the spec
+            raise InvalidInputError(f"process {proc.name}", "values", "every number must be finite (NaN or "
+                                    "infinity found)")
         if proc.relative_cost < 0 or not 0 <= proc.residual_fraction <= 1 or any(a <= 0 for _, _, a in bands):
             raise InvalidInputError(f"process {proc.name}", "values", "costs >= 0, residual in [0, 1], amplitudes > 0")
+        if any(lo < 1 or hi < lo for lo, hi, _ in bands) or (proc.odd_lobes and any(k < 1 for k in proc.odd_lobes[0])):
+            raise InvalidInputError(f"process {proc.name}", "orders", "bands run over orders >= 1, low to high; "
+                                    "odd_lobes orders are >= 1")
+        if proc.name in procs:
+            raise InvalidInputError(f"process[{i}]", proc.name, "names a process twice: names must be distinct")
         if proc.distribution not in DISTRIBUTIONS:
             raise InvalidInputError(f"process {proc.name}: distribution", proc.distribution,
                                     f"must be one of {', '.join(DISTRIBUTIONS)}")

@@ -359,3 +359,20 @@ def test_a_partial_arc_is_not_accepted_by_function_either(default_allocation):
     part = Profile("arc", th, _spectrum_part(spec, th, over9=0.5), coverage_deg=345.0)
     result = check([part], spec, accept="function")[0]
     assert result.mode == "function" and not result.accepted and 9 in result.unchecked_orders
+
+
+def test_a_filter_does_not_hide_an_order_beyond_the_spec(default_allocation):
+    """--cutoff-upr 88 passed a part with order 100 at twice the largest-order limit (the filter reads it at 41 %):
+    an order the filter passes at less than 90 % is held on its unfiltered amplitude."""
+    from allocator import check
+
+    spec = default_allocation[0]
+    largest = spec.orders[-1].max_amplitude_um
+    th = np.arange(4096) * 360.0 / 4096
+    part = Profile("o100", th, 2.0 * largest * np.sin(np.radians(100 * th)))
+    result = check([part], spec, cutoff_upr=88.0, predict=False)[0]
+    row = next(r for r in result.rows if r["order"] == 100)
+    assert row["status"] == "FAIL" and row["measured_um"] == pytest.approx(2.0 * largest, rel=1e-3)
+    assert "unfiltered" in row["reason"] and not result.accepted
+    ok = Profile("o100", th, 0.5 * largest * np.sin(np.radians(100 * th)))
+    assert check([ok], spec, cutoff_upr=88.0, predict=False)[0].accepted

@@ -72,3 +72,28 @@ def test_cli(tmp_path, default_allocation):
     p = subprocess.run([WAVETOL, "processes", "--spec", str(sp), "--catalog", "/nope.toml"], capture_output=True,
                        text=True)
     assert p.returncode == 2 and "file not found" in p.stderr
+
+
+@pytest.mark.parametrize("body, needle", [
+    ('relative_cost = nan\nbands = [{upr = [1, 500], amplitude_um = 0.1}]', "must be finite"),
+    ('relative_cost = 1.0\nbands = [{upr = [1, 500], amplitude_um = nan}]', "must be finite"),
+    ('relative_cost = 1.0\nresidual_fraction = inf\nbands = [{upr = [1, 500], amplitude_um = 0.1}]',
+     "must be finite"),
+    ('relative_cost = 1.0\nbands = [{upr = [1, 500], amplitude_um = 0.1}]\n'
+     'odd_lobes = {orders = [0, -3], amplitude_um = 0.2}', "odd_lobes orders are >= 1"),
+    ('relative_cost = 1.0\nbands = [{upr = [9, 2], amplitude_um = 0.1}]', "low to high"),
+])
+def test_a_catalog_number_that_means_nothing_is_refused(tmp_path, body, needle):
+    """NaN passed every comparison of the catalog check and reached spec.json as "cost_per_good_part": NaN."""
+    cat = tmp_path / "c.toml"
+    cat.write_text('[[process]]\nname = "p"\n' + body + "\n")
+    with pytest.raises(InvalidInputError, match=needle):
+        load_catalog(cat)
+
+
+def test_a_process_named_twice_is_refused(tmp_path):
+    cat = tmp_path / "c.toml"
+    one = '[[process]]\nname = "p"\nrelative_cost = 1.0\nbands = [{upr = [1, 500], amplitude_um = 0.1}]\n'
+    cat.write_text(one + one)
+    with pytest.raises(InvalidInputError, match="names a process twice"):
+        load_catalog(cat)

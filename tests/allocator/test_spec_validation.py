@@ -128,3 +128,20 @@ def test_what_is_not_a_small_regular_file_is_refused_before_it_is_read(tmp_path)
     for read in (load_case, load_catalog):
         with pytest.raises(InvalidInputError, match="nested too deeply|not valid TOML"):
             read(deep_toml)
+
+
+def test_a_version_of_true_and_an_amplitude_of_1e308_are_refused(default_allocation):
+    """``"version": true`` passed (True == 1); an order at 1e308 um made the roundness Infinity, and with
+    --trust-edited such a spec passed a part."""
+    from allocator import Spec
+
+    spec = default_allocation[0]
+    doc = spec.to_document()
+    doc["version"] = True
+    with pytest.raises(InvalidInputError, match="version"):
+        Spec.from_document(doc)
+    doc = spec.to_document()
+    doc["orders"][0]["max_amplitude_um"] = 1e308
+    with pytest.raises(InvalidInputError, match=r"max_amplitude_um = 1e\+308 is not allowed: must be a finite "
+                                                 r"amplitude in \(0, 100\]"):
+        Spec.from_document(doc)
