@@ -16,6 +16,11 @@ from surrogate.errors import InvalidInputError
 from surrogate.physics.system import PLAUSIBLE
 
 SECTIONS = ("limits", "coupling", "cost", "process")
+MAX_SPEEDS = 200
+"""Explicit operating speeds a configuration may list (the cap of ``limits.speed_points``)."""
+MAX_AVOID_BANDS = 50
+"""Other components' natural frequencies a configuration may list."""
+
 RANGES = {
     # key: (low, high, low_open, high_open): the documented range of each number; wider is refused before any
     # work starts (a hang, an overflow or a run count past any budget otherwise)
@@ -158,6 +163,10 @@ class Limits:
         if isinstance(self.speeds_rpm, (str, bytes)) or not hasattr(self.speeds_rpm, "__iter__"):
             raise InvalidInputError("limits.speeds_rpm", self.speeds_rpm, "must be a list of speeds in rpm")
         speeds = tuple(sorted(v.real("limits.speeds_rpm", x) for x in self.speeds_rpm))
+        if len(speeds) > MAX_SPEEDS:
+            raise InvalidInputError("limits.speeds_rpm", f"{len(speeds)} speeds", f"at most {MAX_SPEEDS}, as for "
+                                    "limits.speed_points: every speed is a set of constraints (4000 speeds took "
+                                    "3.6 GB)")
         for x in speeds:
             _check("limits.speeds_rpm", x)
         if speeds:
@@ -329,7 +338,11 @@ class Coupling:
         if isinstance(self.avoid, (str, bytes, dict)) or not hasattr(self.avoid, "__iter__"):
             raise InvalidInputError("coupling.avoid", self.avoid,
                                     "must be a list of tables: [[coupling.avoid]] frequency_hz = ..., margin = ...")
-        for b in self.avoid:
+        avoid = list(self.avoid)
+        if len(avoid) > MAX_AVOID_BANDS:
+            raise InvalidInputError("coupling.avoid", f"{len(avoid)} bands", f"at most {MAX_AVOID_BANDS}: every band "
+                                    "adds coupling checks at each speed a line crosses it (300 bands took 2.65 GB)")
+        for b in avoid:
             if isinstance(b, AvoidBand):
                 bands.append(b)
             elif isinstance(b, dict):

@@ -76,6 +76,10 @@ def _problem(system: System, model, settings: Settings, progress=None, report=No
     return problem_of(system, model, settings, others)
 
 
+MAX_VALUES = 200
+"""Values one sweep may take."""
+
+
 def sweep(param: str, values, system: System | None = None, settings: Settings | None = None, surrogate=None,
           progress=None, with_clarabel: bool = False, build_progress=None, report=None, process: str | None = None,
           catalog=None, capability_factor: float = 1.33) -> dict:
@@ -113,6 +117,9 @@ def sweep(param: str, values, system: System | None = None, settings: Settings |
         raise InvalidInputError("values", values, "must be numbers") from None
     if not values:
         raise InvalidInputError("values", [], "must hold at least one value")
+    if len(values) > MAX_VALUES:
+        raise InvalidInputError("values", f"{len(values)} values", f"at most {MAX_VALUES}: each is an allocation "
+                                "of its own (seconds each, minutes with a surrogate build)")
     for v in values:  # a value outside what the model takes is bad input, refused before any work
         try:
             _point_setup(param, v, system, settings)

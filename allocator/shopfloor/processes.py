@@ -51,6 +51,12 @@ class ManufacturingProcess:
         return np.array(out)
 
 
+MAX_PROCESSES = 50
+"""Processes a catalog may list."""
+MAX_CHAINS = 100
+"""Chains a catalog may list."""
+
+
 def load_catalog(path: str | Path | None = None) -> tuple[dict[str, ManufacturingProcess], list[tuple[str, ...]]]:
     """Processes and chains of a catalog TOML (the built-in one when ``path`` is None)."""
     if path is None:
@@ -63,6 +69,11 @@ def load_catalog(path: str | Path | None = None) -> tuple[dict[str, Manufacturin
         doc = parse_nested(tomllib.loads, text, "catalog", where)
     except tomllib.TOMLDecodeError as exc:
         raise InvalidInputError("catalog", where, f"is not valid TOML ({exc})") from None
+    for key, cap in (("process", MAX_PROCESSES), ("chain", MAX_CHAINS)):
+        entries = doc.get(key, [])
+        if isinstance(entries, list) and len(entries) > cap:
+            raise InvalidInputError("catalog", where, f"lists {len(entries)} [[{key}]]; at most {cap} (every route "
+                                    "is an allocation of its own)")
     procs = {}
     for i, p in enumerate(doc.get("process", [])):
         try:

@@ -101,3 +101,24 @@ def test_a_configuration_files_errors_name_the_file_and_line(tmp_path, body, lin
     with pytest.raises(InvalidInputError) as info:
         load_case(body)
     assert str(info.value).startswith(start.split(" = ")[0])
+
+
+def test_explicit_lists_have_caps_with_their_reasons(tmp_path):
+    """4,000 listed speeds took 3.6 GB, 300 avoided bands 2.65 GB, a sweep of 1,000 values or a catalog of 300
+    processes ran unbounded: each list has a cap, stated with why, refused before any work."""
+    from allocator.settings import MAX_AVOID_BANDS, MAX_SPEEDS, Coupling, Limits
+    from allocator.shopfloor.processes import MAX_PROCESSES, load_catalog
+    from allocator.sweeps import MAX_VALUES, sweep
+
+    with pytest.raises(InvalidInputError, match=f"^limits.speeds_rpm = '{MAX_SPEEDS + 1} speeds'.*at most"):
+        Limits(speeds_rpm=tuple(4000.0 + i for i in range(MAX_SPEEDS + 1)))
+    assert len(Limits(speeds_rpm=tuple(4000.0 + i for i in range(MAX_SPEEDS))).speeds_rpm) == MAX_SPEEDS
+    with pytest.raises(InvalidInputError, match="^coupling.avoid = '51 bands'"):
+        Coupling(avoid=tuple(AvoidBand(500.0 + i, 0.01) for i in range(MAX_AVOID_BANDS + 1)))
+    with pytest.raises(InvalidInputError, match=f"^values = '{MAX_VALUES + 1} values'"):
+        sweep("radial_limit_um", [0.02] * (MAX_VALUES + 1))
+    cat = tmp_path / "c.toml"
+    cat.write_text("".join(f'[[process]]\nname = "p{i}"\nrelative_cost = 1.0\n'
+                           'bands = [{upr = [1, 500], amplitude_um = 0.1}]\n' for i in range(MAX_PROCESSES + 1)))
+    with pytest.raises(InvalidInputError, match="lists 51 \\[\\[process\\]\\]; at most 50"):
+        load_catalog(cat)
