@@ -201,7 +201,7 @@ def _read_csv(p: Path, lines: list[str], first: int) -> list[tuple[int, float, f
                 if "angle_deg" not in header or "deviation_um" not in header:
                     raise FileInputError(p, f"{','.join(cells)[:60]!r}: a header names the columns "
                                             "angle_deg,deviation_um (write that header, or make this line a "
-                                            "# comment and give the deviations' unit with --units)", lineno)
+                                            "# comment and give the deviations' unit, units (--units))", lineno)
                 extra = [c for c in header if c not in ("angle_deg", "deviation_um")]
                 if extra:
                     raise FileInputError(p, f"column {extra[0]!r} is not read; a profile CSV holds exactly the "
