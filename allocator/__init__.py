@@ -22,7 +22,7 @@ _WHERE = {
     "allocate": ".pipeline", "Allocation": ".pipeline", "resolve_surrogate": ".pipeline",
     "CrossCheckWarning": ".solvers",
     "WavetolError": "surrogate.errors", "InvalidInputError": "surrogate.errors", "SolverError": "surrogate.errors",
-    "FileInputError": "surrogate.errors", "OutOfDomainError": "surrogate.model",
+    "FileInputError": "surrogate.errors", "OutOfDomainError": "surrogate.model", "CacheWarning": "surrogate.errors",
     "AllocationProblem": ".problem", "InfeasibleError": ".problem",
     "Kind": ".combination", "CombinationRule": ".combination", "line_of": ".combination",
     "SolveResult": ".solvers", "solve": ".solvers",

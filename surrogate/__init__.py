@@ -30,7 +30,7 @@ _WHERE = {
     "WavinessSurrogate": ".model", "builtin_surrogate": ".builtin",
     "Grid": ".campaign", "run_campaign": ".campaign", "load_campaign": ".campaign", "train": ".train",
     "InvalidInputError": ".errors", "SolverError": ".errors", "WavetolError": ".errors",
-    "FileInputError": ".errors", "OutOfDomainError": ".model",
+    "FileInputError": ".errors", "OutOfDomainError": ".model", "CacheWarning": ".errors",
 }
 __all__ = sorted(_WHERE) + ["__version__"]
 __getattr__, __dir__ = lazy_names(__name__, globals(), _WHERE)

@@ -56,7 +56,7 @@ def test_importing_wavetol_leaves_the_matplotlib_backend_alone():
 
 
 ERRORS = ("WavetolError", "InvalidInputError", "SolverError", "FileInputError", "OutOfDomainError",
-          "InfeasibleError", "CrossCheckWarning")
+          "InfeasibleError", "CrossCheckWarning", "CacheWarning")
 
 
 def test_every_error_a_caller_may_catch_comes_from_the_front_door():

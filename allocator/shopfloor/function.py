@@ -37,6 +37,7 @@ import hashlib
 import math
 import os
 import tempfile
+import warnings
 import zipfile
 import zlib
 from dataclasses import dataclass
@@ -44,6 +45,7 @@ from pathlib import Path
 
 import numpy as np
 
+from surrogate.errors import CacheWarning
 from surrogate.physics.assembly import Assembly, static_equilibrium
 from surrogate.physics.simulate import Options, Run, simulate
 from surrogate.physics.system import RPM
@@ -139,10 +141,6 @@ class FunctionModel:
             try:
                 return cls.load(path, digest)
             except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
-                import warnings
-
-                from surrogate.errors import CacheWarning
-
                 warnings.warn(f"the cached function-acceptance phasors {path} are {exc}; rebuilding them",
                               CacheWarning, stacklevel=2)
         model = cls.build(spec, progress)

@@ -146,8 +146,8 @@ def errors_located(path_or_text: str | Path):
         if _is_text(path_or_text):
             raise
         try:
-            text = Path(path_or_text).read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError):
+            text = read_text_file(path_or_text, "config")  # read again only to place the error (bounded)
+        except InvalidInputError:
             raise exc from None
         raise FileInputError(path_or_text, str(exc), key_line(text, exc.field)) from None
 
