@@ -128,8 +128,10 @@ class Term:
     ----------
     column : int
         The amplitude (decision variable) that drives it; -1 for an equivalent order (intermodulation).
-    key : object
-        What the responses are asked for (the order itself for the outer race, ``(source, order)`` otherwise).
+    key : tuple
+        What the responses are asked for: ``(source, order)`` (source ``outer``, ``inner``, ``ball:<pattern>``;
+        an intermodulation product ``("outer", n)`` imitates outer-race order n, ``("races", a, b)`` is the
+        races' pair of its own).
     rms_hz_per_rpm : (float, float)
         Frequency per rpm [Hz/rpm] of the line its radial and its axial RMS follow (the line it drives most).
     whirl : str or None
@@ -152,7 +154,7 @@ class Term:
     def outer(cls, column: int, order: int, ball_count: int, bpfo_per_rpm: float, lines: int = 3) -> "Term":
         """An outer-race order: its lines at l Z f_c, the RMS at its own line l (:func:`line_of`)."""
         f = line_of(order, ball_count) * bpfo_per_rpm
-        return cls(column, int(order), (f, f), whirl_of(order, ball_count),
+        return cls(column, ("outer", int(order)), (f, f), whirl_of(order, ball_count),
                    {line_output(m, d): m * bpfo_per_rpm for m in range(1, lines + 1) for d in ("radial", "axial")})
 
 
@@ -160,9 +162,9 @@ LINE_RTOL = 1e-9
 """Two lines whose frequencies differ by less than this (relative) are one line: they add coherently."""
 
 
-def equivalent_key_order(key):
-    """Sort key of the equivalent responses: outer-race orders (ints) first, then the races' pairs (tuples)."""
-    return (0, key, ()) if isinstance(key, int) else (1, 0, key)
+def equivalent_key_order(key: tuple):
+    """Sort key of the equivalent responses: the outer-race orders they imitate first, then the races' pairs."""
+    return (0 if key[0] == "outer" else 1, key)
 
 
 def _canonical(values) -> dict[float, float]:
@@ -177,54 +179,43 @@ def _canonical(values) -> dict[float, float]:
 
 @dataclass(frozen=True)
 class CombinationRule:
-    """The combination rule of one problem: its responses, the intermodulation products and the bearing.
+    """The combination rule of one problem: its responses and the intermodulation products.
 
     Parameters
     ----------
-    orders : tuple of int
-        Allocated orders of the outer race (columns of the per-order responses).
-    ball_count : int
-        Z.
-    bpfo_per_rpm : float
-        Ball-pass frequency on the outer race per shaft rpm [Hz/rpm].
-    equivalent_orders : tuple
-        The intermodulation products' keys (columns of the equivalent responses): outer-race orders they imitate,
-        and in a whole-bearing problem the races' pairs (see ``equivalent_terms``).
-    terms : tuple of Term, optional
-        Every response of a whole-bearing problem (outer race, inner race, ball patterns), instead of one per
-        order of ``orders``; the rule is the same: responses that share a line (frequency and, radially, whirl)
-        add coherently, different lines in mean square.
-    equivalent_terms : tuple of Term, optional
-        One per key of ``equivalent_orders`` with the line it follows, instead of an outer-race order's (a pair
-        of an outer and an inner race order follows a line of its own).
+    terms : tuple of Term
+        Every response of the problem (an outer-race order, an inner-race order, a ball order's phase pattern):
+        responses that share a line (frequency and, radially, whirl) add coherently, different lines in mean
+        square.
+    equivalent_terms : tuple of Term
+        The intermodulation products, each with the line it follows (columns of the equivalent responses).
     """
 
-    orders: tuple[int, ...]
-    ball_count: int
-    bpfo_per_rpm: float
-    equivalent_orders: tuple = ()
-    terms: tuple[Term, ...] | None = None
-    equivalent_terms: tuple[Term, ...] | None = None
+    terms: tuple[Term, ...]
+    equivalent_terms: tuple[Term, ...] = ()
     _cache: dict = field(default_factory=dict, compare=False, repr=False)
 
     def __post_init__(self):
-        if self.terms is None:
-            object.__setattr__(self, "terms", tuple(Term.outer(j, k, self.ball_count, self.bpfo_per_rpm)
-                                                    for j, k in enumerate(self.orders)))
-        if self.equivalent_terms is None:
-            object.__setattr__(self, "equivalent_terms", tuple(Term.outer(-1, k, self.ball_count, self.bpfo_per_rpm)
-                                                               for k in self.equivalent_orders))
-        elif len(self.equivalent_terms) != len(self.equivalent_orders):
-            raise ValueError("one equivalent term per equivalent order")
         every = self.terms + self.equivalent_terms
         freqs = [f for t in every for f in t.rms_hz_per_rpm] + [f for t in every for f in t.line_hz_per_rpm.values()]
         object.__setattr__(self, "_line", _canonical(freqs))
 
+    @classmethod
+    def outer_race(cls, orders, ball_count: int, bpfo_per_rpm: float, equivalent_orders=(),
+                   lines: int = 3) -> "CombinationRule":
+        """The rule of outer-race orders alone (and the outer-race orders intermodulation imitates)."""
+        return cls(tuple(Term.outer(j, k, ball_count, bpfo_per_rpm, lines) for j, k in enumerate(orders)),
+                   tuple(Term.outer(-1, k, ball_count, bpfo_per_rpm, lines) for k in equivalent_orders))
+
     @property
-    def lines(self) -> list[int]:
-        """Every ball-pass line of the outer race that an order or an intermodulation product drives."""
-        return sorted({line_of(k, self.ball_count) for k in self.orders + tuple(
-            k for k in self.equivalent_orders if isinstance(k, int))})
+    def equivalent_orders(self) -> tuple:
+        """The intermodulation products' keys, in the order of their columns."""
+        return tuple(t.key for t in self.equivalent_terms)
+
+    def line_group(self, hz_per_rpm: float) -> float:
+        """The representative frequency per rpm of the line at ``hz_per_rpm`` (lines within ``LINE_RTOL`` are
+        one)."""
+        return self._line.get(float(hz_per_rpm), float(hz_per_rpm))
 
     def rows(self, kind: Kind) -> list[tuple[float, str | None]]:
         """The groups of a vibration requirement, each summed coherently: (line frequency per rpm, whirl) for the
@@ -298,7 +289,7 @@ class CombinationRule:
         """(frequency per rpm, harmonic, direction) of every distinct line output of harmonics 1..``lines`` of
         the responses: the lines a coupled band is checked against at every speed of the grid. (An outer-race
         equivalent order's lines are every outer order's; the races' pairs, second order, are checked where they
-        cross a band, :meth:`allocator.whole_bearing.WholeBearingProblem.race_coupling_speeds`.)"""
+        cross a band, :meth:`allocator.intermodulation.Intermodulation.race_coupling_speeds`.)"""
         out = {}
         for t in self.terms:
             for o, f in t.line_hz_per_rpm.items():

@@ -64,14 +64,14 @@ def resolve_surrogate(system: System, settings: Settings, surrogate=None, progre
 def resolve_part_surrogates(system: System, settings: Settings, part_surrogates=None, progress=None,
                             workers: int | None = None, report=None) -> dict[str, WavinessSurrogate]:
     """The surrogates a whole-bearing allocation needs besides the outer race's (``limits.parts``;
-    :func:`allocator.whole_bearing.sources`): ``part_surrogates`` maps a source (``inner``, ``ball:forward``, ...)
+    :func:`allocator.responses.sources`): ``part_surrogates`` maps a source (``inner``, ``ball:forward``, ...)
     to a model or its file; a source not given is the built-in Table 1 one when it covers the system, orders and
     speeds, else one built and cached for this configuration like the outer race's (``progress``, ``workers``,
     ``report``: as :func:`resolve_surrogate`'s). A given one is refused when trained for another system or when it
     does not cover the limits' orders and speeds (before any surrogate is built: no campaign is run for an
     allocation that cannot go on)."""
     from .problem import check_covers
-    from .whole_bearing import builtin_part_surrogates, sources
+    from .responses import builtin_part_surrogates, sources
 
     given = dict(part_surrogates or {})
     wanted = [src for p in settings.limits.parts if p != "outer" for src in sources(p)]
@@ -212,7 +212,7 @@ def allocate(system: System | None = None, settings: Settings | None = None, *, 
     part_surrogates : dict, optional
         With ``settings.limits.parts`` beyond the outer race: the inner race's and the balls' surrogates, keyed
         ``inner``, ``ball:in_phase``, ``ball:forward``, ``ball:backward`` (a model or its file; default the
-        built-in Table 1 ones), see :func:`resolve_part_surrogates` and :mod:`allocator.whole_bearing`.
+        built-in Table 1 ones), see :func:`resolve_part_surrogates` and :class:`allocator.problem.AllocationProblem`.
 
     Raises
     ------
@@ -288,11 +288,7 @@ def surrogate_for_spec(spec: Spec) -> WavinessSurrogate:
 def problem_of(system: System, model: WavinessSurrogate, settings: Settings, others=None) -> AllocationProblem:
     """The allocation problem of ``settings.limits.parts``: the outer race's on ``model``, or the whole bearing's
     with the other parts' surrogates ``others`` (source -> model, :func:`resolve_part_surrogates`)."""
-    if len(settings.limits.parts) == 1:
-        return AllocationProblem(system, model, settings)
-    from .whole_bearing import WholeBearingProblem
-
-    return WholeBearingProblem(system, {"outer": model, **(others or {})}, settings)
+    return AllocationProblem(system, {"outer": model, **(others or {})}, settings)
 
 
 def problem_for_spec(spec: Spec, settings: Settings | None = None) -> AllocationProblem:

@@ -1,36 +1,46 @@
-"""The tolerance-allocation problem: constraints, bounds and cost over the allowed amplitudes A_k [um].
+"""The tolerance-allocation problem: constraints, bounds and cost over the allowed amplitudes A [um].
 
-How orders combine: :mod:`allocator.combination` (the one rule; docs/model.md section 7), checked by
-``wavetol verify``. Intermodulation: through the curvature of the Hertz law every pair of orders a != b acts,
-to second order, like waviness of orders |a - b| and a + b with amplitude A_a A_b cos(alpha) / (4 delta_0)
-(docs/model.md section 4.2). With ``limits.intermodulation`` (default on) these equivalent amplitudes, through
-the small-amplitude sensitivity of the order they imitate, enter that order's line. Without them a spectrum of
-many orders at their allowed amplitudes exceeds the axial limit by a few per cent in ``wavetol verify``.
+One problem for any set of parts (``limits.parts``: the outer race, with the inner race and the balls), sharing
+the vibration limits and the coupling bands; the outer race alone is the problem with one part. Every response
+is a :class:`~allocator.combination.Term` of the one combination rule (:mod:`allocator.combination`,
+docs/model.md sections 7 and 7.1), keyed (source, order), with the line it follows:
+
+- an outer-race order k: l Z f_c (l = max(1, round(k / Z))), whirl forward for k = l Z - 1, backward for
+  k = l Z + 1;
+- an inner-race order k: radially l Z f_i + s f_s, axially l Z f_i, as its surrogate records them;
+- a ball order k: three responses, one per bounding phase pattern (in phase: the axial line at k f_b; forward:
+  the radial whirl at k f_b + f_c; backward: at k f_b - f_c), each at its own pattern's worst case, which
+  together bound every set of ball phases (docs/model.md 4.5).
 
 Every constraint is written normalised, g_c(A) <= 1:
-- vibration at a speed s: sum_l (sum_{k in l} y_k(A_k, s))^2 / limit^2;
-- coupling: a line l in direction d at speed s whose frequency l f_bp(s) lies in a coupled band:
-  sum_k y_k,l,d(A_k, s) / line_limit;
-- roundness (FGC1): the worst-case peak-to-valley 2 sum A_k / roundness_limit;
-- contact: sum A_k cos(alpha_0) / (contact_fraction delta_0).
-Bounds: process floors below; above, the surrogate's domain (the largest amplitude without loss of contact)
-at every speed of the range.
+- vibration at a speed s: sum over lines of (the coherent sum of the responses on the line)^2 / limit^2;
+- coupling: a line in direction d at speed s whose frequency lies in a coupled band: the coherent sum of the
+  responses' line outputs on it / line_limit;
+- roundness (FGC1), one per part: the worst-case peak-to-valley 2 sum A_k of that part / its roundness limit;
+- contact, one for the bearing: the worst-case loss of approach at one ball, the races' amplitudes plus twice
+  the balls' even orders, cos(alpha_0) / (contact_fraction delta_0).
+Intermodulation (:mod:`allocator.intermodulation`) enters the lines of the orders the products imitate. Bounds:
+process floors below; above, each surrogate's domain (the largest amplitude without loss of contact) at every
+speed of the range.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
 
-from surrogate.physics.assembly import Assembly, static_equilibrium
-from surrogate.errors import InvalidInputError
+from surrogate.errors import InvalidInputError, SolverError
 from surrogate.model import WavinessSurrogate
+from surrogate.physics.assembly import Assembly, static_equilibrium
 from surrogate.physics.system import System
 
-from .combination import CombinationRule, Kind, Term, equivalent_key_order, line_of
-from .settings import Settings
+from .combination import BACKWARD, FORWARD, CombinationRule, Kind, Term, line_of
+from .constraints import (BAND_RTOL, Constraint, InfeasibleError, _distinct, contact_limit_um, grid_step, in_band,
+                          speed_grid, stepped_grid)
+from .intermodulation import Intermodulation, intermodulation_coefficient
+from .responses import LINE_OUTPUTS, LinearResponse, SurrogateResponse, part_of, sources
+from .settings import PART_WORDS, Settings, part_possessive
 
 DIRECTIONS = ("radial", "axial")
 
@@ -38,61 +48,6 @@ DIRECTIONS = ("radial", "axial")
 NEGLIGIBLE_UM = 1e-9
 """A response below this at every allowed amplitude [um] (a millionth of the smallest limit anyone sets) is left
 out of the constraints' expressions."""
-
-BAND_RTOL = 1e-9
-"""Relative tolerance of band membership: a line computed at a band-edge speed lies on the edge to rounding."""
-
-
-def in_band(frequency_hz: float, low_hz: float, high_hz: float) -> bool:
-    """True when a line frequency lies inside a coupled band, its edges included (to ``BAND_RTOL``)."""
-    return low_hz * (1 - BAND_RTOL) <= frequency_hz <= high_hz * (1 + BAND_RTOL)
-
-
-def intermodulation_coefficient(asm: Assembly) -> float:
-    """g [1/um]: two orders a, b act, to second order, like waviness of orders |a - b| and a + b of amplitude
-    g A_a A_b (the Hertz curvature, docs/model.md section 4.2)."""
-    return math.cos(asm.preload_contact_angle) / (4.0 * asm.preload_deflection * 1e6)
-
-
-def contact_limit_um(contact_fraction: float, preload_deflection_um: float, contact_angle: float) -> float:
-    """The contact requirement as the largest sum of amplitudes [um]: a waviness reaching it takes
-    ``contact_fraction`` of the preload approach at the unloaded contact angle."""
-    return contact_fraction * preload_deflection_um / math.cos(contact_angle)
-
-
-def speed_grid(lo: float, hi: float, points: int) -> np.ndarray:
-    """The even speed grid of a range [rpm]: both ends and every multiple of a 1-2-5 step at or below
-    (hi - lo) / (points - 1) in between. Grids of nested ranges with the same step are nested, so a wider range
-    checks every speed a narrower one did (and its cost never falls)."""
-    if hi <= lo:
-        return np.array([lo])
-    if points <= 1:
-        return np.array([lo, hi])
-    return stepped_grid(lo, hi, grid_step(lo, hi, points))
-
-
-def grid_step(lo: float, hi: float, points: int) -> float:
-    """The 1-2-5 step [rpm] at or below (hi - lo) / (points - 1)."""
-    raw = (hi - lo) / (points - 1)
-    decade = 10.0 ** math.floor(math.log10(raw))
-    return max(m * decade for m in (1.0, 2.0, 5.0) if m * decade <= raw * (1 + 1e-12))
-
-
-def stepped_grid(lo: float, hi: float, step: float) -> np.ndarray:
-    """lo, every multiple of ``step`` strictly inside (lo, hi), and hi [rpm]."""
-    inner = step * np.arange(math.floor(lo / step) + 1, math.ceil(hi / step))
-    inner = inner[(inner > lo * (1 + BAND_RTOL)) & (inner < hi * (1 - BAND_RTOL))]
-    return np.concatenate([[lo], inner, [hi]])
-
-
-def _distinct(speeds: list[float]) -> np.ndarray:
-    """Sorted speeds [rpm] without near-duplicates (closer than BAND_RTOL relative): the first of each kept."""
-    out: list[float] = []
-    for s in speeds:
-        if not out or s > out[-1] * (1 + BAND_RTOL):
-            out.append(s)
-    return np.array(out)
-
 
 def check_covers(surrogate: WavinessSurrogate, limits, ball_count: int, name: str = "surrogate") -> None:
     """Refuse limits whose orders or speed range the surrogate ``name`` was not trained on, naming the key."""
@@ -111,210 +66,238 @@ def check_covers(surrogate: WavinessSurrogate, limits, ball_count: int, name: st
                                 f"must lie inside the {name}'s trained speeds {s_lo:g}-{s_hi:g} rpm")
 
 
-class InfeasibleError(InvalidInputError):
-    """Requirements that no allowed spectrum can meet; the message names the constraint and the numbers."""
-
-
-@dataclass(frozen=True)
-class Constraint:
-    """One normalised constraint g(A) <= 1."""
-
-    name: str
-    kind: Kind
-    limit: float  # in the unit below
-    unit: str
-    speed_rpm: float | None = None
-    detail: dict = field(default_factory=dict)
-
-
-class LinearResponse:
-    """Responses proportional to amplitude: y = g A (the surrogate's small-amplitude sensitivities).
-
-    Parameters
-    ----------
-    gains : callable(order, rpm, output) -> float
-        Sensitivity [um/um] of an output (``radial_rms``, ``l1_axial``, ...).
-    """
-
-    def __init__(self, gains):
-        self._gains = gains
-        self._cache = {}
-
-    def gain(self, order, rpm, output) -> float:
-        key = (order, float(rpm), output)
-        if key not in self._cache:
-            self._cache[key] = float(self._gains(order, rpm, output))
-        return self._cache[key]
-
-    def rows(self, a, columns, rows):
-        """The outputs ``rows`` = (order, rpm, output) as one CasADi column: gain x amplitude (see
-        :meth:`surrogate.model.WavinessSurrogate.casadi_rows`)."""
-        import casadi as ca
-
-        gains = [self.gain(order, rpm, name) for order, rpm, name in rows]
-        return ca.DM(gains) * ca.vec(a[list(columns)])  # (a column also for a single order)
-
-    @classmethod
-    def of_surrogate(cls, surrogate: WavinessSurrogate, rpms=None) -> "LinearResponse":
-        """Sensitivities of the surrogate; ``rpms`` precomputes every order at those speeds in one pass."""
-        table = surrogate.sensitivity_table(surrogate.orders_, rpms) if rpms is not None else {}
-        return cls(SurrogateGains(surrogate, table))
-
-    def detached(self) -> "LinearResponse":
-        """The same gains without the surrogate behind them (a table: what was computed so far), to pickle for
-        another process; asking it for a gain outside the table is an error, not a silent value."""
-        twin = LinearResponse(self._gains.detached())
-        twin._cache = dict(self._cache)
-        return twin
-
-
-class SurrogateGains:
-    """``gains(order, rpm, output)`` of a surrogate, from a table computed in one pass and filled on demand."""
-
-    def __init__(self, surrogate: WavinessSurrogate | None, table: dict):
-        self.surrogate = surrogate
-        self.table = table
-
-    def __call__(self, order, rpm, output) -> float:
-        key = (int(order), float(rpm))
-        if key not in self.table:
-            if self.surrogate is None:
-                raise KeyError(f"order {key[0]} at {key[1]:g} rpm: not in the table of a detached linear response")
-            self.table.update(self.surrogate.sensitivity_table([order], [rpm]))
-        return self.table[key][output]
-
-    def detached(self) -> "SurrogateGains":
-        return SurrogateGains(None, dict(self.table))
-
-
-class SurrogateResponse:
-    """The nonlinear surrogate, as CasADi expressions."""
-
-    def __init__(self, surrogate: WavinessSurrogate):
-        self.surrogate = surrogate
-
-    def rows(self, a, columns, rows):
-        return self.surrogate.casadi_rows(a, columns, rows)
-
-
-_ATTACHED = ("surrogate", "surrogates", "_nonlinear", "_symbolic", "_nlpsol", "_evaluators", "_constraint_values",
-             "_nlp_jacobian")
+_ATTACHED = ("surrogates", "_nonlinear", "_symbolic", "_nlpsol", "_evaluators", "_constraint_values",
+             "_nlp_jacobian", "_at_top")
 """What :meth:`AllocationProblem.detached` leaves behind: the surrogates and everything CasADi built from them."""
+
+EXACT_HESSIAN_MAX_TERMS = 64
+"""IPOPT's exact Hessian up to this many responses, its L-BFGS approximation above (docs/model.md section 8): the
+exact Lagrangian Hessian's graph grows with the responses times the intermodulation products, and on the whole
+bearing (165 responses) it took longer to build than the approximation took to converge to the same optimum."""
 
 
 class AllocationProblem:
-    """The problem for one system, surrogate and settings (see the module docstring).
+    """The allocation of every part of ``settings.limits.parts`` at once (see the module docstring).
 
-    ``hessian``: IPOPT's ``hessian_approximation``, ``exact`` (CasADi builds the Lagrangian's Hessian: 9-12
-    iterations) or ``limited-memory`` (see :class:`allocator.whole_bearing.WholeBearingProblem`);
-    ``yield_tol``: IPOPT's tolerance on a route's spec-yield problem (:mod:`allocator.routes`).
+    Parameters
+    ----------
+    system : System
+    surrogates : dict source -> WavinessSurrogate, or one WavinessSurrogate
+        ``outer``, ``inner`` and ``ball:in_phase``, ``ball:forward``, ``ball:backward`` as the parts need
+        (:func:`allocator.responses.sources`); one surrogate is the outer race's.
+    settings : Settings
 
     Attributes
     ----------
+    parts : tuple of str
+    columns : list of (part, order)
+        The part and order of every allowed amplitude, the decision vector's order (part by part).
     orders : list of int
+        The order of every column.
     speeds_rpm : ndarray
         Even grid over the range plus every crossing speed of a coupled band.
     lower, upper : ndarray
         Bounds on A_k [um].
     constraints : list of Constraint
+    hessian : str
+        IPOPT's ``hessian_approximation``: ``exact`` up to ``EXACT_HESSIAN_MAX_TERMS`` responses, else
+        ``limited-memory``; ``yield_tol``: IPOPT's tolerance on a route's spec-yield problem
+        (:mod:`allocator.routes`), 1e-10 with the exact Hessian, 1e-8 with the approximation (at 1e-10 L-BFGS
+        stalls at its acceptable level after hundreds of iterations; the cost per good part moved by 2e-6).
     """
 
-    hessian = "exact"
-    yield_tol = 1e-10
-
-    def __init__(self, system: System, surrogate: WavinessSurrogate, settings: Settings):
+    def __init__(self, system: System, surrogates, settings: Settings):
         self.system = system
-        self.surrogate = surrogate
         self.settings = settings
         lim = settings.limits
-        if len(lim.parts) > 1:
-            raise InvalidInputError("limits.parts", ",".join(lim.parts), "are allocated by the whole-bearing problem "
-                                    "(allocator.allocate builds it); this job allocates the outer race alone: give "
-                                    "limits.parts = [\"outer\"]")
+        self.parts = tuple(lim.parts)
+        if isinstance(surrogates, WavinessSurrogate):
+            surrogates = {"outer": surrogates}
+        self.surrogates = dict(surrogates)
+        for part in self.parts:
+            for src in sources(part):
+                if src not in self.surrogates:
+                    raise InvalidInputError("surrogates", src, f"is missing: the {PART_WORDS[part]} needs "
+                                            f"{', '.join(sources(part))}")
+                race = part_of(src)
+                s = self.surrogates[src]
+                if s.race_ != race or (race == "ball" and s.ball_pattern_ != src.split(":")[1]):
+                    raise InvalidInputError(f"surrogates[{src!r}]", f"a {s.part} surrogate",
+                                            f"must model {src.replace(':', ' waviness, pattern ')}")
         z = system.bearing.ball_count
-        self.orders = lim.order_list(z)
-        check_covers(surrogate, lim, z)
         self.ball_count = z
-        self.line_of = {k: line_of(k, z) for k in self.orders}
+        part_orders = lim.order_list(z)
+        self.columns = [(p, k) for p in self.parts for k in part_orders]
+        self.orders = [k for _, k in self.columns]
+        for src in self.sources:
+            check_covers(self.surrogates[src], lim, z, "surrogate" if src == "outer" else f"{src} surrogate")
+        outer = self.surrogates["outer"]
         asm = Assembly.build(system)
         self.equilibrium = static_equilibrium(asm)
         self.preload_deflection_um = asm.preload_deflection * 1e6
-        self.bpfo_per_rpm = surrogate.frf_.bpfo_per_rpm
+        self.bpfo_per_rpm = outer.frf_.bpfo_per_rpm
         self.bands = self._bands()
-        self.intermodulation_coefficient = intermodulation_coefficient(asm)  # [1/um]
-        self.pairs = self._pairs() if settings.limits.intermodulation else {}
-        self.rule = CombinationRule(tuple(self.orders), z, self.bpfo_per_rpm, tuple(sorted(self.pairs)))
+        self._labels: dict[float, str] = {m * self.bpfo_per_rpm: f"l{m}" for m in range(1, settings.coupling.lines + 1)}
+        terms = self._make_terms(settings.coupling.lines)
+        self.intermodulation = Intermodulation(self.columns, z, self.bpfo_per_rpm, outer, asm,
+                                               lim.intermodulation)
+        equivalent = self.intermodulation.terms(settings.coupling.lines, self._labels)
+        self.rule = CombinationRule(terms, equivalent)
+        self._labels = {self.rule.line_group(f): name for f, name in self._labels.items()}
         self.speeds_rpm = self._speeds()
         self.lower = np.array([settings.process.floor(k) for k in self.orders])
-        self.upper = np.array([float(surrogate.max_amplitude_um(k, self.speeds_rpm).min()) for k in self.orders])
+        self.upper = np.array([min(float(self.surrogates[src].max_amplitude_um(k, self.speeds_rpm).min())
+                                   for src in sources(p)) for p, k in self.columns])
         self.constraints = self._constraints()
-        self._linear = LinearResponse.of_surrogate(surrogate, self.speeds_rpm)
+        races = self.intermodulation.race_coupling_constraints(self.bands, settings, self._labels)
+        extra = sorted({float(c.speed_rpm) for _, c in races} - set(self.speeds_rpm.tolist()))
+        self.linear = LinearResponse.of_surrogates(self.surrogates, np.concatenate([self.speeds_rpm, extra]))
+        self.intermodulation.attach(self.linear)
+        bound = self.contact_limit_um(lim)
+        self.constraints += [c for key, c in races if self.intermodulation.can_bind(key, c, bound)]
         self.statistical = lim.combination == "statistical"
         self.kappa2 = np.ones(len(self.constraints))
         """Statistical mode: per constraint, the calibrated p-quantile of value^2 over its mean square."""
+        self.hessian = "exact" if len(self.terms) <= EXACT_HESSIAN_MAX_TERMS else "limited-memory"
+        self.yield_tol = 1e-10 if self.hessian == "exact" else 1e-8
 
-    # ------------------------------------------------------------- what a whole-bearing problem changes
-    parts = ("outer",)
-    """The parts whose waviness the problem allocates (:class:`~allocator.whole_bearing.WholeBearingProblem`: more)."""
+    # ---------------------------------------------------------------- the parts
+    @property
+    def sources(self) -> list[str]:
+        """The surrogates the parts need, each once, in the order of the parts."""
+        return [src for p in self.parts for src in sources(p)]
 
     @property
-    def columns(self) -> list[tuple[str, int]]:
-        """(part, order) of every allowed amplitude, the decision vector's order."""
-        return [("outer", k) for k in self.orders]
+    def surrogate(self) -> WavinessSurrogate:
+        """The outer race's surrogate."""
+        return self.surrogates["outer"]
 
     @property
     def terms(self) -> tuple[Term, ...]:
-        """The responses the constraints combine (one per order here), see :class:`~allocator.combination.Term`."""
+        """The responses the constraints combine, see :class:`~allocator.combination.Term`."""
         return self.rule.terms
+
+    @property
+    def pairs(self) -> dict:
+        """Intermodulation: equivalent key -> the column pairs (i, j) whose product imitates it."""
+        return self.intermodulation.pairs
+
+    def part_columns(self, part: str) -> list[int]:
+        """Indices of one part's amplitudes in the decision vector."""
+        return [j for j, (p, _) in enumerate(self.columns) if p == part]
 
     def detached(self) -> "AllocationProblem":
         """A copy to pickle for another process (the convex cross-check's): without the surrogates and the
         CasADi graphs, its linear response a table at the problem's speeds (:meth:`LinearResponse.detached`),
-        which is all the convex variant reads: 0.18 MB pickled for the outer race (1.4 MB for the whole bearing)
-        against its surrogate's 10.6 MB."""
+        which is all the convex variant reads (a tenth of the surrogates' size; ``benchmarks/bench_allocate.py``
+        prints both)."""
         import copy
 
+        self.responses_used()  # every response's negligibility decided while the surrogates are at hand
         twin = copy.copy(self)
         twin.__dict__ = {k: v for k, v in self.__dict__.items() if k not in _ATTACHED}
-        twin._linear = self._linear.detached()
+        twin.linear = self.linear.detached()
+        twin.intermodulation = self.intermodulation.detached(twin.linear)
         return twin
 
-    def _term_columns(self) -> list[int]:
+    def term_columns(self) -> list[int]:
+        """The column (amplitude) of every response."""
         return [t.column for t in self.terms]
 
     def main_line(self, j: int) -> tuple[int, float]:
-        """(l, frequency per rpm [Hz/rpm]) of the line amplitude ``j`` drives most: l Z f_c for the outer race."""
-        l = self.line_of[self.orders[j]]
-        return l, l * self.bpfo_per_rpm
+        """(l, frequency per rpm [Hz/rpm]) of amplitude ``j``'s main line: l Z f_c (outer race), l Z f_i +/- f_s
+        (inner race, the radial line of k = l Z +/- 1 and every order off the ball-pass groups) or l Z f_i (its
+        axial line, k = l Z), k f_b + f_c (a ball order k: the forward whirl; the backward one lies 2 f_c below,
+        the axial line f_c below)."""
+        part, k = self.columns[j]
+        if part == "outer":
+            l = line_of(k, self.ball_count)
+            return l, l * self.bpfo_per_rpm
+        term = next(t for t in self.terms if t.column == j and (part != "ball" or t.key[0] == "ball:forward"))
+        if part == "ball":
+            return 1, term.rms_hz_per_rpm[0]
+        return line_of(k, self.ball_count), term.rms_hz_per_rpm[1 if k % self.ball_count == 0 else 0]
 
     def response_key(self, response) -> object:
         """What the CasADi objects built for ``response`` are cached under (on the problem): ``"surrogate"`` for
         the problem's own nonlinear responses (None or that object), else the response's identity."""
         return "surrogate" if response is None or response is self._surrogate_response() else id(response)
 
-    def _surrogate_response(self) -> "SurrogateResponse":
+    def _surrogate_response(self) -> SurrogateResponse:
         """The nonlinear responses the problem is solved on (one per problem)."""
         if "_nonlinear" not in self.__dict__:
-            self._nonlinear = SurrogateResponse(self.surrogate)
+            self._nonlinear = SurrogateResponse(self.surrogates)
         return self._nonlinear
 
-    def _plain_row(self, c: "Constraint") -> np.ndarray:
-        """Roundness (2 sum A_k) and contact (sum A_k) as one row over the amplitudes [um / um]."""
-        n = len(self.orders)
-        return np.full(n, 2.0) if c.kind == Kind.ROUNDNESS else np.ones(n)
+    def plain_row(self, c: Constraint) -> np.ndarray:
+        """Roundness (2 sum A_k of its part) and contact (the loss of approach at one ball,
+        :func:`contact_weight`) as one row over the amplitudes [um / um]."""
+        if c.kind == Kind.ROUNDNESS:
+            return np.array([2.0 if p == c.detail["part"] else 0.0 for p, _ in self.columns])
+        return np.array([contact_weight(p, k) for p, k in self.columns])
 
     def _negligible(self, term: int, speed_rpm: float, output: str) -> bool:
-        """True when response ``term``'s ``output`` stays below ``NEGLIGIBLE_UM`` at every allowed amplitude, so
-        the constraints leave it out (none here; the balls' odd orders in a whole-bearing problem)."""
-        return False
+        """True when response ``term``'s ``output`` stays below ``NEGLIGIBLE_UM`` both by its sensitivity and by the
+        surrogate at the upper bound (a ball's odd orders change no diameter: every output is zero), so the
+        constraints leave it out (decided once per response and kept, so that a detached problem decides alike)."""
+        decided = self.__dict__.setdefault("_negligible_decided", {})
+        key = (term, float(speed_rpm), output)
+        if key not in decided:
+            t = self.terms[term]
+            top = float(self.upper[t.column])
+            if self.linear.gain(t.key, speed_rpm, output) * top >= NEGLIGIBLE_UM:
+                decided[key] = False
+            else:
+                at_top = self.__dict__.setdefault("_at_top", {})
+                if t.key not in at_top:
+                    src, k = t.key
+                    pred = self.surrogates[src].predict(k, np.full(len(self.speeds_rpm), top), self.speeds_rpm)
+                    at_top[t.key] = {o: dict(zip(self.speeds_rpm.tolist(), v)) for o, v in pred.values.items()}
+                decided[key] = at_top[t.key][output].get(float(speed_rpm), np.inf) < NEGLIGIBLE_UM
+        return decided[key]
 
-    def _line_label(self, hz_per_rpm: float, harmonic: int) -> str:
-        """A coupling line in a constraint's name: ``l2`` (the outer race's l Z f_c)."""
-        return f"l{harmonic}"
+    def responses_used(self) -> dict[tuple[float, str], list[int]]:
+        """(speed, output) -> the responses (term indices) some constraint weighs there, negligible ones left out
+        (a coupling line weighs only those on it)."""
+        if "_used" not in self.__dict__:
+            needed: dict[tuple[float, str], set] = {}
+            for c in self.constraints:
+                if c.kind in (Kind.ROUNDNESS, Kind.CONTACT):
+                    continue
+                speed = float(c.speed_rpm)
+                for key, m_o, _ in self.blocks(c)[0]:
+                    needed.setdefault((speed, key), set()).update(
+                        t for t in np.flatnonzero(np.any(m_o != 0, axis=0)).tolist()
+                        if not self._negligible(t, speed, key))
+            self._used = {k: sorted(v) for k, v in needed.items()}
+        return self._used
 
-    def _intermodulating(self) -> list[int]:
-        """Indices of the orders whose pairs intermodulate (budgeted through the outer race's sensitivities)."""
-        return list(range(len(self.orders)))
+    def line_label(self, hz_per_rpm: float, harmonic: int) -> str:
+        """A coupling line in a constraint's name: ``l2`` (the outer race's l Z f_c), ``inner:1Zfi+fs``, ..."""
+        return self._labels.get(hz_per_rpm, f"l{harmonic}")
+
+    def _make_terms(self, lines: int) -> tuple[Term, ...]:
+        """One response per column, three per ball order (its phase patterns), with the lines their surrogates
+        record."""
+        z, out = self.ball_count, []
+        for j, (part, k) in enumerate(self.columns):
+            if part == "outer":
+                out.append(Term.outer(j, k, z, self.bpfo_per_rpm, lines))
+                continue
+            for src in sources(part):
+                hz = self.surrogates[src].line_frequencies_hz_per_rpm(k, ("radial_rms", "axial_rms") + LINE_OUTPUTS)
+                for name, (f, h, sb) in hz.items():
+                    self._labels.setdefault(f, _line_name(part, h, sb))
+                if part == "inner":
+                    r = k % z
+                    whirl = FORWARD if r == 1 else BACKWARD if r == z - 1 else None
+                    share = 1.0
+                else:
+                    whirl = {"forward": FORWARD, "backward": BACKWARD}.get(src.split(":")[1])
+                    share = 1.0 / z  # random ball phases: |S|^2 has mean Z against Z^2 for the pattern
+                out.append(Term(j, (src, k), (hz["radial_rms"][0], hz["axial_rms"][0]), whirl,
+                                {o: hz[o][0] for o in LINE_OUTPUTS if int(o[1]) <= lines}, share))
+        return tuple(out)
 
     def _speeds(self) -> np.ndarray:
         """The even grid (or the given speeds) plus every speed where a coupling line meets a band's frequency
@@ -334,50 +317,17 @@ class AllocationProblem:
         """The contact requirement of ``limits`` as the largest sum of amplitudes [um]."""
         return contact_limit_um(limits.contact_fraction, self.preload_deflection_um, self.system.bearing.contact_angle)
 
-    def _pairs(self) -> dict[int, list[tuple[int, int]]]:
-        """Equivalent order n -> index pairs (i, j), i < j, of allocated orders with |a - b| = n or a + b = n."""
-        trained = set(int(k) for k in self.surrogate.orders_)
-        out: dict[int, list[tuple[int, int]]] = {}
-        cols = self._intermodulating()
-        for m, i in enumerate(cols):
-            a = self.orders[i]
-            for j in cols[m + 1:]:
-                b = self.orders[j]
-                for n in {b - a, a + b}:
-                    if n in trained:
-                        out.setdefault(n, []).append((i, j))
-        return out
+    def pair_matrix(self):
+        """(pair indices I, J, equivalent keys, matrix E): equivalent amplitudes = E @ (a[I] * a[J])."""
+        return self.intermodulation.pair_matrix()
 
-    def _pair_matrix(self):
-        """(pair indices I, J, equivalent orders, matrix E): equivalent amplitudes = E @ (a[I] * a[J])."""
-        if "_pair_matrix_cache" not in self.__dict__:
-            pairs = sorted({p for ps in self.pairs.values() for p in ps})
-            index = {p: m for m, p in enumerate(pairs)}
-            eq_orders = sorted(self.pairs, key=equivalent_key_order)
-            e = np.zeros((len(eq_orders), len(pairs)))
-            for r, n in enumerate(eq_orders):
-                for p in self.pairs[n]:
-                    e[r, index[p]] += self.intermodulation_coefficient
-            self._pair_matrix_cache = ([p[0] for p in pairs], [p[1] for p in pairs], eq_orders, e)
-        return self._pair_matrix_cache
-
-    def equivalent_amplitudes(self, a, np_=np) -> dict[int, object]:
-        """Intermodulation: equivalent amplitude [um] of each imitated order n (expressions or floats)."""
-        if not self.pairs:
-            return {}
-        i, j, eq_orders, e = self._pair_matrix()
-        if isinstance(a, np.ndarray):
-            vec = e @ (a[i] * a[j])
-            return {n: float(x) for n, x in zip(eq_orders, vec)}
-        import casadi as ca
-
-        vec = ca.mtimes(ca.DM(e), a[i] * a[j])
-        return {n: vec[r] for r, n in enumerate(eq_orders)}
+    def equivalent_amplitudes(self, a) -> dict:
+        """Intermodulation: equivalent amplitude [um] of each product (expressions or floats), by key."""
+        return self.intermodulation.equivalent_amplitudes(a)
 
     def equivalent_gains(self, speed_rpm: float, output: str) -> np.ndarray:
-        """Small-amplitude sensitivities [um/um] of the orders imitated by intermodulation, for one output."""
-        _, _, eq_orders, _ = self._pair_matrix()
-        return np.array([self._linear.gain(n, speed_rpm, output) for n in eq_orders])
+        """Sensitivities [um/um] of the intermodulation products' equivalent amplitudes for one output."""
+        return self.intermodulation.gains(speed_rpm, output)
 
     # ---------------------------------------------------------------- structure
     def _bands(self) -> list[dict]:
@@ -420,19 +370,24 @@ class AllocationProblem:
                             if d not in dirs:
                                 continue
                             out.append(Constraint(
-                                f"coupling:{b['frequency_hz']:.1f}Hz:{self._line_label(hz_per_rpm, l)}:{d}@{s:.0f}rpm",
+                                f"coupling:{b['frequency_hz']:.1f}Hz:{self.line_label(hz_per_rpm, l)}:{d}@{s:.0f}rpm",
                                 Kind.COUPLING, cp.line_limit_um, "um", s,
                                 {"line": l, "direction": d, "frequency_hz": f, "band": b["source"],
                                  "band_hz": [b["low_hz"], b["high_hz"]], "hz_per_rpm": hz_per_rpm,
-                                 "label": self._line_label(hz_per_rpm, l)}))
+                                 "label": self.line_label(hz_per_rpm, l)}))
         out.extend(self._plain_constraints())
         return out
 
     def _plain_constraints(self) -> list[Constraint]:
+        """Roundness, one requirement per part (FGC1 on each part's own drawing), and contact, one for the
+        bearing (the worst-case loss of approach at one ball)."""
         lim = self.settings.limits
-        return [Constraint("roundness", Kind.ROUNDNESS, lim.roundness_limit_um, "um"),
-                Constraint("contact", Kind.CONTACT, self.contact_limit_um(lim), "um", None,
-                           {"meaning": "largest sum of amplitudes"})]
+        out = [Constraint(f"roundness:{p}", Kind.ROUNDNESS, lim.roundness_um(p), "um", None, {"part": p})
+               for p in self.parts]
+        out.append(Constraint("contact", Kind.CONTACT, self.contact_limit_um(lim), "um", None,
+                              {"meaning": "largest loss of approach at one ball: the races' amplitudes + 2 x the "
+                                          "balls' even orders"}))
+        return out
 
     def upper_bounds(self, settings: Settings | None = None) -> np.ndarray:
         """ubg of the normalised constraints for (possibly changed) limit values; the structure is fixed.
@@ -479,24 +434,18 @@ class AllocationProblem:
         n = len(self.orders)
         plain = (Kind.ROUNDNESS, Kind.CONTACT)
         terms = self.terms
-        term_columns = self._term_columns()
+        term_columns = self.term_columns()
         # y holds, per (speed, output), the responses some constraint weighs (a coupling line weighs only those
         # on it): index[(speed, output)] maps a response to its row of y
-        blocks_of = {i_c: self._blocks(c) for i_c, c in enumerate(self.constraints) if c.kind not in plain}
-        needed: dict[tuple[float, str], set] = {}
-        for i_c, (blocks, _) in blocks_of.items():
-            for key, m_o, _ in blocks:
-                speed = float(self.constraints[i_c].speed_rpm)
-                needed.setdefault((speed, key), set()).update(
-                    t for t in np.flatnonzero(np.any(m_o != 0, axis=0)).tolist() if not self._negligible(t, speed, key))
+        blocks_of = {i_c: self.blocks(c) for i_c, c in enumerate(self.constraints) if c.kind not in plain}
         index: dict[tuple[float, str], dict[int, int]] = {}
         rows, columns = [], []
-        for (speed, key), used in needed.items():
-            index[(speed, key)] = {t: len(rows) + m for m, t in enumerate(sorted(used))}
-            rows.extend((terms[t].key, speed, key) for t in sorted(used))
-            columns.extend(term_columns[t] for t in sorted(used))
+        for (speed, key), used in self.responses_used().items():
+            index[(speed, key)] = {t: len(rows) + m for m, t in enumerate(used)}
+            rows.extend((terms[t].key, speed, key) for t in used)
+            columns.extend(term_columns[t] for t in used)
         if self.pairs:
-            i_idx, j_idx, _, e = self._pair_matrix()
+            i_idx, j_idx, _, e = self.pair_matrix()
         trip = {"y": ([], [], []), "p": ([], [], []), "a": ([], [], [])}
         owner, squared_row = [], []  # per row of V: its constraint, and whether it enters squared
 
@@ -508,7 +457,7 @@ class AllocationProblem:
 
         for i_c, c in enumerate(self.constraints):
             if c.kind in plain:
-                block = self._plain_row(c)[None, :] / c.limit
+                block = self.plain_row(c)[None, :] / c.limit
                 put("a", block)
                 squared = False
             else:
@@ -546,7 +495,7 @@ class AllocationProblem:
             g = g * (mask * kappa2 + (1.0 - mask))
         return g
 
-    def _blocks(self, c: "Constraint"):
+    def blocks(self, c: "Constraint"):
         """The rule's blocks of a vibration or coupling constraint (:meth:`CombinationRule.blocks`)."""
         return self.rule.blocks(c.kind, c.speed_rpm, self.statistical, c.detail.get("direction"),
                                 c.detail.get("hz_per_rpm"), c.detail.get("line"))
@@ -555,8 +504,8 @@ class AllocationProblem:
         """One constraint's normalised value by the combination rule, in numpy: ``y_of(c, output, m_o)`` gives the
         responses a block weighs and the equivalent orders' (or None) for one output."""
         if c.kind in (Kind.ROUNDNESS, Kind.CONTACT):
-            return float(self._plain_row(c) @ a) / c.limit
-        blocks, squared = self._blocks(c)
+            return float(self.plain_row(c) @ a) / c.limit
+        blocks, squared = self.blocks(c)
         v = 0.0
         for key, m_o, m_e in blocks:
             y, y_eq = y_of(c, key, m_o)
@@ -569,12 +518,12 @@ class AllocationProblem:
     def linear_constraint_values(self, a: np.ndarray, response=None, kappa2=None) -> np.ndarray:
         """Normalised g(A) in plain numpy with linear responses (the rule evaluated without CasADi or cvxpy);
         ``kappa2``: the statistical factors to use (default the problem's own)."""
-        response = response or self._linear
+        response = response or self.linear
         kappa2 = self.kappa2 if kappa2 is None else kappa2
         a = np.asarray(a, dtype=float)
         eq = np.array(list(self.equivalent_amplitudes(a).values())) if self.pairs else None
 
-        a_terms = a[self._term_columns()]
+        a_terms = a[self.term_columns()]
 
         def y_of(c, key, m_o):
             y = self.weighed_gains(response, c, key, m_o) * a_terms
@@ -588,7 +537,8 @@ class AllocationProblem:
         weighs, 0 for the others (which need not have the output: a races' pair line is no response's)."""
         g = np.zeros(len(self.terms))
         for t in np.flatnonzero(np.any(m_o != 0, axis=0)):
-            g[t] = response.gain(self.terms[t].key, c.speed_rpm, output)
+            if not self._negligible(int(t), c.speed_rpm, output):  # as the CasADi expressions leave it out
+                g[t] = response.gain(self.terms[t].key, c.speed_rpm, output)
         return g
 
     def cost_expression(self, a):
@@ -596,6 +546,26 @@ class AllocationProblem:
 
         cost = self.settings.cost
         return ca.sum1(ca.vertcat(*[cost.value(a[j], np_=ca) for j in range(len(self.orders))]))
+
+    def roundness_only_um(self, settings: Settings | None = None) -> np.ndarray:
+        """What roundness and contact alone would allow each amplitude [um] (FGC2's reference): the cost model's
+        optimum under the plain requirements only (every vibration and coupling limit dropped), by IPOPT."""
+        import casadi as ca
+
+        settings = settings or self.settings
+        plain = [i for i, c in enumerate(self.constraints) if c.kind in (Kind.ROUNDNESS, Kind.CONTACT)]
+        rows = np.array([self.plain_row(self.constraints[i]) / self.constraints[i].limit for i in plain])
+        a = ca.MX.sym("a", len(self.orders))
+        nlp = {"x": a, "f": self.cost_expression(a), "g": ca.mtimes(ca.DM(rows), a)}
+        solver = ca.nlpsol("roundness_only", "ipopt", nlp, {"ipopt.print_level": 0, "print_time": False,
+                                                             "ipopt.sb": "yes", "ipopt.tol": 1e-12,
+                                                             "ipopt.bound_relax_factor": 0.0})
+        ubg = self.upper_bounds(settings)[plain]
+        sol = solver(x0=self.lower, lbx=self.lower, ubx=self.upper, lbg=-np.inf, ubg=ubg)
+        if not solver.stats().get("success", False):
+            raise SolverError(f"IPOPT (roundness-only reference) failed: {solver.stats().get('return_status')}; "
+                              "no spec written")
+        return np.array(sol["x"]).ravel()
 
     def symbolic(self, response=None):
         """(a, g, f): the MX decision vector, the normalised constraints and the cost, built once per response."""
@@ -697,8 +667,15 @@ class AllocationProblem:
                                   f"{c.unit}) even with every order at its process floor")
 
     def _line_words(self, c: Constraint) -> str:
-        """A coupling constraint's line in words: ``l = 2 ball-pass line`` (the outer race's)."""
-        return f"l = {c.detail['line']} ball-pass line"
+        """A coupling constraint's line in words: ``l = 2 ball-pass line`` (the outer race's), the inner race's
+        or the balls' line, or the races' intermodulation line."""
+        label = c.detail.get("label", "")
+        if label.startswith("l"):
+            return f"l = {c.detail['line']} ball-pass line"
+        part, _, formula = label.partition(":")
+        if part == "races":
+            return f"races' intermodulation line {formula}"
+        return f"{part_possessive(part)} line {formula}"
 
     def _physical(self, c: Constraint, g: float) -> float:
         """Undo the normalisation: the constraint's value in its own unit."""
@@ -724,3 +701,22 @@ def _band_words(band: dict) -> str:
     if band["source"].startswith("natural "):
         return f"shaft's {band['source'].split()[1]} natural frequency"
     return f"avoided frequency {band['source']}"
+
+
+def contact_weight(part: str, order: int) -> float:
+    """How much of an amplitude [um] of ``part``'s order reaches the approach of one ball's contacts: 1 on a race,
+    2 for an even ball order (both of its contacts), 0 for an odd one (it changes no diameter)."""
+    if part != "ball":
+        return 1.0
+    return 2.0 if order % 2 == 0 else 0.0
+
+
+def _line_name(part: str, harmonic: int, sideband: int) -> str:
+    """``inner:1Zfi+fs``, ``inner:2Zfi``, ``ball:2fb+fc``, ``ball:4fb``: a line in a constraint's name."""
+    sign = {1: "+", -1: "-", 0: ""}[int(math.copysign(1, sideband)) if sideband else 0]
+    if part == "inner":
+        base = "" if harmonic == 0 else f"{harmonic}Zfi"
+        side = f"{sign}fs" if sideband else ""
+        return f"inner:{base}{side}".replace(":+", ":")
+    side = f"{sign}fc" if sideband else ""
+    return f"ball:{harmonic}fb{side}"

@@ -109,7 +109,7 @@ class Limits:
         The statistical mode's yield, in (0.5, 1) [-].
     parts : list of str
         The parts whose waviness is allocated, sharing every limit: ``outer`` (the default), or the whole bearing
-        ``["outer", "inner", "ball"]`` (any of them with the outer race; see allocator.whole_bearing).
+        ``["outer", "inner", "ball"]`` (any of them with the outer race; see allocator.problem).
     part_roundness_um : {part: float}
         A whole-bearing allocation: the roundness limit (FGC1) of the inner race or the balls instead of
         ``roundness_limit_um`` [um], e.g. ``{"ball": 0.25}`` for balls of a finer grade than the rings (the outer

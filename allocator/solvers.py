@@ -23,7 +23,8 @@ import numpy as np
 from surrogate.errors import InvalidInputError, SolverError
 
 from .combination import Kind
-from .problem import AllocationProblem, LinearResponse
+from .problem import AllocationProblem
+from .responses import LinearResponse
 
 
 @dataclass(frozen=True)
@@ -225,7 +226,7 @@ def solve_clarabel(problem: AllocationProblem, response: LinearResponse | None =
     ``yield_sigma``: maximise the spec yield instead (its concave log written by tangents, see
     :mod:`allocator.routes`).
     """
-    response = response or problem._linear
+    response = response or problem.linear
     model = _ConvexModel(problem, response, settings, yield_sigma)
     total_s = 0.0
     a_prev = None
@@ -334,18 +335,18 @@ def convex_values(problem: AllocationProblem, a, response: LinearResponse, eq: d
         e = np.array([eq.get(n, 0.0) for n in rule.equivalent_orders]) if eq else None
     else:  # a cvxpy Parameter (or None): the fixed point's equivalent amplitudes, one per equivalent order
         e = eq
-    columns = problem._term_columns()
+    columns = problem.term_columns()
     n = len(problem.orders)
     out = []
     for i_c, c in enumerate(problem.constraints):
         w = 1.0 / c.limit if normalised else 1.0
         kappa = math.sqrt(problem.kappa2[i_c]) if problem.statistical else 1.0
         if c.kind in (Kind.ROUNDNESS, Kind.CONTACT):
-            out.append((problem._plain_row(c) * w) @ a)
+            out.append((problem.plain_row(c) * w) @ a)
             continue
         # the line vector v = M a + E e, its matrices summed over the rule's blocks in numpy: one product per
         # constraint for cvxpy to canonicalise, not one per block and term
-        blocks, squared = problem._blocks(c)
+        blocks, squared = problem.blocks(c)
         m_total = np.zeros((blocks[0][1].shape[0], n))
         e_total = None
         for key, m_o, m_e in blocks:

@@ -106,11 +106,7 @@ def build_spec(problem: AllocationProblem, result: SolveResult, cross_check: dic
     lim = settings.limits
     u = uniform_um if uniform_um is not None else uniform_equivalent(problem, settings)
     n = len(problem.orders)
-    if len(problem.parts) == 1:
-        sum_cap = min(lim.roundness_limit_um / 2.0, problem.contact_limit_um(lim))
-        roundness_only = np.minimum(sum_cap / n, problem.upper)
-    else:
-        roundness_only = problem.roundness_only_um(settings)
+    roundness_only = problem.roundness_only_um(settings)
     s_lo, s_hi = lim.speed_range_rpm
     tables = {p: {"orders": [], "forbidden_orders": []} for p in problem.parts}
     cost_model = settings.cost

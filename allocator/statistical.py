@@ -37,12 +37,12 @@ def _phasors(problem, rng, samples: int) -> tuple[np.ndarray, np.ndarray]:
     terms = problem.terms
     out = e[:, [t.column for t in terms]]
     z = problem.ball_count
-    balls = {t.column for t in terms if isinstance(t.key, tuple) and str(t.key[0]).startswith("ball:")}
+    balls = {t.column for t in terms if t.key[0].startswith("ball:")}
     if balls:
         turn = 2.0 * np.pi * np.arange(z) / z
         each = {j: rng.uniform(0.0, 2.0 * np.pi, (samples, z)) for j in sorted(balls)}
         for m, t in enumerate(terms):
-            if t.column in balls and isinstance(t.key, tuple):
+            if t.column in balls:
                 shift = BALL_SHIFT[t.key[0].split(":")[1]]
                 out[:, m] = np.exp(1j * (each[t.column] + shift * turn)).sum(axis=1) / z
     return e, out
@@ -55,13 +55,13 @@ BALL_SHIFT = {"in_phase": 0, "forward": 1, "backward": -1}
 def _equivalent_phasors(problem, a: np.ndarray, e: np.ndarray) -> np.ndarray:
     """Complex equivalent amplitudes (samples, products) [um] of the intermodulation products: each pair (i, j)
     with its phase, phi_j - phi_i for an outer-race difference order, phi_i + phi_j otherwise."""
-    i_idx, j_idx, keys, emat = problem._pair_matrix()
+    i_idx, j_idx, keys, emat = problem.pair_matrix()
     orders = problem.orders
     out = np.zeros((e.shape[0], len(keys)), dtype=complex)
     for r, key in enumerate(keys):
         for m in np.flatnonzero(emat[r]):
             i, j = i_idx[m], j_idx[m]
-            diff = isinstance(key, int) and orders[j] - orders[i] == key
+            diff = key[0] == "outer" and orders[j] - orders[i] == key[1]
             ph = e[:, j] * np.conj(e[:, i]) if diff else e[:, i] * e[:, j]
             out[:, r] += emat[r, m] * a[i] * a[j] * ph
     return out
@@ -71,9 +71,9 @@ def _groups(problem, c, terms) -> list:
     """The phasor sum each response (or product) joins in constraint ``c``: its line (and, radially, its whirl;
     a response of unknown whirl joins the forward sum: a weak line, one phasor either way)."""
     radial = (c.kind.direction or c.detail.get("direction")) == "radial"
-    line = problem.rule._line
+    line = problem.rule.line_group
     if c.kind.is_rms:
-        return [(line[t.rms_hz_per_rpm[0 if radial else 1]], (t.whirl or WHIRLS[0]) if radial else None)
+        return [(line(t.rms_hz_per_rpm[0 if radial else 1]), (t.whirl or WHIRLS[0]) if radial else None)
                 for t in terms]
     return [(t.whirl or WHIRLS[0]) if radial else None for t in terms]  # a coupled line: one frequency
 
@@ -86,7 +86,7 @@ def calibrate(problem, a: np.ndarray, samples: int = MONTE_CARLO_SAMPLES, seed: 
     a = np.asarray(a, dtype=float)
     e, ph = _phasors(problem, rng, samples)
     eq = _equivalent_phasors(problem, a, e) if problem.pairs else None
-    lin = problem._linear
+    lin = problem.linear
     a_terms = a[[t.column for t in problem.terms]]
     kappa2 = np.ones(len(problem.constraints))
     mean_squares = problem.linear_constraint_values(a, kappa2=kappa2)  # normalised: the factors set to 1

@@ -17,7 +17,7 @@ from dataclasses import replace
 import numpy as np
 
 import allocator
-from allocator.combination import CombinationRule, line_of
+from allocator.combination import CombinationRule, Kind
 from allocator.problem import AllocationProblem
 from allocator.solvers import solve
 from allocator.spec import build_spec
@@ -29,23 +29,25 @@ class WhirlBlindRule(CombinationRule):
     """The baseline: one coherent group per line, whatever the whirl (the rule of the first allocation)."""
 
     def rows(self, kind):
-        return [(l, None) for l in self.lines]
+        return [(f, None) for f, _ in super().rows(kind)[::2]] if Kind(kind).direction == "radial" else \
+            super().rows(kind)
 
-    def _membership(self, orders, kind):
+    def _membership(self, terms, kind):
         rows = self.rows(kind)
-        m = np.zeros((len(rows), len(orders)))
-        for j, k in enumerate(orders):
-            m[rows.index((line_of(k, self.ball_count), None)), j] = 1.0
+        d = 0 if Kind(kind).direction == "radial" else 1
+        m = np.zeros((len(rows), len(terms)))
+        for j, t in enumerate(terms):
+            m[rows.index((self.line_group(t.rms_hz_per_rpm[d]), None)), j] = 1.0
         return m
 
-    def coupling_weights(self, direction):
-        return np.ones(len(self.orders)), np.ones(len(self.equivalent_orders))
+    def coupling_weights(self, direction, hz_per_rpm=None, output=None):
+        w_o, w_e = super().coupling_weights(direction, hz_per_rpm, output)
+        return (w_o > 0) * 1.0, (w_e > 0) * 1.0
 
 
 def allocate_with(rule_cls, settings):
     problem = AllocationProblem(System(), builtin_surrogate(), settings)
-    problem.rule = rule_cls(problem.rule.orders, problem.rule.ball_count, problem.rule.bpfo_per_rpm,
-                            problem.rule.equivalent_orders)
+    problem.rule = rule_cls(problem.rule.terms, problem.rule.equivalent_terms)
     result, check = solve(problem)
     times = []
     from allocator.solvers import solve_ipopt

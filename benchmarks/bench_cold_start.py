@@ -38,7 +38,8 @@ def fresh(args, env=None, repeat=3) -> float:
 def nlpsol_build(symbol) -> tuple[float, float, int]:
     import casadi as ca
 
-    from allocator.problem import AllocationProblem, SurrogateResponse
+    from allocator.problem import AllocationProblem
+    from allocator.responses import SurrogateResponse
     from allocator.settings import Settings
     from surrogate.builtin import builtin_surrogate
     from surrogate.physics.system import System
@@ -47,7 +48,7 @@ def nlpsol_build(symbol) -> tuple[float, float, int]:
     t0 = time.perf_counter()
     a = symbol.sym("a", len(problem.orders))
     kappa2 = symbol.sym("kappa2", len(problem.constraints))
-    g = problem.constraint_vector(a, SurrogateResponse(problem.surrogate), kappa2)
+    g = problem.constraint_vector(a, SurrogateResponse(problem.surrogates), kappa2)
     f = problem.cost_expression(a)
     solver = ca.nlpsol("s", "ipopt", {"x": a, "f": f, "g": g, "p": kappa2},
                        {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": 1e-10,

@@ -19,14 +19,14 @@ def in_process() -> None:
     from allocator.problem import AllocationProblem
     from allocator.settings import Settings, with_overrides
     from allocator.solvers import ipopt_solver, solve_ipopt
-    from allocator.whole_bearing import WholeBearingProblem, builtin_part_surrogates
+    from allocator.responses import builtin_part_surrogates
     from surrogate.builtin import builtin_surrogate
     from surrogate.physics.system import System
 
     parts = ("outer", "inner", "ball")
     rows = []
     for name, build in (("outer race", lambda: AllocationProblem(System(), builtin_surrogate(), Settings())),
-                        ("whole bearing", lambda: WholeBearingProblem(
+                        ("whole bearing", lambda: AllocationProblem(
                             System(), builtin_part_surrogates(parts), with_overrides(Settings(), parts=parts)))):
         t0 = time.perf_counter()
         problem = build()

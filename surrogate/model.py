@@ -383,6 +383,18 @@ class WavinessSurrogate:
         return self.frf_.line_hz_per_rpm(int(self.harmonic_[i, o]), int(self.sideband_[i, o])) \
             * np.asarray(rpm, dtype=float)
 
+    def line_frequencies_hz_per_rpm(self, order: int, outputs) -> dict[str, tuple[float, int, int]]:
+        """Per output (an RMS or a line output) of ``order``: (frequency per rpm [Hz/rpm] of the line it follows,
+        its harmonic, its sideband), as the training recorded them (an RMS follows the order's strongest line)."""
+        self._check_fitted()
+        i = self._order_index(order)
+        out = {}
+        for name in outputs:
+            o = QUANTITIES.index(name)
+            h, sb = int(self.harmonic_[i, o]), int(self.sideband_[i, o])
+            out[name] = (self.frf_.line_hz_per_rpm(h, sb), h, sb)
+        return out
+
     def sensitivity_table(self, orders, rpms) -> dict:
         """{(order, rpm): {output: sensitivity}} for every order and speed, one vectorised call per order."""
         a0 = self.amplitudes_um_[0]

@@ -161,7 +161,7 @@ def cmd_processes(args) -> int:
         print_json(res)
         return 0
     if len(spec.parts) > 1:
-        from ..whole_bearing import PART_WORDS
+        from ..settings import PART_WORDS
 
         print(f"{PART_WORDS[args.part]}:")
     print(f"{'route':<45} {'cost':>5} {'spec':>5} {'uniform':>7}  governing order (capability / allowed)")

@@ -51,7 +51,8 @@ from surrogate.physics.simulate import Options, Run, simulate
 from surrogate.physics.system import RPM
 from surrogate.physics.waviness import Waviness
 
-from ..problem import contact_limit_um, intermodulation_coefficient
+from ..constraints import contact_limit_um
+from ..intermodulation import intermodulation_coefficient
 from ..spec import Spec
 from ..verification import _coupled, verification_speeds
 

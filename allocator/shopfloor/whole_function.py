@@ -42,7 +42,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..combination import Kind
-from ..whole_bearing import contact_weight
+from ..problem import contact_weight
 from ..settings import PART_WORDS, part_possessive
 from ..spec import Spec
 from .profiles import Profile, harmonic_coefficients

@@ -24,7 +24,7 @@ def test_whirl_of_each_order():
 def test_coherent_per_whirl_and_line_rss_across():
     """Radially: 7 (forward) and 9 (backward) in mean square, 6 (no first-order whirl) coherent with both,
     15 (line 2, forward) apart. Axially: coherent within a line, RSS across lines."""
-    rule = CombinationRule((6, 7, 9, 15), 8, 0.0571)
+    rule = CombinationRule.outer_race((6, 7, 9, 15), 8, 0.0571)
     y = np.array([0.5, 1.0, 2.0, 4.0])
     assert rule.rms_squared(Kind.RADIAL, 5000.0, y) == pytest.approx(1.5 ** 2 + 2.5 ** 2 + 4.0 ** 2)
     assert rule.rms_squared(Kind.AXIAL, 5000.0, y) == pytest.approx(3.5 ** 2 + 4.0 ** 2)
@@ -44,7 +44,7 @@ def test_casadi_cvxpy_and_numpy_evaluate_the_same_rule(builtin):
 
     problem = AllocationProblem(System(), builtin, Settings())
     assert problem.pairs, "the default problem budgets intermodulation"
-    ev = problem.evaluator(problem._linear)
+    ev = problem.evaluator(problem.linear)
     rng = np.random.default_rng(3)
     kinds = {c.kind for c in problem.constraints}
     assert {Kind.RADIAL, Kind.AXIAL, Kind.COUPLING, Kind.ROUNDNESS, Kind.CONTACT} <= kinds
@@ -52,7 +52,7 @@ def test_casadi_cvxpy_and_numpy_evaluate_the_same_rule(builtin):
         a = rng.uniform(0.002, 0.02, len(problem.orders))
         g_casadi = np.array(ev(a)[0]).ravel()
         g_numpy = problem.linear_constraint_values(a)
-        values = convex_values(problem, cp.Constant(a), problem._linear, problem.equivalent_amplitudes(a))
+        values = convex_values(problem, cp.Constant(a), problem.linear, problem.equivalent_amplitudes(a))
         g_cvxpy = np.array([float(v.value) / c.limit for v, c in zip(values, problem.constraints)])
         g_cvxpy = np.array([x ** 2 if c.kind.is_rms else x for x, c in zip(g_cvxpy, problem.constraints)])
         np.testing.assert_allclose(g_casadi, g_numpy, rtol=1e-10)
@@ -70,7 +70,7 @@ def test_vectorised_constraints_match_the_rule_in_the_statistical_mode(builtin):
     assert problem.statistical and problem.pairs
     rng = np.random.default_rng(5)
     problem.kappa2 = rng.uniform(0.5, 3.0, len(problem.constraints))
-    ev = problem.evaluator(problem._linear)
+    ev = problem.evaluator(problem.linear)
     a = rng.uniform(0.002, 0.02, len(problem.orders))
     g_casadi = np.array(ev(a)[0]).ravel()
     np.testing.assert_allclose(g_casadi, problem.linear_constraint_values(a), rtol=1e-10)

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from allocator.background import parallel_available
-from allocator.problem import AllocationProblem, InfeasibleError, LinearResponse
+from allocator.problem import AllocationProblem, InfeasibleError
+from allocator.responses import LinearResponse
 from allocator.settings import Coupling, CostModel, Limits, Settings, with_overrides
 from allocator.solvers import solve, solve_clarabel, solve_ipopt
 from surrogate.errors import InvalidInputError, SolverError
@@ -26,7 +27,7 @@ def single_rss_problem(builtin, p=1.0, limit=0.01, orders=(8, 16, 24, 32), direc
         coupling=Coupling(natural_margin=0.0, avoid=()), cost=CostModel(p=p))
     problem = AllocationProblem(System(), builtin, settings)
     gains = dict(zip(orders, (0.3, 0.05, 0.02, 0.011)))
-    response = LinearResponse(lambda k, rpm, out: gains.get(k, 0.0) if out == f"{direction}_rms" else 0.0)
+    response = LinearResponse(lambda key, rpm, out: gains.get(key[1], 0.0) if out == f"{direction}_rms" else 0.0)
     return problem, response, gains
 
 
@@ -67,7 +68,7 @@ def test_solvers_agree_where_the_convex_variant_is_exact(builtin):
     """With linear responses (and no bilinear intermodulation) both solve the same convex problem."""
     settings = replace(Settings(), limits=replace(Settings().limits, intermodulation=False))
     problem = AllocationProblem(System(), builtin, settings)
-    lin = problem._linear
+    lin = problem.linear
     a = solve_ipopt(problem, response=lin)
     b = solve_clarabel(problem, response=lin)
     np.testing.assert_allclose(a.amplitudes_um, b.amplitudes_um, rtol=1e-4)
@@ -113,7 +114,7 @@ def test_a_prepared_cross_check_gets_the_detached_problem_and_agrees(builtin):
     alone = solve_clarabel(problem)
     np.testing.assert_array_equal(solve_clarabel(detached).amplitudes_um, alone.amplitudes_um)
     with pytest.raises(KeyError, match="not in the table"):
-        detached._linear.gain(problem.orders[0], 1234.5, "radial_rms")  # a speed the problem never asked for
+        detached.linear.gain(("outer", problem.orders[0]), 1234.5, "radial_rms")  # a speed the problem never asked for
     forked, check_forked = solve(problem)
     try:
         prepare_cross_check()
@@ -166,9 +167,9 @@ def test_a_failed_solve_raises(builtin):
     problem = AllocationProblem(System(), builtin, Settings())
     from allocator import solvers
 
-    solvers.ipopt_solver(problem, response=problem._linear, max_iter=1)  # cached: the next solve uses it
+    solvers.ipopt_solver(problem, response=problem.linear, max_iter=1)  # cached: the next solve uses it
     with pytest.raises(SolverError, match="IPOPT failed"):
-        solve_ipopt(problem, response=problem._linear)
+        solve_ipopt(problem, response=problem.linear)
     with pytest.raises(InvalidInputError, match="^solver = 'gurobi'"):
         solve(problem, "gurobi")
 

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 import allocator
-from allocator.problem import AllocationProblem, LinearResponse
+from allocator.problem import AllocationProblem
+from allocator.responses import LinearResponse
 from allocator.settings import Coupling, CostModel, Limits, Settings
 from allocator.statistical import calibrate
 from surrogate.physics.system import System
@@ -27,7 +28,7 @@ def test_calibration_matches_the_closed_form_of_two_phasors(builtin, p):
         coupling=Coupling(natural_margin=0.0, avoid=()), cost=CostModel()), p)
     problem = AllocationProblem(System(), builtin, settings)
     g7, g9 = 0.3, 0.1
-    problem._linear = LinearResponse(lambda k, rpm, out: {7: g7, 9: g9}[k] if out == "axial_rms" else 0.0)
+    problem.linear = LinearResponse(lambda key, rpm, out: {7: g7, 9: g9}[key[1]] if out == "axial_rms" else 0.0)
     kappa2 = calibrate(problem, np.array([1.0, 1.0]), samples=200_000)
     axial = [i for i, c in enumerate(problem.constraints) if c.kind == "axial"][0]
     want = (g7 ** 2 + g9 ** 2 + 2 * g7 * g9 * math.cos(math.pi * (1 - p))) / (g7 ** 2 + g9 ** 2)

@@ -10,7 +10,8 @@ from allocator.combination import BACKWARD, FORWARD, CombinationRule, Kind, Term
 from allocator.settings import Settings, with_overrides
 from allocator.solvers import convex_values, solve
 from allocator.spec import Spec, build_spec
-from allocator.whole_bearing import WholeBearingProblem, builtin_part_surrogates, contact_weight
+from allocator.problem import AllocationProblem, contact_weight
+from allocator.responses import builtin_part_surrogates
 from surrogate.errors import InvalidInputError
 from surrogate.physics.system import System
 
@@ -20,7 +21,7 @@ PARTS = ("outer", "inner", "ball")
 @pytest.fixture(scope="module")
 def whole():
     settings = with_overrides(Settings(), parts=PARTS)
-    problem = WholeBearingProblem(System(), builtin_part_surrogates(PARTS), settings)
+    problem = AllocationProblem(System(), builtin_part_surrogates(PARTS), settings)
     result, check = solve(problem)
     return problem, result, check
 
@@ -33,7 +34,7 @@ def test_lines_of_different_parts_add_in_mean_square_and_one_line_coherently():
     same = Term(1, ("inner", 7), (bpfo, bpfo), FORWARD, {"l1_radial": bpfo, "l1_axial": bpfo})
     other = Term(2, ("inner", 9), (0.0833, 0.0762), BACKWARD, {"l1_radial": 0.0833, "l1_axial": 0.0762})
     weak = Term(3, ("ball:in_phase", 2), (0.12, 0.11), None, {"l1_radial": 0.12, "l1_axial": 0.11})
-    rule = CombinationRule((7,), 8, bpfo, terms=(outer, same, other, weak))
+    rule = CombinationRule((outer, same, other, weak))
     y = np.array([1.0, 2.0, 4.0, 0.5])
     # (1 + 2) coherent, 4 alone, 0.5 in both whirls of its own line
     assert rule.rms_squared(Kind.RADIAL, 5000.0, y) == pytest.approx(3.0 ** 2 + 4.0 ** 2 + 2 * 0.5 ** 2)
@@ -57,20 +58,20 @@ def test_the_races_intermodulation_is_budgeted_on_its_own_axial_lines(whole):
     z = problem.ball_count
     key = ("races", 8, 8)
     assert key in problem.pairs and all((a + b) % z == 0 for _, a, b in
-                                        (k for k in problem.pairs if not isinstance(k, int)))
-    keys = problem._pair_matrix()[2]
+                                        (k for k in problem.pairs if k[0] == "races"))
+    keys = problem.pair_matrix()[2]
     r = keys.index(key)
     hz_per_rpm = abs(2 * problem.bpfo_per_rpm - 8 / 60.0)
     term = problem.rule.equivalent_terms[list(problem.rule.equivalent_orders).index(key)]
     assert term.rms_hz_per_rpm == (hz_per_rpm, hz_per_rpm) and term.line_hz_per_rpm == {"l2_axial": hz_per_rpm}
     assert 4900 * hz_per_rpm == pytest.approx(93.5, abs=0.1)
-    g = problem.intermodulation_coefficient
+    g = problem.intermodulation.coefficient
     line = problem.equivalent_gains(4900.0, "l2_axial")[r] * g * 0.02 * 0.02
     assert line == pytest.approx(0.000454, rel=0.005)
     frf = problem.surrogate.frf_
     move = math.exp(frf.log_gain_hz("axial", 4900 * hz_per_rpm) - frf.log_gain_hz("axial", 4900 * 2 * problem.bpfo_per_rpm))
     assert problem.equivalent_gains(4900.0, "axial_rms")[r] == pytest.approx(
-        problem._linear.gain(16, 4900.0, "axial_rms") * move, rel=1e-12)
+        problem.linear.gain(("outer", 16), 4900.0, "axial_rms") * move, rel=1e-12)
     assert problem.equivalent_gains(4900.0, "radial_rms")[r] == 0.0
     # in a coupled axial band its line is checked where it meets the band's frequency (the mode's peak) and
     # edges: at the allowed spectrum it uses about a ninth of the line limit at the 81.7 Hz axial mode
@@ -93,10 +94,10 @@ def test_the_races_intermodulation_is_budgeted_on_its_own_axial_lines(whole):
                    for c in problem.constraints)  # no grid speed of their own
     # beyond the outer surrogate's orders (1-40) a pair is gauged by its highest multiple of Z, 40: the axial
     # force per unit waviness, response over FRF at the line, is the same for every l
-    assert ("races", 31, 25) in problem.pairs and problem._race_gauge(7) == 40
+    assert ("races", 31, 25) in problem.pairs and problem.intermodulation.gauge(7) == 40
     r7 = keys.index(("races", 31, 25))
     f7 = abs(7 * problem.bpfo_per_rpm - 25 / 60.0) * 5000.0
-    force = {l: problem._linear.gain(l * z, 5000.0, "axial_rms") / math.exp(frf.log_gain_hz(
+    force = {l: problem.linear.gain(("outer", l * z), 5000.0, "axial_rms") / math.exp(frf.log_gain_hz(
         "axial", l * problem.bpfo_per_rpm * 5000.0)) for l in (4, 5)}
     assert force[4] == pytest.approx(force[5], rel=1e-3)
     assert problem.equivalent_gains(5000.0, "axial_rms")[r7] == pytest.approx(
@@ -129,13 +130,13 @@ def test_every_backend_evaluates_the_same_whole_bearing_rule(whole):
     import cvxpy as cp
 
     problem, _, _ = whole
-    ev = problem.evaluator(problem._linear)
+    ev = problem.evaluator(problem.linear)
     rng = np.random.default_rng(7)
     a = rng.uniform(0.002, 0.02, len(problem.orders))
     g_numpy = problem.linear_constraint_values(a)
     # the CasADi form leaves out responses below 1e-9 um (the balls' odd orders): equal to that
     np.testing.assert_allclose(np.array(ev(a)[0]).ravel(), g_numpy, rtol=1e-6)
-    values = convex_values(problem, cp.Constant(a), problem._linear, problem.equivalent_amplitudes(a))
+    values = convex_values(problem, cp.Constant(a), problem.linear, problem.equivalent_amplitudes(a))
     g_cvxpy = np.array([float(v.value) / c.limit for v, c in zip(values, problem.constraints)])
     g_cvxpy = np.array([x ** 2 if problem.squared(c) else x for x, c in zip(g_cvxpy, problem.constraints)])
     np.testing.assert_allclose(g_cvxpy, g_numpy, rtol=1e-9)
@@ -225,7 +226,7 @@ def test_a_whole_bearing_allocation_needs_a_surrogate_per_part():
         allocate(settings=settings, part_surrogates={"cage": "x"})
     sur = builtin_part_surrogates(("outer", "inner"))
     with pytest.raises(InvalidInputError, match="must model inner"):
-        WholeBearingProblem(System(), {**sur, "inner": sur["outer"]}, with_overrides(Settings(), parts="outer,inner"))
+        AllocationProblem(System(), {**sur, "inner": sur["outer"]}, with_overrides(Settings(), parts="outer,inner"))
 
 
 def test_acceptance_by_function_of_a_whole_bearing_spec_judges_the_part_with_its_mates(whole):
@@ -273,13 +274,12 @@ def test_rings_and_balls_are_checked_against_their_own_tables(whole):
         checker(spec, accept="spec", part="rollers")
 
 
-def test_a_job_of_the_outer_race_alone_refuses_several_parts(builtin):
-    """Sweeps and other jobs build the outer race's problem: with several parts they refuse instead of allocating
-    the outer race alone against limits meant for the whole bearing."""
-    from allocator.problem import AllocationProblem
-
-    with pytest.raises(InvalidInputError, match="are allocated by the whole-bearing problem"):
+def test_a_problem_of_several_parts_refuses_to_go_without_their_surrogates(builtin):
+    """One problem for any set of parts: given the outer race's surrogate alone for the whole bearing it names the
+    source it lacks instead of allocating the outer race alone against limits meant for the whole bearing."""
+    with pytest.raises(InvalidInputError, match="inner") as exc:
         AllocationProblem(System(), builtin, with_overrides(Settings(), parts=PARTS))
+    assert exc.value.field == "surrogates"
 
 
 def test_orders_past_the_built_in_part_surrogates_build_their_own(monkeypatch):
@@ -317,7 +317,7 @@ def small_whole_spec():
     """A whole-bearing spec over orders 2-12 and 4900-5100 rpm (a verification in seconds): the default limits
     and the 571 Hz band, which the balls' order-2 lines cross near 4900 rpm."""
     settings = with_overrides(Settings(), parts=PARTS, order_max=12, speed_range_rpm=(4900.0, 5100.0))
-    problem = WholeBearingProblem(System(), builtin_part_surrogates(PARTS), settings)
+    problem = AllocationProblem(System(), builtin_part_surrogates(PARTS), settings)
     result, check = solve(problem)
     return build_spec(problem, result, check)
 
@@ -393,7 +393,7 @@ def test_balls_of_a_finer_grade_take_their_own_roundness_limit():
     settings = with_overrides(Settings(), parts=PARTS, part_roundness_um="ball=0.25")
     assert settings.limits.part_roundness_um == (("ball", 0.25),) and settings.limits.roundness_um("inner") == 1.0
     assert settings_from_document(settings.as_document()) == settings
-    problem = WholeBearingProblem(System(), builtin_part_surrogates(PARTS), settings)
+    problem = AllocationProblem(System(), builtin_part_surrogates(PARTS), settings)
     np.testing.assert_allclose(problem.upper_bounds(), 1.0)  # every bound at its own limit
     result, check = solve(problem)
     spec = build_spec(problem, result, check)
@@ -496,14 +496,17 @@ def test_a_stalled_limited_memory_hessian_hands_over_to_the_exact_one(monkeypatc
 
     settings = with_overrides(Settings(), parts=PARTS, order_max=12, speed_range_rpm=(4900.0, 5100.0))
     surrogates = builtin_part_surrogates(PARTS)
-    exact = WholeBearingProblem(System(), surrogates, settings)
-    exact.hessian = "exact"
+    exact = AllocationProblem(System(), surrogates, settings)
+    assert exact.hessian == "exact"  # 55 responses: at most EXACT_HESSIAN_MAX_TERMS
     want = solvers.solve_ipopt(exact)
     assert want.stats["hessian"] == "exact"
-    normal = solvers.solve_ipopt(WholeBearingProblem(System(), surrogates, settings))
+    lbfgs = AllocationProblem(System(), surrogates, settings)
+    lbfgs.hessian = "limited-memory"  # as a problem of more responses has it
+    normal = solvers.solve_ipopt(lbfgs)
     assert normal.stats["hessian"] == "limited-memory" and normal.iterations > 2
     monkeypatch.setattr(solvers, "LIMITED_MEMORY_ITERATIONS", 2)
-    stalled = WholeBearingProblem(System(), surrogates, settings)
+    stalled = AllocationProblem(System(), surrogates, settings)
+    stalled.hessian = "limited-memory"
     got = solvers.solve_ipopt(stalled)
     assert got.stats["hessian"] == "exact" and got.iterations == want.iterations
     np.testing.assert_allclose(got.amplitudes_um, want.amplitudes_um, rtol=1e-9)
@@ -539,7 +542,7 @@ def binding_whole():
 
     settings = with_overrides(Settings(), parts=PARTS, radial_limit_um=0.002, axial_limit_um=0.0002)
     settings = replace(settings, process=ProcessFloors(floor_um=0.0002))
-    problem = WholeBearingProblem(System(), builtin_part_surrogates(PARTS), settings)
+    problem = AllocationProblem(System(), builtin_part_surrogates(PARTS), settings)
     result, check = solve(problem, cross_check=False)
     return problem, build_spec(problem, result, check)
 
@@ -578,7 +581,7 @@ def test_a_coupling_limit_that_binds_holds_ball_order_2_by_the_571_hz_band():
     from allocator.spec import binding_of
 
     settings = with_overrides(Settings(), parts=PARTS, line_limit_um=0.0004)
-    problem = WholeBearingProblem(System(), builtin_part_surrogates(PARTS), settings)
+    problem = AllocationProblem(System(), builtin_part_surrogates(PARTS), settings)
     result, _ = solve(problem, cross_check=False)
     g, _, dg = problem._evaluator_cached()(result.amplitudes_um)
     kinds, worst = binding_of(problem, result, np.asarray(dg))
@@ -598,7 +601,7 @@ def small_statistical():
     for combination in ("worst", "statistical"):
         settings = with_overrides(Settings(), parts=PARTS, order_max=12, speed_range_rpm=(4900.0, 5100.0),
                                   combination=combination, radial_limit_um=0.01, axial_limit_um=0.001)
-        problem = WholeBearingProblem(System(), builtin_part_surrogates(PARTS), settings)
+        problem = AllocationProblem(System(), builtin_part_surrogates(PARTS), settings)
         result, check = solve(problem, cross_check=False)
         out[combination] = (problem, result, build_spec(problem, result, check))
     return out

@@ -10,7 +10,8 @@ from allocator.shopfloor.profiles import Profile
 from allocator.shopfloor.whole_function import loss_of_approach_um
 from allocator.solvers import solve
 from allocator.spec import Spec, build_spec
-from allocator.whole_bearing import WholeBearingProblem, builtin_part_surrogates
+from allocator.problem import AllocationProblem
+from allocator.responses import builtin_part_surrogates
 from surrogate.physics.system import System
 
 PARTS = ("outer", "inner", "ball")
@@ -21,7 +22,7 @@ THETA = np.linspace(0.0, 360.0, 1024, endpoint=False)
 def small_spec():
     """Orders 2-12, 4900-5100 rpm (the balls' order-2 lines cross the 571 Hz band): verified in seconds."""
     settings = with_overrides(Settings(), parts=PARTS, order_max=12, speed_range_rpm=(4900.0, 5100.0))
-    problem = WholeBearingProblem(System(), builtin_part_surrogates(PARTS), settings)
+    problem = AllocationProblem(System(), builtin_part_surrogates(PARTS), settings)
     result, check = solve(problem, cross_check=False)
     return build_spec(problem, result, check)
 
@@ -155,7 +156,7 @@ def test_a_statistical_spec_is_judged_by_its_own_rule():
     mean square alone), so the bearing's predicted values match the allocation's own at the allowed spectrum."""
     settings = with_overrides(Settings(), parts=PARTS, order_max=12, speed_range_rpm=(4900.0, 5100.0),
                               combination="statistical", radial_limit_um=0.01, axial_limit_um=0.001)
-    problem = WholeBearingProblem(System(), builtin_part_surrogates(PARTS), settings)
+    problem = AllocationProblem(System(), builtin_part_surrogates(PARTS), settings)
     result, check = solve(problem, cross_check=False)
     spec = build_spec(problem, result, check)
     chk = checker(spec, "function", part="inner")

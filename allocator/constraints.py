@@ -1,0 +1,79 @@
+"""The constraints of an allocation problem: what each one is, where a line lies in a band, which speeds are checked.
+
+Every constraint is written normalised, g_c(A) <= 1 (see :mod:`allocator.problem`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from surrogate.errors import InvalidInputError
+
+from .combination import Kind
+
+BAND_RTOL = 1e-9
+"""Relative tolerance of band membership: a line computed at a band-edge speed lies on the edge to rounding."""
+
+
+def in_band(frequency_hz: float, low_hz: float, high_hz: float) -> bool:
+    """True when a line frequency lies inside a coupled band, its edges included (to ``BAND_RTOL``)."""
+    return low_hz * (1 - BAND_RTOL) <= frequency_hz <= high_hz * (1 + BAND_RTOL)
+
+
+def contact_limit_um(contact_fraction: float, preload_deflection_um: float, contact_angle: float) -> float:
+    """The contact requirement as the largest sum of amplitudes [um]: a waviness reaching it takes
+    ``contact_fraction`` of the preload approach at the unloaded contact angle."""
+    return contact_fraction * preload_deflection_um / math.cos(contact_angle)
+
+
+def speed_grid(lo: float, hi: float, points: int) -> np.ndarray:
+    """The even speed grid of a range [rpm]: both ends and every multiple of a 1-2-5 step at or below
+    (hi - lo) / (points - 1) in between. Grids of nested ranges with the same step are nested, so a wider range
+    checks every speed a narrower one did (and its cost never falls)."""
+    if hi <= lo:
+        return np.array([lo])
+    if points <= 1:
+        return np.array([lo, hi])
+    return stepped_grid(lo, hi, grid_step(lo, hi, points))
+
+
+def grid_step(lo: float, hi: float, points: int) -> float:
+    """The 1-2-5 step [rpm] at or below (hi - lo) / (points - 1)."""
+    raw = (hi - lo) / (points - 1)
+    decade = 10.0 ** math.floor(math.log10(raw))
+    return max(m * decade for m in (1.0, 2.0, 5.0) if m * decade <= raw * (1 + 1e-12))
+
+
+def stepped_grid(lo: float, hi: float, step: float) -> np.ndarray:
+    """lo, every multiple of ``step`` strictly inside (lo, hi), and hi [rpm]."""
+    inner = step * np.arange(math.floor(lo / step) + 1, math.ceil(hi / step))
+    inner = inner[(inner > lo * (1 + BAND_RTOL)) & (inner < hi * (1 - BAND_RTOL))]
+    return np.concatenate([[lo], inner, [hi]])
+
+
+def _distinct(speeds: list[float]) -> np.ndarray:
+    """Sorted speeds [rpm] without near-duplicates (closer than BAND_RTOL relative): the first of each kept."""
+    out: list[float] = []
+    for s in speeds:
+        if not out or s > out[-1] * (1 + BAND_RTOL):
+            out.append(s)
+    return np.array(out)
+
+
+class InfeasibleError(InvalidInputError):
+    """Requirements that no allowed spectrum can meet; the message names the constraint and the numbers."""
+
+
+@dataclass(frozen=True)
+class Constraint:
+    """One normalised constraint g(A) <= 1."""
+
+    name: str
+    kind: Kind
+    limit: float  # in the unit below
+    unit: str
+    speed_rpm: float | None = None
+    detail: dict = field(default_factory=dict)
