@@ -2,7 +2,7 @@
 
     import allocator
     a = allocator.allocate()              # the built-in Table 1 case
-    print(a.spec.forbidden_orders)
+    print(a.spec.part("outer").forbidden_orders)
     a.spec.save("spec.json")
     spec = allocator.Spec.load("spec.json")
 

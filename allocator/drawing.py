@@ -14,7 +14,7 @@ from __future__ import annotations
 import csv
 import io
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -48,21 +48,14 @@ PART_TITLES = {**PART_WORDS, "ball": "balls (every ball)"}
 class Drawing:
     """The drawing's waviness callout: bands, the rounded roundness tolerance, and the check after rounding.
 
-    ``used`` holds, per kind of requirement, the largest share of its limit the drawing's amplitudes use
-    (<= 1: every requirement still met). A whole-bearing spec's drawing holds the outer race in ``bands`` and
-    ``roundness_tolerance_um`` and every other part (the inner ring's drawing, the balls') in ``more_parts``:
-    part -> (bands, roundness tolerance); the check after rounding is of all parts at once."""
+    ``parts``: part -> (bands, roundness tolerance [um]), the outer race first (each part has a drawing of its
+    own: the outer ring's, the inner ring's, the balls'). ``used`` holds, per kind of requirement, the largest
+    share of its limit the drawing's amplitudes use (<= 1: every requirement still met), every part at its
+    drawing's limits at once."""
 
-    bands: tuple[DrawingBand, ...]
+    parts: dict
     resolution_um: float
-    roundness_tolerance_um: float
     used: dict
-    more_parts: dict = field(default_factory=dict)
-
-    @property
-    def parts(self) -> dict[str, tuple[tuple[DrawingBand, ...], float]]:
-        """part -> (bands, roundness tolerance [um]), the outer race first."""
-        return {"outer": (self.bands, self.roundness_tolerance_um), **self.more_parts}
 
     def amplitude(self, order: int, part: str = "outer") -> float:
         """The drawing's limit for one order of one part [um]."""
@@ -77,24 +70,22 @@ class Drawing:
         out = []
         for part, (bands, roundness) in self.parts.items():
             head = f"waviness per UPR band (limits rounded down to {self.resolution_um:g} um)"
-            out += [f"{PART_TITLES[part]}: {head}" if self.more_parts else head,
+            out += [f"{PART_TITLES[part]}: {head}",
                     f"{'UPR':>9} {'max amplitude um':>17}  note"]
             for b in bands:
                 note = f"FORBIDDEN: {b.reason}" if b.forbidden else b.reason
                 out.append(f"{b.upr:>9} {b.max_amplitude_um:>17.{digits}f}  {note}")
             out.append(f"{'roundness':>9} {roundness:>17.{digits}f}  peak-to-valley (FGC1)")
-        out.append("checked after rounding" + (" (every part at its limits at once)" if self.more_parts else "")
-                   + ": " + ", ".join(f"{k} {100 * v:.0f} %" for k, v in self.used.items()) + " of the limits used")
+        out.append("checked after rounding (every part at its limits at once): "+ ", ".join(f"{k} {100 * v:.0f} %" for k, v in self.used.items()) + " of the limits used")
         return "\n".join(out) + "\n"
 
     def csv(self) -> str:
-        """One row per band and one for the roundness (a whole-bearing drawing: a ``part`` column first)."""
+        """One row per part's band and one per part for its roundness (columns ``part`` and ``DRAWING_COLUMNS``)."""
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")
-        whole = bool(self.more_parts)
-        w.writerow((["part"] if whole else []) + DRAWING_COLUMNS)
+        w.writerow(["part"] + DRAWING_COLUMNS)
         for part, (bands, roundness) in self.parts.items():
-            first = [part] if whole else []
+            first = [part]
             for b in bands:
                 w.writerow(first + [b.first_order, b.last_order, f"{b.max_amplitude_um:.6g}",
                                     "true" if b.forbidden else "false", b.reason])
@@ -124,7 +115,6 @@ def drawing(spec: Spec, resolution_um: float = 0.001, max_loss: float = 0.25, pr
     if not (isinstance(max_loss, (int, float)) and 0.0 <= max_loss < 1.0):
         raise InvalidInputError("max_loss", max_loss, "must lie in [0, 1)")
     tables = spec.parts
-    whole = len(tables) > 1
     per_part = {}
     for part, t in tables.items():
         bands = _bands(t.orders, resolution_um, max_loss)
@@ -133,14 +123,14 @@ def drawing(spec: Spec, resolution_um: float = 0.001, max_loss: float = 0.25, pr
             b = zero[0]
             allowed = next(o.max_amplitude_um for o in t.orders if o.order == b.first_order)
             raise InvalidInputError("resolution_um", resolution_um,
-                                    f"rounds the limit of {_whose(part, whole)}UPR {b.upr} ({allowed:.4g} um) down to "
+                                    f"rounds the limit of {_whose(part)}UPR {b.upr} ({allowed:.4g} um) down to "
                                     "0: give a finer instrument resolution")
         per_part[part] = (tuple(bands), _round_down(t.roundness_tolerance_um, resolution_um))
     if problem is None:
         from .pipeline import problem_for_spec
 
         problem = problem_for_spec(spec)
-    columns = problem.columns if whole else [("outer", k) for k in problem.orders]
+    columns = problem.columns
 
     def limit(part, k):
         return next(b.max_amplitude_um for b in per_part[part][0] if b.first_order <= k <= b.last_order)
@@ -150,7 +140,7 @@ def drawing(spec: Spec, resolution_um: float = 0.001, max_loss: float = 0.25, pr
     if below.size:
         j = int(below[0])
         raise InvalidInputError("resolution_um", resolution_um,
-                                f"banding and rounding hold {_whose(columns[j][0], whole)}order {columns[j][1]} to "
+                                f"banding and rounding hold {_whose(columns[j][0])}order {columns[j][1]} to "
                                 f"{a[j]:.4g} um, below its process floor {problem.lower[j]:.4g} um: give a finer "
                                 "resolution or a smaller max_loss")
     g = np.array(problem._evaluator_cached()(a)[0]).ravel()
@@ -161,18 +151,17 @@ def drawing(spec: Spec, resolution_um: float = 0.001, max_loss: float = 0.25, pr
     for part, (_, roundness) in per_part.items():  # each part's own drawing: its limits within its roundness
         total = 2 * sum(a[j] for j, (p, _) in enumerate(columns) if p == part)
         if not broken and total > roundness * (1 + 1e-9) + resolution_um:
-            broken = {f"{_whose(part, whole)}roundness".strip(): total / roundness}
+            broken = {f"{_whose(part)}roundness".strip(): total / roundness}
     if broken:
         kind, share = max(broken.items(), key=lambda kv: kv[1])
         raise InvalidInputError("resolution_um", resolution_um,
                                 f"the banded, rounded limits break the {kind} requirement ({100 * share:.1f} % of it)")
-    outer_bands, outer_roundness = per_part.pop("outer")
-    return Drawing(outer_bands, float(resolution_um), outer_roundness, used, per_part)
+    return Drawing(per_part, float(resolution_um), used)
 
 
-def _whose(part: str, whole: bool) -> str:
-    """``"inner race "`` before an order or UPR in a whole-bearing drawing's messages; nothing otherwise."""
-    return f"{PART_WORDS[part]} " if whole else ""
+def _whose(part: str) -> str:
+    """``"inner race "`` before an order or UPR in a drawing's messages."""
+    return f"{PART_WORDS[part]} "
 
 
 def _bands(orders, resolution_um: float, max_loss: float) -> list[DrawingBand]:

@@ -299,7 +299,7 @@ def problem_for_spec(spec: Spec, settings: Settings | None = None) -> Allocation
     if len(settings.limits.parts) == 1:
         return problem_of(spec.system, surrogate_for_spec(spec), settings)
     others = resolve_part_surrogates(spec.system, settings)
-    for src, rec in (spec.part_surrogates or {}).items():
+    for src, rec in spec.part_surrogates.items():
         if src in others and others[src].system_hash_ != rec.get("config_hash"):
             raise InvalidInputError("part_surrogates", src, "the spec's surrogate of this part is not available "
                                     "(only the built-in ones are found again)")

@@ -1,6 +1,7 @@
 """The order-resolved tolerance spec: what a design engineer puts on the drawing.
 
 Built from a solved :class:`~allocator.problem.AllocationProblem`:
+- ``parts``: per part of the bearing (``outer``, ``inner``, ``ball``) its order table:
 - ``orders``: per order the allowed amplitude, the constraints that bind it, and its ball-pass line;
   an order is bound by a kind of constraint when the multipliers times the gradients of that kind carry at least
   ``BINDING_SHARE`` of the order's marginal cost (KKT stationarity), listed largest share first; by ``process``
@@ -36,7 +37,10 @@ from .solvers import SolveResult
 
 BINDING_SHARE = 0.10
 FORMAT = "wavetol-spec"
-VERSION = 1
+VERSION = 2
+"""Format version 2: every part's table under ``parts`` (version 1, still read, put the outer race's at the top
+level and the others under ``parts`` only for a whole bearing)."""
+READABLE_VERSIONS = (1, 2)
 PART_TITLES = {**PART_WORDS, "ball": "balls (every ball the same spectrum, any phases)"}
 CSV_COLUMNS = ["order", "max_amplitude_um", "binding", "line", "line_frequency_min_hz", "line_frequency_max_hz",
                "widening_factor", "forbidden", "reason"]
@@ -155,7 +159,7 @@ def build_spec(problem: AllocationProblem, result: SolveResult, cross_check: dic
         "system": {"config": system_to_document(problem.system), "config_hash": system_hash(problem.system)},
         "surrogate": {"kind": kind, "path": path, "config_hash": sur.system_hash_,
                       "stated_relative_error": {o: sur.uncertainty_[o]["relative"] for o in sur.uncertainty_}},
-        **(tables["outer"] if len(tables) == 1 else {"parts": tables}),
+        "parts": tables,
         "forbidden_frequencies_hz": [{"source": b["source"], "frequency_hz": b["frequency_hz"],
                                       "band_hz": [b["low_hz"], b["high_hz"]],
                                       "line_limit_um": settings.coupling.line_limit_um,
@@ -164,21 +168,44 @@ def build_spec(problem: AllocationProblem, result: SolveResult, cross_check: dic
         "gain": {"cost_allocated": cost_alloc, "cost_uniform": cost_uniform,
                  "cost_ratio_uniform_over_allocated": (cost_uniform / cost_alloc) if cost_uniform else None,
                  "median_widening_factor": (float(np.median(a / u)) if u else None),
-                 "roundness_uniform_um": (2.0 * (n // len(problem.parts)) * u) if u else None},
+                 "roundness_uniform_um": (2.0 * len(problem.part_columns("outer")) * u) if u else None},
         "predicted": predicted,
         "coupling_lines": coupling,
         "budget": budget,
         "speeds_rpm": problem.speeds_rpm.tolist(),
         "limits": settings.as_document(),
         "cost": {"model": cost_model.model, "total": cost_alloc},
-        **({"part_surrogates": {src: {"config_hash": m.system_hash_, "stated_relative_error":
-                                      {o: m.uncertainty_[o]["relative"] for o in m.uncertainty_}}
-                                for src, m in problem.surrogates.items() if src != "outer"}}
-           if len(tables) > 1 else {}),
+        "part_surrogates": {src: {"config_hash": m.system_hash_, "stated_relative_error":
+                                  {o: m.uncertainty_[o]["relative"] for o in m.uncertainty_}}
+                            for src, m in problem.surrogates.items() if src != "outer"},
         "solver": {"name": result.solver, "status": result.status, "iterations": result.iterations,
                    "seconds": result.seconds, "cross_check": cross_check},
         **({"process": _plain(process)} if process is not None else {}),
     })
+
+
+def _part_tables(doc: dict, version: int) -> dict[str, "PartTable"]:
+    """Every part's table: under ``parts`` (version 2, and a version-1 whole-bearing spec), or the outer race's
+    at the top level (a version-1 spec of the outer race alone)."""
+    if version == 1 and "parts" not in doc:
+        return {"outer": PartTable.from_document(doc, "")}
+    tables = _need(doc, "parts", "")
+    if not isinstance(tables, dict) or "outer" not in tables:
+        raise InvalidInputError("parts", type(tables).__name__, "must be a JSON object with the outer race's "
+                                "table (\"outer\") and the other parts'")
+    return {p: PartTable.from_document(t, f"parts.{p}") for p, t in tables.items()}
+
+
+def _part_surrogates(value, tables: dict) -> dict:
+    """The other parts' surrogate records: an object with one entry per source of the other parts."""
+    if not isinstance(value, dict):
+        raise InvalidInputError("part_surrogates", type(value).__name__, "must be a JSON object")
+    from .responses import part_of
+
+    stray = [src for src in value if part_of(src) not in tables or part_of(src) == "outer"]
+    if stray:
+        raise InvalidInputError("part_surrogates", stray[0], "must name a source of the spec's other parts")
+    return dict(value)
 
 
 # ------------------------------------------------------------------------------------------- the typed spec
@@ -327,8 +354,8 @@ class ForbiddenOrder(_Record):
 
 @dataclass(frozen=True)
 class PartTable:
-    """One part's order table in a whole-bearing spec (JSON ``parts.<part>``): its orders, roundness (FGC1:
-    2 sum A_k of that part) and forbidden orders (FGC2)."""
+    """One part's order table (JSON ``parts.<part>``): its orders, roundness (FGC1: 2 sum A_k of that part) and
+    forbidden orders (FGC2)."""
 
     orders: tuple[OrderTolerance, ...]
     roundness_tolerance_um: float
@@ -336,14 +363,16 @@ class PartTable:
 
     @classmethod
     def from_document(cls, doc: dict, where: str) -> "PartTable":
+        at = f"{where}." if where else ""
+
         def many(key, rec):
             items = _need(doc, key, where)
             if not isinstance(items, list):
-                raise InvalidInputError(f"{where}.{key}", type(items).__name__, "must be a JSON list")
-            return tuple(rec.from_document(x, f"{where}.{key}[{i}]") for i, x in enumerate(items))
+                raise InvalidInputError(f"{at}{key}", type(items).__name__, "must be a JSON list")
+            return tuple(rec.from_document(x, f"{at}{key}[{i}]") for i, x in enumerate(items))
 
         return cls(many("orders", OrderTolerance),
-                   _typed(f"{where}.roundness_tolerance_um", _need(doc, "roundness_tolerance_um", where), "float"),
+                   _typed(f"{at}roundness_tolerance_um", _need(doc, "roundness_tolerance_um", where), "float"),
                    many("forbidden_orders", ForbiddenOrder))
 
     def to_document(self) -> dict:
@@ -358,6 +387,17 @@ class PartTable:
     def amplitudes_um(self) -> np.ndarray:
         """Allowed amplitude per order [um]."""
         return np.array([o.max_amplitude_um for o in self.orders])
+
+    @property
+    def forbidden_order_numbers(self) -> list[int]:
+        return [f.order for f in self.forbidden_orders]
+
+    def tolerance(self, order: int) -> OrderTolerance:
+        """The tolerance of one order (KeyError when the table does not hold it)."""
+        for o in self.orders:
+            if o.order == order:
+                return o
+        raise KeyError(order)
 
 
 @dataclass(frozen=True)
@@ -498,11 +538,10 @@ class Spec:
 
     Attributes
     ----------
-    orders : tuple of OrderTolerance
-        One per allocated order, by order.
-    roundness_tolerance_um : float
-        FGC1: the worst-case peak-to-valley of the allowed spectrum, 2 sum A_k [um].
-    forbidden_orders : tuple of ForbiddenOrder
+    parts : dict of str -> PartTable
+        Every part's order table (``outer``, then ``inner`` and ``ball`` where allocated): per order the allowed
+        amplitude, what binds it and its line; the part's roundness tolerance (FGC1: 2 sum A_k) and its forbidden
+        orders (FGC2).
     forbidden_frequencies : tuple of ForbiddenBand
         The coupled bands (JSON key ``forbidden_frequencies_hz``).
     uniform_equivalent_um : float or None
@@ -526,16 +565,11 @@ class Spec:
         Process-aware allocation only (``wavetol allocate --process``): the route chosen, its cost, capability
         factor, spec yield and cost per good part, its floors, the uniform spec's best route and every route
         tried (see :mod:`allocator.routes`).
-    more_parts : dict of str -> PartTable
-        A whole-bearing spec (``limits.parts`` beyond the outer race): the inner race's and the balls' order
-        tables (``orders`` and the fields beside it are the outer race's). JSON: every part under ``parts``.
-    part_surrogates : dict or None
-        A whole-bearing spec: the other parts' surrogates (config hash and stated error per source).
+    part_surrogates : dict
+        The other parts' surrogates (config hash and stated error per source; empty for the outer race alone).
     """
 
-    orders: tuple[OrderTolerance, ...]
-    roundness_tolerance_um: float
-    forbidden_orders: tuple[ForbiddenOrder, ...]
+    parts: dict[str, PartTable]
     forbidden_frequencies: tuple[ForbiddenBand, ...]
     uniform_equivalent_um: float | None
     gain: Gain
@@ -550,8 +584,7 @@ class Spec:
     cost: dict
     solver: SolverRecord
     process: dict | None = None
-    more_parts: dict = field(default_factory=dict)
-    part_surrogates: dict | None = None
+    part_surrogates: dict = field(default_factory=dict)
 
     # ---------------------------------------------------------------- views
     @property
@@ -559,39 +592,11 @@ class Spec:
         """The functional requirements the spec was allocated for."""
         return self.settings.limits
 
-    @property
-    def parts(self) -> dict[str, PartTable]:
-        """Every part's order table, the outer race first."""
-        outer = PartTable(self.orders, self.roundness_tolerance_um, self.forbidden_orders)
-        return {"outer": outer, **self.more_parts}
-
     def part(self, name: str) -> PartTable:
         """One part's order table (``outer``, ``inner``, ``ball``); an input error naming the spec's parts."""
-        tables = self.parts
-        if name not in tables:
-            raise InvalidInputError("part", name, f"must be one of the spec's parts: {', '.join(tables)}")
-        return tables[name]
-
-    @property
-    def order_numbers(self) -> list[int]:
-        """The outer race's orders."""
-        return self.parts["outer"].order_numbers
-
-    @property
-    def amplitudes_um(self) -> np.ndarray:
-        """Allowed amplitude per order of :attr:`order_numbers` [um]."""
-        return self.parts["outer"].amplitudes_um
-
-    @property
-    def forbidden_order_numbers(self) -> list[int]:
-        return [f.order for f in self.forbidden_orders]
-
-    def tolerance(self, order: int) -> OrderTolerance:
-        """The tolerance of one order (KeyError when the spec does not hold it)."""
-        for o in self.orders:
-            if o.order == order:
-                return o
-        raise KeyError(order)
+        if name not in self.parts:
+            raise InvalidInputError("part", name, f"must be one of the spec's parts: {', '.join(self.parts)}")
+        return self.parts[name]
 
     @property
     def bpfo_per_rpm(self) -> float:
@@ -612,9 +617,10 @@ class Spec:
         if not isinstance(doc, dict):
             raise InvalidInputError("spec", type(doc).__name__, f"must be a JSON object of format {FORMAT}")
         version = doc.get("version")
-        if doc.get("format") != FORMAT or type(version) is not int or version != VERSION:  # (True == 1 in Python)
+        if doc.get("format") != FORMAT or type(version) is not int or version not in READABLE_VERSIONS:
+            # (type: True == 1 in Python)
             raise InvalidInputError("spec.format", f"{doc.get('format')!r} version {doc.get('version')!r}",
-                                    f"must be {FORMAT!r} version {VERSION}")
+                                    f"must be {FORMAT!r} version {' or '.join(map(str, READABLE_VERSIONS))}")
         sysdoc = _need(doc, "system", "")
         try:
             settings = settings_from_document(_need(doc, "limits", ""))
@@ -631,20 +637,8 @@ class Spec:
                 raise InvalidInputError(key, type(items).__name__, "must be a JSON list")
             return tuple(rec.from_document(x, f"{key}[{i}]") for i, x in enumerate(items))
 
-        more = {}
-        if "parts" in doc:
-            tables = doc["parts"]
-            if not isinstance(tables, dict) or "outer" not in tables:
-                raise InvalidInputError("parts", type(tables).__name__, "must be a JSON object with the outer "
-                                        "race's table (\"outer\") and the other parts'")
-            outer = PartTable.from_document(tables["outer"], "parts.outer")
-            more = {p: PartTable.from_document(t, f"parts.{p}") for p, t in tables.items() if p != "outer"}
-        else:
-            outer = PartTable(many("orders", OrderTolerance), _need(doc, "roundness_tolerance_um", ""),
-                              many("forbidden_orders", ForbiddenOrder))
-        spec = cls(orders=outer.orders,
-                   roundness_tolerance_um=outer.roundness_tolerance_um,
-                   forbidden_orders=outer.forbidden_orders,
+        tables = _part_tables(doc, version)
+        spec = cls(parts=tables,
                    forbidden_frequencies=many("forbidden_frequencies_hz", ForbiddenBand),
                    uniform_equivalent_um=_need(doc, "uniform_equivalent_um", ""),
                    gain=Gain.from_document(_need(doc, "gain", ""), "gain"),
@@ -656,8 +650,8 @@ class Spec:
                    surrogate=SurrogateSource.from_document(_need(doc, "surrogate", ""), "surrogate"),
                    cost=dict(_need(doc, "cost", "")),
                    solver=SolverRecord.from_document(_need(doc, "solver", ""), "solver"),
-                   process=_process_block(doc.get("process")), more_parts=more,
-                   part_surrogates=doc.get("part_surrogates"))
+                   process=_process_block(doc.get("process")),
+                   part_surrogates=_part_surrogates(doc.get("part_surrogates", {}), tables))
         spec._check_consistent()
         return spec
 
@@ -669,11 +663,8 @@ class Spec:
         if tuple(self.parts) != tuple(lim.parts):
             raise InvalidInputError("parts", ", ".join(self.parts), f"must be the parts the limits give: "
                                     f"{', '.join(lim.parts)}")
-        if len(lim.parts) > 1 and not isinstance(self.part_surrogates, dict):
-            raise InvalidInputError("part_surrogates", self.part_surrogates, "must record the other parts' "
-                                    "surrogates of a whole-bearing spec")
         for name, table in self.parts.items():
-            self._check_table(table, f"parts.{name}." if self.more_parts else "")
+            self._check_table(table, f"parts.{name}.")
         if self.uniform_equivalent_um is not None and not self.uniform_equivalent_um > 0:
             raise InvalidInputError("uniform_equivalent_um", self.uniform_equivalent_um, "must be > 0 or null")
         if self.config_hash != system_hash(self.system):
@@ -716,13 +707,12 @@ class Spec:
                 raise InvalidInputError(f"{where}forbidden_orders", f.order, "must be one of the spec's orders")
 
     def to_document(self) -> dict:
-        """The JSON document (same keys as format version 1; a whole-bearing spec's tables under ``parts``)."""
+        """The JSON document (format version 2: every part's table under ``parts``)."""
         return {
             "format": FORMAT, "version": VERSION,
             "system": {"config": system_to_document(self.system), "config_hash": self.config_hash},
             "surrogate": self.surrogate.to_document(),
-            **({"parts": {p: t.to_document() for p, t in self.parts.items()}} if self.more_parts else
-               self.parts["outer"].to_document()),
+            "parts": {p: t.to_document() for p, t in self.parts.items()},
             "forbidden_frequencies_hz": _plain(self.forbidden_frequencies),
             "uniform_equivalent_um": self.uniform_equivalent_um,
             "gain": self.gain.to_document(),
@@ -734,7 +724,7 @@ class Spec:
             "cost": dict(self.cost),
             "solver": self.solver.to_document(),
             **({"process": self.process} if self.process is not None else {}),
-            **({"part_surrogates": self.part_surrogates} if self.part_surrogates is not None else {}),
+            "part_surrogates": dict(self.part_surrogates),
         }
 
     def to_json(self) -> str:
@@ -803,26 +793,23 @@ class Spec:
 
     # ---------------------------------------------------------------- reports
     def csv(self) -> str:
-        """One row per order (columns ``CSV_COLUMNS``; a whole-bearing spec: a ``part`` column first, one row per
-        part and order)."""
+        """One row per part and order (columns ``part`` and ``CSV_COLUMNS``)."""
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")
-        whole = bool(self.more_parts)
-        w.writerow((["part"] if whole else []) + CSV_COLUMNS)
+        w.writerow(["part"] + CSV_COLUMNS)
         for part, o in ((p, o) for p, t in self.parts.items() for o in t.orders):
-            w.writerow(([part] if whole else []) + [o.order, f"{o.max_amplitude_um:.6g}", ";".join(o.binding), o.line,
+            w.writerow([part, o.order, f"{o.max_amplitude_um:.6g}", ";".join(o.binding), o.line,
                         f"{o.line_frequencies_hz[0]:.6g}", f"{o.line_frequencies_hz[1]:.6g}",
                         "" if o.widening_factor is None else f"{o.widening_factor:.4g}",
                         "true" if o.forbidden else "false", o.reason or ""])
         return buf.getvalue()
 
     def table(self) -> str:
-        """A readable table of the spec and its gain over the uniform (roundness-only) spec."""
+        """A readable table of the spec, part by part, and its gain over the uniform (roundness-only) spec."""
         u = self.uniform_equivalent_um
         out = []
         for part, t in self.parts.items():
-            if self.more_parts:
-                out.append(f"{PART_TITLES[part]}:")
+            out.append(f"{PART_TITLES[part]}:")
             out.append(f"{'order':>5} {'max_amp_um':>10} {'x uniform':>9} {'line':>4} {'line_hz':>15}  binding")
             for o in t.orders:
                 f = o.line_frequencies_hz
@@ -830,27 +817,20 @@ class Spec:
                 mark = "  FORBIDDEN" if o.forbidden else ""
                 out.append(f"{o.order:>5} {o.max_amplitude_um:>10.4f} {w:>9} {o.line:>4} "
                            f"{f[0]:>7.1f}-{f[1]:<7.1f}  {', '.join(o.binding) or '-'}{mark}")
-            if self.more_parts:
-                out.append(f"{part} roundness tolerance: {t.roundness_tolerance_um:.3f} um; forbidden orders: "
-                           + ("; ".join(f"{x.order} ({x.max_amplitude_um:.4f} um, {x.reason})"
-                                        for x in t.forbidden_orders) or "none"))
-                out.append("")
-        g = self.gain
-        if not self.more_parts:
-            out.append("")
             out.append(f"roundness tolerance (worst-case peak-to-valley of the allowed spectrum): "
-                       f"{self.roundness_tolerance_um:.3f} um")
+                       f"{t.roundness_tolerance_um:.3f} um")
+            out.append("forbidden orders (FGC2): " + ("; ".join(
+                f"{x.order} ({x.max_amplitude_um:.4f} um, {x.reason})" for x in t.forbidden_orders) or "none"))
+            out.append("")
+        g = self.gain
         if u:
             out.append(f"conventional spec (one cap for every order, same requirements): {u:.4f} um per order, "
-                       f"roundness {g.roundness_uniform_um:.3f} um")
+                       f"outer-race roundness {g.roundness_uniform_um:.3f} um")
             out.append(f"gain: median order widened {g.median_widening_factor:.2f} x; manufacturing cost "
                        f"{g.cost_allocated:.4g} against {g.cost_uniform:.4g} "
                        f"(uniform / allocated = {g.cost_ratio_uniform_over_allocated:.2f})")
         else:
             out.append("conventional spec: no single cap meets the requirements")
-        if self.forbidden_orders and not self.more_parts:
-            out.append("forbidden orders (FGC2): " + "; ".join(
-                f"{f.order} ({f.max_amplitude_um:.4f} um, {f.reason})" for f in self.forbidden_orders))
         lim = self.limits
         if lim.combination == "statistical":
             out.append(f"combination: statistical, every limit met by {100 * lim.yield_target:.2f} % of parts with "

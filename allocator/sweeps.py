@@ -159,9 +159,9 @@ def sweep(param: str, values, system: System | None = None, settings: Settings |
             warm = res.amplitudes_um
             row.update(status="optimal", cost=spec.gain.cost_allocated, cost_uniform=spec.gain.cost_uniform,
                        uniform_equivalent_um=spec.uniform_equivalent_um,
-                       roundness_tolerance_um=spec.roundness_tolerance_um,
-                       forbidden_orders=spec.forbidden_order_numbers,
-                       amplitudes_um={o.order: o.max_amplitude_um for o in spec.orders},
+                       roundness_tolerance_um=spec.part("outer").roundness_tolerance_um,
+                       forbidden_orders=spec.part("outer").forbidden_order_numbers,
+                       amplitudes_um={o.order: o.max_amplitude_um for o in spec.part("outer").orders},
                        worst_radial_um=spec.peak_predicted("radial"),
                        worst_axial_um=spec.peak_predicted("axial"),
                        ipopt_seconds=res.seconds, ipopt_iterations=res.iterations)

@@ -91,13 +91,13 @@ def verify(spec: Spec, samples: int = 50, seed: int = 0, progress=None, adversar
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise InvalidInputError("seed", seed, "must be an integer >= 0")
     spec = as_spec(spec)
-    if spec.more_parts:  # the whole bearing: every part wavy at once
+    if len(spec.parts) > 1:  # the whole bearing: every part wavy at once
         from .whole_verification import verify_whole_bearing
 
         return verify_whole_bearing(spec, samples=samples, seed=seed, progress=progress, adversarial=adversarial)
     system = spec.system
-    orders = spec.order_numbers
-    amps = [a * 1e-6 for a in spec.amplitudes_um]
+    orders = spec.part("outer").order_numbers
+    amps = [a * 1e-6 for a in spec.part("outer").amplitudes_um]
     speeds = verification_speeds(spec)
     lim = spec.limits
     limits = {"radial": lim.radial_limit_um, "axial": lim.axial_limit_um}
@@ -197,7 +197,7 @@ def exceedance(exceeded: dict[str, np.ndarray], yield_target: float) -> dict:
 # ------------------------------------------------------------------------------------- adversarial phases
 def _phasors(spec: Spec, rpm: float) -> np.ndarray:
     """Complex amplitudes (orders, lines, 3) [um] of each order alone at phase 0 at ``rpm``."""
-    orders, amps = spec.order_numbers, spec.amplitudes_um
+    orders, amps = spec.part("outer").order_numbers, spec.part("outer").amplitudes_um
     sim = simulate(spec.system, [Run(Waviness.single(k, a * 1e-6), rpm * RPM) for k, a in zip(orders, amps)])
     return np.array([[ln.phasor for ln in r.ball_pass_lines] for r in sim.results]) * 1e6
 
@@ -256,8 +256,8 @@ def _value(result, what: tuple) -> float:
 
 
 def _simulate_phases(spec: Spec, rpm: float, phase_sets) -> list:
-    amps = tuple(a * 1e-6 for a in spec.amplitudes_um)
-    runs = [Run(Waviness(tuple(spec.order_numbers), amps, tuple(float(x) for x in ph)), rpm * RPM)
+    amps = tuple(a * 1e-6 for a in spec.part("outer").amplitudes_um)
+    runs = [Run(Waviness(tuple(spec.part("outer").order_numbers), amps, tuple(float(x) for x in ph)), rpm * RPM)
             for ph in phase_sets]
     return simulate(spec.system, runs).results
 
@@ -338,4 +338,4 @@ def adversarial_search(spec: Spec, speeds: np.ndarray, per_speed: dict, coupling
         if key == "coupling":
             entry.update(line=what[1], direction=what[2])
         out[key] = entry
-    return out, len(spec.order_numbers) * len(phasors)
+    return out, len(spec.part("outer").order_numbers) * len(phasors)

@@ -136,7 +136,7 @@ def _all_at_once_value(result, what: tuple) -> float:
 def _stated(spec: Spec) -> dict:
     """Per output, the largest stated relative error of the parts' surrogates."""
     stated = dict(spec.surrogate.stated_relative_error)
-    for rec in (spec.part_surrogates or {}).values():
+    for rec in spec.part_surrogates.values():
         for k, v in (rec.get("stated_relative_error") or {}).items():
             if v is not None and math.isfinite(v):
                 stated[k] = max(stated.get(k, 0.0), v)

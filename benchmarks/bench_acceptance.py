@@ -50,7 +50,7 @@ def uniform_accepts(spec, profiles) -> list[bool]:
     out = []
     for p in profiles:
         a = harmonic_amplitudes(p, (len(p.angle_deg) - 1) // 2)
-        out.append(bool(a[1:].max() <= cap and peak_to_valley(p) <= spec.roundness_tolerance_um))
+        out.append(bool(a[1:].max() <= cap and peak_to_valley(p) <= spec.part("outer").roundness_tolerance_um))
     return out
 
 
@@ -70,7 +70,7 @@ def main(n_parts=300, seed=0, workers=2, timing_parts=1000):
     profiles = [p.profile() for p in parts]
     print(f"population: {n_parts} parts (grinding, centreless grinding, honing, superfinishing in turn), "
           f"orders 2-{max(parts[0].orders)}, 1,024 points per profile; spec: default Table 1 "
-          f"({len(spec.order_numbers)} orders, uniform cap {spec.uniform_equivalent_um:.4f} um)")
+          f"({len(spec.part('outer').order_numbers)} orders, uniform cap {spec.uniform_equivalent_um:.4f} um)")
 
     t0 = time.perf_counter()
     model = FunctionModel.for_spec(spec, cache=False)

@@ -66,7 +66,7 @@ def main():
     exact, t_exact = allocate_with(CombinationRule, settings)
     print(f"{'':>28} {'whirl-blind':>12} {'exact':>10} {'ratio':>7}")
     for k in (7, 9, 15, 17):
-        a0, a1 = base.tolerance(k).max_amplitude_um, exact.tolerance(k).max_amplitude_um
+        a0, a1 = base.part("outer").tolerance(k).max_amplitude_um, exact.part("outer").tolerance(k).max_amplitude_um
         print(f"{'order ' + str(k) + ' allowed [um]':>28} {a0:>12.5f} {a1:>10.5f} {a1 / a0:>7.2f}")
     u0, u1 = base.uniform_equivalent_um, exact.uniform_equivalent_um
     print(f"{'uniform cap [um]':>28} {u0:>12.5f} {u1:>10.5f} {u1 / u0:>7.2f}")
@@ -76,8 +76,8 @@ def main():
     stat = allocator.allocate(settings=stat_settings)
     t_stat = time.perf_counter() - t0
     for k in (7, 9):
-        r = stat.spec.tolerance(k).max_amplitude_um / exact.tolerance(k).max_amplitude_um
-        print(f"statistical (yield 0.99) order {k}: {stat.spec.tolerance(k).max_amplitude_um:.5f} um, "
+        r = stat.spec.part("outer").tolerance(k).max_amplitude_um / exact.part("outer").tolerance(k).max_amplitude_um
+        print(f"statistical (yield 0.99) order {k}: {stat.spec.part('outer').tolerance(k).max_amplitude_um:.5f} um, "
               f"{r:.2f} x the worst case")
     print(f"statistical allocation: {t_stat:.1f} s, {stat.result.stats['calibration_rounds']} calibration rounds")
     t0 = time.perf_counter()

@@ -95,9 +95,9 @@ def main(argv=None):
                                                                                axial_limit_um=0.0006))):
             fast = allocate(system, case)  # the fast surrogate, from the cache the command filled
             full = allocate(system, case, surrogate=full_model)
-            rel = np.abs(fast.spec.amplitudes_um / full.spec.amplitudes_um - 1.0)
-            k = fast.spec.order_numbers[int(np.argmax(rel))]
-            held = sum(1 for o in fast.spec.orders if set(o.binding) & {"radial", "axial"})
+            rel = np.abs(fast.spec.part("outer").amplitudes_um / full.spec.part("outer").amplitudes_um - 1.0)
+            k = fast.spec.part("outer").order_numbers[int(np.argmax(rel))]
+            held = sum(1 for o in fast.spec.part("outer").orders if set(o.binding) & {"radial", "axial"})
             print(f"  {name}: fast spec against the full one: max {100 * rel.max():.3f} % (order {k}), "
                   f"median {100 * np.median(rel):.3f} % per order (target <= 1 %); {held} of "
                   f"{len(rel)} orders held by a vibration limit")

@@ -107,7 +107,7 @@ NOTEBOOKS = {
                       "print(spec.table())"),
         new_code_cell("a.plot_amplitudes(); plt.show()\n"
                       "a.plot_campbell(); plt.show()\n"
-                      "print('forbidden orders:', spec.forbidden_order_numbers)\n"
+                      "print('forbidden orders:', spec.part('outer').forbidden_order_numbers)\n"
                       "print('cost ratio uniform / allocated:', round(spec.gain.cost_ratio_uniform_over_allocated, 2))"),
         new_code_cell("res = allocator.verify(spec, samples=2 if QUICK else 20)\n"
                       "print('passed:', res['passed'])\n"
@@ -265,7 +265,7 @@ NOTEBOOKS = {
         new_code_cell("a = allocator.harmonic_amplitudes(profiles[i], 34)\n"
                       "fig, ax = plt.subplots(figsize=(9, 3.5))\n"
                       "ax.bar(range(1, 35), a, color='0.6', label=f'measured ({parts[i].name})')\n"
-                      "ax.step(spec.order_numbers, spec.amplitudes_um, where='mid', color='r', label='allowed (spec)')\n"
+                      "ax.step(spec.part('outer').order_numbers, spec.part('outer').amplitudes_um, where='mid', color='r', label='allowed (spec)')\n"
                       "bad = spec_res[i].failing_orders\n"
                       "bad_in = [k for k in bad if k <= 34]\n"
                       "ax.bar(bad_in, a[np.array(bad_in, dtype=int) - 1], color='r', label='failing order')\n"

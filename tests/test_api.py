@@ -13,9 +13,9 @@ FLAG = re.compile(r"""['"]--[a-z{]""")
 
 
 def test_the_readme_example_runs_as_a_user_would(tmp_path):
-    code = ("import allocator; a = allocator.allocate(); print(a.spec.forbidden_orders); "
+    code = ("import allocator; a = allocator.allocate(); print(a.spec.part('outer').forbidden_orders); "
             "a.spec.save('spec.json'); s = allocator.Spec.load('spec.json'); "
-            "assert s == a.spec; print(s.forbidden_order_numbers)")
+            "assert s == a.spec; print(s.part('outer').forbidden_order_numbers)")
     p = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stderr
     assert p.stdout.strip().splitlines()[-1] == "[7, 9]"
@@ -104,13 +104,14 @@ def test_a_spec_never_states_a_tolerance_above_its_own_limit(default_allocation)
     from allocator.settings import Settings, with_overrides
 
     spec, problem = default_allocation
-    assert spec.roundness_tolerance_um <= spec.limits.roundness_limit_um
-    g = problem.constraint_values()(spec.amplitudes_um)
+    assert spec.part("outer").roundness_tolerance_um <= spec.limits.roundness_limit_um
+    g = problem.constraint_values()(spec.part("outer").amplitudes_um)
     assert np.all(g <= problem.upper_bounds()), "a requirement above its limit"
     for limit in (0.5, 0.8):
         s = allocator.allocate(settings=with_overrides(Settings(), roundness_limit_um=limit),
                                cross_check=False).spec
-        assert s.roundness_tolerance_um <= limit and s.roundness_tolerance_um > limit * (1 - 1e-6)
+        roundness = s.part("outer").roundness_tolerance_um
+        assert limit * (1 - 1e-6) < roundness <= limit
 
 
 def test_a_cross_check_beyond_its_tolerance_warns_every_time():
@@ -179,7 +180,7 @@ def test_a_failed_cross_check_warns_and_is_recorded(monkeypatch):
         a = allocator.allocate()
     assert a.spec.solver.cross_check["status"] == "failed"
     assert "infeasible_inaccurate" in a.spec.solver.cross_check["message"]
-    assert a.spec.solver.status == "Solve_Succeeded" and a.spec.forbidden_order_numbers == [7, 9]
+    assert a.spec.solver.status == "Solve_Succeeded" and a.spec.part("outer").forbidden_order_numbers == [7, 9]
 
 
 def test_the_command_line_starts_without_the_numerical_stack():

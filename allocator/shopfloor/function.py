@@ -159,7 +159,8 @@ class FunctionModel:
         system = spec.system
         z = system.bearing.ball_count
         symmetric = system.operation.radial_load == 0.0
-        k_max = max(spec.order_numbers) + EXTRA_ORDERS_Z * z
+        outer = spec.part("outer")
+        k_max = max(outer.order_numbers) + EXTRA_ORDERS_Z * z
         k_max = (k_max // z) * z + 1  # end on a complete line group lZ - 1, lZ, lZ + 1
         orders = [k for k in range(2, k_max + 1) if not symmetric or k % z in (0, 1, z - 1)]
         return orders, verification_speeds(spec), symmetric, k_max
@@ -170,8 +171,9 @@ class FunctionModel:
         system = spec.system
         z = system.bearing.ball_count
         lines = k_max // z + 4  # the top line group and room for its Hertz harmonics
-        allowed = dict(zip(spec.order_numbers, spec.amplitudes_um))
-        fallback = float(spec.amplitudes_um[int(np.argmax(spec.order_numbers))])
+        outer = spec.part("outer")
+        allowed = dict(zip(outer.order_numbers, outer.amplitudes_um))
+        fallback = float(outer.amplitudes_um[int(np.argmax(outer.order_numbers))])
         ref = np.array([allowed.get(k, fallback) for k in orders]) * 1e-6
         phases = (0.0,) if symmetric else (0.0, 0.5 * math.pi)
         runs = [Run(Waviness.single(k, a, phase=ph), s * RPM)
@@ -353,7 +355,7 @@ class FunctionChecker:
             a2 = float((np.bincount(line[axial], weights=a[axial]) ** 2).sum())
         unchecked = []
         if not m.top_bound_valid:
-            floor = 0.1 * float(np.min(self.spec.amplitudes_um))
+            floor = 0.1 * float(np.min(self.spec.part("outer").amplitudes_um))
             unchecked = [int(k) for k, x in zip(high, amps[high - 1]) if x > floor and (radial | axial)[k - high[0]]]
         return m.top_unit[:, 0] ** 2 * r2, m.top_unit[:, 1] ** 2 * a2, unchecked
 

@@ -248,7 +248,7 @@ def _bad_part(spec_path: Path) -> tuple[np.ndarray, np.ndarray, int]:
     from allocator.spec import Spec
 
     spec = Spec.load(spec_path)
-    a9 = dict(zip(spec.order_numbers, spec.amplitudes_um))[9]
+    a9 = dict(zip(spec.part("outer").order_numbers, spec.part("outer").amplitudes_um))[9]
     th = np.arange(0.0, 360.0, 0.5)
     r = 2.0 * a9 * np.sin(np.radians(9 * th)) + 0.2 * a9 * np.sin(np.radians(3 * th) + 1.0)
     return th, r, 9
@@ -342,21 +342,23 @@ def _specs(rng, d: Path, spec_path):
     edits = [
         lambda: ([1, 2, 3], "top level list"),
         lambda: (None, "null"),
-        lambda: edit("amplitude inf", lambda x: x["orders"][7].update(max_amplitude_um=float("inf"))),
-        lambda: edit("amplitude negative", lambda x: x["orders"][7].update(max_amplitude_um=-1.0)),
-        lambda: edit("amplitude text", lambda x: x["orders"][7].update(max_amplitude_um="big")),
-        lambda: edit("order 0", lambda x: x["orders"][0].update(order=0)),
-        lambda: edit("orders missing", lambda x: x.pop("orders")),
+        lambda: edit("amplitude inf",
+                     lambda x: x["parts"]["outer"]["orders"][7].update(max_amplitude_um=float("inf"))),
+        lambda: edit("amplitude negative", lambda x: x["parts"]["outer"]["orders"][7].update(max_amplitude_um=-1.0)),
+        lambda: edit("amplitude text", lambda x: x["parts"]["outer"]["orders"][7].update(max_amplitude_um="big")),
+        lambda: edit("order 0", lambda x: x["parts"]["outer"]["orders"][0].update(order=0)),
+        lambda: edit("orders missing", lambda x: x["parts"]["outer"].pop("orders")),
         lambda: edit("limits missing", lambda x: x.pop("limits")),
         lambda: edit("coupling lines deleted", lambda x: x.update(coupling_lines=[])),
-        lambda: edit("loosened by hand", lambda x: x["orders"][7].update(max_amplitude_um=1.0)),
+        lambda: edit("loosened by hand", lambda x: x["parts"]["outer"]["orders"][7].update(max_amplitude_um=1.0)),
         lambda: edit("hash removed", lambda x: x.pop("content_hash")),
         lambda: edit("format", lambda x: x.update(format="other")),
         lambda: edit("version", lambda x: x.update(version=99)),
         lambda: edit("system hash", lambda x: x["system"].update(config_hash="0" * 64)),
-        lambda: edit("roundness", lambda x: x.update(roundness_tolerance_um=5.0)),
-        lambda: edit("orders reversed", lambda x: x["orders"].reverse()),
-        lambda: edit("order duplicated", lambda x: x["orders"].append(x["orders"][-1])),
+        lambda: edit("roundness", lambda x: x["parts"]["outer"].update(roundness_tolerance_um=5.0)),
+        lambda: edit("orders reversed", lambda x: x["parts"]["outer"]["orders"].reverse()),
+        lambda: edit("order duplicated",
+                     lambda x: x["parts"]["outer"]["orders"].append(x["parts"]["outer"]["orders"][-1])),
     ]
     i = 0
     while True:

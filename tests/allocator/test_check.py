@@ -167,7 +167,7 @@ def test_a_filter_cut_off_that_would_hide_orders_of_the_spec_is_refused(default_
     from allocator.shopfloor.check import SpecChecker, minimum_cutoff_upr
 
     spec, _ = default_allocation
-    top = max(spec.order_numbers)
+    top = max(spec.part("outer").order_numbers)
     assert minimum_cutoff_upr(top) == pytest.approx(87.2, abs=0.1)  # alpha 34 / sqrt(ln(1/0.9) / pi)
     for bad in (1.0, 50.0, 87.0):
         with pytest.raises(InvalidInputError, match=f"order {top} at .* use at least 88 UPR .*150"):
@@ -224,7 +224,7 @@ def test_an_order_beyond_the_spec_fails_the_part(default_allocation):
     bad = checker.check(Profile("o40", TH, 0.15 * np.sin(np.radians(40 * TH)) + 0.001 * np.sin(np.radians(3 * TH))))
     row = next(r for r in bad.rows if r["order"] == 40)
     assert row["status"] == "FAIL" and "beyond the spec's orders (2-34)" in row["reason"]
-    assert row["allowed_um"] == pytest.approx(spec.tolerance(34).max_amplitude_um)
+    assert row["allowed_um"] == pytest.approx(spec.part("outer").tolerance(34).max_amplitude_um)
     assert not bad.passed and 40 in bad.failing_orders
     # far above what a 3600-point profile resolves: order 300 too
     hi = checker.check(Profile("o300", TH, 0.05 * np.sin(np.radians(300 * TH))))
@@ -236,7 +236,7 @@ def test_an_order_beyond_the_spec_fails_the_part(default_allocation):
 
 def test_measurement_uncertainty_shrinks_the_acceptance_zone(default_allocation):
     spec, _ = default_allocation
-    a9 = spec.tolerance(9).max_amplitude_um
+    a9 = spec.part("outer").tolerance(9).max_amplitude_um
     part = Profile("p", TH, 0.9 * a9 * np.sin(np.radians(9 * TH)))
     assert SpecChecker(spec, predict=False).check(part).passed
     strict = SpecChecker(spec, predict=False, uncertainty_um=0.2 * a9).check(part)
@@ -308,7 +308,7 @@ def _spectrum_part(spec, th_deg, over9=1.1, rest=0.5, seed=0):
     rng = np.random.default_rng(seed)
     r = np.radians(th_deg)
     dev = np.zeros_like(r)
-    for o in spec.orders:
+    for o in spec.part("outer").orders:
         share = over9 if o.order == 9 else rest
         dev += share * o.max_amplitude_um * np.sin(o.order * r + rng.uniform(0, 2 * np.pi))
     return dev
@@ -346,7 +346,7 @@ def test_an_arc_that_resolves_the_orders_is_checked_as_a_full_profile(default_al
         result = check([part], spec, predict=False)[0]
         assert not result.unchecked_orders and result.accepted == accepted
         rows = {r["order"]: r for r in result.rows}
-        limit9 = next(o.max_amplitude_um for o in spec.orders if o.order == 9)
+        limit9 = next(o.max_amplitude_um for o in spec.part("outer").orders if o.order == 9)
         assert rows[9]["measured_um"] == pytest.approx(over9 * limit9, rel=0.01)
 
 
@@ -367,7 +367,7 @@ def test_a_filter_does_not_hide_an_order_beyond_the_spec(default_allocation):
     from allocator import check
 
     spec = default_allocation[0]
-    largest = spec.orders[-1].max_amplitude_um
+    largest = spec.part("outer").orders[-1].max_amplitude_um
     th = np.arange(4096) * 360.0 / 4096
     part = Profile("o100", th, 2.0 * largest * np.sin(np.radians(100 * th)))
     result = check([part], spec, cutoff_upr=88.0, predict=False)[0]

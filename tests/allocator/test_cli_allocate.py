@@ -150,7 +150,7 @@ def test_another_bearing_gets_its_own_surrogate_built_and_cached(tmp_path):
     assert p.returncode == 0, p.stderr
     spec = json.loads(p.stdout)
     assert spec["surrogate"]["source"].startswith("built for this configuration")
-    assert [o["order"] for o in spec["orders"]] == list(range(2, 11))
+    assert [o["order"] for o in spec["parts"]["outer"]["orders"]] == list(range(2, 11))
     cached = list((tmp_path / "cache" / "surrogates").glob("*/surrogate.json.gz"))
     used = Path(spec["surrogate"]["path"])
     assert used in cached and 1 <= len(cached) <= len(GRID_LEVELS)
@@ -165,7 +165,7 @@ def test_another_bearing_gets_its_own_surrogate_built_and_cached(tmp_path):
     assert "surrogate campaign:" in err and "(100 %)" in err
     assert "training the surrogate" in err and "hold-out runs:" in err and "median_rel" in err
     again = run("allocate", "--config", str(cfg), "--json", "--no-plots", "--out", str(tmp_path / "o2"), env=env)
-    assert again.returncode == 0 and json.loads(again.stdout)["orders"] == spec["orders"]
+    assert again.returncode == 0 and json.loads(again.stdout)["parts"] == spec["parts"]
     assert "building the surrogate" not in again.stderr  # reused from the cache
 
 

@@ -10,7 +10,7 @@ def test_a_plot_draws_on_the_axes_it_is_given(default_allocation):
     fig = Figure()
     ax = fig.add_subplot()
     assert allocator.plot_amplitudes(spec, ax=ax) is ax
-    assert len(ax.patches) >= len(spec.orders)  # one bar per order
+    assert len(ax.patches) >= len(spec.part("outer").orders)  # one bar per order
     ax2 = Figure().subplots(1, 2)
     assert allocator.plot_budget(spec, ax=ax2) == tuple(ax2)
 
@@ -48,7 +48,7 @@ def test_every_figure_is_readable(default_allocation, tmp_path):
     legend_box = amp_ax.get_legend().get_window_extent(figures[0].canvas.get_renderer())
     assert not legend_box.overlaps(amp_ax.get_window_extent(figures[0].canvas.get_renderer()))
     y0, _ = amp_ax.get_ylim()
-    assert min(spec.amplitudes_um) >= 3 * y0  # the forbidden orders are bars, not stubs
+    assert min(spec.part("outer").amplitudes_um) >= 3 * y0  # the forbidden orders are bars, not stubs
 
 
 def test_the_measured_margins_follow_the_words_of_the_spec(default_allocation):

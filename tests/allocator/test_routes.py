@@ -115,7 +115,7 @@ def test_allocate_with_a_process_writes_the_block(tmp_path):
         assert key in p
     assert set(p["uniform"]) >= {"route", "route_cost", "spec_yield", "cost_per_good_part", "cap_um"}
     assert all(set(r) >= {"route", "feasible", "reason", "cost_per_good_part"} for r in p["routes"])
-    assert np.all(a.spec.amplitudes_um >= np.array(p["floors_um"]) * (1 - 1e-8))
+    assert np.all(a.spec.part("outer").amplitudes_um >= np.array(p["floors_um"]) * (1 - 1e-8))
     assert a.spec.uniform_equivalent_um == pytest.approx(allocator.allocate().spec.uniform_equivalent_um)
     back = Spec.from_document(json.loads(a.spec.to_json()))
     assert back.process == p
@@ -178,7 +178,7 @@ def test_a_statistical_route_allocation_calibrates_its_quantile_factors():
 
     a = allocator.allocate(settings=with_overrides(Settings(), combination="statistical"), process="auto",
                            cross_check=False)
-    problem, amps = a.problem, np.asarray(a.spec.amplitudes_um)
+    problem, amps = a.problem, np.asarray(a.spec.part("outer").amplitudes_um)
     rms = [i for i, c in enumerate(problem.constraints) if c.kind.is_rms]
     assert problem.statistical and np.all(problem.kappa2[rms] > 1.0)
     np.testing.assert_allclose(calibrate(problem, amps), problem.kappa2, rtol=3 * RTOL)

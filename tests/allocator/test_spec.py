@@ -16,11 +16,12 @@ KINDS = {"radial", "axial", "coupling", "roundness", "contact", "process", "radi
 def test_spec_holds_the_promised_fields(default_allocation):
     spec, _ = default_allocation
     doc = spec.to_document()
-    for key in ("orders", "roundness_tolerance_um", "forbidden_orders", "uniform_equivalent_um", "predicted",
-                "limits", "cost", "solver"):
+    for key in ("parts", "uniform_equivalent_um", "predicted", "limits", "cost", "solver"):
         assert key in doc
-    assert spec.order_numbers == list(range(2, 35))  # 2 .. 4Z + 2
-    for o in spec.orders:
+    assert list(doc["parts"]) == ["outer"]
+    assert set(doc["parts"]["outer"]) == {"orders", "roundness_tolerance_um", "forbidden_orders"}
+    assert spec.part("outer").order_numbers == list(range(2, 35))  # 2 .. 4Z + 2
+    for o in spec.part("outer").orders:
         assert o.max_amplitude_um > 0 and set(o.binding) <= KINDS and o.binding
         assert o.line_frequencies_hz[0] < o.line_frequencies_hz[1]
     assert set(doc["solver"]) >= {"name", "status", "iterations", "seconds"}
@@ -30,7 +31,7 @@ def test_spec_holds_the_promised_fields(default_allocation):
 def test_the_default_case_is_not_trivial(default_allocation):
     """Some orders are held by vibration or coupling, the rest by roundness."""
     spec, _ = default_allocation
-    by = {o.order: set(o.binding) for o in spec.orders}
+    by = {o.order: set(o.binding) for o in spec.part("outer").orders}
     assert "radial" in by[7] and "radial" in by[9]
     assert "axial" in by[8]
     assert "coupling" in by[15] and "coupling" in by[17]
@@ -39,7 +40,7 @@ def test_the_default_case_is_not_trivial(default_allocation):
 
 def test_fgc2_forbids_the_radially_severe_orders(default_allocation):
     spec, _ = default_allocation
-    forbidden = {f.order: f for f in spec.forbidden_orders}
+    forbidden = {f.order: f for f in spec.part("outer").forbidden_orders}
     assert set(forbidden) == {7, 9}, "k = Z +/- 1 (seed paper, FGC2)"
     assert "radial" in forbidden[7].reason
     for f in forbidden.values():
@@ -48,9 +49,9 @@ def test_fgc2_forbids_the_radially_severe_orders(default_allocation):
 
 def test_fgc1_roundness_is_the_worst_case_peak_to_valley(default_allocation):
     spec, _ = default_allocation
-    amps = spec.amplitudes_um
-    assert spec.roundness_tolerance_um == pytest.approx(2 * amps.sum(), rel=1e-12)
-    assert spec.roundness_tolerance_um <= spec.limits.roundness_limit_um * (1 + 1e-6)
+    table = spec.part("outer")
+    assert table.roundness_tolerance_um == pytest.approx(2 * table.amplitudes_um.sum(), rel=1e-12)
+    assert table.roundness_tolerance_um <= spec.limits.roundness_limit_um * (1 + 1e-6)
 
 
 def test_predicted_vibration_respects_every_limit(default_allocation):
@@ -76,7 +77,7 @@ def test_uniform_equivalent_is_the_largest_single_cap(default_allocation):
     gain = spec.gain
     assert gain.cost_ratio_uniform_over_allocated > 2.0  # the paper's point, in numbers
     assert gain.median_widening_factor > 2.5  # the uniform cap gains from the exact worst case too (0.0061 um)
-    for o in spec.orders:
+    for o in spec.part("outer").orders:
         assert o.widening_factor == pytest.approx(o.max_amplitude_um / u, rel=1e-12)
 
 
@@ -96,7 +97,8 @@ def test_spec_files_json_csv_and_plots(default_allocation, tmp_path):
     assert written.pop("content_hash") == spec.content_hash()
     assert written == json.loads(json.dumps(spec.to_document()))
     rows = list(csv.DictReader(io.StringIO(spec.csv())))
-    assert list(rows[0]) == CSV_COLUMNS and len(rows) == len(spec.orders)
+    assert list(rows[0]) == ["part"] + CSV_COLUMNS and len(rows) == len(spec.part("outer").orders)
+    assert {r["part"] for r in rows} == {"outer"}
     assert (tmp_path / "amplitudes.png").read_bytes()[:4] == b"\x89PNG"
     assert b"<svg" in (tmp_path / "campbell.svg").read_bytes()[:400]
 
@@ -105,14 +107,14 @@ def test_a_spec_of_another_format_or_version_is_refused_in_one_line(default_allo
     from surrogate.errors import InvalidInputError
 
     spec, _ = default_allocation
-    for change, shown in (({"format": "other"}, "'other' version 1"), ({"version": 2}, "'wavetol-spec' version 2")):
+    for change, shown in (({"format": "other"}, "'other' version 2"), ({"version": 3}, "'wavetol-spec' version 3")):
         doc = {**spec.to_document(), **change}
         with pytest.raises(InvalidInputError, match=f"^spec.format = \"{shown}\" is not allowed: must be"):
             Spec.from_document(doc)
     with pytest.raises(InvalidInputError, match="must be a JSON object"):
         Spec.from_document([1, 2, 3])
     doc = spec.to_document()
-    del doc["orders"]
+    del doc["parts"]["outer"]["orders"]
     with pytest.raises(InvalidInputError, match="orders"):
         Spec.from_document(doc)
 

@@ -37,15 +37,17 @@ def _set(path, value):
 CASES = [
     ("top level list", lambda d: None, [1, 2, 3], "must be a JSON object"),
     ("null", lambda d: None, None, "must be a JSON object"),
-    ("missing key", lambda d: d.pop("orders"), None, "orders"),
-    ("orders not a list", _set(["orders"], 5), None, "orders"),
-    ("order null", _set(["orders", 0, "order"], None), None, "orders[0].order"),
-    ("order zero", _set(["orders", 0, "order"], 0), None, "orders"),
-    ("duplicate order", _set(["orders", 1, "order"], 2), None, "orders"),
-    ("amplitude text", _set(["orders", 3, "max_amplitude_um"], "big"), None, "max_amplitude_um"),
-    ("amplitude infinite", _set(["orders", 3, "max_amplitude_um"], float("inf")), None, "finite"),
-    ("amplitude negative", _set(["orders", 3, "max_amplitude_um"], -0.01), None, "max_amplitude_um"),
-    ("roundness loosened", _set(["roundness_tolerance_um"], 5.0), None, "roundness_tolerance_um"),
+    ("missing key", lambda d: d["parts"]["outer"].pop("orders"), None, "orders"),
+    ("parts missing", lambda d: d.pop("parts"), None, "parts"),
+    ("outer race missing", lambda d: d["parts"].pop("outer"), None, "parts"),
+    ("orders not a list", _set(["parts", "outer", "orders"], 5), None, "orders"),
+    ("order null", _set(["parts", "outer", "orders", 0, "order"], None), None, "orders[0].order"),
+    ("order zero", _set(["parts", "outer", "orders", 0, "order"], 0), None, "orders"),
+    ("duplicate order", _set(["parts", "outer", "orders", 1, "order"], 2), None, "orders"),
+    ("amplitude text", _set(["parts", "outer", "orders", 3, "max_amplitude_um"], "big"), None, "max_amplitude_um"),
+    ("amplitude infinite", _set(["parts", "outer", "orders", 3, "max_amplitude_um"], float("inf")), None, "finite"),
+    ("amplitude negative", _set(["parts", "outer", "orders", 3, "max_amplitude_um"], -0.01), None, "max_amplitude_um"),
+    ("roundness loosened", _set(["parts", "outer", "roundness_tolerance_um"], 5.0), None, "roundness_tolerance_um"),
     ("hash of another system", _set(["system", "config_hash"], "0" * 16), None, "config_hash"),
     ("coupling lines deleted", _set(["coupling_lines"], []), None, "coupling_lines"),
 ]
@@ -141,7 +143,7 @@ def test_a_version_of_true_and_an_amplitude_of_1e308_are_refused(default_allocat
     with pytest.raises(InvalidInputError, match="version"):
         Spec.from_document(doc)
     doc = spec.to_document()
-    doc["orders"][0]["max_amplitude_um"] = 1e308
+    doc["parts"]["outer"]["orders"][0]["max_amplitude_um"] = 1e308
     with pytest.raises(InvalidInputError, match=r"max_amplitude_um = 1e\+308 is not allowed: must be a finite "
                                                  r"amplitude in \(0, 100\]"):
         Spec.from_document(doc)

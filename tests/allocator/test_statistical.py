@@ -41,13 +41,13 @@ def test_statistical_mode_widens_the_severe_orders(default_allocation):
     spec = a.spec
     assert spec.limits.combination == "statistical" and spec.limits.yield_target == 0.99
     for k in (7, 9):
-        assert spec.tolerance(k).max_amplitude_um >= 1.2 * worst.tolerance(k).max_amplitude_um
+        assert spec.part("outer").tolerance(k).max_amplitude_um >= 1.2 * worst.part("outer").tolerance(k).max_amplitude_um
     assert a.result.stats["calibration_rounds"] <= 8 and a.result.stats["calibration_change"] < 1e-3
     assert spec.solver.cross_check["status"] == "optimal"  # Clarabel solves the same calibrated cones
     assert spec.solver.cross_check["max_relative_difference"] < 0.1
     # a higher yield asks for more: never wider than at 0.99
     tighter = allocator.allocate(settings=statistical(Settings(), 0.9999)).spec
-    assert tighter.tolerance(7).max_amplitude_um <= spec.tolerance(7).max_amplitude_um * (1 + 1e-6)
+    assert tighter.part("outer").tolerance(7).max_amplitude_um <= spec.part("outer").tolerance(7).max_amplitude_um * (1 + 1e-6)
     # and verification reports every limit's exceedance with its interval
     res = allocator.verify(spec, samples=8, seed=2, adversarial=False)
     ex = res["exceedance"]

@@ -27,7 +27,7 @@ def test_default_spec_passes_verification(default_allocation):
         assert {"constraint", "value_um", "limit_um", "predicted_um", "passed"} <= set(c)
     for k in ("radial", "axial", "coupling"):
         a = res["adversarial"][k]
-        assert a["passed"] and len(a["phases_rad"]) == len(spec.orders)
+        assert a["passed"] and len(a["phases_rad"]) == len(spec.part("outer").orders)
         # the exact worst case leaves little room: adversarial phases come within 15 % of every limit
         assert 0.85 <= a["ratio_to_limit"] <= 1.0 + spec.surrogate.stated_relative_error["radial_rms"] + 0.01, a
         assert a["ratio_to_limit"] >= res["ratio_to_limit"].get(k, {"max": 0})["max"] - 1e-9
@@ -43,7 +43,9 @@ def test_default_spec_passes_verification(default_allocation):
 
 def test_a_spec_with_wider_amplitudes_fails(default_allocation):
     spec, _ = default_allocation
-    wide = replace(spec, orders=tuple(replace(o, max_amplitude_um=3.0 * o.max_amplitude_um) for o in spec.orders))
+    outer = spec.part("outer")
+    wide = replace(spec, parts={"outer": replace(outer, orders=tuple(
+        replace(o, max_amplitude_um=3.0 * o.max_amplitude_um) for o in outer.orders))})
     res = verify(wide, samples=2, seed=0, adversarial=False)
     assert not res["passed"]
     assert not res["worst"]["radial"]["passed"] or not res["worst"]["axial"]["passed"]

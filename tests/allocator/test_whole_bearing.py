@@ -182,7 +182,7 @@ def test_the_whole_bearing_spec_holds_one_table_per_part(whole, tmp_path):
         cols = problem.part_columns(part)
         np.testing.assert_allclose(table.amplitudes_um, result.amplitudes_um[cols])
         assert table.roundness_tolerance_um == pytest.approx(2 * result.amplitudes_um[cols].sum())
-    assert back.part("ball").order_numbers == back.order_numbers
+    assert back.part("ball").order_numbers == back.part("outer").order_numbers
     with pytest.raises(InvalidInputError, match="part = 'cage'"):
         back.part("cage")
     text = back.table()
@@ -200,11 +200,13 @@ def test_the_whole_bearing_spec_holds_one_table_per_part(whole, tmp_path):
         Spec.from_document(bad)
 
 
-def test_one_part_keeps_the_layout_of_one_part(builtin):
+def test_one_part_has_the_layout_of_every_bearing(builtin):
+    """The outer race alone is a bearing of one wavy part: its table under parts, as every part's is."""
     from allocator import allocate
 
     doc = allocate(cross_check=False).spec.to_document()
-    assert "parts" not in doc and "orders" in doc and doc["limits"]["limits"]["parts"] == ["outer"]
+    assert list(doc["parts"]) == ["outer"] and "orders" not in doc and doc["part_surrogates"] == {}
+    assert doc["limits"]["limits"]["parts"] == ["outer"]
 
 
 @pytest.mark.parametrize("value, needle", [
