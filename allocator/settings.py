@@ -100,7 +100,7 @@ class Limits:
         FGC2: an order is forbidden when its allowed amplitude is below this fraction of what roundness alone
         would allow it [-].
     intermodulation : bool
-        Budget for the Hertz second-order interaction of pairs of orders (see allocator.problem).
+        Budget for the Hertz second-order interaction of pairs of orders (see allocator.allocation.problem).
     combination : {"worst", "statistical"}
         ``worst``: every limit holds for every phase combination (the exact worst case of the linear part);
         ``statistical``: for at least ``yield_target`` of the parts whose orders sit at their allowed amplitudes
@@ -109,7 +109,7 @@ class Limits:
         The statistical mode's yield, in (0.5, 1) [-].
     parts : list of str
         The parts whose waviness is allocated, sharing every limit: ``outer`` (the default), or the whole bearing
-        ``["outer", "inner", "ball"]`` (any of them with the outer race; see allocator.problem).
+        ``["outer", "inner", "ball"]`` (any of them with the outer race; see allocator.allocation.problem).
     part_roundness_um : {part: float}
         A whole-bearing allocation: the roundness limit (FGC1) of the inner race or the balls instead of
         ``roundness_limit_um`` [um], e.g. ``{"ball": 0.25}`` for balls of a finer grade than the rings (the outer
@@ -365,7 +365,7 @@ class CostModel:
     ``reciprocal_power``: a + b / A^p; ``exponential``: a + b exp(-A / scale_um); ``table``: a user table
     ``table = [[amplitude_um, cost], ...]``, interpolated monotonically in log-log for IPOPT and piecewise-linearly
     for the convex solver (which needs it convex). ``yield``: maximise the spec yield of a process route
-    (``wavetol allocate --process``, :mod:`allocator.routes`); among specs of that yield the widest by
+    (``wavetol allocate --process``, :mod:`allocator.allocation.routes`); among specs of that yield the widest by
     a + b / A^p, which is also what its reports price.
     """
 

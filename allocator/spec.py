@@ -1,25 +1,21 @@
-"""The order-resolved tolerance spec: what a design engineer puts on the drawing.
+"""The order-resolved tolerance spec: what a design engineer puts on the drawing, as plain data.
 
-Built from a solved :class:`~allocator.problem.AllocationProblem`:
-- ``parts``: per part of the bearing (``outer``, ``inner``, ``ball``) its order table:
-- ``orders``: per order the allowed amplitude, the constraints that bind it, and its ball-pass line;
-  an order is bound by a kind of constraint when the multipliers times the gradients of that kind carry at least
-  ``BINDING_SHARE`` of the order's marginal cost (KKT stationarity), listed largest share first; by ``process``
-  at its floor, by ``contact`` at the surrogate's loss-of-contact domain limit;
-- ``roundness_tolerance_um``: the peak-to-valley roundness of the worst-case profile of the allowed spectrum,
-  2 sum A_k (FGC1);
-- ``forbidden_orders`` (FGC2): orders held below ``forbid_ratio`` of what roundness alone would allow them;
-- ``uniform_equivalent_um``: the conventional spec, the largest single cap for every order that meets the same
-  requirements, and the gain over it.
+A :class:`Spec` holds, per part of the bearing (``parts``: ``outer``, then ``inner`` and ``ball`` where they were
+allocated), its order table: per order the allowed amplitude, the kinds of requirement that bind it and its
+ball-pass line; the part's roundness tolerance (FGC1: 2 sum A_k) and its forbidden orders (FGC2); beside them the
+coupled bands, the uniform equivalent and the gain over it, the predicted vibration, the budget, the settings,
+the system and where the surrogates came from. This module reads and writes it (``spec.json``, format
+``wavetol-spec`` version 2; version 1 is still read) and validates what it reads; building one from a solved
+problem is :mod:`allocator.allocation.building`, reporting it :mod:`allocator.reports.text`.
 """
+
 
 from __future__ import annotations
 
-import csv
-import io
 import json
 import math
 from dataclasses import MISSING, dataclass, field, fields
+from enum import Enum
 from pathlib import Path
 from typing import Any
 
@@ -30,158 +26,17 @@ from surrogate.errors import InvalidInputError
 from surrogate.physics.config import system_from_document, system_hash, system_to_document
 from surrogate.physics.system import System
 
-from .combination import Kind
-from .problem import AllocationProblem
-from .settings import PART_WORDS, Limits, Settings, settings_from_document
-from .solvers import SolveResult
+from .settings import Limits, Settings, settings_from_document
 
-BINDING_SHARE = 0.10
 FORMAT = "wavetol-spec"
 VERSION = 2
 """Format version 2: every part's table under ``parts`` (version 1, still read, put the outer race's at the top
 level and the others under ``parts`` only for a whole bearing)."""
 READABLE_VERSIONS = (1, 2)
-PART_TITLES = {**PART_WORDS, "ball": "balls (every ball the same spectrum, any phases)"}
-CSV_COLUMNS = ["order", "max_amplitude_um", "binding", "line", "line_frequency_min_hz", "line_frequency_max_hz",
-               "widening_factor", "forbidden", "reason"]
-
-
-def binding_of(problem: AllocationProblem, result: SolveResult, dg: np.ndarray):
-    """Per order: the constraint kinds that hold it, largest KKT share first (see module docstring), and the
-    name of the single constraint with the largest share (None when no constraint carries any)."""
-    kinds_out, worst_out = [], []
-    for j in range(len(problem.orders)):
-        terms = result.multipliers * dg[:, j]
-        total = float(terms[terms > 0].sum())
-        share: dict[str, float] = {}
-        if total > 0:
-            for c, t in zip(problem.constraints, terms):
-                if t > 0:
-                    share[c.kind.value] = share.get(c.kind.value, 0.0) + float(t) / total
-        kinds = [k for k, v in sorted(share.items(), key=lambda kv: -kv[1]) if v >= BINDING_SHARE]
-        if result.lower_active[j]:
-            kinds.append("process")
-        if result.upper_active[j] and "contact" not in kinds:
-            kinds.append("contact")
-        kinds_out.append(kinds)
-        worst_out.append(problem.constraints[int(np.argmax(terms))].name if total > 0 else None)
-    return kinds_out, worst_out
-
-
-def uniform_equivalent(problem: AllocationProblem, settings=None, iterations: int = 60) -> float | None:
-    """Largest u with every order at u meeting every requirement (bisection; None if even the floors fail)."""
-    values = problem.constraint_values()
-    ubg = problem.upper_bounds(settings)
-    n = len(problem.orders)
-
-    def ok(u):
-        return bool(np.all(values(np.full(n, u)) <= ubg * (1 + 1e-12)))
-
-    lo = float(problem.lower.max())
-    hi = float(problem.upper.min())
-    if hi < lo or not ok(lo):
-        return None
-    if ok(hi):
-        return hi
-    for _ in range(iterations):
-        mid = math.sqrt(lo * hi)
-        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
-    return lo
 
 
 MAX_AMPLITUDE_UM = 100.0
 """The largest allowed amplitude a spec may state [um] (the largest any command takes)."""
-
-
-def build_spec(problem: AllocationProblem, result: SolveResult, cross_check: dict | None, settings=None,
-               source: "SurrogateSource | None" = None, process: dict | None = None,
-               uniform_um: float | None = None) -> "Spec":
-    """The :class:`Spec` of a solved problem (``source``: where its surrogate came from; built-in by default;
-    ``process``: the route block of a process-aware allocation)."""
-    settings = settings or problem.settings
-    ev = problem._evaluator_cached()
-    a = result.amplitudes_um
-    g, cost, dg = (np.array(x) for x in ev(a))
-    g = g.ravel()
-    ubg = problem.upper_bounds(settings)
-    phys = problem.physical_values(g)
-    limits_phys = problem.physical_values(ubg)
-    binding, worst_of = binding_of(problem, result, np.asarray(dg))
-    lim = settings.limits
-    u = uniform_um if uniform_um is not None else uniform_equivalent(problem, settings)
-    n = len(problem.orders)
-    roundness_only = problem.roundness_only_um(settings)
-    s_lo, s_hi = lim.speed_range_rpm
-    tables = {p: {"orders": [], "forbidden_orders": []} for p in problem.parts}
-    cost_model = settings.cost
-    for j, (part, k) in enumerate(problem.columns):
-        l, hz_per_rpm = problem.main_line(j)
-        f_lo, f_hi = hz_per_rpm * s_lo, hz_per_rpm * s_hi
-        is_forbidden = bool(a[j] < lim.forbid_ratio * roundness_only[j])
-        reason = None
-        if is_forbidden:
-            why = [b for b in binding[j] if b not in ("roundness", "contact")] or binding[j]
-            reason = f"held by {', '.join(why)}" + (f" ({worst_of[j]})" if worst_of[j] else "")
-            tables[part]["forbidden_orders"].append({"order": k, "max_amplitude_um": float(a[j]),
-                                                     "roundness_alone_um": float(roundness_only[j]),
-                                                     "reason": reason})
-        tables[part]["orders"].append({"order": k, "max_amplitude_um": float(a[j]), "binding": binding[j],
-                                       "line": l, "line_frequencies_hz": [f_lo, f_hi],
-                                       "widening_factor": (float(a[j] / u) if u else None),
-                                       "forbidden": is_forbidden, "reason": reason})
-    for table in tables.values():
-        table["roundness_tolerance_um"] = float(2.0 * sum(o["max_amplitude_um"] for o in table["orders"]))
-    predicted = []
-    for s in problem.speeds_rpm:
-        row = {"speed_rpm": float(s)}
-        for c, val, limv in zip(problem.constraints, phys, limits_phys):
-            if c.speed_rpm == s and c.kind.is_rms:
-                key = {"radial": "radial_rms_um", "axial": "axial_rms_um",
-                       "radial_velocity": "radial_velocity_rms_mm_s",
-                       "axial_velocity": "axial_velocity_rms_mm_s"}[c.kind]
-                row[key] = float(val)
-                row[key.replace("_rms", "_limit")] = float(limv)
-        predicted.append(row)
-    coupling = [{"constraint": c.name, "band": c.detail["band"], "band_hz": c.detail["band_hz"],
-                 "line": c.detail["line"], "direction": c.detail["direction"], "speed_rpm": float(c.speed_rpm),
-                 "frequency_hz": c.detail["frequency_hz"], "line_um": float(val), "limit_um": float(limv),
-                 **({} if c.detail["label"].startswith("l") else {"part_line": c.detail["label"]})}
-                for c, val, limv in zip(problem.constraints, phys, limits_phys) if c.kind == "coupling"]
-    budget = {str(kind): {"used": used, "constraint": problem.constraints[i].name, "value": float(phys[i]),
-                     "limit": float(limits_phys[i])}
-              for kind, (i, used) in problem.worst_per_kind(phys, limits_phys).items()}
-    cost_alloc = float(np.sum(cost_model.value(a, np_=np)))
-    cost_uniform = float(np.sum(cost_model.value(np.full(n, u), np_=np))) if u else None
-    sur = problem.surrogate
-    kind, path = ("built-in", None) if source is None else (source.kind, source.path)
-    return Spec.from_document({
-        "format": FORMAT, "version": VERSION,
-        "system": {"config": system_to_document(problem.system), "config_hash": system_hash(problem.system)},
-        "surrogate": {"kind": kind, "path": path, "config_hash": sur.system_hash_,
-                      "stated_relative_error": {o: sur.uncertainty_[o]["relative"] for o in sur.uncertainty_}},
-        "parts": tables,
-        "forbidden_frequencies_hz": [{"source": b["source"], "frequency_hz": b["frequency_hz"],
-                                      "band_hz": [b["low_hz"], b["high_hz"]],
-                                      "line_limit_um": settings.coupling.line_limit_um,
-                                      "directions": list(b["directions"])} for b in problem.bands],
-        "uniform_equivalent_um": u,
-        "gain": {"cost_allocated": cost_alloc, "cost_uniform": cost_uniform,
-                 "cost_ratio_uniform_over_allocated": (cost_uniform / cost_alloc) if cost_uniform else None,
-                 "median_widening_factor": (float(np.median(a / u)) if u else None),
-                 "roundness_uniform_um": (2.0 * len(problem.part_columns("outer")) * u) if u else None},
-        "predicted": predicted,
-        "coupling_lines": coupling,
-        "budget": budget,
-        "speeds_rpm": problem.speeds_rpm.tolist(),
-        "limits": settings.as_document(),
-        "cost": {"model": cost_model.model, "total": cost_alloc},
-        "part_surrogates": {src: {"config_hash": m.system_hash_, "stated_relative_error":
-                                  {o: m.uncertainty_[o]["relative"] for o in m.uncertainty_}}
-                            for src, m in problem.surrogates.items() if src != "outer"},
-        "solver": {"name": result.solver, "status": result.status, "iterations": result.iterations,
-                   "seconds": result.seconds, "cross_check": cross_check},
-        **({"process": _plain(process)} if process is not None else {}),
-    })
 
 
 def _part_tables(doc: dict, version: int) -> dict[str, "PartTable"]:
@@ -200,9 +55,7 @@ def _part_surrogates(value, tables: dict) -> dict:
     """The other parts' surrogate records: an object with one entry per source of the other parts."""
     if not isinstance(value, dict):
         raise InvalidInputError("part_surrogates", type(value).__name__, "must be a JSON object")
-    from .responses import part_of
-
-    stray = [src for src in value if part_of(src) not in tables or part_of(src) == "outer"]
+    stray = [src for src in value if src.split(":")[0] not in tables or src.split(":")[0] == "outer"]
     if stray:
         raise InvalidInputError("part_surrogates", stray[0], "must name a source of the spec's other parts")
     return dict(value)
@@ -271,16 +124,16 @@ def _need(doc: dict, key: str, where: str):
     return doc[key]
 
 
-def _plain(value):
+def plain(value):
     """Dataclasses, tuples and enums as JSON-ready values."""
     if hasattr(value, "to_document"):
         return value.to_document()
-    if isinstance(value, Kind):
+    if isinstance(value, Enum):
         return value.value
     if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
+        return [plain(v) for v in value]
     if isinstance(value, dict):
-        return {k: _plain(v) for k, v in value.items()}
+        return {k: plain(v) for k, v in value.items()}
     return value
 
 
@@ -303,7 +156,7 @@ class _Record:
         return cls(**values)
 
     def to_document(self) -> dict:
-        return {f.name: _plain(getattr(self, f.name)) for f in fields(self)}
+        return {f.name: plain(getattr(self, f.name)) for f in fields(self)}
 
 
 @dataclass(frozen=True)
@@ -376,8 +229,8 @@ class PartTable:
                    many("forbidden_orders", ForbiddenOrder))
 
     def to_document(self) -> dict:
-        return {"orders": _plain(self.orders), "roundness_tolerance_um": self.roundness_tolerance_um,
-                "forbidden_orders": _plain(self.forbidden_orders)}
+        return {"orders": plain(self.orders), "roundness_tolerance_um": self.roundness_tolerance_um,
+                "forbidden_orders": plain(self.forbidden_orders)}
 
     @property
     def order_numbers(self) -> list[int]:
@@ -564,7 +417,7 @@ class Spec:
     process : dict or None
         Process-aware allocation only (``wavetol allocate --process``): the route chosen, its cost, capability
         factor, spec yield and cost per good part, its floors, the uniform spec's best route and every route
-        tried (see :mod:`allocator.routes`).
+        tried (see :mod:`allocator.allocation.routes`).
     part_surrogates : dict
         The other parts' surrogates (config hash and stated error per source; empty for the outer race alone).
     """
@@ -713,11 +566,11 @@ class Spec:
             "system": {"config": system_to_document(self.system), "config_hash": self.config_hash},
             "surrogate": self.surrogate.to_document(),
             "parts": {p: t.to_document() for p, t in self.parts.items()},
-            "forbidden_frequencies_hz": _plain(self.forbidden_frequencies),
+            "forbidden_frequencies_hz": plain(self.forbidden_frequencies),
             "uniform_equivalent_um": self.uniform_equivalent_um,
             "gain": self.gain.to_document(),
-            "predicted": _plain(self.predicted),
-            "coupling_lines": _plain(self.coupling_lines),
+            "predicted": plain(self.predicted),
+            "coupling_lines": plain(self.coupling_lines),
             "budget": {k: v.to_document() for k, v in self.budget.items()},
             "speeds_rpm": list(self.speeds_rpm),
             "limits": self.settings.as_document(),
@@ -773,91 +626,6 @@ class Spec:
         except OSError as exc:
             raise InvalidInputError("path", str(p), f"cannot be written ({exc.strerror})") from None
         return p
-
-    def write(self, directory: str | Path) -> list[Path]:
-        """``spec.json`` and ``spec.csv`` in ``directory``."""
-        d = Path(directory)
-        out = self.save(d / "spec.json")
-        try:
-            (d / "spec.csv").write_text(self.csv())
-        except OSError as exc:
-            raise InvalidInputError("directory", str(d), f"cannot be written ({exc.strerror})") from None
-        return [out, d / "spec.csv"]
-
-    def drawing(self, resolution_um: float = 0.001, max_loss: float = 0.25, problem=None):
-        """The spec in UPR bands, rounded down to ``resolution_um`` [um] and checked again
-        (:func:`allocator.drawing.drawing`)."""
-        from .drawing import drawing
-
-        return drawing(self, resolution_um, max_loss, problem)
-
-    # ---------------------------------------------------------------- reports
-    def csv(self) -> str:
-        """One row per part and order (columns ``part`` and ``CSV_COLUMNS``)."""
-        buf = io.StringIO()
-        w = csv.writer(buf, lineterminator="\n")
-        w.writerow(["part"] + CSV_COLUMNS)
-        for part, o in ((p, o) for p, t in self.parts.items() for o in t.orders):
-            w.writerow([part, o.order, f"{o.max_amplitude_um:.6g}", ";".join(o.binding), o.line,
-                        f"{o.line_frequencies_hz[0]:.6g}", f"{o.line_frequencies_hz[1]:.6g}",
-                        "" if o.widening_factor is None else f"{o.widening_factor:.4g}",
-                        "true" if o.forbidden else "false", o.reason or ""])
-        return buf.getvalue()
-
-    def table(self) -> str:
-        """A readable table of the spec, part by part, and its gain over the uniform (roundness-only) spec."""
-        u = self.uniform_equivalent_um
-        out = []
-        for part, t in self.parts.items():
-            out.append(f"{PART_TITLES[part]}:")
-            out.append(f"{'order':>5} {'max_amp_um':>10} {'x uniform':>9} {'line':>4} {'line_hz':>15}  binding")
-            for o in t.orders:
-                f = o.line_frequencies_hz
-                w = "-" if o.widening_factor is None else f"{o.widening_factor:.2f}"
-                mark = "  FORBIDDEN" if o.forbidden else ""
-                out.append(f"{o.order:>5} {o.max_amplitude_um:>10.4f} {w:>9} {o.line:>4} "
-                           f"{f[0]:>7.1f}-{f[1]:<7.1f}  {', '.join(o.binding) or '-'}{mark}")
-            out.append(f"roundness tolerance (worst-case peak-to-valley of the allowed spectrum): "
-                       f"{t.roundness_tolerance_um:.3f} um")
-            out.append("forbidden orders (FGC2): " + ("; ".join(
-                f"{x.order} ({x.max_amplitude_um:.4f} um, {x.reason})" for x in t.forbidden_orders) or "none"))
-            out.append("")
-        g = self.gain
-        if u:
-            out.append(f"conventional spec (one cap for every order, same requirements): {u:.4f} um per order, "
-                       f"outer-race roundness {g.roundness_uniform_um:.3f} um")
-            out.append(f"gain: median order widened {g.median_widening_factor:.2f} x; manufacturing cost "
-                       f"{g.cost_allocated:.4g} against {g.cost_uniform:.4g} "
-                       f"(uniform / allocated = {g.cost_ratio_uniform_over_allocated:.2f})")
-        else:
-            out.append("conventional spec: no single cap meets the requirements")
-        lim = self.limits
-        if lim.combination == "statistical":
-            out.append(f"combination: statistical, every limit met by {100 * lim.yield_target:.2f} % of parts with "
-                       "random phases (Monte Carlo calibrated)")
-        else:
-            out.append("combination: worst case (every limit met for every phase combination)")
-        s = self.solver
-        cc = s.cross_check
-        line = f"solver: {s.name} {s.status}, {s.iterations} iterations, {s.seconds * 1e3:.0f} ms"
-        if cc and cc.get("status") == "failed":
-            line += f"; convex cross-check (clarabel) FAILED: {cc.get('message')}"
-        elif cc and "relative_difference_yield" in cc:
-            line += (f"; convex cross-check (clarabel) spec yield {100 * cc['spec_yield']:.4f} % against "
-                     f"{100 * cc['ipopt_spec_yield']:.4f} % (rel. difference {cc['relative_difference_yield']:.1e})")
-        elif cc:
-            line += f"; convex cross-check (clarabel) max rel. difference {cc['max_relative_difference']:.2e}"
-        if cc and cc.get("within_tolerance") is False:
-            line += f" (BEYOND its tolerance {cc['tolerance']:g}: the spec rests on the nonlinear surrogate alone)"
-        out.append(line)
-        if self.process is not None:
-            from .routes import comparison_line, route_table
-
-            out.append("")
-            out.append(route_table(self.process))
-            out.append(comparison_line(self.process))
-        return "\n".join(out) + "\n"
-
 
 def as_spec(spec, name: str = "spec") -> "Spec":
     """``spec`` as a :class:`Spec`: a Spec, or the path of a ``spec.json`` (read by :meth:`Spec.load`, whose

@@ -8,7 +8,7 @@ Parameters and how each point is solved:
 - ``preload_per_ball_n`` and ``ball_count``: a new system, so a surrogate for it (built and cached the first time).
 A point whose requirements cannot be met is recorded as infeasible with the reason; the sweep goes on.
 
-With ``process`` (``"auto"`` or a route) every point is a process-aware allocation (:mod:`allocator.routes`):
+With ``process`` (``"auto"`` or a route) every point is a process-aware allocation (:mod:`allocator.allocation.routes`):
 its rows gain the route, the cost per good part of the order-resolved spec and of the uniform spec's best route,
 and the plot shows both against the parameter: the cost-versus-function curve in process terms.
 """
@@ -25,11 +25,12 @@ import numpy as np
 from surrogate.errors import InvalidInputError, SolverError
 from surrogate.physics.system import System
 
-from .pipeline import resolve_surrogate
-from .problem import AllocationProblem, grid_step, speed_grid, stepped_grid
+from .allocation.surrogates import resolve_surrogate
+from .allocation.constraints import grid_step, speed_grid, stepped_grid
+from .allocation.problem import AllocationProblem
 from .settings import AvoidBand, Settings, with_overrides
-from .solvers import solve_clarabel, solve_ipopt
-from .spec import build_spec
+from .allocation.solvers import solve_clarabel, solve_ipopt
+from .allocation.building import build_spec
 
 BOUND_PARAMS = {"radial_limit_um", "axial_limit_um", "roundness_limit_um", "line_limit_um"}
 PARAMS = sorted(BOUND_PARAMS | {"speed_max_rpm", "avoid_hz", "preload_per_ball_n", "ball_count"})
@@ -69,7 +70,7 @@ def _point_setup(param, value, system: System, settings: Settings):
 def _problem(system: System, model, settings: Settings, progress=None, report=None) -> AllocationProblem:
     """The allocation problem of one sweep point: the outer race's, or the whole bearing's (limits.parts; its
     part surrogates built and cached for a new bearing, with ``progress`` and ``report``)."""
-    from .pipeline import problem_of, resolve_part_surrogates
+    from .allocation.surrogates import problem_of, resolve_part_surrogates
 
     whole = len(settings.limits.parts) > 1
     others = resolve_part_surrogates(system, settings, progress=progress, report=report) if whole else None
@@ -94,7 +95,7 @@ def sweep(param: str, values, system: System | None = None, settings: Settings |
     system, settings : optional
         The base case (default: the built-in Table 1 case).
     surrogate : None, path or WavinessSurrogate
-        For limit, speed and frequency sweeps (see :func:`allocator.pipeline.resolve_surrogate`).
+        For limit, speed and frequency sweeps (see :func:`allocator.allocation.surrogates.resolve_surrogate`).
     progress : callable(n), optional
         Called with 1 after each value.
     build_progress, report : optional
@@ -145,7 +146,7 @@ def sweep(param: str, values, system: System | None = None, settings: Settings |
                 problem = _problem(sys_v, model, set_v, build_progress, report)
                 warm = None
             if process is not None:
-                from .routes import route_spec
+                from .allocation.routes import route_spec
 
                 spec, res = route_spec(problem, set_v, source, process, catalog, capability_factor)
                 p = spec.process
@@ -211,7 +212,7 @@ def plot_sweep(result: dict, axes=None):
     same route), the order-resolved curve is drawn on top of the wider, lighter uniform one, so both show; a
     route is named where it changes.
     """
-    from .plots import plain_log_ticks
+    from .reports.plots import plain_log_ticks
 
     if axes is None:
         from matplotlib.figure import Figure
@@ -273,7 +274,7 @@ def plot_sweep(result: dict, axes=None):
 
 def write_sweep_plot(result: dict, directory) -> list[Path]:
     """``sweep.png`` and ``sweep.svg`` in ``directory``."""
-    from .plots import save_figure
+    from .reports.plots import save_figure
 
     ax1, _ = plot_sweep(result)
     return save_figure(ax1.figure, directory, "sweep")

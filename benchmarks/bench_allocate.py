@@ -16,9 +16,9 @@ import time
 
 import numpy as np
 
-from allocator.problem import AllocationProblem
+from allocator.allocation.problem import AllocationProblem
 from allocator.settings import Coupling, Limits, Settings, with_overrides
-from allocator.solvers import ipopt_solver, solve_clarabel, solve_ipopt
+from allocator.allocation.solvers import ipopt_solver, solve_clarabel, solve_ipopt
 from surrogate.builtin import builtin_surrogate
 from surrogate.physics.system import System
 

@@ -17,10 +17,10 @@ from dataclasses import replace
 import numpy as np
 
 import allocator
-from allocator.combination import CombinationRule, Kind
-from allocator.problem import AllocationProblem
-from allocator.solvers import solve
-from allocator.spec import build_spec
+from allocator.allocation.combination import CombinationRule, Kind
+from allocator.allocation.problem import AllocationProblem
+from allocator.allocation.solvers import solve
+from allocator.allocation.building import build_spec
 from surrogate.builtin import builtin_surrogate
 from surrogate.physics.system import System
 
@@ -50,7 +50,7 @@ def allocate_with(rule_cls, settings):
     problem.rule = rule_cls(problem.rule.terms, problem.rule.equivalent_terms)
     result, check = solve(problem)
     times = []
-    from allocator.solvers import solve_ipopt
+    from allocator.allocation.solvers import solve_ipopt
 
     for _ in range(5):
         times.append(solve_ipopt(problem, warm_start=result.amplitudes_um).seconds)

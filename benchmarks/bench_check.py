@@ -14,7 +14,8 @@ from pathlib import Path
 import numpy as np
 
 import allocator
-from allocator.shopfloor.check import SpecChecker, summarise
+from allocator.shopfloor.spec_mode import SpecChecker
+from allocator.shopfloor.results import summarise
 from allocator.shopfloor.profiles import Profile, harmonic_amplitudes, read_profile
 
 

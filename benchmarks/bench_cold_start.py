@@ -38,8 +38,8 @@ def fresh(args, env=None, repeat=3) -> float:
 def nlpsol_build(symbol) -> tuple[float, float, int]:
     import casadi as ca
 
-    from allocator.problem import AllocationProblem
-    from allocator.responses import SurrogateResponse
+    from allocator.allocation.problem import AllocationProblem
+    from allocator.allocation.responses import SurrogateResponse
     from allocator.settings import Settings
     from surrogate.builtin import builtin_surrogate
     from surrogate.physics.system import System

@@ -5,7 +5,7 @@ The workload: the 10-ball variant of Table 1 (same rings, 6.5 mm balls), which h
    0.1 um, 5000 rpm, timed in this process.
 2. ``wavetol allocate --config ten_balls.toml`` with an empty cache, in a fresh process (imports, campaign,
    training, allocation, plots): target <= 4 x the baseline.
-3. The same allocation on the full-resolution surrogate (the last of allocator.autobuild.GRID_LEVELS, the
+3. The same allocation on the full-resolution surrogate (the last of allocator.allocation.autobuild.GRID_LEVELS, the
    built-in surrogate's 9 amplitudes x 125 rpm), built in this process: the fast spec must equal it within
    1 % per order; its build time is printed beside the fast one.
 4. ``wavetol sweep --param ball_count --values 6:12:7`` with an empty cache, in a fresh process: target
@@ -28,7 +28,7 @@ import numpy as np
 from _baseline import baseline_rms
 
 from allocator import allocate
-from allocator.autobuild import build_grids, surrogate_for_system
+from allocator.allocation.autobuild import build_grids, surrogate_for_system
 from allocator.settings import Settings, with_overrides
 from surrogate.physics.assembly import Assembly, static_equilibrium
 from surrogate.physics.simulate import Run

@@ -12,9 +12,9 @@ from __future__ import annotations
 import time
 
 import allocator
-from allocator.routes import select_route
-from allocator.solvers import solve_ipopt
-from allocator.spec import uniform_equivalent
+from allocator.allocation.routes import select_route
+from allocator.allocation.solvers import solve_ipopt
+from allocator.allocation.building import uniform_equivalent
 
 
 def main(repeats: int = 3):

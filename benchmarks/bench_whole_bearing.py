@@ -16,10 +16,10 @@ from bench_cold_start import fresh
 
 
 def in_process() -> None:
-    from allocator.problem import AllocationProblem
+    from allocator.allocation.problem import AllocationProblem
     from allocator.settings import Settings, with_overrides
-    from allocator.solvers import ipopt_solver, solve_ipopt
-    from allocator.responses import builtin_part_surrogates
+    from allocator.allocation.solvers import ipopt_solver, solve_ipopt
+    from allocator.allocation.responses import builtin_part_surrogates
     from surrogate.builtin import builtin_surrogate
     from surrogate.physics.system import System
 

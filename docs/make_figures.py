@@ -9,7 +9,7 @@ axial_limit_um --values 0.001:0.004:7`` (sweep) and ``wavetol train`` (parity, f
 from pathlib import Path
 
 import allocator
-from allocator.plots import save_figure, write_figures
+from allocator.reports.plots import save_figure, write_figures
 from allocator.sweeps import plot_sweep, sweep
 
 HERE = Path(__file__).parent / "figures"

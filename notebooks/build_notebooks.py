@@ -104,7 +104,7 @@ NOTEBOOKS = {
                       "print(settings.limits)\nprint(settings.coupling)\n"
                       "a = allocator.allocate(settings=settings)\n"
                       "spec = a.spec\n"
-                      "print(spec.table())"),
+                      "print(allocator.spec_table(spec))"),
         new_code_cell("a.plot_amplitudes(); plt.show()\n"
                       "a.plot_campbell(); plt.show()\n"
                       "print('forbidden orders:', spec.part('outer').forbidden_order_numbers)\n"
@@ -118,7 +118,7 @@ NOTEBOOKS = {
                           "orders share the approach of one ball, and that holds most orders here. A ball's odd "
                           "orders change no diameter and take the ball's roundness."),
         new_code_cell("whole = allocator.allocate(settings=allocator.with_overrides(settings, parts=('outer', 'inner', 'ball')))\n"
-                      "print(whole.spec.table())\n"
+                      "print(allocator.spec_table(whole.spec))\n"
                       "for part in ('inner', 'ball'):\n"
                       "    whole.plot_amplitudes(part=part); plt.show()\n"
                       "whole.plot_campbell(); plt.show()"),
@@ -158,7 +158,7 @@ NOTEBOOKS = {
         new_markdown_cell("Each part goes on a drawing of its own: the spec in UPR bands rounded down to the "
                           "instrument's resolution, all parts checked again at once; and each race has its own "
                           "cheapest raceway route."),
-        new_code_cell("print(whole.spec.drawing(0.001, problem=whole.problem).table())\n"
+        new_code_cell("print(allocator.drawing(whole.spec, 0.001, problem=whole.problem).table())\n"
                       "for part in ('outer', 'inner'):\n"
                       "    best = allocator.select_processes(whole.spec, part=part)['cheapest']\n"
                       "    print(part, 'race: cheapest route', best['route'] if best else 'none in the catalog')"),

@@ -43,7 +43,7 @@ def test_every_public_name_resolves_and_is_documented(package):
 def test_importing_wavetol_leaves_the_matplotlib_backend_alone():
     """Importing every module that draws neither imports pyplot (which resolves a backend) nor changes one the
     user chose; drawing a spec's figures (write_figures: plain Figures) keeps the user's backend too."""
-    code = ("import sys, matplotlib; import allocator, surrogate; from allocator import plots, pipeline, sweeps; "
+    code = ("import sys, matplotlib; import allocator, surrogate; from allocator import job, sweeps; from allocator.reports import plots; "
             "from allocator.shopfloor import check; "
             "assert 'matplotlib.pyplot' not in sys.modules, 'pyplot imported'; "
             "matplotlib.use('svg'); "
@@ -119,7 +119,7 @@ def test_a_cross_check_beyond_its_tolerance_warns_every_time():
     radial budget: the convex variant (linear responses) differs from IPOPT by far more than its tolerance."""
     import allocator
     from allocator.settings import Settings, with_overrides
-    from allocator.solvers import CROSS_CHECK_TOLERANCE
+    from allocator.allocation.solvers import CROSS_CHECK_TOLERANCE
 
     settings = with_overrides(Settings(), radial_limit_um=0.01)
     for _ in range(2):
@@ -169,7 +169,7 @@ def test_a_surrogate_is_never_used_for_another_system():
 
 def test_a_failed_cross_check_warns_and_is_recorded(monkeypatch):
     import allocator
-    from allocator import solvers
+    from allocator.allocation import solvers
     from surrogate.errors import SolverError
 
     def failing(*args, **kwargs):

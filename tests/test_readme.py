@@ -147,18 +147,52 @@ def test_the_readme_flag_table_of_allocate_lists_every_flag():
     assert not missing, f"README's allocate flag table lacks {sorted(missing)}"
 
 
-def test_the_readme_layout_names_every_module():
+def _layout_blocks(package: str) -> dict[str, set[str]]:
+    """The README's Layout section for one package: each entry (a module ``name.py`` or a folder ``name/``) with
+    the module names its description lists (an entry's description runs to the next entry)."""
     text = README.read_text()
     layout = text[text.index("## Layout"):]
-    layout = layout[:layout.index("```", layout.index("```") + 3)]
-    root = README.parent
-    missing = []
-    for package in ("surrogate", "allocator"):
-        for path in sorted((root / package).rglob("*.py")):
-            if path.name == "__init__.py" or path.name.startswith("_") and path.name != "__main__.py":
-                continue
-            if path.name == "__main__.py":
-                continue
-            if path.stem not in layout:
-                missing.append(str(path.relative_to(root)))
+    layout = layout[layout.index("```") + 3:]
+    layout = layout[:layout.index("```")]
+    lines = layout.splitlines()
+    start = next(i for i, ln in enumerate(lines) if ln.startswith(f"{package}/"))
+    blocks: dict[str, set[str]] = {}
+    current = None
+    for ln in lines[start + 1:]:
+        if ln and not ln.startswith(" "):
+            break  # the next top-level entry
+        if re.match(r"^  \S", ln):
+            current = ln.split()[0]
+            blocks[current] = set()
+        if current is not None:
+            blocks[current].update(re.findall(r"([A-Za-z_]\w*)\.py\b", ln))
+    return blocks
+
+
+@pytest.mark.parametrize("package", ["surrogate", "allocator"])
+def test_the_readme_layout_holds_the_tree(package):
+    """Every module is named in the Layout section under its own folder, and the section names no module or
+    folder the tree does not hold."""
+    root = README.parent / package
+    blocks = _layout_blocks(package)
+    missing, stale = [], []
+    for path in sorted(root.rglob("*.py")):
+        rel = path.relative_to(root)
+        if path.name in ("__init__.py", "__main__.py") or path.name.startswith("_") or "data" in rel.parts:
+            continue
+        if len(rel.parts) > 1:  # in a folder: named in that folder's entry
+            named = path.stem in blocks.get(f"{rel.parts[0]}/", set())
+        else:  # an entry of its own, or named in a module's entry (``model.py ...; train.py ...``)
+            named = path.name in blocks or any(path.stem in names for e, names in blocks.items()
+                                               if not e.endswith("/"))
+        if not named:
+            missing.append(str(rel))
+    for entry, names in blocks.items():
+        folder = root / entry.rstrip("/")
+        where = folder if entry.endswith("/") else root
+        if entry.endswith("/") and not folder.is_dir() or not entry.endswith("/") and not (root / entry).exists():
+            stale.append(entry)
+        stale += [f"{entry} {n}.py" for n in names if not (where / f"{n}.py").exists()
+                  and not (root / f"{n}.py").exists()]
     assert not missing, f"README's Layout section lacks {missing}"
+    assert not stale, f"README's Layout section names what the tree does not hold: {stale}"

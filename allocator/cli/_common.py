@@ -32,6 +32,27 @@ FLAGS = {
     "capability_factor": "--capability-factor", "grid.amplitudes": "--amplitude-um", "grid.speeds": "--speed-rpm",
 }
 """Library argument -> the flag that sets it (always renamed: only the flag sets it)."""
+LIMIT_FLAGS = (
+    # flag, config key, type, meaning [unit]
+    ("--radial-limit-um", "limits.radial_limit_um", float, "radial RMS displacement limit [um]"),
+    ("--axial-limit-um", "limits.axial_limit_um", float, "axial RMS displacement limit [um]"),
+    ("--radial-velocity-limit-mm-s", "limits.radial_velocity_limit_mm_s", float, "radial RMS velocity limit [mm/s]"),
+    ("--axial-velocity-limit-mm-s", "limits.axial_velocity_limit_mm_s", float, "axial RMS velocity limit [mm/s]"),
+    ("--roundness-limit-um", "limits.roundness_limit_um", float, "worst-case roundness 2 sum A_k [um]"),
+    ("--contact-fraction", "limits.contact_fraction", float,
+     "worst-case waviness at a ball / preload deflection (no loss of contact) [-]"),
+    ("--order-min", "limits.order_min", int, "lowest order allocated [-]"),
+    ("--order-max", "limits.order_max", str, "highest order allocated, a number or a rule such as 4Z+2 [-]"),
+    ("--orders", "limits.orders", "orders", "explicit orders instead of the range, e.g. 2-20 or 7,9,15-17 [-]"),
+    ("--forbid-ratio", "limits.forbid_ratio", float,
+     "FGC2: forbid an order held below this fraction of its roundness-only amplitude [-]"),
+    ("--line-limit-um", "coupling.line_limit_um", float, "largest ball-pass line inside a coupled band [um]"),
+    ("--natural-margin", "coupling.natural_margin", float,
+     "relative margin around the shaft's natural frequencies, 0 = off [-]"),
+    ("--coupling-lines", "coupling.lines", int, "ball-pass harmonics l = 1..N checked, N from 1 to 3 [-]"),
+)
+"""One flag per limit of the configuration (what-if overrides; each names its key and built-in default)."""
+
 CONFIG_FLAGS = {
     "limits.speed_range_rpm": "--speed-rpm", "limits.speeds_rpm": "--speed-rpm", "limits.speed_points": "--speed-rpm",
     "limits.yield_target": "--yield", "limits.combination": "--combination", "coupling.avoid.frequency_hz": "--avoid-hz",
@@ -88,8 +109,6 @@ def in_flag_words(exc: InvalidInputError, argv: list[str] | None = None) -> Inva
     flag = FLAGS.get(exc.field)
     if flag:
         return exc.renamed(flag)
-    from .allocation import LIMIT_FLAGS
-
     flag = CONFIG_FLAGS.get(exc.field) or {key: f for f, key, _, _ in LIMIT_FLAGS}.get(exc.field)
     given = argv if argv is not None else sys.argv[1:]
     if flag and any(a == flag or a.startswith(flag + "=") for a in given):

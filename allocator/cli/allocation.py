@@ -8,31 +8,11 @@ from pathlib import Path
 
 from surrogate.errors import InvalidInputError
 
-from .. import parsing
-from ._common import (DIRECTORY_OUTPUTS, EXIT_FAILURE, add_spec_argument, build_progress, json_text, print_json, progress_bar, report,
+from . import parsing
+from ._common import (LIMIT_FLAGS, DIRECTORY_OUTPUTS, EXIT_FAILURE, add_spec_argument, build_progress, json_text, print_json, progress_bar, report,
                       use_file_backend, write_text)
 
 
-LIMIT_FLAGS = (
-    # flag, config key, type, meaning [unit]
-    ("--radial-limit-um", "limits.radial_limit_um", float, "radial RMS displacement limit [um]"),
-    ("--axial-limit-um", "limits.axial_limit_um", float, "axial RMS displacement limit [um]"),
-    ("--radial-velocity-limit-mm-s", "limits.radial_velocity_limit_mm_s", float, "radial RMS velocity limit [mm/s]"),
-    ("--axial-velocity-limit-mm-s", "limits.axial_velocity_limit_mm_s", float, "axial RMS velocity limit [mm/s]"),
-    ("--roundness-limit-um", "limits.roundness_limit_um", float, "worst-case roundness 2 sum A_k [um]"),
-    ("--contact-fraction", "limits.contact_fraction", float,
-     "worst-case waviness at a ball / preload deflection (no loss of contact) [-]"),
-    ("--order-min", "limits.order_min", int, "lowest order allocated [-]"),
-    ("--order-max", "limits.order_max", str, "highest order allocated, a number or a rule such as 4Z+2 [-]"),
-    ("--orders", "limits.orders", "orders", "explicit orders instead of the range, e.g. 2-20 or 7,9,15-17 [-]"),
-    ("--forbid-ratio", "limits.forbid_ratio", float,
-     "FGC2: forbid an order held below this fraction of its roundness-only amplitude [-]"),
-    ("--line-limit-um", "coupling.line_limit_um", float, "largest ball-pass line inside a coupled band [um]"),
-    ("--natural-margin", "coupling.natural_margin", float,
-     "relative margin around the shaft's natural frequencies, 0 = off [-]"),
-    ("--coupling-lines", "coupling.lines", int, "ball-pass harmonics l = 1..N checked, N from 1 to 3 [-]"),
-)
-"""One flag per limit of the configuration (what-if overrides; each names its key and built-in default)."""
 
 
 def add_limit_flags(p) -> None:
@@ -223,11 +203,11 @@ def _prepare_figures() -> None:
     import matplotlib.backends.backend_agg  # noqa: F401
     import matplotlib.figure  # noqa: F401
 
-    from .. import plots  # noqa: F401
+    from ..reports import plots  # noqa: F401
 
 
 def _write_figures(spec, directory, formats):
-    from ..plots import write_figures
+    from ..reports.plots import write_figures
 
     return write_figures(spec, directory, formats)
 
@@ -249,7 +229,7 @@ def cmd_allocate(args) -> int:
         use_file_backend()
     figures = None
     try:
-        from ..pipeline import allocate  # noqa: F401 - imported before the forks below: they share it
+        from ..job import allocate  # noqa: F401 - imported before the forks below: they share it
 
         figures = None if args.no_plots else FiguresBeside(args.out, job_formats(args))  # imports matplotlib now
         return _allocate(args, figures)
@@ -261,9 +241,11 @@ def cmd_allocate(args) -> int:
 
 def _allocate(args, figures) -> int:
     from ..config import load_case
-    from ..pipeline import allocate
+    from ..job import allocate
     from ..settings import AvoidBand, with_overrides
-    from ..solvers import prepare_cross_check
+    from ..allocation.solvers import prepare_cross_check
+    from ..reports.drawing import drawing as draw
+    from ..reports.text import spec_table
 
     system, settings = load_case(args.config)
     changes = {"combination": args.combination, "yield_target": args.yield_target, **limit_overrides(args)}
@@ -316,7 +298,7 @@ def _allocate(args, figures) -> int:
                           idle=figures, **_factor(args),
                           part_surrogates=part_surrogates or None)
         given = {} if args.resolution_um is None else {"resolution_um": args.resolution_um}
-        drawing = result.spec.drawing(problem=result.problem, **given) if args.drawing else None
+        drawing = draw(result.spec, problem=result.problem, **given) if args.drawing else None
         drawn = None if figures is None else figures.files  # a failure to draw is a failure of the job
     except BaseException:
         if figures is not None:
@@ -334,7 +316,7 @@ def _allocate(args, figures) -> int:
     if args.json:
         print_json(result.spec.to_document())
     else:
-        sys.stdout.write(result.spec.table())
+        sys.stdout.write(spec_table(result.spec))
         if drawing is not None:
             sys.stdout.write("\n" + drawing.table())
         print(f"wrote {', '.join(str(f) for f in files)}")  # the table ends on the process comparison

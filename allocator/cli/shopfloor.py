@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 
-from .. import parsing
+from . import parsing
 from ._common import EXIT_FAILURE, add_spec_argument, build_progress, print_json, report, write_text
 
 
@@ -54,7 +54,8 @@ def add_parsers(sub):
 
 
 def cmd_check(args) -> int:
-    from ..shopfloor.check import checker, results_csv, summarise
+    from ..shopfloor.check import checker
+    from ..shopfloor.results import results_csv, summarise
     from ..shopfloor.profiles import collect, read_profile
     from ..spec import Spec
 

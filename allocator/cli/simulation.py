@@ -9,7 +9,7 @@ from pathlib import Path
 
 from surrogate.errors import InvalidInputError
 
-from .. import parsing
+from . import parsing
 from ._common import EXIT_FAILURE, EXIT_INTERRUPTED, command_line, counter, json_text, print_json, progress_bar
 
 BALL_PATTERNS = ("in_phase", "forward", "backward")

@@ -51,10 +51,10 @@ from surrogate.physics.simulate import Options, Run, simulate
 from surrogate.physics.system import RPM
 from surrogate.physics.waviness import Waviness
 
-from ..constraints import contact_limit_um
-from ..intermodulation import intermodulation_coefficient
+from ..allocation.constraints import contact_limit_um
+from ..allocation.intermodulation import intermodulation_coefficient
 from ..spec import Spec
-from ..verification import _coupled, verification_speeds
+from ..verification.grid import coupled_lines, line_value, verification_speeds
 
 FUNCTION_GUARD = 0.02
 """Relative guard band on every functional prediction [-]: about twice the largest error of the prediction
@@ -258,7 +258,7 @@ class FunctionChecker:
                                                  system.bearing.contact_angle)
         self.z = system.bearing.ball_count
         m = self.model
-        self.coupled = _coupled(spec, m.speeds_rpm, spec.bpfo_per_rpm)
+        self.coupled = coupled_lines(spec, m.speeds_rpm, spec.bpfo_per_rpm)
         self.mag = np.abs(m.p) + np.abs(m.q)  # (K, V, L, 3): phase-free unit response
         self.omega = 2.0 * np.pi * m.line_hz  # (V, L)
 
@@ -407,15 +407,13 @@ def simulated_function(spec: Spec, wavinesses, progress=None) -> list[dict]:
     (any ball unloaded at any speed), ``converged`` and ``works`` (every requirement met, contact kept, every
     run converged).
     """
-    from .. import verification as ver
-
     speeds = verification_speeds(spec)
     lim = spec.limits
     wavinesses = list(wavinesses)
     runs = [Run(w, s * RPM) for w in wavinesses for s in speeds]
     sim = simulate(spec.system, runs, progress=progress)
     res = np.array(sim.results, dtype=object).reshape(len(wavinesses), len(speeds))
-    coupled = _coupled(spec, speeds, spec.bpfo_per_rpm)
+    coupled = coupled_lines(spec, speeds, spec.bpfo_per_rpm)
     out = []
     for row in res:
         doc = {}
@@ -431,7 +429,7 @@ def simulated_function(spec: Spec, wavinesses, progress=None) -> list[dict]:
                         "speed_rpm": float(speeds[j])}
         coupling = {}
         for i, l, d, source, limit in coupled:
-            v = ver._line_value(row[i], l, d)
+            v = line_value(row[i], l, d)
             key = (source, l, d)
             if key not in coupling or v > coupling[key]["value"]:
                 coupling[key] = {"band": source, "line": l, "direction": d, "value": float(v),

@@ -41,11 +41,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..combination import Kind
-from ..problem import contact_weight
+from ..allocation.combination import Kind
+from ..allocation.problem import contact_weight
 from ..settings import PART_WORDS, part_possessive
 from ..spec import Spec
 from .profiles import Profile, harmonic_coefficients
+from .results import PartResult, plausible, top_order, unresolved_orders
+from .spec_mode import SpecChecker
 
 LOWEST_UM = 1e-6
 """Amplitudes are evaluated at least at this [um] (the surrogates' splines are in log amplitude)."""
@@ -59,9 +61,9 @@ WORDS = {Kind.RADIAL: ("radial_rms", "radial vibration RMS [um]"),
 
 def dense_problem(spec: Spec):
     """The spec's whole-bearing problem on the verification's dense speeds (built once per checker)."""
-    from ..pipeline import problem_for_spec
+    from ..allocation.surrogates import problem_for_spec
     from ..settings import with_overrides
-    from ..verification import verification_speeds
+    from ..verification.grid import verification_speeds
 
     speeds = tuple(float(s) for s in verification_speeds(spec))
     return problem_for_spec(spec, settings=with_overrides(spec.settings, speeds_rpm=speeds))
@@ -85,8 +87,6 @@ class WholeBearingFunctionChecker:
 
     def __init__(self, spec: Spec, part: str, cutoff_upr: float | None = None, uncertainty_um: float = 0.0,
                  guard: float = 0.0):
-        from .check import SpecChecker
-
         self._spec_mode = SpecChecker(spec, cutoff_upr, predict=False, uncertainty_um=uncertainty_um, part=part)
         self.spec, self.part = spec, part
         self.cutoff, self.uncertainty = cutoff_upr, self._spec_mode.uncertainty
@@ -97,7 +97,7 @@ class WholeBearingFunctionChecker:
         allowed = {(p, o.order): o.max_amplitude_um for p, t in spec.parts.items() for o in t.orders}
         self._base = np.array([allowed[c] for c in problem.columns])
         if problem.statistical:  # a statistical spec: its quantile factors, at the allowed spectrum
-            from ..statistical import calibrate
+            from ..allocation.statistical import calibrate
 
             problem.kappa2 = calibrate(problem, self._base)
         self._values = problem.constraint_values()
@@ -134,11 +134,9 @@ class WholeBearingFunctionChecker:
         return [(label, reasons[label], np.array(idx)) for label, idx in groups.items()]
 
     def check(self, profile: Profile):
-        from .check import PartResult, _plausible, _top_order, _unresolved
-
-        _plausible(profile, self.table.amplitudes_um)
-        top = max(max(self.orders), _top_order(profile))
-        unresolved = _unresolved(profile, top)
+        plausible(profile, self.table.amplitudes_um)
+        top = max(max(self.orders), top_order(profile))
+        unresolved = unresolved_orders(profile, top)
         if unresolved:  # a partial arc: not accepted on what it did not measure
             return self._spec_mode.unresolved_result(profile, unresolved, mode="function")
         coef = harmonic_coefficients(profile, top, self.cutoff)

@@ -2,8 +2,8 @@
 
 from types import SimpleNamespace
 
-import allocator.autobuild as autobuild
-from allocator.autobuild import GRID_LEVELS, build_grid, build_grids, meets_targets
+import allocator.allocation.autobuild as autobuild
+from allocator.allocation.autobuild import GRID_LEVELS, build_grid, build_grids, meets_targets
 
 
 def _validation(*met):
@@ -67,7 +67,7 @@ def test_a_new_bearing_builds_the_part_surrogates_it_lacks(monkeypatch):
     outer race's), naming the part in its news; a part surrogate given is used as it is."""
     from dataclasses import replace
 
-    from allocator import pipeline
+    from allocator.allocation import surrogates as pipeline
     from allocator.settings import Settings, with_overrides
     from surrogate.builtin import builtin_surrogate
     from surrogate.physics.system import System

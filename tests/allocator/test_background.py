@@ -105,7 +105,7 @@ def test_figures_drawn_beside_a_process_that_drew_before_are_intact(default_allo
     a process that drew a figure draws the figures beside itself, again and again, byte-equal to the figures
     drawn in one process (matplotlib empties its font cache in a forked child; the figures use no mathtext, whose
     own cache of fonts it does not empty)."""
-    from allocator.plots import figure, write_figures
+    from allocator.reports.plots import figure, write_figures
 
     spec = default_allocation[0]
     figure(spec, "amplitudes").savefig(tmp_path / "before.png")  # fonts opened here

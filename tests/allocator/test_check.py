@@ -7,7 +7,9 @@ import subprocess
 import numpy as np
 import pytest
 
-from allocator.shopfloor.check import SpecChecker, summarise
+from allocator.shopfloor.spec_mode import SpecChecker
+
+from allocator.shopfloor.results import summarise
 from allocator.shopfloor.profiles import Profile, gaussian_transmission, harmonic_amplitudes, peak_to_valley, read_profile
 from surrogate.errors import InvalidInputError
 
@@ -164,7 +166,7 @@ def test_uneven_profiles_too_large_for_least_squares_are_refused(tmp_path, monke
 
 def test_a_filter_cut_off_that_would_hide_orders_of_the_spec_is_refused(default_allocation):
     """--cutoff-upr 1 once made a bad part PASS: a cut-off must pass every order of the spec at >= 90 %."""
-    from allocator.shopfloor.check import SpecChecker, minimum_cutoff_upr
+    from allocator.shopfloor.spec_mode import SpecChecker, minimum_cutoff_upr
 
     spec, _ = default_allocation
     top = max(spec.part("outer").order_numbers)
@@ -288,7 +290,9 @@ def test_csv_results_neutralise_formulas_from_file_names(default_allocation, tmp
     import csv as csv_module
     import io
 
-    from allocator.shopfloor.check import check, results_csv
+    from allocator.shopfloor.check import check
+
+    from allocator.shopfloor.results import results_csv
 
     spec, _ = default_allocation
     th = np.arange(0, 360, 0.5)

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from allocator.autobuild import GRID_LEVELS, meets_targets
+from allocator.allocation.autobuild import GRID_LEVELS, meets_targets
 from surrogate.model import WavinessSurrogate
 
 WAVETOL = shutil.which("wavetol")
@@ -194,7 +194,7 @@ def test_bad_allocate_flags(tmp_path, args, needle):
 def test_the_figures_are_drawn_while_the_cross_check_runs(tmp_path, monkeypatch):
     """With the cross-check beside IPOPT, the figures come from the spec as IPOPT made it (no cross-check yet),
     and they are the final spec's figures; serially they are drawn from the final spec."""
-    from allocator import plots
+    from allocator.reports import plots
     from allocator.background import parallel_available
     from allocator.cli import main
     from allocator.spec import Spec

@@ -87,4 +87,5 @@ def test_limit_flags_change_the_allocation(tmp_path, capsys):
 
     doc = json.loads(capsys.readouterr().out)
     assert [o["order"] for o in doc["parts"]["outer"]["orders"]][-1] == 20
-    assert doc["limits"]["limits"]["roundness_limit_um"] == 0.5 and doc["roundness_tolerance_um"] <= 0.5 * (1 + 1e-6)
+    assert doc["limits"]["limits"]["roundness_limit_um"] == 0.5
+    assert doc["parts"]["outer"]["roundness_tolerance_um"] <= 0.5 * (1 + 1e-6)

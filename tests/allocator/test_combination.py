@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from allocator.combination import BACKWARD, FORWARD, CombinationRule, Kind, line_of, whirl_of
-from allocator.problem import AllocationProblem
+from allocator.allocation.combination import BACKWARD, FORWARD, CombinationRule, Kind, line_of, whirl_of
+from allocator.allocation.problem import AllocationProblem
 from allocator.settings import Settings
-from allocator.solvers import convex_values
+from allocator.allocation.solvers import convex_values
 from surrogate.physics.system import System
 
 

@@ -8,7 +8,7 @@ import subprocess
 
 import pytest
 
-from allocator.drawing import DRAWING_COLUMNS
+from allocator.reports.drawing import DRAWING_COLUMNS, drawing
 from surrogate.errors import InvalidInputError
 
 WAVETOL = shutil.which("wavetol")
@@ -16,7 +16,7 @@ WAVETOL = shutil.which("wavetol")
 
 def test_bands_never_allow_more_than_the_spec_and_keep_forbidden_orders(default_allocation):
     spec, problem = default_allocation
-    d = spec.drawing(0.001, problem=problem)
+    d = drawing(spec, 0.001, problem=problem)
     assert [b.first_order for b in d.parts["outer"][0] if b.forbidden] == spec.part("outer").forbidden_order_numbers == [7, 9]
     covered = [k for b in d.parts["outer"][0] for k in range(b.first_order, b.last_order + 1)]
     assert covered == spec.part("outer").order_numbers  # every order once, in order
@@ -34,16 +34,16 @@ def test_bands_never_allow_more_than_the_spec_and_keep_forbidden_orders(default_
 def test_rounding_that_would_break_the_spec_is_refused(default_allocation):
     spec, problem = default_allocation
     with pytest.raises(InvalidInputError, match="^resolution_um = 0.01 .*rounds the limit of outer race UPR 7 .* down to 0"):
-        spec.drawing(0.01, problem=problem)
+        drawing(spec, 0.01, problem=problem)
     # a process floor of 0.004 um: 0.003 um steps would ask orders 7 and 9 for less than the process makes
     import allocator
 
     st = allocator.Settings(process=allocator.ProcessFloors(floor_um=0.004))
     a = allocator.allocate(settings=st)
     with pytest.raises(InvalidInputError, match="^resolution_um = 0.003 .*outer race order 7 to 0.003 um, below its process floor"):
-        a.spec.drawing(0.003, problem=a.problem)
+        drawing(a.spec, 0.003, problem=a.problem)
     with pytest.raises(InvalidInputError, match="^resolution_um = -1"):
-        spec.drawing(-1)
+        drawing(spec, -1)
 
 
 def test_cli_drawing(tmp_path):

@@ -176,7 +176,7 @@ def process_spec():
 
 @pytest.mark.parametrize("name", ["amplitudes", "campbell", "budget"])
 def test_the_figures_of_the_main_job_have_no_defect(default_allocation, process_spec, name):
-    from allocator.plots import figure
+    from allocator.reports.plots import figure
 
     for spec in (default_allocation[0], process_spec):
         assert defects(figure(spec, name)) == []

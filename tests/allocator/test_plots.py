@@ -20,7 +20,7 @@ def test_every_figure_is_readable(default_allocation, tmp_path):
     legend beside the bars and not on them, the forbidden orders well above the axis floor."""
     from matplotlib.figure import Figure
 
-    from allocator.plots import FIGURES, figure
+    from allocator.reports.plots import FIGURES, figure
     from allocator.sweeps import plot_sweep, sweep
 
     spec, _ = default_allocation
@@ -57,7 +57,7 @@ def test_the_measured_margins_follow_the_words_of_the_spec(default_allocation):
     from dataclasses import replace
 
     from allocator import allocate
-    from allocator.plots import figure
+    from allocator.reports.plots import figure
 
     spec, _ = default_allocation
     base = spec.settings
@@ -90,7 +90,7 @@ def test_both_formats_share_one_layout_and_the_figure_keeps_its_engine(default_a
     from matplotlib.layout_engine import ConstrainedLayoutEngine
 
     import allocator
-    from allocator.plots import save_figure
+    from allocator.reports.plots import save_figure
 
     spec, _ = default_allocation
     fig = Figure(figsize=(10, 4.5), layout="constrained")
@@ -109,7 +109,7 @@ def test_the_figures_use_no_mathtext(default_allocation):
     mathtext's, so no figure text or marker of a spec may be mathtext (``$...$``)."""
     from matplotlib.text import Text
 
-    from allocator.plots import FIGURES, figure
+    from allocator.reports.plots import FIGURES, figure
 
     spec = default_allocation[0]
     for name, *_ in FIGURES:

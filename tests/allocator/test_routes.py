@@ -9,11 +9,13 @@ import subprocess
 import numpy as np
 import pytest
 
-from allocator.routes import Route, catalog_routes, select_route, solve_route
+from allocator.allocation.routes import Route, catalog_routes, select_route, solve_route
 from allocator.settings import with_overrides
 from allocator.shopfloor.processes import load_catalog
-from allocator.solvers import log_yield_terms
-from allocator.spec import Spec, uniform_equivalent
+from allocator.allocation.solvers import log_yield_terms
+from allocator.spec import Spec
+from allocator.allocation.building import uniform_equivalent
+from allocator.reports.text import spec_table
 from surrogate.errors import InvalidInputError
 
 WAVETOL = shutil.which("wavetol")
@@ -119,7 +121,7 @@ def test_allocate_with_a_process_writes_the_block(tmp_path):
     assert a.spec.uniform_equivalent_um == pytest.approx(allocator.allocate().spec.uniform_equivalent_um)
     back = Spec.from_document(json.loads(a.spec.to_json()))
     assert back.process == p
-    assert "process: order-resolved spec by superfinishing" in a.spec.table()
+    assert "process: order-resolved spec by superfinishing" in spec_table(a.spec)
     assert a.spec.solver.cross_check["relative_difference_yield"] < 1e-4
     # the yield-optimal spec still holds the function under random phases (full simulation)
     res = allocator.verify(a.spec, samples=3, adversarial=False)
@@ -174,7 +176,7 @@ def test_a_statistical_route_allocation_calibrates_its_quantile_factors():
 
     import allocator
     from allocator.settings import Settings, with_overrides
-    from allocator.statistical import RTOL, calibrate
+    from allocator.allocation.statistical import RTOL, calibrate
 
     a = allocator.allocate(settings=with_overrides(Settings(), combination="statistical"), process="auto",
                            cross_check=False)

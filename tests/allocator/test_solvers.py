@@ -7,10 +7,11 @@ import numpy as np
 import pytest
 
 from allocator.background import parallel_available
-from allocator.problem import AllocationProblem, InfeasibleError
-from allocator.responses import LinearResponse
+from allocator.allocation.problem import AllocationProblem
+from allocator.errors import InfeasibleError
+from allocator.allocation.responses import LinearResponse
 from allocator.settings import Coupling, CostModel, Limits, Settings, with_overrides
-from allocator.solvers import solve, solve_clarabel, solve_ipopt
+from allocator.allocation.solvers import solve, solve_clarabel, solve_ipopt
 from surrogate.errors import InvalidInputError, SolverError
 from surrogate.physics.system import System
 
@@ -106,7 +107,7 @@ def test_a_prepared_cross_check_gets_the_detached_problem_and_agrees(builtin):
     import pickle
 
     from allocator.background import release, take
-    from allocator.solvers import CROSS_CHECK, prepare_cross_check
+    from allocator.allocation.solvers import CROSS_CHECK, prepare_cross_check
 
     problem = AllocationProblem(System(), builtin, Settings())
     detached = pickle.loads(pickle.dumps(problem.detached()))
@@ -165,7 +166,7 @@ def test_infeasible_requirements_are_named_with_numbers(builtin):
 
 def test_a_failed_solve_raises(builtin):
     problem = AllocationProblem(System(), builtin, Settings())
-    from allocator import solvers
+    from allocator.allocation import solvers
 
     solvers.ipopt_solver(problem, response=problem.linear, max_iter=1)  # cached: the next solve uses it
     with pytest.raises(SolverError, match="IPOPT failed"):

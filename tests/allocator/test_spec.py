@@ -7,8 +7,10 @@ import json
 import numpy as np
 import pytest
 
-from allocator.plots import write_figures
-from allocator.spec import CSV_COLUMNS, Spec, uniform_equivalent
+from allocator.reports.plots import write_figures
+from allocator.reports.text import CSV_COLUMNS, spec_csv, write_spec
+from allocator.spec import Spec
+from allocator.allocation.building import uniform_equivalent
 
 KINDS = {"radial", "axial", "coupling", "roundness", "contact", "process", "radial_velocity", "axial_velocity"}
 
@@ -83,7 +85,7 @@ def test_uniform_equivalent_is_the_largest_single_cap(default_allocation):
 
 def test_spec_files_json_csv_and_plots(default_allocation, tmp_path):
     spec, problem = default_allocation
-    files = spec.write(tmp_path) + write_figures(spec, tmp_path, formats=("png", "svg"))
+    files = write_spec(spec, tmp_path) + write_figures(spec, tmp_path, formats=("png", "svg"))
     names = [f.name for f in files]
     assert names == ["spec.json", "spec.csv", "amplitudes.png", "amplitudes.svg", "campbell.png", "campbell.svg",
                      "budget.png", "budget.svg"]
@@ -96,7 +98,7 @@ def test_spec_files_json_csv_and_plots(default_allocation, tmp_path):
     written = json.loads((tmp_path / "spec.json").read_text())
     assert written.pop("content_hash") == spec.content_hash()
     assert written == json.loads(json.dumps(spec.to_document()))
-    rows = list(csv.DictReader(io.StringIO(spec.csv())))
+    rows = list(csv.DictReader(io.StringIO(spec_csv(spec))))
     assert list(rows[0]) == ["part"] + CSV_COLUMNS and len(rows) == len(spec.part("outer").orders)
     assert {r["part"] for r in rows} == {"outer"}
     assert (tmp_path / "amplitudes.png").read_bytes()[:4] == b"\x89PNG"

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 import allocator
-from allocator.problem import AllocationProblem
-from allocator.responses import LinearResponse
+from allocator.allocation.problem import AllocationProblem
+from allocator.allocation.responses import LinearResponse
 from allocator.settings import Coupling, CostModel, Limits, Settings
-from allocator.statistical import calibrate
+from allocator.allocation.statistical import calibrate
 from surrogate.physics.system import System
 
 

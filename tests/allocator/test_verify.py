@@ -11,7 +11,7 @@ from surrogate.errors import InvalidInputError
 
 def test_default_spec_passes_verification(default_allocation):
     """Random phases over the dense grid, then adversarial phases: the budget holds and is tight."""
-    from allocator.verification import verification_speeds
+    from allocator.verification.grid import verification_speeds
 
     spec, _ = default_allocation
     res = verify(spec, samples=4, seed=1)

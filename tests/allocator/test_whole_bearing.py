@@ -6,12 +6,15 @@ import math
 import numpy as np
 import pytest
 
-from allocator.combination import BACKWARD, FORWARD, CombinationRule, Kind, Term
+from allocator.allocation.combination import BACKWARD, FORWARD, CombinationRule, Kind, Term
+from allocator.reports.drawing import drawing
+from allocator.reports.text import spec_csv, spec_table
 from allocator.settings import Settings, with_overrides
-from allocator.solvers import convex_values, solve
-from allocator.spec import Spec, build_spec
-from allocator.problem import AllocationProblem, contact_weight
-from allocator.responses import builtin_part_surrogates
+from allocator.allocation.solvers import convex_values, solve
+from allocator.spec import Spec
+from allocator.allocation.building import build_spec
+from allocator.allocation.problem import AllocationProblem, contact_weight
+from allocator.allocation.responses import builtin_part_surrogates
 from surrogate.errors import InvalidInputError
 from surrogate.physics.system import System
 
@@ -108,7 +111,7 @@ def test_the_races_intermodulation_is_budgeted_on_its_own_axial_lines(whole):
     # the cross-check's process gets the problem without its surrogates: the same gains, the same solution
     import pickle
 
-    from allocator.solvers import solve_clarabel
+    from allocator.allocation.solvers import solve_clarabel
 
     detached = pickle.loads(pickle.dumps(problem.detached()))
     np.testing.assert_array_equal(detached.equivalent_gains(4900.0, "l2_axial"),
@@ -185,9 +188,9 @@ def test_the_whole_bearing_spec_holds_one_table_per_part(whole, tmp_path):
     assert back.part("ball").order_numbers == back.part("outer").order_numbers
     with pytest.raises(InvalidInputError, match="part = 'cage'"):
         back.part("cage")
-    text = back.table()
+    text = spec_table(back)
     assert "inner race:" in text and "balls" in text
-    rows = back.csv().splitlines()
+    rows = spec_csv(back).splitlines()
     assert rows[0].startswith("part,order") and len(rows) == 1 + len(problem.orders)
     # a part's table edited to break its roundness is refused by name
     bad = json.loads(json.dumps(doc))
@@ -288,7 +291,8 @@ def test_orders_past_the_built_in_part_surrogates_build_their_own(monkeypatch):
     """Orders past the built-in inner race's (1-40): the part surrogates are built for them like the outer
     race's, the parts' first, before the outer race's surrogate is resolved; a part surrogate given that cannot
     cover the orders is refused by name before any build."""
-    import allocator.pipeline as pipeline
+    import allocator.allocation.surrogates as pipeline
+    import allocator.job as job
 
     class Stop(Exception):
         pass
@@ -303,14 +307,14 @@ def test_orders_past_the_built_in_part_surrogates_build_their_own(monkeypatch):
         raise AssertionError("the outer surrogate was resolved first")
 
     monkeypatch.setattr(pipeline, "surrogate_for_system", build)
-    monkeypatch.setattr(pipeline, "resolve_surrogate", no_outer)
+    monkeypatch.setattr(job, "resolve_surrogate", no_outer)
     settings = with_overrides(Settings(), parts=PARTS, orders=tuple(range(1, 46)))
     with pytest.raises(Stop):
-        pipeline.allocate(settings=settings)
+        job.allocate(settings=settings)
     assert asked == [("inner", 45)]
     inner = builtin_part_surrogates(("inner",))["inner"]
     with pytest.raises(InvalidInputError, match="orders 41..45 are not in the inner surrogate"):
-        pipeline.allocate(settings=settings, part_surrogates={"inner": inner})
+        job.allocate(settings=settings, part_surrogates={"inner": inner})
     assert asked == [("inner", 45)]  # refused before any build
 
 
@@ -330,7 +334,7 @@ def test_a_whole_bearing_spec_is_verified_with_every_part_wavy_at_once(small_who
     of every requirement are then run with all three parts wavy at once, and those runs decide. Radially they
     agree with the superposition to a few per mille; the verdict is every check's."""
     from allocator.verification import verify
-    from allocator.whole_verification import verify_whole_bearing
+    from allocator.verification.whole import verify_whole_bearing
 
     spec = small_whole_spec
     out = verify_whole_bearing(spec, samples=3, seed=1, sweeps=1, trials=3)
@@ -361,7 +365,7 @@ def test_a_whole_bearing_spec_is_verified_with_every_part_wavy_at_once(small_who
 def test_the_figures_of_a_whole_bearing_spec_show_every_part(whole, tmp_path):
     """One amplitude figure per part (its own orders and forbidden orders), and the Campbell diagram with the
     other parts' checked lines at their own frequencies per rpm."""
-    from allocator.plots import figure, figure_names, write_figures
+    from allocator.reports.plots import figure, figure_names, write_figures
 
     problem, result, check = whole
     spec = build_spec(problem, result, check)
@@ -443,7 +447,7 @@ def test_the_drawing_of_a_whole_bearing_spec_has_one_callout_per_part(whole):
     roundness, never above its own table, and the rounded limits of all parts checked again at once."""
     problem, result, check = whole
     spec = build_spec(problem, result, check)
-    d = spec.drawing(0.001, problem=problem)
+    d = drawing(spec, 0.001, problem=problem)
     assert list(d.parts) == list(PARTS)
     for part, (bands, roundness) in d.parts.items():
         table = spec.part(part)
@@ -460,7 +464,7 @@ def test_the_drawing_of_a_whole_bearing_spec_has_one_callout_per_part(whole):
     assert "every part at its limits at once" in text
     assert rows[0].startswith("part,first_order") and {r.split(",")[0] for r in rows[1:]} == set(PARTS)
     with pytest.raises(InvalidInputError, match="resolution_um"):
-        spec.drawing(0.05, problem=problem)  # rounds some limit down to 0
+        drawing(spec, 0.05, problem=problem)  # rounds some limit down to 0
 
 
 def test_processes_are_selected_per_part_of_a_whole_bearing_spec(whole, tmp_path, capsys):
@@ -494,7 +498,7 @@ def test_a_stalled_limited_memory_hessian_hands_over_to_the_exact_one(monkeypatc
     0.004 um; a spec from the failed solve would not have been written at all)."""
     from dataclasses import replace
 
-    from allocator import solvers
+    from allocator.allocation import solvers
 
     settings = with_overrides(Settings(), parts=PARTS, order_max=12, speed_range_rpm=(4900.0, 5100.0))
     surrogates = builtin_part_surrogates(PARTS)
@@ -580,7 +584,7 @@ def test_a_coupling_limit_that_binds_holds_ball_order_2_by_the_571_hz_band():
     """The balls' order 2 puts its forward whirl at 2 f_b + f_c, inside 571 Hz +/- 5 % near 5000 rpm; with a line
     limit that binds (0.0004 um) that band holds it, below every other even order; the odd orders, which change
     no diameter and drive no line, take the ball's roundness share."""
-    from allocator.spec import binding_of
+    from allocator.allocation.building import binding_of
 
     settings = with_overrides(Settings(), parts=PARTS, line_limit_um=0.0004)
     problem = AllocationProblem(System(), builtin_part_surrogates(PARTS), settings)
@@ -613,7 +617,7 @@ def test_the_statistical_mode_allocates_the_whole_bearing(small_statistical):
     """Random phases per race order and per ball: the balls' pattern responses count at 1 / Z of their worst
     case in the mean square, and their quantile factor is that of |S_1|^2 / Z for Z random ball phasors (drawn
     here independently); the statistical spec costs less than the worst-case one."""
-    from allocator.statistical import calibrate
+    from allocator.allocation.statistical import calibrate
 
     worst, stat = small_statistical["worst"], small_statistical["statistical"]
     problem, result, spec = stat
@@ -666,7 +670,7 @@ def test_process_aware_allocation_gives_each_ring_its_route(routed_whole):
     per good bearing is the rings' sum of route cost / yield (recomputed here from the catalog's capabilities), a
     pair is skipped only when its route cost alone reaches the best found, the balls keep the cost model's
     allocation, and the spec is never dearer than the uniform one made by the same catalog."""
-    from allocator.routes import catalog_routes
+    from allocator.allocation.routes import catalog_routes
 
     spec, problem = routed_whole.spec, routed_whole.problem
     doc = spec.process
@@ -686,8 +690,8 @@ def test_process_aware_allocation_gives_each_ring_its_route(routed_whole):
         total += route.cost / y
     assert doc["cost_per_good_part"] == pytest.approx(total, rel=1e-9)
     # the balls (no route in a raceway catalog) keep what the cost model alone gives them
-    from allocator.routes import BALL_ROOM
-    from allocator.solvers import solve_ipopt
+    from allocator.allocation.routes import BALL_ROOM
+    from allocator.allocation.solvers import solve_ipopt
 
     alone = solve_ipopt(problem).amplitudes_um[problem.part_columns("ball")]
     assert np.all(np.array(spec.part("ball").amplitudes_um) >= alone * (1 - BALL_ROOM) * (1 - 1e-9))
@@ -729,9 +733,9 @@ def test_a_whole_bearing_of_another_bearing_builds_its_part_surrogates(tmp_path,
     race's, the allocation runs, and a later job on the spec finds them in the cache (no campaign again)."""
     from dataclasses import replace
 
-    import allocator.autobuild as autobuild
+    import allocator.allocation.autobuild as autobuild
     from allocator import allocate
-    from allocator.pipeline import problem_for_spec
+    from allocator.allocation.surrogates import problem_for_spec
     from surrogate.physics.config import system_hash
 
     monkeypatch.setenv("WAVETOL_CACHE", str(tmp_path / "cache"))

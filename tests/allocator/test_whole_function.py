@@ -8,10 +8,11 @@ from allocator.settings import Settings, with_overrides
 from allocator.shopfloor.check import checker
 from allocator.shopfloor.profiles import Profile
 from allocator.shopfloor.whole_function import loss_of_approach_um
-from allocator.solvers import solve
-from allocator.spec import Spec, build_spec
-from allocator.problem import AllocationProblem
-from allocator.responses import builtin_part_surrogates
+from allocator.allocation.solvers import solve
+from allocator.spec import Spec
+from allocator.allocation.building import build_spec
+from allocator.allocation.problem import AllocationProblem
+from allocator.allocation.responses import builtin_part_surrogates
 from surrogate.physics.system import System
 
 PARTS = ("outer", "inner", "ball")
@@ -58,7 +59,7 @@ def test_a_part_over_its_table_that_works_is_accepted_and_its_bearing_verified(s
     """Inner order 5 (no ball-pass line: held by contact alone) at 1.8 times its limit, the rest at 0.8: spec mode
     rejects the ring, function mode accepts it (the second maxim), and the bearing it makes with mates at their
     allowed amplitudes passes the full verification (every part wavy at once, random and adversarial phases)."""
-    from allocator.whole_verification import verify_whole_bearing
+    from allocator.verification.whole import verify_whole_bearing
 
     tab = table(small_spec, "inner")
     amps = {k: 0.8 * a for k, a in tab.items()}

@@ -5,7 +5,7 @@ every part wavy at once. Three steps (docs/model.md section 7.2):
 
 1. **Random phases, every part, the dense speed grid, by superposition.** Each part's allowed spectrum is
    simulated alone with random phases (per ball for the balls) at every speed of
-   :func:`~allocator.verification.verification_speeds`, on its own exact steady state (shooting: periodic for the
+   :func:`~allocator.verification.grid.verification_speeds`, on its own exact steady state (shooting: periodic for the
    outer race, relative-periodic for the inner race and the balls); sample s of the whole bearing is sample s of
    every part. Lines of different parts at one frequency add as phasors, all others in mean square: the radial
    mean square is the parts' sum plus Re(X_p X_q* + Y_p Y_q*) for every shared line, and likewise axially. A line
@@ -22,7 +22,7 @@ every part wavy at once. Three steps (docs/model.md section 7.2):
    allowed amplitudes.
 
 A statistical spec (``limits.combination = "statistical"``) may exceed a limit for a share of the phases: its
-verdict is the exceedance, as for the outer race alone (:func:`allocator.verification.exceedance`): per
+verdict is the exceedance, as for the outer race alone (:func:`allocator.verification.grid.exceedance`): per
 requirement the random samples that exceed it at some speed (by superposition, or all at once for the worst
 sample), each limit's fraction consistent with the yield; the adversarial phases are reported, not decisive.
 """
@@ -39,9 +39,9 @@ from surrogate.physics.simulate import Options, Run, simulate
 from surrogate.physics.system import RPM
 from surrogate.physics.waviness import Waviness
 
-from .problem import in_band
-from .spec import Spec
-from .verification import MAX_SAMPLES, exceedance, verification_speeds
+from ..allocation.constraints import in_band
+from ..spec import Spec
+from .grid import MAX_SAMPLES, exceedance, verification_speeds
 
 RACE_PARTS = ("outer", "inner")
 """Parts whose phases the adversarial search moves order by order (a ball's phases are per ball: patterns)."""

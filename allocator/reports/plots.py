@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .settings import PART_WORDS
-from .spec import Spec
+from ..settings import PART_WORDS
+from ..spec import Spec
 
 KIND_COLOURS = {"radial": "C3", "axial": "C1", "coupling": "C4", "roundness": "C0", "contact": "C2",
                 "process": "0.5", "radial_velocity": "C5", "axial_velocity": "C6"}
@@ -88,7 +88,7 @@ def write_figures(spec: Spec, directory: str | Path, formats=JOB_FORMATS) -> lis
     (:func:`split_drawing`). The files come back in the order of the figures, then of ``formats``."""
     import matplotlib.figure  # noqa: F401 - imported once, before the fork: the child shares it
 
-    from .background import beside, parallel_available
+    from ..background import beside, parallel_available
 
     formats = tuple(formats)
     if not formats or any(f not in FORMATS for f in formats):

@@ -20,8 +20,8 @@ import numpy as np
 
 from surrogate.errors import InvalidInputError
 
-from .settings import PART_WORDS
-from .spec import Spec
+from ..settings import PART_WORDS
+from ..spec import Spec
 
 DRAWING_COLUMNS = ["first_order", "last_order", "max_amplitude_um", "forbidden", "reason"]
 
@@ -127,7 +127,7 @@ def drawing(spec: Spec, resolution_um: float = 0.001, max_loss: float = 0.25, pr
                                     "0: give a finer instrument resolution")
         per_part[part] = (tuple(bands), _round_down(t.roundness_tolerance_um, resolution_um))
     if problem is None:
-        from .pipeline import problem_for_spec
+        from ..allocation.surrogates import problem_for_spec
 
         problem = problem_for_spec(spec)
     columns = problem.columns

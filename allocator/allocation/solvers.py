@@ -66,6 +66,8 @@ def _bounds_active(problem, a, mult_lower=None, mult_upper=None):
 
 
 LIMITED_MEMORY_ITERATIONS = 200
+TANGENTS = 40
+"""Tangent points per order of the convex variant's log-yield."""
 """Iterations an IPOPT with a limited-memory Hessian gets before the exact Hessian takes over (the whole bearing
 takes 34 on Table 1, 85 with limits that bind; where it stalls, it stalls for hundreds)."""
 
@@ -94,7 +96,7 @@ def ipopt_solver(problem: AllocationProblem, response=None, tol: float = 1e-10, 
 
 
 def yield_solver(problem: AllocationProblem, tol: float | None = None, max_iter: int = 500):
-    """The CasADi nlpsol of a route's spec yield (:mod:`allocator.routes`), built once per problem for both
+    """The CasADi nlpsol of a route's spec yield (:mod:`allocator.allocation.routes`), built once per problem for both
     stages: minimise m_y L(a) + m_c cost(a) subject to g and L(a) <= bound, where
     L = -s sum_k log(1 - exp(-w_k a_k^2)) with w_k = 1 / (2 sigma_k^2); the parameters (after the statistical
     factors) are w, the scale s and the stage's weights (m_y, m_c): (1, 0) maximises the yield (bound = inf),
@@ -130,7 +132,7 @@ def solve_ipopt(problem: AllocationProblem, warm_start=None, response=None, sett
 
     ``settings`` may change limit values (not the structure: orders, speeds, coupling bands) for what-ifs.
     ``yield_sigma`` [um], one per order: maximise the spec yield of Rayleigh-distributed amplitudes of these
-    scales instead of minimising the cost model (:mod:`allocator.routes`), then widen the spec by the cost model
+    scales instead of minimising the cost model (:mod:`allocator.allocation.routes`), then widen the spec by the cost model
     while -log(yield) stays within ``yield_loss`` of its optimum (the yield is flat near 1: without this second
     stage orders that barely matter would be held tight for a part per billion of yield) and, when given, within
     ``yield_reference`` (the -log(yield) of another spec that must not be beaten, e.g. the uniform one); the
@@ -224,7 +226,7 @@ def solve_clarabel(problem: AllocationProblem, response: LinearResponse | None =
     The intermodulation terms (bilinear, not convex) enter as constants evaluated at the previous solution:
     the problem is re-solved ``fixed_point_iterations`` times (they are a few per cent of the lines).
     ``yield_sigma``: maximise the spec yield instead (its concave log written by tangents, see
-    :mod:`allocator.routes`).
+    :mod:`allocator.allocation.routes`).
     """
     response = response or problem.linear
     model = _ConvexModel(problem, response, settings, yield_sigma)
@@ -375,8 +377,6 @@ def _convex_log_yield(problem, a, sigma):
     of amplitudes from the floor to the upper bound, an outer approximation touching log F_k at each point."""
     import cvxpy as cp
 
-    from .routes import TANGENTS
-
     n = len(problem.orders)
     t = cp.Variable(n, name="log_pass_probability")
     # above 12 sigma log F < -e^-72: the tangents span the floor to there (or the upper bound)
@@ -422,7 +422,7 @@ def solve(problem: AllocationProblem, solver: str = "ipopt", cross_check: bool =
     """
     if solver not in SOLVERS:
         raise InvalidInputError("solver", solver, f"must be one of {', '.join(SOLVERS)}")
-    from .background import beside, parallel_available, take
+    from ..background import beside, parallel_available, take
 
     parallel = solver == "ipopt" and cross_check and not problem.statistical and parallel_available()
     prepared = take(CROSS_CHECK) if parallel else None
@@ -476,7 +476,7 @@ def prepare_cross_check() -> None:
     """Fork the convex cross-check's process now, importing cvxpy (about 0.7 s of CPU) while this process
     builds the problem; the next :func:`solve` with a cross-check beside IPOPT sends it the problem. The caller
     ends with :func:`allocator.background.release`."""
-    from .background import prepare
+    from ..background import prepare
 
     prepare(CROSS_CHECK, _import_convex)
 
@@ -506,11 +506,6 @@ def _solve_statistical(problem: AllocationProblem, solver: str, cross_check: boo
     if solver == "clarabel" or not cross_check:
         return result, None
     return result, _cross_check(result, *_convex_or_failure(problem, settings), problem)
-
-
-class CrossCheckWarning(UserWarning):
-    """The convex (Clarabel) cross-check of an IPOPT allocation failed, or differs from it beyond its tolerance
-    (:data:`CROSS_CHECK_TOLERANCE`, :data:`YIELD_CROSS_CHECK_TOLERANCE`); the spec records the cross-check."""
 
 
 CROSS_CHECK_TOLERANCE = 0.10

@@ -1,6 +1,6 @@
 """The constraints of an allocation problem: what each one is, where a line lies in a band, which speeds are checked.
 
-Every constraint is written normalised, g_c(A) <= 1 (see :mod:`allocator.problem`).
+Every constraint is written normalised, g_c(A) <= 1 (see :mod:`allocator.allocation.problem`).
 """
 
 from __future__ import annotations
@@ -10,7 +10,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from surrogate.errors import InvalidInputError
 
 from .combination import Kind
 
@@ -61,10 +60,6 @@ def _distinct(speeds: list[float]) -> np.ndarray:
         if not out or s > out[-1] * (1 + BAND_RTOL):
             out.append(s)
     return np.array(out)
-
-
-class InfeasibleError(InvalidInputError):
-    """Requirements that no allowed spectrum can meet; the message names the constraint and the numbers."""
 
 
 @dataclass(frozen=True)

@@ -24,49 +24,22 @@ import numpy as np
 from scipy.optimize import minimize
 
 from surrogate.errors import InvalidInputError
-from surrogate.physics.simulate import BALL_PASS_HARMONICS, Run, simulate
+from surrogate.physics.simulate import Run, simulate
 from surrogate.physics.system import RPM
 from surrogate.physics.waviness import Waviness
 
-from .problem import in_band, stepped_grid
-from .spec import Spec, as_spec
+from ..spec import Spec, as_spec
+from .grid import MAX_SAMPLES, coupled_lines, exceedance, line_value, verification_speeds
+from .whole import verify_whole_bearing
 
-DENSE_STEP_RPM = 25.0
-"""Largest spacing of the verification speed grid [rpm]."""
-MAX_SAMPLES = 10_000
 ADVERSARIAL_STARTS = 24
 ADVERSARIAL_SPEEDS = 3
-
-
-def verification_speeds(spec: Spec, step_rpm: float = DENSE_STEP_RPM) -> np.ndarray:
-    """Every speed of the spec plus the operating range at most ``step_rpm`` apart [rpm]."""
-    lo, hi = spec.limits.speed_range_rpm
-    dense = stepped_grid(lo, hi, step_rpm) if hi > lo else np.array([lo])
-    return np.unique(np.concatenate([dense, np.asarray(spec.speeds_rpm, dtype=float)]))
-
-
-def _coupled(spec: Spec, speeds: np.ndarray, bpfo_per_rpm: float) -> list[tuple[int, int, str, str, float]]:
-    """(speed index, line l, direction, band source, limit) of every line inside a coupled band."""
-    out = []
-    for i, s in enumerate(speeds):
-        for b in spec.forbidden_frequencies:
-            for l in range(1, min(spec.settings.coupling.lines, BALL_PASS_HARMONICS) + 1):
-                if in_band(l * bpfo_per_rpm * s, b.band_hz[0], b.band_hz[1]):
-                    for d in b.directions:
-                        out.append((i, l, d, b.source, b.line_limit_um))
-    return out
-
-
-def _line_value(result, line: int, direction: str) -> float:
-    """The coupled quantity of one ball-pass line [um]: semi-major axis radially, amplitude axially."""
-    ln = result.ball_pass_lines[line - 1]
-    return (ln.radial_major if direction == "radial" else ln.axial) * 1e6
 
 
 def verify(spec: Spec, samples: int = 50, seed: int = 0, progress=None, adversarial: bool = True) -> dict:
     """Simulate ``samples`` random-phase profiles of the allowed spectrum over the dense speed grid, and search
     the phases adversarially. A whole-bearing spec is verified with every part wavy at once
-    (:func:`allocator.whole_verification.verify_whole_bearing`, whose report adds ``parts`` and ``all_at_once``).
+    (:func:`allocator.verification.whole.verify_whole_bearing`, whose report adds ``parts`` and ``all_at_once``).
 
     Parameters
     ----------
@@ -92,8 +65,6 @@ def verify(spec: Spec, samples: int = 50, seed: int = 0, progress=None, adversar
         raise InvalidInputError("seed", seed, "must be an integer >= 0")
     spec = as_spec(spec)
     if len(spec.parts) > 1:  # the whole bearing: every part wavy at once
-        from .whole_verification import verify_whole_bearing
-
         return verify_whole_bearing(spec, samples=samples, seed=seed, progress=progress, adversarial=adversarial)
     system = spec.system
     orders = spec.part("outer").order_numbers
@@ -122,8 +93,8 @@ def verify(spec: Spec, samples: int = 50, seed: int = 0, progress=None, adversar
         worst[key] = {"value_um": float(vals.max()), "limit_um": limits[key], "speed_rpm": float(speeds[j]),
                       "sample": int(i), "allowed_with_stated_error_um": limits[key] * (1 + tol), "passed": ok}
     coupling, worst_sample = {}, {}
-    for i, l, d, source, limit in _coupled(spec, speeds, bpfo_per_rpm):
-        vals = np.array([_line_value(row[i], l, d) for row in res])
+    for i, l, d, source, limit in coupled_lines(spec, speeds, bpfo_per_rpm):
+        vals = np.array([line_value(row[i], l, d) for row in res])
         key = (source, l, d)
         name = f"coupling {source} l{l} {d}"
         exceeded[name] = exceeded.get(name, np.zeros(samples, dtype=bool)) | (vals > limit)
@@ -168,30 +139,6 @@ def verify(spec: Spec, samples: int = 50, seed: int = 0, progress=None, adversar
         out["adversarial"] = adv
         out["runs"] += single_runs + sum(a["runs"] for a in adv.values())
     return out
-
-
-def exceedance(exceeded: dict[str, np.ndarray], yield_target: float) -> dict:
-    """Fraction of samples exceeding each limit (anywhere in the speed range) and any limit, each with its 95 %
-    Clopper-Pearson interval; a limit is consistent with the yield when its interval reaches down to
-    1 - yield_target."""
-    from scipy.stats import beta
-
-    def ci(k: int, n: int) -> tuple[float, float]:
-        lo = 0.0 if k == 0 else float(beta.ppf(0.025, k, n - k + 1))
-        hi = 1.0 if k == n else float(beta.ppf(0.975, k + 1, n - k))
-        return lo, hi
-
-    allowed = 1.0 - yield_target
-    out = {}
-    for name, flags in exceeded.items():
-        k, n = int(flags.sum()), int(flags.size)
-        lo, hi = ci(k, n)
-        out[name] = {"exceeded": k, "samples": n, "fraction": k / n, "ci95": [lo, hi],
-                     "consistent_with_yield": bool(lo <= allowed)}
-    any_flags = np.any(np.array(list(exceeded.values())), axis=0)
-    k, n = int(any_flags.sum()), int(any_flags.size)
-    return {"yield_target": yield_target, "allowed_fraction": allowed, "limits": out,
-            "any": {"exceeded": k, "samples": n, "fraction": k / n, "ci95": list(ci(k, n))}}
 
 
 # ------------------------------------------------------------------------------------- adversarial phases
@@ -252,7 +199,7 @@ def _value(result, what: tuple) -> float:
         return result.radial_rms * 1e6
     if what[0] == "axial":
         return result.axial_rms * 1e6
-    return _line_value(result, what[1], what[2])
+    return line_value(result, what[1], what[2])
 
 
 def _simulate_phases(spec: Spec, rpm: float, phase_sets) -> list:

@@ -40,13 +40,13 @@ import numpy as np
 
 from surrogate.errors import InvalidInputError, SolverError
 
-from .problem import AllocationProblem, InfeasibleError
-from .solvers import (YIELD_CROSS_CHECK_TOLERANCE, CrossCheckWarning, cross_check_disagreement,
+from ..errors import InfeasibleError
+from .problem import AllocationProblem
+from ..errors import CrossCheckWarning
+from .solvers import (YIELD_CROSS_CHECK_TOLERANCE, cross_check_disagreement,
                       log_yield_terms)
 
 DEFAULT_CAPABILITY_FACTOR = 1.33
-TANGENTS = 40
-"""Tangent points per order of the convex variant's log-yield."""
 
 
 @dataclass(frozen=True)
@@ -141,7 +141,7 @@ def parts_route(problem, per_part: dict[str, Route]) -> PartsRoute:
 
 def catalog_routes(orders, catalog=None) -> tuple[list[Route], str]:
     """Every process and chain of a catalog as a :class:`Route` over ``orders``, and the catalog's label."""
-    from .shopfloor.processes import chain_capability, load_catalog
+    from .catalog import chain_capability, load_catalog
 
     procs, chains = load_catalog(catalog)
     out = []
@@ -153,7 +153,7 @@ def catalog_routes(orders, catalog=None) -> tuple[list[Route], str]:
     return out, ("built-in" if catalog is None else str(catalog))
 
 
-def _validate_factor(factor) -> float:
+def validate_factor(factor) -> float:
     if isinstance(factor, bool) or not isinstance(factor, (int, float)) or not math.isfinite(factor) \
             or not 1.0 <= factor <= 10.0:
         raise InvalidInputError("capability_factor", factor, "must be a number from 1 to 10 (1.33: Cpk-style margin)")
@@ -199,7 +199,7 @@ def solve_route(problem: AllocationProblem, route: Route, floors: np.ndarray, wa
 
 def _solve_route_mode(problem: AllocationProblem, route: Route, floors, start, settings, uniform_um):
     """:func:`solve_route` in the problem's combination mode: the statistical mode recalibrates its quantile
-    factors at the route's spec and solves again until they settle (:func:`allocator.statistical.
+    factors at the route's spec and solves again until they settle (:func:`allocator.allocation.statistical.
     solve_statistical`; without it the factors stayed 1, the mean square alone, far below the yield asked)."""
     if not problem.statistical:
         return solve_route(problem, route, floors, start, settings, uniform_um=uniform_um)
@@ -228,7 +228,7 @@ def select_route(problem: AllocationProblem, process: str = "auto", catalog=None
     InfeasibleError
         No route (or the named one) can hold the function; the message names the requirement and the numbers.
     """
-    factor = _validate_factor(capability_factor)
+    factor = validate_factor(capability_factor)
     whole = len(getattr(problem, "parts", ("outer",))) > 1
     part_orders = [k for p, k in problem.columns if p == "outer"] if whole else problem.orders
     routes, label = catalog_routes(part_orders, catalog)
@@ -291,10 +291,10 @@ def select_route(problem: AllocationProblem, process: str = "auto", catalog=None
     if not solved:
         if len(rows) == 1:
             raise InfeasibleError("process", process, f"cannot hold the function with capability factor {factor:g} "
-                                  f"(floors = its capability x {factor:g}): {_short(rows[0]['reason'])}")
-        near = sorted(rows, key=lambda r: _excess(r["reason"]))[:2]
+                                  f"(floors = its capability x {factor:g}): {reason_numbers(rows[0]['reason'])}")
+        near = sorted(rows, key=lambda r: reason_excess(r["reason"]))[:2]
         raise InfeasibleError("process", process, f"no route can hold the function with capability factor "
-                              f"{factor:g}; nearest: " + "; ".join(f"{r['route']}: {_short(r['reason'])}"
+                              f"{factor:g}; nearest: " + "; ".join(f"{r['route']}: {reason_numbers(r['reason'])}"
                                                                    for r in near))
     cpgp, _, route, floors, res, kappa2 = min(solved, key=lambda s: (s[0], s[1]))
     problem.kappa2 = kappa2  # the statistical mode: the chosen route's quantile factors
@@ -330,7 +330,7 @@ def route_spec(problem: AllocationProblem, settings, source, process: str, catal
     """The spec of a process-aware allocation on a built problem: (Spec, SolveResult). The uniform cap is the
     problem's own (its settings' floors); ``cross_check`` re-solves the chosen route with Clarabel and records
     both yields (a failed cross-check warns with ``allocator.CrossCheckWarning``)."""
-    from .spec import build_spec, uniform_equivalent
+    from .building import build_spec, uniform_equivalent
 
     if not isinstance(process, str) or not process.strip():
         raise InvalidInputError("process", process, "must be 'auto' or a route name of the catalog")
@@ -405,21 +405,7 @@ def uniform_comparison_parts(problem, routes: list[Route], factor: float, base_u
             "cost_per_good_part": total, "cap_um": float(uniform_um), "parts": chosen}
 
 
-def route_table(doc: dict) -> str:
-    """Every route tried: cost, feasibility, spec yield and cost per good part, or why it cannot hold the function."""
-    per = f"per good {doc.get('per', 'part')}"
-    lines = [f"process routes (capability x {doc['capability_factor']:g} as floors, {doc['catalog']} catalog):",
-             f"  {'route':<42} {'cost':>5} {'yield %':>9} {per:>13}  why not"]
-    for r in doc["routes"]:
-        if r["feasible"]:
-            lines.append(f"  {r['route']:<42} {r['route_cost']:>5.2f} {100 * r['spec_yield']:>9.4f} "
-                         f"{r['cost_per_good_part']:>13.4f}")
-        else:
-            lines.append(f"  {r['route']:<42} {r['route_cost']:>5.2f} {'-':>9} {'-':>13}  {_short(r['reason'])}")
-    return "\n".join(lines)
-
-
-def _excess(reason: str) -> float:
+def reason_excess(reason: str) -> float:
     """value / limit of an infeasibility reason 'reaches V unit (limit L unit)' (inf when it has none)."""
     import re
 
@@ -427,29 +413,7 @@ def _excess(reason: str) -> float:
     return float(m.group(1)) / float(m.group(2)) if m else math.inf
 
 
-def _short(reason: str) -> str:
+def reason_numbers(reason: str) -> str:
     """The numbers of an infeasibility reason, without the key it is reported under."""
     text = reason.split(" is not allowed: ", 1)[-1]
     return text.replace("cannot be met: ", "")
-
-
-def comparison_line(doc: dict) -> str:
-    """One line comparing the order-resolved and the uniform spec in process terms."""
-    u = doc.get("uniform") or {}
-    per = f"per good {doc.get('per', 'part')}"
-    head = (f"process: order-resolved spec by {doc['route']} at {doc['cost_per_good_part']:.4f} {per} "
-            f"(route cost {doc['route_cost']:.2f}, spec yield {100 * doc['spec_yield']:.4f} %)")
-    if not u.get("route"):
-        return head + f"; the uniform spec ({u.get('cap_um', float('nan')):.4f} um) cannot be made by any route"
-    saving = doc.get("saving_over_uniform", 0.0)
-    tail = (f"; uniform spec ({u['cap_um']:.4f} um per order) by {u['route']} at {u['cost_per_good_part']:.4f} "
-            f"{per}")
-    if saving > 1e-3:
-        return head + tail + f": {100 * saving:.1f} % cheaper {per}"
-    cheaper = [r for r in doc["routes"] if not r["feasible"] and r["route_cost"] < doc["route_cost"]]
-    why = ""
-    if cheaper:
-        c = min(cheaper, key=lambda r: (_excess(r["reason"]), -r["route_cost"]))
-        why = f"; no cheaper route holds the function ({c['route']}: {_short(c['reason'])})"
-    shown = 100 * saving if abs(100 * saving) >= 5e-5 else 0.0  # (round-off: never "-0.0000 %")
-    return head + tail + f": {shown:.4f} % cheaper" + why

@@ -289,7 +289,7 @@ class CombinationRule:
         """(frequency per rpm, harmonic, direction) of every distinct line output of harmonics 1..``lines`` of
         the responses: the lines a coupled band is checked against at every speed of the grid. (An outer-race
         equivalent order's lines are every outer order's; the races' pairs, second order, are checked where they
-        cross a band, :meth:`allocator.intermodulation.Intermodulation.race_coupling_speeds`.)"""
+        cross a band, :meth:`allocator.allocation.intermodulation.Intermodulation.race_coupling_speeds`.)"""
         out = {}
         for t in self.terms:
             for o, f in t.line_hz_per_rpm.items():

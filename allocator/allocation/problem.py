@@ -2,7 +2,7 @@
 
 One problem for any set of parts (``limits.parts``: the outer race, with the inner race and the balls), sharing
 the vibration limits and the coupling bands; the outer race alone is the problem with one part. Every response
-is a :class:`~allocator.combination.Term` of the one combination rule (:mod:`allocator.combination`,
+is a :class:`~allocator.allocation.combination.Term` of the one combination rule (:mod:`allocator.allocation.combination`,
 docs/model.md sections 7 and 7.1), keyed (source, order), with the line it follows:
 
 - an outer-race order k: l Z f_c (l = max(1, round(k / Z))), whirl forward for k = l Z - 1, backward for
@@ -19,7 +19,7 @@ Every constraint is written normalised, g_c(A) <= 1:
 - roundness (FGC1), one per part: the worst-case peak-to-valley 2 sum A_k of that part / its roundness limit;
 - contact, one for the bearing: the worst-case loss of approach at one ball, the races' amplitudes plus twice
   the balls' even orders, cos(alpha_0) / (contact_fraction delta_0).
-Intermodulation (:mod:`allocator.intermodulation`) enters the lines of the orders the products imitate. Bounds:
+Intermodulation (:mod:`allocator.allocation.intermodulation`) enters the lines of the orders the products imitate. Bounds:
 process floors below; above, each surrogate's domain (the largest amplitude without loss of contact) at every
 speed of the range.
 """
@@ -35,12 +35,12 @@ from surrogate.model import WavinessSurrogate
 from surrogate.physics.assembly import Assembly, static_equilibrium
 from surrogate.physics.system import System
 
+from ..errors import InfeasibleError
+from ..settings import PART_WORDS, Settings, part_possessive
 from .combination import BACKWARD, FORWARD, CombinationRule, Kind, Term, line_of
-from .constraints import (BAND_RTOL, Constraint, InfeasibleError, _distinct, contact_limit_um, grid_step, in_band,
-                          speed_grid, stepped_grid)
-from .intermodulation import Intermodulation, intermodulation_coefficient
+from .constraints import BAND_RTOL, Constraint, _distinct, contact_limit_um, in_band, speed_grid
+from .intermodulation import Intermodulation
 from .responses import LINE_OUTPUTS, LinearResponse, SurrogateResponse, part_of, sources
-from .settings import PART_WORDS, Settings, part_possessive
 
 DIRECTIONS = ("radial", "axial")
 
@@ -84,7 +84,7 @@ class AllocationProblem:
     system : System
     surrogates : dict source -> WavinessSurrogate, or one WavinessSurrogate
         ``outer``, ``inner`` and ``ball:in_phase``, ``ball:forward``, ``ball:backward`` as the parts need
-        (:func:`allocator.responses.sources`); one surrogate is the outer race's.
+        (:func:`allocator.allocation.responses.sources`); one surrogate is the outer race's.
     settings : Settings
 
     Attributes
@@ -102,7 +102,7 @@ class AllocationProblem:
     hessian : str
         IPOPT's ``hessian_approximation``: ``exact`` up to ``EXACT_HESSIAN_MAX_TERMS`` responses, else
         ``limited-memory``; ``yield_tol``: IPOPT's tolerance on a route's spec-yield problem
-        (:mod:`allocator.routes`), 1e-10 with the exact Hessian, 1e-8 with the approximation (at 1e-10 L-BFGS
+        (:mod:`allocator.allocation.routes`), 1e-10 with the exact Hessian, 1e-8 with the approximation (at 1e-10 L-BFGS
         stalls at its acceptable level after hundreds of iterations; the cost per good part moved by 2e-6).
     """
 
@@ -174,7 +174,7 @@ class AllocationProblem:
 
     @property
     def terms(self) -> tuple[Term, ...]:
-        """The responses the constraints combine, see :class:`~allocator.combination.Term`."""
+        """The responses the constraints combine, see :class:`~allocator.allocation.combination.Term`."""
         return self.rule.terms
 
     @property
@@ -423,7 +423,7 @@ class AllocationProblem:
 
     def constraint_vector(self, a, response, kappa2=None):
         """Normalised constraints g(A) as one CasADi column (same order as ``self.constraints``), by the one
-        combination rule (:meth:`~allocator.combination.CombinationRule.linear_map`), vectorised: every response
+        combination rule (:meth:`~allocator.allocation.combination.CombinationRule.linear_map`), vectorised: every response
         the constraints use is one expression ``y`` (:meth:`SurrogateResponse.rows`), every requirement's vector
         a block of rows of V = R_y y + R_p (a_i a_j) + R_a a (intermodulation products and amplitudes), and
         g = S_sq (V o V) + S_lin V. A few dozen vector operations whatever the size of the problem: the exact
@@ -595,7 +595,7 @@ class AllocationProblem:
     def evaluator(self, response=None):
         """A -> (normalised g, cost, dg/dA) for reporting and diagnosis (CasADi, evaluated with the problem's
         current statistical factors ``kappa2``). Once IPOPT's problem is built its constraint Jacobian is reused
-        (:func:`allocator.solvers.ipopt_solver` leaves it here; on the whole bearing differentiating the graph
+        (:func:`allocator.allocation.solvers.ipopt_solver` leaves it here; on the whole bearing differentiating the graph
         once more took 0.2 s)."""
         import casadi as ca
 

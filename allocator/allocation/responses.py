@@ -11,8 +11,6 @@ asked for by its key ``(source, order)``:
 
 from __future__ import annotations
 
-import numpy as np
-
 from surrogate.model import OUTPUTS, WavinessSurrogate
 from surrogate.physics.waviness import BALL_PATTERNS
 

@@ -1,0 +1,160 @@
+"""Building the spec of a solved problem: what binds each order (KKT shares), FGC1 and FGC2, the uniform
+equivalent and the gain over it, the predicted vibration and the budget.
+
+- an order is bound by a kind of constraint when the multipliers times the gradients of that kind carry at least
+  ``BINDING_SHARE`` of the order's marginal cost (KKT stationarity), listed largest share first; by ``process``
+  at its floor, by ``contact`` at the surrogate's loss-of-contact domain limit;
+- ``roundness_tolerance_um`` of a part: the peak-to-valley roundness of the worst-case profile of its allowed
+  spectrum, 2 sum A_k (FGC1);
+- ``forbidden_orders`` (FGC2): orders held below ``forbid_ratio`` of what roundness alone would allow them;
+- ``uniform_equivalent_um``: the conventional spec, the largest single cap for every order that meets the same
+  requirements, and the gain over it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from surrogate.physics.config import system_hash, system_to_document
+
+from ..spec import FORMAT, VERSION, Spec, SurrogateSource, plain
+from .problem import AllocationProblem
+from .solvers import SolveResult
+
+BINDING_SHARE = 0.10
+
+
+def binding_of(problem: AllocationProblem, result: SolveResult, dg: np.ndarray):
+    """Per order: the constraint kinds that hold it, largest KKT share first (see module docstring), and the
+    name of the single constraint with the largest share (None when no constraint carries any)."""
+    kinds_out, worst_out = [], []
+    for j in range(len(problem.orders)):
+        terms = result.multipliers * dg[:, j]
+        total = float(terms[terms > 0].sum())
+        share: dict[str, float] = {}
+        if total > 0:
+            for c, t in zip(problem.constraints, terms):
+                if t > 0:
+                    share[c.kind.value] = share.get(c.kind.value, 0.0) + float(t) / total
+        kinds = [k for k, v in sorted(share.items(), key=lambda kv: -kv[1]) if v >= BINDING_SHARE]
+        if result.lower_active[j]:
+            kinds.append("process")
+        if result.upper_active[j] and "contact" not in kinds:
+            kinds.append("contact")
+        kinds_out.append(kinds)
+        worst_out.append(problem.constraints[int(np.argmax(terms))].name if total > 0 else None)
+    return kinds_out, worst_out
+
+
+def uniform_equivalent(problem: AllocationProblem, settings=None, iterations: int = 60) -> float | None:
+    """Largest u with every order at u meeting every requirement (bisection; None if even the floors fail)."""
+    values = problem.constraint_values()
+    ubg = problem.upper_bounds(settings)
+    n = len(problem.orders)
+
+    def ok(u):
+        return bool(np.all(values(np.full(n, u)) <= ubg * (1 + 1e-12)))
+
+    lo = float(problem.lower.max())
+    hi = float(problem.upper.min())
+    if hi < lo or not ok(lo):
+        return None
+    if ok(hi):
+        return hi
+    for _ in range(iterations):
+        mid = math.sqrt(lo * hi)
+        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
+    return lo
+
+
+def build_spec(problem: AllocationProblem, result: SolveResult, cross_check: dict | None, settings=None,
+               source: "SurrogateSource | None" = None, process: dict | None = None,
+               uniform_um: float | None = None) -> "Spec":
+    """The :class:`Spec` of a solved problem (``source``: where its surrogate came from; built-in by default;
+    ``process``: the route block of a process-aware allocation)."""
+    settings = settings or problem.settings
+    ev = problem._evaluator_cached()
+    a = result.amplitudes_um
+    g, cost, dg = (np.array(x) for x in ev(a))
+    g = g.ravel()
+    ubg = problem.upper_bounds(settings)
+    phys = problem.physical_values(g)
+    limits_phys = problem.physical_values(ubg)
+    binding, worst_of = binding_of(problem, result, np.asarray(dg))
+    lim = settings.limits
+    u = uniform_um if uniform_um is not None else uniform_equivalent(problem, settings)
+    n = len(problem.orders)
+    roundness_only = problem.roundness_only_um(settings)
+    s_lo, s_hi = lim.speed_range_rpm
+    tables = {p: {"orders": [], "forbidden_orders": []} for p in problem.parts}
+    cost_model = settings.cost
+    for j, (part, k) in enumerate(problem.columns):
+        l, hz_per_rpm = problem.main_line(j)
+        f_lo, f_hi = hz_per_rpm * s_lo, hz_per_rpm * s_hi
+        is_forbidden = bool(a[j] < lim.forbid_ratio * roundness_only[j])
+        reason = None
+        if is_forbidden:
+            why = [b for b in binding[j] if b not in ("roundness", "contact")] or binding[j]
+            reason = f"held by {', '.join(why)}" + (f" ({worst_of[j]})" if worst_of[j] else "")
+            tables[part]["forbidden_orders"].append({"order": k, "max_amplitude_um": float(a[j]),
+                                                     "roundness_alone_um": float(roundness_only[j]),
+                                                     "reason": reason})
+        tables[part]["orders"].append({"order": k, "max_amplitude_um": float(a[j]), "binding": binding[j],
+                                       "line": l, "line_frequencies_hz": [f_lo, f_hi],
+                                       "widening_factor": (float(a[j] / u) if u else None),
+                                       "forbidden": is_forbidden, "reason": reason})
+    for table in tables.values():
+        table["roundness_tolerance_um"] = float(2.0 * sum(o["max_amplitude_um"] for o in table["orders"]))
+    predicted = []
+    for s in problem.speeds_rpm:
+        row = {"speed_rpm": float(s)}
+        for c, val, limv in zip(problem.constraints, phys, limits_phys):
+            if c.speed_rpm == s and c.kind.is_rms:
+                key = {"radial": "radial_rms_um", "axial": "axial_rms_um",
+                       "radial_velocity": "radial_velocity_rms_mm_s",
+                       "axial_velocity": "axial_velocity_rms_mm_s"}[c.kind]
+                row[key] = float(val)
+                row[key.replace("_rms", "_limit")] = float(limv)
+        predicted.append(row)
+    coupling = [{"constraint": c.name, "band": c.detail["band"], "band_hz": c.detail["band_hz"],
+                 "line": c.detail["line"], "direction": c.detail["direction"], "speed_rpm": float(c.speed_rpm),
+                 "frequency_hz": c.detail["frequency_hz"], "line_um": float(val), "limit_um": float(limv),
+                 **({} if c.detail["label"].startswith("l") else {"part_line": c.detail["label"]})}
+                for c, val, limv in zip(problem.constraints, phys, limits_phys) if c.kind == "coupling"]
+    budget = {str(kind): {"used": used, "constraint": problem.constraints[i].name, "value": float(phys[i]),
+                     "limit": float(limits_phys[i])}
+              for kind, (i, used) in problem.worst_per_kind(phys, limits_phys).items()}
+    cost_alloc = float(np.sum(cost_model.value(a, np_=np)))
+    cost_uniform = float(np.sum(cost_model.value(np.full(n, u), np_=np))) if u else None
+    sur = problem.surrogate
+    kind, path = ("built-in", None) if source is None else (source.kind, source.path)
+    return Spec.from_document({
+        "format": FORMAT, "version": VERSION,
+        "system": {"config": system_to_document(problem.system), "config_hash": system_hash(problem.system)},
+        "surrogate": {"kind": kind, "path": path, "config_hash": sur.system_hash_,
+                      "stated_relative_error": {o: sur.uncertainty_[o]["relative"] for o in sur.uncertainty_}},
+        "parts": tables,
+        "forbidden_frequencies_hz": [{"source": b["source"], "frequency_hz": b["frequency_hz"],
+                                      "band_hz": [b["low_hz"], b["high_hz"]],
+                                      "line_limit_um": settings.coupling.line_limit_um,
+                                      "directions": list(b["directions"])} for b in problem.bands],
+        "uniform_equivalent_um": u,
+        "gain": {"cost_allocated": cost_alloc, "cost_uniform": cost_uniform,
+                 "cost_ratio_uniform_over_allocated": (cost_uniform / cost_alloc) if cost_uniform else None,
+                 "median_widening_factor": (float(np.median(a / u)) if u else None),
+                 "roundness_uniform_um": (2.0 * len(problem.part_columns("outer")) * u) if u else None},
+        "predicted": predicted,
+        "coupling_lines": coupling,
+        "budget": budget,
+        "speeds_rpm": problem.speeds_rpm.tolist(),
+        "limits": settings.as_document(),
+        "cost": {"model": cost_model.model, "total": cost_alloc},
+        "part_surrogates": {src: {"config_hash": m.system_hash_, "stated_relative_error":
+                                  {o: m.uncertainty_[o]["relative"] for o in m.uncertainty_}}
+                            for src, m in problem.surrogates.items() if src != "outer"},
+        "solver": {"name": result.solver, "status": result.status, "iterations": result.iterations,
+                   "seconds": result.seconds, "cross_check": cross_check},
+        **({"process": plain(process)} if process is not None else {}),
+    })

@@ -1,0 +1,122 @@
+"""The process catalog: what each manufacturing process (and chain of processes) leaves on a raceway, order by
+order.
+
+A process's capability is an amplitude per order (its band, raised on its odd lobes); a chain applies its steps
+in turn, each leaving max(own capability, residual_fraction x incoming). The built-in catalog
+(``allocator/allocation/data/processes.toml``) is illustrative and says so in its header; a shop enters its own
+capability study in the same format.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from surrogate._validate import parse_nested, read_text_file
+from surrogate.errors import InvalidInputError
+
+BUILTIN_CATALOG = "processes.toml"
+DISTRIBUTIONS = ("rayleigh",)
+
+
+@dataclass(frozen=True)
+class ManufacturingProcess:
+    name: str
+    relative_cost: float
+    residual_fraction: float
+    bands: tuple[tuple[int, int, float], ...]
+    odd_lobes: tuple[tuple[int, ...], float] | None = None
+    distribution: str = "rayleigh"
+    quantile: float = 0.9973
+    """How the amplitudes a process leaves are distributed per order: a Rayleigh distribution (the amplitude of
+    a harmonic whose sine and cosine parts are independent normal deviations) whose ``quantile`` is the catalog
+    amplitude."""
+
+    def capability(self, orders) -> np.ndarray:
+        out = []
+        for k in orders:
+            amp = next((a for lo, hi, a in self.bands if lo <= k <= hi), None)
+            if amp is None:
+                raise InvalidInputError(f"process {self.name}", k, "no capability band covers this order")
+            if self.odd_lobes and k in self.odd_lobes[0]:
+                amp = max(amp, self.odd_lobes[1])
+            out.append(amp)
+        return np.array(out)
+
+
+MAX_PROCESSES = 50
+"""Processes a catalog may list."""
+MAX_CHAINS = 100
+"""Chains a catalog may list."""
+
+
+def load_catalog(path: str | Path | None = None) -> tuple[dict[str, ManufacturingProcess], list[tuple[str, ...]]]:
+    """Processes and chains of a catalog TOML (the built-in one when ``path`` is None)."""
+    if path is None:
+        text = (resources.files("allocator.allocation") / "data" / BUILTIN_CATALOG).read_text()
+        where = "built-in catalog"
+    else:
+        text = read_text_file(path, "catalog")
+        where = str(path)
+    try:
+        doc = parse_nested(tomllib.loads, text, "catalog", where)
+    except tomllib.TOMLDecodeError as exc:
+        raise InvalidInputError("catalog", where, f"is not valid TOML ({exc})") from None
+    for key, cap in (("process", MAX_PROCESSES), ("chain", MAX_CHAINS)):
+        entries = doc.get(key, [])
+        if isinstance(entries, list) and len(entries) > cap:
+            raise InvalidInputError("catalog", where, f"lists {len(entries)} [[{key}]]; at most {cap} (every route "
+                                    "is an allocation of its own)")
+    procs = {}
+    for i, p in enumerate(doc.get("process", [])):
+        try:
+            bands = tuple((int(b["upr"][0]), int(b["upr"][1]), float(b["amplitude_um"])) for b in p["bands"])
+            odd = p.get("odd_lobes")
+            proc = ManufacturingProcess(str(p["name"]), float(p["relative_cost"]), float(p.get("residual_fraction", 0.0)), bands,
+                           (tuple(int(k) for k in odd["orders"]), float(odd["amplitude_um"])) if odd else None,
+                           str(p.get("distribution", "rayleigh")), float(p.get("quantile", 0.9973)))
+        except (KeyError, TypeError, ValueError, IndexError) as exc:
+            raise InvalidInputError(f"process[{i}]", p.get("name", "?"), f"is incomplete or malformed ({exc!r})") from None
+        numbers = [proc.relative_cost, proc.residual_fraction, proc.quantile] + [a for _, _, a in bands] + (
+            [proc.odd_lobes[1]] if proc.odd_lobes else [])
+        if not all(math.isfinite(x) for x in numbers):  # NaN passed every comparison below and reached the spec
+            raise InvalidInputError(f"process {proc.name}", "values", "every number must be finite (NaN or "
+                                    "infinity found)")
+        if proc.relative_cost < 0 or not 0 <= proc.residual_fraction <= 1 or any(a <= 0 for _, _, a in bands):
+            raise InvalidInputError(f"process {proc.name}", "values", "costs >= 0, residual in [0, 1], amplitudes > 0")
+        if any(lo < 1 or hi < lo for lo, hi, _ in bands) or (proc.odd_lobes and any(k < 1 for k in proc.odd_lobes[0])):
+            raise InvalidInputError(f"process {proc.name}", "orders", "bands run over orders >= 1, low to high; "
+                                    "odd_lobes orders are >= 1")
+        if proc.name in procs:
+            raise InvalidInputError(f"process[{i}]", proc.name, "names a process twice: names must be distinct")
+        if proc.distribution not in DISTRIBUTIONS:
+            raise InvalidInputError(f"process {proc.name}: distribution", proc.distribution,
+                                    f"must be one of {', '.join(DISTRIBUTIONS)}")
+        if not 0.5 <= proc.quantile < 1.0:
+            raise InvalidInputError(f"process {proc.name}: quantile", proc.quantile,
+                                    "must lie in [0.5, 1): the share of parts within the catalog amplitude")
+        procs[proc.name] = proc
+    if not procs:
+        raise InvalidInputError("catalog", where, "lists no [[process]]")
+    chains = []
+    for i, c in enumerate(doc.get("chain", [])):
+        steps = tuple(c.get("steps", []))
+        unknown = [s for s in steps if s not in procs]
+        if len(steps) < 2 or unknown:
+            raise InvalidInputError(f"chain[{i}]", list(steps),
+                                    f"needs 2 or more known steps{'; unknown: ' + ', '.join(unknown) if unknown else ''}")
+        chains.append(steps)
+    return procs, chains
+
+
+def chain_capability(procs: dict[str, ManufacturingProcess], steps, orders) -> np.ndarray:
+    cap = None
+    for s in steps:
+        own = procs[s].capability(orders)
+        cap = own if cap is None else np.maximum(own, procs[s].residual_fraction * cap)
+    return cap

@@ -1,0 +1,156 @@
+"""Resolving surrogates: the model for each source a system and its parts need, and for a spec the models it was
+made with (built-in, from a file, or built once and cached for the configuration), and the problem a spec was
+solved on.
+
+A job that allocates may build a surrogate for a new configuration (``build=True``); the shop-floor tools and
+the reports never do (``build=False``): they find the spec's surrogates or refuse in one line.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from surrogate.builtin import builtin_surrogate
+from surrogate.errors import InvalidInputError
+from surrogate.model import WavinessSurrogate
+from surrogate.physics.config import system_hash
+from surrogate.physics.system import System
+
+from ..settings import Settings, part_possessive
+from ..spec import Spec, SurrogateSource
+from .autobuild import build_grids, surrogate_for_system
+from .problem import AllocationProblem, check_covers
+from .responses import builtin_part_surrogates, sources
+
+
+def resolve_surrogate(system: System, settings: Settings, surrogate=None, progress=None,
+                      workers: int | None = None, report=None) -> tuple[WavinessSurrogate, SurrogateSource]:
+    """The surrogate for ``system`` and where it came from.
+
+    Parameters
+    ----------
+    surrogate : None, path or WavinessSurrogate
+        A trained model or its file (refused when trained for another system); None: the built-in one when it
+        covers the system, orders and speeds, else one built and cached for this configuration.
+    progress : callable(done, total), optional
+        Progress of a surrogate build.
+    workers : int, optional
+        Worker processes of a surrogate build (default: all cores).
+    report : callable(message), optional
+        Told when a surrogate build starts, trains and how it validated.
+    """
+    if surrogate is not None:
+        if isinstance(surrogate, WavinessSurrogate):
+            model, path = surrogate, None
+            kind = "built-in" if surrogate is builtin_surrogate() else "given"
+        else:
+            model, kind, path = WavinessSurrogate.load(surrogate), "file", str(surrogate)
+        if model.race_ != "outer":
+            raise InvalidInputError("surrogate", str(path or "model"), f"models {model.part} waviness; the "
+                                    "surrogate of an allocation is the outer race's (the other parts' go to "
+                                    "part_surrogates, with limits.parts)")
+        if model.system_hash_ != system_hash(system):
+            raise InvalidInputError("surrogate", str(path or "model"), "was trained for another bearing or "
+                                    "operating point than the system; it is never used for another system")
+        return model, _source(model, kind, path)
+    builtin = builtin_surrogate()
+    z = system.bearing.ball_count
+    if builtin.system_hash_ == system_hash(system) and _covers(builtin, settings.limits, z):
+        return builtin, _source(builtin, "built-in", None)
+    grids = build_grids(max(settings.limits.order_list(z)), settings.limits.speed_range_rpm)
+    model, where = surrogate_for_system(system, grids, workers=workers, progress=progress, report=report)
+    return model, _source(model, "built", str(where))
+
+
+def resolve_part_surrogates(system: System, settings: Settings, part_surrogates=None, progress=None,
+                            workers: int | None = None, report=None) -> dict[str, WavinessSurrogate]:
+    """The surrogates a whole-bearing allocation needs besides the outer race's (``limits.parts``;
+    :func:`allocator.allocation.responses.sources`): ``part_surrogates`` maps a source (``inner``, ``ball:forward``, ...)
+    to a model or its file; a source not given is the built-in Table 1 one when it covers the system, orders and
+    speeds, else one built and cached for this configuration like the outer race's (``progress``, ``workers``,
+    ``report``: as :func:`resolve_surrogate`'s). A given one is refused when trained for another system or when it
+    does not cover the limits' orders and speeds (before any surrogate is built: no campaign is run for an
+    allocation that cannot go on)."""
+    given = dict(part_surrogates or {})
+    wanted = [src for p in settings.limits.parts if p != "outer" for src in sources(p)]
+    unknown = sorted(set(given) - set(wanted))
+    if unknown:
+        raise InvalidInputError("part_surrogates", unknown[0], f"must be one of the sources the parts need: "
+                                f"{', '.join(wanted) or 'none (limits.parts is outer alone)'}")
+    out, build = {}, []
+    h = system_hash(system)
+    z = system.bearing.ball_count
+    for src in wanted:
+        model = given.get(src)
+        if model is None:
+            builtin = builtin_part_surrogates([src.split(":")[0]])[src] if builtin_surrogate().system_hash_ == h \
+                else None
+            if builtin is None or not _covers(builtin, settings.limits, z):
+                build.append(src)  # built below, once every given one has been checked
+                continue
+            model = builtin
+        elif not isinstance(model, WavinessSurrogate):
+            model = WavinessSurrogate.load(model)
+        if model.system_hash_ != h:
+            raise InvalidInputError(f"part_surrogates[{src!r}]", model.system_hash_[:12], "was trained for another "
+                                    "bearing or operating point than the system")
+        check_covers(model, settings.limits, z, f"{src} surrogate")
+        out[src] = model
+    order_max = max(settings.limits.order_list(z))
+    for src in build:
+        part = src.split(":")[0]
+        label = f"{part_possessive(part)} surrogate" + (f" ({src})" if part == "ball" else "")
+
+        def tagged(message, label=label):  # one-line news names the part; tables go as they are
+            if report is not None:
+                report(message if "\n" in message else f"{label}: {message}")
+
+        out[src], _ = surrogate_for_system(system, build_grids(order_max, settings.limits.speed_range_rpm, src),
+                                           workers=workers, progress=progress, report=tagged)
+    return {src: out[src] for src in wanted}
+
+
+def _covers(model: WavinessSurrogate, limits, ball_count: int) -> bool:
+    """Whether a surrogate covers the limits' orders and speeds."""
+    try:
+        check_covers(model, limits, ball_count, "surrogate")
+    except InvalidInputError:
+        return False
+    return True
+
+
+def _source(model: WavinessSurrogate, kind: str, path) -> SurrogateSource:
+    return SurrogateSource(kind, None if path is None else str(path), model.system_hash_,
+                           {o: model.uncertainty_[o]["relative"] for o in model.uncertainty_})
+
+
+def surrogate_for_spec(spec: Spec) -> WavinessSurrogate:
+    """The surrogate a spec was made with, from its recorded source (rebuilt for the system when a built one
+    has left the cache)."""
+    src = spec.surrogate
+    if src.kind == "file":
+        return resolve_surrogate(spec.system, spec.settings, src.path)[0]
+    if src.kind == "built" and src.path and Path(src.path).exists():
+        return resolve_surrogate(spec.system, spec.settings, src.path)[0]
+    return resolve_surrogate(spec.system, spec.settings, None)[0]
+
+
+def problem_of(system: System, model: WavinessSurrogate, settings: Settings, others=None) -> AllocationProblem:
+    """The allocation problem of ``settings.limits.parts``: the outer race's on ``model``, or the whole bearing's
+    with the other parts' surrogates ``others`` (source -> model, :func:`resolve_part_surrogates`)."""
+    return AllocationProblem(system, {"outer": model, **(others or {})}, settings)
+
+
+def problem_for_spec(spec: Spec, settings: Settings | None = None) -> AllocationProblem:
+    """The allocation problem a spec was solved on (same system, settings and surrogates; a whole-bearing spec's
+    other parts with the built-in surrogates when the spec's record names them); ``settings``: the spec's with
+    some values changed (e.g. denser speeds), same parts and orders."""
+    settings = settings or spec.settings
+    if len(settings.limits.parts) == 1:
+        return problem_of(spec.system, surrogate_for_spec(spec), settings)
+    others = resolve_part_surrogates(spec.system, settings)
+    for src, rec in spec.part_surrogates.items():
+        if src in others and others[src].system_hash_ != rec.get("config_hash"):
+            raise InvalidInputError("part_surrogates", src, "the spec's surrogate of this part is not available "
+                                    "(only the built-in ones are found again)")
+    return problem_of(spec.system, surrogate_for_spec(spec), settings, others)

@@ -1,0 +1,129 @@
+"""The spec as text: the printed table, the CSV (one row per part and order) and the process routes' table."""
+
+from __future__ import annotations
+
+import csv
+import io
+from pathlib import Path
+
+from surrogate.errors import InvalidInputError
+
+from ..allocation.routes import reason_excess, reason_numbers
+from ..settings import PART_WORDS
+from ..spec import Spec
+
+PART_TITLES = {**PART_WORDS, "ball": "balls (every ball the same spectrum, any phases)"}
+CSV_COLUMNS = ["order", "max_amplitude_um", "binding", "line", "line_frequency_min_hz", "line_frequency_max_hz",
+               "widening_factor", "forbidden", "reason"]
+
+
+def spec_csv(spec: Spec) -> str:
+    """One row per part and order (columns ``part`` and ``CSV_COLUMNS``)."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["part"] + CSV_COLUMNS)
+    for part, o in ((p, o) for p, t in spec.parts.items() for o in t.orders):
+        w.writerow([part, o.order, f"{o.max_amplitude_um:.6g}", ";".join(o.binding), o.line,
+                    f"{o.line_frequencies_hz[0]:.6g}", f"{o.line_frequencies_hz[1]:.6g}",
+                    "" if o.widening_factor is None else f"{o.widening_factor:.4g}",
+                    "true" if o.forbidden else "false", o.reason or ""])
+    return buf.getvalue()
+
+def spec_table(spec: Spec) -> str:
+    """A readable table of the spec, part by part, and its gain over the uniform (roundness-only) spec."""
+    u = spec.uniform_equivalent_um
+    out = []
+    for part, t in spec.parts.items():
+        out.append(f"{PART_TITLES[part]}:")
+        out.append(f"{'order':>5} {'max_amp_um':>10} {'x uniform':>9} {'line':>4} {'line_hz':>15}  binding")
+        for o in t.orders:
+            f = o.line_frequencies_hz
+            w = "-" if o.widening_factor is None else f"{o.widening_factor:.2f}"
+            mark = "  FORBIDDEN" if o.forbidden else ""
+            out.append(f"{o.order:>5} {o.max_amplitude_um:>10.4f} {w:>9} {o.line:>4} "
+                       f"{f[0]:>7.1f}-{f[1]:<7.1f}  {', '.join(o.binding) or '-'}{mark}")
+        out.append(f"roundness tolerance (worst-case peak-to-valley of the allowed spectrum): "
+                   f"{t.roundness_tolerance_um:.3f} um")
+        out.append("forbidden orders (FGC2): " + ("; ".join(
+            f"{x.order} ({x.max_amplitude_um:.4f} um, {x.reason})" for x in t.forbidden_orders) or "none"))
+        out.append("")
+    g = spec.gain
+    if u:
+        out.append(f"conventional spec (one cap for every order, same requirements): {u:.4f} um per order, "
+                   f"outer-race roundness {g.roundness_uniform_um:.3f} um")
+        out.append(f"gain: median order widened {g.median_widening_factor:.2f} x; manufacturing cost "
+                   f"{g.cost_allocated:.4g} against {g.cost_uniform:.4g} "
+                   f"(uniform / allocated = {g.cost_ratio_uniform_over_allocated:.2f})")
+    else:
+        out.append("conventional spec: no single cap meets the requirements")
+    lim = spec.limits
+    if lim.combination == "statistical":
+        out.append(f"combination: statistical, every limit met by {100 * lim.yield_target:.2f} % of parts with "
+                   "random phases (Monte Carlo calibrated)")
+    else:
+        out.append("combination: worst case (every limit met for every phase combination)")
+    s = spec.solver
+    cc = s.cross_check
+    line = f"solver: {s.name} {s.status}, {s.iterations} iterations, {s.seconds * 1e3:.0f} ms"
+    if cc and cc.get("status") == "failed":
+        line += f"; convex cross-check (clarabel) FAILED: {cc.get('message')}"
+    elif cc and "relative_difference_yield" in cc:
+        line += (f"; convex cross-check (clarabel) spec yield {100 * cc['spec_yield']:.4f} % against "
+                 f"{100 * cc['ipopt_spec_yield']:.4f} % (rel. difference {cc['relative_difference_yield']:.1e})")
+    elif cc:
+        line += f"; convex cross-check (clarabel) max rel. difference {cc['max_relative_difference']:.2e}"
+    if cc and cc.get("within_tolerance") is False:
+        line += f" (BEYOND its tolerance {cc['tolerance']:g}: the spec rests on the nonlinear surrogate alone)"
+    out.append(line)
+    if spec.process is not None:
+        out.append("")
+        out.append(route_table(spec.process))
+        out.append(comparison_line(spec.process))
+    return "\n".join(out) + "\n"
+
+
+def write_spec(spec: Spec, directory: str | Path) -> list[Path]:
+    """``spec.json`` and ``spec.csv`` in ``directory``."""
+    d = Path(directory)
+    out = spec.save(d / "spec.json")
+    try:
+        (d / "spec.csv").write_text(spec_csv(spec))
+    except OSError as exc:
+        raise InvalidInputError("directory", str(d), f"cannot be written ({exc.strerror})") from None
+    return [out, d / "spec.csv"]
+
+
+def route_table(doc: dict) -> str:
+    """Every route tried: cost, feasibility, spec yield and cost per good part, or why it cannot hold the function."""
+    per = f"per good {doc.get('per', 'part')}"
+    lines = [f"process routes (capability x {doc['capability_factor']:g} as floors, {doc['catalog']} catalog):",
+             f"  {'route':<42} {'cost':>5} {'yield %':>9} {per:>13}  why not"]
+    for r in doc["routes"]:
+        if r["feasible"]:
+            lines.append(f"  {r['route']:<42} {r['route_cost']:>5.2f} {100 * r['spec_yield']:>9.4f} "
+                         f"{r['cost_per_good_part']:>13.4f}")
+        else:
+            lines.append(f"  {r['route']:<42} {r['route_cost']:>5.2f} {'-':>9} {'-':>13}  {reason_numbers(r['reason'])}")
+    return "\n".join(lines)
+
+
+def comparison_line(doc: dict) -> str:
+    """One line comparing the order-resolved and the uniform spec in process terms."""
+    u = doc.get("uniform") or {}
+    per = f"per good {doc.get('per', 'part')}"
+    head = (f"process: order-resolved spec by {doc['route']} at {doc['cost_per_good_part']:.4f} {per} "
+            f"(route cost {doc['route_cost']:.2f}, spec yield {100 * doc['spec_yield']:.4f} %)")
+    if not u.get("route"):
+        return head + f"; the uniform spec ({u.get('cap_um', float('nan')):.4f} um) cannot be made by any route"
+    saving = doc.get("saving_over_uniform", 0.0)
+    tail = (f"; uniform spec ({u['cap_um']:.4f} um per order) by {u['route']} at {u['cost_per_good_part']:.4f} "
+            f"{per}")
+    if saving > 1e-3:
+        return head + tail + f": {100 * saving:.1f} % cheaper {per}"
+    cheaper = [r for r in doc["routes"] if not r["feasible"] and r["route_cost"] < doc["route_cost"]]
+    why = ""
+    if cheaper:
+        c = min(cheaper, key=lambda r: (reason_excess(r["reason"]), -r["route_cost"]))
+        why = f"; no cheaper route holds the function ({c['route']}: {reason_numbers(c['reason'])})"
+    shown = 100 * saving if abs(100 * saving) >= 5e-5 else 0.0  # (round-off: never "-0.0000 %")
+    return head + tail + f": {shown:.4f} % cheaper" + why

@@ -1,0 +1,5 @@
+"""Verification of a spec by full simulation: :func:`verify` (any set of parts), the speed grid it shares."""
+
+from .verify import verify
+
+__all__ = ["verify"]
