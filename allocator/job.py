@@ -130,12 +130,8 @@ def allocate(system: System | None = None, settings: Settings | None = None, *, 
     if process is not None and solver != "ipopt":
         raise InvalidInputError("solver", solver, "must be 'ipopt' with a process route (Clarabel cross-checks "
                                 "the route's yield)")
-    whole = len(settings.limits.parts) > 1
-    if part_surrogates and not whole:
-        raise InvalidInputError("part_surrogates", ", ".join(part_surrogates), "need limits.parts beyond outer "
-                                "(e.g. outer, inner, ball)")
     others = resolve_part_surrogates(system, settings, part_surrogates, progress=progress, workers=workers,
-                                     report=report) if whole else {}
+                                     report=report)  # (none for the outer race alone; a given one is refused)
     model, source = resolve_surrogate(system, settings, surrogate, progress=progress, workers=workers,
                                       report=report)
     problem = problem_of(system, model, settings, others)

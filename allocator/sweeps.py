@@ -72,8 +72,7 @@ def _problem(system: System, model, settings: Settings, progress=None, report=No
     part surrogates built and cached for a new bearing, with ``progress`` and ``report``)."""
     from .allocation.surrogates import problem_of, resolve_part_surrogates
 
-    whole = len(settings.limits.parts) > 1
-    others = resolve_part_surrogates(system, settings, progress=progress, report=report) if whole else None
+    others = resolve_part_surrogates(system, settings, progress=progress, report=report)  # (none: outer alone)
     return problem_of(system, model, settings, others)
 
 

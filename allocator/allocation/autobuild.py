@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from surrogate.cache import cache_root
+from surrogate.errors import InvalidInputError
 from surrogate.campaign import Grid, run_campaign
 from surrogate.physics.config import system_hash
 from surrogate.model import WavinessSurrogate
@@ -59,17 +60,20 @@ def meets_targets(validation: dict | None) -> bool:
 
 
 def surrogate_for_system(system: System, grids, workers: int | None = None, progress=None,
-                         report=None) -> tuple[WavinessSurrogate, Path]:
+                         report=None, build: bool = True) -> tuple[WavinessSurrogate, Path]:
     """Train (or reuse from the cache) the surrogate of ``system``: on the first of ``grids`` (a Grid or a list,
     coarsest first) whose hold-out validation meets the targets (the last one whatever its validation, which its
     table then shows).
 
     ``progress(done, total)`` follows each campaign; ``report(message)`` receives one line when a build starts
     (runs, cache directory, that it is a one-time build), the training step, the validation table and, when a
-    grid misses the targets, the refinement.
+    grid misses the targets, the refinement. ``build=False``: only what the cache holds (the shop-floor tools
+    and the reports never start a build); a surrogate not in the cache is refused in one line.
     """
     grids = [grids] if isinstance(grids, Grid) else list(grids)
     say = report or (lambda message: None)
+    if not build:
+        return _cached(system, grids)
     for grid, finer in zip(grids, grids[1:]):
         model, out = _build_one(system, grid, workers, progress, say)
         if meets_targets(model.validation_):
@@ -83,11 +87,29 @@ def _grid_runs(grid: Grid) -> int:
     return len(grid.orders) * len(grid.amplitudes) * len(grid.speeds) + grid.holdout
 
 
-def _build_one(system: System, grid: Grid, workers, progress, say) -> tuple[WavinessSurrogate, Path]:
+def _cache_file(system: System, grid: Grid) -> Path:
     key = hashlib.sha256(json.dumps({"system": system_hash(system), "grid": grid.as_dict()},
                                     sort_keys=True).encode()).hexdigest()[:16]
-    d = cache_root() / "surrogates" / key
-    out = d / "surrogate.json.gz"
+    return cache_root() / "surrogates" / key / "surrogate.json.gz"
+
+
+def _cached(system: System, grids) -> tuple[WavinessSurrogate, Path]:
+    """The surrogate a build of ``grids`` left in the cache: the first that meets the targets, else the last."""
+    found = [(WavinessSurrogate.load(p), p) for p in (_cache_file(system, g) for g in grids) if p.exists()]
+    for model, path in found:
+        if meets_targets(model.validation_):
+            return model, path
+    if found:
+        return found[-1]
+    raise InvalidInputError("surrogate", f"{grids[0].race} surrogate of configuration {system_hash(system)[:12]}",
+                            f"is not in the cache ({cache_root() / 'surrogates'}): this job never builds one; run "
+                            "`wavetol allocate` with the spec's configuration first (a one-time build), or give "
+                            "the spec's surrogate file")
+
+
+def _build_one(system: System, grid: Grid, workers, progress, say) -> tuple[WavinessSurrogate, Path]:
+    out = _cache_file(system, grid)
+    d = out.parent
     if out.exists():
         return WavinessSurrogate.load(out), out
     n_grid = len(grid.orders) * len(grid.amplitudes) * len(grid.speeds)

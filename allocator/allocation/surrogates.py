@@ -24,7 +24,8 @@ from .responses import builtin_part_surrogates, sources
 
 
 def resolve_surrogate(system: System, settings: Settings, surrogate=None, progress=None,
-                      workers: int | None = None, report=None) -> tuple[WavinessSurrogate, SurrogateSource]:
+                      workers: int | None = None, report=None,
+                      build: bool = True) -> tuple[WavinessSurrogate, SurrogateSource]:
     """The surrogate for ``system`` and where it came from.
 
     Parameters
@@ -58,12 +59,14 @@ def resolve_surrogate(system: System, settings: Settings, surrogate=None, progre
     if builtin.system_hash_ == system_hash(system) and _covers(builtin, settings.limits, z):
         return builtin, _source(builtin, "built-in", None)
     grids = build_grids(max(settings.limits.order_list(z)), settings.limits.speed_range_rpm)
-    model, where = surrogate_for_system(system, grids, workers=workers, progress=progress, report=report)
+    model, where = surrogate_for_system(system, grids, workers=workers, progress=progress, report=report,
+                                        build=build)
     return model, _source(model, "built", str(where))
 
 
 def resolve_part_surrogates(system: System, settings: Settings, part_surrogates=None, progress=None,
-                            workers: int | None = None, report=None) -> dict[str, WavinessSurrogate]:
+                            workers: int | None = None, report=None,
+                            build: bool = True) -> dict[str, WavinessSurrogate]:
     """The surrogates a whole-bearing allocation needs besides the outer race's (``limits.parts``;
     :func:`allocator.allocation.responses.sources`): ``part_surrogates`` maps a source (``inner``, ``ball:forward``, ...)
     to a model or its file; a source not given is the built-in Table 1 one when it covers the system, orders and
@@ -106,7 +109,7 @@ def resolve_part_surrogates(system: System, settings: Settings, part_surrogates=
                 report(message if "\n" in message else f"{label}: {message}")
 
         out[src], _ = surrogate_for_system(system, build_grids(order_max, settings.limits.speed_range_rpm, src),
-                                           workers=workers, progress=progress, report=tagged)
+                                           workers=workers, progress=progress, report=tagged, build=build)
     return {src: out[src] for src in wanted}
 
 
@@ -124,7 +127,7 @@ def _source(model: WavinessSurrogate, kind: str, path) -> SurrogateSource:
                            {o: model.uncertainty_[o]["relative"] for o in model.uncertainty_})
 
 
-def surrogate_for_spec(spec: Spec) -> WavinessSurrogate:
+def surrogate_for_spec(spec: Spec, build: bool = True) -> WavinessSurrogate:
     """The surrogate a spec was made with, from its recorded source (rebuilt for the system when a built one
     has left the cache)."""
     src = spec.surrogate
@@ -132,7 +135,7 @@ def surrogate_for_spec(spec: Spec) -> WavinessSurrogate:
         return resolve_surrogate(spec.system, spec.settings, src.path)[0]
     if src.kind == "built" and src.path and Path(src.path).exists():
         return resolve_surrogate(spec.system, spec.settings, src.path)[0]
-    return resolve_surrogate(spec.system, spec.settings, None)[0]
+    return resolve_surrogate(spec.system, spec.settings, None, build=build)[0]
 
 
 def problem_of(system: System, model: WavinessSurrogate, settings: Settings, others=None) -> AllocationProblem:
@@ -141,16 +144,14 @@ def problem_of(system: System, model: WavinessSurrogate, settings: Settings, oth
     return AllocationProblem(system, {"outer": model, **(others or {})}, settings)
 
 
-def problem_for_spec(spec: Spec, settings: Settings | None = None) -> AllocationProblem:
+def problem_for_spec(spec: Spec, settings: Settings | None = None, build: bool = True) -> AllocationProblem:
     """The allocation problem a spec was solved on (same system, settings and surrogates; a whole-bearing spec's
     other parts with the built-in surrogates when the spec's record names them); ``settings``: the spec's with
     some values changed (e.g. denser speeds), same parts and orders."""
     settings = settings or spec.settings
-    if len(settings.limits.parts) == 1:
-        return problem_of(spec.system, surrogate_for_spec(spec), settings)
-    others = resolve_part_surrogates(spec.system, settings)
+    others = resolve_part_surrogates(spec.system, settings, build=build)  # (none for the outer race alone)
     for src, rec in spec.part_surrogates.items():
         if src in others and others[src].system_hash_ != rec.get("config_hash"):
             raise InvalidInputError("part_surrogates", src, "the spec's surrogate of this part is not available "
                                     "(only the built-in ones are found again)")
-    return problem_of(spec.system, surrogate_for_spec(spec), settings, others)
+    return problem_of(spec.system, surrogate_for_spec(spec, build=build), settings, others)

@@ -161,10 +161,9 @@ def cmd_processes(args) -> int:
     if args.json:
         print_json(res)
         return 0
-    if len(spec.parts) > 1:
-        from ..settings import PART_WORDS
+    from ..settings import PART_WORDS
 
-        print(f"{PART_WORDS[args.part]}:")
+    print(f"{PART_WORDS[args.part]}:")
     print(f"{'route':<45} {'cost':>5} {'spec':>5} {'uniform':>7}  governing order (capability / allowed)")
     for r in res["routes"]:
         print(f"{r['route']:<45} {r['relative_cost']:>5.2f} {'yes' if r['meets_spec'] else 'no':>5} "

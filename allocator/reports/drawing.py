@@ -129,7 +129,7 @@ def drawing(spec: Spec, resolution_um: float = 0.001, max_loss: float = 0.25, pr
     if problem is None:
         from ..allocation.surrogates import problem_for_spec
 
-        problem = problem_for_spec(spec)
+        problem = problem_for_spec(spec, build=False)
     columns = problem.columns
 
     def limit(part, k):

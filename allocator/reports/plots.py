@@ -278,7 +278,7 @@ def plot_amplitudes(spec: Spec, ax=None, part: str = "outer"):
     ax.set_xlabel("waviness order k (undulations per revolution) [UPR]")
     ax.set_ylabel("allowed amplitude [um]")
     whose = PART_WORDS[part]
-    ax.set_title("Order-resolved waviness tolerance" + (f": {whose}" if len(spec.parts) > 1 else ""))
+    ax.set_title(f"Order-resolved waviness tolerance: {whose}")
     handles += [Rectangle((0, 0), 1, 1, color=KIND_COLOURS[k], label=f"held by {k}") for k in used]
     handles += [Line2D([], [], ls="none", marker="s", ms=4.2, color="0.6", mec="k", mew=0.3,
                        label="top strip: every requirement\nthat binds the order")]

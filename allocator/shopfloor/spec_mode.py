@@ -68,7 +68,7 @@ class SpecChecker:
     def _evaluator(self):
         from ..allocation.surrogates import problem_for_spec
 
-        problem = problem_for_spec(self.spec)
+        problem = problem_for_spec(self.spec, build=False)
         ev = problem._evaluator_cached()
         limits = problem.physical_values(problem.upper_bounds())
         lower = 1e-6

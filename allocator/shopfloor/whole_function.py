@@ -66,7 +66,7 @@ def dense_problem(spec: Spec):
     from ..verification.grid import verification_speeds
 
     speeds = tuple(float(s) for s in verification_speeds(spec))
-    return problem_for_spec(spec, settings=with_overrides(spec.settings, speeds_rpm=speeds))
+    return problem_for_spec(spec, settings=with_overrides(spec.settings, speeds_rpm=speeds), build=False)
 
 
 def loss_of_approach_um(coefficients_um: np.ndarray, part: str) -> float:

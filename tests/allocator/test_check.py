@@ -380,3 +380,25 @@ def test_a_filter_does_not_hide_an_order_beyond_the_spec(default_allocation):
     assert "unfiltered" in row["reason"] and not result.accepted
     ok = Profile("o100", th, 0.5 * largest * np.sin(np.radians(100 * th)))
     assert check([ok], spec, cutoff_upr=88.0, predict=False)[0].accepted
+
+
+def test_checking_parts_never_builds_a_surrogate(default_allocation, tmp_path, monkeypatch):
+    """A spec of a bearing whose surrogate is not in the cache: the shop-floor tools refuse in one line instead
+    of starting a campaign (only allocate builds)."""
+    from dataclasses import replace
+
+    import allocator.allocation.autobuild as autobuild
+    from surrogate.physics.config import system_hash
+
+    spec, _ = default_allocation
+    other = replace(spec.system, bearing=replace(spec.system.bearing, ball_count=10))
+    foreign = replace(spec, system=other, config_hash=system_hash(other))
+    monkeypatch.setenv("WAVETOL_CACHE", str(tmp_path))
+
+    def no_campaign(*args, **kwargs):
+        raise AssertionError("a campaign was started")
+
+    monkeypatch.setattr(autobuild, "run_campaign", no_campaign)
+    with pytest.raises(InvalidInputError, match="never builds one") as exc:
+        SpecChecker(foreign, predict=True)
+    assert "\n" not in str(exc.value)

@@ -87,7 +87,7 @@ def test_svg_figures_on_request_and_an_earlier_jobs_figures_set_aside(tmp_path, 
     wrote = capsys.readouterr().out.strip().splitlines()[-1]
     assert wrote.endswith("budget.png, " + str(out / "budget.svg"))
     svg = (out / "amplitudes.svg").read_text()
-    assert "<svg" in svg[:400] and ">Order-resolved waviness tolerance</text>" in svg
+    assert "<svg" in svg[:400] and ">Order-resolved waviness tolerance: outer race</text>" in svg
     assert main(["allocate", "--out", str(out), "--radial-limit-um", "0.03"]) == 0
     assert sorted(p.name for p in out.glob("*.svg")) == []
     assert sorted(p.name for p in out.glob("*.svg.stale")) == ["amplitudes.svg.stale", "budget.svg.stale",

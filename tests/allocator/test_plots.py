@@ -101,7 +101,7 @@ def test_both_formats_share_one_layout_and_the_figure_keeps_its_engine(default_a
     assert 0.02 < x0 < 0.2 and 0.5 < w < 0.95  # laid out (not the default subplot box), legend to the right
     width_pt = float(re.search(r'width="([\d.]+)pt"', svg.read_text()).group(1))
     assert width_pt == 720.0 and png.read_bytes()[:4] == b"\x89PNG"
-    assert ">Order-resolved waviness tolerance</text>" in svg.read_text()
+    assert ">Order-resolved waviness tolerance: outer race</text>" in svg.read_text()
 
 
 def test_the_figures_use_no_mathtext(default_allocation):
