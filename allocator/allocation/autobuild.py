@@ -26,9 +26,8 @@ GRID_LEVELS = ((4, 500.0), (6, 250.0), (9, 125.0))
 """(amplitude points, speed step [rpm]) of the automatic build, coarsest first. The first level whose hold-out
 validation meets every target is used; the last is the built-in surrogate's resolution. The allocation lives at
 small amplitudes where the FRF-normalised response is nearly flat in amplitude and smooth in speed (the FRF
-carries the resonances), so the coarsest level usually suffices: on Table 1 its 880 runs gave a spec within
-0.08 % per order of the built-in surrogate's (measured once), and for the 10-ball variant one within 0.104 % of
-the full-resolution grid's (benchmarks/bench_new_bearing.py)."""
+carries the resonances), so the coarsest level usually suffices (``benchmarks/bench_new_bearing.py`` compares its spec with the
+full-resolution grid's)."""
 
 
 def build_grid(order_max: int, speed_range_rpm: tuple[float, float], amplitude_points: int = GRID_LEVELS[0][0],

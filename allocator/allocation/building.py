@@ -17,10 +17,12 @@ import math
 
 import numpy as np
 
+from surrogate.errors import SolverError
 from surrogate.physics.config import system_hash, system_to_document
 
 from ..spec import FORMAT, VERSION, Spec, SurrogateSource, plain
 from .problem import AllocationProblem
+from .combination import Kind
 from .solvers import SolveResult
 
 BINDING_SHARE = 0.10
@@ -86,7 +88,7 @@ def build_spec(problem: AllocationProblem, result: SolveResult, cross_check: dic
     lim = settings.limits
     u = uniform_um if uniform_um is not None else uniform_equivalent(problem, settings)
     n = len(problem.orders)
-    roundness_only = problem.roundness_only_um(settings)
+    roundness_only = roundness_only_um(problem, settings)
     s_lo, s_hi = lim.speed_range_rpm
     tables = {p: {"orders": [], "forbidden_orders": []} for p in problem.parts}
     cost_model = settings.cost
@@ -158,3 +160,24 @@ def build_spec(problem: AllocationProblem, result: SolveResult, cross_check: dic
                    "seconds": result.seconds, "cross_check": cross_check},
         **({"process": plain(process)} if process is not None else {}),
     })
+
+
+def roundness_only_um(problem: AllocationProblem, settings=None) -> np.ndarray:
+    """What roundness and contact alone would allow each amplitude [um] (FGC2's reference): the cost model's
+    optimum under the plain requirements only (every vibration and coupling limit dropped), by IPOPT."""
+    import casadi as ca
+
+    settings = settings or problem.settings
+    plain = [i for i, c in enumerate(problem.constraints) if c.kind in (Kind.ROUNDNESS, Kind.CONTACT)]
+    rows = np.array([problem.plain_row(problem.constraints[i]) / problem.constraints[i].limit for i in plain])
+    a = ca.MX.sym("a", len(problem.orders))
+    nlp = {"x": a, "f": problem.cost_expression(a), "g": ca.mtimes(ca.DM(rows), a)}
+    solver = ca.nlpsol("roundness_only", "ipopt", nlp, {"ipopt.print_level": 0, "print_time": False,
+                                                         "ipopt.sb": "yes", "ipopt.tol": 1e-12,
+                                                         "ipopt.bound_relax_factor": 0.0})
+    ubg = problem.upper_bounds(settings)[plain]
+    sol = solver(x0=problem.lower, lbx=problem.lower, ubx=problem.upper, lbg=-np.inf, ubg=ubg)
+    if not solver.stats().get("success", False):
+        raise SolverError(f"IPOPT (roundness-only reference) failed: {solver.stats().get('return_status')}; "
+                          "no spec written")
+    return np.array(sol["x"]).ravel()

@@ -30,15 +30,15 @@ import math
 
 import numpy as np
 
-from surrogate.errors import InvalidInputError, SolverError
+from surrogate.errors import InvalidInputError
 from surrogate.model import WavinessSurrogate
 from surrogate.physics.assembly import Assembly, static_equilibrium
 from surrogate.physics.system import System
 
-from ..errors import InfeasibleError
-from ..settings import PART_WORDS, Settings, part_possessive
+from ..settings import PART_WORDS, Settings
 from .combination import BACKWARD, FORWARD, CombinationRule, Kind, Term, line_of
 from .constraints import BAND_RTOL, Constraint, _distinct, contact_limit_um, in_band, speed_grid
+from .diagnosis import check_feasible_at_floors
 from .intermodulation import Intermodulation
 from .responses import LINE_OUTPUTS, LinearResponse, SurrogateResponse, part_of, sources
 
@@ -426,8 +426,8 @@ class AllocationProblem:
         combination rule (:meth:`~allocator.allocation.combination.CombinationRule.linear_map`), vectorised: every response
         the constraints use is one expression ``y`` (:meth:`SurrogateResponse.rows`), every requirement's vector
         a block of rows of V = R_y y + R_p (a_i a_j) + R_a a (intermodulation products and amplitudes), and
-        g = S_sq (V o V) + S_lin V. A few dozen vector operations whatever the size of the problem: the exact
-        Hessian is built in about 0.2 s and evaluated in a few milliseconds. ``kappa2``: the statistical
+        g = S_sq (V o V) + S_lin V. A few dozen vector operations whatever the size of the problem, so that
+        CasADi's exact Hessian of it stays cheap to build and to evaluate. ``kappa2``: the statistical
         mode's calibrated quantile factors, one per constraint (a CasADi symbol or numbers)."""
         import casadi as ca
 
@@ -547,26 +547,6 @@ class AllocationProblem:
         cost = self.settings.cost
         return ca.sum1(ca.vertcat(*[cost.value(a[j], np_=ca) for j in range(len(self.orders))]))
 
-    def roundness_only_um(self, settings: Settings | None = None) -> np.ndarray:
-        """What roundness and contact alone would allow each amplitude [um] (FGC2's reference): the cost model's
-        optimum under the plain requirements only (every vibration and coupling limit dropped), by IPOPT."""
-        import casadi as ca
-
-        settings = settings or self.settings
-        plain = [i for i, c in enumerate(self.constraints) if c.kind in (Kind.ROUNDNESS, Kind.CONTACT)]
-        rows = np.array([self.plain_row(self.constraints[i]) / self.constraints[i].limit for i in plain])
-        a = ca.MX.sym("a", len(self.orders))
-        nlp = {"x": a, "f": self.cost_expression(a), "g": ca.mtimes(ca.DM(rows), a)}
-        solver = ca.nlpsol("roundness_only", "ipopt", nlp, {"ipopt.print_level": 0, "print_time": False,
-                                                             "ipopt.sb": "yes", "ipopt.tol": 1e-12,
-                                                             "ipopt.bound_relax_factor": 0.0})
-        ubg = self.upper_bounds(settings)[plain]
-        sol = solver(x0=self.lower, lbx=self.lower, ubx=self.upper, lbg=-np.inf, ubg=ubg)
-        if not solver.stats().get("success", False):
-            raise SolverError(f"IPOPT (roundness-only reference) failed: {solver.stats().get('return_status')}; "
-                              "no spec written")
-        return np.array(sol["x"]).ravel()
-
     def symbolic(self, response=None):
         """(a, g, f): the MX decision vector, the normalised constraints and the cost, built once per response."""
         import casadi as ca
@@ -575,8 +555,8 @@ class AllocationProblem:
         key = self.response_key(response)
         cache = self.__dict__.setdefault("_symbolic", {})
         if key not in cache:
-            # MX: the responses are a few vector operations, whose exact Hessian CasADi builds in about 0.2 s
-            # (the per-constraint SX graph of the same problem took 2 s)
+            # MX: the responses are a few vector operations, whose exact Hessian CasADi builds ten times faster
+            # than the per-constraint SX graph of the same problem
             a = ca.MX.sym("a", len(self.orders))
             kappa2 = ca.MX.sym("kappa2", len(self.constraints))
             # dense: a check whose every response is negligible (a coupled line only the balls' odd orders or
@@ -595,8 +575,8 @@ class AllocationProblem:
     def evaluator(self, response=None):
         """A -> (normalised g, cost, dg/dA) for reporting and diagnosis (CasADi, evaluated with the problem's
         current statistical factors ``kappa2``). Once IPOPT's problem is built its constraint Jacobian is reused
-        (:func:`allocator.allocation.solvers.ipopt_solver` leaves it here; on the whole bearing differentiating the graph
-        once more took 0.2 s)."""
+        (:func:`allocator.allocation.solvers.ipopt_solver` leaves it here: differentiating the graph once more costs
+        as much as building it)."""
         import casadi as ca
 
         a, g, f, kappa2 = self.symbolic(response)
@@ -615,7 +595,7 @@ class AllocationProblem:
 
     def constraint_values(self, response=None):
         """A -> the normalised constraints g (a numpy vector; no derivatives): what a feasibility check or a
-        bisection asks, at a seventh of the evaluator's cost on the whole bearing (1 against 7 ms)."""
+        bisection asks, at a fraction of the evaluator's cost."""
         import casadi as ca
 
         cache = self.__dict__.setdefault("_constraint_values", {})
@@ -628,56 +608,11 @@ class AllocationProblem:
 
     # ---------------------------------------------------------------- diagnosis
     def check_feasible_at_floors(self, response=None, settings: Settings | None = None) -> None:
-        """Raise :class:`InfeasibleError` when even parts at the process floors break a requirement."""
-        bad_bounds = np.flatnonzero(self.lower > self.upper)
-        if bad_bounds.size:
-            j = int(bad_bounds[0])
-            k = self.orders[j]
-            raise InfeasibleError(f"process.floor (order {k})", self.lower[j],
-                                  f"exceeds {self.upper[j]:.3g} um, the largest amplitude at which no ball loses "
-                                  "contact somewhere in the speed range")
-        g = self.constraint_values(response)(self.lower)
-        ubg = self.upper_bounds(settings)
-        worst = int(np.argmax(g / ubg))
-        if g[worst] > ubg[worst] * (1.0 + 1e-9):
-            c = self.constraints[worst]
-            value = self._physical(c, g[worst])
-            limit = self._physical(c, ubg[worst])
-            lim_s = (settings or self.settings).limits
-            if c.kind == Kind.COUPLING:  # a line in a band: the speed range put it there
-                band = next(b for b in self.bands if b["source"] == c.detail["band"])
-                lo, hi = lim_s.speed_range_rpm
-                where = ("holds the whole speed range" if self.band_covers_range(band, c.detail["hz_per_rpm"]) else
-                         f"is crossed at {c.speed_rpm:.0f} rpm")
-                raise InfeasibleError(
-                    "limits.speed_range_rpm", f"{lo:g}:{hi:g}",
-                    f"cannot be met: the {c.detail['direction']} {self._line_words(c)} meets the "
-                    f"{_band_words(band)} at {band['frequency_hz']:.1f} Hz "
-                    f"(band {band['low_hz']:.1f}-{band['high_hz']:.1f} Hz, which {where}) and reaches "
-                    f"{value:.4g} {c.unit} there against the coupling limit {limit:.4g} {c.unit} even with every "
-                    "order at its process floor; narrow the speed range, move the band, or raise "
-                    "coupling.line_limit_um")
-            key = c.kind.config_key
-            shown = {Kind.CONTACT: lim_s.contact_fraction, Kind.ROUNDNESS: lim_s.roundness_limit_um}.get(c.kind, limit)
-            part = (c.detail or {}).get("part") if c.kind == Kind.ROUNDNESS else None
-            if part and dict(lim_s.part_roundness_um).get(part) is not None:
-                key, shown = f"limits.part_roundness_um.{part}", lim_s.roundness_um(part)
-            raise InfeasibleError(key, float(f"{shown:.6g}"),
-                                  f"cannot be met: {c.name} reaches {value:.4g} {c.unit} (limit {limit:.4g} "
-                                  f"{c.unit}) even with every order at its process floor")
+        """Raise :class:`InfeasibleError` when even parts at the process floors break a requirement (naming the
+        requirement, its key and the numbers: :func:`allocator.allocation.diagnosis.check_feasible_at_floors`)."""
+        check_feasible_at_floors(self, response, settings)
 
-    def _line_words(self, c: Constraint) -> str:
-        """A coupling constraint's line in words: ``l = 2 ball-pass line`` (the outer race's), the inner race's
-        or the balls' line, or the races' intermodulation line."""
-        label = c.detail.get("label", "")
-        if label.startswith("l"):
-            return f"l = {c.detail['line']} ball-pass line"
-        part, _, formula = label.partition(":")
-        if part == "races":
-            return f"races' intermodulation line {formula}"
-        return f"{part_possessive(part)} line {formula}"
-
-    def _physical(self, c: Constraint, g: float) -> float:
+    def physical(self, c: Constraint, g: float) -> float:
         """Undo the normalisation: the constraint's value in its own unit."""
         if self.squared(c):
             return math.sqrt(max(g, 0.0)) * c.limit
@@ -693,14 +628,7 @@ class AllocationProblem:
         return out
 
     def physical_values(self, g: np.ndarray) -> np.ndarray:
-        return np.array([self._physical(c, x) for c, x in zip(self.constraints, g)])
-
-
-def _band_words(band: dict) -> str:
-    """A coupled band in words: the bearing's own natural frequency, or the component frequency of the config."""
-    if band["source"].startswith("natural "):
-        return f"shaft's {band['source'].split()[1]} natural frequency"
-    return f"avoided frequency {band['source']}"
+        return np.array([self.physical(c, x) for c, x in zip(self.constraints, g)])
 
 
 def contact_weight(part: str, order: int) -> float:

@@ -66,10 +66,11 @@ def _bounds_active(problem, a, mult_lower=None, mult_upper=None):
 
 
 LIMITED_MEMORY_ITERATIONS = 200
+"""Iterations an IPOPT with a limited-memory Hessian gets before the exact Hessian takes over: a few times what
+it takes where it converges (``benchmarks/bench_whole_bearing.py`` prints it); where it stalls, it stalls for
+hundreds."""
 TANGENTS = 40
 """Tangent points per order of the convex variant's log-yield."""
-"""Iterations an IPOPT with a limited-memory Hessian gets before the exact Hessian takes over (the whole bearing
-takes 34 on Table 1, 85 with limits that bind; where it stalls, it stalls for hundreds)."""
 
 
 def ipopt_solver(problem: AllocationProblem, response=None, tol: float = 1e-10, max_iter: int = 500,
@@ -258,7 +259,7 @@ def solve_clarabel(problem: AllocationProblem, response: LinearResponse | None =
 class _ConvexModel:
     """The convex variant as one cvxpy problem, built once: the intermodulation fixed point only changes the
     equivalent amplitudes, a cvxpy Parameter, so the problem is canonicalised once (DPP) and every later solve
-    goes straight to Clarabel (4 solves: 0.50 s -> 0.2 s on the built-in case)."""
+    goes straight to Clarabel (``benchmarks/bench_allocate.py`` times it)."""
 
     def __init__(self, problem, response, settings, yield_sigma=None):
         import cvxpy as cp
@@ -473,7 +474,7 @@ prepare it with :func:`prepare_cross_check`."""
 
 
 def prepare_cross_check() -> None:
-    """Fork the convex cross-check's process now, importing cvxpy (about 0.7 s of CPU) while this process
+    """Fork the convex cross-check's process now, importing cvxpy (most of a cold job's start-up) while this process
     builds the problem; the next :func:`solve` with a cross-check beside IPOPT sends it the problem. The caller
     ends with :func:`allocator.background.release`."""
     from ..background import prepare

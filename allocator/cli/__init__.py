@@ -52,7 +52,7 @@ EXIT_STATUS = {
 SINGLE_THREADED_BLAS = {"OPENBLAS_NUM_THREADS": "1"}
 """Set (unless the user set them) before numpy is imported: the command line's linear algebra is a few small
 matrices, and OpenBLAS threads, one per core in every process a job starts, only compete with the job's own
-processes (about 0.15 s of CPU at start-up each, and oversubscription under ``--workers``)."""
+processes (start-up CPU in each, and oversubscription under ``--workers``)."""
 
 
 def main(argv: list[str] | None = None) -> int:

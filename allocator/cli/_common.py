@@ -201,8 +201,8 @@ def write_text(path: str | Path, text: str, flag: str = "--out") -> None:
 
 def use_file_backend() -> None:
     """The command line draws files only: a non-interactive matplotlib backend, chosen here, not in the library
-    (through the environment when matplotlib is not imported yet: importing it is 0.1 s of a cold job's start,
-    and the processes the job starts inherit the choice)."""
+    (through the environment when matplotlib is not imported yet: importing it costs a cold job's start, and
+    the processes the job starts inherit the choice)."""
     if "matplotlib" not in sys.modules:
         os.environ["MPLBACKEND"] = "Agg"
         return

@@ -157,8 +157,8 @@ its imports, which must be done when IPOPT is, and are the job's last step."""
 
 
 class FiguresBeside:
-    """The figures of a main job, drawn while the cross-check still runs beside IPOPT (about 1 s of a cold job
-    otherwise spent after it): from the spec as IPOPT made it, which the figures share with the final one (they
+    """The figures of a main job, drawn while the cross-check still runs beside IPOPT (time a cold job would
+    otherwise spend after it; ``benchmarks/bench_cold_start.py``): from the spec as IPOPT made it, which the figures share with the final one (they
     show no cross-check). Their process is forked when the job starts and imports matplotlib while this one
     builds the problem (:func:`allocator.background.ready`). ``files`` stays None when nothing ran beside (serial
     mode, process routes): the job then draws from the final spec."""
@@ -198,7 +198,7 @@ class FiguresBeside:
 
 
 def _prepare_figures() -> None:
-    """The figures' imports (about 0.5 s of CPU, on a core the job does not use yet). Nothing is drawn: a font
+    """The figures' imports (matplotlib's, on a core the job does not use yet). Nothing is drawn: a font
     matplotlib opens before a fork must not be used after it (the processes would read one file descriptor)."""
     import matplotlib.backends.backend_agg  # noqa: F401
     import matplotlib.figure  # noqa: F401

@@ -76,7 +76,7 @@ def test_a_new_bearing_builds_the_part_surrogates_it_lacks(monkeypatch):
     system = replace(system, bearing=replace(system.bearing, ball_count=9))
     built, said = [], []
 
-    def fake(system_, grids, workers=None, progress=None, report=None):
+    def fake(system_, grids, workers=None, progress=None, report=None, build=True):
         g = grids[0]
         built.append((g.race, g.ball_pattern))
         report(f"building {g.race}")
