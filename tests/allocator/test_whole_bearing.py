@@ -173,6 +173,26 @@ def test_the_joint_problem_holds_every_part_and_shares_the_limits(whole):
     assert check is not None and check["max_relative_difference"] < 0.05
 
 
+def test_the_one_problem_gives_the_whole_bearing_spec_of_the_two_class_code(whole, tmp_path):
+    """The default three-part spec as the code before the one problem wrote it (tests/allocator/data, format
+    version 1): every amplitude to 1e-9 relative, every line, binding kind and forbidden order unchanged."""
+    import gzip
+    from pathlib import Path
+
+    problem, result, check = whole
+    new = build_spec(problem, result, check)
+    path = tmp_path / "v1.json"
+    path.write_bytes(gzip.decompress((Path(__file__).parent / "data" / "spec_v1_whole.json.gz").read_bytes()))
+    old = Spec.load(path)
+    assert list(new.parts) == list(old.parts) == list(PARTS)
+    for part in PARTS:
+        a, b = new.part(part), old.part(part)
+        np.testing.assert_allclose(a.amplitudes_um, b.amplitudes_um, rtol=1e-9)
+        assert [(o.line, o.binding, o.forbidden) for o in a.orders] == [(o.line, o.binding, o.forbidden)
+                                                                       for o in b.orders]
+        assert a.forbidden_order_numbers == b.forbidden_order_numbers
+
+
 def test_the_whole_bearing_spec_holds_one_table_per_part(whole, tmp_path):
     problem, result, check = whole
     spec = build_spec(problem, result, check)
