@@ -26,7 +26,7 @@ _WHERE = {
     "Kind": ".allocation.combination", "CombinationRule": ".allocation.combination", "line_of": ".allocation.combination",
     "SolveResult": ".allocation.solvers", "solve": ".allocation.solvers",
     "Spec": ".spec", "OrderTolerance": ".spec", "SurrogateSource": ".spec",
-    "verify": ".verification", "sweep": ".sweeps", "plot_sweep": ".sweeps",
+    "verify": ".verification", "Verification": ".verification.result", "sweep": ".sweeps", "plot_sweep": ".sweeps",
     "Drawing": ".reports.drawing", "DrawingBand": ".reports.drawing",
     "check": ".shopfloor.check", "PartResult": ".shopfloor.results", "read_profile": ".shopfloor.profiles",
     "harmonic_amplitudes": ".shopfloor.profiles", "summarise": ".shopfloor.results",

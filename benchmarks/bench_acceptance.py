@@ -107,7 +107,7 @@ def main(n_parts=300, seed=0, workers=2, timing_parts=1000):
     print(table("order-resolved spec", [r.accepted for r in spec_res], works))
     print(table("functional (--accept function)", [r.accepted for r in func_res], works))
     s = summarise(func_res, works)
-    assert s["false_accepts"] == sum(r.accepted and not w for r, w in zip(func_res, works))
+    assert s.false_accepts == sum(r.accepted and not w for r, w in zip(func_res, works))
 
     # prediction error of the functional model against the full model, per requirement: relative to the value,
     # and as a share of the limit (what a decision near the limit depends on), for every part and for the parts

@@ -82,15 +82,15 @@ def main():
     print(f"statistical allocation: {t_stat:.1f} s, {stat.result.stats['calibration_rounds']} calibration rounds")
     t0 = time.perf_counter()
     res = allocator.verify(exact, samples=args.samples, seed=0)
-    print(f"verify ({args.samples} samples x {res['speeds_checked']} speeds + adversarial, {res['runs']} runs, "
-          f"{time.perf_counter() - t0:.0f} s): {'PASSED' if res['passed'] else 'FAILED'}")
+    print(f"verify ({args.samples} samples x {res.speeds_checked} speeds + adversarial, {res.runs} runs, "
+          f"{time.perf_counter() - t0:.0f} s): {'PASSED' if res.passed else 'FAILED'}")
     for kind in ("radial", "axial"):
-        print(f"  {kind:>8}: random phases up to {res['ratio_to_limit'][kind]['max']:.3f} of the limit, "
-              f"adversarial {res['adversarial'][kind]['ratio_to_limit']:.3f} at "
-              f"{res['adversarial'][kind]['speed_rpm']:.0f} rpm")
-    c = res["adversarial"].get("coupling")
+        print(f"  {kind:>8}: random phases up to {res.ratio_to_limit[kind]['max']:.3f} of the limit, "
+              f"adversarial {res.adversarial[kind]['ratio_to_limit']:.3f} at "
+              f"{res.adversarial[kind]['speed_rpm']:.0f} rpm")
+    c = res.adversarial.get("coupling")
     if c:
-        print(f"  coupling: random up to {res['worst']['coupling']['value_um'] / c['limit_um']:.3f}, adversarial "
+        print(f"  coupling: random up to {res.worst['coupling']['value_um'] / c['limit_um']:.3f}, adversarial "
               f"{c['ratio_to_limit']:.3f} (l = {c['line']} {c['direction']} at {c['speed_rpm']:.1f} rpm)")
 
 

@@ -110,8 +110,8 @@ NOTEBOOKS = {
                       "print('forbidden orders:', spec.part('outer').forbidden_order_numbers)\n"
                       "print('cost ratio uniform / allocated:', round(spec.gain.cost_ratio_uniform_over_allocated, 2))"),
         new_code_cell("res = allocator.verify(spec, samples=2 if QUICK else 20)\n"
-                      "print('passed:', res['passed'])\n"
-                      "for k, w in res['worst'].items(): print(k, round(w['value_um'], 5), '<=', w['limit_um'])"),
+                      "print('passed:', res.passed)\n"
+                      "for k, w in res.worst.items(): print(k, round(w['value_um'], 5), '<=', w['limit_um'])"),
         new_markdown_cell("## The whole bearing\n\nThe outer race, the inner race and the balls under the same "
                           "limits and bands (`limits.parts`, `wavetol allocate --parts outer,inner,ball`). Contact "
                           "is one requirement for the bearing: the races' amplitudes and twice the balls' even "
@@ -141,8 +141,8 @@ NOTEBOOKS = {
                           "suite verifies a smaller whole-bearing case)."),
         new_code_cell("if not QUICK:\n"
                       "    res = allocator.verify(whole.spec, samples=2)\n"
-                      "    print('passed:', res['passed'])\n"
-                      "    for c in res['all_at_once']:\n"
+                      "    print('passed:', res.passed)\n"
+                      "    for c in res.all_at_once:\n"
                       "        print(c['requirement'], c['phases'], round(c['value_um'], 5), '<=', c['limit_um'],\n"
                       "              '(superposition', round(c['superposed_um'], 5), ')')"),
         new_markdown_cell("The parts interact where the verification found it: at one ball the approach holds the "

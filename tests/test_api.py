@@ -84,8 +84,8 @@ def test_a_path_is_taken_where_a_spec_or_profiles_are_expected(tmp_path, default
     part.write_text("angle_deg,deviation_um\n" + "\n".join(f"{a:.2f},{0.002 * np.sin(np.radians(9 * a)):.8f}"
                                                           for a in th) + "\n")
     one = allocator.check(str(part), str(path))  # one path, not its characters
-    assert len(one) == 1 and one[0].passed
-    assert [r.passed for r in allocator.check([part, part], path, predict=False)] == [True, True]
+    assert len(one) == 1 and one[0].accepted
+    assert [r.accepted for r in allocator.check([part, part], path, predict=False)] == [True, True]
     routes = allocator.select_processes(str(path))
     assert routes == allocator.select_processes(spec)
     with pytest.raises(allocator.InvalidInputError, match="^spec = 'dict' is not allowed: must be an allocator.Spec or the path"):

@@ -34,4 +34,4 @@ def test_default_spec_verifies_with_50_samples():
     import allocator
 
     spec = allocator.allocate().spec
-    assert allocator.verify(spec, samples=50)["passed"]
+    assert allocator.verify(spec, samples=50).passed

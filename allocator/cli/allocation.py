@@ -356,39 +356,41 @@ def cmd_verify(args) -> int:
     finally:
         bar.close()
     if args.json:
-        print_json(result)
+        print_json(result.to_document())
     else:
-        per_part = f" of each of {len(result['parts'])} parts" if "parts" in result else ""
-        print(f"{result['runs']} runs ({result['samples']} random-phase profiles{per_part} x "
-              f"{result['speeds_checked']} speeds, at most 25 rpm apart with every crossing and band edge), full model")
-        for k, w in result["worst"].items():
+        from ..settings import PART_WORDS
+
+        parts = ", ".join(PART_WORDS[p] for p in result.parts)
+        print(f"{result.runs} runs ({result.samples} random-phase profiles of each part ({parts}) x "
+              f"{result.speeds_checked} speeds, at most 25 rpm apart with every crossing and band edge), full model")
+        for k, w in result.worst.items():
             where = f" ({w['band']}, l = {w['line']} {w['direction']})" if k == "coupling" else ""
             print(f"  {k:>8}: worst {w['value_um']:.4g} um against limit {w['limit_um']:.4g} um at "
                   f"{w['speed_rpm']:.0f} rpm{where} ({'pass' if w['passed'] else 'FAIL'})")
-        for k, d in result["ratio_to_limit"].items():
+        for k, d in result.ratio_to_limit.items():
             print(f"  {k:>8} / limit over samples: median {d['median']:.3f}, p95 {d['p95']:.3f}, max {d['max']:.3f}")
-        for k, a in result.get("adversarial", {}).items():
+        for k, a in result.adversarial.items():
             how = ", superposed; all at once below" if "all_at_once_um" in a else ""
             print(f"  {k:>8}: adversarial phases reach {a['ratio_to_limit']:.3f} of the limit at "
                   f"{a['speed_rpm']:.0f} rpm{how} ({'pass' if a['passed'] else 'FAIL'})")
-        if "all_at_once" in result:
-            print(f"  all parts wavy at once ({', '.join(result['parts'])}; the random samples above are the parts' "
+        if result.all_at_once:
+            print(f"  all parts wavy at once ({', '.join(result.parts)}; the random samples above are the parts' "
                   "runs superposed):")
-            for c in result["all_at_once"]:
+            for c in result.all_at_once:
                 print(f"  {c['requirement']:>8}, {c['phases']}: {c['value_um']:.4g} um against {c['limit_um']:.4g} "
                       f"um at {c['speed_rpm']:.0f} rpm, superposition {c['superposed_um']:.4g} um "
                       f"({'pass' if c['passed'] else 'FAIL'})")
-        if "exceedance" in result:  # a statistical spec: the exceedance decides
-            ex = result["exceedance"]
+        if result.exceedance is not None:  # a statistical spec: the exceedance decides
+            ex = result.exceedance
             for k, e in ex["limits"].items():
                 lo, hi = e["ci95"]
                 print(f"  {k:>8}: exceeded by {e['exceeded']} of {e['samples']} samples ({100 * e['fraction']:.1f} %, "
                       f"95 % interval {100 * lo:.1f}-{100 * hi:.1f} %; allowed {100 * ex['allowed_fraction']:.2f} %: "
                       f"{'consistent' if e['consistent_with_yield'] else 'NOT consistent'} with the yield)")
-        print(f"  smallest ball load {result['min_ball_load_n']:.2f} N; runs with contact lost: "
-              f"{result['contact_lost_runs']}")
-        print("PASSED" if result["passed"] else "FAILED")
-    return 0 if result["passed"] else EXIT_FAILURE
+        print(f"  smallest ball load {result.min_ball_load_n:.2f} N; runs with contact lost: "
+              f"{result.contact_lost_runs}")
+        print("PASSED" if result.passed else "FAILED")
+    return 0 if result.passed else EXIT_FAILURE
 
 
 def cmd_sweep(args) -> int:

@@ -85,10 +85,10 @@ def cmd_check(args) -> int:
     if args.out:
         write_text(args.out, results_csv(results))
     if args.json:
-        print_json({"summary": summary, "parts": [r.to_document() for r in results]})
+        print_json({"summary": summary.to_document(), "parts": [r.to_document() for r in results]})
     else:
         _print_check(args, results, summary)
-    return 0 if summary["rejected"] == 0 else EXIT_FAILURE
+    return 0 if summary.rejected == 0 else EXIT_FAILURE
 
 
 def _num(value, width: int) -> str:
@@ -103,25 +103,27 @@ def _print_check(args, results, summary) -> None:
         width = 22 if r.mode == "function" else 9
         print(f"{head:>{width}} {value:>11} {'allowed':>10} {'margin':>10} status  reason")
         for row in r.rows:
-            print(f"{str(row['order']):>{width}} {_num(row['measured_um'], 11)} {row['allowed_um']:>10.4f} "
+            shown = row["measured_um"] if row.get("predicted_um") is None else row["predicted_um"]
+            print(f"{str(row['order']):>{width}} {_num(shown, 11)} {row['allowed_um']:>10.4f} "
                   f"{_num(row['margin_um'], 10)} {row['status']:>6}  {row['reason']}")
     for r in results:
         fails = [x for x in r.rows if x["status"] == "FAIL"]
         if r.mode == "function":
-            measured = [x for x in r.rows if x["measured_um"] is not None]
-            worst = max(measured, key=lambda x: x["measured_um"] / x["allowed_um"]) if measured else None
-            detail = ", ".join(f"{x['order']}: {x['measured_um']:.4g} > {x['allowed_um']:.4g}" for x in fails[:5])
+            value = {id(x): x["measured_um"] if x.get("predicted_um") is None else x["predicted_um"] for x in r.rows}
+            judged = [x for x in r.rows if value[id(x)] is not None]
+            worst = max(judged, key=lambda x: value[id(x)] / x["allowed_um"]) if judged else None
+            detail = ", ".join(f"{x['order']}: {value[id(x)]:.4g} > {x['allowed_um']:.4g}" for x in fails[:5])
             verdict = "ACCEPT" if r.accepted else "REJECT"
             print(f"{r.part}: {verdict}" + (f" ({detail})" if fails else
                                               "" if worst is None else f" (closest: {worst['order']} at "
-                                              f"{100 * worst['measured_um'] / worst['allowed_um']:.0f} % of its "
+                                              f"{100 * value[id(worst)] / worst['allowed_um']:.0f} % of its "
                                               "limit)")
                   + (f"; unchecked orders {r.unchecked_orders}" if r.unchecked_orders else ""))
             continue
         pred = "; ".join(f"{k} {v['value']:.3g} um (limit {v['limit']:.3g}) at {v['speed_rpm']:.0f} rpm"
                          for k, v in r.predicted.items())
         detail = ", ".join(f"{x['order']}: {x['measured_um']:.4f} > {x['allowed_um']:.4f}" for x in fails[:5])
-        print(f"{r.part}: {'PASS' if r.passed else 'FAIL'}" + (f" ({detail})" if fails else "")
+        print(f"{r.part}: {'PASS' if r.accepted else 'FAIL'}" + (f" ({detail})" if fails else "")
               + (f"; predicted {pred}" if pred else "")
               + (f"; {len(r.unchecked_orders)} orders not resolved by the {r.coverage_deg:.1f} deg measured "
                  "(not accepted on them)" if r.unchecked_orders else ""))
@@ -140,15 +142,15 @@ def _print_check(args, results, summary) -> None:
         print(f"measurement: {cut}; uncertainty {args.uncertainty_um:g} um (accepted within limit - U); "
               f"every order each profile resolves checked, those outside the spec's orders against its "
               f"largest-order limit")
-    y = summary["yield"]
-    print(f"accepted: {summary['accepted']} of {summary['parts']} parts ({100 * y:.1f} %)")
-    if summary["rejecting_orders"]:
+    y = summary.yield_
+    print(f"accepted: {summary.accepted} of {summary.parts} parts ({100 * y:.1f} %)")
+    if summary.rejecting_orders:
         print("orders rejecting parts most often: " + ", ".join(
-            f"{x['order']} ({x['parts']})" for x in summary["rejecting_orders"][:8]))
+            f"{x['order']} ({x['parts']})" for x in summary.rejecting_orders[:8]))
     if any(r.unchecked_orders and r.coverage_deg < 360.0 for r in results):
         print("a part measured over a partial arc is not accepted on the orders the arc does not resolve: "
               "measure the whole circle")
-    elif args.accept == "spec" and summary["rejected"]:
+    elif args.accept == "spec" and summary.rejected:
         print("a part rejected here may still work: --accept function judges it by its own predicted vibration")
 
 

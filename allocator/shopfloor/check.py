@@ -60,7 +60,7 @@ class FunctionModeChecker(SpecChecker):
             value = entry.get("value_um", entry.get("value_mm_s"))
             limit = entry.get("limit_um", entry.get("limit_mm_s"))
             allowed = limit / (1.0 + guard) if "speed_rpm" in entry and entry["speed_rpm"] is not None else limit
-            rows.append({"part": profile.name, "order": label, "measured_um": float(value),
+            rows.append({"part": profile.name, "order": label, "measured_um": None, "predicted_um": float(value),
                          "allowed_um": float(allowed), "margin_um": float(allowed - value),
                          "status": "PASS" if entry["passed"] else "FAIL", "reason": reason})
 

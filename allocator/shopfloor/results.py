@@ -15,7 +15,9 @@ from surrogate.errors import InvalidInputError
 
 from .profiles import Profile, resolved_orders
 
-RESULT_COLUMNS = ["part", "order", "measured_um", "allowed_um", "margin_um", "status", "reason"]
+RESULT_COLUMNS = ["part", "order", "measured_um", "predicted_um", "allowed_um", "margin_um", "status", "reason"]
+"""A row per order (``measured_um``: the measured amplitude), per requirement judged by function
+(``predicted_um``: the part's predicted vibration) and for the roundness; the other value is empty."""
 MODES = ("spec", "function")
 
 
@@ -75,17 +77,18 @@ class PartResult:
     function: dict | None = None
 
     @property
-    def passed(self) -> bool:
+    def accepted(self) -> bool:
+        """Every row passes and nothing was left unchecked."""
         return all(r["status"] == "PASS" for r in self.rows) and not self.unchecked_orders
 
-    @property
-    def accepted(self) -> bool:
-        """The part is accepted (same as :attr:`passed`)."""
-        return self.passed
+    def __repr__(self) -> str:
+        fails = self.failing_orders
+        return (f"PartResult({self.part!r}, {'ACCEPT' if self.accepted else 'REJECT'} by {self.mode}"
+                + (f", failing orders {fails}" if fails else "") + ")")
 
     def to_document(self) -> dict:
         """The JSON record of ``wavetol check --json``."""
-        return {"part": self.part, "mode": self.mode, "accepted": self.accepted, "passed": self.passed,
+        return {"part": self.part, "mode": self.mode, "accepted": self.accepted,
                 "rows": self.rows, "predicted": self.predicted, "unchecked_orders": list(self.unchecked_orders),
                 "function": self.function, "uncertainty_um": self.uncertainty_um, "cutoff_upr": self.cutoff_upr,
                 "coverage_deg": self.coverage_deg}
@@ -114,30 +117,64 @@ def reason_in_words(order) -> str:
     return f"critical order: {text}" if order.forbidden else text
 
 
-def summarise(results: list[PartResult], works=None) -> dict:
+@dataclass(frozen=True)
+class CheckSummary:
+    """A batch of parts judged against one spec (``wavetol check``'s summary; JSON: :meth:`to_document`).
+
+    ``yield_`` is accepted / parts (JSON ``yield``); with the truth per part (``works``), the false accepts
+    (accepted, does not work) and false rejects (rejected, works)."""
+
+    parts: int
+    accepted: int
+    rejected: int
+    yield_: float | None
+    mode: str | None
+    rejecting_orders: tuple = ()
+    rejecting_requirements: tuple = ()
+    roundness_failures: int = 0
+    false_accepts: int | None = None
+    false_rejects: int | None = None
+    working_parts: int | None = None
+
+    def to_document(self) -> dict:
+        doc = {"parts": self.parts, "accepted": self.accepted, "rejected": self.rejected, "yield": self.yield_,
+               "mode": self.mode, "rejecting_orders": list(self.rejecting_orders),
+               "rejecting_requirements": list(self.rejecting_requirements),
+               "roundness_failures": self.roundness_failures}
+        if self.working_parts is not None:
+            doc.update(false_accepts=self.false_accepts, false_rejects=self.false_rejects,
+                       working_parts=self.working_parts)
+        return doc
+
+    def __repr__(self) -> str:
+        truth = (f", {self.false_accepts} false accepts, {self.false_rejects} false rejects"
+                 if self.working_parts is not None else "")
+        return f"CheckSummary({self.accepted} of {self.parts} accepted by {self.mode}{truth})"
+
+
+def summarise(results: list[PartResult], works=None) -> CheckSummary:
     """Yield and the orders that reject parts most often; with ``works`` (one bool per part: the truth, e.g. by
     full simulation) also the false accepts (accepted, does not work) and false rejects (rejected, works)."""
     n = len(results)
-    passed = sum(r.passed for r in results)
-    accepted = passed
+    accepted = sum(r.accepted for r in results)
     rejecting = Counter(k for r in results for k in r.failing_orders)
     roundness_fails = sum(any(x["order"] == "roundness" and x["status"] == "FAIL" for x in r.rows) for r in results)
-    out = {"parts": n, "passed": passed, "failed": n - passed, "accepted": accepted, "rejected": n - accepted,
-           "yield": passed / n if n else None,
-           "rejecting_orders": [{"order": k, "parts": c} for k, c in rejecting.most_common()],
-           "roundness_failures": roundness_fails,
-           "rejecting_requirements": [{"requirement": k, "parts": c} for k, c in Counter(
-               x["order"] for r in results for x in r.rows
-               if x["status"] == "FAIL" and not isinstance(x["order"], int)).most_common()],
-           "mode": results[0].mode if results else None}
+    truth = {}
     if works is not None:
         works = [bool(w) for w in works]
         if len(works) != n:
             raise InvalidInputError("works", len(works), f"needs one truth per part ({n})")
-        out["false_accepts"] = sum(r.accepted and not w for r, w in zip(results, works))
-        out["false_rejects"] = sum(w and not r.accepted for r, w in zip(results, works))
-        out["working_parts"] = sum(works)
-    return out
+        truth = {"false_accepts": sum(r.accepted and not w for r, w in zip(results, works)),
+                 "false_rejects": sum(w and not r.accepted for r, w in zip(results, works)),
+                 "working_parts": sum(works)}
+    return CheckSummary(
+        parts=n, accepted=accepted, rejected=n - accepted, yield_=accepted / n if n else None,
+        mode=results[0].mode if results else None,
+        rejecting_orders=tuple({"order": k, "parts": c} for k, c in rejecting.most_common()),
+        rejecting_requirements=tuple({"requirement": k, "parts": c} for k, c in Counter(
+            x["order"] for r in results for x in r.rows
+            if x["status"] == "FAIL" and not isinstance(x["order"], int)).most_common()),
+        roundness_failures=roundness_fails, **truth)
 
 
 def results_csv(results: list[PartResult]) -> str:
@@ -147,7 +184,8 @@ def results_csv(results: list[PartResult]) -> str:
     for r in results:
         for row in r.rows:
             w.writerow({**row, "part": text_cell(row["part"]), "reason": text_cell(row["reason"]),
-                        "measured_um": _cell(row["measured_um"]), "allowed_um": _cell(row["allowed_um"]),
+                        "measured_um": _cell(row["measured_um"]), "predicted_um": _cell(row.get("predicted_um")),
+                        "allowed_um": _cell(row["allowed_um"]),
                         "margin_um": _cell(row["margin_um"])})
     return buf.getvalue()
 

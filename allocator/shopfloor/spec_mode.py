@@ -95,8 +95,8 @@ class SpecChecker:
     def _roundness_row(self, profile: Profile) -> tuple[float, dict]:
         rnd = peak_to_valley(profile, self.cutoff)
         rlim, u = self.table.roundness_tolerance_um, self.uncertainty
-        return rnd, {"part": profile.name, "order": "roundness", "measured_um": rnd, "allowed_um": rlim,
-                     "margin_um": rlim - u - rnd, "status": "PASS" if rnd <= rlim - u else "FAIL",
+        return rnd, {"part": profile.name, "order": "roundness", "measured_um": rnd, "predicted_um": None,
+                     "allowed_um": rlim, "margin_um": rlim - u - rnd, "status": "PASS" if rnd <= rlim - u else "FAIL",
                      "reason": "FGC1 roundness tolerance (peak-to-valley about the least-squares centre)"}
 
     def _outside_rows(self, profile: Profile, amps_all: np.ndarray) -> list[dict]:
@@ -121,7 +121,7 @@ class SpecChecker:
             reason = f"order {where} the spec's orders ({lo}-{hi}): held to the largest-order limit"
             if raw:
                 reason += f", unfiltered (the filter passes it at {100 * t:.0f} %)"
-            rows.append({"part": profile.name, "order": k, "measured_um": m, "allowed_um": a_out,
+            rows.append({"part": profile.name, "order": k, "measured_um": m, "predicted_um": None, "allowed_um": a_out,
                          "margin_um": a_out - u - m, "status": "PASS" if m <= a_out - u else "FAIL",
                          "reason": reason})
         return rows
@@ -144,10 +144,10 @@ class SpecChecker:
         requirement that depends on them unchecked (no number is stated for what was not measured)."""
         why = (f"not resolved by the {profile.coverage_deg:.1f} deg measured: its harmonic is not told apart from "
                f"the others (least-squares variance above {RESOLVE_VARIANCE:g} x a full circle's)")
-        rows = [{"part": profile.name, "order": k, "measured_um": None, "allowed_um": float(a),
+        rows = [{"part": profile.name, "order": k, "measured_um": None, "predicted_um": None, "allowed_um": float(a),
                  "margin_um": None, "status": "UNCHECKED", "reason": why}
                 for k, a in zip(self.orders, self.allowed) if k in set(unresolved)]
-        rows.append({"part": profile.name, "order": "roundness", "measured_um": None,
+        rows.append({"part": profile.name, "order": "roundness", "measured_um": None, "predicted_um": None,
                      "allowed_um": float(self.table.roundness_tolerance_um), "margin_um": None,
                      "status": "UNCHECKED", "reason": "FGC1 roundness: the arc measured does not give the whole "
                                                      "profile"})
@@ -161,8 +161,8 @@ class SpecChecker:
         rows = []
         for k, m, a, why in zip(self.orders, measured, self.allowed, self.reasons):
             status = "PASS" if m <= a - u else "FAIL"
-            rows.append({"part": profile.name, "order": k, "measured_um": float(m), "allowed_um": float(a),
-                         "margin_um": float(a - u - m), "status": status, "reason": why})
+            rows.append({"part": profile.name, "order": k, "measured_um": float(m), "predicted_um": None,
+                         "allowed_um": float(a), "margin_um": float(a - u - m), "status": status, "reason": why})
         rows += self._outside_rows(profile, amps_all)
         rnd, row = self._roundness_row(profile)
         rows.append(row)

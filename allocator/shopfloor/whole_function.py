@@ -146,15 +146,17 @@ class WholeBearingFunctionChecker:
         rows = []
         name = profile.name
 
-        def row(label, value, allowed, passed, reason):
-            rows.append({"part": name, "order": label, "measured_um": float(value), "allowed_um": float(allowed),
+        def row(label, value, allowed, passed, reason, predicted=True):
+            rows.append({"part": name, "order": label, "measured_um": None if predicted else float(value),
+                         "predicted_um": float(value) if predicted else None, "allowed_um": float(allowed),
                          "margin_um": float(allowed - value), "status": "PASS" if passed else "FAIL",
                          "reason": reason})
 
         beyond = measured > self._upper * (1 + 1e-9)
         for k, m, hi in zip(np.array(self.orders)[beyond], measured[beyond], self._upper[beyond]):
             row(int(k), m - u, hi - u, False, f"beyond the model: the {part_possessive(self.part)} surrogate is "
-                f"trained up to {hi:.4g} um on order {k}; a part this wavy cannot be judged by function")
+                f"trained up to {hi:.4g} um on order {k}; a part this wavy cannot be judged by function",
+                predicted=False)
         full = self._base.copy()
         full[self._mine] = np.minimum(measured, self._upper)
         g = self._values(np.maximum(full, LOWEST_UM))

@@ -29,6 +29,7 @@ from surrogate.physics.system import RPM
 from surrogate.physics.waviness import Waviness
 
 from ..spec import Spec, as_spec
+from .result import Verification
 from .grid import MAX_SAMPLES, coupled_lines, exceedance, line_value, verification_speeds
 from .whole import verify_whole_bearing
 
@@ -36,7 +37,7 @@ ADVERSARIAL_STARTS = 24
 ADVERSARIAL_SPEEDS = 3
 
 
-def verify(spec: Spec, samples: int = 50, seed: int = 0, progress=None, adversarial: bool = True) -> dict:
+def verify(spec: Spec, samples: int = 50, seed: int = 0, progress=None, adversarial: bool = True) -> Verification:
     """Simulate ``samples`` random-phase profiles of the allowed spectrum over the dense speed grid, and search
     the phases adversarially. A whole-bearing spec is verified with every part wavy at once
     (:func:`allocator.verification.whole.verify_whole_bearing`, whose report adds ``parts`` and ``all_at_once``).
@@ -55,9 +56,11 @@ def verify(spec: Spec, samples: int = 50, seed: int = 0, progress=None, adversar
 
     Returns
     -------
-    dict : ``passed``; ``worst`` per requirement (value [um], limit [um], speed [rpm]); ``ratio_to_limit`` over
-    the samples; ``coupling`` per coupled (band, line, direction); ``adversarial`` per requirement
-    (``ratio_to_limit``, ``speed_rpm``, ``phases_rad``, ``value_um``); ``speeds_checked``; contact statistics.
+    Verification
+        ``passed``; ``worst`` per requirement (value [um], limit [um], speed [rpm]); ``ratio_to_limit`` over the
+        samples; ``coupling`` per coupled (band, line, direction); ``adversarial`` per requirement
+        (``ratio_to_limit``, ``speed_rpm``, ``phases_rad``, ``value_um``); contact statistics; for a whole
+        bearing ``all_at_once``.
     """
     if isinstance(samples, bool) or not isinstance(samples, int) or not 1 <= samples <= MAX_SAMPLES:
         raise InvalidInputError("samples", samples, f"must be an integer from 1 to {MAX_SAMPLES}")
@@ -116,7 +119,7 @@ def verify(spec: Spec, samples: int = 50, seed: int = 0, progress=None, adversar
     loads = np.array([[r.min_ball_load for r in row] for row in res])
     dist = {k: {"min": float(np.min(v)), "median": float(np.median(v)), "p95": float(np.percentile(v, 95)),
                 "max": float(np.max(v))} for k, v in ratios.items()}
-    out = {"passed": bool(passed), "samples": samples, "runs": len(runs), "seed": seed,
+    out = {"passed": bool(passed), "parts": ("outer",), "samples": samples, "runs": len(runs), "seed": seed,
            "speeds_checked": int(len(speeds)), "worst": worst, "ratio_to_limit": dist, "coupling": coupling_list,
            "predicted_peak_um": {k: spec.peak_predicted(k) for k in ("radial", "axial")},
            "contact_lost_runs": int((loads <= 0).sum()), "min_ball_load_n": float(loads.min()),
@@ -138,7 +141,8 @@ def verify(spec: Spec, samples: int = 50, seed: int = 0, progress=None, adversar
                 out["passed"] &= a["passed"]
         out["adversarial"] = adv
         out["runs"] += single_runs + sum(a["runs"] for a in adv.values())
-    return out
+    out["coupling"] = tuple(out["coupling"])
+    return Verification(**out)
 
 
 # ------------------------------------------------------------------------------------- adversarial phases

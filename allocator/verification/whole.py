@@ -42,6 +42,7 @@ from surrogate.physics.waviness import Waviness
 from ..allocation.constraints import in_band
 from ..spec import Spec
 from .grid import MAX_SAMPLES, exceedance, verification_speeds
+from .result import Verification
 
 RACE_PARTS = ("outer", "inner")
 """Parts whose phases the adversarial search moves order by order (a ball's phases are per ball: patterns)."""
@@ -144,9 +145,9 @@ def _stated(spec: Spec) -> dict:
 
 
 def verify_whole_bearing(spec: Spec, samples: int = 20, seed: int = 0, progress=None, adversarial: bool = True,
-                         sweeps: int = 2, trials: int = 6, options: Options | None = None) -> dict:
-    """Verify a whole-bearing spec (see the module docstring); the report has the shape of
-    :func:`allocator.verification.verify`'s plus ``parts``, ``all_at_once`` and ``interaction``.
+                         sweeps: int = 2, trials: int = 6, options: Options | None = None) -> Verification:
+    """Verify a whole-bearing spec (see the module docstring); the report is :func:`allocator.verification.verify`'s
+    :class:`~allocator.verification.result.Verification`, with ``all_at_once`` and ``interaction``.
 
     ``options`` are the simulator's (the all-at-once transients take their window from it)."""
     if isinstance(samples, bool) or not isinstance(samples, int) or not 1 <= samples <= MAX_SAMPLES:
@@ -239,15 +240,16 @@ def verify_whole_bearing(spec: Spec, samples: int = 20, seed: int = 0, progress=
     if statistical:  # a statistical spec may exceed for a share of the phases: the exceedance decides
         extra["exceedance"] = exceedance(exceeded, lim.yield_target)
         passed = all(e["consistent_with_yield"] for e in extra["exceedance"]["limits"].values())
-    return {**extra, "passed": bool(passed), "parts": parts, "samples": samples, "runs": runs_done, "seed": seed,
-            "speeds_checked": int(len(speeds)), "worst": worst, "ratio_to_limit": dist, "adversarial": adv,
-            "all_at_once": confirmed,
-            "interaction": {"max_abs": max(interaction, default=0.0),
-                            "meaning": "all-at-once value / superposed value - 1, over the confirmation runs"},
-            "contact_lost_runs": int((loads <= 0).sum()) + sum(r.contact_lost for r in sim.results),
-            "min_ball_load_n": float(min(loads.min(), min(r.min_ball_load for r in sim.results))),
-            "not_converged_runs": int(sum(not r.converged for p in parts for r in results[p].ravel())
-                                      + sum(not r.converged for r in sim.results))}
+    return Verification(**extra, passed=bool(passed), parts=tuple(parts), samples=samples, runs=runs_done, seed=seed,
+                        speeds_checked=int(len(speeds)), worst=worst, ratio_to_limit=dist, adversarial=adv,
+                        all_at_once=tuple(confirmed),
+                        interaction={"max_abs": max(interaction, default=0.0),
+                                     "meaning": "all-at-once value / superposed value - 1, over the confirmation "
+                                                "runs"},
+                        contact_lost_runs=int((loads <= 0).sum()) + sum(r.contact_lost for r in sim.results),
+                        min_ball_load_n=float(min(loads.min(), min(r.min_ball_load for r in sim.results))),
+                        not_converged_runs=int(sum(not r.converged for p in parts for r in results[p].ravel())
+                                               + sum(not r.converged for r in sim.results)))
 
 
 def _ascend(spec: Spec, rpm: float, what: tuple, phases: dict, results: dict, ball_seed: int, sweeps: int,

@@ -189,13 +189,13 @@ def test_checker_against_the_default_spec(default_allocation):
     checker = SpecChecker(spec)
     good = checker.check(Profile("good", TH, 0.001 * np.sin(np.radians(3 * TH)) + 0.0005 * np.sin(np.radians(20 * TH))))
     bad = checker.check(Profile("bad", TH, 0.006 * np.sin(np.radians(9 * TH))))
-    assert good.passed and not bad.passed and bad.failing_orders == [9]
+    assert good.accepted and not bad.accepted and bad.failing_orders == [9]
     row9 = next(r for r in bad.rows if r["order"] == 9)
     assert row9["measured_um"] == pytest.approx(0.006, rel=1e-9) and row9["reason"] == "critical order: limited by the radial vibration limit"
     # the part's predicted vibration: order 9 at 0.006 um is about twice the allowed 0.003 um
     assert bad.predicted["radial_rms_um"]["value"] > good.predicted["radial_rms_um"]["value"]
     s = summarise([good, bad])
-    assert s["yield"] == 0.5 and s["rejecting_orders"] == [{"order": 9, "parts": 1}]
+    assert s.yield_ == 0.5 and list(s.rejecting_orders) == [{"order": 9, "parts": 1}]
 
 
 def test_cli_exit_codes_and_csv(tmp_path, default_allocation):
@@ -212,7 +212,7 @@ def test_cli_exit_codes_and_csv(tmp_path, default_allocation):
     some = subprocess.run([WAVETOL, "check", str(parts), "--spec", str(sp), "--out", str(out), "--no-predict"],
                           capture_output=True, text=True)
     assert some.returncode == 1 and "accepted: 1 of 2" in some.stdout, some.stderr
-    assert out.read_text().splitlines()[0] == "part,order,measured_um,allowed_um,margin_um,status,reason"
+    assert out.read_text().splitlines()[0] == "part,order,measured_um,predicted_um,allowed_um,margin_um,status,reason"
     (parts / "c.csv").write_text("1,2\n")
     bad = subprocess.run([WAVETOL, "check", str(parts), "--spec", str(sp)], capture_output=True, text=True)
     assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1 and "c.csv" in bad.stderr
@@ -227,22 +227,22 @@ def test_an_order_beyond_the_spec_fails_the_part(default_allocation):
     row = next(r for r in bad.rows if r["order"] == 40)
     assert row["status"] == "FAIL" and "beyond the spec's orders (2-34)" in row["reason"]
     assert row["allowed_um"] == pytest.approx(spec.part("outer").tolerance(34).max_amplitude_um)
-    assert not bad.passed and 40 in bad.failing_orders
+    assert not bad.accepted and 40 in bad.failing_orders
     # far above what a 3600-point profile resolves: order 300 too
     hi = checker.check(Profile("o300", TH, 0.05 * np.sin(np.radians(300 * TH))))
     assert 300 in hi.failing_orders
     # small out-of-range content below the largest-order limit passes and leaves nothing unchecked
     ok = checker.check(Profile("small", TH, 0.004 * np.sin(np.radians(45 * TH)) + 0.001 * np.sin(np.radians(3 * TH))))
-    assert ok.passed and ok.unchecked_orders == [] and ok.to_document()["accepted"] is True
+    assert ok.accepted and ok.unchecked_orders == [] and ok.to_document()["accepted"] is True
 
 
 def test_measurement_uncertainty_shrinks_the_acceptance_zone(default_allocation):
     spec, _ = default_allocation
     a9 = spec.part("outer").tolerance(9).max_amplitude_um
     part = Profile("p", TH, 0.9 * a9 * np.sin(np.radians(9 * TH)))
-    assert SpecChecker(spec, predict=False).check(part).passed
+    assert SpecChecker(spec, predict=False).check(part).accepted
     strict = SpecChecker(spec, predict=False, uncertainty_um=0.2 * a9).check(part)
-    assert not strict.passed and strict.failing_orders == [9] and strict.uncertainty_um == pytest.approx(0.2 * a9)
+    assert not strict.accepted and strict.failing_orders == [9] and strict.uncertainty_um == pytest.approx(0.2 * a9)
     with pytest.raises(InvalidInputError, match="^uncertainty_um = .*tightest allowed amplitude"):
         SpecChecker(spec, predict=False, uncertainty_um=1.0)
 
@@ -261,7 +261,7 @@ def test_profiles_that_cannot_be_read_right_are_refused(tmp_path, default_alloca
     with pytest.raises(InvalidInputError, match="in mm\\? give units = 'mm'"):
         SpecChecker(spec, predict=False).check(mm)
     as_mm = read_profile(write_csv(tmp_path / "mm.csv", TH, r * 1e-3), units="mm")
-    assert SpecChecker(spec, predict=False).check(as_mm).passed
+    assert SpecChecker(spec, predict=False).check(as_mm).accepted
     nm = read_profile(write_csv(tmp_path / "nm.csv", TH, r * 1e5))
     with pytest.raises(InvalidInputError, match="in nm\\?"):
         SpecChecker(spec, predict=False).check(nm)

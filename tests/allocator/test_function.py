@@ -148,9 +148,9 @@ def test_the_two_maxims_on_a_small_population(spec, judge):
     by_function = [judge.check(p) for p in profiles]
     by_spec = [SpecChecker(spec, predict=False).check(p) for p in profiles]
     s_f, s_s = summarise(by_function, works), summarise(by_spec, works)
-    assert s_f["false_accepts"] == 0 and s_s["false_accepts"] == 0
-    assert s_f["false_rejects"] == 0
-    assert s_f["accepted"] >= s_s["accepted"]
+    assert s_f.false_accepts == 0 and s_s.false_accepts == 0
+    assert s_f.false_rejects == 0
+    assert s_f.accepted >= s_s.accepted
     with pytest.raises(InvalidInputError, match="works"):
         summarise(by_function, works[:-1])
 

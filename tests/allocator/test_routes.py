@@ -125,7 +125,7 @@ def test_allocate_with_a_process_writes_the_block(tmp_path):
     assert a.spec.solver.cross_check["relative_difference_yield"] < 1e-4
     # the yield-optimal spec still holds the function under random phases (full simulation)
     res = allocator.verify(a.spec, samples=3, adversarial=False)
-    assert res["passed"], res["worst"]
+    assert res.passed, res.worst
     with pytest.raises(InvalidInputError, match="process"):
         Spec.from_document({**json.loads(a.spec.to_json()), "process": {"route": "x"}})
 

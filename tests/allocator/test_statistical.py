@@ -50,12 +50,12 @@ def test_statistical_mode_widens_the_severe_orders(default_allocation):
     assert tighter.part("outer").tolerance(7).max_amplitude_um <= spec.part("outer").tolerance(7).max_amplitude_um * (1 + 1e-6)
     # and verification reports every limit's exceedance with its interval
     res = allocator.verify(spec, samples=8, seed=2, adversarial=False)
-    ex = res["exceedance"]
+    ex = res.exceedance
     assert ex["yield_target"] == 0.99 and {"radial", "axial"} <= set(ex["limits"])
     for e in ex["limits"].values():
         assert 0.0 <= e["ci95"][0] <= e["fraction"] <= e["ci95"][1] <= 1.0
         assert e["consistent_with_yield"] == (e["ci95"][0] <= 0.01 + 1e-12)
-    assert res["passed"] == all(e["consistent_with_yield"] for e in ex["limits"].values())
+    assert res.passed == all(e["consistent_with_yield"] for e in ex["limits"].values())
 
 
 def test_bad_yield():

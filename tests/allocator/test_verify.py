@@ -15,30 +15,30 @@ def test_default_spec_passes_verification(default_allocation):
 
     spec, _ = default_allocation
     res = verify(spec, samples=4, seed=1)
-    assert res["passed"], res["worst"]
+    assert res.passed, res.worst
     speeds = verification_speeds(spec)
-    assert res["speeds_checked"] == len(speeds) and np.max(np.diff(speeds)) <= 25.0 + 1e-9
+    assert res.speeds_checked == len(speeds) and np.max(np.diff(speeds)) <= 25.0 + 1e-9
     assert set(spec.speeds_rpm) <= set(speeds.tolist())  # every crossing and band edge
-    assert res["runs"] > 4 * len(speeds)
+    assert res.runs > 4 * len(speeds)
     for key in ("passed", "samples", "runs", "seed", "worst", "ratio_to_limit", "coupling", "predicted_peak_um",
                 "contact_lost_runs", "min_ball_load_n", "not_converged_runs", "adversarial", "speeds_checked"):
-        assert key in res, key  # the fields of earlier versions kept, the new ones added
-    for c in res["coupling"]:
+        assert key in res.to_document(), key  # the JSON fields of earlier versions kept
+    for c in res.coupling:
         assert {"constraint", "value_um", "limit_um", "predicted_um", "passed"} <= set(c)
     for k in ("radial", "axial", "coupling"):
-        a = res["adversarial"][k]
+        a = res.adversarial[k]
         assert a["passed"] and len(a["phases_rad"]) == len(spec.part("outer").orders)
         # the exact worst case leaves little room: adversarial phases come within 15 % of every limit
         assert 0.85 <= a["ratio_to_limit"] <= 1.0 + spec.surrogate.stated_relative_error["radial_rms"] + 0.01, a
-        assert a["ratio_to_limit"] >= res["ratio_to_limit"].get(k, {"max": 0})["max"] - 1e-9
-    assert res["contact_lost_runs"] == 0 and res["not_converged_runs"] == 0
+        assert a["ratio_to_limit"] >= res.ratio_to_limit.get(k, {"max": 0})["max"] - 1e-9
+    assert res.contact_lost_runs == 0 and res.not_converged_runs == 0
     # the combination rule is conservative: random phases stay under the predicted worst case
     for k in ("radial", "axial"):
-        assert res["worst"][k]["value_um"] <= res["predicted_peak_um"][k] * 1.01
+        assert res.worst[k]["value_um"] <= res.predicted_peak_um[k] * 1.01
     # but not absurdly so: forward (k = 7) and backward (k = 9) whirls add in RSS for an RMS and intermodulation
     # terms meet with random phases, so the coherent radial budget is about 1.9 x what random phases reach
-    assert res["worst"]["radial"]["value_um"] >= 0.4 * res["predicted_peak_um"]["radial"]
-    assert res["worst"]["axial"]["value_um"] >= 0.7 * res["predicted_peak_um"]["axial"]
+    assert res.worst["radial"]["value_um"] >= 0.4 * res.predicted_peak_um["radial"]
+    assert res.worst["axial"]["value_um"] >= 0.7 * res.predicted_peak_um["axial"]
 
 
 def test_a_spec_with_wider_amplitudes_fails(default_allocation):
@@ -47,8 +47,8 @@ def test_a_spec_with_wider_amplitudes_fails(default_allocation):
     wide = replace(spec, parts={"outer": replace(outer, orders=tuple(
         replace(o, max_amplitude_um=3.0 * o.max_amplitude_um) for o in outer.orders))})
     res = verify(wide, samples=2, seed=0, adversarial=False)
-    assert not res["passed"]
-    assert not res["worst"]["radial"]["passed"] or not res["worst"]["axial"]["passed"]
+    assert not res.passed
+    assert not res.worst["radial"]["passed"] or not res.worst["axial"]["passed"]
 
 
 def test_bad_sample_count(default_allocation):

@@ -358,26 +358,26 @@ def test_a_whole_bearing_spec_is_verified_with_every_part_wavy_at_once(small_who
 
     spec = small_whole_spec
     out = verify_whole_bearing(spec, samples=3, seed=1, sweeps=1, trials=3)
-    assert out["parts"] == list(PARTS)
-    assert {"radial", "axial"} <= set(out["worst"]) and {"radial", "axial"} <= set(out["adversarial"])
-    assert any(k.startswith("coupling") for k in out["worst"])  # the balls' order-2 lines cross 571 Hz
-    assert out["passed"] == (all(w["passed"] for w in out["worst"].values())
-                             and all(c["passed"] for c in out["all_at_once"]))
-    kinds = {(c["requirement"], c["phases"]) for c in out["all_at_once"]}
-    assert kinds == {(k, p) for k in out["worst"] for p in ("worst sample", "adversarial")}
-    for c in out["all_at_once"]:
+    assert out.parts == PARTS
+    assert {"radial", "axial"} <= set(out.worst) and {"radial", "axial"} <= set(out.adversarial)
+    assert any(k.startswith("coupling") for k in out.worst)  # the balls' order-2 lines cross 571 Hz
+    assert out.passed == (all(w["passed"] for w in out.worst.values())
+                             and all(c["passed"] for c in out.all_at_once))
+    kinds = {(c["requirement"], c["phases"]) for c in out.all_at_once}
+    assert kinds == {(k, p) for k in out.worst for p in ("worst sample", "adversarial")}
+    for c in out.all_at_once:
         assert c["converged"] and c["value_um"] == pytest.approx(c["superposed_um"], rel=0.1)
         if c["requirement"] == "radial":
             assert abs(c["interaction"]) < 0.01, c
     # axially the races intermodulate (3.5-5.5 % more RMS all at once than superposed, here where the axial
     # limit binds); the allocation budgets the outer x inner pairs, so the spec holds all at once (before it
     # did not: 2.7-3.9 % over the axial limit with adversarial phases)
-    axial = [c for c in out["all_at_once"] if c["requirement"] == "axial"]
+    axial = [c for c in out.all_at_once if c["requirement"] == "axial"]
     assert all(c["interaction"] > 0.01 for c in axial), axial
-    assert out["passed"] and all(c["passed"] for c in out["all_at_once"]), out["all_at_once"]
-    for key, a in out["adversarial"].items():  # the search climbs from the random sample it starts from
-        assert a["value_um"] >= out["worst"][key]["value_um"] * (1 - 1e-9)
-    assert out["contact_lost_runs"] == 0 and out["not_converged_runs"] == 0
+    assert out.passed and all(c["passed"] for c in out.all_at_once), out.all_at_once
+    for key, a in out.adversarial.items():  # the search climbs from the random sample it starts from
+        assert a["value_um"] >= out.worst[key]["value_um"] * (1 - 1e-9)
+    assert out.contact_lost_runs == 0 and out.not_converged_runs == 0
     with pytest.raises(InvalidInputError, match="samples"):
         verify(spec, samples=0)
 

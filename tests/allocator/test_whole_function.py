@@ -74,7 +74,7 @@ def test_a_part_over_its_table_that_works_is_accepted_and_its_bearing_verified(s
     doc["parts"]["inner"]["roundness_tolerance_um"] = 2.0 * sum(amps.values())
     bearing = Spec.from_document(doc)
     out = verify_whole_bearing(bearing, samples=2, seed=3, sweeps=1, trials=3)
-    assert out["passed"], (out["worst"], out["all_at_once"])
+    assert out.passed, (out.worst, out.all_at_once)
 
 
 def test_a_part_over_its_table_on_a_ball_pass_order_is_rejected_by_the_requirement_it_breaks(small_spec,
@@ -119,8 +119,8 @@ def test_uncertainty_adds_to_every_amplitude(small_spec):
     ring = profile("ring", {k: 0.9 * a for k, a in tab.items()})
     plain = checker(small_spec, "function", part="inner").check(ring)
     unsure = checker(small_spec, "function", part="inner", uncertainty_um=0.2 * min(tab.values())).check(ring)
-    value = {r["order"]: r["measured_um"] for r in plain.rows}
-    more = {r["order"]: r["measured_um"] for r in unsure.rows}
+    value = {r["order"]: r["predicted_um"] for r in plain.rows}
+    more = {r["order"]: r["predicted_um"] for r in unsure.rows}
     assert more["radial_rms"] > value["radial_rms"] and more["contact"] > value["contact"]
 
 
@@ -165,4 +165,4 @@ def test_a_statistical_spec_is_judged_by_its_own_rule():
     assert chk.problem.statistical and np.all(chk.problem.kappa2[rms] > 1.0)
     res = chk.check(profile("inner at its limits", {k: 0.999 * a for k, a in table(spec, "inner").items()}))
     radial = next(r for r in res.rows if r["order"] == "radial_rms")
-    assert res.accepted and radial["measured_um"] / radial["allowed_um"] > 0.9  # the limit binds, and holds
+    assert res.accepted and radial["predicted_um"] / radial["allowed_um"] > 0.9  # the limit binds, and holds
