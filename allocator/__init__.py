@@ -11,7 +11,6 @@ Names are imported on first use, so ``import allocator`` (and ``wavetol --help``
 
 from __future__ import annotations
 
-
 from surrogate import __version__
 from surrogate._lazy import lazy_names
 

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import csv
 import io
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -25,12 +25,14 @@ import numpy as np
 from surrogate.errors import InvalidInputError, SolverError
 from surrogate.physics.system import System
 
-from .allocation.surrogates import resolve_surrogate
+from .allocation.building import build_spec
 from .allocation.constraints import grid_step, speed_grid, stepped_grid
 from .allocation.problem import AllocationProblem
-from .settings import AvoidBand, Settings, with_overrides
+from .allocation.routes import route_spec
 from .allocation.solvers import solve_clarabel, solve_ipopt
-from .allocation.building import build_spec
+from .allocation.surrogates import problem_of, resolve_part_surrogates, resolve_surrogate
+from .reports.plots import plain_log_ticks, save_figure
+from .settings import AvoidBand, Settings, with_overrides
 
 BOUND_PARAMS = {"radial_limit_um", "axial_limit_um", "roundness_limit_um", "line_limit_um"}
 PARAMS = sorted(BOUND_PARAMS | {"speed_max_rpm", "avoid_hz", "preload_per_ball_n", "ball_count"})
@@ -70,10 +72,25 @@ def _point_setup(param, value, system: System, settings: Settings):
 def _problem(system: System, model, settings: Settings, progress=None, report=None) -> AllocationProblem:
     """The allocation problem of one sweep point: the outer race's, or the whole bearing's (limits.parts; its
     part surrogates built and cached for a new bearing, with ``progress`` and ``report``)."""
-    from .allocation.surrogates import problem_of, resolve_part_surrogates
-
     others = resolve_part_surrogates(system, settings, progress=progress, report=report)  # (none: outer alone)
     return problem_of(system, model, settings, others)
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A what-if study: one row per value of ``param`` (its status, costs, the uniform equivalent, the outer race's
+    roundness, forbidden orders and amplitudes, the worst predicted vibration, the solve's figures; a process
+    route's when swept with one)."""
+
+    param: str
+    rows: tuple[dict, ...]
+
+    def to_document(self) -> dict:
+        return {"param": self.param, "rows": list(self.rows)}
+
+    def __repr__(self) -> str:
+        ok = sum(r.get("status") == "optimal" for r in self.rows)
+        return f"Sweep({self.param}: {len(self.rows)} values, {ok} feasible)"
 
 
 MAX_VALUES = 200
@@ -145,8 +162,6 @@ def sweep(param: str, values, system: System | None = None, settings: Settings |
                 problem = _problem(sys_v, model, set_v, build_progress, report)
                 warm = None
             if process is not None:
-                from .allocation.routes import route_spec
-
                 spec, res = route_spec(problem, set_v, source, process, catalog, capability_factor)
                 p = spec.process
                 u = p["uniform"] or {}
@@ -176,20 +191,20 @@ def sweep(param: str, values, system: System | None = None, settings: Settings |
         rows.append(row)
         if progress:
             progress(1)
-    return {"param": param, "rows": rows}
+    return Sweep(param, tuple(rows))
 
 
-def sweep_csv(result: dict) -> str:
-    orders = sorted({k for r in result["rows"] for k in r.get("amplitudes_um", {})})
-    cols = [result["param"], "status", "cost", "cost_uniform", "uniform_equivalent_um", "roundness_tolerance_um",
+def sweep_csv(result: "Sweep") -> str:
+    orders = sorted({k for r in result.rows for k in r.get("amplitudes_um", {})})
+    cols = [result.param, "status", "cost", "cost_uniform", "uniform_equivalent_um", "roundness_tolerance_um",
             "worst_radial_um", "worst_axial_um", "forbidden_orders"] + [f"A{k}_um" for k in orders]
-    routes = any("route" in r for r in result["rows"])
+    routes = any("route" in r for r in result.rows)
     if routes:
         cols += ["route", "cost_per_good_part", "uniform_route", "uniform_cost_per_good_part"]
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(cols)
-    for r in result["rows"]:
+    for r in result.rows:
         ok = r["status"] == "optimal"
         w.writerow([r["value"], r["status"]] + [(f"{r[c]:.6g}" if ok and r.get(c) is not None else "")
                                                 for c in cols[2:8]]
@@ -204,24 +219,22 @@ def _g(x) -> str:
     return "" if x is None else f"{x:.6g}"
 
 
-def plot_sweep(result: dict, axes=None):
+def plot_sweep(result: "Sweep", axes=None):
     """Cost of both specs and the allowed amplitudes against the swept parameter; returns the two Axes.
 
     ``axes``: a pair of matplotlib Axes to draw on (default: a new figure). Where both specs cost the same (the
     same route), the order-resolved curve is drawn on top of the wider, lighter uniform one, so both show; a
     route is named where it changes.
     """
-    from .reports.plots import plain_log_ticks
-
     if axes is None:
         from matplotlib.figure import Figure
 
         fig = Figure(figsize=(12, 4.5), layout="constrained")
         axes = fig.subplots(1, 2)
     ax1, ax2 = axes
-    ok = [r for r in result["rows"] if r["status"] == "optimal"]
+    ok = [r for r in result.rows if r["status"] == "optimal"]
     x = [r["value"] for r in ok]
-    xlabel = AXIS_LABELS.get(result["param"], result["param"])
+    xlabel = AXIS_LABELS.get(result.param, result.param)
     under = {"color": "C1", "lw": 5, "alpha": 0.35, "zorder": 2, "label": "uniform (conventional)"}
     over = {"color": "C0", "lw": 1.4, "ms": 4, "zorder": 3, "label": "order-resolved spec"}
     if ok and "cost_per_good_part" in ok[0]:  # process terms: cost per good part of the routes chosen
@@ -242,7 +255,7 @@ def plot_sweep(result: dict, axes=None):
     ax1.set_xlabel(xlabel)
     ax1.set_yscale("log")
     ax1.margins(y=0.15)
-    ax1.set_title("Cost (Pareto front: cost against the limit)" if result["param"] in BOUND_PARAMS else "Cost")
+    ax1.set_title("Cost (Pareto front: cost against the limit)" if result.param in BOUND_PARAMS else "Cost")
     ax1.legend(fontsize=8, loc="best")
     ax1.grid(True, which="both", lw=0.3)
     orders = sorted({k for r in ok for k in r["amplitudes_um"]})
@@ -271,9 +284,7 @@ def plot_sweep(result: dict, axes=None):
     return ax1, ax2
 
 
-def write_sweep_plot(result: dict, directory) -> list[Path]:
+def write_sweep_plot(result: "Sweep", directory) -> list[Path]:
     """``sweep.png`` and ``sweep.svg`` in ``directory``."""
-    from .reports.plots import save_figure
-
     ax1, _ = plot_sweep(result)
     return save_figure(ax1.figure, directory, "sweep")

@@ -29,11 +29,11 @@ import numpy as np
 
 import allocator
 from allocator.shopfloor.check import FunctionModeChecker
-from allocator.shopfloor.spec_mode import SpecChecker
-from allocator.shopfloor.results import summarise
 from allocator.shopfloor.function import FunctionModel, simulated_function
 from allocator.shopfloor.population import synthetic_parts
 from allocator.shopfloor.profiles import harmonic_amplitudes
+from allocator.shopfloor.results import summarise
+from allocator.shopfloor.spec_mode import SpecChecker
 
 
 def _truth(args):

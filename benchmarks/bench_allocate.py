@@ -17,8 +17,8 @@ import time
 import numpy as np
 
 from allocator.allocation.problem import AllocationProblem
-from allocator.settings import Coupling, Limits, Settings, with_overrides
 from allocator.allocation.solvers import ipopt_solver, solve_clarabel, solve_ipopt
+from allocator.settings import Coupling, Limits, Settings, with_overrides
 from surrogate.builtin import builtin_surrogate
 from surrogate.physics.system import System
 

@@ -17,10 +17,10 @@ from dataclasses import replace
 import numpy as np
 
 import allocator
+from allocator.allocation.building import build_spec
 from allocator.allocation.combination import CombinationRule, Kind
 from allocator.allocation.problem import AllocationProblem
 from allocator.allocation.solvers import solve
-from allocator.allocation.building import build_spec
 from surrogate.builtin import builtin_surrogate
 from surrogate.physics.system import System
 

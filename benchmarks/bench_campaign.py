@@ -21,8 +21,8 @@ import casadi as ca
 import numpy as np
 from _baseline import baseline_rms
 
-from surrogate.physics.assembly import Assembly, static_equilibrium
 from surrogate.campaign import Grid, run_campaign
+from surrogate.physics.assembly import Assembly, static_equilibrium
 from surrogate.physics.system import RPM, System
 from surrogate.train import train
 

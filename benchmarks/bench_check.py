@@ -14,9 +14,9 @@ from pathlib import Path
 import numpy as np
 
 import allocator
-from allocator.shopfloor.spec_mode import SpecChecker
-from allocator.shopfloor.results import summarise
 from allocator.shopfloor.profiles import Profile, harmonic_amplitudes, read_profile
+from allocator.shopfloor.results import summarise
+from allocator.shopfloor.spec_mode import SpecChecker
 
 
 def main(n=1000, points=3600):

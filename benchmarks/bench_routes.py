@@ -12,9 +12,9 @@ from __future__ import annotations
 import time
 
 import allocator
+from allocator.allocation.building import uniform_equivalent
 from allocator.allocation.routes import select_route
 from allocator.allocation.solvers import solve_ipopt
-from allocator.allocation.building import uniform_equivalent
 
 
 def main(repeats: int = 3):
@@ -35,7 +35,7 @@ def main(repeats: int = 3):
         t0 = time.perf_counter()
         solve_ipopt(problem, warm_start=a.result.amplitudes_um)
         base.append(time.perf_counter() - t0)
-    doc = chosen["document"]
+    doc = chosen.document
     n = len(doc["routes"])
     feasible = sum(r["feasible"] for r in doc["routes"])
     print(f"route selection over the built-in catalog: {n} routes ({feasible} feasible), uniform comparison "
@@ -45,7 +45,7 @@ def main(repeats: int = 3):
           f"{min(warm) / min(base):.1f}")
     print(f"  chosen: {doc['route']} at {doc['cost_per_good_part']:.4f} per good part; uniform spec: "
           f"{doc['uniform']['route']} at {doc['uniform']['cost_per_good_part']:.4f}")
-    assert first["document"]["route"] == doc["route"]
+    assert first.document["route"] == doc["route"]
 
 
 if __name__ == "__main__":

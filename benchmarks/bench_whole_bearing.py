@@ -17,9 +17,9 @@ from bench_cold_start import fresh
 
 def in_process() -> None:
     from allocator.allocation.problem import AllocationProblem
-    from allocator.settings import Settings, with_overrides
-    from allocator.allocation.solvers import ipopt_solver, solve_ipopt
     from allocator.allocation.responses import builtin_part_surrogates
+    from allocator.allocation.solvers import ipopt_solver, solve_ipopt
+    from allocator.settings import Settings, with_overrides
     from surrogate.builtin import builtin_surrogate
     from surrogate.physics.system import System
 

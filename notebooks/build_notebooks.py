@@ -160,7 +160,7 @@ NOTEBOOKS = {
                           "cheapest raceway route."),
         new_code_cell("print(allocator.drawing(whole.spec, 0.001, problem=whole.problem).table())\n"
                       "for part in ('outer', 'inner'):\n"
-                      "    best = allocator.select_processes(whole.spec, part=part)['cheapest']\n"
+                      "    best = allocator.select_processes(whole.spec, part=part).cheapest\n"
                       "    print(part, 'race: cheapest route', best['route'] if best else 'none in the catalog')"),
         new_markdown_cell("## Limits that bind: the races' ball-pass orders\n\nWith the default limits contact "
                           "holds nearly every order of the whole bearing. Ten times tighter vibration limits "

@@ -73,8 +73,9 @@ def test_every_error_a_caller_may_catch_comes_from_the_front_door():
 
 
 def test_a_path_is_taken_where_a_spec_or_profiles_are_expected(tmp_path, default_allocation):
-    import allocator
     import numpy as np
+
+    import allocator
 
     spec = default_allocation[0]
     path = tmp_path / "spec.json"
@@ -118,8 +119,8 @@ def test_a_cross_check_beyond_its_tolerance_warns_every_time():
     """At a radial limit of 0.01 um orders 7 and 9 sit on their floors and intermodulation takes most of the
     radial budget: the convex variant (linear responses) differs from IPOPT by far more than its tolerance."""
     import allocator
-    from allocator.settings import Settings, with_overrides
     from allocator.allocation.solvers import CROSS_CHECK_TOLERANCE
+    from allocator.settings import Settings, with_overrides
 
     settings = with_overrides(Settings(), radial_limit_um=0.01)
     for _ in range(2):

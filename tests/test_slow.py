@@ -6,8 +6,8 @@ import pytest
 from surrogate.builtin import builtin_surrogate
 from surrogate.physics.simulate import Run, simulate
 from surrogate.physics.system import RPM, System
-from surrogate.train import SIGNIFICANT, TARGETS
 from surrogate.physics.waviness import Waviness
+from surrogate.train import SIGNIFICANT, TARGETS
 
 
 @pytest.mark.slow

@@ -14,13 +14,12 @@ from pathlib import Path
 import numpy as np
 
 from surrogate.cache import cache_root
-from surrogate.errors import InvalidInputError
 from surrogate.campaign import Grid, run_campaign
-from surrogate.physics.config import system_hash
+from surrogate.errors import InvalidInputError
 from surrogate.model import WavinessSurrogate
+from surrogate.physics.config import system_hash
 from surrogate.physics.system import RPM, System
 from surrogate.train import train, validation_table
-
 
 GRID_LEVELS = ((4, 500.0), (6, 250.0), (9, 125.0))
 """(amplitude points, speed step [rpm]) of the automatic build, coarsest first. The first level whose hold-out

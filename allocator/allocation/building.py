@@ -21,8 +21,8 @@ from surrogate.errors import SolverError
 from surrogate.physics.config import system_hash, system_to_document
 
 from ..spec import FORMAT, VERSION, Spec, SurrogateSource, plain
-from .problem import AllocationProblem
 from .combination import Kind
+from .problem import AllocationProblem
 from .solvers import SolveResult
 
 BINDING_SHARE = 0.10

@@ -10,7 +10,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-
 from .combination import Kind
 
 BAND_RTOL = 1e-9

@@ -40,11 +40,13 @@ import numpy as np
 
 from surrogate.errors import InvalidInputError, SolverError
 
-from ..errors import InfeasibleError
+from ..errors import CrossCheckWarning, InfeasibleError
+from .building import build_spec, uniform_equivalent
+from .catalog import chain_capability, load_catalog
 from .problem import AllocationProblem
-from ..errors import CrossCheckWarning
-from .solvers import (YIELD_CROSS_CHECK_TOLERANCE, cross_check_disagreement,
-                      log_yield_terms)
+from .solvers import (YIELD_CROSS_CHECK_TOLERANCE, SolveResult, cross_check_disagreement, log_yield_terms, solve,
+                      solve_clarabel, solve_ipopt)
+from .statistical import solve_statistical
 
 DEFAULT_CAPABILITY_FACTOR = 1.33
 
@@ -126,6 +128,22 @@ NO_ROUTE_SIGMA_SHARE = 0.1
 F = 1 - e^-50, so it takes no share of the yield (a smaller scale only stiffens IPOPT's problem)."""
 
 
+@dataclass(frozen=True)
+class RouteSelection:
+    """The route chosen by :func:`select_route`: its solve on the route's floors, the route, the floors [um] and
+    the spec's ``process`` block (``document``: every route tried, the uniform spec's best route, the yield)."""
+
+    result: SolveResult
+    route: object
+    floors: np.ndarray
+    document: dict
+
+    def __repr__(self) -> str:
+        d = self.document
+        return (f"RouteSelection({d['route']}: {d['cost_per_good_part']:.4f} per good {d.get('per', 'part')}, "
+                f"spec yield {100 * d['spec_yield']:.4f} %)")
+
+
 def parts_route(problem, per_part: dict[str, Route]) -> PartsRoute:
     """The composite route of a whole-bearing problem with ``per_part`` (part -> Route) on its rings."""
     q0 = 0.9973
@@ -141,8 +159,6 @@ def parts_route(problem, per_part: dict[str, Route]) -> PartsRoute:
 
 def catalog_routes(orders, catalog=None) -> tuple[list[Route], str]:
     """Every process and chain of a catalog as a :class:`Route` over ``orders``, and the catalog's label."""
-    from .catalog import chain_capability, load_catalog
-
     procs, chains = load_catalog(catalog)
     out = []
     for steps in [(p,) for p in procs] + list(chains):
@@ -183,8 +199,6 @@ def solve_route(problem: AllocationProblem, route: Route, floors: np.ndarray, wa
     """Maximise the route's spec yield above ``floors`` subject to the function, then widen within
     ``YIELD_LOSS`` of that yield, never below the yield of the uniform spec ``uniform_um`` when the route can make
     it. Returns a SolveResult."""
-    from .solvers import solve_clarabel, solve_ipopt
-
     made = getattr(route, "routed", np.ones(len(floors), dtype=bool))  # a whole bearing: the rings' orders
     with route_floors(problem, floors, fixed=~made):
         problem.check_feasible_at_floors(settings=settings)
@@ -203,21 +217,19 @@ def _solve_route_mode(problem: AllocationProblem, route: Route, floors, start, s
     solve_statistical`; without it the factors stayed 1, the mean square alone, far below the yield asked)."""
     if not problem.statistical:
         return solve_route(problem, route, floors, start, settings, uniform_um=uniform_um)
-    from .statistical import solve_statistical
-
     return solve_statistical(problem, lambda warm: solve_route(
         problem, route, floors, start if warm is None else warm, settings, uniform_um=uniform_um))
 
 
 def select_route(problem: AllocationProblem, process: str = "auto", catalog=None,
                  capability_factor: float = DEFAULT_CAPABILITY_FACTOR, settings=None,
-                 uniform_um: float | None = None) -> dict:
+                 uniform_um: float | None = None) -> RouteSelection:
     """Allocate for every route of the catalog (``process="auto"``) or one named route, and compare with the
     uniform spec made by the same catalog.
 
     Returns
     -------
-    dict : ``result`` (SolveResult of the chosen route), ``route`` (Route), ``floors`` [um] and the JSON block
+    RouteSelection : ``result`` (SolveResult of the chosen route), ``route`` (Route), ``floors`` [um] and the JSON block
     ``document`` (route, steps, route_cost, capability_factor, spec_yield, cost_per_good_part, governing_order,
     floors_um, uniform, routes).
 
@@ -249,8 +261,6 @@ def select_route(problem: AllocationProblem, process: str = "auto", catalog=None
                             key=lambda r: (r.cost, r.name))
     base = problem.lower.copy()
     if whole:  # the balls keep what the cost model gives them (their floors): the rings' yield must not take it
-        from .solvers import solve_ipopt
-
         balls = np.array([p == "ball" for p, _ in problem.columns])
         if balls.any():
             alone = solve_ipopt(problem, settings=settings).amplitudes_um[balls] * (1 - BALL_ROOM)  # off the limits
@@ -322,7 +332,7 @@ def select_route(problem: AllocationProblem, process: str = "auto", catalog=None
                             "floors_um": [float(floors[j]) for j in problem.part_columns("ball")]}
     if uniform and uniform.get("cost_per_good_part"):
         doc["saving_over_uniform"] = 1.0 - cpgp / uniform["cost_per_good_part"]
-    return {"result": res, "route": route, "floors": floors, "document": doc}
+    return RouteSelection(res, route, floors, doc)
 
 
 def route_spec(problem: AllocationProblem, settings, source, process: str, catalog=None,
@@ -330,17 +340,13 @@ def route_spec(problem: AllocationProblem, settings, source, process: str, catal
     """The spec of a process-aware allocation on a built problem: (Spec, SolveResult). The uniform cap is the
     problem's own (its settings' floors); ``cross_check`` re-solves the chosen route with Clarabel and records
     both yields (a failed cross-check warns with ``allocator.CrossCheckWarning``)."""
-    from .building import build_spec, uniform_equivalent
-
     if not isinstance(process, str) or not process.strip():
         raise InvalidInputError("process", process, "must be 'auto' or a route name of the catalog")
     if problem.statistical:  # quantile factors at the cost model's statistical spec, for the uniform cap
-        from .solvers import solve
-
         solve(problem, "ipopt", cross_check=False, settings=settings)
     u = uniform_equivalent(problem, settings)
     chosen = select_route(problem, process.strip(), catalog, capability_factor, settings, uniform_um=u)
-    result, route, floors = chosen["result"], chosen["route"], chosen["floors"]
+    result, route, floors = chosen.result, chosen.route, chosen.floors
     check = None
     if cross_check:
         try:
@@ -361,7 +367,7 @@ def route_spec(problem: AllocationProblem, settings, source, process: str, catal
         if disagreement is not None:
             warnings.warn(disagreement, CrossCheckWarning, stacklevel=3)
     with route_floors(problem, floors):  # the spec's floors are the route's
-        spec = build_spec(problem, result, check, settings, source, process=chosen["document"], uniform_um=u)
+        spec = build_spec(problem, result, check, settings, source, process=chosen.document, uniform_um=u)
     return spec, result
 
 

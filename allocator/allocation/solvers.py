@@ -22,9 +22,11 @@ import numpy as np
 
 from surrogate.errors import InvalidInputError, SolverError
 
+from ..background import beside, parallel_available, prepare, take
 from .combination import Kind
 from .problem import AllocationProblem
 from .responses import LinearResponse
+from .statistical import solve_statistical
 
 
 @dataclass(frozen=True)
@@ -423,8 +425,6 @@ def solve(problem: AllocationProblem, solver: str = "ipopt", cross_check: bool =
     """
     if solver not in SOLVERS:
         raise InvalidInputError("solver", solver, f"must be one of {', '.join(SOLVERS)}")
-    from ..background import beside, parallel_available, take
-
     parallel = solver == "ipopt" and cross_check and not problem.statistical and parallel_available()
     prepared = take(CROSS_CHECK) if parallel else None
     if not parallel:
@@ -477,8 +477,6 @@ def prepare_cross_check() -> None:
     """Fork the convex cross-check's process now, importing cvxpy (most of a cold job's start-up) while this process
     builds the problem; the next :func:`solve` with a cross-check beside IPOPT sends it the problem. The caller
     ends with :func:`allocator.background.release`."""
-    from ..background import prepare
-
     prepare(CROSS_CHECK, _import_convex)
 
 
@@ -497,8 +495,6 @@ def _convex_or_failure(problem: AllocationProblem, settings) -> tuple[SolveResul
 
 def _solve_statistical(problem: AllocationProblem, solver: str, cross_check: bool, settings):
     """The statistical mode: quantile factors calibrated by Monte Carlo, re-solved to a fixed point."""
-    from .statistical import solve_statistical
-
     if solver == "clarabel":
         once = lambda warm: solve_clarabel(problem, settings=settings)  # noqa: E731
     else:

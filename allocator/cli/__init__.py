@@ -15,8 +15,8 @@ import sys
 from surrogate.errors import InvalidInputError, SolverError, WavetolError
 
 from . import allocation, shopfloor, simulation
-from ._common import (EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_USAGE, Parser, in_flag_words,
-                      refuse_flags_without_effect, refuse_outputs_over_inputs)
+from ._common import (EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_USAGE, Parser, in_flag_words, refuse_flags_without_effect,
+                      refuse_outputs_over_inputs)
 
 __all__ = ["main", "build_parser"]
 

@@ -9,10 +9,8 @@ from pathlib import Path
 from surrogate.errors import InvalidInputError
 
 from . import parsing
-from ._common import (LIMIT_FLAGS, DIRECTORY_OUTPUTS, EXIT_FAILURE, add_spec_argument, build_progress, json_text, print_json, progress_bar, report,
-                      use_file_backend, write_text)
-
-
+from ._common import (DIRECTORY_OUTPUTS, EXIT_FAILURE, LIMIT_FLAGS, add_spec_argument, build_progress, json_text,
+                      print_json, progress_bar, report, use_file_backend, write_text)
 
 
 def add_limit_flags(p) -> None:
@@ -240,12 +238,12 @@ def cmd_allocate(args) -> int:
 
 
 def _allocate(args, figures) -> int:
+    from ..allocation.solvers import prepare_cross_check
     from ..config import load_case
     from ..job import allocate
-    from ..settings import AvoidBand, with_overrides
-    from ..allocation.solvers import prepare_cross_check
     from ..reports.drawing import drawing as draw
     from ..reports.text import spec_table
+    from ..settings import AvoidBand, with_overrides
 
     system, settings = load_case(args.config)
     changes = {"combination": args.combination, "yield_target": args.yield_target, **limit_overrides(args)}
@@ -413,18 +411,18 @@ def cmd_sweep(args) -> int:
         bar.close()
     out = Path(args.out)
     write_text(out / "sweep.csv", sweep_csv(result))
-    write_text(out / "sweep.json", json_text(result))
+    write_text(out / "sweep.json", json_text(result.to_document()))
     use_file_backend()
     files = write_sweep_plot(result, out)
     if args.json:
-        print_json(result)
+        print_json(result.to_document())
     else:
         if args.process:
             print(f"{args.param:>18} {'route (order-resolved)':<32} {'per good part':>13}   {'route (uniform)':<32} "
                   f"{'per good part':>13}")
         else:
             print(f"{args.param:>18} {'cost':>9} {'uniform':>9} {'ratio':>6} {'cap_um':>8}  forbidden / status")
-        for r in result["rows"]:
+        for r in result.rows:
             if r["status"] != "optimal":
                 print(f"{r['value']:>18.6g}   {r['status']}")
             elif args.process:

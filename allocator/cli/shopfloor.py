@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-
 from . import parsing
 from ._common import EXIT_FAILURE, add_spec_argument, build_progress, print_json, report, write_text
 
@@ -55,8 +54,8 @@ def add_parsers(sub):
 
 def cmd_check(args) -> int:
     from ..shopfloor.check import checker
-    from ..shopfloor.results import results_csv, summarise
     from ..shopfloor.profiles import collect, read_profile
+    from ..shopfloor.results import results_csv, summarise
     from ..spec import Spec
 
     spec = Spec.load(args.spec, trust_edited=args.trust_edited)
@@ -161,16 +160,16 @@ def cmd_processes(args) -> int:
     spec = Spec.load(args.spec, trust_edited=args.trust_edited)
     res = select_processes(spec, args.catalog, part=args.part)
     if args.json:
-        print_json(res)
+        print_json(res.to_document())
         return 0
     from ..settings import PART_WORDS
 
     print(f"{PART_WORDS[args.part]}:")
     print(f"{'route':<45} {'cost':>5} {'spec':>5} {'uniform':>7}  governing order (capability / allowed)")
-    for r in res["routes"]:
+    for r in res.routes:
         print(f"{r['route']:<45} {r['relative_cost']:>5.2f} {'yes' if r['meets_spec'] else 'no':>5} "
               f"{'yes' if r['meets_uniform'] else 'no':>7}  {r['governing_order']} ({r['governing_ratio']:.2f})")
-    c, cu = res["cheapest"], res["cheapest_for_uniform_spec"]
+    c, cu = res.cheapest, res.cheapest_for_uniform_spec
     print("")
     print(f"cheapest route meeting the order-resolved spec: {c['route']} (cost {c['relative_cost']:.2f})"
           if c else "no route in the catalog meets the spec")

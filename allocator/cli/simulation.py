@@ -191,8 +191,8 @@ def cmd_simulate(args) -> int:
 
 
 def cmd_campaign(args) -> int:
-    from surrogate.physics.system import RPM
     from surrogate.campaign import Grid, run_campaign
+    from surrogate.physics.system import RPM
 
     system = _config_system(args.config)
     orders = parsing.int_list("--orders", args.orders, lo=1, hi=500)
@@ -243,10 +243,10 @@ def cmd_train(args) -> int:
 
 
 def cmd_predict(args) -> int:
-    from surrogate.physics.system import RPM
     from surrogate.builtin import builtin_surrogate
-    from surrogate.physics.kinematics import frequencies
     from surrogate.model import WavinessSurrogate
+    from surrogate.physics.kinematics import frequencies
+    from surrogate.physics.system import RPM
 
     _check_ball_pattern(args, needed=not args.surrogate)
     if args.surrogate:

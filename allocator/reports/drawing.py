@@ -20,6 +20,7 @@ import numpy as np
 
 from surrogate.errors import InvalidInputError
 
+from ..allocation.surrogates import problem_for_spec
 from ..settings import PART_WORDS
 from ..spec import Spec
 
@@ -127,8 +128,6 @@ def drawing(spec: Spec, resolution_um: float = 0.001, max_loss: float = 0.25, pr
                                     "0: give a finer instrument resolution")
         per_part[part] = (tuple(bands), _round_down(t.roundness_tolerance_um, resolution_um))
     if problem is None:
-        from ..allocation.surrogates import problem_for_spec
-
         problem = problem_for_spec(spec, build=False)
     columns = problem.columns
 

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..background import beside, parallel_available
 from ..settings import PART_WORDS
 from ..spec import Spec
 
@@ -87,8 +88,6 @@ def write_figures(spec: Spec, directory: str | Path, formats=JOB_FORMATS) -> lis
     (:mod:`allocator.background`): drawing is most of a main job's time, and the files are independent
     (:func:`split_drawing`). The files come back in the order of the figures, then of ``formats``."""
     import matplotlib.figure  # noqa: F401 - imported once, before the fork: the child shares it
-
-    from ..background import beside, parallel_available
 
     formats = tuple(formats)
     if not formats or any(f not in FORMATS for f in formats):

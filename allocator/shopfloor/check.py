@@ -22,7 +22,6 @@ from surrogate.errors import InvalidInputError
 
 from ..spec import Spec, as_spec
 from .profiles import Profile, harmonic_coefficients
-
 from .results import MODES, PartResult, top_order, unresolved_orders
 from .spec_mode import SpecChecker
 

@@ -9,6 +9,7 @@ would demand.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +20,31 @@ from ..allocation.catalog import chain_capability, load_catalog
 from ..spec import Spec, as_spec
 
 
-def select_processes(spec: Spec, catalog: str | Path | None = None, part: str = "outer") -> dict:
+@dataclass(frozen=True)
+class ProcessSelection:
+    """Which processes and chains of a catalog hold one part's table of a spec (``wavetol processes``).
+
+    ``routes``: every route, cheapest meeting one first, each with its cost, whether it meets the spec and the
+    uniform equivalent, and its governing order (capability / allowed); ``cheapest``: the cheapest route that meets
+    the spec (None if none does); ``cheapest_for_uniform_spec``: the same against the uniform equivalent."""
+
+    part: str
+    routes: tuple[dict, ...]
+    cheapest: dict | None
+    cheapest_for_uniform_spec: dict | None
+    uniform_equivalent_um: float | None
+
+    def to_document(self) -> dict:
+        return {"part": self.part, "routes": list(self.routes), "cheapest": self.cheapest,
+                "cheapest_for_uniform_spec": self.cheapest_for_uniform_spec,
+                "uniform_equivalent_um": self.uniform_equivalent_um}
+
+    def __repr__(self) -> str:
+        best = self.cheapest["route"] if self.cheapest else "none"
+        return f"ProcessSelection({self.part}: {len(self.routes)} routes, cheapest meeting the spec: {best})"
+
+
+def select_processes(spec: Spec, catalog: str | Path | None = None, part: str = "outer") -> ProcessSelection:
     """Every process and chain of ``catalog`` (a TOML file; None: the built-in one) against one part's table of
     the spec (``part``: the outer race, or for a whole-bearing spec ``inner`` or ``ball``) and against the spec's
     uniform equivalent, cheapest first. Capabilities and allowed amplitudes in [um]. The built-in catalog holds
@@ -50,5 +75,4 @@ def select_processes(spec: Spec, catalog: str | Path | None = None, part: str = 
     rows.sort(key=lambda r: (not r["meets_spec"], r["relative_cost"], r["governing_ratio"]))
     cheapest = next((r for r in rows if r["meets_spec"]), None)
     cheapest_uniform = min((r for r in rows if r["meets_uniform"]), key=lambda r: r["relative_cost"], default=None)
-    return {"part": part, "routes": rows, "cheapest": cheapest, "cheapest_for_uniform_spec": cheapest_uniform,
-            "uniform_equivalent_um": u}
+    return ProcessSelection(part, tuple(rows), cheapest, cheapest_uniform, u)

@@ -10,13 +10,10 @@ import numpy as np
 
 from surrogate.errors import InvalidInputError
 
+from ..allocation.surrogates import problem_for_spec
 from ..spec import Spec
-from .profiles import (ALPHA, RESOLVE_VARIANCE, Profile, gaussian_transmission, harmonic_amplitudes,
-                       peak_to_valley)
-
-from .results import (SHOWN_SHARE, PartResult, plausible, reason_in_words, top_order,
-                      unresolved_orders)
-
+from .profiles import ALPHA, RESOLVE_VARIANCE, Profile, gaussian_transmission, harmonic_amplitudes, peak_to_valley
+from .results import SHOWN_SHARE, PartResult, plausible, reason_in_words, top_order, unresolved_orders
 
 FILTER_PASS = 0.9
 """A filter cut-off must pass every order of the spec at least at this fraction of its amplitude."""
@@ -66,8 +63,6 @@ class SpecChecker:
         self._evaluate = self._evaluator() if predict else None
 
     def _evaluator(self):
-        from ..allocation.surrogates import problem_for_spec
-
         problem = problem_for_spec(self.spec, build=False)
         ev = problem._evaluator_cached()
         limits = problem.physical_values(problem.upper_bounds())

@@ -43,8 +43,12 @@ import numpy as np
 
 from ..allocation.combination import Kind
 from ..allocation.problem import contact_weight
-from ..settings import PART_WORDS, part_possessive
+from ..allocation.statistical import calibrate
+from ..allocation.surrogates import problem_for_spec
+from ..settings import PART_WORDS, part_possessive, with_overrides
 from ..spec import Spec
+from ..verification.grid import verification_speeds
+from .function import _heights
 from .profiles import Profile, harmonic_coefficients
 from .results import PartResult, plausible, top_order, unresolved_orders
 from .spec_mode import SpecChecker
@@ -61,10 +65,6 @@ WORDS = {Kind.RADIAL: ("radial_rms", "radial vibration RMS [um]"),
 
 def dense_problem(spec: Spec):
     """The spec's whole-bearing problem on the verification's dense speeds (built once per checker)."""
-    from ..allocation.surrogates import problem_for_spec
-    from ..settings import with_overrides
-    from ..verification.grid import verification_speeds
-
     speeds = tuple(float(s) for s in verification_speeds(spec))
     return problem_for_spec(spec, settings=with_overrides(spec.settings, speeds_rpm=speeds), build=False)
 
@@ -72,8 +72,6 @@ def dense_problem(spec: Spec):
 def loss_of_approach_um(coefficients_um: np.ndarray, part: str) -> float:
     """The deepest loss of approach [um] a part's harmonics c_k (index k - 1; order 1 left out) make at one
     ball: a race's deepest valley; a ball's deepest valley of its diameter w(theta) + w(theta + pi)."""
-    from .function import _heights
-
     c = np.asarray(coefficients_um, dtype=complex).copy()
     if part == "ball":
         k = np.arange(1, len(c) + 1)
@@ -97,8 +95,6 @@ class WholeBearingFunctionChecker:
         allowed = {(p, o.order): o.max_amplitude_um for p, t in spec.parts.items() for o in t.orders}
         self._base = np.array([allowed[c] for c in problem.columns])
         if problem.statistical:  # a statistical spec: its quantile factors, at the allowed spectrum
-            from ..allocation.statistical import calibrate
-
             problem.kappa2 = calibrate(problem, self._base)
         self._values = problem.constraint_values()
         self._ubg = problem.upper_bounds()

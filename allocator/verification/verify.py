@@ -29,8 +29,8 @@ from surrogate.physics.system import RPM
 from surrogate.physics.waviness import Waviness
 
 from ..spec import Spec, as_spec
-from .result import Verification
 from .grid import MAX_SAMPLES, coupled_lines, exceedance, line_value, verification_speeds
+from .result import Verification
 from .whole import verify_whole_bearing
 
 ADVERSARIAL_STARTS = 24

@@ -7,10 +7,10 @@ import subprocess
 import numpy as np
 import pytest
 
-from allocator.shopfloor.spec_mode import SpecChecker
-
+from allocator.shopfloor.profiles import (Profile, gaussian_transmission, harmonic_amplitudes, peak_to_valley,
+                                          read_profile)
 from allocator.shopfloor.results import summarise
-from allocator.shopfloor.profiles import Profile, gaussian_transmission, harmonic_amplitudes, peak_to_valley, read_profile
+from allocator.shopfloor.spec_mode import SpecChecker
 from surrogate.errors import InvalidInputError
 
 WAVETOL = shutil.which("wavetol")
@@ -291,7 +291,6 @@ def test_csv_results_neutralise_formulas_from_file_names(default_allocation, tmp
     import io
 
     from allocator.shopfloor.check import check
-
     from allocator.shopfloor.results import results_csv
 
     spec, _ = default_allocation

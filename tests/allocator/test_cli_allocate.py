@@ -133,8 +133,8 @@ def test_debug_shows_the_traceback_of_an_internal_error_only(monkeypatch, capsys
 def test_a_surrogate_of_another_bearing_is_refused(tmp_path):
     cfg = tmp_path / "c.toml"
     cfg.write_text("[operation]\npreload_per_ball_n = 12.0\n")
-    from surrogate.builtin import BUILTIN_FILE
     import surrogate
+    from surrogate.builtin import BUILTIN_FILE
 
     builtin = os.path.join(os.path.dirname(surrogate.__file__), "data", BUILTIN_FILE)
     p = run("allocate", "--config", str(cfg), "--surrogate", builtin, "--out", str(tmp_path / "o"))
@@ -194,9 +194,9 @@ def test_bad_allocate_flags(tmp_path, args, needle):
 def test_the_figures_are_drawn_while_the_cross_check_runs(tmp_path, monkeypatch):
     """With the cross-check beside IPOPT, the figures come from the spec as IPOPT made it (no cross-check yet),
     and they are the final spec's figures; serially they are drawn from the final spec."""
-    from allocator.reports import plots
     from allocator.background import parallel_available
     from allocator.cli import main
+    from allocator.reports import plots
     from allocator.spec import Spec
 
     record = tmp_path / "seen.jsonl"  # the figures are drawn in another process: it writes what it saw here

@@ -5,8 +5,8 @@ import pytest
 
 from allocator.allocation.combination import BACKWARD, FORWARD, CombinationRule, Kind, line_of, whirl_of
 from allocator.allocation.problem import AllocationProblem
-from allocator.settings import Settings
 from allocator.allocation.solvers import convex_values
+from allocator.settings import Settings
 from surrogate.physics.system import System
 
 

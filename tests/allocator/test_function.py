@@ -10,13 +10,11 @@ import numpy as np
 import pytest
 
 from allocator.shopfloor.check import FunctionModeChecker, checker
-
-from allocator.shopfloor.spec_mode import SpecChecker
-
-from allocator.shopfloor.results import summarise
 from allocator.shopfloor.function import FunctionModel, intermodulation_coefficients, simulated_function, spec_digest
 from allocator.shopfloor.population import RAYLEIGH_Q9973, synthetic_parts
 from allocator.shopfloor.profiles import Profile, harmonic_coefficients
+from allocator.shopfloor.results import summarise
+from allocator.shopfloor.spec_mode import SpecChecker
 from surrogate.errors import InvalidInputError
 from surrogate.physics.assembly import Assembly
 from surrogate.physics.simulate import Run, simulate

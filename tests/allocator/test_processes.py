@@ -34,9 +34,9 @@ def test_a_chain_keeps_the_residual_of_what_it_receives():
 def test_routes_are_ranked_and_explained(default_allocation):
     spec, _ = default_allocation
     res = select_processes(spec)
-    routes = res["routes"]
+    routes = res.routes
     meeting = [r for r in routes if r["meets_spec"]]
-    assert meeting and res["cheapest"] == meeting[0]
+    assert meeting and res.cheapest == meeting[0]
     assert [r["relative_cost"] for r in meeting] == sorted(r["relative_cost"] for r in meeting)
     for r in routes:
         if not r["meets_spec"]:
@@ -51,7 +51,7 @@ def test_a_user_catalog(tmp_path, default_allocation):
     cat = tmp_path / "c.toml"
     cat.write_text('[[process]]\nname = "magic"\nrelative_cost = 9.0\nbands = [{upr = [1, 500], amplitude_um = 0.0001}]\n')
     res = select_processes(spec, cat)
-    assert res["cheapest"]["route"] == "magic"
+    assert res.cheapest["route"] == "magic"
     cat.write_text('[[process]]\nname = "bad"\nrelative_cost = 1.0\n')
     with pytest.raises(InvalidInputError, match="process\\[0\\]"):
         load_catalog(cat)

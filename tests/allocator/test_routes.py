@@ -9,13 +9,13 @@ import subprocess
 import numpy as np
 import pytest
 
+from allocator.allocation.building import uniform_equivalent
 from allocator.allocation.routes import Route, catalog_routes, select_route, solve_route
+from allocator.allocation.solvers import log_yield_terms
+from allocator.reports.text import spec_table
 from allocator.settings import with_overrides
 from allocator.shopfloor.processes import load_catalog
-from allocator.allocation.solvers import log_yield_terms
 from allocator.spec import Spec
-from allocator.allocation.building import uniform_equivalent
-from allocator.reports.text import spec_table
 from surrogate.errors import InvalidInputError
 
 WAVETOL = shutil.which("wavetol")
@@ -49,12 +49,12 @@ def test_default_case_route_and_floors(default_allocation):
     _, problem = default_allocation
     u = uniform_equivalent(problem)
     chosen = select_route(problem, "auto", uniform_um=u)
-    doc = chosen["document"]
+    doc = chosen.document
     assert doc["route"] == "superfinishing"  # honing's 1.33 x 0.006 um at orders 7 and 9 breaks the radial limit
     honing = next(r for r in doc["routes"] if r["route"] == "honing")
     assert not honing["feasible"] and "radial" in honing["reason"] and "limit 0.02 um" in honing["reason"]
-    a = chosen["result"].amplitudes_um
-    assert np.all(a >= chosen["floors"] * (1 - 1e-8))
+    a = chosen.result.amplitudes_um
+    assert np.all(a >= chosen.floors * (1 - 1e-8))
     assert doc["cost_per_good_part"] <= doc["uniform"]["cost_per_good_part"] * (1 + 1e-12)
     assert np.array_equal(problem.lower, default_allocation[1].lower)  # floors restored
 
@@ -99,8 +99,8 @@ def test_never_dearer_than_the_uniform_spec_on_random_catalogs(default_allocatio
         except InvalidInputError as exc:
             assert "no route can hold the function" in str(exc) and "nearest" in str(exc)
             continue
-        doc = chosen["document"]
-        assert np.all(chosen["result"].amplitudes_um >= chosen["floors"] * (1 - 1e-8))
+        doc = chosen.document
+        assert np.all(chosen.result.amplitudes_um >= chosen.floors * (1 - 1e-8))
         if doc["uniform"]["route"]:
             compared += 1
             assert doc["cost_per_good_part"] <= doc["uniform"]["cost_per_good_part"] * (1 + 1e-9), case
@@ -160,7 +160,7 @@ def test_sweep_in_process_terms(builtin):
     from allocator.sweeps import plot_sweep, sweep, sweep_csv
 
     res = sweep("radial_limit_um", [0.015, 0.03], surrogate=builtin, process="auto")
-    rows = res["rows"]
+    rows = res.rows
     assert [r["route"] for r in rows] == ["lapping", "honing"]  # a looser limit admits a cheaper process
     for r in rows:
         assert r["cost_per_good_part"] <= r["uniform_cost_per_good_part"] * (1 + 1e-9)
@@ -175,8 +175,8 @@ def test_a_statistical_route_allocation_calibrates_its_quantile_factors():
     import numpy as np
 
     import allocator
-    from allocator.settings import Settings, with_overrides
     from allocator.allocation.statistical import RTOL, calibrate
+    from allocator.settings import Settings, with_overrides
 
     a = allocator.allocate(settings=with_overrides(Settings(), combination="statistical"), process="auto",
                            cross_check=False)

@@ -6,12 +6,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from allocator.background import parallel_available
 from allocator.allocation.problem import AllocationProblem
-from allocator.errors import InfeasibleError
 from allocator.allocation.responses import LinearResponse
-from allocator.settings import Coupling, CostModel, Limits, Settings, with_overrides
 from allocator.allocation.solvers import solve, solve_clarabel, solve_ipopt
+from allocator.background import parallel_available
+from allocator.errors import InfeasibleError
+from allocator.settings import CostModel, Coupling, Limits, Settings, with_overrides
 from surrogate.errors import InvalidInputError, SolverError
 from surrogate.physics.system import System
 
@@ -106,8 +106,8 @@ def test_a_prepared_cross_check_gets_the_detached_problem_and_agrees(builtin):
     without its surrogate (pickled): the same cross-check as the process forked with the whole problem."""
     import pickle
 
-    from allocator.background import release, take
     from allocator.allocation.solvers import CROSS_CHECK, prepare_cross_check
+    from allocator.background import release, take
 
     problem = AllocationProblem(System(), builtin, Settings())
     detached = pickle.loads(pickle.dumps(problem.detached()))

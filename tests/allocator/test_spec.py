@@ -7,10 +7,10 @@ import json
 import numpy as np
 import pytest
 
+from allocator.allocation.building import uniform_equivalent
 from allocator.reports.plots import write_figures
 from allocator.reports.text import CSV_COLUMNS, spec_csv, write_spec
 from allocator.spec import Spec
-from allocator.allocation.building import uniform_equivalent
 
 KINDS = {"radial", "axial", "coupling", "roundness", "contact", "process", "radial_velocity", "axial_velocity"}
 

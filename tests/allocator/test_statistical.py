@@ -9,8 +9,8 @@ import pytest
 import allocator
 from allocator.allocation.problem import AllocationProblem
 from allocator.allocation.responses import LinearResponse
-from allocator.settings import Coupling, CostModel, Limits, Settings
 from allocator.allocation.statistical import calibrate
+from allocator.settings import CostModel, Coupling, Limits, Settings
 from surrogate.physics.system import System
 
 

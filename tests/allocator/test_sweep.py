@@ -18,7 +18,7 @@ WAVETOL = shutil.which("wavetol")
 
 def test_radial_limit_sweep_is_monotone_and_records_infeasible_points():
     res = sweep("radial_limit_um", [0.001, 0.01, 0.02, 0.04], System(), Settings())
-    rows = res["rows"]
+    rows = res.rows
     assert rows[0]["status"].startswith("infeasible") and "radial_limit_um" in rows[0]["status"]
     costs = [r["cost"] for r in rows[1:]]
     assert all(b <= a for a, b in zip(costs, costs[1:])), "a looser limit never costs more"
@@ -30,7 +30,7 @@ def test_radial_limit_sweep_is_monotone_and_records_infeasible_points():
 
 def test_avoided_frequency_sweep_moves_the_coupling():
     res = sweep("avoid_hz", [450.0, 700.0], System(), Settings())
-    a450, a700 = (r["amplitudes_um"] for r in res["rows"])
+    a450, a700 = (r["amplitudes_um"] for r in res.rows)
     # 450 Hz meets the l = 2 line at 4725 rpm (orders 15, 17), 700 Hz the l = 2 line above the range only
     assert a450[15] < a700[15]
 
@@ -61,19 +61,19 @@ def test_preload_sweep_builds_a_surrogate_per_system(tmp_path, monkeypatch):
                    "[coupling]\navoid = []\n")
     system, settings = load_case(cfg)
     res = sweep("preload_per_ball_n", [12.0, 16.0], system, settings)
-    assert [r["status"] for r in res["rows"]] == ["optimal", "optimal"]
+    assert [r["status"] for r in res.rows] == ["optimal", "optimal"]
     from surrogate.model import WavinessSurrogate
 
     cached = [WavinessSurrogate.load(p) for p in (tmp_path / "cache" / "surrogates").glob("*/surrogate.json.gz")]
     assert len({m.system_hash_ for m in cached}) == 2  # one system each (a grid refined for it adds files)
     # a stiffer preload moves the radial resonance up, towards the speed range: orders 7 and 9 get tighter
-    a12, a16 = (r["amplitudes_um"] for r in res["rows"])
+    a12, a16 = (r["amplitudes_um"] for r in res.rows)
     assert a16[9] < a12[9]
 
 
 def test_a_wider_speed_range_never_costs_less():
     """Every speed a narrower range checks stays checked in a wider one (same grid step, band edges exact)."""
     res = sweep("speed_max_rpm", [5500.0, 6000.0, 6500.0, 7000.0], System(), Settings())
-    costs = [r["cost"] for r in res["rows"]]
-    assert all(r["status"] == "optimal" for r in res["rows"])
+    costs = [r["cost"] for r in res.rows]
+    assert all(r["status"] == "optimal" for r in res.rows)
     assert all(b >= a * (1 - 1e-9) for a, b in zip(costs, costs[1:])), costs

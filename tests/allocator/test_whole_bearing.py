@@ -6,15 +6,15 @@ import math
 import numpy as np
 import pytest
 
+from allocator.allocation.building import build_spec
 from allocator.allocation.combination import BACKWARD, FORWARD, CombinationRule, Kind, Term
+from allocator.allocation.problem import AllocationProblem, contact_weight
+from allocator.allocation.responses import builtin_part_surrogates
+from allocator.allocation.solvers import convex_values, solve
 from allocator.reports.drawing import drawing
 from allocator.reports.text import spec_csv, spec_table
 from allocator.settings import Settings, with_overrides
-from allocator.allocation.solvers import convex_values, solve
 from allocator.spec import Spec
-from allocator.allocation.building import build_spec
-from allocator.allocation.problem import AllocationProblem, contact_weight
-from allocator.allocation.responses import builtin_part_surrogates
 from surrogate.errors import InvalidInputError
 from surrogate.physics.system import System
 
@@ -500,8 +500,8 @@ def test_processes_are_selected_per_part_of_a_whole_bearing_spec(whole, tmp_path
     for part in ("outer", "inner"):
         res = select_processes(spec, part=part)
         table = spec.part(part)
-        assert res["part"] == part and res["routes"]
-        for r in res["routes"]:
+        assert res.part == part and res.routes
+        for r in res.routes:
             cap = chain_capability(procs, r["steps"], table.order_numbers)
             assert r["meets_spec"] == bool(np.all(cap <= table.amplitudes_um))
     with pytest.raises(InvalidInputError, match="part = 'ball'.*catalog of their own"):
@@ -741,10 +741,10 @@ def test_a_what_if_sweep_follows_the_whole_bearing():
 
     settings = with_overrides(Settings(), parts=PARTS, order_max=12, speed_range_rpm=(4900.0, 5100.0))
     out = sweep("axial_limit_um", [0.001, 0.002], settings=settings)
-    costs = [r["cost"] for r in out["rows"]]
-    assert all(r["status"] == "optimal" for r in out["rows"]) and costs[1] < costs[0]
+    costs = [r["cost"] for r in out.rows]
+    assert all(r["status"] == "optimal" for r in out.rows) and costs[1] < costs[0]
     one = sweep("axial_limit_um", [0.001], settings=with_overrides(settings, parts=("outer",)))
-    assert one["rows"][0]["cost"] < costs[0]  # the outer race alone costs less than the whole bearing
+    assert one.rows[0]["cost"] < costs[0]  # the outer race alone costs less than the whole bearing
 
 
 @pytest.mark.slow  # five real surrogate builds, 20 s: `pytest -m slow` (the outer race's build stays in the default suite)

@@ -4,15 +4,15 @@
 import numpy as np
 import pytest
 
+from allocator.allocation.building import build_spec
+from allocator.allocation.problem import AllocationProblem
+from allocator.allocation.responses import builtin_part_surrogates
+from allocator.allocation.solvers import solve
 from allocator.settings import Settings, with_overrides
 from allocator.shopfloor.check import checker
 from allocator.shopfloor.profiles import Profile
 from allocator.shopfloor.whole_function import loss_of_approach_um
-from allocator.allocation.solvers import solve
 from allocator.spec import Spec
-from allocator.allocation.building import build_spec
-from allocator.allocation.problem import AllocationProblem
-from allocator.allocation.responses import builtin_part_surrogates
 from surrogate.physics.system import System
 
 PARTS = ("outer", "inner", "ball")

@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
+from surrogate.errors import InvalidInputError
 from surrogate.physics.assembly import Assembly, contact_forces, static_equilibrium, stiffness_matrix
 from surrogate.physics.contact import contact_stiffness
-from surrogate.errors import InvalidInputError
 from surrogate.physics.system import Operation, System
 
 

@@ -5,12 +5,10 @@ import numpy as np
 import pytest
 
 from surrogate.builtin import builtin_surrogate
-from surrogate.physics.waviness import BALL_PATTERNS
 from surrogate.physics.simulate import Run, simulate
 from surrogate.physics.system import RPM
+from surrogate.physics.waviness import BALL_PATTERNS, Waviness
 from surrogate.train import NOT_EXCITED, SIGNIFICANT, TARGETS
-from surrogate.physics.waviness import Waviness
-
 
 SEVERE = {("outer", None): [(9, 0.05, 3600.0), (8, 0.1, 1500.0), (17, 0.2, 4321.0), (24, 0.03, 6500.0)],
           ("inner", None): [(7, 0.05, 4210.0), (8, 0.1, 1500.0), (9, 0.05, 2930.0), (17, 0.2, 4321.0)],

@@ -10,8 +10,7 @@ import time
 import pytest
 
 import surrogate.campaign as campaign_mod
-from surrogate.campaign import (FAILURES, MANIFEST, RUN_COLUMNS, RUNS, Grid, load_campaign, read_rows,
-                                run_campaign)
+from surrogate.campaign import FAILURES, MANIFEST, RUN_COLUMNS, RUNS, Grid, load_campaign, read_rows, run_campaign
 from surrogate.errors import InvalidInputError
 from surrogate.physics.system import RPM, Operation, System
 

@@ -5,9 +5,8 @@ import tomllib
 import pytest
 import tomli_w
 
-from surrogate.physics.config import (default_document, load_config, system_from_document,
-                              system_hash)
 from surrogate.errors import InvalidInputError
+from surrogate.physics.config import default_document, load_config, system_from_document, system_hash
 from surrogate.physics.system import DEG, MM, RPM, Operation, System
 
 CONTRACT = {

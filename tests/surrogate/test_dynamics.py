@@ -1,17 +1,16 @@
 """Properties of the simulator: analytic small-amplitude forces and responses, linearity, zero waviness,
 step and settle-time independence, agreement of the two steady-state methods, resonance, loss of contact."""
 
-from dataclasses import replace
-
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
+from surrogate.errors import InvalidInputError
 from surrogate.physics.assembly import Assembly, contact_forces, static_equilibrium
 from surrogate.physics.contact import contact_stiffness
 from surrogate.physics.dynamics import DISCRETISATION_RTOL, Batch, excitation
-from surrogate.errors import InvalidInputError
 from surrogate.physics.kinematics import frequencies
 from surrogate.physics.simulate import Options, Run, grid_runs, simulate
 from surrogate.physics.system import RPM, Operation, System
