@@ -18,7 +18,7 @@ from .allocation.routes import route_spec, validate_factor
 from .allocation.solvers import SOLVERS, SolveResult, cross_check_disagreement, solve
 from .allocation.surrogates import problem_of, resolve_part_surrogates, resolve_surrogate
 from .errors import CrossCheckWarning
-from .reports.plots import JOB_FORMATS, plot_amplitudes, plot_budget, plot_campbell, write_figures
+from .reports import plots as figures
 from .reports.text import write_spec
 from .settings import Settings
 from .spec import Spec
@@ -42,15 +42,15 @@ class Allocation:
     def plot_amplitudes(self, ax=None, part: str = "outer"):
         """Allowed amplitude per order of one part (see :func:`allocator.reports.plots.plot_amplitudes`); returns the
         Axes."""
-        return plot_amplitudes(self.spec, ax=ax, part=part)
+        return figures.plot_amplitudes(self.spec, ax=ax, part=part)
 
     def plot_campbell(self, ax=None):
         """Campbell diagram of the ball-pass lines and coupled bands; returns the Axes."""
-        return plot_campbell(self.spec, ax=ax)
+        return figures.plot_campbell(self.spec, ax=ax)
 
     def plot_budget(self, ax=None):
         """Share of every requirement used, and predicted vibration against speed; returns the Axes pair."""
-        return plot_budget(self.spec, ax=ax)
+        return figures.plot_budget(self.spec, ax=ax)
 
     def write(self, directory: str | Path, plots: bool = True, formats=None) -> list[Path]:
         """Write ``spec.json``, ``spec.csv`` and (with ``plots``) the figures (three, and one more per further part
@@ -58,7 +58,7 @@ class Allocation:
         :func:`allocator.reports.plots.write_figures`)."""
         files = write_spec(self.spec, directory)
         if plots:
-            files += write_figures(self.spec, directory, formats or JOB_FORMATS)
+            files += figures.write_figures(self.spec, directory, formats or figures.JOB_FORMATS)
         return files
 
 

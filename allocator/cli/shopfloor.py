@@ -173,7 +173,7 @@ def cmd_processes(args) -> int:
     print("")
     print(f"cheapest route meeting the order-resolved spec: {c['route']} (cost {c['relative_cost']:.2f})"
           if c else "no route in the catalog meets the spec")
-    print(f"cheapest route meeting the conventional uniform spec ({res['uniform_equivalent_um']:.4f} um per order): "
+    print(f"cheapest route meeting the conventional uniform spec ({res.uniform_equivalent_um:.4f} um per order): "
           f"{cu['route']} (cost {cu['relative_cost']:.2f})" if cu else
-          f"no route in the catalog meets the conventional uniform spec ({res['uniform_equivalent_um']:.4f} um)")
+          f"no route in the catalog meets the conventional uniform spec ({res.uniform_equivalent_um:.4f} um)")
     return 0

@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 from allocator.allocation.building import uniform_equivalent
+from allocator.allocation.catalog import load_catalog
 from allocator.allocation.routes import Route, catalog_routes, select_route, solve_route
 from allocator.allocation.solvers import log_yield_terms
 from allocator.reports.text import spec_table
 from allocator.settings import with_overrides
-from allocator.shopfloor.processes import load_catalog
 from allocator.spec import Spec
 from surrogate.errors import InvalidInputError
 
