@@ -56,7 +56,7 @@ def nlpsol_build(symbol) -> tuple[float, float, int]:
     t_build = time.perf_counter() - t0
     x0 = problem.lower ** 0.75 * problem.upper ** 0.25  # the cold start solve_ipopt takes
     t0 = time.perf_counter()
-    solver(x0=x0, lbx=problem.lower, ubx=problem.upper, ubg=problem.upper_bounds(), p=problem.kappa2)
+    solver(x0=x0, lbx=problem.lower, ubx=problem.upper, ubg=problem.upper_bounds(), p=problem.unit_factors())
     t_solve = time.perf_counter() - t0
     return t_build, t_solve, solver.stats()["iter_count"]
 

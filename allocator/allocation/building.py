@@ -23,7 +23,7 @@ from surrogate.physics.config import system_hash, system_to_document
 from ..spec import FORMAT, VERSION, Spec, SurrogateSource, plain
 from .combination import Kind
 from .problem import AllocationProblem
-from .solvers import SolveResult
+from .solvers import SolveResult, evaluator_of
 
 BINDING_SHARE = 0.10
 
@@ -50,14 +50,16 @@ def binding_of(problem: AllocationProblem, result: SolveResult, dg: np.ndarray):
     return kinds_out, worst_out
 
 
-def uniform_equivalent(problem: AllocationProblem, settings=None, iterations: int = 60) -> float | None:
-    """Largest u with every order at u meeting every requirement (bisection; None if even the floors fail)."""
+def uniform_equivalent(problem: AllocationProblem, settings=None, iterations: int = 60,
+                       kappa2=None) -> float | None:
+    """Largest u with every order at u meeting every requirement (bisection; None if even the floors fail);
+    ``kappa2``: the statistical mode's factors (default 1)."""
     values = problem.constraint_values()
     ubg = problem.upper_bounds(settings)
     n = len(problem.orders)
 
     def ok(u):
-        return bool(np.all(values(np.full(n, u)) <= ubg * (1 + 1e-12)))
+        return bool(np.all(values(np.full(n, u), kappa2) <= ubg * (1 + 1e-12)))
 
     lo = float(problem.lower.max())
     hi = float(problem.upper.min())
@@ -73,22 +75,24 @@ def uniform_equivalent(problem: AllocationProblem, settings=None, iterations: in
 
 def build_spec(problem: AllocationProblem, result: SolveResult, cross_check: dict | None, settings=None,
                source: "SurrogateSource | None" = None, process: dict | None = None,
-               uniform_um: float | None = None) -> "Spec":
+               uniform_um: float | None = None, lower=None) -> "Spec":
     """The :class:`Spec` of a solved problem (``source``: where its surrogate came from; built-in by default;
-    ``process``: the route block of a process-aware allocation)."""
+    ``process``: the route block of a process-aware allocation; ``lower``: the floors it was solved on, default
+    the problem's). Every requirement is evaluated with the statistical factors the solve used
+    (``result.kappa2``)."""
     settings = settings or problem.settings
-    ev = problem._evaluator_cached()
+    ev = evaluator_of(problem)
     a = result.amplitudes_um
-    g, cost, dg = (np.array(x) for x in ev(a))
+    g, cost, dg = (np.array(x) for x in ev(a, result.kappa2))
     g = g.ravel()
     ubg = problem.upper_bounds(settings)
     phys = problem.physical_values(g)
     limits_phys = problem.physical_values(ubg)
     binding, worst_of = binding_of(problem, result, np.asarray(dg))
     lim = settings.limits
-    u = uniform_um if uniform_um is not None else uniform_equivalent(problem, settings)
+    u = uniform_um if uniform_um is not None else uniform_equivalent(problem, settings, kappa2=result.kappa2)
     n = len(problem.orders)
-    roundness_only = roundness_only_um(problem, settings)
+    roundness_only = roundness_only_um(problem, settings, lower)
     s_lo, s_hi = lim.speed_range_rpm
     tables = {p: {"orders": [], "forbidden_orders": []} for p in problem.parts}
     cost_model = settings.cost
@@ -162,7 +166,7 @@ def build_spec(problem: AllocationProblem, result: SolveResult, cross_check: dic
     })
 
 
-def roundness_only_um(problem: AllocationProblem, settings=None) -> np.ndarray:
+def roundness_only_um(problem: AllocationProblem, settings=None, lower=None) -> np.ndarray:
     """What roundness and contact alone would allow each amplitude [um] (FGC2's reference): the cost model's
     optimum under the plain requirements only (every vibration and coupling limit dropped), by IPOPT."""
     import casadi as ca
@@ -176,7 +180,8 @@ def roundness_only_um(problem: AllocationProblem, settings=None) -> np.ndarray:
                                                          "ipopt.sb": "yes", "ipopt.tol": 1e-12,
                                                          "ipopt.bound_relax_factor": 0.0})
     ubg = problem.upper_bounds(settings)[plain]
-    sol = solver(x0=problem.lower, lbx=problem.lower, ubx=problem.upper, lbg=-np.inf, ubg=ubg)
+    lower = problem.lower if lower is None else lower
+    sol = solver(x0=lower, lbx=lower, ubx=problem.upper, lbg=-np.inf, ubg=ubg)
     if not solver.stats().get("success", False):
         raise SolverError(f"IPOPT (roundness-only reference) failed: {solver.stats().get('return_status')}; "
                           "no spec written")

@@ -11,16 +11,20 @@ from .combination import Kind
 from .constraints import Constraint
 
 
-def check_feasible_at_floors(problem, response=None, settings: Settings | None = None) -> None:
-    """Raise :class:`InfeasibleError` when even parts at the process floors break a requirement."""
-    bad_bounds = np.flatnonzero(problem.lower > problem.upper)
+def check_feasible_at_floors(problem, response=None, settings: Settings | None = None, lower=None, upper=None,
+                             kappa2=None) -> None:
+    """Raise :class:`InfeasibleError` when even parts at the floors ``lower`` (default the problem's; ``upper``
+    likewise) break a requirement, with the statistical factors ``kappa2`` (default 1)."""
+    lower = problem.lower if lower is None else lower
+    upper = problem.upper if upper is None else upper
+    bad_bounds = np.flatnonzero(lower > upper)
     if bad_bounds.size:
         j = int(bad_bounds[0])
         k = problem.orders[j]
-        raise InfeasibleError(f"process.floor (order {k})", problem.lower[j],
-                              f"exceeds {problem.upper[j]:.3g} um, the largest amplitude at which no ball loses "
+        raise InfeasibleError(f"process.floor (order {k})", lower[j],
+                              f"exceeds {upper[j]:.3g} um, the largest amplitude at which no ball loses "
                               "contact somewhere in the speed range")
-    g = problem.constraint_values(response)(problem.lower)
+    g = problem.constraint_values(response)(lower, kappa2)
     ubg = problem.upper_bounds(settings)
     worst = int(np.argmax(g / ubg))
     if g[worst] > ubg[worst] * (1.0 + 1e-9):

@@ -66,8 +66,7 @@ def check_covers(surrogate: WavinessSurrogate, limits, ball_count: int, name: st
                                 f"must lie inside the {name}'s trained speeds {s_lo:g}-{s_hi:g} rpm")
 
 
-_ATTACHED = ("surrogates", "_nonlinear", "_symbolic", "_nlpsol", "_evaluators", "_constraint_values",
-             "_nlp_jacobian", "_at_top")
+_ATTACHED = ("surrogates", "_nonlinear", "_symbolic", "_constraint_values", "_at_top")
 """What :meth:`AllocationProblem.detached` leaves behind: the surrogates and everything CasADi built from them."""
 
 EXACT_HESSIAN_MAX_TERMS = 64
@@ -156,8 +155,6 @@ class AllocationProblem:
         bound = self.contact_limit_um(lim)
         self.constraints += [c for key, c in races if self.intermodulation.can_bind(key, c, bound)]
         self.statistical = lim.combination == "statistical"
-        self.kappa2 = np.ones(len(self.constraints))
-        """Statistical mode: per constraint, the calibrated p-quantile of value^2 over its mean square."""
         self.hessian = "exact" if len(self.terms) <= EXACT_HESSIAN_MAX_TERMS else "limited-memory"
         self.yield_tol = 1e-10 if self.hessian == "exact" else 1e-8
 
@@ -515,11 +512,16 @@ class AllocationProblem:
         value = float(np.dot(v, v)) / c.limit ** 2
         return kappa2[i_c] * value if self.statistical else value
 
+    def unit_factors(self) -> np.ndarray:
+        """The statistical factors kappa^2 = 1 for every constraint: the mean square itself (and, in the
+        worst-case mode, what every evaluation uses)."""
+        return np.ones(len(self.constraints))
+
     def linear_constraint_values(self, a: np.ndarray, response=None, kappa2=None) -> np.ndarray:
         """Normalised g(A) in plain numpy with linear responses (the rule evaluated without CasADi or cvxpy);
-        ``kappa2``: the statistical factors to use (default the problem's own)."""
+        ``kappa2``: the statistical mode's calibrated factors, one per constraint (default 1: uncalibrated)."""
         response = response or self.linear
-        kappa2 = self.kappa2 if kappa2 is None else kappa2
+        kappa2 = self.unit_factors() if kappa2 is None else kappa2
         a = np.asarray(a, dtype=float)
         eq = np.array(list(self.equivalent_amplitudes(a).values())) if self.pairs else None
 
@@ -565,37 +567,19 @@ class AllocationProblem:
             cache[key] = (a, g, self.cost_expression(a), kappa2, response)
         return cache[key][:4]
 
-    def _evaluator_cached(self, response=None):
-        cache = self.__dict__.setdefault("_evaluators", {})
-        key = self.response_key(response)
-        if key not in cache:
-            cache[key] = self.evaluator(response)
-        return cache[key]
-
     def evaluator(self, response=None):
-        """A -> (normalised g, cost, dg/dA) for reporting and diagnosis (CasADi, evaluated with the problem's
-        current statistical factors ``kappa2``). Once IPOPT's problem is built its constraint Jacobian is reused
-        (:func:`allocator.allocation.solvers.ipopt_solver` leaves it here: differentiating the graph once more costs
-        as much as building it)."""
+        """(A, kappa2=None) -> (normalised g, cost, dg/dA) for reporting and diagnosis (CasADi; ``kappa2`` the
+        statistical factors of the solve, default 1). :func:`allocator.allocation.solvers.evaluator_of` keeps one
+        per problem and reuses the Jacobian IPOPT built."""
         import casadi as ca
 
         a, g, f, kappa2 = self.symbolic(response)
-        key = self.response_key(response)
-        jacobian = self.__dict__.get("_nlp_jacobian", {}).get(key)
-        if jacobian is not None:
-            cost = ca.Function("cost", [a], [f])
-
-            def evaluate(amplitudes):
-                values, dg = jacobian(amplitudes, self.kappa2)
-                return values, cost(amplitudes), dg
-
-            return evaluate
         fun = ca.Function("evaluate", [a, kappa2], [g, f, ca.jacobian(g, a)], ["a", "kappa2"], ["g", "cost", "dg"])
-        return lambda amplitudes: fun(amplitudes, self.kappa2)
+        return lambda amplitudes, factors=None: fun(amplitudes, self.unit_factors() if factors is None else factors)
 
     def constraint_values(self, response=None):
-        """A -> the normalised constraints g (a numpy vector; no derivatives): what a feasibility check or a
-        bisection asks, at a fraction of the evaluator's cost."""
+        """(A, kappa2=None) -> the normalised constraints g (a numpy vector; no derivatives): what a feasibility
+        check or a bisection asks, at a fraction of the evaluator's cost."""
         import casadi as ca
 
         cache = self.__dict__.setdefault("_constraint_values", {})
@@ -603,14 +587,17 @@ class AllocationProblem:
         if key not in cache:
             a, g, _, kappa2 = self.symbolic(response)
             fun = ca.Function("constraints", [a, kappa2], [g])
-            cache[key] = lambda amplitudes: np.array(fun(amplitudes, self.kappa2)).ravel()
+            cache[key] = lambda amplitudes, factors=None: np.array(
+                fun(amplitudes, self.unit_factors() if factors is None else factors)).ravel()
         return cache[key]
 
     # ---------------------------------------------------------------- diagnosis
-    def check_feasible_at_floors(self, response=None, settings: Settings | None = None) -> None:
-        """Raise :class:`InfeasibleError` when even parts at the process floors break a requirement (naming the
-        requirement, its key and the numbers: :func:`allocator.allocation.diagnosis.check_feasible_at_floors`)."""
-        check_feasible_at_floors(self, response, settings)
+    def check_feasible_at_floors(self, response=None, settings: Settings | None = None, lower=None, upper=None,
+                                 kappa2=None) -> None:
+        """Raise :class:`InfeasibleError` when even parts at the process floors (``lower``, default the problem's)
+        break a requirement, naming the requirement, its key and the numbers
+        (:func:`allocator.allocation.diagnosis.check_feasible_at_floors`)."""
+        check_feasible_at_floors(self, response, settings, lower, upper, kappa2)
 
     def physical(self, c: Constraint, g: float) -> float:
         """Undo the normalisation: the constraint's value in its own unit."""

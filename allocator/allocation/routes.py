@@ -33,7 +33,6 @@ import itertools
 import math
 import time
 import warnings
-from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -180,35 +179,29 @@ YIELD_LOSS = 1e-6
 """Yield the second stage may give up to widen the spec (1 part per million: cost per good part moves by 1e-6)."""
 
 
-@contextmanager
-def route_floors(problem: AllocationProblem, floors: np.ndarray, fixed=None):
-    """The problem with a route's floors as its lower bounds (and as the upper bounds of the ``fixed`` columns:
-    a whole bearing's balls, which no route makes), restored afterwards."""
-    saved, saved_upper = problem.lower, problem.upper
-    problem.lower = floors
-    if fixed is not None and np.any(fixed):
-        problem.upper = np.where(fixed, floors, saved_upper)
-    try:
-        yield problem
-    finally:
-        problem.lower, problem.upper = saved, saved_upper
+def route_bounds(problem: AllocationProblem, floors: np.ndarray, fixed=None) -> tuple[np.ndarray, np.ndarray]:
+    """(lower, upper) [um] of a route: its floors, and as upper bounds the problem's, or the floors themselves for
+    the ``fixed`` columns (a whole bearing's balls, which no route makes)."""
+    upper = problem.upper if fixed is None or not np.any(fixed) else np.where(fixed, floors, problem.upper)
+    return np.asarray(floors, dtype=float), upper
 
 
 def solve_route(problem: AllocationProblem, route: Route, floors: np.ndarray, warm_start=None, settings=None,
-                solver: str = "ipopt", uniform_um: float | None = None):
+                solver: str = "ipopt", uniform_um: float | None = None, kappa2=None):
     """Maximise the route's spec yield above ``floors`` subject to the function, then widen within
     ``YIELD_LOSS`` of that yield, never below the yield of the uniform spec ``uniform_um`` when the route can make
-    it. Returns a SolveResult."""
+    it (``kappa2``: the statistical mode's factors). Returns a SolveResult; the problem is not changed."""
     made = getattr(route, "routed", np.ones(len(floors), dtype=bool))  # a whole bearing: the rings' orders
-    with route_floors(problem, floors, fixed=~made):
-        problem.check_feasible_at_floors(settings=settings)
-        if solver == "clarabel":
-            return solve_clarabel(problem, settings=settings, yield_sigma=route.sigma_um)
-        ref = None
-        if uniform_um and np.all(floors[made] <= uniform_um * (1 + 1e-12)):
-            ref = -math.log(route.spec_yield(np.full(len(floors), uniform_um)))
-        return solve_ipopt(problem, warm_start=warm_start, settings=settings, yield_sigma=route.sigma_um,
-                           yield_loss=YIELD_LOSS, yield_reference=ref)
+    lower, upper = route_bounds(problem, floors, fixed=~made)
+    problem.check_feasible_at_floors(settings=settings, lower=lower, upper=upper, kappa2=kappa2)
+    if solver == "clarabel":
+        return solve_clarabel(problem, settings=settings, yield_sigma=route.sigma_um, lower=lower, upper=upper,
+                              kappa2=kappa2)
+    ref = None
+    if uniform_um and np.all(floors[made] <= uniform_um * (1 + 1e-12)):
+        ref = -math.log(route.spec_yield(np.full(len(floors), uniform_um)))
+    return solve_ipopt(problem, warm_start=warm_start, settings=settings, yield_sigma=route.sigma_um,
+                       yield_loss=YIELD_LOSS, yield_reference=ref, lower=lower, upper=upper, kappa2=kappa2)
 
 
 def _solve_route_mode(problem: AllocationProblem, route: Route, floors, start, settings, uniform_um):
@@ -217,8 +210,8 @@ def _solve_route_mode(problem: AllocationProblem, route: Route, floors, start, s
     solve_statistical`; without it the factors stayed 1, the mean square alone, far below the yield asked)."""
     if not problem.statistical:
         return solve_route(problem, route, floors, start, settings, uniform_um=uniform_um)
-    return solve_statistical(problem, lambda warm: solve_route(
-        problem, route, floors, start if warm is None else warm, settings, uniform_um=uniform_um))
+    return solve_statistical(problem, lambda warm, kappa2: solve_route(
+        problem, route, floors, start if warm is None else warm, settings, uniform_um=uniform_um, kappa2=kappa2))
 
 
 def select_route(problem: AllocationProblem, process: str = "auto", catalog=None,
@@ -296,7 +289,7 @@ def select_route(problem: AllocationProblem, process: str = "auto", catalog=None
         per_good = route.cost_per_good_bearing(res.amplitudes_um) if whole else route.cost / y
         rows.append({"route": route.name, "feasible": True, "reason": None, "route_cost": route.cost,
                      "cost_per_good_part": per_good, "spec_yield": y})
-        solved.append((per_good, route.name, route, floors, res, problem.kappa2.copy()))
+        solved.append((per_good, route.name, route, floors, res))
     seconds = time.perf_counter() - t0
     if not solved:
         if len(rows) == 1:
@@ -306,8 +299,7 @@ def select_route(problem: AllocationProblem, process: str = "auto", catalog=None
         raise InfeasibleError("process", process, f"no route can hold the function with capability factor "
                               f"{factor:g}; nearest: " + "; ".join(f"{r['route']}: {reason_numbers(r['reason'])}"
                                                                    for r in near))
-    cpgp, _, route, floors, res, kappa2 = min(solved, key=lambda s: (s[0], s[1]))
-    problem.kappa2 = kappa2  # the statistical mode: the chosen route's quantile factors
+    cpgp, _, route, floors, res = min(solved, key=lambda s: (s[0], s[1]))  # (res.kappa2: its route's factors)
     p = route.pass_probability(res.amplitudes_um)
     uniform = (uniform_comparison_parts(problem, routes, factor, base, uniform_um) if whole
                else uniform_comparison(routes, factor, base, uniform_um))
@@ -342,15 +334,16 @@ def route_spec(problem: AllocationProblem, settings, source, process: str, catal
     both yields (a failed cross-check warns with ``allocator.CrossCheckWarning``)."""
     if not isinstance(process, str) or not process.strip():
         raise InvalidInputError("process", process, "must be 'auto' or a route name of the catalog")
+    kappa2 = None
     if problem.statistical:  # quantile factors at the cost model's statistical spec, for the uniform cap
-        solve(problem, "ipopt", cross_check=False, settings=settings)
-    u = uniform_equivalent(problem, settings)
+        kappa2 = solve(problem, "ipopt", cross_check=False, settings=settings)[0].kappa2
+    u = uniform_equivalent(problem, settings, kappa2=kappa2)
     chosen = select_route(problem, process.strip(), catalog, capability_factor, settings, uniform_um=u)
     result, route, floors = chosen.result, chosen.route, chosen.floors
     check = None
     if cross_check:
         try:
-            convex = solve_route(problem, route, floors, settings=settings, solver="clarabel")
+            convex = solve_route(problem, route, floors, settings=settings, solver="clarabel", kappa2=result.kappa2)
             y_c, y_i = route.spec_yield(convex.amplitudes_um), route.spec_yield(result.amplitudes_um)
             check = {"solver": "clarabel", "status": convex.status, "seconds": convex.seconds,
                      "spec_yield": y_c, "ipopt_spec_yield": y_i,
@@ -366,8 +359,8 @@ def route_spec(problem: AllocationProblem, settings, source, process: str, catal
         disagreement = cross_check_disagreement(check)
         if disagreement is not None:
             warnings.warn(disagreement, CrossCheckWarning, stacklevel=3)
-    with route_floors(problem, floors):  # the spec's floors are the route's
-        spec = build_spec(problem, result, check, settings, source, process=chosen.document, uniform_um=u)
+    spec = build_spec(problem, result, check, settings, source, process=chosen.document, uniform_um=u,
+                      lower=floors)  # the spec's floors are the route's
     return spec, result
 
 

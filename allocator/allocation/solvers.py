@@ -16,6 +16,7 @@ import math
 import pickle
 import time
 import warnings
+import weakref
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -55,11 +56,13 @@ class SolveResult:
     iterations: int
     seconds: float
     stats: dict = field(default_factory=dict)
+    kappa2: np.ndarray | None = None
+    """The statistical factors the solve used, one per constraint (None: 1, the worst-case mode)."""
 
 
-def _bounds_active(problem, a, mult_lower=None, mult_upper=None):
-    lo = (a <= problem.lower * (1 + 1e-6) + 1e-12)
-    hi = (a >= problem.upper * (1 - 1e-6) - 1e-12)
+def _bounds_active(lower, upper, a, mult_lower=None, mult_upper=None):
+    lo = (a <= lower * (1 + 1e-6) + 1e-12)
+    hi = (a >= upper * (1 - 1e-6) - 1e-12)
     if mult_lower is not None:
         lo &= mult_lower > 1e-9
     if mult_upper is not None:
@@ -75,53 +78,126 @@ TANGENTS = 40
 """Tangent points per order of the convex variant's log-yield."""
 
 
+class IpoptBackend:
+    """IPOPT through CasADi's nlpsol, for one problem: its assembly (the problem's symbolic expressions, with the
+    statistical factors as parameters), its caches (one nlpsol per response and Hessian, the route-yield NLP, the
+    constraint Jacobian IPOPT built) and its status mapping (:func:`solve_ipopt`). One backend per problem, kept
+    beside it (:meth:`of`), never in it: the problem stays an immutable structure."""
+
+    name = "ipopt"
+    _of: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+    def __init__(self, problem: AllocationProblem):
+        self.problem = problem
+        self.solvers: dict = {}
+        self.jacobians: dict = {}
+
+    @classmethod
+    def of(cls, problem: AllocationProblem) -> "IpoptBackend":
+        """The problem's backend, built on first use."""
+        if problem not in cls._of:
+            cls._of[problem] = cls(problem)
+        return cls._of[problem]
+
+    def solver(self, response=None, tol: float = 1e-10, max_iter: int = 500, hessian: str | None = None):
+        """The nlpsol of the problem on ``response`` (its construction dominates a solve, so it is built once);
+        ``hessian``: IPOPT's Hessian approximation, the problem's own (``problem.hessian``) by default."""
+        import casadi as ca
+
+        problem = self.problem
+        hessian = hessian or problem.hessian
+        key = problem.response_key(response)
+        if hessian != problem.hessian:
+            key = (key, hessian)
+        if key not in self.solvers:
+            a, g, f, kappa2 = problem.symbolic(response)
+            # adaptive barrier updates: fewer iterations than the monotone default, same optimum
+            opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": tol,
+                    "ipopt.max_iter": max_iter if hessian == "exact" else min(max_iter, LIMITED_MEMORY_ITERATIONS),
+                    "ipopt.mu_strategy": "adaptive", "ipopt.hessian_approximation": hessian}
+            self.solvers[key] = ca.nlpsol("allocate", "ipopt", {"x": a, "f": f, "g": g, "p": kappa2}, opts)
+            # its constraint Jacobian, (x, p) -> (g, dg/dx), serves the evaluator (no second derivation)
+            self.jacobians[key] = self.solvers[key].get_function("nlp_jac_g")
+        return self.solvers[key]
+
+    def yield_solver(self, tol: float | None = None, max_iter: int = 500):
+        """The nlpsol of a route's spec yield (:mod:`allocator.allocation.routes`), built once for both stages:
+        minimise m_y L(a) + m_c cost(a) subject to g and L(a) <= bound, where
+        L = -s sum_k log(1 - exp(-w_k a_k^2)) with w_k = 1 / (2 sigma_k^2); the parameters (after the statistical
+        factors) are w, the scale s and the stage's weights (m_y, m_c): (1, 0) maximises the yield (bound = inf),
+        (0, 1) widens the spec by the cost model with the yield held by the bound."""
+        import casadi as ca
+
+        problem = self.problem
+        if "yield" not in self.solvers:
+            a, g, _, kappa2 = problem.symbolic(None)
+            n = len(problem.orders)
+            w = ca.MX.sym("w", n)
+            scale = ca.MX.sym("s")
+            m = ca.MX.sym("m", 2)
+            lost = -scale * ca.sum1(ca.log(1.0 - ca.exp(-w * a ** 2)))
+            f = m[0] * lost + m[1] * problem.cost_expression(a)
+            opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+                    "ipopt.tol": problem.yield_tol if tol is None else tol, "ipopt.max_iter": max_iter,
+                    "ipopt.mu_strategy": "adaptive"}
+            self.solvers["yield"] = ca.nlpsol("allocate_yield", "ipopt",
+                                              {"x": a, "f": f, "g": ca.vertcat(g, lost),
+                                               "p": ca.vertcat(kappa2, w, scale, m)}, opts)
+        return self.solvers["yield"]
+
+    def evaluator(self, response=None):
+        """(A, kappa2=None) -> (normalised g, cost, dg/dA): the Jacobian IPOPT built where there is one (on the
+        whole bearing differentiating the graph once more costs as much as building it), else the problem's."""
+        import casadi as ca
+
+        problem = self.problem
+        key = ("evaluator", problem.response_key(response))
+        if key not in self.solvers:
+            jacobian = self.jacobians.get(problem.response_key(response))
+            if jacobian is None:
+                self.solvers[key] = problem.evaluator(response)
+            else:
+                a, _, f, _ = problem.symbolic(response)
+                cost = ca.Function("cost", [a], [f])
+
+                def evaluate(amplitudes, factors=None):
+                    values, dg = jacobian(amplitudes, problem.unit_factors() if factors is None else factors)
+                    return values, cost(amplitudes), dg
+
+                self.solvers[key] = evaluate
+        return self.solvers[key]
+
+    def solve(self, **kwargs) -> "SolveResult":
+        return solve_ipopt(self.problem, **kwargs)
+
+
+class ClarabelBackend:
+    """cvxpy with Clarabel on the convex variant (:func:`solve_clarabel`): its assembly is :class:`_ConvexModel`,
+    built per solve (its parameters are the intermodulation fixed point's)."""
+
+    name = "clarabel"
+
+    def __init__(self, problem: AllocationProblem):
+        self.problem = problem
+
+    @classmethod
+    def of(cls, problem: AllocationProblem) -> "ClarabelBackend":
+        return cls(problem)
+
+    def solve(self, **kwargs) -> "SolveResult":
+        return solve_clarabel(self.problem, **kwargs)
+
+
 def ipopt_solver(problem: AllocationProblem, response=None, tol: float = 1e-10, max_iter: int = 500,
                  hessian: str | None = None):
-    """The CasADi nlpsol of a problem, built once and cached on it (its construction dominates a solve);
-    ``hessian``: IPOPT's Hessian approximation, the problem's own (``problem.hessian``) by default."""
-    import casadi as ca
-
-    hessian = hessian or problem.hessian
-    cache = problem.__dict__.setdefault("_nlpsol", {})
-    key = problem.response_key(response)
-    if hessian != problem.hessian:
-        key = (key, hessian)
-    if key not in cache:
-        a, g, f, kappa2 = problem.symbolic(response)
-        # adaptive barrier updates: 9 iterations instead of 18 on the default case, same optimum
-        opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": tol,
-                "ipopt.max_iter": max_iter if hessian == "exact" else min(max_iter, LIMITED_MEMORY_ITERATIONS),
-                "ipopt.mu_strategy": "adaptive", "ipopt.hessian_approximation": hessian}
-        cache[key] = ca.nlpsol("allocate", "ipopt", {"x": a, "f": f, "g": g, "p": kappa2}, opts)
-        # its constraint Jacobian, (x, p) -> (g, dg/dx), serves the problem's evaluator (no second derivation)
-        problem.__dict__.setdefault("_nlp_jacobian", {})[key] = cache[key].get_function("nlp_jac_g")
-    return cache[key]
+    """The problem's nlpsol (:meth:`IpoptBackend.solver`)."""
+    return IpoptBackend.of(problem).solver(response, tol, max_iter, hessian)
 
 
-def yield_solver(problem: AllocationProblem, tol: float | None = None, max_iter: int = 500):
-    """The CasADi nlpsol of a route's spec yield (:mod:`allocator.allocation.routes`), built once per problem for both
-    stages: minimise m_y L(a) + m_c cost(a) subject to g and L(a) <= bound, where
-    L = -s sum_k log(1 - exp(-w_k a_k^2)) with w_k = 1 / (2 sigma_k^2); the parameters (after the statistical
-    factors) are w, the scale s and the stage's weights (m_y, m_c): (1, 0) maximises the yield (bound = inf),
-    (0, 1) widens the spec by the cost model with the yield held by the bound."""
-    import casadi as ca
-
-    cache = problem.__dict__.setdefault("_nlpsol", {})
-    if "yield" not in cache:
-        a, g, _, kappa2 = problem.symbolic(None)
-        n = len(problem.orders)
-        w = ca.MX.sym("w", n)
-        scale = ca.MX.sym("s")
-        m = ca.MX.sym("m", 2)
-        lost = -scale * ca.sum1(ca.log(1.0 - ca.exp(-w * a ** 2)))
-        f = m[0] * lost + m[1] * problem.cost_expression(a)
-        opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
-                "ipopt.tol": problem.yield_tol if tol is None else tol, "ipopt.max_iter": max_iter,
-                "ipopt.mu_strategy": "adaptive"}
-        cache["yield"] = ca.nlpsol("allocate_yield", "ipopt",
-                                   {"x": a, "f": f, "g": ca.vertcat(g, lost), "p": ca.vertcat(kappa2, w, scale, m)},
-                                   opts)
-    return cache["yield"]
+def evaluator_of(problem: AllocationProblem, response=None):
+    """(A, kappa2=None) -> (normalised g, cost, dg/dA) of the problem, kept with its IPOPT backend
+    (:meth:`IpoptBackend.evaluator`)."""
+    return IpoptBackend.of(problem).evaluator(response)
 
 
 def log_yield_terms(a, sigma) -> np.ndarray:
@@ -130,7 +206,8 @@ def log_yield_terms(a, sigma) -> np.ndarray:
 
 
 def solve_ipopt(problem: AllocationProblem, warm_start=None, response=None, settings=None,
-                yield_sigma=None, yield_loss: float = 1e-6, yield_reference: float | None = None) -> SolveResult:
+                yield_sigma=None, yield_loss: float = 1e-6, yield_reference: float | None = None,
+                lower=None, upper=None, kappa2=None) -> SolveResult:
     """IPOPT on the surrogate (or on ``response``, e.g. a :class:`LinearResponse` for cross-checks).
 
     ``settings`` may change limit values (not the structure: orders, speeds, coupling bands) for what-ifs.
@@ -139,9 +216,12 @@ def solve_ipopt(problem: AllocationProblem, warm_start=None, response=None, sett
     while -log(yield) stays within ``yield_loss`` of its optimum (the yield is flat near 1: without this second
     stage orders that barely matter would be held tight for a part per billion of yield) and, when given, within
     ``yield_reference`` (the -log(yield) of another spec that must not be beaten, e.g. the uniform one); the
-    objective reported is the cost model's.
+    objective reported is the cost model's. ``lower``, ``upper`` [um]: bounds other than the problem's (a
+    route's floors); ``kappa2``: the statistical mode's factors (default 1). The problem is never changed.
     """
-    lb, ub = problem.lower, problem.upper
+    lb = problem.lower if lower is None else np.asarray(lower, dtype=float)
+    ub = problem.upper if upper is None else np.asarray(upper, dtype=float)
+    factors = problem.unit_factors() if kappa2 is None else np.asarray(kappa2, dtype=float)
     if warm_start is None:
         # a cold start a quarter of the way from the floors to the bounds (log scale): the geometric mean of the
         # two breaks the limits fifty-fold, and on the whole bearing, whose races' products grow with the
@@ -152,7 +232,7 @@ def solve_ipopt(problem: AllocationProblem, warm_start=None, response=None, sett
         x0 = np.clip(np.asarray(warm_start, dtype=float), lb, ub)
     ubg = problem.upper_bounds(settings)
     if yield_sigma is None:
-        solver, p = ipopt_solver(problem, response), problem.kappa2
+        solver, p = ipopt_solver(problem, response), factors
         unscale = 1.0
         hessian = problem.hessian
         t0 = time.perf_counter()
@@ -169,8 +249,8 @@ def solve_ipopt(problem: AllocationProblem, warm_start=None, response=None, sett
         sigma = np.asarray(yield_sigma, dtype=float)
         unscale = max(1e-300, -float(np.sum(log_yield_terms(lb, sigma))))
         hessian = "exact"
-        solver = yield_solver(problem)
-        p = np.concatenate([problem.kappa2, 1.0 / (2.0 * sigma ** 2), [1.0 / unscale]])
+        solver = IpoptBackend.of(problem).yield_solver()
+        p = np.concatenate([factors, 1.0 / (2.0 * sigma ** 2), [1.0 / unscale]])
         t0 = time.perf_counter()
         sol = solver(x0=x0, lbx=lb, ubx=ub, lbg=-np.inf, ubg=np.concatenate([ubg, [np.inf]]),
                      p=np.concatenate([p, [1.0, 0.0]]))
@@ -190,15 +270,15 @@ def solve_ipopt(problem: AllocationProblem, warm_start=None, response=None, sett
     success = bool(stats.get("success", False))
     if not success:
         raise SolverError(f"IPOPT failed: {status} after {stats.get('iter_count', '?')} iterations; no spec written")
-    x = within_limits(problem, np.array(sol["x"]).ravel(), ubg, response)
+    x = within_limits(problem, np.array(sol["x"]).ravel(), ubg, response, lb, factors)
     lam_x = np.array(sol["lam_x"]).ravel()
-    lo, hi = _bounds_active(problem, x, -lam_x, lam_x)
+    lo, hi = _bounds_active(lb, ub, x, -lam_x, lam_x)
     lam_g = np.array(sol["lam_g"]).ravel()[:len(problem.constraints)]
     return SolveResult("ipopt", True, status, f"IPOPT: {status}", x, float(sol["f"]) * unscale,
                        np.maximum(lam_g, 0.0) * unscale, lo, hi,
                        int(stats.get("iter_count", 0)), seconds,
                        {"t_wall_total": stats.get("t_wall_total"), "warm_started": warm_start is not None,
-                        "hessian": hessian})
+                        "hessian": hessian}, None if kappa2 is None else factors)
 
 
 ROUND_OFF = 1e-6
@@ -206,33 +286,37 @@ ROUND_OFF = 1e-6
 relaxes every bound by 1e-8 of its value); more is a real violation and is left for the caller's checks."""
 
 
-def within_limits(problem: AllocationProblem, x: np.ndarray, ubg: np.ndarray, response=None) -> np.ndarray:
+def within_limits(problem: AllocationProblem, x: np.ndarray, ubg: np.ndarray, response=None, lower=None,
+                  kappa2=None) -> np.ndarray:
     """``x`` [um] moved towards the floors until no requirement exceeds its limit: a spec never states a
     tolerance above its own limit (IPOPT's solution may exceed a limit by its round-off, a roundness of
     1.00000001 um for a limit of 1 um). Each amplitude keeps its floor; the amplitudes above it shrink by one
     factor (every requirement grows with the amplitudes), at most :data:`ROUND_OFF` relative."""
-    lower = np.minimum(problem.lower, x)
+    lower = np.minimum(problem.lower if lower is None else lower, x)
     values = problem.constraint_values(response)
     positive = ubg > 0
     for shrink in (0.0, 2e-9, 1e-8, 1e-7, ROUND_OFF):
         y = lower + (1.0 - shrink) * (x - lower)
-        g = values(y)
+        g = values(y, kappa2)
         if np.all(g[positive] <= ubg[positive]):
             return y
     return x
 
 
 def solve_clarabel(problem: AllocationProblem, response: LinearResponse | None = None,
-                   settings=None, fixed_point_iterations: int = 4, yield_sigma=None) -> SolveResult:
+                   settings=None, fixed_point_iterations: int = 4, yield_sigma=None, lower=None, upper=None,
+                   kappa2=None) -> SolveResult:
     """cvxpy + Clarabel on the convex variant (linear responses), same normalised constraints and bounds.
 
     The intermodulation terms (bilinear, not convex) enter as constants evaluated at the previous solution:
     the problem is re-solved ``fixed_point_iterations`` times (they are a few per cent of the lines).
     ``yield_sigma``: maximise the spec yield instead (its concave log written by tangents, see
-    :mod:`allocator.allocation.routes`).
+    :mod:`allocator.allocation.routes`). ``lower``, ``upper``, ``kappa2``: as :func:`solve_ipopt`'s.
     """
     response = response or problem.linear
-    model = _ConvexModel(problem, response, settings, yield_sigma)
+    lb = problem.lower if lower is None else np.asarray(lower, dtype=float)
+    model = _ConvexModel(problem, response, settings, yield_sigma, lb,
+                         problem.upper if upper is None else np.asarray(upper, dtype=float), kappa2)
     total_s = 0.0
     a_prev = None
     iters = 0
@@ -245,7 +329,7 @@ def solve_clarabel(problem: AllocationProblem, response: LinearResponse | None =
                 if a_prev is None:
                     raise
                 # offsets taken at too large amplitudes can overshoot: pull them towards the floors and retry
-                a_prev = np.sqrt(a_prev * problem.lower)
+                a_prev = np.sqrt(a_prev * lb)
         else:
             raise SolverError("Clarabel: the intermodulation fixed point found no feasible iterate; no spec written")
         total_s += res.seconds
@@ -255,7 +339,7 @@ def solve_clarabel(problem: AllocationProblem, response: LinearResponse | None =
             break
         a_prev = res.amplitudes_um
     return SolveResult(res.solver, res.success, res.status, res.message, res.amplitudes_um, res.objective,
-                       res.multipliers, res.lower_active, res.upper_active, iters, total_s, res.stats)
+                       res.multipliers, res.lower_active, res.upper_active, iters, total_s, res.stats, kappa2)
 
 
 class _ConvexModel:
@@ -263,24 +347,26 @@ class _ConvexModel:
     equivalent amplitudes, a cvxpy Parameter, so the problem is canonicalised once (DPP) and every later solve
     goes straight to Clarabel (``benchmarks/bench_allocate.py`` times it)."""
 
-    def __init__(self, problem, response, settings, yield_sigma=None):
+    def __init__(self, problem, response, settings, yield_sigma, lower, upper, kappa2):
         import cvxpy as cp
 
         self.problem = problem
+        self.bounds = (lower, upper)
         self.ubg = ubg = problem.upper_bounds(settings)
         n = len(problem.orders)
         x_var = cp.Variable(n, name="amplitude_per_ref")
-        self.a_ref = a_ref = float(np.sqrt(problem.lower * np.maximum(problem.upper, problem.lower)).mean())
+        self.a_ref = a_ref = float(np.sqrt(lower * np.maximum(upper, lower)).mean())
         a = a_ref * x_var  # variables of order 1 (Clarabel stalls on ~1e-3 um variables with a ~1e3 cost)
         n_eq = len(problem.rule.equivalent_orders)
         self.eq = cp.Parameter(n_eq, name="equivalent_amplitude_um", value=np.zeros(n_eq)) if n_eq else None
-        self.cons = convex_constraints(problem, a, response, ubg, self.eq)
-        self.lower = x_var >= problem.lower / a_ref
-        self.upper = x_var <= problem.upper / a_ref
+        self.cons = convex_constraints(problem, a, response, ubg, self.eq, kappa2)
+        self.lower = x_var >= lower / a_ref
+        self.upper = x_var <= upper / a_ref
         cost = problem.settings.cost
         extra = []
         if yield_sigma is not None:
-            objective, extra, scale = _convex_log_yield(problem, a, np.asarray(yield_sigma, dtype=float))
+            objective, extra, scale = _convex_log_yield(problem, a, np.asarray(yield_sigma, dtype=float), lower,
+                                                        upper)
         elif cost.model == "reciprocal_power":
             objective = n * cost.a + cost.b * a_ref ** (-cost.p) * cp.sum(cp.power(x_var, -cost.p))
         elif cost.model == "exponential":
@@ -318,7 +404,7 @@ class _ConvexModel:
         for j, c in enumerate(problem.constraints):
             if problem.squared(c) and self.ubg[j] > 0:
                 mult[j] = mult[j] / (2.0 * math.sqrt(self.ubg[j]))
-        lo, hi = _bounds_active(problem, x, np.asarray(self.lower.dual_value) * scale / a_ref,
+        lo, hi = _bounds_active(*self.bounds, x, np.asarray(self.lower.dual_value) * scale / a_ref,
                                 np.asarray(self.upper.dual_value) * scale / a_ref)
         st = self.prob.solver_stats
         return SolveResult("clarabel", True, status, f"Clarabel: {status}", x, float(self.prob.value) * scale,
@@ -327,7 +413,7 @@ class _ConvexModel:
 
 
 def convex_values(problem: AllocationProblem, a, response: LinearResponse, eq: dict[int, float],
-                  normalised: bool = False) -> list:
+                  normalised: bool = False, kappa2=None) -> list:
     """The constraint values as cvxpy expressions of the amplitudes ``a`` [um], by the one combination rule:
     the RMS kinds as the 2-norm of the line vector (so that ``value <= limit`` is a second-order cone), the
     others as in :meth:`AllocationProblem.constraint_vector`. Intermodulation enters through the equivalent
@@ -345,7 +431,7 @@ def convex_values(problem: AllocationProblem, a, response: LinearResponse, eq: d
     out = []
     for i_c, c in enumerate(problem.constraints):
         w = 1.0 / c.limit if normalised else 1.0
-        kappa = math.sqrt(problem.kappa2[i_c]) if problem.statistical else 1.0
+        kappa = math.sqrt(kappa2[i_c]) if problem.statistical and kappa2 is not None else 1.0
         if c.kind in (Kind.ROUNDNESS, Kind.CONTACT):
             out.append((problem.plain_row(c) * w) @ a)
             continue
@@ -367,15 +453,17 @@ def convex_values(problem: AllocationProblem, a, response: LinearResponse, eq: d
     return out
 
 
-def convex_constraints(problem: AllocationProblem, a, response: LinearResponse, ubg: np.ndarray, eq) -> list:
+def convex_constraints(problem: AllocationProblem, a, response: LinearResponse, ubg: np.ndarray, eq,
+                       kappa2=None) -> list:
     """cvxpy constraints value / limit <= bound (RMS kinds: norm / limit <= sqrt(bound))."""
     out = []
-    for c, val, bound in zip(problem.constraints, convex_values(problem, a, response, eq, normalised=True), ubg):
+    for c, val, bound in zip(problem.constraints, convex_values(problem, a, response, eq, normalised=True,
+                                                                kappa2=kappa2), ubg):
         out.append(val <= (math.sqrt(bound) if problem.squared(c) else bound))
     return out
 
 
-def _convex_log_yield(problem, a, sigma):
+def _convex_log_yield(problem, a, sigma, lower, upper):
     """(-sum t, tangent constraints, scale): t_k below every tangent of the concave log F_k at a geometric grid
     of amplitudes from the floor to the upper bound, an outer approximation touching log F_k at each point."""
     import cvxpy as cp
@@ -383,8 +471,8 @@ def _convex_log_yield(problem, a, sigma):
     n = len(problem.orders)
     t = cp.Variable(n, name="log_pass_probability")
     # above 12 sigma log F < -e^-72: the tangents span the floor to there (or the upper bound)
-    top = np.maximum(np.minimum(problem.upper, 12.0 * sigma), problem.lower * (1 + 1e-9))
-    pts = np.geomspace(problem.lower, top, TANGENTS, axis=1)
+    top = np.maximum(np.minimum(upper, 12.0 * sigma), lower * (1 + 1e-9))
+    pts = np.geomspace(lower, top, TANGENTS, axis=1)
     w = 1.0 / (2.0 * sigma ** 2)
     g = log_yield_terms(pts, sigma[:, None])
     dg = 2.0 * w[:, None] * pts * np.exp(-w[:, None] * pts ** 2 - g)  # (log F)' = f / F
@@ -406,7 +494,8 @@ def _convex_table(cost, a, n):
     return cp.sum(cp.maximum(*pieces)) if len(pieces) > 1 else cp.sum(pieces[0])
 
 
-SOLVERS = {"ipopt": solve_ipopt, "clarabel": solve_clarabel}
+SOLVERS = {"ipopt": IpoptBackend, "clarabel": ClarabelBackend}
+"""The solver backends by name, one interface: ``Backend.of(problem).solve(**arguments) -> SolveResult``."""
 
 
 def solve(problem: AllocationProblem, solver: str = "ipopt", cross_check: bool = True, settings=None, idle=None):
@@ -485,10 +574,10 @@ def _import_convex() -> None:
     import cvxpy  # noqa: F401
 
 
-def _convex_or_failure(problem: AllocationProblem, settings) -> tuple[SolveResult | None, str | None]:
+def _convex_or_failure(problem: AllocationProblem, settings, kappa2=None) -> tuple[SolveResult | None, str | None]:
     """(Clarabel's result, None) or (None, why it failed): a failed cross-check is a record, not an error."""
     try:
-        return solve_clarabel(problem, settings=settings), None
+        return solve_clarabel(problem, settings=settings, kappa2=kappa2), None
     except SolverError as exc:
         return None, str(exc)
 
@@ -496,13 +585,14 @@ def _convex_or_failure(problem: AllocationProblem, settings) -> tuple[SolveResul
 def _solve_statistical(problem: AllocationProblem, solver: str, cross_check: bool, settings):
     """The statistical mode: quantile factors calibrated by Monte Carlo, re-solved to a fixed point."""
     if solver == "clarabel":
-        once = lambda warm: solve_clarabel(problem, settings=settings)  # noqa: E731
+        once = lambda warm, kappa2: solve_clarabel(problem, settings=settings, kappa2=kappa2)  # noqa: E731
     else:
-        once = lambda warm: solve_ipopt(problem, warm_start=warm, settings=settings)  # noqa: E731
+        once = lambda warm, kappa2: solve_ipopt(problem, warm_start=warm, settings=settings,  # noqa: E731
+                                                kappa2=kappa2)
     result = solve_statistical(problem, once)
     if solver == "clarabel" or not cross_check:
         return result, None
-    return result, _cross_check(result, *_convex_or_failure(problem, settings), problem)
+    return result, _cross_check(result, *_convex_or_failure(problem, settings, result.kappa2), problem)
 
 
 CROSS_CHECK_TOLERANCE = 0.10

@@ -18,6 +18,8 @@ correlated, the same phases drive them) and of any limit at all.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from .combination import WHIRLS, Kind
@@ -123,19 +125,18 @@ def calibrate(problem, a: np.ndarray, samples: int = MONTE_CARLO_SAMPLES, seed: 
 def solve_statistical(problem, solve_once):
     """Solve, recalibrate the quantile factors at the solution, and solve again until they settle.
 
-    ``solve_once(warm_start)`` solves with the problem's current ``kappa2``. Returns the last result with the
-    calibration in its stats: ``calibration_rounds`` (the rounds taken) and ``calibration_change`` (the last
-    relative change of the factors).
+    ``solve_once(warm_start, kappa2)`` solves with the factors ``kappa2``. Returns the last result (its
+    ``kappa2`` the factors it was solved with) with the calibration in its stats: ``calibration_rounds`` (the
+    rounds taken) and ``calibration_change`` (the last relative change of the factors). The problem is not
+    changed.
     """
-    from dataclasses import replace
-
-    problem.kappa2 = np.ones(len(problem.constraints))
+    kappa2 = problem.unit_factors()
     warm, change, rounds = None, np.inf, 0
     while rounds < MAX_ROUNDS and change >= RTOL:
         rounds += 1
-        warm = solve_once(warm).amplitudes_um
+        warm = solve_once(warm, kappa2).amplitudes_um
         new = calibrate(problem, warm)
-        change = float(np.max(np.abs(new - problem.kappa2) / problem.kappa2))
-        problem.kappa2 = new
-    result = solve_once(warm)
+        change = float(np.max(np.abs(new - kappa2) / kappa2))
+        kappa2 = new
+    result = replace(solve_once(warm, kappa2), kappa2=kappa2)
     return replace(result, stats={**result.stats, "calibration_rounds": rounds, "calibration_change": change})

@@ -20,6 +20,7 @@ import numpy as np
 
 from surrogate.errors import InvalidInputError
 
+from ..allocation.solvers import evaluator_of
 from ..allocation.surrogates import problem_for_spec
 from ..settings import PART_WORDS
 from ..spec import Spec
@@ -142,7 +143,7 @@ def drawing(spec: Spec, resolution_um: float = 0.001, max_loss: float = 0.25, pr
                                 f"banding and rounding hold {_whose(columns[j][0])}order {columns[j][1]} to "
                                 f"{a[j]:.4g} um, below its process floor {problem.lower[j]:.4g} um: give a finer "
                                 "resolution or a smaller max_loss")
-    g = np.array(problem._evaluator_cached()(a)[0]).ravel()
+    g = np.array(evaluator_of(problem)(a)[0]).ravel()
     ubg = problem.upper_bounds(spec.settings)
     phys, lim = problem.physical_values(g), problem.physical_values(ubg)
     used = {str(kind): float(share) for kind, (_, share) in problem.worst_per_kind(phys, lim).items()}

@@ -10,6 +10,7 @@ import numpy as np
 
 from surrogate.errors import InvalidInputError
 
+from ..allocation.solvers import evaluator_of
 from ..allocation.surrogates import problem_for_spec
 from ..spec import Spec
 from .profiles import ALPHA, RESOLVE_VARIANCE, Profile, gaussian_transmission, harmonic_amplitudes, peak_to_valley
@@ -64,7 +65,7 @@ class SpecChecker:
 
     def _evaluator(self):
         problem = problem_for_spec(self.spec, build=False)
-        ev = problem._evaluator_cached()
+        ev = evaluator_of(problem)
         limits = problem.physical_values(problem.upper_bounds())
         lower = 1e-6
         # a whole-bearing spec: the part measured in a bearing whose other parts sit at their allowed amplitudes

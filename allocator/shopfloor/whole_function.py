@@ -95,8 +95,11 @@ class WholeBearingFunctionChecker:
         allowed = {(p, o.order): o.max_amplitude_um for p, t in spec.parts.items() for o in t.orders}
         self._base = np.array([allowed[c] for c in problem.columns])
         if problem.statistical:  # a statistical spec: its quantile factors, at the allowed spectrum
-            problem.kappa2 = calibrate(problem, self._base)
-        self._values = problem.constraint_values()
+            self.kappa2 = calibrate(problem, self._base)
+        else:
+            self.kappa2 = None
+        values = problem.constraint_values()
+        self._values = lambda a: values(a, self.kappa2)
         self._ubg = problem.upper_bounds()
         self._limits = problem.physical_values(self._ubg)
         self._mine = np.array([i for i, (p, _) in enumerate(problem.columns) if p == part])

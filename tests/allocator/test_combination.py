@@ -69,10 +69,11 @@ def test_vectorised_constraints_match_the_rule_in_the_statistical_mode(builtin):
     problem = AllocationProblem(System(), builtin, with_overrides(Settings(), combination="statistical"))
     assert problem.statistical and problem.pairs
     rng = np.random.default_rng(5)
-    problem.kappa2 = rng.uniform(0.5, 3.0, len(problem.constraints))
+    kappa2 = rng.uniform(0.5, 3.0, len(problem.constraints))
     ev = problem.evaluator(problem.linear)
     a = rng.uniform(0.002, 0.02, len(problem.orders))
-    g_casadi = np.array(ev(a)[0]).ravel()
-    np.testing.assert_allclose(g_casadi, problem.linear_constraint_values(a), rtol=1e-10)
+    g_casadi = np.array(ev(a, kappa2)[0]).ravel()
+    np.testing.assert_allclose(g_casadi, problem.linear_constraint_values(a, kappa2=kappa2), rtol=1e-10)
     plain = [i for i, c in enumerate(problem.constraints) if c.kind in (Kind.ROUNDNESS, Kind.CONTACT)]
-    assert plain and np.all(problem.kappa2[plain] != 1.0)  # their factors are ignored, as the rule says
+    assert plain and np.all(kappa2[plain] != 1.0)  # their factors are ignored, as the rule says
+    np.testing.assert_allclose(g_casadi[plain], problem.linear_constraint_values(a)[plain], rtol=1e-12)

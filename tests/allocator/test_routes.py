@@ -182,6 +182,7 @@ def test_a_statistical_route_allocation_calibrates_its_quantile_factors():
                            cross_check=False)
     problem, amps = a.problem, np.asarray(a.spec.part("outer").amplitudes_um)
     rms = [i for i, c in enumerate(problem.constraints) if c.kind.is_rms]
-    assert problem.statistical and np.all(problem.kappa2[rms] > 1.0)
-    np.testing.assert_allclose(calibrate(problem, amps), problem.kappa2, rtol=3 * RTOL)
-    assert np.all(problem.linear_constraint_values(amps) <= problem.upper_bounds() * (1 + 1e-3))
+    kappa2 = a.result.kappa2  # the chosen route's factors, carried by its result (the problem is not changed)
+    assert problem.statistical and np.all(kappa2[rms] > 1.0)
+    np.testing.assert_allclose(calibrate(problem, amps), kappa2, rtol=3 * RTOL)
+    assert np.all(problem.linear_constraint_values(amps, kappa2=kappa2) <= problem.upper_bounds() * (1 + 1e-3))

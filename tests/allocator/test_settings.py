@@ -106,8 +106,8 @@ def test_a_configuration_files_errors_name_the_file_and_line(tmp_path, body, lin
 def test_explicit_lists_have_caps_with_their_reasons(tmp_path):
     """4,000 listed speeds took 3.6 GB, 300 avoided bands 2.65 GB, a sweep of 1,000 values or a catalog of 300
     processes ran unbounded: each list has a cap, stated with why, refused before any work."""
-    from allocator.settings import MAX_AVOID_BANDS, MAX_SPEEDS, Coupling, Limits
     from allocator.allocation.catalog import MAX_PROCESSES, load_catalog
+    from allocator.settings import MAX_AVOID_BANDS, MAX_SPEEDS, Coupling, Limits
     from allocator.sweeps import MAX_VALUES, sweep
 
     with pytest.raises(InvalidInputError, match=f"^limits.speeds_rpm = '{MAX_SPEEDS + 1} speeds'.*at most"):

@@ -190,12 +190,15 @@ def test_cost_models(builtin):
 def test_the_evaluator_reuses_ipopts_jacobian_and_the_constraints_come_alone(builtin):
     """After IPOPT the problem's evaluator takes its constraint Jacobian from the nlpsol (no second derivation):
     the same g, cost and dg/dA as the evaluator that differentiates the graph itself; constraint_values gives g
-    alone, equal to both."""
+    alone, equal to both. The solver's caches live in its backend, beside the problem, not in it."""
+    from allocator.allocation.solvers import IpoptBackend, evaluator_of
+
     problem = AllocationProblem(System(), builtin, Settings())
-    own = problem.evaluator()  # built before IPOPT: differentiates the graph
+    own = problem.evaluator()  # differentiates the graph
     res = solve_ipopt(problem)
-    assert "surrogate" in problem._nlp_jacobian
-    reused = problem.evaluator()
+    assert "surrogate" in IpoptBackend.of(problem).jacobians
+    assert not any(k.startswith("_nlp") for k in vars(problem))
+    reused = evaluator_of(problem)
     for a in (res.amplitudes_um, problem.lower, np.sqrt(problem.lower * problem.upper)):
         g1, f1, d1 = (np.array(x) for x in own(a))
         g2, f2, d2 = (np.array(x) for x in reused(a))

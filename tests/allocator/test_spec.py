@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from allocator.allocation.building import uniform_equivalent
+from allocator.allocation.solvers import evaluator_of
 from allocator.reports.plots import write_figures
 from allocator.reports.text import CSV_COLUMNS, spec_csv, write_spec
 from allocator.spec import Spec
@@ -70,7 +71,7 @@ def test_predicted_vibration_respects_every_limit(default_allocation):
 def test_uniform_equivalent_is_the_largest_single_cap(default_allocation):
     spec, problem = default_allocation
     u = spec.uniform_equivalent_um
-    ev = problem._evaluator_cached()
+    ev = evaluator_of(problem)
     ubg = problem.upper_bounds()
     n = len(problem.orders)
     assert np.all(np.array(ev(np.full(n, u))[0]).ravel() <= ubg * (1 + 1e-9))

@@ -108,8 +108,8 @@ def test_what_is_not_a_small_regular_file_is_refused_before_it_is_read(tmp_path)
     import os
 
     from allocator import Spec
-    from allocator.config import load_case
     from allocator.allocation.catalog import load_catalog
+    from allocator.config import load_case
 
     fifo = tmp_path / "pipe"
     os.mkfifo(fifo)

@@ -10,7 +10,7 @@ from allocator.allocation.building import build_spec
 from allocator.allocation.combination import BACKWARD, FORWARD, CombinationRule, Kind, Term
 from allocator.allocation.problem import AllocationProblem, contact_weight
 from allocator.allocation.responses import builtin_part_surrogates
-from allocator.allocation.solvers import convex_values, solve
+from allocator.allocation.solvers import convex_values, evaluator_of, solve
 from allocator.reports.drawing import drawing
 from allocator.reports.text import spec_csv, spec_table
 from allocator.settings import Settings, with_overrides
@@ -159,7 +159,7 @@ def test_the_joint_problem_holds_every_part_and_shares_the_limits(whole):
     assert any(":inner:" in n for n in names if n.startswith("coupling"))
     assert any(":ball:2fb+fc:" in n for n in names if n.startswith("coupling"))
     a = result.amplitudes_um
-    g = np.array(problem._evaluator_cached()(a)[0]).ravel()
+    g = np.array(evaluator_of(problem)(a)[0]).ravel()
     assert np.all(g <= problem.upper_bounds() * (1 + 1e-6))
     contact = next(i for i, c in enumerate(problem.constraints) if c.kind == Kind.CONTACT)
     want = sum(contact_weight(p, k) * a[j] for j, (p, k) in enumerate(problem.columns))
@@ -477,7 +477,7 @@ def test_the_drawing_of_a_whole_bearing_spec_has_one_callout_per_part(whole):
         for o in table.orders:
             assert d.amplitude(o.order, part) <= o.max_amplitude_um * (1 + 1e-12)
     a = np.array([d.amplitude(k, p) for p, k in problem.columns])
-    g = np.array(problem._evaluator_cached()(a)[0]).ravel()
+    g = np.array(evaluator_of(problem)(a)[0]).ravel()
     assert np.all(g <= problem.upper_bounds() * (1 + 1e-9)) and max(d.used.values()) <= 1 + 1e-9
     text, rows = d.table(), d.csv().splitlines()
     assert "inner race: waviness per UPR band" in text and "balls (every ball): waviness" in text
@@ -609,7 +609,7 @@ def test_a_coupling_limit_that_binds_holds_ball_order_2_by_the_571_hz_band():
     settings = with_overrides(Settings(), parts=PARTS, line_limit_um=0.0004)
     problem = AllocationProblem(System(), builtin_part_surrogates(PARTS), settings)
     result, _ = solve(problem, cross_check=False)
-    g, _, dg = problem._evaluator_cached()(result.amplitudes_um)
+    g, _, dg = evaluator_of(problem)(result.amplitudes_um)
     kinds, worst = binding_of(problem, result, np.asarray(dg))
     j = problem.columns.index(("ball", 2))
     assert kinds[j][0] == "coupling" and worst[j].startswith("coupling:571"), (kinds[j], worst[j])

@@ -162,7 +162,7 @@ def test_a_statistical_spec_is_judged_by_its_own_rule():
     spec = build_spec(problem, result, check)
     chk = checker(spec, "function", part="inner")
     rms = [i for i, c in enumerate(chk.problem.constraints) if c.kind.is_rms]
-    assert chk.problem.statistical and np.all(chk.problem.kappa2[rms] > 1.0)
+    assert chk.problem.statistical and np.all(chk.kappa2[rms] > 1.0)
     res = chk.check(profile("inner at its limits", {k: 0.999 * a for k, a in table(spec, "inner").items()}))
     radial = next(r for r in res.rows if r["order"] == "radial_rms")
     assert res.accepted and radial["predicted_um"] / radial["allowed_um"] > 0.9  # the limit binds, and holds
