@@ -518,7 +518,7 @@ def test_a_stalled_limited_memory_hessian_hands_over_to_the_exact_one(monkeypatc
     0.004 um; a spec from the failed solve would not have been written at all)."""
     from dataclasses import replace
 
-    from allocator.allocation import solvers
+    from allocator.allocation import ipopt, solvers
 
     settings = with_overrides(Settings(), parts=PARTS, order_max=12, speed_range_rpm=(4900.0, 5100.0))
     surrogates = builtin_part_surrogates(PARTS)
@@ -530,7 +530,7 @@ def test_a_stalled_limited_memory_hessian_hands_over_to_the_exact_one(monkeypatc
     lbfgs.hessian = "limited-memory"  # as a problem of more responses has it
     normal = solvers.solve_ipopt(lbfgs)
     assert normal.stats["hessian"] == "limited-memory" and normal.iterations > 2
-    monkeypatch.setattr(solvers, "LIMITED_MEMORY_ITERATIONS", 2)
+    monkeypatch.setattr(ipopt, "LIMITED_MEMORY_ITERATIONS", 2)
     stalled = AllocationProblem(System(), surrogates, settings)
     stalled.hessian = "limited-memory"
     got = solvers.solve_ipopt(stalled)
