@@ -245,8 +245,8 @@ NOTEBOOKS = {
                       "for mode in ('spec', 'function'):\n"
                       "    by_mode[mode] = allocator.check(profiles, spec, accept=mode, predict=False)\n"
                       "    s = allocator.summarise(by_mode[mode], works)\n"
-                      "    print(f\"{mode:<10} {s['accepted']:>4} of {s['parts']:<3} {s['false_accepts']:>14} \"\n"
-                      "          f\"{s['false_rejects']:>14}   ({s['working_parts']} parts work)\")"),
+                      "    print(f\"{mode:<10} {s.accepted:>4} of {s.parts:<3} {s.false_accepts:>14} \"\n"
+                      "          f\"{s.false_rejects:>14}   ({s.working_parts} parts work)\")"),
         new_markdown_cell("## A part that fails an order but works\n\n"
                           "A part rejected on order 7 or 9 is not scrap yet: judge it by function. Its predicted "
                           "vibration, the speed where it is worst and the orders that contribute most say why it "
