@@ -37,8 +37,9 @@ from typing import Callable, Iterator, Sequence
 
 import numpy as np
 
-from .physics.config import system_from_document, system_hash, system_to_document
 from .errors import FileInputError, InvalidInputError
+from .executors import DaskExecutor, LocalExecutor
+from .physics.config import system_from_document, system_hash, system_to_document
 from .physics.simulate import BALL_PASS_HARMONICS, Options, Run, RunResult, simulate
 from .physics.system import RPM, System
 from .physics.waviness import BALL_PATTERNS, Waviness
@@ -317,79 +318,6 @@ def _chunks(items: list, size: int) -> Iterator[list]:
         yield items[i:i + size]
 
 
-def _ignore_sigint() -> None:
-    """Pool workers leave Ctrl-C to the parent, which stops after the running batches (no worker tracebacks)."""
-    import signal
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-class _LocalExecutor:
-    """All cores of this machine (a process pool)."""
-
-    def __init__(self, workers: int):
-        from concurrent.futures import ProcessPoolExecutor
-
-        self.pool = ProcessPoolExecutor(max_workers=workers, initializer=_ignore_sigint) if workers > 1 else None
-
-    def run(self, fn, args_list):
-        if self.pool is None:  # one worker: no processes to start
-            for args in args_list:
-                yield fn(*args)
-            return
-        from concurrent.futures import as_completed
-
-        futures = [self.pool.submit(fn, *args) for args in args_list]
-        try:
-            for fut in as_completed(futures):
-                yield fut.result()
-        finally:
-            for fut in futures:
-                fut.cancel()
-
-    def close(self):
-        if self.pool is not None:
-            self.pool.shutdown(wait=True, cancel_futures=True)
-
-
-class _DaskExecutor:
-    """A dask.distributed cluster: the scheduler at ``address``, or a LocalCluster of ``workers`` processes."""
-
-    def __init__(self, workers: int, address: str | None, processes: bool = True):
-        import logging
-
-        try:
-            from dask.distributed import Client, LocalCluster
-        except ImportError as exc:  # dask is an optional extra
-            raise InvalidInputError("executor", "dask", "needs the dask extra: pip install \"wavetol[dask]\" "
-                                    "(or \".[dask]\" in a checkout)") from exc
-        self.cluster = None
-        try:
-            if address:
-                self.client = Client(address, timeout="10s")
-            else:
-                self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=processes,
-                                            silence_logs=logging.ERROR, dashboard_address=None)
-                self.client = Client(self.cluster)
-        except OSError as exc:
-            raise InvalidInputError("scheduler", address, f"cannot be reached ({exc})") from None
-
-    def run(self, fn, args_list):
-        from dask.distributed import as_completed
-
-        futures = [self.client.submit(fn, *args, pure=False) for args in args_list]
-        try:
-            for fut in as_completed(futures):
-                yield fut.result()
-        finally:
-            self.client.cancel(futures)
-
-    def close(self):
-        self.client.close()
-        if self.cluster is not None:
-            self.cluster.close()
-
-
 # --------------------------------------------------------------------------------------------------- job
 
 def campaign_options(system: System, grid: Grid, options: Options | None = None) -> Options:
@@ -577,7 +505,7 @@ def _run_locked(system, grid, directory, manifest, runs, expected, workers, exec
     if progress:
         progress(report.done, report.total)
     if todo:
-        ex = _LocalExecutor(workers) if executor == "local" else _DaskExecutor(workers, scheduler, dask_processes)
+        ex = LocalExecutor(workers) if executor == "local" else DaskExecutor(workers, scheduler, dask_processes)
         # large tasks: a batch's cost is mostly per RK4 step, not per run (32 runs 37 ms/run, 256 runs 7.6 ms/run
         # here), so each worker takes at least two tasks (progress, balance) of up to batch_size runs
         size = max(1, min(batch_size, math.ceil(len(todo) / (2 * workers))))

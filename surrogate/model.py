@@ -38,77 +38,22 @@ from pathlib import Path
 
 import numpy as np
 
-from .physics.assembly import Assembly, static_equilibrium
+from . import fitting
 from .campaign import CampaignData
-from .physics.config import system_from_document, system_hash, system_to_document
 from .errors import FileInputError, InvalidInputError
-from .physics.kinematics import frequencies, inner_sideband
-from .physics.system import RPM, System
-from .physics.waviness import BALL_PATTERNS
+from .frf import Frf
+from .model_checks import MAX_FILE_BYTES, check_consistent
+from .outputs import DIRECTION, LOAD, OUTPUTS, QUANTITIES, RACES
+from .physics.config import system_from_document, system_hash, system_to_document
 
 FORMAT = "wavetol-surrogate"
 VERSION = 1
-OUTPUTS = ("radial_rms", "axial_rms", "l1_radial", "l1_axial", "l2_radial", "l2_axial", "l3_radial", "l3_axial")
-"""Outputs, each in micrometres (columns ``<name>_um`` of a campaign table)."""
-DIRECTION = {o: ("axial" if o.endswith("axial") or o == "axial_rms" else "radial") for o in OUTPUTS}
-LOAD = "load_drop"
-"""Modelled besides the outputs: preload - smallest ball load [N], which sets the domain (loss of contact)."""
-QUANTITIES = OUTPUTS + (LOAD,)
-DIRECTION[LOAD] = "none"
-RACES = ("outer", "inner", "ball")
-"""Races a surrogate models (its document's ``race``; the outer race where a document has none)."""
 FLOOR_REL = 1e-9
 P_MIN, P_MAX = 1.0, 4.0
 
 
 class OutOfDomainError(InvalidInputError):
     """A query outside the amplitudes, speeds or orders the surrogate was trained on."""
-
-
-@dataclass(frozen=True)
-class Frf:
-    """Linear frequency response of the shaft at its static equilibrium (radial x and axial z directions)."""
-
-    mass: float  # [kg]
-    k_radial: float  # [N/m]
-    c_radial: float  # [N s/m]
-    k_axial: float
-    c_axial: float
-    bpfo_per_rpm: float  # [Hz / rpm]
-    race: str = "outer"
-    bpfi_per_rpm: float = 0.0  # [Hz / rpm]
-    ball_spin_per_rpm: float = 0.0  # [Hz / rpm]
-    cage_per_rpm: float = 0.0  # [Hz / rpm]
-
-    @classmethod
-    def of(cls, system: System, race: str = "outer") -> "Frf":
-        eq = static_equilibrium(Assembly.build(system))
-        f = frequencies(system.bearing, RPM)
-        return cls(system.operation.shaft_mass, float(eq.stiffness[0, 0]), float(eq.damping[0, 0]),
-                   float(eq.stiffness[2, 2]), float(eq.damping[2, 2]), f.bpfo, race, f.bpfi, f.ball_spin, f.cage)
-
-    def line_hz_per_rpm(self, harmonic, sideband=0):
-        """Frequency per rpm [Hz/rpm] of the line an output follows: n BPFO (outer race), n BPFI + s f_s (inner
-        race, s = -1, 0, +1; docs/model.md section 4.6), n f_b + s f_c (balls: n = l k for line l of order k)."""
-        if self.race == "inner":
-            return self.bpfi_per_rpm * harmonic + sideband / 60.0
-        if self.race == "ball":
-            return self.ball_spin_per_rpm * harmonic + sideband * self.cage_per_rpm
-        return self.bpfo_per_rpm * harmonic
-
-    def log_gain(self, direction: str, harmonic, rpm, np_=np, sideband=0):
-        """log |H| [log(m/N)] at the line of :meth:`line_hz_per_rpm`, speed [rpm]; ``np_`` may be the casadi
-        module."""
-        if direction == "none":
-            return 0.0 * rpm
-        return self.log_gain_hz(direction, self.line_hz_per_rpm(harmonic, sideband) * rpm, np_)
-
-    def log_gain_hz(self, direction: str, hz, np_=np):
-        """log |H| [log(m/N)] of ``direction`` (radial, axial) at the frequency ``hz`` [Hz]."""
-        k, c = (self.k_radial, self.c_radial) if direction == "radial" else (self.k_axial, self.c_axial)
-        w = 2.0 * math.pi * hz
-        re = k - self.mass * w * w
-        return -0.5 * np_.log(re * re + (c * w) ** 2)
 
 
 @dataclass(frozen=True)
@@ -144,7 +89,7 @@ class WavinessSurrogate:
 
     # ------------------------------------------------------------------ fitting
     def fit(self, data: CampaignData) -> "WavinessSurrogate":
-        """Fit to the grid runs of a campaign; returns self.
+        """Fit to the grid runs of a campaign; returns self (:mod:`surrogate.fitting` does the steps).
 
         Raises
         ------
@@ -161,75 +106,18 @@ class WavinessSurrogate:
             raise InvalidInputError("campaign grid", f"{len(g.amplitudes)} amplitudes x {len(g.speeds)} speeds",
                                     f"needs at least {need} of each for splines of degree {self.degree} (the "
                                     "allocation's CasADi form is cubic: 4 amplitudes and 4 speeds)")
-        amps_um = np.array(sorted(a * 1e6 for a in g.amplitudes))
-        rpms = np.array(sorted(s / RPM for s in g.speeds))
-        orders = sorted(g.orders)
-        idx = {k: i for i, k in enumerate(orders)}
-        shape = (len(orders), len(amps_um), len(rpms))
-        y = np.full((len(QUANTITIES),) + shape, np.nan)
-        preload = data.system.operation.preload_per_ball
-        valid = np.zeros(shape, dtype=bool)
-        for row in data.rows.values():
-            if row["split"] != "grid":
-                continue
-            i = idx[row["order"]]
-            a = int(np.argmin(np.abs(amps_um - row["amplitude_um"])))
-            s = int(np.argmin(np.abs(rpms - row["speed_rpm"])))
-            for o, name in enumerate(OUTPUTS):
-                y[o, i, a, s] = row[f"{name}_um"]
-            y[-1, i, a, s] = max(preload - row["min_ball_load_n"], 0.0)
-            valid[i, a, s] = (not row["contact_lost"]) and row["converged"]
-        missing = int(np.isnan(y[0]).sum())
-        if missing:
-            raise InvalidInputError("campaign", f"{missing} missing grid runs",
-                                    "the campaign is incomplete; rerun the campaign command to finish it")
+        grid = fitting.grid_values(data, OUTPUTS)
         frf = Frf.of(data.system, g.race)
-        floor = FLOOR_REL * np.nanmax(y.reshape(len(QUANTITIES), -1), axis=1) + 1e-30
+        preload = data.system.operation.preload_per_ball
+        floor = FLOOR_REL * np.nanmax(grid.y.reshape(len(QUANTITIES), -1), axis=1) + 1e-30
         floor[-1] = 1e-6 * preload
-        harmonic = np.ones((len(orders), len(QUANTITIES)), dtype=int)
-        sideband = np.zeros((len(orders), len(QUANTITIES)), dtype=int)
-        z = data.system.bearing.ball_count
-        step = np.array(orders) if g.race == "ball" else np.ones(len(orders), dtype=int)  # line l: n = l k
-        for o, name in enumerate(OUTPUTS):
-            if g.race == "inner" and DIRECTION[name] == "radial":  # radial lines at n BPFI + s f_s
-                sideband[:, o] = [inner_sideband(k, z) for k in orders]
-            if g.race == "ball" and DIRECTION[name] == "radial":  # at n f_b + s f_c, s by the phase pattern
-                sideband[:, o] = -1 if g.ball_pattern == "backward" else 1
-            if name.startswith("l"):
-                harmonic[:, o] = int(name[1]) * step
-            else:
-                d = DIRECTION[name]
-                energy = [(y[OUTPUTS.index(f"l{l}_{d}")] ** 2).sum(axis=(1, 2)) for l in (1, 2, 3)]
-                if g.race == "inner" and d == "radial":
-                    # the inner race's order 1 whirls at f_s (n = 0), outside every line l >= 1
-                    energy.insert(0, np.maximum((y[o] ** 2).sum(axis=(1, 2)) - sum(energy), 0.0))
-                    harmonic[:, o] = np.argmax(np.stack(energy), axis=0)
-                else:
-                    harmonic[:, o] = (np.argmax(np.stack(energy), axis=0) + 1) * step
-        u = np.log(amps_um)
-        v = rpms / 1000.0
-        ku, kv = min(self.degree, len(u) - 1), min(self.degree, len(v) - 1)
-        coefs = np.empty((len(orders), len(QUANTITIES), len(u), len(v)))
-        from scipy.interpolate import make_interp_spline  # here, not at import: 0.5 s of a cold main job
-        tu = tv = None
-        for i in range(len(orders)):
-            for o, name in enumerate(QUANTITIES):
-                lg = frf.log_gain(DIRECTION[name], harmonic[i, o], rpms, sideband=sideband[i, o])
-                z = np.log(y[o, i] + floor[o]) - lg[None, :]
-                su = make_interp_spline(u, z, k=ku, axis=0)
-                sv = make_interp_spline(v, su.c, k=kv, axis=1)
-                coefs[i, o] = np.moveaxis(sv.c, 0, 1)
-                tu, tv = su.t, sv.t
-        # domain: per order and speed node, the largest amplitude node below which every node kept contact
-        amax = np.full((len(orders), len(v)), -1, dtype=int)
-        for i in range(len(orders)):
-            for s in range(len(v)):
-                ok = valid[i, :, s]
-                n = int(np.argmin(ok)) if not ok.all() else len(ok)
-                amax[i, s] = n - 1
-        self.orders_ = np.array(orders)
-        self.amplitudes_um_ = amps_um
-        self.speeds_rpm_ = rpms
+        harmonic, sideband = fitting.line_selection(grid, g.race, g.ball_pattern, data.system.bearing.ball_count,
+                                                    OUTPUTS, DIRECTION)
+        (tu, tv), (ku, kv), coefs = fitting.spline_coefficients(grid, frf, harmonic, sideband, floor, self.degree,
+                                                                QUANTITIES, DIRECTION)
+        self.orders_ = np.array(grid.orders)
+        self.amplitudes_um_ = grid.amplitudes_um
+        self.speeds_rpm_ = grid.rpms
         self.knots_ = (tu, tv)
         self.spline_degree_ = (ku, kv)
         self.coefficients_ = coefs
@@ -238,7 +126,7 @@ class WavinessSurrogate:
         self.race_ = g.race
         self.ball_pattern_ = g.ball_pattern
         self.floor_um_ = floor
-        self.amax_index_ = amax
+        self.amax_index_ = fitting.contact_domain(grid.valid)
         self.frf_ = frf
         self.system_ = data.system
         self.system_hash_ = system_hash(data.system)
@@ -706,7 +594,7 @@ class WavinessSurrogate:
             raise FileInputError(where, f"holds a configuration that is refused: {exc}") from None
         except (KeyError, TypeError, ValueError, AttributeError) as exc:
             raise FileInputError(where, f"is damaged or incomplete ({type(exc).__name__}: {exc})") from None
-        _check_consistent(m, where)
+        check_consistent(m, where)
         if system_hash(m.system_) != m.system_hash_:
             raise FileInputError(where, "config_hash does not match its configuration")
         try:
@@ -714,48 +602,3 @@ class WavinessSurrogate:
         except (ValueError, IndexError, TypeError) as exc:
             raise FileInputError(where, f"is inconsistent ({type(exc).__name__}: {exc})") from None
         return m
-
-
-MAX_FILE_BYTES = 256 * 2 ** 20
-"""Largest surrogate document read, decompressed (the built-in one is about 2 MiB)."""
-
-
-def _check_consistent(m: "WavinessSurrogate", where: str) -> None:
-    """Shapes, degrees, knots and indices of a loaded surrogate agree with each other (else one input error)."""
-
-    def bad(what):
-        return FileInputError(where, f"is inconsistent: {what}")
-
-    n_o, n_a, n_s = len(m.orders_), len(m.amplitudes_um_), len(m.speeds_rpm_)
-    if m.orders_.ndim != 1 or n_o < 1 or len(set(m.orders_.tolist())) != n_o or m.orders_.min() < 1:
-        raise bad("orders must be distinct positive integers")
-    for name, arr in (("amplitudes_um", m.amplitudes_um_), ("speeds_rpm", m.speeds_rpm_)):
-        if arr.ndim != 1 or len(arr) < 2 or not np.all(np.isfinite(arr)) or not np.all(np.diff(arr) > 0) \
-                or arr[0] <= 0:
-            raise bad(f"{name} must be at least 2 rising positive numbers")
-    if len(m.spline_degree_) != 2 or any(not isinstance(d, int) or not 1 <= d <= 5 for d in m.spline_degree_):
-        raise bad(f"spline degree {list(m.spline_degree_)} must be two integers from 1 to 5")
-    if len(m.knots_) != 2:
-        raise bad("the spline needs two knot vectors")
-    n_coef = []
-    for t, d in zip(m.knots_, m.spline_degree_):
-        if t.ndim != 1 or len(t) < 2 * (d + 1) or not np.all(np.isfinite(t)) or np.any(np.diff(t) < 0):
-            raise bad(f"a knot vector must be at least {2 * (d + 1)} non-decreasing finite numbers")
-        n_coef.append(len(t) - d - 1)
-    want = (n_o, len(QUANTITIES), n_coef[0], n_coef[1])
-    if m.coefficients_.shape != want or not np.all(np.isfinite(m.coefficients_)):
-        raise bad(f"coefficients of shape {m.coefficients_.shape} (finite) expected {want}")
-    if m.harmonic_.shape != (n_o, len(QUANTITIES)) or m.harmonic_.min() < 0:
-        raise bad(f"harmonic of shape {m.harmonic_.shape} expected {(n_o, len(QUANTITIES))}, non-negative")
-    if m.race_ not in RACES or m.frf_.race != m.race_:
-        raise bad(f"race {m.race_!r} (its frequency response: {m.frf_.race!r}) must be one of {', '.join(RACES)}")
-    if (m.race_ == "ball") != (m.ball_pattern_ in BALL_PATTERNS):
-        raise bad(f"ball_pattern {m.ball_pattern_!r}: a ball surrogate has one of {', '.join(BALL_PATTERNS)}, "
-                  "a race surrogate none")
-    if m.sideband_.shape != m.harmonic_.shape or not np.all(np.isin(m.sideband_, (-1, 0, 1))) \
-            or (m.race_ == "outer" and np.any(m.sideband_)):
-        raise bad("sideband must be -1, 0 or +1 per order and quantity (0 throughout for the outer race)")
-    if m.floor_um_.shape != (len(QUANTITIES),) or not np.all(np.isfinite(m.floor_um_)):
-        raise bad(f"floor_um of shape {m.floor_um_.shape} expected ({len(QUANTITIES)},)")
-    if m.amax_index_.shape != (n_o, n_s) or m.amax_index_.min() < 0 or m.amax_index_.max() >= n_a:
-        raise bad(f"amplitude_max_index of shape {m.amax_index_.shape} expected {(n_o, n_s)}, indices 0..{n_a - 1}")

@@ -21,8 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .contact import contact_constants, deflection_at_load
 from ..errors import InvalidInputError, SolverError
+from .contact import contact_constants, deflection_at_load
 from .system import System
 
 AXIAL_SIGN = np.array([1.0, -1.0])

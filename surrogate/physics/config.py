@@ -17,7 +17,6 @@ from dataclasses import fields
 from pathlib import Path
 from typing import Any, Iterable
 
-
 from .._validate import parse_nested, read_text_file
 from ..errors import FileInputError, InvalidInputError
 from .system import Bearing, Material, Operation, System

@@ -45,8 +45,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .assembly import Assembly, Equilibrium, contact_forces
 from ..errors import InvalidInputError, SolverError
+from .assembly import Assembly, Equilibrium, contact_forces
 from .kinematics import ball_spin_speed, cage_speed
 from .waviness import RACES, Waviness, ball_spin_divisor
 

@@ -14,10 +14,10 @@ from typing import Callable, Iterable, Sequence
 
 import numpy as np
 
+from ..errors import InvalidInputError
 from .assembly import Assembly, Equilibrium, contact_forces, static_equilibrium
 from .dynamics import (Batch, Trajectory, axisymmetric, ball_excitation, ball_pass_period, excitation,
                        inner_pass_period, periodic_steady_state, settle_time, steps_per_period, transient)
-from ..errors import InvalidInputError
 from .kinematics import Frequencies, frequencies, inner_sideband
 from .response import induced_response, lines_above, whirl_radii
 from .system import RPM, System, plausible
