@@ -62,6 +62,33 @@ class Allocation:
         return files
 
 
+def _checked_inputs(system, settings, solver: str, process, capability_factor) -> tuple[System, Settings]:
+    """The system and settings of an allocation (the built-in ones for None), every argument checked: one input
+    error naming the argument otherwise."""
+    if solver not in SOLVERS:
+        raise InvalidInputError("solver", solver, f"must be one of {', '.join(SOLVERS)}")
+    system = System() if system is None else system
+    settings = Settings() if settings is None else settings
+    if isinstance(system, (str, Path)):
+        raise InvalidInputError("system", str(system), "must be a surrogate.System: read a configuration file "
+                                "with surrogate.load_config(path)")
+    if isinstance(settings, (str, Path)):
+        raise InvalidInputError("settings", str(settings), "must be an allocator.Settings: read a configuration "
+                                "file with allocator.load_settings(path)")
+    if not isinstance(system, System):
+        raise InvalidInputError("system", type(system).__name__, "must be a surrogate.System")
+    if not isinstance(settings, Settings):
+        raise InvalidInputError("settings", type(settings).__name__, "must be an allocator.Settings")
+    if settings.cost.model == "yield" and process is None:
+        raise InvalidInputError("cost.model", "yield", "needs a process route whose yield it maximises: give "
+                                "process = 'auto' or a route name")
+    validate_factor(capability_factor)  # with or without a route: a bad value is bad input either way
+    if process is not None and solver != "ipopt":
+        raise InvalidInputError("solver", solver, "must be 'ipopt' with a process route (Clarabel cross-checks "
+                                "the route's yield)")
+    return system, settings
+
+
 def allocate(system: System | None = None, settings: Settings | None = None, *, surrogate=None,
              solver: str = "ipopt", cross_check: bool = True, progress=None,
              workers: int | None = None, report=None, process: str | None = None, catalog=None,
@@ -105,31 +132,11 @@ def allocate(system: System | None = None, settings: Settings | None = None, *, 
     Raises
     ------
     InvalidInputError
-        Bad input, or requirements no spectrum can meet (:class:`~allocator.allocation.problem.InfeasibleError`).
+        Bad input, or requirements no spectrum can meet (:class:`~allocator.errors.InfeasibleError`).
     SolverError
         A failed solve: no spec is ever returned from one.
     """
-    if solver not in SOLVERS:
-        raise InvalidInputError("solver", solver, f"must be one of {', '.join(SOLVERS)}")
-    system = System() if system is None else system
-    settings = Settings() if settings is None else settings
-    if isinstance(system, (str, Path)):
-        raise InvalidInputError("system", str(system), "must be a surrogate.System: read a configuration file "
-                                "with surrogate.load_config(path)")
-    if isinstance(settings, (str, Path)):
-        raise InvalidInputError("settings", str(settings), "must be an allocator.Settings: read a configuration "
-                                "file with allocator.load_settings(path)")
-    if not isinstance(system, System):
-        raise InvalidInputError("system", type(system).__name__, "must be a surrogate.System")
-    if not isinstance(settings, Settings):
-        raise InvalidInputError("settings", type(settings).__name__, "must be an allocator.Settings")
-    if settings.cost.model == "yield" and process is None:
-        raise InvalidInputError("cost.model", "yield", "needs a process route whose yield it maximises: give "
-                                "process = 'auto' or a route name")
-    validate_factor(capability_factor)  # with or without a route: a bad value is bad input either way
-    if process is not None and solver != "ipopt":
-        raise InvalidInputError("solver", solver, "must be 'ipopt' with a process route (Clarabel cross-checks "
-                                "the route's yield)")
+    system, settings = _checked_inputs(system, settings, solver, process, capability_factor)
     others = resolve_part_surrogates(system, settings, part_surrogates, progress=progress, workers=workers,
                                      report=report)  # (none for the outer race alone; a given one is refused)
     model, source = resolve_surrogate(system, settings, surrogate, progress=progress, workers=workers,

@@ -97,9 +97,32 @@ MAX_VALUES = 200
 """Values one sweep may take."""
 
 
+def _checked_values(param: str, values, system: System, settings: Settings) -> list[float]:
+    """The values of a sweep as floats, each one a point the model takes (else one input error, before any
+    work)."""
+    if param not in PARAMS:
+        raise InvalidInputError("param", param, f"must be one of {', '.join(PARAMS)}")
+    try:
+        values = [float(v) for v in values]
+    except (TypeError, ValueError):
+        raise InvalidInputError("values", values, "must be numbers") from None
+    if not values:
+        raise InvalidInputError("values", [], "must hold at least one value")
+    if len(values) > MAX_VALUES:
+        raise InvalidInputError("values", f"{len(values)} values", f"at most {MAX_VALUES}: each is an allocation "
+                                "of its own (seconds each, minutes with a surrogate build)")
+    for v in values:  # a value outside what the model takes is bad input, refused before any work
+        try:
+            _point_setup(param, v, system, settings)
+        except InvalidInputError as exc:
+            raise InvalidInputError("values", v, f"{exc.field} {exc.allowed}" if exc.field != "values"
+                                    else exc.allowed) from None
+    return values
+
+
 def sweep(param: str, values, system: System | None = None, settings: Settings | None = None, surrogate=None,
           progress=None, with_clarabel: bool = False, build_progress=None, report=None, process: str | None = None,
-          catalog=None, capability_factor: float = 1.33) -> dict:
+          catalog=None, capability_factor: float = 1.33) -> "Sweep":
     """Allocate at every value of one parameter (see the module docstring for ``param``).
 
     Parameters
@@ -121,28 +144,12 @@ def sweep(param: str, values, system: System | None = None, settings: Settings |
 
     Returns
     -------
-    dict : ``param`` and ``rows``, each with ``value``, ``status`` (``optimal`` or ``infeasible: ...``), the cost
+    Sweep : ``param`` and ``rows``, each with ``value``, ``status`` (``optimal`` or ``infeasible: ...``), the cost
     of both specs and the allowed amplitude per order [um] (empty where infeasible).
     """
     system = System() if system is None else system
     settings = Settings() if settings is None else settings
-    if param not in PARAMS:
-        raise InvalidInputError("param", param, f"must be one of {', '.join(PARAMS)}")
-    try:
-        values = [float(v) for v in values]
-    except (TypeError, ValueError):
-        raise InvalidInputError("values", values, "must be numbers") from None
-    if not values:
-        raise InvalidInputError("values", [], "must hold at least one value")
-    if len(values) > MAX_VALUES:
-        raise InvalidInputError("values", f"{len(values)} values", f"at most {MAX_VALUES}: each is an allocation "
-                                "of its own (seconds each, minutes with a surrogate build)")
-    for v in values:  # a value outside what the model takes is bad input, refused before any work
-        try:
-            _point_setup(param, v, system, settings)
-        except InvalidInputError as exc:
-            raise InvalidInputError("values", v, f"{exc.field} {exc.allowed}" if exc.field != "values"
-                                    else exc.allowed) from None
+    values = _checked_values(param, values, system, settings)
     rows = []
     base_problem = None
     warm = None

@@ -93,45 +93,9 @@ def build_spec(problem: AllocationProblem, result: SolveResult, cross_check: dic
     u = uniform_um if uniform_um is not None else uniform_equivalent(problem, settings, kappa2=result.kappa2)
     n = len(problem.orders)
     roundness_only = roundness_only_um(problem, settings, lower)
-    s_lo, s_hi = lim.speed_range_rpm
-    tables = {p: {"orders": [], "forbidden_orders": []} for p in problem.parts}
+    tables = _order_tables(problem, a, binding, worst_of, roundness_only, u, lim)
+    predicted, coupling, budget = _checks(problem, phys, limits_phys)
     cost_model = settings.cost
-    for j, (part, k) in enumerate(problem.columns):
-        l, hz_per_rpm = problem.main_line(j)
-        f_lo, f_hi = hz_per_rpm * s_lo, hz_per_rpm * s_hi
-        is_forbidden = bool(a[j] < lim.forbid_ratio * roundness_only[j])
-        reason = None
-        if is_forbidden:
-            why = [b for b in binding[j] if b not in ("roundness", "contact")] or binding[j]
-            reason = f"held by {', '.join(why)}" + (f" ({worst_of[j]})" if worst_of[j] else "")
-            tables[part]["forbidden_orders"].append({"order": k, "max_amplitude_um": float(a[j]),
-                                                     "roundness_alone_um": float(roundness_only[j]),
-                                                     "reason": reason})
-        tables[part]["orders"].append({"order": k, "max_amplitude_um": float(a[j]), "binding": binding[j],
-                                       "line": l, "line_frequencies_hz": [f_lo, f_hi],
-                                       "widening_factor": (float(a[j] / u) if u else None),
-                                       "forbidden": is_forbidden, "reason": reason})
-    for table in tables.values():
-        table["roundness_tolerance_um"] = float(2.0 * sum(o["max_amplitude_um"] for o in table["orders"]))
-    predicted = []
-    for s in problem.speeds_rpm:
-        row = {"speed_rpm": float(s)}
-        for c, val, limv in zip(problem.constraints, phys, limits_phys):
-            if c.speed_rpm == s and c.kind.is_rms:
-                key = {"radial": "radial_rms_um", "axial": "axial_rms_um",
-                       "radial_velocity": "radial_velocity_rms_mm_s",
-                       "axial_velocity": "axial_velocity_rms_mm_s"}[c.kind]
-                row[key] = float(val)
-                row[key.replace("_rms", "_limit")] = float(limv)
-        predicted.append(row)
-    coupling = [{"constraint": c.name, "band": c.detail["band"], "band_hz": c.detail["band_hz"],
-                 "line": c.detail["line"], "direction": c.detail["direction"], "speed_rpm": float(c.speed_rpm),
-                 "frequency_hz": c.detail["frequency_hz"], "line_um": float(val), "limit_um": float(limv),
-                 **({} if c.detail["label"].startswith("l") else {"part_line": c.detail["label"]})}
-                for c, val, limv in zip(problem.constraints, phys, limits_phys) if c.kind == "coupling"]
-    budget = {str(kind): {"used": used, "constraint": problem.constraints[i].name, "value": float(phys[i]),
-                     "limit": float(limits_phys[i])}
-              for kind, (i, used) in problem.worst_per_kind(phys, limits_phys).items()}
     cost_alloc = float(np.sum(cost_model.value(a, np_=np)))
     cost_uniform = float(np.sum(cost_model.value(np.full(n, u), np_=np))) if u else None
     sur = problem.surrogate
@@ -164,6 +128,56 @@ def build_spec(problem: AllocationProblem, result: SolveResult, cross_check: dic
                    "seconds": result.seconds, "cross_check": cross_check},
         **({"process": plain(process)} if process is not None else {}),
     })
+
+
+def _order_tables(problem: AllocationProblem, a, binding, worst_of, roundness_only, u, lim) -> dict:
+    """Every part's order table as JSON: per order its amplitude, binding kinds, line and FGC2 verdict; the part's
+    roundness tolerance (FGC1) and forbidden orders."""
+    s_lo, s_hi = lim.speed_range_rpm
+    tables = {p: {"orders": [], "forbidden_orders": []} for p in problem.parts}
+    for j, (part, k) in enumerate(problem.columns):
+        l, hz_per_rpm = problem.main_line(j)
+        f_lo, f_hi = hz_per_rpm * s_lo, hz_per_rpm * s_hi
+        is_forbidden = bool(a[j] < lim.forbid_ratio * roundness_only[j])
+        reason = None
+        if is_forbidden:
+            why = [b for b in binding[j] if b not in ("roundness", "contact")] or binding[j]
+            reason = f"held by {', '.join(why)}" + (f" ({worst_of[j]})" if worst_of[j] else "")
+            tables[part]["forbidden_orders"].append({"order": k, "max_amplitude_um": float(a[j]),
+                                                     "roundness_alone_um": float(roundness_only[j]),
+                                                     "reason": reason})
+        tables[part]["orders"].append({"order": k, "max_amplitude_um": float(a[j]), "binding": binding[j],
+                                       "line": l, "line_frequencies_hz": [f_lo, f_hi],
+                                       "widening_factor": (float(a[j] / u) if u else None),
+                                       "forbidden": is_forbidden, "reason": reason})
+    for table in tables.values():
+        table["roundness_tolerance_um"] = float(2.0 * sum(o["max_amplitude_um"] for o in table["orders"]))
+    return tables
+
+
+def _checks(problem: AllocationProblem, phys, limits_phys) -> tuple[list, list, dict]:
+    """(predicted vibration per speed, coupling lines, budget per kind of requirement) as JSON, in the
+    constraints' own units."""
+    predicted = []
+    for s in problem.speeds_rpm:
+        row = {"speed_rpm": float(s)}
+        for c, val, limv in zip(problem.constraints, phys, limits_phys):
+            if c.speed_rpm == s and c.kind.is_rms:
+                key = {"radial": "radial_rms_um", "axial": "axial_rms_um",
+                       "radial_velocity": "radial_velocity_rms_mm_s",
+                       "axial_velocity": "axial_velocity_rms_mm_s"}[c.kind]
+                row[key] = float(val)
+                row[key.replace("_rms", "_limit")] = float(limv)
+        predicted.append(row)
+    coupling = [{"constraint": c.name, "band": c.detail["band"], "band_hz": c.detail["band_hz"],
+                 "line": c.detail["line"], "direction": c.detail["direction"], "speed_rpm": float(c.speed_rpm),
+                 "frequency_hz": c.detail["frequency_hz"], "line_um": float(val), "limit_um": float(limv),
+                 **({} if c.detail["label"].startswith("l") else {"part_line": c.detail["label"]})}
+                for c, val, limv in zip(problem.constraints, phys, limits_phys) if c.kind == "coupling"]
+    budget = {str(kind): {"used": used, "constraint": problem.constraints[i].name, "value": float(phys[i]),
+                          "limit": float(limits_phys[i])}
+              for kind, (i, used) in problem.worst_per_kind(phys, limits_phys).items()}
+    return predicted, coupling, budget
 
 
 def roundness_only_um(problem: AllocationProblem, settings=None, lower=None) -> np.ndarray:

@@ -298,8 +298,6 @@ def plot_campbell(spec: Spec, ax=None):
     Returns the Axes.
     """
     ax = _axes(ax, (9, 5))
-    from matplotlib.lines import Line2D
-
     lines = spec.settings.coupling.lines
     bpfo_per_rpm = spec.bpfo_per_rpm
     lo, hi = spec.limits.speed_range_rpm
@@ -326,19 +324,7 @@ def plot_campbell(spec: Spec, ax=None):
                 if lo <= rpm <= hi:
                     ax.plot(rpm, edge, "D", color=colour, ms=6, mec="k", mew=0.5, zorder=4)
                     crossings = True
-    part_lines = {}  # a whole-bearing spec: every other part's checked line, as frequency per rpm
-    for c in spec.coupling_lines:
-        if c.part_line and not c.part_line.startswith("outer"):
-            part_lines.setdefault(c.part_line, c.frequency_hz / c.speed_rpm)
-    pair_lines = {k: v for k, v in part_lines.items() if k.startswith("races")}  # second order: drawn faint
-    for i, per_rpm in enumerate(sorted(pair_lines.values())):
-        ax.plot(s, per_rpm * s, color="0.55", lw=0.5, ls=":",
-                label="races' intermodulation (a + b = l Z)" if i == 0 else None)
-    part_lines = {k: v for k, v in part_lines.items() if k not in pair_lines}
-    for i, (label, per_rpm) in enumerate(sorted(part_lines.items(), key=lambda x: x[1])):
-        colour = "C2" if label.startswith("inner") else "C9"
-        ax.plot(s, per_rpm * s, color=colour, lw=0.8, ls="--", label=label if i < 8 else None)
-    part_lines.update(pair_lines)
+    part_lines = _draw_part_lines(ax, spec, s)
     checks = sorted(spec.coupling_lines, key=lambda c: c.line_um / c.limit_um)
     kinds = set()
     for binds in (False, True):  # the coupling checks, one artist for those that bind and one for the others
@@ -360,6 +346,34 @@ def plot_campbell(spec: Spec, ax=None):
     ax.set_ylabel("frequency [Hz]")
     ax.set_title("Campbell diagram: checked " + ("lines of every part" if part_lines else "ball-pass lines")
                  + ", natural and avoided frequencies")
+    _campbell_legend(ax, kinds, crossings)
+    ax.grid(True, lw=0.3)
+    return ax
+
+
+def _draw_part_lines(ax, spec: Spec, s) -> dict:
+    """The other parts' checked lines (and, faint, the races' intermodulation lines) over the speeds ``s``;
+    returns every one drawn, label -> frequency per rpm [Hz/rpm]."""
+    part_lines = {}
+    for c in spec.coupling_lines:
+        if c.part_line and not c.part_line.startswith("outer"):
+            part_lines.setdefault(c.part_line, c.frequency_hz / c.speed_rpm)
+    pair_lines = {k: v for k, v in part_lines.items() if k.startswith("races")}  # second order: drawn faint
+    for i, per_rpm in enumerate(sorted(pair_lines.values())):
+        ax.plot(s, per_rpm * s, color="0.55", lw=0.5, ls=":",
+                label="races' intermodulation (a + b = l Z)" if i == 0 else None)
+    part_lines = {k: v for k, v in part_lines.items() if k not in pair_lines}
+    for i, (label, per_rpm) in enumerate(sorted(part_lines.items(), key=lambda x: x[1])):
+        colour = "C2" if label.startswith("inner") else "C9"
+        ax.plot(s, per_rpm * s, color=colour, lw=0.8, ls="--", label=label if i < 8 else None)
+    part_lines.update(pair_lines)
+    return part_lines
+
+
+def _campbell_legend(ax, kinds: set, crossings) -> None:
+    """The legend: the lines drawn, and one marker per kind of coupling check and for the band crossings."""
+    from matplotlib.lines import Line2D
+
     handles, _ = ax.get_legend_handles_labels()
     if False in kinds:
         handles.append(Line2D([], [], ls="none", marker="o", ms=4, color="C4", mec="k", mew=0.5,
@@ -371,8 +385,6 @@ def plot_campbell(spec: Spec, ax=None):
         handles.append(Line2D([], [], ls="none", marker="D", ms=6, color="0.6", mec="k", mew=0.5,
                               label="a line enters or leaves a band"))
     ax.legend(handles=handles, fontsize=7, loc="upper left")
-    ax.grid(True, lw=0.3)
-    return ax
 
 
 def plot_budget(spec: Spec, ax=None):

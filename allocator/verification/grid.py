@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from surrogate.errors import InvalidInputError
 from surrogate.physics.simulate import BALL_PASS_HARMONICS
 
 from ..allocation.constraints import in_band, stepped_grid
@@ -13,6 +14,14 @@ from ..spec import Spec
 DENSE_STEP_RPM = 25.0
 """Largest spacing of the verification speed grid [rpm]."""
 MAX_SAMPLES = 10_000
+
+
+def check_samples(samples, seed) -> None:
+    """Refuse a sample count outside 1..``MAX_SAMPLES`` or a negative seed, naming the argument."""
+    if isinstance(samples, bool) or not isinstance(samples, int) or not 1 <= samples <= MAX_SAMPLES:
+        raise InvalidInputError("samples", samples, f"must be an integer from 1 to {MAX_SAMPLES}")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise InvalidInputError("seed", seed, "must be an integer >= 0")
 
 
 def verification_speeds(spec: Spec, step_rpm: float = DENSE_STEP_RPM) -> np.ndarray:

@@ -23,13 +23,12 @@ import math
 import numpy as np
 from scipy.optimize import minimize
 
-from surrogate.errors import InvalidInputError
 from surrogate.physics.simulate import Run, simulate
 from surrogate.physics.system import RPM
 from surrogate.physics.waviness import Waviness
 
 from ..spec import Spec, as_spec
-from .grid import MAX_SAMPLES, coupled_lines, exceedance, line_value, verification_speeds
+from .grid import check_samples, coupled_lines, exceedance, line_value, verification_speeds
 from .result import Verification
 from .whole import verify_whole_bearing
 
@@ -62,10 +61,7 @@ def verify(spec: Spec, samples: int = 50, seed: int = 0, progress=None, adversar
         (``ratio_to_limit``, ``speed_rpm``, ``phases_rad``, ``value_um``); contact statistics; for a whole
         bearing ``all_at_once``.
     """
-    if isinstance(samples, bool) or not isinstance(samples, int) or not 1 <= samples <= MAX_SAMPLES:
-        raise InvalidInputError("samples", samples, f"must be an integer from 1 to {MAX_SAMPLES}")
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise InvalidInputError("seed", seed, "must be an integer >= 0")
+    check_samples(samples, seed)
     spec = as_spec(spec)
     if len(spec.parts) > 1:  # the whole bearing: every part wavy at once
         return verify_whole_bearing(spec, samples=samples, seed=seed, progress=progress, adversarial=adversarial)
@@ -81,7 +77,6 @@ def verify(spec: Spec, samples: int = 50, seed: int = 0, progress=None, adversar
     runs = [Run(Waviness(tuple(orders), tuple(amps), tuple(ph)), s * RPM) for ph in phases for s in speeds]
     sim = simulate(system, runs, progress=progress)
     res = np.array(sim.results, dtype=object).reshape(samples, len(speeds))
-    bpfo_per_rpm = spec.bpfo_per_rpm
     worst, ratios, passed = {}, {}, True
     per_speed, exceeded = {}, {}
     for key, attr in (("radial", "radial_rms"), ("axial", "axial_rms")):
@@ -95,24 +90,7 @@ def verify(spec: Spec, samples: int = 50, seed: int = 0, progress=None, adversar
         passed &= ok
         worst[key] = {"value_um": float(vals.max()), "limit_um": limits[key], "speed_rpm": float(speeds[j]),
                       "sample": int(i), "allowed_with_stated_error_um": limits[key] * (1 + tol), "passed": ok}
-    coupling, worst_sample = {}, {}
-    for i, l, d, source, limit in coupled_lines(spec, speeds, bpfo_per_rpm):
-        vals = np.array([line_value(row[i], l, d) for row in res])
-        key = (source, l, d)
-        name = f"coupling {source} l{l} {d}"
-        exceeded[name] = exceeded.get(name, np.zeros(samples, dtype=bool)) | (vals > limit)
-        tol = stated.get(f"l{l}_{d}", 0.0)
-        if key not in coupling or vals.max() > coupling[key]["value_um"]:
-            coupling[key] = {"band": source, "line": l, "direction": d, "value_um": float(vals.max()),
-                             "limit_um": limit, "speed_rpm": float(speeds[i]),
-                             "passed": bool(vals.max() <= limit * (1 + tol))}
-            worst_sample[key] = int(np.argmax(vals))
-    for (source, l, d), entry in coupling.items():  # the spec's own prediction of the same line
-        own = [c for c in spec.coupling_lines if (c.band, c.line, c.direction) == (source, l, d)]
-        top = max(own, key=lambda c: c.line_um, default=None)
-        entry["constraint"] = top.constraint if top else None
-        entry["predicted_um"] = top.line_um if top else None
-    coupling_list = sorted(coupling.values(), key=lambda c: -c["value_um"] / c["limit_um"])
+    coupling_list, worst_sample = _coupling_worst(spec, res, speeds, samples, stated, exceeded)
     passed &= all(c["passed"] for c in coupling_list)
     if coupling_list:
         worst["coupling"] = coupling_list[0]
@@ -133,16 +111,48 @@ def verify(spec: Spec, samples: int = 50, seed: int = 0, progress=None, adversar
         if coupling_list:
             c = coupling_list[0]
             samples_at["coupling"] = (c["speed_rpm"], phases[worst_sample[(c["band"], c["line"], c["direction"])]])
-        adv, single_runs = adversarial_search(spec, speeds, per_speed, coupling_list, rng, samples_at)
-        for key, a in adv.items():
-            output = {"radial": "radial_rms", "axial": "axial_rms"}.get(key) or f"l{a['line']}_{a['direction']}"
-            a["passed"] = bool(a["ratio_to_limit"] <= 1 + stated.get(output, 0.0))
-            if not statistical:  # a statistical spec is allowed to exceed for the worst phases
-                out["passed"] &= a["passed"]
-        out["adversarial"] = adv
-        out["runs"] += single_runs + sum(a["runs"] for a in adv.values())
+        _add_adversarial(out, spec, speeds, per_speed, coupling_list, rng, samples_at, stated, statistical)
     out["coupling"] = tuple(out["coupling"])
     return Verification(**out)
+
+
+def _add_adversarial(out: dict, spec: Spec, speeds, per_speed, coupling_list, rng, samples_at, stated,
+                     statistical: bool) -> None:
+    """The adversarial phase search from the worst samples, its verdict per requirement into ``out`` (a
+    statistical spec is allowed to exceed for the worst phases: its verdict is the exceedance)."""
+    adv, single_runs = adversarial_search(spec, speeds, per_speed, coupling_list, rng, samples_at)
+    for key, a in adv.items():
+        output = {"radial": "radial_rms", "axial": "axial_rms"}.get(key) or f"l{a['line']}_{a['direction']}"
+        a["passed"] = bool(a["ratio_to_limit"] <= 1 + stated.get(output, 0.0))
+        if not statistical:
+            out["passed"] &= a["passed"]
+    out["adversarial"] = adv
+    out["runs"] += single_runs + sum(a["runs"] for a in adv.values())
+
+
+def _coupling_worst(spec: Spec, res, speeds, samples: int, stated: dict, exceeded: dict):
+    """(every coupled (band, line, direction) at its worst over the samples, worst first; the sample of each):
+    the simulated line against its limit and the spec's own prediction of it. ``exceeded`` gains each line's
+    per-sample exceedance."""
+    coupling, worst_sample = {}, {}
+    for i, l, d, source, limit in coupled_lines(spec, speeds, spec.bpfo_per_rpm):
+        vals = np.array([line_value(row[i], l, d) for row in res])
+        key = (source, l, d)
+        name = f"coupling {source} l{l} {d}"
+        exceeded[name] = exceeded.get(name, np.zeros(samples, dtype=bool)) | (vals > limit)
+        tol = stated.get(f"l{l}_{d}", 0.0)
+        if key not in coupling or vals.max() > coupling[key]["value_um"]:
+            coupling[key] = {"band": source, "line": l, "direction": d, "value_um": float(vals.max()),
+                             "limit_um": limit, "speed_rpm": float(speeds[i]),
+                             "passed": bool(vals.max() <= limit * (1 + tol))}
+            worst_sample[key] = int(np.argmax(vals))
+    for (source, l, d), entry in coupling.items():  # the spec's own prediction of the same line
+        own = [c for c in spec.coupling_lines if (c.band, c.line, c.direction) == (source, l, d)]
+        top = max(own, key=lambda c: c.line_um, default=None)
+        entry["constraint"] = top.constraint if top else None
+        entry["predicted_um"] = top.line_um if top else None
+    coupling_list = sorted(coupling.values(), key=lambda c: -c["value_um"] / c["limit_um"])
+    return coupling_list, worst_sample
 
 
 # ------------------------------------------------------------------------------------- adversarial phases

@@ -41,7 +41,7 @@ from surrogate.physics.waviness import Waviness
 
 from ..allocation.constraints import in_band
 from ..spec import Spec
-from .grid import MAX_SAMPLES, exceedance, verification_speeds
+from .grid import check_samples, exceedance, verification_speeds
 from .result import Verification
 
 RACE_PARTS = ("outer", "inner")
@@ -144,16 +144,45 @@ def _stated(spec: Spec) -> dict:
     return stated
 
 
+def _requirements(spec: Spec) -> list[tuple]:
+    """(name, what Combined.value reads, limit [um], the surrogate output whose stated error it takes) of every
+    requirement of a whole-bearing spec: the radial and axial RMS, every coupled band in each direction."""
+    lim = spec.limits
+    limits = {"radial": lim.radial_limit_um, "axial": lim.axial_limit_um}
+    out = [(k, (k,), limits[k], f"{k}_rms") for k in ("radial", "axial")]
+    for b in spec.forbidden_frequencies:
+        for d in b.directions:
+            out.append((f"coupling {b.source.removeprefix('coupling.')} {d}", ("coupling", b.band_hz[0],
+                                                                              b.band_hz[1], d),
+                        b.line_limit_um, f"l1_{d}"))
+    return out
+
+
+def _sample_worst(requirements, combined, speeds, stated: dict):
+    """(worst per requirement, value / limit per sample, passed, the worst sample and speed of each, the samples
+    exceeding each) over the random samples superposed."""
+    worst, ratios, passed, targets, exceeded = {}, {}, True, [], {}
+    for key, what, limit, output in requirements:
+        vals = np.array([[c.value(what) for c in row] for row in combined])
+        if what[0] == "coupling" and not vals.any():
+            continue  # no line of any part inside the band at any speed checked
+        s, j = np.unravel_index(np.argmax(vals), vals.shape)
+        tol = stated.get(output, 0.0)
+        ok = bool(vals.max() <= limit * (1 + tol))
+        exceeded[key] = vals.max(axis=1) > limit * (1 + tol)
+        passed &= ok
+        worst[key] = {"value_um": float(vals.max()), "limit_um": limit, "speed_rpm": float(speeds[j]),
+                      "sample": int(s), "allowed_with_stated_error_um": limit * (1 + tol), "passed": ok}
+        ratios[key] = (vals.max(axis=1) / limit).tolist()
+        targets.append((key, what, limit, tol, int(s), int(j)))
+    return worst, ratios, passed, targets, exceeded
+
+
 def verify_whole_bearing(spec: Spec, samples: int = 20, seed: int = 0, progress=None, adversarial: bool = True,
                          sweeps: int = 2, trials: int = 6, options: Options | None = None) -> Verification:
-    """Verify a whole-bearing spec (see the module docstring); the report is :func:`allocator.verification.verify`'s
-    :class:`~allocator.verification.result.Verification`, with ``all_at_once`` and ``interaction``.
-
-    ``options`` are the simulator's (the all-at-once transients take their window from it)."""
-    if isinstance(samples, bool) or not isinstance(samples, int) or not 1 <= samples <= MAX_SAMPLES:
-        raise InvalidInputError("samples", samples, f"must be an integer from 1 to {MAX_SAMPLES}")
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise InvalidInputError("seed", seed, "must be an integer >= 0")
+    """Verify a whole-bearing spec (see the module docstring) into a :class:`~allocator.verification.result.
+    Verification` with ``all_at_once`` and ``interaction``; ``options``: the simulator's (its window)."""
+    check_samples(samples, seed)
     parts = list(spec.parts)
     if len(parts) < 2:
         raise InvalidInputError("spec", "parts outer", "is a single-part spec: verify it with allocator.verify")
@@ -169,30 +198,8 @@ def verify_whole_bearing(spec: Spec, samples: int = 20, seed: int = 0, progress=
         results[p] = np.array(simulate(system, runs, options, progress=progress).results,
                               dtype=object).reshape(samples, len(speeds))
     combined = [[Combined(results[p][s, j] for p in parts) for j in range(len(speeds))] for s in range(samples)]
-    limits = {"radial": lim.radial_limit_um, "axial": lim.axial_limit_um}
-    stated = _stated(spec)
-    requirements = [(k, (k,), limits[k], f"{k}_rms") for k in ("radial", "axial")]
-    for b in spec.forbidden_frequencies:
-        for d in b.directions:
-            requirements.append((f"coupling {b.source.removeprefix('coupling.')} {d}",
-                                 ("coupling", b.band_hz[0], b.band_hz[1], d),
-                                 b.line_limit_um, f"l1_{d}"))
-    worst, ratios, passed, targets = {}, {}, True, []
     statistical = lim.combination == "statistical"
-    exceeded = {}  # the statistical mode: per requirement, the samples exceeding it at some speed
-    for key, what, limit, output in requirements:
-        vals = np.array([[c.value(what) for c in row] for row in combined])
-        if what[0] == "coupling" and not vals.any():
-            continue  # no line of any part inside the band at any speed checked
-        s, j = np.unravel_index(np.argmax(vals), vals.shape)
-        tol = stated.get(output, 0.0)
-        ok = bool(vals.max() <= limit * (1 + tol))
-        exceeded[key] = vals.max(axis=1) > limit * (1 + tol)
-        passed &= ok
-        worst[key] = {"value_um": float(vals.max()), "limit_um": limit, "speed_rpm": float(speeds[j]),
-                      "sample": int(s), "allowed_with_stated_error_um": limit * (1 + tol), "passed": ok}
-        ratios[key] = (vals.max(axis=1) / limit).tolist()
-        targets.append((key, what, limit, tol, int(s), int(j)))
+    worst, ratios, passed, targets, exceeded = _sample_worst(_requirements(spec), combined, speeds, _stated(spec))
     dist = {k: {"min": float(np.min(v)), "median": float(np.median(v)), "p95": float(np.percentile(v, 95)),
                 "max": float(np.max(v))} for k, v in ratios.items()}
     loads = np.array([[r.min_ball_load for r in results[p].ravel()] for p in parts])
