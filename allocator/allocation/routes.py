@@ -214,52 +214,31 @@ def _solve_route_mode(problem: AllocationProblem, route: Route, floors, start, s
         problem, route, floors, start if warm is None else warm, settings, uniform_um=uniform_um, kappa2=kappa2))
 
 
-def select_route(problem: AllocationProblem, process: str = "auto", catalog=None,
-                 capability_factor: float = DEFAULT_CAPABILITY_FACTOR, settings=None,
-                 uniform_um: float | None = None) -> RouteSelection:
-    """Allocate for every route of the catalog (``process="auto"``) or one named route, and compare with the
-    uniform spec made by the same catalog.
-
-    Returns
-    -------
-    RouteSelection : ``result`` (SolveResult of the chosen route), ``route`` (Route), ``floors`` [um] and the JSON block
-    ``document`` (route, steps, route_cost, capability_factor, spec_yield, cost_per_good_part, governing_order,
-    floors_um, uniform, routes).
-
-    Raises
-    ------
-    InvalidInputError
-        An unknown route, or a bad factor.
-    InfeasibleError
-        No route (or the named one) can hold the function; the message names the requirement and the numbers.
-    """
-    factor = validate_factor(capability_factor)
-    whole = len(getattr(problem, "parts", ("outer",))) > 1
+def _candidates(problem: AllocationProblem, process: str, catalog, whole: bool):
+    """(the catalog's routes, its label, the routes to solve): every route (``auto``) or the one named; for a whole
+    bearing one route per ring, every combination (the balls keep the cost model's floors), cheapest first."""
     part_orders = [k for p, k in problem.columns if p == "outer"] if whole else problem.orders
     routes, label = catalog_routes(part_orders, catalog)
-    names = [r.name for r in routes]
+    candidates = routes
     if process != "auto":
         wanted = process.replace("->", " -> ").replace("  ", " ").strip()
-        chosen = [r for r in routes if r.name == wanted or "+".join(r.steps) == process]
-        if not chosen:
+        candidates = [r for r in routes if r.name == wanted or "+".join(r.steps) == process]
+        if not candidates:
             raise InvalidInputError("process", process, f"must be 'auto' or a route of the {label} catalog: "
-                                    f"{', '.join(names)} (chains as 'a -> b' or 'a+b')")
-        candidates = chosen
-    else:
-        candidates = routes
-    if whole:  # one route per ring, every combination (the balls keep the cost model's floors), cheapest first
+                                    f"{', '.join(r.name for r in routes)} (chains as 'a -> b' or 'a+b')")
+    if whole:
         rings = [p for p in problem.parts if p != "ball"]
         candidates = sorted((parts_route(problem, dict(zip(rings, combo)))
                              for combo in itertools.product(candidates, repeat=len(rings))),
                             key=lambda r: (r.cost, r.name))
-    base = problem.lower.copy()
-    if whole:  # the balls keep what the cost model gives them (their floors): the rings' yield must not take it
-        balls = np.array([p == "ball" for p, _ in problem.columns])
-        if balls.any():
-            alone = solve_ipopt(problem, settings=settings).amplitudes_um[balls] * (1 - BALL_ROOM)  # off the limits
-            base[balls] = np.maximum(base[balls], alone)
+    return routes, label, candidates
+
+
+def _solve_candidates(problem: AllocationProblem, candidates, factor: float, base, settings, uniform_um, whole: bool):
+    """(a row per route: feasible or why not, its yield and cost per good part; the solved ones) of every
+    candidate route, on its floors. A whole bearing skips a route whose cost alone reaches the best cost per good
+    bearing found."""
     rows, solved = [], []
-    t0 = time.perf_counter()
     warm = None
     for route in candidates:
         floors = route.floors_um(factor, base)
@@ -290,6 +269,38 @@ def select_route(problem: AllocationProblem, process: str = "auto", catalog=None
         rows.append({"route": route.name, "feasible": True, "reason": None, "route_cost": route.cost,
                      "cost_per_good_part": per_good, "spec_yield": y})
         solved.append((per_good, route.name, route, floors, res))
+    return rows, solved
+
+
+def select_route(problem: AllocationProblem, process: str = "auto", catalog=None,
+                 capability_factor: float = DEFAULT_CAPABILITY_FACTOR, settings=None,
+                 uniform_um: float | None = None) -> RouteSelection:
+    """Allocate for every route of the catalog (``process="auto"``) or one named route, and compare with the
+    uniform spec made by the same catalog.
+
+    Returns
+    -------
+    RouteSelection : ``result`` (SolveResult of the chosen route), ``route`` (Route), ``floors`` [um] and the JSON block
+    ``document`` (route, steps, route_cost, capability_factor, spec_yield, cost_per_good_part, governing_order,
+    floors_um, uniform, routes).
+
+    Raises
+    ------
+    InvalidInputError
+        An unknown route, or a bad factor.
+    InfeasibleError
+        No route (or the named one) can hold the function; the message names the requirement and the numbers.
+    """
+    factor = validate_factor(capability_factor)
+    whole = len(getattr(problem, "parts", ("outer",))) > 1
+    routes, label, candidates = _candidates(problem, process, catalog, whole)
+    base = problem.lower.copy()
+    balls = np.array([p == "ball" for p, _ in problem.columns])
+    if balls.any():  # the balls keep what the cost model gives them (their floors): the rings' yield must not take it
+        alone = solve_ipopt(problem, settings=settings).amplitudes_um[balls] * (1 - BALL_ROOM)  # off the limits
+        base[balls] = np.maximum(base[balls], alone)
+    t0 = time.perf_counter()
+    rows, solved = _solve_candidates(problem, candidates, factor, base, settings, uniform_um, whole)
     seconds = time.perf_counter() - t0
     if not solved:
         if len(rows) == 1:
@@ -312,19 +323,25 @@ def select_route(problem: AllocationProblem, process: str = "auto", catalog=None
            "routes": sorted(rows, key=lambda r: (not r["feasible"], r["cost_per_good_part"] or math.inf)),
            "seconds": seconds}
     if whole:
-        y = route.part_yield(res.amplitudes_um)
-        doc["per"] = "bearing"
-        doc["parts"] = {q: {"route": r.name, "steps": list(r.steps), "route_cost": r.cost, "spec_yield": y[q],
-                            "cost_per_good_part": r.cost / y[q],
-                            "floors_um": [float(floors[j]) for j in problem.part_columns(q)]}
-                        for q, r in route.per_part}
-        if "ball" in problem.parts:  # no route: held where the cost model alone puts them ("process" in binding)
-            doc["balls"] = {"route": None, "held_at": "the cost model's allocation without routes (the catalog "
-                            "holds raceway processes)",
-                            "floors_um": [float(floors[j]) for j in problem.part_columns("ball")]}
+        doc.update(_per_part_document(problem, route, floors, res))
     if uniform and uniform.get("cost_per_good_part"):
         doc["saving_over_uniform"] = 1.0 - cpgp / uniform["cost_per_good_part"]
     return RouteSelection(res, route, floors, doc)
+
+
+def _per_part_document(problem: AllocationProblem, route, floors, res) -> dict:
+    """A whole bearing's route block: per ring its route, yield and floors; the balls held where the cost model
+    alone puts them (no route: the catalog holds raceway processes)."""
+    y = route.part_yield(res.amplitudes_um)
+    doc = {"per": "bearing",
+           "parts": {q: {"route": r.name, "steps": list(r.steps), "route_cost": r.cost, "spec_yield": y[q],
+                         "cost_per_good_part": r.cost / y[q],
+                         "floors_um": [float(floors[j]) for j in problem.part_columns(q)]}
+                     for q, r in route.per_part}}
+    if "ball" in problem.parts:  # ("process" in their binding)
+        doc["balls"] = {"route": None, "held_at": "the cost model's allocation without routes (the catalog holds "
+                        "raceway processes)", "floors_um": [float(floors[j]) for j in problem.part_columns("ball")]}
+    return doc
 
 
 def route_spec(problem: AllocationProblem, settings, source, process: str, catalog=None,

@@ -51,6 +51,12 @@ def add_config_parser(sub):
 
 
 def add_parsers(sub):
+    _add_allocate(sub)
+    _add_verify_and_sweep(sub)
+
+
+def _add_allocate(sub) -> None:
+    """``wavetol allocate``: the main job."""
     p = sub.add_parser("allocate", help="allocate order-resolved waviness tolerances (the main job)",
                        description="Maximise the allowed waviness amplitude of every order (minimum manufacturing "
                                    "cost) under the vibration limits, natural-frequency coupling avoidance, "
@@ -110,6 +116,9 @@ def add_parsers(sub):
     p.add_argument("--json", action="store_true", help="print the spec as JSON on stdout instead of the table")
     p.set_defaults(func=cmd_allocate)
 
+
+def _add_verify_and_sweep(sub) -> None:
+    """``wavetol verify`` and ``wavetol sweep``."""
     p = sub.add_parser("verify", help="check a spec by full simulation of random-phase profiles",
                        description="Simulate profiles with every order at its allowed amplitude and random phases "
                                    "over the operating range (at most 25 rpm apart, every crossing and band edge), "
@@ -237,15 +246,10 @@ def cmd_allocate(args) -> int:
         release()
 
 
-def _allocate(args, figures) -> int:
-    from ..allocation.solvers import prepare_cross_check
-    from ..config import load_case
-    from ..job import allocate
-    from ..reports.drawing import drawing as draw
-    from ..reports.text import spec_table
+def _settings_of(args, settings):
+    """(the settings with every flag of ``wavetol allocate`` applied, the --part-surrogate files by source)."""
     from ..settings import AvoidBand, with_overrides
 
-    system, settings = load_case(args.config)
     changes = {"combination": args.combination, "yield_target": args.yield_target, **limit_overrides(args)}
     if args.parts is not None:
         changes["parts"] = args.parts
@@ -287,6 +291,18 @@ def _allocate(args, figures) -> int:
                 raise InvalidInputError("--avoid-hz", item, "margin must lie in [0, 1)")
             bands.append(AvoidBand(freq, margin))
         settings = replace(settings, coupling=replace(settings.coupling, avoid=tuple(bands)))
+    return settings, part_surrogates
+
+
+def _allocate(args, figures) -> int:
+    from ..allocation.solvers import prepare_cross_check
+    from ..config import load_case
+    from ..job import allocate
+    from ..reports.drawing import drawing as draw
+    from ..reports.text import spec_table
+
+    system, settings = load_case(args.config)
+    settings, part_surrogates = _settings_of(args, settings)
     if args.solver == "ipopt" and args.process is None and settings.limits.combination == "worst":
         prepare_cross_check()  # cvxpy imported beside us while the problem is built
     progress, close = build_progress("surrogate campaign")

@@ -400,6 +400,22 @@ def steps_per_period(asm: Assembly, eq: Equilibrium, batch: Batch, points_per_cy
     return max(minimum, n)
 
 
+def _period_tables(asm: Assembly, eq: Equilibrium, batch: Batch, n_steps: int, h, compiled: bool,
+                   has_ball: bool) -> "_PeriodTables":
+    """The excitation at every half step of one period (index i <-> t = i h / 2), precomputed once and reused by
+    every shooting iteration."""
+    r = len(batch)
+    cos_all = np.empty((2 * n_steps + 1, r, asm.ball_count))
+    sin_all = np.empty_like(cos_all)
+    wav_all = np.empty((2 * n_steps + 1, r, 2, asm.ball_count))
+    ball_all = np.empty((2 * n_steps + 1, r, 2, asm.ball_count)) if has_ball else None
+    for i in range(2 * n_steps + 1):
+        cos_all[i], sin_all[i], wav_all[i] = excitation(asm, batch, i * h / 2.0)
+        if has_ball:
+            ball_all[i] = ball_excitation(asm, batch, i * h / 2.0)
+    return _PeriodTables(asm, eq, n_steps, cos_all, sin_all, wav_all, compiled, ball_all)
+
+
 def periodic_steady_state(asm: Assembly, eq: Equilibrium, batch: Batch, n_steps: int,
                           rtol: float = 1e-9, max_iter: int = 60, compiled: bool = True) -> Trajectory:
     """Periodic orbit of every run by chord-Newton shooting over one ball-pass period (outer race), or its
@@ -424,16 +440,7 @@ def periodic_steady_state(asm: Assembly, eq: Equilibrium, batch: Batch, n_steps:
     r = len(batch)
     period, alpha = shooting_period(asm, batch)
     h = period / n_steps
-    # excitation at every half step: index i <-> t = i h / 2; precomputed once, reused by every iteration
-    cos_all = np.empty((2 * n_steps + 1, r, asm.ball_count))
-    sin_all = np.empty_like(cos_all)
-    wav_all = np.empty((2 * n_steps + 1, r, 2, asm.ball_count))
-    ball_all = np.empty((2 * n_steps + 1, r, 2, asm.ball_count)) if has_ball else None
-    for i in range(2 * n_steps + 1):
-        cos_all[i], sin_all[i], wav_all[i] = excitation(asm, batch, i * h / 2.0)
-        if has_ball:
-            ball_all[i] = ball_excitation(asm, batch, i * h / 2.0)
-    tables = _PeriodTables(asm, eq, n_steps, cos_all, sin_all, wav_all, compiled, ball_all)
+    tables = _period_tables(asm, eq, batch, n_steps, h, compiled, has_ball)
     x0 = np.tile(np.concatenate([eq.displacement, np.zeros(3)]), (r, 1))
     amp = batch.amplitudes.sum(axis=1)
     scale = np.maximum(amp, 1e-6 * asm.preload_deflection)
