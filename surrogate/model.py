@@ -33,6 +33,8 @@ from __future__ import annotations
 import gzip
 import json
 import math
+import os
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -522,18 +524,27 @@ class WavinessSurrogate:
         }
 
     def save(self, path: str | Path) -> Path:
-        """Write gzip JSON (``.json.gz``) or plain JSON (``.json``)."""
+        """Write gzip JSON (``.json.gz``) or plain JSON (``.json``), whole or not at all: into a temporary file
+        beside ``path``, then renamed over it (an interrupted save leaves the earlier file, never half of one)."""
         path = Path(path)
         text = json.dumps(self.to_document(), separators=(",", ":"))
+        tmp = None
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
-            if path.suffix == ".gz":
-                with gzip.open(path, "wt", encoding="utf-8") as fh:
-                    fh.write(text)
-            else:
-                path.write_text(text)
+            fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+            with os.fdopen(fd, "wb") as raw:
+                if path.suffix == ".gz":
+                    with gzip.GzipFile(fileobj=raw, mode="wb") as fh:
+                        fh.write(text.encode("utf-8"))
+                else:
+                    raw.write(text.encode("utf-8"))
+            os.replace(tmp, path)
+            tmp = None
         except OSError as exc:
             raise InvalidInputError("path", str(path), f"cannot be written ({exc.strerror})") from None
+        finally:
+            if tmp is not None:
+                Path(tmp).unlink(missing_ok=True)
         return path
 
     @classmethod

@@ -319,3 +319,20 @@ def test_fixed_speed_tables_refuse_speeds_outside_the_grid(trained):
     model, _, _ = trained
     with pytest.raises(InvalidInputError, match="speed_rpm.*surrogate's range 4000 to 6000 rpm"):
         model._pp_table(7.0)
+
+
+def test_a_save_is_whole_or_not_at_all(trained, tmp_path, monkeypatch):
+    """A save that fails part way (a full disk) leaves the earlier file as it was and no temporary file beside it."""
+    model = trained[0]
+    path = model.save(tmp_path / "model.json.gz")
+    before = path.read_bytes()
+
+    def full_disk(self, data):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(gzip.GzipFile, "write", full_disk)
+    with pytest.raises(InvalidInputError, match="cannot be written"):
+        model.save(path)
+    assert path.read_bytes() == before and sorted(p.name for p in tmp_path.iterdir()) == ["model.json.gz"]
+    monkeypatch.undo()
+    assert WavinessSurrogate.load(model.save(path)).system_hash_ == model.system_hash_
