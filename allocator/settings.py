@@ -21,15 +21,19 @@ MAX_SPEEDS = 200
 MAX_AVOID_BANDS = 50
 """Other components' natural frequencies a configuration may list."""
 
+SMALLEST_LIMIT = 1e-6
+"""The smallest limit a requirement may have [um, mm/s]: a picometre, below any vibration or form anyone measures
+(a limit of 5e-324 um made the normalised constraints infinite and the convex solver fail on NaN)."""
+
 RANGES = {
     # key: (low, high, low_open, high_open): the documented range of each number; wider is refused before any
     # work starts (a hang, an overflow or a run count past any budget otherwise)
-    "limits.radial_limit_um": (0.0, 1000.0, True, False),
-    "limits.axial_limit_um": (0.0, 1000.0, True, False),
-    "limits.radial_velocity_limit_mm_s": (0.0, 1000.0, True, False),
-    "limits.axial_velocity_limit_mm_s": (0.0, 1000.0, True, False),
-    "limits.roundness_limit_um": (0.0, 10000.0, True, False),
-    "limits.part_roundness_um": (0.0, 10000.0, True, False),
+    "limits.radial_limit_um": (SMALLEST_LIMIT, 1000.0, False, False),
+    "limits.axial_limit_um": (SMALLEST_LIMIT, 1000.0, False, False),
+    "limits.radial_velocity_limit_mm_s": (SMALLEST_LIMIT, 1000.0, False, False),
+    "limits.axial_velocity_limit_mm_s": (SMALLEST_LIMIT, 1000.0, False, False),
+    "limits.roundness_limit_um": (SMALLEST_LIMIT, 10000.0, False, False),
+    "limits.part_roundness_um": (SMALLEST_LIMIT, 10000.0, False, False),
     "limits.contact_fraction": (0.0, 1.0, True, False),
     "limits.speed_range_rpm": PLAUSIBLE["operation.speed_rpm"],
     "limits.speeds_rpm": PLAUSIBLE["operation.speed_rpm"],
@@ -39,7 +43,7 @@ RANGES = {
     "limits.orders": (1, 500, False, False),
     "limits.forbid_ratio": (0.0, 1.0, True, True),
     "limits.yield_target": (0.5, 1.0, True, True),
-    "coupling.line_limit_um": (0.0, 1000.0, True, False),
+    "coupling.line_limit_um": (SMALLEST_LIMIT, 1000.0, False, False),
     "coupling.natural_margin": (0.0, 1.0, False, True),
     "coupling.lines": (1, 3, False, False),
     "coupling.avoid.frequency_hz": (0.0, 1.0e6, True, False),

@@ -58,7 +58,7 @@ def test_every_numeric_limit_of_the_configuration_has_an_allocate_flag():
 
 
 @pytest.mark.parametrize("argv, needle", [
-    (["--roundness-limit-um", "-1"], "--roundness-limit-um = -1.0 is not allowed: must lie in (0, 10000]"),
+    (["--roundness-limit-um", "-1"], "--roundness-limit-um = -1.0 is not allowed: must lie in [1e-06, 10000]"),
     (["--radial-limit-um", "1e300"], "--radial-limit-um = 1e+300"),
     (["--order-max", "4Q"], "--order-max = '4Q'"),
     (["--coupling-lines", "4"], "--coupling-lines = 4"),

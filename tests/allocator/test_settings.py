@@ -6,7 +6,7 @@ from dataclasses import fields, replace
 import pytest
 
 from allocator.config import full_default_toml, load_case
-from allocator.settings import AvoidBand, Limits, Settings, settings_from_document
+from allocator.settings import AvoidBand, Limits, Settings, settings_from_document, with_overrides
 from surrogate.errors import InvalidInputError
 from surrogate.physics.system import System
 
@@ -122,3 +122,15 @@ def test_explicit_lists_have_caps_with_their_reasons(tmp_path):
                            'bands = [{upr = [1, 500], amplitude_um = 0.1}]\n' for i in range(MAX_PROCESSES + 1)))
     with pytest.raises(InvalidInputError, match="lists 51 \\[\\[process\\]\\]; at most 50"):
         load_catalog(cat)
+
+
+@pytest.mark.parametrize("key", ["radial_limit_um", "axial_limit_um", "roundness_limit_um"])
+def test_a_limit_below_a_picometre_is_refused_by_name(key):
+    """5e-324 um (the smallest float) made the normalised constraints infinite and the convex solver fail on NaN:
+    no requirement goes below SMALLEST_LIMIT."""
+    from allocator.settings import SMALLEST_LIMIT
+
+    with pytest.raises(InvalidInputError, match=r"must lie in \[1e-06, ") as exc:
+        with_overrides(Settings(), **{key: 5e-324})
+    assert exc.value.field == f"limits.{key}" and SMALLEST_LIMIT == 1e-6
+    assert getattr(with_overrides(Settings(), **{key: SMALLEST_LIMIT}).limits, key) == SMALLEST_LIMIT
