@@ -30,6 +30,7 @@ _WHERE = {
     "check": ".shopfloor.check", "PartResult": ".shopfloor.results", "read_profile": ".shopfloor.profiles",
     "harmonic_amplitudes": ".shopfloor.profiles", "summarise": ".shopfloor.results",
     "Profile": ".shopfloor.profiles", "select_processes": ".shopfloor.processes",
+    "ProcessSelection": ".shopfloor.processes", "CheckSummary": ".shopfloor.results", "Sweep": ".sweeps",
     "harmonic_coefficients": ".shopfloor.profiles", "synthetic_parts": ".shopfloor.population",
     "SyntheticPart": ".shopfloor.population", "simulated_function": ".shopfloor.function",
     "FunctionModel": ".shopfloor.function",

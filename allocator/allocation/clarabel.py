@@ -17,7 +17,6 @@ from .problem import AllocationProblem
 from .responses import LinearResponse
 from .result import SolveResult, bounds_active
 
-
 TANGENTS = 40
 """Tangent points per order of the convex variant's log-yield."""
 

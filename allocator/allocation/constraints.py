@@ -52,7 +52,7 @@ def stepped_grid(lo: float, hi: float, step: float) -> np.ndarray:
     return np.concatenate([[lo], inner, [hi]])
 
 
-def _distinct(speeds: list[float]) -> np.ndarray:
+def distinct_speeds(speeds: list[float]) -> np.ndarray:
     """Sorted speeds [rpm] without near-duplicates (closer than BAND_RTOL relative): the first of each kept."""
     out: list[float] = []
     for s in speeds:

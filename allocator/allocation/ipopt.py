@@ -12,7 +12,6 @@ from surrogate.errors import InvalidInputError, SolverError
 from .problem import AllocationProblem
 from .result import SolveResult, bounds_active
 
-
 LIMITED_MEMORY_ITERATIONS = 200
 """Iterations an IPOPT with a limited-memory Hessian gets before the exact Hessian takes over: a few times what
 it takes where it converges (``benchmarks/bench_whole_bearing.py`` prints it); where it stalls, it stalls for

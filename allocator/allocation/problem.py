@@ -37,7 +37,7 @@ from surrogate.physics.system import System
 
 from ..settings import PART_WORDS, Settings
 from .combination import BACKWARD, FORWARD, CombinationRule, Kind, Term, line_of
-from .constraints import BAND_RTOL, Constraint, _distinct, contact_limit_um, in_band, speed_grid
+from .constraints import BAND_RTOL, Constraint, contact_limit_um, distinct_speeds, in_band, speed_grid
 from .diagnosis import check_feasible_at_floors
 from .intermodulation import Intermodulation
 from .responses import LINE_OUTPUTS, LinearResponse, SurrogateResponse, part_of, sources
@@ -308,7 +308,7 @@ class AllocationProblem:
                     s = f / hz_per_rpm
                     if lo * (1 - BAND_RTOL) <= s <= hi * (1 + BAND_RTOL):
                         speeds.add(float(min(max(s, lo), hi)))  # exact: a band edge is checked on its edge
-        return _distinct(sorted(speeds))
+        return distinct_speeds(sorted(speeds))
 
     def contact_limit_um(self, limits) -> float:
         """The contact requirement of ``limits`` as the largest sum of amplitudes [um]."""

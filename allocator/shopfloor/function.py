@@ -328,7 +328,7 @@ class FunctionChecker:
             if key not in worst or e_["ratio"] > worst[key]["ratio"]:
                 worst[key] = e_
         out["coupling"] = sorted(worst.values(), key=lambda x: -x["ratio"])
-        depth = float(-np.min(_heights(c))) + u
+        depth = float(-np.min(profile_heights(c))) + u
         out["contact"] = self._entry(depth, self.contact_limit_um, "um", None, [], guard=False)
         out["contact"]["meaning"] = ("deepest valley of the measured profile (orders >= 2), against the spec's "
                                      "contact margin")
@@ -381,7 +381,7 @@ class FunctionChecker:
         return [int(m.orders[i]) for i in best if score[i] > 0]
 
 
-def _heights(c: np.ndarray) -> np.ndarray:
+def profile_heights(c: np.ndarray) -> np.ndarray:
     """w(theta) [um] of harmonics c_k (k = 2..) on a grid of 8 points per shortest lobe."""
     n = max(64, 16 * len(c))
     spec = np.zeros(n // 2 + 1, dtype=complex)

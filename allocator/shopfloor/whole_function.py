@@ -48,7 +48,7 @@ from ..allocation.surrogates import problem_for_spec
 from ..settings import PART_WORDS, part_possessive, with_overrides
 from ..spec import Spec
 from ..verification.grid import verification_speeds
-from .function import _heights
+from .function import profile_heights
 from .profiles import Profile, harmonic_coefficients
 from .results import PartResult, plausible, top_order, unresolved_orders
 from .spec_mode import SpecChecker
@@ -76,7 +76,7 @@ def loss_of_approach_um(coefficients_um: np.ndarray, part: str) -> float:
     if part == "ball":
         k = np.arange(1, len(c) + 1)
         c = np.where(k % 2 == 0, 2.0 * c, 0.0)  # w(theta) + w(theta + pi): even orders twice, odd ones cancel
-    return float(-np.min(_heights(c)))
+    return float(-np.min(profile_heights(c)))
 
 
 class WholeBearingFunctionChecker:
