@@ -21,7 +21,7 @@ import numpy as np
 from surrogate.errors import InvalidInputError
 
 from ..spec import Spec, as_spec
-from .profiles import Profile, harmonic_coefficients
+from .profiles import Profile, harmonic_coefficients, read_profile
 from .results import MODES, PartResult, top_order, unresolved_orders
 from .spec_mode import SpecChecker
 
@@ -34,7 +34,7 @@ class FunctionModeChecker(SpecChecker):
     def __init__(self, spec: Spec, cutoff_upr: float | None = None, uncertainty_um: float = 0.0, model=None,
                  progress=None):
         super().__init__(spec, cutoff_upr, predict=False, uncertainty_um=uncertainty_um)
-        from .function import FunctionChecker
+        from .function import FunctionChecker  # lazy: the simulator it imports is most of a spec-mode check's start
 
         self.function = FunctionChecker(spec, model=model, uncertainty_um=self.uncertainty, progress=progress)
 
@@ -97,7 +97,7 @@ def checker(spec: Spec, accept: str = "spec", cutoff_upr: float | None = None, p
         raise InvalidInputError("accept", accept, f"must be one of {', '.join(MODES)}")
     if accept == "function":
         if len(spec.parts) > 1:  # a part of a whole bearing, with conforming mates (amplitudes, worst phases)
-            from .whole_function import WholeBearingFunctionChecker
+            from .whole_function import WholeBearingFunctionChecker  # lazy: as FunctionChecker
 
             return WholeBearingFunctionChecker(spec, part, cutoff_upr, uncertainty_um)
         spec.part(part)  # a spec of the outer race alone judges outer rings only, by name
@@ -137,8 +137,6 @@ def check(profiles, spec: Spec, cutoff_upr: float | None = None, predict: bool =
     -------
     list of PartResult, one per profile.
     """
-    from .profiles import read_profile
-
     spec = as_spec(spec)
     if isinstance(profiles, (str, Path, Profile)):  # one part (a string is a path, never its characters)
         profiles = [profiles]
