@@ -217,6 +217,10 @@ class Limits:
         if top < self.order_min:
             raise InvalidInputError("limits.order_max", f"{self.order_max} = {top}",
                                     f"must be >= order_min ({self.order_min}) for {ball_count} balls")
+        highest = RANGES["limits.order_max"][1]
+        if top > highest:  # a rule such as "100Z" gives an order no model takes (it was refused as an order)
+            raise InvalidInputError("limits.order_max", f"{self.order_max} = {top}",
+                                    f"must give orders up to {highest} for {ball_count} balls")
         return list(range(self.order_min, top + 1))
 
 

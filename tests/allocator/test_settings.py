@@ -134,3 +134,13 @@ def test_a_limit_below_a_picometre_is_refused_by_name(key):
         with_overrides(Settings(), **{key: 5e-324})
     assert exc.value.field == f"limits.{key}" and SMALLEST_LIMIT == 1e-6
     assert getattr(with_overrides(Settings(), **{key: SMALLEST_LIMIT}).limits, key) == SMALLEST_LIMIT
+
+
+def test_an_order_rule_past_the_highest_order_is_refused_by_its_key():
+    """order_max = "100Z" gave order 800 for 8 balls, refused deep in a surrogate build as '--orders = 800' (a flag
+    the user never gave): the rule is refused by its own key, before any work."""
+    limits = with_overrides(Settings(), order_max="100Z").limits
+    with pytest.raises(InvalidInputError, match=r"100Z = 800' is not allowed: must give orders up to 500") as exc:
+        limits.order_list(8)
+    assert exc.value.field == "limits.order_max"
+    assert with_overrides(Settings(), order_max="62Z+4").limits.order_list(8)[-1] == 500
