@@ -39,12 +39,14 @@ does not go all the way round."""
 
 @dataclass(frozen=True)
 class Profile:
-    """Angles [deg] in [0, 360) and deviations [um] of one measured part; ``coverage_deg`` the arc measured."""
+    """Angles [deg] in [0, 360) and deviations [um] of one measured part; ``coverage_deg`` the arc measured;
+    ``units`` the unit the file was read in (converted to um)."""
 
     name: str
     angle_deg: np.ndarray
     deviation_um: np.ndarray
     coverage_deg: float = 360.0
+    units: str = "um"
 
     @property
     def uniform(self) -> bool:
@@ -161,7 +163,7 @@ def _checked_profile(p: Path, angles: np.ndarray, devs: np.ndarray, line_of, uni
     if dup.size or (len(sw) > 1 and np.isclose(sw[-1] - 360.0, sw[0], atol=1e-9)):
         i = order[dup[0] + 1] if dup.size else order[-1]
         raise FileInputError(p, f"angle {angles[i]:g} repeats an angle already measured (mod 360 deg)", line_of(i))
-    return Profile(p.name, wrapped, devs, cover)
+    return Profile(p.name, wrapped, devs, cover, units)
 
 
 def _number(p: Path, line: int, what: str, s: str) -> float:

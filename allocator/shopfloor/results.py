@@ -33,14 +33,18 @@ TOO_SMALL_UM = 1e-4
 def plausible(profile: Profile, allowed) -> None:
     """Refuse deviations that can only be a unit mistake against a spec of ``allowed`` amplitudes [um]."""
     ptp = float(np.ptp(profile.deviation_um)) if len(profile.deviation_um) else 0.0
+    read = profile.units
     if ptp > TOO_LARGE_UM:
+        hint = ("a profile written in nm? give units = 'nm'" if read == "um" else
+                f"read as {read} (units = {read!r}): check the unit the instrument exported")
         raise InvalidInputError(profile.name, f"deviations spanning {ptp:.4g} um",
                                 f"are far above a spec of {np.min(allowed):.4g}-{np.max(allowed):.4g} "
-                                "um per order: a profile written in nm? give units = 'nm'")
+                                f"um per order: {hint}")
     if ptp < TOO_SMALL_UM:
+        hint = ("a profile written in mm? give units = 'mm'" if read == "um" else
+                f"read as {read} (units = {read!r}): check the unit the instrument exported")
         raise InvalidInputError(profile.name, f"deviations spanning {ptp:.3g} um",
-                                "are far below any instrument's resolution: a profile written in mm? give "
-                                "units = 'mm'")
+                                f"are far below any instrument's resolution: {hint}")
 
 
 def unresolved_orders(profile: Profile, top: int) -> list[int]:

@@ -265,6 +265,11 @@ def test_profiles_that_cannot_be_read_right_are_refused(tmp_path, default_alloca
     nm = read_profile(write_csv(tmp_path / "nm.csv", TH, r * 1e5))
     with pytest.raises(InvalidInputError, match="in nm\\?"):
         SpecChecker(spec, predict=False).check(nm)
+    # a unit already given is not suggested again: the hint points at the export's unit instead
+    wrong = read_profile(write_csv(tmp_path / "um.csv", TH, r * 100.0), units="mm")  # read 1000 times too big
+    with pytest.raises(InvalidInputError, match="read as mm \\(units = 'mm'\\): check the unit") as exc:
+        SpecChecker(spec, predict=False).check(wrong)
+    assert "give units" not in str(exc.value)
 
 
 def test_cli_check_echoes_the_practice_and_maps_flags(tmp_path, default_allocation):
