@@ -22,7 +22,7 @@ from surrogate.errors import InvalidInputError
 
 from ..spec import Spec, as_spec
 from .profiles import Profile, harmonic_coefficients, read_profile
-from .results import MODES, PartResult, top_order, unresolved_orders
+from .results import MODES, PartResult
 from .spec_mode import SpecChecker
 
 
@@ -41,11 +41,9 @@ class FunctionModeChecker(SpecChecker):
     mode = "function"
 
     def check(self, profile: Profile) -> PartResult:
-        self.plausible(profile)
-        top = max(self.max_order, top_order(profile))
-        unresolved = unresolved_orders(profile, top)
-        if unresolved:
-            return self.unresolved_result(profile, unresolved)
+        top, unchecked = self.screen(profile)
+        if unchecked is not None:
+            return unchecked
         coef = harmonic_coefficients(profile, top, self.cutoff)
         return self.check_coefficients(profile, coef)
 

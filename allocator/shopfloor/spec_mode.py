@@ -127,13 +127,19 @@ class SpecChecker:
         orders against the spec's largest-order limit, each limit shrunk by the measurement uncertainty. An order
         the sampling does not resolve (a partial arc: :func:`resolved_orders`) is unchecked, and the part is not
         accepted on it."""
+        top, unchecked = self.screen(profile)
+        if unchecked is not None:
+            return unchecked
+        amps_all = harmonic_amplitudes(profile, top, self.cutoff)
+        return self._check_amplitudes(profile, amps_all)
+
+    def screen(self, profile: Profile, mode: str | None = None) -> tuple[int, PartResult | None]:
+        """What every mode checks first: plausible units, then (the highest order to read, None), or (that order,
+        the verdict ``mode`` gives a profile whose sampling leaves orders unresolved: not accepted on them)."""
         self.plausible(profile)
         top = max(self.max_order, top_order(profile))
         unresolved = unresolved_orders(profile, top)
-        if unresolved:
-            return self.unresolved_result(profile, unresolved)
-        amps_all = harmonic_amplitudes(profile, top, self.cutoff)
-        return self._check_amplitudes(profile, amps_all)
+        return top, (self.unresolved_result(profile, unresolved, mode) if unresolved else None)
 
     def unresolved_result(self, profile: Profile, unresolved: list[int], mode: str | None = None) -> PartResult:
         """The verdict on a profile whose sampling does not resolve ``unresolved`` orders: not accepted, every

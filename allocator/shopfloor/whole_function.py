@@ -50,7 +50,7 @@ from ..spec import Spec
 from ..verification.grid import verification_speeds
 from .function import profile_heights
 from .profiles import Profile, harmonic_coefficients
-from .results import PartResult, plausible, top_order, unresolved_orders
+from .results import PartResult
 from .spec_mode import SpecChecker
 
 LOWEST_UM = 1e-6
@@ -133,11 +133,9 @@ class WholeBearingFunctionChecker:
         return [(label, reasons[label], np.array(idx)) for label, idx in groups.items()]
 
     def check(self, profile: Profile):
-        plausible(profile, self.table.amplitudes_um)
-        top = max(max(self.orders), top_order(profile))
-        unresolved = unresolved_orders(profile, top)
-        if unresolved:  # a partial arc: not accepted on what it did not measure
-            return self._spec_mode.unresolved_result(profile, unresolved, mode="function")
+        top, unchecked = self._spec_mode.screen(profile, mode="function")
+        if unchecked is not None:  # a partial arc: not accepted on what it did not measure
+            return unchecked
         coef = harmonic_coefficients(profile, top, self.cutoff)
         amps = np.abs(coef)
         u = self.uncertainty
