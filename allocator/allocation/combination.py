@@ -217,6 +217,15 @@ class CombinationRule:
         one)."""
         return self._line.get(float(hz_per_rpm), float(hz_per_rpm))
 
+    def nearest_line(self, hz_per_rpm: float, rtol: float = 1e-6) -> float | None:
+        """The representative frequency per rpm of the rule's line within ``rtol`` (relative) of ``hz_per_rpm``,
+        or None when no response has a line there (a simulated line is matched to the rule's this way)."""
+        keys = np.array(sorted(set(self._line.values())))
+        if not keys.size:
+            return None
+        i = int(np.argmin(np.abs(keys - hz_per_rpm)))
+        return float(keys[i]) if abs(keys[i] - hz_per_rpm) <= rtol * abs(hz_per_rpm) else None
+
     def rows(self, kind: Kind) -> list[tuple[float, str | None]]:
         """The groups of a vibration requirement, each summed coherently: (line frequency per rpm, whirl) for the
         radial kinds (a forward and a backward whirl at one frequency add in mean square whatever their phases),

@@ -284,7 +284,7 @@ class AllocationProblem:
             for src in sources(part):
                 hz = self.surrogates[src].line_frequencies_hz_per_rpm(k, ("radial_rms", "axial_rms") + LINE_OUTPUTS)
                 for name, (f, h, sb) in hz.items():
-                    self._labels.setdefault(f, _line_name(part, h, sb))
+                    self._labels.setdefault(f, line_name(part, h, sb))
                 if part == "inner":
                     r = k % z
                     whirl = FORWARD if r == 1 else BACKWARD if r == z - 1 else None
@@ -626,7 +626,7 @@ def contact_weight(part: str, order: int) -> float:
     return 2.0 if order % 2 == 0 else 0.0
 
 
-def _line_name(part: str, harmonic: int, sideband: int) -> str:
+def line_name(part: str, harmonic: int, sideband: int) -> str:
     """``inner:1Zfi+fs``, ``inner:2Zfi``, ``ball:2fb+fc``, ``ball:4fb``: a line in a constraint's name."""
     sign = {1: "+", -1: "-", 0: ""}[int(math.copysign(1, sideband)) if sideband else 0]
     if part == "inner":

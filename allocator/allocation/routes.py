@@ -40,6 +40,7 @@ import numpy as np
 from surrogate.errors import InvalidInputError, SolverError
 
 from ..errors import CrossCheckWarning, InfeasibleError
+from ..settings import PART_WORDS
 from .building import build_spec, uniform_equivalent
 from .catalog import chain_capability, load_catalog
 from .problem import AllocationProblem
@@ -82,19 +83,26 @@ class Route:
 
 @dataclass(frozen=True)
 class PartsRoute(Route):
-    """One route per ring of a whole bearing (``per_part``: part -> Route over the part's orders), its
-    capability laid out over the problem's columns. The balls (no route: the catalog holds raceway processes)
-    keep what the cost model alone allocates them (:func:`select_route`; fixed in the route solves: a flat
-    direction of the yield, over which IPOPT took 451 iterations) and take no share of the yield (a Rayleigh
-    scale of ``NO_ROUTE_SIGMA_SHARE`` of their floor: every allowed amplitude passes). The cost per good bearing
-    is the rings' sum of route cost / yield."""
+    """A bearing's route: one route per part a route makes (``per_part``: part -> Route over the part's orders;
+    the rings, or the outer race alone), laid out over the problem's columns, each ring at its route's own
+    capability and quantile. The balls (no route: the catalog holds raceway processes) keep what the cost model
+    alone allocates them (:func:`select_route`; fixed in the route solves: a flat direction of the yield, over which
+    IPOPT took 451 iterations) and take no share of the yield (a Rayleigh scale of ``NO_ROUTE_SIGMA_SHARE`` of
+    their floor: every allowed amplitude passes). The cost per good bearing is the rings' sum of route cost /
+    yield. Named by its rings' route when they share one, else ``outer: a; inner: b``."""
 
     per_part: tuple = ()
     columns: tuple = ()
+    scale_um: np.ndarray | None = None
 
     @property
     def name(self) -> str:
-        return "; ".join(f"{p}: {r.name}" for p, r in self.per_part)
+        names = {r.name for _, r in self.per_part}
+        return names.pop() if len(names) == 1 else "; ".join(f"{p}: {r.name}" for p, r in self.per_part)
+
+    @property
+    def sigma_um(self) -> np.ndarray:
+        return self.scale_um
 
     def part_yield(self, amplitudes_um) -> dict[str, float]:
         a = np.asarray(amplitudes_um, dtype=float)
@@ -113,6 +121,10 @@ class PartsRoute(Route):
     def cost_per_good_bearing(self, amplitudes_um) -> float:
         y = self.part_yield(amplitudes_um)
         return float(sum(r.cost / y[p] for p, r in self.per_part))
+
+
+ROUTED_PARTS = ("outer", "inner")
+"""The parts a catalog route makes (raceway processes); the balls keep the cost model's allocation."""
 
 
 UNIFORM_INSIDE = 0.01
@@ -144,16 +156,19 @@ class RouteSelection:
 
 
 def parts_route(problem, per_part: dict[str, Route]) -> PartsRoute:
-    """The composite route of a whole-bearing problem with ``per_part`` (part -> Route) on its rings."""
-    q0 = 0.9973
-    to_cap = math.sqrt(-2.0 * math.log(1.0 - q0))
-    cap = np.asarray(problem.lower, dtype=float) * NO_ROUTE_SIGMA_SHARE * to_cap
+    """The route of a problem with ``per_part`` (part -> Route) on its rings, laid out over its columns."""
+    to_cap = math.sqrt(-2.0 * math.log(1.0 - 0.9973))
+    scale = np.asarray(problem.lower, dtype=float) * NO_ROUTE_SIGMA_SHARE
+    cap = scale * to_cap
     for part, route in per_part.items():
         cols = problem.part_columns(part)
-        cap[cols] = route.sigma_um * to_cap  # the same scales, written at one quantile
+        cap[cols], scale[cols] = route.capability_um, route.sigma_um
     ordered = tuple((p, per_part[p]) for p in problem.parts if p in per_part)
-    return PartsRoute(tuple(f"{p}: {r.name}" for p, r in ordered), float(sum(r.cost for _, r in ordered)), cap, q0,
-                      ordered, tuple(problem.columns))
+    steps = {r.steps for _, r in ordered}
+    quantiles = {r.quantile for _, r in ordered}
+    return PartsRoute(steps.pop() if len(steps) == 1 else tuple(f"{p}: {r.name}" for p, r in ordered),
+                      float(sum(r.cost for _, r in ordered)), cap,
+                      quantiles.pop() if len(quantiles) == 1 else 0.9973, ordered, tuple(problem.columns), scale)
 
 
 def catalog_routes(orders, catalog=None) -> tuple[list[Route], str]:
@@ -214,10 +229,11 @@ def _solve_route_mode(problem: AllocationProblem, route: Route, floors, start, s
         problem, route, floors, start if warm is None else warm, settings, uniform_um=uniform_um, kappa2=kappa2))
 
 
-def _candidates(problem: AllocationProblem, process: str, catalog, whole: bool):
-    """(the catalog's routes, its label, the routes to solve): every route (``auto``) or the one named; for a whole
-    bearing one route per ring, every combination (the balls keep the cost model's floors), cheapest first."""
-    part_orders = [k for p, k in problem.columns if p == "outer"] if whole else problem.orders
+def _candidates(problem: AllocationProblem, process: str, catalog):
+    """(the catalog's routes, its label, the routes to solve): every route (``auto``) or the one named, one per
+    ring, every combination (the balls keep the cost model's floors), cheapest first."""
+    rings = [p for p in problem.parts if p in ROUTED_PARTS]
+    part_orders = [k for p, k in problem.columns if p == rings[0]]
     routes, label = catalog_routes(part_orders, catalog)
     candidates = routes
     if process != "auto":
@@ -226,31 +242,29 @@ def _candidates(problem: AllocationProblem, process: str, catalog, whole: bool):
         if not candidates:
             raise InvalidInputError("process", process, f"must be 'auto' or a route of the {label} catalog: "
                                     f"{', '.join(r.name for r in routes)} (chains as 'a -> b' or 'a+b')")
-    if whole:
-        rings = [p for p in problem.parts if p != "ball"]
-        candidates = sorted((parts_route(problem, dict(zip(rings, combo)))
-                             for combo in itertools.product(candidates, repeat=len(rings))),
-                            key=lambda r: (r.cost, r.name))
+    candidates = sorted((parts_route(problem, dict(zip(rings, combo)))
+                         for combo in itertools.product(candidates, repeat=len(rings))),
+                        key=lambda r: (r.cost, r.name))
     return routes, label, candidates
 
 
-def _solve_candidates(problem: AllocationProblem, candidates, factor: float, base, settings, uniform_um, whole: bool):
+def _solve_candidates(problem: AllocationProblem, candidates, factor: float, base, settings, uniform_um):
     """(a row per route: feasible or why not, its yield and cost per good part; the solved ones) of every
-    candidate route, on its floors. A whole bearing skips a route whose cost alone reaches the best cost per good
-    bearing found."""
+    candidate route, on its floors. A route whose cost alone reaches the best cost per good bearing found is
+    skipped (its cost per good bearing is at least its cost)."""
     rows, solved = [], []
     warm = None
     for route in candidates:
         floors = route.floors_um(factor, base)
         best = min((s_[0] for s_ in solved), default=math.inf)
-        if whole and route.cost >= best:  # its cost per good bearing is at least its route cost
+        if route.cost >= best:  # its cost per good bearing is at least its route cost
             rows.append({"route": route.name, "feasible": None, "skipped": True, "route_cost": route.cost,
                          "reason": f"not solved: its route cost {route.cost:.2f} is already at least the best cost "
-                                   f"per good bearing found ({best:.4f})", "cost_per_good_part": None,
+                                   f"per good part found ({best:.4f})", "cost_per_good_part": None,
                          "spec_yield": None})
             continue
         start = warm
-        if whole and uniform_um and np.all(floors[route.routed] <= uniform_um * (1 + 1e-12)):
+        if uniform_um and np.all(floors[route.routed] <= uniform_um * (1 + 1e-12)):
             # just inside the uniform spec (which sits on a limit), the balls at their own floors
             start = np.maximum(uniform_um * (1 - UNIFORM_INSIDE), floors)
         try:
@@ -265,7 +279,7 @@ def _solve_candidates(problem: AllocationProblem, candidates, factor: float, bas
             continue
         warm = res.amplitudes_um
         y = route.spec_yield(res.amplitudes_um)
-        per_good = route.cost_per_good_bearing(res.amplitudes_um) if whole else route.cost / y
+        per_good = route.cost_per_good_bearing(res.amplitudes_um)
         rows.append({"route": route.name, "feasible": True, "reason": None, "route_cost": route.cost,
                      "cost_per_good_part": per_good, "spec_yield": y})
         solved.append((per_good, route.name, route, floors, res))
@@ -292,15 +306,14 @@ def select_route(problem: AllocationProblem, process: str = "auto", catalog=None
         No route (or the named one) can hold the function; the message names the requirement and the numbers.
     """
     factor = validate_factor(capability_factor)
-    whole = len(getattr(problem, "parts", ("outer",))) > 1
-    routes, label, candidates = _candidates(problem, process, catalog, whole)
+    routes, label, candidates = _candidates(problem, process, catalog)
     base = problem.lower.copy()
     balls = np.array([p == "ball" for p, _ in problem.columns])
     if balls.any():  # the balls keep what the cost model gives them (their floors): the rings' yield must not take it
         alone = solve_ipopt(problem, settings=settings).amplitudes_um[balls] * (1 - BALL_ROOM)  # off the limits
         base[balls] = np.maximum(base[balls], alone)
     t0 = time.perf_counter()
-    rows, solved = _solve_candidates(problem, candidates, factor, base, settings, uniform_um, whole)
+    rows, solved = _solve_candidates(problem, candidates, factor, base, settings, uniform_um)
     seconds = time.perf_counter() - t0
     if not solved:
         if len(rows) == 1:
@@ -312,18 +325,16 @@ def select_route(problem: AllocationProblem, process: str = "auto", catalog=None
                                                                    for r in near))
     cpgp, _, route, floors, res = min(solved, key=lambda s: (s[0], s[1]))  # (res.kappa2: its route's factors)
     p = route.pass_probability(res.amplitudes_um)
-    uniform = (uniform_comparison_parts(problem, routes, factor, base, uniform_um) if whole
-               else uniform_comparison(routes, factor, base, uniform_um))
+    uniform = uniform_comparison_parts(problem, routes, factor, base, uniform_um)
     doc = {"route": route.name, "steps": list(route.steps), "route_cost": route.cost,
            "capability_factor": factor, "spec_yield": route.spec_yield(res.amplitudes_um),
            "cost_per_good_part": cpgp, "governing_order": int(problem.orders[int(np.argmin(p))]),
-           **({"governing_part": problem.columns[int(np.argmin(p))][0]} if whole else {}),
+           "governing_part": problem.columns[int(np.argmin(p))][0],
            "floors_um": [float(x) for x in floors], "distribution": "rayleigh", "quantile": route.quantile,
            "catalog": label, "uniform": uniform,
            "routes": sorted(rows, key=lambda r: (not r["feasible"], r["cost_per_good_part"] or math.inf)),
            "seconds": seconds}
-    if whole:
-        doc.update(_per_part_document(problem, route, floors, res))
+    doc.update(_per_part_document(problem, route, floors, res))
     if uniform and uniform.get("cost_per_good_part"):
         doc["saving_over_uniform"] = 1.0 - cpgp / uniform["cost_per_good_part"]
     return RouteSelection(res, route, floors, doc)
@@ -333,7 +344,7 @@ def _per_part_document(problem: AllocationProblem, route, floors, res) -> dict:
     """A whole bearing's route block: per ring its route, yield and floors; the balls held where the cost model
     alone puts them (no route: the catalog holds raceway processes)."""
     y = route.part_yield(res.amplitudes_um)
-    doc = {"per": "bearing",
+    doc = {"per": " and ".join(PART_WORDS[q] for q, _ in route.per_part),  # what one good unit is
            "parts": {q: {"route": r.name, "steps": list(r.steps), "route_cost": r.cost, "spec_yield": y[q],
                          "cost_per_good_part": r.cost / y[q],
                          "floors_um": [float(floors[j]) for j in problem.part_columns(q)]}
@@ -404,7 +415,7 @@ def uniform_comparison_parts(problem, routes: list[Route], factor: float, base_u
     route per good part whose floors lie within the cap: the cost per good bearing is the rings' sum."""
     if not uniform_um:
         return None
-    rings = [p for p in problem.parts if p != "ball"]
+    rings = [p for p in problem.parts if p in ROUTED_PARTS]
     chosen, total = {}, 0.0
     for part in rings:
         base = np.asarray(base_um, dtype=float)[problem.part_columns(part)]
@@ -416,7 +427,8 @@ def uniform_comparison_parts(problem, routes: list[Route], factor: float, base_u
         chosen[part] = best
         total += best["cost_per_good_part"]
     y = float(np.prod([b["spec_yield"] for b in chosen.values()]))
-    return {"route": "; ".join(f"{p}: {b['route']}" for p, b in chosen.items()),
+    names = {b["route"] for b in chosen.values()}
+    return {"route": names.pop() if len(names) == 1 else "; ".join(f"{p}: {b['route']}" for p, b in chosen.items()),
             "route_cost": float(sum(b["route_cost"] for b in chosen.values())), "spec_yield": y,
             "cost_per_good_part": total, "cap_um": float(uniform_um), "parts": chosen}
 

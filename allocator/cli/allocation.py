@@ -378,18 +378,17 @@ def cmd_verify(args) -> int:
         print(f"{result.runs} runs ({result.samples} random-phase profiles of each part ({parts}) x "
               f"{result.speeds_checked} speeds, at most 25 rpm apart with every crossing and band edge), full model")
         for k, w in result.worst.items():
-            where = f" ({w['band']}, l = {w['line']} {w['direction']})" if k == "coupling" else ""
             print(f"  {k:>8}: worst {w['value_um']:.4g} um against limit {w['limit_um']:.4g} um at "
-                  f"{w['speed_rpm']:.0f} rpm{where} ({'pass' if w['passed'] else 'FAIL'})")
+                  f"{w['speed_rpm']:.0f} rpm ({'pass' if w['passed'] else 'FAIL'})")
         for k, d in result.ratio_to_limit.items():
             print(f"  {k:>8} / limit over samples: median {d['median']:.3f}, p95 {d['p95']:.3f}, max {d['max']:.3f}")
         for k, a in result.adversarial.items():
-            how = ", superposed; all at once below" if "all_at_once_um" in a else ""
+            how = ", superposed; all at once below"
             print(f"  {k:>8}: adversarial phases reach {a['ratio_to_limit']:.3f} of the limit at "
                   f"{a['speed_rpm']:.0f} rpm{how} ({'pass' if a['passed'] else 'FAIL'})")
         if result.all_at_once:
-            print(f"  all parts wavy at once ({', '.join(result.parts)}; the random samples above are the parts' "
-                  "runs superposed):")
+            print(f"  every part wavy at once ({', '.join(result.parts)}; the random samples above are the parts' "
+                  "runs superposed, exact for one part):")
             for c in result.all_at_once:
                 print(f"  {c['requirement']:>8}, {c['phases']}: {c['value_um']:.4g} um against {c['limit_um']:.4g} "
                       f"um at {c['speed_rpm']:.0f} rpm, superposition {c['superposed_um']:.4g} um "

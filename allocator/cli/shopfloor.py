@@ -62,13 +62,14 @@ def cmd_check(args) -> int:
     profiles = [read_profile(f, units=args.units, partial=args.partial) for f in collect(args.profiles)]
     close = None
     progress = None
-    if args.accept == "function" and len(spec.parts) == 1:
-        from ..shopfloor.function import FunctionModel
+    if args.accept == "function":
+        from ..shopfloor.phasors import FunctionModel
 
-        if not FunctionModel.cache_path(spec).exists():
-            n = FunctionModel.runs_needed(spec)
-            report(f"functional acceptance: simulating this spec's line phasors once ({n} single-order runs), "
-                   f"cached in {FunctionModel.cache_path(spec).parent}")
+        spec.part(args.part)  # one of the spec's parts, or refused by name before any simulation
+        if FunctionModel.knows(spec, args.part) and not FunctionModel.cache_path(spec, args.part).exists():
+            n = FunctionModel.runs_needed(spec, args.part)
+            report(f"functional acceptance: simulating this spec's {args.part} line phasors once ({n} single-order "
+                   f"runs), cached in {FunctionModel.cache_path(spec, args.part).parent}")
             step, close = build_progress("phasors")
             done = {"n": 0}
 
@@ -127,16 +128,16 @@ def _print_check(args, results, summary) -> None:
               + (f"; {len(r.unchecked_orders)} orders not resolved by the {r.coverage_deg:.1f} deg measured "
                  "(not accepted on them)" if r.unchecked_orders else ""))
     cut = f"Gaussian filter {args.cutoff_upr:g} UPR" if args.cutoff_upr else "no filter"
-    whole = bool(results) and (results[0].function or {}).get("phases") == "worst case"
-    if args.accept == "function" and whole:
+    if args.accept == "function":
+        f = (results[0].function or {}) if results else {}
+        own = ("its measured harmonics and phases, every order it resolves" if f.get("phases", "measured") ==
+               "measured" else "its measured amplitudes at their worst phases (its orientation in the bearing is "
+               "not measured), orders beyond the spec's against its largest-order limit")
+        mates = f.get("mates") or []
         print(f"measurement: {cut}; uncertainty {args.uncertainty_um:g} um on every harmonic; acceptance by "
-              f"function: the bearing each {args.part} part makes with the other parts at their allowed "
-              "amplitudes, its own amplitudes at their worst phases, over the spec's whole speed range; orders "
-              "beyond the spec's against its largest-order limit")
-    elif args.accept == "function":
-        print(f"measurement: {cut}; uncertainty {args.uncertainty_um:g} um on every harmonic; acceptance by "
-              "function: each part's predicted vibration with its measured phases, every order it resolves, over "
-              "the spec's whole speed range")
+              f"function: the vibration of the bearing each {args.part} part makes, from {own}"
+              + (f", with the other parts ({', '.join(mates)}) at their allowed amplitudes and worst phases"
+                 if mates else "") + ", over the spec's whole speed range")
     else:
         print(f"measurement: {cut}; uncertainty {args.uncertainty_um:g} um (accepted within limit - U); "
               f"every order each profile resolves checked, those outside the spec's orders against its "

@@ -20,6 +20,7 @@ import numpy as np
 
 from surrogate.errors import InvalidInputError
 
+from ..settings import part_possessive
 from ..spec import Spec, as_spec
 from .profiles import Profile, harmonic_coefficients, read_profile
 from .results import MODES, PartResult
@@ -27,16 +28,18 @@ from .spec_mode import SpecChecker
 
 
 class FunctionModeChecker(SpecChecker):
-    """Accepts a part when it works: its predicted vibration, with its measured phases, meets every requirement
-    of the spec over the operating range (:class:`allocator.shopfloor.function.FunctionChecker`), and its roundness
-    and deepest valley meet the spec's roundness and contact limits."""
+    """Accepts a part when it works: the bearing it makes with conforming mates meets every requirement of the
+    spec over the operating range, predicted with the part's measured phases wherever its lines are known in its
+    own frame, and the worst case over what is not measured (:class:`allocator.shopfloor.function.
+    FunctionChecker`); and its roundness and deepest loss of approach meet the spec's roundness and contact
+    limits."""
 
     def __init__(self, spec: Spec, cutoff_upr: float | None = None, uncertainty_um: float = 0.0, model=None,
-                 progress=None):
-        super().__init__(spec, cutoff_upr, predict=False, uncertainty_um=uncertainty_um)
+                 progress=None, part: str = "outer"):
+        super().__init__(spec, cutoff_upr, predict=False, uncertainty_um=uncertainty_um, part=part)
         from .function import FunctionChecker  # lazy: the simulator it imports is most of a spec-mode check's start
 
-        self.function = FunctionChecker(spec, model=model, uncertainty_um=self.uncertainty, progress=progress)
+        self.function = FunctionChecker(spec, part, model=model, uncertainty_um=self.uncertainty, progress=progress)
 
     mode = "function"
 
@@ -51,22 +54,33 @@ class FunctionModeChecker(SpecChecker):
         """The verdict from the harmonics c_k [um] (k = 1.., index k - 1) of a profile already read."""
         f = self.function.evaluate(coef)
         guard = self.function.guard
+        measured = f["phases"] == "measured"
+        mates = f["mates"]
         rows = []
 
         def row(label, entry, reason):
             value = entry.get("value_um", entry.get("value_mm_s"))
-            limit = entry.get("limit_um", entry.get("limit_mm_s"))
-            allowed = limit / (1.0 + guard) if "speed_rpm" in entry and entry["speed_rpm"] is not None else limit
+            allowed = entry.get("allowed_um", entry.get("allowed_mm_s"))
             rows.append({"part": profile.name, "order": label, "measured_um": None, "predicted_um": float(value),
                          "allowed_um": float(allowed), "margin_um": float(allowed - value),
                          "status": "PASS" if entry["passed"] else "FAIL", "reason": reason})
 
+        how = ("predicted from the measured harmonics and phases, "
+               f"{100 * guard:g} % guard band on them" if measured else
+               "the measured amplitudes + U at their worst phases")
+        if mates:
+            how += f"; the {', '.join(mates)} at their allowed amplitudes, worst phases"
+
         def why(entry, what):
             tops = ", ".join(str(k) for k in entry["top_orders"])
-            return (f"{what}, worst at {entry['speed_rpm']:.0f} rpm (predicted from the measured harmonics and "
-                    f"phases, {100 * guard:g} % guard band)" + (f"; largest contributions: orders {tops}" if tops
-                                                                 else ""))
+            return (f"{what}, worst at {entry['speed_rpm']:.0f} rpm ({how})"
+                    + (f"; largest contributions: orders {tops}" if tops else ""))
 
+        for k, a, hi in f["beyond_model"]:
+            rows.append({"part": profile.name, "order": k, "measured_um": a, "predicted_um": None,
+                         "allowed_um": hi, "margin_um": hi - a, "status": "FAIL",
+                         "reason": f"beyond the model: the {part_possessive(self.part)} surrogate is trained up to "
+                                   f"{hi:.4g} um on order {k}; a part this wavy cannot be judged by function"})
         for key, label, what in (("radial", "radial_rms", "radial vibration RMS [um]"),
                                  ("axial", "axial_rms", "axial vibration RMS [um]"),
                                  ("radial_velocity", "radial_velocity_rms", "radial velocity RMS [mm/s]"),
@@ -74,12 +88,15 @@ class FunctionModeChecker(SpecChecker):
             if key in f:
                 row(label, f[key], why(f[key], what))
         for c in f["coupling"]:
-            row(f"coupling l{c['line']} {c['direction']}", c,
-                why(c, f"ball-pass line l = {c['line']} inside the band of {c['band']}, {c['direction']} [um]"))
+            row(f"coupling {c['label']} {c['direction']}", c,
+                why(c, f"line {c['label']} inside the band of {c['band']}, {c['direction']} [um]"))
         row("contact", f["contact"], f["contact"]["meaning"])
+        if not measured:  # orders past the spec's: never budgeted, held as in spec mode
+            rows += self._outside_rows(profile, np.abs(coef))
         rnd, rrow = self._roundness_row(profile)
         rows.append(rrow)
-        doc = {k: v for k, v in f.items() if k != "unchecked_orders"}
+        doc = {k: v for k, v in f.items() if k not in ("unchecked_orders", "beyond_model")}
+        doc["part"] = self.part
         return PartResult(profile.name, rows, rnd, rrow["allowed_um"], {}, mode="function",
                           unchecked_orders=f["unchecked_orders"], uncertainty_um=self.uncertainty,
                           cutoff_upr=self.cutoff, coverage_deg=profile.coverage_deg, function=doc)
@@ -89,17 +106,12 @@ def checker(spec: Spec, accept: str = "spec", cutoff_upr: float | None = None, p
             uncertainty_um: float = 0.0, progress=None, part: str = "outer") -> SpecChecker:
     """The checker of one acceptance mode (``spec`` or ``function``), built once for many parts; ``part``: which
     part of a whole-bearing spec the profiles are of (``outer``, ``inner`` or ``ball``): spec mode checks its
-    table, function mode the bearing it makes with conforming mates (:mod:`allocator.shopfloor.whole_function`)."""
+    table, function mode the bearing it makes with conforming mates (:mod:`allocator.shopfloor.function`)."""
     spec = as_spec(spec)
     if accept not in MODES:
         raise InvalidInputError("accept", accept, f"must be one of {', '.join(MODES)}")
     if accept == "function":
-        if len(spec.parts) > 1:  # a part of a whole bearing, with conforming mates (amplitudes, worst phases)
-            from .whole_function import WholeBearingFunctionChecker  # lazy: as FunctionChecker
-
-            return WholeBearingFunctionChecker(spec, part, cutoff_upr, uncertainty_um)
-        spec.part(part)  # a spec of the outer race alone judges outer rings only, by name
-        return FunctionModeChecker(spec, cutoff_upr, uncertainty_um, progress=progress)
+        return FunctionModeChecker(spec, cutoff_upr, uncertainty_um, progress=progress, part=part)
     return SpecChecker(spec, cutoff_upr, predict=predict, uncertainty_um=uncertainty_um, part=part)
 
 
@@ -128,8 +140,8 @@ def check(profiles, spec: Spec, cutoff_upr: float | None = None, predict: bool =
     progress : callable(n), optional
         Function mode: called with runs done while the spec's phasors are simulated (first use of a spec only).
     part : {"outer", "inner", "ball"}
-        A whole-bearing spec: the part the profiles are of (its order table and roundness; the predicted
-        vibration is of a bearing whose other parts sit at their allowed amplitudes). Spec mode only.
+        The part the profiles are of (its order table and roundness; the predicted vibration is of a bearing
+        whose other parts sit at their allowed amplitudes, in both modes).
 
     Returns
     -------

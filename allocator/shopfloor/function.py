@@ -1,233 +1,82 @@
-"""Acceptance by function: a measured part's own vibration, with its measured phases, against the spec's
-requirements over the whole operating range (docs/model.md section 9).
+"""Acceptance by function: a measured part's own vibration against the spec's requirements over the whole
+operating range, in the bearing it makes with conforming mates (docs/model.md section 9).
 
-The prediction is the full model linearised about the spec, not the surrogate (which knows amplitudes, not
-phases):
+One rule for every part of every spec: what is measured is used, what is not is taken at its worst.
 
-1. **Line phasors.** Every order that drives a ball-pass line at first order (k = lZ, lZ +/- 1 on an axially
-   symmetric bearing; every order when a radial load breaks the symmetry) is simulated alone, at the spec's
-   allowed amplitude for it, at every speed of the verification grid (``allocator.verification``: the range at
-   most 25 rpm apart, every crossing and band edge). A periodic run is ball-pass periodic, so its whole response
-   is its lines l Z f_c; their complex amplitudes (X, Y, Z) per unit waviness are the order's phasors. A part
-   with harmonics c_k = C_k e^{i phi_k} then moves, at first order, with the line sums sum_k P_k c_k (a phase
-   phi turns an order's phasors by e^{i phi} on a symmetric bearing; with a radial load the response is
-   P c + Q conj(c), from a second run at phi = pi/2, and the part's unknown mounting angle and side are searched).
-2. **Second order, with its phases.** The Hertz curvature makes every pair of orders act like waviness of
-   orders |a - b| and a + b (docs/model.md section 4.2): w^2 cos(alpha) / (4 delta_0) written as harmonics,
+1. **The part's own lines, with its measured phases**, wherever the model knows them in the part's own frame
+   (an outer ring always, an inner ring on an axially symmetric bearing: :mod:`allocator.shopfloor.phasors`).
+   A part with harmonics c_k moves, at first order, with the line sums sum_k (P_k c_k + Q_k conj(c_k)); on the
+   outer race under a radial load the unknown mounting angle is searched, and every ring is also judged mounted
+   the other way round (c -> -conj(c)).
+2. **Second order, with its phases.** The Hertz curvature makes every pair of a ring's orders act like waviness
+   of orders |a - b| and a + b (docs/model.md section 4.2): w^2 cos(alpha) / (4 delta_0) written as harmonics,
    d_n = g (i sum_a conj(c_a) c_{a+n} - (i/2) sum_{a+b=n} c_a c_b), which drive their lines through the same
    phasors. Against full simulation of whole process-like profiles this brings the prediction to within 0.5 %
-   at every speed for parts near their limits (without it: 2 %); what remains (the shaft's own motion in the
-   curvature term, the amplitude dependence of each order's response) grows with the amplitudes.
-3. **Bounds for what is not known.** The measurement uncertainty U on every harmonic adds U sum_k |P_k| to each
-   line; orders above the phasors' range (beyond 2Z above the spec's orders) drive lines above every natural
-   frequency, whose response per unit waviness falls with frequency, and are bounded by the highest lines
-   computed (or reported unchecked when a natural frequency lies above those lines).
-4. **Guard band.** A requirement is met when the prediction times (1 + ``FUNCTION_GUARD``) is within its limit.
-   ``FUNCTION_GUARD`` covers the linearisation (measured against full simulation of whole profiles in
-   ``benchmarks/bench_acceptance.py`` and the tests).
+   at every speed for parts near their limits (without it: 2 %).
+3. **What is not measured, at its worst** (:mod:`allocator.shopfloor.rule_lines`): the mates at their allowed
+   amplitudes with the worst phases, and a part whose lines are not known in its frame (a ball; an inner ring
+   under a radial load) at its measured amplitudes with the worst phases, by the allocation's own rule. The
+   part's own lines join the rule's on the same line groups: coherently where they share a line (frequency and
+   whirl), in mean square elsewhere; a coupled line is the sum of the two.
+4. **Bounds for what is not known.** The measurement uncertainty U on every harmonic adds U sum_k |P_k| to each
+   own line (U to every amplitude the rule takes); orders above the phasors' range drive lines above every
+   natural frequency, whose response per unit waviness falls with frequency, and are bounded by the highest
+   lines computed (or reported unchecked when a natural frequency lies above those lines).
+5. **One guard band.** The own lines predicted by the phasors are counted (1 + ``FUNCTION_GUARD``) times: the
+   guard covers the linearisation, the one approximation of this prediction that the allocation did not make
+   (measured against full simulation in ``benchmarks/bench_acceptance.py`` and the tests). What the rule gives
+   is the allocation's own number, without guard: a part within its table, with mates within theirs, meets the
+   rule the spec was allocated by.
 
-The phasors cost one batch of single-order runs per spec (about 1,500 on the Table 1 bearing, seconds); they are
-cached under ``$WAVETOL_CACHE/function/`` keyed by the spec's content, so checking parts costs array
-arithmetic only.
+The outcome does not depend on how many parts the spec has: an outer ring is judged by the same lines in a
+spec of the outer race alone (no mates) and in a whole bearing's (mates at their worst).
 """
 
 from __future__ import annotations
 
-import hashlib
 import math
-import os
-import tempfile
-import warnings
-import zipfile
-import zlib
-from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
-from surrogate.errors import CacheWarning
-from surrogate.physics.assembly import Assembly, static_equilibrium
-from surrogate.physics.simulate import Options, Run, simulate
+from surrogate.errors import InvalidInputError
+from surrogate.physics.assembly import Assembly
+from surrogate.physics.simulate import Run, simulate
 from surrogate.physics.system import RPM
-from surrogate.physics.waviness import Waviness
 
-from ..allocation.constraints import contact_limit_um
+from ..allocation.combination import BACKWARD, FORWARD, Kind
+from ..allocation.constraints import contact_limit_um, in_band
 from ..allocation.intermodulation import intermodulation_coefficient
+from ..allocation.problem import line_name
 from ..spec import Spec
 from ..verification.grid import coupled_lines, line_value, verification_speeds
+from .phasors import FunctionModel, spec_digest
+from .rule_lines import RuleLines
 
 FUNCTION_GUARD = 0.02
-"""Relative guard band on every functional prediction [-]: about twice the largest error of the prediction
-against full simulation of whole profiles, as a share of the limit (0.9 %, on a grinding part with 2.5 times
-the radial limit; parts near their limits stay within 0.5 %)."""
-EXTRA_ORDERS_Z = 2
-"""Phasors cover the spec's orders and the line orders up to this many ball counts above them."""
+"""Relative guard band on the lines predicted from a part's phasors [-]: about twice the largest error of that
+prediction against full simulation of whole profiles, as a share of the limit (0.9 %, on a grinding part with
+2.5 times the radial limit; parts near their limits stay within 0.5 %)."""
 MOUNT_ANGLES = 96
-"""Mounting angles searched (each side) when a radial load makes the part's orientation matter."""
-MODEL_VERSION = 2
+"""Mounting angles searched (each side) when a radial load makes the outer ring's orientation matter."""
 TOP_CONTRIBUTORS = 3
+PHASES = ("measured", "worst case")
+MATCH_RTOL = 1e-6
+"""A simulated line and the rule's are one line when their frequencies agree to this (relative)."""
+RMS_KINDS = ((Kind.RADIAL, "radial", "um", 1.0), (Kind.AXIAL, "axial", "um", 1.0),
+             (Kind.RADIAL_VELOCITY, "radial_velocity", "mm/s", 1e-3),
+             (Kind.AXIAL_VELOCITY, "axial_velocity", "mm/s", 1e-3))
 
 
-def spec_digest(spec: Spec) -> str:
-    """Content hash of a spec (its JSON), the key of its cached phasors."""
-    return hashlib.sha256(spec.to_json().encode()).hexdigest()[:20]
+def loss_of_approach_um(coefficients_um: np.ndarray, part: str) -> float:
+    """The deepest loss of approach [um] a part's harmonics c_k (index k - 1; order 1 left out) make at one
+    ball: a race's deepest valley; a ball's deepest valley of its diameter w(theta) + w(theta + pi)."""
+    c = np.asarray(coefficients_um, dtype=complex).copy()
+    if part == "ball":
+        k = np.arange(1, len(c) + 1)
+        c = np.where(k % 2 == 0, 2.0 * c, 0.0)  # w(theta) + w(theta + pi): even orders twice, odd ones cancel
+    return float(-np.min(profile_heights(c)))
 
 
-def _content(arrays: dict) -> str:
-    """SHA-256 of the arrays of a cache file (names, shapes, types and bytes, in name order)."""
-    h = hashlib.sha256()
-    for name in sorted(arrays):
-        a = np.ascontiguousarray(arrays[name])
-        h.update(f"{name}:{a.dtype.str}:{a.shape}".encode())
-        h.update(a.tobytes())
-    return h.hexdigest()
-
-
-def _cache_dir() -> Path:
-    from surrogate.cache import cache_root
-
-    return cache_root() / "function"
-
-
-@dataclass
-class FunctionModel:
-    """Line phasors of one spec (see the module docstring).
-
-    Attributes
-    ----------
-    orders : ndarray (K,)
-        Orders with phasors.
-    speeds_rpm : ndarray (V,)
-    p, q : ndarray (K, V, L, 3) complex
-        Line phasors per unit waviness [m/m]: response = p c + q conj(c) at lines l = 1..L (q is zero on an
-        axially symmetric bearing).
-    line_hz : ndarray (V, L)
-    top_unit : ndarray (V, 2)
-        Bound on the radial and axial line amplitude per unit waviness of any order above ``max_order`` [m/m].
-    top_bound_valid : bool
-        Whether those lines all lie above the highest natural frequency (else such orders are not checked).
-    max_order : int
-    symmetric : bool
-    """
-
-    orders: np.ndarray
-    speeds_rpm: np.ndarray
-    p: np.ndarray
-    q: np.ndarray
-    line_hz: np.ndarray
-    top_unit: np.ndarray
-    top_bound_valid: bool
-    max_order: int
-    symmetric: bool
-    digest: str = ""
-
-    # ---------------------------------------------------------------------------------------------- build
-    @staticmethod
-    def cache_path(spec: Spec) -> Path:
-        """Where the spec's phasors are cached (``$WAVETOL_CACHE/function/<content hash>-v<N>.npz``)."""
-        return _cache_dir() / f"{spec_digest(spec)}-v{MODEL_VERSION}.npz"
-
-    @classmethod
-    def runs_needed(cls, spec: Spec) -> int:
-        """Single-order runs a build of the spec's phasors simulates."""
-        orders, speeds, symmetric, _ = cls.plan(spec)
-        return len(orders) * len(speeds) * (1 if symmetric else 2)
-
-    @classmethod
-    def for_spec(cls, spec: Spec, progress=None, cache: bool = True) -> "FunctionModel":
-        """The spec's phasors, from the cache or simulated (and cached)."""
-        digest = spec_digest(spec)
-        path = cls.cache_path(spec)
-        if cache and path.exists():
-            try:
-                return cls.load(path, digest)
-            except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
-                warnings.warn(f"the cached function-acceptance phasors {path} are {exc}; rebuilding them",
-                              CacheWarning, stacklevel=2)
-        model = cls.build(spec, progress)
-        model.digest = digest
-        if cache:
-            try:
-                model.save(path)
-            except OSError:
-                pass  # a read-only cache costs the next check a rebuild, nothing else
-        return model
-
-    @staticmethod
-    def plan(spec: Spec) -> tuple[list[int], np.ndarray, bool, int]:
-        """(orders with phasors, speeds [rpm], symmetric, highest order) of a spec's model."""
-        system = spec.system
-        z = system.bearing.ball_count
-        symmetric = system.operation.radial_load == 0.0
-        outer = spec.part("outer")
-        k_max = max(outer.order_numbers) + EXTRA_ORDERS_Z * z
-        k_max = (k_max // z) * z + 1  # end on a complete line group lZ - 1, lZ, lZ + 1
-        orders = [k for k in range(2, k_max + 1) if not symmetric or k % z in (0, 1, z - 1)]
-        return orders, verification_speeds(spec), symmetric, k_max
-
-    @classmethod
-    def build(cls, spec: Spec, progress=None) -> "FunctionModel":
-        orders, speeds, symmetric, k_max = cls.plan(spec)
-        system = spec.system
-        z = system.bearing.ball_count
-        lines = k_max // z + 4  # the top line group and room for its Hertz harmonics
-        outer = spec.part("outer")
-        allowed = dict(zip(outer.order_numbers, outer.amplitudes_um))
-        fallback = float(outer.amplitudes_um[int(np.argmax(outer.order_numbers))])
-        ref = np.array([allowed.get(k, fallback) for k in orders]) * 1e-6
-        phases = (0.0,) if symmetric else (0.0, 0.5 * math.pi)
-        runs = [Run(Waviness.single(k, a, phase=ph), s * RPM)
-                for ph in phases for k, a in zip(orders, ref) for s in speeds]
-        sim = simulate(system, runs, Options(line_harmonics=lines), progress=progress)
-        ph = np.array([[ln.phasor for ln in r.ball_pass_lines] for r in sim.results], dtype=complex)
-        ph = ph.reshape(len(phases), len(orders), len(speeds), lines, 3) / ref[None, :, None, None, None]
-        if symmetric:
-            p, q = ph[0], np.zeros_like(ph[0])
-        else:  # R(0) = (P + Q) C, R(pi/2) = i (P - Q) C, per unit C
-            p, q = (ph[0] - 1j * ph[1]) / 2.0, (ph[0] + 1j * ph[1]) / 2.0
-        line_hz = np.arange(1, lines + 1)[None, :] * spec.bpfo_per_rpm * speeds[:, None]
-        # orders above k_max drive lines l > k_max // z: bounded by the unit response of the top line group
-        l_top = k_max // z
-        top = [i for i, k in enumerate(orders) if k >= l_top * z - 1]
-        mag = np.abs(p[top]) + np.abs(q[top])  # (T, V, L, 3)
-        radial = np.sqrt((mag[..., 0] ** 2 + mag[..., 1] ** 2) / 2.0)[:, :, l_top - 1]
-        top_unit = np.stack([radial.max(axis=0), mag[..., 2][:, :, l_top - 1].max(axis=0)], axis=1)
-        asm = Assembly.build(system)
-        f_nat = max(m.frequency for m in static_equilibrium(asm).modes)
-        valid = bool((l_top + 1) * spec.bpfo_per_rpm * float(speeds.min()) > 1.5 * f_nat)
-        return cls(np.array(orders), speeds, p, q, line_hz, top_unit, valid, k_max, symmetric)
-
-    def save(self, path: Path) -> Path:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz")
-        os.close(fd)
-        arrays = self._arrays()
-        np.savez_compressed(tmp, **arrays, built_from=np.array(self.digest), content=np.array(_content(arrays)))
-        os.replace(tmp, path)  # whole or not at all
-        return path
-
-    def _arrays(self) -> dict:
-        return {"orders": np.asarray(self.orders), "speeds_rpm": np.asarray(self.speeds_rpm), "p": self.p,
-                "q": self.q, "line_hz": self.line_hz, "top_unit": self.top_unit,
-                "meta": np.array([self.top_bound_valid, self.max_order, self.symmetric], dtype=np.int64)}
-
-    @classmethod
-    def load(cls, path: Path, digest: str = "") -> "FunctionModel":
-        """The phasors cached at ``path``; ValueError when the file is not what was written (its content hash)
-        or not what ``digest`` (the spec's) was built from: a damaged or edited file is never used."""
-        with open(path, "rb") as fh, np.load(fh, allow_pickle=False) as f:  # (the file closed on any failure)
-            arrays = {k: f[k] for k in ("orders", "speeds_rpm", "p", "q", "line_hz", "top_unit", "meta")}
-            content, built_from = str(f["content"]), str(f["built_from"])
-        if content != _content(arrays):
-            raise ValueError("damaged or edited (their content hash does not match)")
-        if digest and built_from != digest:
-            raise ValueError("of another spec")
-        valid, k_max, symmetric = (int(x) for x in arrays["meta"])
-        return cls(arrays["orders"], arrays["speeds_rpm"], arrays["p"], arrays["q"], arrays["line_hz"],
-                   arrays["top_unit"], bool(valid), k_max, bool(symmetric), digest)
-
-
-# ------------------------------------------------------------------------------------------------ evaluate
 def intermodulation_coefficients(c: np.ndarray, coefficient: float) -> np.ndarray:
     """Equivalent harmonics d_n [um], n = 1..len(c) (index n - 1), of the Hertz curvature: w^2 cos(alpha) / (4
     delta_0) written as waviness. With c_k = C_k e^{i phi_k} (order 1 excluded),
@@ -243,12 +92,37 @@ def intermodulation_coefficients(c: np.ndarray, coefficient: float) -> np.ndarra
 
 
 class FunctionChecker:
-    """Predicts and judges the function of measured parts against one spec."""
+    """Predicts and judges the function of measured parts of one part of one spec (see the module docstring).
 
-    def __init__(self, spec: Spec, model: FunctionModel | None = None, uncertainty_um: float = 0.0,
-                 guard: float = FUNCTION_GUARD, progress=None):
-        self.spec = spec
-        self.model = model or FunctionModel.for_spec(spec, progress=progress)
+    Parameters
+    ----------
+    spec : Spec
+    part : str
+        The part measured (one of the spec's parts).
+    model : FunctionModel, optional
+        The part's phasors (default: cached or simulated; none for a part judged by the rule alone).
+    uncertainty_um : float
+        U [um] on every measured harmonic.
+    guard : float
+        Relative guard on the phasor-predicted lines.
+    progress : callable(n), optional
+        Called with runs done while the phasors are simulated.
+    phases : {"measured", "worst case"}
+        ``worst case``: judge the part by the rule alone, its phases unused (for comparison).
+    """
+
+    def __init__(self, spec: Spec, part: str = "outer", model: FunctionModel | None = None,
+                 uncertainty_um: float = 0.0, guard: float = FUNCTION_GUARD, progress=None, phases: str = "measured"):
+        spec.part(part)  # one of the spec's parts, or refused by name
+        if phases not in PHASES:
+            raise InvalidInputError("phases", phases, f"must be one of {', '.join(PHASES)}")
+        self.spec, self.part = spec, part
+        if phases == "worst case":
+            model = None
+        elif model is None and FunctionModel.knows(spec, part):
+            model = FunctionModel.for_spec(spec, part, progress=progress)
+        self.model = model
+        self.speeds = model.speeds_rpm if model is not None else verification_speeds(spec)
         self.uncertainty = float(uncertainty_um)
         self.guard = float(guard)
         system = spec.system
@@ -257,83 +131,241 @@ class FunctionChecker:
         self.contact_limit_um = contact_limit_um(spec.limits.contact_fraction, asm.preload_deflection * 1e6,
                                                  system.bearing.contact_angle)
         self.z = system.bearing.ball_count
-        m = self.model
-        self.coupled = coupled_lines(spec, m.speeds_rpm, spec.bpfo_per_rpm)
-        self.mag = np.abs(m.p) + np.abs(m.q)  # (K, V, L, 3): phase-free unit response
-        self.omega = 2.0 * np.pi * m.line_hz  # (V, L)
+        by_rule = [p for p in spec.parts if p != part or model is None]  # the mates, and a part without phasors
+        self.rule = RuleLines(spec, part, model is not None, self.speeds) if by_rule else None
+        self.mates = tuple(p for p in spec.parts if p != part)
+        self.mates_contact_um = self.rule.mates_contact_um if self.rule else 0.0
+        table = spec.part(part)
+        self.rule_orders = np.array([k for p, k in self.rule.problem.columns if p == part] if self.rule else [],
+                                    dtype=int)
+        self.floor_um = 0.1 * float(np.min(table.amplitudes_um))
+        if model is not None:
+            self._own_structure()
+        self.couplings = self._couplings()
 
-    def _line_sums(self, c: np.ndarray) -> np.ndarray:
-        """Line sums (A, V, L, 3) [um] over the mounting angles searched (A = 1 on a symmetric bearing)."""
+    # ------------------------------------------------------------------------------------------- structure
+    def _own_structure(self) -> None:
+        """The own lines' frequencies, uncertainty bounds and their rows among the rule's."""
         m = self.model
+        self.groups = sorted(set(int(g) for g in m.sidebands))
+        self.group_orders = [np.flatnonzero(m.sidebands == g) for g in self.groups]
+        radial_hz = m.radial_hz()
+        self.radial_hz = np.stack([radial_hz[idx[0]] for idx in self.group_orders])  # (G, V, L)
+        self.axial_hz = m.line_hz  # (V, L)
+        self.mag = np.abs(m.p) + np.abs(m.q)  # (K, V, L, 3): phase-free unit response
+        self.bound_xy = np.stack([(self.mag[idx][..., 0] + self.mag[idx][..., 1]).sum(axis=0) / 2.0
+                                  for idx in self.group_orders])  # (G, V, L) per unit U
+        self.bound_z = self.mag[..., 2].sum(axis=0)  # (V, L)
+        shape = self.radial_hz.shape
+        self.fwd_row = np.full(shape, -1)
+        self.bwd_row = np.full(shape, -1)
+        self.ax_row = np.full(self.axial_hz.shape, -1)
+        if self.rule is None or self.rule.statistical:
+            return  # nothing to share a row with (the statistical mode puts every line on a row of its own)
+        rule = self.rule.rule
+        radial = {r: i for i, r in enumerate(rule.rows(Kind.RADIAL))}
+        axial = {r: i for i, r in enumerate(rule.rows(Kind.AXIAL))}
+        for v, s in enumerate(self.speeds):
+            for g in range(shape[0]):
+                for l in range(shape[2]):
+                    f = rule.nearest_line(self.radial_hz[g, v, l] / s, MATCH_RTOL)
+                    if f is not None:
+                        self.fwd_row[g, v, l] = radial.get((f, FORWARD), -1)
+                        self.bwd_row[g, v, l] = radial.get((f, BACKWARD), -1)
+            for l in range(shape[2]):
+                f = rule.nearest_line(self.axial_hz[v, l] / s, MATCH_RTOL)
+                if f is not None:
+                    self.ax_row[v, l] = axial.get((f, None), -1)
+
+    def _own_label(self, direction: str, g: int, l: int) -> str:
+        if self.part == "outer":
+            return f"l{l}"
+        return line_name(self.part, l, self.groups[g] if direction == "radial" else 0)
+
+    def _couplings(self) -> list[dict]:
+        """Every coupled line checked: its speed, band, direction, the own line on it and the rule's."""
+        bands = self.spec.forbidden_frequencies
+        out: dict = {}
+        rule = self.rule.rule if self.rule else None
+
+        def band_of(band_hz):
+            for i, b in enumerate(bands):
+                if np.allclose(b.band_hz, band_hz, rtol=1e-9):
+                    return i
+            raise ValueError(f"a coupled band {band_hz} Hz of the allocation is not among the spec's")
+
+        if self.model is not None:
+            lines = min(self.spec.settings.coupling.lines, self.axial_hz.shape[1])
+            for v, s in enumerate(self.speeds):
+                for i, b in enumerate(bands):
+                    for d in b.directions:
+                        if d == "radial":
+                            own = [(g, l, self.radial_hz[g, v, l - 1]) for g in range(len(self.groups))
+                                   for l in range(1, lines + 1)]
+                        else:
+                            own = [(0, l, self.axial_hz[v, l - 1]) for l in range(1, lines + 1)]
+                        for g, l, f in own:
+                            if not in_band(f, b.band_hz[0], b.band_hz[1]):
+                                continue
+                            hz = f / s
+                            ref = rule.nearest_line(hz, MATCH_RTOL) if rule else None
+                            key = (float(s), i, d, ref if ref is not None else round(hz, 12))
+                            out[key] = {"v": v, "speed": float(s), "band": i, "direction": d, "own": (g, l),
+                                        "rule_hz": ref, "line": l, "label": self._own_label(d, g, l)}
+        if self.rule is not None:
+            for s, d, hz, band_hz in self.rule.couplings:
+                ref = rule.line_group(hz)
+                key = (s, band_of(band_hz), d, ref)
+                if key in out:
+                    continue
+                hits = np.flatnonzero(np.isclose(self.speeds, s, rtol=1e-12, atol=0.0))
+                entry = {"v": int(hits[0]) if hits.size else None, "speed": s, "band": key[1], "direction": d,
+                         "own": None, "rule_hz": ref, "line": None,
+                         "label": self.rule.problem.line_label(ref, 0)}
+                out[key] = entry
+        for c in out.values():
+            if c["line"] is None:
+                c["line"] = next((int(x.detail["line"]) for x in self.rule.problem.constraints
+                                  if x.kind == Kind.COUPLING and self.rule.rule.line_group(x.detail["hz_per_rpm"])
+                                  == c["rule_hz"]), 1)
+                if c["label"] == "l0":
+                    c["label"] = f"l{c['line']}"
+        return list(out.values())
+
+    # ------------------------------------------------------------------------------------------- evaluate
+    def _own_lines(self, c: np.ndarray) -> dict:
+        """The own lines over the orientations searched: forward and backward whirl radii (A, G, V, L) and the
+        axial amplitude (A, V, L) [um], each with its uncertainty bound."""
+        m, u = self.model, self.uncertainty
         ck = c[m.orders - 1]
+        sides = (ck, -np.conj(ck))  # as measured, and the ring mounted the other way round
         if m.symmetric:
-            return np.einsum("kvlc,k->vlc", m.p, ck)[None]
-        out = []
-        angles = 2.0 * np.pi * np.arange(MOUNT_ANGLES) / MOUNT_ANGLES
-        for side in (ck, -np.conj(ck)):  # as measured, and the ring mounted the other way round
-            rot = side[None, :] * np.exp(1j * np.outer(angles, m.orders))  # (A, K)
-            out.append(np.einsum("kvlc,ak->avlc", m.p, rot) + np.einsum("kvlc,ak->avlc", m.q, np.conj(rot)))
-        return np.concatenate(out)
+            rot = np.stack(sides)
+        else:
+            angles = 2.0 * np.pi * np.arange(MOUNT_ANGLES) / MOUNT_ANGLES
+            rot = np.concatenate([side[None, :] * np.exp(1j * np.outer(angles, m.orders)) for side in sides])
+        fwd, bwd = [], []
+        for g, idx in enumerate(self.group_orders):
+            r = (np.einsum("kvlc,ak->avlc", m.p[idx][..., :2], rot[:, idx])
+                 + np.einsum("kvlc,ak->avlc", m.q[idx][..., :2], np.conj(rot[:, idx])))
+            x, y = r[..., 0], r[..., 1]
+            fwd.append(np.abs(x + 1j * y) / 2.0 + u * self.bound_xy[g])
+            bwd.append(np.abs(x - 1j * y) / 2.0 + u * self.bound_xy[g])
+        z = np.einsum("kvl,ak->avl", m.p[..., 2], rot) + np.einsum("kvl,ak->avl", m.q[..., 2], np.conj(rot))
+        return {"fwd": np.stack(fwd, axis=1), "bwd": np.stack(bwd, axis=1), "ax": np.abs(z) + u * self.bound_z}
 
     def evaluate(self, coefficients_um: np.ndarray) -> dict:
         """Bounded prediction of every requirement for harmonics c_k [um] (index k - 1, k = 1..).
 
-        Returns a dict per requirement (``radial``, ``axial``, optional velocities, ``coupling`` list, ``contact``):
-        value, limit, ratio (value x (1 + guard) / limit), speed [rpm], passed and the top contributing orders.
-        """
-        m, u = self.model, self.uncertainty
+        Returns a dict per requirement (``radial``, ``axial``, optional velocities, ``coupling`` list,
+        ``contact``): value, limit, the value it is allowed (the limit less the guard on the own lines), ratio
+        (the guarded value over the limit), speed [rpm], passed and the top contributing orders; with
+        ``unchecked_orders``, ``beyond_model`` (a rule-judged part's amplitudes past its surrogate's range) and
+        ``phases`` (``measured`` or ``worst case``)."""
+        u = self.uncertainty
+        n = max(self.model.max_order if self.model is not None else 0, int(self.rule_orders.max(initial=0)))
         c = np.asarray(coefficients_um, dtype=complex)
-        if len(c) < m.max_order:  # orders the profile does not resolve carry nothing it can see
-            c = np.concatenate([c, np.zeros(m.max_order - len(c), dtype=complex)])
+        if len(c) < n:  # orders the profile does not resolve carry nothing it can see
+            c = np.concatenate([c, np.zeros(n - len(c), dtype=complex)])
         amps = np.abs(c)
         amps[0] = 0.0
-        s = self._line_sums(c + intermodulation_coefficients(c, self.intermod))  # (A, V, L, 3)
-        bound = np.einsum("kvlc->vlc", self.mag) * u  # (V, L, 3): the uncertainty U on every harmonic [um]
-        high_r2, high_a2, unchecked = self._high_orders(amps)
-        xyz = np.abs(s) + bound[None]  # (A, V, L, 3)
+        state = self.rule.state(amps[self.rule_orders - 1] + u) if self.rule else None
+        own = high = None
+        unchecked: list[int] = []
+        if self.model is not None:
+            own = self._own_lines(c + intermodulation_coefficients(c, self.intermod))
+            high = self._high_orders(amps)
+            unchecked = high[2]
         out = {}
         lim = self.spec.limits
-        radial2 = 0.5 * (xyz[..., 0] ** 2 + xyz[..., 1] ** 2)  # (A, V, L)
-        axial2 = 0.5 * xyz[..., 2] ** 2
-        w2 = self.omega[None] ** 2
-        reqs = [("radial", radial2, high_r2, lim.radial_limit_um, "um", 1.0),
-                ("axial", axial2, high_a2, lim.axial_limit_um, "um", 1.0)]
-        # above the resonances a line's velocity per unit waviness falls with frequency: the top line bounds it
-        w_top2 = (2.0 * np.pi * (m.max_order // self.z) * self.spec.bpfo_per_rpm * m.speeds_rpm) ** 2
-        if lim.radial_velocity_limit_mm_s:
-            reqs.append(("radial_velocity", radial2 * w2, high_r2 * w_top2, lim.radial_velocity_limit_mm_s,
-                         "mm/s", 1e-3))
-        if lim.axial_velocity_limit_mm_s:
-            reqs.append(("axial_velocity", axial2 * w2, high_a2 * w_top2, lim.axial_velocity_limit_mm_s,
-                         "mm/s", 1e-3))
-        for name, per_line, high2, limit, unit, scale in reqs:
-            value = np.sqrt(per_line.sum(axis=2) + high2[None]) * scale  # (A, V)
-            a, v = np.unravel_index(int(np.argmax(value)), value.shape)
-            val = float(value[a, v])
-            out[name] = self._entry(val, limit, unit, m.speeds_rpm[v],
-                                    self._contributors(c, v, "axial" if name.startswith("axial") else "radial"))
-        coupling = []
-        for v, l, d, source, limit in self.coupled:
-            if d == "radial":
-                x, y = s[:, v, l - 1, 0], s[:, v, l - 1, 1]
-                val = np.abs(x + 1j * y) / 2 + np.abs(x - 1j * y) / 2 + bound[v, l - 1, 0] + bound[v, l - 1, 1]
-            else:
-                val = np.abs(s[:, v, l - 1, 2]) + bound[v, l - 1, 2]
-            entry = self._entry(float(val.max()), limit, "um", m.speeds_rpm[v], self._contributors(c, v, d, l))
-            entry.update(band=source, line=l, direction=d)
-            coupling.append(entry)
-        worst = {}
-        for e_ in coupling:  # one entry per (band, line, direction): its worst speed
-            key = (e_["band"], e_["line"], e_["direction"])
-            if key not in worst or e_["ratio"] > worst[key]["ratio"]:
-                worst[key] = e_
-        out["coupling"] = sorted(worst.values(), key=lambda x: -x["ratio"])
-        depth = float(-np.min(profile_heights(c))) + u
-        out["contact"] = self._entry(depth, self.contact_limit_um, "um", None, [], guard=False)
-        out["contact"]["meaning"] = ("deepest valley of the measured profile (orders >= 2), against the spec's "
-                                     "contact margin")
+        limits = {"radial": lim.radial_limit_um, "axial": lim.axial_limit_um,
+                  "radial_velocity": lim.radial_velocity_limit_mm_s, "axial_velocity": lim.axial_velocity_limit_mm_s}
+        for kind, name, unit, _ in RMS_KINDS:
+            if limits[name]:
+                out[name] = self._rms(kind, name, unit, limits[name], state, own, high, c)
+        out["coupling"] = self._coupling_entries(state, own, c)
+        depth = loss_of_approach_um(c, self.part) + (2.0 if self.part == "ball" else 1.0) * u
+        out["contact"] = self._entry(depth + self.mates_contact_um, depth + self.mates_contact_um,
+                                     self.contact_limit_um, "um", None, [])
+        out["contact"]["meaning"] = (f"deepest loss of approach of the measured part ({depth:.4g} um)"
+                                     + (f" plus the other parts' worst at their allowed amplitudes "
+                                        f"({self.mates_contact_um:.4g} um)" if self.mates else "")
+                                     + ", against the spec's contact margin")
         out["unchecked_orders"] = unchecked
+        beyond = []
+        if self.rule is not None and self.model is None:
+            measured = amps[self.rule_orders - 1] + u
+            over = measured > self.rule.upper * (1 + 1e-9)
+            beyond = [(int(k), float(a - u), float(hi - u)) for k, a, hi in
+                      zip(self.rule_orders[over], measured[over], self.rule.upper[over])]
+        out["beyond_model"] = beyond
+        out["phases"] = "measured" if self.model is not None else "worst case"
+        out["mates"] = list(self.mates)
         return out
+
+    def _rms(self, kind: Kind, name: str, unit: str, limit: float, state, own, high, c) -> dict:
+        """One RMS requirement at its worst speed and orientation."""
+        radial = kind.direction == "radial"
+        scale = 1e-3 if kind.is_velocity else 1.0
+        best = None
+        for v, s in enumerate(self.speeds):
+            vec, _, kappa = state.rms(kind, s) if state else (np.zeros(0), None, 1.0)
+            vals, rows = np.zeros((1, 0)), np.zeros(0, dtype=int)
+            if own is not None:
+                if radial:
+                    vals = np.concatenate([own["fwd"][:, :, v].reshape(len(own["fwd"]), -1),
+                                           own["bwd"][:, :, v].reshape(len(own["bwd"]), -1)], axis=1)
+                    rows = np.concatenate([self.fwd_row[:, v].ravel(), self.bwd_row[:, v].ravel()])
+                    f = np.concatenate([self.radial_hz[:, v].ravel()] * 2)
+                else:  # the RMS of an axial line is its amplitude / sqrt(2)
+                    vals, rows, f = own["ax"][:, v] / math.sqrt(2.0), self.ax_row[v], self.axial_hz[v]
+                if kind.is_velocity:
+                    vals = vals * 2.0 * np.pi * f[None] * scale
+                top = high[0][v] if radial else high[1][v]  # orders above the phasors: their own rows
+                if kind.is_velocity:  # above the resonances a line's velocity per unit waviness falls with
+                    # frequency: the top line group's bounds it
+                    top = top * (2.0 * np.pi * self.axial_hz[v, self.model.max_order // self.z - 1] * scale) ** 2
+                vals = np.concatenate([vals, np.full((len(vals), 1), math.sqrt(top))], axis=1)
+                rows = np.concatenate([rows, [-1]])
+            plain = _norm(vec, vals, rows, kappa)
+            guarded = _norm(vec, vals * (1.0 + self.guard), rows, kappa)
+            a = int(np.argmax(guarded))
+            if best is None or guarded[a] > best[1]:
+                best = (float(plain[a]), float(guarded[a]), float(s), v)
+        plain, guarded, s, v = best
+        direction = "radial" if radial else "axial"
+        contributors = self._contributors(c, v, direction) if own is not None else []
+        return self._entry(plain, guarded, limit, unit, s, contributors)
+
+    def _coupling_entries(self, state, own, c) -> list[dict]:
+        worst: dict = {}
+        bands = self.spec.forbidden_frequencies
+        for cp in self.couplings:
+            v, d = cp["v"], cp["direction"]
+            vec, squared, kappa = (state.coupling(cp["speed"], d, cp["rule_hz"]) if state and cp["rule_hz"]
+                                   is not None else (np.zeros(0), False, 1.0))
+            mine = np.zeros(1)
+            if own is not None and cp["own"] is not None and v is not None:
+                g, l = cp["own"]
+                mine = own["fwd"][:, g, v, l - 1] + own["bwd"][:, g, v, l - 1] if d == "radial" else \
+                    own["ax"][:, v, l - 1]
+            values = []
+            for factor in (1.0, 1.0 + self.guard):
+                if squared:
+                    values.append(np.sqrt(kappa * (float(vec @ vec) + (mine * factor) ** 2)))
+                else:
+                    values.append(float(vec.sum()) + mine * factor)
+            a = int(np.argmax(values[1]))
+            band = bands[cp["band"]]
+            contributors = (self._contributors(c, v, d, cp["own"][1]) if own is not None and cp["own"] is not None
+                            and v is not None else [])
+            entry = self._entry(float(values[0][a]), float(values[1][a]), band.line_limit_um, "um", cp["speed"],
+                                contributors)
+            entry.update(band=band.source, line=int(cp["line"]), label=cp["label"], direction=d)
+            key = (band.source, cp["label"], d)
+            if key not in worst or entry["ratio"] > worst[key]["ratio"]:
+                worst[key] = entry
+        return sorted(worst.values(), key=lambda x: -x["ratio"])
 
     def _high_orders(self, amps: np.ndarray):
         """Squared radial and axial RMS bounds per speed of the orders above the phasors' range, and the orders
@@ -355,16 +387,18 @@ class FunctionChecker:
             a2 = float((np.bincount(line[axial], weights=a[axial]) ** 2).sum())
         unchecked = []
         if not m.top_bound_valid:
-            floor = 0.1 * float(np.min(self.spec.part("outer").amplitudes_um))
-            unchecked = [int(k) for k, x in zip(high, amps[high - 1]) if x > floor and (radial | axial)[k - high[0]]]
+            unchecked = [int(k) for k, x in zip(high, amps[high - 1]) if x > self.floor_um
+                         and (radial | axial)[k - high[0]]]
         return m.top_unit[:, 0] ** 2 * r2, m.top_unit[:, 1] ** 2 * a2, unchecked
 
-    def _entry(self, value, limit, unit, speed, contributors, guard=True) -> dict:
-        g = self.guard if guard else 0.0
-        ratio = value * (1.0 + g) / limit
-        return {"value_" + ("um" if unit == "um" else "mm_s"): value, "limit_" + ("um" if unit == "um" else "mm_s"):
-                float(limit), "ratio": float(ratio), "speed_rpm": None if speed is None else float(speed),
-                "passed": bool(ratio <= 1.0), "top_orders": contributors}
+    @staticmethod
+    def _entry(value, guarded, limit, unit, speed, contributors) -> dict:
+        ratio = guarded / limit
+        suffix = "um" if unit == "um" else "mm_s"
+        allowed = limit * value / guarded if guarded > 0 else limit
+        return {"value_" + suffix: value, "limit_" + suffix: float(limit), "allowed_" + suffix: float(allowed),
+                "ratio": float(ratio), "speed_rpm": None if speed is None else float(speed),
+                "passed": bool(ratio <= 1.0 + TOLERANCE), "top_orders": contributors}
 
     def _contributors(self, c, v: int, direction: str, line: int | None = None) -> list[int]:
         """Orders whose own first-order response contributes most at speed index v."""
@@ -379,6 +413,20 @@ class FunctionChecker:
         score = ck * np.sqrt((own ** 2).sum(axis=1))
         best = np.argsort(score)[::-1][:TOP_CONTRIBUTORS]
         return [int(m.orders[i]) for i in best if score[i] > 0]
+
+
+TOLERANCE = 1e-9
+"""Relative round-off allowed on a requirement (a spec's own optimum sits on its active limits)."""
+
+
+def _norm(vec: np.ndarray, vals: np.ndarray, rows: np.ndarray, kappa: float) -> np.ndarray:
+    """Per orientation (rows of ``vals``) the 2-norm of the rule's vector with the own lines added: on the row
+    they share (coherently), or as rows of their own (``rows`` -1)."""
+    total = np.broadcast_to(vec, (vals.shape[0], len(vec))).copy()
+    shared = rows >= 0
+    if shared.any():
+        np.add.at(total, (slice(None), rows[shared]), vals[:, shared])
+    return np.sqrt(kappa * ((total ** 2).sum(axis=1) + (vals[:, ~shared] ** 2).sum(axis=1)))
 
 
 def profile_heights(c: np.ndarray) -> np.ndarray:
@@ -441,3 +489,7 @@ def simulated_function(spec: Spec, wavinesses, progress=None) -> list[dict]:
         doc["works"] = bool(max(ratios) <= 1.0 and not doc["contact_lost"] and doc["converged"])
         out.append(doc)
     return out
+
+
+__all__ = ["FunctionChecker", "FunctionModel", "FUNCTION_GUARD", "intermodulation_coefficients",
+           "loss_of_approach_um", "profile_heights", "simulated_function", "spec_digest"]

@@ -25,12 +25,20 @@ def test_default_spec_passes_verification(default_allocation):
         assert key in res.to_document(), key  # the JSON fields of earlier versions kept
     for c in res.coupling:
         assert {"constraint", "value_um", "limit_um", "predicted_um", "passed"} <= set(c)
-    for k in ("radial", "axial", "coupling"):
+    couplings = [k for k in res.adversarial if k.startswith("coupling")]
+    assert couplings and set(res.adversarial) == set(res.worst)  # every requirement searched
+    for k in ("radial", "axial", *couplings):
         a = res.adversarial[k]
-        assert a["passed"] and len(a["phases_rad"]) == len(spec.part("outer").orders)
-        # the exact worst case leaves little room: adversarial phases come within 15 % of every limit
-        assert 0.85 <= a["ratio_to_limit"] <= 1.0 + spec.surrogate.stated_relative_error["radial_rms"] + 0.01, a
-        assert a["ratio_to_limit"] >= res.ratio_to_limit.get(k, {"max": 0})["max"] - 1e-9
+        assert a["passed"] and len(a["phases_rad"]["outer"]) == len(spec.part("outer").orders)
+        assert a["ratio_to_limit"] <= 1.0 + spec.surrogate.stated_relative_error["radial_rms"] + 0.01, a
+        assert a["ratio_to_limit"] >= res.ratio_to_limit[k]["max"] - 1e-9
+        assert a["all_at_once_um"] == a["value_um"]  # one part: its run is the bearing's, no superposition
+    assert res.interaction["max_abs"] == 0.0 and res.parts == ("outer",)
+    # the exact worst case leaves little room: adversarial phases come within 15 % of the limits that bind (the RMS
+    # limits and the tightest coupled band; a band no allowed line nears is not tight)
+    tightest = max(couplings, key=lambda k: res.adversarial[k]["ratio_to_limit"])
+    for k in ("radial", "axial", tightest):
+        assert res.adversarial[k]["ratio_to_limit"] >= 0.85, (k, res.adversarial[k])
     assert res.contact_lost_runs == 0 and res.not_converged_runs == 0
     # the combination rule is conservative: random phases stay under the predicted worst case
     for k in ("radial", "axial"):

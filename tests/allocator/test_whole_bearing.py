@@ -255,16 +255,18 @@ def test_a_whole_bearing_allocation_needs_a_surrogate_per_part():
 
 
 def test_acceptance_by_function_of_a_whole_bearing_spec_judges_the_part_with_its_mates(whole):
-    """Not the outer race's phasor model (built for the outer race alone, against limits the parts share): the
-    whole bearing's checker, for the part named (tests/allocator/test_whole_function.py)."""
+    """One checker for every part of every spec: a ring by its own lines (its measured phases) with the mates at
+    their worst, a ball by the rule (its orientation in the bearing is not measured); a part the spec does not
+    have is refused by name (tests/allocator/test_whole_function.py)."""
     from allocator.shopfloor.check import FunctionModeChecker, checker
-    from allocator.shopfloor.whole_function import WholeBearingFunctionChecker
 
     problem, result, check = whole
     spec = build_spec(problem, result, check)
     chk = checker(spec, accept="function")
-    assert isinstance(chk, WholeBearingFunctionChecker) and not isinstance(chk, FunctionModeChecker)
-    assert chk.part == "outer" and checker(spec, accept="function", part="ball").part == "ball"
+    assert isinstance(chk, FunctionModeChecker) and chk.part == "outer"
+    assert chk.function.model is not None and chk.function.mates == ("inner", "ball")
+    ball = checker(spec, accept="function", part="ball")
+    assert ball.part == "ball" and ball.function.model is None and ball.function.mates == ("outer", "inner")
     with pytest.raises(InvalidInputError, match="must be one of the spec's parts"):
         checker(spec, accept="function", part="cage")
     assert checker(spec, accept="spec") is not None  # an outer ring against the outer race's table
@@ -354,10 +356,9 @@ def test_a_whole_bearing_spec_is_verified_with_every_part_wavy_at_once(small_who
     of every requirement are then run with all three parts wavy at once, and those runs decide. Radially they
     agree with the superposition to a few per mille; the verdict is every check's."""
     from allocator.verification import verify
-    from allocator.verification.whole import verify_whole_bearing
 
     spec = small_whole_spec
-    out = verify_whole_bearing(spec, samples=3, seed=1, sweeps=1, trials=3)
+    out = verify(spec, samples=3, seed=1, sweeps=1, trials=3)
     assert out.parts == PARTS
     assert {"radial", "axial"} <= set(out.worst) and {"radial", "axial"} <= set(out.adversarial)
     assert any(k.startswith("coupling") for k in out.worst)  # the balls' order-2 lines cross 571 Hz
@@ -694,7 +695,7 @@ def test_process_aware_allocation_gives_each_ring_its_route(routed_whole):
 
     spec, problem = routed_whole.spec, routed_whole.problem
     doc = spec.process
-    assert doc["per"] == "bearing" and set(doc["parts"]) == {"outer", "inner"}
+    assert doc["per"] == "outer race and inner race" and set(doc["parts"]) == {"outer", "inner"}
     orders = spec.part("outer").order_numbers
     routes = {r.name: r for r in catalog_routes(orders)[0]}
     total = 0.0
@@ -731,7 +732,7 @@ def test_a_named_route_makes_both_rings(routed_whole):
     settings = routed_whole.spec.settings
     spec = allocate(settings=settings, process="lapping", cross_check=False).spec
     assert {b["route"] for b in spec.process["parts"].values()} == {"lapping"}
-    assert spec.process["route"] == "outer: lapping; inner: lapping"
+    assert spec.process["route"] == "lapping" and spec.process["steps"] == ["lapping"]  # one route for both rings
 
 
 def test_a_what_if_sweep_follows_the_whole_bearing():

@@ -1,5 +1,5 @@
 """Acceptance by function of one part of a whole-bearing spec: the bearing it makes with conforming mates
-(allocator.shopfloor.whole_function)."""
+(allocator.shopfloor.function)."""
 
 import numpy as np
 import pytest
@@ -9,9 +9,9 @@ from allocator.allocation.problem import AllocationProblem
 from allocator.allocation.responses import builtin_part_surrogates
 from allocator.allocation.solvers import solve
 from allocator.settings import Settings, with_overrides
-from allocator.shopfloor.check import checker
+from allocator.shopfloor.check import FunctionModeChecker, checker
 from allocator.shopfloor.profiles import Profile
-from allocator.shopfloor.whole_function import loss_of_approach_um
+from allocator.shopfloor.function import loss_of_approach_um
 from allocator.spec import Spec
 from surrogate.physics.system import System
 
@@ -44,14 +44,20 @@ def table(spec, part):
 @pytest.mark.parametrize("part", PARTS)
 def test_a_part_within_its_table_is_accepted_by_function(small_spec, part):
     """Mates within their tables and this part within its own: the allocation's own rule holds, whatever the
-    phases (the spec's first maxim in function mode too)."""
+    phases (the spec's first maxim in function mode too). A part with every order at its limit sits on the spec's
+    active requirements: its prediction is within them (guard 0), and the guard on the lines its phasors predict
+    (the rings') asks it to be 2 % inside them: at 0.97 of its table it is, whatever its phases."""
+    exact = FunctionModeChecker(small_spec, part=part)
+    exact.function.guard = 0.0
     chk = checker(small_spec, "function", part=part)
     for phase in (0.0, 0.3, 2.0):
-        res = chk.check(profile(f"{part} at its limits", {k: 0.999 * a for k, a in table(small_spec, part).items()},
-                                phase))
+        at_limits = profile(f"{part} at its limits", {k: 0.999 * a for k, a in table(small_spec, part).items()}, phase)
+        res = exact.check(at_limits)
         assert res.mode == "function" and res.accepted, [r for r in res.rows if r["status"] == "FAIL"]
         labels = {r["order"] for r in res.rows}
         assert {"radial_rms", "axial_rms", "contact", "roundness"} <= labels
+        inside = profile(f"{part} inside", {k: 0.97 * a for k, a in table(small_spec, part).items()}, phase)
+        assert chk.check(inside).accepted, [r for r in chk.check(inside).rows if r["status"] == "FAIL"]
 
 
 @pytest.mark.slow  # full simulation of every part at once, 20-40 s: `pytest -m slow`
@@ -59,7 +65,7 @@ def test_a_part_over_its_table_that_works_is_accepted_and_its_bearing_verified(s
     """Inner order 5 (no ball-pass line: held by contact alone) at 1.8 times its limit, the rest at 0.8: spec mode
     rejects the ring, function mode accepts it (the second maxim), and the bearing it makes with mates at their
     allowed amplitudes passes the full verification (every part wavy at once, random and adversarial phases)."""
-    from allocator.verification.whole import verify_whole_bearing
+    from allocator.verification import verify
 
     tab = table(small_spec, "inner")
     amps = {k: 0.8 * a for k, a in tab.items()}
@@ -73,7 +79,7 @@ def test_a_part_over_its_table_that_works_is_accepted_and_its_bearing_verified(s
         o["max_amplitude_um"] = amps[o["order"]]
     doc["parts"]["inner"]["roundness_tolerance_um"] = 2.0 * sum(amps.values())
     bearing = Spec.from_document(doc)
-    out = verify_whole_bearing(bearing, samples=2, seed=3, sweeps=1, trials=3)
+    out = verify(bearing, samples=2, seed=3, sweeps=1, trials=3)
     assert out.passed, (out.worst, out.all_at_once)
 
 
@@ -85,18 +91,28 @@ def test_a_part_over_its_table_on_a_ball_pass_order_is_rejected_by_the_requireme
     assert not res.accepted and "axial_rms" in fails and "radial_rms" not in fails
 
 
-def test_what_the_model_does_not_cover_is_not_accepted_by_function(small_spec, inner_checker):
-    """An amplitude above the surrogate's trained range is beyond the model; an order beyond the spec's orders is
-    held to the largest-order limit (its vibration was never budgeted)."""
-    tab = table(small_spec, "inner")
-    top = float(inner_checker._upper[list(tab).index(6)])
-    res = inner_checker.check(profile("order 6 beyond the model", {**{k: 0.3 * a for k, a in tab.items()},
-                                                                   6: 1.2 * top}))
+def test_what_the_model_does_not_cover_is_not_accepted_by_function(small_spec):
+    """A ball is judged by the rule (its orientation in the bearing is not measured): an amplitude above its
+    surrogate's trained range is beyond the model, and an order beyond the spec's orders is held to the
+    largest-order limit (its vibration was never budgeted)."""
+    chk = checker(small_spec, "function", part="ball")
+    tab = table(small_spec, "ball")
+    top = float(chk.function.rule.upper[list(tab).index(6)])
+    res = chk.check(profile("order 6 beyond the model", {**{k: 0.3 * a for k, a in tab.items()}, 6: 1.2 * top}))
     beyond = [r for r in res.rows if r["order"] == 6]
     assert not res.accepted and beyond and "beyond the model" in beyond[0]["reason"]
-    res = inner_checker.check(profile("order 20", {**{k: 0.3 * a for k, a in tab.items()}, 20: 3.0 * tab[12]}))
+    res = chk.check(profile("order 20", {**{k: 0.3 * a for k, a in tab.items()}, 20: 3.0 * tab[12]}))
     high = [r for r in res.rows if r["order"] == 20]
     assert not res.accepted and high and high[0]["status"] == "FAIL" and "largest-order" in high[0]["reason"]
+
+
+def test_a_ring_is_judged_by_its_own_lines_beyond_the_spec_orders(small_spec, inner_checker):
+    """An inner ring's lines are known in its frame: an order past the spec's (20, three times the largest-order
+    limit) is judged by the lines it drives, not held to a table it has no row in; its phases are used."""
+    tab = table(small_spec, "inner")
+    res = inner_checker.check(profile("order 20", {**{k: 0.3 * a for k, a in tab.items()}, 20: 3.0 * tab[12]}))
+    assert res.function["phases"] == "measured" and not [r for r in res.rows if r["order"] == 20]
+    assert {"radial_rms", "axial_rms"} <= {r["order"] for r in res.rows}
 
 
 def test_the_contact_row_counts_a_balls_diameter_and_the_mates(small_spec):
@@ -111,7 +127,7 @@ def test_the_contact_row_counts_a_balls_diameter_and_the_mates(small_spec):
     chk = checker(small_spec, "function", part="ball")
     weights = {"outer": 1.0, "inner": 1.0}
     mates = sum(w * a for p, w in weights.items() for a in table(small_spec, p).values())
-    assert chk.mates_contact_um == pytest.approx(mates, rel=1e-12)
+    assert chk.function.mates_contact_um == pytest.approx(mates, rel=1e-12)
 
 
 def test_uncertainty_adds_to_every_amplitude(small_spec):
@@ -138,7 +154,7 @@ def test_the_command_line_accepts_a_ring_of_a_whole_bearing_by_function(small_sp
     capsys.readouterr()
     assert main(["check", str(f), "--spec", str(path), "--part", "inner", "--accept", "function"]) == 0
     out = capsys.readouterr().out
-    assert "ring.csv: ACCEPT" in out and "other parts at their allowed amplitudes" in out
+    assert "ring.csv: ACCEPT" in out and "other parts (outer, ball) at their allowed amplitudes" in out
 
 
 def test_a_spec_of_the_outer_race_alone_judges_outer_rings_only(default_allocation):
@@ -161,8 +177,10 @@ def test_a_statistical_spec_is_judged_by_its_own_rule():
     result, check = solve(problem, cross_check=False)
     spec = build_spec(problem, result, check)
     chk = checker(spec, "function", part="inner")
-    rms = [i for i, c in enumerate(chk.problem.constraints) if c.kind.is_rms]
-    assert chk.problem.statistical and np.all(chk.kappa2[rms] > 1.0)
-    res = chk.check(profile("inner at its limits", {k: 0.999 * a for k, a in table(spec, "inner").items()}))
+    rule = chk.function.rule
+    rms = [k for key, k in rule.kappa2.items() if isinstance(key[0], str)]  # (kind, speed): the RMS kinds
+    assert rule.statistical and rms and np.all(np.array(rms) > 1.0)
+    # 3 % inside its table: the guard on the ring's own lines (see the first test)
+    res = chk.check(profile("inner near its limits", {k: 0.97 * a for k, a in table(spec, "inner").items()}))
     radial = next(r for r in res.rows if r["order"] == "radial_rms")
     assert res.accepted and radial["predicted_um"] / radial["allowed_um"] > 0.9  # the limit binds, and holds

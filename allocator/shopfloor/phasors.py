@@ -1,0 +1,250 @@
+"""Line phasors of a ring in its own frame: what lets acceptance by function use a measured part's phases
+(docs/model.md section 9).
+
+Every order that drives a ball-pass line at first order (k = lZ, lZ +/- 1 on an axially symmetric bearing;
+every order when a radial load breaks the symmetry) is simulated alone, at the spec's allowed amplitude for it,
+at every speed of the verification grid (:func:`allocator.verification.grid.verification_speeds`). A steady run
+is (relative-)periodic, so its whole response is its lines; their complex amplitudes (X, Y, Z) per unit waviness
+are the order's phasors, and a ring with harmonics c_k moves, at first order, with the line sums
+sum_k (P_k c_k + Q_k conj(c_k)):
+
+- **outer race** (stationary): lines at l Z f_c. On an axially symmetric bearing a phase phi turns an order's
+  phasors by e^{i phi} (Q = 0, one run per order and speed); with a radial load a second run at phi = pi/2 gives
+  P and Q, and the ring's unknown mounting angle matters.
+- **inner race** (turning with the shaft, axially symmetric bearings): radially at l Z f_i + s f_s (s the
+  order's side, :func:`surrogate.physics.kinematics.inner_sideband`), axially at l Z f_i. Its lines run at
+  negative and positive frequencies of the ring frame, so P and Q both come from two runs (phi = 0, pi/2); the
+  ring's mounting angle is a shift of time and changes nothing. With a radial load the inner race's runs are
+  transients without exact phasors: such a ring is judged by the allocation's rule (worst phases).
+
+The phasors cost one batch of single-order runs per spec and part (seconds to a minute); they are cached under
+``$WAVETOL_CACHE/function/`` keyed by the spec's content and the part, so checking parts costs array arithmetic.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+import tempfile
+import warnings
+import zipfile
+import zlib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from surrogate.errors import CacheWarning
+from surrogate.physics.assembly import Assembly, static_equilibrium
+from surrogate.physics.kinematics import inner_sideband
+from surrogate.physics.simulate import Options, Run, simulate
+from surrogate.physics.system import RPM
+from surrogate.physics.waviness import Waviness
+
+from ..spec import Spec
+from ..verification.grid import verification_speeds
+
+EXTRA_ORDERS_Z = 2
+"""Phasors cover the spec's orders and the line orders up to this many ball counts above them."""
+MODEL_VERSION = 3
+PHASED_PARTS = ("outer", "inner")
+"""Parts whose lines the model can know in the part's own frame (a ball's orientation in the bearing is not)."""
+
+
+def spec_digest(spec: Spec) -> str:
+    """Content hash of a spec (its JSON), the key of its cached phasors."""
+    return hashlib.sha256(spec.to_json().encode()).hexdigest()[:20]
+
+
+def _content(arrays: dict) -> str:
+    """SHA-256 of the arrays of a cache file (names, shapes, types and bytes, in name order)."""
+    h = hashlib.sha256()
+    for name in sorted(arrays):
+        a = np.ascontiguousarray(arrays[name])
+        h.update(f"{name}:{a.dtype.str}:{a.shape}".encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
+def _cache_dir() -> Path:
+    from surrogate.cache import cache_root
+
+    return cache_root() / "function"
+
+
+@dataclass
+class FunctionModel:
+    """Line phasors of one part of one spec (see the module docstring).
+
+    Attributes
+    ----------
+    orders : ndarray (K,)
+        Orders with phasors.
+    speeds_rpm : ndarray (V,)
+    p, q : ndarray (K, V, L, 3) complex
+        Line phasors per unit waviness [m/m]: response = p c + q conj(c) at lines l = 1..L.
+    line_hz : ndarray (V, L)
+        The axial line l of each speed [Hz] (l Z f_c; the inner race's l Z f_i); order k's radial line lies
+        ``sidebands[k]`` shaft frequencies above it.
+    top_unit : ndarray (V, 2)
+        Bound on the radial and axial line amplitude per unit waviness of any order above ``max_order`` [m/m].
+    top_bound_valid : bool
+        Whether those lines all lie above the highest natural frequency (else such orders are not checked).
+    max_order : int
+    symmetric : bool
+        No radial load: the bearing looks the same from every angle.
+    part : str
+        ``outer`` or ``inner``.
+    sidebands : ndarray (K,) int
+        Per order the shaft frequencies its radial line lies above ``line_hz`` (0 on the outer race).
+    """
+
+    orders: np.ndarray
+    speeds_rpm: np.ndarray
+    p: np.ndarray
+    q: np.ndarray
+    line_hz: np.ndarray
+    top_unit: np.ndarray
+    top_bound_valid: bool
+    max_order: int
+    symmetric: bool
+    digest: str = ""
+    part: str = "outer"
+    sidebands: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.sidebands is None:
+            self.sidebands = np.zeros(len(self.orders), dtype=np.int64)
+
+    def radial_hz(self) -> np.ndarray:
+        """(K, V, L) the radial line of each order [Hz]."""
+        return self.line_hz[None] + self.sidebands[:, None, None] * (self.speeds_rpm / 60.0)[None, :, None]
+
+    # ---------------------------------------------------------------------------------------------- build
+    @staticmethod
+    def knows(spec: Spec, part: str) -> bool:
+        """Whether the model knows the part's lines in its own frame (see the module docstring)."""
+        return part == "outer" or (part == "inner" and spec.system.operation.radial_load == 0.0)
+
+    @staticmethod
+    def cache_path(spec: Spec, part: str = "outer") -> Path:
+        """Where the spec's phasors of ``part`` are cached (``$WAVETOL_CACHE/function/<hash>-<part>-v<N>.npz``)."""
+        return _cache_dir() / f"{spec_digest(spec)}-{part}-v{MODEL_VERSION}.npz"
+
+    @classmethod
+    def runs_needed(cls, spec: Spec, part: str = "outer") -> int:
+        """Single-order runs a build of the part's phasors simulates."""
+        orders, speeds, _, _ = cls.plan(spec, part)
+        return len(orders) * len(speeds) * len(cls._phases(spec, part))
+
+    @classmethod
+    def for_spec(cls, spec: Spec, part: str = "outer", progress=None, cache: bool = True) -> "FunctionModel":
+        """The part's phasors, from the cache or simulated (and cached)."""
+        digest = spec_digest(spec)
+        path = cls.cache_path(spec, part)
+        if cache and path.exists():
+            try:
+                return cls.load(path, digest)
+            except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
+                warnings.warn(f"the cached function-acceptance phasors {path} are {exc}; rebuilding them",
+                              CacheWarning, stacklevel=2)
+        model = cls.build(spec, part, progress)
+        model.digest = digest
+        if cache:
+            try:
+                model.save(path)
+            except OSError:
+                pass  # a read-only cache costs the next check a rebuild, nothing else
+        return model
+
+    @staticmethod
+    def _phases(spec: Spec, part: str) -> tuple[float, ...]:
+        if part == "outer" and spec.system.operation.radial_load == 0.0:
+            return (0.0,)
+        return (0.0, 0.5 * math.pi)
+
+    @staticmethod
+    def plan(spec: Spec, part: str = "outer") -> tuple[list[int], np.ndarray, bool, int]:
+        """(orders with phasors, speeds [rpm], symmetric, highest order) of a part's model."""
+        if not FunctionModel.knows(spec, part):
+            raise ValueError(f"the {part} race's lines are not known in its own frame on this bearing")
+        system = spec.system
+        z = system.bearing.ball_count
+        symmetric = system.operation.radial_load == 0.0
+        k_max = max(spec.part(part).order_numbers) + EXTRA_ORDERS_Z * z
+        k_max = (k_max // z) * z + 1  # end on a complete line group lZ - 1, lZ, lZ + 1
+        orders = [k for k in range(2, k_max + 1) if not symmetric or k % z in (0, 1, z - 1)]
+        return orders, verification_speeds(spec), symmetric, k_max
+
+    @classmethod
+    def build(cls, spec: Spec, part: str = "outer", progress=None) -> "FunctionModel":
+        orders, speeds, symmetric, k_max = cls.plan(spec, part)
+        system = spec.system
+        z = system.bearing.ball_count
+        lines = k_max // z + 4  # the top line group and room for its Hertz harmonics
+        table = spec.part(part)
+        allowed = dict(zip(table.order_numbers, table.amplitudes_um))
+        fallback = float(table.amplitudes_um[int(np.argmax(table.order_numbers))])
+        ref = np.array([allowed.get(k, fallback) for k in orders]) * 1e-6
+        phases = cls._phases(spec, part)
+        runs = [Run(Waviness.single(k, a, race=part, phase=ph), s * RPM)
+                for ph in phases for k, a in zip(orders, ref) for s in speeds]
+        sim = simulate(system, runs, Options(line_harmonics=lines), progress=progress)
+        ph = np.array([[ln.phasor for ln in r.ball_pass_lines] for r in sim.results], dtype=complex)
+        ph = ph.reshape(len(phases), len(orders), len(speeds), lines, 3) / ref[None, :, None, None, None]
+        if len(phases) == 1:
+            p, q = ph[0], np.zeros_like(ph[0])
+        else:  # R(0) = (P + Q) C, R(pi/2) = i (P - Q) C, per unit C
+            p, q = (ph[0] - 1j * ph[1]) / 2.0, (ph[0] + 1j * ph[1]) / 2.0
+        freq = np.array([[ln.frequency for ln in r.ball_pass_lines] for r in sim.results[:len(orders) * len(speeds)]])
+        freq = freq.reshape(len(orders), len(speeds), lines)
+        sidebands = np.array([inner_sideband(k, z) if part == "inner" else 0 for k in orders], dtype=np.int64)
+        line_hz = freq[0] - sidebands[0] * speeds[:, None] / 60.0
+        # orders above k_max drive lines l > k_max // z: bounded by the unit response of the top line group
+        l_top = k_max // z
+        top = [i for i, k in enumerate(orders) if k >= l_top * z - 1]
+        mag = np.abs(p[top]) + np.abs(q[top])  # (T, V, L, 3)
+        radial = np.sqrt((mag[..., 0] ** 2 + mag[..., 1] ** 2) / 2.0)[:, :, l_top - 1]
+        top_unit = np.stack([radial.max(axis=0), mag[..., 2][:, :, l_top - 1].max(axis=0)], axis=1)
+        asm = Assembly.build(system)
+        f_nat = max(m.frequency for m in static_equilibrium(asm).modes)
+        lowest = line_hz[int(np.argmin(speeds)), 0] * (l_top + 1) - speeds.min() / 60.0
+        valid = bool(lowest > 1.5 * f_nat)
+        return cls(np.array(orders), speeds, p, q, line_hz, top_unit, valid, k_max, symmetric, part=part,
+                   sidebands=sidebands)
+
+    def save(self, path: Path) -> Path:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz")
+        os.close(fd)
+        arrays = self._arrays()
+        np.savez_compressed(tmp, **arrays, built_from=np.array(self.digest), content=np.array(_content(arrays)))
+        os.replace(tmp, path)  # whole or not at all
+        return path
+
+    def _arrays(self) -> dict:
+        return {"orders": np.asarray(self.orders), "speeds_rpm": np.asarray(self.speeds_rpm), "p": self.p,
+                "q": self.q, "line_hz": self.line_hz, "top_unit": self.top_unit,
+                "sidebands": np.asarray(self.sidebands, dtype=np.int64), "part": np.array(self.part),
+                "meta": np.array([self.top_bound_valid, self.max_order, self.symmetric], dtype=np.int64)}
+
+    @classmethod
+    def load(cls, path: Path, digest: str = "") -> "FunctionModel":
+        """The phasors cached at ``path``; ValueError when the file is not what was written (its content hash)
+        or not what ``digest`` (the spec's) was built from: a damaged or edited file is never used."""
+        names = ("orders", "speeds_rpm", "p", "q", "line_hz", "top_unit", "sidebands", "part", "meta")
+        with open(path, "rb") as fh, np.load(fh, allow_pickle=False) as f:  # (the file closed on any failure)
+            arrays = {k: f[k] for k in names}
+            content, built_from = str(f["content"]), str(f["built_from"])
+        if content != _content(arrays):
+            raise ValueError("damaged or edited (their content hash does not match)")
+        if digest and built_from != digest:
+            raise ValueError("of another spec")
+        valid, k_max, symmetric = (int(x) for x in arrays["meta"])
+        return cls(arrays["orders"], arrays["speeds_rpm"], arrays["p"], arrays["q"], arrays["line_hz"],
+                   arrays["top_unit"], bool(valid), k_max, bool(symmetric), digest, str(arrays["part"]),
+                   arrays["sidebands"])
+
+
+__all__ = ["FunctionModel", "spec_digest", "PHASED_PARTS", "MODEL_VERSION", "EXTRA_ORDERS_Z"]

@@ -1,0 +1,202 @@
+"""Full-model values of a bearing from its parts' runs: the superposition every verification of a spec and the
+truth of acceptance by function rest on (docs/model.md section 7.2).
+
+Each part's spectrum is simulated alone on its own exact steady state (shooting: periodic for the outer race,
+relative-periodic for the inner race and the balls); the bearing with every part wavy is their superposition.
+Lines of different parts at one frequency add as phasors, all others in mean square: the radial mean square is
+the parts' sum plus Re(X_p X_q* + Y_p Y_q*) for every shared line, and likewise axially. A line inside a coupled
+band is judged by its combined phasor (semi-major axis of its whirl ellipse radially, its amplitude axially),
+whatever part makes it. With one part the superposition is the part's run itself. What it leaves out (the parts'
+interaction: lines only a run with every part wavy at once has, such as the races' intermodulation) is what the
+verification's all-at-once runs measure.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from surrogate.physics.response import whirl_radii
+from surrogate.physics.simulate import Options, Run, simulate
+from surrogate.physics.system import RPM
+from surrogate.physics.waviness import Waviness
+
+from ..allocation.constraints import in_band
+from ..spec import Spec
+from .grid import verification_speeds
+
+RACE_PARTS = ("outer", "inner")
+"""Parts whose phases the adversarial search moves order by order (a ball's phases are per ball: patterns)."""
+BALL_PATTERNS = ("in_phase", "forward", "backward")
+LINE_RTOL = 1e-6
+"""Lines of different parts closer than this (relative) share a frequency and add as phasors."""
+
+
+def part_waviness(spec: Spec, part: str, phases, ball_seed: int = 0, pattern: str | None = None) -> Waviness:
+    table = spec.part(part)
+    return Waviness(tuple(table.order_numbers), tuple(a * 1e-6 for a in table.amplitudes_um),
+                    tuple(float(x) for x in phases), part, seed=ball_seed,
+                    ball_pattern=pattern if part == "ball" else None)
+
+
+def run_lines(result) -> list[tuple[float, np.ndarray]]:
+    """(frequency [Hz], phasor (X, Y, Z) [um]) of every line of a run; a line without a phasor (a transient
+    fallback) as a circular whirl of its radial amplitude, which bounds its semi-major axis by sqrt(2)."""
+    out = []
+    for ln in result.lines:
+        if ln.phasor:
+            out.append((ln.frequency, np.array(ln.phasor, dtype=complex) * 1e6))
+        else:
+            r = ln.radial * 1e6 * math.sqrt(2.0)
+            out.append((ln.frequency, np.array([r, -1j * r, ln.axial * 1e6], dtype=complex)))
+    return out
+
+
+class Combined:
+    """The whole bearing's response at one speed, from the parts' runs at that speed (step 1 of the module)."""
+
+    def __init__(self, results):
+        results = list(results)
+        radial2 = sum((r.radial_rms * 1e6) ** 2 for r in results)
+        axial2 = sum((r.axial_rms * 1e6) ** 2 for r in results)
+        tagged = sorted((f, p, i) for i, r in enumerate(results) for f, p in run_lines(r))
+        groups, current = [], []
+        for f, p, i in tagged:
+            if current and f > current[0][0] * (1 + LINE_RTOL):
+                groups.append(current)
+                current = []
+            current.append((f, p, i))
+        if current:
+            groups.append(current)
+        self.lines = []
+        for g in groups:
+            total = sum(p for _, p, _ in g)
+            if len({i for _, _, i in g}) > 1:  # a frequency two parts share: the cross terms
+                radial2 += 0.5 * (abs(total[0]) ** 2 + abs(total[1]) ** 2) \
+                    - sum(0.5 * (abs(p[0]) ** 2 + abs(p[1]) ** 2) for _, p, _ in g)
+                axial2 += 0.5 * abs(total[2]) ** 2 - sum(0.5 * abs(p[2]) ** 2 for _, p, _ in g)
+            self.lines.append((float(np.mean([f for f, _, _ in g])), total))
+        self.radial_um = math.sqrt(max(radial2, 0.0))
+        self.axial_um = math.sqrt(max(axial2, 0.0))
+
+    def value(self, what: tuple) -> float:
+        """A requirement's value [um]: ("radial",), ("axial",) or ("coupling", low_hz, high_hz, direction)."""
+        if what[0] == "radial":
+            return self.radial_um
+        if what[0] == "axial":
+            return self.axial_um
+        return band_value(self.lines, what[1], what[2], what[3])
+
+
+PEAK_RTOL = 2e-3
+"""How far (relative) a transient's spectral peak may sit from its line: a line on a band edge (the crossing
+speeds are on the verification grid) is inside the band for an all-at-once run within this."""
+
+
+def band_value(lines, low_hz: float, high_hz: float, direction: str, rtol: float = 0.0) -> float:
+    """The largest line inside [low, high] Hz (widened by ``rtol``) [um]: semi-major axis of its whirl radially,
+    amplitude axially."""
+    best = 0.0
+    for f, p in lines:
+        if in_band(f, low_hz * (1 - rtol), high_hz * (1 + rtol)):
+            if direction == "radial":
+                a, b = whirl_radii(p)
+                best = max(best, float(a + b))
+            else:
+                best = max(best, float(abs(p[2])))
+    return best
+
+
+def all_at_once_value(result, what: tuple) -> float:
+    if what[0] == "radial":
+        return result.radial_rms * 1e6
+    if what[0] == "axial":
+        return result.axial_rms * 1e6
+    return band_value(run_lines(result), what[1], what[2], what[3], PEAK_RTOL)
+
+
+def stated_errors(spec: Spec) -> dict:
+    """Per output, the largest stated relative error of the parts' surrogates."""
+    stated = dict(spec.surrogate.stated_relative_error)
+    for rec in spec.part_surrogates.values():
+        for k, v in (rec.get("stated_relative_error") or {}).items():
+            if v is not None and math.isfinite(v):
+                stated[k] = max(stated.get(k, 0.0), v)
+    return stated
+
+
+def requirements(spec: Spec) -> list[tuple]:
+    """(name, what Combined.value reads, limit [um], the surrogate output whose stated error it takes) of every
+    requirement of a whole-bearing spec: the radial and axial RMS, every coupled band in each direction."""
+    lim = spec.limits
+    limits = {"radial": lim.radial_limit_um, "axial": lim.axial_limit_um}
+    out = [(k, (k,), limits[k], f"{k}_rms") for k in ("radial", "axial")]
+    for b in spec.forbidden_frequencies:
+        for d in b.directions:
+            out.append((f"coupling {b.source.removeprefix('coupling.')} {d}", ("coupling", b.band_hz[0],
+                                                                              b.band_hz[1], d),
+                        b.line_limit_um, f"l1_{d}"))
+    return out
+
+
+def simulated_part_function(spec: Spec, part: str, wavinesses, phase_sets: int = 2, seed: int = 0,
+                            progress=None, options: Options | None = None) -> list[dict]:
+    """The truth acceptance by function approximates, for measured parts of one part of a spec: each part's
+    whole profile simulated by the full model at every speed of the verification grid, superposed (step 1 of
+    the module docstring) with its mates at their allowed amplitudes, at the worst over ``phase_sets`` random
+    phase sets of the races and the balls' three bounding phase patterns.
+
+    Parameters
+    ----------
+    spec : Spec
+    part : str
+        The part the wavinesses are of.
+    wavinesses : sequence of surrogate.Waviness
+        Spectra of that part (race ``part``; orders >= 2, amplitudes [m], phases [rad]).
+
+    Returns
+    -------
+    list of dict, one per part: per requirement (``radial``, ``axial``, one ``coupling ...`` per band and
+    direction) its worst value [um], limit, ratio and speed; ``converged`` and ``works`` (every requirement
+    met and every run converged). The parts' interaction (lines that only a run with every part wavy at once
+    shows, such as the races' intermodulation) is what ``wavetol verify`` measures on the spec; the contact
+    requirement is geometric and left to the checker.
+    """
+    speeds = verification_speeds(spec)
+    mates = [p for p in spec.parts if p != part]
+    rng = np.random.default_rng(seed)
+    wavinesses = list(wavinesses)
+    distinct, configs = {}, []  # each mate's wavinesses once; a configuration names one of each
+    for n in range(phase_sets):
+        phases = {p: rng.uniform(0.0, 2.0 * np.pi, len(spec.part(p).orders)) for p in mates}
+        for pattern in (BALL_PATTERNS if "ball" in mates else (None,)):
+            keys = [(p, n, pattern if p == "ball" else None) for p in mates]
+            for key in keys:
+                distinct.setdefault(key, part_waviness(spec, key[0], phases[key[0]], 0, key[2]))
+            configs.append(keys)
+    names = list(distinct)
+    mate_runs = [Run(distinct[k], float(s) * RPM) for k in names for s in speeds]
+    runs = [Run(w, float(s) * RPM) for w in wavinesses for s in speeds]
+    sim = simulate(spec.system, mate_runs + runs, options, progress=progress).results
+    by_key = {k: sim[i * len(speeds):(i + 1) * len(speeds)] for i, k in enumerate(names)}
+    mate_res = [np.array([by_key[k] for k in keys], dtype=object) for keys in configs]
+    own = np.array(sim[len(mate_runs):], dtype=object).reshape(len(wavinesses), len(speeds))
+    mates_converged = all(r.converged for r in sim[:len(mate_runs)])
+    checked = requirements(spec)
+    out = []
+    for row in own:
+        best = {key: (0.0, float(speeds[0])) for key, *_ in checked}
+        for m in mate_res:
+            for j, s in enumerate(speeds):
+                combined = Combined([row[j], *m[:, j]])
+                for key, what, _, _ in checked:
+                    v = combined.value(what)
+                    if v > best[key][0]:
+                        best[key] = (v, float(s))
+        doc = {key: {"value": best[key][0], "limit": float(limit), "ratio": best[key][0] / limit,
+                     "speed_rpm": best[key][1]} for key, _, limit, _ in checked}
+        doc["converged"] = bool(mates_converged and all(r.converged for r in row))
+        doc["works"] = bool(doc["converged"] and all(doc[k]["ratio"] <= 1.0 for k, *_ in checked))
+        out.append(doc)
+    return out
