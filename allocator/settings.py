@@ -51,7 +51,7 @@ RANGES = {
     "cost.a": (0.0, 1.0e12, False, False),
     "cost.b": (0.0, 1.0e12, True, False),
     "cost.p": (0.0, 10.0, True, False),
-    "cost.scale_um": (0.0, 1000.0, True, False),
+    "cost.scale_um": (1e-4, 1000.0, False, False),
     "process.floor_um": (0.0, 1000.0, True, False),
     "process.floor_per_order_um": (0.0, 1000.0, True, False),
 }
@@ -387,8 +387,12 @@ class CostModel:
     def __post_init__(self):
         if self.model not in COST_MODELS:
             raise InvalidInputError("cost.model", self.model, f"must be one of {', '.join(COST_MODELS)}")
-        for name in ("a", "b", "p", "scale_um"):
+        for name in ("a", "b", "p"):
             _real(self, "cost", name)
+        value = v.real("cost.scale_um", self.scale_um)
+        v.within(RANGES, "cost.scale_um", value, why="below 1e-4 um exp(-A / scale_um) underflows to 0 for every "
+                 "amplitude a spec can hold (0.1 um / 1e-4 um = 1000 > 745), and the cost has no gradient to follow")
+        object.__setattr__(self, "scale_um", value)
         rows = []
         if isinstance(self.table, (str, bytes, dict)) or not hasattr(self.table, "__iter__"):
             raise InvalidInputError("cost.table", self.table, "must be a list of [amplitude_um, cost] rows")

@@ -39,6 +39,7 @@ import numpy as np
 
 from .errors import FileInputError, InvalidInputError
 from .executors import DaskExecutor, LocalExecutor
+from .locking import hold_directory
 from .physics.config import system_from_document, system_hash, system_to_document
 from .physics.simulate import BALL_PASS_HARMONICS, Options, Run, RunResult, simulate
 from .physics.system import RPM, System
@@ -49,7 +50,7 @@ VERSION = 1
 MANIFEST = "manifest.json"
 RUNS = "runs.csv"
 FAILURES = "failures.csv"
-LOCK = ".lock"
+LOCK = ".lock"  # (surrogate.locking.LOCK)
 """Held (flock) by the process running a campaign, with its pid inside; released by the kernel when it ends,
 however it ends (kill -9 included)."""
 
@@ -368,25 +369,8 @@ def _write_atomically(path: Path, text: str) -> None:
 
 
 def _acquire_lock(directory: Path):
-    """The campaign's lock on ``directory`` (an open file; closing it releases), or an input error naming the pid
-    of the process that holds it."""
-    try:
-        import fcntl
-    except ImportError:  # no flock on this platform: run unlocked
-        return None
-    fh = open(directory / LOCK, "a+")
-    try:
-        fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except OSError:
-        fh.seek(0)
-        holder = fh.read().strip() or "unknown"
-        fh.close()
-        raise InvalidInputError("directory", str(directory), f"is in use by another campaign (pid {holder}); wait "
-                                                             "for it to finish, or choose another --out") from None
-    fh.truncate(0)
-    fh.write(f"{os.getpid()}\n")
-    fh.flush()
-    return fh
+    """The campaign's lock on ``directory`` (:func:`surrogate.locking.hold_directory`)."""
+    return hold_directory(directory, "campaign", "--out")
 
 
 def _data_rows(path: Path) -> int:

@@ -1,7 +1,12 @@
 """A surrogate for a bearing that has none: campaign and training, cached by configuration hash.
 
 The cache lives in ``$WAVETOL_CACHE`` (default ``~/.cache/wavetol``), one directory per configuration hash
-and grid: ``surrogates/<hash>-<grid>/`` holding the campaign (resumable) and ``surrogate.json.gz``.
+and grid: ``surrogates/<hash>-<grid>/`` holding the campaign (resumable), ``surrogate.json.gz`` and its seal
+``surrogate.json.gz.sha256`` (the SHA-256 of the file and the key it was built for). A cached surrogate is used
+only when its seal matches and it models the configuration asked for: a damaged or edited one is rebuilt (the
+campaign is resumed and validated, then trained again), with one line saying so; the shop-floor tools, which
+never build, refuse it naming the file and the command that rebuilds it. A surrogate cached before seals existed
+is sealed as found when it loads and models the configuration.
 """
 
 from __future__ import annotations
@@ -9,13 +14,16 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import os
+import tempfile
+import warnings
 from pathlib import Path
 
 import numpy as np
 
 from surrogate.cache import cache_root
 from surrogate.campaign import Grid, run_campaign
-from surrogate.errors import InvalidInputError
+from surrogate.errors import CacheWarning, FileInputError, InvalidInputError
 from surrogate.model import WavinessSurrogate
 from surrogate.physics.config import system_hash
 from surrogate.physics.system import RPM, System
@@ -91,9 +99,54 @@ def _cache_file(system: System, grid: Grid) -> Path:
     return cache_root() / "surrogates" / key / "surrogate.json.gz"
 
 
+def _seal_of(path: Path) -> Path:
+    return path.with_name(path.name + ".sha256")
+
+
+def _seal_text(path: Path) -> str:
+    """The seal of a cached surrogate file: its SHA-256 and the cache key (its directory) it was built for."""
+    return f"{hashlib.sha256(path.read_bytes()).hexdigest()} {path.parent.name}\n"
+
+
+def _seal(path: Path) -> None:
+    """Write the seal of ``path`` beside it, whole or not at all (a read-only cache: left unsealed)."""
+    try:
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".seal.", suffix=".tmp")
+        with os.fdopen(fd, "w") as fh:
+            fh.write(_seal_text(path))
+        os.replace(tmp, _seal_of(path))
+    except OSError:
+        pass
+
+
+def _verified(system: System, path: Path) -> WavinessSurrogate:
+    """The cached surrogate at ``path`` when its seal matches and it models ``system``; ValueError naming what is
+    wrong otherwise (a file without a seal, from before seals, is sealed if it passes the rest)."""
+    seal = _seal_of(path)
+    if seal.exists() and seal.read_text() != _seal_text(path):
+        raise ValueError("its content does not match its seal (damaged or edited)")
+    try:
+        model = WavinessSurrogate.load(path)
+    except (FileInputError, InvalidInputError) as exc:
+        raise ValueError(f"unreadable ({exc})") from None
+    if model.system_hash_ != system_hash(system):
+        raise ValueError("of another configuration")
+    if not seal.exists():
+        _seal(path)
+    return model
+
+
 def _cached(system: System, grids) -> tuple[WavinessSurrogate, Path]:
     """The surrogate a build of ``grids`` left in the cache: the first that meets the targets, else the last."""
-    found = [(WavinessSurrogate.load(p), p) for p in (_cache_file(system, g) for g in grids) if p.exists()]
+    found = []
+    for p in (_cache_file(system, g) for g in grids):
+        if p.exists():
+            try:
+                found.append((_verified(system, p), p))
+            except ValueError as exc:
+                raise InvalidInputError("surrogate", str(p), f"is {exc}: it is not used; run `wavetol allocate` "
+                                        "with the spec's configuration to rebuild it (this job never builds one)") \
+                    from None
     for model, path in found:
         if meets_targets(model.validation_):
             return model, path
@@ -109,7 +162,19 @@ def _build_one(system: System, grid: Grid, workers, progress, say) -> tuple[Wavi
     out = _cache_file(system, grid)
     d = out.parent
     if out.exists():
-        return WavinessSurrogate.load(out), out
+        try:
+            return _verified(system, out), out
+        except ValueError as exc:
+            warnings.warn(f"the cached surrogate {out} is {exc}; rebuilding it", CacheWarning, stacklevel=3)
+            out.unlink(missing_ok=True)
+            _seal_of(out).unlink(missing_ok=True)
+    try:  # the cache must take the build before any run is spent on it
+        d.mkdir(parents=True, exist_ok=True)
+        tempfile.TemporaryFile(dir=d).close()
+    except OSError as exc:
+        raise InvalidInputError("WAVETOL_CACHE", str(cache_root()), f"cannot be written ({exc.strerror}), so the "
+                                "surrogate this configuration needs cannot be built there: set WAVETOL_CACHE to a "
+                                "writable directory") from None
     n_grid = len(grid.orders) * len(grid.amplitudes) * len(grid.speeds)
     say(f"building the surrogate for this configuration: {n_grid} simulation runs (+{grid.holdout} hold-out) "
         f"into {d}; a one-time build, reused from the cache afterwards")
@@ -117,5 +182,6 @@ def _build_one(system: System, grid: Grid, workers, progress, say) -> tuple[Wavi
                  command="wavetol allocate (automatic surrogate build)")
     say("training the surrogate on the campaign ...")
     model, validation = train(d / "campaign", out, command="wavetol allocate (automatic surrogate build)")
+    _seal(out)
     say(validation_table(validation))
     return model, out

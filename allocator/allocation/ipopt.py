@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 import weakref
 
@@ -191,6 +192,9 @@ def solve_ipopt(problem: AllocationProblem, warm_start=None, response=None, sett
     success = bool(stats.get("success", False))
     if not success:
         raise SolverError(f"IPOPT failed: {status} after {stats.get('iter_count', '?')} iterations; no spec written")
+    if not math.isfinite(float(sol["f"])) or not np.all(np.isfinite(np.array(sol["x"]))):
+        raise SolverError(f"IPOPT ended on a non-finite cost ({float(sol['f'])}) or amplitude: the cost model "
+                          f"({problem.settings.cost.model}) cannot be evaluated there; no spec written")
     x = within_limits(problem, np.array(sol["x"]).ravel(), ubg, response, lb, factors)
     lam_x = np.array(sol["lam_x"]).ravel()
     lo, hi = bounds_active(lb, ub, x, -lam_x, lam_x)

@@ -182,7 +182,8 @@ def _cross_check(result: SolveResult, convex: SolveResult | None, failure: str |
                  "note": "the convex variant uses small-amplitude sensitivities; differences measure the "
                          "surrogate's nonlinearity at the allowed amplitudes"}
     elif failure is not None:
-        check = {"solver": "clarabel", "status": "failed", "message": failure}
+        # (the backend's own "no spec written" is about its spec; here the IPOPT spec stands)
+        check = {"solver": "clarabel", "status": "failed", "message": str(failure).removesuffix("; no spec written")}
     return check
 
 

@@ -12,6 +12,8 @@ from pathlib import Path
 
 from surrogate.errors import InvalidInputError
 
+from ..outputs import DIRECTORY_OUTPUTS
+
 EXIT_OK = 0
 EXIT_FAILURE = 1
 """A numerical failure, a failed verification, or (check) a rejected part."""
@@ -191,11 +193,21 @@ def print_json(doc) -> None:
 
 
 def write_text(path: str | Path, text: str, flag: str = "--out") -> None:
-    """Write a report file, a failure being one input error naming the flag."""
+    """Write a report file whole or not at all (a temporary file beside it, renamed over it: a job killed while
+    writing leaves the earlier file), a failure being one input error naming the flag."""
+    import tempfile
+
+    path = Path(path)
+    tmp = None
     try:
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        Path(path).write_text(text)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".part")
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
     except OSError as exc:
+        if tmp is not None and os.path.exists(tmp):
+            os.unlink(tmp)
         raise InvalidInputError(flag, str(path), f"cannot be written ({exc.strerror})") from None
 
 
@@ -215,13 +227,6 @@ INPUT_FLAGS = (("config", "--config"), ("surrogate", "--surrogate"), ("catalog",
                ("campaign", "--campaign"), ("part_surrogate", "--part-surrogate"), ("profiles", "PROFILE"))
 """The arguments that name files a command reads (a folder: every file in it)."""
 
-DIRECTORY_OUTPUTS = {
-    "allocate": ("spec.json", "spec.csv", "drawing.csv") + tuple(
-        f"{n}.{e}" for n in ("amplitudes", "campbell", "budget", "amplitudes_inner", "amplitudes_ball")
-        for e in ("png", "svg")),
-    "sweep": ("sweep.csv", "sweep.json", "sweep.png", "sweep.svg"),
-}
-"""The files a command with an output directory writes there (each may also be set aside as ``NAME.stale``)."""
 
 
 def _input_paths(args) -> list[tuple[str, Path]]:

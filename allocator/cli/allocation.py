@@ -9,7 +9,7 @@ from pathlib import Path
 from surrogate.errors import InvalidInputError
 
 from . import parsing
-from ._common import (DIRECTORY_OUTPUTS, EXIT_FAILURE, LIMIT_FLAGS, add_spec_argument, build_progress, json_text,
+from ._common import (EXIT_FAILURE, LIMIT_FLAGS, add_spec_argument, build_progress, json_text,
                       print_json, progress_bar, report, use_file_backend, write_text)
 
 
@@ -298,6 +298,7 @@ def _allocate(args, figures) -> int:
     from ..allocation.solvers import prepare_cross_check
     from ..config import load_case
     from ..job import allocate
+    from ..outputs import JobOutput
     from ..reports.drawing import drawing as draw
     from ..reports.text import spec_table
 
@@ -305,28 +306,30 @@ def _allocate(args, figures) -> int:
     settings, part_surrogates = _settings_of(args, settings)
     if args.solver == "ipopt" and args.process is None and settings.limits.combination == "worst":
         prepare_cross_check()  # cvxpy imported beside us while the problem is built
-    progress, close = build_progress("surrogate campaign")
-    try:
-        result = allocate(system, settings, surrogate=args.surrogate, solver=args.solver, progress=progress,
-                          report=report, process=args.process, catalog=args.catalog,
-                          idle=figures, **_factor(args),
-                          part_surrogates=part_surrogates or None)
-        given = {} if args.resolution_um is None else {"resolution_um": args.resolution_um}
-        drawing = draw(result.spec, problem=result.problem, **given) if args.drawing else None
-        drawn = None if figures is None else figures.files  # a failure to draw is a failure of the job
-    except BaseException:
+    with JobOutput(args.out, "allocate") as out:  # one job at a time; its files together or not at all
         if figures is not None:
-            figures.settle()
-        set_aside_earlier_results(args.out)  # "no spec written" must be true of the directory too
-        raise
-    finally:
-        close()
-    files = result.write(args.out, plots=not args.no_plots and drawn is None, formats=job_formats(args))
-    files += drawn or []
-    set_aside_earlier_results(args.out, keep=files)  # an earlier job's SVG or part figures are not this spec's
-    if drawing is not None:
-        write_text(Path(args.out) / "drawing.csv", drawing.csv())
-        files.append(Path(args.out) / "drawing.csv")
+            figures.directory = out.staging
+        progress, close = build_progress("surrogate campaign")
+        try:
+            result = allocate(system, settings, surrogate=args.surrogate, solver=args.solver, progress=progress,
+                              report=report, process=args.process, catalog=args.catalog,
+                              idle=figures, **_factor(args),
+                              part_surrogates=part_surrogates or None)
+            given = {} if args.resolution_um is None else {"resolution_um": args.resolution_um}
+            drawing = draw(result.spec, problem=result.problem, **given) if args.drawing else None
+            drawn = None if figures is None else figures.files  # a failure to draw is a failure of the job
+        except BaseException:
+            if figures is not None:
+                figures.settle()  # (its files land in the staging folder, which goes with the job)
+            raise
+        finally:
+            close()
+        staged = result.write(out.staging, plots=not args.no_plots and drawn is None, formats=job_formats(args))
+        staged += drawn or []
+        if drawing is not None:
+            write_text(out.staging / "drawing.csv", drawing.csv())
+            staged.append(out.staging / "drawing.csv")
+        files = out.publish(staged)
     if args.json:
         print_json(result.spec.to_document())
     else:
@@ -335,27 +338,6 @@ def _allocate(args, figures) -> int:
             sys.stdout.write("\n" + drawing.table())
         print(f"wrote {', '.join(str(f) for f in files)}")  # the table ends on the process comparison
     return 0
-
-
-RESULT_FILES = DIRECTORY_OUTPUTS["allocate"]
-
-
-def set_aside_earlier_results(directory, keep=()) -> list[Path]:
-    """Rename the spec and figures an earlier allocate left in ``directory`` to ``*.stale``, but for ``keep``
-    (the files this job wrote): after a failed allocate no spec stands there to be mistaken for its result, and
-    after a successful one no figure of another spec (an SVG an earlier ``--svg`` wrote, a part figure of an
-    earlier whole-bearing spec)."""
-    moved = []
-    kept = {Path(p).name for p in keep}
-    for name in RESULT_FILES:
-        p = Path(directory) / name
-        if name not in kept and p.is_file():
-            try:
-                p.replace(p.with_name(p.name + ".stale"))
-                moved.append(p)
-            except OSError:
-                pass  # a read-only directory: its old files are not ours to change
-    return moved
 
 
 def cmd_verify(args) -> int:
@@ -407,28 +389,31 @@ def cmd_verify(args) -> int:
 
 
 def cmd_sweep(args) -> int:
-
     from ..config import load_case
+    from ..outputs import JobOutput
     from ..sweeps import PARAMS, sweep, sweep_csv, write_sweep_plot
 
     if args.param not in PARAMS:
         raise InvalidInputError("--param", args.param, f"must be one of {', '.join(PARAMS)}")
     system, settings = load_case(args.config)
     values = parsing.grid("--values", args.values, "lin")
-    bar = progress_bar(len(values), f"sweep {args.param}")
-    build, close_build = build_progress("surrogate campaign")
-    try:
-        result = sweep(args.param, values, system, settings, args.surrogate, progress=bar.update,
-                       build_progress=build, report=report, process=args.process, catalog=args.catalog,
-                       **_factor(args))
-    finally:
-        close_build()
-        bar.close()
+    with JobOutput(args.out, "sweep") as job:  # one job at a time; its files together or not at all
+        bar = progress_bar(len(values), f"sweep {args.param}")
+        build, close_build = build_progress("surrogate campaign")
+        try:
+            result = sweep(args.param, values, system, settings, args.surrogate, progress=bar.update,
+                           build_progress=build, report=report, process=args.process, catalog=args.catalog,
+                           **_factor(args))
+        finally:
+            close_build()
+            bar.close()
+        write_text(job.staging / "sweep.csv", sweep_csv(result))
+        write_text(job.staging / "sweep.json", json_text(result.to_document()))
+        use_file_backend()
+        staged = [job.staging / "sweep.csv", job.staging / "sweep.json", *write_sweep_plot(result, job.staging)]
+        written = job.publish(staged)
     out = Path(args.out)
-    write_text(out / "sweep.csv", sweep_csv(result))
-    write_text(out / "sweep.json", json_text(result.to_document()))
-    use_file_backend()
-    files = write_sweep_plot(result, out)
+    files = written[2:]
     if args.json:
         print_json(result.to_document())
     else:

@@ -92,3 +92,71 @@ def test_a_new_bearing_builds_the_part_surrogates_it_lacks(monkeypatch):
     built.clear()
     table1 = pipeline.resolve_part_surrogates(System(), settings)
     assert not built and table1["inner"] is builtin_surrogate("inner")
+
+
+def test_a_cached_surrogate_is_used_only_under_its_seal(tmp_path, monkeypatch):
+    """A cached surrogate with shifted coefficients loosened orders 7 and 9 to 0.0152 um; a damaged one was refused
+    forever. Now each carries a seal (SHA-256 and the key it was built for): an edited or damaged one is rebuilt
+    with one warning (the shop floor, which never builds, refuses it naming the file), one of another
+    configuration is not used, and one from before seals is sealed as found."""
+    import gzip
+    import json
+    import warnings
+
+    import pytest
+
+    from surrogate.builtin import builtin_surrogate
+    from surrogate.errors import CacheWarning, InvalidInputError
+    from surrogate.physics.system import System
+
+    monkeypatch.setenv("WAVETOL_CACHE", str(tmp_path))
+    system = System()
+    grid = build_grids(34, (4000.0, 6000.0))[0]
+    path = autobuild._cache_file(system, grid)
+    builtin_surrogate().save(path)  # a cache from before seals: the built-in model is Table 1's
+    model, _ = autobuild._cached(system, [grid])
+    seal = path.with_name(path.name + ".sha256")
+    assert seal.exists() and path.parent.name in seal.read_text()
+    doc = json.loads(gzip.decompress(path.read_bytes()))
+    text = json.dumps(doc).replace('"coefficients": [', '"coefficients": [1e-3, ', 1)  # shifted: still a surrogate
+    path.write_bytes(gzip.compress(text.encode()))
+    with pytest.raises(InvalidInputError, match="does not match its seal.*rebuild it"):
+        autobuild._cached(system, [grid])
+    calls = []
+    monkeypatch.setattr(autobuild, "run_campaign", lambda *a, **k: calls.append("campaign"))
+
+    def fake_train(campaign, out, command=None):
+        calls.append("train")
+        builtin_surrogate().save(out)
+        return builtin_surrogate(), {"outputs": {}}
+
+    monkeypatch.setattr(autobuild, "train", fake_train)
+    monkeypatch.setattr(autobuild, "validation_table", lambda v: "")
+    with pytest.warns(CacheWarning, match="does not match its seal.*rebuilding it"):
+        autobuild._build_one(system, grid, None, None, lambda m: None)
+    assert calls == ["campaign", "train"] and seal.read_text().split()[0] == __import__("hashlib").sha256(
+        path.read_bytes()).hexdigest()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        autobuild._build_one(system, grid, None, None, lambda m: None)  # sealed: used as it is, no rebuild
+    assert calls == ["campaign", "train"]
+    other = System(operation=__import__("dataclasses").replace(system.operation,
+                                                                preload_per_ball=1.5 * system.operation.preload_per_ball))
+    other_path = autobuild._cache_file(other, grid)
+    builtin_surrogate().save(other_path)
+    with pytest.raises(InvalidInputError, match="of another configuration"):
+        autobuild._cached(other, [grid])
+
+
+def test_a_cache_that_cannot_be_written_is_named_as_the_cache(monkeypatch):
+    """It was reported as `--out = '<cache>/campaign'`, a flag never given; now before any run is spent."""
+    import pytest
+
+    from surrogate.errors import InvalidInputError
+    from surrogate.physics.system import System
+
+    monkeypatch.setenv("WAVETOL_CACHE", "/proc/wavetol-no-such-cache")
+    monkeypatch.setattr(autobuild, "run_campaign", lambda *a, **k: pytest.fail("a run was spent"))
+    with pytest.raises(InvalidInputError, match=r"^WAVETOL_CACHE = '/proc/wavetol-no-such-cache' is not allowed: "
+                                                r"cannot be written"):
+        autobuild._build_one(System(), build_grids(6, (4000.0, 6000.0))[0], None, None, lambda m: None)

@@ -144,3 +144,13 @@ def test_an_order_rule_past_the_highest_order_is_refused_by_its_key():
         limits.order_list(8)
     assert exc.value.field == "limits.order_max"
     assert with_overrides(Settings(), order_max="62Z+4").limits.order_list(8)[-1] == 500
+
+
+def test_an_exponential_cost_scale_that_underflows_is_refused_by_its_key():
+    """scale_um = 1e-9 made exp(-A / scale) 0 at every amplitude: IPOPT ended on a NaN cost, the spec was written
+    with "objective": NaN, and the report crashed. Below 1e-4 um it is refused, with the reason."""
+    from allocator.settings import CostModel
+
+    with pytest.raises(InvalidInputError, match=r"^cost.scale_um = 1e-09 is not allowed: .*underflows"):
+        CostModel(model="exponential", scale_um=1e-9)
+    assert CostModel(model="exponential", scale_um=2e-4).scale_um == 2e-4

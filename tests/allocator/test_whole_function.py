@@ -184,3 +184,31 @@ def test_a_statistical_spec_is_judged_by_its_own_rule():
     res = chk.check(profile("inner near its limits", {k: 0.97 * a for k, a in table(spec, "inner").items()}))
     radial = next(r for r in res.rows if r["order"] == "radial_rms")
     assert res.accepted and radial["predicted_um"] / radial["allowed_um"] > 0.9  # the limit binds, and holds
+
+
+def test_an_inner_rings_phasors_predict_its_full_simulation(small_spec, inner_checker):
+    """The inner race's phasors (P and Q from two runs per order: its lines run at negative frequencies of its own
+    frame, so Q carries them) and its own Hertz products predict a whole inner-ring profile, orders near their
+    limits with random phases, within 1 % of its full simulation at every speed, radially and axially."""
+    from allocator.shopfloor.function import intermodulation_coefficients
+    from surrogate.physics.simulate import Run, simulate
+    from surrogate.physics.system import RPM
+    from surrogate.physics.waviness import Waviness
+
+    f = inner_checker.function
+    m = f.model
+    assert m.part == "inner" and np.abs(m.q).sum() > 1e3 * np.abs(m.p).sum()
+    tab = table(small_spec, "inner")
+    rng = np.random.default_rng(4)
+    orders = sorted(tab)
+    amps = np.array([0.9 * tab[k] for k in orders])
+    phases = rng.uniform(0.0, 2.0 * np.pi, len(orders))
+    c = np.zeros(m.max_order, dtype=complex)
+    c[np.array(orders) - 1] = amps * np.exp(1j * phases)
+    own = f._own_lines(c + intermodulation_coefficients(c, f.intermod))
+    radial = np.sqrt((own["fwd"][0] ** 2 + own["bwd"][0] ** 2).sum(axis=(0, 2)))
+    axial = np.sqrt((own["ax"][0] ** 2 / 2.0).sum(axis=1))
+    w = Waviness(tuple(orders), tuple(amps * 1e-6), tuple(phases), "inner")
+    sim = simulate(small_spec.system, [Run(w, s * RPM) for s in f.speeds]).results
+    np.testing.assert_allclose(radial, [r.radial_rms * 1e6 for r in sim], rtol=0.01)
+    np.testing.assert_allclose(axial, [r.axial_rms * 1e6 for r in sim], rtol=0.01)

@@ -1,0 +1,40 @@
+"""One job per directory: an advisory lock (``flock``) held by the process that writes there, with its pid inside.
+
+The kernel releases it when the process ends, however it ends (kill -9 included), so a lock left by a dead job
+never blocks the next one; a second job started while the first runs is refused at once, naming the first's pid.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from .errors import InvalidInputError
+
+LOCK = ".lock"
+
+
+def hold_directory(directory: str | Path, job: str, flag: str = "--out"):
+    """The lock on ``directory`` for ``job`` (an open file: closing it releases), or an input error naming
+    ``flag``, the directory and the pid of the process that holds it. None where the platform has no flock."""
+    try:
+        import fcntl
+    except ImportError:  # no flock on this platform: run unlocked
+        return None
+    directory = Path(directory)
+    fh = open(directory / LOCK, "a+")
+    try:
+        fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        fh.seek(0)
+        holder = fh.read().strip() or "unknown"
+        fh.close()
+        raise InvalidInputError(flag, str(directory), f"is in use by another {job} (pid {holder}); wait for it to "
+                                f"finish, or choose another {flag}") from None
+    fh.truncate(0)
+    fh.write(f"{os.getpid()}\n")
+    fh.flush()
+    return fh
+
+
+__all__ = ["LOCK", "hold_directory"]
