@@ -72,8 +72,9 @@ def _tidy(value: float) -> float | int:
     return float(f"{value:.12g}")
 
 
-_PLAIN_NUMBER = re.compile(r"[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?")
-_PLAIN_INTEGER = re.compile(r"[+-]?\d+")
+# ASCII digits only: float() reads full-width and Arabic-Indic digits too ("０.０２" as 0.02), which no one types
+_PLAIN_NUMBER = re.compile(r"[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?", re.ASCII)
+_PLAIN_INTEGER = re.compile(r"[+-]?\d+", re.ASCII)
 NUMBER_RULE = "a plain decimal number (digits, one decimal point, an optional exponent: 0.02, 2e-2; no underscores, " \
               "no decimal commas, finite)"
 INTEGER_RULE = "a plain integer (digits only: 1000, not 1_000 or 1e3)"

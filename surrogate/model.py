@@ -570,7 +570,11 @@ class WavinessSurrogate:
             doc = json.loads(raw.decode("utf-8"))
         except FileNotFoundError:
             raise FileInputError(path, "file not found") from None
-        except (OSError, ValueError, EOFError, zlib.error) as exc:
+        except OSError as exc:
+            if exc.errno == __import__("errno").ELOOP:
+                raise FileInputError(path, "is a loop of symbolic links") from None
+            raise FileInputError(path, f"cannot be read ({exc.strerror})") from None
+        except (ValueError, EOFError, zlib.error) as exc:
             raise FileInputError(path, f"is not a readable surrogate ({type(exc).__name__}: {exc})") from None
         return cls.from_document(doc, str(path))
 

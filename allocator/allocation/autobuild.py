@@ -181,7 +181,16 @@ def _build_one(system: System, grid: Grid, workers, progress, say) -> tuple[Wavi
     run_campaign(system, grid, d / "campaign", workers=workers, progress=progress,
                  command="wavetol allocate (automatic surrogate build)")
     say("training the surrogate on the campaign ...")
-    model, validation = train(d / "campaign", out, command="wavetol allocate (automatic surrogate build)")
+    try:
+        model, validation = train(d / "campaign", out, command="wavetol allocate (automatic surrogate build)")
+    except InvalidInputError as exc:
+        if exc.field != "campaign":
+            raise
+        # the build's own campaign, not one the user named: the configuration is what to change
+        raise InvalidInputError("configuration", f"{grid.race} surrogate of {system_hash(system)[:12]}",
+                                f"cannot be validated: its campaign's {exc.value}: {exc.allowed} (the preload, loads "
+                                "or speeds leave the simulated amplitudes where a ball loses contact; see the model's "
+                                "ranges in docs/model.md section 1)") from None
     _seal(out)
     say(validation_table(validation))
     return model, out

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from surrogate._validate import parse_nested, read_text_file
+from surrogate._validate import integer, parse_nested, read_text_file, real
 from surrogate.errors import InvalidInputError
 
 BUILTIN_CATALOG = "processes.toml"
@@ -69,17 +69,31 @@ def load_catalog(path: str | Path | None = None) -> tuple[dict[str, Manufacturin
         raise InvalidInputError("catalog", where, f"is not valid TOML ({exc})") from None
     for key, cap in (("process", MAX_PROCESSES), ("chain", MAX_CHAINS)):
         entries = doc.get(key, [])
-        if isinstance(entries, list) and len(entries) > cap:
+        if not isinstance(entries, list) or not all(isinstance(e, dict) for e in entries):
+            raise InvalidInputError("catalog", where, f"'{key}' must be an array of tables, one [[{key}]] per "
+                                    f"{key} (found {type(entries).__name__})")
+        if len(entries) > cap:
             raise InvalidInputError("catalog", where, f"lists {len(entries)} [[{key}]]; at most {cap} (every route "
                                     "is an allocation of its own)")
     procs = {}
     for i, p in enumerate(doc.get("process", [])):
+        name = str(p.get("name", f"[{i}]"))
+
+        def num(key, value, whole=False):  # TOML numbers only: a string ("0,02", "١٢") is never read as one
+            return (integer if whole else real)(f"process {name}: {key}", value)
+
         try:
-            bands = tuple((int(b["upr"][0]), int(b["upr"][1]), float(b["amplitude_um"])) for b in p["bands"])
+            bands = tuple((num("upr", b["upr"][0], True), num("upr", b["upr"][1], True),
+                           num("amplitude_um", b["amplitude_um"])) for b in p["bands"])
             odd = p.get("odd_lobes")
-            proc = ManufacturingProcess(str(p["name"]), float(p["relative_cost"]), float(p.get("residual_fraction", 0.0)), bands,
-                           (tuple(int(k) for k in odd["orders"]), float(odd["amplitude_um"])) if odd else None,
-                           str(p.get("distribution", "rayleigh")), float(p.get("quantile", 0.9973)))
+            proc = ManufacturingProcess(
+                str(p["name"]), num("relative_cost", p["relative_cost"]),
+                num("residual_fraction", p.get("residual_fraction", 0.0)), bands,
+                (tuple(num("odd_lobes.orders", k, True) for k in odd["orders"]),
+                 num("odd_lobes.amplitude_um", odd["amplitude_um"])) if odd else None,
+                str(p.get("distribution", "rayleigh")), num("quantile", p.get("quantile", 0.9973)))
+        except InvalidInputError:
+            raise
         except (KeyError, TypeError, ValueError, IndexError) as exc:
             raise InvalidInputError(f"process[{i}]", p.get("name", "?"), f"is incomplete or malformed ({exc!r})") from None
         numbers = [proc.relative_cost, proc.residual_fraction, proc.quantile] + [a for _, _, a in bands] + (

@@ -247,7 +247,7 @@ def _input_paths(args) -> list[tuple[str, Path]]:
 def _same(a: Path, b: Path) -> bool:
     try:
         return a.resolve() == b.resolve() or (a.exists() and b.exists() and os.path.samefile(a, b))
-    except OSError:
+    except (OSError, RuntimeError):  # (RuntimeError: a loop of links, which the reader names)
         return False
 
 

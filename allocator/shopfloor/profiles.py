@@ -383,6 +383,8 @@ def collect(paths) -> list[Path]:
             out += found
         elif p.exists():
             out.append(p)
+        elif p.is_symlink():  # a link whose target is missing, or a loop of links
+            raise FileInputError(p, "is a symbolic link that leads to no file (a loop of links, or a missing target)")
         else:
             raise FileInputError(p, "file not found")
     return out

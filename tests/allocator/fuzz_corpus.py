@@ -1,7 +1,10 @@
 """A seeded corpus of bad inputs, as a hostile user would type them, and the harness that runs them through the
 ``wavetol`` command line in-process.
 
-Six classes: configs, flags, profiles, specs, surrogate files, campaign directories. Every input is bad by
+Ten classes: configs, flags, profiles, specs, surrogate files, campaign directories; outputs that name an
+input (``overwrite``: the input must be left intact), number spellings (``number``: underscores, decimal commas,
+NaN, infinities, other digits), devices, FIFOs, folders and link loops where a file is read (``device``), and
+explicit lists past their caps (``cap``). Every input is bad by
 construction (outside a documented range, of the wrong type or shape, damaged, or a part with an order above its
 limit), so the only right outcomes are a one-line refusal with exit 2, exit 1 for a genuine numerical failure or
 a rejected part, and never an internal error, a NaN in JSON, a hang or a PASS of a bad part. A case that runs
@@ -24,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-CLASSES = ("config", "flag", "profile", "spec", "surrogate", "campaign")
+CLASSES = ("config", "flag", "profile", "spec", "surrogate", "campaign", "overwrite", "number", "device", "cap")
 
 
 @dataclass
@@ -35,6 +38,7 @@ class Case:
     allowed: tuple[int, ...] = (2,)
     bad_part: bool = False  # a part with an order above its limit: must not be accepted
     hold: object = None  # an open file held for the case (a campaign lock), closed after it
+    intact: tuple = ()  # (path, bytes) of inputs the case must leave as they were
 
 
 @dataclass
@@ -100,6 +104,9 @@ def judge(res: Outcome, timeout_s: float) -> list[str]:
             problems.append(f"{token} in JSON output")
     if res.case.bad_part and res.status == 0:
         problems.append("a part with an order above its limit was accepted")
+    for path, data in res.case.intact:
+        if not Path(path).exists() or Path(path).read_bytes() != data:
+            problems.append(f"input {Path(path).name} replaced or removed")
     return problems
 
 
@@ -109,7 +116,8 @@ def corpus(rng: np.random.Generator, work: Path, spec_path: Path, per_class: int
     random), in ``work`` (files are written there)."""
     work.mkdir(parents=True, exist_ok=True)
     makers = {"config": _configs, "flag": _flags, "profile": _profiles, "spec": _specs, "surrogate": _surrogates,
-              "campaign": _campaigns}
+              "campaign": _campaigns, "overwrite": _overwrites, "number": _numbers, "device": _devices,
+              "cap": _caps}
     cases = []
     for kind in CLASSES:
         gen = makers[kind](rng, work / kind, spec_path)
@@ -472,6 +480,180 @@ def _campaigns(rng, d: Path, spec_path):
             (c / MANIFEST).write_text("")
             (c / RUNS).write_text("run_id,split\n0,grid\n1,grid\n")
         yield Case("campaign", base + ["--out", out], kind, hold=hold)
+
+
+def _overwrites(rng, d: Path, spec_path):
+    """An output that names one of the command's inputs, by its path, a link to it, a hard link or a ``..``
+    detour: refused before anything is written, the input intact."""
+    d.mkdir(parents=True, exist_ok=True)
+    th, r, _ = _bad_part(spec_path)
+    part = d / "part.csv"
+    part.write_text("angle_deg,deviation_um\n" + "".join(f"{x},{y}\n" for x, y in zip(th, r)))
+    spec = d / "spec.json"
+    spec.write_bytes(Path(spec_path).read_bytes())
+    config = d / "case.toml"
+    config.write_text("[limits]\nradial_limit_um = 0.02\n")
+    camp = d / "camp"
+    camp.mkdir(exist_ok=True)
+    (camp / "manifest.json").write_text('{"not": "a manifest the case may lose"}')
+    outdir = d / "outdir"  # a configuration named like what allocate writes, in the directory it writes
+    outdir.mkdir(exist_ok=True)
+    in_out = outdir / "spec.json"
+    in_out.write_text("[limits]\nradial_limit_um = 0.02\n")
+    sweepdir = d / "sweepdir"
+    sweepdir.mkdir(exist_ok=True)
+    in_sweep = sweepdir / "sweep.json"
+    in_sweep.write_text("[limits]\nradial_limit_um = 0.02\n")
+
+    def spelled(target: Path, how: str) -> str:
+        if how == "link":
+            link = d / f"link{int(rng.integers(1 << 30))}{target.suffix}"
+            link.symlink_to(target)
+            return str(link)
+        if how == "hard":
+            hard = d / f"hard{int(rng.integers(1 << 30))}{target.suffix}"
+            os.link(target, hard)
+            return str(hard)
+        if how == "detour":
+            return str(target.parent / ".." / target.parent.name / target.name)
+        return str(target)
+
+    cases = [
+        (lambda h: ["check", str(part), "--spec", str(spec), "--out", spelled(spec, h)], [spec]),
+        (lambda h: ["check", str(part), "--spec", str(spec), "--out", spelled(part, h)], [part]),
+        (lambda h: ["check", str(d), "--spec", str(spec), "--out", spelled(part, h)], [part]),
+        (lambda h: ["train", "--campaign", str(camp), "--out", spelled(camp / "manifest.json", h)],
+         [camp / "manifest.json"]),
+        (lambda h: ["simulate", "--config", str(config), "--out", spelled(config, h)], [config]),
+        (lambda h: ["simulate", "--config", spelled(config, h), "--out", str(config)], [config]),
+        (lambda h: ["allocate", "--config", spelled(in_out, h), "--out", str(outdir), "--no-plots"], [in_out]),
+        (lambda h: ["sweep", "--config", spelled(in_sweep, h), "--param", "radial_limit_um", "--values", "0.02",
+                    "--out", str(sweepdir)], [in_sweep]),
+        (lambda h: ["check", spelled(part, h), "--spec", str(spec), "--out", str(part)], [part]),
+    ]
+    i = 0
+    while True:
+        i += 1
+        make, inputs = _pick(rng, cases, i)
+        how = str(rng.choice(["plain", "link", "hard", "detour"]))
+        argv = make(how)
+        intact = tuple((p, p.read_bytes()) for p in inputs if p.exists())
+        yield Case("overwrite", argv, f"{argv[0]} --out over an input ({how})", (2,), intact=intact)
+
+
+NUMBER_SPELLINGS = ["0_02", "0,02", "1_000", "nan", "NaN", "-nan", "inf", "+inf", "Infinity", "1e999", "0x10",
+                    "\u0661\u0662", "\uff10.\uff10\uff12", "0.02um", "2e", ".", "-", "1.2.3", "1e-2_0", "٫5", "1 000",
+                    "0.0.2", "+-1", "1e+", "--1", "True"]
+
+
+def _numbers(rng, d: Path, spec_path):
+    """A number spelled as no user means it, where a flag, a profile or a catalog takes one: refused naming what
+    was given (``0_02`` was read as 2.0, ``571,5`` as 571 with a margin, ``1_000`` blamed on units)."""
+    from allocator.cli.allocation import LIMIT_FLAGS
+
+    d.mkdir(parents=True, exist_ok=True)
+    th, r, _ = _bad_part(spec_path)
+    numeric = [f for f, _, kind, _ in LIMIT_FLAGS if kind is float]
+    i = 0
+    while True:
+        i += 1
+        word = _pick(rng, NUMBER_SPELLINGS, i)
+        where = str(rng.choice(["flag", "flag", "speed", "avoid", "profile", "catalog", "simulate"]))
+        if where == "flag":
+            argv = ["allocate", f"{rng.choice(numeric)}={word}", "--out", str(d / "o"), "--no-plots"]
+        elif where == "speed":
+            argv = ["allocate", "--speed-rpm", f"4000:{word}", "--out", str(d / "o"), "--no-plots"]
+        elif where == "avoid":
+            argv = ["allocate", "--avoid-hz", f"571:{word}", "--out", str(d / "o"), "--no-plots"]
+        elif where == "simulate":
+            argv = ["simulate", str(rng.choice(["--amplitude-um", "--speed-rpm"])), word]
+        elif where == "profile":
+            rows = [f"{x:.6f},{y:.8f}" for x, y in zip(th, r)]
+            rows[int(rng.integers(len(rows)))] = f"{th[0]:.6f},{word}"
+            path = d / f"p{i}.csv"
+            path.write_text("angle_deg,deviation_um\n" + "\n".join(rows) + "\n", encoding="utf-8")
+            argv = ["check", str(path), "--spec", str(spec_path), "--no-predict"]
+        else:
+            cat = d / f"c{i}.toml"
+            cat.write_text(f'[[process]]\nname = "p"\nrelative_cost = "{word}"\n'
+                           'bands = [{upr = [1, 500], amplitude_um = 0.1}]\n', encoding="utf-8")
+            argv = ["processes", "--spec", str(spec_path), "--catalog", str(cat)]
+        yield Case("number", [a for a in argv], f"{where} {word!r}", (2,))
+
+
+def _devices(rng, d: Path, spec_path):
+    """A device, a FIFO, a folder, a link loop or a dangling link where a command reads a file: refused at once
+    (a FIFO blocked forever, /dev/zero read 3.5 GB)."""
+    d.mkdir(parents=True, exist_ok=True)
+    fifo = d / "fifo"
+    if not fifo.exists():
+        os.mkfifo(fifo)
+    loop_a, loop_b = d / "loop_a", d / "loop_b"
+    if not loop_a.is_symlink():
+        loop_a.symlink_to(loop_b)
+        loop_b.symlink_to(loop_a)
+    dangling = d / "dangling"
+    if not dangling.is_symlink():
+        dangling.symlink_to(d / "no-such-file")
+    folder = d / "folder"
+    folder.mkdir(exist_ok=True)
+    targets = ["/dev/zero", "/dev/null", str(fifo), str(loop_a), str(dangling), str(folder)]
+    readers = [
+        lambda t: ["allocate", "--config", t, "--out", str(d / "o"), "--no-plots"],
+        lambda t: ["allocate", "--surrogate", t, "--out", str(d / "o"), "--no-plots"],
+        lambda t: ["allocate", "--process", "auto", "--catalog", t, "--out", str(d / "o"), "--no-plots"],
+        lambda t: ["check", str(d / "none.csv") if t == str(folder) else t, "--spec", str(spec_path)],
+        lambda t: ["check", str(spec_path), "--spec", t],
+        lambda t: ["verify", "--spec", t],
+        lambda t: ["processes", "--spec", t],
+        lambda t: ["predict", "--surrogate", t],
+        lambda t: ["simulate", "--config", t],
+    ]
+    i = 0
+    while True:
+        i += 1
+        target = _pick(rng, targets, i)
+        argv = readers[int(rng.integers(len(readers)))](target)
+        yield Case("device", argv, f"{argv[0]} {Path(target).name}", (2,))
+
+
+def _caps(rng, d: Path, spec_path):
+    """Explicit lists past their stated caps (4,000 speeds took 3.6 GB, 300 avoided bands 2.65 GB, a sweep of 1,000
+    values and 300 processes ran unbounded): refused with the cap and its reason, before any work."""
+    d.mkdir(parents=True, exist_ok=True)
+    i = 0
+    while True:
+        i += 1
+        what = _pick(rng, ["speeds", "avoid", "sweep", "processes", "chains", "orders", "avoid_flags"], i)
+        n = int(rng.integers(1000, 6000))
+        if what == "speeds":
+            path = d / f"s{i}.toml"
+            path.write_text("[limits]\nspeeds_rpm = [" + ", ".join(str(4000.0 + 2000.0 * k / n) for k in range(n))
+                            + "]\n")
+            argv = ["allocate", "--config", str(path), "--out", str(d / "o"), "--no-plots"]
+        elif what == "avoid":
+            path = d / f"a{i}.toml"
+            path.write_text("".join(f"[[coupling.avoid]]\nfrequency_hz = {100.0 + k}\n" for k in range(n // 10 + 300)))
+            argv = ["allocate", "--config", str(path), "--out", str(d / "o"), "--no-plots"]
+        elif what == "avoid_flags":
+            argv = ["allocate", "--out", str(d / "o"), "--no-plots"]
+            for k in range(int(rng.integers(300, 600))):
+                argv += ["--avoid-hz", f"{100 + k}"]
+        elif what == "sweep":
+            argv = ["sweep", "--param", "radial_limit_um", "--values", f"0.01:0.05:{n}", "--out", str(d / "w")]
+        elif what in ("processes", "chains"):
+            path = d / f"c{i}.toml"
+            body = "".join(f'[[process]]\nname = "p{k}"\nrelative_cost = 1.0\n'
+                           'bands = [{upr = [1, 500], amplitude_um = 0.1}]\n' for k in range(300 if what == "chains"
+                                                                                       else n // 10 + 300))
+            if what == "chains":
+                body += "".join(f'[[chain]]\nsteps = ["p{k}", "p{k + 1}"]\n' for k in range(299))
+                body += "".join(f'[[chain]]\nsteps = ["p{k}", "p{k + 2}"]\n' for k in range(298))
+            path.write_text(body)
+            argv = ["allocate", "--process", "auto", "--catalog", str(path), "--out", str(d / "o"), "--no-plots"]
+        else:
+            argv = ["allocate", "--orders", f"1-{n}", "--out", str(d / "o"), "--no-plots"]
+        yield Case("cap", argv, f"{what} ({n})", (2,))
 
 
 def _pick(rng, items: list, i: int):

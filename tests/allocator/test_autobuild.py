@@ -160,3 +160,22 @@ def test_a_cache_that_cannot_be_written_is_named_as_the_cache(monkeypatch):
     with pytest.raises(InvalidInputError, match=r"^WAVETOL_CACHE = '/proc/wavetol-no-such-cache' is not allowed: "
                                                 r"cannot be written"):
         autobuild._build_one(System(), build_grids(6, (4000.0, 6000.0))[0], None, None, lambda m: None)
+
+
+def test_a_build_that_cannot_be_validated_blames_the_configuration_not_a_flag(tmp_path, monkeypatch):
+    """An out-of-domain preload ended in "`--campaign` = '200 hold-out runs' is not allowed": a flag never given."""
+    import pytest
+
+    from surrogate.errors import InvalidInputError
+    from surrogate.physics.system import System
+
+    monkeypatch.setenv("WAVETOL_CACHE", str(tmp_path))
+    monkeypatch.setattr(autobuild, "run_campaign", lambda *a, **k: None)
+
+    def train(campaign, out, command=None):
+        raise InvalidInputError("campaign", "200 hold-out runs", "none lies inside the surrogate's domain")
+
+    monkeypatch.setattr(autobuild, "train", train)
+    with pytest.raises(InvalidInputError, match=r"^configuration = 'outer surrogate of [0-9a-f]{12}' is not "
+                                                r"allowed: cannot be validated: .*200 hold-out runs.*preload"):
+        autobuild._build_one(System(), build_grids(6, (4000.0, 6000.0))[0], None, None, lambda m: None)

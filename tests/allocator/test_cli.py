@@ -243,3 +243,18 @@ def test_a_flag_without_the_flag_it_needs_is_refused_naming_both(args, flag, nee
     sweep = run("sweep", "--param", "radial_limit_um", "--values", "0.02", "--out", str(tmp_path), *args)
     assert sweep.returncode == 2 and (flag == "--resolution-um" or f"without {needed}" in sweep.stderr), \
         sweep.stderr
+
+
+@pytest.mark.parametrize("argv", [["check", "{loop}", "--spec", "{loop}"], ["allocate", "--surrogate", "{loop}"],
+                                  ["allocate", "--config", "{loop}"], ["check", "{loop}", "--spec", "{spec}"]])
+def test_a_loop_of_symbolic_links_is_named_as_one(tmp_path, capsys, argv, default_allocation):
+    """A loop of links was 'file not found' for a profile and an internal error (RuntimeError) for --surrogate."""
+    from allocator.cli import main
+
+    (tmp_path / "a").symlink_to(tmp_path / "b")
+    (tmp_path / "b").symlink_to(tmp_path / "a")
+    spec = default_allocation[0].save(tmp_path / "spec.json")
+    args = [a.format(loop=tmp_path / "a", spec=spec) for a in argv]
+    assert main(args + (["--out", str(tmp_path / "out")] if argv[0] == "allocate" else [])) == 2
+    err = capsys.readouterr().err
+    assert "loop of" in err and "internal error" not in err and len(err.strip().splitlines()) == 1, err

@@ -97,3 +97,14 @@ def test_a_process_named_twice_is_refused(tmp_path):
     cat.write_text(one + one)
     with pytest.raises(InvalidInputError, match="names a process twice"):
         load_catalog(cat)
+
+
+@pytest.mark.parametrize("text", ['[process.magic]\nrelative_cost = 1.0\n', 'process = "x"\n',
+                                  'process = [1, 2]\n', '[[process]]\nname = "p"\nrelative_cost = 1.0\n'
+                                  'bands = [{upr = [1, 500], amplitude_um = 0.1}]\n[chain.x]\nsteps = ["p"]\n'])
+def test_a_catalog_of_the_wrong_shape_is_refused_naming_it(tmp_path, text):
+    """[process.magic] (a table, not an array of tables) ended in an internal error ('str' has no 'get')."""
+    cat = tmp_path / "c.toml"
+    cat.write_text(text)
+    with pytest.raises(InvalidInputError, match="must be an array of tables"):
+        load_catalog(cat)
