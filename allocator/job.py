@@ -92,7 +92,8 @@ def _checked_inputs(system, settings, solver: str, process, capability_factor) -
 def allocate(system: System | None = None, settings: Settings | None = None, *, surrogate=None,
              solver: str = "ipopt", cross_check: bool = True, progress=None,
              workers: int | None = None, report=None, process: str | None = None, catalog=None,
-             capability_factor: float = 1.33, idle=None, part_surrogates=None) -> Allocation:
+             capability_factor: float = 1.33, idle=None, part_surrogates=None,
+             max_build_runs: int | None = None) -> Allocation:
     """Allocate order-resolved waviness tolerances.
 
     Parameters
@@ -128,6 +129,9 @@ def allocate(system: System | None = None, settings: Settings | None = None, *, 
         With ``settings.limits.parts`` beyond the outer race: the inner race's and the balls' surrogates, keyed
         ``inner``, ``ball:in_phase``, ``ball:forward``, ``ball:backward`` (a model or its file; default the
         built-in Table 1 ones), see :func:`resolve_part_surrogates` and :class:`allocator.allocation.problem.AllocationProblem`.
+    max_build_runs : int, optional
+        A surrogate build of more runs is refused before it starts (the command line's limit without ``--yes``,
+        :data:`allocator.allocation.autobuild.BUILD_CONFIRM_RUNS`); default: no limit.
 
     Raises
     ------
@@ -138,9 +142,9 @@ def allocate(system: System | None = None, settings: Settings | None = None, *, 
     """
     system, settings = _checked_inputs(system, settings, solver, process, capability_factor)
     others = resolve_part_surrogates(system, settings, part_surrogates, progress=progress, workers=workers,
-                                     report=report)  # (none for the outer race alone; a given one is refused)
+                                     report=report, max_build_runs=max_build_runs)  # (none for the outer race alone)
     model, source = resolve_surrogate(system, settings, surrogate, progress=progress, workers=workers,
-                                      report=report)
+                                      report=report, max_build_runs=max_build_runs)
     problem = problem_of(system, model, settings, others)
     if process is not None:
         spec, result = route_spec(problem, settings, source, process, catalog, capability_factor, cross_check)

@@ -69,10 +69,12 @@ def _point_setup(param, value, system: System, settings: Settings):
     raise InvalidInputError("param", param, f"must be one of {', '.join(PARAMS)}")
 
 
-def _problem(system: System, model, settings: Settings, progress=None, report=None) -> AllocationProblem:
+def _problem(system: System, model, settings: Settings, progress=None, report=None,
+             max_build_runs: int | None = None) -> AllocationProblem:
     """The allocation problem of one sweep point: the outer race's, or the whole bearing's (limits.parts; its
     part surrogates built and cached for a new bearing, with ``progress`` and ``report``)."""
-    others = resolve_part_surrogates(system, settings, progress=progress, report=report)  # (none: outer alone)
+    others = resolve_part_surrogates(system, settings, progress=progress, report=report,
+                                     max_build_runs=max_build_runs)  # (none: outer alone)
     return problem_of(system, model, settings, others)
 
 
@@ -122,7 +124,7 @@ def _checked_values(param: str, values, system: System, settings: Settings) -> l
 
 def sweep(param: str, values, system: System | None = None, settings: Settings | None = None, surrogate=None,
           progress=None, with_clarabel: bool = False, build_progress=None, report=None, process: str | None = None,
-          catalog=None, capability_factor: float = 1.33) -> "Sweep":
+          catalog=None, capability_factor: float = 1.33, max_build_runs: int | None = None) -> "Sweep":
     """Allocate at every value of one parameter (see the module docstring for ``param``).
 
     Parameters
@@ -141,6 +143,8 @@ def sweep(param: str, values, system: System | None = None, settings: Settings |
         Progress and news of the surrogate builds that preload and ball-count sweeps need.
     process, catalog, capability_factor : optional
         Process-aware points (see the module docstring and :func:`allocator.allocate`).
+    max_build_runs : int, optional
+        A surrogate build of more runs is refused before it starts (its point records why); default: no limit.
 
     Returns
     -------
@@ -160,13 +164,13 @@ def sweep(param: str, values, system: System | None = None, settings: Settings |
             if param in BOUND_PARAMS:
                 if base_problem is None:
                     model, source = resolve_surrogate(system, settings, surrogate, progress=build_progress,
-                                                      report=report)
-                    base_problem = _problem(system, model, settings, build_progress, report)
+                                                      report=report, max_build_runs=max_build_runs)
+                    base_problem = _problem(system, model, settings, build_progress, report, max_build_runs)
                 problem = base_problem
             else:
                 model, source = resolve_surrogate(sys_v, set_v, surrogate, progress=build_progress,
-                                                  report=report)
-                problem = _problem(sys_v, model, set_v, build_progress, report)
+                                                  report=report, max_build_runs=max_build_runs)
+                problem = _problem(sys_v, model, set_v, build_progress, report, max_build_runs)
                 warm = None
             if process is not None:
                 spec, res = route_spec(problem, set_v, source, process, catalog, capability_factor)

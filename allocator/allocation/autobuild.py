@@ -65,8 +65,15 @@ def meets_targets(validation: dict | None) -> bool:
     return bool(validation) and all(o.get("meets_targets") for o in validation.get("outputs", {}).values())
 
 
+BUILD_CONFIRM_RUNS = 5000
+"""A command line build above this many runs (grid and hold-out) starts only with ``--yes``: a job the user did
+not see coming is not started unasked (about 15 ms a run per core on Table 1: 5,000 runs is a few minutes on
+two cores; a whole bearing's part surrogates and a sweep over systems can add up to tens of thousands)."""
+
+
 def surrogate_for_system(system: System, grids, workers: int | None = None, progress=None,
-                         report=None, build: bool = True) -> tuple[WavinessSurrogate, Path]:
+                         report=None, build: bool = True,
+                         max_runs: int | None = None) -> tuple[WavinessSurrogate, Path]:
     """Train (or reuse from the cache) the surrogate of ``system``: on the first of ``grids`` (a Grid or a list,
     coarsest first) whose hold-out validation meets the targets (the last one whatever its validation, which its
     table then shows).
@@ -81,12 +88,12 @@ def surrogate_for_system(system: System, grids, workers: int | None = None, prog
     if not build:
         return _cached(system, grids)
     for grid, finer in zip(grids, grids[1:]):
-        model, out = _build_one(system, grid, workers, progress, say)
+        model, out = _build_one(system, grid, workers, progress, say, max_runs)
         if meets_targets(model.validation_):
             return model, out
         say(f"the surrogate on {_grid_runs(grid)} runs misses its hold-out targets; refining the grid to "
             f"{_grid_runs(finer)} runs")
-    return _build_one(system, grids[-1], workers, progress, say)
+    return _build_one(system, grids[-1], workers, progress, say, max_runs)
 
 
 def _grid_runs(grid: Grid) -> int:
@@ -158,7 +165,8 @@ def _cached(system: System, grids) -> tuple[WavinessSurrogate, Path]:
                             "the spec's surrogate file")
 
 
-def _build_one(system: System, grid: Grid, workers, progress, say) -> tuple[WavinessSurrogate, Path]:
+def _build_one(system: System, grid: Grid, workers, progress, say,
+               max_runs: int | None = None) -> tuple[WavinessSurrogate, Path]:
     out = _cache_file(system, grid)
     d = out.parent
     if out.exists():
@@ -168,6 +176,11 @@ def _build_one(system: System, grid: Grid, workers, progress, say) -> tuple[Wavi
             warnings.warn(f"the cached surrogate {out} is {exc}; rebuilding it", CacheWarning, stacklevel=3)
             out.unlink(missing_ok=True)
             _seal_of(out).unlink(missing_ok=True)
+    if max_runs is not None and _grid_runs(grid) > max_runs:
+        raise InvalidInputError("--yes", InvalidInputError.NO_VALUE, f"is needed to start this build: the {grid.race} "
+                                f"surrogate of this configuration takes {_grid_runs(grid)} simulation runs (more "
+                                f"than {max_runs}, minutes to hours); give --yes to start it (it resumes if "
+                                "interrupted), or use a configuration the cache or the built-in surrogates cover")
     try:  # the cache must take the build before any run is spent on it
         d.mkdir(parents=True, exist_ok=True)
         tempfile.TemporaryFile(dir=d).close()

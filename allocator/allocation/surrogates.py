@@ -25,7 +25,8 @@ from .responses import builtin_part_surrogates, sources
 
 def resolve_surrogate(system: System, settings: Settings, surrogate=None, progress=None,
                       workers: int | None = None, report=None,
-                      build: bool = True) -> tuple[WavinessSurrogate, SurrogateSource]:
+                      build: bool = True,
+                      max_build_runs: int | None = None) -> tuple[WavinessSurrogate, SurrogateSource]:
     """The surrogate for ``system`` and where it came from.
 
     Parameters
@@ -60,13 +61,14 @@ def resolve_surrogate(system: System, settings: Settings, surrogate=None, progre
         return builtin, _source(builtin, "built-in", None)
     grids = build_grids(max(settings.limits.order_list(z)), settings.limits.speed_range_rpm)
     model, where = surrogate_for_system(system, grids, workers=workers, progress=progress, report=report,
-                                        build=build)
+                                        build=build, max_runs=max_build_runs)
     return model, _source(model, "built", str(where))
 
 
 def resolve_part_surrogates(system: System, settings: Settings, part_surrogates=None, progress=None,
                             workers: int | None = None, report=None,
-                            build: bool = True) -> dict[str, WavinessSurrogate]:
+                            build: bool = True,
+                            max_build_runs: int | None = None) -> dict[str, WavinessSurrogate]:
     """The surrogates a whole-bearing allocation needs besides the outer race's (``limits.parts``;
     :func:`allocator.allocation.responses.sources`): ``part_surrogates`` maps a source (``inner``, ``ball:forward``, ...)
     to a model or its file; a source not given is the built-in Table 1 one when it covers the system, orders and
@@ -109,7 +111,8 @@ def resolve_part_surrogates(system: System, settings: Settings, part_surrogates=
                 report(message if "\n" in message else f"{label}: {message}")
 
         out[src], _ = surrogate_for_system(system, build_grids(order_max, settings.limits.speed_range_rpm, src),
-                                           workers=workers, progress=progress, report=tagged, build=build)
+                                           workers=workers, progress=progress, report=tagged, build=build,
+                                           max_runs=max_build_runs)
     return {src: out[src] for src in wanted}
 
 

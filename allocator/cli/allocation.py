@@ -114,6 +114,9 @@ def _add_allocate(sub) -> None:
                    help="also write every figure as SVG, vector with text as text, for reports and drawings "
                         "(default: PNG only)")
     p.add_argument("--json", action="store_true", help="print the spec as JSON on stdout instead of the table")
+    p.add_argument("--yes", action="store_true",
+                   help="start a surrogate build of any size (without it a build of more than 5000 runs, minutes to "
+                        "hours, is refused before it starts)")
     p.set_defaults(func=cmd_allocate)
 
 
@@ -148,6 +151,9 @@ def _add_verify_and_sweep(sub) -> None:
                    help="margin over the route's capability, 1 to 10 [-] (default 1.33)")
     p.add_argument("--out", default="wavetol-out", metavar="DIR", help="output directory (default ./wavetol-out)")
     p.add_argument("--json", action="store_true", help="print the sweep as JSON")
+    p.add_argument("--yes", action="store_true",
+                   help="start a surrogate build of any size (without it a build of more than 5000 runs, minutes to "
+                        "hours, is refused before it starts)")
     p.set_defaults(func=cmd_sweep)
 
 
@@ -222,6 +228,13 @@ def _write_figures(spec, directory, formats):
 def job_formats(args) -> tuple[str, ...]:
     """The figure formats of ``wavetol allocate`` (PNG, and SVG with --svg)."""
     return ("png", "svg") if args.svg else ("png",)
+
+
+def _build_budget(args) -> int | None:
+    """The largest surrogate build a command starts unasked (none with ``--yes``)."""
+    from ..allocation.autobuild import BUILD_CONFIRM_RUNS
+
+    return None if args.yes else BUILD_CONFIRM_RUNS
 
 
 def _factor(args) -> dict:
@@ -314,7 +327,7 @@ def _allocate(args, figures) -> int:
             result = allocate(system, settings, surrogate=args.surrogate, solver=args.solver, progress=progress,
                               report=report, process=args.process, catalog=args.catalog,
                               idle=figures, **_factor(args),
-                              part_surrogates=part_surrogates or None)
+                              part_surrogates=part_surrogates or None, max_build_runs=_build_budget(args))
             given = {} if args.resolution_um is None else {"resolution_um": args.resolution_um}
             drawing = draw(result.spec, problem=result.problem, **given) if args.drawing else None
             drawn = None if figures is None else figures.files  # a failure to draw is a failure of the job
@@ -403,7 +416,7 @@ def cmd_sweep(args) -> int:
         try:
             result = sweep(args.param, values, system, settings, args.surrogate, progress=bar.update,
                            build_progress=build, report=report, process=args.process, catalog=args.catalog,
-                           **_factor(args))
+                           max_build_runs=_build_budget(args), **_factor(args))
         finally:
             close_build()
             bar.close()

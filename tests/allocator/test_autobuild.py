@@ -30,7 +30,7 @@ def test_the_first_grid_that_meets_the_targets_is_used(monkeypatch):
     verdicts = {0: _validation(True, False), 1: _validation(True, True), 2: _validation(True, True)}
     built = []
 
-    def fake_build(system, grid, workers, progress, say):
+    def fake_build(system, grid, workers, progress, say, max_runs=None):
         level = grids.index(grid)
         built.append(level)
         return SimpleNamespace(validation_=verdicts[level], level=level), f"level{level}"
@@ -45,7 +45,7 @@ def test_the_first_grid_that_meets_the_targets_is_used(monkeypatch):
 def test_the_last_grid_stands_whatever_its_validation(monkeypatch):
     grids = build_grids(6, (4000.0, 6000.0))
 
-    def fake_build(system, grid, workers, progress, say):
+    def fake_build(system, grid, workers, progress, say, max_runs=None):
         return SimpleNamespace(validation_=_validation(False), level=grids.index(grid)), "x"
 
     monkeypatch.setattr(autobuild, "_build_one", fake_build)
@@ -76,7 +76,7 @@ def test_a_new_bearing_builds_the_part_surrogates_it_lacks(monkeypatch):
     system = replace(system, bearing=replace(system.bearing, ball_count=9))
     built, said = [], []
 
-    def fake(system_, grids, workers=None, progress=None, report=None, build=True):
+    def fake(system_, grids, workers=None, progress=None, report=None, build=True, max_runs=None):
         g = grids[0]
         built.append((g.race, g.ball_pattern))
         report(f"building {g.race}")
@@ -179,3 +179,23 @@ def test_a_build_that_cannot_be_validated_blames_the_configuration_not_a_flag(tm
     with pytest.raises(InvalidInputError, match=r"^configuration = 'outer surrogate of [0-9a-f]{12}' is not "
                                                 r"allowed: cannot be validated: .*200 hold-out runs.*preload"):
         autobuild._build_one(System(), build_grids(6, (4000.0, 6000.0))[0], None, None, lambda m: None)
+
+
+def test_a_build_past_the_budget_asks_for_yes_before_any_run(tmp_path, monkeypatch, capsys):
+    """Builds of 10,200 runs started with no prompt. Past BUILD_CONFIRM_RUNS the command line asks for --yes."""
+    import pytest
+
+    from allocator.cli import main
+    from surrogate.errors import InvalidInputError
+    from surrogate.physics.system import System
+
+    monkeypatch.setenv("WAVETOL_CACHE", str(tmp_path))
+    monkeypatch.setattr(autobuild, "run_campaign", lambda *a, **k: pytest.fail("a run was spent"))
+    grid = build_grids(34, (4000.0, 6000.0))[-1]  # the finest level: 34 x 9 x 17 runs
+    with pytest.raises(InvalidInputError, match=r"^--yes is not allowed: is needed to start this build: the outer "
+                                                r"surrogate of this configuration takes 5402 simulation runs"):
+        autobuild._build_one(System(), grid, None, None, lambda m: None, max_runs=autobuild.BUILD_CONFIRM_RUNS)
+    for command in ("allocate", "sweep"):
+        with pytest.raises(SystemExit):
+            main([command, "--help"])
+        assert f"more than {autobuild.BUILD_CONFIRM_RUNS} runs" in " ".join(capsys.readouterr().out.split())
