@@ -90,7 +90,15 @@ def main(n_rings=200, seed=0, scale=1.0, part="inner"):
     print(f"{part} phasors: {FunctionModel.runs_needed(spec, part)} single-order runs in "
           f"{time.perf_counter() - t0:.1f} s (once per spec, cached)")
     t0 = time.perf_counter()
-    truth = simulated_part_function(spec, part, population, seed=seed)
+    done = {"n": 0, "next": 2000}
+
+    def progress(k):
+        done["n"] += k
+        if done["n"] >= done["next"]:
+            print(f"  ... {done['n']} runs simulated, {time.perf_counter() - t0:.0f} s", flush=True)
+            done["next"] += 2000
+
+    truth = simulated_part_function(spec, part, population, seed=seed, progress=progress)
     works = [t["works"] for t in truth]
     print(f"truth: {n_rings} rings x {len(model.speeds_rpm)} speeds simulated whole, superposed with the mates, in "
           f"{time.perf_counter() - t0:.0f} s; {sum(works)} work, {n_rings - sum(works)} do not")

@@ -22,7 +22,7 @@ from surrogate.physics.simulate import Options, Run, simulate
 from surrogate.physics.system import RPM
 from surrogate.physics.waviness import Waviness
 
-from ..allocation.constraints import in_band
+from ..allocation.constraints import BAND_RTOL, in_band
 from ..spec import Spec
 from .grid import verification_speeds
 
@@ -177,21 +177,22 @@ def simulated_part_function(spec: Spec, part: str, wavinesses, phase_sets: int =
             configs.append(keys)
     names = list(distinct)
     mate_runs = [Run(distinct[k], float(s) * RPM) for k in names for s in speeds]
-    runs = [Run(w, float(s) * RPM) for w in wavinesses for s in speeds]
-    sim = simulate(spec.system, mate_runs + runs, options, progress=progress).results
+    sim = simulate(spec.system, mate_runs, options, progress=progress).results
     by_key = {k: sim[i * len(speeds):(i + 1) * len(speeds)] for i, k in enumerate(names)}
-    mate_res = [np.array([by_key[k] for k in keys], dtype=object) for keys in configs]
-    own = np.array(sim[len(mate_runs):], dtype=object).reshape(len(wavinesses), len(speeds))
-    mates_converged = all(r.converged for r in sim[:len(mate_runs)])
+    mates_converged = all(r.converged for r in sim)
+    mates = [[_lines_of(Combined([by_key[k][j] for k in keys])) for j in range(len(speeds))] for keys in configs]
+    own = simulate(spec.system, [Run(w, float(s) * RPM) for w in wavinesses for s in speeds], options,
+                   progress=progress).results
     checked = requirements(spec)
     out = []
-    for row in own:
+    for n in range(len(wavinesses)):
+        row = own[n * len(speeds):(n + 1) * len(speeds)]
         best = {key: (0.0, float(speeds[0])) for key, *_ in checked}
-        for m in mate_res:
-            for j, s in enumerate(speeds):
-                combined = Combined([row[j], *m[:, j]])
-                for key, what, _, _ in checked:
-                    v = combined.value(what)
+        for j, s in enumerate(speeds):
+            ring = _Lines.of_run(row[j])
+            for m in mates:
+                values = m[j].with_ring(ring, checked)
+                for key, v in values.items():
                     if v > best[key][0]:
                         best[key] = (v, float(s))
         doc = {key: {"value": best[key][0], "limit": float(limit), "ratio": best[key][0] / limit,
@@ -200,3 +201,64 @@ def simulated_part_function(spec: Spec, part: str, wavinesses, phase_sets: int =
         doc["works"] = bool(doc["converged"] and all(doc[k]["ratio"] <= 1.0 for k, *_ in checked))
         out.append(doc)
     return out
+
+
+class _Lines:
+    """A response as arrays: RMS squares and its lines (frequencies sorted, phasors (X, Y, Z) [um]); the mates'
+    with one more part's lines added (what :class:`Combined` does, for many rings against the same mates)."""
+
+    def __init__(self, radial2: float, axial2: float, freqs: np.ndarray, phasors: np.ndarray):
+        order = np.argsort(freqs)
+        self.radial2, self.axial2 = radial2, axial2
+        self.freqs, self.phasors = np.asarray(freqs, dtype=float)[order], np.asarray(phasors)[order]
+
+    @classmethod
+    def of_run(cls, result) -> "_Lines":
+        lines = run_lines(result)
+        return cls((result.radial_rms * 1e6) ** 2, (result.axial_rms * 1e6) ** 2,
+                   np.array([f for f, _ in lines]), np.array([p for _, p in lines]).reshape(-1, 3))
+
+    def with_ring(self, ring: "_Lines", checked) -> dict:
+        """Each requirement's value [um] of these lines with ``ring``'s added: shared frequencies (within
+        ``LINE_RTOL``) as phasors, the rest in mean square."""
+        f, p = self.freqs, self.phasors.copy()
+        radial2, axial2 = self.radial2 + ring.radial2, self.axial2 + ring.axial2
+        extra_f, extra_p = [], []
+        for fr, pr in zip(ring.freqs, ring.phasors):
+            i = int(np.searchsorted(f, fr))
+            near = [k for k in (i - 1, i) if 0 <= k < len(f) and abs(f[k] - fr) <= LINE_RTOL * fr]
+            if near:
+                k = near[0]
+                pm = p[k]
+                total = pm + pr
+                radial2 += 0.5 * (abs(total[0]) ** 2 + abs(total[1]) ** 2 - abs(pm[0]) ** 2 - abs(pm[1]) ** 2
+                                  - abs(pr[0]) ** 2 - abs(pr[1]) ** 2)
+                axial2 += 0.5 * (abs(total[2]) ** 2 - abs(pm[2]) ** 2 - abs(pr[2]) ** 2)
+                p[k] = total
+            else:
+                extra_f.append(fr)
+                extra_p.append(pr)
+        freqs = np.concatenate([f, np.array(extra_f, dtype=float)])
+        ph = np.concatenate([p, np.array(extra_p, dtype=complex).reshape(-1, 3)])
+        out = {}
+        for key, what, _, _ in checked:
+            if what[0] == "radial":
+                out[key] = math.sqrt(max(radial2, 0.0))
+            elif what[0] == "axial":
+                out[key] = math.sqrt(max(axial2, 0.0))
+            else:  # band_value, vectorised: the largest line inside the band
+                _, low, high, direction = what
+                inside = (freqs >= low * (1 - BAND_RTOL)) & (freqs <= high * (1 + BAND_RTOL))
+                q = ph[inside]
+                if not len(q):
+                    out[key] = 0.0
+                elif direction == "radial":
+                    out[key] = float((np.abs(q[:, 0] + 1j * q[:, 1]) / 2 + np.abs(q[:, 0] - 1j * q[:, 1]) / 2).max())
+                else:
+                    out[key] = float(np.abs(q[:, 2]).max())
+        return out
+
+
+def _lines_of(combined: "Combined") -> "_Lines":
+    return _Lines(combined.radial_um ** 2, combined.axial_um ** 2, np.array([f for f, _ in combined.lines]),
+                  np.array([q for _, q in combined.lines]).reshape(-1, 3))

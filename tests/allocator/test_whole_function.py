@@ -212,3 +212,21 @@ def test_an_inner_rings_phasors_predict_its_full_simulation(small_spec, inner_ch
     sim = simulate(small_spec.system, [Run(w, s * RPM) for s in f.speeds]).results
     np.testing.assert_allclose(radial, [r.radial_rms * 1e6 for r in sim], rtol=0.01)
     np.testing.assert_allclose(axial, [r.axial_rms * 1e6 for r in sim], rtol=0.01)
+
+
+def test_the_truths_superposition_of_a_ring_with_its_mates_is_the_verifications(small_spec):
+    """simulated_part_function adds each ring's lines to its mates' once combined (many rings, the same mates):
+    it must give what Combined gives for the three runs together, every requirement, at the same speed."""
+    from allocator.verification.superposition import Combined, _Lines, _lines_of, part_waviness, requirements
+    from surrogate.physics.simulate import Run, simulate
+    from surrogate.physics.system import RPM
+
+    rng = np.random.default_rng(2)
+    runs = [Run(part_waviness(small_spec, p, rng.uniform(0, 2 * np.pi, len(small_spec.part(p).orders)), 0,
+                              "forward" if p == "ball" else None), 5000.0 * RPM) for p in ("inner", "outer", "ball")]
+    ring, *mates = simulate(small_spec.system, runs).results
+    checked = requirements(small_spec)
+    fast = _lines_of(Combined(mates)).with_ring(_Lines.of_run(ring), checked)
+    whole = Combined([ring, *mates])
+    for key, what, _, _ in checked:
+        assert fast[key] == pytest.approx(whole.value(what), rel=1e-9, abs=1e-15), key
