@@ -125,6 +125,8 @@ def corpus(rng: np.random.Generator, work: Path, spec_path: Path, per_class: int
     return cases
 
 
+EMPTY_MEANS_DEFAULT = ("limits.orders", "limits.speeds_rpm", "cost.table")
+"""List keys whose empty list is their documented default (``wavetol config``: ``[] = the range``)."""
 BAD_SCALARS = ['"text"', "true", "[1, 2]", "{ a = 1 }", "nan", "inf", "-inf", "1e400", '""', "[]"]
 
 
@@ -173,6 +175,8 @@ def _configs(rng, d: Path, spec_path):
                 str(rng.choice(BAD_SCALARS))
             if key == "bearing.ball_count" and value in ("nan", "inf", "-inf", "1e400"):
                 value = "2.5"
+            if value == "[]" and key in EMPTY_MEANS_DEFAULT:  # the documented "not given" of a list key
+                value = '"text"'
             note = f"{key} = {value}"
         elif pick < 9:
             key, value = special[int(rng.integers(len(special)))]

@@ -230,3 +230,20 @@ def test_the_truths_superposition_of_a_ring_with_its_mates_is_the_verifications(
     whole = Combined([ring, *mates])
     for key, what, _, _ in checked:
         assert fast[key] == pytest.approx(whole.value(what), rel=1e-9, abs=1e-15), key
+
+
+def test_a_ring_is_judged_by_its_phases_only_where_its_lines_are_known_in_its_frame(small_spec):
+    """The outer race always; the inner race on an axially symmetric bearing (under a radial load its runs are
+    transients without exact phasors: judged by the rule, at its worst phases); a ball never (its orientation in
+    the bearing is not measured)."""
+    from dataclasses import replace
+
+    from allocator.shopfloor.phasors import FunctionModel
+
+    loaded = replace(small_spec, system=replace(small_spec.system, operation=replace(
+        small_spec.system.operation, radial_load=50.0)))
+    assert FunctionModel.knows(small_spec, "outer") and FunctionModel.knows(small_spec, "inner")
+    assert FunctionModel.knows(loaded, "outer") and not FunctionModel.knows(loaded, "inner")
+    assert not FunctionModel.knows(small_spec, "ball")
+    with pytest.raises(ValueError, match="not known in its own frame"):
+        FunctionModel.plan(loaded, "inner")
