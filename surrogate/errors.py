@@ -37,6 +37,8 @@ class InvalidInputError(WavetolError, ValueError):
     NO_VALUE = object()
 
     def __init__(self, field: str, value: object, allowed: str):
+        if type(value).__module__ == "numpy" and hasattr(value, "item") and getattr(value, "ndim", 1) == 0:
+            value = value.item()  # a numpy scalar reads as 0.399, not np.float64(0.399)
         self.field = field
         self.value = value
         self.allowed = allowed
