@@ -16,12 +16,14 @@ requirement is geometric and the same in checker and truth: it is not part of th
 Printed: accepted, false accepts and false rejects; the prediction's error against the truth for the rings near
 their limits; the time to judge the population.
 
-Run: ``python benchmarks/bench_acceptance_rings.py [--rings 200] [--seed 0] [--scale 1.0] [--part inner]``.
+Run: ``python benchmarks/bench_acceptance_rings.py [--rings 200] [--seed 0] [--scale 1.0] [--part inner]
+[--truth FILE]`` (``--truth``: the truth's JSON, written on the first run and read on the next ones).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import tempfile
 import time
@@ -31,7 +33,7 @@ import numpy as np
 import allocator
 from allocator.settings import Settings, with_overrides
 from allocator.shopfloor.check import FunctionModeChecker
-from allocator.shopfloor.function import FunctionChecker
+from allocator.shopfloor.function import FUNCTION_GUARD, FunctionChecker
 from allocator.shopfloor.phasors import FunctionModel
 from allocator.shopfloor.population import synthetic_parts
 from allocator.shopfloor.spec_mode import SpecChecker
@@ -78,7 +80,7 @@ def vibration_ok(result) -> bool:
     return all(r["status"] == "PASS" for r in result.rows if r["order"] not in ("contact", "roundness"))
 
 
-def main(n_rings=200, seed=0, scale=1.0, part="inner"):
+def main(n_rings=200, seed=0, scale=1.0, part="inner", truth_file=None):
     os.environ.setdefault("WAVETOL_CACHE", tempfile.mkdtemp(prefix="wavetol-bench-"))
     t0 = time.perf_counter()
     spec = allocator.allocate(settings=with_overrides(Settings(), parts=PARTS), cross_check=False).spec
@@ -98,7 +100,14 @@ def main(n_rings=200, seed=0, scale=1.0, part="inner"):
             print(f"  ... {done['n']} runs simulated, {time.perf_counter() - t0:.0f} s", flush=True)
             done["next"] += 2000
 
-    truth = simulated_part_function(spec, part, population, seed=seed, progress=progress)
+    if truth_file and os.path.exists(truth_file):
+        truth = json.load(open(truth_file))
+        assert len(truth) == n_rings, "the truth file is of another population"
+    else:
+        truth = simulated_part_function(spec, part, population, seed=seed, progress=progress)
+        if truth_file:
+            with open(truth_file, "w") as fh:
+                json.dump(truth, fh)
     works = [t["works"] for t in truth]
     print(f"truth: {n_rings} rings x {len(model.speeds_rpm)} speeds simulated whole, superposed with the mates, in "
           f"{time.perf_counter() - t0:.0f} s; {sum(works)} work, {n_rings - sum(works)} do not")
@@ -121,6 +130,14 @@ def main(n_rings=200, seed=0, scale=1.0, part="inner"):
     print(counts("spec mode (the part's table)", [r.accepted for r in spec_results], works))
     print(counts("function, measured phases (guard 2 %)", [vibration_ok(r) for r in results], works))
     print(counts("function, worst-case phases (the rule)", [vibration_ok(r) for r in worst_results], works))
+    for guard in (0.01, 0.0):  # what the guard on the phasor-predicted lines costs
+        measured.function.guard = guard
+        print(counts(f"function, measured phases (guard {100 * guard:g} %)",
+                     [vibration_ok(measured.check(p)) for p in profiles], works))
+    measured.function.guard = FUNCTION_GUARD
+    near = sorted((max(t[k]["ratio"] for k in t if isinstance(t[k], dict)), vibration_ok(r))
+                  for t, r in zip(truth, results))
+    print("false rejects (true worst ratio): " + ", ".join(f"{x:.3f}" for x, ok in near if x <= 1.0 and not ok))
 
     print("")
     print("prediction against the truth (worst speed per ring), rings with every requirement within 0.8-1.25 x "
@@ -148,5 +165,6 @@ if __name__ == "__main__":
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--scale", type=float, default=1.0)
     ap.add_argument("--part", choices=("inner", "outer"), default="inner")
+    ap.add_argument("--truth", default=None, help="the truth's JSON file (written if missing, else read)")
     a = ap.parse_args()
-    main(a.rings, a.seed, a.scale, a.part)
+    main(a.rings, a.seed, a.scale, a.part, a.truth)

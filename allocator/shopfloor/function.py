@@ -304,68 +304,85 @@ class FunctionChecker:
         return out
 
     def _rms(self, kind: Kind, name: str, unit: str, limit: float, state, own, high, c) -> dict:
-        """One RMS requirement at its worst speed and orientation."""
+        """One RMS requirement at its worst speed and orientation (every speed at once)."""
         radial = kind.direction == "radial"
-        scale = 1e-3 if kind.is_velocity else 1.0
-        best = None
-        for v, s in enumerate(self.speeds):
-            vec, _, kappa = state.rms(kind, s) if state else (np.zeros(0), None, 1.0)
-            vals, rows = np.zeros((1, 0)), np.zeros(0, dtype=int)
-            if own is not None:
-                if radial:
-                    vals = np.concatenate([own["fwd"][:, :, v].reshape(len(own["fwd"]), -1),
-                                           own["bwd"][:, :, v].reshape(len(own["bwd"]), -1)], axis=1)
-                    rows = np.concatenate([self.fwd_row[:, v].ravel(), self.bwd_row[:, v].ravel()])
-                    f = np.concatenate([self.radial_hz[:, v].ravel()] * 2)
-                else:  # the RMS of an axial line is its amplitude / sqrt(2)
-                    vals, rows, f = own["ax"][:, v] / math.sqrt(2.0), self.ax_row[v], self.axial_hz[v]
-                if kind.is_velocity:
-                    vals = vals * 2.0 * np.pi * f[None] * scale
-                top = high[0][v] if radial else high[1][v]  # orders above the phasors: their own rows
-                if kind.is_velocity:  # above the resonances a line's velocity per unit waviness falls with
-                    # frequency: the top line group's bounds it
-                    top = top * (2.0 * np.pi * self.axial_hz[v, self.model.max_order // self.z - 1] * scale) ** 2
-                vals = np.concatenate([vals, np.full((len(vals), 1), math.sqrt(top))], axis=1)
-                rows = np.concatenate([rows, [-1]])
-            plain = _norm(vec, vals, rows, kappa)
-            guarded = _norm(vec, vals * (1.0 + self.guard), rows, kappa)
-            a = int(np.argmax(guarded))
-            if best is None or guarded[a] > best[1]:
-                best = (float(plain[a]), float(guarded[a]), float(s), v)
-        plain, guarded, s, v = best
+        n_v = len(self.speeds)
+        if state is not None:
+            got = [state.rms(kind, s) for s in self.speeds]
+            vec, kappa = np.stack([g[0] for g in got]), np.array([g[2] for g in got])  # (V, R), (V,)
+        else:
+            vec, kappa = np.zeros((n_v, 0)), np.ones(n_v)
+        vals, rows = np.zeros((n_v, 0, 1)), np.zeros((n_v, 0), dtype=int)  # (V, M, A) own rows, their rule rows
+        if own is not None:
+            vals, rows, f = self._own_rows(own, radial)
+            scale = 1e-3 if kind.is_velocity else 1.0
+            top = high[0] if radial else high[1]  # orders above the phasors: a row of their own [um^2]
+            if kind.is_velocity:  # above the resonances a line's velocity per unit waviness falls with frequency:
+                # the top line group's bounds it
+                vals = vals * (2.0 * np.pi * f * scale)[:, :, None]
+                top = top * (2.0 * np.pi * self.axial_hz[:, self.model.max_order // self.z - 1] * scale) ** 2
+            vals = np.concatenate([vals, np.broadcast_to(np.sqrt(top)[:, None, None], (n_v, 1, vals.shape[2]))],
+                                  axis=1)
+            rows = np.concatenate([rows, np.full((n_v, 1), -1)], axis=1)
+        plain = _norm(vec, vals, rows, kappa)  # (V, A)
+        guarded = _norm(vec, vals * (1.0 + self.guard), rows, kappa)
+        v, a = np.unravel_index(int(np.argmax(guarded)), guarded.shape)
         direction = "radial" if radial else "axial"
         contributors = self._contributors(c, v, direction) if own is not None else []
-        return self._entry(plain, guarded, limit, unit, s, contributors)
+        return self._entry(float(plain[v, a]), float(guarded[v, a]), limit, unit, float(self.speeds[v]),
+                           contributors)
+
+    def _own_rows(self, own: dict, radial: bool):
+        """(values (V, M, A) [um], their rule rows (V, M), -1 for a row of its own, frequencies (V, M) [Hz]) of
+        the own lines in one direction: radially the forward and the backward whirl of every line, axially each
+        line's RMS (its amplitude / sqrt(2))."""
+        if radial:
+            fwd = np.moveaxis(own["fwd"], 0, -1)  # (G, V, L, A)
+            bwd = np.moveaxis(own["bwd"], 0, -1)
+            n_g, n_v, n_l, n_a = fwd.shape
+            vals = np.concatenate([np.moveaxis(fwd, 0, 1).reshape(n_v, n_g * n_l, n_a),
+                                   np.moveaxis(bwd, 0, 1).reshape(n_v, n_g * n_l, n_a)], axis=1)
+            rows = np.concatenate([np.moveaxis(self.fwd_row, 0, 1).reshape(n_v, -1),
+                                   np.moveaxis(self.bwd_row, 0, 1).reshape(n_v, -1)], axis=1)
+            f = np.moveaxis(self.radial_hz, 0, 1).reshape(n_v, -1)
+            return vals, rows, np.concatenate([f, f], axis=1)
+        return np.moveaxis(own["ax"], 0, -1) / math.sqrt(2.0), self.ax_row, self.axial_hz
 
     def _coupling_entries(self, state, own, c) -> list[dict]:
         worst: dict = {}
         bands = self.spec.forbidden_frequencies
+        n_a = 1 if own is None else own["ax"].shape[0]
         for cp in self.couplings:
             v, d = cp["v"], cp["direction"]
             vec, squared, kappa = (state.coupling(cp["speed"], d, cp["rule_hz"]) if state and cp["rule_hz"]
                                    is not None else (np.zeros(0), False, 1.0))
-            mine = np.zeros(1)
+            mine = np.zeros(n_a)
             if own is not None and cp["own"] is not None and v is not None:
                 g, l = cp["own"]
                 mine = own["fwd"][:, g, v, l - 1] + own["bwd"][:, g, v, l - 1] if d == "radial" else \
                     own["ax"][:, v, l - 1]
-            values = []
-            for factor in (1.0, 1.0 + self.guard):
-                if squared:
-                    values.append(np.sqrt(kappa * (float(vec @ vec) + (mine * factor) ** 2)))
-                else:
-                    values.append(float(vec.sum()) + mine * factor)
-            a = int(np.argmax(values[1]))
+            if squared:
+                base = float(vec @ vec)
+                plain, guarded = (np.sqrt(kappa * (base + (mine * f) ** 2)) for f in (1.0, 1.0 + self.guard))
+            else:
+                base = float(vec.sum())
+                plain, guarded = base + mine, base + mine * (1.0 + self.guard)
+            a = int(np.argmax(guarded))
             band = bands[cp["band"]]
+            key = (band.source, cp["label"], d)
+            ratio = float(guarded[a]) / band.line_limit_um
+            if key in worst and ratio <= worst[key][0]:
+                continue  # (the entry is built for the worst speed only)
+            worst[key] = (ratio, cp, float(plain[a]), float(guarded[a]))
+        out = []
+        for _, cp, plain, guarded in worst.values():
+            v, d, band = cp["v"], cp["direction"], bands[cp["band"]]
             contributors = (self._contributors(c, v, d, cp["own"][1]) if own is not None and cp["own"] is not None
                             and v is not None else [])
-            entry = self._entry(float(values[0][a]), float(values[1][a]), band.line_limit_um, "um", cp["speed"],
-                                contributors)
+            entry = self._entry(plain, guarded, band.line_limit_um, "um", cp["speed"], contributors)
             entry.update(band=band.source, line=int(cp["line"]), label=cp["label"], direction=d)
-            key = (band.source, cp["label"], d)
-            if key not in worst or entry["ratio"] > worst[key]["ratio"]:
-                worst[key] = entry
-        return sorted(worst.values(), key=lambda x: -x["ratio"])
+            out.append(entry)
+        return sorted(out, key=lambda x: -x["ratio"])
 
     def _high_orders(self, amps: np.ndarray):
         """Squared radial and axial RMS bounds per speed of the orders above the phasors' range, and the orders
@@ -419,14 +436,18 @@ TOLERANCE = 1e-9
 """Relative round-off allowed on a requirement (a spec's own optimum sits on its active limits)."""
 
 
-def _norm(vec: np.ndarray, vals: np.ndarray, rows: np.ndarray, kappa: float) -> np.ndarray:
-    """Per orientation (rows of ``vals``) the 2-norm of the rule's vector with the own lines added: on the row
-    they share (coherently), or as rows of their own (``rows`` -1)."""
-    total = np.broadcast_to(vec, (vals.shape[0], len(vec))).copy()
+def _norm(vec: np.ndarray, vals: np.ndarray, rows: np.ndarray, kappa: np.ndarray) -> np.ndarray:
+    """(V, A): per speed and orientation the 2-norm of the rule's vector ``vec`` (V, R) with the own lines
+    ``vals`` (V, M, A) added: on the row they share (coherently; ``rows`` (V, M) their row), or as rows of their
+    own (``rows`` -1); times the quantile factor ``kappa`` (V,)."""
+    n_v, n_m, n_a = vals.shape
+    total = np.repeat(vec[:, :, None], n_a, axis=2)  # (V, R, A)
     shared = rows >= 0
     if shared.any():
-        np.add.at(total, (slice(None), rows[shared]), vals[:, shared])
-    return np.sqrt(kappa * ((total ** 2).sum(axis=1) + (vals[:, ~shared] ** 2).sum(axis=1)))
+        vi, mi = np.nonzero(shared)
+        np.add.at(total, (vi, rows[vi, mi]), vals[vi, mi])
+    own = np.where(shared[:, :, None], 0.0, vals)
+    return np.sqrt(kappa[:, None] * ((total ** 2).sum(axis=1) + (own ** 2).sum(axis=1)))
 
 
 def profile_heights(c: np.ndarray) -> np.ndarray:

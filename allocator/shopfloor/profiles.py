@@ -10,6 +10,7 @@ least-squares fit of the harmonics 1..K. The Gaussian roundness filter of ISO 16
 from __future__ import annotations
 
 import csv
+import functools
 import math
 import re
 from dataclasses import dataclass
@@ -48,12 +49,51 @@ class Profile:
     coverage_deg: float = 360.0
     units: str = "um"
 
+    @functools.cached_property
+    def grid_offset_deg(self) -> float | None:
+        """theta_0 [deg] when the angles are N equal steps theta_0 + i 360 / N covering the whole circle (in any
+        order), each within the rounding of the decimals it was written with (:func:`even_grid_offset`); None
+        for any other sampling."""
+        return even_grid_offset(self.angle_deg)
+
     @property
     def uniform(self) -> bool:
-        """True when the angles are N equal steps covering the whole circle (in any order)."""
-        a = np.sort(self.angle_deg)
-        step = 360.0 / len(a)
-        return bool(len(a) > 1 and np.max(np.abs(np.diff(a) - step)) < 1e-6 * step)
+        """True when the angles are N equal steps covering the whole circle (see :attr:`grid_offset_deg`)."""
+        return self.grid_offset_deg is not None
+
+
+MAX_DECIMALS = 12
+
+
+def written_rounding_deg(angles_deg: np.ndarray) -> float:
+    """Half a unit of the last decimal the angles were written with [deg] (0.00005 for 0.3516): the fewest
+    decimals d (at most ``MAX_DECIMALS``) at which every angle is a whole number of 10^-d."""
+    a = np.abs(np.asarray(angles_deg, dtype=float))
+    for d in range(MAX_DECIMALS + 1):
+        scaled = a * 10.0 ** d
+        if np.all(np.abs(scaled - np.rint(scaled)) <= 1e-9 * np.maximum(scaled, 1.0)):
+            return 0.5 * 10.0 ** -d
+    return 0.0
+
+
+def even_grid_offset(angles_deg: np.ndarray) -> float | None:
+    """theta_0 [deg] of the even grid theta_0 + i 360 / N the angles sample, or None: every angle within
+    1e-6 of a step of it, or within the rounding of the decimals it was written with (an instrument samples evenly
+    and exports 360/1024 as 0.3516), that rounding below a quarter step. A sampling uneven beyond its rounding
+    is fitted by least squares."""
+    a = np.sort(np.asarray(angles_deg, dtype=float))
+    n = len(a)
+    if n < 2:
+        return None
+    step = 360.0 / n
+    grid = np.arange(n) * step
+    residual = a - grid
+    offset = 0.5 * float(residual.max() + residual.min())  # (the midrange: rounding spreads at most +/- r around it)
+    off = 0.5 * float(residual.max() - residual.min())
+    if off <= 1e-6 * step:
+        return offset
+    rounding = written_rounding_deg(a)
+    return offset if rounding < 0.25 * step and off <= rounding * (1.0 + 1e-6) else None
 
 
 def coverage_deg(angles_deg: np.ndarray) -> float:
@@ -286,9 +326,9 @@ def harmonic_coefficients(profile: Profile, max_order: int, cutoff_upr: float | 
     if n < need:
         raise FileInputError(profile.name, f"holds {n} points; at least {need} resolve orders up to {max_order}")
     k = np.arange(1, max_order + 1)
-    if profile.uniform:
+    if profile.uniform:  # on its even grid (theta_0 fitted: the angles may be written rounded)
         order = np.argsort(profile.angle_deg)
-        theta0 = math.radians(float(profile.angle_deg[order[0]]))
+        theta0 = math.radians(profile.grid_offset_deg)
         spec = np.fft.rfft(profile.deviation_um[order])[1:max_order + 1] / n  # k < n / 2: never the Nyquist bin
         coef = 2j * spec * np.exp(-1j * k * theta0)
     else:

@@ -71,6 +71,8 @@ class RuleLines:
         self.mates_contact_um = float(weights[others] @ self.base[others])
         self.contact_limit_um = problem.contact_limit_um(spec.limits)
         self.couplings = self._couplings()
+        self._maps: dict = {}
+        self._fixed = None
         self._rows = self._response_rows()
         self._y = self._response_function()
         self.kappa2 = self._factors(calibrate(problem, self.base)) if self.statistical else {}
@@ -122,6 +124,27 @@ class RuleLines:
                 out[(float(c.speed_rpm), d["direction"], self.rule.line_group(d["hz_per_rpm"]))] = float(k)
         return out
 
+    # ------------------------------------------------------------------------------------------- the rule's maps
+    # (each computed once: a checker judges many parts against the same maps)
+    def equivalent_gains(self, speed: float, output: str) -> np.ndarray:
+        key = ("eq", speed, output)
+        if key not in self._maps:
+            self._maps[key] = self.problem.equivalent_gains(speed, output) * self.kept_equivalent
+        return self._maps[key]
+
+    def rms_map(self, kind: Kind, speed: float):
+        key = ("rms", kind, speed)
+        if key not in self._maps:
+            m_o, m_e, _ = self.rule.linear_map(kind, speed, self.statistical)
+            self._maps[key] = (m_o, m_e, None if self.statistical else self.rule.rows(kind))
+        return self._maps[key]
+
+    def coupling_blocks(self, speed: float, direction: str, hz_per_rpm: float):
+        key = ("coupling", speed, direction, hz_per_rpm)
+        if key not in self._maps:
+            self._maps[key] = self.rule.blocks(Kind.COUPLING, speed, self.statistical, direction, hz_per_rpm)
+        return self._maps[key]
+
     # ------------------------------------------------------------------------------------------- values
     def amplitudes(self, measured_um: np.ndarray) -> np.ndarray:
         """Every column's amplitude [um]: the mates' allowed, the measured part's measured (+ U)."""
@@ -130,15 +153,29 @@ class RuleLines:
         return np.maximum(a, LOWEST_UM)
 
     def state(self, measured_um: np.ndarray) -> "RuleState":
+        """The rule's responses with the measured part's amplitudes ``measured_um`` (+ U) [um], one per column of
+        the part. When the part is judged by its phasors its own responses are not the rule's, so the others'
+        are the same for every part measured: computed once (only the races' products change)."""
         a = self.amplitudes(measured_um)
-        return RuleState(self, self._y(a), np.array(list(self.problem.equivalent_amplitudes(a).values())))
+        equivalent = np.array(list(self.problem.equivalent_amplitudes(a).values()))
+        if not self.kept.all():  # the part's own responses are left out: the rest does not depend on it
+            if self._fixed is None:
+                self._fixed = RuleState(self, self._y(a), equivalent)
+            return RuleState(self, self._fixed.y, equivalent, self._fixed)
+        return RuleState(self, self._y(a), equivalent)
 
 
 class RuleState:
     """The rule's responses at one set of amplitudes: its vectors per requirement."""
 
-    def __init__(self, lines: RuleLines, y: np.ndarray, equivalent: np.ndarray):
+    def __init__(self, lines: RuleLines, y: np.ndarray, equivalent: np.ndarray, fixed: "RuleState | None" = None):
         self.lines, self.y, self.equivalent = lines, y, equivalent
+        self._products = {} if fixed is None else fixed._products  # (m @ y per map: shared when y is)
+
+    def _times_responses(self, key, m: np.ndarray, speed: float, output: str) -> np.ndarray:
+        if key not in self._products:
+            self._products[key] = m @ self._responses(speed, output)
+        return self._products[key]
 
     def _responses(self, speed: float, output: str) -> np.ndarray:
         rl = self.lines
@@ -152,30 +189,29 @@ class RuleState:
         rl = self.lines
         if not len(rl.kept_equivalent):
             return None
-        return rl.problem.equivalent_gains(speed, output) * self.equivalent * rl.kept_equivalent
+        return rl.equivalent_gains(speed, output) * self.equivalent
 
     def rms(self, kind: Kind, speed: float) -> tuple[np.ndarray, list | None, float]:
         """(vector, its rows' (line frequency per rpm, whirl) or None in the statistical mode, quantile factor):
         the requirement's value is the 2-norm of the vector (with the measured part's lines added)."""
         rl = self.lines
-        m_o, m_e, _ = rl.rule.linear_map(kind, speed, rl.statistical)
+        m_o, m_e, keys = rl.rms_map(kind, speed)
         output = RMS_OUTPUTS[kind.direction]
-        v = m_o @ self._responses(speed, output)
+        v = self._times_responses(("rms", kind, speed), m_o, speed, output)
         eq = self._equivalent(speed, output)
         if eq is not None and m_e.size:
             v = v + m_e @ eq
-        keys = None if rl.statistical else rl.rule.rows(kind)
         return v, keys, rl.kappa2.get((kind, float(speed)), 1.0)
 
     def coupling(self, speed: float, direction: str, hz_per_rpm: float) -> tuple[np.ndarray, bool, float]:
         """(vector, squared, quantile factor) of one coupled line: its value is the vector's sum (worst case) or
         its 2-norm (``squared``, the statistical mode), with the measured part's line added."""
         rl = self.lines
-        blocks, squared = rl.rule.blocks(Kind.COUPLING, speed, rl.statistical, direction, hz_per_rpm)
+        blocks, squared = rl.coupling_blocks(speed, direction, hz_per_rpm)
         v = np.zeros(1)
         parts = []
         for output, m_o, m_e in blocks:
-            w = m_o @ self._responses(speed, output)
+            w = self._times_responses(("coupling", speed, direction, hz_per_rpm, output), m_o, speed, output)
             eq = self._equivalent(speed, output)
             if eq is not None and m_e.size:
                 w = w + m_e @ eq

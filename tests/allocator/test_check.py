@@ -406,3 +406,35 @@ def test_checking_parts_never_builds_a_surrogate(default_allocation, tmp_path, m
     with pytest.raises(InvalidInputError, match="never builds one") as exc:
         SpecChecker(foreign, predict=True)
     assert "\n" not in str(exc.value)
+
+
+def test_an_even_grid_written_with_rounded_angles_is_read_as_the_even_grid(tmp_path, default_allocation):
+    """360/1024 exported as 0.3516 made every profile an uneven grid: least squares over ~300 columns, 106 s for
+    1,000 profiles in function mode against 1.9 s for 100 with exact angles. Angles within the rounding of the
+    decimals they were written with are the even grid they are (the FFT); the verdicts are the same; a sampling
+    uneven beyond its rounding stays least squares."""
+    from allocator.shopfloor.check import FunctionModeChecker
+    from allocator.shopfloor.profiles import even_grid_offset, harmonic_coefficients, read_profile, \
+        written_rounding_deg
+    from surrogate.physics.waviness import Waviness
+
+    spec = default_allocation[0]
+    n = 1024
+    exact = np.arange(n) * 360.0 / n + 0.2
+    w = Waviness(tuple(range(2, 40)), tuple(np.linspace(0.004, 0.001, 38) * 1e-6), tuple(np.arange(38) * 0.7))
+    r = w.height(np.radians(exact)) * 1e6
+    for decimals in (4, 3, 2):
+        f = tmp_path / f"d{decimals}.csv"
+        f.write_text("angle_deg,deviation_um\n" + "".join(f"{a:.{decimals}f},{v:.8f}\n" for a, v in zip(exact, r)))
+        p = read_profile(f)
+        assert written_rounding_deg(p.angle_deg) == pytest.approx(0.5 * 10.0 ** -decimals)
+        assert p.uniform and p.grid_offset_deg == pytest.approx(0.2, abs=0.5 * 10.0 ** -decimals)
+        c = harmonic_coefficients(p, 60)
+        ref = harmonic_coefficients(Profile("exact", exact, r), 60)
+        assert np.max(np.abs(c - ref)) < 1e-3 * np.max(np.abs(ref))
+    rounded = read_profile(tmp_path / "d4.csv")
+    exact_p = Profile("exact", exact, r)
+    for chk in (SpecChecker(spec, predict=False), FunctionModeChecker(spec)):
+        assert chk.check(rounded).accepted == chk.check(exact_p).accepted
+    jitter = exact + np.random.default_rng(0).uniform(-0.1, 0.1, n) * 360.0 / n  # uneven beyond any rounding
+    assert even_grid_offset(jitter) is None and not Profile("j", jitter, r).uniform
