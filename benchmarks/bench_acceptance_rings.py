@@ -10,7 +10,9 @@ spec (outer race, inner race, balls; Table 1) in three ways:
   were judged before);
 and the truth for each ring is its whole profile simulated by the full model at every speed of the verification
 grid, superposed with the mates at their allowed amplitudes, worst over two random phase sets of the outer race
-and the balls' three bounding patterns (``allocator.verification.superposition.simulated_part_function``). The contact
+and the outer race's worst-case phases for the radial and the axial RMS at the speeds where the spec's are
+highest (its linear model's optimum), each with the balls' three bounding patterns
+(``allocator.verification.superposition.simulated_part_function``). The contact
 requirement is geometric and the same in checker and truth: it is not part of the comparison.
 
 Printed: accepted, false accepts and false rejects; the prediction's error against the truth for the rings near
@@ -37,6 +39,7 @@ from allocator.shopfloor.function import FUNCTION_GUARD, FunctionChecker
 from allocator.shopfloor.phasors import FunctionModel
 from allocator.shopfloor.population import synthetic_parts
 from allocator.shopfloor.spec_mode import SpecChecker
+from allocator.verification.phases import mate_adversarial_phases
 from allocator.verification.superposition import simulated_part_function
 from surrogate.physics.waviness import Waviness
 
@@ -104,7 +107,11 @@ def main(n_rings=200, seed=0, scale=1.0, part="inner", truth_file=None):
         truth = json.load(open(truth_file))
         assert len(truth) == n_rings, "the truth file is of another population"
     else:
-        truth = simulated_part_function(spec, part, population, seed=seed, progress=progress)
+        worst_speeds = sorted({max(spec.predicted, key=lambda q: q.radial_rms_um).speed_rpm,
+                               max(spec.predicted, key=lambda q: q.axial_rms_um).speed_rpm})
+        adversarial = mate_adversarial_phases(spec, part, worst_speeds, seed=seed)
+        truth = simulated_part_function(spec, part, population, seed=seed, progress=progress,
+                                        race_phases=adversarial)
         if truth_file:
             with open(truth_file, "w") as fh:
                 json.dump(truth, fh)

@@ -173,5 +173,21 @@ def ascend(spec: Spec, memo: RunMemo, rpm: float, what: tuple, phases: dict, res
     return phi, pattern, value
 
 
-__all__ = ["RunMemo", "ascend", "maximise", "outer_phasors", "linear_target", "ADVERSARIAL_STARTS",
+def mate_adversarial_phases(spec: Spec, part: str, speeds_rpm, starts: int = 24, seed: int = 0) -> list[dict]:
+    """Worst-case candidates of the outer race's phases as a mate of ``part``: at each of ``speeds_rpm``, the
+    phases that maximise its radial and its axial RMS by the linear model of its lines
+    (:func:`allocator.verification.phases.maximise`). None when the outer race is the part measured."""
+    if part == "outer" or "outer" not in spec.parts:
+        return []
+    memo = RunMemo(spec.system)
+    rng = np.random.default_rng(seed)
+    out = []
+    for rpm in speeds_rpm:
+        p = outer_phasors(spec, float(rpm), memo)
+        for what in (("radial",), ("axial",)):
+            out.append({"outer": maximise(p, what, rng, starts)[0]})
+    return out
+
+
+__all__ = ["RunMemo", "ascend", "mate_adversarial_phases", "maximise", "outer_phasors", "linear_target", "ADVERSARIAL_STARTS",
            "ADVERSARIAL_SPEEDS"]

@@ -141,11 +141,12 @@ def requirements(spec: Spec) -> list[tuple]:
 
 
 def simulated_part_function(spec: Spec, part: str, wavinesses, phase_sets: int = 2, seed: int = 0,
-                            progress=None, options: Options | None = None) -> list[dict]:
+                            progress=None, options: Options | None = None, race_phases=()) -> list[dict]:
     """The truth acceptance by function approximates, for measured parts of one part of a spec: each part's
     whole profile simulated by the full model at every speed of the verification grid, superposed (step 1 of
-    the module docstring) with its mates at their allowed amplitudes, at the worst over ``phase_sets`` random
-    phase sets of the races and the balls' three bounding phase patterns.
+    the module docstring) with its mates at their allowed amplitudes, at the worst over the mates' phases tried:
+    ``phase_sets`` random phase sets of the mate races and the given ``race_phases`` (worst-case candidates, such
+    as :func:`allocator.verification.phases.mate_adversarial_phases`), each with the balls' three bounding phase patterns.
 
     Parameters
     ----------
@@ -154,6 +155,8 @@ def simulated_part_function(spec: Spec, part: str, wavinesses, phase_sets: int =
         The part the wavinesses are of.
     wavinesses : sequence of surrogate.Waviness
         Spectra of that part (race ``part``; orders >= 2, amplitudes [m], phases [rad]).
+    race_phases : sequence of dict
+        Further phase sets of the mate races, part -> phases [rad] (a race not named takes the first random set).
 
     Returns
     -------
@@ -165,15 +168,19 @@ def simulated_part_function(spec: Spec, part: str, wavinesses, phase_sets: int =
     """
     speeds = verification_speeds(spec)
     mates = [p for p in spec.parts if p != part]
+    races = [p for p in mates if p in RACE_PARTS]
     rng = np.random.default_rng(seed)
     wavinesses = list(wavinesses)
+    sets = [{p: rng.uniform(0.0, 2.0 * np.pi, len(spec.part(p).orders)) for p in mates} for _ in range(phase_sets)]
+    sets += [{**sets[0], **{p: np.asarray(v, dtype=float) for p, v in extra.items() if p in races}}
+             for extra in race_phases]
     distinct, configs = {}, []  # each mate's wavinesses once; a configuration names one of each
-    for n in range(phase_sets):
-        phases = {p: rng.uniform(0.0, 2.0 * np.pi, len(spec.part(p).orders)) for p in mates}
+    for n, phases in enumerate(sets):
         for pattern in (BALL_PATTERNS if "ball" in mates else (None,)):
-            keys = [(p, n, pattern if p == "ball" else None) for p in mates]
-            for key in keys:
-                distinct.setdefault(key, part_waviness(spec, key[0], phases[key[0]], 0, key[2]))
+            keys = [(p, n, None) if p in races else (p, 0, pattern) for p in mates]  # (the balls: set 0's phases)
+            for key, p in zip(keys, mates):
+                distinct.setdefault(key, part_waviness(spec, p, (sets[0] if p not in races else phases)[p], 0,
+                                                       key[2]))
             configs.append(keys)
     names = list(distinct)
     mate_runs = [Run(distinct[k], float(s) * RPM) for k in names for s in speeds]
