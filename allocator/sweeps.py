@@ -139,12 +139,11 @@ def sweep(param: str, values, system: System | None = None, settings: Settings |
         For limit, speed and frequency sweeps (see :func:`allocator.allocation.surrogates.resolve_surrogate`).
     progress : callable(n), optional
         Called with 1 after each value.
-    build_progress, report : optional
-        Progress and news of the surrogate builds that preload and ball-count sweeps need.
+    build_progress, report, max_build_runs : optional
+        Progress and news of the surrogate builds that preload and ball-count sweeps need, and the most runs one
+        may take (a larger build is refused before it starts, its point records why; default: no limit).
     process, catalog, capability_factor : optional
         Process-aware points (see the module docstring and :func:`allocator.allocate`).
-    max_build_runs : int, optional
-        A surrogate build of more runs is refused before it starts (its point records why); default: no limit.
 
     Returns
     -------
