@@ -56,13 +56,13 @@ class JobOutput:
         Created if missing.
     command : str
         ``allocate`` or ``sweep`` (its files: :data:`DIRECTORY_OUTPUTS`).
-    flag : str
-        What the user named the directory by, for messages.
+    field : str
+        What errors name the directory by (the command line's flag, through its renaming).
     """
 
-    def __init__(self, directory, command: str, flag: str = "--out"):
+    def __init__(self, directory, command: str, field: str = "directory"):
         self.directory = Path(directory)
-        self.command, self.flag = command, flag
+        self.command, self.flag = command, field
         self.names = DIRECTORY_OUTPUTS[command]
         self.staging: Path | None = None
         self._lock = None

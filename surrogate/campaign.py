@@ -370,7 +370,7 @@ def _write_atomically(path: Path, text: str) -> None:
 
 def _acquire_lock(directory: Path):
     """The campaign's lock on ``directory`` (:func:`surrogate.locking.hold_directory`)."""
-    return hold_directory(directory, "campaign", "--out")
+    return hold_directory(directory, "campaign")
 
 
 def _data_rows(path: Path) -> int:

@@ -14,9 +14,9 @@ from .errors import InvalidInputError
 LOCK = ".lock"
 
 
-def hold_directory(directory: str | Path, job: str, flag: str = "--out"):
+def hold_directory(directory: str | Path, job: str, field: str = "directory"):
     """The lock on ``directory`` for ``job`` (an open file: closing it releases), or an input error naming
-    ``flag``, the directory and the pid of the process that holds it. None where the platform has no flock."""
+    ``field``, the directory and the pid of the process that holds it. None where the platform has no flock."""
     try:
         import fcntl
     except ImportError:  # no flock on this platform: run unlocked
@@ -29,8 +29,8 @@ def hold_directory(directory: str | Path, job: str, flag: str = "--out"):
         fh.seek(0)
         holder = fh.read().strip() or "unknown"
         fh.close()
-        raise InvalidInputError(flag, str(directory), f"is in use by another {job} (pid {holder}); wait for it to "
-                                f"finish, or choose another {flag}") from None
+        raise InvalidInputError(field, str(directory), f"is in use by another {job} (pid {holder}); wait for it to "
+                                "finish, or write elsewhere") from None
     fh.truncate(0)
     fh.write(f"{os.getpid()}\n")
     fh.flush()

@@ -177,10 +177,10 @@ def _build_one(system: System, grid: Grid, workers, progress, say,
             out.unlink(missing_ok=True)
             _seal_of(out).unlink(missing_ok=True)
     if max_runs is not None and _grid_runs(grid) > max_runs:
-        raise InvalidInputError("--yes", InvalidInputError.NO_VALUE, f"is needed to start this build: the {grid.race} "
-                                f"surrogate of this configuration takes {_grid_runs(grid)} simulation runs (more "
-                                f"than {max_runs}, minutes to hours); give --yes to start it (it resumes if "
-                                "interrupted), or use a configuration the cache or the built-in surrogates cover")
+        raise InvalidInputError("build", f"{grid.race} surrogate, {_grid_runs(grid)} simulation runs",
+                                f"a build of more than {max_runs} runs (minutes to hours) starts only when asked "
+                                "for: give --yes (it resumes if interrupted), or use a configuration the cache or "
+                                "the built-in surrogates cover")
     try:  # the cache must take the build before any run is spent on it
         d.mkdir(parents=True, exist_ok=True)
         tempfile.TemporaryFile(dir=d).close()

@@ -192,8 +192,8 @@ def test_a_build_past_the_budget_asks_for_yes_before_any_run(tmp_path, monkeypat
     monkeypatch.setenv("WAVETOL_CACHE", str(tmp_path))
     monkeypatch.setattr(autobuild, "run_campaign", lambda *a, **k: pytest.fail("a run was spent"))
     grid = build_grids(34, (4000.0, 6000.0))[-1]  # the finest level: 34 x 9 x 17 runs
-    with pytest.raises(InvalidInputError, match=r"^--yes is not allowed: is needed to start this build: the outer "
-                                                r"surrogate of this configuration takes 5402 simulation runs"):
+    with pytest.raises(InvalidInputError, match=r"^build = 'outer surrogate, 5402 simulation runs' is not allowed: "
+                                                r"a build of more than 5000 runs .* give --yes"):
         autobuild._build_one(System(), grid, None, None, lambda m: None, max_runs=autobuild.BUILD_CONFIRM_RUNS)
     for command in ("allocate", "sweep"):
         with pytest.raises(SystemExit):

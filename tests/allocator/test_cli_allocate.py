@@ -106,8 +106,8 @@ def test_a_job_that_fails_after_its_figures_were_sent_leaves_no_figure_standing(
     assert main(["allocate", "--out", str(out), "--drawing", "--resolution-um", "0.05"]) == 2
     assert "--resolution-um" in capsys.readouterr().err
     assert not list(out.glob("*.png")) and not (out / "spec.json").exists()
-    assert sorted(p.name for p in out.glob("*.png.stale")) == ["amplitudes.png.stale", "budget.png.stale",
-                                                                "campbell.png.stale"]
+    assert not list(out.glob("*.png.stale"))  # drawn into the job's staging folder, which went with the job
+    assert not list(out.glob(".wavetol-staging-*"))
 
 
 def test_debug_shows_the_traceback_of_an_internal_error_only(monkeypatch, capsys):
