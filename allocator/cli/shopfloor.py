@@ -17,16 +17,19 @@ def add_parsers(sub):
     add_spec_argument(p)
     p.add_argument("--accept", choices=("spec", "function"), default="spec",
                    help="spec: every order within its allowed amplitude (a sufficient condition; default); "
-                        "function: the part's own vibration, with its measured phases, within every requirement "
-                        "over the operating range (accepts every part that works; the first check of a spec "
-                        "simulates its phasors once, cached; a part of a whole-bearing spec: its amplitudes at "
-                        "their worst phases, with the other parts at their allowed amplitudes)")
+                        "function: the bearing the part makes with mates at their allowed amplitudes, within every "
+                        "requirement over the operating range: a ring with its measured phases (its phasors "
+                        "simulated once per spec, cached), a ball and the mates at their worst phases")
     p.add_argument("--cutoff-upr", type=parsing.strict_float, metavar="UPR",
                    help="ISO 16610-21 Gaussian filter cut-off [UPR], e.g. 50 (default: no filter)")
     p.add_argument("--uncertainty-um", type=parsing.strict_float, default=0.0, metavar="U",
                    help="measurement uncertainty [um] (ISO 14253-1): accept only within limit - U (default 0)")
     p.add_argument("--units", choices=("um", "nm", "mm"), default="um",
                    help="unit of the deviation column of instrument exports (default um)")
+    p.add_argument("--amplitude-convention", choices=("half", "full"), default=None,
+                   help="harmonic tables (upr,amplitude_um[,phase_deg]): each amplitude is half the harmonic's "
+                        "peak-to-valley, the sine's amplitude (half, the default), or its whole peak-to-valley "
+                        "(full); refused for other profiles")
     p.add_argument("--partial", action="store_true",
                    help="accept profiles that do not go all the way round: harmonics fitted by least squares "
                         "over the arc measured (orders longer than the arc are not resolved)")
@@ -59,7 +62,8 @@ def cmd_check(args) -> int:
     from ..spec import Spec
 
     spec = Spec.load(args.spec, trust_edited=args.trust_edited)
-    profiles = [read_profile(f, units=args.units, partial=args.partial) for f in collect(args.profiles)]
+    profiles = [read_profile(f, units=args.units, partial=args.partial, amplitude_convention=args.amplitude_convention)
+                for f in collect(args.profiles)]
     close = None
     progress = None
     if args.accept == "function":

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from surrogate.errors import InvalidInputError
+from surrogate.errors import FileInputError, InvalidInputError
 
 from ..settings import part_possessive
 from ..spec import Spec, as_spec
@@ -44,6 +44,10 @@ class FunctionModeChecker(SpecChecker):
     mode = "function"
 
     def check(self, profile: Profile) -> PartResult:
+        if not profile.phases_known and self.function.model is not None:
+            raise FileInputError(profile.name, "is a harmonic table without phases, and acceptance by function "
+                                 "predicts a ring with its phases: add the phase_deg column, or check it by spec "
+                                 "(--accept spec)")
         top, unchecked = self.screen(profile)
         if unchecked is not None:
             return unchecked

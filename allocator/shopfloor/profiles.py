@@ -48,6 +48,7 @@ class Profile:
     deviation_um: np.ndarray
     coverage_deg: float = 360.0
     units: str = "um"
+    phases_known: bool = True  # False: a harmonic table without phases (its profile drawn at phase 0)
 
     @functools.cached_property
     def grid_offset_deg(self) -> float | None:
@@ -108,7 +109,13 @@ def coverage_deg(angles_deg: np.ndarray) -> float:
     return 360.0 if widest <= max(COVERAGE_GAP_STEPS * step, COVERAGE_GAP_DEG) else 360.0 - widest + step
 
 
-def read_profile(path: str | Path, units: str = "um", partial: bool = False) -> Profile:
+AMPLITUDE_CONVENTIONS = {"half": 1.0, "full": 0.5}
+"""What a harmonic table's amplitude of order k is, as a share of wavetol's C_k (the sine's amplitude): ``half``
+(the default) C_k itself, half the harmonic's peak-to-valley; ``full`` its whole peak-to-valley, 2 C_k."""
+
+
+def read_profile(path: str | Path, units: str = "um", partial: bool = False,
+                 amplitude_convention: str | None = None) -> Profile:
     """Read a profile file, whatever its name ends with: the format is read from the content.
 
     - Blank lines and lines starting with ``#`` or ``;`` (an instrument's comments) are passed over anywhere.
@@ -119,6 +126,14 @@ def read_profile(path: str | Path, units: str = "um", partial: bool = False) -> 
     - Otherwise plain two columns (an instrument export): leading lines that hold no pair of numbers are passed
       over as the instrument's header; after that every line must be two numbers, angle [deg] and deviation
       (whitespace, tab, comma or semicolon separated).
+
+    Besides angle and deviation, by content: a header ``index,angle_deg,deviation_um`` or three plain columns
+    whose first counts 0, 1, 2, ... or 1, 2, 3, ... (the index is checked, then dropped); a header
+    ``deviation_um`` or one plain column (equally spaced deviations, the first at 0 deg); and a harmonic table,
+    header ``upr,amplitude_um`` with an optional ``phase_deg`` (the profile r = sum_k C_k sin(k theta + phi_k) it
+    describes, drawn on an even grid; ``amplitude_convention``: ``half`` (C_k, the default) or ``full`` (2 C_k, the
+    harmonic's peak-to-valley); without phases the profile's ``phases_known`` is False, which acceptance by function
+    refuses).
 
     ``units``: the unit of the deviations (``um``, ``nm`` or ``mm``), converted to micrometres. A profile that does
     not go all the way round is refused unless ``partial`` (its harmonics are then fitted by least squares over
@@ -132,15 +147,22 @@ def read_profile(path: str | Path, units: str = "um", partial: bool = False) -> 
         decimal commas, no points.
     """
     p = Path(path)
+    if amplitude_convention is not None and amplitude_convention not in AMPLITUDE_CONVENTIONS:
+        raise InvalidInputError("amplitude_convention", amplitude_convention,
+                                f"must be one of {', '.join(AMPLITUDE_CONVENTIONS)}")
     text = _read_text(p)
     fast = _fast_csv(text)
     if fast is not None:
+        _no_convention(p, amplitude_convention)
         return _checked_profile(p, fast[0], fast[1], lambda i: i + 2, units, partial)
     lines = text.splitlines()
     first = next((i for i, line in enumerate(lines) if line.strip() and not _comment(line)), None)
     if first is None:
         raise FileInputError(p, "the file is empty" if not text.strip() else "the profile holds no points")
     head = lines[first].lower()
+    if "upr" in head or "amplitude" in head:
+        return _harmonic_table(p, lines, first, units, amplitude_convention or "half")
+    _no_convention(p, amplitude_convention)
     rows = _read_csv(p, lines, first) if ("angle" in head or "deviation" in head) else _read_plain(p, lines)
     if not rows:
         raise FileInputError(p, "the profile holds no points")
@@ -228,7 +250,8 @@ def _decimal_comma(p: Path, line: int, text: str) -> None:
 def _read_csv(p: Path, lines: list[str], first: int) -> list[tuple[int, float, float]]:
     """The rows of a file whose line ``first`` (0-based) is its column header."""
     header = None
-    rows = []
+    ia = ii = None
+    rows, indices = [], []
     lineno = first
     try:
         for lineno, fields in enumerate(csv.reader(lines[first:]), start=first + 1):
@@ -240,48 +263,139 @@ def _read_csv(p: Path, lines: list[str], first: int) -> list[tuple[int, float, f
                 if ";" in ",".join(cells):
                     raise FileInputError(p, "the header is separated by semicolons; a profile CSV is "
                                             "angle_deg,deviation_um with decimal points", lineno)
+                if header == ["deviation_um"]:  # one equally spaced column
+                    ia, idv = None, 0
+                    continue
                 if "angle_deg" not in header or "deviation_um" not in header:
                     raise FileInputError(p, f"{','.join(cells)[:60]!r}: a header names the columns "
                                             "angle_deg,deviation_um (write that header, or make this line a "
                                             "# comment and give the deviations' unit, units (--units))", lineno)
-                extra = [c for c in header if c not in ("angle_deg", "deviation_um")]
+                extra = [c for c in header if c not in ("angle_deg", "deviation_um", "index")]
                 if extra:
-                    raise FileInputError(p, f"column {extra[0]!r} is not read; a profile CSV holds exactly the "
-                                            "columns angle_deg,deviation_um", lineno)
+                    raise FileInputError(p, f"column {extra[0]!r} is not read; a profile CSV holds the columns "
+                                            "angle_deg,deviation_um (an index column first may be added)", lineno)
                 ia, idv = header.index("angle_deg"), header.index("deviation_um")
+                ii = header.index("index") if "index" in header else None
                 continue
             if len(cells) != len(header):
                 if len(cells) > len(header) and ";" in ",".join(fields):
                     _decimal_comma(p, lineno, ",".join(fields))
                 raise FileInputError(p, f"holds {len(cells)} fields; each line holds {len(header)} "
                                         "(angle_deg,deviation_um)", lineno)
+            if ia is None:
+                rows.append((lineno, float(len(rows)), _number(p, lineno, "deviation_um", cells[idv])))
+                continue
+            if ii is not None:
+                indices.append((lineno, cells[ii]))
             rows.append((lineno, _number(p, lineno, "angle_deg", cells[ia]),
                          _number(p, lineno, "deviation_um", cells[idv])))
     except csv.Error as exc:
         raise FileInputError(p, f"cannot be read as CSV ({exc})", lineno + 1) from None
+    _check_index(p, indices)
+    if header == ["deviation_um"]:
+        rows = _equally_spaced(rows)
     return rows
 
 
 def _read_plain(p: Path, lines: list[str]) -> list[tuple[int, float, float]]:
-    rows = []
-    started = False
+    rows, indices = [], []
+    started, width, indexed = False, 0, False
     for lineno, line in enumerate(lines, start=1):
         s = line.strip()
         if not s or _comment(s):
             continue
         parts = s.replace(",", " ").replace(";", " ").replace("\t", " ").split()
-        numeric = len(parts) >= 2 and all(_is_number(x) for x in parts[:2])
+        numeric = len(parts) >= 1 and all(_is_number(x) for x in parts[:2])
         if not started:
             if not numeric and not (";" in s and "," in s):
                 continue
             started = True
+            width = len(parts)
+            indexed = width == 3 and _is_index(parts[0], 0)
         if ";" in s and "," in s or (len(parts) == 4 and s.count(",") == 2):
             _decimal_comma(p, lineno, s)
-        if len(parts) != 2:
-            raise FileInputError(p, f"{s[:40]!r} holds {len(parts)} fields; each line holds two numbers: angle "
-                                    "[deg] and deviation", lineno)
+        if len(parts) != width or width not in (1, 2) and not indexed:
+            raise FileInputError(p, f"{s[:40]!r} holds {len(parts)} fields; each line holds two numbers, angle "
+                                    "[deg] and deviation (or index, angle and deviation; or one deviation, "
+                                    "equally spaced)", lineno)
+        if width == 1:
+            rows.append((lineno, float(len(rows)), _number(p, lineno, "deviation", parts[0])))
+            continue
+        if indexed:
+            indices.append((lineno, parts[0]))
+            parts = parts[1:]
         rows.append((lineno, _number(p, lineno, "angle", parts[0]), _number(p, lineno, "deviation", parts[1])))
-    return rows
+    _check_index(p, indices)
+    return _equally_spaced(rows) if started and width == 1 else rows
+
+
+def _is_index(s: str, position: int) -> bool:
+    """True when ``s`` is the integer ``position`` or ``position + 1`` (an index column counted from 0 or 1)."""
+    return s.strip() in (str(position), str(position + 1))
+
+
+def _check_index(p: Path, indices: list[tuple[int, str]]) -> None:
+    """An index column counts 0, 1, 2, ... or 1, 2, 3, ...: anything else is refused naming the line that breaks
+    the count (such a column is not an index)."""
+    if not indices:
+        return
+    base = parse_number(indices[0][1])
+    base = base if base in (0, 1) else 0
+    for i, (line, text) in enumerate(indices):
+        if parse_number(text) != base + i:
+            raise FileInputError(p, f"index {text!r} does not count the points in order (0, 1, 2, ... or 1, 2, "
+                                    "3, ...)", line)
+
+
+def _equally_spaced(rows: list[tuple[int, float, float]]) -> list[tuple[int, float, float]]:
+    """One column of deviations: the i-th of N at i 360 / N deg."""
+    n = len(rows)
+    return [(line, i * 360.0 / n, dev) for i, (line, _, dev) in enumerate(rows)]
+
+
+def _no_convention(p: Path, convention: str | None) -> None:
+    if convention is not None:
+        raise FileInputError(p, f"is a profile, not a harmonic table: the amplitude convention ({convention}) "
+                                "applies to harmonic tables (upr,amplitude_um[,phase_deg]) only")
+
+
+HARMONIC_POINTS = 1024
+"""The even grid a harmonic table's profile is drawn on (at least 4 points per UPR of its top order)."""
+
+
+def _harmonic_table(p: Path, lines: list[str], first: int, units: str, convention: str) -> Profile:
+    """A table of harmonics ``upr,amplitude_um[,phase_deg]`` as the profile it describes (see :func:`read_profile`)."""
+    header = [c.strip().lower() for c in lines[first].split(",")]
+    if header not in (["upr", "amplitude_um"], ["upr", "amplitude_um", "phase_deg"]):
+        raise FileInputError(p, f"{lines[first].strip()[:60]!r}: a harmonic table's header is upr,amplitude_um or "
+                                "upr,amplitude_um,phase_deg", first + 1)
+    if units not in UNITS:
+        raise InvalidInputError("units", units, f"must be one of {', '.join(UNITS)}")
+    harmonics = {}
+    for lineno, line in enumerate(lines[first + 1:], start=first + 2):
+        if not line.strip() or _comment(line):
+            continue
+        cells = [c.strip() for c in line.split(",")]
+        if len(cells) != len(header):
+            raise FileInputError(p, f"holds {len(cells)} fields; each line holds {len(header)} ({','.join(header)})",
+                                 lineno)
+        k = _number(p, lineno, "upr", cells[0])
+        if k != int(k) or not 1 <= k <= 5000:
+            raise FileInputError(p, f"upr {cells[0]!r} is not an order from 1 to 5000", lineno)
+        if int(k) in harmonics:
+            raise FileInputError(p, f"upr {int(k)} is listed twice", lineno)
+        a = _number(p, lineno, "amplitude_um", cells[1])
+        if a < 0:
+            raise FileInputError(p, f"amplitude_um {cells[1]!r} is negative", lineno)
+        phi = math.radians(_number(p, lineno, "phase_deg", cells[2])) if len(cells) == 3 else 0.0
+        harmonics[int(k)] = a * UNITS[units] * AMPLITUDE_CONVENTIONS[convention] * complex(math.cos(phi),
+                                                                                              math.sin(phi))
+    if not harmonics:
+        raise FileInputError(p, "the harmonic table holds no rows")
+    n = max(HARMONIC_POINTS, 4 * max(harmonics))
+    theta = np.arange(n) * 2.0 * math.pi / n
+    r = sum((c * np.exp(1j * k * theta)).imag for k, c in harmonics.items())  # C sin(k theta + phi)
+    return Profile(p.name, np.degrees(theta), np.asarray(r, dtype=float), 360.0, units, len(header) == 3)
 
 
 def _is_number(s: str) -> bool:

@@ -122,7 +122,7 @@ def test_gaussian_filter_follows_iso_16610_21():
     ("12,0;0,0123\n13,0;0,02\n", ".csv", ": line 1: '12,0;0,0123' looks like decimal commas"),
     ("angle_deg;deviation_um\n12,0;0,0123\n", ".csv", ": line 1: the header is separated by semicolons"),
     ("12,5 0,0123\n13,5 0,02\n", ".txt", "looks like decimal commas"),
-    ("0 0.1 7\n1 0.2 7\n", ".txt", ": line 1: '0 0.1 7' holds 3 fields"),
+    ("0.5 0.1 7\n1.5 0.2 7\n", ".txt", ": line 1: '0.5 0.1 7' holds 3 fields"),
     ("angle_deg,deviation_um,note\n0,0.1,a\n", ".csv", ": line 1: column 'note' is not read"),
     ("angle_deg,deviation_um\n0,0.1,5\n", ".csv", ": line 2: holds 3 fields"),
     ("angle_deg,deviation_um\n0,\"" + "9" * 200_000 + "\"\n", ".csv", "cannot be read as CSV (field larger"),
@@ -438,3 +438,59 @@ def test_an_even_grid_written_with_rounded_angles_is_read_as_the_even_grid(tmp_p
         assert chk.check(rounded).accepted == chk.check(exact_p).accepted
     jitter = exact + np.random.default_rng(0).uniform(-0.1, 0.1, n) * 360.0 / n  # uneven beyond any rounding
     assert even_grid_offset(jitter) is None and not Profile("j", jitter, r).uniform
+
+
+def test_every_instrument_format_of_one_part_gives_the_same_verdict(tmp_path, default_allocation):
+    """angle/deviation, index + angle + deviation (header or plain), one equally spaced column (header or plain) and
+    a harmonic table (half or full peak-to-valley, with phases) of the same part: the same harmonics, the same
+    verdict in spec and in function mode; a harmonic table without phases is refused by function, judged by spec."""
+    from allocator.shopfloor.check import FunctionModeChecker
+    from allocator.shopfloor.profiles import harmonic_coefficients, read_profile
+    from surrogate.errors import FileInputError
+    from surrogate.physics.waviness import Waviness
+
+    spec = default_allocation[0]
+    n = 1024
+    th = np.arange(n) * 360.0 / n
+    orders = (2, 3, 7, 9, 15, 17, 20)
+    amps = (0.01, 0.006, 0.0045, 0.0052, 0.003, 0.002, 0.004)  # order 9 just over its limit
+    phases = (0.3, 1.0, 2.0, 0.5, 1.5, 2.5, 3.0)
+    r = Waviness(orders, tuple(a * 1e-6 for a in amps), phases).height(np.radians(th)) * 1e6
+    files = {
+        "angle": "angle_deg,deviation_um\n" + "".join(f"{float(a)!r},{float(v)!r}\n" for a, v in zip(th, r)),
+        "index_header": "index,angle_deg,deviation_um\n" + "".join(f"{i},{float(a)!r},{float(v)!r}\n" for i, (a, v) in
+                                                                   enumerate(zip(th, r))),
+        "index_plain": "# an instrument export\n" + "".join(f"{i + 1}\t{float(a)!r}\t{float(v)!r}\n" for i, (a, v) in
+                                                             enumerate(zip(th, r))),
+        "column_header": "deviation_um\n" + "".join(f"{float(v)!r}\n" for v in r),
+        "column_plain": "".join(f"{float(v)!r}\n" for v in r),
+        "harmonics_half": "upr,amplitude_um,phase_deg\n" + "".join(
+            f"{k},{float(a)!r},{float(np.degrees(ph))!r}\n" for k, a, ph in zip(orders, amps, phases)),
+    }
+    profiles = {}
+    for name, text in files.items():
+        (tmp_path / f"{name}.txt").write_text(text)
+        profiles[name] = read_profile(tmp_path / f"{name}.txt")
+    full = tmp_path / "harmonics_full.csv"
+    full.write_text("upr,amplitude_um,phase_deg\n" + "".join(f"{k},{2 * a!r},{float(np.degrees(ph))!r}\n" for k, a, ph in
+                                                            zip(orders, amps, phases)))
+    profiles["harmonics_full"] = read_profile(full, amplitude_convention="full")
+    ref = harmonic_coefficients(profiles["angle"], 40)
+    for name, p in profiles.items():
+        assert p.uniform, name
+        np.testing.assert_allclose(harmonic_coefficients(p, 40), ref, atol=1e-9, err_msg=name)
+    spec_mode, function_mode = SpecChecker(spec, predict=False), FunctionModeChecker(spec)
+    verdicts = {(spec_mode.check(p).accepted, function_mode.check(p).accepted) for p in profiles.values()}
+    assert len(verdicts) == 1, verdicts
+    no_phase = tmp_path / "amplitudes.csv"
+    no_phase.write_text("upr,amplitude_um\n" + "".join(f"{k},{float(a)!r}\n" for k, a in zip(orders, amps)))
+    p = read_profile(no_phase)
+    assert not p.phases_known and spec_mode.check(p).accepted == verdicts.pop()[0]
+    with pytest.raises(FileInputError, match="without phases"):
+        function_mode.check(p)
+    with pytest.raises(FileInputError, match="not a harmonic table"):
+        read_profile(tmp_path / "angle.txt", amplitude_convention="full")
+    bad = tmp_path / "bad_index.txt"
+    bad.write_text("".join(f"{i if i != 5 else 9}\t{float(a)!r}\t{float(v)!r}\n" for i, (a, v) in enumerate(zip(th, r))))
+    with pytest.raises(FileInputError, match="does not count the points in order"):
+        read_profile(bad)
