@@ -49,7 +49,8 @@ def main(n_parts: int = 1000, decimals: int = 4) -> None:
         verdicts[name] = [checker.check(p).accepted for p in profiles]
         seconds[name] = time.perf_counter() - t0
         print(f"{name:<20} {n_parts} profiles read and judged in {seconds[name]:.2f} s "
-              f"({sum(p.uniform for p in profiles)} read as the even grid); with the phasors {seconds[name] + build:.1f} s")
+              f"({sum(p.uniform for p in profiles)} read as the even grid); with the phasors "
+              f"{seconds[name] + build:.1f} s")
     a, b = seconds.values()
     print(f"ratio rounded / exact: {b / a:.2f}; verdicts agree on {sum(x == y for x, y in zip(*verdicts.values()))} "
           f"of {n_parts}")

@@ -189,5 +189,6 @@ def mate_adversarial_phases(spec: Spec, part: str, speeds_rpm, starts: int = 24,
     return out
 
 
-__all__ = ["RunMemo", "ascend", "mate_adversarial_phases", "maximise", "outer_phasors", "linear_target", "ADVERSARIAL_STARTS",
+__all__ = ["RunMemo", "ascend", "mate_adversarial_phases", "maximise", "outer_phasors", "linear_target",
+           "ADVERSARIAL_STARTS",
            "ADVERSARIAL_SPEEDS"]

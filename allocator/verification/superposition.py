@@ -146,7 +146,8 @@ def simulated_part_function(spec: Spec, part: str, wavinesses, phase_sets: int =
     whole profile simulated by the full model at every speed of the verification grid, superposed (step 1 of
     the module docstring) with its mates at their allowed amplitudes, at the worst over the mates' phases tried:
     ``phase_sets`` random phase sets of the mate races and the given ``race_phases`` (worst-case candidates, such
-    as :func:`allocator.verification.phases.mate_adversarial_phases`), each with the balls' three bounding phase patterns.
+    as :func:`allocator.verification.phases.mate_adversarial_phases`), each with the balls' three bounding phase
+    patterns.
 
     Parameters
     ----------

@@ -140,8 +140,9 @@ def test_a_cached_surrogate_is_used_only_under_its_seal(tmp_path, monkeypatch):
         warnings.simplefilter("error")
         autobuild._build_one(system, grid, None, None, lambda m: None)  # sealed: used as it is, no rebuild
     assert calls == ["campaign", "train"]
-    other = System(operation=__import__("dataclasses").replace(system.operation,
-                                                                preload_per_ball=1.5 * system.operation.preload_per_ball))
+    from dataclasses import replace
+
+    other = System(operation=replace(system.operation, preload_per_ball=1.5 * system.operation.preload_per_ball))
     other_path = autobuild._cache_file(other, grid)
     builtin_surrogate().save(other_path)
     with pytest.raises(InvalidInputError, match="of another configuration"):

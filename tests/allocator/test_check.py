@@ -472,7 +472,8 @@ def test_every_instrument_format_of_one_part_gives_the_same_verdict(tmp_path, de
         (tmp_path / f"{name}.txt").write_text(text)
         profiles[name] = read_profile(tmp_path / f"{name}.txt")
     full = tmp_path / "harmonics_full.csv"
-    full.write_text("upr,amplitude_um,phase_deg\n" + "".join(f"{k},{2 * a!r},{float(np.degrees(ph))!r}\n" for k, a, ph in
+    full.write_text("upr,amplitude_um,phase_deg\n" + "".join(f"{k},{2 * a!r},{float(np.degrees(ph))!r}\n"
+                                                            for k, a, ph in
                                                             zip(orders, amps, phases)))
     profiles["harmonics_full"] = read_profile(full, amplitude_convention="full")
     ref = harmonic_coefficients(profiles["angle"], 40)
@@ -491,6 +492,7 @@ def test_every_instrument_format_of_one_part_gives_the_same_verdict(tmp_path, de
     with pytest.raises(FileInputError, match="not a harmonic table"):
         read_profile(tmp_path / "angle.txt", amplitude_convention="full")
     bad = tmp_path / "bad_index.txt"
-    bad.write_text("".join(f"{i if i != 5 else 9}\t{float(a)!r}\t{float(v)!r}\n" for i, (a, v) in enumerate(zip(th, r))))
+    bad.write_text("".join(f"{i if i != 5 else 9}\t{float(a)!r}\t{float(v)!r}\n"
+                           for i, (a, v) in enumerate(zip(th, r))))
     with pytest.raises(FileInputError, match="does not count the points in order"):
         read_profile(bad)
