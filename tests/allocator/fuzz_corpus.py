@@ -4,7 +4,8 @@
 Ten classes: configs, flags, profiles, specs, surrogate files, campaign directories; outputs that name an
 input (``overwrite``: the input must be left intact), number spellings (``number``: underscores, decimal commas,
 NaN, infinities, other digits), devices, FIFOs, folders and link loops where a file is read (``device``), and
-explicit lists past their caps (``cap``). Every input is bad by
+explicit lists past their caps (``cap``), and a part over its limit measured over a partial arc (``partial``:
+never accepted, whatever the arc). Every input is bad by
 construction (outside a documented range, of the wrong type or shape, damaged, or a part with an order above its
 limit), so the only right outcomes are a one-line refusal with exit 2, exit 1 for a genuine numerical failure or
 a rejected part, and never an internal error, a NaN in JSON, a hang or a PASS of a bad part. A case that runs
@@ -27,7 +28,8 @@ from pathlib import Path
 
 import numpy as np
 
-CLASSES = ("config", "flag", "profile", "spec", "surrogate", "campaign", "overwrite", "number", "device", "cap")
+CLASSES = ("config", "flag", "profile", "spec", "surrogate", "campaign", "overwrite", "number", "device", "cap",
+           "partial")
 
 
 @dataclass
@@ -117,7 +119,7 @@ def corpus(rng: np.random.Generator, work: Path, spec_path: Path, per_class: int
     work.mkdir(parents=True, exist_ok=True)
     makers = {"config": _configs, "flag": _flags, "profile": _profiles, "spec": _specs, "surrogate": _surrogates,
               "campaign": _campaigns, "overwrite": _overwrites, "number": _numbers, "device": _devices,
-              "cap": _caps}
+              "cap": _caps, "partial": _partial_arcs}
     cases = []
     for kind in CLASSES:
         gen = makers[kind](rng, work / kind, spec_path)
@@ -658,6 +660,27 @@ def _caps(rng, d: Path, spec_path):
         else:
             argv = ["allocate", "--orders", f"1-{n}", "--out", str(d / "o"), "--no-plots"]
         yield Case("cap", argv, f"{what} ({n})", (2,))
+
+
+def _partial_arcs(rng, d: Path, spec_path):
+    """The bad part (order 9 at twice its limit) measured over an arc of 30 to 359 deg, fine or coarse steps,
+    with ``--partial``: rejected or refused in both modes, never accepted (a 345 deg arc passed it in spec mode,
+    350 deg in function mode)."""
+    d.mkdir(parents=True, exist_ok=True)
+    th, r, _ = _bad_part(spec_path)
+    i = 0
+    while True:
+        i += 1
+        arc = float(rng.choice([30.0, 90.0, 180.0, 270.0, 330.0, 345.0, 350.0, 355.0, 359.0, rng.uniform(30, 359)]))
+        step = float(rng.choice([0.1, 0.25, 0.5, 1.0]))
+        start = float(rng.uniform(0.0, 360.0))
+        angles = np.mod(start + np.arange(0.0, arc, step), 360.0)
+        dev = np.interp(angles, th, r, period=360.0) + rng.normal(0.0, 1e-5, len(angles))
+        path = d / f"arc{i}.csv"
+        path.write_text("angle_deg,deviation_um\n" + "".join(f"{a:.6f},{v:.8f}\n" for a, v in zip(angles, dev)))
+        accept = str(rng.choice(["spec", "spec", "function"]))
+        argv = ["check", str(path), "--spec", str(spec_path), "--partial", "--accept", accept, "--no-predict"]
+        yield Case("partial", argv, f"{arc:.0f} deg at {step:g} deg, {accept} mode", (1, 2), bad_part=True)
 
 
 def _pick(rng, items: list, i: int):

@@ -1,6 +1,6 @@
-"""Every bad input a clear refusal: a seeded corpus of 600 bad inputs over the ten classes (configs, flags,
+"""Every bad input a clear refusal: a seeded corpus of 660 bad inputs over the eleven classes (configs, flags,
 profiles, specs, surrogate files, campaign directories, outputs over inputs, number spellings, devices and FIFOs,
-lists past their caps), run through the command line in-process. Each must end with exit 2 and one line on stderr
+lists past their caps, a bad part over partial arcs), run through the command line in-process. Each must end with exit 2 and one line on stderr
 (or exit 1 for a rejected part), never an internal error, a NaN in JSON, a hang, a replaced input or a PASS of a
 part with an order above its limit. ``benchmarks/bench_fuzz.py`` runs more."""
 
