@@ -486,7 +486,7 @@ def resolved_orders(profile: Profile, max_order: int) -> np.ndarray:
         # see at all (R singular) resolves nothing along it
         r = np.linalg.qr(design, mode="r")
         d = np.abs(np.diag(r))
-        if d.min() <= d.max() * 1e-12:
+        if n < design.shape[1] or d.min() <= d.max() * 1e-12:  # (fewer points than unknowns: none is determined)
             inv_diag = np.full(design.shape[1], np.inf)
         else:
             inv_diag = np.sum(np.linalg.inv(r) ** 2, axis=1)

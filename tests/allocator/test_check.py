@@ -496,3 +496,18 @@ def test_every_instrument_format_of_one_part_gives_the_same_verdict(tmp_path, de
                            for i, (a, v) in enumerate(zip(th, r))))
     with pytest.raises(FileInputError, match="does not count the points in order"):
         read_profile(bad)
+
+
+def test_an_arc_with_fewer_points_than_unknowns_resolves_nothing(default_allocation):
+    """30 points over 30 deg (the fuzz class of partial arcs found it): an internal error (LinAlgError, the fit's R
+    not square); now every order is unresolved and the part is not accepted, in both modes."""
+    from allocator.shopfloor.check import FunctionModeChecker
+    from allocator.shopfloor.profiles import resolved_orders
+
+    spec = default_allocation[0]
+    th = np.mod(200.0 + np.arange(0.0, 30.0, 1.0), 360.0)
+    p = Profile("arc", th, 0.01 * np.sin(np.radians(9 * th)), coverage_deg=30.0)
+    assert not resolved_orders(p, 34).any()
+    for chk in (SpecChecker(spec, predict=False), FunctionModeChecker(spec)):
+        res = chk.check(p)
+        assert not res.accepted and res.unchecked_orders
