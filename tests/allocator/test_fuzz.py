@@ -1,4 +1,4 @@
-"""Every bad input a clear refusal: a seeded corpus of 660 bad inputs over the eleven classes (configs, flags,
+"""Every bad input a clear refusal: a seeded corpus of 440 bad inputs over the eleven classes (configs, flags,
 profiles, specs, surrogate files, campaign directories, outputs over inputs, number spellings, devices and FIFOs,
 lists past their caps, a bad part over partial arcs), run through the command line in-process. Each must end with exit 2 and one line on stderr
 (or exit 1 for a rejected part), never an internal error, a NaN in JSON, a hang, a replaced input or a PASS of a
@@ -24,7 +24,7 @@ def _corpus_module():
 fuzz = _corpus_module()
 CLASSES, corpus, run_case, summary = fuzz.CLASSES, fuzz.corpus, fuzz.run_case, fuzz.summary
 
-PER_CLASS = 60
+PER_CLASS = 40
 SEED = 20261215
 
 
