@@ -48,7 +48,8 @@ def test_files_are_published_together_the_spec_last_and_a_failure_leaves_no_spec
     assert not list(d.glob(".wavetol-staging-*"))  # the staging folders go with their jobs
 
 
-@pytest.mark.parametrize("delay_s", [0.3, 0.9, 1.6])
+@pytest.mark.parametrize("delay_s", [0.9, pytest.param(0.3, marks=pytest.mark.slow),
+                                     pytest.param(1.6, marks=pytest.mark.slow)])
 def test_kill_9_mid_allocate_leaves_the_earlier_result_or_none(tmp_path, delay_s):
     """kill -9 of a second allocate into the same --out left its figures beside the first job's spec (1 of 11).
     Killed at any moment, the directory holds either a whole spec with its own figures or no spec

@@ -254,6 +254,7 @@ def test_a_whole_bearing_allocation_needs_a_surrogate_per_part():
         AllocationProblem(System(), {**sur, "inner": sur["outer"]}, with_overrides(Settings(), parts="outer,inner"))
 
 
+@pytest.mark.slow  # the outer race's phasors of the default three-part spec, 13 s (the small spec's: test_whole_function)
 def test_acceptance_by_function_of_a_whole_bearing_spec_judges_the_part_with_its_mates(whole):
     """One checker for every part of every spec: a ring by its own lines (its measured phases) with the mates at
     their worst, a ball by the rule (its orientation in the bearing is not measured); a part the spec does not

@@ -247,3 +247,17 @@ def test_a_ring_is_judged_by_its_phases_only_where_its_lines_are_known_in_its_fr
     assert not FunctionModel.knows(small_spec, "ball")
     with pytest.raises(ValueError, match="not known in its own frame"):
         FunctionModel.plan(loaded, "inner")
+
+
+def test_one_checker_for_every_part_with_its_mates(small_spec):
+    """A ring by its own lines (its measured phases) with the mates at their worst, a ball by the rule; a part the
+    spec does not have is refused by name (tests/allocator/test_whole_bearing.py does it on the default spec)."""
+    from surrogate.errors import InvalidInputError
+
+    outer = checker(small_spec, "function")
+    assert isinstance(outer, FunctionModeChecker) and outer.part == "outer"
+    assert outer.function.model is not None and outer.function.mates == ("inner", "ball")
+    ball = checker(small_spec, "function", part="ball")
+    assert ball.function.model is None and ball.function.mates == ("outer", "inner")
+    with pytest.raises(InvalidInputError, match="must be one of the spec's parts"):
+        checker(small_spec, "function", part="cage")
