@@ -673,7 +673,7 @@ def test_a_statistical_whole_bearing_spec_is_verified_by_its_exceedance(small_st
     exceed = [ln for ln in out.splitlines() if "exceeded by" in ln]
     assert any(ln.strip().startswith("radial:") for ln in exceed) and any(ln.strip().startswith("axial:")
                                                                             for ln in exceed), out
-    assert "all parts wavy at once" in out
+    assert "every part wavy at once" in out
     assert code == 0 and out.rstrip().endswith("PASSED")
     assert all("consistent with the yield" in ln and "NOT" not in ln for ln in exceed)
 
