@@ -39,7 +39,7 @@ import numpy as np
 
 from .errors import FileInputError, InvalidInputError
 from .executors import DaskExecutor, LocalExecutor
-from .locking import hold_directory
+from .locking import hold_directory, write_atomically
 from .physics.config import system_from_document, system_hash, system_to_document
 from .physics.simulate import BALL_PASS_HARMONICS, Options, Run, RunResult, simulate
 from .physics.system import RPM, System
@@ -357,17 +357,6 @@ def load_manifest(directory: str | Path) -> dict:
     return doc
 
 
-def _write_atomically(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file and a rename: a crash leaves the old file or the new
-    one, never a torn one."""
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w") as fh:
-        fh.write(text)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
-
-
 def _acquire_lock(directory: Path):
     """The campaign's lock on ``directory`` (:func:`surrogate.locking.hold_directory`)."""
     return hold_directory(directory, "campaign")
@@ -473,7 +462,7 @@ def _run_locked(system, grid, directory, manifest, runs, expected, workers, exec
             if rpath.exists() and not mpath.exists() and not _torn_header(rpath):
                 raise InvalidInputError("directory", str(directory), f"has a {RUNS} without a {MANIFEST}; choose a "
                                                                      "new directory")
-            _write_atomically(mpath, json.dumps(manifest, indent=2) + "\n")  # new, or damaged with nothing lost
+            write_atomically(mpath, json.dumps(manifest, indent=2) + "\n")  # new, or damaged with nothing lost
         if rpath.exists() and _torn_header(rpath):
             rpath.unlink()  # an empty or torn header and no run: nothing to lose, written again below
         torn = False
@@ -481,7 +470,7 @@ def _run_locked(system, grid, directory, manifest, runs, expected, workers, exec
             rows, torn = read_rows(rpath, expected, repair_torn=True)
         else:
             rows = {}
-            _write_atomically(rpath, _csv_line(RUN_COLUMNS))
+            write_atomically(rpath, _csv_line(RUN_COLUMNS))
     except OSError as exc:
         raise _disk_error(exc, mpath) from None
     todo = [(i, sp, r) for i, (sp, r) in enumerate(runs) if i not in rows]

@@ -1,12 +1,15 @@
-"""One job per directory: an advisory lock (``flock``) held by the process that writes there, with its pid inside.
+"""Writing that survives a crash: one job per directory, and files replaced whole.
 
-The kernel releases it when the process ends, however it ends (kill -9 included), so a lock left by a dead job
-never blocks the next one; a second job started while the first runs is refused at once, naming the first's pid.
+:func:`hold_directory`: an advisory lock (``flock``) held by the process that writes in a directory, with its pid
+inside. The kernel releases it when the process ends, however it ends (kill -9 included), so a lock left by a
+dead job never blocks the next one; a second job started while the first runs is refused at once, naming the
+first's pid. :func:`write_atomically`: a file written through a temporary file beside it and a rename.
 """
 
 from __future__ import annotations
 
 import os
+import tempfile
 from pathlib import Path
 
 from .errors import InvalidInputError
@@ -37,4 +40,21 @@ def hold_directory(directory: str | Path, job: str, field: str = "directory"):
     return fh
 
 
-__all__ = ["LOCK", "hold_directory"]
+def write_atomically(path: str | Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file beside it (a name of its own: two writers never share
+    it), flushed to disk, then renamed over ``path``: a crash leaves the old file or the new one, never a torn one.
+    OSError as the file system gives it (the temporary file removed)."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+__all__ = ["LOCK", "hold_directory", "write_atomically"]

@@ -14,7 +14,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
 import tempfile
 import warnings
 from pathlib import Path
@@ -24,6 +23,7 @@ import numpy as np
 from surrogate.cache import cache_root
 from surrogate.campaign import Grid, run_campaign
 from surrogate.errors import CacheWarning, FileInputError, InvalidInputError
+from surrogate.locking import write_atomically
 from surrogate.model import WavinessSurrogate
 from surrogate.physics.config import system_hash
 from surrogate.physics.system import RPM, System
@@ -118,10 +118,7 @@ def _seal_text(path: Path) -> str:
 def _seal(path: Path) -> None:
     """Write the seal of ``path`` beside it, whole or not at all (a read-only cache: left unsealed)."""
     try:
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".seal.", suffix=".tmp")
-        with os.fdopen(fd, "w") as fh:
-            fh.write(_seal_text(path))
-        os.replace(tmp, _seal_of(path))
+        write_atomically(_seal_of(path), _seal_text(path))
     except OSError:
         pass
 

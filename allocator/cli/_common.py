@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 from surrogate.errors import InvalidInputError
+from surrogate.locking import write_atomically
 
 from ..outputs import DIRECTORY_OUTPUTS
 
@@ -194,20 +195,13 @@ def print_json(doc) -> None:
 
 def write_text(path: str | Path, text: str, flag: str = "--out") -> None:
     """Write a report file whole or not at all (a temporary file beside it, renamed over it: a job killed while
-    writing leaves the earlier file), a failure being one input error naming the flag."""
-    import tempfile
-
+    writing leaves the earlier file: :func:`surrogate.locking.write_atomically`), a failure being one input error
+    naming the flag."""
     path = Path(path)
-    tmp = None
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".part")
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
+        write_atomically(path, text)
     except OSError as exc:
-        if tmp is not None and os.path.exists(tmp):
-            os.unlink(tmp)
         raise InvalidInputError(flag, str(path), f"cannot be written ({exc.strerror})") from None
 
 
