@@ -213,23 +213,14 @@ class FunctionChecker:
                             out[key] = {"v": v, "speed": float(s), "band": i, "direction": d, "own": (g, l),
                                         "rule_hz": ref, "line": l, "label": self._own_label(d, g, l)}
         if self.rule is not None:
-            for s, d, hz, band_hz in self.rule.couplings:
+            for s, d, hz, band_hz, line, label in self.rule.couplings:
                 ref = rule.line_group(hz)
                 key = (s, band_of(band_hz), d, ref)
                 if key in out:
                     continue
                 hits = np.flatnonzero(np.isclose(self.speeds, s, rtol=1e-12, atol=0.0))
-                entry = {"v": int(hits[0]) if hits.size else None, "speed": s, "band": key[1], "direction": d,
-                         "own": None, "rule_hz": ref, "line": None,
-                         "label": self.rule.problem.line_label(ref, 0)}
-                out[key] = entry
-        for c in out.values():
-            if c["line"] is None:
-                c["line"] = next((int(x.detail["line"]) for x in self.rule.problem.constraints
-                                  if x.kind == Kind.COUPLING and self.rule.rule.line_group(x.detail["hz_per_rpm"])
-                                  == c["rule_hz"]), 1)
-                if c["label"] == "l0":
-                    c["label"] = f"l{c['line']}"
+                out[key] = {"v": int(hits[0]) if hits.size else None, "speed": s, "band": key[1], "direction": d,
+                            "own": None, "rule_hz": ref, "line": line, "label": label}
         return list(out.values())
 
     # ------------------------------------------------------------------------------------------- evaluate

@@ -78,20 +78,22 @@ class RuleLines:
         self.kappa2 = self._factors(calibrate(problem, self.base)) if self.statistical else {}
 
     # ------------------------------------------------------------------------------------------- structure
-    def _couplings(self) -> list[tuple[float, str, float, tuple[float, float]]]:
-        """(speed [rpm], direction, line frequency per rpm, band [Hz]) of every coupled line the rule checks."""
+    def _couplings(self) -> list[tuple[float, str, float, tuple[float, float], int, str]]:
+        """(speed [rpm], direction, line frequency per rpm, band [Hz], harmonic, label) of every coupled line the
+        rule checks."""
         out = []
         for c in self.problem.constraints:
             if c.kind == Kind.COUPLING:
                 d = c.detail
-                out.append((float(c.speed_rpm), d["direction"], float(d["hz_per_rpm"]), tuple(d["band_hz"])))
+                out.append((float(c.speed_rpm), d["direction"], float(d["hz_per_rpm"]), tuple(d["band_hz"]),
+                            int(d["line"]), d["label"]))
         return out
 
     def _response_rows(self) -> list[tuple]:
         """Every (term index, speed, output) some requirement weighs."""
         terms = self.problem.terms
         rows = [(t, float(s), out) for s in self.speeds for out in RMS_OUTPUTS.values() for t in range(len(terms))]
-        for s, d, hz, _ in self.couplings:
+        for s, d, hz, *_ in self.couplings:
             for output in self.rule.coupling_outputs(d, hz):
                 w, _ = self.rule.coupling_weights(d, hz, output)
                 rows.extend((int(t), s, output) for t in np.flatnonzero(w))
