@@ -62,9 +62,8 @@ TOP_CONTRIBUTORS = 3
 PHASES = ("measured", "worst case")
 MATCH_RTOL = 1e-6
 """A simulated line and the rule's are one line when their frequencies agree to this (relative)."""
-RMS_KINDS = ((Kind.RADIAL, "radial", "um", 1.0), (Kind.AXIAL, "axial", "um", 1.0),
-             (Kind.RADIAL_VELOCITY, "radial_velocity", "mm/s", 1e-3),
-             (Kind.AXIAL_VELOCITY, "axial_velocity", "mm/s", 1e-3))
+RMS_KINDS = ((Kind.RADIAL, "radial", "um"), (Kind.AXIAL, "axial", "um"),
+             (Kind.RADIAL_VELOCITY, "radial_velocity", "mm/s"), (Kind.AXIAL_VELOCITY, "axial_velocity", "mm/s"))
 
 
 def loss_of_approach_um(coefficients_um: np.ndarray, part: str) -> float:
@@ -271,7 +270,7 @@ class FunctionChecker:
         lim = self.spec.limits
         limits = {"radial": lim.radial_limit_um, "axial": lim.axial_limit_um,
                   "radial_velocity": lim.radial_velocity_limit_mm_s, "axial_velocity": lim.axial_velocity_limit_mm_s}
-        for kind, name, unit, _ in RMS_KINDS:
+        for kind, name, unit in RMS_KINDS:
             if limits[name]:
                 out[name] = self._rms(kind, name, unit, limits[name], state, own, high, c)
         out["coupling"] = self._coupling_entries(state, own, c)

@@ -311,7 +311,7 @@ def _read_plain(p: Path, lines: list[str]) -> list[tuple[int, float, float]]:
                 continue
             started = True
             width = len(parts)
-            indexed = width == 3 and _is_index(parts[0], 0)
+            indexed = width == 3 and parts[0] in ("0", "1")  # an index column counts from 0 or from 1
         if ";" in s and "," in s or (len(parts) == 4 and s.count(",") == 2):
             _decimal_comma(p, lineno, s)
         if len(parts) != width or width not in (1, 2) and not indexed:
@@ -327,11 +327,6 @@ def _read_plain(p: Path, lines: list[str]) -> list[tuple[int, float, float]]:
         rows.append((lineno, _number(p, lineno, "angle", parts[0]), _number(p, lineno, "deviation", parts[1])))
     _check_index(p, indices)
     return _equally_spaced(rows) if started and width == 1 else rows
-
-
-def _is_index(s: str, position: int) -> bool:
-    """True when ``s`` is the integer ``position`` or ``position + 1`` (an index column counted from 0 or 1)."""
-    return s.strip() in (str(position), str(position + 1))
 
 
 def _check_index(p: Path, indices: list[tuple[int, str]]) -> None:

@@ -89,7 +89,7 @@ def verify(spec: Spec, samples: int = 50, seed: int = 0, progress=None, adversar
                         combined[s][j].value(what)))
         if adversarial:
             before = memo.simulated
-            rpm, start, start_results, fast = _start(spec, memo, what, key, s, j, speeds, phases, results, combined,
+            rpm, start, start_results, fast = _start(spec, memo, what, s, j, speeds, phases, results, combined,
                                                      int(ball_seeds[s]), rng)
             phi, pattern, value = ascend(spec, memo, rpm, what, start, start_results, int(ball_seeds[s]), sweeps,
                                          trials)
@@ -171,7 +171,7 @@ def _sample_worst(checked, combined, speeds, stated: dict):
     return worst, ratios, passed, targets, exceeded
 
 
-def _start(spec: Spec, memo: RunMemo, what: tuple, key: str, s: int, j: int, speeds, phases, results, combined,
+def _start(spec: Spec, memo: RunMemo, what: tuple, s: int, j: int, speeds, phases, results, combined,
            ball_seed: int, rng):
     """(speed, phases per part, their results, the linear model's value or None) the ascent starts from: the
     worst random sample, or the outer race's linear optimum (the other parts as in that sample) at one of the
