@@ -199,6 +199,7 @@ class CombinationRule:
         every = self.terms + self.equivalent_terms
         freqs = [f for t in every for f in t.rms_hz_per_rpm] + [f for t in every for f in t.line_hz_per_rpm.values()]
         object.__setattr__(self, "_line", _canonical(freqs))
+        object.__setattr__(self, "_groups", np.array(sorted(set(self._line.values()))))
 
     @classmethod
     def outer_race(cls, orders, ball_count: int, bpfo_per_rpm: float, equivalent_orders=(),
@@ -220,7 +221,7 @@ class CombinationRule:
     def nearest_line(self, hz_per_rpm: float, rtol: float = 1e-6) -> float | None:
         """The representative frequency per rpm of the rule's line within ``rtol`` (relative) of ``hz_per_rpm``,
         or None when no response has a line there (a simulated line is matched to the rule's this way)."""
-        keys = np.array(sorted(set(self._line.values())))
+        keys = self._groups
         if not keys.size:
             return None
         i = int(np.argmin(np.abs(keys - hz_per_rpm)))
