@@ -31,14 +31,13 @@ the first is the one a later command reads, published last."""
 STAGING_PREFIX = ".wavetol-staging-"
 
 
-def set_aside_earlier_results(directory, names, keep=()) -> list[Path]:
-    """Rename the files ``names`` an earlier job left in ``directory`` to ``*.stale``, but for ``keep``; the
-    first name (the spec) first. Returns the files moved."""
+def set_aside_earlier_results(directory, names) -> list[Path]:
+    """Rename the files ``names`` an earlier job left in ``directory`` to ``*.stale``, the first name (the spec)
+    first. Returns the files moved."""
     moved = []
-    kept = {Path(p).name for p in keep}
     for name in names:
         p = Path(directory) / name
-        if name not in kept and p.is_file():
+        if p.is_file():
             try:
                 p.replace(p.with_name(p.name + ".stale"))
                 moved.append(p)
@@ -84,7 +83,7 @@ class JobOutput:
         earlier job's results are set aside; returns their final paths."""
         files = [Path(f) for f in files]
         names = [f.name for f in files]
-        set_aside_earlier_results(self.directory, self.names, keep=())
+        set_aside_earlier_results(self.directory, self.names)
         first = self.names[0]
         ordered = sorted(files, key=lambda f: f.name == first)  # the spec last
         try:
