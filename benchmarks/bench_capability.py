@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from allocator.shopfloor.capability import capability_study
+from allocator.shopfloor.capability import DEFAULT_CONFIDENCE, capability_study
 from allocator.shopfloor.profiles import Profile
 
 Q = 0.9973
@@ -58,24 +58,30 @@ def shape(kind: str, max_order: int = 50) -> np.ndarray:
 
 
 def coverage(batches: int, parts: int, seed: int) -> None:
+    """Each order's quantile against its stated interval, at the default confidence and at 95 % (calibration)."""
     rng = np.random.default_rng(seed)
     truth = shape("coverage")
-    hits = total = 0
+    levels = (DEFAULT_CONFIDENCE, 0.95)
+    hits = dict.fromkeys(levels, 0)
+    total = 0
     found = {"odd": 0, "chatter": 0}
     t0 = time.perf_counter()
     for _ in range(batches):
-        s = capability_study(batch(rng, truth, parts), "study", 1.0, Q)
-        for o, q in zip(s.orders, truth):
-            total += 1
-            hits += o.interval_um[0] <= q <= o.interval_um[1]
+        profiles = batch(rng, truth, parts)
+        for level in levels:
+            s = capability_study(profiles, "study", 1.0, Q, confidence=level)
+            hits[level] += sum(o.interval_um[0] <= q <= o.interval_um[1] for o, q in zip(s.orders, truth))
+        total += len(s.orders)
         found["odd"] += s.odd_lobes is not None and set(s.odd_lobes[0]) == {3, 5, 7}
         found["chatter"] += s.chatter_orders == [22]
-    share = hits / total
-    spread = math.sqrt(0.95 * 0.05 / total)
-    print(f"coverage: {batches} batches of {parts} parts, {total} order quantiles: {hits} within their 95 % interval "
-          f"({100 * share:.1f} %; a calibrated interval gives 95.0 +/- {100 * spread:.1f} %)")
+    print(f"coverage: {batches} batches of {parts} parts, {total} order quantiles:")
+    for level in levels:
+        spread = math.sqrt(level * (1 - level) / total)
+        tag = " (the default)" if level == DEFAULT_CONFIDENCE else ""
+        print(f"  {hits[level]} within their {100 * level:g} % interval{tag}: {100 * hits[level] / total:.1f} % "
+              f"(a calibrated interval gives {100 * level:g} +/- {100 * spread:.1f} %)")
     print(f"  odd lobes 3, 5, 7 found in {found['odd']} of {batches} batches, chatter at 22 alone in "
-          f"{found['chatter']} of {batches}; {1e3 * (time.perf_counter() - t0) / batches:.0f} ms a study")
+          f"{found['chatter']} of {batches}; {1e3 * (time.perf_counter() - t0) / batches / len(levels):.0f} ms a study")
 
 
 def routes(seed: int, parts: int) -> None:

@@ -300,8 +300,8 @@ NOTEBOOKS = {
                       "           for name, cost in (('form_heavy', 1.0), ('precision', 2.0))}\n"
                       "for s in studies.values():\n"
                       "    print(s, '| bands:', [(lo, hi, round(a, 4)) for lo, hi, a in s.bands])"),
-        new_markdown_cell("Each order's 99.73 % quantile with its 95 % interval (exact for Rayleigh parts: 30 parts give "
-                          "x0.85 to x1.22), against the truth the parts were drawn from."),
+        new_markdown_cell("Each order's 99.73 % quantile with its 99 % interval (the default; exact for Rayleigh parts: "
+                          "30 parts give x0.81 to x1.30), against the truth the parts were drawn from."),
         new_code_cell("fig, ax = plt.subplots(figsize=(9, 3.5))\n"
                       "for (name, s), c in zip(studies.items(), ('C0', 'C1')):\n"
                       "    q = np.array([o.quantile_um for o in s.orders])\n"

@@ -20,8 +20,8 @@ def add_parsers(sub):
                    help="its cost per part, in the catalog's units (1 = hard turning in the built-in one)")
     p.add_argument("--quantile", type=parsing.strict_float, default=0.9973, metavar="Q",
                    help="share of parts within the amplitude written (default 0.9973, a 3-sigma process)")
-    p.add_argument("--confidence", type=parsing.strict_float, default=0.95, metavar="C",
-                   help="of each order's interval (default 0.95)")
+    p.add_argument("--confidence", type=parsing.strict_float, default=None, metavar="C",
+                   help="of each order's interval (default 0.99: a study states many order intervals at once)")
     p.add_argument("--max-order", type=parsing.strict_int, default=50, metavar="K",
                    help="highest order studied; the last band ends there (default 50)")
     p.add_argument("--before", nargs="+", metavar="PROFILE",
@@ -49,8 +49,9 @@ def cmd_capability(args) -> int:
         return [read_profile(f, units=args.units, amplitude_convention=args.amplitude_convention)
                 for f in collect(paths)]
 
-    study = capability_study(read(args.profiles), args.name, args.relative_cost, args.quantile, args.confidence,
-                             args.max_order, read(args.before) if args.before else None)
+    confidence = {} if args.confidence is None else {"confidence": args.confidence}  # (the API's default)
+    study = capability_study(read(args.profiles), args.name, args.relative_cost, args.quantile,
+                             max_order=args.max_order, before=read(args.before) if args.before else None, **confidence)
     entry = study.catalog_entry()
     if args.out:
         out = Path(args.out)

@@ -10,7 +10,7 @@ model (:data:`allocator.allocation.catalog.DISTRIBUTIONS`). From n parts:
 - **Interval.** sum |c_k|^2 / sigma_k^2 is chi-square with 2n degrees of freedom, so the interval of sigma_k^2
   at confidence C is [S / chi2_{2n}(1 - a/2), S / chi2_{2n}(a/2)], a = 1 - C: exact for Rayleigh parts; the
   quantile's interval is its square root times sqrt(-2 ln(1 - p)). Its width depends on n only: the upper end
-  is sqrt(2n / chi2_{2n}(a/2)) times the estimate (1.22 for 30 parts at 95 %).
+  is sqrt(2n / chi2_{2n}(a/2)) times the estimate (1.30 for 30 parts at the default 99 %, 1.22 at 95 %).
 - **Fit test.** |c_k|^2 is exponential under the model: the Anderson-Darling test of exponentiality with
   estimated scale (scipy.stats.anderson) rejects the Rayleigh fit of an order at 5 %; the phases' uniformity is
   tested by the Rayleigh test of circular statistics (a phase the process repeats: a systematic harmonic, which a
@@ -46,7 +46,12 @@ MIN_PARTS = 8
 """Fewest parts a study takes: the fit test and the interval mean little below this."""
 MAX_UPPER_RATIO = 1.5
 """A study is refused when its quantiles' upper confidence bound exceeds the estimate by more than this factor
-(the count of parts sets it: 10 parts at 95 %)."""
+(the count of parts sets it: 14 parts at 99 %, 9 at 95 %)."""
+DEFAULT_CONFIDENCE = 0.99
+"""Of each order's interval by default. A study states 15 to 50 order intervals at once and a catalog entry built
+on them assures function: at 95 % one order in twenty misses its interval (a study of 49 orders about two), at
+99 % one in a hundred. The intervals are exact for Rayleigh parts at any confidence (calibration measured in
+``benchmarks/bench_capability.py`` at both)."""
 BANDS_UPR = ((2, 4), (5, 15), (16, 50), (51, 150), (151, 500))
 """Form, two waviness bands and the higher orders, cut at the highest order measured."""
 FIT_LEVEL = 0.05
@@ -187,7 +192,7 @@ def harmonics_of(profiles, max_order: int) -> np.ndarray:
 
 
 def capability_study(profiles, name: str, relative_cost: float, quantile: float = 0.9973,
-                     confidence: float = 0.95, max_order: int = 50, before=None) -> CapabilityStudy:
+                     confidence: float = DEFAULT_CONFIDENCE, max_order: int = 50, before=None) -> CapabilityStudy:
     """A process's capability from measured parts (see the module docstring).
 
     Parameters
@@ -199,7 +204,7 @@ def capability_study(profiles, name: str, relative_cost: float, quantile: float 
     quantile : float in [0.5, 1)
         The share of parts within the amplitude written (0.9973: a 3-sigma process).
     confidence : float in (0.5, 1)
-        Of each order's interval.
+        Of each order's interval (:data:`DEFAULT_CONFIDENCE`, 0.99).
     max_order : int
         The highest order studied (the last band ends there; a spec with higher orders is refused by the
         catalog).

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from allocator.allocation.catalog import load_catalog
-from allocator.shopfloor.capability import capability_study, interval_factors, parts_needed
+from allocator.shopfloor.capability import DEFAULT_CONFIDENCE, capability_study, interval_factors, parts_needed
 from allocator.shopfloor.profiles import Profile
 from surrogate.errors import InvalidInputError
 
@@ -32,7 +32,7 @@ def parts(rng, quantiles_um, n):
 def test_the_estimate_is_the_rayleigh_maximum_likelihood_and_the_interval_its_exact_chi_square_one():
     amps = np.array([0.001, 0.002, 0.003, 0.0015, 0.0025, 0.001, 0.002, 0.0035, 0.0012, 0.0018])
     profiles = [Profile(f"p{i}", TH, a * np.sin(np.radians(5 * TH) + i)) for i, a in enumerate(amps)]
-    s = capability_study(profiles, "x", 1.0, max_order=10)
+    s = capability_study(profiles, "x", 1.0, max_order=10, confidence=0.95)
     o = next(o for o in s.orders if o.order == 5)
     sigma = math.sqrt(np.sum(amps ** 2) / (2 * len(amps)))
     assert o.sigma_um == pytest.approx(sigma, rel=1e-9) and o.quantile_um == pytest.approx(sigma * Z, rel=1e-9)
@@ -45,12 +45,17 @@ def test_the_stated_intervals_cover_the_true_quantile_as_often_as_they_say():
     """Calibrated, not merely wide: a chi-square with n instead of 2n degrees of freedom covers about 70 %."""
     rng = np.random.default_rng(3)
     truth = np.full(49, 0.004)
-    hits = total = 0
+    hits = {0.95: 0, DEFAULT_CONFIDENCE: 0}
+    total = 0
     for _ in range(8):
-        s = capability_study(parts(rng, truth, 30), "x", 1.0)
-        hits += sum(o.interval_um[0] <= q <= o.interval_um[1] for o, q in zip(s.orders, truth))
+        batch = parts(rng, truth, 30)
+        for confidence in hits:
+            s = capability_study(batch, "x", 1.0, confidence=confidence)
+            hits[confidence] += sum(o.interval_um[0] <= q <= o.interval_um[1] for o, q in zip(s.orders, truth))
         total += len(s.orders)
-    assert 0.90 <= hits / total <= 0.99, hits / total
+    assert DEFAULT_CONFIDENCE == 0.99
+    assert 0.90 <= hits[0.95] / total <= 0.99, hits[0.95] / total
+    assert 0.97 <= hits[0.99] / total and hits[0.99] > hits[0.95], hits
 
 
 def test_odd_lobes_and_chatter_are_recognised_and_written_as_the_catalog_reads_them(tmp_path):
@@ -90,14 +95,14 @@ def test_a_chain_step_keeps_the_share_of_the_incoming_waviness_measured():
 
 def test_too_few_parts_or_partial_profiles_are_refused_with_what_is_needed():
     rng = np.random.default_rng(2)
-    n = parts_needed(0.95)
-    assert n == 9 and parts_needed(0.99) > n
+    n = parts_needed(DEFAULT_CONFIDENCE)
+    assert parts_needed(0.95) == 9 and n == 14
     with pytest.raises(InvalidInputError, match=f"6 parts.*too few.*measure at least {n} parts"):
         capability_study(parts(rng, np.full(20, 0.004), 6), "x", 1.0, max_order=21)
     arc = Profile("arc", TH[:500], np.sin(np.radians(3 * TH[:500])))
     with pytest.raises(InvalidInputError, match="arc.*part of the circle"):
         capability_study([arc] * 12, "x", 1.0)
-    flat = [Profile(f"f{i}", TH, np.zeros(TH.size)) for i in range(10)]
+    flat = [Profile(f"f{i}", TH, np.zeros(TH.size)) for i in range(n)]
     with pytest.raises(InvalidInputError, match="no waviness at orders 1-10.*units"):
         capability_study(flat, "x", 1.0, max_order=10)
     for kwargs, field in (({"quantile": 1.0}, "quantile"), ({"confidence": 0.3}, "confidence"),
@@ -116,7 +121,7 @@ def test_the_command_writes_appends_and_never_overwrites_a_catalog(tmp_path):
     rng = np.random.default_rng(4)
     folder = tmp_path / "parts"
     folder.mkdir()
-    for p in parts(rng, np.where(np.arange(2, 51) <= 4, 0.05, 0.0035), 12):
+    for p in parts(rng, np.where(np.arange(2, 51) <= 4, 0.05, 0.0035), 16):
         np.savetxt(folder / f"{p.name}.csv", np.c_[p.angle_deg, p.deviation_um], delimiter=",",
                    header="angle_deg,deviation_um", comments="")
     cat = tmp_path / "cat.toml"
