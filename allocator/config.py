@@ -23,14 +23,22 @@ NOTES = {
     "bearing.pitch_diameter_mm": "pitch diameter of the ball set; above D, at most 20 D",
     "bearing.inner_groove_radius_mm": "inner raceway groove radius; {lo:g} to {hi:g} D",
     "bearing.outer_groove_radius_mm": "outer raceway groove radius; {lo:g} to {hi:g} D",
-    "bearing.contact_angle_deg": "unloaded contact angle",
+    "bearing.contact_angle_deg": "unloaded contact angle of an angular-contact bearing (default 15); 0 for deep_groove",
     "bearing.bore_diameter_mm": "bore (reported only); below the inner ring diameter",
     "bearing.inner_ring_diameter_mm": "inner raceway groove bottom (reported only); between bore and pitch",
     "bearing.outer_ring_diameter_mm": "outer raceway groove bottom (reported only); above the pitch diameter",
+    "bearing.kind": "\"angular_contact_pair\" (a stated contact angle, preloaded in a pair) or \"deep_groove\" "
+                    "(angles from the clearance and the loads)",
+    "bearing.arrangement": "\"pair\" (two identical bearings, opposed if angular-contact) or \"single\"",
+    "bearing.radial_clearance_um": "diametral clearance P_d of a deep-groove bearing (0 for angular-contact); its "
+                                   "free contact angle acos(1 - P_d / 2A_0) at most 45 deg",
+    "bearing.contact_method": "Hertz constants by \"exact\" elliptic integrals or the \"hamrock_brewe\" fits "
+                              "(bearing calculators, ISO/TS 16281's example)",
     "material.young_modulus_gpa": "Young's modulus of balls and rings",
     "material.poisson_ratio": "Poisson's ratio",
     "operation.speed_rpm": "shaft speed of single runs (simulate); the allocation uses limits.speed_range_rpm",
-    "operation.preload_per_ball_n": "axial preload per ball, normal contact load at rest",
+    "operation.preload_per_ball_n": "axial preload per ball of a pair, normal contact load at rest (default 10 for an "
+                                    "angular-contact pair, 0 otherwise: the loads seat the balls)",
     "operation.shaft_mass_kg": "mass of the rigid shaft",
     "operation.radial_load_n": "external radial load on the shaft, along +x",
     "operation.axial_load_n": "external axial load on the shaft",

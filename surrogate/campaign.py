@@ -411,6 +411,7 @@ def run_campaign(system: System, grid: Grid, directory: str | Path, workers: int
     InvalidInputError
         Bad arguments, a directory that holds another campaign, or a damaged results file.
     """
+    system.require_preloaded("a campaign")
     options = campaign_options(system, grid, options)
     if executor not in ("local", "dask"):
         raise InvalidInputError("executor", executor, "must be 'local' or 'dask'")

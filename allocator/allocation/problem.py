@@ -123,6 +123,7 @@ class AllocationProblem:
                 if s.race_ != race or (race == "ball" and s.ball_pattern_ != src.split(":")[1]):
                     raise InvalidInputError(f"surrogates[{src!r}]", f"a {s.part} surrogate",
                                             f"must model {src.replace(':', ' waviness, pattern ')}")
+        system.require_preloaded("an allocation")
         z = system.bearing.ball_count
         self.ball_count = z
         part_orders = lim.order_list(z)

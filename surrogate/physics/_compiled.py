@@ -29,24 +29,26 @@ if not _numba_cache_dir:
 
 @njit(cache=True, fastmath=False)
 def _accel(x, y, z, vx, vy, vz, cos_t, sin_t, wav_t, ball_t, row, k):
-    """Acceleration of one run's shaft at one half step (the contact forces of both bearings' balls)."""
-    a0c, a0s, a0, off, hertz, inv_m = k[0], k[1], k[2], k[3], k[4], k[5]
+    """Acceleration of one run's shaft at one half step (the contact forces of its bearings' balls)."""
+    p0, q0, a0, off, hertz, inv_m = k[0], k[1], k[2], k[3], k[4], k[5]
     fx = k[9]
     fy = k[10]
     fz = k[11]
+    c0 = k[12]
+    n_bearings = int(k[13])
     n_ball = cos_t.shape[1]
-    for b in range(2):
+    for b in range(n_bearings):
         sign = 1.0 if b == 0 else -1.0
         u_a = off + sign * z
-        q = a0s + u_a
-        na = u_a * (2.0 * a0s + u_a)
+        q = q0 + u_a
+        na = u_a * (2.0 * q0 + u_a) + c0
         for j in range(n_ball):
             cp = cos_t[row, j]
             sp = sin_t[row, j]
             u_r = x * cp + y * sp + wav_t[row, b, j]
-            p = a0c + u_r
+            p = p0 + u_r
             big_a = math.sqrt(p * p + q * q)
-            delta = (u_r * (2.0 * a0c + u_r) + na) / (big_a + a0) + ball_t[row, b, j]
+            delta = (u_r * (2.0 * p0 + u_r) + na) / (big_a + a0) + ball_t[row, b, j]
             if delta > 0.0:
                 qa = hertz * delta * math.sqrt(delta) / big_a
                 fx -= qa * p * cp
@@ -60,7 +62,8 @@ def rk4_tables(x0, h, n_steps, cos_all, sin_all, wav_all, ball_all, rows, k, out
     """RK4 over ``n_steps`` steps for runs ``x0`` (M, 6) with steps ``h`` (M,); run m reads row ``rows[m]`` of the
     excitation tables (half step i: ``cos_all[i]``, ``sin_all[i]`` (R, Z), race waviness ``wav_all[i]`` and ball
     diameter change ``ball_all[i]`` (R, 2, Z)).
-    ``k``: a0 cos, a0 sin, a0, preload offset, Hertz constant, 1 / mass, damping (3), external force (3).
+    ``k``: p0, q0, a0, preload offset, Hertz constant, 1 / mass, damping (3), external force (3), the approach
+    constant p0^2 + q0^2 - a0^2, the number of bearings (1 or 2).
     Writes the state at the start of every step into ``out`` (M, n_steps, 6) when it has n_steps columns (else
     nothing); returns the final states (M, 6)."""
     m_runs = x0.shape[0]

@@ -1,17 +1,21 @@
-"""Contact mechanics of the shaft on its two opposed bearings (docs/model.md section 3).
+"""Contact mechanics of the shaft on its bearings (docs/model.md section 3).
 
-Pure, vectorised functions: the ball-race approach of every ball of both bearings for a batch of shaft
+Pure, vectorised functions: the ball-race approach of every ball of every bearing for a batch of shaft
 displacements, the Hertz loads, the resultant force on the shaft, its stiffness matrix, and the static
 equilibrium with natural frequencies from the linearisation there.
 
 Conventions
 -----------
-- x, y radial, z axial; bearing 1 has axial sign s = +1, bearing 2 (opposed) s = -1.
+- x, y radial, z axial; bearing 1 has axial sign s = +1, bearing 2 (opposed) s = -1. Arrays carry two bearing
+  slots; a single bearing leaves slot 2 empty (``bearing_mask``), its balls carry nothing.
 - Ball j sits at psi_j = omega_c t + 2 pi j / Z; at t = 0 ball 0 is on +x.
 - u_r = x cos psi + y sin psi + w is the radial approach (w: waviness height, material towards the ball),
   u_a = u_a0 + s z the axial approach, u_a0 the preload offset that gives every ball Q_0 at rest.
-- With p = A_0 cos alpha_0 + u_r and q = A_0 sin alpha_0 + u_a: A = sqrt(p^2 + q^2), delta = A - A_0,
-  alpha = atan2(q, p), and the ball pushes the shaft with -Q (p cos psi, p sin psi, s q) / A.
+- The groove-curvature centres lie (p_0, q_0) apart at rest, in-plane and axially: (A_0 cos alpha_0,
+  A_0 sin alpha_0) for an angular-contact bearing, (A_0 - P_d / 2, 0) for a deep-groove bearing with diametral
+  clearance P_d (its groove symmetric: q of either sign is a contact on one shoulder or the other).
+- With p = p_0 + u_r and q = q_0 + u_a: A = sqrt(p^2 + q^2), delta = A - A_0, alpha = atan2(q, p), and the ball
+  pushes the shaft with -Q (p cos psi, p sin psi, s q) / A.
 """
 
 from __future__ import annotations
@@ -31,7 +35,7 @@ AXIAL_SIGN = np.array([1.0, -1.0])
 
 @dataclass(frozen=True)
 class Assembly:
-    """Constants of the two-bearing model derived once from a :class:`System`.
+    """Constants of the bearing model derived once from a :class:`System`.
 
     Attributes
     ----------
@@ -39,13 +43,18 @@ class Assembly:
     hertz_constant : float
         Series Hertz constant K of one ball [N/m^1.5].
     a0 : float
-        Groove-centre distance A_0 [m].
-    a0_cos, a0_sin : float
-        A_0 cos(alpha_0), A_0 sin(alpha_0) [m].
+        Groove-centre distance A_0 = r_i + r_o - D [m].
+    p0, q0 : float
+        In-plane and axial distance of the groove centres at rest, before any approach [m].
+    approach_constant : float
+        p_0^2 + q_0^2 - A_0^2 [m^2]: 0 with no clearance, -(P_d / 2)(2 A_0 - P_d / 2) with it.
     preload_offset : float
-        Axial approach u_a0 that loads every ball with Q_0 on perfect races, no external load [m].
+        Axial approach u_a0 that loads every ball with Q_0 on perfect races, no external load [m] (0 without
+        preload).
     preload_deflection : float
         delta_0 = (Q_0 / K)^(2/3) [m].
+    bearing_mask : ndarray, shape (2,)
+        1 for the bearings on the shaft (both of a pair, the first of a single one), else 0.
     wavy_mask : ndarray, shape (2,)
         1 for bearings that carry the waviness, else 0.
     external_force : ndarray, shape (3,)
@@ -55,24 +64,33 @@ class Assembly:
     system: System
     hertz_constant: float
     a0: float
-    a0_cos: float
-    a0_sin: float
+    p0: float
+    q0: float
+    approach_constant: float
     preload_offset: float
     preload_deflection: float
+    bearing_mask: np.ndarray
     wavy_mask: np.ndarray
     external_force: np.ndarray
 
     @classmethod
-    def build(cls, system: System, contact_method: str = "exact") -> "Assembly":
+    def build(cls, system: System, contact_method: str | None = None) -> "Assembly":
+        """``contact_method`` default: the bearing's own (``bearing.contact_method``)."""
         b, op = system.bearing, system.operation
         k = contact_constants(b, system.material, contact_method).series
         a0 = b.groove_centre_distance
-        a0c, a0s = a0 * math.cos(b.contact_angle), a0 * math.sin(b.contact_angle)
+        if b.kind == "deep_groove":
+            half = 0.5 * b.radial_clearance
+            p0, q0, c0 = a0 - half, 0.0, -half * (2.0 * a0 - half)
+        else:
+            p0, q0, c0 = a0 * math.cos(b.contact_angle), a0 * math.sin(b.contact_angle), 0.0
         d0 = deflection_at_load(op.preload_per_ball, k)
-        ua0 = math.sqrt((a0 + d0) ** 2 - a0c ** 2) - a0s
-        mask = np.array([1.0 if i in op.wavy_bearings else 0.0 for i in (1, 2)])
+        # the axial approach that gives every ball A_0 + delta_0: all the clearance taken up, then delta_0
+        ua0 = math.sqrt((a0 + d0) ** 2 - p0 ** 2) - q0 if op.preload_per_ball > 0.0 else 0.0
+        present = np.array([1.0, 1.0 if b.bearing_count == 2 else 0.0])
+        mask = np.array([1.0 if i in op.wavy_bearings else 0.0 for i in (1, 2)]) * present
         f_ext = np.array([op.radial_load, 0.0, op.axial_load])
-        return cls(system, k, a0, a0c, a0s, ua0, d0, mask, f_ext)
+        return cls(system, k, a0, p0, q0, c0, ua0, d0, present, mask, f_ext)
 
     @property
     def ball_count(self) -> int:
@@ -84,8 +102,9 @@ class Assembly:
 
     @property
     def preload_contact_angle(self) -> float:
-        """Loaded contact angle at rest with preload only [rad]."""
-        return math.atan2(self.a0_sin + self.preload_offset, self.a0_cos)
+        """Loaded contact angle at rest with preload only [rad]; without preload the angle of a ball the shaft
+        presses radially (alpha_0 for an angular-contact bearing, 0 for a deep-groove one)."""
+        return math.atan2(self.q0 + self.preload_offset, self.p0)
 
     def ball_angles(self, t: float = 0.0, cage_speed: float = 0.0) -> np.ndarray:
         """Angular positions psi_j of the balls at time t [rad], shape (Z,)."""
@@ -124,12 +143,12 @@ def approach(asm: Assembly, disp: np.ndarray, cos_psi: np.ndarray, sin_psi: np.n
     if waviness is not None:
         u_r = u_r + waviness
     u_a = asm.preload_offset + AXIAL_SIGN[None, :, None] * z
-    p = asm.a0_cos + u_r
-    q = asm.a0_sin + u_a
+    p = asm.p0 + u_r
+    q = asm.q0 + u_a
     big_a = np.sqrt(p * p + q * q)
     p = np.broadcast_to(p, big_a.shape)
     # A - A0 = (p^2 + q^2 - A0^2) / (A + A0), expanded so that no two large numbers are subtracted
-    num = u_r * (2.0 * asm.a0_cos + u_r) + u_a * (2.0 * asm.a0_sin + u_a)
+    num = u_r * (2.0 * asm.p0 + u_r) + u_a * (2.0 * asm.q0 + u_a) + asm.approach_constant
     delta = num / (big_a + asm.a0)
     if ball is not None:
         delta = delta + ball  # a ball larger by d between the races: the groove-centre distance A0 - d unloaded
@@ -141,7 +160,7 @@ def contact_forces(asm: Assembly, disp: np.ndarray, cos_psi: np.ndarray, sin_psi
     """Resultant bearing force on the shaft [N], shape (R, 3); with ``return_loads`` also Q, shape (R, 2, Z)."""
     p, q, delta, big_a = approach(asm, disp, cos_psi, sin_psi, waviness, ball)
     dpos = np.maximum(delta, 0.0)
-    load = asm.hertz_constant * dpos * np.sqrt(dpos)
+    load = asm.hertz_constant * dpos * np.sqrt(dpos) * asm.bearing_mask[None, :, None]
     qa = load / big_a
     qp = (qa * p).sum(axis=1)  # (R, Z): both bearings at the same ball angles
     fx = -(qp * cos_psi).sum(axis=1)
@@ -167,8 +186,9 @@ def stiffness_matrix(asm: Assembly, disp: np.ndarray, psi: np.ndarray) -> np.nda
     p, q, delta, big_a = approach(asm, disp[None, :], c[None], s[None])
     p, q, delta, big_a = p[0], np.broadcast_to(q[0], p[0].shape), delta[0], big_a[0]
     dpos = np.maximum(delta, 0.0)
-    load = asm.hertz_constant * dpos ** 1.5
-    dload = 1.5 * asm.hertz_constant * np.sqrt(dpos)
+    present = asm.bearing_mask[:, None]
+    load = asm.hertz_constant * dpos ** 1.5 * present
+    dload = 1.5 * asm.hertz_constant * np.sqrt(dpos) * present
     a = big_a
     # derivatives of (Q p / A, Q q / A) with respect to (p, q)
     pp = dload * (p / a) ** 2 + load * q ** 2 / a ** 3
@@ -237,6 +257,13 @@ class Equilibrium:
     def min_ball_load(self) -> float:
         return float(self.ball_loads.min())
 
+    def reference_deflection(self, asm: Assembly) -> float:
+        """The approach that sets this bearing's scale [m]: the preload's delta_0, or without preload the
+        most loaded ball's at rest (the load zone's centre)."""
+        if asm.preload_deflection > 0.0:
+            return asm.preload_deflection
+        return deflection_at_load(float(self.ball_loads.max()), asm.hertz_constant)
+
     @property
     def contact_lost(self) -> bool:
         return bool(self.ball_loads.min() <= 0.0)
@@ -245,6 +272,11 @@ class Equilibrium:
 def static_equilibrium(asm: Assembly, psi: np.ndarray | None = None, tol: float = 1e-9,
                        max_iter: int = 100) -> Equilibrium:
     """Newton solve of F_contact(x, y, z) + F_external = 0 on perfect races, with backtracking.
+
+    A preloaded bearing starts from the centred shaft (every ball loaded). One the external loads alone seat
+    (no preload, or a clearance) starts where the shaft, pushed along the load, first carries it (a bisection on
+    that line), since at the centre no ball touches and the stiffness is zero. A bearing no load holds in some
+    direction (a stiffness that is not positive definite at the end) is refused with that direction.
 
     Parameters
     ----------
@@ -262,7 +294,7 @@ def static_equilibrium(asm: Assembly, psi: np.ndarray | None = None, tol: float 
     def residual(u):
         return contact_forces(asm, u[None, :], c, s)[0] + f_ext
 
-    u = np.zeros(3)
+    u = np.zeros(3) if asm.preload_offset > 0.0 else _seated_start(asm, residual)
     r = residual(u)
     it = 0
     while np.linalg.norm(r) > tol * scale:
@@ -272,8 +304,8 @@ def static_equilibrium(asm: Assembly, psi: np.ndarray | None = None, tol: float 
         k = stiffness_matrix(asm, u, psi)
         try:
             step = np.linalg.solve(k, r)
-        except np.linalg.LinAlgError as exc:  # all balls unloaded in some direction
-            raise SolverError(f"static equilibrium: singular stiffness at u = {u} m") from exc
+        except np.linalg.LinAlgError:  # no ball touches in some direction yet: the least-squares step
+            step = np.linalg.lstsq(k, r, rcond=None)[0]
         lam = 1.0
         while True:
             trial = u + lam * step
@@ -283,11 +315,13 @@ def static_equilibrium(asm: Assembly, psi: np.ndarray | None = None, tol: float 
             lam *= 0.5
         u, r = trial, r_trial
         it += 1
+    nb = asm.system.bearing.bearing_count
     _, load = contact_forces(asm, u[None, :], c, s, return_loads=True)
     p, q, _, _ = approach(asm, u[None, :], c, s)
     angles = np.arctan2(np.broadcast_to(q, p.shape), p)[0]
     k = stiffness_matrix(asm, u, psi)
     k = 0.5 * (k + k.T)
+    _refuse_unseated(asm, k)
     m = asm.mass
     zeta = asm.system.operation.damping_ratio
     damping = np.diag(2.0 * zeta * np.sqrt(np.clip(np.diag(k), 0.0, None) * m))
@@ -300,5 +334,53 @@ def static_equilibrium(asm: Assembly, psi: np.ndarray | None = None, tol: float 
     if not any(md.kind == "axial" for md in modes):  # strongly coupled: call the most axial one axial
         i = int(np.argmax(vecs[2] ** 2))
         modes[i] = Mode(modes[i].frequency, modes[i].direction, "axial")
-    return Equilibrium(displacement=u, ball_loads=load[0], contact_angles=angles, stiffness=k, damping=damping,
-                       modes=tuple(modes), residual=float(np.linalg.norm(r)), iterations=it)
+    return Equilibrium(displacement=u, ball_loads=load[0][:nb], contact_angles=angles[:nb], stiffness=k,
+                       damping=damping, modes=tuple(modes), residual=float(np.linalg.norm(r)), iterations=it)
+
+
+def _seated_start(asm: Assembly, residual) -> np.ndarray:
+    """The displacement t e along the external load's direction e at which the bearing's reaction along e
+    balances the load (bisection: the reaction grows monotonically with t once a ball touches)."""
+    f_ext = asm.external_force
+    size = float(np.linalg.norm(f_ext))
+    e = f_ext / size
+
+    def excess(t):  # the bearing's push back along e beyond the load: < 0 until it carries it
+        return -float(np.dot(residual(t * e) - f_ext, e)) - size
+
+    lo, hi = 0.0, asm.system.bearing.radial_clearance + 1e-6
+    for _ in range(200):
+        if excess(hi) >= 0.0:
+            break
+        lo, hi = hi, 2.0 * hi
+    else:
+        raise SolverError("static equilibrium: no displacement along the load carries it")
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if excess(mid) < 0.0:
+            lo = mid
+        else:
+            hi = mid
+        if hi - lo <= 1e-12 * hi:
+            break
+    return hi * e
+
+
+SEATED_RATIO = 1e-9
+"""A direction is held when its stiffness exceeds this share of the stiffest one's."""
+
+
+def _refuse_unseated(asm: Assembly, k: np.ndarray) -> None:
+    """Refuse an equilibrium the loads do not hold in every direction (a load zone too small, a clearance no
+    load takes up), naming the direction and what would hold it."""
+    w, vecs = np.linalg.eigh(k)
+    if w[0] > SEATED_RATIO * max(w[-1], 0.0) and w[-1] > 0.0:
+        return
+    vec = vecs[:, 0]
+    names = ("x", "y", "z")
+    direction = names[int(np.argmax(np.abs(vec)))]
+    op = asm.system.operation
+    raise InvalidInputError("operation", f"radial_load_n = {op.radial_load:g}, axial_load_n = {op.axial_load:g}, "
+                            f"preload_per_ball_n = {op.preload_per_ball:g}",
+                            f"do not seat the balls: the shaft is free along {direction} (stiffness "
+                            f"{w[0]:.3g} N/m against {w[-1]:.3g}); add a preload or a load along {direction}")

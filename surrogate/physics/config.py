@@ -22,7 +22,14 @@ from ..errors import FileInputError, InvalidInputError
 from .system import Bearing, Material, Operation, System
 
 _SECTIONS = {"bearing": Bearing, "material": Material, "operation": Operation}
-_SPECIAL = {"bearing": {"ball_count": "ball_count"}, "operation": {"wavy_bearings": "wavy_bearings"}}
+_SPECIAL = {"bearing": {"ball_count": "ball_count", "kind": "kind", "arrangement": "arrangement",
+                        "contact_method": "contact_method"},
+            "operation": {"wavy_bearings": "wavy_bearings"}}
+"""Keys taken as they are (an integer, names, a list), not as a number times a unit."""
+HASH_OMITS_AT_DEFAULT = {("bearing", "kind"): "angular_contact_pair", ("bearing", "arrangement"): "pair",
+                         ("bearing", "radial_clearance_um"): 0.0, ("bearing", "contact_method"): "exact"}
+"""Keys added after surrogates were first cached: at these values :func:`system_hash` leaves them out, so a system
+that does not use them keeps the hash (and the built and cached surrogates) it had before they existed."""
 
 
 def _keymap(section: str) -> dict[str, tuple[str, float]]:
@@ -57,6 +64,8 @@ def system_to_document(system: System) -> dict[str, dict[str, Any]]:
                 body[key] = list(value)
             elif f.name == "ball_count":
                 body[key] = int(value)
+            elif isinstance(value, str):
+                body[key] = value
             else:
                 body[key] = float(f"{value / scale:.12g}")
         doc[section] = body
@@ -90,7 +99,7 @@ def system_from_document(doc: dict[str, Any], extra_sections: Iterable[str] = ()
                 raise InvalidInputError(f"{section}.{key}", value,
                                         f"unknown key; allowed: {', '.join(keys)}")
             name, scale = keys[key]
-            if name in ("ball_count", "wavy_bearings"):
+            if key in _SPECIAL.get(section, {}):
                 kwargs[name] = value
             elif isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise InvalidInputError(f"{section}.{key}", value, "must be a number")
@@ -194,6 +203,11 @@ def default_system() -> System:
 
 
 def system_hash(system: System) -> str:
-    """SHA-256 of the canonical JSON of a system's configuration (identifies a bearing for caches)."""
-    canon = json.dumps(system_to_document(system), sort_keys=True, separators=(",", ":"))
+    """SHA-256 of the canonical JSON of a system's configuration (identifies a bearing for caches; the keys of
+    :data:`HASH_OMITS_AT_DEFAULT` left out at those values)."""
+    doc = system_to_document(system)
+    for (section, key), default in HASH_OMITS_AT_DEFAULT.items():
+        if doc[section].get(key) == default:
+            del doc[section][key]
+    canon = json.dumps(doc, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(canon.encode()).hexdigest()

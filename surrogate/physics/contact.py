@@ -119,7 +119,7 @@ def race_constant(bearing: Bearing, material: Material, race: str, method: str =
     ----------
     bearing, material : geometry and elastic constants.
     race : {"inner", "outer"}
-    method : {"exact", "hamrock-brewe"}
+    method : {"exact", "hamrock_brewe"} (``"hamrock-brewe"`` too)
         Exact elliptic integrals, or the Hamrock-Brewe approximations
         kappa = 1.0339 (R_y/R_x)^0.636, E = 1.0003 + 0.5968 R_x/R_y, K = 1.5277 + 0.6023 ln(R_y/R_x).
 
@@ -133,7 +133,7 @@ def race_constant(bearing: Bearing, material: Material, race: str, method: str =
     if method == "exact":
         f_rho = ((r_i1 - r_i2) + (r_ii1 - r_ii2)) / s
         kappa, e_int, k_int = exact_ellipticity(f_rho)
-    elif method == "hamrock-brewe":
+    elif method in ("hamrock_brewe", "hamrock-brewe"):
         rx = 1.0 / (r_i1 + r_ii1)
         ry = 1.0 / (r_i2 + r_ii2)
         ratio = ry / rx
@@ -141,12 +141,14 @@ def race_constant(bearing: Bearing, material: Material, race: str, method: str =
         e_int = 1.0003 + 0.5968 / ratio
         k_int = 1.5277 + 0.6023 * math.log(ratio)
     else:
-        raise InvalidInputError("method", method, "must be 'exact' or 'hamrock-brewe'")
+        raise InvalidInputError("method", method, "must be 'exact' or 'hamrock_brewe'")
     return _constant(kappa, e_int, k_int, s, e_prime), kappa
 
 
-def contact_constants(bearing: Bearing, material: Material, method: str = "exact") -> ContactConstants:
-    """Both Hertz constants of a ball (see :func:`race_constant`)."""
+def contact_constants(bearing: Bearing, material: Material, method: str | None = None) -> ContactConstants:
+    """Both Hertz constants of a ball (see :func:`race_constant`; ``method`` default: the bearing's
+    ``contact_method``)."""
+    method = bearing.contact_method if method is None else method
     ki, kappa_i = race_constant(bearing, material, "inner", method)
     ko, kappa_o = race_constant(bearing, material, "outer", method)
     return ContactConstants(inner=ki, outer=ko, inner_ellipticity=kappa_i, outer_ellipticity=kappa_o)

@@ -443,7 +443,7 @@ def periodic_steady_state(asm: Assembly, eq: Equilibrium, batch: Batch, n_steps:
     tables = _period_tables(asm, eq, batch, n_steps, h, compiled, has_ball)
     x0 = np.tile(np.concatenate([eq.displacement, np.zeros(3)]), (r, 1))
     amp = batch.amplitudes.sum(axis=1)
-    scale = np.maximum(amp, 1e-6 * asm.preload_deflection)
+    scale = np.maximum(amp, 1e-6 * eq.reference_deflection(asm))
     w_top = np.pi / h  # Nyquist of the step, an upper bound on any resolved angular frequency
     tol = np.concatenate([np.repeat((rtol * scale)[:, None], 3, axis=1),
                           np.repeat((rtol * scale * w_top)[:, None], 3, axis=1)], axis=1)
@@ -521,8 +521,9 @@ class _PeriodTables:
         self.ball_all = np.broadcast_to(np.zeros(()), wav_all.shape) if ball_all is None else ball_all
         self.compiled = compiled
         self.rhs = _Rhs(asm, eq)
-        self.constants = np.concatenate([[asm.a0_cos, asm.a0_sin, asm.a0, asm.preload_offset, asm.hertz_constant,
-                                          1.0 / asm.mass], np.diag(eq.damping), asm.external_force]).astype(float)
+        self.constants = np.concatenate([[asm.p0, asm.q0, asm.a0, asm.preload_offset, asm.hertz_constant,
+                                          1.0 / asm.mass], np.diag(eq.damping), asm.external_force,
+                                         [asm.approach_constant, asm.system.bearing.bearing_count]]).astype(float)
 
     def integrate(self, x0, h, rows, record=True):
         """(samples (M, n_steps, 6) of the state at the start of each step or None, final states (M, 6)) of the

@@ -27,7 +27,7 @@ class Frequencies:
                 "ball_spin": self.ball_spin}
 
 
-def frequencies(bearing: Bearing, shaft_speed: float) -> Frequencies:
+def frequencies(bearing: Bearing, shaft_speed: float, contact_angle: float | None = None) -> Frequencies:
     """Kinematic frequencies for an outer ring held still.
 
     Parameters
@@ -36,6 +36,8 @@ def frequencies(bearing: Bearing, shaft_speed: float) -> Frequencies:
         Geometry.
     shaft_speed : float
         Shaft (inner ring) speed omega_s [rad/s].
+    contact_angle : float, optional
+        The contact angle that sets gamma [rad] (a loaded one); default the bearing's unloaded alpha_0.
 
     Returns
     -------
@@ -44,9 +46,10 @@ def frequencies(bearing: Bearing, shaft_speed: float) -> Frequencies:
         f_b = d_m / (2 D) (1 - gamma^2) f_s [Hz].
     """
     fs = shaft_speed / (2.0 * math.pi)
-    fc = cage_speed(bearing, fs)
+    g = bearing.gamma if contact_angle is None else bearing.ball_diameter * math.cos(contact_angle) / bearing.pitch_diameter
+    fc = 0.5 * fs * (1.0 - g)
     z = bearing.ball_count
-    fb = ball_spin_speed(bearing, fs)
+    fb = fs * bearing.pitch_diameter / (2.0 * bearing.ball_diameter) * (1.0 - g ** 2)
     return Frequencies(shaft=fs, cage=fc, bpfo=z * fc, bpfi=z * (fs - fc), ball_spin=fb)
 
 

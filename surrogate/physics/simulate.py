@@ -316,6 +316,10 @@ def _simulate_chunk(asm: Assembly, eq: Equilibrium, runs: list[Run], method: str
         # every time: the reference fits whatever the period its samples span)
         traj = periodic_steady_state(asm, eq, batch, n_steps)
         periodic = True
+        if not traj.converged[:len(speeds)].all():
+            # a perfect run the shooting cannot settle (a load zone's varying compliance): without its orbit no
+            # induced response can be formed; the transient takes the whole chunk
+            return _simulate_chunk(asm, eq, runs, "transient", n_steps, options)
     else:
         traj = _transient(asm, eq, batch, n_steps, options, group)
         periodic = group == "outer"

@@ -5,10 +5,11 @@ What the dynamics starts from, as numbers a user can check against a bearing cal
 deflection under preload and external load, every ball's load and contact angle, the Hertz spring constants, the
 tangent stiffness matrix, the natural frequencies of its linearisation and the kinematic frequencies at one speed.
 
-The model is today's (docs/model.md section 1): a preloaded pair of angular-contact bearings on a rigid shaft with
-three degrees of freedom and balls without mass. So a ball's inner and outer contacts carry one load along one
-line, and its inner and outer contact angles are equal; both are reported, as a calculator with ball inertia
-reports them apart. The characteristic frequencies are given twice: from the loaded contact angle (mean over the
+The model (docs/model.md sections 1 and 3): a rigid shaft with three degrees of freedom on a pair of bearings or a
+single one, angular-contact (preloaded, or seated by an axial load) or deep-groove (with its clearance), and balls
+without mass. So a ball's inner and outer contacts carry one load along one line, and its inner and outer contact
+angles are equal; both are reported, as a calculator with ball inertia reports them apart. Balls outside the load
+zone carry 0 N. The characteristic frequencies are given twice: from the loaded contact angle (mean over the
 loaded balls, what a calculator states at that load) and from the unloaded one, which sets the ball-pass lines the
 dynamics produces (docs/model.md section 2).
 """
@@ -57,6 +58,7 @@ class StaticState:
     characteristic_frequencies_hz: dict
     unloaded_characteristic_frequencies_hz: dict
     loaded_contact_angle_deg: float
+    model: str
 
     @property
     def loaded_balls(self) -> int:
@@ -76,8 +78,7 @@ class StaticState:
                 "characteristic_frequencies_hz": dict(self.characteristic_frequencies_hz),
                 "unloaded_characteristic_frequencies_hz": dict(self.unloaded_characteristic_frequencies_hz),
                 "loaded_contact_angle_deg": self.loaded_contact_angle_deg,
-                "model": "preloaded angular-contact pair, rigid 3-DOF shaft, massless balls (inner and outer "
-                         "contact loads and angles equal)"}
+                "model": self.model}
 
     def table(self) -> str:
         """The text form of ``wavetol simulate --static``."""
@@ -121,9 +122,8 @@ def static_state(system: System, speed_rpm: float | None = None) -> StaticState:
     loaded = eq.ball_loads > 0.0
     alpha = float(np.mean(eq.contact_angles[loaded])) if loaded.any() else system.bearing.contact_angle
     cc = contact_constants(system.bearing, system.material)
-    loaded_bearing = dataclasses.replace(system.bearing, contact_angle=alpha)
     names = ("cage", "bpfo", "bpfi", "ball_spin")
-    at = {n: getattr(frequencies(loaded_bearing, speed * RPM), n) for n in names}
+    at = {n: getattr(frequencies(system.bearing, speed * RPM, contact_angle=alpha), n) for n in names}
     unloaded = {n: getattr(frequencies(system.bearing, speed * RPM), n) for n in names}
     return StaticState(
         speed_rpm=float(speed), radial_deflection_um=math.hypot(x, y) * 1e6, axial_deflection_um=z * 1e6,
@@ -132,7 +132,20 @@ def static_state(system: System, speed_rpm: float | None = None) -> StaticState:
         natural_frequencies_hz=tuple({"frequency_hz": m.frequency, "kind": m.kind,
                                       "direction": [float(c) for c in m.direction]} for m in eq.modes),
         characteristic_frequencies_hz=at, unloaded_characteristic_frequencies_hz=unloaded,
-        loaded_contact_angle_deg=float(math.degrees(alpha)))
+        loaded_contact_angle_deg=float(math.degrees(alpha)), model=model_text(system))
+
+
+def model_text(system: System) -> str:
+    """What the static state models, in words."""
+    b = system.bearing
+    kind = "angular-contact" if b.kind == "angular_contact_pair" else "deep-groove"
+    what = f"{'a pair of' if b.bearing_count == 2 else 'a single'} {kind} bearing{'s' if b.bearing_count == 2 else ''}"
+    if b.kind == "deep_groove":
+        what += f" with {b.radial_clearance * 1e6:g} um diametral clearance"
+    seat = (f"preloaded at {system.operation.preload_per_ball:g} N per ball" if system.preloaded
+            else "seated by its loads (a load zone)")
+    return (f"{what}, {seat}; rigid 3-DOF shaft, massless balls (inner and outer contact loads and angles equal); "
+            f"Hertz constants by {b.contact_method.replace('_', '-')}")
 
 
 __all__ = ["StaticState", "BallState", "static_state"]

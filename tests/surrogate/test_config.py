@@ -12,7 +12,7 @@ from surrogate.physics.system import DEG, MM, RPM, Operation, System
 CONTRACT = {
     "bearing": ["ball_count", "ball_diameter_mm", "pitch_diameter_mm", "inner_groove_radius_mm",
                 "outer_groove_radius_mm", "contact_angle_deg", "bore_diameter_mm", "inner_ring_diameter_mm",
-                "outer_ring_diameter_mm"],
+                "outer_ring_diameter_mm", "kind", "arrangement", "radial_clearance_um", "contact_method"],
     "material": ["young_modulus_gpa", "poisson_ratio"],
     "operation": ["speed_rpm", "preload_per_ball_n", "shaft_mass_kg", "radial_load_n", "axial_load_n",
                   "damping_ratio", "wavy_bearings"],
@@ -74,12 +74,12 @@ def test_missing_keys_keep_defaults_and_units_convert(tmp_path):
     ({"operation": {"radial_load_n": -1}}, "operation.radial_load_n", "-1", "[0, 1e+06]"),
     ({"operation": {"axial_load_n": -5.0}}, "operation.axial_load_n", "-5", "[0, 1e+06]"),
     ({"operation": {"damping_ratio": -0.1}}, "operation.damping_ratio", "-0.1", "[0, 0.5]"),
-    ({"operation": {"preload_per_ball_n": 0}}, "operation.preload_per_ball_n", "0", "[0.01, 100000]"),
+    ({"operation": {"preload_per_ball_n": 0}}, "operation.preload_per_ball_n", "0", "no load seats the balls"),
     # the hostile values of a fuzzing session: each hung, overflowed or failed deep inside before
     ({"operation": {"speed_rpm": 1}}, "operation.speed_rpm", "1", "[10, 100000]"),
     ({"operation": {"speed_rpm": 1e-300}}, "operation.speed_rpm", "1e-300", "[10, 100000]"),
     ({"operation": {"shaft_mass_kg": 1e-6}}, "operation.shaft_mass_kg", "1e-06", "[0.01, 10000]"),
-    ({"operation": {"preload_per_ball_n": 1e300}}, "operation.preload_per_ball_n", "1e+300", "[0.01, 100000]"),
+    ({"operation": {"preload_per_ball_n": 1e300}}, "operation.preload_per_ball_n", "1e+300", "[0, 100000]"),
     ({"bearing": {"inner_groove_radius_mm": 4.000001}}, "bearing.inner_groove_radius_mm", "4.000001", "0.505"),
     ({"operation": {"speed_rpm": "fast"}}, "operation.speed_rpm", "'fast'", "number"),
     ({"operation": {"shaft_mass_kg": True}}, "operation.shaft_mass_kg", "True", "number"),
