@@ -19,7 +19,7 @@ _WHERE = {
     "CostModel": ".settings", "ProcessFloors": ".settings", "with_overrides": ".settings",
     "load_settings": ".config", "load_case": ".config",
     "allocate": ".job", "Allocation": ".job", "resolve_surrogate": ".allocation.surrogates",
-    "CrossCheckWarning": ".errors", "WavetolError": ".errors", "InvalidInputError": ".errors", "SolverError": ".errors",
+    "CrossCheckWarning": ".errors", "UncheckedCouplingWarning": ".errors", "WavetolError": ".errors", "InvalidInputError": ".errors", "SolverError": ".errors",
     "FileInputError": ".errors", "OutOfDomainError": ".errors", "CacheWarning": ".errors",
     "InfeasibleError": ".errors", "AllocationProblem": ".allocation.problem",
     "Kind": ".allocation.combination", "CombinationRule": ".allocation.combination", "line_of": ".allocation.combination",

@@ -9,7 +9,9 @@ The base classes live in :mod:`surrogate.errors` (the simulation side raises the
 - :class:`SolverError` (a ``RuntimeError``): a failed solve, which never yields a spec;
 - :class:`CacheWarning`: a cached result that could not be used (it is rebuilt);
 - :class:`CrossCheckWarning`: the convex cross-check of an IPOPT allocation failed or differs beyond its
-  tolerance.
+  tolerance;
+- :class:`UncheckedCouplingWarning`: a coupled band is crossed by a ball-pass line above ``coupling.lines``,
+  which the allocation cannot budget.
 """
 
 from __future__ import annotations
@@ -28,5 +30,11 @@ class CrossCheckWarning(UserWarning):
     records the cross-check."""
 
 
-__all__ = ["CacheWarning", "CrossCheckWarning", "FileInputError", "InfeasibleError", "InvalidInputError",
+class UncheckedCouplingWarning(UserWarning):
+    """A coupled band (a natural frequency, ``coupling.avoid``) is crossed in the speed range by a ball-pass line
+    above ``coupling.lines`` (the surrogates resolve lines 1-3): the allocation does not budget it, ``verify``
+    checks it."""
+
+
+__all__ = ["CacheWarning", "CrossCheckWarning", "UncheckedCouplingWarning", "FileInputError", "InfeasibleError", "InvalidInputError",
            "OutOfDomainError", "SolverError", "WavetolError"]

@@ -40,6 +40,7 @@ import numpy as np
 from .errors import FileInputError, InvalidInputError
 from .executors import DaskExecutor, LocalExecutor
 from .locking import hold_directory, write_atomically
+from .physics.assembly import require_every_ball_loaded
 from .physics.config import system_from_document, system_hash, system_to_document
 from .physics.simulate import BALL_PASS_HARMONICS, Options, Run, RunResult, simulate
 from .physics.system import RPM, System
@@ -411,7 +412,7 @@ def run_campaign(system: System, grid: Grid, directory: str | Path, workers: int
     InvalidInputError
         Bad arguments, a directory that holds another campaign, or a damaged results file.
     """
-    system.require_preloaded("a campaign")
+    require_every_ball_loaded(system, "a campaign")
     options = campaign_options(system, grid, options)
     if executor not in ("local", "dask"):
         raise InvalidInputError("executor", executor, "must be 'local' or 'dask'")

@@ -9,6 +9,7 @@ import numpy as np
 
 from .campaign import CampaignData
 from .errors import InvalidInputError
+from .physics.assembly import reference_load
 from .physics.kinematics import inner_sideband
 from .physics.system import RPM
 
@@ -34,7 +35,7 @@ def grid_values(data: CampaignData, outputs) -> GridValues:
     idx = {k: i for i, k in enumerate(orders)}
     shape = (len(orders), len(amps_um), len(rpms))
     y = np.full((len(outputs) + 1,) + shape, np.nan)
-    preload = data.system.operation.preload_per_ball
+    reference = reference_load(data.system)  # the preload, or the least loaded ball's load at rest
     valid = np.zeros(shape, dtype=bool)
     for row in data.rows.values():
         if row["split"] != "grid":
@@ -44,7 +45,7 @@ def grid_values(data: CampaignData, outputs) -> GridValues:
         s = int(np.argmin(np.abs(rpms - row["speed_rpm"])))
         for o, name in enumerate(outputs):
             y[o, i, a, s] = row[f"{name}_um"]
-        y[-1, i, a, s] = max(preload - row["min_ball_load_n"], 0.0)
+        y[-1, i, a, s] = max(reference - row["min_ball_load_n"], 0.0)
         valid[i, a, s] = (not row["contact_lost"]) and row["converged"]
     missing = int(np.isnan(y[0]).sum())
     if missing:

@@ -46,6 +46,7 @@ from .errors import FileInputError, InvalidInputError
 from .frf import Frf
 from .model_checks import MAX_FILE_BYTES, check_consistent
 from .outputs import DIRECTION, LOAD, OUTPUTS, QUANTITIES, RACES
+from .physics.assembly import reference_load
 from .physics.config import system_from_document, system_hash, system_to_document
 
 FORMAT = "wavetol-surrogate"
@@ -110,9 +111,9 @@ class WavinessSurrogate:
                                     "allocation's CasADi form is cubic: 4 amplitudes and 4 speeds)")
         grid = fitting.grid_values(data, OUTPUTS)
         frf = Frf.of(data.system, g.race)
-        preload = data.system.operation.preload_per_ball
+        reference = reference_load(data.system)  # the preload, or the least loaded ball's load at rest
         floor = FLOOR_REL * np.nanmax(grid.y.reshape(len(QUANTITIES), -1), axis=1) + 1e-30
-        floor[-1] = 1e-6 * preload
+        floor[-1] = 1e-6 * reference
         harmonic, sideband = fitting.line_selection(grid, g.race, g.ball_pattern, data.system.bearing.ball_count,
                                                     OUTPUTS, DIRECTION)
         (tu, tv), (ku, kv), coefs = fitting.spline_coefficients(grid, frf, harmonic, sideband, floor, self.degree,
@@ -132,7 +133,7 @@ class WavinessSurrogate:
         self.frf_ = frf
         self.system_ = data.system
         self.system_hash_ = system_hash(data.system)
-        self.preload_n_ = preload
+        self.reference_load_n_ = reference
         self.uncertainty_ = {name: {"relative": math.nan, "absolute_um": math.nan} for name in OUTPUTS}
         self.validation_ = None
         self.provenance_ = {"campaign_config_hash": data.manifest["config_hash"], "grid": data.manifest["grid"]}
@@ -212,7 +213,7 @@ class WavinessSurrogate:
         r = np.atleast_1d(np.asarray(rpm, dtype=float))
         a, r = np.broadcast_arrays(a, r)
         raw = self._evaluate(i, a, r)
-        min_load = self.preload_n_ - raw[LOAD]
+        min_load = self.reference_load_n_ - raw[LOAD]
         inside = self.in_domain(order, a, r) & (min_load > 0.0)
         if strict and not inside.all():
             bad = int(np.argmin(inside))
@@ -503,7 +504,7 @@ class WavinessSurrogate:
             "format": FORMAT, "version": VERSION,
             "description": "Waviness-induced vibration surrogate; see surrogate/model.py for the form.",
             "config": system_to_document(self.system_), "config_hash": self.system_hash_,
-            "outputs": list(OUTPUTS), "quantities": list(QUANTITIES), "preload_n": self.preload_n_,
+            "outputs": list(OUTPUTS), "quantities": list(QUANTITIES), "preload_n": self.reference_load_n_,
             "units": "outputs in micrometres, load_drop in newtons, speeds in rpm",
             "orders": self.orders_.tolist(), "amplitudes_um": self.amplitudes_um_.tolist(),
             "speeds_rpm": self.speeds_rpm_.tolist(),
@@ -601,7 +602,7 @@ class WavinessSurrogate:
             m.frf_ = Frf(**doc["frf"])
             m.system_ = system_from_document(doc["config"])
             m.system_hash_ = doc["config_hash"]
-            m.preload_n_ = float(doc["preload_n"])
+            m.reference_load_n_ = float(doc["preload_n"])  # (the reference load: the preload where there is one)
             m.uncertainty_ = doc["uncertainty"]
             m.validation_ = doc["validation"]
             m.provenance_ = doc["provenance"]

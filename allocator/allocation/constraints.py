@@ -21,10 +21,11 @@ def in_band(frequency_hz: float, low_hz: float, high_hz: float) -> bool:
     return low_hz * (1 - BAND_RTOL) <= frequency_hz <= high_hz * (1 + BAND_RTOL)
 
 
-def contact_limit_um(contact_fraction: float, preload_deflection_um: float, contact_angle: float) -> float:
+def contact_limit_um(contact_fraction: float, reference, bearing) -> float:
     """The contact requirement as the largest sum of amplitudes [um]: a waviness reaching it takes
-    ``contact_fraction`` of the preload approach at the unloaded contact angle."""
-    return contact_fraction * preload_deflection_um / math.cos(contact_angle)
+    ``contact_fraction`` of the reference approach (``surrogate.physics.assembly.Reference``: the preload's
+    delta_0, or the least loaded ball's at rest) at the bearing's free contact angle."""
+    return contact_fraction * reference.deflection * 1e6 / math.cos(bearing.free_contact_angle)
 
 
 def speed_grid(lo: float, hi: float, points: int) -> np.ndarray:

@@ -17,17 +17,17 @@ import math
 import numpy as np
 
 from surrogate.model import OUTPUTS, WavinessSurrogate
-from surrogate.physics.assembly import Assembly
+from surrogate.physics.assembly import Reference
 
 from .combination import Kind, Term, equivalent_key_order
 from .constraints import Constraint, in_band
 from .responses import LINE_OUTPUTS
 
 
-def intermodulation_coefficient(asm: Assembly) -> float:
+def intermodulation_coefficient(reference: Reference) -> float:
     """g [1/um]: two orders a, b act, to second order, like waviness of orders |a - b| and a + b of amplitude
-    g A_a A_b (the Hertz curvature, docs/model.md section 4.2)."""
-    return math.cos(asm.preload_contact_angle) / (4.0 * asm.preload_deflection * 1e6)
+    g A_a A_b (the Hertz curvature at the reference approach, docs/model.md sections 4.2 and 3.1)."""
+    return math.cos(reference.contact_angle) / (4.0 * reference.deflection * 1e6)
 
 
 class Intermodulation:
@@ -41,17 +41,18 @@ class Intermodulation:
     outer : WavinessSurrogate
         The outer race's: its trained orders are the ones a product may imitate, its axial FRF moves a races'
         pair to its own frequency.
-    asm : Assembly
+    reference : Reference
+        The bearing's reference ball state (its approach sets the coefficient).
     enabled : bool
         ``limits.intermodulation``; without it there are no products.
     """
 
-    def __init__(self, columns, ball_count: int, bpfo_per_rpm: float, outer: WavinessSurrogate, asm: Assembly,
+    def __init__(self, columns, ball_count: int, bpfo_per_rpm: float, outer: WavinessSurrogate, reference: Reference,
                  enabled: bool):
         self.columns = list(columns)
         self.ball_count = ball_count
         self.bpfo_per_rpm = bpfo_per_rpm
-        self.coefficient = intermodulation_coefficient(asm)  # [1/um]
+        self.coefficient = intermodulation_coefficient(reference)  # [1/um]
         self.outer_trained = frozenset(int(k) for k in outer.orders_)
         self.axial_frf = outer.frf_
         self.pairs = {**self._outer_pairs(), **self._race_pairs()} if enabled else {}

@@ -32,7 +32,7 @@ import numpy as np
 
 from surrogate.errors import InvalidInputError
 from surrogate.model import WavinessSurrogate
-from surrogate.physics.assembly import Assembly, static_equilibrium
+from surrogate.physics.assembly import Assembly, require_every_ball_loaded
 from surrogate.physics.system import System
 
 from ..settings import PART_WORDS, Settings
@@ -123,7 +123,7 @@ class AllocationProblem:
                 if s.race_ != race or (race == "ball" and s.ball_pattern_ != src.split(":")[1]):
                     raise InvalidInputError(f"surrogates[{src!r}]", f"a {s.part} surrogate",
                                             f"must model {src.replace(':', ' waviness, pattern ')}")
-        system.require_preloaded("an allocation")
+        equilibrium = require_every_ball_loaded(system, "an allocation")
         z = system.bearing.ball_count
         self.ball_count = z
         part_orders = lim.order_list(z)
@@ -133,13 +133,14 @@ class AllocationProblem:
             check_covers(self.surrogates[src], lim, z, "surrogate" if src == "outer" else f"{src} surrogate")
         outer = self.surrogates["outer"]
         asm = Assembly.build(system)
-        self.equilibrium = static_equilibrium(asm)
-        self.preload_deflection_um = asm.preload_deflection * 1e6
+        self.equilibrium = equilibrium
+        self.reference = equilibrium.reference(asm)
         self.bpfo_per_rpm = outer.frf_.bpfo_per_rpm
         self.bands = self._bands()
+        self._warn_unchecked_crossings()
         self._labels: dict[float, str] = {m * self.bpfo_per_rpm: f"l{m}" for m in range(1, settings.coupling.lines + 1)}
         terms = self._make_terms(settings.coupling.lines)
-        self.intermodulation = Intermodulation(self.columns, z, self.bpfo_per_rpm, outer, asm,
+        self.intermodulation = Intermodulation(self.columns, z, self.bpfo_per_rpm, outer, self.reference,
                                                lim.intermodulation)
         equivalent = self.intermodulation.terms(settings.coupling.lines, self._labels)
         self.rule = CombinationRule(terms, equivalent)
@@ -313,7 +314,7 @@ class AllocationProblem:
 
     def contact_limit_um(self, limits) -> float:
         """The contact requirement of ``limits`` as the largest sum of amplitudes [um]."""
-        return contact_limit_um(limits.contact_fraction, self.preload_deflection_um, self.system.bearing.contact_angle)
+        return contact_limit_um(limits.contact_fraction, self.reference, self.system.bearing)
 
     def pair_matrix(self):
         """(pair indices I, J, equivalent keys, matrix E): equivalent amplitudes = E @ (a[I] * a[J])."""
@@ -343,6 +344,32 @@ class AllocationProblem:
             b["low_hz"] = b["frequency_hz"] * (1 - b["margin"])
             b["high_hz"] = b["frequency_hz"] * (1 + b["margin"])
         return out
+
+    def unchecked_crossings(self) -> list[tuple[str, int, float]]:
+        """(band, l, speed [rpm]) of every coupled band an outer-race ball-pass line l Z f_c above
+        ``coupling.lines`` crosses in the speed range, up to the line of the highest order allocated and one
+        beyond (the surrogates resolve lines 1-3 only, so these are not budgeted)."""
+        lo, hi = self.settings.limits.speed_range_rpm
+        top = line_of(max(self.orders), self.ball_count) + 1
+        out = []
+        for b in self.bands:
+            for l in range(self.settings.coupling.lines + 1, top + 1):
+                f_lo, f_hi = l * self.bpfo_per_rpm * lo, l * self.bpfo_per_rpm * hi
+                if f_lo <= b["high_hz"] and f_hi >= b["low_hz"]:
+                    speed = min(max(b["frequency_hz"] / (l * self.bpfo_per_rpm), lo), hi)
+                    out.append((b["source"], l, speed))
+        return out
+
+    def _warn_unchecked_crossings(self) -> None:
+        import warnings
+
+        from ..errors import UncheckedCouplingWarning
+
+        for band, l, speed in self.unchecked_crossings():
+            warnings.warn(f"the ball-pass line l = {l} crosses the {band} band near {speed:.0f} rpm: lines above "
+                          f"coupling.lines = {self.settings.coupling.lines} are not budgeted (the surrogates resolve "
+                          "lines 1-3); `wavetol verify` checks them by full simulation", UncheckedCouplingWarning,
+                          stacklevel=3)
 
     def _constraints(self) -> list[Constraint]:
         lim, cp = self.settings.limits, self.settings.coupling

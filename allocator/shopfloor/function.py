@@ -39,7 +39,7 @@ import math
 import numpy as np
 
 from surrogate.errors import InvalidInputError
-from surrogate.physics.assembly import Assembly
+from surrogate.physics.assembly import Assembly, static_equilibrium
 from surrogate.physics.simulate import Run, simulate
 from surrogate.physics.system import RPM
 
@@ -126,9 +126,9 @@ class FunctionChecker:
         self.guard = float(guard)
         system = spec.system
         asm = Assembly.build(system)
-        self.intermod = intermodulation_coefficient(asm)  # [1/um]
-        self.contact_limit_um = contact_limit_um(spec.limits.contact_fraction, asm.preload_deflection * 1e6,
-                                                 system.bearing.contact_angle)
+        reference = static_equilibrium(asm).reference(asm)
+        self.intermod = intermodulation_coefficient(reference)  # [1/um]
+        self.contact_limit_um = contact_limit_um(spec.limits.contact_fraction, reference, system.bearing)
         self.z = system.bearing.ball_count
         by_rule = [p for p in spec.parts if p != part or model is None]  # the mates, and a part without phasors
         self.rule = RuleLines(spec, part, model is not None, self.speeds) if by_rule else None

@@ -215,6 +215,55 @@ class Mode:
 
 
 @dataclass(frozen=True)
+class Reference:
+    """The ball load a bearing is measured from: the preload Q_0 where there is one; without, the smallest
+    load at rest when every ball carries one (a bearing its axial load seats), else the most loaded ball's (a
+    load zone). The surrogate's load drop, the contact requirement and the intermodulation coefficient are
+    taken from it (docs/model.md section 3.1).
+
+    Attributes
+    ----------
+    load : float
+        Q_ref [N].
+    deflection : float
+        delta_ref = (Q_ref / K)^(2/3) [m].
+    contact_angle : float
+        That ball's loaded contact angle [rad].
+    load_zone : bool
+        Some ball carries nothing at rest.
+    """
+
+    load: float
+    deflection: float
+    contact_angle: float
+    load_zone: bool
+
+
+def reference_load(system: System) -> float:
+    """Q_ref of ``system`` [N] (:class:`Reference`): what a run's load drop is measured from."""
+    asm = Assembly.build(system)
+    return static_equilibrium(asm).reference(asm).load
+
+
+def require_every_ball_loaded(system: System, what: str) -> Equilibrium:
+    """The static equilibrium of ``system``, refused for ``what`` (a campaign, an allocation) when some ball
+    carries nothing at rest: the surrogate's domain (the load drop before a ball loses contact), the
+    combination rule (each order on its own line, docs/model.md section 4.1) and the contact and intermodulation
+    terms are built on every ball loaded; under a load zone every order drives every line (section 3.1)."""
+    eq = static_equilibrium(Assembly.build(system))
+    if eq.load_zone:
+        op = system.operation
+        loaded = int((eq.ball_loads > 0.0).sum())
+        field, value = (("operation.radial_load_n", op.radial_load) if op.radial_load > 0.0 else
+                        ("operation.preload_per_ball_n", op.preload_per_ball))
+        raise InvalidInputError(field, value, f"leaves {eq.ball_loads.size - loaded} of {eq.ball_loads.size} balls "
+                                f"unloaded at rest (a load zone): {what} needs every ball loaded (a preload, or an "
+                                "axial load that seats them all); a load zone runs in `wavetol simulate` and "
+                                "`simulate --static` only, for now")
+    return eq
+
+
+@dataclass(frozen=True)
 class Equilibrium:
     """Static equilibrium of the shaft on perfect races, with its linearisation.
 
@@ -257,12 +306,25 @@ class Equilibrium:
     def min_ball_load(self) -> float:
         return float(self.ball_loads.min())
 
-    def reference_deflection(self, asm: Assembly) -> float:
-        """The approach that sets this bearing's scale [m]: the preload's delta_0, or without preload the
-        most loaded ball's at rest (the load zone's centre)."""
+    @property
+    def load_zone(self) -> bool:
+        """True when some ball carries nothing at rest (the loads seat the bearing over a load zone only)."""
+        return bool(self.ball_loads.min() <= 0.0)
+
+    def reference(self, asm: Assembly) -> "Reference":
+        """The ball state the bearing's scales are taken from (:class:`Reference`)."""
         if asm.preload_deflection > 0.0:
-            return asm.preload_deflection
-        return deflection_at_load(float(self.ball_loads.max()), asm.hertz_constant)
+            return Reference(asm.system.operation.preload_per_ball, asm.preload_deflection,
+                             asm.preload_contact_angle, self.load_zone)
+        pick = np.unravel_index(np.argmax(self.ball_loads) if self.load_zone else np.argmin(self.ball_loads),
+                                self.ball_loads.shape)
+        load = float(self.ball_loads[pick])
+        return Reference(load, deflection_at_load(load, asm.hertz_constant), float(self.contact_angles[pick]),
+                         self.load_zone)
+
+    def reference_deflection(self, asm: Assembly) -> float:
+        """The approach that sets this bearing's scale [m] (:meth:`reference`)."""
+        return self.reference(asm).deflection
 
     @property
     def contact_lost(self) -> bool:

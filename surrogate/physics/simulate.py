@@ -490,5 +490,5 @@ def _min_ball_load(asm: Assembly, batch: Batch, states: np.ndarray, step: np.nda
         c, s, w = excitation(asm, batch, t_start + k * step)
         _, load = contact_forces(asm, states[:, k, :3], c, s, w, return_loads=True,
                                  ball=ball_excitation(asm, batch, t_start + k * step))
-        low = np.minimum(low, load.min(axis=(1, 2)))
+        low = np.minimum(low, load[:, :asm.system.bearing.bearing_count].min(axis=(1, 2)))  # (the bearings there)
     return low

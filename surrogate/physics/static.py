@@ -132,19 +132,19 @@ def static_state(system: System, speed_rpm: float | None = None) -> StaticState:
         natural_frequencies_hz=tuple({"frequency_hz": m.frequency, "kind": m.kind,
                                       "direction": [float(c) for c in m.direction]} for m in eq.modes),
         characteristic_frequencies_hz=at, unloaded_characteristic_frequencies_hz=unloaded,
-        loaded_contact_angle_deg=float(math.degrees(alpha)), model=model_text(system))
+        loaded_contact_angle_deg=float(math.degrees(alpha)), model=model_text(system, eq.load_zone))
 
 
-def model_text(system: System) -> str:
+def model_text(system: System, load_zone: bool) -> str:
     """What the static state models, in words."""
     b = system.bearing
     kind = "angular-contact" if b.kind == "angular_contact_pair" else "deep-groove"
     what = f"{'a pair of' if b.bearing_count == 2 else 'a single'} {kind} bearing{'s' if b.bearing_count == 2 else ''}"
     if b.kind == "deep_groove":
         what += f" with {b.radial_clearance * 1e6:g} um diametral clearance"
-    seat = (f"preloaded at {system.operation.preload_per_ball:g} N per ball" if system.preloaded
-            else "seated by its loads (a load zone)")
-    return (f"{what}, {seat}; rigid 3-DOF shaft, massless balls (inner and outer contact loads and angles equal); "
+    seat = (f"preloaded at {system.operation.preload_per_ball:g} N per ball" if system.operation.preload_per_ball > 0
+            else "seated by its loads")
+    return (f"{what}, {seat}{' (a load zone)' if load_zone else ''}; rigid 3-DOF shaft, massless balls (inner and outer contact loads and angles equal); "
             f"Hertz constants by {b.contact_method.replace('_', '-')}")
 
 

@@ -330,22 +330,6 @@ class System:
             object.__setattr__(self, "operation", dataclasses.replace(op, preload_per_ball=preload))
         self._check_seated()
 
-    @property
-    def preloaded(self) -> bool:
-        """True when a preload loads every ball at rest (the seed paper's bearing); False when the external
-        loads alone seat the balls, so that some lie outside a load zone."""
-        return self.operation.preload_per_ball > 0.0
-
-    def require_preloaded(self, what: str) -> None:
-        """Refuse ``what`` (a campaign, an allocation) on a bearing with a load zone: the surrogate's domain (the
-        load drop before a ball loses contact) and the allocation's contact and intermodulation terms are
-        built on every ball loaded at rest, and have not been carried over to a load zone yet."""
-        if not self.preloaded:
-            raise InvalidInputError("operation.preload_per_ball_n", self.operation.preload_per_ball,
-                                    f"must be > 0 for {what}: surrogates and allocation need every ball loaded "
-                                    "at rest (a preload); a bearing its loads seat (a load zone) runs in "
-                                    "`wavetol simulate` and `simulate --static` only, for now")
-
     def _check_seated(self) -> None:
         """Refuse an arrangement no load seats, with the reason (the equilibrium itself is solved later: a
         seated bearing whose load zone is too small for a stable equilibrium is refused there)."""

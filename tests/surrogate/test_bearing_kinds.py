@@ -7,6 +7,7 @@ the free contact angle and the pure axial load of a bearing with clearance (Harr
 
 import dataclasses
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,22 +19,7 @@ from surrogate.physics.assembly import Assembly, _refuse_unseated, static_equili
 from surrogate.physics.config import load_config, system_hash
 from surrogate.physics.system import DEG, MM, Bearing, Operation, System
 
-ISO_EXAMPLE = """
-[bearing]
-kind = "deep_groove"
-arrangement = "single"
-ball_count = 7
-ball_diameter_mm = 11.5
-pitch_diameter_mm = 43.5
-inner_groove_radius_mm = 5.98
-outer_groove_radius_mm = 6.095
-bore_diameter_mm = 25.0
-inner_ring_diameter_mm = 32.0
-outer_ring_diameter_mm = 55.0
-contact_method = "hamrock_brewe"
-[operation]
-radial_load_n = 1000.0
-"""
+ISO_EXAMPLE = (Path(__file__).resolve().parents[1] / "data" / "kinds" / "iso_ts_16281_example.toml").read_text()
 
 
 def deep_groove(clearance_um=15.0, radial_n=500.0, axial_n=0.0, arrangement="single", preload_n=None, **bearing):
@@ -108,17 +94,20 @@ def test_a_preloaded_deep_groove_pair_takes_its_angle_from_clearance_and_preload
     alpha = math.acos((a0 - 7.5e-6) / (a0 + asm.preload_deflection))
     np.testing.assert_allclose(eq.ball_loads, 20.0, rtol=1e-9)
     np.testing.assert_allclose(np.abs(eq.contact_angles), alpha, rtol=1e-9)
-    assert system.preloaded and eq.ball_loads.shape == (2, 9)
+    assert not eq.load_zone and eq.reference(asm).load == 20.0 and eq.ball_loads.shape == (2, 9)
 
 
 def test_a_single_angular_contact_bearing_seated_by_its_axial_load():
     """No preload, an axial load: every ball carries F_a / (Z sin alpha), alpha from the approach."""
     b = Bearing(arrangement="single")
     system = System(bearing=b, operation=Operation(axial_load=200.0))
-    assert system.operation.preload_per_ball == 0.0 and not system.preloaded
+    assert system.operation.preload_per_ball == 0.0
     asm = Assembly.build(system)
     eq = static_equilibrium(asm)
     alpha = eq.contact_angles[0]
+    ref = eq.reference(asm)  # every ball loaded alike: the reference is that load, approach and angle
+    assert not eq.load_zone and ref.load == pytest.approx(eq.ball_loads.min(), rel=1e-12)
+    assert ref.contact_angle == pytest.approx(alpha.min(), rel=1e-9)
     np.testing.assert_allclose(eq.ball_loads[0] * np.sin(alpha) * 8, 200.0, rtol=1e-9)
     # the approach: A = A_0 cos alpha_0 / cos alpha (the in-plane distance kept), delta = A - A_0
     delta = asm.a0 * (math.cos(15 * DEG) / np.cos(alpha) - 1.0)
@@ -177,8 +166,11 @@ def test_an_equilibrium_the_loads_do_not_hold_in_every_direction_is_refused():
 def test_campaigns_and_allocations_refuse_a_load_zone_for_now(tmp_path):
     system = deep_groove()
     grid = surrogate.Grid(orders=(8, 10), amplitudes=(0.01e-6, 0.02e-6), speeds=(1800.0, 2000.0))
-    with pytest.raises(InvalidInputError, match="must be > 0 for a campaign.*load zone"):
+    with pytest.raises(InvalidInputError) as info:
         surrogate.run_campaign(system, grid, tmp_path / "c")
+    assert info.value.field == "operation.radial_load_n"
+    assert "leaves 6 of 9 balls unloaded at rest (a load zone): a campaign needs every ball loaded" in str(info.value)
+    assert not (tmp_path / "c").exists()
 
 
 def hill_lines(system, order, amplitude, harmonics=(1, 2), n_harmonics=30):

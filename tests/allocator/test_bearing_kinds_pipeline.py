@@ -1,0 +1,60 @@
+"""The whole pipeline on the new bearing kinds where every ball carries load at rest (docs/model.md 3.1):
+a single angular-contact bearing seated by its axial load, and a deep-groove pair with radial clearance and an
+axial spring preload. Each builds its surrogate in an empty cache, allocates, and passes verify by full
+simulation; a load zone is refused with the reason."""
+
+import warnings
+from pathlib import Path
+
+import pytest
+
+import allocator
+from allocator.config import load_case
+from allocator.errors import CrossCheckWarning, UncheckedCouplingWarning
+from surrogate.errors import InvalidInputError
+
+KINDS = Path(__file__).resolve().parents[1] / "data" / "kinds"
+SINGLE = (KINDS / "single_angular_contact.toml").read_text()
+DEEP_GROOVE_PAIR = (KINDS / "deep_groove_pair.toml").read_text()
+
+
+def _allocate(text, tmp_path, monkeypatch, cross_check_may_differ=False):
+    monkeypatch.setenv("WAVETOL_CACHE", str(tmp_path / "cache"))
+    system, settings = load_case(text)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UncheckedCouplingWarning)  # every crossing of these ranges is budgeted
+        if cross_check_may_differ:
+            # order 2 drives no first-order line here (k != l Z +/- 1): its response is quadratic, which the
+            # convex variant's linear sensitivity misses by about 10 % (the spec records the cross-check)
+            warnings.simplefilter("ignore", CrossCheckWarning)
+        return allocator.allocate(system, settings)
+
+
+def test_a_single_angular_contact_bearing_seated_by_its_axial_load(tmp_path, monkeypatch):
+    a = _allocate(SINGLE, tmp_path, monkeypatch)
+    assert a.spec.system.bearing.arrangement == "single" and a.spec.system.operation.preload_per_ball == 0.0
+    binding = {b for o in a.spec.part("outer").orders for b in o.binding}
+    assert {"radial", "axial"} <= binding
+    result = allocator.verify(a.spec, samples=8, seed=0)
+    assert result.passed, result
+    # its reference: every ball carries F_a / (Z sin alpha) at rest, which the surrogate's load drop is taken from
+    assert a.problem.reference.load == pytest.approx(a.problem.equilibrium.ball_loads.min(), rel=1e-12)
+
+
+@pytest.mark.slow
+def test_a_deep_groove_pair_with_clearance_and_a_spring_preload(tmp_path, monkeypatch):
+    a = _allocate(DEEP_GROOVE_PAIR, tmp_path, monkeypatch, cross_check_may_differ=True)
+    assert a.spec.system.bearing.kind == "deep_groove"
+    assert a.spec.coupling_lines, "the avoided 571 Hz band is crossed by l = 3 at about 3030 rpm"
+    result = allocator.verify(a.spec, samples=20, seed=0)
+    assert result.passed, result
+
+
+def test_a_load_zone_is_refused_before_any_run(tmp_path, monkeypatch):
+    text = DEEP_GROOVE_PAIR.replace('arrangement = "pair"', 'arrangement = "single"').replace(
+        "preload_per_ball_n = 20.0", "radial_load_n = 500.0")
+    monkeypatch.setenv("WAVETOL_CACHE", str(tmp_path / "cache"))
+    with pytest.raises(InvalidInputError, match="a load zone.*an allocation needs every ball loaded|a load zone.*a "
+                                                "campaign needs every ball loaded"):
+        allocator.allocate(*load_case(text))
+    assert not any((tmp_path / "cache").rglob("*.csv"))
