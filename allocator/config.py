@@ -15,7 +15,7 @@ from surrogate._validate import interval_text
 from surrogate.physics.config import default_document, errors_located, read_document, system_from_document
 from surrogate.physics.system import GROOVE_CONFORMITY, PLAUSIBLE, System
 
-from .settings import RANGES, SECTIONS, Settings, settings_from_document
+from .settings import CONFIG_SECTIONS, RANGES, Settings, settings_from_document
 
 NOTES = {
     "bearing.ball_count": "number of balls Z",
@@ -89,7 +89,7 @@ def load_case(path_or_text: str | Path | None = None) -> tuple[System, Settings]
         return System(), Settings()
     doc = read_document(path_or_text)
     with errors_located(path_or_text):
-        return system_from_document(doc, extra_sections=SECTIONS), settings_from_document(doc)
+        return system_from_document(doc, extra_sections=CONFIG_SECTIONS), settings_from_document(doc)
 
 
 def load_settings(path_or_text: str | Path | None = None) -> Settings:

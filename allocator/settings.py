@@ -16,6 +16,8 @@ from surrogate.errors import InvalidInputError
 from surrogate.physics.system import PLAUSIBLE
 
 SECTIONS = ("limits", "coupling", "cost", "process")
+CONFIG_SECTIONS = SECTIONS + ("rotor",)
+"""Every section a configuration file may hold beside the bearing's (``[rotor]`` is optional)."""
 MAX_SPEEDS = 200
 """Explicit operating speeds a configuration may list (the cap of ``limits.speed_points``)."""
 MAX_AVOID_BANDS = 50
@@ -510,6 +512,9 @@ class Settings:
     coupling: Coupling = field(default_factory=Coupling)
     cost: CostModel = field(default_factory=CostModel)
     process: ProcessFloors = field(default_factory=ProcessFloors)
+    rotor: Any = None
+    """The machine's rotor (``[rotor]``, an :class:`allocator.rotor.RotorModel`): its modes replace the 3-DOF
+    shaft's own natural frequencies as coupled bands; None: the shaft's own."""
 
     def as_document(self) -> dict[str, Any]:
         def clean(obj):
@@ -529,7 +534,10 @@ class Settings:
                 out[f.name] = val
             return out
 
-        return {s: clean(getattr(self, s)) for s in SECTIONS}
+        doc = {s: clean(getattr(self, s)) for s in SECTIONS}
+        if self.rotor is not None:
+            doc["rotor"] = self.rotor.as_document()
+        return doc
 
 
 def settings_from_document(doc: dict[str, Any]) -> Settings:
@@ -549,6 +557,10 @@ def settings_from_document(doc: dict[str, Any]) -> Settings:
                 kwargs[key] = tuple(tuple(x) if isinstance(x, list) else x for x in kwargs[key]) \
                     if key != "avoid" else tuple(kwargs[key])
         parts[section] = cls(**kwargs)
+    if "rotor" in doc:
+        from .rotor import rotor_from_document
+
+        parts["rotor"] = rotor_from_document(doc["rotor"])
     return Settings(**parts)
 
 

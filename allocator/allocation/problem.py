@@ -332,7 +332,11 @@ class AllocationProblem:
     def _bands(self) -> list[dict]:
         c = self.settings.coupling
         out = []
-        if c.natural_margin > 0:
+        if self.settings.rotor is not None:
+            from ..rotor import rotor_bands
+
+            out.extend(rotor_bands(self.system, self.settings, self.bpfo_per_rpm))
+        elif c.natural_margin > 0:
             for d in DIRECTIONS:
                 f = self.equilibrium.natural_frequency(d)
                 out.append({"source": f"natural {d} mode", "frequency_hz": f, "margin": c.natural_margin,
@@ -341,8 +345,8 @@ class AllocationProblem:
             out.append({"source": f"coupling.avoid[{i}]", "frequency_hz": b.frequency_hz, "margin": b.margin,
                         "directions": DIRECTIONS})
         for b in out:
-            b["low_hz"] = b["frequency_hz"] * (1 - b["margin"])
-            b["high_hz"] = b["frequency_hz"] * (1 + b["margin"])
+            b.setdefault("low_hz", b["frequency_hz"] * (1 - b["margin"]))
+            b.setdefault("high_hz", b["frequency_hz"] * (1 + b["margin"]))
         return out
 
     def unchecked_crossings(self) -> list[tuple[str, int, float]]:

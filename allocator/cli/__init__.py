@@ -14,7 +14,7 @@ import sys
 
 from surrogate.errors import InvalidInputError, SolverError, WavetolError
 
-from . import allocation, capability, shopfloor, simulation
+from . import allocation, capability, rotor, shopfloor, simulation
 from ._common import (EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_USAGE, Parser, in_flag_words, refuse_flags_without_effect,
                       refuse_outputs_over_inputs)
 
@@ -36,6 +36,7 @@ def build_parser() -> Parser:
     allocation.add_parsers(sub)
     shopfloor.add_parsers(sub)
     capability.add_parsers(sub)
+    rotor.add_parsers(sub)
     for name, command in parser.commands.items():
         command.epilog = f"exit status: {EXIT_STATUS.get(name, EXIT_STATUS[None])}"
     return parser
