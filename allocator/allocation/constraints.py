@@ -72,3 +72,30 @@ class Constraint:
     unit: str
     speed_rpm: float | None = None
     detail: dict = field(default_factory=dict)
+
+
+def unchecked_crossings(bands, speed_range_rpm, bpfo_per_rpm: float, lines: int, top_line: int):
+    """(band, l, speed [rpm]) of every coupled band an outer-race ball-pass line l Z f_c with
+    ``lines`` < l <= ``top_line`` crosses in the speed range (the surrogates resolve lines 1-3 only, so these are
+    not budgeted)."""
+    lo, hi = speed_range_rpm
+    out = []
+    for b in bands:
+        for l in range(lines + 1, top_line + 1):
+            if l * bpfo_per_rpm * lo <= b["high_hz"] and l * bpfo_per_rpm * hi >= b["low_hz"]:
+                speed = min(max(b["frequency_hz"] / (l * bpfo_per_rpm), lo), hi)
+                out.append((b["source"], l, speed))
+    return out
+
+
+def warn_unchecked_crossings(bands, speed_range_rpm, bpfo_per_rpm: float, lines: int, top_line: int) -> None:
+    """An :class:`allocator.errors.UncheckedCouplingWarning` for each of :func:`unchecked_crossings` (up to the
+    line of the highest order allocated and one beyond)."""
+    import warnings
+
+    from ..errors import UncheckedCouplingWarning
+
+    for band, l, speed in unchecked_crossings(bands, speed_range_rpm, bpfo_per_rpm, lines, top_line):
+        warnings.warn(f"the ball-pass line l = {l} crosses the {band} band near {speed:.0f} rpm: lines above "
+                      f"coupling.lines = {lines} are not budgeted (the surrogates resolve lines 1-3); `wavetol "
+                      "verify` checks them by full simulation", UncheckedCouplingWarning, stacklevel=4)

@@ -37,7 +37,8 @@ from surrogate.physics.system import System
 
 from ..settings import PART_WORDS, Settings
 from .combination import BACKWARD, FORWARD, CombinationRule, Kind, Term, line_of
-from .constraints import BAND_RTOL, Constraint, contact_limit_um, distinct_speeds, in_band, speed_grid
+from .constraints import (BAND_RTOL, Constraint, contact_limit_um, distinct_speeds, in_band, speed_grid,
+                          warn_unchecked_crossings)
 from .diagnosis import check_feasible_at_floors
 from .intermodulation import Intermodulation
 from .responses import LINE_OUTPUTS, LinearResponse, SurrogateResponse, part_of, sources
@@ -137,7 +138,8 @@ class AllocationProblem:
         self.reference = equilibrium.reference(asm)
         self.bpfo_per_rpm = outer.frf_.bpfo_per_rpm
         self.bands = self._bands()
-        self._warn_unchecked_crossings()
+        warn_unchecked_crossings(self.bands, lim.speed_range_rpm, self.bpfo_per_rpm, settings.coupling.lines,
+                                 line_of(max(self.orders), z) + 1)
         self._labels: dict[float, str] = {m * self.bpfo_per_rpm: f"l{m}" for m in range(1, settings.coupling.lines + 1)}
         terms = self._make_terms(settings.coupling.lines)
         self.intermodulation = Intermodulation(self.columns, z, self.bpfo_per_rpm, outer, self.reference,
@@ -348,32 +350,6 @@ class AllocationProblem:
             b.setdefault("low_hz", b["frequency_hz"] * (1 - b["margin"]))
             b.setdefault("high_hz", b["frequency_hz"] * (1 + b["margin"]))
         return out
-
-    def unchecked_crossings(self) -> list[tuple[str, int, float]]:
-        """(band, l, speed [rpm]) of every coupled band an outer-race ball-pass line l Z f_c above
-        ``coupling.lines`` crosses in the speed range, up to the line of the highest order allocated and one
-        beyond (the surrogates resolve lines 1-3 only, so these are not budgeted)."""
-        lo, hi = self.settings.limits.speed_range_rpm
-        top = line_of(max(self.orders), self.ball_count) + 1
-        out = []
-        for b in self.bands:
-            for l in range(self.settings.coupling.lines + 1, top + 1):
-                f_lo, f_hi = l * self.bpfo_per_rpm * lo, l * self.bpfo_per_rpm * hi
-                if f_lo <= b["high_hz"] and f_hi >= b["low_hz"]:
-                    speed = min(max(b["frequency_hz"] / (l * self.bpfo_per_rpm), lo), hi)
-                    out.append((b["source"], l, speed))
-        return out
-
-    def _warn_unchecked_crossings(self) -> None:
-        import warnings
-
-        from ..errors import UncheckedCouplingWarning
-
-        for band, l, speed in self.unchecked_crossings():
-            warnings.warn(f"the ball-pass line l = {l} crosses the {band} band near {speed:.0f} rpm: lines above "
-                          f"coupling.lines = {self.settings.coupling.lines} are not budgeted (the surrogates resolve "
-                          "lines 1-3); `wavetol verify` checks them by full simulation", UncheckedCouplingWarning,
-                          stacklevel=3)
 
     def _constraints(self) -> list[Constraint]:
         lim, cp = self.settings.limits, self.settings.coupling

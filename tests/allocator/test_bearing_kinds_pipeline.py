@@ -58,3 +58,19 @@ def test_a_load_zone_is_refused_before_any_run(tmp_path, monkeypatch):
                                                 "campaign needs every ball loaded"):
         allocator.allocate(*load_case(text))
     assert not any((tmp_path / "cache").rglob("*.csv"))
+
+
+def test_a_band_crossed_by_a_line_above_coupling_lines_is_named():
+    """The surrogates resolve lines 1-3: a slow bearing whose line 4 or 5 crosses a natural frequency gets that
+    crossing named (verify checks it by simulation); lines 1-3 and lines above the orders' reach are not named."""
+    from allocator.allocation.constraints import unchecked_crossings, warn_unchecked_crossings
+
+    band = {"source": "natural radial mode", "frequency_hz": 612.0, "low_hz": 581.4, "high_hz": 642.6}
+    bpfo_per_rpm = 107.5435 / 1800
+    found = unchecked_crossings([band], (1800.0, 2200.0), bpfo_per_rpm, 3, 5)
+    assert [(b, l) for b, l, _ in found] == [("natural radial mode", 5)]
+    assert found[0][2] == pytest.approx(612.0 / (5 * bpfo_per_rpm), rel=1e-12)  # 2049 rpm
+    assert unchecked_crossings([band], (1800.0, 2200.0), bpfo_per_rpm, 3, 4) == []
+    assert unchecked_crossings([band], (1800.0, 2200.0), bpfo_per_rpm, 5, 5) == []
+    with pytest.warns(UncheckedCouplingWarning, match="l = 5 crosses the natural radial mode band near 2049 rpm"):
+        warn_unchecked_crossings([band], (1800.0, 2200.0), bpfo_per_rpm, 3, 5)
