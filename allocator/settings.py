@@ -16,8 +16,8 @@ from surrogate.errors import InvalidInputError
 from surrogate.physics.system import PLAUSIBLE
 
 SECTIONS = ("limits", "coupling", "cost", "process")
-CONFIG_SECTIONS = SECTIONS + ("rotor",)
-"""Every section a configuration file may hold beside the bearing's (``[rotor]`` is optional)."""
+CONFIG_SECTIONS = SECTIONS + ("rotor", "test_rig")
+"""Every section a configuration file may hold beside the bearing's (``[rotor]`` and ``[test_rig]`` optional)."""
 MAX_SPEEDS = 200
 """Explicit operating speeds a configuration may list (the cap of ``limits.speed_points``)."""
 MAX_AVOID_BANDS = 50
@@ -515,6 +515,18 @@ class Settings:
     rotor: Any = None
     """The machine's rotor (``[rotor]``, an :class:`allocator.rotor.RotorModel`): its modes replace the 3-DOF
     shaft's own natural frequencies as coupled bands; None: the shaft's own."""
+    test_rig: Any = None
+    """The ISO 15242 test rig (``[test_rig]``, a :class:`surrogate.physics.rig.TestRig`): ``wavetol simulate
+    --rig`` predicts its bands; its band limits are not allocated yet (refused by the allocation)."""
+
+    def refuse_rig_limits(self) -> None:
+        """The rig's band limits are not allocated yet: refused with what does predict them."""
+        rig = self.test_rig
+        for name, value in (rig.limits_um_s().items() if rig is not None else ()):
+            if value is not None:
+                raise InvalidInputError(f"test_rig.{name}_um_s", value, "cannot be allocated yet: the rig's bands "
+                                        "are predicted by `wavetol simulate --rig`, not budgeted (leave the band "
+                                        "limits out to allocate)")
 
     def as_document(self) -> dict[str, Any]:
         def clean(obj):
@@ -537,6 +549,8 @@ class Settings:
         doc = {s: clean(getattr(self, s)) for s in SECTIONS}
         if self.rotor is not None:
             doc["rotor"] = self.rotor.as_document()
+        if self.test_rig is not None:
+            doc["test_rig"] = {k: x for k, x in vars(self.test_rig).items() if x is not None}
         return doc
 
 
@@ -561,6 +575,10 @@ def settings_from_document(doc: dict[str, Any]) -> Settings:
         from .rotor import rotor_from_document
 
         parts["rotor"] = rotor_from_document(doc["rotor"])
+    if "test_rig" in doc:
+        from surrogate.physics.rig import rig_from_document
+
+        parts["test_rig"] = rig_from_document(doc["test_rig"])
     return Settings(**parts)
 
 

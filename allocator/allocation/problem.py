@@ -125,6 +125,7 @@ class AllocationProblem:
                     raise InvalidInputError(f"surrogates[{src!r}]", f"a {s.part} surrogate",
                                             f"must model {src.replace(':', ' waviness, pattern ')}")
         equilibrium = require_every_ball_loaded(system, "an allocation")
+        settings.refuse_rig_limits()
         z = system.bearing.ball_count
         self.ball_count = z
         part_orders = lim.order_list(z)

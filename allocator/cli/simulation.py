@@ -24,6 +24,18 @@ def _config_system(path):
     return load_case(path)[0]
 
 
+def _system_flags(p) -> None:
+    """``simulate``'s flags that change what is simulated: the static state, the test rig."""
+    p.add_argument("--static", action="store_true",
+                   help="print the static and modal state instead (deflections, every ball's loads and contact "
+                        "angles, Hertz spring constants, stiffness matrix, natural and characteristic frequencies "
+                        "at one --speed-rpm); no waviness is simulated")
+    p.add_argument("--rig", action="store_true",
+                   help="simulate on the configuration's [test_rig] (ISO 15242: a single bearing under the rig's "
+                        "axial load, the outer ring moving) at its speed, and add each run's RMS velocity at the "
+                        "transducer in the low, medium and high bands (outer race)")
+
+
 def add_parsers(sub):
     p = sub.add_parser("simulate", help="simulate waviness-induced vibration with the full nonlinear model",
                        description="Simulate the runs orders x amplitudes x speeds and print the "
@@ -47,10 +59,7 @@ def add_parsers(sub):
                         "runs are transients (docs/model.md 7.2; default: the --race part alone)")
     p.add_argument("--json", action="store_true", help="print one JSON document on stdout instead of a table")
     p.add_argument("--out", metavar="FILE", help="also write the results to FILE (.json or .csv; default: none)")
-    p.add_argument("--static", action="store_true",
-                   help="print the static and modal state instead (deflections, every ball's loads and contact "
-                        "angles, Hertz spring constants, stiffness matrix, natural and characteristic frequencies "
-                        "at one --speed-rpm); no waviness is simulated")
+    _system_flags(p)
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("campaign", help="run (or resume) a simulation campaign into a directory",
@@ -154,6 +163,9 @@ def cmd_simulate(args) -> int:
     from surrogate.physics.system import RPM
 
     system = _config_system(args.config)
+    rig = _rig(args, system) if args.rig else None
+    if rig is not None:
+        system = rig[1]
     if args.static:
         return _static(system, args)
     orders = parsing.int_list("--orders", args.orders, lo=1, hi=500)
@@ -185,6 +197,8 @@ def cmd_simulate(args) -> int:
         bar.close()
     doc = sim.as_dict()
     doc["runs"] = [_reported(run) for run in doc["runs"]]
+    if rig is not None:
+        _add_bands(doc, sim, rig[0])
     if out_path is not None:
         _write(out_path, doc)
     if args.json:
@@ -195,6 +209,36 @@ def cmd_simulate(args) -> int:
     if bad:
         print(f"wavetol simulate: warning: {len(bad)} run(s) did not reach a steady state", file=sys.stderr)
     return 0
+
+
+def _rig(args, system):
+    """(rig, its system) of ``--rig``: the configuration's [test_rig], refused without one; its speed unless
+    --speed-rpm says otherwise."""
+    from surrogate.physics.rig import rig_system
+
+    from ..config import load_case
+
+    rig = load_case(args.config)[1].test_rig
+    if rig is None:
+        raise InvalidInputError("--rig", True, "needs a [test_rig] section in --config (axial_load_n, "
+                                "outer_ring_mass_kg, ...)")
+    if args.race != "outer" or args.also:
+        raise InvalidInputError("--rig", True, "simulates outer-race waviness on the rig: leave out --race and --also")
+    if args.speed_rpm is None:
+        args.speed_rpm = f"{rig.speed_rpm:g}"
+    return rig, rig_system(system, rig)
+
+
+def _add_bands(doc, sim, rig) -> None:
+    """Each run's band velocities at the rig's transducer (``band_velocities_um_s``), against the rig's limits."""
+    from surrogate.physics.rig import BANDS_HZ, band_velocities_um_s
+
+    limits = rig.limits_um_s()
+    doc["test_rig"] = {"standard": rig.standard, "speed_rpm": rig.speed_rpm, "axial_load_n": rig.axial_load_n,
+                       "outer_ring_mass_kg": rig.outer_ring_mass_kg, "transducer_angle_deg": rig.transducer_angle_deg,
+                       "bands": [{"name": n, "range_hz": [lo, hi], "limit_um_s": limits[n]} for n, lo, hi in BANDS_HZ]}
+    for run, res in zip(doc["runs"], sim.results):
+        run["band_velocities_um_s"] = band_velocities_um_s(res.lines, rig.transducer_angle_deg)
 
 
 def _static(system, args) -> int:
@@ -445,4 +489,29 @@ def _table(doc: dict) -> str:
                    f"{_value(row['radial_velocity_rms_mm_s'], 12)} {_value(row['axial_velocity_rms_mm_s'], 11)} "
                    f"{(f'{line:.2f}' if line is not None else '-'):>9} {row['min_ball_load_n']:>10.3f} "
                    f"{'yes' if row['contact_lost'] else 'no':>4}")
+    if "test_rig" in doc:
+        out += _rig_table(doc)
     return "\n".join(out) + "\n"
+
+
+def _band_label(band: dict) -> str:
+    lo, hi = band["range_hz"]
+    return f"{band['name']} {lo:g}-{hi:g} Hz"
+
+
+def _rig_table(doc: dict) -> list[str]:
+    """The rig's band velocities of every run, each band against its limit where the rig gives one."""
+    rig = doc["test_rig"]
+    bands = rig["bands"]
+    out = ["", f"test rig ({rig['standard']}, {rig['speed_rpm']:g} rpm, {rig['axial_load_n']:g} N axial, outer ring "
+               f"{rig['outer_ring_mass_kg']:g} kg): RMS velocity at the transducer ({rig['transducer_angle_deg']:g} "
+               "deg) [um/s]",
+           f"{'order':>5} {'amp_um':>8} " + " ".join(f"{_band_label(b):>20}" for b in bands)]
+    for run in doc["runs"]:
+        v = run["band_velocities_um_s"]
+        order = str(run["orders"][0]) if len(run["orders"]) == 1 else ",".join(map(str, run["orders"]))
+        out.append(f"{order:>5} {run['amplitudes_um'][0]:>8.4g} " + " ".join(f"{v[b['name']]:>20.5g}" for b in bands))
+    limits = [f"{b['name']} {b['limit_um_s']:g}" for b in bands if b["limit_um_s"] is not None]
+    if limits:
+        out.append("limits [um/s]: " + ", ".join(limits))
+    return out
