@@ -38,7 +38,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -146,9 +146,11 @@ class RotorModel:
 
 
 def _table(value, field_name: str, cls, required: tuple[str, ...]):
+    """``value`` as a table of ``cls``'s keys, each known, the ``required`` ones there."""
+    names = [f.name for f in fields(cls)]
     if not isinstance(value, dict):
-        raise InvalidInputError(field_name, value, f"must be a table of {', '.join(f.name for f in cls.__dataclass_fields__.values())}")
-    allowed = set(cls.__dataclass_fields__)
+        raise InvalidInputError(field_name, value, f"must be a table of {', '.join(names)}")
+    allowed = set(names)
     for key in value:
         if key not in allowed:
             raise InvalidInputError(f"{field_name}.{key}", value[key], f"unknown key; allowed: {', '.join(sorted(allowed))}")

@@ -35,10 +35,16 @@ def test_a_single_angular_contact_bearing_seated_by_its_axial_load(tmp_path, mon
     assert a.spec.system.bearing.arrangement == "single" and a.spec.system.operation.preload_per_ball == 0.0
     binding = {b for o in a.spec.part("outer").orders for b in o.binding}
     assert {"radial", "axial"} <= binding
-    result = allocator.verify(a.spec, samples=8, seed=0)
-    assert result.passed, result
     # its reference: every ball carries F_a / (Z sin alpha) at rest, which the surrogate's load drop is taken from
     assert a.problem.reference.load == pytest.approx(a.problem.equilibrium.ball_loads.min(), rel=1e-12)
+    assert a.problem.surrogate.reference_load_n_ == pytest.approx(a.problem.reference.load, rel=1e-12)
+
+
+@pytest.mark.slow
+def test_the_single_angular_contact_bearings_spec_passes_verify(tmp_path, monkeypatch):
+    a = _allocate(SINGLE, tmp_path, monkeypatch)
+    result = allocator.verify(a.spec, samples=8, seed=0)
+    assert result.passed, result
 
 
 @pytest.mark.slow
