@@ -2,8 +2,6 @@
 [rotor] section, its modes as coupled bands, ``wavetol rotor``, and the refusal without the extra."""
 
 import json
-import shutil
-import subprocess
 import sys
 import warnings
 from pathlib import Path
@@ -22,7 +20,6 @@ from surrogate.physics.assembly import Assembly, static_equilibrium  # noqa: E40
 from surrogate.physics.system import System  # noqa: E402
 
 FLEXIBLE = (Path(__file__).resolve().parents[1] / "data" / "rotor" / "flexible_rotor.toml").read_text()
-WAVETOL = shutil.which("wavetol")
 
 
 def test_the_own_shaft_as_a_short_stiff_rotor_has_the_3dof_shafts_modes():
@@ -107,21 +104,26 @@ def test_without_the_extra_every_rotor_feature_is_a_one_line_refusal(monkeypatch
         rotor_modes(System())
 
 
-def test_the_rotor_command_prints_modes_per_speed_and_writes_the_campbell_diagram(tmp_path):
-    cmd = [WAVETOL] if WAVETOL else [sys.executable, "-m", "allocator"]
+def test_the_rotor_command_prints_modes_per_speed_and_writes_the_campbell_diagram(tmp_path, capsys):
+    """The command in this process (ROSS imported once for the module; a fresh process adds its 6.6 s import,
+    which benchmarks/bench_rotor.py measures)."""
+    from allocator.cli import main
+
     cfg = tmp_path / "rotor.toml"
     cfg.write_text(FLEXIBLE)
-    done = subprocess.run(cmd + ["rotor", "--config", str(cfg), "--speed-points", "5", "--out", str(tmp_path),
-                                 "--json"], capture_output=True, text=True, timeout=300)
-    assert done.returncode == 0, done.stderr
-    doc = json.loads(done.stdout)  # the only thing on stdout, ROSS's import noise kept off it
+    assert main(["rotor", "--config", str(cfg), "--speed-points", "5", "--out", str(tmp_path), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)  # the only thing on stdout
     assert doc["speeds_rpm"] == [4000.0, 4500.0, 5000.0, 5500.0, 6000.0]
     assert all(len(m["frequency_hz"]) == 5 and m["whirl"] in ("forward", "backward", "none") for m in doc["modes"])
     assert {"bending", "conical", "axial"} <= {m["kind"] for m in doc["modes"]}
     assert any(c["line"] == 1 and c["kind"] == "bending" for c in doc["crossings"])
     assert (tmp_path / "rotor_campbell.png").stat().st_size > 10_000
-    bad = subprocess.run(cmd + ["rotor", "--speed-points", "1"], capture_output=True, text=True, timeout=300)
-    assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "--speed-points = 1" in bad.stderr
+    assert main(["rotor", "--config", str(cfg), "--speed-points", "3", "--no-plots"]) == 0
+    text = capsys.readouterr().out
+    assert "modes [Hz] by speed" in text and "line l = 1 meets mode" in text and "bending" in text
+    assert main(["rotor", "--speed-points", "1"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--speed-points = 1" in err
 
 
 @pytest.mark.slow
