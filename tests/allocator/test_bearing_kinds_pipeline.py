@@ -30,6 +30,7 @@ def _allocate(text, tmp_path, monkeypatch, cross_check_may_differ=False):
         return allocator.allocate(system, settings)
 
 
+@pytest.mark.slow  # (a surrogate built from an empty cache: the default suite's other builds cover that path)
 def test_a_single_angular_contact_bearing_seated_by_its_axial_load(tmp_path, monkeypatch):
     a = _allocate(SINGLE, tmp_path, monkeypatch)
     assert a.spec.system.bearing.arrangement == "single" and a.spec.system.operation.preload_per_ball == 0.0
