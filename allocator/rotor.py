@@ -52,7 +52,8 @@ EXTRA = 'pip install ".[rotor]"'
 MODES = 8
 """Modes kept per speed (the lowest by damped frequency, above ``MIN_FREQUENCY_HZ``)."""
 MIN_FREQUENCY_HZ = 1.0
-"""Below this a mode is a rigid-body motion no bearing holds (torsion, a single bearing's tilt)."""
+"""Below this a mode is a rigid-body motion no bearing holds (torsion; a single bearing's tilt at rest, which at
+speed becomes a slow gyroscopic precession, kept as a ``lateral`` mode of a few Hz)."""
 BENDING_SHARE = 0.5
 """A lateral mode is ``bending`` when the shaft between the bearings leaves their line by this share of its
 largest displacement."""
