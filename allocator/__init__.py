@@ -19,7 +19,8 @@ _WHERE = {
     "CostModel": ".settings", "ProcessFloors": ".settings", "with_overrides": ".settings",
     "load_settings": ".config", "load_case": ".config",
     "allocate": ".job", "Allocation": ".job", "resolve_surrogate": ".allocation.surrogates",
-    "CrossCheckWarning": ".errors", "UncheckedCouplingWarning": ".errors", "WavetolError": ".errors", "InvalidInputError": ".errors", "SolverError": ".errors",
+    "CrossCheckWarning": ".errors", "UncheckedCouplingWarning": ".errors", "WavetolError": ".errors",
+    "InvalidInputError": ".errors", "SolverError": ".errors",
     "FileInputError": ".errors", "OutOfDomainError": ".errors", "CacheWarning": ".errors",
     "InfeasibleError": ".errors", "AllocationProblem": ".allocation.problem",
     "Kind": ".allocation.combination", "CombinationRule": ".allocation.combination", "line_of": ".allocation.combination",
@@ -36,7 +37,7 @@ _WHERE = {
     "FunctionModel": ".shopfloor.function", "capability_study": ".shopfloor.capability",
     "CapabilityStudy": ".shopfloor.capability", "load_catalog": ".allocation.catalog",
     "spec_table": ".reports.text", "spec_csv": ".reports.text", "write_spec": ".reports.text",
-    "drawing": ".reports.drawing",
+    "drawing": ".reports.drawing", "rotor_modes": ".rotor", "RotorModes": ".rotor",
     "plot_amplitudes": ".reports.plots", "plot_campbell": ".reports.plots", "plot_budget": ".reports.plots",
 }
 __all__ = sorted(_WHERE) + ["__version__"]
