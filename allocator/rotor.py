@@ -269,10 +269,11 @@ def bearing_coefficients(system: System) -> BearingCoefficients:
                                tuple(float(eq.damping[i, i]) / n for i in range(3)))
 
 
-def ross_rotor(system: System, model: RotorModel):
-    """The ROSS ``Rotor`` of ``model`` on the configuration's bearings."""
+def ross_rotor(system: System, model: RotorModel, coefficients: BearingCoefficients | None = None):
+    """The ROSS ``Rotor`` of ``model`` on the configuration's bearings (their ``coefficients``, default from
+    :func:`bearing_coefficients`)."""
     rs = ross()
-    co = bearing_coefficients(system)
+    co = coefficients or bearing_coefficients(system)
 
     def bearings(stations):
         check_stations(stations, system.bearing.bearing_count)
@@ -368,7 +369,8 @@ def rotor_modes(system: System, model: RotorModel | None = None, speeds_rpm=None
     """The rotor's lowest ``modes`` modes at each speed (default: the configuration's speed), see the module
     docstring. Modes are followed over the speeds by their order in frequency."""
     model = model or own_shaft(system)
-    rotor = ross_rotor(system, model)
+    coefficients = bearing_coefficients(system)
+    rotor = ross_rotor(system, model, coefficients)
     from scipy.linalg import eig
 
     speeds = [system.operation.speed / RPM] if speeds_rpm is None else [float(s) for s in speeds_rpm]
@@ -387,7 +389,7 @@ def rotor_modes(system: System, model: RotorModel | None = None, speeds_rpm=None
     n = min(len(f) for f in freqs)
     table = np.array([f[:n] for f in freqs])
     out = tuple(RotorMode(tuple(float(x) for x in table[:, i]), kinds[i][1], kinds[i][0]) for i in range(n))
-    return RotorModes(tuple(speeds), out, model.source, float(rotor.m), bearing_coefficients(system))
+    return RotorModes(tuple(speeds), out, model.source, float(rotor.m), coefficients)
 
 
 def crossings(modes: RotorModes, bpfo_per_rpm: float, lines: int) -> list[dict]:

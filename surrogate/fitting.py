@@ -17,13 +17,14 @@ from .physics.system import RPM
 @dataclass(frozen=True)
 class GridValues:
     """A campaign's grid runs as arrays: y (quantity, order, amplitude, speed) [um] (the last quantity the load
-    drop [N]), and whether each run kept contact and converged."""
+    drop [N], below ``reference_load_n``), and whether each run kept contact and converged."""
 
     orders: list
     amplitudes_um: np.ndarray
     rpms: np.ndarray
     y: np.ndarray
     valid: np.ndarray
+    reference_load_n: float
 
 
 def grid_values(data: CampaignData, outputs) -> GridValues:
@@ -51,7 +52,7 @@ def grid_values(data: CampaignData, outputs) -> GridValues:
     if missing:
         raise InvalidInputError("campaign", f"{missing} missing grid runs",
                                 "the campaign is incomplete; rerun the campaign command to finish it")
-    return GridValues(orders, amps_um, rpms, y, valid)
+    return GridValues(orders, amps_um, rpms, y, valid, reference)
 
 
 def line_selection(grid: GridValues, race: str, ball_pattern, ball_count: int, outputs, direction):

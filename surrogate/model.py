@@ -46,7 +46,6 @@ from .errors import FileInputError, InvalidInputError
 from .frf import Frf
 from .model_checks import MAX_FILE_BYTES, check_consistent
 from .outputs import DIRECTION, LOAD, OUTPUTS, QUANTITIES, RACES
-from .physics.assembly import reference_load
 from .physics.config import system_from_document, system_hash, system_to_document
 
 FORMAT = "wavetol-surrogate"
@@ -111,7 +110,7 @@ class WavinessSurrogate:
                                     "allocation's CasADi form is cubic: 4 amplitudes and 4 speeds)")
         grid = fitting.grid_values(data, OUTPUTS)
         frf = Frf.of(data.system, g.race)
-        reference = reference_load(data.system)  # the preload, or the least loaded ball's load at rest
+        reference = grid.reference_load_n  # the preload, or the least loaded ball's load at rest
         floor = FLOOR_REL * np.nanmax(grid.y.reshape(len(QUANTITIES), -1), axis=1) + 1e-30
         floor[-1] = 1e-6 * reference
         harmonic, sideband = fitting.line_selection(grid, g.race, g.ball_pattern, data.system.bearing.ball_count,

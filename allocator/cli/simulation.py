@@ -162,8 +162,10 @@ def cmd_simulate(args) -> int:
     from surrogate.physics.simulate import Options, grid_runs, simulate
     from surrogate.physics.system import RPM
 
-    system = _config_system(args.config)
-    rig = _rig(args, system) if args.rig else None
+    from ..config import load_case
+
+    system, settings = load_case(args.config)
+    rig = _rig(args, system, settings.test_rig) if args.rig else None
     if rig is not None:
         system = rig[1]
     if args.static:
@@ -211,14 +213,11 @@ def cmd_simulate(args) -> int:
     return 0
 
 
-def _rig(args, system):
+def _rig(args, system, rig):
     """(rig, its system) of ``--rig``: the configuration's [test_rig], refused without one; its speed unless
     --speed-rpm says otherwise."""
     from surrogate.physics.rig import rig_system
 
-    from ..config import load_case
-
-    rig = load_case(args.config)[1].test_rig
     if rig is None:
         raise InvalidInputError("--rig", True, "needs a [test_rig] section in --config (axial_load_n, "
                                 "outer_ring_mass_kg, ...)")

@@ -322,10 +322,6 @@ class Equilibrium:
         return Reference(load, deflection_at_load(load, asm.hertz_constant), float(self.contact_angles[pick]),
                          self.load_zone)
 
-    def reference_deflection(self, asm: Assembly) -> float:
-        """The approach that sets this bearing's scale [m] (:meth:`reference`)."""
-        return self.reference(asm).deflection
-
     @property
     def contact_lost(self) -> bool:
         return bool(self.ball_loads.min() <= 0.0)

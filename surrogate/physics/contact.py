@@ -119,7 +119,7 @@ def race_constant(bearing: Bearing, material: Material, race: str, method: str =
     ----------
     bearing, material : geometry and elastic constants.
     race : {"inner", "outer"}
-    method : {"exact", "hamrock_brewe"} (``"hamrock-brewe"`` too)
+    method : {"exact", "hamrock_brewe"}
         Exact elliptic integrals, or the Hamrock-Brewe approximations
         kappa = 1.0339 (R_y/R_x)^0.636, E = 1.0003 + 0.5968 R_x/R_y, K = 1.5277 + 0.6023 ln(R_y/R_x).
 
@@ -133,7 +133,7 @@ def race_constant(bearing: Bearing, material: Material, race: str, method: str =
     if method == "exact":
         f_rho = ((r_i1 - r_i2) + (r_ii1 - r_ii2)) / s
         kappa, e_int, k_int = exact_ellipticity(f_rho)
-    elif method in ("hamrock_brewe", "hamrock-brewe"):
+    elif method == "hamrock_brewe":
         rx = 1.0 / (r_i1 + r_ii1)
         ry = 1.0 / (r_i2 + r_ii2)
         ratio = ry / rx

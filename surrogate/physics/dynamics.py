@@ -443,7 +443,7 @@ def periodic_steady_state(asm: Assembly, eq: Equilibrium, batch: Batch, n_steps:
     tables = _period_tables(asm, eq, batch, n_steps, h, compiled, has_ball)
     x0 = np.tile(np.concatenate([eq.displacement, np.zeros(3)]), (r, 1))
     amp = batch.amplitudes.sum(axis=1)
-    scale = np.maximum(amp, 1e-6 * eq.reference_deflection(asm))
+    scale = np.maximum(amp, 1e-6 * eq.reference(asm).deflection)
     w_top = np.pi / h  # Nyquist of the step, an upper bound on any resolved angular frequency
     tol = np.concatenate([np.repeat((rtol * scale)[:, None], 3, axis=1),
                           np.repeat((rtol * scale * w_top)[:, None], 3, axis=1)], axis=1)

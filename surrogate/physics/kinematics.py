@@ -46,22 +46,30 @@ def frequencies(bearing: Bearing, shaft_speed: float, contact_angle: float | Non
         f_b = d_m / (2 D) (1 - gamma^2) f_s [Hz].
     """
     fs = shaft_speed / (2.0 * math.pi)
-    g = bearing.gamma if contact_angle is None else bearing.ball_diameter * math.cos(contact_angle) / bearing.pitch_diameter
-    fc = 0.5 * fs * (1.0 - g)
+    fc = cage_speed(bearing, fs, contact_angle)
     z = bearing.ball_count
-    fb = fs * bearing.pitch_diameter / (2.0 * bearing.ball_diameter) * (1.0 - g ** 2)
+    fb = ball_spin_speed(bearing, fs, contact_angle)
     return Frequencies(shaft=fs, cage=fc, bpfo=z * fc, bpfi=z * (fs - fc), ball_spin=fb)
 
 
-def ball_spin_speed(bearing: Bearing, shaft_speed):
+def _gamma(bearing: Bearing, contact_angle: float | None) -> float:
+    """gamma = D cos(alpha) / d_m at ``contact_angle`` (default the bearing's unloaded alpha_0)."""
+    if contact_angle is None:
+        return bearing.gamma
+    return bearing.ball_diameter * math.cos(contact_angle) / bearing.pitch_diameter
+
+
+def ball_spin_speed(bearing: Bearing, shaft_speed, contact_angle: float | None = None):
     """Ball spin omega_b = omega_s d_m / (2 D) (1 - gamma^2) about its own axis, relative to the cage [rad/s]
-    (works on arrays)."""
-    return shaft_speed * bearing.pitch_diameter / (2.0 * bearing.ball_diameter) * (1.0 - bearing.gamma ** 2)
+    (works on arrays); gamma at ``contact_angle`` (default the unloaded alpha_0)."""
+    g = _gamma(bearing, contact_angle)
+    return shaft_speed * bearing.pitch_diameter / (2.0 * bearing.ball_diameter) * (1.0 - g ** 2)
 
 
-def cage_speed(bearing: Bearing, shaft_speed):
-    """Cage angular speed omega_c = omega_s (1 - gamma) / 2 [rad/s] (works on arrays)."""
-    return 0.5 * shaft_speed * (1.0 - bearing.gamma)
+def cage_speed(bearing: Bearing, shaft_speed, contact_angle: float | None = None):
+    """Cage angular speed omega_c = omega_s (1 - gamma) / 2 [rad/s] (works on arrays); gamma at
+    ``contact_angle`` (default the unloaded alpha_0)."""
+    return 0.5 * shaft_speed * (1.0 - _gamma(bearing, contact_angle))
 
 
 def inner_sideband(order: int, ball_count: int) -> int:

@@ -21,7 +21,7 @@ def test_exact_constants_match_physics_notes(table1):
 
 
 def test_hamrock_brewe_matches_physics_notes_and_exact_within_one_percent(table1):
-    hb = contact_constants(table1.bearing, table1.material, "hamrock-brewe").series
+    hb = contact_constants(table1.bearing, table1.material, "hamrock_brewe").series
     ex = contact_constants(table1.bearing, table1.material, "exact").series
     assert hb == pytest.approx(8.12e9, rel=3e-3), SRC
     assert hb == pytest.approx(ex, rel=0.01), "Hamrock-Brewe fits are good to about 1 % (Hamrock & Brewe 1983)"
