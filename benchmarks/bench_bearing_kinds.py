@@ -12,6 +12,8 @@
    baseline, in this process), then ``wavetol allocate --config`` with an empty cache in a fresh process (imports,
    campaign, training, allocation, plots): the ratio (the issue's target: at most 4 x).
 5. The same for Table 1's pair on a shaft that tilts (its conical modes avoided).
+6. The same for the 6205-like single bearing under 500 N radial (a load zone, tests/data/kinds/
+   deep_groove_load_zone.toml): its linear surrogate by Hill's method, the line-resolved allocation.
 
 Run: ``python benchmarks/bench_bearing_kinds.py``.
 """
@@ -75,7 +77,9 @@ def load_zone() -> None:
 
 def new_kinds() -> None:
     for name, file in (("single angular-contact bearing, 400 N axial", "single_angular_contact.toml"),
-                       ("deep-groove pair, 15 um clearance, 20 N spring preload", "deep_groove_pair.toml")):
+                       ("deep-groove pair, 15 um clearance, 20 N spring preload", "deep_groove_pair.toml"),
+                       ("single deep-groove bearing, 15 um clearance, 500 N radial (a load zone)",
+                        "deep_groove_load_zone.toml")):
         text = (KINDS / file).read_text()
         system, _ = load_case(text)
         asm = Assembly.build(system)

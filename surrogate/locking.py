@@ -57,4 +57,33 @@ def write_atomically(path: str | Path, text: str) -> None:
         raise
 
 
-__all__ = ["LOCK", "hold_directory", "write_atomically"]
+def write_document(path: str | Path, doc: dict) -> Path:
+    """Write a JSON document as gzip (``.json.gz``) or plain JSON (``.json``), whole or not at all: through a
+    temporary file beside ``path``, renamed over it (an interrupted save leaves the earlier file, never half of
+    one); a path that cannot be written is one input error naming it."""
+    import gzip
+    import json
+
+    path = Path(path)
+    data = json.dumps(doc, separators=(",", ":")).encode("utf-8")
+    tmp = None
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+        with os.fdopen(fd, "wb") as raw:
+            if path.suffix == ".gz":
+                with gzip.GzipFile(fileobj=raw, mode="wb") as fh:
+                    fh.write(data)
+            else:
+                raw.write(data)
+        os.replace(tmp, path)
+        tmp = None
+    except OSError as exc:
+        raise InvalidInputError("path", str(path), f"cannot be written ({exc.strerror})") from None
+    finally:
+        if tmp is not None:
+            Path(tmp).unlink(missing_ok=True)
+    return path
+
+
+__all__ = ["LOCK", "hold_directory", "write_atomically", "write_document"]

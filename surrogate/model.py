@@ -33,9 +33,6 @@ from __future__ import annotations
 import gzip
 import json
 import math
-import os
-import tempfile
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -44,9 +41,11 @@ from . import fitting
 from .campaign import CampaignData
 from .errors import FileInputError, InvalidInputError
 from .frf import Frf
+from .locking import write_document
 from .model_checks import MAX_FILE_BYTES, check_consistent
 from .outputs import DIRECTION, LOAD, OUTPUTS, QUANTITIES, RACES
 from .physics.config import system_from_document, system_hash, system_to_document
+from .prediction import Prediction
 
 FORMAT = "wavetol-surrogate"
 VERSION = 1
@@ -58,23 +57,12 @@ class OutOfDomainError(InvalidInputError):
     """A query outside the amplitudes, speeds or orders the surrogate was trained on."""
 
 
-@dataclass(frozen=True)
-class Prediction:
-    """Surrogate outputs for a set of queries, micrometres.
+def is_surrogate(model) -> bool:
+    """True for a trained model the allocation reads: a :class:`WavinessSurrogate` (from a campaign) or a load
+    zone's :class:`~surrogate.load_zone.LoadZoneSurrogate`."""
+    from .load_zone import LoadZoneSurrogate
 
-    Attributes
-    ----------
-    values : dict output -> ndarray [um]
-        plus ``min_ball_load_n`` [N], the predicted smallest ball load.
-    uncertainty : dict output -> ndarray [um]
-        Stated error (95th percentile of the hold-out validation) for each value.
-    in_domain : ndarray of bool
-        Inside the trained speeds and amplitudes, and the predicted smallest ball load is positive.
-    """
-
-    values: dict
-    uncertainty: dict
-    in_domain: np.ndarray
+    return isinstance(model, (WavinessSurrogate, LoadZoneSurrogate))
 
 
 class WavinessSurrogate:
@@ -524,28 +512,9 @@ class WavinessSurrogate:
         }
 
     def save(self, path: str | Path) -> Path:
-        """Write gzip JSON (``.json.gz``) or plain JSON (``.json``), whole or not at all: into a temporary file
-        beside ``path``, then renamed over it (an interrupted save leaves the earlier file, never half of one)."""
-        path = Path(path)
-        text = json.dumps(self.to_document(), separators=(",", ":"))
-        tmp = None
-        try:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-            with os.fdopen(fd, "wb") as raw:
-                if path.suffix == ".gz":
-                    with gzip.GzipFile(fileobj=raw, mode="wb") as fh:
-                        fh.write(text.encode("utf-8"))
-                else:
-                    raw.write(text.encode("utf-8"))
-            os.replace(tmp, path)
-            tmp = None
-        except OSError as exc:
-            raise InvalidInputError("path", str(path), f"cannot be written ({exc.strerror})") from None
-        finally:
-            if tmp is not None:
-                Path(tmp).unlink(missing_ok=True)
-        return path
+        """Write gzip JSON (``.json.gz``) or plain JSON (``.json``), whole or not at all
+        (:func:`surrogate.locking.write_document`)."""
+        return write_document(path, self.to_document())
 
     @classmethod
     def load(cls, path: str | Path) -> "WavinessSurrogate":
@@ -580,6 +549,12 @@ class WavinessSurrogate:
 
     @classmethod
     def from_document(cls, doc: dict, where: str = "surrogate") -> "WavinessSurrogate":
+        """The surrogate a document holds: a campaign surrogate, or a load zone's linear one
+        (:class:`surrogate.load_zone.LoadZoneSurrogate`, which the allocation reads alike)."""
+        if isinstance(doc, dict) and doc.get("format") == "wavetol-load-zone-surrogate":
+            from .load_zone import LoadZoneSurrogate
+
+            return LoadZoneSurrogate.from_document(doc, where)
         if not isinstance(doc, dict) or doc.get("format") != FORMAT or doc.get("version") != VERSION:
             raise FileInputError(where, f"must be a {FORMAT} document (a JSON object) of version {VERSION}")
         try:
@@ -617,3 +592,4 @@ class WavinessSurrogate:
         except (ValueError, IndexError, TypeError) as exc:
             raise FileInputError(where, f"is inconsistent ({type(exc).__name__}: {exc})") from None
         return m
+

@@ -216,3 +216,54 @@ def _build_one(system: System, grid: Grid, workers, progress, say,
     _seal(out)
     say(validation_table(validation))
     return model, out
+
+
+def has_load_zone(system: System) -> bool:
+    """True when some ball of ``system`` carries nothing at rest (its surrogate is the load zone's linear one)."""
+    from surrogate.physics.assembly import Assembly, static_equilibrium
+
+    return static_equilibrium(Assembly.build(system)).load_zone
+
+
+def load_zone_surrogate_for_system(system: System, orders, speed_range_rpm, report=None, build: bool = True):
+    """The load-zone surrogate of ``system`` (:mod:`surrogate.load_zone`), from the cache under its seal or built
+    (a few seconds: one periodic orbit per speed node and four full simulations) and cached; ``build=False``:
+    the cache only (refused in one line when it is not there)."""
+    from surrogate.load_zone import VERSION as LZ_VERSION, build_load_zone_surrogate, speed_nodes
+
+    z = system.bearing.ball_count
+    orders = sorted({int(k) for k in orders})
+    lines = max(3, round(max(orders) / z) + 2)
+    key = {"system": system_hash(system), "load_zone": {"orders": orders, "speeds_rpm": speed_nodes(
+        speed_range_rpm).tolist(), "lines": lines, "version": LZ_VERSION}}
+    digest = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:16]
+    out = cache_root() / "surrogates" / digest / "surrogate.json.gz"
+    if out.exists():
+        try:
+            return _verified(system, out), out
+        except ValueError as exc:
+            if not build:
+                raise InvalidInputError("cached surrogate", str(out), f"{exc}: it is not used; run `wavetol "
+                                        "allocate` with the spec's configuration to rebuild it") from None
+            warnings.warn(f"the cached surrogate {out} cannot be used: {exc}; rebuilding it", CacheWarning,
+                          stacklevel=2)
+    elif not build:
+        raise InvalidInputError("surrogate", f"load-zone surrogate of configuration {system_hash(system)[:12]}",
+                                f"is not in the cache ({cache_root() / 'surrogates'}): this job never builds one; "
+                                "run `wavetol allocate` with the spec's configuration first")
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        tempfile.TemporaryFile(dir=out.parent).close()
+    except OSError as exc:
+        raise InvalidInputError("WAVETOL_CACHE", str(cache_root()), f"cannot be written ({exc.strerror}), so the "
+                                "surrogate this configuration needs cannot be built there: set WAVETOL_CACHE to a "
+                                "writable directory") from None
+    say = report or (lambda message: None)
+    model = build_load_zone_surrogate(system, orders, speed_range_rpm, lines, report=say)
+    model.save(out)
+    _seal(out)
+    v = model.validation_
+    say(f"load-zone surrogate: linear up to {v['amplitude_max_um']:.3g} um (full model within "
+        f"{max(c['relative_error'] for c in v['full_model']):.2%}, speed interpolation within "
+        f"{v['interpolation_relative_error']:.2%}; target {v['target_relative']:.0%})")
+    return model, out

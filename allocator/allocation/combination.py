@@ -150,6 +150,11 @@ class Term:
     mean_square_share : float
         Its mean square over independent random phases per worst-case square: 1, or 1 / Z for a ball phase pattern
         (docs/model.md section 4.5).
+    rms_outputs : (str or None, str or None)
+        The outputs that carry its share of the radial and of the axial RMS: the order's own RMS, or under a load
+        zone one line's whirl radius or axial amplitude (:meth:`load_zone`); None where it has none.
+    rms_weights : (float, float)
+        What that output is multiplied by in the RMS (1; 1 / sqrt(2) for an axial line's amplitude |Z|).
     """
 
     column: int
@@ -158,6 +163,8 @@ class Term:
     whirl: str | None
     line_hz_per_rpm: dict
     mean_square_share: float = 1.0
+    rms_outputs: tuple = ("radial_rms", "axial_rms")
+    rms_weights: tuple = (1.0, 1.0)
 
     @classmethod
     def outer(cls, column: int, order: int, ball_count: int, bpfo_per_rpm: float, lines: int = 3) -> "Term":
@@ -165,6 +172,30 @@ class Term:
         f = line_of(order, ball_count) * bpfo_per_rpm
         return cls(column, ("outer", int(order)), (f, f), whirl_of(order, ball_count),
                    {line_output(m, d): m * bpfo_per_rpm for m in range(1, lines + 1) for d in ("radial", "axial")})
+
+
+    @classmethod
+    def load_zone(cls, column: int, order: int, line: int, what: str, bpfo_per_rpm: float,
+                  lines: int = 3) -> "Term":
+        """One line of an outer-race order under a load zone, where every order drives every line
+        (docs/model.md 3.4): ``what`` = ``forward`` or ``backward`` (that whirl's radius, in the radial RMS and the
+        line's coupling) or ``axial`` (the line's axial amplitude, in the axial RMS at 1 / sqrt(2))."""
+        f = line * bpfo_per_rpm
+        name = f"l{int(line)}_{what}"
+        coupling = {name: f} if line <= lines else {}
+        if what == "axial":
+            return cls(column, ("outer", int(order)), (f, f), None, coupling, 1.0, (None, name),
+                       (1.0, 1.0 / math.sqrt(2.0)))
+        return cls(column, ("outer", int(order)), (f, f), what, coupling, 1.0, (name, None))
+
+    def rms_output(self, direction: str) -> str | None:
+        return self.rms_outputs[0 if direction == "radial" else 1]
+
+
+def output_direction(output: str) -> str:
+    """``radial`` or ``axial``: the direction of a line output (``l2_radial``; a whirl radius ``l2_forward`` is
+    radial)."""
+    return "axial" if output.endswith("axial") else "radial"
 
 
 LINE_RTOL = 1e-9
@@ -246,7 +277,8 @@ class CombinationRule:
         (line frequency per rpm, None) for the axial ones."""
         kind = Kind(kind)
         d = 0 if kind.direction == "radial" else 1
-        lines = sorted({self._line[t.rms_hz_per_rpm[d]] for t in self.terms + self.equivalent_terms})
+        lines = sorted({self._line[t.rms_hz_per_rpm[d]] for t in self.terms + self.equivalent_terms
+                        if t.rms_outputs[d] is not None})
         if d == 0 and self.radial_measure == "orbit":
             return [(f, w) for f in lines for w in WHIRLS]
         return [(f, None) for f in lines]
@@ -257,15 +289,19 @@ class CombinationRule:
         radial = kind.direction == "radial"
         m = np.zeros((len(rows), len(terms)))
         transducer = radial and self.radial_measure == "transducer"
+        d = 0 if radial else 1
         for j, t in enumerate(terms):
-            f = self._line[t.rms_hz_per_rpm[0 if radial else 1]]
+            if t.rms_outputs[d] is None:
+                continue
+            f = self._line[t.rms_hz_per_rpm[d]]
+            weight = t.rms_weights[d]
             if transducer:  # the semi-major axis: a known whirl wholly, an unknown one at most sqrt(2) times
-                m[index[(f, None)], j] = 1.0 if t.whirl else math.sqrt(2.0)
+                m[index[(f, None)], j] = weight * (1.0 if t.whirl else math.sqrt(2.0))
             elif radial:
                 for ww in ((t.whirl,) if t.whirl else WHIRLS):  # unknown whirl: counted in both (an upper bound)
-                    m[index[(f, ww)], j] = 1.0
+                    m[index[(f, ww)], j] = weight
             else:
-                m[index[(f, None)], j] = 1.0
+                m[index[(f, None)], j] = weight
         return m
 
     def _transducer_scale(self, kind: Kind) -> float:
@@ -312,7 +348,7 @@ class CombinationRule:
         second harmonic may share a frequency with another order's first)."""
         target = self._line.get(float(hz_per_rpm), float(hz_per_rpm))
         names = {o for t in self.terms + self.equivalent_terms for o, f in t.line_hz_per_rpm.items()
-                 if o.endswith(direction) and self._line[f] == target}
+                 if output_direction(o) == direction and self._line[f] == target}
         return sorted(names, key=lambda o: int(o[1:].split("_")[0]))
 
     def coupling_lines(self, lines: int) -> list[tuple[float, int, str]]:
@@ -323,7 +359,7 @@ class CombinationRule:
         out = {}
         for t in self.terms:
             for o, f in t.line_hz_per_rpm.items():
-                m, d = int(o[1:].split("_")[0]), o.split("_")[1]
+                m, d = int(o[1:].split("_")[0]), output_direction(o)
                 if m <= lines:
                     key = (self._line[f], d)
                     out[key] = min(out.get(key, m), m)
@@ -339,7 +375,7 @@ class CombinationRule:
         kind = Kind(kind)
         if kind.is_rms:
             m_o, m_e, squared = self.linear_map(kind, speed_rpm, statistical)
-            return [(RMS_OUTPUT[kind.direction], m_o, m_e)], squared
+            return self._by_output(kind.direction, m_o, m_e), squared
         if hz_per_rpm is None:
             outputs = [line_output(line, direction)]
         else:
@@ -354,6 +390,17 @@ class CombinationRule:
                 w_o, w_e = self.coupling_weights(direction, hz_per_rpm, o if hz_per_rpm is not None else None)
                 out.append((o, w_o[None, :], w_e[None, :]))
         return out, statistical
+
+    def _by_output(self, direction: str, m_o: np.ndarray, m_e: np.ndarray) -> list:
+        """An RMS requirement's matrix split into one block per output its terms carry it in (the order's RMS; a
+        load zone's line outputs), the equivalent orders in the first block."""
+        names = [t.rms_output(direction) for t in self.terms]
+        seen = list(dict.fromkeys(n for n in names if n is not None)) or [RMS_OUTPUT[direction]]
+        out = []
+        for i, name in enumerate(seen):
+            mask = np.array([n == name for n in names], dtype=float)
+            out.append((name, m_o * mask[None, :], m_e if i == 0 else np.zeros_like(m_e)))
+        return out
 
     def linear_map(self, kind: Kind, speed_rpm: float | None, statistical: bool = False,
                    direction: str | None = None) -> tuple[np.ndarray, np.ndarray, bool]:
@@ -408,7 +455,8 @@ class CombinationRule:
 
         def scales(terms):  # (a transducer reads a phasor's mean square over random phases as half the orbit's)
             return np.array([(2 * math.pi * t.rms_hz_per_rpm[d] * speed_rpm * 1e-3 if kind.is_velocity else 1.0)
-                             * math.sqrt(t.mean_square_share) for t in terms]) * self._transducer_scale(kind)
+                             * math.sqrt(t.mean_square_share) * t.rms_weights[d] * (t.rms_outputs[d] is not None)
+                             for t in terms]) * self._transducer_scale(kind)
 
         return scales(self.terms), scales(self.equivalent_terms)
 

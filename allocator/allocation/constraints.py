@@ -102,6 +102,11 @@ def warn_unchecked_crossings(bands, speed_range_rpm, bpfo_per_rpm: float, lines:
                       "verify` checks them by full simulation", UncheckedCouplingWarning, stacklevel=4)
 
 
+SPLIT_MODES_RTOL = 1e-6
+"""Two natural modes of one kind further apart than this (relative) are two coupled bands (a load zone's stiff
+and soft radial directions); closer, one band at their RMS frequency (an axisymmetric bearing's pair)."""
+
+
 def coupled_bands(system, settings, equilibrium, bpfo_per_rpm: float) -> list[dict]:
     """The coupled bands of an allocation: the rotor's modes (``[rotor]``, :func:`allocator.rotor.rotor_bands`)
     or the 3-DOF shaft's own natural frequencies (within ``coupling.natural_margin``), and every
@@ -114,6 +119,12 @@ def coupled_bands(system, settings, equilibrium, bpfo_per_rpm: float) -> list[di
         out.extend(rotor_bands(system, settings, bpfo_per_rpm))
     elif c.natural_margin > 0:
         for d in DIRECTIONS:
+            freqs = sorted(m.frequency for m in equilibrium.modes if m.kind == d)
+            if len(freqs) > 1 and freqs[-1] > freqs[0] * (1 + SPLIT_MODES_RTOL):
+                # a radial load zone stiffens the load direction: two radial modes, a band each
+                out.extend({"source": f"natural {d} mode at {f:.0f} Hz", "frequency_hz": f,
+                            "margin": c.natural_margin, "directions": (d,)} for f in freqs)
+                continue
             out.append({"source": f"natural {d} mode", "frequency_hz": equilibrium.natural_frequency(d),
                         "margin": c.natural_margin, "directions": (d,)})
     if settings.shaft is not None and c.natural_margin > 0:

@@ -21,9 +21,13 @@ def check_feasible_at_floors(problem, response=None, settings: Settings | None =
     if bad_bounds.size:
         j = int(bad_bounds[0])
         k = problem.orders[j]
-        raise InfeasibleError(f"process.floor (order {k})", lower[j],
-                              f"exceeds {upper[j]:.3g} um, the largest amplitude at which no ball loses "
-                              "contact somewhere in the speed range")
+        if problem.load_zone:
+            why = "the top of the load zone's linear regime (its surrogate's domain, checked against the full model)"
+        elif j in problem.high_columns:
+            why = "the high orders' linear-regime bound (a fraction of the contact approach)"
+        else:
+            why = "the largest amplitude at which no ball loses contact somewhere in the speed range"
+        raise InfeasibleError(f"process.floor (order {k})", lower[j], f"exceeds {upper[j]:.3g} um, {why}")
     g = problem.constraint_values(response)(lower, kappa2)
     ubg = problem.upper_bounds(settings)
     worst = int(np.argmax(g / ubg))

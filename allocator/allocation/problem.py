@@ -31,7 +31,7 @@ import math
 import numpy as np
 
 from surrogate.errors import InvalidInputError
-from surrogate.model import WavinessSurrogate
+from surrogate.model import WavinessSurrogate, is_surrogate
 from surrogate.physics.assembly import Assembly, require_every_ball_loaded
 from surrogate.physics.system import System
 
@@ -41,6 +41,7 @@ from .combination import BACKWARD, FORWARD, CombinationRule, Kind, Term, line_of
 from .constraints import (BAND_RTOL, Constraint, contact_limit_um, coupled_bands, distinct_speeds, in_band,
                           speed_grid, warn_unchecked_crossings)
 from .diagnosis import check_feasible_at_floors
+from .domain import check_covers, load_zone_equilibrium
 from .high_orders import RigBands, rig_limit
 from .intermodulation import Intermodulation
 from .responses import LINE_OUTPUTS, LinearResponse, SurrogateResponse, part_of, sources
@@ -53,23 +54,6 @@ response in them."""
 NEGLIGIBLE_UM = 1e-9
 """A response below this at every allowed amplitude [um] (a millionth of the smallest limit anyone sets) is left
 out of the constraints' expressions."""
-
-def check_covers(surrogate: WavinessSurrogate, limits, ball_count: int, name: str = "surrogate") -> None:
-    """Refuse limits whose orders or speed range the surrogate ``name`` was not trained on, naming the key."""
-    orders = limits.order_list(ball_count)
-    trained = set(int(k) for k in surrogate.orders_)
-    missing = [k for k in orders if k not in trained]
-    if missing:
-        raise InvalidInputError("limits.orders" if limits.orders else "limits.order_max",
-                                list(limits.orders) if limits.orders else limits.top_order(ball_count),
-                                f"orders {missing[0]}..{missing[-1]} are not in the {name} "
-                                f"(trained {min(trained)}-{max(trained)})")
-    lo, hi = limits.speed_range_rpm
-    s_lo, s_hi = float(surrogate.speeds_rpm_[0]), float(surrogate.speeds_rpm_[-1])
-    if lo < s_lo * (1 - 1e-12) or hi > s_hi * (1 + 1e-12):
-        raise InvalidInputError("limits.speed_range_rpm", [lo, hi],
-                                f"must lie inside the {name}'s trained speeds {s_lo:g}-{s_hi:g} rpm")
-
 
 _ATTACHED = ("surrogates", "_nonlinear", "_symbolic", "_constraint_values", "_at_top")
 """What :meth:`AllocationProblem.detached` leaves behind: the surrogates and everything CasADi built from them."""
@@ -115,7 +99,7 @@ class AllocationProblem:
         self.settings = settings
         lim = settings.limits
         self.parts = tuple(lim.parts)
-        if isinstance(surrogates, WavinessSurrogate):
+        if is_surrogate(surrogates):
             surrogates = {"outer": surrogates}
         self.surrogates = dict(surrogates)
         for part in self.parts:
@@ -128,7 +112,12 @@ class AllocationProblem:
                 if s.race_ != race or (race == "ball" and s.ball_pattern_ != src.split(":")[1]):
                     raise InvalidInputError(f"surrogates[{src!r}]", f"a {s.part} surrogate",
                                             f"must model {src.replace(':', ' waviness, pattern ')}")
-        equilibrium = require_every_ball_loaded(system, "an allocation")
+        outer = self.surrogates.get("outer")
+        self.load_zone = bool(getattr(outer, "load_zone_", False))
+        if self.load_zone:
+            equilibrium = load_zone_equilibrium(system, self.parts, settings)
+        else:
+            equilibrium = require_every_ball_loaded(system, "an allocation")
         z = system.bearing.ball_count
         self.ball_count = z
         part_orders = lim.order_list(z)
@@ -146,12 +135,15 @@ class AllocationProblem:
         self.reference = equilibrium.reference(asm)
         self.bpfo_per_rpm = outer.frf_.bpfo_per_rpm
         self.bands = coupled_bands(system, settings, equilibrium, self.bpfo_per_rpm)
-        warn_unchecked_crossings(self.bands, lim.speed_range_rpm, self.bpfo_per_rpm, settings.coupling.lines,
+        # a load zone's surrogate resolves lines 1..L one by one: all of them are checked for coupling
+        self.coupling_lines = outer.lines_ if self.load_zone else settings.coupling.lines
+        warn_unchecked_crossings(self.bands, lim.speed_range_rpm, self.bpfo_per_rpm, self.coupling_lines,
                                  line_of(max(self.orders), z) + 1)
-        self._labels: dict[float, str] = {m * self.bpfo_per_rpm: f"l{m}" for m in range(1, settings.coupling.lines + 1)}
-        terms = self._make_terms(settings.coupling.lines)
+        self._labels: dict[float, str] = {m * self.bpfo_per_rpm: f"l{m}" for m in range(1, self.coupling_lines + 1)}
+        terms = self._make_terms(self.coupling_lines)
         self.intermodulation = Intermodulation(self.columns[:self.low_count], z, self.bpfo_per_rpm, outer,
-                                               self.reference, lim.intermodulation)  # (high orders: linear)
+                                               self.reference, lim.intermodulation and not self.load_zone)
+        # (high orders and a load zone's orders: the linear regime, no products)
         equivalent = self.intermodulation.terms(settings.coupling.lines, self._labels)
         self.rule = CombinationRule(terms, equivalent, lim.radial_measure)
         self._labels = {self.rule.line_group(f): name for f, name in self._labels.items()}
@@ -223,6 +215,12 @@ class AllocationProblem:
         axial line, k = l Z), k f_b + f_c (a ball order k: the forward whirl; the backward one lies 2 f_c below,
         the axial line f_c below)."""
         part, k = self.columns[j]
+        if part == "outer" and self.load_zone and j < self.low_count:  # the line it drives most (every one, some)
+            mid = float(np.median(self.speeds_rpm))
+            gains = [self.linear.gain(("outer", k), mid, f"l{m}_radial")
+                     for m in range(1, self.surrogates["outer"].lines_ + 1)]
+            l = int(np.argmax(gains)) + 1
+            return l, l * self.bpfo_per_rpm
         if part == "outer":
             l = line_of(k, self.ball_count)
             return l, l * self.bpfo_per_rpm
@@ -297,6 +295,11 @@ class AllocationProblem:
         record."""
         z, out = self.ball_count, []
         for j, (part, k) in enumerate(self.columns[:self.low_count]):
+            if part == "outer" and self.load_zone:  # every order on every line (docs/model.md 3.4)
+                out.extend(Term.load_zone(j, k, m, what, self.bpfo_per_rpm, lines)
+                           for m in range(1, self.surrogates["outer"].lines_ + 1)
+                           for what in ("forward", "backward", "axial"))
+                continue
             if part == "outer":
                 out.append(Term.outer(j, k, z, self.bpfo_per_rpm, lines))
                 continue
@@ -322,7 +325,7 @@ class AllocationProblem:
         lo, hi = lim.speed_range_rpm
         speeds = set(lim.speeds_rpm) if lim.speeds_rpm else set(speed_grid(lo, hi, lim.speed_points).tolist())
         for band in self.bands:
-            for hz_per_rpm, _, _ in self.rule.coupling_lines(self.settings.coupling.lines):
+            for hz_per_rpm, _, _ in self.rule.coupling_lines(self.coupling_lines):
                 for f in (band["frequency_hz"], band["low_hz"], band["high_hz"]):
                     s = f / hz_per_rpm
                     if lo * (1 - BAND_RTOL) <= s <= hi * (1 + BAND_RTOL):
@@ -359,7 +362,7 @@ class AllocationProblem:
                 out.append(Constraint(f"axial_velocity@{s:.0f}rpm", Kind.AXIAL_VELOCITY,
                                       lim.axial_velocity_limit_mm_s, "mm/s", s))
         lines: dict[float, tuple[int, list[str]]] = {}
-        for hz_per_rpm, m, d in self.rule.coupling_lines(cp.lines):
+        for hz_per_rpm, m, d in self.rule.coupling_lines(self.coupling_lines):
             lines.setdefault(hz_per_rpm, (m, []))[1].append(d)
         for b in self.bands:
             for hz_per_rpm, (l, dirs) in lines.items():

@@ -12,14 +12,16 @@ from pathlib import Path
 
 from surrogate.builtin import builtin_surrogate
 from surrogate.errors import InvalidInputError
-from surrogate.model import WavinessSurrogate
+from surrogate.model import WavinessSurrogate, is_surrogate
 from surrogate.physics.config import system_hash
 from surrogate.physics.system import System
 
 from ..settings import Settings, part_possessive
 from ..spec import Spec, SurrogateSource
-from .autobuild import build_grids, surrogate_for_system, verified_surrogate
-from .problem import AllocationProblem, check_covers
+from .autobuild import (build_grids, has_load_zone, load_zone_surrogate_for_system, surrogate_for_system,
+                        verified_surrogate)
+from .domain import check_covers
+from .problem import AllocationProblem
 from .responses import builtin_part_surrogates, sources
 
 
@@ -42,7 +44,7 @@ def resolve_surrogate(system: System, settings: Settings, surrogate=None, progre
         Told when a surrogate build starts, trains and how it validated.
     """
     if surrogate is not None:
-        if isinstance(surrogate, WavinessSurrogate):
+        if is_surrogate(surrogate):
             model, path = surrogate, None
             kind = "built-in" if surrogate is builtin_surrogate() else "given"
         else:
@@ -59,6 +61,10 @@ def resolve_surrogate(system: System, settings: Settings, surrogate=None, progre
     z = system.bearing.ball_count
     if builtin.system_hash_ == system_hash(system) and _covers(builtin, settings.limits, z):
         return builtin, _source(builtin, "built-in", None)
+    if has_load_zone(system):  # every order on every line: the linear load-zone surrogate (docs/model.md 3.4)
+        model, where = load_zone_surrogate_for_system(system, settings.limits.order_list(z),
+                                                      settings.limits.speed_range_rpm, report=report, build=build)
+        return model, _source(model, "built", str(where))
     grids = build_grids(max(settings.limits.order_list(z)), settings.limits.speed_range_rpm)
     model, where = surrogate_for_system(system, grids, workers=workers, progress=progress, report=report,
                                         build=build, max_runs=max_build_runs)
@@ -94,7 +100,7 @@ def resolve_part_surrogates(system: System, settings: Settings, part_surrogates=
                 build.append(src)  # built below, once every given one has been checked
                 continue
             model = builtin
-        elif not isinstance(model, WavinessSurrogate):
+        elif not is_surrogate(model):
             model = WavinessSurrogate.load(model)
         if model.system_hash_ != h:
             raise InvalidInputError(f"part_surrogates[{src!r}]", model.system_hash_[:12], "was trained for another "

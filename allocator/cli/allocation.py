@@ -447,8 +447,12 @@ def cmd_verify(args) -> int:
                     parts.append(f"{b['worst_db']:.2f} dB against {b['limit_db']:.2f} dB re 1 um/s^2")
                 if parts:
                     print(f"  {b['name']:>8} band: " + "; ".join(parts) + f" ({'pass' if b['passed'] else 'FAIL'})")
-        print(f"  smallest ball load {result.min_ball_load_n:.2f} N; runs with contact lost: "
-              f"{result.contact_lost_runs}")
+        if result.load_zone:
+            print(f"  a load zone: balls outside it carry nothing by design ({result.contact_lost_runs} runs touch "
+                  "zero load there); the loaded balls' approach is the spec's contact requirement")
+        else:
+            print(f"  smallest ball load {result.min_ball_load_n:.2f} N; runs with contact lost: "
+                  f"{result.contact_lost_runs}")
         print("PASSED" if result.passed else "FAILED")
     return 0 if result.passed else EXIT_FAILURE
 

@@ -102,6 +102,11 @@ def spec_table(spec: Spec) -> str:
                    "random phases (Monte Carlo calibrated)")
     else:
         out.append("combination: worst case (every limit met for every phase combination)")
+    loaded = _loaded_balls(spec.system)
+    if loaded is not None:
+        out.append(f"load zone: {loaded} of {spec.system.bearing.ball_count} balls carry the load at rest, so every "
+                   "order drives every line: each line's forward and backward whirl at the order's worst orientation "
+                   "on its seat, in the linear regime (docs/model.md 3.4)")
     if lim.radial_measure == "transducer":
         out.append("vibration measured as: radial, the RMS one radial transducer reads at its worst mounting angle "
                    "(each line's whirl ellipse along its major axis); axial, the RMS of z; both over every line")
@@ -201,3 +206,11 @@ def rig_table(rig: dict) -> list[str]:
         out.append(f"high orders {high[0]['order']}-{high[-1]['order']} ({len(high)} orders k = lZ - 1, lZ, lZ + 1; "
                    f"{rig['regime']}): {min(amps):.4g}-{max(amps):.4g} um, lined up {rig['high_orders_sum_um']:.3g} um")
     return out
+
+
+def _loaded_balls(system) -> int | None:
+    """How many balls carry load at rest when ``system`` has a load zone, else None."""
+    from surrogate.physics.assembly import Assembly, static_equilibrium
+
+    eq = static_equilibrium(Assembly.build(system))
+    return int((eq.ball_loads > 0.0).sum()) if eq.load_zone else None

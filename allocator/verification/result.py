@@ -39,6 +39,10 @@ class Verification:
         (:func:`allocator.verification.rig.verify_rig`).
     contact_lost_runs, not_converged_runs : int
     min_ball_load_n : float
+    load_zone : bool
+        The bearing carries its load over a load zone: balls outside it carry nothing by design, so a run's
+        smallest ball load is 0 and ``contact_lost_runs`` counts runs, not failures (the loaded balls' approach is
+        the allocation's contact requirement).
     """
 
     passed: bool
@@ -59,13 +63,15 @@ class Verification:
     interaction: dict | None = None
     exceedance: dict | None = None
     test_rig: dict | None = None
+    load_zone: bool = False
 
     def to_document(self) -> dict:
         """The JSON record of ``wavetol verify --json`` (keys without a value left out)."""
         doc = {"passed": self.passed, "parts": list(self.parts), "samples": self.samples, "runs": self.runs,
                "seed": self.seed, "speeds_checked": self.speeds_checked, "worst": self.worst,
                "ratio_to_limit": self.ratio_to_limit, "contact_lost_runs": self.contact_lost_runs,
-               "min_ball_load_n": self.min_ball_load_n, "not_converged_runs": self.not_converged_runs}
+               "min_ball_load_n": self.min_ball_load_n, "not_converged_runs": self.not_converged_runs,
+               "load_zone": self.load_zone}
         optional = {"adversarial": self.adversarial, "coupling": list(self.coupling),
                     "predicted_peak_um": self.predicted_peak_um, "all_at_once": list(self.all_at_once),
                     "interaction": self.interaction, "exceedance": self.exceedance, "test_rig": self.test_rig}

@@ -32,6 +32,7 @@ import numpy as np
 from surrogate.physics.simulate import BALL_PASS_HARMONICS, Options, Run
 from surrogate.physics.system import RPM
 
+from ..allocation.autobuild import has_load_zone
 from ..spec import Spec, as_spec
 from .grid import check_samples, exceedance, verification_speeds
 from .phases import ADVERSARIAL_SPEEDS, RunMemo, ascend, linear_target, maximise, outer_phasors
@@ -113,8 +114,8 @@ def verify(spec: Spec, samples: int = 50, seed: int = 0, progress=None, adversar
         extra["test_rig"] = verify_rig(spec, seed=seed)
         passed &= extra["test_rig"]["passed"]
     every = list({id(r): r for r in [*(r for p in parts for r in results[p].ravel()), *whole]}.values())
-    return Verification(**extra, **_run_counts(every), passed=bool(passed), parts=tuple(parts), samples=samples, runs=memo.simulated,
-                        seed=seed, speeds_checked=int(len(speeds)), worst=worst, ratio_to_limit=_distribution(ratios),
+    return Verification(**extra, **_run_counts(every), load_zone=has_load_zone(spec.system), passed=bool(passed),
+                        parts=tuple(parts), samples=samples, runs=memo.simulated, seed=seed, speeds_checked=int(len(speeds)), worst=worst, ratio_to_limit=_distribution(ratios),
                         adversarial=adv, coupling=tuple(_coupling_report(spec, worst)),
                         predicted_peak_um={k: spec.peak_predicted(k) for k in ("radial", "axial")},
                         all_at_once=tuple(confirmed),

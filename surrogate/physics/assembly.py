@@ -258,8 +258,9 @@ def require_every_ball_loaded(system: System, what: str) -> Equilibrium:
                         ("operation.preload_per_ball_n", op.preload_per_ball))
         raise InvalidInputError(field, value, f"leaves {eq.ball_loads.size - loaded} of {eq.ball_loads.size} balls "
                                 f"unloaded at rest (a load zone): {what} needs every ball loaded (a preload, or an "
-                                "axial load that seats them all); a load zone runs in `wavetol simulate` and "
-                                "`simulate --static` only, for now")
+                                "axial load that seats them all); a load zone is simulated (`wavetol simulate`) and "
+                                "allocated on its own linear surrogate (`surrogate.load_zone`, which `wavetol "
+                                "allocate` builds), for the outer race")
     return eq
 
 

@@ -1,0 +1,183 @@
+"""A bearing with a load zone through the pipeline (docs/model.md section 3.4): its linear surrogate against the
+full model, the line-resolved rule against a closed form written out here, the stiff and soft radial modes as two
+coupled bands, the allocation, its verification by full simulation, acceptance and the refusals.
+
+The bearing is the issue's 6205-like single deep-groove bearing with 15 um clearance under 500 N radial at
+1800 rpm (tests/data/kinds/deep_groove_load_zone.toml): 3 of its 9 balls carry the load at rest.
+"""
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import allocator
+from allocator.allocation.combination import Kind
+from allocator.allocation.problem import AllocationProblem
+from allocator.config import load_case
+from allocator.errors import InfeasibleError
+from surrogate.errors import InvalidInputError
+from surrogate.load_zone import LoadZoneSurrogate, build_load_zone_surrogate
+from surrogate.model import WavinessSurrogate
+from surrogate.physics.assembly import Assembly, static_equilibrium
+from surrogate.physics.simulate import Run, simulate
+from surrogate.physics.system import RPM
+from surrogate.physics.waviness import Waviness
+
+CASE = Path(__file__).resolve().parents[1] / "data" / "kinds" / "deep_groove_load_zone.toml"
+
+
+@pytest.fixture(scope="module")
+def case():
+    return load_case(CASE.read_text())
+
+
+@pytest.fixture(scope="module")
+def model(case):
+    system, settings = case
+    lim = settings.limits
+    return build_load_zone_surrogate(system, lim.order_list(9), lim.speed_range_rpm, 6)
+
+
+@pytest.fixture(scope="module")
+def allocation(case, model):
+    return allocator.allocate(*case, surrogate=model)
+
+
+def whirl_radii(phasor):
+    x, y = phasor[0], phasor[1]
+    return abs(x + 1j * y) / 2.0, abs(x - 1j * y) / 2.0
+
+
+def test_the_surrogate_is_the_full_models_worst_orientation_line_by_line(case, model):
+    """Order Z - 1 (8) and order Z (9, which drives no radial line of a bearing whose balls all carry load) at six
+    orientations phi of the wave against the zone, by full simulation. In the linear regime a whirl radius squared
+    is a sinusoid in 2 phi, |F|^2 = a + b cos 2 phi + c sin 2 phi: fitted to the six, its peak a + sqrt(b^2 + c^2)
+    is the surrogate's worst-orientation radius of every line, forward and backward."""
+    system, _ = case
+    a, speed = 0.05e-6, 1775.0
+    phases = np.arange(6) * math.pi / 6
+    runs = [Run(Waviness((k,), (a,), (float(p),)), speed * RPM) for k in (8, 9) for p in phases]
+    sim = simulate(system, runs)
+    basis = np.c_[np.ones(6), np.cos(2 * phases), np.sin(2 * phases)]
+    for i, k in enumerate((8, 9)):
+        results = sim.results[6 * i:6 * i + 6]
+        assert all(r.converged for r in results)
+        scale = float(model.gain(k, speed, "radial_rms")[0])
+        for m in (1, 2, 3):
+            radii = np.array([whirl_radii(r.ball_pass_lines[m - 1].phasor) for r in results]) / a
+            for j, w in enumerate(("forward", "backward")):
+                (c0, c1, c2), *_ = np.linalg.lstsq(basis, radii[:, j] ** 2, rcond=None)
+                peak = math.sqrt(c0 + math.hypot(c1, c2))
+                want = float(model.gain(k, speed, f"l{m}_{w}")[0])
+                assert peak == pytest.approx(want, rel=5e-3, abs=1e-3 * scale), (k, m, w)
+    # order Z drives the first line as much as Z - 1 does (no selection rule under a load zone)
+    assert float(model.gain(9, speed, "l1_radial")[0]) > 0.5 * float(model.gain(8, speed, "l1_radial")[0])
+
+
+def test_the_surrogate_records_its_check_against_the_full_model_and_round_trips(model, tmp_path):
+    v = model.validation_
+    assert v["meets_targets"] and v["worst_relative_error"] <= 0.05
+    assert {c["order"] for c in v["full_model"]} == {8, 9, 10} and len(v["full_model"]) == 6
+    assert 0.19 < model.amplitude_max_um_ < 0.22  # 2 % of the most loaded ball's approach (10.4 um)
+    path = model.save(tmp_path / "lz.surrogate.json.gz")
+    again = WavinessSurrogate.load(path)
+    assert isinstance(again, LoadZoneSurrogate)
+    assert again.gain(11, [1760.0], "l2_backward") == pytest.approx(model.gain(11, [1760.0], "l2_backward"))
+    doc = model.to_document()
+    doc["gains_um_per_um"]["l1_forward"][0][0] = -1.0
+    with pytest.raises(Exception, match="gains must be finite, >= 0"):
+        LoadZoneSurrogate.from_document(doc)
+
+
+def test_the_line_resolved_rule_is_the_closed_form(case, model, allocation):
+    """Under a load zone the radial RMS requirement is sqrt(sum_l (sum_k A_k F_kl)^2 + (sum_k A_k B_kl)^2), each
+    order's forward and backward radius of line l at its worst orientation (an upper bound: every phase
+    combination of the orders meets it), written here from the surrogate's gains."""
+    problem = allocation.problem
+    a = allocation.result.amplitudes_um
+    g = problem.linear_constraint_values(a)
+    for i, c in enumerate(problem.constraints):
+        if c.kind != Kind.RADIAL or c.speed_rpm not in (1750.0, 1800.0):
+            continue
+        s = c.speed_rpm
+        total = 0.0
+        for m in range(1, model.lines_ + 1):
+            for w in ("forward", "backward"):
+                total += sum(aj * float(model.gain(k, [s], f"l{m}_{w}")[0]) for aj, k in zip(a, problem.orders)) ** 2
+        assert math.sqrt(g[i]) * c.limit == pytest.approx(math.sqrt(total), rel=1e-9)
+    assert allocation.spec.budget["radial"].used == pytest.approx(1.0, abs=1e-6)
+
+
+def test_the_stiff_and_the_soft_radial_mode_are_two_coupled_bands(case, allocation):
+    """The load stiffens its own direction: K_xx != K_yy, two radial modes sqrt(K / m) / (2 pi), a band each."""
+    system, _ = case
+    eq = static_equilibrium(Assembly.build(system))
+    want = sorted(math.sqrt(eq.stiffness[i, i] / system.operation.shaft_mass) / (2 * math.pi) for i in (0, 1))
+    bands = {b.source: b.frequency_hz for b in allocation.spec.forbidden_frequencies}
+    got = sorted(f for s, f in bands.items() if s.startswith("natural radial mode at"))
+    assert got == pytest.approx(want, rel=1e-9)
+    assert 255 < got[0] < 265 and 445 < got[1] < 455
+
+
+def test_at_the_default_margin_line_4_meets_the_stiff_mode_and_even_floors_break_it(case, model):
+    system, settings = case
+    import dataclasses
+
+    wide = dataclasses.replace(settings, coupling=dataclasses.replace(settings.coupling, natural_margin=0.05))
+    problem = AllocationProblem(system, model, wide)
+    with pytest.raises(InfeasibleError, match="radial l = 4 ball-pass line meets the shaft's radial natural "
+                                              "frequency at 451"):
+        problem.check_feasible_at_floors()
+
+
+def test_the_allocation_verifies_by_full_simulation(allocation):
+    from allocator.verification.verify import verify
+
+    v = verify(allocation.spec, samples=3, sweeps=1, trials=3)
+    assert v.passed and v.load_zone
+    assert 0.3 < v.adversarial["radial"]["ratio_to_limit"] <= 1.0
+    assert all(c["passed"] for c in v.all_at_once)
+
+
+def test_a_load_zone_allocates_the_outer_race_alone(case):
+    system, settings = case
+
+    from allocator.allocation.domain import load_zone_equilibrium
+
+    with pytest.raises(InvalidInputError, match="outer race alone"):
+        load_zone_equilibrium(system, ("outer", "inner"), settings)
+    assert load_zone_equilibrium(system, ("outer",), settings).load_zone
+
+
+@pytest.mark.slow
+def test_the_command_line_builds_allocates_verifies_and_checks(tmp_path):
+    """`wavetol allocate` with an empty cache builds the load-zone surrogate (and reuses it the second time),
+    `wavetol verify` passes, `wavetol check --accept function` accepts a part at 90 % of its table."""
+    env = {"WAVETOL_CACHE": str(tmp_path / "cache"), "PATH": str(Path(sys.executable).parent)}
+
+    def wavetol(*args):
+        return subprocess.run([sys.executable, "-m", "allocator", *args], capture_output=True, text=True, env=env,
+                              cwd=tmp_path, timeout=600)
+
+    first = wavetol("allocate", "--config", str(CASE), "--out", "out")
+    assert first.returncode == 0, first.stderr
+    assert "by Hill's method" in first.stdout + first.stderr
+    second = wavetol("allocate", "--config", str(CASE), "--out", "out")
+    assert second.returncode == 0 and "Hill's method" not in second.stdout + second.stderr
+    ver = wavetol("verify", "--spec", "out/spec.json", "--samples", "3")
+    assert ver.returncode == 0 and "PASSED" in ver.stdout and "a load zone" in ver.stdout
+    spec = json.loads((tmp_path / "out" / "spec.json").read_text())
+    rows = spec["parts"]["outer"]["orders"]
+    rng = np.random.default_rng(2)
+    theta = np.arange(1024) * 360.0 / 1024
+    w = Waviness(tuple(r["order"] for r in rows), tuple(0.9 * r["max_amplitude_um"] * 1e-6 for r in rows),
+                 tuple(rng.uniform(0, 2 * np.pi, len(rows))))
+    np.savetxt(tmp_path / "part.csv", np.c_[theta, w.height(np.radians(theta)) * 1e6], delimiter=",",
+               header="angle_deg,deviation_um", comments="")
+    chk = wavetol("check", "--spec", "out/spec.json", "part.csv", "--accept", "function")
+    assert chk.returncode == 0, chk.stdout + chk.stderr
