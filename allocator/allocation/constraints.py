@@ -135,6 +135,53 @@ def coupled_bands(system, settings, equilibrium, bpfo_per_rpm: float) -> list[di
     for b in out:
         b.setdefault("low_hz", b["frequency_hz"] * (1 - b["margin"]))
         b.setdefault("high_hz", b["frequency_hz"] * (1 + b["margin"]))
+    if settings.rotor is None and c.natural_margin > 0:
+        out.extend(speed_bands(system, settings, bpfo_per_rpm, out))
+    return out
+
+
+SPEED_NODES = 9
+"""Speeds over the range at which the balls are balanced at speed for the bands of :func:`speed_bands` (10 ms
+each on Table 1), followed between them on ``TILT_SPEED_POINTS`` (:func:`surrogate.physics.speed.modes_along`)."""
+
+
+def speed_bands(system, settings, bpfo_per_rpm: float, bands: list[dict]) -> list[dict]:
+    """The 3-DOF shaft's modes as ball inertia bends them with speed (docs/model.md 3.2): for every mode and
+    ball-pass line l = 1 .. ``coupling.lines`` that comes within ``coupling.natural_margin`` of the mode's
+    frequency *at that speed* somewhere in the range, a band over the mode's frequencies there, named with the
+    speed where the line meets it. Beside the massless modes' bands (what the dynamics and the surrogates
+    resonate at); a band inside one of those for the same direction is left out. Two speeds screen the range:
+    when no line comes near the frequencies the modes span between them, nothing more is computed."""
+    from surrogate.physics.assembly import Assembly
+    from surrogate.physics.speed import modes_along, modes_over_speed
+
+    from ..rotor import mode_bands
+
+    lo, hi = settings.limits.speed_range_rpm
+    margin, lines = settings.coupling.natural_margin, settings.coupling.lines
+    asm = Assembly.build(system)
+    density = system.material.density
+    ends = modes_over_speed(asm, sorted({lo, hi}), density)
+    near = False
+    for kind, f in ends.items():
+        f_lo, f_hi = float(f.min()) * (1 - margin), float(f.max()) * (1 + margin)
+        near |= any(l * bpfo_per_rpm * hi >= f_lo and l * bpfo_per_rpm * lo <= f_hi for l in range(1, lines + 1))
+    if not near:
+        return []
+    speeds = np.linspace(lo, hi, TILT_SPEED_POINTS) if hi > lo else np.array([lo])
+    at = modes_along(asm, speeds, SPEED_NODES, density)
+    out = []
+    for kind, f in at.items():
+        if f.shape[1] > 1 and np.all(f[:, -1] <= f[:, 0] * (1 + SPLIT_MODES_RTOL)):
+            f = np.sqrt(np.mean(f ** 2, axis=1, keepdims=True))  # an axisymmetric pair: one mode, as at rest
+        for i in range(f.shape[1]):
+            curve = f[:, i]
+            name = f"natural {kind} mode" + (f" {i + 1}" if f.shape[1] > 1 else "") + " at speed (balls with mass)"
+            for b in mode_bands(curve, speeds, bpfo_per_rpm, lines, margin, name, kind):
+                inside = any(kind in o["directions"] and o["low_hz"] <= b["low_hz"] and b["high_hz"] <= o["high_hz"]
+                             for o in bands)
+                if not inside:
+                    out.append(b)
     return out
 
 

@@ -327,6 +327,7 @@ def plot_campbell(spec: Spec, ax=None):
                 if lo <= rpm <= hi:
                     ax.plot(rpm, edge, "D", color=colour, ms=6, mec="k", mew=0.5, zorder=4)
                     crossings = True
+    _draw_modes_at_speed(ax, spec, s)
     part_lines = _draw_part_lines(ax, spec, s)
     checks = sorted(spec.coupling_lines, key=lambda c: c.line_um / c.limit_um)
     kinds = set()
@@ -352,6 +353,30 @@ def plot_campbell(spec: Spec, ax=None):
     _campbell_legend(ax, kinds, crossings)
     ax.grid(True, lw=0.3)
     return ax
+
+
+MODES_AT_SPEED_NODES = 5
+"""Speeds at which the Campbell diagram balances the balls for its bending modes (10 ms each on Table 1)."""
+
+
+def _draw_modes_at_speed(ax, spec: Spec, s) -> None:
+    """The 3-DOF shaft's modes with the balls' inertia (docs/model.md 3.2) over the speeds ``s``, dash-dotted in
+    their bands' colours, where they leave the modes at rest by more than 0.5 %: the Campbell diagram's modes
+    bend with speed (a light preload against a large centrifugal force softens the shaft)."""
+    from surrogate.physics.assembly import Assembly, static_equilibrium
+    from surrogate.physics.speed import modes_along
+
+    asm = Assembly.build(spec.system)
+    rest = static_equilibrium(asm).modes
+    curves = modes_along(asm, s, MODES_AT_SPEED_NODES, spec.system.material.density)
+    for kind, colour in (("radial", "C3"), ("axial", "C1")):
+        f0 = sorted(m.frequency for m in rest if m.kind == kind)
+        f = curves[kind]
+        if not f0 or np.all(np.abs(f / np.asarray(f0)[None, :] - 1) < 0.005):
+            continue
+        for i in range(f.shape[1]):
+            ax.plot(s, f[:, i], color=colour, lw=1.2, ls="-.",
+                    label=f"natural {kind} mode, balls with mass (at speed)" if i == 0 else None)
 
 
 def _draw_part_lines(ax, spec: Spec, s) -> dict:

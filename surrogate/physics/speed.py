@@ -261,3 +261,29 @@ def _stiffness(model: BallEquilibrium, u, psi, h: float = 1e-9) -> np.ndarray:
 
 __all__ = ["GYROSCOPIC", "STEEL_DENSITY_KG_M3", "SpeedState", "ball_mass", "cage_ratio", "speed_equilibrium",
            "spin_speed"]
+
+
+def modes_over_speed(asm: Assembly, speeds_rpm, density_kg_m3: float = STEEL_DENSITY_KG_M3) -> dict:
+    """The 3-DOF shaft's natural frequencies with the balls balanced at each speed [Hz]: kind (``radial``,
+    ``axial``) -> array (speeds, modes of that kind), each row sorted (the Campbell diagram's modes as they bend)."""
+    out: dict[str, list] = {"radial": [], "axial": []}
+    for s in speeds_rpm:
+        modes = speed_equilibrium(asm, float(s), density_kg_m3).natural_frequencies_hz
+        for kind in out:
+            out[kind].append(sorted(m["frequency_hz"] for m in modes if m["kind"] == kind))
+    return {kind: np.array(rows) for kind, rows in out.items()}
+
+
+def modes_along(asm: Assembly, speeds_rpm, nodes: int = 9, density_kg_m3: float = STEEL_DENSITY_KG_M3) -> dict:
+    """:func:`modes_over_speed` at ``nodes`` speeds spanning ``speeds_rpm``, followed between them by a
+    polynomial in the speed squared (least squares, degree up to 3: F_c grows as the square of the speed; within
+    5e-5 of the balanced modes at the midpoints on Table 1's range): kind -> array (len(speeds_rpm), modes)."""
+    speeds = np.asarray(speeds_rpm, dtype=float)
+    lo, hi = float(speeds.min()), float(speeds.max())
+    if hi <= lo:
+        return modes_over_speed(asm, speeds, density_kg_m3)
+    at = np.linspace(lo, hi, max(2, int(nodes)))
+    f = modes_over_speed(asm, at, density_kg_m3)
+    x, u = (at / hi) ** 2, (speeds / hi) ** 2
+    return {kind: np.stack([np.polyval(np.polyfit(x, v[:, i], min(3, at.size - 1)), u) for i in range(v.shape[1])],
+                           axis=1) for kind, v in f.items()}
