@@ -24,6 +24,10 @@ def load_zone_equilibrium(system: System, parts, settings: Settings):
         raise InvalidInputError("test_rig", "band limits", "are not allocated on a bearing with a load zone so far "
                                 "(the rig's high orders follow the selection rule of a bearing whose balls all "
                                 "carry load)")
+    if settings.limits.combination == "statistical":
+        raise InvalidInputError("limits.combination", "statistical", "is not built for a bearing with a load zone: "
+                                "each order's lines share its orientation on the seat, which the statistical "
+                                "mode's independent phasors do not model; use \"worst\"")
     eq = static_equilibrium(Assembly.build(system))
     if not eq.load_zone:
         raise InvalidInputError("surrogate", "a load-zone surrogate", "models a bearing with a load zone; this one "

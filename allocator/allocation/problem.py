@@ -216,9 +216,8 @@ class AllocationProblem:
         the axial line f_c below)."""
         part, k = self.columns[j]
         if part == "outer" and self.load_zone and j < self.low_count:  # the line it drives most (every one, some)
-            mid = float(np.median(self.speeds_rpm))
-            gains = [self.linear.gain(("outer", k), mid, f"l{m}_radial")
-                     for m in range(1, self.surrogates["outer"].lines_ + 1)]
+            mid = float(self.speeds_rpm[len(self.speeds_rpm) // 2])
+            gains = [self.linear.gain(("outer", k), mid, f"l{m}_radial") for m in range(1, self.coupling_lines + 1)]
             l = int(np.argmax(gains)) + 1
             return l, l * self.bpfo_per_rpm
         if part == "outer":
@@ -297,7 +296,7 @@ class AllocationProblem:
         for j, (part, k) in enumerate(self.columns[:self.low_count]):
             if part == "outer" and self.load_zone:  # every order on every line (docs/model.md 3.4)
                 out.extend(Term.load_zone(j, k, m, what, self.bpfo_per_rpm, lines)
-                           for m in range(1, self.surrogates["outer"].lines_ + 1)
+                           for m in range(1, lines + 1)
                            for what in ("forward", "backward", "axial"))
                 continue
             if part == "outer":

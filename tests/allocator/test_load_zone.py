@@ -152,6 +152,12 @@ def test_a_load_zone_allocates_the_outer_race_alone(case):
     with pytest.raises(InvalidInputError, match="outer race alone"):
         load_zone_equilibrium(system, ("outer", "inner"), settings)
     assert load_zone_equilibrium(system, ("outer",), settings).load_zone
+    import dataclasses
+
+    statistical = dataclasses.replace(settings, limits=dataclasses.replace(settings.limits,
+                                                                           combination="statistical"))
+    with pytest.raises(InvalidInputError, match="limits.combination.*not built for a bearing with a load zone"):
+        load_zone_equilibrium(system, ("outer",), statistical)
 
 
 @pytest.mark.slow
