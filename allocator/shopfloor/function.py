@@ -512,8 +512,8 @@ def simulated_function(spec: Spec, wavinesses, progress=None) -> list[dict]:
     -------
     list of dict, one per profile: per requirement (``radial``, ``axial``, velocities when limited, one
     ``coupling`` entry per band, line and direction) its worst value, limit, ratio and speed; ``contact_lost``
-    (any ball unloaded at any speed), ``converged`` and ``works`` (every requirement met, contact kept, every
-    run converged).
+    (any ball unloaded at any speed; None under a load zone, whose balls outside it carry nothing by design),
+    ``converged`` and ``works`` (every requirement met, contact kept, every run converged).
     """
     speeds = verification_speeds(spec)
     lim = spec.limits
@@ -522,6 +522,7 @@ def simulated_function(spec: Spec, wavinesses, progress=None) -> list[dict]:
     sim = simulate(spec.system, runs, progress=progress)
     res = np.array(sim.results, dtype=object).reshape(len(wavinesses), len(speeds))
     coupled = coupled_lines(spec, speeds, spec.bpfo_per_rpm)
+    load_zone = static_equilibrium(Assembly.build(spec.system)).load_zone
     out = []
     for row in res:
         doc = {}
@@ -549,7 +550,8 @@ def simulated_function(spec: Spec, wavinesses, progress=None) -> list[dict]:
                 coupling[key] = {"band": source, "line": l, "direction": d, "value": float(v),
                                  "limit": float(limit), "ratio": float(v / limit), "speed_rpm": float(speeds[i])}
         doc["coupling"] = sorted(coupling.values(), key=lambda c: -c["ratio"])
-        doc["contact_lost"] = bool(any(r.contact_lost for r in row))
+        # under a load zone the balls outside it carry nothing by design: a run's smallest load says nothing
+        doc["contact_lost"] = None if load_zone else bool(any(r.contact_lost for r in row))
         doc["converged"] = bool(all(r.converged for r in row))
         ratios = [doc[k]["ratio"] for k, *_ in reqs] + [c["ratio"] for c in doc["coupling"]]
         doc["works"] = bool(max(ratios) <= 1.0 and not doc["contact_lost"] and doc["converged"])

@@ -187,3 +187,35 @@ def test_the_command_line_builds_allocates_verifies_and_checks(tmp_path):
                header="angle_deg,deviation_um", comments="")
     chk = wavetol("check", "--spec", "out/spec.json", "part.csv", "--accept", "function")
     assert chk.returncode == 0, chk.stdout + chk.stderr
+
+
+@pytest.mark.slow
+def test_acceptance_by_function_judges_the_unknown_mounting_angle_as_the_full_model_does(allocation):
+    """A ring's orientation against the load zone is not known when it is measured: acceptance by function takes
+    its lines at the worst mounting angle (and mounted either way round). Against full simulation of the same
+    profile at 24 mounting angles, both ways round, its prediction (less its 2 % guard) is within 3 % of the
+    worst found, on a ring whose measured orientation reaches only 40 % of the limit."""
+    from allocator.shopfloor.check import FunctionModeChecker
+    from allocator.shopfloor.function import FUNCTION_GUARD, FunctionModel, simulated_function
+    from allocator.shopfloor.profiles import Profile
+
+    spec = allocation.spec
+    allowed = {o.order: o.max_amplitude_um for o in spec.parts["outer"].orders}
+    orders = sorted(allowed)
+    rng = np.random.default_rng(5)
+    scale = rng.uniform(1.0, 4.0)
+    amps = [allowed[k] * scale * rng.uniform(0.3, 1.0) for k in orders]
+    ring = Waviness(tuple(orders), tuple(a * 1e-6 for a in amps), tuple(rng.uniform(0, 2 * np.pi, len(orders))))
+    theta = np.arange(2048) * 360.0 / 2048
+    judged = FunctionModeChecker(spec, model=FunctionModel.for_spec(spec, cache=False)).check(
+        Profile("ring", theta, ring.height(np.radians(theta)) * 1e6))
+    predicted = judged.function["radial"]["ratio"] / (1 + FUNCTION_GUARD)
+    mounted = []
+    for angle in np.arange(24) * 2 * np.pi / 24:
+        phases = np.array(ring.phases) + np.array(ring.orders) * angle
+        for way in (phases, np.pi - phases):  # turned on its seat; and mounted the other way round
+            mounted.append(Waviness(ring.orders, ring.amplitudes, tuple(way)))
+    truth = [t["radial"]["ratio"] for t in simulated_function(spec, mounted)]
+    assert truth[0] < 0.45 < max(truth)
+    assert predicted == pytest.approx(max(truth), rel=0.03)
+    assert predicted >= max(truth) * 0.995  # the finer search finds at least the worst of the coarse one
