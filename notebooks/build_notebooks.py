@@ -329,7 +329,7 @@ NOTEBOOKS = {
                       "    print(f'{mode:<9} accepted {s.accepted} of {s.parts}; rejecting orders {s.rejecting_orders[:5]}')"),
     ],
     "06_test_rig_and_speed.ipynb": [
-        new_markdown_cell("# 6. The ISO 15242 test rig beside the machine, and the bearing at speed\n\n"
+        new_markdown_cell("# 6. The ISO 15242 test rig beside the machine, the bearing at speed, and a load zone\n\n"
                           "A bearing maker grades a bearing by its outer ring's radial velocity on a test rig, in three "
                           "bands (low 50-300 Hz, medium 300-1800 Hz, high 1800-10,000 Hz). Here Table 1's outer race "
                           "is allocated for the machine's limits *and* three band limits, with the high orders the "
@@ -365,6 +365,27 @@ NOTEBOOKS = {
                       "ax.set_xlabel('speed [rpm]'); ax.set_ylabel('radial natural frequency [Hz]'); ax.legend()\n"
                       "plt.show()\n"
                       "print(f\"6000 rpm: centrifugal force {states[-1]['centrifugal_force_n']:.3f} N per ball\")"),
+        new_markdown_cell("## A deep-groove bearing under a radial load: a load zone\n\n"
+                          "A 6205-like bearing with 15 um clearance under 500 N radial carries the load on 3 of its 9 "
+                          "balls. Every outer-race order then drives every ball-pass line, and how much depends on "
+                          "where the wave's crests stand against the zone. `allocate` builds the outer race's linear "
+                          "surrogate by Hill's method (checked against the full model at the top of its domain) and "
+                          "allocates each order's forward and backward whirl on every line at its worst orientation "
+                          "(docs/model.md 3.4)."),
+        new_code_cell("CASE = \"\"\"\n[bearing]\nkind = 'deep_groove'\narrangement = 'single'\nball_count = 9\n"
+                      "ball_diameter_mm = 7.94\npitch_diameter_mm = 39.04\ninner_groove_radius_mm = 4.1288\n"
+                      "outer_groove_radius_mm = 4.2082\nbore_diameter_mm = 25.0\ninner_ring_diameter_mm = 31.1\n"
+                      "outer_ring_diameter_mm = 46.98\nradial_clearance_um = 15.0\n[operation]\nradial_load_n = 500.0\n"
+                      "shaft_mass_kg = 10.0\n[limits]\nspeed_range_rpm = [1750, 1800]\nradial_limit_um = 0.25\n"
+                      "[coupling]\nnatural_margin = 0.04\n\"\"\"\n"
+                      "system, settings = allocator.load_case(CASE)\n"
+                      "lz = allocator.allocate(system, settings, report=print)\n"
+                      "model = lz.problem.surrogate\n"
+                      "orders = list(range(6, 13))\n"
+                      "for k in orders:\n"
+                      "    g = [float(model.gain(k, 1775.0, f'l{m}_radial')[0]) for m in (1, 2, 3)]\n"
+                      "    print(f'order {k:>2}: lines 1-3 at {g[0]:.3f}, {g[1]:.3f}, {g[2]:.3f} um per um')"),
+        new_code_cell("lz.plot_campbell()\nplt.show()"),
     ],
 }
 
