@@ -11,7 +11,7 @@
    pair with 15 um clearance and a spring preload): one ``solve_ivp`` run of that bearing (RK45, rtol 1e-8; the
    baseline, in this process), then ``wavetol allocate --config`` with an empty cache in a fresh process (imports,
    campaign, training, allocation, plots): the ratio (the issue's target: at most 4 x).
-5. The same for Table 1's pair on a shaft that tilts (its conical modes avoided).
+5. The same for Table 1's pair on a shaft that tilts (its 5-DOF surrogate built, its conical modes avoided).
 6. The same for the 6205-like single bearing under 500 N radial (a load zone, tests/data/kinds/
    deep_groove_load_zone.toml): its linear surrogate by Hill's method, the line-resolved allocation.
 
@@ -98,8 +98,8 @@ def new_kinds() -> None:
 
 def tilting_pair() -> None:
     """Table 1's pair on a shaft that tilts (tests/data/tilt/table1_tilt.toml): one solve_ivp run, then
-    ``wavetol allocate`` with an empty cache (the 3-DOF dynamics is Table 1's: its built-in surrogate serves, the
-    conical modes are the new work)."""
+    ``wavetol allocate`` with an empty cache (its 5-DOF line-resolved surrogate built, the conical modes
+    avoided)."""
     path = Path(__file__).resolve().parents[1] / "tests" / "data" / "tilt" / "table1_tilt.toml"
     system, _ = load_case(path.read_text())
     asm = Assembly.build(system)

@@ -59,10 +59,10 @@ class OutOfDomainError(InvalidInputError):
 
 def is_surrogate(model) -> bool:
     """True for a trained model the allocation reads: a :class:`WavinessSurrogate` (from a campaign) or a load
-    zone's :class:`~surrogate.load_zone.LoadZoneSurrogate`."""
-    from .load_zone import LoadZoneSurrogate
+    zone's or a tilting shaft's :class:`~surrogate.linear_surrogate.LineResolvedSurrogate`."""
+    from .linear_surrogate import LineResolvedSurrogate
 
-    return isinstance(model, (WavinessSurrogate, LoadZoneSurrogate))
+    return isinstance(model, (WavinessSurrogate, LineResolvedSurrogate))
 
 
 class WavinessSurrogate:
@@ -550,11 +550,11 @@ class WavinessSurrogate:
     @classmethod
     def from_document(cls, doc: dict, where: str = "surrogate") -> "WavinessSurrogate":
         """The surrogate a document holds: a campaign surrogate, or a load zone's linear one
-        (:class:`surrogate.load_zone.LoadZoneSurrogate`, which the allocation reads alike)."""
-        if isinstance(doc, dict) and doc.get("format") == "wavetol-load-zone-surrogate":
-            from .load_zone import LoadZoneSurrogate
+        (:class:`surrogate.linear_surrogate.LineResolvedSurrogate`, which the allocation reads alike)."""
+        from .linear_surrogate import FORMAT as LINE_RESOLVED, LineResolvedSurrogate
 
-            return LoadZoneSurrogate.from_document(doc, where)
+        if isinstance(doc, dict) and doc.get("format") == LINE_RESOLVED:
+            return LineResolvedSurrogate.from_document(doc, where)
         if not isinstance(doc, dict) or doc.get("format") != FORMAT or doc.get("version") != VERSION:
             raise FileInputError(where, f"must be a {FORMAT} document (a JSON object) of version {VERSION}")
         try:

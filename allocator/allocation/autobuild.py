@@ -225,17 +225,21 @@ def has_load_zone(system: System) -> bool:
     return static_equilibrium(Assembly.build(system)).load_zone
 
 
-def load_zone_surrogate_for_system(system: System, orders, speed_range_rpm, report=None, build: bool = True):
-    """The load-zone surrogate of ``system`` (:mod:`surrogate.load_zone`), from the cache under its seal or built
-    (a few seconds: one periodic orbit per speed node and four full simulations) and cached; ``build=False``:
-    the cache only (refused in one line when it is not there)."""
-    from surrogate.load_zone import VERSION as LZ_VERSION, build_load_zone_surrogate, speed_nodes
+def line_resolved_surrogate_for_system(system: System, orders, speed_range_rpm, shaft=None, report=None,
+                                       build: bool = True):
+    """The line-resolved surrogate of ``system`` (:mod:`surrogate.linear_surrogate`): a load zone's by Hill's
+    method (:mod:`surrogate.load_zone`; ``shaft`` None) or a tilting shaft's by its 5-DOF frequency response
+    (:mod:`surrogate.tilt_surrogate`), from the cache under its seal or built (seconds) and cached;
+    ``build=False``: the cache only (refused in one line when it is not there)."""
+    from surrogate.linear_surrogate import VERSION as LR_VERSION, speed_nodes
 
     z = system.bearing.ball_count
     orders = sorted({int(k) for k in orders})
     lines = max(3, round(max(orders) / z) + 2)
-    key = {"system": system_hash(system), "load_zone": {"orders": orders, "speeds_rpm": speed_nodes(
-        speed_range_rpm).tolist(), "lines": lines, "version": LZ_VERSION}}
+    what = "load-zone" if shaft is None else "tilting-shaft"
+    key = {"system": system_hash(system), "line_resolved": {
+        "kind": what, "orders": orders, "speeds_rpm": speed_nodes(speed_range_rpm).tolist(), "lines": lines,
+        "version": LR_VERSION, "shaft": None if shaft is None else shaft.as_document()}}
     digest = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:16]
     out = cache_root() / "surrogates" / digest / "surrogate.json.gz"
     if out.exists():
@@ -248,7 +252,7 @@ def load_zone_surrogate_for_system(system: System, orders, speed_range_rpm, repo
             warnings.warn(f"the cached surrogate {out} cannot be used: {exc}; rebuilding it", CacheWarning,
                           stacklevel=2)
     elif not build:
-        raise InvalidInputError("surrogate", f"load-zone surrogate of configuration {system_hash(system)[:12]}",
+        raise InvalidInputError("surrogate", f"{what} surrogate of configuration {system_hash(system)[:12]}",
                                 f"is not in the cache ({cache_root() / 'surrogates'}): this job never builds one; "
                                 "run `wavetol allocate` with the spec's configuration first")
     try:
@@ -259,11 +263,18 @@ def load_zone_surrogate_for_system(system: System, orders, speed_range_rpm, repo
                                 "surrogate this configuration needs cannot be built there: set WAVETOL_CACHE to a "
                                 "writable directory") from None
     say = report or (lambda message: None)
-    model = build_load_zone_surrogate(system, orders, speed_range_rpm, lines, report=say)
+    if shaft is None:
+        from surrogate.load_zone import build_load_zone_surrogate
+
+        model = build_load_zone_surrogate(system, orders, speed_range_rpm, lines, report=say)
+    else:
+        from surrogate.tilt_surrogate import build_tilt_surrogate
+
+        model = build_tilt_surrogate(system, shaft, orders, speed_range_rpm, lines, report=say)
     model.save(out)
     _seal(out)
     v = model.validation_
-    say(f"load-zone surrogate: linear up to {v['amplitude_max_um']:.3g} um (full model within "
+    say(f"{what} surrogate: linear up to {v['amplitude_max_um']:.3g} um (full model within "
         f"{max(c['relative_error'] for c in v['full_model']):.2%}, speed interpolation within "
         f"{v['interpolation_relative_error']:.2%}; target {v['target_relative']:.0%})")
     return model, out

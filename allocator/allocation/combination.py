@@ -393,13 +393,15 @@ class CombinationRule:
 
     def _by_output(self, direction: str, m_o: np.ndarray, m_e: np.ndarray) -> list:
         """An RMS requirement's matrix split into one block per output its terms carry it in (the order's RMS; a
-        load zone's line outputs), the equivalent orders in the first block."""
+        line-resolved surrogate's line outputs), the equivalent orders (their RMS) in a block of their own."""
         names = [t.rms_output(direction) for t in self.terms]
         seen = list(dict.fromkeys(n for n in names if n is not None)) or [RMS_OUTPUT[direction]]
-        out = []
-        for i, name in enumerate(seen):
-            mask = np.array([n == name for n in names], dtype=float)
-            out.append((name, m_o * mask[None, :], m_e if i == 0 else np.zeros_like(m_e)))
+        if seen == [RMS_OUTPUT[direction]]:  # every term on its order's RMS (the selection rule's case)
+            return [(seen[0], m_o, m_e)]
+        out = [(name, m_o * np.array([n == name for n in names], dtype=float)[None, :], np.zeros_like(m_e))
+               for name in seen]
+        if m_e.size and np.any(m_e):  # the intermodulation products follow the orders they imitate: their RMS
+            out.append((RMS_OUTPUT[direction], np.zeros_like(m_o), m_e))
         return out
 
     def linear_map(self, kind: Kind, speed_rpm: float | None, statistical: bool = False,

@@ -3,6 +3,8 @@ refused in one line naming the key before anything is built."""
 
 from __future__ import annotations
 
+import math
+
 from surrogate.errors import InvalidInputError
 from surrogate.model import WavinessSurrogate
 from surrogate.physics.assembly import Assembly, static_equilibrium
@@ -12,27 +14,40 @@ from ..settings import Settings
 from .high_orders import rig_limits
 
 
-def load_zone_equilibrium(system: System, parts, settings: Settings):
-    """The static equilibrium of a bearing with a load zone, for an allocation on its load-zone surrogate: the
-    outer race alone (an inner race and the balls turn through the zone; not built), without a test rig's bands
-    (their high orders are the preloaded bearing's selection rule)."""
+def line_resolved_equilibrium(system: System, parts, settings: Settings, surrogate):
+    """The static equilibrium of a bearing allocated on a line-resolved surrogate (a load zone's, or a tilting
+    shaft's): the outer race alone (an inner race and the balls turn through a zone; not built), without a test
+    rig's bands (their high orders are the preloaded 3-DOF bearing's selection rule), in the worst-case mode (each
+    order's lines share its orientation, which the statistical mode's independent phasors do not model); a
+    tilting shaft's surrogate for the settings' own ``[shaft]``, a load zone's for a bearing with one."""
+    what = "a bearing with a load zone" if surrogate.load_zone_ else "a shaft that tilts"
     if tuple(parts) != ("outer",):
-        raise InvalidInputError("limits.parts", list(parts), "a bearing with a load zone is allocated for the "
-                                "outer race alone (parts = [\"outer\"]) so far: its inner race and balls turn "
-                                "through the zone")
+        raise InvalidInputError("limits.parts", list(parts), f"{what} is allocated for the outer race alone "
+                                "(parts = [\"outer\"]) so far")
     if settings.test_rig is not None and rig_limits(settings):
-        raise InvalidInputError("test_rig", "band limits", "are not allocated on a bearing with a load zone so far "
-                                "(the rig's high orders follow the selection rule of a bearing whose balls all "
-                                "carry load)")
+        raise InvalidInputError("test_rig", "band limits", f"are not allocated for {what} so far (the rig's high "
+                                "orders follow the selection rule of the preloaded 3-DOF bearing)")
     if settings.limits.combination == "statistical":
-        raise InvalidInputError("limits.combination", "statistical", "is not built for a bearing with a load zone: "
-                                "each order's lines share its orientation on the seat, which the statistical "
-                                "mode's independent phasors do not model; use \"worst\"")
+        raise InvalidInputError("limits.combination", "statistical", f"is not built for {what}: each order's lines "
+                                "share its orientation on the seat, which the statistical mode's independent "
+                                "phasors do not model; use \"worst\"")
     eq = static_equilibrium(Assembly.build(system))
-    if not eq.load_zone:
+    if surrogate.load_zone_ and not eq.load_zone:
         raise InvalidInputError("surrogate", "a load-zone surrogate", "models a bearing with a load zone; this one "
                                 "loads every ball at rest: use its campaign surrogate")
+    if not surrogate.load_zone_ and not _same_shaft(surrogate.shaft_, settings.shaft):
+        raise InvalidInputError("shaft", None if settings.shaft is None else settings.shaft.as_document(),
+                                "is not the shaft the tilting-shaft surrogate was built for "
+                                f"({surrogate.shaft_.as_document()})")
     return eq
+
+
+def _same_shaft(a, b) -> bool:
+    """Two ``[shaft]`` tables alike (to round-off: a file's millimetres back and forth)."""
+    if a is None or b is None:
+        return a is b
+    da, db = a.as_document(), b.as_document()
+    return all(math.isclose(da[k], db[k], rel_tol=1e-12, abs_tol=1e-15) for k in da)
 
 
 def check_covers(surrogate: WavinessSurrogate, limits, ball_count: int, name: str = "surrogate") -> None:

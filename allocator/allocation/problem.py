@@ -41,7 +41,7 @@ from .combination import BACKWARD, FORWARD, CombinationRule, Kind, Term, line_of
 from .constraints import (BAND_RTOL, Constraint, contact_limit_um, coupled_bands, distinct_speeds, in_band,
                           speed_grid, warn_unchecked_crossings)
 from .diagnosis import check_feasible_at_floors
-from .domain import check_covers, load_zone_equilibrium
+from .domain import check_covers, line_resolved_equilibrium
 from .high_orders import RigBands, rig_limit
 from .intermodulation import Intermodulation
 from .responses import LINE_OUTPUTS, LinearResponse, SurrogateResponse, part_of, sources
@@ -113,9 +113,14 @@ class AllocationProblem:
                     raise InvalidInputError(f"surrogates[{src!r}]", f"a {s.part} surrogate",
                                             f"must model {src.replace(':', ' waviness, pattern ')}")
         outer = self.surrogates.get("outer")
-        self.load_zone = bool(getattr(outer, "load_zone_", False))
-        if self.load_zone:
-            equilibrium = load_zone_equilibrium(system, self.parts, settings)
+        self.line_resolved = bool(getattr(outer, "line_resolved_", False))
+        self.load_zone = self.line_resolved and outer.load_zone_
+        if self.line_resolved:
+            equilibrium = line_resolved_equilibrium(system, self.parts, settings, outer)
+        elif settings.shaft is not None:
+            raise InvalidInputError("surrogate", "a 3-DOF surrogate", "does not see a shaft that tilts: a wave on one "
+                                    "bearing drives its conical modes (8-15 x the 3-DOF response at the bearings near "
+                                    "them on Table 1's shaft); give no surrogate, and the 5-DOF one is built")
         else:
             equilibrium = require_every_ball_loaded(system, "an allocation")
         z = system.bearing.ball_count
@@ -136,14 +141,15 @@ class AllocationProblem:
         self.bpfo_per_rpm = outer.frf_.bpfo_per_rpm
         self.bands = coupled_bands(system, settings, equilibrium, self.bpfo_per_rpm)
         # a load zone's surrogate resolves lines 1..L one by one: all of them are checked for coupling
-        self.coupling_lines = outer.lines_ if self.load_zone else settings.coupling.lines
+        self.coupling_lines = outer.lines_ if self.line_resolved else settings.coupling.lines
         warn_unchecked_crossings(self.bands, lim.speed_range_rpm, self.bpfo_per_rpm, self.coupling_lines,
                                  line_of(max(self.orders), z) + 1)
         self._labels: dict[float, str] = {m * self.bpfo_per_rpm: f"l{m}" for m in range(1, self.coupling_lines + 1)}
         terms = self._make_terms(self.coupling_lines)
         self.intermodulation = Intermodulation(self.columns[:self.low_count], z, self.bpfo_per_rpm, outer,
                                                self.reference, lim.intermodulation and not self.load_zone)
-        # (high orders and a load zone's orders: the linear regime, no products)
+        # (high orders and a load zone's orders: the linear regime, no products; a tilting shaft's products act as
+        # the orders they imitate, through its 5-DOF response)
         equivalent = self.intermodulation.terms(settings.coupling.lines, self._labels)
         self.rule = CombinationRule(terms, equivalent, lim.radial_measure)
         self._labels = {self.rule.line_group(f): name for f, name in self._labels.items()}
@@ -215,7 +221,7 @@ class AllocationProblem:
         axial line, k = l Z), k f_b + f_c (a ball order k: the forward whirl; the backward one lies 2 f_c below,
         the axial line f_c below)."""
         part, k = self.columns[j]
-        if part == "outer" and self.load_zone and j < self.low_count:  # the line it drives most (every one, some)
+        if part == "outer" and self.line_resolved and j < self.low_count:  # the line it drives most (every one, some)
             mid = float(self.speeds_rpm[len(self.speeds_rpm) // 2])
             gains = [self.linear.gain(("outer", k), mid, f"l{m}_radial") for m in range(1, self.coupling_lines + 1)]
             l = int(np.argmax(gains)) + 1
@@ -294,7 +300,7 @@ class AllocationProblem:
         record."""
         z, out = self.ball_count, []
         for j, (part, k) in enumerate(self.columns[:self.low_count]):
-            if part == "outer" and self.load_zone:  # every order on every line (docs/model.md 3.4)
+            if part == "outer" and self.line_resolved:  # every order on every line (docs/model.md 3.3, 3.4)
                 out.extend(Term.load_zone(j, k, m, what, self.bpfo_per_rpm, lines)
                            for m in range(1, lines + 1)
                            for what in ("forward", "backward", "axial"))

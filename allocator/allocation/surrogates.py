@@ -18,7 +18,7 @@ from surrogate.physics.system import System
 
 from ..settings import Settings, part_possessive
 from ..spec import Spec, SurrogateSource
-from .autobuild import (build_grids, has_load_zone, load_zone_surrogate_for_system, surrogate_for_system,
+from .autobuild import (build_grids, has_load_zone, line_resolved_surrogate_for_system, surrogate_for_system,
                         verified_surrogate)
 from .domain import check_covers
 from .problem import AllocationProblem
@@ -57,14 +57,22 @@ def resolve_surrogate(system: System, settings: Settings, surrogate=None, progre
             raise InvalidInputError("surrogate", str(path or "model"), "was trained for another bearing or "
                                     "operating point than the system; it is never used for another system")
         return model, _source(model, kind, path)
-    builtin = builtin_surrogate()
     z = system.bearing.ball_count
+    shaft = settings.shaft
+    if shaft is not None or has_load_zone(system):
+        # every order on every line (a load zone, docs/model.md 3.4) or through the 5-DOF shaft (3.3): the linear,
+        # line-resolved surrogate
+        if shaft is not None and has_load_zone(system):
+            raise InvalidInputError("shaft", "a load zone", "a shaft that tilts is allocated on bearings whose balls "
+                                    "all carry load (its 5-DOF response is time-invariant); a load zone with tilt "
+                                    "is not built")
+        model, where = line_resolved_surrogate_for_system(system, settings.limits.order_list(z),
+                                                          settings.limits.speed_range_rpm, shaft, report=report,
+                                                          build=build)
+        return model, _source(model, "built", str(where))
+    builtin = builtin_surrogate()
     if builtin.system_hash_ == system_hash(system) and _covers(builtin, settings.limits, z):
         return builtin, _source(builtin, "built-in", None)
-    if has_load_zone(system):  # every order on every line: the linear load-zone surrogate (docs/model.md 3.4)
-        model, where = load_zone_surrogate_for_system(system, settings.limits.order_list(z),
-                                                      settings.limits.speed_range_rpm, report=report, build=build)
-        return model, _source(model, "built", str(where))
     grids = build_grids(max(settings.limits.order_list(z)), settings.limits.speed_range_rpm)
     model, where = surrogate_for_system(system, grids, workers=workers, progress=progress, report=report,
                                         build=build, max_runs=max_build_runs)

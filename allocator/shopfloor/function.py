@@ -40,7 +40,7 @@ import numpy as np
 
 from surrogate.errors import InvalidInputError
 from surrogate.physics.assembly import Assembly, static_equilibrium
-from surrogate.physics.simulate import Run, simulate
+from surrogate.physics.simulate import Run
 from surrogate.physics.system import RPM
 
 from ..allocation.combination import BACKWARD, FORWARD, Kind
@@ -49,6 +49,7 @@ from ..allocation.intermodulation import intermodulation_coefficient
 from ..allocation.problem import line_name
 from ..spec import Spec
 from ..verification.grid import coupled_lines, line_value, verification_speeds
+from ..verification.runs import simulate_runs
 from .phasors import FunctionModel, spec_digest
 from .rule_lines import RuleLines
 
@@ -519,8 +520,8 @@ def simulated_function(spec: Spec, wavinesses, progress=None) -> list[dict]:
     lim = spec.limits
     wavinesses = list(wavinesses)
     runs = [Run(w, s * RPM) for w in wavinesses for s in speeds]
-    sim = simulate(spec.system, runs, progress=progress)
-    res = np.array(sim.results, dtype=object).reshape(len(wavinesses), len(speeds))
+    results = simulate_runs(spec.system, runs, progress=progress, shaft=spec.settings.shaft)
+    res = np.array(results, dtype=object).reshape(len(wavinesses), len(speeds))
     coupled = coupled_lines(spec, speeds, spec.bpfo_per_rpm)
     load_zone = static_equilibrium(Assembly.build(spec.system)).load_zone
     out = []

@@ -175,6 +175,12 @@ class FunctionModel:
     @classmethod
     def for_spec(cls, spec: Spec, part: str = "outer", progress=None, cache: bool = True) -> "FunctionModel":
         """The part's phasors, from the cache or simulated (and cached)."""
+        if spec.settings.shaft is not None:
+            from surrogate.errors import InvalidInputError
+
+            raise InvalidInputError("accept", "function", "is not built for a shaft that tilts (its phasors would "
+                                    "need the 5-DOF shaft at each bearing); check the part by its spec "
+                                    "(--accept spec), or verify the spec by full simulation")
         digest = spec_digest(spec)
         path = cls.cache_path(spec, part)
         if cache and path.exists():

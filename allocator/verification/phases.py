@@ -20,12 +20,13 @@ import math
 import numpy as np
 from scipy.optimize import minimize
 
-from surrogate.physics.simulate import Run, simulate
+from surrogate.physics.simulate import Run
 from surrogate.physics.system import RPM
 from surrogate.physics.waviness import Waviness
 
 from ..allocation.constraints import in_band
 from ..spec import Spec
+from .runs import simulate_runs
 from .superposition import BALL_PATTERNS, RACE_PARTS, Combined, part_waviness
 
 ADVERSARIAL_STARTS = 24
@@ -37,8 +38,8 @@ ADVERSARIAL_SPEEDS = 3
 class RunMemo:
     """Simulates runs, each distinct run once (``simulated`` counts the runs done)."""
 
-    def __init__(self, system, options=None, progress=None):
-        self.system, self.options, self.progress = system, options, progress
+    def __init__(self, system, options=None, progress=None, shaft=None):
+        self.system, self.options, self.progress, self.shaft = system, options, progress, shaft
         self.done: dict = {}
         self.simulated = 0
 
@@ -46,7 +47,7 @@ class RunMemo:
         runs = list(runs)
         todo = [r for r in dict.fromkeys(runs) if r not in self.done]
         if todo:
-            res = simulate(self.system, todo, self.options, progress=self.progress).results
+            res = simulate_runs(self.system, todo, self.options, self.progress, self.shaft)
             self.done.update(zip(todo, res))
             self.simulated += len(todo)
         return [self.done[r] for r in runs]
@@ -183,7 +184,7 @@ def mate_adversarial_phases(spec: Spec, part: str, speeds_rpm, starts: int = 24,
     the part measured."""
     if part == "outer" or "outer" not in spec.parts:
         return []
-    memo = RunMemo(spec.system)
+    memo = RunMemo(spec.system, shaft=spec.settings.shaft)
     rng = np.random.default_rng(seed)
     out = []
     for rpm in speeds_rpm:

@@ -18,13 +18,14 @@ import math
 import numpy as np
 
 from surrogate.physics.response import whirl_radii
-from surrogate.physics.simulate import Options, Run, simulate
+from surrogate.physics.simulate import Options, Run
 from surrogate.physics.system import RPM
 from surrogate.physics.waviness import Waviness
 
 from ..allocation.constraints import BAND_RTOL, in_band
 from ..spec import Spec
 from .grid import verification_speeds
+from .runs import simulate_runs
 
 RACE_PARTS = ("outer", "inner")
 """Parts whose phases the adversarial search moves order by order (a ball's phases are per ball: patterns)."""
@@ -215,12 +216,12 @@ def simulated_part_function(spec: Spec, part: str, wavinesses, phase_sets: int =
             configs.append(keys)
     names = list(distinct)
     mate_runs = [Run(distinct[k], float(s) * RPM) for k in names for s in speeds]
-    sim = simulate(spec.system, mate_runs, options, progress=progress).results
+    sim = simulate_runs(spec.system, mate_runs, options, progress, spec.settings.shaft)
     by_key = {k: sim[i * len(speeds):(i + 1) * len(speeds)] for i, k in enumerate(names)}
     mates_converged = all(r.converged for r in sim)
     mates = [[_lines_of(Combined([by_key[k][j] for k in keys])) for j in range(len(speeds))] for keys in configs]
-    own = simulate(spec.system, [Run(w, float(s) * RPM) for w in wavinesses for s in speeds], options,
-                   progress=progress).results
+    own = simulate_runs(spec.system, [Run(w, float(s) * RPM) for w in wavinesses for s in speeds], options,
+                        progress, spec.settings.shaft)
     checked = requirements(spec)
     out = []
     for n in range(len(wavinesses)):

@@ -78,7 +78,7 @@ def verify(spec: Spec, samples: int = 50, seed: int = 0, progress=None, adversar
     rng = np.random.default_rng(seed)
     phases = {p: rng.uniform(0.0, 2.0 * np.pi, (samples, len(spec.part(p).orders))) for p in parts}
     ball_seeds = rng.integers(0, 2 ** 31 - 1, samples)
-    memo = RunMemo(spec.system, options, progress)
+    memo = RunMemo(spec.system, options, progress, spec.settings.shaft)
     results = {p: np.array(memo(Run(part_waviness(spec, p, phases[p][s], int(ball_seeds[s])), float(rpm) * RPM)
                                 for s in range(samples) for rpm in speeds), dtype=object).reshape(samples, -1)
                for p in parts}

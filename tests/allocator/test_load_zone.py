@@ -21,7 +21,8 @@ from allocator.allocation.problem import AllocationProblem
 from allocator.config import load_case
 from allocator.errors import InfeasibleError
 from surrogate.errors import InvalidInputError
-from surrogate.load_zone import LoadZoneSurrogate, build_load_zone_surrogate
+from surrogate.linear_surrogate import LineResolvedSurrogate
+from surrogate.load_zone import build_load_zone_surrogate
 from surrogate.model import WavinessSurrogate
 from surrogate.physics.assembly import Assembly, static_equilibrium
 from surrogate.physics.simulate import Run, simulate
@@ -86,12 +87,12 @@ def test_the_surrogate_records_its_check_against_the_full_model_and_round_trips(
     assert 0.19 < model.amplitude_max_um_ < 0.22  # 2 % of the most loaded ball's approach (10.4 um)
     path = model.save(tmp_path / "lz.surrogate.json.gz")
     again = WavinessSurrogate.load(path)
-    assert isinstance(again, LoadZoneSurrogate)
+    assert isinstance(again, LineResolvedSurrogate)
     assert again.gain(11, [1760.0], "l2_backward") == pytest.approx(model.gain(11, [1760.0], "l2_backward"))
     doc = model.to_document()
     doc["gains_um_per_um"]["l1_forward"][0][0] = -1.0
     with pytest.raises(Exception, match="gains must be finite, >= 0"):
-        LoadZoneSurrogate.from_document(doc)
+        LineResolvedSurrogate.from_document(doc)
 
 
 def test_the_line_resolved_rule_is_the_closed_form(case, model, allocation):
@@ -144,20 +145,20 @@ def test_the_allocation_verifies_by_full_simulation(allocation):
     assert all(c["passed"] for c in v.all_at_once)
 
 
-def test_a_load_zone_allocates_the_outer_race_alone(case):
+def test_a_load_zone_allocates_the_outer_race_alone(case, model):
     system, settings = case
 
-    from allocator.allocation.domain import load_zone_equilibrium
+    from allocator.allocation.domain import line_resolved_equilibrium
 
     with pytest.raises(InvalidInputError, match="outer race alone"):
-        load_zone_equilibrium(system, ("outer", "inner"), settings)
-    assert load_zone_equilibrium(system, ("outer",), settings).load_zone
+        line_resolved_equilibrium(system, ("outer", "inner"), settings, model)
+    assert line_resolved_equilibrium(system, ("outer",), settings, model).load_zone
     import dataclasses
 
     statistical = dataclasses.replace(settings, limits=dataclasses.replace(settings.limits,
                                                                            combination="statistical"))
     with pytest.raises(InvalidInputError, match="limits.combination.*not built for a bearing with a load zone"):
-        load_zone_equilibrium(system, ("outer",), statistical)
+        line_resolved_equilibrium(system, ("outer",), statistical, model)
 
 
 @pytest.mark.slow

@@ -1,5 +1,7 @@
-"""A shaft that tilts in the allocation (docs/model.md section 3.3): its conical modes are coupled bands."""
+"""A shaft that tilts in the allocation (docs/model.md section 3.3): its 5-DOF surrogate (a wave on bearing 1
+drives the conical modes, the vibration taken at the bearings) and its conical modes as coupled bands."""
 
+import warnings
 from dataclasses import replace
 from pathlib import Path
 
@@ -15,17 +17,24 @@ CONFIG = Path(__file__).parents[1] / "data" / "tilt" / "table1_tilt.toml"
 
 @pytest.fixture(scope="module")
 def spec():
-    return allocator.allocate(*load_case(str(CONFIG))).spec
+    with warnings.catch_warnings():
+        # the convex cross-check takes the intermodulation of 33 orders near the roundness limit as a fixed point
+        # and lands 1 % dearer with orders up to 18 % apart (the IPOPT spec is verified by the 5-DOF model below)
+        warnings.simplefilter("ignore", allocator.CrossCheckWarning)
+        return allocator.allocate(*load_case(str(CONFIG))).spec
 
 
 def test_the_backward_conical_mode_is_avoided(spec, tmp_path):
-    """Table 1 on its own shaft: the backward conical mode (about 332 Hz near 5500 rpm) comes within 5 % of the
+    """Table 1 on its own shaft: the backward conical mode (about 332 Hz near 5800 rpm) comes within 5 % of the
     first ball-pass line at the top of the range; the 3-DOF shaft alone sees nothing there."""
     bands = [b for b in spec.forbidden_frequencies if b.source.startswith("conical mode")]
     assert [b.source.split(")")[0] for b in bands] == ["conical mode (backward whirl"]
     assert 300 < bands[0].band_hz[0] < bands[0].band_hz[1] < 360
     forbidden = {f.order: f.reason for f in spec.part("outer").forbidden_orders}
-    assert set(forbidden) == {7, 9} and all("332.1Hz:l1" in r for r in forbidden.values())
+    # orders 7 and 9 (l = 1) are held where the first line meets the backward conical mode (5813 rpm): there the
+    # 5-DOF shaft's vibration at the bearings is the radial limit's binding value
+    assert set(forbidden) == {7, 9} and all("radial@5813rpm" in r for r in forbidden.values())
+    assert spec.budget["coupling"].constraint.startswith("coupling:332.1Hz:l1:radial")
     plain = allocator.allocate(*load_case(None)).spec
     assert not any(b.source.startswith("conical") for b in plain.forbidden_frequencies)
     back = Spec.load(spec.save(tmp_path / "spec.json"))
@@ -45,3 +54,34 @@ def test_the_tilting_shafts_spec_verifies(spec):
     result = allocator.verify(spec, samples=4)
     assert result.passed
     assert any(k.startswith("coupling conical mode") for k in result.worst)
+
+
+def test_a_3dof_surrogate_does_not_see_the_tilt():
+    from allocator.allocation.problem import AllocationProblem
+    from surrogate.builtin import builtin_surrogate
+
+    system, settings = load_case(str(CONFIG))
+    with pytest.raises(InvalidInputError, match="does not see a shaft that tilts"):
+        AllocationProblem(system, builtin_surrogate(), settings)
+
+
+def test_the_tilting_shafts_surrogate_is_the_5dof_model_at_the_worse_bearing():
+    """Its gains are the 5-DOF shaft's frequency response at the bearing that moves more, checked when built
+    against the 5-DOF time-domain model (within 0.2 % here) and here again: order Z + 1 on bearing 1 near the
+    backward conical mode, its first line at both bearings by full simulation."""
+    import surrogate
+    from surrogate.physics.simulate import Run
+    from surrogate.physics.tilt_dynamics import simulate_tilting
+    from surrogate.physics.waviness import Waviness
+    from surrogate.tilt_surrogate import build_tilt_surrogate
+
+    system, settings = load_case(str(CONFIG))
+    lim = settings.limits
+    model = build_tilt_surrogate(system, settings.shaft, lim.order_list(8), lim.speed_range_rpm, 6)
+    assert model.kind_ == "tilting_shaft" and model.validation_["meets_targets"]
+    assert model.validation_["worst_relative_error"] < 0.01
+    a = 0.005e-6
+    (run,) = simulate_tilting(system, settings.shaft, [Run(Waviness((9,), (a,), (0.0,)), 5790.0 * surrogate.RPM)])
+    worse = max(run.line_radial(0, 1), run.line_radial(1, 1)) / a
+    assert float(model.gain(9, [5790.0], "l1_radial")[0]) == pytest.approx(worse, rel=5e-3)
+    assert run.line_radial(1, 1) > 5 * run.line_radial(2, 1)  # the far bearing, by the conical mode

@@ -1,0 +1,257 @@
+"""A surrogate in the linear regime, line by line: every order's response per unit amplitude on every ball-pass
+line, at the wave's worst orientation (docs/model.md section 3.4). What a load zone (Hill's method,
+:mod:`surrogate.load_zone`) and a shaft that tilts (its 5-DOF frequency response, :mod:`surrogate.tilt_surrogate`)
+are allocated on, through the line-resolved rule.
+
+Per order and speed, per unit amplitude [um/um]:
+
+- ``radial_rms``, ``axial_rms``: the whole response's RMS (the orbit's, and z's);
+- per line m = 1..``lines_``: ``l<m>_forward`` and ``l<m>_backward`` (the radii of its forward and backward whirl),
+  ``l<m>_radial`` (its radial amplitude sqrt(F^2 + B^2)), ``l<m>_axial`` (|Z|). The lines above ``lines_`` are
+  added to the top line's forward radius at their velocity weight (m / lines_), which bounds both what they add
+  to a displacement and to a velocity RMS (Minkowski; docs/model.md 3.4).
+
+An output is its gain times the amplitude, up to ``amplitude_max_um_`` (the linear regime, checked against the
+full model: ``validation_``). Between the speed nodes a gain is interpolated linearly after the shaft's own
+frequency response at its line is divided out (the resonance it carries), as the campaign surrogate does; each
+builder measures that interpolation at the midpoints of the nodes.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .errors import FileInputError, InvalidInputError
+from .frf import Frf
+from .locking import write_document
+from .physics.config import system_from_document, system_hash, system_to_document
+from .physics.hill import HillResponse
+from .physics.system import System
+from .prediction import Prediction
+
+FORMAT = "wavetol-line-resolved-surrogate"
+VERSION = 1
+KINDS = ("load_zone", "tilting_shaft")
+"""What a line-resolved surrogate models: a bearing with a load zone, or a shaft that tilts."""
+
+TARGET_RTOL = 0.05
+"""The builders' target: the full model's RMS and line sizes within this of the linear model (relative to the
+order's RMS) at the top of the domain, and the speed interpolation within it at the midpoints."""
+
+SPEED_STEP_RPM = 25.0
+"""Speed nodes at least this close (and at least 5)."""
+
+
+def line_outputs(lines: int) -> tuple[str, ...]:
+    return tuple(f"l{m}_{w}" for m in range(1, lines + 1) for w in ("forward", "backward", "radial", "axial"))
+
+
+def output_direction(name: str) -> str:
+    """``radial`` or ``axial``: what an output measures (a whirl radius is radial)."""
+    return "axial" if name.endswith("axial") else "radial"
+
+
+def output_line(name: str) -> int:
+    """The line m of ``l<m>_...``, 0 for an RMS."""
+    return int(name[1:].split("_")[0]) if name.startswith("l") else 0
+
+
+def outputs_of(hill: HillResponse, lines: int) -> dict[str, np.ndarray]:
+    """Every output of the surrogate (see the module docstring) from Hill's phasors, (K, S) [m/m]."""
+    fwd, bwd = hill.whirls()
+    axial = hill.axial()
+    radial = np.sqrt(np.maximum(_worst_pair(hill), 0.0))
+    out = {}
+    out["radial_rms"], out["axial_rms"] = hill.rms()
+    m = np.arange(1, fwd.shape[-1] + 1)
+    rest = np.sqrt(((fwd[..., lines:] ** 2 + bwd[..., lines:] ** 2) * (m[lines:] / lines) ** 2).sum(axis=-1))
+    for line in range(1, lines + 1):
+        i = line - 1
+        out[f"l{line}_forward"] = fwd[..., i] + (rest if line == lines else 0.0)
+        out[f"l{line}_backward"] = bwd[..., i]
+        out[f"l{line}_radial"] = radial[..., i]
+        out[f"l{line}_axial"] = axial[..., i]
+    return out
+
+
+def _worst_pair(hill: HillResponse) -> np.ndarray:
+    """(|X|^2 + |Y|^2) / 2 of every line at its worst phase (the quadratic form over the two axes)."""
+    s, c = hill.sine[..., :2], hill.cosine[..., :2]
+    a, b = 0.5 * (np.abs(s) ** 2).sum(-1), 0.5 * (np.abs(c) ** 2).sum(-1)
+    cr = 0.5 * np.real(s * np.conj(c)).sum(-1)
+    return 0.5 * (a + b) + np.sqrt(0.25 * (a - b) ** 2 + cr * cr)
+
+
+class LineResolvedSurrogate:
+    """Linear-regime surrogate of outer-race waviness, line by line (see the module docstring).
+
+    Built by :func:`surrogate.load_zone.build_load_zone_surrogate` (``kind_ = "load_zone"``) or
+    :func:`surrogate.tilt_surrogate.build_tilt_surrogate` (``"tilting_shaft"``, with its ``shaft_``); the
+    allocation reads it as it reads a :class:`~surrogate.model.WavinessSurrogate` (its gains, domain and speeds),
+    through line-resolved terms.
+    """
+
+    race_ = "outer"
+    ball_pattern_ = None
+    line_resolved_ = True
+
+    def __init__(self, system: System, orders, speeds_rpm, lines: int, gains: dict, amplitude_max_um: float,
+                 validation: dict, kind: str = "load_zone", shaft=None):
+        if kind not in KINDS:
+            raise InvalidInputError("kind", kind, f"must be one of {', '.join(KINDS)}")
+        self.kind_ = kind
+        self.shaft_ = shaft
+        self.system_ = system
+        self.system_hash_ = system_hash(system)
+        self.orders_ = np.asarray([int(k) for k in orders])
+        self.speeds_rpm_ = np.asarray([float(s) for s in speeds_rpm])
+        self.lines_ = int(lines)
+        self.gains_ = {name: np.asarray(v, dtype=float) for name, v in gains.items()}
+        self.amplitude_max_um_ = float(amplitude_max_um)
+        self.validation_ = validation
+        self.frf_ = Frf.of(system)
+        self._modal = _diagonal_dynamics(system)
+        rtol = float(validation.get("worst_relative_error", TARGET_RTOL))
+        self.uncertainty_ = {name: {"relative": rtol, "absolute_um": 0.0} for name in self.gains_}
+        self._index = {int(k): i for i, k in enumerate(self.orders_)}
+        self._log_h = {name: self._node_log_gain(name) for name in self.gains_}
+
+    @property
+    def load_zone_(self) -> bool:
+        """True for a bearing with a load zone (Hill's method)."""
+        return self.kind_ == "load_zone"
+
+    @property
+    def part(self) -> str:
+        return "outer-race"
+
+    @property
+    def outputs(self) -> tuple[str, ...]:
+        return ("radial_rms", "axial_rms") + line_outputs(self.lines_)
+
+    # ------------------------------------------------------------ evaluation
+    def _log_norm(self, name: str, rpm) -> np.ndarray:
+        """log of the shaft's own response at the output's line: radially sqrt(|H_x|^2 + |H_y|^2) (a load zone
+        makes the two radial stiffnesses differ: two resonances), axially |H_z|."""
+        m = max(output_line(name), 1)
+        w = 2.0 * math.pi * m * self.frf_.bpfo_per_rpm * np.asarray(rpm, dtype=float)
+        mass, k, c = self._modal
+        axes = (2,) if output_direction(name) == "axial" else (0, 1)
+        h2 = sum(1.0 / ((k[i] - mass * w * w) ** 2 + (c[i] * w) ** 2) for i in axes)
+        return 0.5 * np.log(h2)
+
+    def _node_log_gain(self, name: str) -> np.ndarray:
+        return self._log_norm(name, self.speeds_rpm_)
+
+    def _order_index(self, order: int) -> int:
+        try:
+            return self._index[int(order)]
+        except (KeyError, TypeError, ValueError):
+            raise InvalidInputError("order", order, f"is not in the line-resolved surrogate (orders "
+                                    f"{int(self.orders_.min())}-{int(self.orders_.max())})") from None
+
+    def gain(self, order: int, rpm, output: str) -> np.ndarray:
+        """The output's gain [um/um] at speeds ``rpm`` (inside the nodes; see the module docstring)."""
+        if output not in self.gains_:
+            raise InvalidInputError("output", output, "must be one of " + ", ".join(self.outputs))
+        i = self._order_index(order)
+        r = np.atleast_1d(np.asarray(rpm, dtype=float))
+        lo, hi = self.speeds_rpm_[0], self.speeds_rpm_[-1]
+        if np.any(r < lo * (1 - 1e-12)) or np.any(r > hi * (1 + 1e-12)):
+            bad = float(r[(r < lo * (1 - 1e-12)) | (r > hi * (1 + 1e-12))][0])
+            raise InvalidInputError("speed_rpm", bad, f"is outside the line-resolved surrogate's speeds {lo:g}-{hi:g} "
+                                    "rpm")
+        g = self.gains_[output][i]
+        floor = 1e-12 * max(float(g.max()), 1e-300)
+        rel = np.interp(r, self.speeds_rpm_, np.log(g + floor) - self._log_h[output])
+        return np.maximum(np.exp(rel + self._log_norm(output, r)) - floor, 0.0)
+
+    def max_amplitude_um(self, order: int, rpm) -> np.ndarray:
+        self._order_index(order)
+        return np.full(np.atleast_1d(np.asarray(rpm, dtype=float)).shape, self.amplitude_max_um_)
+
+    def predict(self, order: int, amplitude_um, rpm, strict: bool = True):
+        """Outputs [um] at amplitudes [um] and speeds [rpm] (broadcast) at the wave's worst orientation."""
+        a = np.atleast_1d(np.asarray(amplitude_um, dtype=float))
+        r = np.atleast_1d(np.asarray(rpm, dtype=float))
+        a, r = np.broadcast_arrays(a, r)
+        inside = (a >= 0) & (a <= self.amplitude_max_um_ * (1 + 1e-12))
+        if strict and not inside.all():
+            raise InvalidInputError("query", f"order {order}, {a[~inside].flat[0]:g} um",
+                                    f"outside the line-resolved surrogate's linear regime: amplitudes up to "
+                                    f"{self.amplitude_max_um_:g} um")
+        values = {name: np.where(inside, self.gain(order, r.ravel(), name).reshape(r.shape) * a, np.nan)
+                  for name in self.gains_}
+        unc = {name: self.uncertainty_[name]["relative"] * v for name, v in values.items()}
+        return Prediction(values, unc, inside)
+
+    def sensitivity_table(self, orders, rpms) -> dict:
+        rpms = [float(r) for r in rpms]
+        out = {}
+        for k in orders:
+            g = {name: self.gain(k, rpms, name) for name in self.gains_}
+            for m, r in enumerate(rpms):
+                out[(int(k), r)] = {name: float(v[m]) for name, v in g.items()}
+        return out
+
+    def casadi_rows(self, amplitudes_um, columns, rows):
+        """The outputs ``rows`` = (order, rpm, output) of the columns ``columns`` of the CasADi vector
+        ``amplitudes_um``: gain x amplitude (the linear regime)."""
+        import casadi as ca
+
+        gains = [float(self.gain(k, s, o)[0]) for k, s, o in rows]
+        return ca.DM(gains) * ca.vec(amplitudes_um[list(columns)])
+
+    # ------------------------------------------------------------ files
+    def to_document(self) -> dict:
+        return {"format": FORMAT, "version": VERSION, "system": system_to_document(self.system_),
+                "system_hash": self.system_hash_, "orders": self.orders_.tolist(),
+                "speeds_rpm": self.speeds_rpm_.tolist(), "lines": self.lines_,
+                "amplitude_max_um": self.amplitude_max_um_, "validation": self.validation_, "kind": self.kind_,
+                "shaft": None if self.shaft_ is None else self.shaft_.as_document(),
+                "gains_um_per_um": {name: v.tolist() for name, v in self.gains_.items()}}
+
+    @classmethod
+    def from_document(cls, doc: dict, where: str = "surrogate") -> "LineResolvedSurrogate":
+        from .physics.tilt import shaft_from_document
+
+        if not isinstance(doc, dict) or doc.get("format") != FORMAT or doc.get("version") != VERSION:
+            raise FileInputError(where, f"must be a {FORMAT} document of version {VERSION}")
+        try:
+            system = system_from_document(doc["system"])
+            shaft = None if doc.get("shaft") is None else shaft_from_document(doc["shaft"])
+            model = cls(system, doc["orders"], doc["speeds_rpm"], int(doc["lines"]), doc["gains_um_per_um"],
+                        float(doc["amplitude_max_um"]), dict(doc["validation"]), doc["kind"], shaft)
+        except (KeyError, TypeError, ValueError, InvalidInputError) as exc:
+            raise FileInputError(where, f"is not a readable line-resolved surrogate ({type(exc).__name__}: "
+                                 f"{exc})") from None
+        if model.system_hash_ != doc.get("system_hash"):
+            raise FileInputError(where, "its system does not match its recorded hash (edited or damaged)")
+        shape = (model.orders_.size, model.speeds_rpm_.size)
+        if set(model.gains_) != set(model.outputs) or any(v.shape != shape or not np.all(np.isfinite(v))
+                                                          or np.any(v < 0) for v in model.gains_.values()):
+            raise FileInputError(where, f"its gains must be finite, >= 0, one {shape[0]} x {shape[1]} table per "
+                                 "output")
+        return model
+
+    def save(self, path):
+        """Write the surrogate's document (gzip JSON for ``.json.gz``), whole or not at all."""
+        return write_document(path, self.to_document())
+
+
+def _diagonal_dynamics(system: System) -> tuple[float, np.ndarray, np.ndarray]:
+    """(mass, diagonal stiffness, diagonal damping) of the shaft at its static equilibrium."""
+    from .physics.assembly import Assembly, static_equilibrium
+
+    eq = static_equilibrium(Assembly.build(system))
+    return system.operation.shaft_mass, np.diag(eq.stiffness).copy(), np.diag(eq.damping).copy()
+
+
+def speed_nodes(speed_range_rpm) -> np.ndarray:
+    lo, hi = (float(s) for s in speed_range_rpm)
+    if hi <= lo:
+        lo, hi = lo * 0.99, lo * 1.01
+    n = max(5, int(math.ceil((hi - lo) / SPEED_STEP_RPM)) + 1)
+    return np.linspace(lo, hi, n)

@@ -1,0 +1,176 @@
+"""The surrogate of a shaft that tilts: outer-race waviness on its bearings through the 5-DOF shaft, in the linear
+regime, line by line (docs/model.md section 3.3).
+
+Every ball of a preloaded pair carries load at rest, so the shaft's tangent stiffness K (5 x 5) does not change
+as the balls pass, and the small response to a wave is the frequency response of the 5-DOF shaft to the wave's
+force and moment: line m of order k moves the shaft by
+
+    q_m = (K - w_m^2 M + i w_m (C + Omega G))^-1 F_m(k),    w_m = m 2 pi BPFO,
+
+F_m(k) the m-th harmonic over one ball pass of the bearings' force and moment (x, y, z, theta_x, theta_y) a wave
+of unit height raises at rest on the wavy rings (``operation.wavy_bearings``), the same at every speed (the balls'
+positions are what it depends on). The vibration is taken at each bearing, the shaft's axis there
+(x + theta_y z_b, y - theta_x z_b, z), and every output is the larger of the two bearings' (an upper bound on the
+requirement at either: a coherent sum of the larger terms bounds both sums). The outputs, their worst orientation
+and the line-resolved rule are those of :mod:`surrogate.linear_surrogate` (on an axisymmetric pair a wave's
+orientation does not change its lines' sizes).
+
+Checked when built, against the 5-DOF time-domain model (:mod:`surrogate.physics.tilt_dynamics`) at the top of
+the domain, and at the midpoints of the speed nodes, which are refined until the interpolation across the
+conical modes' resonances meets the target.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .errors import InvalidInputError
+from .linear_surrogate import SPEED_STEP_RPM, TARGET_RTOL, LineResolvedSurrogate, outputs_of
+from .physics.hill import HARMONICS, HillResponse
+from .physics.kinematics import frequencies
+from .physics.system import RPM, System
+from .physics.tilt import Shaft
+from .physics.tilt_dynamics import TiltingShaft, simulate_tilting
+from .physics.waviness import Waviness
+
+DOMAIN_FRACTION = 0.05
+"""The largest amplitude tried first, as a fraction of the reference ball approach (halved until the 5-DOF
+time-domain model agrees within ``TARGET_RTOL``)."""
+
+SAMPLES = 256
+"""Samples of one ball pass for the force harmonics."""
+
+DERIVATIVE_STEP_M = 1e-10
+
+
+def force_harmonics(model: TiltingShaft, orders, harmonics: int = HARMONICS) -> tuple[np.ndarray, np.ndarray]:
+    """(sine, cosine): F_m of the waves sin(k psi) and cos(k psi) on the wavy rings, (K, H, 5) per metre, from a
+    central difference in the wave height at rest over one ball pass."""
+    asm = model.asm
+    z = asm.ball_count
+    psi_c = np.arange(SAMPLES) * (2 * np.pi / z) / SAMPLES
+    psi = psi_c[:, None] + 2 * np.pi * np.arange(z)[None, :] / z
+    c, s = np.cos(psi), np.sin(psi)
+    q = np.tile(model.q_eq, (SAMPLES, 1))
+    out = []
+    for shape in (np.sin, np.cos):
+        per = []
+        for k in orders:
+            w = DERIVATIVE_STEP_M * shape(int(k) * psi)[:, None, :] * asm.wavy_mask[None, :, None]
+            df = (model.forces(q, c, s, w) - model.forces(q, c, s, -w)) / (2 * DERIVATIVE_STEP_M)
+            per.append((np.fft.fft(df, axis=0) * (2.0 / SAMPLES))[1:harmonics + 1])  # line m: e^{i m W t}
+        out.append(np.array(per))
+    return out[0], out[1]
+
+
+def responses_at_bearings(model: TiltingShaft, system: System, orders, speeds_rpm, forcing) -> list[HillResponse]:
+    """The line phasors at bearing 1 and bearing 2 (a HillResponse each) of the waves whose force harmonics are
+    ``forcing`` = (sine, cosine), at ``speeds_rpm``."""
+    speeds = np.asarray(speeds_rpm, dtype=float)
+    sine_f, cosine_f = forcing
+    h = sine_f.shape[1]
+    bpfo = frequencies(system.bearing, RPM).bpfo * speeds
+    w = 2 * np.pi * bpfo[:, None] * np.arange(1, h + 1)[None, :]  # (S, H)
+    omega = speeds * RPM
+    g = np.zeros((speeds.size, 5, 5))
+    g[:, 3, 4], g[:, 4, 3] = model.shaft.polar_inertia * omega, -model.shaft.polar_inertia * omega
+    dyn = (model.stiffness[None, None] - (w ** 2)[..., None, None] * np.diag(model.mass)[None, None]
+           + 1j * w[..., None, None] * (np.diag(model.damping)[None, None] + g[:, None]))
+    rhs = np.concatenate([sine_f, cosine_f], axis=0)  # (2K, H, 5)
+    q = np.linalg.solve(dyn[None], rhs[:, None, :, :, None])[..., 0]  # (2K, S, H, 5)
+    out = []
+    for zb in model.zb:
+        at = np.stack([q[..., 0] + q[..., 4] * zb, q[..., 1] - q[..., 3] * zb, q[..., 2]], axis=-1)
+        n = len(orders)
+        out.append(HillResponse(np.asarray(orders), speeds, bpfo, at[:n], at[n:]))
+    return out
+
+
+def _gains(model, system, orders, speeds, forcing, lines) -> dict:
+    """Every output at its worst orientation, the larger of the two bearings' [um/um]."""
+    each = [outputs_of(r, lines) for r in responses_at_bearings(model, system, orders, speeds, forcing)]
+    return {name: np.maximum(each[0][name], each[1][name]) for name in each[0]}
+
+
+def build_tilt_surrogate(system: System, shaft: Shaft, orders, speed_range_rpm, lines: int, report=None) \
+        -> LineResolvedSurrogate:
+    """The 5-DOF frequency response at speed nodes (refined until the interpolation meets ``TARGET_RTOL`` at the
+    midpoints, or 0.5 rpm apart), then the domain: the largest amplitude (from ``DOMAIN_FRACTION`` of the
+    reference approach, halved up to four times) at which the 5-DOF time-domain model's RMS and first lines at
+    both bearings (orders Z - 1, Z, Z + 1, the middle speed) agree with it within ``TARGET_RTOL``."""
+    say = report or (lambda message: None)
+    model = TiltingShaft(system, shaft)
+    orders = sorted({int(k) for k in orders})
+    say(f"tilting shaft: the 5-DOF frequency response of {len(orders)} orders ...")
+    forcing = force_harmonics(model, orders)
+    lo, hi = (float(x) for x in speed_range_rpm)
+    if hi <= lo:
+        lo, hi = lo * 0.99, lo * 1.01
+    step = SPEED_STEP_RPM
+    while True:
+        nodes = np.linspace(lo, hi, max(5, int(math.ceil((hi - lo) / step)) + 1))
+        gains = _gains(model, system, orders, nodes, forcing, lines)
+        trial = LineResolvedSurrogate(system, orders, nodes, lines, gains, 1.0, {}, "tilting_shaft", shaft)
+        mids = 0.5 * (nodes[:-1] + nodes[1:])
+        exact = _gains(model, system, orders, mids, forcing, lines)
+        scale = max(float(exact["radial_rms"].max()), float(exact["axial_rms"].max()), 1e-300)
+        interp = max(float(np.max(np.abs(np.array([trial.gain(k, mids, name) for k in orders]) - v))) / scale
+                     for name, v in exact.items())
+        if interp <= TARGET_RTOL / 5 or nodes[1] - nodes[0] <= 0.5:
+            break
+        step /= 2.0
+    top = DOMAIN_FRACTION * model.reference_deflection * 1e6
+    for attempt in range(5):
+        say(f"checking the linear regime against the 5-DOF model at {top:.4g} um ...")
+        checks = _checks(system, shaft, trial, orders, nodes, top, lines)
+        worst = max(c["relative_error"] for c in checks)
+        if worst <= TARGET_RTOL:
+            break
+        if attempt == 4:
+            raise InvalidInputError("shaft", f"{worst:.1%} from the linear response at {top:.3g} um", "the tilting "
+                                    f"shaft's surrogate needs the 5-DOF model within {TARGET_RTOL:.0%} of its "
+                                    "frequency response at its largest amplitude")
+        top /= 2.0
+    validation = {"amplitude_max_um": top, "domain_fraction_of_approach": top / (model.reference_deflection * 1e6),
+                  "full_model": checks, "interpolation_relative_error": interp,
+                  "worst_relative_error": max(worst, interp), "meets_targets": max(worst, interp) <= TARGET_RTOL,
+                  "target_relative": TARGET_RTOL, "measured_at": "the bearings (the larger of the two)"}
+    return LineResolvedSurrogate(system, orders, nodes, lines, gains, top, validation, "tilting_shaft", shaft)
+
+
+def _checks(system, shaft, model: LineResolvedSurrogate, orders, nodes, top_um: float, lines: int) -> list:
+    """The 5-DOF time-domain model at ``top_um`` against the frequency response at the same orientation: orders
+    Z - 1, Z, Z + 1 at the middle speed node, phases 0 and pi / 2, the radial and axial RMS and the first two
+    radial lines at both bearings (relative to the order's largest RMS)."""
+    from .physics.simulate import Run
+
+    z = system.bearing.ball_count
+    s = float(nodes[nodes.size // 2])
+    picked = [k for k in (z - 1, z, z + 1) if k in orders] or orders[:1]
+    a = top_um * 1e-6
+    runs = [Run(Waviness((k,), (a,), (p,)), s * RPM) for k in picked for p in (0.0, math.pi / 2)]
+    full = simulate_tilting(system, shaft, runs, lines=2)
+    tilt = TiltingShaft(system, shaft)
+    linear = responses_at_bearings(tilt, system, picked, [s], force_harmonics(tilt, picked, HARMONICS))
+    out = []
+    for i, (run, res) in enumerate(zip(runs, full)):
+        j, phase = i // 2, run.waviness.phases[0]
+        errs, rms_lin = [], []
+        for b in range(2):
+            lin = (math.cos(phase) * linear[b].sine[j, 0] + math.sin(phase) * linear[b].cosine[j, 0]) * a  # (H, 3)
+            rms = math.sqrt(0.5 * float((np.abs(lin[:, :2]) ** 2).sum()))
+            axial = math.sqrt(0.5 * float((np.abs(lin[:, 2]) ** 2).sum()))
+            rms_lin += [rms, axial]
+            first = [math.sqrt(0.5 * float((np.abs(lin[m, :2]) ** 2).sum())) for m in range(2)]
+            got = [res.line_radial(b, m + 1) for m in range(2)]
+            errs += [abs(res.radial_rms_m[b] - rms), abs(res.axial_rms_m[b] - axial)]
+            errs += [abs(g - w) for g, w in zip(got, first)]
+        scale = max(max(rms_lin), 1e-300)
+        out.append({"order": int(run.waviness.orders[0]), "phase_rad": float(phase), "amplitude_um": top_um,
+                    "speed_rpm": s, "radial_rms_um": {"full": [float(x) * 1e6 for x in res.radial_rms_m[:2]],
+                                                       "linear": [x * 1e6 for x in rms_lin[::2]]},
+                    "converged": bool(res.converged),
+                    "relative_error": float(max(errs) / scale) if res.converged else math.inf})
+    return out
