@@ -7,11 +7,25 @@ import math
 
 from surrogate.errors import InvalidInputError
 from surrogate.model import WavinessSurrogate
-from surrogate.physics.assembly import Assembly, static_equilibrium
+from surrogate.physics.assembly import Assembly, require_every_ball_loaded, static_equilibrium
 from surrogate.physics.system import System
 
 from ..settings import Settings
 from .high_orders import rig_limits
+
+
+def equilibrium_for(system: System, parts, settings: Settings, outer):
+    """(static equilibrium, line-resolved, load zone) of an allocation on the outer surrogate ``outer``: a
+    line-resolved one (:func:`line_resolved_equilibrium`), or a campaign's for a bearing whose balls all carry
+    load and whose shaft does not tilt (a 3-DOF surrogate does not see the conical modes a wave on one bearing
+    drives)."""
+    if getattr(outer, "line_resolved_", False):
+        return line_resolved_equilibrium(system, parts, settings, outer), True, bool(outer.load_zone_)
+    if settings.shaft is not None:
+        raise InvalidInputError("surrogate", "a 3-DOF surrogate", "does not see a shaft that tilts: a wave on one "
+                                "bearing drives its conical modes (13-15 x the 3-DOF line at the bearings near "
+                                "them on Table 1's shaft); give no surrogate, and the 5-DOF one is built")
+    return require_every_ball_loaded(system, "an allocation"), False, False
 
 
 def line_resolved_equilibrium(system: System, parts, settings: Settings, surrogate):

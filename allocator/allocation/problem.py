@@ -32,7 +32,7 @@ import numpy as np
 
 from surrogate.errors import InvalidInputError
 from surrogate.model import WavinessSurrogate, is_surrogate
-from surrogate.physics.assembly import Assembly, require_every_ball_loaded
+from surrogate.physics.assembly import Assembly
 from surrogate.physics.system import System
 
 from ..settings import PART_WORDS, Settings
@@ -41,7 +41,7 @@ from .combination import BACKWARD, FORWARD, CombinationRule, Kind, Term, line_of
 from .constraints import (BAND_RTOL, Constraint, contact_limit_um, coupled_bands, distinct_speeds, in_band,
                           speed_grid, warn_unchecked_crossings)
 from .diagnosis import check_feasible_at_floors
-from .domain import check_covers, line_resolved_equilibrium
+from .domain import check_covers, equilibrium_for
 from .high_orders import RigBands, rig_limit
 from .intermodulation import Intermodulation
 from .responses import LINE_OUTPUTS, LinearResponse, SurrogateResponse, part_of, sources
@@ -112,17 +112,8 @@ class AllocationProblem:
                 if s.race_ != race or (race == "ball" and s.ball_pattern_ != src.split(":")[1]):
                     raise InvalidInputError(f"surrogates[{src!r}]", f"a {s.part} surrogate",
                                             f"must model {src.replace(':', ' waviness, pattern ')}")
-        outer = self.surrogates.get("outer")
-        self.line_resolved = bool(getattr(outer, "line_resolved_", False))
-        self.load_zone = self.line_resolved and outer.load_zone_
-        if self.line_resolved:
-            equilibrium = line_resolved_equilibrium(system, self.parts, settings, outer)
-        elif settings.shaft is not None:
-            raise InvalidInputError("surrogate", "a 3-DOF surrogate", "does not see a shaft that tilts: a wave on one "
-                                    "bearing drives its conical modes (8-15 x the 3-DOF response at the bearings near "
-                                    "them on Table 1's shaft); give no surrogate, and the 5-DOF one is built")
-        else:
-            equilibrium = require_every_ball_loaded(system, "an allocation")
+        equilibrium, self.line_resolved, self.load_zone = equilibrium_for(system, self.parts, settings,
+                                                                          self.surrogates.get("outer"))
         z = system.bearing.ball_count
         self.ball_count = z
         part_orders = lim.order_list(z)
