@@ -194,10 +194,16 @@ def cmd_simulate(args) -> int:
         runs = [replace(r, also=also) for r in runs]
     bar = progress_bar(len(runs), "simulate")
     try:
-        sim = simulate(system, runs, Options(method=args.method, chunk_size=64), progress=bar.update)
+        if settings.shaft is not None and rig is None:
+            sim = _on_tilting_shaft(system, settings.shaft, runs, args, bar.update)
+        else:
+            sim = simulate(system, runs, Options(method=args.method, chunk_size=64), progress=bar.update)
     finally:
         bar.close()
     doc = sim.as_dict()
+    if settings.shaft is not None and rig is None:
+        doc["measured_at"] = ("the bearing whose radial RMS is the larger, on the 5-DOF shaft of the configuration's "
+                              "[shaft] (docs/model.md 3.3)")
     doc["runs"] = [_reported(run) for run in doc["runs"]]
     if rig is not None:
         _add_bands(doc, sim, rig[0])
@@ -207,10 +213,30 @@ def cmd_simulate(args) -> int:
         print_json(doc)
     else:
         sys.stdout.write(_table(doc))
+        if "measured_at" in doc:
+            print(f"vibration at {doc['measured_at']}")
     bad = [r for r in sim.results if not r.converged]
     if bad:
         print(f"wavetol simulate: warning: {len(bad)} run(s) did not reach a steady state", file=sys.stderr)
     return 0
+
+
+def _on_tilting_shaft(system, shaft, runs, args, progress):
+    """The runs on the 5-DOF shaft (:func:`surrogate.physics.tilt_dynamics.run_results`) as a Simulation: outer-race
+    waviness alone, periodic."""
+    from surrogate.physics.assembly import Assembly, static_equilibrium
+    from surrogate.physics.kinematics import frequencies
+    from surrogate.physics.simulate import Options, Simulation
+    from surrogate.physics.tilt_dynamics import run_results
+
+    if args.race != "outer" or args.also:
+        raise InvalidInputError("--race", args.race if args.race != "outer" else "--also", "a shaft that tilts "
+                                "([shaft]) is simulated with outer-race waviness alone: leave out --race and --also")
+    if args.method == "transient":
+        raise InvalidInputError("--method", "transient", "the 5-DOF shaft's runs are periodic orbits: use auto")
+    results = run_results(system, shaft, runs, progress=progress)
+    eq = static_equilibrium(Assembly.build(system))
+    return Simulation(system, eq, frequencies(system.bearing, runs[0].speed), tuple(results), 0, Options())
 
 
 def _rig(args, system, rig):

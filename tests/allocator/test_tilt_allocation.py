@@ -85,3 +85,24 @@ def test_the_tilting_shafts_surrogate_is_the_5dof_model_at_the_worse_bearing():
     worse = max(run.line_radial(0, 1), run.line_radial(1, 1)) / a
     assert float(model.gain(9, [5790.0], "l1_radial")[0]) == pytest.approx(worse, rel=5e-3)
     assert run.line_radial(1, 1) > 5 * run.line_radial(2, 1)  # the far bearing, by the conical mode
+
+
+def test_simulate_on_a_tilting_shaft_reports_the_vibration_at_the_bearings(tmp_path):
+    """`wavetol simulate --config` with a [shaft]: the 5-DOF shaft, the vibration at the worse bearing, said so;
+    order 9 near the backward conical mode moves the bearings 13-15 x the 3-DOF shaft's centre."""
+    import json
+
+    from allocator.cli import main
+
+    out = tmp_path / "tilt.json"
+    assert main(["simulate", "--config", str(CONFIG), "--orders", "9", "--amplitude-um", "0.01", "--speed-rpm",
+                 "5800", "--out", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    assert "5-DOF shaft" in doc["measured_at"]
+    plain = tmp_path / "plain.json"
+    assert main(["simulate", "--orders", "9", "--amplitude-um", "0.01", "--speed-rpm", "5800", "--out",
+                 str(plain)]) == 0
+    ratio = doc["runs"][0]["radial_rms_um"] / json.loads(plain.read_text())["runs"][0]["radial_rms_um"]
+    assert 10 < ratio < 20
+    assert main(["simulate", "--config", str(CONFIG), "--orders", "9", "--amplitude-um", "0.01", "--race",
+                 "inner"]) == 2
