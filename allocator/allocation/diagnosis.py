@@ -21,8 +21,9 @@ def check_feasible_at_floors(problem, response=None, settings: Settings | None =
     if bad_bounds.size:
         j = int(bad_bounds[0])
         k = problem.orders[j]
-        if problem.load_zone:
-            why = "the top of the load zone's linear regime (its surrogate's domain, checked against the full model)"
+        if problem.line_resolved:
+            what = "load zone's" if problem.load_zone else "tilting shaft's"
+            why = f"the top of the {what} linear regime (its surrogate's domain, checked against the full model)"
         elif j in problem.high_columns:
             why = "the high orders' linear-regime bound (a fraction of the contact approach)"
         else:
