@@ -420,12 +420,12 @@ BAND_SPEED_POINTS = 201
 about 5 ms)."""
 
 
-def mode_bands(f_hz, speeds_rpm, bpfo_per_rpm: float, lines: int, margin: float, name: str, direction: str,
+def mode_bands(f_hz, speeds_rpm, bpfo_per_rpm, lines: int, margin: float, name: str, direction: str,
                **extra) -> list[dict]:
     """The coupled bands of one mode followed over speed (frequencies ``f_hz`` at ``speeds_rpm``): for every
     ball-pass line l = 1 .. ``lines`` that comes within ``margin`` of it somewhere, a band from the lowest to the
     highest of f (1 -/+ margin) over those speeds, named with the speed where the line meets it (its crossing,
-    or the closest approach)."""
+    or the closest approach). ``bpfo_per_rpm`` [Hz/rpm]: one number, or one per speed (a cage at speed)."""
     f, speeds = np.asarray(f_hz, dtype=float), np.asarray(speeds_rpm, dtype=float)
     out = []
     for l in range(1, lines + 1):

@@ -148,8 +148,8 @@ each on Table 1), followed between them on ``TILT_SPEED_POINTS`` (:func:`surroga
 def speed_bands(system, settings, bpfo_per_rpm: float, bands: list[dict]) -> list[dict]:
     """The 3-DOF shaft's modes as ball inertia bends them with speed (docs/model.md 3.2): for every mode and
     ball-pass line l = 1 .. ``coupling.lines`` that comes within ``coupling.natural_margin`` of the mode's
-    frequency *at that speed* somewhere in the range, a band over the mode's frequencies there, named with the
-    speed where the line meets it. Beside the massless modes' bands (what the dynamics and the surrogates
+    frequency *at that speed* somewhere in the range (the lines at that speed's cage, the balls' loaded angles),
+    a band over the mode's frequencies there, named with the speed where the line meets it. Beside the massless modes' bands (what the dynamics and the surrogates
     resonate at); a band inside one of those for the same direction is left out. Two speeds screen the range:
     when no line comes near the frequencies the modes span between them, nothing more is computed."""
     from surrogate.physics.assembly import Assembly
@@ -162,6 +162,7 @@ def speed_bands(system, settings, bpfo_per_rpm: float, bands: list[dict]) -> lis
     asm = Assembly.build(system)
     density = system.material.density
     ends = modes_over_speed(asm, sorted({lo, hi}), density)
+    ends.pop("cage")
     near = False
     for kind, f in ends.items():
         f_lo, f_hi = float(f.min()) * (1 - margin), float(f.max()) * (1 + margin)
@@ -170,6 +171,8 @@ def speed_bands(system, settings, bpfo_per_rpm: float, bands: list[dict]) -> lis
         return []
     speeds = np.linspace(lo, hi, TILT_SPEED_POINTS) if hi > lo else np.array([lo])
     at = modes_along(asm, speeds, SPEED_NODES, density)
+    # the lines at each speed's own cage (the balls' loaded angles at speed): which line meets a mode, and where
+    line_per_rpm = system.bearing.ball_count * at.pop("cage")[:, 0] / speeds
     out = []
     for kind, f in at.items():
         if f.shape[1] > 1 and np.all(f[:, -1] <= f[:, 0] * (1 + SPLIT_MODES_RTOL)):
@@ -177,7 +180,7 @@ def speed_bands(system, settings, bpfo_per_rpm: float, bands: list[dict]) -> lis
         for i in range(f.shape[1]):
             curve = f[:, i]
             name = f"natural {kind} mode" + (f" {i + 1}" if f.shape[1] > 1 else "") + " at speed (balls with mass)"
-            for b in mode_bands(curve, speeds, bpfo_per_rpm, lines, margin, name, kind):
+            for b in mode_bands(curve, speeds, line_per_rpm, lines, margin, name, kind):
                 inside = any(kind in o["directions"] and o["low_hz"] <= b["low_hz"] and b["high_hz"] <= o["high_hz"]
                              for o in bands)
                 if not inside:

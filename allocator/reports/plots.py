@@ -369,7 +369,7 @@ def _draw_modes_at_speed(ax, spec: Spec, s) -> None:
     asm = Assembly.build(spec.system)
     rest = static_equilibrium(asm).modes
     curves = modes_along(asm, s, MODES_AT_SPEED_NODES, spec.system.material.density)
-    for kind, colour in (("radial", "C3"), ("axial", "C1")):
+    for kind, colour in (("radial", "C3"), ("axial", "C1")):  # (the cage at speed: the lines move 0.3-0.6 %)
         f0 = sorted(m.frequency for m in rest if m.kind == kind)
         f = curves[kind]
         if not f0 or np.all(np.abs(f / np.asarray(f0)[None, :] - 1) < 0.005):

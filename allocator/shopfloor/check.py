@@ -40,7 +40,11 @@ class FunctionModeChecker(SpecChecker):
                          filter_kind=filter_kind)
         from .function import FunctionChecker  # lazy: the simulator it imports is most of a spec-mode check's start
 
-        self.function = FunctionChecker(spec, part, model=model, uncertainty_um=self.uncertainty, progress=progress)
+        # a shaft that tilts: the part judged at both bearings (its phasors per bearing), the worse one counting
+        where = (0, 1) if spec.settings.shaft is not None and model is None else (getattr(model, "location", -1),)
+        self.functions = [FunctionChecker(spec, part, model=model, uncertainty_um=self.uncertainty,
+                                          progress=progress, location=b) for b in where]
+        self.function = self.functions[0]
 
     mode = "function"
 
@@ -57,7 +61,9 @@ class FunctionModeChecker(SpecChecker):
 
     def check_coefficients(self, profile: Profile, coef: np.ndarray) -> PartResult:
         """The verdict from the harmonics c_k [um] (k = 1.., index k - 1) of a profile already read."""
-        f = self.function.evaluate(coef)
+        from .function import worse_of
+
+        f = worse_of([fc.evaluate(coef) for fc in self.functions])
         guard = self.function.guard
         measured = f["phases"] == "measured"
         mates = f["mates"]

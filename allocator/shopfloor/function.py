@@ -109,10 +109,13 @@ class FunctionChecker:
         Called with runs done while the phasors are simulated.
     phases : {"measured", "worst case"}
         ``worst case``: judge the part by the rule alone, its phases unused (for comparison).
+    location : int
+        On a shaft that tilts, the bearing (0, 1) whose vibration is predicted (:func:`worse_of` joins the two).
     """
 
     def __init__(self, spec: Spec, part: str = "outer", model: FunctionModel | None = None,
-                 uncertainty_um: float = 0.0, guard: float = FUNCTION_GUARD, progress=None, phases: str = "measured"):
+                 uncertainty_um: float = 0.0, guard: float = FUNCTION_GUARD, progress=None, phases: str = "measured",
+                 location: int = -1):
         spec.part(part)  # one of the spec's parts, or refused by name
         if phases not in PHASES:
             raise InvalidInputError("phases", phases, f"must be one of {', '.join(PHASES)}")
@@ -120,7 +123,7 @@ class FunctionChecker:
         if phases == "worst case":
             model = None
         elif model is None and FunctionModel.knows(spec, part):
-            model = FunctionModel.for_spec(spec, part, progress=progress)
+            model = FunctionModel.for_spec(spec, part, progress=progress, location=location)
         self.model = model
         self.speeds = model.speeds_rpm if model is not None else verification_speeds(spec)
         self.uncertainty = float(uncertainty_um)
@@ -499,6 +502,28 @@ def profile_heights(c: np.ndarray) -> np.ndarray:
 
 
 # -------------------------------------------------------------------------------------- full-model truth
+def worse_of(evaluations: list[dict]) -> dict:
+    """One verdict from the evaluations of the same part at both bearings of a shaft that tilts
+    (:meth:`FunctionChecker.evaluate`): every requirement at the bearing where it is the worse (its ratio), the
+    orders either leaves unchecked."""
+    out = dict(evaluations[0])
+    for e in evaluations[1:]:
+        for key, entry in e.items():
+            if isinstance(entry, dict) and "ratio" in entry and entry["ratio"] > out[key]["ratio"]:
+                out[key] = entry
+        index = {(c["label"], c["direction"], c["band"]): i for i, c in enumerate(out["coupling"])}
+        coupling = list(out["coupling"])
+        for c in e["coupling"]:
+            i = index.get((c["label"], c["direction"], c["band"]))
+            if i is None:
+                coupling.append(c)
+            elif c["ratio"] > coupling[i]["ratio"]:
+                coupling[i] = c
+        out["coupling"] = coupling
+        out["unchecked_orders"] = sorted(set(out["unchecked_orders"]) | set(e["unchecked_orders"]))
+    return out
+
+
 def simulated_function(spec: Spec, wavinesses, progress=None) -> list[dict]:
     """The spec's vibration requirements evaluated by full simulation of whole profiles (the truth the
     functional prediction approximates): every profile at every speed of the verification grid.
@@ -560,5 +585,5 @@ def simulated_function(spec: Spec, wavinesses, progress=None) -> list[dict]:
     return out
 
 
-__all__ = ["FunctionChecker", "FunctionModel", "FUNCTION_GUARD", "intermodulation_coefficients",
+__all__ = ["FunctionChecker", "FunctionModel", "FUNCTION_GUARD", "intermodulation_coefficients", "worse_of",
            "loss_of_approach_um", "profile_heights", "simulated_function", "spec_digest"]

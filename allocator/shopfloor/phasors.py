@@ -48,7 +48,7 @@ from ..verification.grid import verification_speeds
 
 EXTRA_ORDERS_Z = 2
 """Phasors cover the spec's orders and the line orders up to this many ball counts above them."""
-MODEL_VERSION = 3
+MODEL_VERSION = 4
 PHASED_PARTS = ("outer", "inner")
 """Parts whose lines the model can know in the part's own frame (a ball's orientation in the bearing is not)."""
 
@@ -107,6 +107,21 @@ def _line_phasors(system, runs, options, progress=None, workers: int | None = No
     return np.concatenate([out[i][0] for i in order]), np.concatenate([out[i][1] for i in order])
 
 
+def _tilting_phasors(system, shaft, orders, speeds, lines: int, location: int):
+    """(P, Q, line frequencies) at bearing ``location`` of a shaft that tilts, from its 5-DOF frequency response
+    (:mod:`surrogate.tilt_surrogate`: exact in the linear regime, 2e-3 from the 5-DOF time-domain model): a wave
+    c sin-convention (c = A e^{i phi}) moves the line by cos(phi) X_s + sin(phi) X_c = P c + Q conj(c),
+    P = (X_s - i X_c) / 2, Q = (X_s + i X_c) / 2."""
+    from surrogate.physics.tilt_dynamics import TiltingShaft
+    from surrogate.tilt_surrogate import force_harmonics, responses_at_bearings
+
+    model = TiltingShaft(system, shaft)
+    resp = responses_at_bearings(model, system, orders, speeds, force_harmonics(model, orders, lines))[location]
+    xs, xc = resp.sine[:, :, :lines], resp.cosine[:, :, :lines]
+    freq = np.broadcast_to(resp.bpfo_hz[None, :, None] * np.arange(1, lines + 1)[None, None, :], xs.shape[:3])
+    return (xs - 1j * xc) / 2.0, (xs + 1j * xc) / 2.0, np.array(freq)
+
+
 @dataclass
 class FunctionModel:
     """Line phasors of one part of one spec (see the module docstring).
@@ -146,6 +161,8 @@ class FunctionModel:
     digest: str = ""
     part: str = "outer"
     sidebands: np.ndarray | None = None
+    location: int = -1
+    """The bearing (0, 1) whose phasors these are on a shaft that tilts; -1 on the 3-DOF shaft."""
 
     def __post_init__(self):
         if self.sidebands is None:
@@ -162,9 +179,11 @@ class FunctionModel:
         return part == "outer" or (part == "inner" and spec.system.operation.radial_load == 0.0)
 
     @staticmethod
-    def cache_path(spec: Spec, part: str = "outer") -> Path:
-        """Where the spec's phasors of ``part`` are cached (``$WAVETOL_CACHE/function/<hash>-<part>-v<N>.npz``)."""
-        return _cache_dir() / f"{spec_digest(spec)}-{part}-v{MODEL_VERSION}.npz"
+    def cache_path(spec: Spec, part: str = "outer", location: int = -1) -> Path:
+        """Where the spec's phasors of ``part`` are cached (``$WAVETOL_CACHE/function/<hash>-<part>-v<N>.npz``;
+        ``-b<n>`` for bearing n of a shaft that tilts)."""
+        at = f"-b{location + 1}" if location >= 0 else ""
+        return _cache_dir() / f"{spec_digest(spec)}-{part}{at}-v{MODEL_VERSION}.npz"
 
     @classmethod
     def runs_needed(cls, spec: Spec, part: str = "outer") -> int:
@@ -173,23 +192,21 @@ class FunctionModel:
         return len(orders) * len(speeds) * len(cls._phases(spec, part))
 
     @classmethod
-    def for_spec(cls, spec: Spec, part: str = "outer", progress=None, cache: bool = True) -> "FunctionModel":
-        """The part's phasors, from the cache or simulated (and cached)."""
-        if spec.settings.shaft is not None:
-            from surrogate.errors import InvalidInputError
-
-            raise InvalidInputError("accept", "function", "is not built for a shaft that tilts (its phasors would "
-                                    "need the 5-DOF shaft at each bearing); check the part by its spec "
-                                    "(--accept spec), or verify the spec by full simulation")
+    def for_spec(cls, spec: Spec, part: str = "outer", progress=None, cache: bool = True,
+                 location: int = -1) -> "FunctionModel":
+        """The part's phasors, from the cache or simulated (and cached); on a shaft that tilts at bearing
+        ``location`` (0 or 1; the check judges both)."""
+        if (spec.settings.shaft is not None) != (location >= 0):
+            raise ValueError("a shaft that tilts has phasors per bearing (location 0 or 1), the 3-DOF shaft none")
         digest = spec_digest(spec)
-        path = cls.cache_path(spec, part)
+        path = cls.cache_path(spec, part, location)
         if cache and path.exists():
             try:
                 return cls.load(path, digest)
             except ValueError as exc:
                 warnings.warn(f"the cached function-acceptance phasors {path} are {exc}; rebuilding them",
                               CacheWarning, stacklevel=2)
-        model = cls.build(spec, part, progress)
+        model = cls.build(spec, part, progress, location=location)
         model.digest = digest
         if cache:
             try:
@@ -218,7 +235,8 @@ class FunctionModel:
         return orders, verification_speeds(spec), symmetric, k_max
 
     @classmethod
-    def build(cls, spec: Spec, part: str = "outer", progress=None, workers: int | None = None) -> "FunctionModel":
+    def build(cls, spec: Spec, part: str = "outer", progress=None, workers: int | None = None,
+              location: int = -1) -> "FunctionModel":
         """Simulate the part's phasors (over ``workers`` processes, default one per core; the result does not
         depend on their number: :data:`SHARE_RUNS`)."""
         orders, speeds, symmetric, k_max = cls.plan(spec, part)
@@ -229,16 +247,20 @@ class FunctionModel:
         allowed = dict(zip(table.order_numbers, table.amplitudes_um))
         fallback = float(table.amplitudes_um[int(np.argmax(table.order_numbers))])
         ref = np.array([allowed.get(k, fallback) for k in orders]) * 1e-6
-        phases = cls._phases(spec, part)
-        runs = [Run(Waviness.single(k, a, race=part, phase=ph), s * RPM)
-                for ph in phases for k, a in zip(orders, ref) for s in speeds]
-        ph, freq = _line_phasors(system, runs, Options(line_harmonics=lines), progress, workers)
-        ph = ph.reshape(len(phases), len(orders), len(speeds), lines, 3) / ref[None, :, None, None, None]
-        if len(phases) == 1:
-            p, q = ph[0], np.zeros_like(ph[0])
-        else:  # R(0) = (P + Q) C, R(pi/2) = i (P - Q) C, per unit C
-            p, q = (ph[0] - 1j * ph[1]) / 2.0, (ph[0] + 1j * ph[1]) / 2.0
-        freq = freq[:len(orders) * len(speeds)].reshape(len(orders), len(speeds), lines)
+        shaft = spec.settings.shaft
+        if shaft is not None:
+            p, q, freq = _tilting_phasors(system, shaft, orders, speeds, lines, location)
+        else:
+            phases = cls._phases(spec, part)
+            runs = [Run(Waviness.single(k, a, race=part, phase=ph), s * RPM)
+                    for ph in phases for k, a in zip(orders, ref) for s in speeds]
+            ph, freq = _line_phasors(system, runs, Options(line_harmonics=lines), progress, workers)
+            ph = ph.reshape(len(phases), len(orders), len(speeds), lines, 3) / ref[None, :, None, None, None]
+            if len(phases) == 1:
+                p, q = ph[0], np.zeros_like(ph[0])
+            else:  # R(0) = (P + Q) C, R(pi/2) = i (P - Q) C, per unit C
+                p, q = (ph[0] - 1j * ph[1]) / 2.0, (ph[0] + 1j * ph[1]) / 2.0
+            freq = freq[:len(orders) * len(speeds)].reshape(len(orders), len(speeds), lines)
         sidebands = np.array([inner_sideband(k, z) if part == "inner" else 0 for k in orders], dtype=np.int64)
         line_hz = freq[0] - sidebands[0] * speeds[:, None] / 60.0
         # orders above k_max drive lines l > k_max // z: bounded by the unit response of the top line group
@@ -249,10 +271,14 @@ class FunctionModel:
         top_unit = np.stack([radial.max(axis=0), mag[..., 2][:, :, l_top - 1].max(axis=0)], axis=1)
         asm = Assembly.build(system)
         f_nat = max(m.frequency for m in static_equilibrium(asm).modes)
+        if shaft is not None:  # the conical modes too
+            from surrogate.physics.tilt_dynamics import TiltingShaft
+
+            f_nat = max(f_nat, TiltingShaft(system, shaft).top_frequency_hz())
         lowest = line_hz[int(np.argmin(speeds)), 0] * (l_top + 1) - speeds.min() / 60.0
         valid = bool(lowest > 1.5 * f_nat)
         return cls(np.array(orders), speeds, p, q, line_hz, top_unit, valid, k_max, symmetric, part=part,
-                   sidebands=sidebands)
+                   sidebands=sidebands, location=location)
 
     def save(self, path: Path) -> Path:
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -267,7 +293,8 @@ class FunctionModel:
         return {"orders": np.asarray(self.orders), "speeds_rpm": np.asarray(self.speeds_rpm), "p": self.p,
                 "q": self.q, "line_hz": self.line_hz, "top_unit": self.top_unit,
                 "sidebands": np.asarray(self.sidebands, dtype=np.int64), "part": np.array(self.part),
-                "meta": np.array([self.top_bound_valid, self.max_order, self.symmetric], dtype=np.int64)}
+                "meta": np.array([self.top_bound_valid, self.max_order, self.symmetric, self.location],
+                                 dtype=np.int64)}
 
     @classmethod
     def load(cls, path: Path, digest: str = "") -> "FunctionModel":
@@ -285,10 +312,13 @@ class FunctionModel:
             raise ValueError("damaged or edited (their content hash does not match)")
         if digest and built_from != digest:
             raise ValueError("of another spec")
-        valid, k_max, symmetric = (int(x) for x in arrays["meta"])
+        meta = [int(x) for x in arrays["meta"]]
+        if len(meta) != 4:
+            raise ValueError("of an earlier layout")
+        valid, k_max, symmetric, location = meta
         return cls(arrays["orders"], arrays["speeds_rpm"], arrays["p"], arrays["q"], arrays["line_hz"],
                    arrays["top_unit"], bool(valid), k_max, bool(symmetric), digest, str(arrays["part"]),
-                   arrays["sidebands"])
+                   arrays["sidebands"], location)
 
 
 __all__ = ["FunctionModel", "spec_digest", "PHASED_PARTS", "MODEL_VERSION", "EXTRA_ORDERS_Z"]

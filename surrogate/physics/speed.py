@@ -265,12 +265,14 @@ __all__ = ["GYROSCOPIC", "STEEL_DENSITY_KG_M3", "SpeedState", "ball_mass", "cage
 
 def modes_over_speed(asm: Assembly, speeds_rpm, density_kg_m3: float = STEEL_DENSITY_KG_M3) -> dict:
     """The 3-DOF shaft's natural frequencies with the balls balanced at each speed [Hz]: kind (``radial``,
-    ``axial``) -> array (speeds, modes of that kind), each row sorted (the Campbell diagram's modes as they bend)."""
-    out: dict[str, list] = {"radial": [], "axial": []}
+    ``axial``) -> array (speeds, modes of that kind), each row sorted (the Campbell diagram's modes as they bend),
+    and ``cage`` -> (speeds, 1) the cage frequency at the loaded angles there [Hz]."""
+    out: dict[str, list] = {"radial": [], "axial": [], "cage": []}
     for s in speeds_rpm:
-        modes = speed_equilibrium(asm, float(s), density_kg_m3).natural_frequencies_hz
-        for kind in out:
-            out[kind].append(sorted(m["frequency_hz"] for m in modes if m["kind"] == kind))
+        state = speed_equilibrium(asm, float(s), density_kg_m3)
+        for kind in ("radial", "axial"):
+            out[kind].append(sorted(m["frequency_hz"] for m in state.natural_frequencies_hz if m["kind"] == kind))
+        out["cage"].append([state.cage_hz])
     return {kind: np.array(rows) for kind, rows in out.items()}
 
 

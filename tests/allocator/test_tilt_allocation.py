@@ -51,6 +51,7 @@ def test_a_shaft_beside_a_rotor_is_refused():
 
 @pytest.mark.slow
 def test_the_tilting_shafts_spec_verifies(spec):
+    """By the 5-DOF shaft at its worse bearing: random and adversarial phases, every requirement."""
     result = allocator.verify(spec, samples=4)
     assert result.passed
     assert any(k.startswith("coupling conical mode") for k in result.worst)
@@ -106,3 +107,28 @@ def test_simulate_on_a_tilting_shaft_reports_the_vibration_at_the_bearings(tmp_p
     assert 10 < ratio < 20
     assert main(["simulate", "--config", str(CONFIG), "--orders", "9", "--amplitude-um", "0.01", "--race",
                  "inner"]) == 2
+
+
+def test_acceptance_by_function_judges_both_bearings_as_the_5dof_model_does(spec):
+    """A ring on a tilting shaft is judged at both bearings (its phasors per bearing from the 5-DOF frequency
+    response, the worse bearing counting): against the 5-DOF time-domain model of the whole profile at every
+    verification speed (its worse bearing), the prediction less its 2 % guard is within 2.5 % on the radial and
+    axial RMS, and a ring inside its table is accepted."""
+    import numpy as np
+
+    from allocator.shopfloor.check import FunctionModeChecker
+    from allocator.shopfloor.function import FUNCTION_GUARD, simulated_function
+    from allocator.shopfloor.profiles import Profile
+    from surrogate.physics.waviness import Waviness
+
+    allowed = {o.order: o.max_amplitude_um for o in spec.parts["outer"].orders}
+    orders = sorted(allowed)
+    rng = np.random.default_rng(1)
+    ring = Waviness(tuple(orders), tuple(allowed[k] * rng.uniform(0.5, 1.0) * 1e-6 for k in orders),
+                    tuple(rng.uniform(0, 2 * np.pi, len(orders))))
+    theta = np.arange(2048) * 360.0 / 2048
+    judged = FunctionModeChecker(spec).check(Profile("ring", theta, ring.height(np.radians(theta)) * 1e6))
+    (truth,) = simulated_function(spec, [ring])
+    assert judged.accepted and truth["works"]
+    for key in ("radial", "axial"):
+        assert judged.function[key]["ratio"] / (1 + FUNCTION_GUARD) == pytest.approx(truth[key]["ratio"], rel=0.025)
