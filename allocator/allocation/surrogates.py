@@ -92,6 +92,9 @@ def resolve_part_surrogates(system: System, settings: Settings, part_surrogates=
     allocation that cannot go on)."""
     given = dict(part_surrogates or {})
     wanted = [src for p in settings.limits.parts if p != "outer" for src in sources(p)]
+    if wanted and settings.shaft is not None:  # before any build: the 5-DOF surrogate is the outer race's
+        raise InvalidInputError("limits.parts", list(settings.limits.parts), "a shaft that tilts is allocated for "
+                                "the outer race alone (parts = [\"outer\"]) so far")
     unknown = sorted(set(given) - set(wanted))
     if unknown:
         raise InvalidInputError("part_surrogates", unknown[0], f"must be one of the sources the parts need: "

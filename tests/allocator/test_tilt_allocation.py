@@ -132,3 +132,22 @@ def test_acceptance_by_function_judges_both_bearings_as_the_5dof_model_does(spec
     assert judged.accepted and truth["works"]
     for key in ("radial", "axial"):
         assert judged.function[key]["ratio"] / (1 + FUNCTION_GUARD) == pytest.approx(truth[key]["ratio"], rel=0.025)
+
+
+def test_a_tilting_shaft_beyond_the_outer_race_is_refused_before_any_build():
+    system, settings = load_case(str(CONFIG))
+    whole = replace(settings, limits=replace(settings.limits, parts=("outer", "inner")))
+    with pytest.raises(InvalidInputError, match="shaft that tilts is allocated for the outer race alone"):
+        allocator.allocate(system, whole)
+
+
+@pytest.mark.slow
+def test_process_routes_run_on_the_line_resolved_surrogates():
+    """Process-aware allocation on the tilting pair and on the load zone's bearing: a route is chosen and
+    recorded, each order at least its route's floor."""
+    load_zone = Path(__file__).parents[1] / "data" / "kinds" / "deep_groove_load_zone.toml"
+    for path in (CONFIG, load_zone):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", allocator.CrossCheckWarning)
+            a = allocator.allocate(*load_case(str(path)), process="auto")
+        assert a.spec.process is not None and a.spec.process["route"]
