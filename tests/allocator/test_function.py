@@ -240,7 +240,7 @@ def test_a_damaged_or_edited_phasor_cache_is_rebuilt_never_trusted(spec, model, 
                "empty": b"", "zeros with a forged hash": (tmp_path / "zeros.npz").read_bytes()}
     calls = {"n": 0}
 
-    def build(cls, spec_, part="outer", progress=None):
+    def build(cls, spec_, part="outer", progress=None, location=-1):
         calls["n"] += 1
         return model
 
