@@ -80,7 +80,8 @@ def cmd_check(args) -> int:
 
         # one of the spec's parts and a cut-off that measures its orders, or refused before any simulation
         cutoff_refusal(spec.part(args.part), args.cutoff_upr, args.filter or "gaussian", False, "function")
-        if FunctionModel.knows(spec, args.part) and not FunctionModel.cache_path(spec, args.part).exists():
+        if (FunctionModel.knows(spec, args.part) and spec.settings.shaft is None
+                and not FunctionModel.cache_path(spec, args.part).exists()):  # (a tilting shaft's: no runs)
             n = FunctionModel.runs_needed(spec, args.part)
             report(f"functional acceptance: simulating this spec's {args.part} line phasors once ({n} single-order "
                    f"runs), cached in {FunctionModel.cache_path(spec, args.part).parent}")
