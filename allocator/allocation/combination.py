@@ -151,8 +151,9 @@ class Term:
         Its mean square over independent random phases per worst-case square: 1, or 1 / Z for a ball phase pattern
         (docs/model.md section 4.5).
     rms_outputs : (str or None, str or None)
-        The outputs that carry its share of the radial and of the axial RMS: the order's own RMS, or under a load
-        zone one line's whirl radius or axial amplitude (:meth:`load_zone`); None where it has none.
+        The outputs that carry its share of the radial and of the axial RMS: the order's own RMS, or on a
+        line-resolved surrogate one line's whirl radius or axial amplitude (:meth:`line_resolved`); None where it
+        has none.
     rms_weights : (float, float)
         What that output is multiplied by in the RMS (1; 1 / sqrt(2) for an axial line's amplitude |Z|).
     """
@@ -175,11 +176,12 @@ class Term:
 
 
     @classmethod
-    def load_zone(cls, column: int, order: int, line: int, what: str, bpfo_per_rpm: float,
-                  lines: int = 3) -> "Term":
-        """One line of an outer-race order under a load zone, where every order drives every line
-        (docs/model.md 3.4): ``what`` = ``forward`` or ``backward`` (that whirl's radius, in the radial RMS and the
-        line's coupling) or ``axial`` (the line's axial amplitude, in the axial RMS at 1 / sqrt(2))."""
+    def line_resolved(cls, column: int, order: int, line: int, what: str, bpfo_per_rpm: float,
+                      lines: int = 3) -> "Term":
+        """One line of an outer-race order on a line-resolved surrogate (a load zone, where every order drives
+        every line, docs/model.md 3.4; a tilting shaft, 3.3): ``what`` = ``forward`` or ``backward`` (that whirl's
+        radius, in the radial RMS and the line's coupling) or ``axial`` (the line's axial amplitude, in the axial
+        RMS at 1 / sqrt(2))."""
         f = line * bpfo_per_rpm
         name = f"l{int(line)}_{what}"
         coupling = {name: f} if line <= lines else {}

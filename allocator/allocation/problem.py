@@ -292,7 +292,7 @@ class AllocationProblem:
         z, out = self.ball_count, []
         for j, (part, k) in enumerate(self.columns[:self.low_count]):
             if part == "outer" and self.line_resolved:  # every order on every line (docs/model.md 3.3, 3.4)
-                out.extend(Term.load_zone(j, k, m, what, self.bpfo_per_rpm, lines)
+                out.extend(Term.line_resolved(j, k, m, what, self.bpfo_per_rpm, lines)
                            for m in range(1, lines + 1)
                            for what in ("forward", "backward", "axial"))
                 continue
