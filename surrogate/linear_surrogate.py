@@ -101,6 +101,8 @@ class LineResolvedSurrogate:
                  validation: dict, kind: str = "load_zone", shaft=None):
         if kind not in KINDS:
             raise InvalidInputError("kind", kind, f"must be one of {', '.join(KINDS)}")
+        if (kind == "tilting_shaft") != (shaft is not None):
+            raise InvalidInputError("shaft", shaft, "a tilting shaft's surrogate holds its shaft, a load zone's none")
         self.kind_ = kind
         self.shaft_ = shaft
         self.system_ = system
