@@ -14,8 +14,9 @@ Omega with the gyroscopic coupling:
 
 whose eigenvalues give the modes: cylindrical (translation), conical (tilt) and axial, each radial one forward or
 backward whirling. Held tilts (an infinite I_t) give the 3-DOF shaft's modes back; the cylindrical and conical
-modes of a symmetric pair are uncoupled. The dynamics (the runs, the surrogates) keep the 3-DOF shaft: this module
-gives the modes the coupling check must avoid.
+modes of a symmetric pair are uncoupled. This module gives the modes the coupling check must avoid; the 5-DOF
+shaft in time is :mod:`surrogate.physics.tilt_dynamics`, its linear response to a wave
+:mod:`surrogate.tilt_surrogate`.
 """
 
 from __future__ import annotations
