@@ -251,9 +251,56 @@ def _diagonal_dynamics(system: System) -> tuple[float, np.ndarray, np.ndarray]:
     return system.operation.shaft_mass, np.diag(eq.stiffness).copy(), np.diag(eq.damping).copy()
 
 
-def speed_nodes(speed_range_rpm) -> np.ndarray:
+def speed_nodes(speed_range_rpm, step_rpm: float = SPEED_STEP_RPM) -> np.ndarray:
+    """Even speed nodes over the range, at most ``step_rpm`` apart and at least 5 (a single speed: 1 % either
+    side of it)."""
     lo, hi = (float(s) for s in speed_range_rpm)
     if hi <= lo:
         lo, hi = lo * 0.99, lo * 1.01
-    n = max(5, int(math.ceil((hi - lo) / SPEED_STEP_RPM)) + 1)
+    n = max(5, int(math.ceil((hi - lo) / step_rpm)) + 1)
     return np.linspace(lo, hi, n)
+
+
+# ------------------------------------------------------------------ what the builders share
+def interpolation_error(model: LineResolvedSurrogate, exact: dict, speeds_rpm) -> float:
+    """The largest error of ``model``'s interpolated gains at ``speeds_rpm`` against the ``exact`` outputs there
+    (output -> (orders, speeds)), relative to the largest RMS gain of any order (an order that drives nothing,
+    order 1's pure shift of the centre, has only round-off to be relative to)."""
+    scale = max(float(exact["radial_rms"].max()), float(exact["axial_rms"].max()), 1e-300)
+    return max(float(np.max(np.abs(model.gain(k, speeds_rpm, name) - v[i]))) / scale
+               for name, v in exact.items() for i, k in enumerate(model.orders_))
+
+
+def oriented_sizes(sine: np.ndarray, cosine: np.ndarray, phase: float, amplitude_m: float):
+    """(radial RMS, axial RMS, the first two lines' radial sizes) [m] of a wave A sin(k psi + phi) from its line
+    phasors per metre (H, 3) of the waves sin and cos: the linear model at one orientation, what a full
+    simulation of it is checked against."""
+    lines = (math.cos(phase) * sine + math.sin(phase) * cosine) * amplitude_m
+    radial = math.sqrt(0.5 * float((np.abs(lines[:, :2]) ** 2).sum()))
+    axial = math.sqrt(0.5 * float((np.abs(lines[:, 2]) ** 2).sum()))
+    first = [math.sqrt(0.5 * float((np.abs(lines[m, :2]) ** 2).sum())) for m in range(2)]
+    return radial, axial, first
+
+
+def checked_domain(check, top_um: float, attempts: int, field: str, what: str) -> tuple[float, list, float]:
+    """(amplitude [um], checks, worst relative error): the largest of ``top_um``, its half, ... (``attempts`` in
+    all) at which ``check(amplitude_um)`` (a list of records with ``relative_error``) is within ``TARGET_RTOL``;
+    refused naming ``field`` when the last one misses it too."""
+    for attempt in range(attempts):
+        checks = check(top_um)
+        worst = max(c["relative_error"] for c in checks)
+        if worst <= TARGET_RTOL:
+            break
+        if attempt == attempts - 1:
+            raise InvalidInputError(field, f"{worst:.1%} from the linear response at {top_um:.3g} um",
+                                    f"{what} needs the full model within {TARGET_RTOL:.0%} of its linear response at "
+                                    "its largest amplitude")
+        top_um /= 2.0
+    return top_um, checks, worst
+
+
+def validation_record(top_um: float, approach_um: float, checks: list, worst: float, interp: float, **extra) -> dict:
+    """A builder's ``validation_``: the domain, the full-model checks, the interpolation error, the verdict."""
+    return {"amplitude_max_um": top_um, "domain_fraction_of_approach": top_um / approach_um, "full_model": checks,
+            "interpolation_relative_error": interp, "worst_relative_error": max(worst, interp),
+            "meets_targets": max(worst, interp) <= TARGET_RTOL, "target_relative": TARGET_RTOL, **extra}

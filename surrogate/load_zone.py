@@ -16,8 +16,8 @@ import math
 
 import numpy as np
 
-from .errors import InvalidInputError
-from .linear_surrogate import TARGET_RTOL, LineResolvedSurrogate, outputs_of, speed_nodes
+from .linear_surrogate import (LineResolvedSurrogate, checked_domain, interpolation_error, oriented_sizes, outputs_of,
+                               speed_nodes, validation_record)
 from .physics.hill import HillResponse, hill_response
 from .physics.system import RPM, System
 
@@ -39,47 +39,26 @@ def build_load_zone_surrogate(system: System, orders, speed_range_rpm, lines: in
     nodes = speed_nodes(speed_range_rpm)
     say(f"load zone: the linear response of {len(orders)} orders at {nodes.size} speeds by Hill's method ...")
     hill = hill_response(system, orders, nodes)
-    gains = {name: v * 1.0 for name, v in outputs_of(hill, lines).items()}  # [m/m] = [um/um]
+    gains = outputs_of(hill, lines)  # [m/m] = [um/um]
     asm = Assembly.build(system)
-    reference = static_equilibrium(asm).reference(asm)
-    top_um = DOMAIN_FRACTION * reference.deflection * 1e6
-    model = LineResolvedSurrogate(system, orders, nodes, lines, gains, top_um, {})
-    interp = _interpolation_error(model, system, orders, nodes, lines)
-    for attempt in range(3):
-        say(f"checking the linear regime against the full model at {model.amplitude_max_um_:.4g} um ...")
-        checks = _full_model_checks(system, model, hill, orders, nodes)
-        worst = max(c["relative_error"] for c in checks)
-        if worst <= TARGET_RTOL:
-            break
-        if attempt == 2:
-            raise InvalidInputError("operation", f"load zone, {worst:.1%} from the linear response at "
-                                    f"{model.amplitude_max_um_:.3g} um", "the load-zone surrogate needs the full "
-                                    f"model within {TARGET_RTOL:.0%} of Hill's method at its largest amplitude")
-        model = LineResolvedSurrogate(system, orders, nodes, lines, gains, model.amplitude_max_um_ / 2.0, {})
-    validation = {"amplitude_max_um": model.amplitude_max_um_, "domain_fraction_of_approach":
-                  model.amplitude_max_um_ / (reference.deflection * 1e6), "full_model": checks,
-                  "interpolation_relative_error": interp, "worst_relative_error": max(worst, interp),
-                  "meets_targets": max(worst, interp) <= TARGET_RTOL, "target_relative": TARGET_RTOL}
-    return LineResolvedSurrogate(system, orders, nodes, lines, gains, model.amplitude_max_um_, validation)
-
-
-def _interpolation_error(model: LineResolvedSurrogate, system, orders, nodes, lines: int) -> float:
-    """The largest error of the interpolated gains at up to four midpoints of the speed nodes, on every order's
-    RMS and lines, relative to the largest RMS gain of any order there (an order that drives nothing, order 1's
-    pure shift of the centre, has only round-off to be relative to)."""
+    approach_um = static_equilibrium(asm).reference(asm).deflection * 1e6
     mids = 0.5 * (nodes[:-1] + nodes[1:])
-    pick = mids[np.linspace(0, mids.size - 1, min(4, mids.size)).round().astype(int)]
-    exact = outputs_of(hill_response(system, orders, pick), lines)
-    scale = max(float(exact["radial_rms"].max()), float(exact["axial_rms"].max()), 1e-300)
-    worst = 0.0
-    for name, v in exact.items():
-        for i, k in enumerate(orders):
-            worst = max(worst, float(np.max(np.abs(model.gain(k, pick, name) - v[i]))) / scale)
-    return worst
+    pick = mids[np.linspace(0, mids.size - 1, min(4, mids.size)).round().astype(int)]  # up to four midpoints
+    interp = interpolation_error(LineResolvedSurrogate(system, orders, nodes, lines, gains, 1.0, {}),
+                                 outputs_of(hill_response(system, orders, pick), lines), pick)
+
+    def check(top_um):
+        say(f"checking the linear regime against the full model at {top_um:.4g} um ...")
+        return _full_model_checks(system, hill, orders, nodes, top_um)
+
+    top_um, checks, worst = checked_domain(check, DOMAIN_FRACTION * approach_um, 3, "operation",
+                                           "the load-zone surrogate")
+    validation = validation_record(top_um, approach_um, checks, worst, interp)
+    return LineResolvedSurrogate(system, orders, nodes, lines, gains, top_um, validation)
 
 
-def _full_model_checks(system: System, model: LineResolvedSurrogate, hill: HillResponse, orders, nodes) -> list:
-    """The full model at the domain's top against Hill's phasors at the same orientation (phase 0 and pi / 2 of
+def _full_model_checks(system: System, hill: HillResponse, orders, nodes, top_um: float) -> list:
+    """The full model at ``top_um`` against Hill's phasors at the same orientation (phase 0 and pi / 2 of
     sin(k psi + phi)): orders Z - 1, Z, Z + 1 at the middle speed node. (The full model's ``contact_lost`` is no
     criterion here: outside the zone balls carry nothing by design.)"""
     from .physics.simulate import Run, simulate
@@ -88,7 +67,7 @@ def _full_model_checks(system: System, model: LineResolvedSurrogate, hill: HillR
     z = system.bearing.ball_count
     i_s = nodes.size // 2
     picked = [k for k in (z - 1, z, z + 1) if k in orders] or orders[:1]
-    a = model.amplitude_max_um_ * 1e-6
+    a = top_um * 1e-6
     runs = [Run(Waviness((k,), (a,), (phase,)), float(nodes[i_s]) * RPM) for k in picked
             for phase in (0.0, math.pi / 2)]
     sim = simulate(system, runs)
@@ -96,14 +75,11 @@ def _full_model_checks(system: System, model: LineResolvedSurrogate, hill: HillR
     for run, res in zip(runs, sim.results):
         k, phase = run.waviness.orders[0], run.waviness.phases[0]
         i = orders.index(k)
-        lines = math.cos(phase) * hill.sine[i, i_s] + math.sin(phase) * hill.cosine[i, i_s]  # (H, 3) per metre
-        rms = math.sqrt(0.5 * float((np.abs(lines[:, :2]) ** 2).sum())) * a
-        axial = math.sqrt(0.5 * float((np.abs(lines[:, 2]) ** 2).sum())) * a
-        first = [math.sqrt(0.5 * float((np.abs(lines[m, :2]) ** 2).sum())) * a for m in range(2)]
+        rms, axial, first = oriented_sizes(hill.sine[i, i_s], hill.cosine[i, i_s], phase, a)
         got = [ln.radial for ln in res.ball_pass_lines[:2]]
         err = max([abs(res.radial_rms - rms), abs(res.axial_rms - axial)]
                   + [abs(g - w) for g, w in zip(got, first)]) / max(rms, axial, 1e-300)
-        out.append({"order": int(k), "phase_rad": float(phase), "amplitude_um": a * 1e6,
+        out.append({"order": int(k), "phase_rad": float(phase), "amplitude_um": top_um,
                     "speed_rpm": float(nodes[i_s]), "radial_rms_um": {"full": res.radial_rms * 1e6,
                                                                       "linear": rms * 1e6},
                     "converged": bool(res.converged),

@@ -26,8 +26,8 @@ import math
 
 import numpy as np
 
-from .errors import InvalidInputError
-from .linear_surrogate import SPEED_STEP_RPM, TARGET_RTOL, LineResolvedSurrogate, outputs_of
+from .linear_surrogate import (SPEED_STEP_RPM, TARGET_RTOL, LineResolvedSurrogate, checked_domain, interpolation_error,
+                               oriented_sizes, outputs_of, speed_nodes, validation_record)
 from .physics.hill import HARMONICS, HillResponse
 from .physics.kinematics import frequencies
 from .physics.system import RPM, System
@@ -96,8 +96,8 @@ def _gains(model, system, orders, speeds, forcing, lines) -> dict:
 
 def build_tilt_surrogate(system: System, shaft: Shaft, orders, speed_range_rpm, lines: int, report=None) \
         -> LineResolvedSurrogate:
-    """The 5-DOF frequency response at speed nodes (refined until the interpolation meets ``TARGET_RTOL`` at the
-    midpoints, or 0.5 rpm apart), then the domain: the largest amplitude (from ``DOMAIN_FRACTION`` of the
+    """The 5-DOF frequency response at speed nodes (refined until the interpolation meets ``TARGET_RTOL`` / 5 at
+    the midpoints, or 0.5 rpm apart), then the domain: the largest amplitude (from ``DOMAIN_FRACTION`` of the
     reference approach, halved up to four times) at which the 5-DOF time-domain model's RMS and first lines at
     both bearings (orders Z - 1, Z, Z + 1, the middle speed) agree with it within ``TARGET_RTOL``."""
     say = report or (lambda message: None)
@@ -105,42 +105,31 @@ def build_tilt_surrogate(system: System, shaft: Shaft, orders, speed_range_rpm, 
     orders = sorted({int(k) for k in orders})
     say(f"tilting shaft: the 5-DOF frequency response of {len(orders)} orders ...")
     forcing = force_harmonics(model, orders)
-    lo, hi = (float(x) for x in speed_range_rpm)
-    if hi <= lo:
-        lo, hi = lo * 0.99, lo * 1.01
     step = SPEED_STEP_RPM
     while True:
-        nodes = np.linspace(lo, hi, max(5, int(math.ceil((hi - lo) / step)) + 1))
+        nodes = speed_nodes(speed_range_rpm, step)
         gains = _gains(model, system, orders, nodes, forcing, lines)
-        trial = LineResolvedSurrogate(system, orders, nodes, lines, gains, 1.0, {}, "tilting_shaft", shaft)
         mids = 0.5 * (nodes[:-1] + nodes[1:])
-        exact = _gains(model, system, orders, mids, forcing, lines)
-        scale = max(float(exact["radial_rms"].max()), float(exact["axial_rms"].max()), 1e-300)
-        interp = max(float(np.max(np.abs(np.array([trial.gain(k, mids, name) for k in orders]) - v))) / scale
-                     for name, v in exact.items())
+        interp = interpolation_error(
+            LineResolvedSurrogate(system, orders, nodes, lines, gains, 1.0, {}, "tilting_shaft", shaft),
+            _gains(model, system, orders, mids, forcing, lines), mids)
         if interp <= TARGET_RTOL / 5 or nodes[1] - nodes[0] <= 0.5:
             break
         step /= 2.0
-    top = DOMAIN_FRACTION * model.reference_deflection * 1e6
-    for attempt in range(5):
-        say(f"checking the linear regime against the 5-DOF model at {top:.4g} um ...")
-        checks = _checks(system, shaft, trial, orders, nodes, top, lines)
-        worst = max(c["relative_error"] for c in checks)
-        if worst <= TARGET_RTOL:
-            break
-        if attempt == 4:
-            raise InvalidInputError("shaft", f"{worst:.1%} from the linear response at {top:.3g} um", "the tilting "
-                                    f"shaft's surrogate needs the 5-DOF model within {TARGET_RTOL:.0%} of its "
-                                    "frequency response at its largest amplitude")
-        top /= 2.0
-    validation = {"amplitude_max_um": top, "domain_fraction_of_approach": top / (model.reference_deflection * 1e6),
-                  "full_model": checks, "interpolation_relative_error": interp,
-                  "worst_relative_error": max(worst, interp), "meets_targets": max(worst, interp) <= TARGET_RTOL,
-                  "target_relative": TARGET_RTOL, "measured_at": "the bearings (the larger of the two)"}
-    return LineResolvedSurrogate(system, orders, nodes, lines, gains, top, validation, "tilting_shaft", shaft)
+    approach_um = model.reference_deflection * 1e6
+
+    def check(top_um):
+        say(f"checking the linear regime against the 5-DOF model at {top_um:.4g} um ...")
+        return _checks(system, shaft, model, forcing, orders, nodes, top_um)
+
+    top_um, checks, worst = checked_domain(check, DOMAIN_FRACTION * approach_um, 5, "shaft",
+                                           "the tilting shaft's surrogate")
+    validation = validation_record(top_um, approach_um, checks, worst, interp,
+                                   measured_at="the bearings (the larger of the two)")
+    return LineResolvedSurrogate(system, orders, nodes, lines, gains, top_um, validation, "tilting_shaft", shaft)
 
 
-def _checks(system, shaft, model: LineResolvedSurrogate, orders, nodes, top_um: float, lines: int) -> list:
+def _checks(system, shaft, model: TiltingShaft, forcing, orders, nodes, top_um: float) -> list:
     """The 5-DOF time-domain model at ``top_um`` against the frequency response at the same orientation: orders
     Z - 1, Z, Z + 1 at the middle speed node, phases 0 and pi / 2, the radial and axial RMS and the first two
     radial lines at both bearings (relative to the order's largest RMS)."""
@@ -152,18 +141,15 @@ def _checks(system, shaft, model: LineResolvedSurrogate, orders, nodes, top_um: 
     a = top_um * 1e-6
     runs = [Run(Waviness((k,), (a,), (p,)), s * RPM) for k in picked for p in (0.0, math.pi / 2)]
     full = simulate_tilting(system, shaft, runs, lines=2)
-    tilt = TiltingShaft(system, shaft)
-    linear = responses_at_bearings(tilt, system, picked, [s], force_harmonics(tilt, picked, HARMONICS))
+    rows = [orders.index(k) for k in picked]
+    linear = responses_at_bearings(model, system, picked, [s], (forcing[0][rows], forcing[1][rows]))
     out = []
     for i, (run, res) in enumerate(zip(runs, full)):
         j, phase = i // 2, run.waviness.phases[0]
         errs, rms_lin = [], []
         for b in range(2):
-            lin = (math.cos(phase) * linear[b].sine[j, 0] + math.sin(phase) * linear[b].cosine[j, 0]) * a  # (H, 3)
-            rms = math.sqrt(0.5 * float((np.abs(lin[:, :2]) ** 2).sum()))
-            axial = math.sqrt(0.5 * float((np.abs(lin[:, 2]) ** 2).sum()))
+            rms, axial, first = oriented_sizes(linear[b].sine[j, 0], linear[b].cosine[j, 0], phase, a)
             rms_lin += [rms, axial]
-            first = [math.sqrt(0.5 * float((np.abs(lin[m, :2]) ** 2).sum())) for m in range(2)]
             got = [res.line_radial(b, m + 1) for m in range(2)]
             errs += [abs(res.radial_rms_m[b] - rms), abs(res.axial_rms_m[b] - axial)]
             errs += [abs(g - w) for g, w in zip(got, first)]
