@@ -107,6 +107,14 @@ SPLIT_MODES_RTOL = 1e-6
 and soft radial directions); closer, one band at their RMS frequency (an axisymmetric bearing's pair)."""
 
 
+def distinct_modes(f: np.ndarray) -> np.ndarray:
+    """The modes of one kind as coupled bands see them, f (speeds, modes) sorted per row [Hz]: as they are when
+    they stand apart somewhere (``SPLIT_MODES_RTOL``), else one column, their RMS frequency."""
+    if f.shape[1] > 1 and np.any(f[:, -1] > f[:, 0] * (1 + SPLIT_MODES_RTOL)):
+        return f
+    return np.sqrt(np.mean(f ** 2, axis=1, keepdims=True))
+
+
 def coupled_bands(system, settings, equilibrium, bpfo_per_rpm: float) -> list[dict]:
     """The coupled bands of an allocation: the rotor's modes (``[rotor]``, :func:`allocator.rotor.rotor_bands`)
     or the 3-DOF shaft's own natural frequencies (within ``coupling.natural_margin``), and every
@@ -119,14 +127,11 @@ def coupled_bands(system, settings, equilibrium, bpfo_per_rpm: float) -> list[di
         out.extend(rotor_bands(system, settings, bpfo_per_rpm))
     elif c.natural_margin > 0:
         for d in DIRECTIONS:
-            freqs = sorted(m.frequency for m in equilibrium.modes if m.kind == d)
-            if len(freqs) > 1 and freqs[-1] > freqs[0] * (1 + SPLIT_MODES_RTOL):
-                # a radial load zone stiffens the load direction: two radial modes, a band each
-                out.extend({"source": f"natural {d} mode at {f:.0f} Hz", "frequency_hz": f,
-                            "margin": c.natural_margin, "directions": (d,)} for f in freqs)
-                continue
-            out.append({"source": f"natural {d} mode", "frequency_hz": equilibrium.natural_frequency(d),
-                        "margin": c.natural_margin, "directions": (d,)})
+            found = sorted(m.frequency for m in equilibrium.modes if m.kind == d)
+            freqs = distinct_modes(np.array([found]))[0] if found else [equilibrium.natural_frequency(d)]
+            # (a radial load zone stiffens the load direction: two radial modes, a band each)
+            out.extend({"source": f"natural {d} mode" + (f" at {f:.0f} Hz" if len(freqs) > 1 else ""),
+                        "frequency_hz": float(f), "margin": c.natural_margin, "directions": (d,)} for f in freqs)
     if settings.shaft is not None and c.natural_margin > 0:
         out.extend(tilt_bands(system, settings, bpfo_per_rpm))
     for i, b in enumerate(c.avoid):
@@ -149,8 +154,9 @@ def speed_bands(system, settings, bpfo_per_rpm: float, bands: list[dict]) -> lis
     """The 3-DOF shaft's modes as ball inertia bends them with speed (docs/model.md 3.2): for every mode and
     ball-pass line l = 1 .. ``coupling.lines`` that comes within ``coupling.natural_margin`` of the mode's
     frequency *at that speed* somewhere in the range (the lines at that speed's cage, the balls' loaded angles),
-    a band over the mode's frequencies there, named with the speed where the line meets it. Beside the massless modes' bands (what the dynamics and the surrogates
-    resonate at); a band inside one of those for the same direction is left out. Two speeds screen the range:
+    a band over the mode's frequencies there, named with the speed where the line meets it. Beside the massless
+    modes' bands (what the dynamics and the surrogates resonate at); a band inside one of those for the same
+    direction is left out. Two speeds screen the range:
     when no line comes near the frequencies the modes span between them, nothing more is computed."""
     from surrogate.physics.assembly import Assembly
     from surrogate.physics.speed import modes_along, modes_over_speed
@@ -175,8 +181,7 @@ def speed_bands(system, settings, bpfo_per_rpm: float, bands: list[dict]) -> lis
     line_per_rpm = system.bearing.ball_count * at.pop("cage")[:, 0] / speeds
     out = []
     for kind, f in at.items():
-        if f.shape[1] > 1 and np.all(f[:, -1] <= f[:, 0] * (1 + SPLIT_MODES_RTOL)):
-            f = np.sqrt(np.mean(f ** 2, axis=1, keepdims=True))  # an axisymmetric pair: one mode, as at rest
+        f = distinct_modes(f)  # (an axisymmetric pair: one mode, as at rest)
         for i in range(f.shape[1]):
             curve = f[:, i]
             name = f"natural {kind} mode" + (f" {i + 1}" if f.shape[1] > 1 else "") + " at speed (balls with mass)"

@@ -259,9 +259,6 @@ def _stiffness(model: BallEquilibrium, u, psi, h: float = 1e-9) -> np.ndarray:
     return k
 
 
-__all__ = ["GYROSCOPIC", "STEEL_DENSITY_KG_M3", "SpeedState", "ball_mass", "cage_ratio", "speed_equilibrium",
-           "spin_speed"]
-
 
 def modes_over_speed(asm: Assembly, speeds_rpm, density_kg_m3: float = STEEL_DENSITY_KG_M3) -> dict:
     """The 3-DOF shaft's natural frequencies with the balls balanced at each speed [Hz]: kind (``radial``,
@@ -289,3 +286,7 @@ def modes_along(asm: Assembly, speeds_rpm, nodes: int = 9, density_kg_m3: float 
     x, u = (at / hi) ** 2, (speeds / hi) ** 2
     return {kind: np.stack([np.polyval(np.polyfit(x, v[:, i], min(3, at.size - 1)), u) for i in range(v.shape[1])],
                            axis=1) for kind, v in f.items()}
+
+
+__all__ = ["GYROSCOPIC", "STEEL_DENSITY_KG_M3", "SpeedState", "ball_mass", "cage_ratio", "modes_along",
+           "modes_over_speed", "speed_equilibrium", "spin_speed"]
