@@ -128,6 +128,8 @@ class TiltRun:
     lines : ndarray (3, L, 3) complex
         Single-sided complex amplitudes (X, Y, Z) of each line at bearing 1, bearing 2 and the centre [m].
     converged : bool
+    radial_offset_m, axial_offset_m : ndarray (3,)
+        The static shift of the axis the waviness causes there [m] (reported apart from the vibration).
     """
 
     radial_rms_m: np.ndarray
@@ -136,6 +138,8 @@ class TiltRun:
     line_frequencies_hz: np.ndarray
     lines: np.ndarray
     converged: bool
+    radial_offset_m: np.ndarray
+    axial_offset_m: np.ndarray
 
     def line_radial(self, where: int, line: int) -> float:
         """Radial amplitude sqrt((|X|^2 + |Y|^2) / 2) of line ``line`` (1-based) at ``where`` (0, 1: the
@@ -145,33 +149,31 @@ class TiltRun:
 
 
 def simulate_tilting(system: System, shaft: Shaft, runs, lines: int = 6, rtol: float = 1e-9,
-                     max_iter: int = 40, keep_orbits: bool = False) -> list[TiltRun]:
+                     max_iter: int = 40) -> list[TiltRun]:
     """The periodic steady state of outer-race waviness runs (``surrogate.Run``: a Waviness on the outer race and
     a speed) on the 5-DOF shaft, each against the perfect run at its speed (see the module docstring)."""
-    model = TiltingShaft(system, shaft)
+    return [res for res, *_ in _simulate(TiltingShaft(system, shaft), list(runs), lines, rtol, max_iter)]
+
+
+def _simulate(model: TiltingShaft, runs: list, lines: int, rtol: float = 1e-9, max_iter: int = 40) -> list:
+    """(TiltRun, its orbit (N, 10), its one-run Batch, its period [s]) of every run on ``model``."""
     asm = model.asm
-    runs = list(runs)
     for r in runs:
         if r.waviness is None or r.waviness.race != "outer" or getattr(r, "also", None):
             raise InvalidInputError("race", getattr(r.waviness, "race", None), "the 5-DOF shaft takes outer-race "
                                     "waviness (on the bearings operation.wavy_bearings names)")
     speeds = sorted({float(r.speed) for r in runs})
-    pairs = [(None, s) for s in speeds] + [(r.waviness, r.speed) for r in runs]
-    batch = Batch.from_runs(pairs, asm.ball_count)
-    eq = static_equilibrium(asm)
-    t_bp = 2.0 * math.pi / (cage_speed(system.bearing, batch.speed) * asm.ball_count)
-    n = steps_per_period(asm, eq, batch)
+    batch = Batch.from_runs([(None, s) for s in speeds] + [(r.waviness, r.speed) for r in runs], asm.ball_count)
+    t_bp = 2.0 * math.pi / (cage_speed(model.system.bearing, batch.speed) * asm.ball_count)
+    n = steps_per_period(asm, static_equilibrium(asm), batch)
     n = int(max(n, math.ceil(2 * model.top_frequency_hz() * float(t_bp.max()) * POINTS_PER_CYCLE)))
     states, converged = _shoot(model, batch, t_bp, n, rtol, max_iter)
     index = {s: i for i, s in enumerate(speeds)}
     out = []
     for j, run in enumerate(runs):
-        d = states[len(speeds) + j] - states[index[float(run.speed)]]
-        res = _response(model, d, float(t_bp[len(speeds) + j]), lines,
-                        bool(converged[len(speeds) + j] and converged[index[float(run.speed)]]))
-        if keep_orbits:
-            res = (res, states[len(speeds) + j], batch.take(np.array([len(speeds) + j])), float(t_bp[len(speeds) + j]))
-        out.append(res)
+        i, ref = len(speeds) + j, index[float(run.speed)]
+        res = _response(model, states[i] - states[ref], float(t_bp[i]), lines, bool(converged[i] and converged[ref]))
+        out.append((res, states[i], batch.take(np.array([i])), float(t_bp[i])))
     return out
 
 
@@ -182,20 +184,14 @@ def _rhs(model: TiltingShaft, x, cos_psi, sin_psi, wav, gyro):
     return np.concatenate([v, acc], axis=1)
 
 
-def _period(model: TiltingShaft, batch: Batch, x0, h, n: int, gyro, record: bool):
-    """RK4 over n steps from x0 (R, 10); the states at the start of every step when ``record``."""
-    x, out = x0, (np.empty((x0.shape[0], n, 10)) if record else None)
+def _period(model: TiltingShaft, batch: Batch, x0, h, n: int, gyro):
+    """RK4 over n steps from x0 (R, 10): the states at the start of every step, and the last."""
+    x, out = x0, np.empty((x0.shape[0], n, 10))
     hh = h[:, None]
-
-    def exc(i):
-        c, s, w = excitation(model.asm, batch, 0.5 * i * h)
-        return c, s, w
-
-    e_next = exc(0)
+    e_next = excitation(model.asm, batch, 0.0 * h)
     for i in range(n):
-        if record:
-            out[:, i] = x
-        e0, e1, e_next = e_next, exc(2 * i + 1), exc(2 * i + 2)
+        out[:, i] = x
+        e0, e1, e_next = e_next, excitation(model.asm, batch, (i + 0.5) * h), excitation(model.asm, batch, (i + 1) * h)
         k1 = _rhs(model, x, *e0, gyro)
         k2 = _rhs(model, x + 0.5 * hh * k1, *e1, gyro)
         k3 = _rhs(model, x + 0.5 * hh * k2, *e1, gyro)
@@ -225,7 +221,7 @@ def _shoot(model: TiltingShaft, batch: Batch, period: np.ndarray, n: int, rtol: 
     for _ in range(max_iter):
         if active.size == 0:
             break
-        samples, xn = _period(model, batch.take(active), x0[active], h[active], n, gyro[active], True)
+        samples, xn = _period(model, batch.take(active), x0[active], h[active], n, gyro[active])
         states[active] = samples
         res = xn - x0[active]
         done = np.max(np.abs(res) / tol[active], axis=1) <= 1.0
@@ -239,18 +235,20 @@ def _shoot(model: TiltingShaft, batch: Batch, period: np.ndarray, n: int, rtol: 
 
 def _response(model: TiltingShaft, d: np.ndarray, period: float, lines: int, converged: bool) -> TiltRun:
     """The response at the bearings and the centre from the induced motion d (N, 10) over one period."""
-    q = d[:, :5] - d[:, :5].mean(axis=0)
-    where = []
-    for zb in (model.zb[0], model.zb[1], 0.0):
-        where.append(np.stack([q[:, 0] + q[:, 4] * zb, q[:, 1] - q[:, 3] * zb, q[:, 2]], axis=1))
-    where = np.array(where)  # (3, N, 3)
+    mean = d[:, :5].mean(axis=0)
+    q = d[:, :5] - mean
+    points = (model.zb[0], model.zb[1], 0.0)  # the bearings, the centre
+    where = np.array([np.stack([q[:, 0] + q[:, 4] * zb, q[:, 1] - q[:, 3] * zb, q[:, 2]], axis=1)
+                      for zb in points])  # (3, N, 3)
+    shift = np.array([[mean[0] + mean[4] * zb, mean[1] - mean[3] * zb, mean[2]] for zb in points])
     n = d.shape[0]
     radial = np.sqrt(np.mean(where[..., 0] ** 2 + where[..., 1] ** 2, axis=1))
     axial = np.sqrt(np.mean(where[..., 2] ** 2, axis=1))
     spec = np.fft.rfft(where, axis=1) * (2.0 / n)
     top = min(lines, (n - 1) // 2)
     return TiltRun(radial, axial, float(np.sqrt(np.mean(q[:, 3] ** 2 + q[:, 4] ** 2))),
-                   np.arange(1, top + 1) / period, spec[:, 1:top + 1], converged)
+                   np.arange(1, top + 1) / period, spec[:, 1:top + 1], converged, np.hypot(shift[:, 0], shift[:, 1]),
+                   np.abs(shift[:, 2]))
 
 
 def run_results(system: System, shaft: Shaft, runs, options=None, progress=None, location: int | None = None) -> list:
@@ -268,26 +266,26 @@ def run_results(system: System, shaft: Shaft, runs, options=None, progress=None,
     out = []
     for start in range(0, len(runs), 64):
         chunk = runs[start:start + 64]
-        for run, (res, orbit, batch, period) in zip(chunk, simulate_tilting(system, shaft, chunk, lines=10 ** 6,
-                                                                             keep_orbits=True)):
+        for run, (res, orbit, batch, period) in zip(chunk, _simulate(model, chunk, 10 ** 6)):
             b = int(np.argmax(res.radial_rms_m[:2])) if location is None else int(location)
             spec = res.lines[b]
             f = res.line_frequencies_hz
             radial = np.sqrt(0.5 * (np.abs(spec[:, 0]) ** 2 + np.abs(spec[:, 1]) ** 2))
+            axial = np.abs(spec[:, 2])
             w2 = (2 * np.pi * f) ** 2
             major = np.abs(spec[:, 0] + 1j * spec[:, 1]) / 2 + np.abs(spec[:, 0] - 1j * spec[:, 1]) / 2
-            lines = tuple(Line(float(f[m]), float(radial[m]), float(abs(spec[m, 2])), float(major[m]),
-                               tuple(complex(c) for c in spec[m])) for m in range(len(f))
-                          if max(radial[m], abs(spec[m, 2])) > max(1e-14, 1e-3 * max(radial.max(), 1e-300)))
-            bp = tuple(Line(float(f[m]), float(radial[m]), float(abs(spec[m, 2])), float(major[m]),
-                            tuple(complex(c) for c in spec[m])) for m in range(min(harmonics, len(f))))
+            every = [Line(float(f[m]), float(radial[m]), float(axial[m]), float(major[m]),
+                          tuple(complex(c) for c in spec[m])) for m in range(len(f))]
+            floor = max(1e-14, 1e-3 * max(radial.max(), 1e-300))
             loads = _orbit_min_load(model, orbit, batch, period)
             out.append(RunResult(run=run, radial_rms=float(res.radial_rms_m[b]), axial_rms=float(res.axial_rms_m[b]),
                                  radial_velocity_rms=float(np.sqrt((w2 * radial ** 2).sum())),
-                                 axial_velocity_rms=float(np.sqrt((w2 * np.abs(spec[:, 2]) ** 2 / 2).sum())),
-                                 radial_offset=0.0, axial_offset=0.0, lines=lines, ball_pass_lines=bp,
-                                 min_ball_load=loads, contact_lost=bool(loads <= 0.0), method="periodic",
-                                 converged=res.converged))
+                                 axial_velocity_rms=float(np.sqrt((w2 * axial ** 2 / 2).sum())),
+                                 radial_offset=float(res.radial_offset_m[b]),
+                                 axial_offset=float(res.axial_offset_m[b]),
+                                 lines=tuple(ln for ln in every if max(ln.radial, ln.axial) > floor),
+                                 ball_pass_lines=tuple(every[:harmonics]), min_ball_load=loads,
+                                 contact_lost=bool(loads <= 0.0), method="periodic", converged=res.converged))
         if progress is not None:
             progress(len(chunk))
     return out
