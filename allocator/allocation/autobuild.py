@@ -173,30 +173,45 @@ def _cached(system: System, grids) -> tuple[WavinessSurrogate, Path]:
                             "the spec's surrogate file")
 
 
-def _build_one(system: System, grid: Grid, workers, progress, say,
-               max_runs: int | None = None) -> tuple[WavinessSurrogate, Path]:
-    out = _cache_file(system, grid)
-    d = out.parent
-    if out.exists():
-        try:
-            return _verified(system, out), out
-        except ValueError as exc:
-            warnings.warn(f"the cached surrogate {out} cannot be used: {exc}; rebuilding it", CacheWarning,
-                          stacklevel=3)
-            out.unlink(missing_ok=True)
-            _seal_of(out).unlink(missing_ok=True)
-    if max_runs is not None and _grid_runs(grid) > max_runs:
-        raise InvalidInputError("build", f"{grid.race} surrogate, {_grid_runs(grid)} simulation runs",
-                                f"a build of more than {max_runs} runs (minutes to hours) starts only when asked "
-                                "for: give --yes (it resumes if interrupted), or use a configuration the cache or "
-                                "the built-in surrogates cover")
-    try:  # the cache must take the build before any run is spent on it
+def _usable(system: System, out: Path, stacklevel: int) -> WavinessSurrogate | None:
+    """The cached surrogate at ``out`` when it is there under its seal and models ``system``; else None, a damaged
+    or foreign one removed with one warning naming why (the caller rebuilds it)."""
+    if not out.exists():
+        return None
+    try:
+        return _verified(system, out)
+    except ValueError as exc:
+        warnings.warn(f"the cached surrogate {out} cannot be used: {exc}; rebuilding it", CacheWarning,
+                      stacklevel=stacklevel)
+        out.unlink(missing_ok=True)
+        _seal_of(out).unlink(missing_ok=True)
+        return None
+
+
+def _writable(d: Path) -> None:
+    """Refuse, naming ``WAVETOL_CACHE``, a cache directory a build cannot write into."""
+    try:
         d.mkdir(parents=True, exist_ok=True)
         tempfile.TemporaryFile(dir=d).close()
     except OSError as exc:
         raise InvalidInputError("WAVETOL_CACHE", str(cache_root()), f"cannot be written ({exc.strerror}), so the "
                                 "surrogate this configuration needs cannot be built there: set WAVETOL_CACHE to a "
                                 "writable directory") from None
+
+
+def _build_one(system: System, grid: Grid, workers, progress, say,
+               max_runs: int | None = None) -> tuple[WavinessSurrogate, Path]:
+    out = _cache_file(system, grid)
+    d = out.parent
+    cached = _usable(system, out, stacklevel=4)
+    if cached is not None:
+        return cached, out
+    if max_runs is not None and _grid_runs(grid) > max_runs:
+        raise InvalidInputError("build", f"{grid.race} surrogate, {_grid_runs(grid)} simulation runs",
+                                f"a build of more than {max_runs} runs (minutes to hours) starts only when asked "
+                                "for: give --yes (it resumes if interrupted), or use a configuration the cache or "
+                                "the built-in surrogates cover")
+    _writable(d)  # the cache must take the build before any run is spent on it
     n_grid = len(grid.orders) * len(grid.amplitudes) * len(grid.speeds)
     say(f"building the surrogate for this configuration: {n_grid} simulation runs (+{grid.holdout} hold-out) "
         f"into {d}; a one-time build, reused from the cache afterwards")
@@ -242,26 +257,16 @@ def line_resolved_surrogate_for_system(system: System, orders, speed_range_rpm, 
         "version": LR_VERSION, "shaft": None if shaft is None else shaft.as_document()}}
     digest = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:16]
     out = cache_root() / "surrogates" / digest / "surrogate.json.gz"
-    if out.exists():
-        try:
-            return _verified(system, out), out
-        except ValueError as exc:
-            if not build:
-                raise InvalidInputError("cached surrogate", str(out), f"{exc}: it is not used; run `wavetol "
-                                        "allocate` with the spec's configuration to rebuild it") from None
-            warnings.warn(f"the cached surrogate {out} cannot be used: {exc}; rebuilding it", CacheWarning,
-                          stacklevel=2)
-    elif not build:
+    if not build:
+        if out.exists():
+            return verified_surrogate(system, out), out  # (refused, naming what is wrong)
         raise InvalidInputError("surrogate", f"{what} surrogate of configuration {system_hash(system)[:12]}",
                                 f"is not in the cache ({cache_root() / 'surrogates'}): this job never builds one; "
                                 "run `wavetol allocate` with the spec's configuration first")
-    try:
-        out.parent.mkdir(parents=True, exist_ok=True)
-        tempfile.TemporaryFile(dir=out.parent).close()
-    except OSError as exc:
-        raise InvalidInputError("WAVETOL_CACHE", str(cache_root()), f"cannot be written ({exc.strerror}), so the "
-                                "surrogate this configuration needs cannot be built there: set WAVETOL_CACHE to a "
-                                "writable directory") from None
+    cached = _usable(system, out, stacklevel=3)
+    if cached is not None:
+        return cached, out
+    _writable(out.parent)
     say = report or (lambda message: None)
     if shaft is None:
         from surrogate.load_zone import build_load_zone_surrogate

@@ -58,11 +58,11 @@ def resolve_surrogate(system: System, settings: Settings, surrogate=None, progre
                                     "operating point than the system; it is never used for another system")
         return model, _source(model, kind, path)
     z = system.bearing.ball_count
-    shaft = settings.shaft
-    if shaft is not None or has_load_zone(system):
+    shaft, load_zone = settings.shaft, has_load_zone(system)
+    if shaft is not None or load_zone:
         # every order on every line (a load zone, docs/model.md 3.4) or through the 5-DOF shaft (3.3): the linear,
         # line-resolved surrogate
-        if shaft is not None and has_load_zone(system):
+        if shaft is not None and load_zone:
             raise InvalidInputError("shaft", "a load zone", "a shaft that tilts is allocated on bearings whose balls "
                                     "all carry load (its 5-DOF response is time-invariant); a load zone with tilt "
                                     "is not built")
