@@ -26,6 +26,7 @@ import numpy as np
 from .errors import FileInputError, InvalidInputError
 from .frf import Frf
 from .locking import write_document
+from .outputs import output_direction
 from .physics.config import system_from_document, system_hash, system_to_document
 from .physics.hill import HillResponse
 from .physics.system import System
@@ -46,11 +47,6 @@ SPEED_STEP_RPM = 25.0
 
 def line_outputs(lines: int) -> tuple[str, ...]:
     return tuple(f"l{m}_{w}" for m in range(1, lines + 1) for w in ("forward", "backward", "radial", "axial"))
-
-
-def output_direction(name: str) -> str:
-    """``radial`` or ``axial``: what an output measures (a whirl radius is radial)."""
-    return "axial" if name.endswith("axial") else "radial"
 
 
 def output_line(name: str) -> int:

@@ -21,6 +21,8 @@ from enum import Enum
 
 import numpy as np
 
+from surrogate.outputs import output_direction
+
 from ..settings import QUANTITIES
 
 
@@ -192,12 +194,6 @@ class Term:
 
     def rms_output(self, direction: str) -> str | None:
         return self.rms_outputs[0 if direction == "radial" else 1]
-
-
-def output_direction(output: str) -> str:
-    """``radial`` or ``axial``: the direction of a line output (``l2_radial``; a whirl radius ``l2_forward`` is
-    radial)."""
-    return "axial" if output.endswith("axial") else "radial"
 
 
 LINE_RTOL = 1e-9

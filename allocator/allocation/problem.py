@@ -131,7 +131,7 @@ class AllocationProblem:
         self.reference = equilibrium.reference(asm)
         self.bpfo_per_rpm = outer.frf_.bpfo_per_rpm
         self.bands = coupled_bands(system, settings, equilibrium, self.bpfo_per_rpm)
-        # a load zone's surrogate resolves lines 1..L one by one: all of them are checked for coupling
+        # a line-resolved surrogate resolves lines 1..L one by one: all of them are checked for coupling
         self.coupling_lines = outer.lines_ if self.line_resolved else settings.coupling.lines
         warn_unchecked_crossings(self.bands, lim.speed_range_rpm, self.bpfo_per_rpm, self.coupling_lines,
                                  line_of(max(self.orders), z) + 1)
