@@ -238,19 +238,20 @@ class FunctionModel:
     def build(cls, spec: Spec, part: str = "outer", progress=None, workers: int | None = None,
               location: int = -1) -> "FunctionModel":
         """Simulate the part's phasors (over ``workers`` processes, default one per core; the result does not
-        depend on their number: :data:`SHARE_RUNS`)."""
+        depend on their number: :data:`SHARE_RUNS`); on a shaft that tilts, bearing ``location``'s from its 5-DOF
+        frequency response (:func:`_tilting_phasors`)."""
         orders, speeds, symmetric, k_max = cls.plan(spec, part)
         system = spec.system
         z = system.bearing.ball_count
         lines = k_max // z + 4  # the top line group and room for its Hertz harmonics
-        table = spec.part(part)
-        allowed = dict(zip(table.order_numbers, table.amplitudes_um))
-        fallback = float(table.amplitudes_um[int(np.argmax(table.order_numbers))])
-        ref = np.array([allowed.get(k, fallback) for k in orders]) * 1e-6
         shaft = spec.settings.shaft
         if shaft is not None:
             p, q, freq = _tilting_phasors(system, shaft, orders, speeds, lines, location)
-        else:
+        else:  # each order alone at its allowed amplitude
+            table = spec.part(part)
+            allowed = dict(zip(table.order_numbers, table.amplitudes_um))
+            fallback = float(table.amplitudes_um[int(np.argmax(table.order_numbers))])
+            ref = np.array([allowed.get(k, fallback) for k in orders]) * 1e-6
             phases = cls._phases(spec, part)
             runs = [Run(Waviness.single(k, a, race=part, phase=ph), s * RPM)
                     for ph in phases for k, a in zip(orders, ref) for s in speeds]
