@@ -192,16 +192,17 @@ def cmd_simulate(args) -> int:
             raise InvalidInputError("--method", "periodic", "cannot shoot runs with several parts wavy at once "
                                                             "(--also): use auto or transient")
         runs = [replace(r, also=also) for r in runs]
+    tilting = settings.shaft is not None and rig is None
     bar = progress_bar(len(runs), "simulate")
     try:
-        if settings.shaft is not None and rig is None:
+        if tilting:
             sim = _on_tilting_shaft(system, settings.shaft, runs, args, bar.update)
         else:
             sim = simulate(system, runs, Options(method=args.method, chunk_size=64), progress=bar.update)
     finally:
         bar.close()
     doc = sim.as_dict()
-    if settings.shaft is not None and rig is None:
+    if tilting:
         doc["measured_at"] = ("the bearing whose radial RMS is the larger, on the 5-DOF shaft of the configuration's "
                               "[shaft] (docs/model.md 3.3)")
     doc["runs"] = [_reported(run) for run in doc["runs"]]

@@ -6,12 +6,11 @@ from __future__ import annotations
 from surrogate.physics.simulate import simulate
 
 
-def simulate_runs(system, runs, options=None, progress=None, shaft=None, location: int | None = None) -> list:
+def simulate_runs(system, runs, options=None, progress=None, shaft=None) -> list:
     """The results of ``runs`` on ``system``: the 3-DOF simulator's, or with a ``shaft`` the 5-DOF shaft's at the
-    bearing whose radial RMS is the larger, or at bearing ``location`` (0, 1)
-    (:func:`surrogate.physics.tilt_dynamics.run_results`)."""
+    bearing whose radial RMS is the larger (:func:`surrogate.physics.tilt_dynamics.run_results`)."""
     if shaft is None:
         return list(simulate(system, runs, options, progress=progress).results)
     from surrogate.physics.tilt_dynamics import run_results
 
-    return run_results(system, shaft, runs, options, progress, location)
+    return run_results(system, shaft, runs, options, progress)

@@ -251,11 +251,10 @@ def _response(model: TiltingShaft, d: np.ndarray, period: float, lines: int, con
                    np.abs(shift[:, 2]))
 
 
-def run_results(system: System, shaft: Shaft, runs, options=None, progress=None, location: int | None = None) -> list:
+def run_results(system: System, shaft: Shaft, runs, options=None, progress=None) -> list:
     """The runs on the 5-DOF shaft as the 3-DOF simulator's :class:`~surrogate.physics.simulate.RunResult`s
     (what the verification and acceptance read), each **at the bearing whose radial RMS is the larger** (the
-    requirement at either bearing is the larger of the two; z moves alike at both), or at bearing ``location``
-    (0 or 1: the phasors of acceptance by function, which add orders at one place): its RMS and velocity RMS from
+    requirement at either bearing is the larger of the two; z moves alike at both): its RMS and velocity RMS from
     every harmonic of the periodic orbit, its ball-pass lines with their phasors, the smallest ball load over the
     orbit (both bearings)."""
     from .simulate import BALL_PASS_HARMONICS, Line, RunResult
@@ -267,7 +266,7 @@ def run_results(system: System, shaft: Shaft, runs, options=None, progress=None,
     for start in range(0, len(runs), 64):
         chunk = runs[start:start + 64]
         for run, (res, orbit, batch, period) in zip(chunk, _simulate(model, chunk, 10 ** 6)):
-            b = int(np.argmax(res.radial_rms_m[:2])) if location is None else int(location)
+            b = int(np.argmax(res.radial_rms_m[:2]))
             spec = res.lines[b]
             f = res.line_frequencies_hz
             radial = np.sqrt(0.5 * (np.abs(spec[:, 0]) ** 2 + np.abs(spec[:, 1]) ** 2))
