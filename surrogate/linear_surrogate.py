@@ -58,7 +58,7 @@ def outputs_of(hill: HillResponse, lines: int) -> dict[str, np.ndarray]:
     """Every output of the surrogate (see the module docstring) from Hill's phasors, (K, S) [m/m]."""
     fwd, bwd = hill.whirls()
     axial = hill.axial()
-    radial = np.sqrt(np.maximum(_worst_pair(hill), 0.0))
+    radial = hill.radial_lines()
     out = {}
     out["radial_rms"], out["axial_rms"] = hill.rms()
     m = np.arange(1, fwd.shape[-1] + 1)
@@ -70,14 +70,6 @@ def outputs_of(hill: HillResponse, lines: int) -> dict[str, np.ndarray]:
         out[f"l{line}_radial"] = radial[..., i]
         out[f"l{line}_axial"] = axial[..., i]
     return out
-
-
-def _worst_pair(hill: HillResponse) -> np.ndarray:
-    """(|X|^2 + |Y|^2) / 2 of every line at its worst phase (the quadratic form over the two axes)."""
-    s, c = hill.sine[..., :2], hill.cosine[..., :2]
-    a, b = 0.5 * (np.abs(s) ** 2).sum(-1), 0.5 * (np.abs(c) ** 2).sum(-1)
-    cr = 0.5 * np.real(s * np.conj(c)).sum(-1)
-    return 0.5 * (a + b) + np.sqrt(0.25 * (a - b) ** 2 + cr * cr)
 
 
 class LineResolvedSurrogate:

@@ -63,8 +63,7 @@ class HillResponse:
     # ------------------------------------------------------------ worst phase
     def _worst(self, u: np.ndarray, v: np.ndarray) -> np.ndarray:
         """max over phi of |cos(phi) u + sin(phi) v| (element-wise on complex arrays)."""
-        a, b, c = np.abs(u) ** 2, np.abs(v) ** 2, np.real(u * np.conj(v))
-        return np.sqrt(np.maximum(0.5 * (a + b) + np.sqrt(0.25 * (a - b) ** 2 + c * c), 0.0))
+        return _largest(np.abs(u) ** 2, np.abs(v) ** 2, np.real(u * np.conj(v)))
 
     def whirls(self) -> tuple[np.ndarray, np.ndarray]:
         """(forward, backward) whirl radii of every line at its worst phase, (K, S, H) [m/m]: z = x + i y =
@@ -79,17 +78,27 @@ class HillResponse:
         """The axial line amplitudes |Z| at their worst phases, (K, S, H) [m/m]."""
         return self._worst(self.sine[..., 2], self.cosine[..., 2])
 
+    def _mean_square_form(self, axes: tuple, whole: bool):
+        """(a, b, c) of the mean square over ``axes`` (per line, or over every line when ``whole``) as the form
+        a cos^2 + b sin^2 + 2 c cos sin in the phase."""
+        s, c = self.sine[..., axes], self.cosine[..., axes]
+        over = (-1, -2) if whole else -1
+        return (0.5 * (np.abs(s) ** 2).sum(axis=over), 0.5 * (np.abs(c) ** 2).sum(axis=over),
+                0.5 * np.real(s * np.conj(c)).sum(axis=over))
+
+    def radial_lines(self) -> np.ndarray:
+        """Every line's radial amplitude sqrt((|X|^2 + |Y|^2) / 2) at its worst phase, (K, S, H) [m/m]."""
+        return _largest(*self._mean_square_form((0, 1), False))
+
     def rms(self) -> tuple[np.ndarray, np.ndarray]:
         """(radial, axial) RMS of the whole response at its worst phase, (K, S) [m/m]: the mean square
         sum_m (|X|^2 + |Y|^2) / 2 (radial), sum_m |Z|^2 / 2 (axial) is one quadratic form in (cos phi, sin phi)."""
-        out = []
-        for axes in ((0, 1), (2,)):
-            s, c = self.sine[..., axes], self.cosine[..., axes]
-            a = 0.5 * (np.abs(s) ** 2).sum(axis=(-1, -2))
-            b = 0.5 * (np.abs(c) ** 2).sum(axis=(-1, -2))
-            cr = 0.5 * np.real(s * np.conj(c)).sum(axis=(-1, -2))
-            out.append(np.sqrt(np.maximum(0.5 * (a + b) + np.sqrt(0.25 * (a - b) ** 2 + cr * cr), 0.0)))
-        return out[0], out[1]
+        return _largest(*self._mean_square_form((0, 1), True)), _largest(*self._mean_square_form((2,), True))
+
+
+def _largest(a, b, c) -> np.ndarray:
+    """sqrt of the larger eigenvalue of [[a, c], [c, b]]: the largest of sqrt(a cos^2 + b sin^2 + 2 c cos sin)."""
+    return np.sqrt(np.maximum(0.5 * (a + b) + np.sqrt(0.25 * (a - b) ** 2 + c * c), 0.0))
 
 
 def hill_response(system: System, orders, speeds_rpm, harmonics: int = HARMONICS) -> HillResponse:
