@@ -36,6 +36,12 @@ VERSION = 2
 """Format version 2: every part's table under ``parts`` (version 1, still read, put the outer race's at the top
 level and the others under ``parts`` only for a whole bearing)."""
 READABLE_VERSIONS = (1, 2)
+FUNCTION_GUARD = 0.03
+"""Relative guard of acceptance by function [-] on every predicted requirement (each RMS with the mates, each
+coupled line): the prediction error of the whole chain against full simulation of the whole bearing (the
+phasors within 0.9 % of whole profiles, the lines the parts make together 1.4 % low, the rule's share an upper
+bound), with room; measured in ``tests/allocator/test_function_products.py`` and
+``benchmarks/bench_acceptance.py``. Written into every spec (``acceptance.function_guard``), read back from it."""
 
 
 MAX_AMPLITUDE_UM = 100.0
@@ -418,6 +424,12 @@ class Spec:
     part_surrogates: dict = field(default_factory=dict)
     test_rig: dict | None = None
     """The test rig's record when its band limits were allocated (:func:`allocator.spec_blocks.rig_block`)."""
+    products: dict | None = None
+    """The lines the parts make together at the allowed amplitudes, as the allocation budgeted them
+    (:mod:`allocator.allocation.product_reserve`): ``rms_reserve`` per RMS requirement (its largest over the
+    speeds), ``bands`` (the strongest product line per coupled band and direction); None for a spec without."""
+    function_guard: float = FUNCTION_GUARD
+    """Acceptance by function's guard on every predicted requirement (:data:`FUNCTION_GUARD`)."""
 
     def high_order_amplitudes_um(self) -> dict[int, float]:
         """The outer race's orders above its table allocated for the rig's bands: order -> amplitude [um]."""
@@ -495,6 +507,8 @@ class Spec:
                    cost=dict(_need(doc, "cost", "")),
                    solver=SolverRecord.from_document(_need(doc, "solver", ""), "solver"),
                    process=process_block(doc.get("process")),
+                   products=_products_block(doc.get("products")),
+                   function_guard=_guard_of(doc.get("acceptance")),
                    part_surrogates=_part_surrogates(doc.get("part_surrogates", {}), tables),
                    test_rig=rig_block(doc.get("test_rig"), settings))
         spec._check_consistent()
@@ -571,6 +585,10 @@ class Spec:
             **({"process": self.process} if self.process is not None else {}),
             "part_surrogates": dict(self.part_surrogates),
             **({"test_rig": copy.deepcopy(self.test_rig)} if self.test_rig is not None else {}),
+            **({"products": copy.deepcopy(self.products)} if self.products is not None else {}),
+            "acceptance": {"function_guard": self.function_guard,
+                           "meaning": "acceptance by function counts every predicted requirement (each RMS with "
+                                      "the mates, each coupled line) 1 + function_guard times"},
             "quantities": self.quantities,
         }
 
@@ -626,6 +644,25 @@ class Spec:
         except OSError as exc:
             raise InvalidInputError("path", str(p), f"cannot be written ({exc.strerror})") from None
         return p
+
+def _products_block(doc) -> dict | None:
+    if doc is None:
+        return None
+    if not isinstance(doc, dict) or not isinstance(doc.get("bands", []), list) or \
+            not isinstance(doc.get("rms_reserve", {}), dict):
+        raise InvalidInputError("products", type(doc).__name__, "must be a JSON object with rms_reserve (an "
+                                "object) and bands (a list)")
+    return copy.deepcopy(doc)
+
+
+def _guard_of(doc) -> float:
+    if doc is None:
+        return FUNCTION_GUARD  # a spec written before the guard was stated: the guard of this version
+    g = doc.get("function_guard") if isinstance(doc, dict) else None
+    if isinstance(g, bool) or not isinstance(g, (int, float)) or not 0.0 <= g < 1.0:
+        raise InvalidInputError("acceptance.function_guard", g, "must be a number in [0, 1)")
+    return float(g)
+
 
 def as_spec(spec, name: str = "spec") -> "Spec":
     """``spec`` as a :class:`Spec`: a Spec, or the path of a ``spec.json`` (read by :meth:`Spec.load`, whose

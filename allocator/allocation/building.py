@@ -132,7 +132,22 @@ def build_spec(problem: AllocationProblem, result: SolveResult, cross_check: dic
                    "seconds": result.seconds, "cross_check": cross_check},
         **({"process": plain(process)} if process is not None else {}),
         **({"test_rig": rig_record(problem, a, binding, u)} if problem.rig is not None else {}),
+        **({"products": products_record(result)} if result.reserve_rms else {}),
     })
+
+
+def products_record(result) -> dict:
+    """The spec's ``products`` block: the RMS each requirement reserves for the lines the parts make together
+    (its largest over the speeds) and their strongest line per coupled band (:mod:`.product_reserve`)."""
+    worst: dict = {}
+    for name, v in result.reserve_rms.items():
+        kind = name.split("@")[0]
+        worst[kind] = max(worst.get(kind, 0.0), float(v))
+    return {"rms_reserve": worst, "bands": [b.to_document() for b in result.products],
+            "meaning": "every product of two orders the combination rule does not hold (of two parts, or of the "
+                       "inner race or the balls with themselves) at the allowed amplitudes, at its worst: its mean "
+                       "square is reserved from each RMS limit; its line in each coupled band is within the band's "
+                       "line limit"}
 
 
 def rig_record(problem: AllocationProblem, a, binding, u=None) -> dict:

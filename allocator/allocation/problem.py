@@ -160,6 +160,9 @@ class AllocationProblem:
         self.intermodulation.attach(self.linear)
         self.constraints += [c for key, c in races if self.intermodulation.can_bind(key, c, bound)]
         self.statistical = lim.combination == "statistical"
+        self.reserve: dict[int, float] = {}
+        """Constraint index -> the mean square [unit^2] the lines the parts make together take of that RMS
+        requirement (:mod:`allocator.allocation.product_reserve`; set by the solve)."""
         self.hessian = "exact" if len(self.terms) <= EXACT_HESSIAN_MAX_TERMS else "limited-memory"
         self.yield_tol = 1e-10 if self.hessian == "exact" else 1e-8
 
@@ -404,12 +407,14 @@ class AllocationProblem:
                   Kind.ROUNDNESS: lim.roundness_limit_um,
                   Kind.CONTACT: self.contact_limit_um(lim)}
         out = []
-        for c in self.constraints:
+        for i, c in enumerate(self.constraints):
             part = (c.detail or {}).get("part") if c.kind == Kind.ROUNDNESS else None
             if c.kind == Kind.RIG_BAND:
                 value = rig_limit(settings, c)
             else:
                 value = lim.roundness_um(part) if part else values[c.kind]
+            if i in self.reserve:  # the products' share of an RMS requirement: the rule gets the rest
+                value = math.sqrt(max(value ** 2 - self.reserve[i], 0.0))
             ratio = value / c.limit
             out.append(ratio ** 2 if self.squared(c) else ratio)
         return np.array(out)

@@ -35,6 +35,11 @@ class SolveResult:
     stats: dict = field(default_factory=dict)
     kappa2: np.ndarray | None = None
     """The statistical factors the solve used, one per constraint (None: 1, the worst-case mode)."""
+    products: tuple = ()
+    """The strongest line two parts make together in each coupled band at the solution
+    (:class:`allocator.allocation.product_reserve.BandProduct`), checked against the band's limit."""
+    reserve_rms: dict = field(default_factory=dict)
+    """RMS requirement name -> the RMS [its unit] the lines the parts make together take of it at the solution."""
 
 
 def bounds_active(lower, upper, a, mult_lower=None, mult_upper=None):

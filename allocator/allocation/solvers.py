@@ -13,6 +13,7 @@ solution.
 from __future__ import annotations
 
 import pickle
+from dataclasses import replace
 
 import numpy as np
 
@@ -23,6 +24,7 @@ from .clarabel import TANGENTS, ClarabelBackend, convex_constraints, convex_valu
 from .ipopt import (LIMITED_MEMORY_ITERATIONS, ROUND_OFF, IpoptBackend, evaluator_of, ipopt_solver, log_yield_terms,
                     solve_ipopt, within_limits)
 from .problem import AllocationProblem
+from .product_reserve import ROUNDS, ProductReserve, settled
 from .result import SolveResult
 from .statistical import solve_statistical
 
@@ -31,7 +33,51 @@ SOLVERS = {"ipopt": IpoptBackend, "clarabel": ClarabelBackend}
 
 
 def solve(problem: AllocationProblem, solver: str = "ipopt", cross_check: bool = True, settings=None, idle=None):
-    """Solve with the named backend; IPOPT is cross-checked against Clarabel.
+    """Solve with the named backend; IPOPT is cross-checked against Clarabel. The lines the parts make together
+    are budgeted as a reserve of every RMS requirement (:mod:`allocator.allocation.product_reserve`): solved
+    without cross-check until the reserve used covers the solution's, then solved once more with the
+    cross-check; their lines in the coupled bands are checked at the solution (a band they break: no spec)."""
+    if solver not in SOLVERS:
+        raise InvalidInputError("solver", solver, f"must be one of {', '.join(SOLVERS)}")
+    products = ProductReserve.of(problem)
+    if products is None:
+        return _solve(problem, solver, cross_check, settings, idle)
+    limits = np.array([c.limit for _, c in products.rms])
+    used = None
+    for _ in range(ROUNDS - 1):
+        result = _quick(problem, solver, settings)
+        needed = products.mean_squares(result.amplitudes_um, result.kappa2)
+        if settled(used, needed, limits):
+            break
+        used = needed if used is None else np.maximum(used, needed)
+        problem.reserve = {i: float(v) for (i, _), v in zip(products.rms, used)}
+    result, check = _solve(problem, solver, cross_check, settings, idle)
+    needed = products.mean_squares(result.amplitudes_um, result.kappa2)
+    if used is not None and not settled(used, needed, limits):
+        raise SolverError(f"the lines the parts make together did not settle in {ROUNDS} solves: their share of "
+                          f"{products.rms[int(np.argmax(needed - used))][1].name} keeps growing")
+    for band in products.band_products(result.amplitudes_um):
+        if band.ratio > 1.0 + 1e-9:
+            raise SolverError(f"the line {band.label} that two parts make together reaches {band.value_um:.4g} um "
+                              f"in the band of {band.band} ({band.direction}, {band.frequency_hz:.1f} Hz at "
+                              f"{band.speed_rpm:.0f} rpm) at the allowed amplitudes, above its line limit "
+                              f"{band.limit_um:.4g} um: not budgeted by the allocation; tighten the parts' orders or "
+                              "raise coupling.line_limit_um")
+    return replace(result, products=tuple(products.band_products(result.amplitudes_um)),
+                   reserve_rms={products.rms[n][1].name: float(np.sqrt(v)) for n, v in enumerate(needed)}), check
+
+
+def _quick(problem: AllocationProblem, solver: str, settings) -> SolveResult:
+    """One solve without cross-check (the reserve's rounds)."""
+    if problem.statistical:
+        return _solve_statistical(problem, solver, False, settings)[0]
+    if solver == "clarabel":
+        return solve_clarabel(problem, settings=settings)
+    return solve_ipopt(problem, settings=settings)
+
+
+def _solve(problem: AllocationProblem, solver: str, cross_check: bool, settings, idle):
+    """One solve with the named backend and its cross-check (see :func:`solve`).
 
     The cross-check runs in a process beside IPOPT (:mod:`allocator.background`; in this process where fork is
     not available, and then IPOPT is warm-started from it). Should a cold IPOPT fail, it is run again from the

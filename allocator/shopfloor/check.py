@@ -76,11 +76,12 @@ class FunctionModeChecker(SpecChecker):
                          "allowed_um": float(allowed), "margin_um": float(allowed - value),
                          "status": "PASS" if entry["passed"] else "FAIL", "reason": reason})
 
-        how = ("predicted from the measured harmonics and phases, "
-               f"{100 * guard:g} % guard band on them" if measured else
+        how = ("predicted from the measured harmonics and phases" if measured else
                "the measured amplitudes + U at their worst phases")
         if mates:
-            how += f"; the {', '.join(mates)} at their allowed amplitudes, worst phases"
+            how += (f"; the {', '.join(mates)} at their allowed amplitudes, worst phases, and the lines the parts "
+                    "make together")
+        how += f"; {100 * guard:g} % guard band on the total"
 
         def why(entry, what):
             tops = ", ".join(str(k) for k in entry["top_orders"])
@@ -120,6 +121,18 @@ class FunctionModeChecker(SpecChecker):
         rows.append(rrow)
         doc = {k: v for k, v in f.items() if k not in ("unchecked_orders", "beyond_model")}
         doc["part"] = self.part
+        doc["verdict_by"] = "function"
+        if any(r["status"] == "FAIL" for r in rows) or f["unchecked_orders"]:
+            table = self._check_amplitudes(profile, np.abs(coef))
+            if table.accepted:  # within its table: what the allocation budgeted and verification simulated
+                doc["verdict_by"] = "table"
+                for r in table.rows:
+                    r["reason"] = f"within its table (accepted as in spec mode; the prediction with its guard " \
+                                  f"is in 'function'): {r['reason']}"
+                return PartResult(profile.name, table.rows, table.roundness_um, table.roundness_limit_um, {},
+                                  mode="function", uncertainty_um=self.uncertainty, cutoff_upr=self.cutoff,
+                                  coverage_deg=profile.coverage_deg, function=doc, filter_kind=self.filter_kind,
+                                  unmeasured_orders=list(table.unmeasured_orders))
         return PartResult(profile.name, rows, rnd, rrow["allowed_um"], {}, mode="function",
                           unchecked_orders=f["unchecked_orders"], uncertainty_um=self.uncertainty,
                           cutoff_upr=self.cutoff, coverage_deg=profile.coverage_deg, function=doc,

@@ -18,15 +18,19 @@ One rule for every part of every spec: what is measured is used, what is not is 
    under a radial load) at its measured amplitudes with the worst phases, by the allocation's own rule. The
    part's own lines join the rule's on the same line groups: coherently where they share a line (frequency and
    whirl), in mean square elsewhere; a coupled line is the sum of the two.
+   **The lines two parts make together** (:mod:`allocator.shopfloor.product_lines`): every order of the measured
+   part with every order of each mate at its allowed amplitude (and the mates with each other), at the sum and
+   the difference of their phases, at the mates' worst phases and the balls' worst orientations: in mean square
+   in every RMS, and each such line at its worst speed in every coupled band against the band's limit.
 4. **Bounds for what is not known.** The measurement uncertainty U on every harmonic adds U sum_k |P_k| to each
    own line (U to every amplitude the rule takes); orders above the phasors' range drive lines above every
    natural frequency, whose response per unit waviness falls with frequency, and are bounded by the highest
    lines computed (or reported unchecked when a natural frequency lies above those lines).
-5. **One guard band.** The own lines predicted by the phasors are counted (1 + ``FUNCTION_GUARD``) times: the
-   guard covers the linearisation, the one approximation of this prediction that the allocation did not make
-   (measured against full simulation in ``benchmarks/bench_acceptance.py`` and the tests). What the rule gives
-   is the allocation's own number, without guard: a part within its table, with mates within theirs, meets the
-   rule the spec was allocated by.
+5. **One guard band, on what is limited.** Every requirement's prediction (the RMS with the mates, each coupled
+   line) is counted (1 + guard) times, the guard the spec states (``FUNCTION_GUARD``, sized from the whole
+   chain's error against full simulation of the whole bearing). A part within its table is accepted by its
+   table (:class:`allocator.shopfloor.check.FunctionModeChecker`): there the prediction is the allocation's own
+   number at its active limits, and the table is what the allocation budgeted and verification simulated.
 
 The outcome does not depend on how many parts the spec has: an outer ring is judged by the same lines in a
 spec of the outer race alone (no mates) and in a whole bearing's (mates at their worst).
@@ -47,16 +51,13 @@ from ..allocation.combination import BACKWARD, FORWARD, Kind
 from ..allocation.constraints import contact_limit_um, in_band
 from ..allocation.intermodulation import intermodulation_coefficient
 from ..allocation.problem import line_name
-from ..spec import Spec
+from ..spec import FUNCTION_GUARD, Spec
 from ..verification.grid import coupled_lines, line_value, verification_speeds
 from ..verification.runs import simulate_runs
 from .phasors import FunctionModel, spec_digest
+from .product_lines import ProductBudget
 from .rule_lines import RuleLines
 
-FUNCTION_GUARD = 0.02
-"""Relative guard band on the lines predicted from a part's phasors [-]: about twice the largest error of that
-prediction against full simulation of whole profiles, as a share of the limit (0.9 %, on a grinding part with
-2.5 times the radial limit; parts near their limits stay within 0.5 %)."""
 MOUNT_ANGLES = 96
 """Mounting angles searched (each side) when a radial load makes the outer ring's orientation matter."""
 TOP_CONTRIBUTORS = 3
@@ -103,8 +104,8 @@ class FunctionChecker:
         The part's phasors (default: cached or simulated; none for a part judged by the rule alone).
     uncertainty_um : float
         U [um] on every measured harmonic.
-    guard : float
-        Relative guard on the phasor-predicted lines.
+    guard : float, optional
+        Relative guard on every predicted requirement (default: the spec's, ``Spec.function_guard``).
     progress : callable(n), optional
         Called with runs done while the phasors are simulated.
     phases : {"measured", "worst case"}
@@ -114,7 +115,7 @@ class FunctionChecker:
     """
 
     def __init__(self, spec: Spec, part: str = "outer", model: FunctionModel | None = None,
-                 uncertainty_um: float = 0.0, guard: float = FUNCTION_GUARD, progress=None, phases: str = "measured",
+                 uncertainty_um: float = 0.0, guard: float | None = None, progress=None, phases: str = "measured",
                  location: int = -1):
         spec.part(part)  # one of the spec's parts, or refused by name
         if phases not in PHASES:
@@ -127,7 +128,7 @@ class FunctionChecker:
         self.model = model
         self.speeds = model.speeds_rpm if model is not None else verification_speeds(spec)
         self.uncertainty = float(uncertainty_um)
-        self.guard = float(guard)
+        self.guard = float(spec.function_guard if guard is None else guard)
         system = spec.system
         asm = Assembly.build(system)
         reference = static_equilibrium(asm).reference(asm)
@@ -145,6 +146,7 @@ class FunctionChecker:
         if model is not None:
             self._own_structure()
         self.couplings = self._couplings()
+        self.products = self._product_budget()
         self.rig = None
         if spec.test_rig is not None and part == "outer":
             from surrogate.physics.rig import RigResponse
@@ -236,6 +238,19 @@ class FunctionChecker:
                             "own": None, "rule_hz": ref, "line": line, "label": label}
         return list(out.values())
 
+    def _product_budget(self) -> ProductBudget | None:
+        """The lines the measured part makes with its mates and the mates with each other (and the part with
+        itself where its phasors do not hold them): :mod:`allocator.shopfloor.product_lines`."""
+        keys = self.rule.problem.intermodulation.keys if self.rule else ()
+        outer_products = any(k[0] == "outer" for k in keys)
+        race_pairs = any(k[0] == "races" for k in keys)
+        own = self.model is None and not (self.part == "outer" and outer_products)
+        if not self.mates and not own:
+            return None  # a lone phased part: its own products are in its phasor prediction
+        top = max(self.model.max_order if self.model is not None else 0, int(self.rule_orders.max(initial=0)))
+        return ProductBudget(self.spec, self.part, np.arange(2, top + 1), self.speeds, own, outer_products,
+                             race_pairs)
+
     # ------------------------------------------------------------------------------------------- evaluate
     def _own_lines(self, c: np.ndarray) -> dict:
         """The own lines over the orientations searched: forward and backward whirl radii (A, G, V, L) and the
@@ -284,14 +299,17 @@ class FunctionChecker:
             own = self._own_lines(c + intermodulation_coefficients(c, self.intermod))
             high = self._high_orders(amps)
             unchecked = high[2]
+        normals = None
+        if self.products is not None:
+            normals = self.products.normals_um(amps[self.products.orders - 1] + u)
         out = {}
         lim = self.spec.limits
         limits = {"radial": lim.radial_limit_um, "axial": lim.axial_limit_um,
                   "radial_velocity": lim.radial_velocity_limit_mm_s, "axial_velocity": lim.axial_velocity_limit_mm_s}
         for kind, name, unit in RMS_KINDS:
             if limits[name]:
-                out[name] = self._rms(kind, name, unit, limits[name], state, own, high, c)
-        out["coupling"] = self._coupling_entries(state, own, c)
+                out[name] = self._rms(kind, name, unit, limits[name], state, own, high, c, normals)
+        out["coupling"] = self._coupling_entries(state, own, c, normals)
         depth = loss_of_approach_um(c, self.part) + (2.0 if self.part == "ball" else 1.0) * u
         out["contact"] = self._entry(depth + self.mates_contact_um, depth + self.mates_contact_um,
                                      self.contact_limit_um, "um", None, [])
@@ -311,9 +329,10 @@ class FunctionChecker:
         out["beyond_model"] = beyond
         out["phases"] = "measured" if self.model is not None else "worst case"
         out["mates"] = list(self.mates)
+        out["guard"] = self.guard
         return out
 
-    def _rms(self, kind: Kind, name: str, unit: str, limit: float, state, own, high, c) -> dict:
+    def _rms(self, kind: Kind, name: str, unit: str, limit: float, state, own, high, c, normals) -> dict:
         """One RMS requirement at its worst speed and orientation (every speed at once)."""
         radial = kind.direction == "radial"
         n_v = len(self.speeds)
@@ -335,7 +354,11 @@ class FunctionChecker:
                                   axis=1)
             rows = np.concatenate([rows, np.full((n_v, 1), -1)], axis=1)
         plain = _norm(vec, vals, rows, kappa)  # (V, A)
-        guarded = _norm(vec, vals * (1.0 + self.guard), rows, kappa)
+        if normals is not None:  # the lines the parts make together: in mean square, at their worst
+            ms = self.products.mean_square(normals, radial, kind.is_velocity,
+                                           radial and self.spec.limits.radial_measure == "transducer")
+            plain = np.sqrt(plain ** 2 + kappa[:, None] * ms[:, None])  # (kappa: the statistical quantile)
+        guarded = plain * (1.0 + self.guard)
         v, a = np.unravel_index(int(np.argmax(guarded)), guarded.shape)
         direction = "radial" if radial else "axial"
         contributors = self._contributors(c, v, direction) if own is not None else []
@@ -362,11 +385,31 @@ class FunctionChecker:
             return vals, rows, np.concatenate([f, f], axis=1)
         return np.moveaxis(own["ax"], 0, -1) / math.sqrt(2.0), self.ax_row, self.axial_hz
 
-    def _coupling_entries(self, state, own, c) -> list[dict]:
+    def _mates_alone(self) -> list[float]:
+        """Per coupled line, its value with the measured part left out (every amplitude of it nil): what the
+        mates at their allowed amplitudes make on it by themselves, the allocation's own budget for them."""
+        if "_alone" not in self.__dict__:
+            state = self.rule.state(np.zeros(len(self.rule_orders))) if self.rule else None
+            alone = []
+            for cp in self.couplings:
+                if state is None or cp["rule_hz"] is None:
+                    alone.append(0.0)
+                    continue
+                vec, squared, kappa = state.coupling(cp["speed"], cp["direction"], cp["rule_hz"])
+                alone.append(float(np.sqrt(kappa * float(vec @ vec))) if squared else float(vec.sum()))
+            self._alone = alone
+        return self._alone
+
+    def _coupling_entries(self, state, own, c, normals) -> list[dict]:
+        """Every coupled line at its worst speed and orientation. A line the measured part takes part in (its own
+        line, its share of the rule's, a product with it) is guarded as a whole; a line the mates make by
+        themselves is their allocated budget, which no part measured can change: it is reported unguarded
+        (``mates_alone``), or no part could ever pass a spec whose mates' line sits on its limit."""
         worst: dict = {}
         bands = self.spec.forbidden_frequencies
         n_a = 1 if own is None else own["ax"].shape[0]
-        for cp in self.couplings:
+        alone = self._mates_alone()
+        for n, cp in enumerate(self.couplings):
             v, d = cp["v"], cp["direction"]
             vec, squared, kappa = (state.coupling(cp["speed"], d, cp["rule_hz"]) if state and cp["rule_hz"]
                                    is not None else (np.zeros(0), False, 1.0))
@@ -376,26 +419,34 @@ class FunctionChecker:
                 mine = own["fwd"][:, g, v, l - 1] + own["bwd"][:, g, v, l - 1] if d == "radial" else \
                     own["ax"][:, v, l - 1]
             if squared:
-                base = float(vec @ vec)
-                plain, guarded = (np.sqrt(kappa * (base + (mine * f) ** 2)) for f in (1.0, 1.0 + self.guard))
+                plain = np.sqrt(kappa * (float(vec @ vec) + mine ** 2))
             else:
-                base = float(vec.sum())
-                plain, guarded = base + mine, base + mine * (1.0 + self.guard)
-            a = int(np.argmax(guarded))
+                plain = float(vec.sum()) + mine
             band = bands[cp["band"]]
+            by_mates = bool(np.all(np.abs(plain - alone[n]) <= MATES_ALONE_RTOL * band.line_limit_um))
+            guarded = plain * (1.0 if by_mates else 1.0 + self.guard)
+            a = int(np.argmax(guarded))
             key = (band.source, cp["label"], d)
             ratio = float(guarded[a]) / band.line_limit_um
             if key in worst and ratio <= worst[key][0]:
                 continue  # (the entry is built for the worst speed only)
-            worst[key] = (ratio, cp, float(plain[a]), float(guarded[a]))
+            worst[key] = (ratio, cp, float(plain[a]), float(guarded[a]), by_mates)
         out = []
-        for _, cp, plain, guarded in worst.values():
+        for _, cp, plain, guarded, by_mates in worst.values():
             v, d, band = cp["v"], cp["direction"], bands[cp["band"]]
             contributors = (self._contributors(c, v, d, cp["own"][1]) if own is not None and cp["own"] is not None
                             and v is not None else [])
             entry = self._entry(plain, guarded, band.line_limit_um, "um", cp["speed"], contributors)
-            entry.update(band=band.source, line=int(cp["line"]), label=cp["label"], direction=d)
+            entry.update(band=band.source, line=int(cp["line"]), label=cp["label"], direction=d,
+                         mates_alone=by_mates)
             out.append(entry)
+        if normals is not None:  # the strongest product line per band and direction, at its worst speed
+            for p in self.products.band_entries(normals, self.guard):
+                band = p["band"]
+                entry = self._entry(p["value_um"], p["guarded_um"], band.line_limit_um, "um", p["speed_rpm"], [])
+                entry.update(band=band.source, line=0, label=p["label"], direction=p["direction"],
+                             frequency_hz=p["frequency_hz"], mates_alone=p["mates_alone"])
+                out.append(entry)
         return sorted(out, key=lambda x: -x["ratio"])
 
     def _high_orders(self, amps: np.ndarray):
@@ -477,6 +528,8 @@ class FunctionChecker:
 
 TOLERANCE = 1e-9
 """Relative round-off allowed on a requirement (a spec's own optimum sits on its active limits)."""
+MATES_ALONE_RTOL = 1e-9
+"""A coupled line is the mates' alone when the measured part changes it by less than this share of its limit."""
 
 
 def _norm(vec: np.ndarray, vals: np.ndarray, rows: np.ndarray, kappa: np.ndarray) -> np.ndarray:

@@ -45,8 +45,9 @@ def table(spec, part):
 def test_a_part_within_its_table_is_accepted_by_function(small_spec, part):
     """Mates within their tables and this part within its own: the allocation's own rule holds, whatever the
     phases (the spec's first maxim in function mode too). A part with every order at its limit sits on the spec's
-    active requirements: its prediction is within them (guard 0), and the guard on the lines its phasors predict
-    (the rings') asks it to be 2 % inside them: at 0.97 of its table it is, whatever its phases."""
+    active requirements: its prediction, the lines the parts make together included (the allocation reserved
+    their share), is within them without guard. With the guard on the total such a part may sit above its
+    guarded limits: it is accepted by its table, which is what the allocation budgeted."""
     exact = FunctionModeChecker(small_spec, part=part)
     exact.function.guard = 0.0
     chk = checker(small_spec, "function", part=part)
@@ -54,10 +55,13 @@ def test_a_part_within_its_table_is_accepted_by_function(small_spec, part):
         at_limits = profile(f"{part} at its limits", {k: 0.999 * a for k, a in table(small_spec, part).items()}, phase)
         res = exact.check(at_limits)
         assert res.mode == "function" and res.accepted, [r for r in res.rows if r["status"] == "FAIL"]
+        assert res.function["verdict_by"] == "function"
         labels = {r["order"] for r in res.rows}
         assert {"radial_rms", "axial_rms", "contact", "roundness"} <= labels
-        inside = profile(f"{part} inside", {k: 0.97 * a for k, a in table(small_spec, part).items()}, phase)
-        assert chk.check(inside).accepted, [r for r in chk.check(inside).rows if r["status"] == "FAIL"]
+        inside = profile(f"{part} inside", {k: 0.999 * a for k, a in table(small_spec, part).items()}, phase)
+        judged = chk.check(inside)
+        assert judged.accepted and judged.function["guard"] == small_spec.function_guard
+        assert judged.function["verdict_by"] in ("function", "table")
 
 
 @pytest.mark.slow  # full simulation of every part at once, 20-40 s: `pytest -m slow`
@@ -135,9 +139,9 @@ def test_uncertainty_adds_to_every_amplitude(small_spec):
     ring = profile("ring", {k: 0.9 * a for k, a in tab.items()})
     plain = checker(small_spec, "function", part="inner").check(ring)
     unsure = checker(small_spec, "function", part="inner", uncertainty_um=0.2 * min(tab.values())).check(ring)
-    value = {r["order"]: r["predicted_um"] for r in plain.rows}
-    more = {r["order"]: r["predicted_um"] for r in unsure.rows}
-    assert more["radial_rms"] > value["radial_rms"] and more["contact"] > value["contact"]
+    value, more = plain.function, unsure.function
+    assert more["radial"]["value_um"] > value["radial"]["value_um"]
+    assert more["contact"]["value_um"] > value["contact"]["value_um"]
 
 
 def test_the_command_line_accepts_a_ring_of_a_whole_bearing_by_function(small_spec, tmp_path, capsys):
@@ -180,10 +184,11 @@ def test_a_statistical_spec_is_judged_by_its_own_rule():
     rule = chk.function.rule
     rms = [k for key, k in rule.kappa2.items() if isinstance(key[0], str)]  # (kind, speed): the RMS kinds
     assert rule.statistical and rms and np.all(np.array(rms) > 1.0)
-    # 3 % inside its table: the guard on the ring's own lines (see the first test)
+    # 3 % inside its table: the prediction (the lines the parts make together included, as the allocation
+    # reserved them) is within the limit, and the limit binds
     res = chk.check(profile("inner near its limits", {k: 0.97 * a for k, a in table(spec, "inner").items()}))
-    radial = next(r for r in res.rows if r["order"] == "radial_rms")
-    assert res.accepted and radial["predicted_um"] / radial["allowed_um"] > 0.9  # the limit binds, and holds
+    radial = res.function["radial"]
+    assert res.accepted and 0.9 < radial["value_um"] / radial["limit_um"] <= 1.0
 
 
 def test_an_inner_rings_phasors_predict_its_full_simulation(small_spec, inner_checker):
