@@ -42,6 +42,11 @@ coupled line): the prediction error of the whole chain against full simulation o
 phasors within 0.9 % of whole profiles, the lines the parts make together 1.4 % low, the rule's share an upper
 bound), with room; measured in ``tests/allocator/test_function_products.py`` and
 ``benchmarks/bench_acceptance.py``. Written into every spec (``acceptance.function_guard``), read back from it."""
+PRODUCT_GUARD = 0.06
+"""Relative guard on the lines two parts make together [-] (acceptance by function): about twice the largest
+error of their prediction against full simulation of the whole bearing (3.2 % low, inner order 15 with the
+balls' order 2 at 4900 and 5100 rpm on a small spec; 0.4 % on the default three-part spec's inner 40 with ball 6;
+0.7 % high with the two parts alone). Written into every spec (``acceptance.product_guard``)."""
 
 
 MAX_AMPLITUDE_UM = 100.0
@@ -430,6 +435,8 @@ class Spec:
     speeds), ``bands`` (the strongest product line per coupled band and direction); None for a spec without."""
     function_guard: float = FUNCTION_GUARD
     """Acceptance by function's guard on every predicted requirement (:data:`FUNCTION_GUARD`)."""
+    product_guard: float = PRODUCT_GUARD
+    """Acceptance by function's guard on the lines two parts make together (:data:`PRODUCT_GUARD`)."""
 
     def high_order_amplitudes_um(self) -> dict[int, float]:
         """The outer race's orders above its table allocated for the rig's bands: order -> amplitude [um]."""
@@ -508,7 +515,8 @@ class Spec:
                    solver=SolverRecord.from_document(_need(doc, "solver", ""), "solver"),
                    process=process_block(doc.get("process")),
                    products=_products_block(doc.get("products")),
-                   function_guard=_guard_of(doc.get("acceptance")),
+                   function_guard=_guard_of(doc.get("acceptance"), "function_guard", FUNCTION_GUARD),
+                   product_guard=_guard_of(doc.get("acceptance"), "product_guard", PRODUCT_GUARD),
                    part_surrogates=_part_surrogates(doc.get("part_surrogates", {}), tables),
                    test_rig=rig_block(doc.get("test_rig"), settings))
         spec._check_consistent()
@@ -586,9 +594,10 @@ class Spec:
             "part_surrogates": dict(self.part_surrogates),
             **({"test_rig": copy.deepcopy(self.test_rig)} if self.test_rig is not None else {}),
             **({"products": copy.deepcopy(self.products)} if self.products is not None else {}),
-            "acceptance": {"function_guard": self.function_guard,
+            "acceptance": {"function_guard": self.function_guard, "product_guard": self.product_guard,
                            "meaning": "acceptance by function counts every predicted requirement (each RMS with "
-                                      "the mates, each coupled line) 1 + function_guard times"},
+                                      "the mates, each coupled line) 1 + function_guard times, and the lines two "
+                                      "parts make together 1 + product_guard times"},
             "quantities": self.quantities,
         }
 
@@ -655,12 +664,12 @@ def _products_block(doc) -> dict | None:
     return copy.deepcopy(doc)
 
 
-def _guard_of(doc) -> float:
+def _guard_of(doc, key: str, default: float) -> float:
     if doc is None:
-        return FUNCTION_GUARD  # a spec written before the guard was stated: the guard of this version
-    g = doc.get("function_guard") if isinstance(doc, dict) else None
+        return default  # a spec written before the guards were stated: the guards of this version
+    g = doc.get(key) if isinstance(doc, dict) else None
     if isinstance(g, bool) or not isinstance(g, (int, float)) or not 0.0 <= g < 1.0:
-        raise InvalidInputError("acceptance.function_guard", g, "must be a number in [0, 1)")
+        raise InvalidInputError(f"acceptance.{key}", g, "must be a number in [0, 1)")
     return float(g)
 
 

@@ -13,6 +13,15 @@ at the difference and at the sum of their phases. Every wave a part makes at bal
   pattern of phases over the balls is a legal bearing), normal amplitude 2 C (a ball's diameter changes along its
   contact line); odd ball orders change no diameter and make nothing.
 
+A carrier that drives a line of its own moves the shaft, and the shaft's motion at that line changes every
+ball's approach with the same frequency and index: the approach a carrier makes is its wave *and* that motion,
+x (1 - c H(f) F), with F the force per unit approach of its line (below), H the shaft's dynamic compliance at the
+line's frequency (complex) and c the projection of the motion on the contact normal (cos(alpha) radially,
+sin(alpha) axially). Quasi-statically the shaft follows the wave (on a pair of bearings, half of it); above a
+mode it moves against it: inner order 15 = 2 Z - 1 on Table 1 at 5100 rpm (line at 692 Hz, three times the
+radial mode) makes 5 % more approach than its wave, which its products with the balls carry (against full
+simulation: 5.8 %). A ball's carrier, whose line depends on its orientation, takes the largest of its options.
+
 The ball sum then selects the lines exactly as it does for one part (docs/model.md section 4.2): a carrier
 (nu, n) drives an axial line at |nu| when n = 0 (mod Z), a radial whirl at nu + f_c when n + 1 = 0 (forward for
 nu + f_c > 0) and at nu - f_c when n - 1 = 0, each with the whole ball sum Z; a carrier with a free index (a ball
@@ -36,8 +45,12 @@ from surrogate.frf import Frf
 from surrogate.physics.assembly import Assembly, static_equilibrium
 
 PARTS = ("outer", "inner", "ball")
+FOLLOW_SPEEDS = 129
+"""Speeds over the range at which a carrier's shaft motion is bounded (:meth:`Mixing.follow`)."""
 FREE = -1
 """Ball index of a carrier whose phase over the balls is free (a ball takes part)."""
+OPTIONS = ("none", "axial", "whirl at nu + f_c", "whirl at nu - f_c")
+"""The columns of :attr:`Carriers.follow`: the line a carrier's index gives it."""
 
 
 @dataclass(frozen=True)
@@ -50,6 +63,10 @@ class Carriers:
     nu_per_rpm: np.ndarray
     index: np.ndarray
     normal_um: np.ndarray
+    follow: np.ndarray
+    """(K, 4) the approach per unit wave with the shaft's motion at the carrier's own line (:meth:`Mixing.follow`)
+    when its index is ``OPTIONS``' none, 0 (axial line), -1 (whirl at nu + f_c), +1 (at nu - f_c): a race's are
+    all its one value; a ball's, whose index is chosen by its orientation, one per option."""
 
 
 @dataclass(frozen=True)
@@ -106,9 +123,12 @@ class Mixing:
         A bearing whose balls are all loaded, on the rigid shaft (the selection by the ball sum holds). Under a
         load zone the loaded balls do not make a full ball sum: every product is then taken with the whole ball
         sum at the most loaded ball's stiffness (``bounded``), an upper bound whatever the orientation.
+    speed_range_rpm : (float, float), optional
+        The speeds over which a carrier's own-line shaft motion is bounded (:meth:`follow`; default the
+        system's operating speed).
     """
 
-    def __init__(self, system):
+    def __init__(self, system, speed_range_rpm=None):
         asm = Assembly.build(system)
         eq = static_equilibrium(asm)
         ref = eq.reference(asm)
@@ -123,6 +143,8 @@ class Mixing:
         self.spin = self.frf.ball_spin_per_rpm
         self.force_per_um = {True: 0.5 * self.z * self.k_n * math.cos(self.alpha) * 1e-6,
                              False: self.z * self.k_n * math.sin(self.alpha) * 1e-6}  # [N per um of approach]
+        speed = float(system.operation.speed_rpm)
+        self.speed_range_rpm = tuple(float(s) for s in speed_range_rpm) if speed_range_rpm else (speed, speed)
 
     # ------------------------------------------------------------------------------------------- carriers
     def carriers(self, part: str, orders, amplitudes_um) -> Carriers:
@@ -134,12 +156,51 @@ class Mixing:
             keep &= k % 2 == 0
         k, a = k[keep], a[keep]
         if part == "outer":
-            return Carriers(part, k, k * self.cage, k.copy(), a * math.cos(self.alpha))
-        if part == "inner":
-            return Carriers(part, k, -k * self.inner, k.copy(), a * math.cos(self.alpha))
-        if part == "ball":
-            return Carriers(part, k, k * self.spin, np.full(len(k), FREE), 2.0 * a)
-        raise ValueError(f"part {part!r} must be one of {', '.join(PARTS)}")
+            nu, n, x = k * self.cage, k.copy(), a * math.cos(self.alpha)
+        elif part == "inner":
+            nu, n, x = -k * self.inner, k.copy(), a * math.cos(self.alpha)
+        elif part == "ball":
+            nu, n, x = k * self.spin, np.full(len(k), FREE), 2.0 * a
+        else:
+            raise ValueError(f"part {part!r} must be one of {', '.join(PARTS)}")
+        return Carriers(part, k, nu, n, x, self.follow(nu, n))
+
+    def _response(self, radial: bool, hz) -> np.ndarray:
+        """The approach the shaft's motion at a line of frequency ``hz`` makes at a ball per unit approach of
+        the carrier driving the line (complex): c H(f) F."""
+        frf = self.frf
+        k, c = (frf.k_radial, frf.c_radial) if radial else (frf.k_axial, frf.c_axial)
+        w = 2.0 * math.pi * np.asarray(hz, dtype=float)
+        h = 1.0 / (k - frf.mass * w * w + 1j * c * w)  # [m/N]
+        project = math.cos(self.alpha) if radial else math.sin(self.alpha)
+        return project * self.force_per_um[radial] * 1e6 * h
+
+    def follow(self, nu_per_rpm, index) -> np.ndarray:
+        """(K, 4): each carrier's approach per unit of its wave with the shaft's motion at its own line (see the
+        module docstring), |1 - c H(f) F|, the largest over the speed range (frequencies scale with the speed: a
+        bound for every speed), per option of its index (:data:`OPTIONS`: none, an axial line, the whirl at
+        nu + f_c, at nu - f_c). A race's index is its order: every column holds the one its order selects (1
+        where it selects no line). Under a load zone every carrier takes the largest of all."""
+        nu = np.asarray(nu_per_rpm, dtype=float)
+        n = np.asarray(index)
+        out = np.ones((len(nu), 4))
+        for s in np.linspace(self.speed_range_rpm[0], self.speed_range_rpm[1], FOLLOW_SPEEDS):
+            for col, (radial, shift) in enumerate(((False, 0.0), (True, self.cage), (True, -self.cage)), start=1):
+                f = np.abs(nu + shift) * s
+                g = np.where(f > 0, np.abs(1.0 - self._response(radial, np.where(f > 0, f, 1.0))), 1.0)
+                out[:, col] = np.maximum(out[:, col], g)
+        fixed = n != FREE
+        if fixed.any():
+            col = self._option(n[fixed])
+            out[fixed] = np.take_along_axis(out[fixed], col[:, None], axis=1)
+        if self.bounded:
+            out[:] = out.max(axis=1, keepdims=True)
+        return out
+
+    def _option(self, index) -> np.ndarray:
+        """The column of :data:`OPTIONS` an index (mod Z) selects."""
+        m = np.mod(np.asarray(index), self.z)
+        return np.select([m == 0, m == self.z - 1, m == 1], [1, 2, 3], default=0)
 
     # ------------------------------------------------------------------------------------------- products
     def products(self, a: Carriers, b: Carriers, same: bool = False, axial_sums: bool = True) -> ProductLines:
@@ -155,7 +216,8 @@ class Mixing:
             keep = ia <= ib
             ia, ib = ia[keep], ib[keep]
         amp = a.normal_um[ia] * b.normal_um[ib] / (4.0 * self.delta0_um)
-        free = (a.index[ia] == FREE) | (b.index[ib] == FREE)
+        free_a, free_b = a.index[ia] == FREE, b.index[ib] == FREE
+        free = free_a | free_b
         out = []
         for sign in (1, -1):
             if same and sign == -1:
@@ -168,9 +230,18 @@ class Mixing:
             for radial, shift, select in ((False, 0.0, 0), (True, self.cage, 1), (True, -self.cage, -1)):
                 if not axial_sums and sign == 1 and not radial:
                     continue
+                # each carrier's shaft motion at its own line: a ball's index is the one this line asks of it
+                # (two balls': each at its largest)
+                fa = np.where(free_a, np.where(free_b, a.follow[ia].max(axis=1),
+                                               a.follow[ia, self._option(-(sign * b.index[ib] + select))]),
+                              a.follow[ia, 0])
+                fb = np.where(free_b, np.where(free_a, b.follow[ib].max(axis=1),
+                                               b.follow[ib, self._option(-sign * (a.index[ia] + select))]),
+                              b.follow[ib, 0])
+                e_line = e * fa * fb
                 f = nu + shift
                 ok = pick & (free | self.bounded | ((n + select) % self.z == 0)) & (np.abs(f) > 0)
-                out.append(ProductLines(np.abs(f[ok]), np.full(int(ok.sum()), radial), e[ok],
+                out.append(ProductLines(np.abs(f[ok]), np.full(int(ok.sum()), radial), e_line[ok],
                                         np.stack([np.full(int(ok.sum()), PARTS.index(a.part)), a.orders[ia][ok],
                                                   np.full(int(ok.sum()), PARTS.index(b.part)), b.orders[ib][ok]],
                                                  axis=1)))
@@ -234,4 +305,4 @@ def statistical_quantile(yield_target: float) -> float:
     return math.sqrt(-math.log(1.0 - yield_target))
 
 
-__all__ = ["Carriers", "FREE", "Mixing", "PARTS", "ProductLines", "statistical_quantile"]
+__all__ = ["Carriers", "FREE", "Mixing", "OPTIONS", "PARTS", "ProductLines", "statistical_quantile"]

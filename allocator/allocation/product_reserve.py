@@ -88,7 +88,7 @@ class ProductReserve:
         outer_products = any(k[0] == "outer" for k in keys)
         if tuple(problem.parts) == ("outer",) and outer_products:
             return None
-        return cls(problem, Mixing(problem.system), any(k[0] == "races" for k in keys), outer_products)
+        return cls(problem, Mixing(problem.system, problem.settings.limits.speed_range_rpm), any(k[0] == "races" for k in keys), outer_products)
 
     def lines(self, amplitudes_um) -> ProductLines:
         """Every product line the parts make at amplitudes ``amplitudes_um`` (the problem's columns)."""

@@ -82,6 +82,8 @@ class FunctionModeChecker(SpecChecker):
             how += (f"; the {', '.join(mates)} at their allowed amplitudes, worst phases, and the lines the parts "
                     "make together")
         how += f"; {100 * guard:g} % guard band on the total"
+        if mates:
+            how += f", {100 * self.function.product_guard:g} % on the lines the parts make together"
 
         def why(entry, what):
             tops = ", ".join(str(k) for k in entry["top_orders"])
@@ -122,7 +124,12 @@ class FunctionModeChecker(SpecChecker):
         doc = {k: v for k, v in f.items() if k not in ("unchecked_orders", "beyond_model")}
         doc["part"] = self.part
         doc["verdict_by"] = "function"
-        if any(r["status"] == "FAIL" for r in rows) or f["unchecked_orders"]:
+        failing = [r for r in rows if r["status"] != "PASS"]
+        vibration = ("radial_rms", "axial_rms", "radial_velocity_rms", "axial_velocity_rms")
+        if failing and all(r["order"] in vibration or str(r["order"]).startswith("coupling ") for r in failing) \
+                and not f["unchecked_orders"] and not f["beyond_model"]:
+            # held only by the vibration it is predicted to make (with its guard): within its table it is the
+            # spec's own part
             table = self._check_amplitudes(profile, np.abs(coef))
             if table.accepted:  # within its table: what the allocation budgeted and verification simulated
                 doc["verdict_by"] = "table"

@@ -28,7 +28,8 @@ One rule for every part of every spec: what is measured is used, what is not is 
    lines computed (or reported unchecked when a natural frequency lies above those lines).
 5. **One guard band, on what is limited.** Every requirement's prediction (the RMS with the mates, each coupled
    line) is counted (1 + guard) times, the guard the spec states (``FUNCTION_GUARD``, sized from the whole
-   chain's error against full simulation of the whole bearing). A part within its table is accepted by its
+   chain's error against full simulation of the whole bearing); the lines two parts make together (1 +
+   product guard) times (``PRODUCT_GUARD``, sized from their own prediction error). A part within its table is accepted by its
    table (:class:`allocator.shopfloor.check.FunctionModeChecker`): there the prediction is the allocation's own
    number at its active limits, and the table is what the allocation budgeted and verification simulated.
 
@@ -129,6 +130,7 @@ class FunctionChecker:
         self.speeds = model.speeds_rpm if model is not None else verification_speeds(spec)
         self.uncertainty = float(uncertainty_um)
         self.guard = float(spec.function_guard if guard is None else guard)
+        self.product_guard = float(spec.product_guard)
         system = spec.system
         asm = Assembly.build(system)
         reference = static_equilibrium(asm).reference(asm)
@@ -330,6 +332,7 @@ class FunctionChecker:
         out["phases"] = "measured" if self.model is not None else "worst case"
         out["mates"] = list(self.mates)
         out["guard"] = self.guard
+        out["product_guard"] = self.product_guard
         return out
 
     def _rms(self, kind: Kind, name: str, unit: str, limit: float, state, own, high, c, normals) -> dict:
@@ -357,8 +360,11 @@ class FunctionChecker:
         if normals is not None:  # the lines the parts make together: in mean square, at their worst
             ms = self.products.mean_square(normals, radial, kind.is_velocity,
                                            radial and self.spec.limits.radial_measure == "transducer")
-            plain = np.sqrt(plain ** 2 + kappa[:, None] * ms[:, None])  # (kappa: the statistical quantile)
-        guarded = plain * (1.0 + self.guard)
+            share = kappa[:, None] * ms[:, None]  # (kappa: the statistical quantile)
+            guarded = np.sqrt(((1.0 + self.guard) * plain) ** 2 + (1.0 + self.product_guard) ** 2 * share)
+            plain = np.sqrt(plain ** 2 + share)
+        else:
+            guarded = plain * (1.0 + self.guard)
         v, a = np.unravel_index(int(np.argmax(guarded)), guarded.shape)
         direction = "radial" if radial else "axial"
         contributors = self._contributors(c, v, direction) if own is not None else []
@@ -441,7 +447,7 @@ class FunctionChecker:
                          mates_alone=by_mates)
             out.append(entry)
         if normals is not None:  # the strongest product line per band and direction, at its worst speed
-            for p in self.products.band_entries(normals, self.guard):
+            for p in self.products.band_entries(normals, self.product_guard):
                 band = p["band"]
                 entry = self._entry(p["value_um"], p["guarded_um"], band.line_limit_um, "um", p["speed_rpm"], [])
                 entry.update(band=band.source, line=0, label=p["label"], direction=p["direction"],

@@ -56,7 +56,7 @@ class ProductBudget:
 
     def __init__(self, spec, part: str, orders, speeds_rpm, own_products: bool,
                  rule_has_outer_products: bool, rule_has_race_pairs: bool):
-        self.mixing = mix = Mixing(spec.system)
+        self.mixing = mix = Mixing(spec.system, spec.limits.speed_range_rpm)
         self.part = part
         self.speeds = np.asarray(speeds_rpm, dtype=float)
         self.orders = np.asarray(orders, dtype=int)

@@ -49,7 +49,7 @@ def test_a_part_within_its_table_is_accepted_by_function(small_spec, part):
     their share), is within them without guard. With the guard on the total such a part may sit above its
     guarded limits: it is accepted by its table, which is what the allocation budgeted."""
     exact = FunctionModeChecker(small_spec, part=part)
-    exact.function.guard = 0.0
+    exact.function.guard = exact.function.product_guard = 0.0
     chk = checker(small_spec, "function", part=part)
     for phase in (0.0, 0.3, 2.0):
         at_limits = profile(f"{part} at its limits", {k: 0.999 * a for k, a in table(small_spec, part).items()}, phase)
