@@ -299,10 +299,22 @@ class Mixing:
         return float(math.sqrt(float((v[m] ** 2).sum()) / (1.0 if radial else 2.0)))
 
 
+SAME_LINE_RTOL = 1e-9
+"""Two lines are one line (added coherently) when their frequencies per rpm agree to this (relative)."""
+
+
+def same_lines(hz_per_rpm) -> tuple[np.ndarray, int]:
+    """(group of each line, number of groups): lines at one frequency per rpm (to :data:`SAME_LINE_RTOL`) share
+    a group, and add coherently (the phases that would set them apart are free)."""
+    key = np.round(np.log(np.asarray(hz_per_rpm, dtype=float)) / SAME_LINE_RTOL).astype(np.int64)
+    kinds, group = np.unique(key, return_inverse=True)
+    return group.ravel(), len(kinds)
+
+
 def statistical_quantile(yield_target: float) -> float:
     """The yield-quantile of a line's amplitude over its RMS amplitude sqrt(mean square) when its phasor is a sum of
     many random ones (a complex Gaussian: its amplitude is Rayleigh), sqrt(-ln(1 - p))."""
     return math.sqrt(-math.log(1.0 - yield_target))
 
 
-__all__ = ["Carriers", "FREE", "Mixing", "OPTIONS", "PARTS", "ProductLines", "statistical_quantile"]
+__all__ = ["Carriers", "FREE", "Mixing", "OPTIONS", "same_lines", "PARTS", "ProductLines", "statistical_quantile"]

@@ -30,13 +30,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from .combination import Kind
-from .mixing import Mixing, ProductLines, statistical_quantile
+from .mixing import Mixing, ProductLines, same_lines, statistical_quantile
 
 ROUNDS = 4
 """Solves at most, the first without a reserve."""
 SETTLED = 1e-6
 """The reserve covers its solution's when every requirement's is within this share of its limit squared."""
-SAME_LINE_RTOL = 1e-9
 
 
 @dataclass(frozen=True)
@@ -88,7 +87,8 @@ class ProductReserve:
         outer_products = any(k[0] == "outer" for k in keys)
         if tuple(problem.parts) == ("outer",) and outer_products:
             return None
-        return cls(problem, Mixing(problem.system, problem.settings.limits.speed_range_rpm), any(k[0] == "races" for k in keys), outer_products)
+        mixing = Mixing(problem.system, lim.speed_range_rpm)
+        return cls(problem, mixing, any(k[0] == "races" for k in keys), outer_products)
 
     def lines(self, amplitudes_um) -> ProductLines:
         """Every product line the parts make at amplitudes ``amplitudes_um`` (the problem's columns)."""
@@ -142,14 +142,13 @@ class ProductReserve:
                 reach = np.flatnonzero(value > 0)
                 if not reach.size:
                     continue
-                key = np.round(np.log(lines.hz_per_rpm[reach]) / SAME_LINE_RTOL).astype(np.int64)
-                _, group = np.unique(key, return_inverse=True)
-                total = np.bincount(group.ravel(), weights=value[reach])
+                group, _ = same_lines(lines.hz_per_rpm[reach])
+                total = np.bincount(group, weights=value[reach])
                 if self.statistical:  # random phases: the line's yield-quantile, at most its lined-up sum
-                    ms = np.bincount(group.ravel(), weights=self.weights(lines)[reach] * value[reach] ** 2)
+                    ms = np.bincount(group, weights=self.weights(lines)[reach] * value[reach] ** 2)
                     total = np.minimum(total, self.quantile * np.sqrt(ms))
                 g = int(np.argmax(total))
-                top = reach[group.ravel() == g]
+                top = reach[group == g]
                 top = top[np.argsort(-value[top])]
                 s = float(speed[top[0]])
                 out.append(BandProduct(b["source"], d, float(total[g]), float(limit), s,

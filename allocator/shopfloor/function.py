@@ -28,10 +28,11 @@ One rule for every part of every spec: what is measured is used, what is not is 
    lines computed (or reported unchecked when a natural frequency lies above those lines).
 5. **One guard band, on what is limited.** Every requirement's prediction (the RMS with the mates, each coupled
    line) is counted (1 + guard) times, the guard the spec states (``FUNCTION_GUARD``, sized from the whole
-   chain's error against full simulation of the whole bearing); the lines two parts make together (1 +
-   product guard) times (``PRODUCT_GUARD``, sized from their own prediction error). A part within its table is accepted by its
-   table (:class:`allocator.shopfloor.check.FunctionModeChecker`): there the prediction is the allocation's own
-   number at its active limits, and the table is what the allocation budgeted and verification simulated.
+   chain's error against full simulation of the whole bearing); the lines two parts make together
+   (1 + product guard) times (``PRODUCT_GUARD``, sized from their own prediction error). A part within its
+   table is accepted by its table (:class:`allocator.shopfloor.check.FunctionModeChecker`): there the
+   prediction is the allocation's own number at its active limits, and the table is what the allocation
+   budgeted and verification simulated.
 
 The outcome does not depend on how many parts the spec has: an outer ring is judged by the same lines in a
 spec of the outer race alone (no mates) and in a whole bearing's (mates at their worst).

@@ -30,10 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..allocation.mixing import Mixing, PARTS, ProductLines, statistical_quantile
-
-SAME_LINE_RTOL = 1e-9
-"""Two product lines are one line when their frequencies per rpm agree to this (relative)."""
+from ..allocation.mixing import Mixing, PARTS, ProductLines, same_lines, statistical_quantile
 
 
 class ProductBudget:
@@ -90,7 +87,8 @@ class ProductBudget:
         self.fixed = ProductLines.join(fixed)
         self.lines = ProductLines.join([self.linear, self.quadratic, self.fixed])
         statistical = spec.limits.combination == "statistical"
-        self.weight = np.where(self.lines.free, 1.0 / mix.z, 1.0) if statistical else np.ones(len(self.lines.hz_per_rpm))
+        n = len(self.lines.hz_per_rpm)
+        self.weight = np.where(self.lines.free, 1.0 / mix.z, 1.0) if statistical else np.ones(n)
         self.quantile = statistical_quantile(spec.limits.yield_target) if statistical else None
         n_lin, n_quad = len(self.linear.hz_per_rpm), len(self.quadratic.hz_per_rpm)
         self._parts = (slice(0, n_lin), slice(n_lin, n_lin + n_quad), slice(n_lin + n_quad, None))
@@ -131,10 +129,9 @@ class ProductBudget:
                 reach = np.flatnonzero(value > 0)
                 if not reach.size:
                     continue
-                key = np.round(np.log(lines.hz_per_rpm[reach]) / SAME_LINE_RTOL).astype(np.int64)
-                kinds, group = np.unique(key, return_inverse=True)
+                group, groups = same_lines(lines.hz_per_rpm[reach])
                 self.bands.append({"band": b, "direction": d, "lines": reach, "unit": value[reach],
-                                   "speed": speed[reach], "group": group.ravel(), "groups": len(kinds)})
+                                   "speed": speed[reach], "group": group, "groups": groups})
 
     # ------------------------------------------------------------------------------------------- evaluate
     def normals_um(self, amplitudes_um: np.ndarray) -> np.ndarray:
