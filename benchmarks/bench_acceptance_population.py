@@ -23,7 +23,8 @@ resumes where it stopped.
 Printed: accepted, false accepts and false rejects by spec mode and by function; the truth's margins; judging
 time per ring against the checker without the products (side by side in this process).
 
-Run: ``python benchmarks/bench_acceptance_population.py [--rings 200] [--seed 0] [--truth FILE]``
+Run: ``python benchmarks/bench_acceptance_population.py [--rings 200] [--seed 0] [--truth FILE] [--report-only]``
+(``--report-only``: the figures for the rings whose truth the file already holds).
 """
 
 from __future__ import annotations
@@ -140,7 +141,7 @@ def product_truth(spec, w: Waviness, entry, mix, seed: int) -> dict | None:
             "axial_ratio": r.axial_rms * 1e6 / lim.axial_limit_um}
 
 
-def main(n_rings=200, seed=0, truth_file=None):
+def main(n_rings=200, seed=0, truth_file=None, report_only=False):
     os.environ.setdefault("WAVETOL_CACHE", tempfile.mkdtemp(prefix="wavetol-bench-"))
     t0 = time.perf_counter()
     spec = allocator.allocate(settings=with_overrides(Settings(), parts=PARTS), cross_check=False).spec
@@ -176,7 +177,7 @@ def main(n_rings=200, seed=0, truth_file=None):
             except json.JSONDecodeError:
                 continue  # a torn last line: computed again
             done[rec["index"]] = rec
-    todo = [i for i in range(n_rings) if i not in done]
+    todo = [] if report_only else [i for i in range(n_rings) if i not in done]
     if todo:
         worst = sorted({max(spec.predicted, key=lambda q: q.radial_rms_um).speed_rpm,
                         max(spec.predicted, key=lambda q: q.axial_rms_um).speed_rpm})
@@ -237,5 +238,6 @@ if __name__ == "__main__":
     ap.add_argument("--rings", type=int, default=200)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--truth", default=None, help="the truth's JSON lines file (appended; a rerun resumes)")
+    ap.add_argument("--report-only", action="store_true", help="judge against the truth already in --truth")
     a = ap.parse_args()
-    main(a.rings, a.seed, a.truth)
+    main(a.rings, a.seed, a.truth, a.report_only)

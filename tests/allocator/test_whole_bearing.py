@@ -176,19 +176,33 @@ def test_the_joint_problem_holds_every_part_and_shares_the_limits(whole):
 
 def test_the_one_problem_gives_the_whole_bearing_spec_of_the_two_class_code(whole, tmp_path):
     """The default three-part spec as the code before the one problem wrote it (tests/allocator/data, format
-    version 1): every amplitude to 1e-9 relative, every line, binding kind and forbidden order unchanged."""
+    version 1): solved without the reserve for the lines two parts make together (which that code did not
+    budget), every amplitude to 1e-9 relative; with it, the orders an RMS holds no wider, every amplitude within
+    0.05 % (the reserve is 0.6 % of the axial mean square, docs/model.md 7.4); every line, binding kind and
+    forbidden order unchanged."""
     import gzip
     from pathlib import Path
+
+    from allocator.allocation.ipopt import solve_ipopt
 
     problem, result, check = whole
     new = build_spec(problem, result, check)
     path = tmp_path / "v1.json"
     path.write_bytes(gzip.decompress((Path(__file__).parent / "data" / "spec_v1_whole.json.gz").read_bytes()))
     old = Spec.load(path)
+    reserve, problem.reserve = problem.reserve, {}
+    try:
+        plain = solve_ipopt(problem, warm_start=result.amplitudes_um).amplitudes_um
+    finally:
+        problem.reserve = reserve
+    assert reserve
     assert list(new.parts) == list(old.parts) == list(PARTS)
     for part in PARTS:
         a, b = new.part(part), old.part(part)
-        np.testing.assert_allclose(a.amplitudes_um, b.amplitudes_um, rtol=1e-9)
+        np.testing.assert_allclose(plain[problem.part_columns(part)], b.amplitudes_um, rtol=1e-9)
+        held = np.array(["radial" in o.binding or "axial" in o.binding for o in a.orders])
+        assert np.all(a.amplitudes_um[held] <= b.amplitudes_um[held] * (1 + 1e-9))  # the RMS the reserve takes
+        np.testing.assert_allclose(a.amplitudes_um, b.amplitudes_um, rtol=5e-4)  # (contact shares out the rest)
         assert [(o.line, o.binding, o.forbidden) for o in a.orders] == [(o.line, o.binding, o.forbidden)
                                                                        for o in b.orders]
         assert a.forbidden_order_numbers == b.forbidden_order_numbers
