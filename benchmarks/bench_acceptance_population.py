@@ -115,11 +115,10 @@ def ball_index(mix, label: str, hz_per_rpm: float) -> int | None:
 def product_truth(spec, w: Waviness, entry, mix, seed: int) -> dict | None:
     """The whole bearing simulated at the product line's worst speed with the orientation that makes it."""
     speed = entry["speed_rpm"]
-    m = ball_index(mix, entry["label"].split(" + ")[0], entry["frequency_hz"] / speed)
-    if m is None:
-        return None
+    first = entry["label"].split(" + ")[0]
+    m = ball_index(mix, first, entry["frequency_hz"] / speed)  # None: two races (no orientation to choose)
     z = mix.z
-    j = int(entry["label"].split(" + ")[0].split(" x ")[1].split()[1])
+    j = int(first.split(" x ")[1].split()[1]) if m is not None else None
     rng = np.random.default_rng(seed)
     tab = {p: {o.order: o.max_amplitude_um for o in spec.part(p).orders} for p in ("outer", "ball")}
     oo, bo = sorted(tab["outer"]), sorted(tab["ball"])

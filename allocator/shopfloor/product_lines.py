@@ -102,14 +102,15 @@ class ProductBudget:
 
     # ------------------------------------------------------------------------------------------- structure
     def _grid(self) -> None:
-        """Per speed of the grid and line: the squared unit response, displacement and velocity."""
+        """Per direction, speed of the grid and line of that direction: the squared unit response,
+        displacement and velocity."""
         lines, mix = self.lines, self.mixing
-        hz = np.outer(self.speeds, lines.hz_per_rpm)  # (V, N)
-        unit = mix.unit_um(np.broadcast_to(lines.radial, hz.shape), hz)  # [um per um]
-        self.unit2 = {}
+        self.unit2, self.of_direction = {}, {}
         for radial in (True, False):
-            m = lines.radial == radial
-            u = np.where(m[None, :], unit, 0.0)
+            m = np.flatnonzero(lines.radial == radial)
+            hz = np.outer(self.speeds, lines.hz_per_rpm[m])  # (V, N of the direction)
+            u = mix.unit_um(radial, hz)  # [um per um]
+            self.of_direction[radial] = m
             self.unit2[(radial, False)] = u ** 2
             self.unit2[(radial, True)] = (u * 2.0 * np.pi * hz * 1e-3) ** 2  # [mm/s per um]
 
@@ -148,7 +149,8 @@ class ProductBudget:
     def mean_square(self, normals_um: np.ndarray, radial: bool, velocity: bool, transducer: bool) -> np.ndarray:
         """The products' share of one RMS requirement's mean square per speed of the grid [um^2 or (mm/s)^2]:
         a whirl of radius r adds r^2 to an orbit's (r^2 / 2 to one transducer's), an axial line a^2 / 2."""
-        ms = self.unit2[(radial, velocity)] @ (self.weight * normals_um ** 2)
+        m = self.of_direction[radial]
+        ms = self.unit2[(radial, velocity)] @ (self.weight[m] * normals_um[m] ** 2)
         return ms / 2.0 if (transducer or not radial) else ms
 
     def band_entries(self, normals_um: np.ndarray, guard: float) -> list[dict]:
