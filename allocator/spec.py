@@ -36,12 +36,14 @@ VERSION = 2
 """Format version 2: every part's table under ``parts`` (version 1, still read, put the outer race's at the top
 level and the others under ``parts`` only for a whole bearing)."""
 READABLE_VERSIONS = (1, 2)
-FUNCTION_GUARD = 0.03
+FUNCTION_GUARD = 0.02
 """Relative guard of acceptance by function [-] on every predicted requirement (each RMS with the mates, each
-coupled line): the prediction error of the whole chain against full simulation of the whole bearing (the
-phasors within 0.9 % of whole profiles, the lines the parts make together 1.4 % low, the rule's share an upper
-bound), with room; measured in ``tests/allocator/test_function_products.py`` and
-``benchmarks/bench_acceptance.py``. Written into every spec (``acceptance.function_guard``), read back from it."""
+coupled line the part takes part in), the quantity that is limited. Sized from the whole chain's prediction
+error against full simulation of the whole bearing near the limits: the rings' RMS within -0.34 % to +0.7 % of
+the limit (superposed truth with the mates' converged adversarial phases; every part wavy at once), with room
+for the 1.9 % short fall reported on a honing ring by an independent truth (``benchmarks/
+bench_acceptance_population.py``, docs/model.md 9.1). Written into every spec (``acceptance.function_guard``),
+read back from it."""
 PRODUCT_GUARD = 0.06
 """Relative guard on the lines two parts make together [-] (acceptance by function): about twice the largest
 error of their prediction against full simulation of the whole bearing (3.2 % low, inner order 15 with the

@@ -1,30 +1,34 @@
-"""Acceptance by function of inner rings with large orders away from their table, against the whole bearing's
-full simulation (issue 41).
+"""Acceptance by function of inner rings and ball sets with large orders away from their table, against the
+whole bearing's full simulation (issue 41).
 
-Population (default three-part spec of Table 1): ``--rings`` inner rings, two thirds process-like (grinding and
-honing spectra, orders 2-60, uniform phases, scaled so that the largest ratio to the table is log-uniform in
-0.3-3) and one third "away from the table": a process-like base at 0.3-0.8 of the table plus one or two orders
-several times their allowed amplitude (2-30 times, log-uniform), drawn from the ball-pass orders l Z - 1, l Z,
-l Z + 1 (l = 1..6) and from the orders whose products with the balls' even orders cross a coupled band over the
-speed range.
+Population (default three-part spec of Table 1): ``--parts-count`` inner rings (``--part inner``: grinding and
+honing spectra) or ball sets (``--part ball``: superfinishing and lapping spectra, every ball alike, its
+orientation free), orders 2-60, uniform phases; two thirds process-like, scaled so that the largest ratio to the
+table is log-uniform in 0.3-3, one third "away from the table": a process-like base at 0.3-0.8 of the table plus
+one or two orders several times their allowed amplitude (2-30 times, log-uniform), drawn from the ball-pass
+orders l Z - 1, l Z, l Z + 1 (l = 1..6; a ball's even orders) and from the orders whose products with a mate's
+cross a coupled band over the speed range.
 
 Truth per ring, two parts:
 1. its whole profile at every speed of the verification grid, superposed with the mates at their allowed
    amplitudes (two random phase sets of the outer race and its adversarial phases for the radial and the axial
-   RMS, each with the balls' three bounding patterns: ``simulated_part_function``), which holds every line of
-   one part at a time;
+   RMS, each with the balls' three bounding patterns: ``simulated_part_function``; a ball set in each of its
+   own three patterns), which holds every line of one part at a time;
 2. for every line the ring makes with a mate that the checker puts above half its band's limit, a full
    simulation of the whole bearing (ring, outer race at its allowed amplitudes, balls at theirs) at that line's
    worst speed with the balls' orientation that makes the line (each ball's phase of that order turned by
-   m 2 pi j / Z, m the index the line asks), its simulated line against the band's limit, and that run's RMS.
-A ring works when every requirement holds in both. Records stream to ``--truth`` (JSON lines): a killed run
+   m 2 pi j / Z, m the index the line asks), its simulated line against the band's limit, and that run's RMS;
+3. where the checker puts an RMS within 0.95-1.05 of its limit, the whole bearing with every part wavy at once
+   at that RMS's worst speed, the outer race at its adversarial phases for that RMS and speed, the balls in
+   their three patterns (the parts' interaction, which superposition leaves out).
+A part works when every requirement holds in all of them. Records stream to ``--truth`` (JSON lines): a killed run
 resumes where it stopped.
 
 Printed: accepted, false accepts and false rejects by spec mode and by function; the truth's margins; judging
 time per ring against the checker without the products (side by side in this process).
 
-Run: ``python benchmarks/bench_acceptance_population.py [--rings 200] [--seed 0] [--truth FILE] [--report-only]``
-(``--report-only``: the figures for the rings whose truth the file already holds).
+Run: ``python benchmarks/bench_acceptance_population.py [--part inner|ball] [--parts-count 200] [--seed 0]
+[--truth FILE] [--report-only]`` (``--report-only``: the figures for the parts whose truth the file holds).
 """
 
 from __future__ import annotations
@@ -53,6 +57,8 @@ from surrogate.physics.waviness import Waviness
 PARTS = ("outer", "inner", "ball")
 PRODUCT_SHARE = 0.5
 """A product line the checker puts above this share of its band's limit is simulated whole."""
+NEAR = (0.95, 1.05)
+"""An RMS the checker puts (unguarded) within this share of its limit is simulated with every part wavy at once."""
 
 
 def allowed_of(spec, part):
@@ -61,13 +67,14 @@ def allowed_of(spec, part):
     return lambda k: table.get(k, top)
 
 
-def population(spec, n: int, seed: int, candidates):
-    """(Waviness, its large orders) of ``n`` inner rings (see the module docstring)."""
+def population(spec, part: str, n: int, seed: int, candidates):
+    """(Waviness, its large orders) of ``n`` parts of ``part`` (see the module docstring)."""
     z = spec.system.bearing.ball_count
-    allowed = allowed_of(spec, "inner")
+    allowed = allowed_of(spec, part)
     rng = np.random.default_rng(seed + 7)
+    processes = ("grinding", "honing") if part == "inner" else ("superfinishing", "lapping")
     out = []
-    for i, p in enumerate(synthetic_parts(n, z, processes=("grinding", "honing"), seed=seed)):
+    for i, p in enumerate(synthetic_parts(n, z, processes=processes, seed=seed)):
         orders, amps, phases = (list(x) for x in (p.orders, p.amplitudes_um, p.phases_rad))
         ratio = max(a / allowed(k) for k, a in zip(orders, amps) if k <= 34)
         away = i % 3 == 2
@@ -85,77 +92,163 @@ def population(spec, n: int, seed: int, candidates):
                     amps.append(a)
                     phases.append(float(rng.uniform(0.0, 2.0 * np.pi)))
                 big.append(k)
-        out.append((Waviness(tuple(orders), tuple(a * 1e-6 for a in amps), tuple(phases), "inner"), big))
+        out.append((Waviness(tuple(orders), tuple(a * 1e-6 for a in amps), tuple(phases), part), big))
     return out
 
 
 def profile_of(w: Waviness, name: str) -> Profile:
     theta = np.arange(2048) * 360.0 / 2048
-    return Profile(name, theta, w.height(np.radians(theta)) * 1e6)
+    return Profile(name, theta, Waviness(w.orders, w.amplitudes, w.phases, "outer").height(np.radians(theta)) * 1e6)
 
 
 def vibration_ok(result) -> bool:
     return all(r["status"] == "PASS" for r in result.rows if r["order"] not in ("contact", "roundness"))
 
 
-def ball_index(mix, label: str, hz_per_rpm: float) -> int | None:
-    """The ball orientation index m that makes the product line ``label`` at ``hz_per_rpm`` (inner k x ball j)."""
-    a, b = label.split(" x ")
-    if not (a.startswith("inner") and b.startswith("ball")):
-        return None
-    k, j = int(a.split()[1]), int(b.split()[1])
+def carrier(mix, part: str, k: int):
+    """(frequency per rpm, ball index or None for a ball's free one) of a part's order."""
+    if part == "outer":
+        return k * mix.cage, k
+    if part == "inner":
+        return -k * mix.inner, k
+    return k * mix.spin, None
+
+
+def orientation(mix, label: str, hz_per_rpm: float) -> dict | None:
+    """{(part, order): m} for the balls' orders of the product line ``label`` (``part k x part j``) at
+    ``hz_per_rpm``: each ball's phase of that order turned by m 2 pi j / Z makes the line (empty for two races);
+    None when no sum or difference of the two meets the frequency."""
+    (pa, ka), (pb, kb) = ((x.split()[0], int(x.split()[1])) for x in label.split(" x "))
+    (nu_a, n_a), (nu_b, n_b) = carrier(mix, pa, ka), carrier(mix, pb, kb)
     for sign in (1, -1):
-        nu = -k * mix.inner + sign * j * mix.spin
         for select, shift in ((0, 0.0), (1, mix.cage), (-1, -mix.cage)):
-            if abs(abs(nu + shift) - hz_per_rpm) <= 1e-9 * hz_per_rpm:
-                return int((-sign * (k + select)) % mix.z)
+            if abs(abs(nu_a + sign * nu_b + shift) - hz_per_rpm) > 1e-9 * hz_per_rpm:
+                continue
+            if n_a is not None and n_b is not None:
+                return {} if (n_a + sign * n_b + select) % mix.z == 0 else None
+            if n_b is None and n_a is not None:
+                return {(pb, kb): int((-sign * (n_a + select)) % mix.z)}
+            if n_a is None and n_b is not None:
+                return {(pa, ka): int((-(sign * n_b + select)) % mix.z)}
+            return {(pa, ka): 0, (pb, kb): int((-sign * select) % mix.z)}
     return None
 
 
-def product_truth(spec, w: Waviness, entry, mix, seed: int) -> dict | None:
+def with_ball_phases(w: Waviness, z: int, turned: dict, rng) -> Waviness:
+    """A ball waviness whose orders in ``turned`` (order -> m) are phased m 2 pi j / Z on ball j, the rest
+    random."""
+    rows = tuple(tuple(turned[k] * 2 * np.pi * j / z if k in turned else float(rng.uniform(0, 2 * np.pi))
+                       for k in w.orders) for j in range(z))
+    return Waviness(w.orders, w.amplitudes, None, "ball", ball_phases=rows)
+
+
+def mates_of(spec, part: str, rng, turned: dict, z: int, outer_phases=None, pattern=None):
+    """The mates at their allowed amplitudes: the outer race at ``outer_phases`` (random when None), the inner
+    race at random phases, the balls turned as ``turned`` asks (or in ``pattern``)."""
+    out = []
+    for p in spec.parts:
+        if p == part:
+            continue
+        t = spec.part(p)
+        if p == "ball":
+            w = Waviness(tuple(t.order_numbers), tuple(a * 1e-6 for a in t.amplitudes_um), None, "ball",
+                         ball_pattern=pattern) if pattern else \
+                with_ball_phases(Waviness(tuple(t.order_numbers), tuple(a * 1e-6 for a in t.amplitudes_um),
+                                          None, "ball", ball_pattern="in_phase"),
+                                 z, {k: m for (q, k), m in turned.items() if q == "ball"}, rng)
+        else:
+            phases = outer_phases if (p == "outer" and outer_phases is not None) else \
+                rng.uniform(0, 2 * np.pi, len(t.orders))
+            w = Waviness(tuple(t.order_numbers), tuple(a * 1e-6 for a in t.amplitudes_um),
+                         tuple(float(x) for x in phases), p)
+        out.append(w)
+    return tuple(out)
+
+
+def product_truth(spec, part: str, w: Waviness, entry, mix, seed: int) -> dict | None:
     """The whole bearing simulated at the product line's worst speed with the orientation that makes it."""
     speed = entry["speed_rpm"]
-    first = entry["label"].split(" + ")[0]
-    m = ball_index(mix, first, entry["frequency_hz"] / speed)  # None: two races (no orientation to choose)
-    z = mix.z
-    j = int(first.split(" x ")[1].split()[1]) if m is not None else None
+    turned = orientation(mix, entry["label"].split(" + ")[0], entry["frequency_hz"] / speed)
+    if turned is None:
+        return None
     rng = np.random.default_rng(seed)
-    tab = {p: {o.order: o.max_amplitude_um for o in spec.part(p).orders} for p in ("outer", "ball")}
-    oo, bo = sorted(tab["outer"]), sorted(tab["ball"])
-    wo = Waviness(tuple(oo), tuple(tab["outer"][k] * 1e-6 for k in oo), tuple(rng.uniform(0, 2 * np.pi, len(oo))),
-                  "outer")
-    rows = tuple(tuple(m * 2 * np.pi * i / z if k == j else rng.uniform(0, 2 * np.pi) for k in bo)
-                 for i in range(z))
-    wb = Waviness(tuple(bo), tuple(tab["ball"][k] * 1e-6 for k in bo), None, "ball", ball_phases=rows)
-    r = simulate(spec.system, [Run(w, speed * RPM, also=(wo, wb))]).results[0]
+    z = mix.z
+    mine = {k: m for (q, k), m in turned.items() if q == part}
+    if part == "ball":
+        w = with_ball_phases(w, z, mine, rng)
+    r = simulate(spec.system, [Run(w, speed * RPM, also=mates_of(spec, part, rng, turned, z))]).results[0]
     f = entry["frequency_hz"]
     got = [ln for ln in r.lines if abs(ln.frequency - f) <= 0.1]
     radial = entry["direction"] == "radial"
     value = max(((ln.radial_major if radial else ln.axial) * 1e6 for ln in got), default=0.0)
     lim = spec.limits
     return {"label": entry["label"], "band": entry["band"], "direction": entry["direction"], "speed_rpm": speed,
-            "frequency_hz": f, "m": m, "value_um": value, "predicted_um": entry["value_um"],
-            "limit_um": entry["limit_um"], "ratio": value / entry["limit_um"], "converged": bool(r.converged),
-            "radial_ratio": r.radial_rms * 1e6 / lim.radial_limit_um,
+            "frequency_hz": f, "turned": {f"{q} {k}": m for (q, k), m in turned.items()}, "value_um": value,
+            "predicted_um": entry["value_um"], "limit_um": entry["limit_um"], "ratio": value / entry["limit_um"],
+            "converged": bool(r.converged), "radial_ratio": r.radial_rms * 1e6 / lim.radial_limit_um,
             "axial_ratio": r.axial_rms * 1e6 / lim.axial_limit_um}
 
 
-def main(n_rings=200, seed=0, truth_file=None, report_only=False):
+def rms_truth(spec, part: str, w: Waviness, speed: float, outer_sets, seed: int) -> dict:
+    """The whole bearing at ``speed`` with every part wavy at once: the outer race at each of ``outer_sets``,
+    the balls (mates or the part measured) in each of their three bounding patterns; the worst RMS ratios."""
+    rng = np.random.default_rng(seed)
+    runs = []
+    for o in outer_sets:
+        for pattern in ("in_phase", "forward", "backward"):
+            if part == "ball":
+                mine = Waviness(w.orders, w.amplitudes, None, "ball", ball_pattern=pattern)
+                runs.append(Run(mine, speed * RPM, also=mates_of(spec, part, rng, {}, 0, o)))
+            else:
+                runs.append(Run(w, speed * RPM, also=mates_of(spec, part, rng, {}, 0, o, pattern)))
+    sims = simulate(spec.system, runs).results
+    lim = spec.limits
+    return {"speed_rpm": speed, "radial": max(r.radial_rms * 1e6 for r in sims) / lim.radial_limit_um,
+            "axial": max(r.axial_rms * 1e6 for r in sims) / lim.axial_limit_um,
+            "converged": bool(all(r.converged for r in sims))}
+
+
+def superposed(spec, part: str, ws, seed: int, adversarial):
+    """The superposed truth (``simulated_part_function``); a ball set in each of its three bounding patterns,
+    the worst of them per requirement."""
+    if part != "ball":
+        return simulated_part_function(spec, part, ws, seed=seed, race_phases=adversarial)
+    variants = [Waviness(w.orders, w.amplitudes, None, "ball", ball_pattern=pat)
+                for w in ws for pat in ("in_phase", "forward", "backward")]
+    got = simulated_part_function(spec, part, variants, seed=seed, race_phases=adversarial)
+    out = []
+    for i in range(len(ws)):
+        three = got[3 * i:3 * i + 3]
+        doc = dict(three[0])
+        for t in three[1:]:
+            for k, v in t.items():
+                if isinstance(v, dict) and "ratio" in v and v["ratio"] > doc[k]["ratio"]:
+                    doc[k] = v
+        doc["converged"] = all(t["converged"] for t in three)
+        out.append(doc)
+    return out
+
+
+def main(part="inner", n_parts=200, seed=0, truth_file=None, report_only=False):
     os.environ.setdefault("WAVETOL_CACHE", tempfile.mkdtemp(prefix="wavetol-bench-"))
     t0 = time.perf_counter()
     spec = allocator.allocate(settings=with_overrides(Settings(), parts=PARTS), cross_check=False).spec
     print(f"spec: default three-part Table 1 spec in {time.perf_counter() - t0:.1f} s", flush=True)
-    measured = FunctionModeChecker(spec, part="inner")
+    measured = FunctionModeChecker(spec, part=part)
     fc = measured.function
     budget = fc.products
     z = spec.system.bearing.ball_count
-    in_band = sorted({int(budget.lines.source[i, 1]) for b in budget.bands for i in b["lines"]
-                      if i < len(budget.linear.hz_per_rpm) and budget.lines.source[i, 2] == 2})
-    candidates = sorted({k for l in range(1, 7) for k in (l * z - 1, l * z, l * z + 1)} | set(in_band))
-    candidates = [k for k in candidates if 2 <= k <= fc.model.max_order]
+    lin = len(budget.linear.hz_per_rpm)
+    in_band = sorted({int(budget.lines.source[i, 1]) for b in budget.bands for i in b["lines"] if i < lin})
+    top = fc.model.max_order if fc.model is not None else max(spec.part(part).order_numbers)
+    if part == "ball":
+        candidates = sorted({k for k in range(2, top + 1, 2)} & (set(in_band) | set(range(2, 13, 2))))
+    else:
+        candidates = [k for k in sorted({k for l in range(1, 7) for k in (l * z - 1, l * z, l * z + 1)}
+                                        | set(in_band)) if 2 <= k <= top]
     print(f"large orders drawn from {candidates}", flush=True)
-    pop = population(spec, n_rings, seed, np.array(candidates))
-    profiles = [profile_of(w, f"inner{i:04d}") for i, (w, _) in enumerate(pop)]
+    pop = population(spec, part, n_parts, seed, np.array(candidates))
+    profiles = [profile_of(w, f"{part}{i:04d}") for i, (w, _) in enumerate(pop)]
 
     t0 = time.perf_counter()
     results = [measured.check(p) for p in profiles]
@@ -166,7 +259,7 @@ def main(n_rings=200, seed=0, truth_file=None, report_only=False):
     [measured.check(p) for p in profiles]
     t_without = time.perf_counter() - t0
     fc.products = kept
-    spec_results = [SpecChecker(spec, predict=False, part="inner").check(p) for p in profiles]
+    spec_results = [SpecChecker(spec, predict=False, part=part).check(p) for p in profiles]
 
     done = {}
     if truth_file and os.path.exists(truth_file):
@@ -176,67 +269,98 @@ def main(n_rings=200, seed=0, truth_file=None, report_only=False):
             except json.JSONDecodeError:
                 continue  # a torn last line: computed again
             done[rec["index"]] = rec
-    todo = [] if report_only else [i for i in range(n_rings) if i not in done]
+    todo = [] if report_only else [i for i in range(n_parts) if i not in done]
+    adversarial_at: dict = {}
+
+    def adversarial(speed):
+        if speed not in adversarial_at:
+            adversarial_at[speed] = mate_adversarial_phases(spec, part, [speed], seed=seed) if part != "outer" \
+                else []
+        return adversarial_at[speed]
+
     if todo:
         worst = sorted({max(spec.predicted, key=lambda q: q.radial_rms_um).speed_rpm,
                         max(spec.predicted, key=lambda q: q.axial_rms_um).speed_rpm})
         t0 = time.perf_counter()
-        adversarial = mate_adversarial_phases(spec, "inner", worst, seed=seed)
+        base = [a for s in worst for a in adversarial(s)]
         print(f"mates' adversarial phases in {time.perf_counter() - t0:.0f} s", flush=True)
         mix = budget.mixing
         for start in range(0, len(todo), 10):
             chunk = todo[start:start + 10]
             t0 = time.perf_counter()
-            sup = simulated_part_function(spec, "inner", [pop[i][0] for i in chunk], seed=seed,
-                                          race_phases=adversarial)
+            sup = superposed(spec, part, [pop[i][0] for i in chunk], seed, base)
             for i, s in zip(chunk, sup):
+                f = results[i].function
                 products = []
-                for e in results[i].function["coupling"]:
+                for e in f["coupling"]:
                     if " x " in e["label"] and not e.get("mates_alone") and \
                             e["value_um"] > PRODUCT_SHARE * e["limit_um"]:
-                        t = product_truth(spec, pop[i][0], e, mix, seed + i)
+                        t = product_truth(spec, part, pop[i][0], e, mix, seed + i)
                         if t is not None:
                             products.append(t)
+                whole = []
+                for key in ("radial", "axial"):  # near the limit: every part wavy at once at the worst speed
+                    if NEAR[0] <= f[key]["value_um"] / f[key]["limit_um"] <= NEAR[1]:
+                        speed = f[key]["speed_rpm"]
+                        sets = [a["outer"] for a in adversarial(speed)]  # (the radial's, then the axial's)
+                        pick = sets[0 if key == "radial" else -1:][:1] if sets else [None]
+                        whole.append(rms_truth(spec, part, pop[i][0], speed, pick, seed + i))
                 ratios = [v["ratio"] for v in s.values() if isinstance(v, dict) and "ratio" in v] + \
-                    [p["ratio"] for p in products] + [max(p["radial_ratio"], p["axial_ratio"]) for p in products]
-                rec = {"index": i, "big": pop[i][1], "superposed": s, "products": products,
+                    [p["ratio"] for p in products] + [max(p["radial_ratio"], p["axial_ratio"]) for p in products] + \
+                    [max(x["radial"], x["axial"]) for x in whole]
+                rec = {"index": i, "big": pop[i][1], "superposed": s, "products": products, "whole": whole,
                        "worst_ratio": float(max(ratios)),
                        "works": bool(s["converged"] and max(ratios) <= 1.0)}
                 done[i] = rec
                 if truth_file:
                     with open(truth_file, "a") as fh:
                         fh.write(json.dumps(rec) + "\n")
-            print(f"  truth: {len(done)} of {n_rings} rings ({time.perf_counter() - t0:.0f} s for {len(chunk)})",
+            print(f"  truth: {len(done)} of {n_parts} ({time.perf_counter() - t0:.0f} s for {len(chunk)})",
                   flush=True)
 
     idx = sorted(done)
     works = [done[i]["works"] for i in idx]
     func = [vibration_ok(results[i]) for i in idx]
     table = [all(r["status"] == "PASS" for r in spec_results[i].rows if r["order"] != "roundness") for i in idx]
-    print(f"\n{len(idx)} rings judged against the truth ({sum(works)} work); "
+    print(f"\n{len(idx)} {part} parts judged against the truth ({sum(works)} work); "
           f"{sum(1 for i in idx if pop[i][1])} with large orders away from the table")
     print(f"{'acceptance (vibration requirements)':<40} {'accepted':>9} {'false accepts':>14} {'false rejects':>14}")
-    for name, acc in (("spec mode (the inner race's table)", table), ("function (measured phases)", func)):
+    for name, acc in ((f"spec mode (the {part} table)", table), ("function", func)):
         fa = sum(a and not w for a, w in zip(acc, works))
         fr = sum(w and not a for a, w in zip(acc, works))
         print(f"{name:<40} {sum(acc):>9} {fa:>14} {fr:>9} ({100 * fr / max(sum(works), 1):.1f} %)")
+    rejected_working = sorted(done[i]["worst_ratio"] for i, a, w in zip(idx, func, works) if w and not a)
+    if rejected_working:
+        print("false rejects' true worst ratio: " + ", ".join(f"{x:.3f}" for x in rejected_working))
     sims = [p for i in idx for p in done[i]["products"]]
     if sims:
         err = np.array([p["value_um"] / p["predicted_um"] - 1.0 for p in sims if p["predicted_um"] > 0])
         print(f"product lines simulated whole: {len(sims)}; simulated / predicted - 1: median "
               f"{100 * np.median(err):+.1f} %, min {100 * err.min():+.1f} %, max {100 * err.max():+.1f} %")
-    margins = sorted(done[i]["worst_ratio"] for i in idx if func[idx.index(i)])
+    wholes = [(i, x) for i in idx for x in done[i].get("whole", [])]
+    if wholes:
+        errs = []
+        for i, x in wholes:
+            f = results[i].function
+            for key in ("radial", "axial"):
+                if f[key]["speed_rpm"] == x["speed_rpm"]:
+                    errs.append(f[key]["value_um"] / f[key]["limit_um"] - x[key])
+        e = np.array(errs)
+        print(f"near the limit, every part wavy at once: {len(wholes)} runs sets; (predicted - true) / limit "
+              f"median {100 * np.median(e):+.2f} %, min {100 * e.min():+.2f} %, max {100 * e.max():+.2f} %")
+    margins = sorted(done[i]["worst_ratio"] for i, a in zip(idx, func) if a)
     if margins:
-        print(f"accepted rings' worst true ratio: {margins[-1]:.3f} (the truth's largest among them)")
-    print(f"\njudging {n_rings} rings: {1e3 * t_measured / n_rings:.1f} ms a ring with the products, "
-          f"{1e3 * t_without / n_rings:.1f} ms without (ratio {t_measured / t_without:.2f})")
+        print(f"accepted parts' worst true ratio: {margins[-1]:.3f}")
+    print(f"\njudging {n_parts} parts: {1e3 * t_measured / n_parts:.1f} ms a part with the products, "
+          f"{1e3 * t_without / n_parts:.1f} ms without (ratio {t_measured / t_without:.2f})")
 
 
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--rings", type=int, default=200)
+    ap.add_argument("--part", choices=("inner", "ball"), default="inner")
+    ap.add_argument("--parts-count", type=int, default=200)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--truth", default=None, help="the truth's JSON lines file (appended; a rerun resumes)")
     ap.add_argument("--report-only", action="store_true", help="judge against the truth already in --truth")
     a = ap.parse_args()
-    main(a.rings, a.seed, a.truth, a.report_only)
+    main(a.part, a.parts_count, a.seed, a.truth, a.report_only)

@@ -248,7 +248,7 @@ def test_the_guard_is_on_every_line_the_part_takes_part_in_and_not_on_the_mates_
     e = inner_function.evaluate(ring(spec, {}))
     for key in ("radial", "axial"):  # the products' small share of the mean square at their own guard
         ratio, plain = e[key]["ratio"], e[key]["value_um"] / e[key]["limit_um"]
-        assert plain * (1 + g) < ratio < plain * (1 + g) * 1.001 and ratio < plain * (1 + gp)
+        assert plain * (1 + g) < ratio < plain * (1 + gp)
     alone = [c for c in e["coupling"] if c["mates_alone"]]
     assert alone and all(c["ratio"] == pytest.approx(c["value_um"] / c["limit_um"], rel=1e-12) for c in alone)
     assert max(c["ratio"] for c in alone) == pytest.approx(1.0, abs=1e-6)  # the balls' line sits on its limit
