@@ -281,3 +281,62 @@ def test_the_lines_of_the_balls_are_random_in_the_statistical_mode(mixing):
                                mixing.products(mixing.carriers("outer", [3], [0.02]),
                                                mixing.carriers("inner", [6], [0.02]))])
     assert lines.free.sum() == 6 and (~lines.free).sum() == 1
+
+
+@pytest.mark.slow  # full simulations of the whole bearing, a few minutes: `pytest -m slow`
+def test_rings_near_and_away_from_their_table_are_judged_as_the_whole_bearing_behaves(solved):
+    """Eight inner rings (process-like near the limits, and large orders away from the table: order 15 whose
+    products with the balls cross the radial mode's band, a ball-pass order 7 = Z - 1, order 16 = 2 Z) against the
+    truth: each superposed with its mates at every speed (random and adversarial phases), each product line the
+    checker puts above half its limit simulated with every part wavy at once in the orientation that makes it,
+    each RMS near its limit simulated all at once. No ring is accepted that does not work; at most one that works
+    is rejected; every product line simulated is within the product guard of its prediction."""
+    from allocator.shopfloor.check import FunctionModeChecker
+    from allocator.shopfloor.profiles import Profile
+    from allocator.verification.phases import mate_adversarial_phases
+    from allocator.verification.products import simulated_all_at_once_rms, simulated_product_line
+    from allocator.verification.superposition import simulated_part_function
+    from surrogate.physics.waviness import Waviness
+
+    spec = solved[2]
+    tab = {o.order: o.max_amplitude_um for o in spec.part("inner").orders}
+    top = tab[max(tab)]
+    rng = np.random.default_rng(11)
+
+    def ring(scale, extra):
+        orders = sorted(set(tab) | set(extra))
+        amps = [extra.get(k, scale * tab.get(k, 0.0)) for k in orders]
+        return Waviness(tuple(orders), tuple(a * 1e-6 for a in amps), tuple(rng.uniform(0, 2 * np.pi, len(orders))),
+                        "inner")
+
+    rings = [ring(0.95, {}), ring(1.05, {}), ring(1.15, {}), ring(0.5, {15: 0.1}), ring(0.5, {15: 0.05}),
+             ring(0.5, {7: 2.0 * tab[7]}), ring(0.5, {16: 5.0 * top}), ring(0.8, {15: 0.07})]
+    theta = np.arange(2048) * 360.0 / 2048
+    profiles = [Profile(f"ring {i}", theta, Waviness(w.orders, w.amplitudes, w.phases).height(np.radians(theta)) * 1e6)
+                for i, w in enumerate(rings)]
+    judge = FunctionModeChecker(spec, part="inner")
+    results = [judge.check(p) for p in profiles]
+    speeds = (4900.0, 5100.0)
+    adversarial = mate_adversarial_phases(spec, "inner", speeds, seed=0, sweeps=2)
+    truth = simulated_part_function(spec, "inner", rings, seed=0, race_phases=adversarial)
+    mix = judge.function.products.mixing
+    false_rejects = 0
+    for i, (w, res, t) in enumerate(zip(rings, results, truth)):
+        f = res.function
+        ratios = [v["ratio"] for v in t.values() if isinstance(v, dict) and "ratio" in v]
+        for e in f["coupling"]:
+            if " x " in e["label"] and not e["mates_alone"] and e["value_um"] > 0.5 * e["limit_um"]:
+                line = simulated_product_line(spec, "inner", w, e, mix, seed=i)
+                assert line is not None and line["value_um"] == pytest.approx(e["value_um"], rel=spec.product_guard)
+                ratios += [line["ratio"], line["radial_ratio"], line["axial_ratio"]]
+        for key in ("radial", "axial"):
+            if 0.95 <= f[key]["value_um"] / f[key]["limit_um"] <= 1.05:
+                outer = [a["outer"] for a in adversarial][:1]
+                whole = simulated_all_at_once_rms(spec, "inner", w, f[key]["speed_rpm"], outer, seed=i)
+                ratios += [whole["radial"], whole["axial"]]
+        works = t["converged"] and max(ratios) <= 1.0
+        accepted = all(r["status"] == "PASS" for r in res.rows if r["order"] not in ("contact", "roundness"))
+        assert works or not accepted, (i, max(ratios), [r for r in res.rows if r["status"] == "FAIL"])
+        false_rejects += works and not accepted
+    assert false_rejects <= 1
+    assert not results[3].accepted and results[4].accepted  # order 15: its product line decides
