@@ -1,5 +1,4 @@
-"""Cross-part mixing: the second-order lines two parts' orders make together (docs/model.md, "Lines two parts
-make together").
+"""Cross-part mixing: the second-order lines two parts' orders make together (docs/model.md 7.4).
 
 Through the curvature of the Hertz law the normal approach x of a ball loads it by k_n x + k_n x^2 / (4 delta_0):
 two waves x_1 cos(theta_1), x_2 cos(theta_2) at one ball add a load k_n x_1 x_2 / (4 delta_0) [cos(theta_1 -

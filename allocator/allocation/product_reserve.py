@@ -1,4 +1,4 @@
-"""The lines the parts make together, budgeted by the allocation (docs/model.md, "Lines two parts make together").
+"""The lines the parts make together, budgeted by the allocation (docs/model.md 7.4).
 
 The combination rule holds the outer race's own products and the races' axial pairs (a + b = l Z)
 (:mod:`allocator.allocation.intermodulation`); every other product of two orders, of two parts or of one part

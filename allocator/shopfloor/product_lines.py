@@ -1,5 +1,5 @@
 """The lines a measured part makes with its mates through the Hertz curvature, for acceptance by function
-(docs/model.md, "Lines two parts make together").
+(docs/model.md 7.4).
 
 A measured part's order k at amplitude a_k (+ U) and a mate's order j at its allowed amplitude make lines at the
 sum and the difference of their phases (:mod:`allocator.allocation.mixing`), whose size is a_k times a fixed

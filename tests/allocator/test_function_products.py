@@ -275,12 +275,23 @@ def test_products_add_to_the_rms_in_mean_square(solved, inner_function):
 
 def test_the_lines_of_the_balls_are_random_in_the_statistical_mode(mixing):
     """In the statistical mode a line a ball takes part in counts 1 / Z of its lined-up mean square (the balls'
-    orientations are random), a race pair's its whole."""
+    orientations are random, as for a ball's own lines), a race pair's its whole; a band's product line is its
+    yield-quantile sqrt(-ln(1 - p)) times its RMS, at most its lined-up sum."""
+    from allocator.allocation.mixing import statistical_quantile
+
+    settings = with_overrides(Settings(), parts=PARTS, order_max=12, speed_range_rpm=(4900.0, 5100.0),
+                              combination="statistical")
+    problem = AllocationProblem(System(), builtin_part_surrogates(PARTS), settings)
+    reserve = ProductReserve.of(problem)
     lines = ProductLines.join([mixing.products(mixing.carriers("inner", [15], [0.1]),
                                                mixing.carriers("ball", [2], [0.01])),
                                mixing.products(mixing.carriers("outer", [3], [0.02]),
                                                mixing.carriers("inner", [6], [0.02]))])
     assert lines.free.sum() == 6 and (~lines.free).sum() == 1
+    w = reserve.weights(lines)
+    assert np.all(w[lines.free] == 1.0 / mixing.z) and np.all(w[~lines.free] == 1.0)
+    assert reserve.quantile == pytest.approx(math.sqrt(-math.log(1 - settings.limits.yield_target)))
+    assert statistical_quantile(0.9973) == pytest.approx(2.431, abs=1e-3)
 
 
 @pytest.mark.slow  # full simulations of the whole bearing, a few minutes: `pytest -m slow`
