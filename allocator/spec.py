@@ -36,19 +36,19 @@ VERSION = 2
 """Format version 2: every part's table under ``parts`` (version 1, still read, put the outer race's at the top
 level and the others under ``parts`` only for a whole bearing)."""
 READABLE_VERSIONS = (1, 2)
-FUNCTION_GUARD = 0.02
+FUNCTION_GUARD = 0.01
 """Relative guard of acceptance by function [-] on every predicted requirement (each RMS with the mates, each
 coupled line the part takes part in), the quantity that is limited. Sized from the whole chain's prediction
-error against full simulation of the whole bearing near the limits: the rings' RMS within -0.34 % to +0.7 % of
-the limit (superposed truth with the mates' converged adversarial phases; every part wavy at once), with room
-for the 1.9 % short fall reported on a honing ring by an independent truth (``benchmarks/
-bench_acceptance_population.py``, docs/model.md 9.1). Written into every spec (``acceptance.function_guard``),
-read back from it."""
-PRODUCT_GUARD = 0.06
-"""Relative guard on the lines two parts make together [-] (acceptance by function): about twice the largest
-error of their prediction against full simulation of the whole bearing (3.2 % low, inner order 15 with the
-balls' order 2 at 4900 and 5100 rpm on a small spec; 0.4 % on the default three-part spec's inner 40 with ball 6;
-0.7 % high with the two parts alone). Written into every spec (``acceptance.product_guard``)."""
+error against full simulation of the whole bearing near the limits: on 50 inner rings of the default three-part
+spec the prediction lies -0.2 % to +0.5 % of the limit from the truth (their whole profiles superposed with the
+mates at their converged adversarial phases, and every part wavy at once near the limit; the worst shortfall
+-0.2 %): five times the worst shortfall (``benchmarks/bench_acceptance_population.py``, docs/model.md 9.1).
+Written into every spec (``acceptance.function_guard``), read back from it."""
+PRODUCT_GUARD = 0.05
+"""Relative guard on the lines two parts make together [-] (acceptance by function): 1.5 times the largest
+shortfall of their prediction against full simulation of the whole bearing (3.2 %, inner order 15 with the
+balls' order 2 at 4900 and 5100 rpm on a small spec; at most 2.1 % on 12 lines of 50 rings of the default
+three-part spec, median 0.8 %). Written into every spec (``acceptance.product_guard``)."""
 
 
 MAX_AMPLITUDE_UM = 100.0

@@ -224,6 +224,14 @@ def main(part="inner", n_parts=200, seed=0, truth_file=None, report_only=False):
         fa = sum(a and not w for a, w in zip(acc, works))
         fr = sum(w and not a for a, w in zip(acc, works))
         print(f"{name:<40} {sum(acc):>9} {fa:>14} {fr:>9} ({100 * fr / max(sum(works), 1):.1f} %)")
+    for g, gp in ((0.0, 0.0), (0.005, 0.035), (0.01, 0.05), (0.02, 0.06)):  # what the guards cost and buy
+        fc.guard, fc.product_guard = g, gp
+        acc = [vibration_ok(measured.check(profiles[i])) for i in idx]
+        fa = sum(a and not w for a, w in zip(acc, works))
+        fr = sum(w and not a for a, w in zip(acc, works))
+        print(f"{f'  guards {100 * g:g} % / {100 * gp:g} % (products)':<40} {sum(acc):>9} {fa:>14} {fr:>9} "
+              f"({100 * fr / max(sum(works), 1):.1f} %)")
+    fc.guard, fc.product_guard = spec.function_guard, spec.product_guard
     rejected_working = sorted(done[i]["worst_ratio"] for i, a, w in zip(idx, func, works) if w and not a)
     if rejected_working:
         print("false rejects' true worst ratio: " + ", ".join(f"{x:.3f}" for x in rejected_working))
@@ -237,11 +245,12 @@ def main(part="inner", n_parts=200, seed=0, truth_file=None, report_only=False):
         errs = []
         for i, x in wholes:
             f = results[i].function
-            for key in ("radial", "axial"):
-                if f[key]["speed_rpm"] == x["speed_rpm"]:
-                    errs.append(f[key]["value_um"] / f[key]["limit_um"] - x[key])
+            for key in ("radial", "axial"):  # (the RMS the run was made for)
+                plain = f[key]["value_um"] / f[key]["limit_um"]
+                if f[key]["speed_rpm"] == x["speed_rpm"] and NEAR[0] <= plain <= NEAR[1]:
+                    errs.append(plain - max(x[key], done[i]["superposed"][key]["ratio"]))
         e = np.array(errs)
-        print(f"near the limit, every part wavy at once: {len(wholes)} runs sets; (predicted - true) / limit "
+        print(f"near the limit ({len(wholes)} RMS also simulated all at once): (predicted - true) / limit "
               f"median {100 * np.median(e):+.2f} %, min {100 * e.min():+.2f} %, max {100 * e.max():+.2f} %")
     margins = sorted(done[i]["worst_ratio"] for i, a in zip(idx, func) if a)
     if margins:
