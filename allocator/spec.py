@@ -36,19 +36,19 @@ VERSION = 2
 """Format version 2: every part's table under ``parts`` (version 1, still read, put the outer race's at the top
 level and the others under ``parts`` only for a whole bearing)."""
 READABLE_VERSIONS = (1, 2)
-FUNCTION_GUARD = 0.01
+FUNCTION_GUARD = 0.02
 """Relative guard of acceptance by function [-] on every predicted requirement (each RMS with the mates, each
 coupled line the part takes part in), the quantity that is limited. Sized from the whole chain's prediction
-error against full simulation of the whole bearing near the limits: on 50 inner rings of the default three-part
-spec the prediction lies -0.2 % to +0.5 % of the limit from the truth (their whole profiles superposed with the
-mates at their converged adversarial phases, and every part wavy at once near the limit; the worst shortfall
--0.2 %): five times the worst shortfall (``benchmarks/bench_acceptance_population.py``, docs/model.md 9.1).
-Written into every spec (``acceptance.function_guard``), read back from it."""
-PRODUCT_GUARD = 0.05
-"""Relative guard on the lines two parts make together [-] (acceptance by function): 1.5 times the largest
-shortfall of their prediction against full simulation of the whole bearing (3.2 %, inner order 15 with the
-balls' order 2 at 4900 and 5100 rpm on a small spec; at most 2.1 % on 12 lines of 50 rings of the default
-three-part spec, median 0.8 %). Written into every spec (``acceptance.product_guard``)."""
+error against full simulation of the whole bearing near the limits: on 200 inner rings of the default
+three-part spec (their whole profiles superposed with the mates at their converged adversarial phases, and the
+21 RMS near a limit simulated with every part wavy at once) the worst shortfall of the prediction is 1.02 % of
+the limit: about twice that (``benchmarks/bench_acceptance_population.py``, docs/model.md 9.1). Written into
+every spec (``acceptance.function_guard``), read back from it."""
+PRODUCT_GUARD = 0.07
+"""Relative guard on the lines two parts make together [-] (acceptance by function): about twice the largest
+shortfall of their prediction against full simulation of the whole bearing (3.5 % on 40 lines of 200 rings of
+the default three-part spec, median +0.4 %; 3.2 % for inner order 15 with the balls' order 2 on a small spec).
+Written into every spec (``acceptance.product_guard``)."""
 
 
 MAX_AMPLITUDE_UM = 100.0

@@ -224,7 +224,7 @@ def main(part="inner", n_parts=200, seed=0, truth_file=None, report_only=False):
         fa = sum(a and not w for a, w in zip(acc, works))
         fr = sum(w and not a for a, w in zip(acc, works))
         print(f"{name:<40} {sum(acc):>9} {fa:>14} {fr:>9} ({100 * fr / max(sum(works), 1):.1f} %)")
-    for g, gp in ((0.0, 0.0), (0.005, 0.035), (0.01, 0.05), (0.02, 0.06)):  # what the guards cost and buy
+    for g, gp in ((0.0, 0.0), (0.005, 0.035), (0.01, 0.05), (0.02, 0.07)):  # what the guards cost and buy
         fc.guard, fc.product_guard = g, gp
         acc = [vibration_ok(measured.check(profiles[i])) for i in idx]
         fa = sum(a and not w for a, w in zip(acc, works))
