@@ -37,6 +37,9 @@ VERSION = 1
 KINDS = ("load_zone", "tilting_shaft")
 """What a line-resolved surrogate models: a bearing with a load zone, or a shaft that tilts."""
 
+RACES_RESOLVED = ("outer", "inner")
+"""The races a line-resolved surrogate models (the inner race under a load zone: Hill's shifted harmonics)."""
+
 TARGET_RTOL = 0.05
 """The builders' target: the full model's RMS and line sizes within this of the linear model (relative to the
 order's RMS) at the top of the domain, and the speed interpolation within it at the midpoints."""
@@ -73,24 +76,35 @@ def outputs_of(hill: HillResponse, lines: int) -> dict[str, np.ndarray]:
 
 
 class LineResolvedSurrogate:
-    """Linear-regime surrogate of outer-race waviness, line by line (see the module docstring).
+    """Linear-regime surrogate of race waviness, line by line (see the module docstring).
 
-    Built by :func:`surrogate.load_zone.build_load_zone_surrogate` (``kind_ = "load_zone"``) or
+    Built by :func:`surrogate.load_zone.build_load_zone_surrogate` (``kind_ = "load_zone"``; the outer race, or
+    with ``race = "inner"`` the inner race turning through the zone) or
     :func:`surrogate.tilt_surrogate.build_tilt_surrogate` (``"tilting_shaft"``, with its ``shaft_``); the
     allocation reads it as it reads a :class:`~surrogate.model.WavinessSurrogate` (its gains, domain and speeds),
     through line-resolved terms.
+
+    Line m of an order is at ``line_hz_per_rpm_[order, m - 1]`` x rpm: m Z f_c for the outer race, for the inner
+    race the order's own lines |p Z f_c - k f_s| (its ``lines`` strongest, by frequency); an RMS follows line
+    ``rms_line_[order] + 1`` (the outer race's line 1, the inner race's strongest).
     """
 
-    race_ = "outer"
     ball_pattern_ = None
     line_resolved_ = True
 
     def __init__(self, system: System, orders, speeds_rpm, lines: int, gains: dict, amplitude_max_um: float,
-                 validation: dict, kind: str = "load_zone", shaft=None):
+                 validation: dict, kind: str = "load_zone", shaft=None, race: str = "outer",
+                 line_hz_per_rpm=None, rms_line=None, products=None):
         if kind not in KINDS:
             raise InvalidInputError("kind", kind, f"must be one of {', '.join(KINDS)}")
         if (kind == "tilting_shaft") != (shaft is not None):
             raise InvalidInputError("shaft", shaft, "a tilting shaft's surrogate holds its shaft, a load zone's none")
+        if race not in RACES_RESOLVED:
+            raise InvalidInputError("race", race, f"must be one of {', '.join(RACES_RESOLVED)}")
+        if (race == "inner") != (line_hz_per_rpm is not None):
+            raise InvalidInputError("line_hz_per_rpm", line_hz_per_rpm, "an inner race's lines are given, the outer "
+                                    "race's are m Z f_c")
+        self.race_ = race
         self.kind_ = kind
         self.shaft_ = shaft
         self.system_ = system
@@ -102,7 +116,13 @@ class LineResolvedSurrogate:
         self.amplitude_max_um_ = float(amplitude_max_um)
         self.validation_ = validation
         self.frf_ = Frf.of(system)
+        k, n = self.orders_.size, self.lines_
+        if line_hz_per_rpm is None:
+            line_hz_per_rpm = np.tile(np.arange(1, n + 1) * self.frf_.bpfo_per_rpm, (k, 1))
+        self.line_hz_per_rpm_ = np.asarray(line_hz_per_rpm, dtype=float).reshape(k, n)
+        self.rms_line_ = np.zeros(k, dtype=int) if rms_line is None else np.asarray(rms_line, dtype=int).reshape(k)
         self._modal = _diagonal_dynamics(system)
+        self.products_ = None if products is None else _products_arrays(products, self.speeds_rpm_.size, n)
         rtol = float(validation.get("worst_relative_error", TARGET_RTOL))
         self.uncertainty_ = {name: {"relative": rtol, "absolute_um": 0.0} for name in self.gains_}
         self._index = {int(k): i for i, k in enumerate(self.orders_)}
@@ -115,25 +135,33 @@ class LineResolvedSurrogate:
 
     @property
     def part(self) -> str:
-        return "outer-race"
+        return f"{self.race_}-race"
 
     @property
     def outputs(self) -> tuple[str, ...]:
         return ("radial_rms", "axial_rms") + line_outputs(self.lines_)
 
     # ------------------------------------------------------------ evaluation
-    def _log_norm(self, name: str, rpm) -> np.ndarray:
-        """log of the shaft's own response at the output's line: radially sqrt(|H_x|^2 + |H_y|^2) (a load zone
-        makes the two radial stiffnesses differ: two resonances), axially |H_z|."""
-        m = max(output_line(name), 1)
-        w = 2.0 * math.pi * m * self.frf_.bpfo_per_rpm * np.asarray(rpm, dtype=float)
+    def line_hz_per_rpm(self, order: int, name: str) -> float:
+        """Frequency per rpm [Hz/rpm] of the line the output ``name`` of ``order`` follows (an RMS: the order's
+        :attr:`rms_line_`)."""
+        i = self._order_index(order)
+        m = output_line(name)
+        return float(self.line_hz_per_rpm_[i, m - 1 if m else self.rms_line_[i]])
+
+    def _log_norm(self, name: str, rpm, i: int) -> np.ndarray:
+        """log of the shaft's own response at order ``i``'s line of the output: radially sqrt(|H_x|^2 + |H_y|^2)
+        (a load zone makes the two radial stiffnesses differ: two resonances), axially |H_z|."""
+        m = output_line(name)
+        hz = self.line_hz_per_rpm_[i, m - 1 if m else self.rms_line_[i]]
+        w = 2.0 * math.pi * hz * np.asarray(rpm, dtype=float)
         mass, k, c = self._modal
         axes = (2,) if output_direction(name) == "axial" else (0, 1)
         h2 = sum(1.0 / ((k[i] - mass * w * w) ** 2 + (c[i] * w) ** 2) for i in axes)
         return 0.5 * np.log(h2)
 
     def _node_log_gain(self, name: str) -> np.ndarray:
-        return self._log_norm(name, self.speeds_rpm_)
+        return np.array([self._log_norm(name, self.speeds_rpm_, i) for i in range(self.orders_.size)])
 
     def _order_index(self, order: int) -> int:
         try:
@@ -155,8 +183,8 @@ class LineResolvedSurrogate:
                                     "rpm")
         g = self.gains_[output][i]
         floor = 1e-12 * max(float(g.max()), 1e-300)
-        rel = np.interp(r, self.speeds_rpm_, np.log(g + floor) - self._log_h[output])
-        return np.maximum(np.exp(rel + self._log_norm(output, r)) - floor, 0.0)
+        rel = np.interp(r, self.speeds_rpm_, np.log(g + floor) - self._log_h[output][i])
+        return np.maximum(np.exp(rel + self._log_norm(output, r, i)) - floor, 0.0)
 
     def max_amplitude_um(self, order: int, rpm) -> np.ndarray:
         self._order_index(order)
@@ -201,7 +229,11 @@ class LineResolvedSurrogate:
                 "speeds_rpm": self.speeds_rpm_.tolist(), "lines": self.lines_,
                 "amplitude_max_um": self.amplitude_max_um_, "validation": self.validation_, "kind": self.kind_,
                 "shaft": None if self.shaft_ is None else self.shaft_.as_document(),
-                "gains_um_per_um": {name: v.tolist() for name, v in self.gains_.items()}}
+                "gains_um_per_um": {name: v.tolist() for name, v in self.gains_.items()},
+                **({} if self.products_ is None else {"products": {k: v.tolist() for k, v in self.products_.items()}}),
+                **({} if self.race_ == "outer" else {"race": self.race_,
+                                                      "line_hz_per_rpm": self.line_hz_per_rpm_.tolist(),
+                                                      "rms_line": self.rms_line_.tolist()})}
 
     @classmethod
     def from_document(cls, doc: dict, where: str = "surrogate") -> "LineResolvedSurrogate":
@@ -213,7 +245,9 @@ class LineResolvedSurrogate:
             system = system_from_document(doc["system"])
             shaft = None if doc.get("shaft") is None else shaft_from_document(doc["shaft"])
             model = cls(system, doc["orders"], doc["speeds_rpm"], int(doc["lines"]), doc["gains_um_per_um"],
-                        float(doc["amplitude_max_um"]), dict(doc["validation"]), doc["kind"], shaft)
+                        float(doc["amplitude_max_um"]), dict(doc["validation"]), doc["kind"], shaft,
+                        doc.get("race", "outer"), doc.get("line_hz_per_rpm"), doc.get("rms_line"),
+                        doc.get("products"))
         except (KeyError, TypeError, ValueError, InvalidInputError) as exc:
             raise FileInputError(where, f"is not a readable line-resolved surrogate ({type(exc).__name__}: "
                                  f"{exc})") from None
@@ -229,6 +263,28 @@ class LineResolvedSurrogate:
     def save(self, path):
         """Write the surrogate's document (gzip JSON for ``.json.gz``), whole or not at all."""
         return write_document(path, self.to_document())
+
+
+PRODUCT_KEYS = {"pairs": int, "sign": int, "target": int, "matched": bool, "hz_per_rpm": float,
+                "sizes_um_per_um2": float, "mean_squares": float}
+"""The race's own products a load-zone surrogate holds (:func:`surrogate.physics.hill_products.products_table`)."""
+
+
+def _products_arrays(doc: dict, speeds: int, lines: int) -> dict:
+    """The products block as arrays, its shapes and values checked (refused in one line)."""
+    if not isinstance(doc, dict) or set(doc) != set(PRODUCT_KEYS):
+        raise InvalidInputError("products", type(doc).__name__, f"must hold {', '.join(sorted(PRODUCT_KEYS))}")
+    out = {k: np.asarray(doc[k], dtype=t) for k, t in PRODUCT_KEYS.items()}
+    n = out["sign"].shape[0]
+    shapes = {"pairs": (n, 2), "target": (n,), "matched": (n,), "hz_per_rpm": (n, lines),
+              "sizes_um_per_um2": (n, speeds, lines, 3), "mean_squares": (n, speeds, 4)}
+    for k, shape in shapes.items():
+        if out[k].shape != shape:
+            raise InvalidInputError(f"products.{k}", list(out[k].shape), f"must have the shape {list(shape)}")
+    for k in ("hz_per_rpm", "sizes_um_per_um2", "mean_squares"):
+        if not np.all(np.isfinite(out[k])) or np.any(out[k] < 0):
+            raise InvalidInputError(f"products.{k}", "a negative or non-finite value", "must be finite and >= 0")
+    return out
 
 
 def _diagonal_dynamics(system: System) -> tuple[float, np.ndarray, np.ndarray]:

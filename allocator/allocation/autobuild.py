@@ -241,9 +241,10 @@ def has_load_zone(system: System) -> bool:
 
 
 def line_resolved_surrogate_for_system(system: System, orders, speed_range_rpm, shaft=None, report=None,
-                                       build: bool = True):
+                                       build: bool = True, race: str = "outer"):
     """The line-resolved surrogate of ``system`` (:mod:`surrogate.linear_surrogate`): a load zone's by Hill's
-    method (:mod:`surrogate.load_zone`; ``shaft`` None) or a tilting shaft's by its 5-DOF frequency response
+    method (:mod:`surrogate.load_zone`; ``shaft`` None; the outer race's, or the inner race's turning through the
+    zone with ``race = "inner"``) or a tilting shaft's by its 5-DOF frequency response
     (:mod:`surrogate.tilt_surrogate`), from the cache under its seal or built (seconds) and cached;
     ``build=False``: the cache only (refused in one line when it is not there)."""
     from surrogate.linear_surrogate import VERSION as LR_VERSION, speed_nodes
@@ -251,10 +252,11 @@ def line_resolved_surrogate_for_system(system: System, orders, speed_range_rpm, 
     z = system.bearing.ball_count
     orders = sorted({int(k) for k in orders})
     lines = max(3, round(max(orders) / z) + 2)
-    what = "load-zone" if shaft is None else "tilting-shaft"
+    what = ("load-zone" if shaft is None else "tilting-shaft") + ("" if race == "outer" else f" {race}-race")
     key = {"system": system_hash(system), "line_resolved": {
         "kind": what, "orders": orders, "speeds_rpm": speed_nodes(speed_range_rpm).tolist(), "lines": lines,
-        "version": LR_VERSION, "shaft": None if shaft is None else shaft.as_document()}}
+        "version": LR_VERSION, "shaft": None if shaft is None else shaft.as_document(),
+        **({} if race == "outer" else {"race": race, "products": 1})}}
     digest = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:16]
     out = cache_root() / "surrogates" / digest / "surrogate.json.gz"
     if not build:
@@ -269,9 +271,10 @@ def line_resolved_surrogate_for_system(system: System, orders, speed_range_rpm, 
     _writable(out.parent)
     say = report or (lambda message: None)
     if shaft is None:
-        from surrogate.load_zone import build_load_zone_surrogate
+        from surrogate.load_zone import build_inner_load_zone_surrogate, build_load_zone_surrogate
 
-        model = build_load_zone_surrogate(system, orders, speed_range_rpm, lines, report=say)
+        builder = build_inner_load_zone_surrogate if race == "inner" else build_load_zone_surrogate
+        model = builder(system, orders, speed_range_rpm, lines, report=say)
     else:
         from surrogate.tilt_surrogate import build_tilt_surrogate
 

@@ -145,9 +145,10 @@ def products_record(result) -> dict:
         worst[kind] = max(worst.get(kind, 0.0), float(v))
     return {"rms_reserve": worst, "bands": [b.to_document() for b in result.products],
             "meaning": "every product of two orders the combination rule does not hold (of two parts, or of the "
-                       "inner race or the balls with themselves) at the allowed amplitudes, at its worst: its mean "
-                       "square is reserved from each RMS limit; its line in each coupled band is within the band's "
-                       "line limit"}
+                       "inner race or the balls with themselves; under a load zone, of each race with itself) at "
+                       "the allowed amplitudes, at its worst: its mean square is reserved from each RMS limit (and "
+                       "under a load zone its amplitude from each coupled line it lies on); its line in each "
+                       "coupled band is within the band's line limit"}
 
 
 def rig_record(problem: AllocationProblem, a, binding, u=None) -> dict:

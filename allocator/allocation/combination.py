@@ -178,19 +178,20 @@ class Term:
 
 
     @classmethod
-    def line_resolved(cls, column: int, order: int, line: int, what: str, bpfo_per_rpm: float,
+    def line_resolved(cls, column: int, key: tuple, line: int, what: str, hz_per_rpm: float,
                       lines: int = 3) -> "Term":
-        """One line of an outer-race order on a line-resolved surrogate (a load zone, where every order drives
-        every line, docs/model.md 3.4; a tilting shaft, 3.3): ``what`` = ``forward`` or ``backward`` (that whirl's
-        radius, in the radial RMS and the line's coupling) or ``axial`` (the line's axial amplitude, in the axial
-        RMS at 1 / sqrt(2))."""
-        f = line * bpfo_per_rpm
+        """One line of an order ``key`` = (source, order) on a line-resolved surrogate (a load zone, where every
+        order drives every line, docs/model.md 3.4; a tilting shaft, 3.3) at ``hz_per_rpm`` (the outer race's line
+        m at m Z f_c, an inner race's at its own |p Z f_c - k f_s|): ``what`` = ``forward`` or ``backward`` (that
+        whirl's radius, in the radial RMS and the line's coupling) or ``axial`` (the line's axial amplitude, in the
+        axial RMS at 1 / sqrt(2))."""
+        f = float(hz_per_rpm)
         name = f"l{int(line)}_{what}"
         coupling = {name: f} if line <= lines else {}
+        key = (str(key[0]), int(key[1]))
         if what == "axial":
-            return cls(column, ("outer", int(order)), (f, f), None, coupling, 1.0, (None, name),
-                       (1.0, 1.0 / math.sqrt(2.0)))
-        return cls(column, ("outer", int(order)), (f, f), what, coupling, 1.0, (name, None))
+            return cls(column, key, (f, f), None, coupling, 1.0, (None, name), (1.0, 1.0 / math.sqrt(2.0)))
+        return cls(column, key, (f, f), what, coupling, 1.0, (name, None))
 
     def rms_output(self, direction: str) -> str | None:
         return self.rms_outputs[0 if direction == "radial" else 1]

@@ -30,14 +30,17 @@ def equilibrium_for(system: System, parts, settings: Settings, outer):
 
 def line_resolved_equilibrium(system: System, parts, settings: Settings, surrogate):
     """The static equilibrium of a bearing allocated on a line-resolved surrogate (a load zone's, or a tilting
-    shaft's): the outer race alone (an inner race and the balls turn through a zone; not built), without a test
+    shaft's): the races under a load zone (the balls' waves meet the zone once per cage turn; not built), the outer
+    race alone on a tilting shaft, without a test
     rig's bands (their high orders are the preloaded 3-DOF bearing's selection rule), in the worst-case mode (each
     order's lines share its orientation, which the statistical mode's independent phasors do not model); a
     tilting shaft's surrogate for the settings' own ``[shaft]``, a load zone's for a bearing with one."""
     what = "a bearing with a load zone" if surrogate.load_zone_ else "a shaft that tilts"
-    if tuple(parts) != ("outer",):
-        raise InvalidInputError("limits.parts", list(parts), f"{what} is allocated for the outer race alone "
-                                "(parts = [\"outer\"]) so far")
+    allowed = ("outer", "inner") if surrogate.load_zone_ else ("outer",)
+    if not set(parts) <= set(allowed):
+        raise InvalidInputError("limits.parts", list(parts), f"{what} is allocated for the "
+                                + ("races (parts = [\"outer\", \"inner\"])" if surrogate.load_zone_
+                                   else "outer race alone (parts = [\"outer\"])") + " so far")
     if settings.test_rig is not None and rig_limits(settings):
         raise InvalidInputError("test_rig", "band limits", f"are not allocated for {what} so far (the rig's high "
                                 "orders follow the selection rule of the preloaded 3-DOF bearing)")

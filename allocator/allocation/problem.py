@@ -215,11 +215,12 @@ class AllocationProblem:
         axial line, k = l Z), k f_b + f_c (a ball order k: the forward whirl; the backward one lies 2 f_c below,
         the axial line f_c below)."""
         part, k = self.columns[j]
-        if part == "outer" and self.line_resolved and j < self.low_count:  # the line it drives most (every one, some)
+        model = self.surrogates.get(part)
+        if getattr(model, "line_resolved_", False) and j < self.low_count:  # the line it drives most (every one)
             mid = float(self.speeds_rpm[len(self.speeds_rpm) // 2])
-            gains = [self.linear.gain(("outer", k), mid, f"l{m}_radial") for m in range(1, self.coupling_lines + 1)]
+            gains = [self.linear.gain((part, k), mid, f"l{m}_radial") for m in range(1, self.coupling_lines + 1)]
             l = int(np.argmax(gains)) + 1
-            return l, l * self.bpfo_per_rpm
+            return l, model.line_hz_per_rpm(k, f"l{l}_radial")
         if part == "outer":
             l = line_of(k, self.ball_count)
             return l, l * self.bpfo_per_rpm
@@ -294,10 +295,14 @@ class AllocationProblem:
         record."""
         z, out = self.ball_count, []
         for j, (part, k) in enumerate(self.columns[:self.low_count]):
-            if part == "outer" and self.line_resolved:  # every order on every line (docs/model.md 3.3, 3.4)
-                out.extend(Term.line_resolved(j, k, m, what, self.bpfo_per_rpm, lines)
-                           for m in range(1, lines + 1)
-                           for what in ("forward", "backward", "axial"))
+            model = self.surrogates[part] if part != "ball" else None
+            if getattr(model, "line_resolved_", False):  # every order on every line (docs/model.md 3.3, 3.4)
+                for m in range(1, lines + 1):
+                    f = model.line_hz_per_rpm(k, f"l{m}_radial")
+                    if part != "outer":
+                        self._labels.setdefault(f, line_resolved_name(part, k, f, self.bpfo_per_rpm))
+                    out.extend(Term.line_resolved(j, (part, k), m, what, f, lines)
+                               for what in ("forward", "backward", "axial"))
                 continue
             if part == "outer":
                 out.append(Term.outer(j, k, z, self.bpfo_per_rpm, lines))
@@ -649,3 +654,11 @@ def line_name(part: str, harmonic: int, sideband: int) -> str:
         return f"inner:{base}{side}".replace(":+", ":")
     side = f"{sign}fc" if sideband else ""
     return f"ball:{harmonic}fb{side}"
+
+
+def line_resolved_name(part: str, order: int, hz_per_rpm: float, bpfo_per_rpm: float) -> str:
+    """``inner:|1Zfc-9fs|``: an inner race's line-resolved line |p Z f_c - k f_s| (a load zone) in a constraint's
+    name."""
+    shaft = 1.0 / 60.0
+    p = min(((order * shaft + s * hz_per_rpm) / bpfo_per_rpm for s in (1.0, -1.0)), key=lambda x: abs(x - round(x)))
+    return f"{part}:|{int(round(p))}Zfc-{int(order)}fs|"

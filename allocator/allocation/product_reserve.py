@@ -104,6 +104,10 @@ class ProductReserve:
                 out.append(mix.products(car[p], car[p], same=True))
         return ProductLines.join(out)
 
+    def reserve_record(self, needed: np.ndarray) -> dict:
+        """Requirement name -> the RMS [its unit] the products take of it (what the spec records)."""
+        return {self.rms[n][1].name: float(np.sqrt(v)) for n, v in enumerate(needed)}
+
     def weights(self, lines: ProductLines) -> np.ndarray:
         """Each line's share of its lined-up mean square: 1, or 1 / Z for a ball's in the statistical mode."""
         if not self.statistical:

@@ -25,6 +25,7 @@ from .ipopt import (LIMITED_MEMORY_ITERATIONS, ROUND_OFF, IpoptBackend, evaluato
                     solve_ipopt, within_limits)
 from .problem import AllocationProblem
 from .product_reserve import ROUNDS, ProductReserve, settled
+from .zone_products import ZoneProducts
 from .result import SolveResult
 from .statistical import solve_statistical
 
@@ -39,7 +40,7 @@ def solve(problem: AllocationProblem, solver: str = "ipopt", cross_check: bool =
     cross-check; their lines in the coupled bands are checked at the solution (a band they break: no spec)."""
     if solver not in SOLVERS:
         raise InvalidInputError("solver", solver, f"must be one of {', '.join(SOLVERS)}")
-    products = ProductReserve.of(problem)
+    products = ProductReserve.of(problem) or ZoneProducts.of(problem)
     if products is None:
         return _solve(problem, solver, cross_check, settings, idle)
     limits = np.array([c.limit for _, c in products.rms])
@@ -64,7 +65,7 @@ def solve(problem: AllocationProblem, solver: str = "ipopt", cross_check: bool =
                               f"{band.limit_um:.4g} um: not budgeted by the allocation; tighten the parts' orders or "
                               "raise coupling.line_limit_um")
     return replace(result, products=tuple(products.band_products(result.amplitudes_um)),
-                   reserve_rms={products.rms[n][1].name: float(np.sqrt(v)) for n, v in enumerate(needed)}), check
+                   reserve_rms=products.reserve_record(needed)), check
 
 
 def _quick(problem: AllocationProblem, solver: str, settings) -> SolveResult:

@@ -22,7 +22,7 @@ from .autobuild import (build_grids, has_load_zone, line_resolved_surrogate_for_
                         verified_surrogate)
 from .domain import check_covers
 from .problem import AllocationProblem
-from .responses import builtin_part_surrogates, sources
+from .responses import builtin_part_surrogates, part_of, sources
 
 
 def resolve_surrogate(system: System, settings: Settings, surrogate=None, progress=None,
@@ -99,7 +99,9 @@ def resolve_part_surrogates(system: System, settings: Settings, part_surrogates=
     if unknown:
         raise InvalidInputError("part_surrogates", unknown[0], f"must be one of the sources the parts need: "
                                 f"{', '.join(wanted) or 'none (limits.parts is outer alone)'}")
-    out, build = {}, []
+    if wanted and has_load_zone(system):
+        return _load_zone_part_surrogates(system, settings, given, wanted, report, build)
+    out, to_build = {}, []
     h = system_hash(system)
     z = system.bearing.ball_count
     for src in wanted:
@@ -108,7 +110,7 @@ def resolve_part_surrogates(system: System, settings: Settings, part_surrogates=
             builtin = builtin_part_surrogates([src.split(":")[0]])[src] if builtin_surrogate().system_hash_ == h \
                 else None
             if builtin is None or not _covers(builtin, settings.limits, z):
-                build.append(src)  # built below, once every given one has been checked
+                to_build.append(src)  # built below, once every given one has been checked
                 continue
             model = builtin
         elif not is_surrogate(model):
@@ -119,7 +121,7 @@ def resolve_part_surrogates(system: System, settings: Settings, part_surrogates=
         check_covers(model, settings.limits, z, f"{src} surrogate")
         out[src] = model
     order_max = max(settings.limits.order_list(z))
-    for src in build:
+    for src in to_build:
         part = src.split(":")[0]
         label = f"{part_possessive(part)} surrogate" + (f" ({src})" if part == "ball" else "")
 
@@ -131,6 +133,33 @@ def resolve_part_surrogates(system: System, settings: Settings, part_surrogates=
                                            workers=workers, progress=progress, report=tagged, build=build,
                                            max_runs=max_build_runs)
     return {src: out[src] for src in wanted}
+
+
+def _load_zone_part_surrogates(system: System, settings: Settings, given: dict, wanted, report, build: bool) -> dict:
+    """The line-resolved surrogates of the parts besides the outer race under a load zone: the inner race's by
+    Hill's shifted harmonics (given, or from the cache, or built in seconds). The balls' are not built: each
+    ball carries its waves round the zone over a whole cage turn, not a ball pass (refused in one line)."""
+    if any(part_of(src) == "ball" for src in wanted):
+        raise InvalidInputError("limits.parts", list(settings.limits.parts), "the balls under a load zone are not "
+                                "built (a ball's waves meet the zone once per cage turn: Hill's method over a cage "
+                                "period); allocate the races, parts = [\"outer\", \"inner\"]")
+    z = system.bearing.ball_count
+    out = {}
+    for src in wanted:
+        model = given.get(src)
+        if model is None:
+            model, _ = line_resolved_surrogate_for_system(system, settings.limits.order_list(z),
+                                                          settings.limits.speed_range_rpm, report=report,
+                                                          build=build, race=src)
+        if not getattr(model, "line_resolved_", False) or model.race_ != src or not model.load_zone_:
+            raise InvalidInputError(f"part_surrogates[{src!r}]", f"a {model.part} surrogate", "must be the "
+                                    f"{src} race's load-zone surrogate (surrogate.load_zone)")
+        if model.system_hash_ != system_hash(system):
+            raise InvalidInputError(f"part_surrogates[{src!r}]", model.system_hash_[:12], "was trained for another "
+                                    "bearing or operating point than the system")
+        check_covers(model, settings.limits, z, f"{src} surrogate")
+        out[src] = model
+    return out
 
 
 def _covers(model: WavinessSurrogate, limits, ball_count: int) -> bool:

@@ -1,4 +1,4 @@
-"""The small-amplitude response of outer-race waviness on a bearing with a load zone, by Hill's method
+"""The small-amplitude response of race waviness on a bearing with a load zone, by Hill's method
 (docs/model.md section 3.4).
 
 Under a load zone the perfect bearing itself vibrates (its stiffness varies as the balls pass through the zone),
@@ -9,8 +9,8 @@ so the small motion x about its periodic orbit x_p(t) obeys a linear *time-perio
 K(t) the tangent stiffness on the orbit and F_w(t) = dF/dw . w the force a wave of unit height raises there, both
 periodic over one ball pass T (the outer ring stands still, so ball j + 1 takes ball j's place after T). Written
 as Fourier series over T (harmonic balance, ``HARMONICS`` harmonics), it becomes one complex linear system per
-speed, solved for every order at once. The outer race is the one part this covers (its wave stands in space with
-the load zone; an inner race's turns through it, which is not T-periodic).
+speed, solved for every order at once. An outer-race wave stands in space with the load zone; an inner race's turns
+through it, which the same orbit answers with every harmonic's frequency shifted (:class:`TurningHillResponse`).
 
 A wave's response depends on where its crests stand against the zone (its phase phi): w = A sin(k psi + phi)
 gives each line the phasors cos(phi) X_s + sin(phi) X_c (the responses to sin(k psi) and cos(k psi)). A ring's
@@ -37,6 +37,9 @@ of every order (tests/surrogate/test_bearing_kinds.py)."""
 
 DERIVATIVE_STEP_M = 1e-10
 """Wave height of the central difference that gives dF/dw on the orbit [m] (the force is smooth in w there)."""
+
+SECOND_DERIVATIVE_STEP_M = 1e-9
+"""Height of the second difference that gives d^2F/dw_j^2 at each ball on the orbit [m]."""
 
 
 @dataclass(frozen=True)
@@ -101,11 +104,142 @@ def _largest(a, b, c) -> np.ndarray:
     return np.sqrt(np.maximum(0.5 * (a + b) + np.sqrt(0.25 * (a - b) ** 2 + c * c), 0.0))
 
 
-def hill_response(system: System, orders, speeds_rpm, harmonics: int = HARMONICS) -> HillResponse:
+def hill_response(system: System, orders, speeds_rpm, harmonics: int = HARMONICS,
+                  products: bool = False) -> HillResponse:
     """The line phasors of unit outer-race waves of ``orders`` at ``speeds_rpm`` on ``system`` (see the module
     docstring): one periodic orbit of the perfect bearing per speed (the shooting of the dynamics, all speeds in
     one batch), the tangent stiffness and the waviness force sampled on it, one harmonic-balance solve per
-    speed."""
+    speed. ``products``: the phasors of the race's own products instead (:func:`product_forcing`): order n's
+    per unit product amplitude [m/m^2]."""
+    orders, speeds, samples = _orbit_samples(system, orders, speeds_rpm, harmonics, products)
+    h = harmonics
+    sine = np.zeros((orders.size, speeds.size, h, 3), complex)
+    cosine = np.zeros_like(sine)
+    for i_s, at in enumerate(samples):
+        rhs = np.stack([f.reshape(-1) for f in at.sine + at.cosine], axis=1)
+        x = np.linalg.solve(at.matrix(0.0), rhs).reshape(2 * h + 1, 3, -1)  # two-sided harmonics p = -h..h
+        single = 2.0 * x[h + 1:]  # (h, 3, 2K): lines m = 1..h
+        sine[:, i_s] = np.moveaxis(single[..., :orders.size], -1, 0)
+        cosine[:, i_s] = np.moveaxis(single[..., orders.size:], -1, 0)
+    bpfo = np.array([1.0 / at.period for at in samples])
+    return HillResponse(orders, speeds, bpfo, sine, cosine)
+
+
+@dataclass(frozen=True)
+class TurningHillResponse:
+    """Line phasors of unit inner-race waves under a load zone (docs/model.md section 3.4).
+
+    The ring turns with the shaft: ball j meets it at theta_j = psi_j - omega_s t, so the complex wave e^{i k
+    theta} raises the force e^{-i k omega_s t} Q(t), where Q(t) = sum_j G_j(t) e^{i k psi_j} is exactly the
+    complex force of the *outer*-race wave e^{i k psi} (both waves enter the approach alike), periodic over a
+    ball pass T. A linear T-periodic system driven by e^{i s t} x (T-periodic) answers e^{i s t} x (T-periodic):
+    Hill's method with every harmonic p omega shifted to p omega - k omega_s. So order k drives the lines
+    nu_p = |p Z f_c - k f_s|, p = -h..h (the selection rule's k = l Z +/- 1 on p = l alone, the load zone's
+    modulation on its neighbours); each line is one complex exponential, so its size does not depend on the
+    ring's orientation on the shaft (a phase of the wave only turns every line's phase).
+
+    Attributes
+    ----------
+    orders : ndarray (K,)
+    speeds_rpm : ndarray (S,)
+    bpfo_hz, shaft_hz : ndarray (S,)
+        Z f_c and f_s at each speed [Hz].
+    harmonics : ndarray (P,)
+        p = -h..h.
+    phasors : ndarray (K, S, P, 3) complex
+        Single-sided complex amplitudes X, Y, Z [m per m of wave height] of the wave cos(k theta) on the line
+        nu_p (x = Re(X e^{i 2 pi nu_p t})).
+    """
+
+    orders: np.ndarray
+    speeds_rpm: np.ndarray
+    bpfo_hz: np.ndarray
+    shaft_hz: np.ndarray
+    harmonics: np.ndarray
+    phasors: np.ndarray
+
+    def frequencies_hz(self) -> np.ndarray:
+        """|p Z f_c - k f_s| of every order, speed and line, (K, S, P) [Hz]."""
+        return np.abs(self.harmonics[None, None, :] * self.bpfo_hz[None, :, None]
+                      - self.orders[:, None, None] * self.shaft_hz[None, :, None])
+
+    def whirls(self) -> tuple[np.ndarray, np.ndarray]:
+        """(forward, backward) whirl radii of every line, (K, S, P) [m/m] (z = x + i y = F e^{i nu t} + B e^{-i nu
+        t}); a line of negative p omega - k omega_s is the conjugate of its phasor: its whirls swap."""
+        x, y = self.phasors[..., 0], self.phasors[..., 1]
+        plus, minus = np.abs(x + 1j * y) / 2.0, np.abs(x - 1j * y) / 2.0
+        positive = (self.harmonics[None, None, :] * self.bpfo_hz[None, :, None]
+                    - self.orders[:, None, None] * self.shaft_hz[None, :, None]) > 0
+        return np.where(positive, plus, minus), np.where(positive, minus, plus)
+
+    def axial(self) -> np.ndarray:
+        """|Z| of every line, (K, S, P) [m/m]."""
+        return np.abs(self.phasors[..., 2])
+
+    def radial_lines(self) -> np.ndarray:
+        """sqrt((|X|^2 + |Y|^2) / 2) of every line, (K, S, P) [m/m]."""
+        return np.sqrt(0.5 * (np.abs(self.phasors[..., :2]) ** 2).sum(axis=-1))
+
+    def rms(self) -> tuple[np.ndarray, np.ndarray]:
+        """(radial, axial) RMS of the whole response, (K, S) [m/m]: its lines in mean square (no two orders'
+        or lines' frequencies meet: p Z f_c / f_s is not rational for a real bearing)."""
+        return (np.sqrt(0.5 * (np.abs(self.phasors[..., :2]) ** 2).sum(axis=(-1, -2))),
+                np.sqrt(0.5 * (np.abs(self.phasors[..., 2]) ** 2).sum(axis=-1)))
+
+
+def turning_hill_response(system: System, orders, speeds_rpm, harmonics: int = HARMONICS,
+                          products: bool = False) -> TurningHillResponse:
+    """The line phasors of unit inner-race waves of ``orders`` at ``speeds_rpm`` on a bearing with a load zone
+    (:class:`TurningHillResponse`): the outer race's orbits and forcing, one shifted harmonic-balance solve per
+    order and speed. ``products``: the ring's own products instead (:func:`product_forcing`)."""
+    orders, speeds, samples = _orbit_samples(system, orders, speeds_rpm, harmonics, products)
+    h = harmonics
+    idx = np.arange(-h, h + 1)
+    out = np.zeros((orders.size, speeds.size, idx.size, 3), complex)
+    for i_s, at in enumerate(samples):
+        omega_s = float(speeds[i_s]) * RPM
+        for i_k, k in enumerate(orders):
+            rhs = (at.cosine[i_k] + 1j * at.sine[i_k]).reshape(-1)
+            x = np.linalg.solve(at.matrix(-k * omega_s), rhs).reshape(idx.size, 3)
+            nu = idx * at.omega - k * omega_s
+            out[i_k, i_s] = np.where((nu > 0)[:, None], x, np.conj(x))  # x_c = Re(sum_p X_p e^{i nu_p t})
+    bpfo = np.array([1.0 / at.period for at in samples])
+    return TurningHillResponse(orders, speeds, bpfo, speeds / 60.0, idx, out)
+
+
+@dataclass
+class _OrbitSample:
+    """One speed's perfect orbit as Hill's method reads it: the stiffness harmonics, the unit waves' force
+    harmonics p = -h..h (outer race, sin and cos of k psi, each (2h + 1, 3)), the dynamics' matrices."""
+
+    period: float
+    omega: float
+    orbit: np.ndarray
+    k_t: np.ndarray
+    sine: list
+    cosine: list
+    mass: float
+    damping: np.ndarray
+    harmonics: int
+
+    def matrix(self, shift: float) -> np.ndarray:
+        """The harmonic-balance matrix with every harmonic's frequency p omega + ``shift`` [rad/s]."""
+        h, n = self.harmonics, self.k_t.shape[0]
+        idx = np.arange(-h, h + 1)
+        size = 3 * idx.size
+        a = np.zeros((size, size), complex)
+        for i, p in enumerate(idx):
+            for j, q in enumerate(idx):
+                a[3 * i:3 * i + 3, 3 * j:3 * j + 3] = self.k_t[(p - q) % n]
+            w = p * self.omega + shift
+            a[3 * i:3 * i + 3, 3 * i:3 * i + 3] += -w ** 2 * self.mass * np.eye(3) + 1j * w * self.damping
+        return a
+
+
+def _orbit_samples(system: System, orders, speeds_rpm, harmonics: int, products: bool = False):
+    """(orders, speeds, one :class:`_OrbitSample` per speed): the perfect bearing's periodic orbits (one shooting
+    batch), the tangent stiffness and the unit outer-race waves' force sampled on them (``products``: the
+    products' force, :func:`product_forcing`)."""
     orders = np.asarray([int(k) for k in orders])
     speeds = np.asarray([float(s) for s in speeds_rpm])
     if orders.size == 0 or speeds.size == 0:
@@ -120,10 +254,9 @@ def hill_response(system: System, orders, speeds_rpm, harmonics: int = HARMONICS
         bad = float(speeds[~perfect.converged][0])
         raise InvalidInputError("speed_rpm", bad, "gives no periodic orbit of the perfect bearing (the shooting did "
                                 "not settle): Hill's method needs one")
-    h = harmonics
-    sine = np.zeros((orders.size, speeds.size, h, 3), complex)
-    cosine = np.zeros_like(sine)
+    idx = np.arange(-harmonics, harmonics + 1)
     mask = asm.wavy_mask[None, :, None]
+    samples = []
     for i_s in range(speeds.size):
         period = float(perfect.period[i_s])
         orbit = perfect.states[i_s, :, :3]
@@ -131,25 +264,38 @@ def hill_response(system: System, orders, speeds_rpm, harmonics: int = HARMONICS
         psi = (2 * np.pi / (period * z)) * t[:, None] + 2 * np.pi * np.arange(z)[None, :] / z
         c, s = np.cos(psi), np.sin(psi)
         k_t = np.fft.fft(np.array([stiffness_matrix(asm, orbit[i], psi[i]) for i in range(n)]), axis=0) / n
-        forcing = []
-        for shape in (np.sin, np.cos):
-            w = DERIVATIVE_STEP_M * shape(orders[:, None, None] * psi[None]) [:, :, None, :] * mask
-            for k in range(orders.size):
-                df = (contact_forces(asm, orbit, c, s, waviness=w[k])
-                      - contact_forces(asm, orbit, c, s, waviness=-w[k])) / (2 * DERIVATIVE_STEP_M)
-                forcing.append(np.fft.fft(df, axis=0) / n)
-        omega = 2 * np.pi / period
-        idx = np.arange(-h, h + 1)
-        size = 3 * idx.size
-        a = np.zeros((size, size), complex)
-        for i, p in enumerate(idx):
-            for j, q in enumerate(idx):
-                a[3 * i:3 * i + 3, 3 * j:3 * j + 3] = k_t[(p - q) % n]
-            a[3 * i:3 * i + 3, 3 * i:3 * i + 3] += -(p * omega) ** 2 * asm.mass * np.eye(3) + 1j * p * omega * eq.damping
-        rhs = np.stack([f[idx % n].reshape(size) for f in forcing], axis=1)
-        x = np.linalg.solve(a, rhs).reshape(idx.size, 3, -1)  # two-sided harmonics p = -h..h
-        single = 2.0 * x[h + 1:]  # (h, 3, 2K): lines m = 1..h
-        sine[:, i_s] = np.moveaxis(single[..., :orders.size], -1, 0)
-        cosine[:, i_s] = np.moveaxis(single[..., orders.size:], -1, 0)
-    bpfo = 1.0 / (np.asarray(perfect.period, dtype=float))
-    return HillResponse(orders, speeds, bpfo, sine, cosine)
+        forcing = {}
+        half_h = product_forcing(asm, orbit, c, s) if products else None
+        for name, shape in (("sine", np.sin), ("cosine", np.cos)):
+            if products:  # sum_j (H_j / 2) w_j: the products' force per unit product amplitude
+                pattern = shape(orders[:, None, None] * psi[None])  # (K, n, Z)
+                forcing[name] = [(np.fft.fft((half_h * pattern[k][:, :, None]).sum(axis=1), axis=0) / n)[idx % n]
+                                 for k in range(orders.size)]
+                continue
+            w = DERIVATIVE_STEP_M * shape(orders[:, None, None] * psi[None])[:, :, None, :] * mask
+            forcing[name] = [(np.fft.fft((contact_forces(asm, orbit, c, s, waviness=w[k])
+                                          - contact_forces(asm, orbit, c, s, waviness=-w[k]))
+                                         / (2 * DERIVATIVE_STEP_M), axis=0) / n)[idx % n]
+                             for k in range(orders.size)]
+        samples.append(_OrbitSample(period, 2 * np.pi / period, orbit, k_t, forcing["sine"], forcing["cosine"], asm.mass,
+                                    eq.damping, harmonics))
+    return orders, speeds, samples
+
+
+def product_forcing(asm: Assembly, orbit: np.ndarray, cos_psi: np.ndarray, sin_psi: np.ndarray) -> np.ndarray:
+    """H_j / 2 = (1/2) d^2F / dw_j^2 of every ball on the orbit, (n, Z, 3) [N/m^2]: the force of the Hertz
+    curvature. Two waves of one race at a ball, w = w_a + w_b, raise (H / 2) w^2, whose cross term H w_a w_b =
+    (H / 2) A_a A_b [cos((a - b) theta + ...) - cos((a + b) theta + ...)]: a wave of order a +/- b of amplitude
+    A_a A_b seen through H / 2 instead of dF/dw (and A_a^2 / 2 at 2 a): the race's own products drive order
+    a +/- b's lines, coherently with that order's own wave (docs/model.md 3.4)."""
+    z = asm.ball_count
+    h = SECOND_DERIVATIVE_STEP_M
+    base = contact_forces(asm, orbit, cos_psi, sin_psi)
+    out = np.zeros((orbit.shape[0], z, 3))
+    for j in range(z):
+        w = np.zeros((orbit.shape[0], 2, z))
+        w[:, :, j] = h
+        w = w * asm.wavy_mask[None, :, None]
+        out[:, j] = 0.5 * (contact_forces(asm, orbit, cos_psi, sin_psi, waviness=w)
+                           + contact_forces(asm, orbit, cos_psi, sin_psi, waviness=-w) - 2.0 * base) / h ** 2
+    return out

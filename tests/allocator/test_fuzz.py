@@ -25,25 +25,39 @@ def _corpus_module():
 fuzz = _corpus_module()
 CLASSES, corpus, run_case, summary = fuzz.CLASSES, fuzz.corpus, fuzz.run_case, fuzz.summary
 
-PER_CLASS = 40
-PER_JOB_CLASS = 2  # kill -9, two jobs at once, a damaged cache (each variant once): real processes, seconds each
+PER_CLASS = 14  # the default suite's share; the slow suite runs FULL_PER_CLASS
+FULL_PER_CLASS = 40
+FULL_PER_JOB_CLASS = 2
+PER_JOB_CLASS = 1  # (the slow suite: FULL_PER_JOB_CLASS) kill -9, two jobs at once, a damaged cache (each variant once): real processes, seconds each
 SEED = 20261215
 
 
-@pytest.fixture(scope="module")
-def outcomes(default_allocation, tmp_path_factory):
+def _outcomes(default_allocation, tmp_path_factory, per_class: int, per_job_class: int = PER_JOB_CLASS):
     spec, _ = default_allocation
     work = tmp_path_factory.mktemp("fuzz")
     spec_path = work / "spec.json"
     spec.save(spec_path)
-    cases = corpus(np.random.default_rng(SEED), work, spec_path, PER_CLASS, PER_JOB_CLASS)
+    cases = corpus(np.random.default_rng(SEED), work, spec_path, per_class, per_job_class)
     return [run_case(c, timeout_s=15.0) for c in cases]
 
 
+@pytest.fixture(scope="module")
+def outcomes(default_allocation, tmp_path_factory):
+    return _outcomes(default_allocation, tmp_path_factory, PER_CLASS)
+
+
 def test_the_corpus_covers_every_class(outcomes):
-    assert len(outcomes) >= 300
+    assert len(outcomes) >= 120
     assert {o.case.kind for o in outcomes} == set(CLASSES)
-    assert len({(o.case.kind, o.case.note) for o in outcomes}) >= 150  # varied, not one input repeated
+    assert len({(o.case.kind, o.case.note) for o in outcomes}) >= 90  # varied, not one input repeated
+
+
+@pytest.mark.slow
+def test_the_full_corpus_is_refused_clearly(default_allocation, tmp_path_factory):
+    every = _outcomes(default_allocation, tmp_path_factory, FULL_PER_CLASS, FULL_PER_JOB_CLASS)
+    assert len(every) >= 300 and len({(o.case.kind, o.case.note) for o in every}) >= 150
+    bad = [f"{o.case.kind} {o.case.note!r}: {'; '.join(o.problems)}" for o in every if o.problems]
+    assert not bad, "\n".join(bad[:15]) + "\n" + summary(every)
 
 
 @pytest.mark.parametrize("kind", CLASSES)

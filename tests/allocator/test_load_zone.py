@@ -145,14 +145,20 @@ def test_the_allocation_verifies_by_full_simulation(allocation):
     assert all(c["passed"] for c in v.all_at_once)
 
 
-def test_a_load_zone_allocates_the_outer_race_alone(case, model):
+def test_a_load_zone_allocates_the_races_and_refuses_the_balls_in_one_line(case, model):
     system, settings = case
 
     from allocator.allocation.domain import line_resolved_equilibrium
 
-    with pytest.raises(InvalidInputError, match="outer race alone"):
-        line_resolved_equilibrium(system, ("outer", "inner"), settings, model)
+    with pytest.raises(InvalidInputError, match="allocated for the races"):
+        line_resolved_equilibrium(system, ("outer", "ball"), settings, model)
     assert line_resolved_equilibrium(system, ("outer",), settings, model).load_zone
+    assert line_resolved_equilibrium(system, ("outer", "inner"), settings, model).load_zone
+    import dataclasses
+
+    balls = dataclasses.replace(settings, limits=dataclasses.replace(settings.limits, parts=("outer", "ball")))
+    with pytest.raises(InvalidInputError, match="balls under a load zone are not built"):
+        allocator.allocate(system, balls, surrogate=model)
     import dataclasses
 
     statistical = dataclasses.replace(settings, limits=dataclasses.replace(settings.limits,
@@ -220,3 +226,75 @@ def test_acceptance_by_function_judges_the_unknown_mounting_angle_as_the_full_mo
     assert truth[0] < 0.45 < max(truth)
     assert predicted == pytest.approx(max(truth), rel=0.03)
     assert predicted >= max(truth) * 0.995  # the finer search finds at least the worst of the coarse one
+
+
+# ------------------------------------------------------------------ the inner race under the zone
+LINE_LIMIT_RACES_UM = 0.04
+"""The races' case: the inner race's lines |p Z f_c - k f_s| fill the spectrum, so the 1.5 nm line limit is met by
+no ring at its process floor (order 16's |2 Z f_c - 16 f_s| sits on the soft mode at 261 Hz); 40 nm is."""
+
+
+@pytest.fixture(scope="module")
+def inner_model(case):
+    from surrogate.load_zone import build_inner_load_zone_surrogate
+
+    system, settings = case
+    lim = settings.limits
+    return build_inner_load_zone_surrogate(system, lim.order_list(9), lim.speed_range_rpm, 6)
+
+
+@pytest.fixture(scope="module")
+def races(case, model, inner_model):
+    import dataclasses
+
+    system, settings = case
+    both = dataclasses.replace(settings, limits=dataclasses.replace(settings.limits, parts=("outer", "inner")),
+                               coupling=dataclasses.replace(settings.coupling, line_limit_um=LINE_LIMIT_RACES_UM))
+    return allocator.allocate(system, both, surrogate=model, part_surrogates={"inner": inner_model})
+
+
+def test_the_races_under_a_load_zone_allocate_on_every_line_each_ring_makes(case, model, inner_model, races):
+    """The radial RMS is the outer race's lines summed coherently over its orders (they share the lines m Z f_c)
+    plus every inner-race line in mean square on its own (|p Z f_c - k f_s| differ from order to order and from the
+    outer race's), written here from the two surrogates' gains."""
+    problem, result = races.problem, races.result
+    check = races.spec.solver.cross_check
+    assert result.status == "Solve_Succeeded" and check["within_tolerance"] and check["max_relative_difference"] < 1e-4
+    a = dict(zip(problem.columns, result.amplitudes_um))
+    g = problem.linear_constraint_values(result.amplitudes_um)
+    seen = 0
+    for i, c in enumerate(problem.constraints):
+        if c.kind != Kind.RADIAL:
+            continue
+        s = [c.speed_rpm]
+        total = 0.0
+        for m in range(1, model.lines_ + 1):
+            for w in ("forward", "backward"):
+                total += sum(aj * float(model.gain(k, s, f"l{m}_{w}")[0])
+                             for (part, k), aj in a.items() if part == "outer") ** 2
+                total += sum((aj * float(inner_model.gain(k, s, f"l{m}_{w}")[0])) ** 2
+                             for (part, k), aj in a.items() if part == "inner")
+        assert math.sqrt(g[i]) * c.limit == pytest.approx(math.sqrt(total), rel=1e-9)
+        seen += 1
+    assert seen >= 2
+    inner = {o.order: o for o in races.spec.parts["inner"].orders}
+    assert inner[16].max_amplitude_um < 0.5 * inner[15].max_amplitude_um  # held by its line on the soft mode
+    assert "coupling" in inner[16].binding
+    # the ring's own products on its order-16 line at 261 Hz are reserved from the line's limit: the rule's value
+    # of that line and the products' amplitude on it (surrogate.physics.hill_products) fill the limit together
+    reserve = races.result.reserve_rms
+    line = next(i for i, c in enumerate(problem.constraints) if c.kind == Kind.COUPLING
+                and c.detail["label"] == "inner:|2Zfc-16fs|" and c.speed_rpm == 1800.0)
+    name = problem.constraints[line].name
+    assert 0.1 * LINE_LIMIT_RACES_UM < reserve[name] < 0.4 * LINE_LIMIT_RACES_UM
+    # (the reserve used is the largest of the solves', at least the solution's own)
+    assert 0.99 * LINE_LIMIT_RACES_UM < g[line] * LINE_LIMIT_RACES_UM + reserve[name] <= LINE_LIMIT_RACES_UM * (1 + 1e-9)
+    assert races.spec.products["rms_reserve"]["radial"] > 0
+
+
+def test_the_races_spec_verifies_by_full_simulation(races):
+    from allocator.verification.verify import verify
+
+    v = verify(races.spec, samples=2, sweeps=1, trials=2)
+    assert v.passed and v.load_zone
+    assert 0.3 < v.adversarial["radial"]["ratio_to_limit"] <= 1.0
