@@ -88,10 +88,6 @@ def _checked_inputs(system, settings, solver: str, process, capability_factor) -
         raise InvalidInputError("cost.model", "yield", "needs a process route whose yield it maximises: give "
                                 "process = 'auto' or a route name")
     validate_factor(capability_factor)  # with or without a route: a bad value is bad input either way
-    if process is not None and settings.test_rig is not None and settings.test_rig.requirements():
-        raise InvalidInputError("process", process, "is not built with the test rig's band limits yet (the routes' "
-                                "capability bands do not reach the rig's high orders): allocate without a route, "
-                                "or leave the band limits out")
     if process is not None and solver != "ipopt":
         raise InvalidInputError("solver", solver, "must be 'ipopt' with a process route (Clarabel cross-checks "
                                 "the route's yield)")

@@ -330,10 +330,13 @@ def select_route(problem: AllocationProblem, process: str = "auto", catalog=None
            "capability_factor": factor, "spec_yield": route.spec_yield(res.amplitudes_um),
            "cost_per_good_part": cpgp, "governing_order": int(problem.orders[int(np.argmin(p))]),
            "governing_part": problem.columns[int(np.argmin(p))][0],
-           "floors_um": [float(x) for x in floors], "distribution": "rayleigh", "quantile": route.quantile,
+           "floors_um": [float(x) for x in floors[:problem.low_count]], "distribution": "rayleigh",
+           "quantile": route.quantile,
            "catalog": label, "uniform": uniform,
            "routes": sorted(rows, key=lambda r: (not r["feasible"], r["cost_per_good_part"] or math.inf)),
            "seconds": seconds}
+    if problem.high_columns:  # the test rig's high orders (the spec's test_rig block holds their amplitudes)
+        doc["high_order_floors_um"] = {str(problem.orders[j]): float(floors[j]) for j in problem.high_columns}
     doc.update(_per_part_document(problem, route, floors, res))
     if uniform and uniform.get("cost_per_good_part"):
         doc["saving_over_uniform"] = 1.0 - cpgp / uniform["cost_per_good_part"]
@@ -347,7 +350,7 @@ def _per_part_document(problem: AllocationProblem, route, floors, res) -> dict:
     doc = {"per": " and ".join(PART_WORDS[q] for q, _ in route.per_part),  # what one good unit is
            "parts": {q: {"route": r.name, "steps": list(r.steps), "route_cost": r.cost, "spec_yield": y[q],
                          "cost_per_good_part": r.cost / y[q],
-                         "floors_um": [float(floors[j]) for j in problem.part_columns(q)]}
+                         "floors_um": [float(floors[j]) for j in problem.part_columns(q) if j < problem.low_count]}
                      for q, r in route.per_part}}
     if "ball" in problem.parts:  # ("process" in their binding)
         doc["balls"] = {"route": None, "held_at": "the cost model's allocation without routes (the catalog holds "

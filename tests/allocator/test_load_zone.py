@@ -292,6 +292,7 @@ def test_the_races_under_a_load_zone_allocate_on_every_line_each_ring_makes(case
     assert races.spec.products["rms_reserve"]["radial"] > 0
 
 
+@pytest.mark.slow
 def test_the_races_spec_verifies_by_full_simulation(races):
     from allocator.verification.verify import verify
 

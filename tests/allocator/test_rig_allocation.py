@@ -188,10 +188,25 @@ def test_check_by_function_judges_the_rig_beside_the_machine(job):
     assert rows["rig medium band"]["status"] == "PASS"
 
 
-def test_a_process_route_with_rig_bands_is_refused_in_one_line():
-    with pytest.raises(InvalidInputError) as info:
-        allocator.allocate(*load_case(str(CONFIG)), process="auto")
-    assert info.value.field == "process" and "test rig" in str(info.value)
+def test_a_process_route_allocates_the_rigs_bands_too(job):
+    """A route's capability reaches every order the model takes (the built-in catalog's last band, 51-1000 UPR):
+    the rig's high orders get the route's floors like the others, and the route that holds every band is chosen;
+    the bands still bind as they do without a route."""
+    routed = allocator.allocate(*load_case(str(CONFIG)), process="auto")
+    spec, problem = routed.spec, routed.problem
+    block = spec.process
+    assert routed.result.success and block["spec_yield"] > 0.99
+    table = spec.parts["outer"].orders
+    assert len(block["floors_um"]) == len(table)  # the table's orders; the high orders apart
+    high = {int(k): v for k, v in block["high_order_floors_um"].items()}
+    assert sorted(high) == [problem.orders[j] for j in problem.high_columns] and max(high) > 500
+    a = dict(zip(problem.orders[problem.low_count:], routed.result.amplitudes_um[problem.low_count:]))
+    assert all(a[k] >= high[k] * (1 - 1e-9) for k in high)  # every high order at or above its route's floor
+    bands = {b["name"]: b for b in spec.test_rig["bands"]}
+    assert all(b["predicted_um_s"] <= b["limit_um_s"] * (1 + 1e-6) for b in bands.values() if b["limit_um_s"])
+    # the poorer routes cannot hold the high orders' linear-regime bound: named in the route table
+    reasons = [r["reason"] for r in block["routes"] if not r["feasible"]]
+    assert any("high orders' linear-regime bound" in (r or "") for r in reasons)
 
 
 @pytest.mark.slow

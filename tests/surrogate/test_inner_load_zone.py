@@ -13,15 +13,20 @@ from surrogate.errors import InvalidInputError
 from surrogate.linear_surrogate import LineResolvedSurrogate
 from surrogate.load_zone import build_inner_load_zone_surrogate
 from surrogate.physics.hill import hill_response, turning_hill_response
-
-from test_bearing_kinds import deep_groove
+from surrogate.physics.system import MM, Bearing, Operation, System
 
 AMP = 0.01e-6
 
 
 @pytest.fixture(scope="module")
 def system():
-    return deep_groove(clearance_um=15.0, radial_n=500.0)
+    """The 6205-like single deep-groove bearing of tests/data/kinds/deep_groove_load_zone.toml: 15 um clearance,
+    500 N radial at 1800 rpm on a 10 kg shaft (3 of 9 balls loaded at rest)."""
+    b = Bearing(kind="deep_groove", arrangement="single", ball_count=9, ball_diameter=7.94 * MM,
+                pitch_diameter=39.04 * MM, inner_groove_radius=0.52 * 7.94 * MM, outer_groove_radius=0.53 * 7.94 * MM,
+                bore_diameter=25 * MM, inner_ring_diameter=31.1 * MM, outer_ring_diameter=46.98 * MM,
+                radial_clearance=15e-6)
+    return System(bearing=b, operation=Operation(radial_load=500.0, speed=1800 * surrogate.RPM, shaft_mass=10.0))
 
 
 def _strongest(res, n):
