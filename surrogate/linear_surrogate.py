@@ -52,6 +52,15 @@ def line_outputs(lines: int) -> tuple[str, ...]:
     return tuple(f"l{m}_{w}" for m in range(1, lines + 1) for w in ("forward", "backward", "radial", "axial"))
 
 
+HALVES = ("plus", "minus")
+"""A standing wave's line as two counter-rotating phasors of its phase (docs/model.md 3.4, the statistical mode)."""
+
+
+def half_outputs(lines: int) -> tuple[str, ...]:
+    """``l<m>_plus_forward`` ...: the e^{+i phi} and e^{-i phi} parts of each line's whirl radii and axial size."""
+    return tuple(f"l{m}_{h}_{w}" for m in range(1, lines + 1) for h in HALVES for w in ("forward", "backward", "axial"))
+
+
 def output_line(name: str) -> int:
     """The line m of ``l<m>_...``, 0 for an RMS."""
     return int(name[1:].split("_")[0]) if name.startswith("l") else 0
@@ -62,16 +71,20 @@ def outputs_of(hill: HillResponse, lines: int) -> dict[str, np.ndarray]:
     fwd, bwd = hill.whirls()
     axial = hill.axial()
     radial = hill.radial_lines()
+    halves = hill.halves()
     out = {}
     out["radial_rms"], out["axial_rms"] = hill.rms()
     m = np.arange(1, fwd.shape[-1] + 1)
     rest = np.sqrt(((fwd[..., lines:] ** 2 + bwd[..., lines:] ** 2) * (m[lines:] / lines) ** 2).sum(axis=-1))
     for line in range(1, lines + 1):
         i = line - 1
-        out[f"l{line}_forward"] = fwd[..., i] + (rest if line == lines else 0.0)
+        top = rest if line == lines else 0.0
+        out[f"l{line}_forward"] = fwd[..., i] + top
         out[f"l{line}_backward"] = bwd[..., i]
         out[f"l{line}_radial"] = radial[..., i]
         out[f"l{line}_axial"] = axial[..., i]
+        for (h, w), v in halves.items():  # (the rest on the top line's e^{+i phi} forward part: its mean square)
+            out[f"l{line}_{h}_{w}"] = v[..., i] + (top if (h, w) == ("plus", "forward") else 0.0)
     return out
 
 
@@ -139,7 +152,14 @@ class LineResolvedSurrogate:
 
     @property
     def outputs(self) -> tuple[str, ...]:
-        return ("radial_rms", "axial_rms") + line_outputs(self.lines_)
+        """The RMS, each line's sizes, and for a standing wave (outer race) its lines' two halves."""
+        halves = half_outputs(self.lines_) if self.race_ == "outer" and "l1_plus_forward" in self.gains_ else ()
+        return ("radial_rms", "axial_rms") + line_outputs(self.lines_) + halves
+
+    @property
+    def halves_(self) -> bool:
+        """True when the lines' e^{+i phi} and e^{-i phi} parts are held (what the statistical mode takes)."""
+        return "l1_plus_forward" in self.gains_
 
     # ------------------------------------------------------------ evaluation
     def line_hz_per_rpm(self, order: int, name: str) -> float:

@@ -256,7 +256,7 @@ def line_resolved_surrogate_for_system(system: System, orders, speed_range_rpm, 
     key = {"system": system_hash(system), "line_resolved": {
         "kind": what, "orders": orders, "speeds_rpm": speed_nodes(speed_range_rpm).tolist(), "lines": lines,
         "version": LR_VERSION, "shaft": None if shaft is None else shaft.as_document(),
-        **({} if race == "outer" else {"race": race, "products": 1})}}
+        **({"halves": 1} if race == "outer" else {"race": race, "products": 1})}}
     digest = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:16]
     out = cache_root() / "surrogates" / digest / "surrogate.json.gz"
     if not build:

@@ -168,6 +168,9 @@ class Term:
     mean_square_share: float = 1.0
     rms_outputs: tuple = ("radial_rms", "axial_rms")
     rms_weights: tuple = (1.0, 1.0)
+    conjugate: bool = False
+    """True for a phasor that turns with minus its order's phase (a standing wave's e^{-i phi} half of a line,
+    :meth:`line_resolved` with ``half = "minus"``): what the statistical mode's Monte Carlo draws."""
 
     @classmethod
     def outer(cls, column: int, order: int, ball_count: int, bpfo_per_rpm: float, lines: int = 3) -> "Term":
@@ -179,19 +182,23 @@ class Term:
 
     @classmethod
     def line_resolved(cls, column: int, key: tuple, line: int, what: str, hz_per_rpm: float,
-                      lines: int = 3) -> "Term":
+                      lines: int = 3, half: str | None = None) -> "Term":
         """One line of an order ``key`` = (source, order) on a line-resolved surrogate (a load zone, where every
         order drives every line, docs/model.md 3.4; a tilting shaft, 3.3) at ``hz_per_rpm`` (the outer race's line
         m at m Z f_c, an inner race's at its own |p Z f_c - k f_s|): ``what`` = ``forward`` or ``backward`` (that
         whirl's radius, in the radial RMS and the line's coupling) or ``axial`` (the line's axial amplitude, in the
-        axial RMS at 1 / sqrt(2))."""
+        axial RMS at 1 / sqrt(2)). ``half`` (the statistical mode, a standing wave): its e^{+i phi} (``plus``) or
+        e^{-i phi} (``minus``, a conjugate phasor) part, whose squares add to the line's mean square over the
+        order's random orientation (docs/model.md 3.4)."""
         f = float(hz_per_rpm)
-        name = f"l{int(line)}_{what}"
+        name = f"l{int(line)}_{half}_{what}" if half else f"l{int(line)}_{what}"
         coupling = {name: f} if line <= lines else {}
         key = (str(key[0]), int(key[1]))
+        conj = half == "minus"
         if what == "axial":
-            return cls(column, key, (f, f), None, coupling, 1.0, (None, name), (1.0, 1.0 / math.sqrt(2.0)))
-        return cls(column, key, (f, f), what, coupling, 1.0, (name, None))
+            return cls(column, key, (f, f), None, coupling, 1.0, (None, name), (1.0, 1.0 / math.sqrt(2.0)),
+                       conjugate=conj)
+        return cls(column, key, (f, f), what, coupling, 1.0, (name, None), conjugate=conj)
 
     def rms_output(self, direction: str) -> str | None:
         return self.rms_outputs[0 if direction == "radial" else 1]

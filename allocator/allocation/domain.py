@@ -44,10 +44,10 @@ def line_resolved_equilibrium(system: System, parts, settings: Settings, surroga
     if settings.test_rig is not None and rig_limits(settings):
         raise InvalidInputError("test_rig", "band limits", f"are not allocated for {what} so far (the rig's high "
                                 "orders follow the selection rule of the preloaded 3-DOF bearing)")
-    if settings.limits.combination == "statistical":
-        raise InvalidInputError("limits.combination", "statistical", f"is not built for {what}: each order's lines "
-                                "share its orientation on the seat, which the statistical mode's independent "
-                                "phasors do not model; use \"worst\"")
+    if settings.limits.combination == "statistical" and not surrogate.halves_:
+        raise InvalidInputError("surrogate", "a line-resolved surrogate without its lines' halves",
+                                f"cannot take the statistical mode for {what} (built before it held them): remove it "
+                                "from the cache ($WAVETOL_CACHE/surrogates) and allocate again")
     eq = static_equilibrium(Assembly.build(system))
     if surrogate.load_zone_ and not eq.load_zone:
         raise InvalidInputError("surrogate", "a load-zone surrogate", "models a bearing with a load zone; this one "

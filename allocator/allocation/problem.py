@@ -136,6 +136,7 @@ class AllocationProblem:
         warn_unchecked_crossings(self.bands, lim.speed_range_rpm, self.bpfo_per_rpm, self.coupling_lines,
                                  line_of(max(self.orders), z) + 1)
         self._labels: dict[float, str] = {m * self.bpfo_per_rpm: f"l{m}" for m in range(1, self.coupling_lines + 1)}
+        self.statistical = lim.combination == "statistical"
         terms = self._make_terms(self.coupling_lines)
         self.intermodulation = Intermodulation(self.columns[:self.low_count], z, self.bpfo_per_rpm, outer,
                                                self.reference, lim.intermodulation and not self.load_zone)
@@ -159,7 +160,6 @@ class AllocationProblem:
         self.linear = LinearResponse.of_surrogates(self.surrogates, np.concatenate([self.speeds_rpm, extra]))
         self.intermodulation.attach(self.linear)
         self.constraints += [c for key, c in races if self.intermodulation.can_bind(key, c, bound)]
-        self.statistical = lim.combination == "statistical"
         self.reserve: dict[int, float] = {}
         """Constraint index -> the mean square [unit^2] the lines the parts make together take of that RMS
         requirement (:mod:`allocator.allocation.product_reserve`; set by the solve)."""
@@ -297,12 +297,14 @@ class AllocationProblem:
         for j, (part, k) in enumerate(self.columns[:self.low_count]):
             model = self.surrogates[part] if part != "ball" else None
             if getattr(model, "line_resolved_", False):  # every order on every line (docs/model.md 3.3, 3.4)
+                # the statistical mode takes a standing wave's lines as their two halves (random orientation)
+                halves = ("plus", "minus") if self.statistical and model.race_ == "outer" else (None,)
                 for m in range(1, lines + 1):
                     f = model.line_hz_per_rpm(k, f"l{m}_radial")
                     if part != "outer":
                         self._labels.setdefault(f, line_resolved_name(part, k, f, self.bpfo_per_rpm))
-                    out.extend(Term.line_resolved(j, (part, k), m, what, f, lines)
-                               for what in ("forward", "backward", "axial"))
+                    out.extend(Term.line_resolved(j, (part, k), m, what, f, lines, half)
+                               for half in halves for what in ("forward", "backward", "axial"))
                 continue
             if part == "outer":
                 out.append(Term.outer(j, k, z, self.bpfo_per_rpm, lines))

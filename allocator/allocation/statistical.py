@@ -38,6 +38,8 @@ def _phasors(problem, rng, samples: int) -> tuple[np.ndarray, np.ndarray]:
     e = np.exp(1j * rng.uniform(0.0, 2.0 * np.pi, (samples, n)))
     terms = problem.terms
     out = e[:, [t.column for t in terms]]
+    conj = [m for m, t in enumerate(terms) if t.conjugate]  # a standing wave's e^{-i phi} halves
+    out[:, conj] = np.conj(out[:, conj])
     z = problem.ball_count
     balls = {t.column for t in terms if t.key[0].startswith("ball:")}
     if balls:

@@ -104,9 +104,12 @@ def spec_table(spec: Spec) -> str:
         out.append("combination: worst case (every limit met for every phase combination)")
     loaded = _loaded_balls(spec.system)
     if loaded is not None:
+        how = ("an outer-race order's orientation on its seat one more random phase (its lines' two halves)"
+               if lim.combination == "statistical" else
+               "each line's forward and backward whirl at the order's worst orientation on its seat")
+        inner = "; the inner race's lines turn with it and do not depend on it" if "inner" in spec.parts else ""
         out.append(f"load zone: {loaded} of {spec.system.bearing.ball_count} balls carry the load at rest, so every "
-                   "order drives every line: each line's forward and backward whirl at the order's worst orientation "
-                   "on its seat, in the linear regime (docs/model.md 3.4)")
+                   f"order drives every line: {how}{inner}, in the linear regime (docs/model.md 3.4, 3.5)")
     if lim.radial_measure == "transducer":
         out.append("vibration measured as: radial, the RMS one radial transducer reads at its worst mounting angle "
                    "(each line's whirl ellipse along its major axis); axial, the RMS of z; both over every line")

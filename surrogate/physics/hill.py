@@ -77,6 +77,21 @@ class HillResponse:
         bwd = self._worst(s[..., 0] - 1j * s[..., 1], c[..., 0] - 1j * c[..., 1]) / 2.0
         return fwd, bwd
 
+    def halves(self) -> dict:
+        """(half, what) -> (K, S, H) [m/m]: a line of the wave sin(k psi + phi) is cos(phi) u + sin(phi) v =
+        e^{i phi} (u - i v) / 2 + e^{-i phi} (u + i v) / 2 for each of its forward and backward whirls and its axial
+        size (u, v its responses to sin and cos): ``plus`` |u - i v| / 2, ``minus`` |u + i v| / 2. Their sum is
+        the worst phase's size; over a uniform random phase the mean square is the sum of their squares."""
+        s, c = self.sine, self.cosine
+        parts = {"forward": (s[..., 0] + 1j * s[..., 1], c[..., 0] + 1j * c[..., 1]),
+                 "backward": (s[..., 0] - 1j * s[..., 1], c[..., 0] - 1j * c[..., 1]),
+                 "axial": (2.0 * s[..., 2], 2.0 * c[..., 2])}
+        out = {}
+        for what, (u, v) in parts.items():  # (whirl radii are |.| / 2: u, v are twice a radius' phasor)
+            out[("plus", what)] = np.abs(u - 1j * v) / 4.0
+            out[("minus", what)] = np.abs(u + 1j * v) / 4.0
+        return out
+
     def axial(self) -> np.ndarray:
         """The axial line amplitudes |Z| at their worst phases, (K, S, H) [m/m]."""
         return self._worst(self.sine[..., 2], self.cosine[..., 2])

@@ -163,8 +163,12 @@ def test_a_load_zone_allocates_the_races_and_refuses_the_balls_in_one_line(case,
 
     statistical = dataclasses.replace(settings, limits=dataclasses.replace(settings.limits,
                                                                            combination="statistical"))
-    with pytest.raises(InvalidInputError, match="limits.combination.*not built for a bearing with a load zone"):
-        line_resolved_equilibrium(system, ("outer",), statistical, model)
+    assert line_resolved_equilibrium(system, ("outer",), statistical, model).load_zone  # (its halves are held)
+    old = LineResolvedSurrogate(system, model.orders_, model.speeds_rpm_, model.lines_,
+                                {k: v for k, v in model.gains_.items() if "_plus_" not in k and "_minus_" not in k},
+                                model.amplitude_max_um_, model.validation_)
+    with pytest.raises(InvalidInputError, match="without its lines' halves.*remove it from the cache"):
+        line_resolved_equilibrium(system, ("outer",), statistical, old)
 
 
 @pytest.mark.slow
@@ -299,3 +303,66 @@ def test_the_races_spec_verifies_by_full_simulation(races):
     v = verify(races.spec, samples=2, sweeps=1, trials=2)
     assert v.passed and v.load_zone
     assert 0.3 < v.adversarial["radial"]["ratio_to_limit"] <= 1.0
+
+
+# ------------------------------------------------------------------ the statistical mode under a load zone
+def test_a_lines_two_halves_are_the_full_models_mean_over_orientations(case, model):
+    """A standing wave's line is e^{i phi} h_+ + e^{-i phi} h_-: over a uniform orientation phi its mean square is
+    |h_+|^2 + |h_-|^2 (the constant of the sinusoid in 2 phi fitted to six orientations of the full model), its
+    worst |h_+| + |h_-| (the surrogate's worst-orientation output)."""
+    system, _ = case
+    a, speed = 0.05e-6, 1775.0
+    phases = np.arange(6) * math.pi / 6
+    runs = [Run(Waviness((k,), (a,), (float(p),)), speed * RPM) for k in (8, 10) for p in phases]
+    sim = simulate(system, runs)
+    basis = np.c_[np.ones(6), np.cos(2 * phases), np.sin(2 * phases)]
+    for i, k in enumerate((8, 10)):
+        results = sim.results[6 * i:6 * i + 6]
+        scale = float(model.gain(k, speed, "radial_rms")[0])
+        for m in (1, 2):
+            radii = np.array([whirl_radii(r.ball_pass_lines[m - 1].phasor) for r in results]) / a
+            for j, w in enumerate(("forward", "backward")):
+                (c0, _, _), *_ = np.linalg.lstsq(basis, radii[:, j] ** 2, rcond=None)
+                plus, minus = (float(model.gain(k, speed, f"l{m}_{h}_{w}")[0]) for h in ("plus", "minus"))
+                assert math.sqrt(c0) == pytest.approx(math.hypot(plus, minus), rel=5e-3, abs=1e-3 * scale)
+                assert plus + minus == pytest.approx(float(model.gain(k, speed, f"l{m}_{w}")[0]), rel=1e-9,
+                                                     abs=1e-12) or m == model.lines_
+
+
+@pytest.fixture(scope="module")
+def statistical(case, model):
+    import dataclasses
+
+    system, settings = case
+    stat = dataclasses.replace(settings, limits=dataclasses.replace(settings.limits, combination="statistical"))
+    return allocator.allocate(system, stat, surrogate=model)
+
+
+def test_the_statistical_mode_takes_each_orientation_as_a_random_phase(model, allocation, statistical):
+    """Each outer-race order's lines as their two halves, the e^{-i phi} one a conjugate phasor of the order's
+    phase: the mean square of the radial RMS over independent orientations is sum_k A_k^2 sum_l sum_whirl
+    (h_+^2 + h_-^2), written here from the surrogate's gains; the spec is wider than the worst case's and the two
+    solvers agree."""
+    problem, result = statistical.problem, statistical.result
+    assert {t.conjugate for t in problem.terms} == {False, True}
+    a = result.amplitudes_um
+    g = problem.linear_constraint_values(a)  # the factors at 1: the mean squares
+    for i, c in enumerate(problem.constraints):
+        if c.kind != Kind.RADIAL or c.speed_rpm != 1800.0:
+            continue
+        ms = sum(aj ** 2 * float(model.gain(k, [1800.0], f"l{m}_{h}_{w}")[0]) ** 2
+                 for aj, k in zip(a, problem.orders) for m in range(1, model.lines_ + 1)
+                 for h in ("plus", "minus") for w in ("forward", "backward"))
+        assert g[i] * c.limit ** 2 == pytest.approx(ms, rel=1e-9)
+    assert statistical.spec.solver.cross_check["within_tolerance"]
+    assert result.objective < allocation.result.objective  # a cheaper spec: parts need not all line up
+    kappa2 = result.kappa2[[i for i, c in enumerate(problem.constraints) if c.kind == Kind.RADIAL]]
+    assert np.all((kappa2 > 1.0) & (kappa2 < 8.0))  # the 99.73 % quantile over the mean square
+
+
+@pytest.mark.slow
+def test_the_statistical_load_zone_spec_verifies_by_full_simulation(statistical):
+    from allocator.verification.verify import verify
+
+    v = verify(statistical.spec, samples=20, sweeps=1, trials=2)
+    assert v.passed and v.load_zone
