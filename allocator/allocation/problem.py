@@ -144,6 +144,7 @@ class AllocationProblem:
         # the orders they imitate, through its 5-DOF response)
         equivalent = self.intermodulation.terms(settings.coupling.lines, self._labels)
         self.rule = CombinationRule(terms, equivalent, lim.radial_measure)
+        self._own_lines = {self.rule.line_group(f) for f in self._own_lines}
         self._labels = {self.rule.line_group(f): name for f, name in self._labels.items()}
         self.speeds_rpm = self._speeds()
         self.lower = np.array([settings.process.floor(k) for k in self.orders])
@@ -294,6 +295,7 @@ class AllocationProblem:
         """One response per column, three per ball order (its phase patterns), with the lines their surrogates
         record."""
         z, out = self.ball_count, []
+        self._own_lines: set = set()
         for j, (part, k) in enumerate(self.columns[:self.low_count]):
             model = self.surrogates[part] if part != "ball" else None
             if getattr(model, "line_resolved_", False):  # every order on every line (docs/model.md 3.3, 3.4)
@@ -303,6 +305,7 @@ class AllocationProblem:
                     f = model.line_hz_per_rpm(k, f"l{m}_radial")
                     if part != "outer":
                         self._labels.setdefault(f, line_resolved_name(part, k, f, self.bpfo_per_rpm))
+                        self._own_lines.add(f)
                     out.extend(Term.line_resolved(j, (part, k), m, what, f, lines, half)
                                for half in halves for what in ("forward", "backward", "axial"))
                 continue
@@ -330,13 +333,29 @@ class AllocationProblem:
         lim = self.settings.limits
         lo, hi = lim.speed_range_rpm
         speeds = set(lim.speeds_rpm) if lim.speeds_rpm else set(speed_grid(lo, hi, lim.speed_points).tolist())
-        for band in self.bands:
-            for hz_per_rpm, _, _ in self.rule.coupling_lines(self.coupling_lines):
-                for f in (band["frequency_hz"], band["low_hz"], band["high_hz"]):
-                    s = f / hz_per_rpm
-                    if lo * (1 - BAND_RTOL) <= s <= hi * (1 + BAND_RTOL):
-                        speeds.add(float(min(max(s, lo), hi)))  # exact: a band edge is checked on its edge
+        for hz_per_rpm, _, _ in self.rule.coupling_lines(self.coupling_lines):
+            if hz_per_rpm not in self._own_lines:  # (an inner race's own lines under a load zone: their own speeds)
+                speeds.update(self._crossings(hz_per_rpm))
         return distinct_speeds(sorted(speeds))
+
+    def _crossings(self, hz_per_rpm: float) -> set:
+        """The speeds in the range where the line at ``hz_per_rpm`` meets a band's frequency or edge [rpm]."""
+        lo, hi = self.settings.limits.speed_range_rpm
+        out = set()
+        for band in self.bands:
+            for f in (band["frequency_hz"], band["low_hz"], band["high_hz"]):
+                s = f / hz_per_rpm
+                if lo * (1 - BAND_RTOL) <= s <= hi * (1 + BAND_RTOL):
+                    out.add(float(min(max(s, lo), hi)))  # exact: a band edge is checked on its edge
+        return out
+
+    def line_speeds(self, hz_per_rpm: float) -> np.ndarray:
+        """The speeds a coupled line is checked at: the problem's, and for an inner race's own line under a load
+        zone (hundreds of lines |p Z f_c - k f_s|, each crossing the bands at speeds of its own) its crossings:
+        the RMS requirements stay on the problem's grid, which would otherwise take every line's crossings."""
+        if hz_per_rpm not in self._own_lines:
+            return self.speeds_rpm
+        return distinct_speeds(sorted(set(self.speeds_rpm.tolist()) | self._crossings(hz_per_rpm)))
 
     def contact_limit_um(self, limits) -> float:
         """The contact requirement of ``limits`` as the largest sum of amplitudes [um]."""
@@ -372,7 +391,7 @@ class AllocationProblem:
             lines.setdefault(hz_per_rpm, (m, []))[1].append(d)
         for b in self.bands:
             for hz_per_rpm, (l, dirs) in lines.items():
-                for s in self.speeds_rpm:
+                for s in self.line_speeds(hz_per_rpm):
                     f = hz_per_rpm * s
                     if in_band(f, b["low_hz"], b["high_hz"]):
                         for d in b["directions"]:
@@ -453,8 +472,6 @@ class AllocationProblem:
         term_columns = self.term_columns()
         # y holds, per (speed, output), the responses some constraint weighs (a coupling line weighs only those
         # on it): index[(speed, output)] maps a response to its row of y
-        blocks_of = {i_c: self.blocks(c) for i_c, c in enumerate(self.constraints)
-                     if c.kind not in WITHOUT_RESPONSES}
         index: dict[tuple[float, str], dict[int, int]] = {}
         rows, columns = [], []
         for (speed, key), used in self.responses_used().items():
@@ -475,7 +492,7 @@ class AllocationProblem:
         for i_c, c in enumerate(self.constraints):
             n_rows, squared = 0, self.squared(c)
             if c.kind not in WITHOUT_RESPONSES:
-                blocks, squared = blocks_of[i_c]
+                blocks, squared = self.blocks(c)  # (one constraint's at a time: a line-resolved rule's are large)
                 for key, m_o, m_e in blocks:
                     where = index[(float(c.speed_rpm), key)]
                     for r, q in zip(*np.nonzero(m_o)):

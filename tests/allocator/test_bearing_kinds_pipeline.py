@@ -57,17 +57,16 @@ def test_a_deep_groove_pair_with_clearance_and_a_spring_preload(tmp_path, monkey
     assert result.passed, result
 
 
-def test_a_load_zone_beyond_the_outer_race_is_refused_before_any_run(tmp_path, monkeypatch):
-    """The outer race of a load zone allocates on its linear surrogate (tests/allocator/test_load_zone.py); the
-    inner race's campaign still needs every ball loaded, and is refused before any run."""
+def test_a_load_zone_with_the_balls_is_refused_before_any_run(tmp_path, monkeypatch):
+    """The races of a load zone allocate on their linear surrogates (tests/allocator/test_load_zone.py); the
+    balls' are not built, and are refused before anything is built."""
     text = DEEP_GROOVE_PAIR.replace('arrangement = "pair"', 'arrangement = "single"').replace(
         "preload_per_ball_n = 20.0", "radial_load_n = 500.0").replace(
-        "[limits]", '[limits]\nparts = ["outer", "inner"]')
+        "[limits]", '[limits]\nparts = ["outer", "inner", "ball"]')
     monkeypatch.setenv("WAVETOL_CACHE", str(tmp_path / "cache"))
-    with pytest.raises(InvalidInputError, match="a load zone.*an allocation needs every ball loaded|a load zone.*a "
-                                                "campaign needs every ball loaded"):
+    with pytest.raises(InvalidInputError, match="the balls under a load zone are not built"):
         allocator.allocate(*load_case(text))
-    assert not any((tmp_path / "cache").rglob("*.csv"))
+    assert not any((tmp_path / "cache").rglob("*.json.gz")) and not any((tmp_path / "cache").rglob("*.csv"))
 
 
 def test_a_band_crossed_by_a_line_above_coupling_lines_is_named():
