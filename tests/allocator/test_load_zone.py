@@ -345,6 +345,7 @@ def statistical(case, model):
     return allocator.allocate(system, stat, surrogate=model)
 
 
+@pytest.mark.slow
 def test_the_statistical_mode_takes_each_orientation_as_a_random_phase(model, allocation, statistical):
     """Each outer-race order's lines as their two halves, the e^{-i phi} one a conjugate phasor of the order's
     phase: the mean square of the radial RMS over independent orientations is sum_k A_k^2 sum_l sum_whirl

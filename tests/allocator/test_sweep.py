@@ -51,6 +51,7 @@ def test_cli_sweep_writes_table_and_plots(tmp_path):
     assert bad.returncode == 2 and "--param" in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
 
 
+@pytest.mark.slow
 def test_preload_sweep_builds_a_surrogate_per_system(tmp_path, monkeypatch):
     """A new preload is a new system: its surrogate is built (small grid here) and cached."""
     from allocator.config import load_case

@@ -7,8 +7,8 @@ import pytest
 from nbclient import NotebookClient
 
 NOTEBOOKS = sorted((Path(__file__).parents[2] / "notebooks").glob("*.ipynb"))
-SLOW_NOTEBOOKS = {"02_allocation_walkthrough.ipynb"}
-"""Run under ``-m slow`` (46 s of the default suite's 9 min in quick mode)."""
+SLOW_NOTEBOOKS = {"02_allocation_walkthrough.ipynb", "04_accepting_measured_parts.ipynb"}
+"""Run under ``-m slow`` (46 s and 14 s of the default suite's 10 min in quick mode)."""
 
 
 @pytest.mark.notebook
