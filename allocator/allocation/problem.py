@@ -38,6 +38,7 @@ from surrogate.physics.system import System
 from ..settings import PART_WORDS, Settings
 from .amplitude_rows import linear_rows, plain_row
 from .combination import BACKWARD, FORWARD, CombinationRule, Kind, Term, line_of
+from .line_names import line_name, line_resolved_name
 from .constraints import (BAND_RTOL, Constraint, contact_limit_um, coupled_bands, distinct_speeds, in_band,
                           speed_grid, warn_unchecked_crossings)
 from .diagnosis import check_feasible_at_floors
@@ -662,22 +663,3 @@ class AllocationProblem:
 
     def physical_values(self, g: np.ndarray) -> np.ndarray:
         return np.array([self.physical(c, x) for c, x in zip(self.constraints, g)])
-
-
-def line_name(part: str, harmonic: int, sideband: int) -> str:
-    """``inner:1Zfi+fs``, ``inner:2Zfi``, ``ball:2fb+fc``, ``ball:4fb``: a line in a constraint's name."""
-    sign = {1: "+", -1: "-", 0: ""}[int(math.copysign(1, sideband)) if sideband else 0]
-    if part == "inner":
-        base = "" if harmonic == 0 else f"{harmonic}Zfi"
-        side = f"{sign}fs" if sideband else ""
-        return f"inner:{base}{side}".replace(":+", ":")
-    side = f"{sign}fc" if sideband else ""
-    return f"ball:{harmonic}fb{side}"
-
-
-def line_resolved_name(part: str, order: int, hz_per_rpm: float, bpfo_per_rpm: float) -> str:
-    """``inner:|1Zfc-9fs|``: an inner race's line-resolved line |p Z f_c - k f_s| (a load zone) in a constraint's
-    name."""
-    shaft = 1.0 / 60.0
-    p = min(((order * shaft + s * hz_per_rpm) / bpfo_per_rpm for s in (1.0, -1.0)), key=lambda x: abs(x - round(x)))
-    return f"{part}:|{int(round(p))}Zfc-{int(order)}fs|"

@@ -52,7 +52,7 @@ from surrogate.physics.system import RPM
 from ..allocation.combination import BACKWARD, FORWARD, Kind
 from ..allocation.constraints import contact_limit_um, in_band
 from ..allocation.intermodulation import intermodulation_coefficient
-from ..allocation.problem import line_name
+from ..allocation.line_names import line_name
 from ..spec import FUNCTION_GUARD, Spec
 from ..verification.grid import coupled_lines, line_value, verification_speeds
 from ..verification.runs import simulate_runs
