@@ -59,7 +59,7 @@ def solve(problem: AllocationProblem, solver: str = "ipopt", cross_check: bool =
                           f"{products.rms[int(np.argmax(needed - used))][1].name} keeps growing")
     for band in products.band_products(result.amplitudes_um):
         if band.ratio > 1.0 + 1e-9:
-            raise SolverError(f"the line {band.label} that two parts make together reaches {band.value_um:.4g} um "
+            raise SolverError(f"the product line {band.label} (of two orders together) reaches {band.value_um:.4g} um "
                               f"in the band of {band.band} ({band.direction}, {band.frequency_hz:.1f} Hz at "
                               f"{band.speed_rpm:.0f} rpm) at the allowed amplitudes, above its line limit "
                               f"{band.limit_um:.4g} um: not budgeted by the allocation; tighten the parts' orders or "

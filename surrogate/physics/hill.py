@@ -292,8 +292,8 @@ def _orbit_samples(system: System, orders, speeds_rpm, harmonics: int, products:
                                           - contact_forces(asm, orbit, c, s, waviness=-w[k]))
                                          / (2 * DERIVATIVE_STEP_M), axis=0) / n)[idx % n]
                              for k in range(orders.size)]
-        samples.append(_OrbitSample(period, 2 * np.pi / period, orbit, k_t, forcing["sine"], forcing["cosine"], asm.mass,
-                                    eq.damping, harmonics))
+        samples.append(_OrbitSample(period, 2 * np.pi / period, orbit, k_t, forcing["sine"], forcing["cosine"],
+                                    asm.mass, eq.damping, harmonics))
     return orders, speeds, samples
 
 
