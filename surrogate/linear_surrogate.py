@@ -174,9 +174,14 @@ class LineResolvedSurrogate:
         (a load zone makes the two radial stiffnesses differ: two resonances), axially |H_z|."""
         m = output_line(name)
         hz = self.line_hz_per_rpm_[i, m - 1 if m else self.rms_line_[i]]
-        w = 2.0 * math.pi * hz * np.asarray(rpm, dtype=float)
+        return self.shaft_log_response(hz * np.asarray(rpm, dtype=float), output_direction(name))
+
+    def shaft_log_response(self, frequency_hz, direction: str) -> np.ndarray:
+        """log of the shaft's own response at ``frequency_hz`` (broadcast): what a line's size is divided by before
+        it is interpolated in speed."""
+        w = 2.0 * math.pi * np.asarray(frequency_hz, dtype=float)
         mass, k, c = self._modal
-        axes = (2,) if output_direction(name) == "axial" else (0, 1)
+        axes = (2,) if direction == "axial" else (0, 1)
         h2 = sum(1.0 / ((k[i] - mass * w * w) ** 2 + (c[i] * w) ** 2) for i in axes)
         return 0.5 * np.log(h2)
 

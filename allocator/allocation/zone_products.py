@@ -43,6 +43,7 @@ class ZoneProducts:
         cols = problem.columns[:problem.low_count]
         self.index = {p: {k: j for j, (q, k) in enumerate(cols) if q == p} for p in races}
         self.rms = [(i, c) for i, c in enumerate(problem.constraints) if c.kind in RMS_KINDS or c.kind == Kind.COUPLING]
+        self._sizes_cache: dict = {}
 
     @classmethod
     def of(cls, problem) -> "ZoneProducts | None":
@@ -59,9 +60,35 @@ class ZoneProducts:
         t = model.products_
         amp = np.array([a_um[idx[a]] * a_um[idx[b]] if a in idx and b in idx else 0.0 for a, b in t["pairs"]])
         nodes = model.speeds_rpm_
-        sizes = _interp(nodes, t["sizes_um_per_um2"], rpm)
+        sizes = self._sizes_at(model, rpm)
         ms = _interp(nodes, t["mean_squares"], rpm)
         return amp, sizes, ms
+
+    def _sizes_at(self, model, rpm: float) -> np.ndarray:
+        """The products' line sizes (N, L, 3) at ``rpm``: between the speed nodes in log after the shaft's own
+        response at each line is divided out (the resonance a line carries), as the linear gains are."""
+        t, nodes = model.products_, model.speeds_rpm_
+        key = (id(model), float(rpm))
+        if key in self._sizes_cache:
+            return self._sizes_cache[key]
+        if nodes.size == 1:
+            return t["sizes_um_per_um2"][:, 0]
+        i = int(np.clip(np.searchsorted(nodes, rpm) - 1, 0, nodes.size - 2))
+        u = float(np.clip((rpm - nodes[i]) / (nodes[i + 1] - nodes[i]), 0.0, 1.0))
+        hz = t["hz_per_rpm"][..., None]  # (N, L, 1) [Hz/rpm]
+        dirs = ("radial", "radial", "axial")
+
+        def log_h(speed):
+            return np.stack([model.shaft_log_response(hz[..., 0] * speed, d) for d in dirs], axis=-1)
+
+        v = t["sizes_um_per_um2"]
+        floor = 1e-300
+        rel = (1 - u) * (np.log(v[:, i] + floor) - log_h(nodes[i])) + u * (np.log(v[:, i + 1] + floor)
+                                                                           - log_h(nodes[i + 1]))
+        out = np.exp(rel + log_h(rpm))
+        out = np.where((v[:, i] > 0) | (v[:, i + 1] > 0), out, 0.0)
+        self._sizes_cache[key] = out
+        return out
 
     def _linear_lines(self, part: str, a_um: np.ndarray, rpm: float) -> dict:
         """Per coherent group (an inner order; the outer race's every order): its kept lines' (forward, backward,
