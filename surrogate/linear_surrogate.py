@@ -153,7 +153,7 @@ class LineResolvedSurrogate:
     @property
     def outputs(self) -> tuple[str, ...]:
         """The RMS, each line's sizes, and for a standing wave (outer race) its lines' two halves."""
-        halves = half_outputs(self.lines_) if self.race_ == "outer" and "l1_plus_forward" in self.gains_ else ()
+        halves = half_outputs(self.lines_) if self.race_ == "outer" and self.halves_ else ()
         return ("radial_rms", "axial_rms") + line_outputs(self.lines_) + halves
 
     @property
@@ -165,16 +165,17 @@ class LineResolvedSurrogate:
     def line_hz_per_rpm(self, order: int, name: str) -> float:
         """Frequency per rpm [Hz/rpm] of the line the output ``name`` of ``order`` follows (an RMS: the order's
         :attr:`rms_line_`)."""
-        i = self._order_index(order)
+        return float(self._line_hz(self._order_index(order), name))
+
+    def _line_hz(self, i: int, name: str) -> float:
+        """Frequency per rpm of order index ``i``'s line the output ``name`` follows."""
         m = output_line(name)
-        return float(self.line_hz_per_rpm_[i, m - 1 if m else self.rms_line_[i]])
+        return self.line_hz_per_rpm_[i, m - 1 if m else self.rms_line_[i]]
 
     def _log_norm(self, name: str, rpm, i: int) -> np.ndarray:
         """log of the shaft's own response at order ``i``'s line of the output: radially sqrt(|H_x|^2 + |H_y|^2)
         (a load zone makes the two radial stiffnesses differ: two resonances), axially |H_z|."""
-        m = output_line(name)
-        hz = self.line_hz_per_rpm_[i, m - 1 if m else self.rms_line_[i]]
-        return self.shaft_log_response(hz * np.asarray(rpm, dtype=float), output_direction(name))
+        return self.shaft_log_response(self._line_hz(i, name) * np.asarray(rpm, dtype=float), output_direction(name))
 
     def shaft_log_response(self, frequency_hz, direction: str) -> np.ndarray:
         """log of the shaft's own response at ``frequency_hz`` (broadcast): what a line's size is divided by before

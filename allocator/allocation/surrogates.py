@@ -115,11 +115,7 @@ def resolve_part_surrogates(system: System, settings: Settings, part_surrogates=
             model = builtin
         elif not is_surrogate(model):
             model = WavinessSurrogate.load(model)
-        if model.system_hash_ != h:
-            raise InvalidInputError(f"part_surrogates[{src!r}]", model.system_hash_[:12], "was trained for another "
-                                    "bearing or operating point than the system")
-        check_covers(model, settings.limits, z, f"{src} surrogate")
-        out[src] = model
+        out[src] = _checked_part(model, src, system, settings)
     order_max = max(settings.limits.order_list(z))
     for src in to_build:
         part = src.split(":")[0]
@@ -154,12 +150,18 @@ def _load_zone_part_surrogates(system: System, settings: Settings, given: dict, 
         if not getattr(model, "line_resolved_", False) or model.race_ != src or not model.load_zone_:
             raise InvalidInputError(f"part_surrogates[{src!r}]", f"a {model.part} surrogate", "must be the "
                                     f"{src} race's load-zone surrogate (surrogate.load_zone)")
-        if model.system_hash_ != system_hash(system):
-            raise InvalidInputError(f"part_surrogates[{src!r}]", model.system_hash_[:12], "was trained for another "
-                                    "bearing or operating point than the system")
-        check_covers(model, settings.limits, z, f"{src} surrogate")
-        out[src] = model
+        out[src] = _checked_part(model, src, system, settings)
     return out
+
+
+def _checked_part(model, src: str, system: System, settings: Settings):
+    """``model`` for the source ``src``, refused when trained for another system or short of the limits' orders
+    and speeds."""
+    if model.system_hash_ != system_hash(system):
+        raise InvalidInputError(f"part_surrogates[{src!r}]", model.system_hash_[:12], "was trained for another "
+                                "bearing or operating point than the system")
+    check_covers(model, settings.limits, system.bearing.ball_count, f"{src} surrogate")
+    return model
 
 
 def _covers(model: WavinessSurrogate, limits, ball_count: int) -> bool:

@@ -73,13 +73,11 @@ class ZoneProducts:
             return self._sizes_cache[key]
         if nodes.size == 1:
             return t["sizes_um_per_um2"][:, 0]
-        i = int(np.clip(np.searchsorted(nodes, rpm) - 1, 0, nodes.size - 2))
-        u = float(np.clip((rpm - nodes[i]) / (nodes[i + 1] - nodes[i]), 0.0, 1.0))
-        hz = t["hz_per_rpm"][..., None]  # (N, L, 1) [Hz/rpm]
-        dirs = ("radial", "radial", "axial")
+        i, u = _bracket(nodes, rpm)
+        hz = t["hz_per_rpm"]  # (N, L) [Hz/rpm]
 
-        def log_h(speed):
-            return np.stack([model.shaft_log_response(hz[..., 0] * speed, d) for d in dirs], axis=-1)
+        def log_h(speed):  # (N, L, 3): forward and backward radially, then axially
+            return np.stack([model.shaft_log_response(hz * speed, d) for d in ("radial", "radial", "axial")], axis=-1)
 
         v = t["sizes_um_per_um2"]
         floor = 1e-300
@@ -214,9 +212,14 @@ def _interp(nodes: np.ndarray, values: np.ndarray, rpm: float) -> np.ndarray:
     """``values`` (N, S, ...) at ``rpm`` between the speed nodes, linearly."""
     if nodes.size == 1:
         return values[:, 0]
-    i = int(np.clip(np.searchsorted(nodes, rpm) - 1, 0, nodes.size - 2))
-    u = float(np.clip((rpm - nodes[i]) / (nodes[i + 1] - nodes[i]), 0.0, 1.0))
+    i, u = _bracket(nodes, rpm)
     return (1 - u) * values[:, i] + u * values[:, i + 1]
+
+
+def _bracket(nodes: np.ndarray, rpm: float) -> tuple[int, float]:
+    """(i, u): ``rpm`` lies a share u of the way from node i to node i + 1 (clipped to the nodes)."""
+    i = int(np.clip(np.searchsorted(nodes, rpm) - 1, 0, nodes.size - 2))
+    return i, float(np.clip((rpm - nodes[i]) / (nodes[i + 1] - nodes[i]), 0.0, 1.0))
 
 
 __all__ = ["ZoneProducts"]

@@ -38,9 +38,6 @@ of every order (tests/surrogate/test_bearing_kinds.py)."""
 DERIVATIVE_STEP_M = 1e-10
 """Wave height of the central difference that gives dF/dw on the orbit [m] (the force is smooth in w there)."""
 
-SECOND_DERIVATIVE_STEP_M = 1e-9
-"""Height of the second difference that gives d^2F/dw_j^2 at each ball on the orbit [m]."""
-
 
 @dataclass(frozen=True)
 class HillResponse:
@@ -119,14 +116,12 @@ def _largest(a, b, c) -> np.ndarray:
     return np.sqrt(np.maximum(0.5 * (a + b) + np.sqrt(0.25 * (a - b) ** 2 + c * c), 0.0))
 
 
-def hill_response(system: System, orders, speeds_rpm, harmonics: int = HARMONICS,
-                  products: bool = False) -> HillResponse:
+def hill_response(system: System, orders, speeds_rpm, harmonics: int = HARMONICS) -> HillResponse:
     """The line phasors of unit outer-race waves of ``orders`` at ``speeds_rpm`` on ``system`` (see the module
     docstring): one periodic orbit of the perfect bearing per speed (the shooting of the dynamics, all speeds in
     one batch), the tangent stiffness and the waviness force sampled on it, one harmonic-balance solve per
-    speed. ``products``: the phasors of the race's own products instead (:func:`product_forcing`): order n's
-    per unit product amplitude [m/m^2]."""
-    orders, speeds, samples = _orbit_samples(system, orders, speeds_rpm, harmonics, products)
+    speed."""
+    orders, speeds, samples = _orbit_samples(system, orders, speeds_rpm, harmonics)
     h = harmonics
     sine = np.zeros((orders.size, speeds.size, h, 3), complex)
     cosine = np.zeros_like(sine)
@@ -181,11 +176,9 @@ class TurningHillResponse:
     def whirls(self) -> tuple[np.ndarray, np.ndarray]:
         """(forward, backward) whirl radii of every line, (K, S, P) [m/m] (z = x + i y = F e^{i nu t} + B e^{-i nu
         t}); a line of negative p omega - k omega_s is the conjugate of its phasor: its whirls swap."""
-        x, y = self.phasors[..., 0], self.phasors[..., 1]
-        plus, minus = np.abs(x + 1j * y) / 2.0, np.abs(x - 1j * y) / 2.0
         positive = (self.harmonics[None, None, :] * self.bpfo_hz[None, :, None]
                     - self.orders[:, None, None] * self.shaft_hz[None, :, None]) > 0
-        return np.where(positive, plus, minus), np.where(positive, minus, plus)
+        return shifted_whirls(self.phasors[..., 0], self.phasors[..., 1], positive)
 
     def axial(self) -> np.ndarray:
         """|Z| of every line, (K, S, P) [m/m]."""
@@ -202,12 +195,19 @@ class TurningHillResponse:
                 np.sqrt(0.5 * (np.abs(self.phasors[..., 2]) ** 2).sum(axis=-1)))
 
 
-def turning_hill_response(system: System, orders, speeds_rpm, harmonics: int = HARMONICS,
-                          products: bool = False) -> TurningHillResponse:
+def shifted_whirls(x: np.ndarray, y: np.ndarray, positive: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(forward, backward) radii of lines x = Re(X e^{i nu t}), y = Re(Y e^{i nu t}) written at nu = p W + shift of
+    either sign: |X + iY| / 2 and |X - iY| / 2, swapped where nu < 0 (``positive`` False): there the line at |nu|
+    is the conjugate phasor."""
+    plus, minus = np.abs(x + 1j * y) / 2.0, np.abs(x - 1j * y) / 2.0
+    return np.where(positive, plus, minus), np.where(positive, minus, plus)
+
+
+def turning_hill_response(system: System, orders, speeds_rpm, harmonics: int = HARMONICS) -> TurningHillResponse:
     """The line phasors of unit inner-race waves of ``orders`` at ``speeds_rpm`` on a bearing with a load zone
     (:class:`TurningHillResponse`): the outer race's orbits and forcing, one shifted harmonic-balance solve per
-    order and speed. ``products``: the ring's own products instead (:func:`product_forcing`)."""
-    orders, speeds, samples = _orbit_samples(system, orders, speeds_rpm, harmonics, products)
+    order and speed."""
+    orders, speeds, samples = _orbit_samples(system, orders, speeds_rpm, harmonics)
     h = harmonics
     idx = np.arange(-h, h + 1)
     out = np.zeros((orders.size, speeds.size, idx.size, 3), complex)
@@ -251,10 +251,9 @@ class _OrbitSample:
         return a
 
 
-def _orbit_samples(system: System, orders, speeds_rpm, harmonics: int, products: bool = False):
+def _orbit_samples(system: System, orders, speeds_rpm, harmonics: int):
     """(orders, speeds, one :class:`_OrbitSample` per speed): the perfect bearing's periodic orbits (one shooting
-    batch), the tangent stiffness and the unit outer-race waves' force sampled on them (``products``: the
-    products' force, :func:`product_forcing`)."""
+    batch), the tangent stiffness and the unit outer-race waves' force sampled on them."""
     orders = np.asarray([int(k) for k in orders])
     speeds = np.asarray([float(s) for s in speeds_rpm])
     if orders.size == 0 or speeds.size == 0:
@@ -280,13 +279,7 @@ def _orbit_samples(system: System, orders, speeds_rpm, harmonics: int, products:
         c, s = np.cos(psi), np.sin(psi)
         k_t = np.fft.fft(np.array([stiffness_matrix(asm, orbit[i], psi[i]) for i in range(n)]), axis=0) / n
         forcing = {}
-        half_h = product_forcing(asm, orbit, c, s) if products else None
         for name, shape in (("sine", np.sin), ("cosine", np.cos)):
-            if products:  # sum_j (H_j / 2) w_j: the products' force per unit product amplitude
-                pattern = shape(orders[:, None, None] * psi[None])  # (K, n, Z)
-                forcing[name] = [(np.fft.fft((half_h * pattern[k][:, :, None]).sum(axis=1), axis=0) / n)[idx % n]
-                                 for k in range(orders.size)]
-                continue
             w = DERIVATIVE_STEP_M * shape(orders[:, None, None] * psi[None])[:, :, None, :] * mask
             forcing[name] = [(np.fft.fft((contact_forces(asm, orbit, c, s, waviness=w[k])
                                           - contact_forces(asm, orbit, c, s, waviness=-w[k]))
@@ -296,21 +289,3 @@ def _orbit_samples(system: System, orders, speeds_rpm, harmonics: int, products:
                                     asm.mass, eq.damping, harmonics))
     return orders, speeds, samples
 
-
-def product_forcing(asm: Assembly, orbit: np.ndarray, cos_psi: np.ndarray, sin_psi: np.ndarray) -> np.ndarray:
-    """H_j / 2 = (1/2) d^2F / dw_j^2 of every ball on the orbit, (n, Z, 3) [N/m^2]: the force of the Hertz
-    curvature. Two waves of one race at a ball, w = w_a + w_b, raise (H / 2) w^2, whose cross term H w_a w_b =
-    (H / 2) A_a A_b [cos((a - b) theta + ...) - cos((a + b) theta + ...)]: a wave of order a +/- b of amplitude
-    A_a A_b seen through H / 2 instead of dF/dw (and A_a^2 / 2 at 2 a): the race's own products drive order
-    a +/- b's lines, coherently with that order's own wave (docs/model.md 3.4)."""
-    z = asm.ball_count
-    h = SECOND_DERIVATIVE_STEP_M
-    base = contact_forces(asm, orbit, cos_psi, sin_psi)
-    out = np.zeros((orbit.shape[0], z, 3))
-    for j in range(z):
-        w = np.zeros((orbit.shape[0], 2, z))
-        w[:, :, j] = h
-        w = w * asm.wavy_mask[None, :, None]
-        out[:, j] = 0.5 * (contact_forces(asm, orbit, cos_psi, sin_psi, waviness=w)
-                           + contact_forces(asm, orbit, cos_psi, sin_psi, waviness=-w) - 2.0 * base) / h ** 2
-    return out

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .assembly import AXIAL_SIGN, Assembly, approach
-from .hill import HARMONICS, _orbit_samples
+from .hill import HARMONICS, _orbit_samples, shifted_whirls
 from .system import RPM, System
 
 HESSIAN_STEP_M = 2e-8
@@ -143,10 +143,7 @@ def race_products(system: System, race: str, orders, speeds_rpm, harmonics: int 
             x = (matrices[shift] @ rhs).reshape(idx.size, 3)
             nu = idx * at.omega + shift
             if turning:  # each line one exponential: Re(C X_p e^{i nu_p t}), |C| = A_a A_b
-                pos = nu > 0
-                xx, yy = x[:, 0], x[:, 1]
-                plus, minus = np.abs(xx + 1j * yy) / 2.0, np.abs(xx - 1j * yy) / 2.0
-                fwd[r, i_s], bwd[r, i_s] = np.where(pos, plus, minus), np.where(pos, minus, plus)
+                fwd[r, i_s], bwd[r, i_s] = shifted_whirls(x[:, 0], x[:, 1], nu > 0)
                 axl[r, i_s] = np.abs(x[:, 2])
                 hz[r, i_s] = np.abs(nu) / (2 * np.pi) / speeds[i_s]
             else:  # line m gets C X_m + conj(C X_-m): worst aligned

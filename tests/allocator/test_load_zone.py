@@ -54,25 +54,41 @@ def whirl_radii(phasor):
     return abs(x + 1j * y) / 2.0, abs(x - 1j * y) / 2.0
 
 
-def test_the_surrogate_is_the_full_models_worst_orientation_line_by_line(case, model):
-    """Order Z - 1 (8) and order Z (9, which drives no radial line of a bearing whose balls all carry load) at six
-    orientations phi of the wave against the zone, by full simulation. In the linear regime a whirl radius squared
-    is a sinusoid in 2 phi, |F|^2 = a + b cos 2 phi + c sin 2 phi: fitted to the six, its peak a + sqrt(b^2 + c^2)
-    is the surrogate's worst-orientation radius of every line, forward and backward."""
+ORIENTATION_AMPLITUDE_M, ORIENTATION_SPEED_RPM = 0.05e-6, 1775.0
+
+
+@pytest.fixture(scope="module")
+def orientation_fits(case):
+    """Orders 8, 9 and 10 at six orientations phi of the wave against the zone, by full simulation: per (order,
+    line 1-3, whirl) the coefficients (a, b, c) of |F|^2 = a + b cos 2 phi + c sin 2 phi fitted to the six radii
+    [per unit amplitude] (in the linear regime a whirl radius squared is a sinusoid in 2 phi)."""
     system, _ = case
-    a, speed = 0.05e-6, 1775.0
-    phases = np.arange(6) * math.pi / 6
-    runs = [Run(Waviness((k,), (a,), (float(p),)), speed * RPM) for k in (8, 9) for p in phases]
+    orders, phases = (8, 9, 10), np.arange(6) * math.pi / 6
+    runs = [Run(Waviness((k,), (ORIENTATION_AMPLITUDE_M,), (float(p),)), ORIENTATION_SPEED_RPM * RPM)
+            for k in orders for p in phases]
     sim = simulate(system, runs)
+    assert all(r.converged for r in sim.results)
     basis = np.c_[np.ones(6), np.cos(2 * phases), np.sin(2 * phases)]
-    for i, k in enumerate((8, 9)):
+    fits = {}
+    for i, k in enumerate(orders):
         results = sim.results[6 * i:6 * i + 6]
-        assert all(r.converged for r in results)
+        for m in (1, 2, 3):
+            radii = np.array([whirl_radii(r.ball_pass_lines[m - 1].phasor) for r in results]) / ORIENTATION_AMPLITUDE_M
+            for j, w in enumerate(("forward", "backward")):
+                fits[(k, m, w)] = np.linalg.lstsq(basis, radii[:, j] ** 2, rcond=None)[0]
+    return fits
+
+
+def test_the_surrogate_is_the_full_models_worst_orientation_line_by_line(model, orientation_fits):
+    """Order Z - 1 (8) and order Z (9, which drives no radial line of a bearing whose balls all carry load): the
+    peak a + sqrt(b^2 + c^2) of each fitted sinusoid is the surrogate's worst-orientation radius of every line,
+    forward and backward."""
+    speed = ORIENTATION_SPEED_RPM
+    for k in (8, 9):
         scale = float(model.gain(k, speed, "radial_rms")[0])
         for m in (1, 2, 3):
-            radii = np.array([whirl_radii(r.ball_pass_lines[m - 1].phasor) for r in results]) / a
-            for j, w in enumerate(("forward", "backward")):
-                (c0, c1, c2), *_ = np.linalg.lstsq(basis, radii[:, j] ** 2, rcond=None)
+            for w in ("forward", "backward"):
+                c0, c1, c2 = orientation_fits[(k, m, w)]
                 peak = math.sqrt(c0 + math.hypot(c1, c2))
                 want = float(model.gain(k, speed, f"l{m}_{w}")[0])
                 assert peak == pytest.approx(want, rel=5e-3, abs=1e-3 * scale), (k, m, w)
@@ -312,23 +328,16 @@ def test_the_races_spec_verifies_by_full_simulation(races):
 
 
 # ------------------------------------------------------------------ the statistical mode under a load zone
-def test_a_lines_two_halves_are_the_full_models_mean_over_orientations(case, model):
+def test_a_lines_two_halves_are_the_full_models_mean_over_orientations(model, orientation_fits):
     """A standing wave's line is e^{i phi} h_+ + e^{-i phi} h_-: over a uniform orientation phi its mean square is
     |h_+|^2 + |h_-|^2 (the constant of the sinusoid in 2 phi fitted to six orientations of the full model), its
     worst |h_+| + |h_-| (the surrogate's worst-orientation output)."""
-    system, _ = case
-    a, speed = 0.05e-6, 1775.0
-    phases = np.arange(6) * math.pi / 6
-    runs = [Run(Waviness((k,), (a,), (float(p),)), speed * RPM) for k in (8, 10) for p in phases]
-    sim = simulate(system, runs)
-    basis = np.c_[np.ones(6), np.cos(2 * phases), np.sin(2 * phases)]
-    for i, k in enumerate((8, 10)):
-        results = sim.results[6 * i:6 * i + 6]
+    speed = ORIENTATION_SPEED_RPM
+    for k in (8, 10):
         scale = float(model.gain(k, speed, "radial_rms")[0])
         for m in (1, 2):
-            radii = np.array([whirl_radii(r.ball_pass_lines[m - 1].phasor) for r in results]) / a
-            for j, w in enumerate(("forward", "backward")):
-                (c0, _, _), *_ = np.linalg.lstsq(basis, radii[:, j] ** 2, rcond=None)
+            for w in ("forward", "backward"):
+                c0 = orientation_fits[(k, m, w)][0]
                 plus, minus = (float(model.gain(k, speed, f"l{m}_{h}_{w}")[0]) for h in ("plus", "minus"))
                 assert math.sqrt(c0) == pytest.approx(math.hypot(plus, minus), rel=5e-3, abs=1e-3 * scale)
                 assert plus + minus == pytest.approx(float(model.gain(k, speed, f"l{m}_{w}")[0]), rel=1e-9,
