@@ -42,7 +42,8 @@ from .executors import DaskExecutor, LocalExecutor
 from .locking import hold_directory, write_atomically
 from .physics.assembly import require_every_ball_loaded
 from .physics.config import system_from_document, system_hash, system_to_document
-from .physics.simulate import BALL_PASS_HARMONICS, Options, Run, RunResult, simulate
+from .physics.rings import rings_key, simulate_rings
+from .physics.simulate import BALL_PASS_HARMONICS, Options, Run, RunResult
 from .physics.system import RPM, System
 from .physics.waviness import BALL_PATTERNS, Waviness
 
@@ -287,16 +288,19 @@ def _parse(d: dict, bad) -> dict:
 def simulate_task(system: System, options: Options, items: list[tuple[int, str, Run]]):
     """Simulate a batch of runs; on an error, redo them one by one so that one bad run fails alone.
 
+    Several wavy rings are simulated ring by ring and bounded over their orientations
+    (:func:`surrogate.physics.rings.simulate_rings`).
+
     Returns (rows, failures): CSV field lists, and dicts naming the failed runs and their causes.
     """
     try:
-        sim = simulate(system, [r for _, _, r in items], options)
+        sim = simulate_rings(system, [r for _, _, r in items], options)
         return [result_row(i, sp, res) for (i, sp, _), res in zip(items, sim.results)], []
     except Exception:  # isolate: the batch call failed as a whole
         if len(items) == 1:
             i, sp, run = items[0]
             try:
-                sim = simulate(system, [run], options)
+                sim = simulate_rings(system, [run], options)
             except Exception as exc:  # noqa: BLE001 - reported with its parameters, the campaign goes on
                 return [], [_failure(i, run, exc)]
             return [result_row(i, sp, sim.results[0])], []
@@ -341,7 +345,8 @@ def campaign_options(system: System, grid: Grid, options: Options | None = None)
 
 def manifest_for(system: System, grid: Grid, options: Options) -> dict:
     return {"format": FORMAT, "version": VERSION, "config": system_to_document(system),
-            "config_hash": system_hash(system), "grid": grid.as_dict(), "simulator": asdict(options),
+            "config_hash": system_hash(system), "grid": grid.as_dict(),
+            "simulator": {**asdict(options), **rings_key(system)},
             "run_count": len(grid.runs())}
 
 

@@ -291,6 +291,37 @@ class LineResolvedSurrogate:
         return write_document(path, self.to_document())
 
 
+def ring_sum(system: System, models: list) -> "LineResolvedSurrogate":
+    """The surrogate of ``system``'s several wavy rings from one surrogate per ring alone (:mod:`.physics.rings`):
+    every gain and product line size the sum of the rings', a product's mean square that of the summed sizes
+    ((sum of the roots)^2), the domain the smallest; the rings must share orders, speeds and lines (refused in
+    one line when they do not)."""
+    first = models[0]
+    if len(models) == 1:
+        return first
+    for m in models[1:]:
+        same = (np.array_equal(m.orders_, first.orders_) and np.array_equal(m.speeds_rpm_, first.speeds_rpm_)
+                and np.allclose(m.line_hz_per_rpm_, first.line_hz_per_rpm_, rtol=1e-9, atol=0.0)
+                and (m.products_ is None) == (first.products_ is None)
+                and (m.products_ is None or np.array_equal(m.products_["pairs"], first.products_["pairs"])))
+        if not same:
+            raise InvalidInputError("operation.wavy_bearings", list(system.operation.wavy_bearings),
+                                    "the wavy rings' line-resolved surrogates do not share their speed nodes, lines "
+                                    "or products (an asymmetric pair): give one wavy bearing")
+    gains = {name: sum(m.gains_[name] for m in models) for name in first.gains_}
+    products = None
+    if first.products_ is not None:
+        products = dict(first.products_)
+        products["sizes_um_per_um2"] = sum(m.products_["sizes_um_per_um2"] for m in models)
+        products["mean_squares"] = sum(np.sqrt(m.products_["mean_squares"]) for m in models) ** 2
+    validation = {**first.validation_, "rings": [m.validation_ for m in models],
+                  "worst_relative_error": max(m.validation_.get("worst_relative_error", 0.0) for m in models)}
+    return LineResolvedSurrogate(system, first.orders_, first.speeds_rpm_, first.lines_, gains,
+                                 min(m.amplitude_max_um_ for m in models), validation, first.kind_, first.shaft_,
+                                 first.race_, None if first.race_ == "outer" else first.line_hz_per_rpm_,
+                                 None if first.race_ == "outer" else first.rms_line_, products)
+
+
 PRODUCT_KEYS = {"pairs": int, "sign": int, "target": int, "matched": bool, "hz_per_rpm": float,
                 "sizes_um_per_um2": float, "mean_squares": float}
 """The race's own products a load-zone surrogate holds (:func:`surrogate.physics.hill_products.products_table`)."""

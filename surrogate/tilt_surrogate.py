@@ -13,7 +13,9 @@ positions are what it depends on). The vibration is taken at each bearing, the s
 (x + theta_y z_b, y - theta_x z_b, z), and every output is the larger of the two bearings' (an upper bound on the
 requirement at either: a coherent sum of the larger terms bounds both sums). The outputs, their worst orientation
 and the line-resolved rule are those of :mod:`surrogate.linear_surrogate` (on an axisymmetric pair a wave's
-orientation does not change its lines' sizes).
+orientation does not change its lines' sizes). With both rings wavy each is taken alone and the outputs added
+(:mod:`surrogate.physics.rings`: their orientations on the seats are independent, the sum bounds every one), each
+ring's at the bearing where it is larger; the verification adds the rings' runs the same way.
 
 Checked when built, against the 5-DOF time-domain model (:mod:`surrogate.physics.tilt_dynamics`) at the top of
 the domain, and at the midpoints of the speed nodes, which are refined until the interpolation across the
@@ -30,6 +32,7 @@ from .linear_surrogate import (SPEED_STEP_RPM, TARGET_RTOL, LineResolvedSurrogat
                                oriented_sizes, outputs_of, speed_nodes, validation_record)
 from .physics.hill import HARMONICS, HillResponse
 from .physics.kinematics import frequencies
+from .physics.rings import ring_systems
 from .physics.system import RPM, System
 from .physics.tilt import Shaft
 from .physics.tilt_dynamics import TiltingShaft, simulate_tilting
@@ -43,6 +46,10 @@ SAMPLES = 256
 """Samples of one ball pass for the force harmonics."""
 
 DERIVATIVE_STEP_M = 1e-10
+
+ROUND_OFF_SHARE = 1e-6
+"""A checked run whose largest RMS is below this share of the largest of all is round-off: its errors are taken
+relative to the largest instead of its own."""
 
 
 def force_harmonics(model: TiltingShaft, orders, harmonics: int = HARMONICS) -> tuple[np.ndarray, np.ndarray]:
@@ -88,10 +95,15 @@ def responses_at_bearings(model: TiltingShaft, system: System, orders, speeds_rp
     return out
 
 
-def _gains(model, system, orders, speeds, forcing, lines) -> dict:
-    """Every output at its worst orientation, the larger of the two bearings' [um/um]."""
-    each = [outputs_of(r, lines) for r in responses_at_bearings(model, system, orders, speeds, forcing)]
-    return {name: np.maximum(each[0][name], each[1][name]) for name in each[0]}
+def _gains(models, system, orders, speeds, forcings, lines) -> dict:
+    """Every output at its worst orientation: each wavy ring's the larger of the two bearings', added over the
+    rings (:mod:`surrogate.physics.rings`) [um/um]."""
+    total: dict = {}
+    for model, forcing in zip(models, forcings):
+        each = [outputs_of(r, lines) for r in responses_at_bearings(model, system, orders, speeds, forcing)]
+        for name in each[0]:
+            total[name] = total.get(name, 0.0) + np.maximum(each[0][name], each[1][name])
+    return total
 
 
 def build_tilt_surrogate(system: System, shaft: Shaft, orders, speed_range_rpm, lines: int, report=None) \
@@ -101,18 +113,19 @@ def build_tilt_surrogate(system: System, shaft: Shaft, orders, speed_range_rpm, 
     reference approach, halved up to four times) at which the 5-DOF time-domain model's RMS and first lines at
     both bearings (orders Z - 1, Z, Z + 1, the middle speed) agree with it within ``TARGET_RTOL``."""
     say = report or (lambda message: None)
-    model = TiltingShaft(system, shaft)
+    models = [TiltingShaft(ring, shaft) for ring in ring_systems(system)]
+    model = models[0]
     orders = sorted({int(k) for k in orders})
     say(f"tilting shaft: the 5-DOF frequency response of {len(orders)} orders ...")
-    forcing = force_harmonics(model, orders)
+    forcings = [force_harmonics(m, orders) for m in models]
     step = SPEED_STEP_RPM
     while True:
         nodes = speed_nodes(speed_range_rpm, step)
-        gains = _gains(model, system, orders, nodes, forcing, lines)
+        gains = _gains(models, system, orders, nodes, forcings, lines)
         mids = 0.5 * (nodes[:-1] + nodes[1:])
         interp = interpolation_error(
             LineResolvedSurrogate(system, orders, nodes, lines, gains, 1.0, {}, "tilting_shaft", shaft),
-            _gains(model, system, orders, mids, forcing, lines), mids)
+            _gains(models, system, orders, mids, forcings, lines), mids)
         if interp <= TARGET_RTOL / 5 or nodes[1] - nodes[0] <= 0.5:
             break
         step /= 2.0
@@ -120,7 +133,7 @@ def build_tilt_surrogate(system: System, shaft: Shaft, orders, speed_range_rpm, 
 
     def check(top_um):
         say(f"checking the linear regime against the 5-DOF model at {top_um:.4g} um ...")
-        return _checks(system, shaft, model, forcing, orders, nodes, top_um)
+        return [c for m, f in zip(models, forcings) for c in _checks(m.system, shaft, m, f, orders, nodes, top_um)]
 
     top_um, checks, worst = checked_domain(check, DOMAIN_FRACTION * approach_um, 5, "shaft",
                                            "the tilting shaft's surrogate")
@@ -143,7 +156,7 @@ def _checks(system, shaft, model: TiltingShaft, forcing, orders, nodes, top_um: 
     full = simulate_tilting(system, shaft, runs, lines=2)
     rows = [orders.index(k) for k in picked]
     linear = responses_at_bearings(model, system, picked, [s], (forcing[0][rows], forcing[1][rows]))
-    out = []
+    out, scales = [], []
     for i, (run, res) in enumerate(zip(runs, full)):
         j, phase = i // 2, run.waviness.phases[0]
         errs, rms_lin = [], []
@@ -153,10 +166,15 @@ def _checks(system, shaft, model: TiltingShaft, forcing, orders, nodes, top_um: 
             got = [res.line_radial(b, m + 1) for m in range(2)]
             errs += [abs(res.radial_rms_m[b] - rms), abs(res.axial_rms_m[b] - axial)]
             errs += [abs(g - w) for g, w in zip(got, first)]
-        scale = max(max(rms_lin), 1e-300)
+        scales.append(max(rms_lin))
         out.append({"order": int(run.waviness.orders[0]), "phase_rad": float(phase), "amplitude_um": top_um,
                     "speed_rpm": s, "radial_rms_um": {"full": [float(x) * 1e6 for x in res.radial_rms_m[:2]],
                                                        "linear": [x * 1e6 for x in rms_lin[::2]]},
                     "converged": bool(res.converged),
-                    "relative_error": float(max(errs) / scale) if res.converged else math.inf})
+                    "relative_error": float(max(errs)) if res.converged else math.inf})
+    # each run's errors relative to its largest RMS; a run whose response is round-off (an order the ring's
+    # position cancels) relative to the largest of all, not to its own round-off
+    floor = ROUND_OFF_SHARE * max(max(scales), 1e-300)
+    for rec, scale in zip(out, scales):
+        rec["relative_error"] /= max(scale, floor)
     return out

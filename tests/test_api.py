@@ -115,23 +115,29 @@ def test_a_spec_never_states_a_tolerance_above_its_own_limit(default_allocation)
         assert limit * (1 - 1e-6) < roundness <= limit
 
 
-def test_a_cross_check_beyond_its_tolerance_warns_every_time():
+def test_a_cross_check_beyond_its_tolerance_warns_every_time(monkeypatch):
     """At a radial limit of 0.01 um orders 7 and 9 sit on their floors and intermodulation takes most of the
-    radial budget: the convex variant (linear responses) differs from IPOPT by far more than its tolerance."""
+    radial budget. The convex variant linearises the products at its fixed point and agrees with IPOPT within
+    0.3 % there (with the products as constants it was 49 % apart, which this test once asserted); the warning
+    path is taken with a tolerance below that difference, on every allocation."""
     import allocator
-    from allocator.allocation.solvers import CROSS_CHECK_TOLERANCE
+    from allocator.allocation import solvers
     from allocator.settings import Settings, with_overrides
 
     settings = with_overrides(Settings(), radial_limit_um=0.01)
+    cc = allocator.allocate(settings=settings).spec.solver.cross_check
+    assert cc["within_tolerance"] and 1e-4 < cc["max_relative_difference"] < 0.01
+    monkeypatch.setattr(solvers, "CROSS_CHECK_TOLERANCE", 1e-4)
     for _ in range(2):
         with pytest.warns(allocator.CrossCheckWarning, match=r"differs from the IPOPT spec by \d+ % at order \d+, "
-                          r"more than its tolerance 10 %"):
+                          r"more than its tolerance 0 %"):
             a = allocator.allocate(settings=settings)
         cc = a.spec.solver.cross_check
-        assert cc["max_relative_difference"] > CROSS_CHECK_TOLERANCE and cc["within_tolerance"] is False
+        assert cc["max_relative_difference"] > 1e-4 and cc["within_tolerance"] is False
+    monkeypatch.undo()
     # the built-in case agrees: no warning (filterwarnings = error would fail the test)
     cc = allocator.allocate().spec.solver.cross_check
-    assert cc["within_tolerance"] and cc["max_relative_difference"] < CROSS_CHECK_TOLERANCE
+    assert cc["within_tolerance"] and cc["max_relative_difference"] < solvers.CROSS_CHECK_TOLERANCE
 
 
 def test_no_flag_names_outside_the_command_line():

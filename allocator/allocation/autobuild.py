@@ -26,6 +26,7 @@ from surrogate.errors import CacheWarning, FileInputError, InvalidInputError
 from surrogate.locking import write_atomically
 from surrogate.model import WavinessSurrogate
 from surrogate.physics.config import system_hash
+from surrogate.physics.rings import ring_systems, rings_key
 from surrogate.physics.system import RPM, System
 from surrogate.train import train, validation_table
 
@@ -101,7 +102,7 @@ def _grid_runs(grid: Grid) -> int:
 
 
 def _cache_file(system: System, grid: Grid) -> Path:
-    key = hashlib.sha256(json.dumps({"system": system_hash(system), "grid": grid.as_dict()},
+    key = hashlib.sha256(json.dumps({"system": system_hash(system), "grid": grid.as_dict(), **rings_key(system)},
                                     sort_keys=True).encode()).hexdigest()[:16]
     return cache_root() / "surrogates" / key / "surrogate.json.gz"
 
@@ -253,7 +254,7 @@ def line_resolved_surrogate_for_system(system: System, orders, speed_range_rpm, 
     orders = sorted({int(k) for k in orders})
     lines = max(3, round(max(orders) / z) + 2)
     what = ("load-zone" if shaft is None else "tilting-shaft") + ("" if race == "outer" else f" {race}-race")
-    key = {"system": system_hash(system), "line_resolved": {
+    key = {"system": system_hash(system), **rings_key(system), "line_resolved": {
         "kind": what, "orders": orders, "speeds_rpm": speed_nodes(speed_range_rpm).tolist(), "lines": lines,
         "version": LR_VERSION, "shaft": None if shaft is None else shaft.as_document(),
         **({"halves": 1} if race == "outer" else {"race": race, "products": 1})}}
@@ -273,8 +274,11 @@ def line_resolved_surrogate_for_system(system: System, orders, speed_range_rpm, 
     if shaft is None:
         from surrogate.load_zone import build_inner_load_zone_surrogate, build_load_zone_surrogate
 
+        from surrogate.linear_surrogate import ring_sum
+
         builder = build_inner_load_zone_surrogate if race == "inner" else build_load_zone_surrogate
-        model = builder(system, orders, speed_range_rpm, lines, report=say)
+        model = ring_sum(system, [builder(ring, orders, speed_range_rpm, lines, report=say)
+                                  for ring in ring_systems(system)])
     else:
         from surrogate.tilt_surrogate import build_tilt_surrogate
 

@@ -39,12 +39,16 @@ class ClarabelBackend:
 
 
 def solve_clarabel(problem: AllocationProblem, response: LinearResponse | None = None,
-                   settings=None, fixed_point_iterations: int = 4, yield_sigma=None, lower=None, upper=None,
+                   settings=None, fixed_point_iterations: int = 12, yield_sigma=None, lower=None, upper=None,
                    kappa2=None) -> SolveResult:
     """cvxpy + Clarabel on the convex variant (linear responses), same normalised constraints and bounds.
 
-    The intermodulation terms (bilinear, not convex) enter as constants evaluated at the previous solution:
-    the problem is re-solved ``fixed_point_iterations`` times (they are a few per cent of the lines).
+    The intermodulation terms (bilinear a_i a_j, not convex) enter linearised at the previous solution a0,
+    a_i a_j ~ a0_i a_j + a0_j a_i - a0_i a0_j (first solve: without them), re-solved up to
+    ``fixed_point_iterations`` times until the amplitudes settle: at the fixed point the linearised constraints
+    have the values and gradients of the bilinear ones, so the convex variant's optimum satisfies the nonlinear
+    problem's optimality conditions (the cross-check compares like with like; constants alone, as before, missed
+    the products' gradient, 18 % apart from IPOPT on a tilting shaft whose products sit near a conical mode).
     ``yield_sigma``: maximise the spec yield instead (its concave log written by tangents, see
     :mod:`allocator.allocation.routes`). ``lower``, ``upper``, ``kappa2``: as :func:`solve_ipopt`'s.
     """
@@ -93,7 +97,11 @@ class _ConvexModel:
         self.a_ref = a_ref = float(np.sqrt(lower * np.maximum(upper, lower)).mean())
         a = a_ref * x_var  # variables of order 1 (Clarabel stalls on ~1e-3 um variables with a ~1e3 cost)
         n_eq = len(problem.rule.equivalent_orders)
-        self.eq = cp.Parameter(n_eq, name="equivalent_amplitude_um", value=np.zeros(n_eq)) if n_eq else None
+        self.eq = None
+        if n_eq:  # the products linearised at the previous iterate: e ~ J a + c (J, c parameters: DPP)
+            self.jac = cp.Parameter((n_eq, n), name="equivalent_gradient", value=np.zeros((n_eq, n)))
+            self.const = cp.Parameter(n_eq, name="equivalent_offset_um", value=np.zeros(n_eq))
+            self.eq = self.jac @ x_var + self.const
         self.cons = convex_constraints(problem, a, response, ubg, self.eq, kappa2)
         self.lower = x_var >= lower / a_ref
         self.upper = x_var <= upper / a_ref
@@ -120,8 +128,8 @@ class _ConvexModel:
 
         problem, scale, a_ref = self.problem, self.scale, self.a_ref
         if self.eq is not None:
-            eq = problem.equivalent_amplitudes(a_prev) if a_prev is not None else {}
-            self.eq.value = np.array([eq.get(m, 0.0) for m in problem.rule.equivalent_orders])
+            jac, const = _linearised_products(problem, a_prev)
+            self.jac.value, self.const.value = jac * a_ref, const
         t0 = time.perf_counter()
         try:
             with warnings.catch_warnings():  # cvxpy warns on inaccurate solutions; the status is checked below
@@ -145,6 +153,28 @@ class _ConvexModel:
         return SolveResult("clarabel", True, status, f"Clarabel: {status}", x, float(self.prob.value) * scale,
                            np.maximum(mult, 0.0), lo, hi, int(st.num_iters or 0), seconds,
                            {"solve_time": st.solve_time})
+
+
+def _linearised_products(problem: AllocationProblem, a0) -> tuple[np.ndarray, np.ndarray]:
+    """(J, c) with the equivalent amplitudes e(a) ~ J a + c about ``a0`` [um] (the rule's equivalent orders as
+    rows; zeros without an ``a0``): e = E (a_I * a_J), so J = E (a0_J e_I + a0_I e_J) and c = e(a0) - J a0."""
+    keys = problem.rule.equivalent_orders
+    n = len(problem.orders)
+    jac, const = np.zeros((len(keys), n)), np.zeros(len(keys))
+    if a0 is None or not problem.pairs:
+        return jac, const
+    a0 = np.asarray(a0, dtype=float)
+    i, j, names, e = problem.intermodulation.pair_matrix()
+    i, j = np.asarray(i), np.asarray(j)
+    row = {name: r for r, name in enumerate(names)}
+    for k, key in enumerate(keys):
+        if key not in row:
+            continue
+        w = e[row[key]]
+        np.add.at(jac[k], i, w * a0[j])
+        np.add.at(jac[k], j, w * a0[i])
+        const[k] = float(w @ (a0[i] * a0[j])) - float(jac[k] @ a0)
+    return jac, const
 
 
 def convex_values(problem: AllocationProblem, a, response: LinearResponse, eq: dict[int, float],

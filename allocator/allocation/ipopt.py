@@ -153,6 +153,7 @@ def solve_ipopt(problem: AllocationProblem, warm_start=None, response=None, sett
     else:
         x0 = np.clip(np.asarray(warm_start, dtype=float), lb, ub)
     ubg = problem.upper_bounds(settings)
+    before = 0  # iterations of a first stage (a limited-memory solve the exact Hessian polished)
     if yield_sigma is None:
         solver, p = ipopt_solver(problem, response), factors
         unscale = 1.0
@@ -165,6 +166,14 @@ def solve_ipopt(problem: AllocationProblem, warm_start=None, response=None, sett
             hessian = "exact"
             solver = ipopt_solver(problem, response, hessian=hessian)
             sol = solver(x0=x0, lbx=lb, ubx=ub, lbg=-np.inf, ubg=ubg, p=p)
+        elif solver.stats().get("return_status") == "Solved_To_Acceptable_Level" and hessian != "exact":
+            # the limited-memory Hessian stops at the acceptable tolerance where the optimum is flat (a tilting
+            # shaft's many line terms: 49 iterations): the exact one polishes from there to the full tolerance
+            polish = ipopt_solver(problem, response, hessian="exact")
+            again = polish(x0=np.array(sol["x"]).ravel(), lbx=lb, ubx=ub, lbg=-np.inf, ubg=ubg, p=p)
+            if polish.stats().get("return_status") == "Solve_Succeeded":
+                before = int(solver.stats().get("iter_count", 0))
+                solver, sol, hessian = polish, again, "exact"
     else:
         if response is not None:
             raise InvalidInputError("response", type(response).__name__, "the yield objective runs on the surrogate")
@@ -201,7 +210,7 @@ def solve_ipopt(problem: AllocationProblem, warm_start=None, response=None, sett
     lam_g = np.array(sol["lam_g"]).ravel()[:len(problem.constraints)]
     return SolveResult("ipopt", True, status, f"IPOPT: {status}", x, float(sol["f"]) * unscale,
                        np.maximum(lam_g, 0.0) * unscale, lo, hi,
-                       int(stats.get("iter_count", 0)), seconds,
+                       before + int(stats.get("iter_count", 0)), seconds,
                        {"t_wall_total": stats.get("t_wall_total"), "warm_started": warm_start is not None,
                         "hessian": hessian}, None if kappa2 is None else factors)
 

@@ -120,6 +120,12 @@ class FunctionChecker:
                  uncertainty_um: float = 0.0, guard: float | None = None, progress=None, phases: str = "measured",
                  location: int = -1):
         spec.part(part)  # one of the spec's parts, or refused by name
+        rings = spec.system.operation.wavy_bearings
+        if len(rings) > 1:
+            raise InvalidInputError("operation.wavy_bearings", list(rings),
+                                    "acceptance by function judges a part with its mates on one bearing; with "
+                                    "several wavy rings the other ring (any part that meets the spec, at any "
+                                    "orientation) is not modelled yet: judge by the table (--accept spec)")
         if phases not in PHASES:
             raise InvalidInputError("phases", phases, f"must be one of {', '.join(PHASES)}")
         self.spec, self.part = spec, part
