@@ -58,11 +58,13 @@ class OutOfDomainError(InvalidInputError):
 
 
 def is_surrogate(model) -> bool:
-    """True for a trained model the allocation reads: a :class:`WavinessSurrogate` (from a campaign) or a load
-    zone's or a tilting shaft's :class:`~surrogate.linear_surrogate.LineResolvedSurrogate`."""
-    from .linear_surrogate import LineResolvedSurrogate
+    """True for a model the allocation reads: one with the members of :class:`surrogate.protocol.Surrogate` (a
+    campaign's :class:`WavinessSurrogate`, a load zone's or a tilting shaft's
+    :class:`~surrogate.linear_surrogate.LineResolvedSurrogate`, or any class that passes
+    :func:`surrogate.protocol.check_surrogate`)."""
+    from .protocol import Surrogate
 
-    return isinstance(model, (WavinessSurrogate, LineResolvedSurrogate))
+    return not isinstance(model, type) and isinstance(model, Surrogate)
 
 
 class WavinessSurrogate:
@@ -73,6 +75,9 @@ class WavinessSurrogate:
     degree : int
         Spline degree in both directions (reduced where the grid has fewer nodes).
     """
+
+    line_resolved_ = False
+    """Its outputs are the RMS and first lines of an order at its own line (read by the campaign rule)."""
 
     def __init__(self, degree: int = 3):
         self.degree = degree

@@ -30,7 +30,8 @@ from .result import SolveResult
 from .statistical import solve_statistical
 
 SOLVERS = {"ipopt": IpoptBackend, "clarabel": ClarabelBackend}
-"""The solver backends by name, one interface: ``Backend.of(problem).solve(**arguments) -> SolveResult``."""
+"""The solver backends by name, one interface: ``Backend.of(problem).solve(**arguments) -> SolveResult`` (every
+solve here goes through it: :func:`backend`)."""
 
 
 def solve(problem: AllocationProblem, solver: str = "ipopt", cross_check: bool = True, settings=None, idle=None):
@@ -38,8 +39,7 @@ def solve(problem: AllocationProblem, solver: str = "ipopt", cross_check: bool =
     are budgeted as a reserve of every RMS requirement (:mod:`allocator.allocation.product_reserve`): solved
     without cross-check until the reserve used covers the solution's, then solved once more with the
     cross-check; their lines in the coupled bands are checked at the solution (a band they break: no spec)."""
-    if solver not in SOLVERS:
-        raise InvalidInputError("solver", solver, f"must be one of {', '.join(SOLVERS)}")
+    backend(problem, solver)  # (an unknown name refused before anything runs)
     products = ProductReserve.of(problem) or ZoneProducts.of(problem)
     if products is None:
         return _solve(problem, solver, cross_check, settings, idle)
@@ -68,13 +68,18 @@ def solve(problem: AllocationProblem, solver: str = "ipopt", cross_check: bool =
                    reserve_rms=products.reserve_record(needed)), check
 
 
+def backend(problem: AllocationProblem, solver: str):
+    """The named backend of ``problem`` (:data:`SOLVERS`): ``backend(problem, name).solve(**arguments)``."""
+    if solver not in SOLVERS:
+        raise InvalidInputError("solver", solver, f"must be one of {', '.join(SOLVERS)}")
+    return SOLVERS[solver].of(problem)
+
+
 def _quick(problem: AllocationProblem, solver: str, settings) -> SolveResult:
     """One solve without cross-check (the reserve's rounds)."""
     if problem.statistical:
         return _solve_statistical(problem, solver, False, settings)[0]
-    if solver == "clarabel":
-        return solve_clarabel(problem, settings=settings)
-    return solve_ipopt(problem, settings=settings)
+    return backend(problem, solver).solve(settings=settings)
 
 
 def _solve(problem: AllocationProblem, solver: str, cross_check: bool, settings, idle):
@@ -91,21 +96,18 @@ def _solve(problem: AllocationProblem, solver: str, cross_check: bool, settings,
     (SolveResult, dict or None) : the result and the cross-check. A failed cross-check is recorded as
     ``{"solver": "clarabel", "status": "failed", "message": ...}``.
     """
-    if solver not in SOLVERS:
-        raise InvalidInputError("solver", solver, f"must be one of {', '.join(SOLVERS)}")
+    main = backend(problem, solver)
     parallel = solver == "ipopt" and cross_check and not problem.statistical and parallel_available()
     prepared = take(CROSS_CHECK) if parallel else None
     if not parallel:
         problem.check_feasible_at_floors(settings=settings)
         if problem.statistical:
             return _solve_statistical(problem, solver, cross_check, settings)
-        if solver == "clarabel":
-            return solve_clarabel(problem, settings=settings), None
-        if not cross_check:
-            return solve_ipopt(problem, settings=settings), None
+        if solver == "clarabel" or not cross_check:
+            return main.solve(settings=settings), None
         convex, failure = _convex_or_failure(problem, settings)
         warm = None if convex is None else convex.amplitudes_um
-        result = solve_ipopt(problem, warm_start=warm, settings=settings)
+        result = main.solve(warm_start=warm, settings=settings)
         return result, _cross_check(result, convex, failure, problem)
     pending = None
     if prepared is not None:  # a process that imported cvxpy while the problem was built: the problem goes to it
@@ -117,12 +119,12 @@ def _solve(problem: AllocationProblem, solver: str, cross_check: bool, settings,
         pending = beside(_convex_or_failure, problem, settings)
     try:
         problem.check_feasible_at_floors(settings=settings)
-        result = solve_ipopt(problem, settings=settings)
+        result = main.solve(settings=settings)
     except SolverError:
         convex, failure = pending.result()
         if convex is None:
             raise
-        result = solve_ipopt(problem, warm_start=convex.amplitudes_um, settings=settings)
+        result = main.solve(warm_start=convex.amplitudes_um, settings=settings)
     except BaseException:
         pending.cancel()
         raise
@@ -156,18 +158,19 @@ def _import_convex() -> None:
 def _convex_or_failure(problem: AllocationProblem, settings, kappa2=None) -> tuple[SolveResult | None, str | None]:
     """(Clarabel's result, None) or (None, why it failed): a failed cross-check is a record, not an error."""
     try:
-        return solve_clarabel(problem, settings=settings, kappa2=kappa2), None
+        return ClarabelBackend.of(problem).solve(settings=settings, kappa2=kappa2), None
     except SolverError as exc:
         return None, str(exc)
 
 
 def _solve_statistical(problem: AllocationProblem, solver: str, cross_check: bool, settings):
     """The statistical mode: quantile factors calibrated by Monte Carlo, re-solved to a fixed point."""
-    if solver == "clarabel":
-        once = lambda warm, kappa2: solve_clarabel(problem, settings=settings, kappa2=kappa2)  # noqa: E731
-    else:
-        once = lambda warm, kappa2: solve_ipopt(problem, warm_start=warm, settings=settings,  # noqa: E731
-                                                kappa2=kappa2)
+    main = backend(problem, solver)
+    warm_starts = solver != "clarabel"  # (the convex variant takes no start)
+
+    def once(warm, kappa2):
+        return main.solve(settings=settings, kappa2=kappa2, **({"warm_start": warm} if warm_starts else {}))
+
     result = solve_statistical(problem, once)
     if solver == "clarabel" or not cross_check:
         return result, None
@@ -235,7 +238,7 @@ def _cross_check(result: SolveResult, convex: SolveResult | None, failure: str |
 
 
 __all__ = ["CROSS_CHECK_TOLERANCE", "LIMITED_MEMORY_ITERATIONS", "ROUND_OFF", "SOLVERS", "TANGENTS",
-           "YIELD_CROSS_CHECK_TOLERANCE", "ClarabelBackend", "IpoptBackend", "SolveResult", "convex_constraints",
+           "YIELD_CROSS_CHECK_TOLERANCE", "ClarabelBackend", "IpoptBackend", "SolveResult", "backend", "convex_constraints",
            "convex_values", "cross_check_disagreement", "evaluator_of", "ipopt_solver", "log_yield_terms",
            "prepare_cross_check", "solve", "solve_clarabel", "solve_ipopt", "within_limits"]
 """The solvers' face: the backends (:mod:`allocator.allocation.ipopt`, :mod:`allocator.allocation.clarabel`) and
