@@ -7,6 +7,8 @@ Prints, for ``allocator/`` (and ``surrogate/`` beside it):
   cycles, so there are none without a cycle);
 - lines that branch on the number of parts or on the outer race being special (``len(... parts)``,
   ``more_parts``, int-or-tuple keys, result shapes told apart by their keys), outside the version-1 spec reader;
+- lines that branch on a variant of the machine (issue 42: the shaft model, the load state, the combination mode,
+  the test rig, the balls as a part, several wavy rings) outside that variant's own modules, per variant;
 - modules over 650 lines and functions over 80 lines.
 
 Run: ``python benchmarks/bench_house.py [--list]`` (``--list`` prints every finding, not only the counts).
@@ -33,6 +35,23 @@ PART_COUNT_BRANCHES = [
 ]
 """What a line that branches on the number of parts (or on the outer race being special) looks like."""
 V1_READER = ("allocator/spec.py", "_part_tables")
+
+VARIANTS = {
+    "shaft model": ([r"\bshaft\s+is\s+(not\s+)?None", r"\btilting_shaft\b", r"\.shaft_\b"],
+                    ["surrogate/tilt_surrogate.py", "surrogate/physics/tilt.py", "surrogate/physics/tilt_dynamics.py"]),
+    "load state": ([r"\bload_zone_?\b", r"\bhas_load_zone\b"],
+                   ["surrogate/load_zone.py", "surrogate/physics/hill.py", "surrogate/physics/hill_products.py",
+                    "allocator/allocation/zone_products.py"]),
+    "combination mode": ([r"\bstatistical\b"], ["allocator/allocation/statistical.py"]),
+    "test rig": ([r"\btest_rig\b", r"\brig\s+is\s+(not\s+)?None", r"\bself\.rig\b"],
+                 ["surrogate/physics/rig.py", "allocator/allocation/high_orders.py", "allocator/verification/rig.py"]),
+    "balls as a part": ([r"[=!]=\s*[\"']ball[\"']", r"[\"']ball[\"']\s*[=!]="],
+                        ["surrogate/physics/waviness.py"]),
+    "wavy rings": ([r"\bwavy_bearings\b", r"\bwavy_mask\b"], ["surrogate/physics/rings.py"]),
+}
+"""Variant -> (what a line that names the variant looks like, the variant's own modules)."""
+BRANCH = re.compile(r"\b(if|elif|else|while|and|or|not|is)\b|[=!]=|\bgetattr\(")
+"""A line that names a variant branches on it when it also holds a condition."""
 
 
 def modules(package: str) -> dict[str, Path]:
@@ -143,6 +162,29 @@ def part_count_lines() -> list[str]:
     return out
 
 
+def variant_lines() -> dict[str, list[str]]:
+    """Variant -> the code lines outside its own modules that match its patterns (docstrings and comments left
+    out)."""
+    out: dict[str, list[str]] = {v: [] for v in VARIANTS}
+    for package in ("allocator", "surrogate"):
+        for path in sorted((ROOT / package).rglob("*.py")):
+            rel = str(path.relative_to(ROOT))
+            text = path.read_text()
+            strings = set()
+            for node in ast.walk(ast.parse(text)):
+                if isinstance(node, ast.Expr) and isinstance(node.value, ast.Constant) and \
+                        isinstance(node.value.value, str):
+                    strings.update(range(node.lineno, node.end_lineno + 1))
+            for n, line in enumerate(text.splitlines(), 1):
+                code = line.split("#")[0]
+                if n in strings or not code.strip():
+                    continue
+                for variant, (patterns, own) in VARIANTS.items():
+                    if rel not in own and BRANCH.search(code) and any(re.search(p, code) for p in patterns):
+                        out[variant].append(f"{rel}:{n}: {line.strip()}")
+    return out
+
+
 def long_definitions() -> tuple[list[str], list[str]]:
     big_modules, big_functions = [], []
     for package in ("allocator", "surrogate"):
@@ -195,8 +237,12 @@ def main() -> None:
     print(f"lines branching on the number of parts (outside the version-1 reader): {len(branches)}")
     print(f"modules over {MAX_MODULE_LINES} lines: {len(big_modules)}; functions over {MAX_FUNCTION_LINES} "
           f"lines: {len(big_functions)}")
+    variants = variant_lines()
+    print("lines branching on a variant outside its own modules: "
+          + ", ".join(f"{v} {len(lines)} ({len({ln.split(':')[0] for ln in lines})} files)"
+                      for v, lines in variants.items()))
     if args.list:
-        for line in branches + big_modules + big_functions:
+        for line in branches + big_modules + big_functions + [ln for lines in variants.values() for ln in lines]:
             print("   ", line)
 
 

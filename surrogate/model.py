@@ -57,16 +57,6 @@ class OutOfDomainError(InvalidInputError):
     """A query outside the amplitudes, speeds or orders the surrogate was trained on."""
 
 
-def is_surrogate(model) -> bool:
-    """True for a model the allocation reads: one with the members of :class:`surrogate.protocol.Surrogate` (a
-    campaign's :class:`WavinessSurrogate`, a load zone's or a tilting shaft's
-    :class:`~surrogate.linear_surrogate.LineResolvedSurrogate`, or any class that passes
-    :func:`surrogate.protocol.check_surrogate`)."""
-    from .protocol import Surrogate
-
-    return not isinstance(model, type) and isinstance(model, Surrogate)
-
-
 class WavinessSurrogate:
     """Order-resolved surrogate of the waviness-induced vibration (see the module docstring).
 

@@ -31,7 +31,8 @@ import math
 import numpy as np
 
 from surrogate.errors import InvalidInputError
-from surrogate.model import WavinessSurrogate, is_surrogate
+from surrogate.model import WavinessSurrogate
+from surrogate.protocol import is_surrogate
 from surrogate.physics.assembly import Assembly
 from surrogate.physics.system import System
 

@@ -12,7 +12,8 @@ from pathlib import Path
 
 from surrogate.builtin import builtin_surrogate
 from surrogate.errors import InvalidInputError
-from surrogate.model import WavinessSurrogate, is_surrogate
+from surrogate.model import WavinessSurrogate
+from surrogate.protocol import is_surrogate
 from surrogate.physics.config import system_hash
 from surrogate.physics.system import System
 

@@ -6,8 +6,7 @@ import numpy as np
 import pytest
 
 from surrogate.builtin import builtin_surrogate
-from surrogate.model import is_surrogate
-from surrogate.protocol import ContractError, Surrogate, check_surrogate
+from surrogate.protocol import ContractError, Surrogate, check_surrogate, is_surrogate
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 
