@@ -440,15 +440,16 @@ class Spec:
     product_guard: float = PRODUCT_GUARD
     """Acceptance by function's guard on the lines two parts make together (:data:`PRODUCT_GUARD`)."""
 
-    def high_order_amplitudes_um(self) -> dict[int, float]:
-        """The outer race's orders above its table allocated for the rig's bands: order -> amplitude [um]."""
-        return {int(o["order"]): float(o["max_amplitude_um"]) for o in (self.test_rig or {}).get("high_orders", [])}
+    def high_order_amplitudes_um(self, part: str = "outer") -> dict[int, float]:
+        """A part's orders above its table allocated for the rig's bands: order -> amplitude [um]."""
+        return {int(o["order"]): float(o["max_amplitude_um"]) for o in (self.test_rig or {}).get("high_orders", [])
+                if o.get("part", "outer") == part}
 
     def allowed_amplitudes_um(self) -> dict[tuple[str, int], float]:
         """Every allocated amplitude by (part, order) [um]: every part's table and the rig's high orders (the
         columns of the spec's allocation problem)."""
         out = {(p, o.order): o.max_amplitude_um for p, t in self.parts.items() for o in t.orders}
-        out.update({("outer", k): a for k, a in self.high_order_amplitudes_um().items()})
+        out.update({(p, k): a for p in self.parts for k, a in self.high_order_amplitudes_um(p).items()})
         return out
 
     # ---------------------------------------------------------------- views

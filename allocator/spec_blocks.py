@@ -2,7 +2,8 @@
 ``test_rig`` (docs/model.md section 11.1): the rig, its three
 bands (``name``, ``range_hz``, ``limit_um_s``, ``limit_db``, ``predicted_um_s``, ``predicted_db``,
 ``uniform_um_s``, ``uniform_db``, ``lines``; levels in dB re 1 um/s^2) and the high orders allocated for them
-(``high_orders``: ``order``, ``max_amplitude_um``, ``binding``, ``line``, ``rig_line_hz``)."""
+(``high_orders``: ``order``, ``part`` (absent: the outer race), ``max_amplitude_um``, ``binding``, ``line`` (the
+outer race's), ``rig_line_hz``)."""
 
 from __future__ import annotations
 
@@ -55,15 +56,20 @@ def rig_block(block, settings):
     high = need(block, "high_orders", "test_rig")
     if not isinstance(high, list):
         raise InvalidInputError("test_rig.high_orders", type(high).__name__, "must be a JSON list")
-    orders = []
+    orders: dict[str, list[int]] = {}
     for i, o in enumerate(high):
         k, amp = (o.get("order"), o.get("max_amplitude_um")) if isinstance(o, dict) else (None, None)
-        if type(k) is not int or (orders and k <= orders[-1]):
-            raise InvalidInputError(f"test_rig.high_orders[{i}].order", k, "must be an integer order, rising")
+        part = o.get("part", "outer") if isinstance(o, dict) else None
+        if part not in ("outer", "inner", "ball"):
+            raise InvalidInputError(f"test_rig.high_orders[{i}].part", part, "must be outer, inner or ball")
+        seen = orders.setdefault(part, [])
+        if type(k) is not int or (seen and k <= seen[-1]):
+            raise InvalidInputError(f"test_rig.high_orders[{i}].order", k, "must be an integer order, rising (each "
+                                    "part's)")
         if not isinstance(amp, (int, float)) or isinstance(amp, bool) or not 0 < amp <= MAX_AMPLITUDE_UM:
             raise InvalidInputError(f"test_rig.high_orders[order {k}].max_amplitude_um", amp,
                                     f"must be a finite amplitude in (0, {MAX_AMPLITUDE_UM:g}] [um]")
-        orders.append(k)
+        seen.append(k)
     return copy.deepcopy(block)
 
 

@@ -156,7 +156,7 @@ def rig_record(problem: AllocationProblem, a, binding, u=None) -> dict:
     the allocated amplitudes and at the uniform spec's) and the high orders allocated for them (linear regime,
     docs/model.md section 11.1)."""
     rig, response = problem.rig.rig, problem.rig.response
-    rows = {q: response.band_rows(problem.orders, q) for q in ("velocity", "acceleration")}
+    rows = {q: response.band_rows(problem.columns, q) for q in ("velocity", "acceleration")}
     uniform = np.full(len(a), u) if u else None
     bands = []
     for name, lo, hi in BANDS_HZ:
@@ -168,10 +168,16 @@ def rig_record(problem: AllocationProblem, a, binding, u=None) -> dict:
                       "predicted_db": acceleration_db(float(np.linalg.norm(m_a @ a))),
                       "uniform_um_s": float(np.linalg.norm(m @ uniform)) if u else None,
                       "uniform_db": acceleration_db(float(np.linalg.norm(m_a @ uniform))) if u else None,
-                      "lines": [int(l) for l in lines]})
-    high = [{"order": int(problem.columns[j][1]), "max_amplitude_um": float(a[j]), "binding": binding[j],
-             "line": response.line(problem.columns[j][1]),
-             "rig_line_hz": response.line_hz(problem.columns[j][1])} for j in problem.high_columns]
+                      "lines": sorted({response.line(k) for p, k in problem.columns if p == "outer"
+                                       and response.drives(k) and lo <= response.line_hz(k) < hi}),
+                      "lines_hz": [float(f) for f in lines]})
+    high = []
+    for j in problem.high_columns:
+        part, k = problem.columns[j]
+        on_rig = response.part_lines(part, k)
+        high.append({"order": int(k), **({} if part == "outer" else {"part": part}), "max_amplitude_um": float(a[j]),
+                     "binding": binding[j], **({"line": response.line(k)} if part == "outer" else {}),
+                     "rig_line_hz": float(on_rig[0][0]) if on_rig else None})
     return {"standard": rig.standard, "speed_rpm": rig.speed_rpm, "axial_load_n": rig.axial_load_n,
             "outer_ring_mass_kg": rig.outer_ring_mass_kg, "transducer_angle_deg": rig.transducer_angle_deg,
             "bpfo_hz": response.bpfo_hz,

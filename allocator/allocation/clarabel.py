@@ -98,10 +98,13 @@ class _ConvexModel:
         a = a_ref * x_var  # variables of order 1 (Clarabel stalls on ~1e-3 um variables with a ~1e3 cost)
         n_eq = len(problem.rule.equivalent_orders)
         self.eq = None
-        if n_eq:  # the products linearised at the previous iterate: e ~ J a + c (J, c parameters: DPP)
-            self.jac = cp.Parameter((n_eq, n), name="equivalent_gradient", value=np.zeros((n_eq, n)))
+        if n_eq:  # the products linearised at the previous iterate (parameters a0 per pair: DPP, one per pair)
+            i, j, e_rows = _pair_structure(problem)
+            n_pairs = len(i)
+            self.a0_i = cp.Parameter(n_pairs, name="a0_first", value=np.zeros(n_pairs))
+            self.a0_j = cp.Parameter(n_pairs, name="a0_second", value=np.zeros(n_pairs))
             self.const = cp.Parameter(n_eq, name="equivalent_offset_um", value=np.zeros(n_eq))
-            self.eq = self.jac @ x_var + self.const
+            self.eq = e_rows @ (cp.multiply(self.a0_j, a[i]) + cp.multiply(self.a0_i, a[j])) + self.const
         self.cons = convex_constraints(problem, a, response, ubg, self.eq, kappa2)
         self.lower = x_var >= lower / a_ref
         self.upper = x_var <= upper / a_ref
@@ -128,8 +131,7 @@ class _ConvexModel:
 
         problem, scale, a_ref = self.problem, self.scale, self.a_ref
         if self.eq is not None:
-            jac, const = _linearised_products(problem, a_prev)
-            self.jac.value, self.const.value = jac * a_ref, const
+            self.a0_i.value, self.a0_j.value, self.const.value = _linearised_products(problem, a_prev)
         t0 = time.perf_counter()
         try:
             with warnings.catch_warnings():  # cvxpy warns on inaccurate solutions; the status is checked below
@@ -155,26 +157,22 @@ class _ConvexModel:
                            {"solve_time": st.solve_time})
 
 
-def _linearised_products(problem: AllocationProblem, a0) -> tuple[np.ndarray, np.ndarray]:
-    """(J, c) with the equivalent amplitudes e(a) ~ J a + c about ``a0`` [um] (the rule's equivalent orders as
-    rows; zeros without an ``a0``): e = E (a_I * a_J), so J = E (a0_J e_I + a0_I e_J) and c = e(a0) - J a0."""
-    keys = problem.rule.equivalent_orders
-    n = len(problem.orders)
-    jac, const = np.zeros((len(keys), n)), np.zeros(len(keys))
-    if a0 is None or not problem.pairs:
-        return jac, const
-    a0 = np.asarray(a0, dtype=float)
+def _pair_structure(problem: AllocationProblem):
+    """(I, J, E) with the equivalent amplitudes e = E (a_I * a_J), E's rows the rule's equivalent orders."""
     i, j, names, e = problem.intermodulation.pair_matrix()
-    i, j = np.asarray(i), np.asarray(j)
     row = {name: r for r, name in enumerate(names)}
-    for k, key in enumerate(keys):
-        if key not in row:
-            continue
-        w = e[row[key]]
-        np.add.at(jac[k], i, w * a0[j])
-        np.add.at(jac[k], j, w * a0[i])
-        const[k] = float(w @ (a0[i] * a0[j])) - float(jac[k] @ a0)
-    return jac, const
+    rows = np.array([e[row[key]] if key in row else np.zeros(e.shape[1]) for key in problem.rule.equivalent_orders])
+    return np.asarray(i, dtype=int), np.asarray(j, dtype=int), rows
+
+
+def _linearised_products(problem: AllocationProblem, a0):
+    """(a0_I, a0_J, c): the products linearised about ``a0`` [um], a_I a_J ~ a0_J a_I + a0_I a_J - a0_I a0_J,
+    so e ~ E (a0_J a_I + a0_I a_J) + c with c = -E (a0_I a0_J); zeros without an ``a0`` (no products)."""
+    i, j, rows = _pair_structure(problem)
+    if a0 is None:
+        return np.zeros(len(i)), np.zeros(len(i)), np.zeros(rows.shape[0])
+    a0 = np.asarray(a0, dtype=float)
+    return a0[i], a0[j], -(rows @ (a0[i] * a0[j]))
 
 
 def convex_values(problem: AllocationProblem, a, response: LinearResponse, eq: dict[int, float],

@@ -33,7 +33,9 @@ import numpy as np
 from scipy import sparse
 
 from surrogate.errors import InvalidInputError
+from surrogate.physics.kinematics import frequencies
 from surrogate.physics.rig import BANDS_HZ, RigResponse
+from surrogate.physics.system import RPM
 from surrogate.physics.waviness import MAX_ORDER
 
 from .combination import Kind
@@ -82,32 +84,28 @@ class RigBands:
 
     @classmethod
     def of(cls, system, settings, parts, order_max: int) -> "RigBands | None":
-        """The rig's bands of an allocation of ``parts``, None when the settings limit none; refused beside the
-        other parts (not built)."""
+        """The rig's bands of an allocation of ``parts``, None when the settings limit none."""
         if not rig_limits(settings):
             return None
-        if tuple(parts) != ("outer",):
-            raise InvalidInputError("limits.parts", list(parts), "the test rig's band limits are allocated for the "
-                                    "outer race alone (parts = [\"outer\"]) so far")
-        return cls(system, settings, order_max)
+        return cls(system, settings, parts, order_max)
 
-    def __init__(self, system, settings, order_max: int):
+    def __init__(self, system, settings, parts, order_max: int):
         rig = settings.test_rig
         self.rig = rig
         self.response = RigResponse.of(system, rig)
         self.limits = rig_limits(settings)
-        z = system.bearing.ball_count
         top = max(hi for name, _, hi in BANDS_HZ if any(band == name for band, _ in self.limits))
-        top_line = int(math.ceil(top / self.response.bpfo_hz)) - 1
-        self.high_orders = [k for l in range(1, top_line + 1) for k in (l * z - 1, l * z, l * z + 1)
-                            if k > order_max]
-        if self.high_orders and self.high_orders[-1] > MAX_ORDER:
-            raise InvalidInputError("test_rig.speed_rpm", rig.speed_rpm, f"makes the limited bands need orders up "
-                                    f"to {self.high_orders[-1]}, beyond the {MAX_ORDER} the model takes (a lobe that "
-                                    "short is averaged over the contact ellipse): raise the test speed or leave the "
-                                    "high band's limit out")
+        self.high_orders = [(part, k) for part in parts for k in self.response.high_orders(part, order_max, top)]
+        """(part, order) of every part's orders above the table the limited bands need, part by part."""
+        beyond = [(p, k) for p, k in self.high_orders if k > MAX_ORDER]
+        if beyond:
+            raise InvalidInputError("test_rig.speed_rpm", rig.speed_rpm, f"makes the limited bands need "
+                                    f"{beyond[-1][0]} orders up to {beyond[-1][1]}, beyond the {MAX_ORDER} the model "
+                                    "takes (a lobe that short is averaged over the contact ellipse): raise the test "
+                                    "speed or leave the high band's limit out")
         self.force_n_m: dict[str, float] = {}
         self.transducer = settings.limits.radial_measure == "transducer"  # a circle read as its radius / sqrt(2)
+        self._per_rpm = frequencies(system.bearing, RPM)  # the machine's kinematics per rpm [Hz/rpm]
 
     def upper_um(self, machine_approach_m: float) -> float:
         """The high orders' upper bound [um]: ``LINEAR_FRACTION`` of the smaller contact approach."""
@@ -126,17 +124,17 @@ class RigBands:
         return out
 
     def rows(self, c: Constraint, columns) -> sparse.csr_matrix:
-        """The band's rows over every column [um/s or um/s^2 per um]: one per line of the band (orders on a line
-        coherent)."""
+        """The band's rows over every column of every part [um/s or um/s^2 per um]: one per line of the band
+        (orders on a line coherent, whichever part makes it)."""
         key = (c.detail["band"], c.detail["quantity"], len(columns))
         cache = self.__dict__.setdefault("_rows", {})
         if key not in cache:
-            orders = [k if p == "outer" else 0 for p, k in columns]
-            cache[key] = sparse.csr_matrix(self.response.band_rows(orders, c.detail["quantity"])[c.detail["band"]][0])
+            cache[key] = sparse.csr_matrix(self.response.band_rows(list(columns),
+                                                                   c.detail["quantity"])[c.detail["band"]][0])
         return cache[key]
 
     # ------------------------------------------------------------ the machine's side of the high orders
-    def calibrate(self, outer, speeds_rpm, ball_count: int) -> None:
+    def calibrate(self, outer, speeds_rpm, ball_count: int, contact_angle_rad: float = 0.0) -> None:
         """Force per unit waviness [N/m] radially (orders Z +/- 1) and axially (order Z), from the outer
         surrogate's small-amplitude sensitivity over its shaft's frequency response at the first line, the largest
         over the speed range; refused when they do not agree within ``FORCE_SPREAD_RTOL`` (the premise fails)."""
@@ -155,16 +153,38 @@ class RigBands:
             self.force_n_m[direction] = mid
         self._frf = frf
         self._z = z
+        self._ball_scale = 2.0 / math.cos(contact_angle_rad)  # a ball's diameter along the normal (RigResponse)
 
-    def machine_gain(self, order: int, speed_rpm: float, direction: str) -> float:
-        """A high order's RMS in the machine per um of amplitude [um/um] (radial: orbit RMS of its circular whirl;
-        axial: the RMS of z), 0 where it drives no line in that direction."""
-        z = self._z
+    def machine_lines_hz(self, part: str, order: int, speed_rpm: float, direction: str) -> list[float]:
+        """The machine's lines [Hz] a high order of ``part`` drives in ``direction`` at ``speed_rpm`` (first order,
+        the selection rules of docs/model.md sections 4.5, 4.6): races l Z +/- 1 radially, l Z axially; an even
+        ball order k radially at k f_b +/- f_c (its two patterns), axially at k f_b."""
+        z, f = self._z, self._per_rpm
+        if part == "ball":
+            if order % 2:
+                return []
+            base = order * f.ball_spin * speed_rpm
+            return [base] if direction == "axial" else [base + f.cage * speed_rpm, abs(base - f.cage * speed_rpm)]
         drives = order % z in (1, z - 1) if direction == "radial" else order % z == 0
         if not drives:
-            return 0.0
+            return []
         l = max(1, round(order / z))
-        return self.force_n_m[direction] * math.exp(self._frf.log_gain(direction, l, speed_rpm)) * 1e6
+        if part == "outer":
+            return [l * f.bpfo * speed_rpm]
+        side = 0 if direction == "axial" else (1 if order % z == 1 else -1)
+        return [abs(l * f.bpfi * speed_rpm + side * f.shaft * speed_rpm)]
+
+    def machine_gain(self, part: str, order: int, speed_rpm: float, direction: str) -> float:
+        """A high order's RMS in the machine per um of amplitude [um/um] (radial: orbit RMS of its circular whirl;
+        axial: the RMS of z), 0 where it drives no line in that direction: the force per unit waviness (the same
+        for every race, a ball's times 2 / cos(alpha)) times the shaft's response at its line (a ball order's two
+        patterns share the set: the larger)."""
+        lines = self.machine_lines_hz(part, order, speed_rpm, direction)
+        if not lines:
+            return 0.0
+        scale = self._ball_scale if part == "ball" else 1.0
+        return scale * self.force_n_m[direction] * max(math.exp(self._frf.log_gain_hz(direction, hz))
+                                                       for hz in lines) * 1e6
 
     def machine_rows(self, c: Constraint, columns, high_columns) -> sparse.csr_matrix:
         """Rows over every column of an RMS requirement at its speed: one per high order that drives it (alone
@@ -172,13 +192,13 @@ class RigBands:
         direction = c.kind.direction
         cols, values = [], []
         for j in high_columns:
-            k = columns[j][1]
-            g = self.machine_gain(k, c.speed_rpm, direction)
+            part, k = columns[j]
+            g = self.machine_gain(part, k, c.speed_rpm, direction)
             if g > 0.0:
                 if direction == "radial" and self.transducer:
                     g /= math.sqrt(2.0)
                 if c.kind.is_velocity:
-                    g *= 2.0 * math.pi * max(1, round(k / self._z)) * self._frf.bpfo_per_rpm * c.speed_rpm * 1e-3
+                    g *= 2.0 * math.pi * max(self.machine_lines_hz(part, k, c.speed_rpm, direction)) * 1e-3
                 cols.append(j)
                 values.append(g)
         return sparse.csr_matrix((values, (np.arange(len(cols)), cols)), shape=(len(cols), len(columns)))

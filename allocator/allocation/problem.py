@@ -122,7 +122,7 @@ class AllocationProblem:
         self.columns = [(p, k) for p in self.parts for k in part_orders]
         self.rig = RigBands.of(system, settings, self.parts, max(part_orders))  # None without rig limits
         self.low_count = len(self.columns)
-        self.columns += [("outer", k) for k in (self.rig.high_orders if self.rig else ())]
+        self.columns += list(self.rig.high_orders if self.rig else ())
         self.high_columns = list(range(self.low_count, len(self.columns)))
         self.orders = [k for _, k in self.columns]
         for src in self.sources:
@@ -156,7 +156,7 @@ class AllocationProblem:
                               + [self.rig.upper_um(self.reference.deflection) if self.rig else 0.0]
                               * len(self.high_columns))  # the linear regime's bound
         if self.rig is not None:
-            self.rig.calibrate(outer, self.speeds_rpm, z)
+            self.rig.calibrate(outer, self.speeds_rpm, z, self.reference.contact_angle)
         self.constraints = self._constraints()
         races = self.intermodulation.race_coupling_constraints(self.bands, settings, self._labels)
         extra = sorted({float(c.speed_rpm) for _, c in races} - set(self.speeds_rpm.tolist()))

@@ -336,7 +336,9 @@ def select_route(problem: AllocationProblem, process: str = "auto", catalog=None
            "routes": sorted(rows, key=lambda r: (not r["feasible"], r["cost_per_good_part"] or math.inf)),
            "seconds": seconds}
     if problem.high_columns:  # the test rig's high orders (the spec's test_rig block holds their amplitudes)
-        doc["high_order_floors_um"] = {str(problem.orders[j]): float(floors[j]) for j in problem.high_columns}
+        # (keyed by order, "<part> <order>" for the inner race's and the balls')
+        doc["high_order_floors_um"] = {(str(k) if p == "outer" else f"{p} {k}"): float(floors[j])
+                                       for j in problem.high_columns for p, k in [problem.columns[j]]}
     doc.update(_per_part_document(problem, route, floors, res))
     if uniform and uniform.get("cost_per_good_part"):
         doc["saving_over_uniform"] = 1.0 - cpgp / uniform["cost_per_good_part"]

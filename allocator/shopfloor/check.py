@@ -109,9 +109,12 @@ class FunctionModeChecker(SpecChecker):
             tops = ", ".join(str(k) for k in band["top_orders"])
             what = "RMS velocity [um/s]" if band["quantity"] == "velocity" else "RMS acceleration [um/s^2; limit " \
                 f"{band['key']} in dB re 1 um/s^2]"
-            reason = (f"the {band['band']} band's {what} on the test rig (lines l = {band['lines'][0]}-"
-                      f"{band['lines'][-1]}; the measured amplitudes + U, each line's orders in step: the worst "
-                      "mounting angle)" + (f"; largest contributions: orders {tops}" if tops else ""))
+            hz = band["lines_hz"]
+            span = f"{len(hz)} lines at {hz[0]:.0f}-{hz[-1]:.0f} Hz" if hz else "no line"
+            reason = (f"the {band['band']} band's {what} on the test rig ({span}; the measured amplitudes + U"
+                      + (" with the other parts at their allowed amplitudes" if f.get("mates") else "")
+                      + ", each line's orders in step: the worst mounting angle)"
+                      + (f"; largest contributions: orders {tops}" if tops else ""))
             if band["unresolved_from"] is not None:
                 reason = (f"not judged: the profile resolves orders below {band['unresolved_from']}, which the "
                           f"{band['band']} band needs (sample the profile more finely)")

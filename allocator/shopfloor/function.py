@@ -157,11 +157,13 @@ class FunctionChecker:
         self.couplings = self._couplings()
         self.products = self._product_budget()
         self.rig = None
-        if spec.test_rig is not None and part == "outer":
+        if spec.test_rig is not None:
             from surrogate.physics.rig import RigResponse
 
             self.rig = RigResponse.of(system, spec.settings.test_rig)
-            self.rig_top_order = max([k for k in table.order_numbers] + list(spec.high_order_amplitudes_um()))
+            self.rig_top_order = max([k for k in table.order_numbers] + list(spec.high_order_amplitudes_um(part)))
+            # the mates on the rig at their allowed amplitudes (their tables and high orders)
+            self.rig_mates = sorted((c, a) for c, a in spec.allowed_amplitudes_um().items() if c[0] != part)
 
     # ------------------------------------------------------------------------------------------- structure
     def _own_structure(self) -> None:
@@ -496,19 +498,23 @@ class FunctionChecker:
         a = np.zeros(len(orders))
         a[:n] = amps + self.uncertainty
         a[0] = 0.0
+        own = len(orders)
+        a = np.concatenate([a, [x for _, x in self.rig_mates]])
+        columns = [(self.part, int(k)) for k in orders] + [c for c, _ in self.rig_mates]
         out = []
         rows = self.__dict__.setdefault("_rig_rows", {})  # per profile length: the same rows for every part
         for name, quantity, limit, key in self.spec.settings.test_rig.requirements():
             if (len(orders), quantity) not in rows:
-                rows[(len(orders), quantity)] = self.rig.band_rows(orders, quantity)
+                rows[(len(orders), quantity)] = self.rig.band_rows(columns, quantity)
             m, lines = rows[(len(orders), quantity)][name]
             value = float(np.linalg.norm(m @ a))
+            label = [f"{p} {k}" if p != self.part else int(k) for p, k in columns]
             entry = self._entry(value, value, limit, "um/s" if quantity == "velocity" else "um/s^2",
                                 self.spec.test_rig["speed_rpm"],
-                                [int(orders[j]) for j in np.argsort(-(m * a).sum(axis=0))[:TOP_CONTRIBUTORS]
+                                [label[j] for j in np.argsort(-(m * a).sum(axis=0))[:TOP_CONTRIBUTORS]
                                  if (m[:, j] * a[j]).sum() > 0])
-            needed = [int(k) for k in orders[np.any(m != 0, axis=0)] if k > n]
-            entry.update(band=name, quantity=quantity, key=key, lines=[int(l) for l in lines],
+            needed = [int(k) for k in orders[np.any(m[:, :own] != 0, axis=0)] if k > n]
+            entry.update(band=name, quantity=quantity, key=key, lines_hz=[float(f) for f in lines],
                          unresolved_from=needed[0] if needed else None)
             if needed:
                 entry["passed"] = False

@@ -87,7 +87,7 @@ class SpecChecker:
                                     "um, or no part can be accepted")
         self.uncertainty = float(uncertainty_um)
         self.largest_order_limit = float(table.amplitudes_um[int(np.argmax(table.order_numbers))])
-        self.high_limits = spec.high_order_amplitudes_um() if part == "outer" else {}
+        self.high_limits = spec.high_order_amplitudes_um(part)
         self.spec = spec
         self.part = part
         self.table = table

@@ -13,6 +13,8 @@ verification's all-at-once runs measure.
 
 from __future__ import annotations
 
+import dataclasses
+
 import math
 
 import numpy as np
@@ -42,13 +44,15 @@ def part_waviness(spec: Spec, part: str, phases, ball_seed: int = 0, pattern: st
 
 
 def with_high_orders(spec: Spec, waviness: Waviness) -> Waviness:
-    """The outer race's waviness with the spec's high orders (allocated for a test rig) added at phase 0: each
-    drives its own line and whirl, so its phase changes no RMS; other parts' waviness as it is."""
-    high = spec.high_order_amplitudes_um()
-    if waviness.race != "outer" or not high:
+    """A part's waviness with the spec's high orders of that part (allocated for a test rig) added at phase 0: each
+    drives its own lines, so its phase changes no RMS (a ball set's in its own phase pattern)."""
+    high = spec.high_order_amplitudes_um(waviness.race)
+    if not high:
         return waviness
-    return Waviness(waviness.orders + tuple(high), waviness.amplitudes + tuple(a * 1e-6 for a in high.values()),
-                    waviness.phases + (0.0,) * len(high), "outer")
+    rows = None if waviness.ball_phases is None else tuple(r + (0.0,) * len(high) for r in waviness.ball_phases)
+    return dataclasses.replace(waviness, orders=waviness.orders + tuple(high),
+                               amplitudes=waviness.amplitudes + tuple(a * 1e-6 for a in high.values()),
+                               phases=waviness.phases + (0.0,) * len(high), ball_phases=rows)
 
 
 def run_lines(result) -> list[tuple[float, np.ndarray]]:

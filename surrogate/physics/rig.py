@@ -131,18 +131,36 @@ def band_of(frequency_hz: float) -> str | None:
     return next((name for name, lo, hi in BANDS_HZ if lo <= frequency_hz < hi), None)
 
 
+RIG_PARTS = ("outer", "inner", "ball")
+"""The parts whose lines the rig's transducer reads (docs/model.md section 11.2)."""
+
+
 @dataclass(frozen=True)
 class RigResponse:
-    """The rig's linear response to outer-race waviness (docs/model.md section 11): the force of an order
-    k = l Z +/- 1 is the bearing's radial stiffness K times its amplitude, rotating at the line l Z f_c, so the
-    outer ring whirls on a circle of radius A K / |K - m w^2 + i c w|, which one transducer reads at any angle;
-    every other order drives no radial line to first order on this axisymmetric rig.
+    """The rig's linear response to waviness of every part (docs/model.md sections 11 and 11.2).
+
+    Every ball is loaded alike on the axisymmetric rig, so a wave of order k on a race (height A) changes ball j's
+    approach by A cos(k theta_j + phi), theta_j its angle on that race, and the bearing's force on the outer ring is
+    its radial stiffness K times A, rotating at a frequency the race's kinematics set; only k = l Z +/- 1 drive a
+    radial line to first order:
+
+    - outer race (fixed): theta_j = psi_j, the line l Z f_c;
+    - inner race (turning at f_s): theta_j = psi_j - w_s t, the line |l Z f_i +/- f_s| (k = l Z +/- 1,
+      f_i = f_s - f_c);
+    - balls, even orders k (a ball touches both races at opposite points: 2 A along the contact normal, the
+      approach a race's radial wave of 2 A / cos(alpha) makes): the set's phase pattern around the bearing puts the
+      line at k f_b + f_c (forward) or |k f_b - f_c| (backward), 2 K A / cos(alpha) at most, and the
+      two patterns' shares obey |F|^2 + |B|^2 <= 1 (Parseval over the balls), so a band holding both lines sees at
+      most the larger one.
+
+    The outer ring whirls on a circle of radius F / |K - m w^2 + i c w|, which one transducer reads at any angle.
 
     Attributes
     ----------
     ball_count : int
     bpfo_hz : float
-        The first ball-pass line Z f_c at the rig's speed [Hz].
+        The first ball-pass line Z f_c at the rig's speed [Hz]; ``bpfi_hz`` Z f_i, ``shaft_hz`` f_s,
+        ``ball_spin_hz`` f_b, ``cage_hz`` f_c.
     stiffness_n_m, damping_n_s_m, mass_kg : float
         The bearing's radial tangent stiffness and damping at the rig's static state, the outer ring's mass.
     """
@@ -154,6 +172,13 @@ class RigResponse:
     mass_kg: float
     approach_m: float = math.nan
     """A ball's contact approach at the rig's static state (its reference, docs/model.md section 3.1) [m]."""
+    bpfi_hz: float = math.nan
+    shaft_hz: float = math.nan
+    ball_spin_hz: float = math.nan
+    cage_hz: float = math.nan
+    contact_angle_rad: float = 0.0
+    """The balls' loaded contact angle on the rig [rad]: a race's radial wave changes the approach by its height
+    times cos(alpha), a ball's diameter along the contact normal by all of it."""
 
     @classmethod
     def of(cls, system: System, rig: TestRig) -> "RigResponse":
@@ -163,7 +188,8 @@ class RigResponse:
         eq = static_equilibrium(asm)
         f = frequencies(rs.bearing, rs.operation.speed)
         return cls(rs.bearing.ball_count, float(f.bpfo), float(eq.stiffness[0, 0]), float(eq.damping[0, 0]),
-                   rig.outer_ring_mass_kg, float(eq.reference(asm).deflection))
+                   rig.outer_ring_mass_kg, float(eq.reference(asm).deflection), float(f.bpfi), float(f.shaft),
+                   float(f.ball_spin), float(f.cage), float(np.mean(eq.contact_angles[eq.ball_loads > 0])))
 
     def line(self, order: int) -> int:
         """The ball-pass line l = max(1, round(k / Z)) an outer-race order drives."""
@@ -173,41 +199,82 @@ class RigResponse:
         return self.line(order) * self.bpfo_hz
 
     def drives(self, order: int) -> bool:
-        """True for the orders that drive a radial line to first order: k = l Z +/- 1."""
+        """True for the race orders that drive a radial line to first order: k = l Z +/- 1."""
         return order % self.ball_count in (1, self.ball_count - 1) and order > 1
 
-    def transducer_gain(self, order: int) -> float:
-        """Amplitude at the transducer per unit waviness amplitude [m/m] (0 for an order that drives no radial
-        line)."""
-        if not self.drives(order):
-            return 0.0
-        w = 2.0 * math.pi * self.line_hz(order)
+    def gain_at(self, hz: float) -> float:
+        """The outer ring's amplitude per unit of the bearing's force over K at ``hz``: K / |K - m w^2 + i c w|."""
+        w = 2.0 * math.pi * hz
         k = self.stiffness_n_m
         return k / abs(k - self.mass_kg * w * w + 1j * self.damping_n_s_m * w)
 
+    def transducer_gain(self, order: int) -> float:
+        """An outer-race order's amplitude at the transducer per unit waviness amplitude [m/m] (0 for an order that
+        drives no radial line)."""
+        return self.gain_at(self.line_hz(order)) if self.drives(order) else 0.0
+
+    def part_lines(self, part: str, order: int) -> tuple[tuple[float, float], ...]:
+        """((line [Hz], amplitude at the transducer per unit waviness [m/m]), ...) of one order of ``part`` (see
+        the class docstring); () for an order that drives no radial line."""
+        z = self.ball_count
+        if part == "outer":
+            return ((self.line_hz(order), self.transducer_gain(order)),) if self.drives(order) else ()
+        if part == "inner":
+            if not self.drives(order):
+                return ()
+            side = 1 if order % z == 1 else -1
+            hz = abs((order - side) / z * self.bpfi_hz + side * self.shaft_hz)
+            return ((hz, self.gain_at(hz)),)
+        if part == "ball":
+            if order % 2 or order < 2:
+                return ()
+            scale = 2.0 / math.cos(self.contact_angle_rad)
+            return tuple((hz, scale * self.gain_at(hz)) for hz in (order * self.ball_spin_hz + self.cage_hz,
+                                                                 abs(order * self.ball_spin_hz - self.cage_hz)))
+        raise InvalidInputError("part", part, f"must be one of {', '.join(RIG_PARTS)}")
+
     def velocity_gain_um_s(self, order: int) -> float:
-        """RMS velocity at the transducer per um of waviness [um/s per um]: w x gain / sqrt(2) x 1e6 (a sine)."""
+        """RMS velocity at the transducer per um of outer-race waviness [um/s per um]: w x gain / sqrt(2) x 1e6."""
         return 2.0 * math.pi * self.line_hz(order) * self.transducer_gain(order) / math.sqrt(2.0)
 
     def top_line(self) -> int:
         """The highest line below the high band's upper edge."""
         return int(math.ceil(BANDS_HZ[-1][2] / self.bpfo_hz)) - 1
 
-    def band_rows(self, orders, quantity: str = "velocity") -> dict:
-        """band name -> (matrix lines x orders [um/s per um, or um/s^2 per um for ``acceleration``], the lines):
-        each row one line of the band, the orders on it counted coherently (the worst case over their phases at
-        the transducer: a forward and a backward whirl on one line read as r_f + r_b when their phases line up at
-        the transducer's angle)."""
-        orders = [int(k) for k in orders]
+    def high_orders(self, part: str, order_max: int, top_hz: float) -> list[int]:
+        """The orders of ``part`` above ``order_max`` up to those whose lines reach ``top_hz``: for the races
+        k = l Z - 1, l Z, l Z + 1 (l Z axial, on no radial line), for the balls the even orders."""
+        z = self.ball_count
+        if part == "ball":
+            top = int(math.floor((top_hz + self.cage_hz) / self.ball_spin_hz))
+            return [k for k in range(order_max + 1, top + 1) if k % 2 == 0]
+        step = self.bpfo_hz if part == "outer" else self.bpfi_hz
+        offset = 0.0 if part == "outer" else self.shaft_hz
+        top_l = int(math.ceil((top_hz + offset) / step)) - 1
+        return [k for l in range(1, top_l + 1) for k in (l * z - 1, l * z, l * z + 1) if k > order_max]
+
+    def band_rows(self, columns, quantity: str = "velocity") -> dict:
+        """band name -> (matrix lines x columns [um/s per um, or um/s^2 per um for ``acceleration``], the lines'
+        frequencies [Hz]); ``columns`` are (part, order) pairs or plain orders of the outer race. Each row one line
+        of the band, the orders on it counted coherently (the worst case over their phases at the transducer: a
+        forward and a backward whirl on one line read as r_f + r_b when their phases line up at the transducer's
+        angle); a ball order's two lines in one band: the larger (its patterns share the set)."""
+        cols = [(("outer", int(c)) if not isinstance(c, tuple) else (c[0], int(c[1]))) for c in columns]
+        per = [self.part_lines(p, k) for p, k in cols]
         out = {}
         for name, lo, hi in BANDS_HZ:
-            lines = sorted({self.line(k) for k in orders if self.drives(k) and lo <= self.line_hz(k) < hi})
-            m = np.zeros((len(lines), len(orders)))
-            for j, k in enumerate(orders):
-                if self.drives(k) and self.line(k) in lines:
-                    w = 2.0 * math.pi * self.line_hz(k) if quantity == "acceleration" else 1.0
-                    m[lines.index(self.line(k)), j] = self.velocity_gain_um_s(k) * w
-            out[name] = (m, lines)
+            entries = []
+            for j, lines in enumerate(per):
+                inside = [(hz, g) for hz, g in lines if lo <= hz < hi]
+                if len(inside) > 1:  # (a ball order's two patterns: the larger)
+                    inside = [max(inside, key=lambda x: x[1])]
+                entries += [(j, hz, g) for hz, g in inside]
+            keys = sorted({float(f"{hz:.9g}") for _, hz, _ in entries})
+            m = np.zeros((len(keys), len(cols)))
+            for j, hz, g in entries:
+                w = 2.0 * math.pi * hz if quantity == "acceleration" else 1.0
+                m[keys.index(float(f"{hz:.9g}")), j] += 2.0 * math.pi * hz * g / math.sqrt(2.0) * w
+            out[name] = (m, keys)
         return out
 
 
@@ -246,5 +313,5 @@ def _band_rms(lines, angle_deg: float, power: int) -> dict:
     return out
 
 
-__all__ = ["ACCELERATION_REFERENCE_UM_S2", "BANDS_HZ", "RigResponse", "TestRig", "acceleration_db",
+__all__ = ["ACCELERATION_REFERENCE_UM_S2", "BANDS_HZ", "RIG_PARTS", "RigResponse", "TestRig", "acceleration_db",
            "band_accelerations_db", "band_of", "db_to_um_s2", "band_velocities_um_s", "rig_from_document", "rig_system", "transducer_amplitude"]

@@ -120,14 +120,131 @@ def test_allocate_takes_the_bands_from_the_command_line(tmp_path, capsys):
         assert words in err and err.count("\n") == 1, err
 
 
-def test_rig_bands_are_refused_on_the_whole_bearing():
-    system, settings = load_case(str(CONFIG))
+def closed_form_parts(system, rig, amplitudes):
+    """Each band's worst-case RMS velocity on the rig of every part, written out here from the rig's kinematics:
+    outer race k = l Z +/- 1 at l Z f_c; inner race k = l Z +/- 1 at |l Z f_i +/- f_s| (f_i = f_s - f_c); an even
+    ball order k at k f_b + f_c and |k f_b - f_c| with 2 A / cos(alpha) (both contacts, along the normal; a band
+    holding both lines takes the larger); each line A K / |K - m w^2 + i c w|, its orders in step; lines in mean
+    square."""
+    rs = rig_system(system, rig)
+    eq = static_equilibrium(Assembly.build(rs))
+    k, c, m = eq.stiffness[0, 0], eq.damping[0, 0], rig.outer_ring_mass_kg
+    alpha = float(np.mean(eq.contact_angles[eq.ball_loads > 0]))
+    z = rs.bearing.ball_count
+    f = frequencies(rs.bearing, rs.operation.speed)
+
+    def gain(hz):
+        w = 2 * math.pi * hz
+        return w * k / abs(k - m * w * w + 1j * c * w) / math.sqrt(2)
+
+    out = {}
+    for name, lo, hi in BANDS_HZ:
+        lines = {}
+        for (part, order), amp in amplitudes.items():
+            if part in ("outer", "inner") and order % z in (1, z - 1) and order > 1:
+                l = round(order / z)
+                side = 1 if order % z == 1 else -1
+                hz = l * f.bpfo if part == "outer" else abs(l * f.bpfi + side * f.shaft)
+                options = [(hz, amp * gain(hz))]
+            elif part == "ball" and order % 2 == 0:
+                options = [(hz, 2 * amp / math.cos(alpha) * gain(hz))
+                           for hz in (order * f.ball_spin + f.cage, abs(order * f.ball_spin - f.cage))]
+            else:
+                continue
+            inside = [o for o in options if lo <= o[0] < hi]
+            if inside:
+                hz, v = max(inside, key=lambda o: o[1])
+                key = round(hz, 6)
+                lines[key] = lines.get(key, 0.0) + v
+        out[name] = math.sqrt(sum(v ** 2 for v in lines.values()))
+    return out
+
+
+def whole_case():
     from dataclasses import replace
 
-    settings = replace(settings, limits=replace(settings.limits, parts=("outer", "inner")))
-    with pytest.raises(InvalidInputError, match="outer race alone"):
-        allocator.allocation.problem.AllocationProblem(system, allocator.allocation.responses.builtin_part_surrogates(
-            ("outer", "inner")), settings)
+    system, settings = load_case(str(CONFIG))
+    return system, replace(settings, limits=replace(settings.limits, parts=("outer", "inner", "ball")))
+
+
+@pytest.fixture(scope="module")
+def whole():
+    """The rig's bands with the whole bearing: every part's lines reach the transducer (618 amplitudes, a
+    minute's allocation)."""
+    return allocator.allocate(*whole_case())
+
+
+def test_the_rig_rows_of_every_part_are_the_closed_form():
+    """The problem's band rows at the floors and at a spectrum of its own against the closed form above; every
+    part's high orders, the balls' even ones only."""
+    from allocator.allocation.problem import AllocationProblem
+    from allocator.allocation.responses import builtin_part_surrogates
+
+    system, settings = whole_case()
+    problem = AllocationProblem(system, builtin_part_surrogates(settings.limits.parts), settings)
+    rng = np.random.default_rng(3)
+    high = {(p, k) for p, k in problem.rig.high_orders}
+    assert {p for p, _ in high} == {"outer", "inner", "ball"}
+    assert all(k % 2 == 0 for p, k in high if p == "ball")
+    for a in (problem.lower, problem.lower * rng.uniform(1.0, 3.0, len(problem.lower))):
+        want = closed_form_parts(system, settings.test_rig, dict(zip(problem.columns, a)))
+        for c in problem.constraints:
+            if c.kind.name == "RIG_BAND" and c.detail["quantity"] == "velocity":
+                got = float(np.linalg.norm(problem.rig.rows(c, problem.columns) @ a))
+                assert got == pytest.approx(want[c.detail["band"]], rel=1e-9)
+
+
+@pytest.mark.slow
+def test_the_rig_bands_budget_every_part_as_the_closed_form(whole):
+    spec = whole.spec
+    record = spec.test_rig
+    want = closed_form_parts(spec.system, spec.settings.test_rig, spec.allowed_amplitudes_um())
+    for b in record["bands"]:
+        assert b["predicted_um_s"] == pytest.approx(want[b["name"]], rel=1e-6)
+        assert b["predicted_um_s"] <= b["limit_um_s"] * (1 + 1e-6)
+    parts = {o.get("part", "outer") for o in record["high_orders"]}
+    assert parts == {"outer", "inner", "ball"}
+    ball_high = [o["order"] for o in record["high_orders"] if o.get("part") == "ball"]
+    assert ball_high and all(k % 2 == 0 for k in ball_high)
+    # the inner race's lines sit beside the outer race's: some inner-race orders bind by a band
+    binding = {o.order: o.binding for o in spec.part("inner").orders}
+    assert any("rig_band" in b for b in binding.values())
+    assert spec.solver.status == "Solve_Succeeded"
+    assert spec.solver.cross_check["within_tolerance"]
+    # the spec's file keeps every part's high orders apart
+    back = Spec.from_document(json.loads(json.dumps(spec.to_document())))
+    assert back.high_order_amplitudes_um("inner") == spec.high_order_amplitudes_um("inner")
+
+
+def test_every_parts_lines_on_the_rig_are_its_full_simulation():
+    """The rig's linear response of each part against the full model on the rig (one order alone)."""
+    from surrogate.physics.rig import RigResponse
+    from surrogate.physics.simulate import Run, simulate
+    from surrogate.physics.system import RPM
+    from surrogate.physics.waviness import Waviness
+
+    system, settings = whole_case()
+    rig = settings.test_rig
+    response = RigResponse.of(system, rig)
+    a = 0.01e-6
+    runs = [Run(Waviness((9,), (a,), (0.0,), "inner"), rig.speed_rpm * RPM),
+            Run(Waviness((15,), (a,), (0.0,), "inner"), rig.speed_rpm * RPM),
+            Run(Waviness.single(4, a, "ball", ball_pattern="forward"), rig.speed_rpm * RPM),
+            Run(Waviness.single(4, a, "ball", ball_pattern="backward"), rig.speed_rpm * RPM)]
+    results = simulate(rig_system(system, rig), runs).results
+    for run, res, pick in zip(runs, results, (0, 0, 0, 1)):
+        hz, g = response.part_lines(run.waviness.race, run.waviness.orders[0])[pick]
+        line = min(res.lines, key=lambda ln: abs(ln.frequency - hz))
+        assert line.frequency == pytest.approx(hz, rel=1e-6)
+        assert line.radial_major == pytest.approx(g * a, rel=2e-3)
+
+
+@pytest.mark.slow
+def test_the_whole_bearings_rig_bands_verify_by_full_simulation(whole):
+    verdict = verify_rig(whole.spec, samples=1)
+    assert verdict["passed"] and verdict["parts"] == ["outer", "inner", "ball"]
+    for b in verdict["bands"]:
+        assert 0.85 <= b["ratio_to_limit"] <= 1.05, b
 
 
 @pytest.mark.slow
