@@ -95,6 +95,35 @@ def responses_at_bearings(model: TiltingShaft, system: System, orders, speeds_rp
     return out
 
 
+def own_line_gains(system: System, shaft: Shaft, orders, speeds_rpm) -> dict[str, np.ndarray]:
+    """Each order's RMS on its own line l = max(1, round(k / Z)) alone [m/m] at the bearing where it is larger,
+    added over the wavy rings: ``radial`` (the orbit's, sqrt((|X|^2 + |Y|^2) / 2)) and ``axial`` (|Z| / sqrt(2)),
+    each (orders, speeds); the linear 5-DOF response of orders far above the table's (a test rig's high orders,
+    each alone on its line and whirl)."""
+    orders = [int(k) for k in orders]
+    z = system.bearing.ball_count
+    line = np.array([max(1, round(k / z)) for k in orders])
+    out = {"radial": 0.0, "axial": 0.0}
+    for ring in ring_systems(system):
+        model = TiltingShaft(ring, shaft)
+        forcing = force_harmonics(model, orders, int(line.max()))
+        each = responses_at_bearings(model, ring, orders, speeds_rpm, forcing)
+        pick = (np.arange(len(orders)), slice(None), line - 1)
+        for name, comps in (("radial", slice(0, 2)), ("axial", slice(2, 3))):
+            per_bearing = []
+            for r in each:
+                u, v = r.sine[pick][..., comps], r.cosine[pick][..., comps]  # (K, S, c)
+                # the wave's worst orientation: the line at cos(phi) u + sin(phi) v, its mean square the largest
+                # eigenvalue of [[|u|^2, Re u.v*], [Re u.v*, |v|^2]] / 2
+                a = (np.abs(u) ** 2).sum(-1)
+                b = (np.abs(v) ** 2).sum(-1)
+                c = np.real((u * np.conj(v)).sum(-1))
+                top = 0.5 * (a + b) + np.sqrt(0.25 * (a - b) ** 2 + c ** 2)
+                per_bearing.append(np.sqrt(0.5 * top))
+            out[name] = out[name] + np.maximum(*per_bearing)
+    return out
+
+
 def _gains(models, system, orders, speeds, forcings, lines) -> dict:
     """Every output at its worst orientation: each wavy ring's the larger of the two bearings', added over the
     rings (:mod:`surrogate.physics.rings`) [um/um]."""

@@ -30,10 +30,9 @@ def equilibrium_for(system: System, parts, settings: Settings, outer):
 
 def line_resolved_equilibrium(system: System, parts, settings: Settings, surrogate):
     """The static equilibrium of a bearing allocated on a line-resolved surrogate (a load zone's, or a tilting
-    shaft's): the races under a load zone (the balls' waves meet the zone once per cage turn; not built), the outer
-    race alone on a tilting shaft, without a test
-    rig's bands (their high orders are the preloaded 3-DOF bearing's selection rule), in the worst-case mode (each
-    order's lines share its orientation, which the statistical mode's independent phasors do not model); a
+    shaft's): the races under a load zone (the balls' waves meet the zone once per cage turn; not built), without
+    a test rig's bands there (under a load zone a high order drives every line), the outer race alone on a tilting
+    shaft (its rig's high orders through the 5-DOF response); the statistical mode from the lines' two halves; a
     tilting shaft's surrogate for the settings' own ``[shaft]``, a load zone's for a bearing with one."""
     what = "a bearing with a load zone" if surrogate.load_zone_ else "a shaft that tilts"
     allowed = ("outer", "inner") if surrogate.load_zone_ else ("outer",)
@@ -41,9 +40,10 @@ def line_resolved_equilibrium(system: System, parts, settings: Settings, surroga
         raise InvalidInputError("limits.parts", list(parts), f"{what} is allocated for the "
                                 + ("races (parts = [\"outer\", \"inner\"])" if surrogate.load_zone_
                                    else "outer race alone (parts = [\"outer\"])") + " so far")
-    if settings.test_rig is not None and rig_limits(settings):
-        raise InvalidInputError("test_rig", "band limits", f"are not allocated for {what} so far (the rig's high "
-                                "orders follow the selection rule of the preloaded 3-DOF bearing)")
+    if surrogate.load_zone_ and settings.test_rig is not None and rig_limits(settings):
+        raise InvalidInputError("test_rig", "band limits", f"are not allocated for {what} so far (under a load "
+                                "zone a high order drives every line, and the high orders' rows in the machine "
+                                "take each alone on its own line)")
     if settings.limits.combination == "statistical" and not surrogate.halves_:
         raise InvalidInputError("surrogate", "a line-resolved surrogate without its lines' halves",
                                 f"cannot take the statistical mode for {what} (built before it held them): remove it "

@@ -106,6 +106,7 @@ class RigBands:
         self.force_n_m: dict[str, float] = {}
         self.transducer = settings.limits.radial_measure == "transducer"  # a circle read as its radius / sqrt(2)
         self._per_rpm = frequencies(system.bearing, RPM)  # the machine's kinematics per rpm [Hz/rpm]
+        self._system, self._shaft = system, settings.shaft
 
     def upper_um(self, machine_approach_m: float) -> float:
         """The high orders' upper bound [um]: ``LINEAR_FRACTION`` of the smaller contact approach."""
@@ -137,11 +138,13 @@ class RigBands:
     def calibrate(self, outer, speeds_rpm, ball_count: int, contact_angle_rad: float = 0.0) -> None:
         """Force per unit waviness [N/m] radially (orders Z +/- 1) and axially (order Z), from the outer
         surrogate's small-amplitude sensitivity over its shaft's frequency response at the first line, the largest
-        over the speed range; refused when they do not agree within ``FORCE_SPREAD_RTOL`` (the premise fails)."""
+        over the speed range; refused when they do not agree within ``FORCE_SPREAD_RTOL`` (the premise fails). On a
+        shaft that tilts the outer race's high orders take the 5-DOF response instead (the only part it holds)."""
         frf = outer.frf_
         z = ball_count
         table = outer.sensitivity_table([z - 1, z, z + 1], list(speeds_rpm))
-        for direction, orders, output in (("radial", (z - 1, z + 1), "radial_rms"), ("axial", (z,), "axial_rms")):
+        for direction, orders, output in (() if self._shaft is not None else
+                                          (("radial", (z - 1, z + 1), "radial_rms"), ("axial", (z,), "axial_rms"))):
             ratios = np.array([table[(k, float(s))][output] * 1e-6 / math.exp(frf.log_gain(direction, 1, s))
                                for k in orders for s in speeds_rpm])
             mid = float(np.max(ratios))  # the largest: the conservative one
@@ -154,6 +157,21 @@ class RigBands:
         self._frf = frf
         self._z = z
         self._ball_scale = 2.0 / math.cos(contact_angle_rad)  # a ball's diameter along the normal (RigResponse)
+        # on a shaft that tilts, the outer race's high orders through its 5-DOF response, each on its own line
+        self._own: dict | None = None
+        if self._shaft is not None:
+            self._own = {}
+            self._tilted(list(speeds_rpm))
+
+    def _tilted(self, speeds_rpm) -> None:
+        """The outer race's high orders on the tilting shaft at ``speeds_rpm``, into ``_own``."""
+        from surrogate.tilt_surrogate import own_line_gains
+
+        high = [k for p, k in self.high_orders if p == "outer"]
+        if high:
+            gains = own_line_gains(self._system, self._shaft, high, speeds_rpm)
+            self._own.update({(k, float(s)): {d: float(gains[d][i, j]) for d in ("radial", "axial")}
+                              for i, k in enumerate(high) for j, s in enumerate(speeds_rpm)})
 
     def machine_lines_hz(self, part: str, order: int, speed_rpm: float, direction: str) -> list[float]:
         """The machine's lines [Hz] a high order of ``part`` drives in ``direction`` at ``speed_rpm`` (first order,
@@ -182,6 +200,10 @@ class RigBands:
         lines = self.machine_lines_hz(part, order, speed_rpm, direction)
         if not lines:
             return 0.0
+        if self._own is not None and part == "outer":
+            if (order, float(speed_rpm)) not in self._own:
+                self._tilted([float(speed_rpm)])
+            return self._own[(order, float(speed_rpm))][direction]
         scale = self._ball_scale if part == "ball" else 1.0
         return scale * self.force_n_m[direction] * max(math.exp(self._frf.log_gain_hz(direction, hz))
                                                        for hz in lines) * 1e6

@@ -17,11 +17,11 @@ CONFIG = Path(__file__).parents[1] / "data" / "tilt" / "table1_tilt.toml"
 
 @pytest.fixture(scope="module")
 def spec():
-    with warnings.catch_warnings():
-        # the convex cross-check takes the intermodulation of 33 orders near the roundness limit as a fixed point
-        # and lands 1 % dearer with orders up to 18 % apart (the IPOPT spec is verified by the 5-DOF model below)
-        warnings.simplefilter("ignore", allocator.CrossCheckWarning)
-        return allocator.allocate(*load_case(str(CONFIG))).spec
+    # (no cross-check warning: the convex variant linearises the intermodulation at its fixed point and agrees
+    # with IPOPT within 1e-5; with the products as constants it was 18 % apart here)
+    out = allocator.allocate(*load_case(str(CONFIG))).spec
+    assert out.solver.status == "Solve_Succeeded" and out.solver.cross_check["max_relative_difference"] < 1e-4
+    return out
 
 
 def test_the_backward_conical_mode_is_avoided(spec, tmp_path):
@@ -151,3 +151,41 @@ def test_process_routes_run_on_the_line_resolved_surrogates():
             warnings.simplefilter("ignore", allocator.CrossCheckWarning)
             a = allocator.allocate(*load_case(str(path)), process="auto")
         assert a.spec.process is not None and a.spec.process["route"]
+
+
+RIG = Path(__file__).parents[1] / "data" / "rig" / "table1_rig.toml"
+
+
+def tilt_with_rig():
+    """The tilting pair of CONFIG with the rig of tests/data/rig/table1_rig.toml and its band limits."""
+    text = CONFIG.read_text() + "\n" + RIG.read_text()[RIG.read_text().index("[test_rig]"):]
+    return load_case(text)
+
+
+def test_a_tilting_shafts_high_orders_take_its_5dof_response():
+    """The rig's high orders in the machine of a shaft that tilts: each alone on its own line through the 5-DOF
+    response (the table's orders: the tilting shaft's surrogate itself, to 1e-9)."""
+    from surrogate.tilt_surrogate import build_tilt_surrogate, own_line_gains
+
+    system, settings = tilt_with_rig()
+    orders, speeds = [7, 8, 9, 15, 17], [4000.0, 5800.0]
+    own = own_line_gains(system, settings.shaft, orders, speeds)
+    model = build_tilt_surrogate(system, settings.shaft, orders, (4000.0, 6000.0), 4)
+    for i, k in enumerate(orders):
+        for d in ("radial", "axial"):
+            want = model.gain(k, speeds, f"{d}_rms")
+            assert own[d][i] == pytest.approx(want, rel=1e-6, abs=1e-12 * float(want.max()) + 1e-15)
+    high = own_line_gains(system, settings.shaft, [41, 137, 777], speeds)
+    assert (high["radial"] > 0).all() and high["radial"][0, 0] > high["radial"][2, 0]
+
+
+@pytest.mark.slow
+def test_a_tilting_shaft_with_the_rigs_bands_allocates_and_verifies():
+    from allocator.verification.rig import verify_rig
+    from allocator.verification.verify import verify
+
+    spec = allocator.allocate(*tilt_with_rig()).spec
+    assert spec.solver.status == "Solve_Succeeded" and spec.solver.cross_check["within_tolerance"]
+    assert all(b["predicted_um_s"] <= b["limit_um_s"] * (1 + 1e-6) for b in spec.test_rig["bands"])
+    assert verify_rig(spec, samples=1)["passed"]
+    assert verify(spec, samples=1).passed
