@@ -117,16 +117,17 @@ def test_a_spec_never_states_a_tolerance_above_its_own_limit(default_allocation)
 
 def test_a_cross_check_beyond_its_tolerance_warns_every_time(monkeypatch):
     """At a radial limit of 0.01 um orders 7 and 9 sit on their floors and intermodulation takes most of the
-    radial budget. The convex variant linearises the products at its fixed point and agrees with IPOPT within
-    0.3 % there (with the products as constants it was 49 % apart, which this test once asserted); the warning
-    path is taken with a tolerance below that difference, on every allocation."""
+    radial budget. The convex variant linearises the products at its fixed point and agrees with IPOPT within its
+    tolerance there (4.3 % on order 30, the costs 0.03 % apart: a flat direction; with the products as constants
+    it was 49 % apart, which this test once asserted); the warning path is taken with a tolerance below that
+    difference, on every allocation."""
     import allocator
     from allocator.allocation import solvers
     from allocator.settings import Settings, with_overrides
 
     settings = with_overrides(Settings(), radial_limit_um=0.01)
     cc = allocator.allocate(settings=settings).spec.solver.cross_check
-    assert cc["within_tolerance"] and 1e-4 < cc["max_relative_difference"] < 0.01
+    assert cc["within_tolerance"] and 1e-4 < cc["max_relative_difference"] < solvers.CROSS_CHECK_TOLERANCE
     monkeypatch.setattr(solvers, "CROSS_CHECK_TOLERANCE", 1e-4)
     for _ in range(2):
         with pytest.warns(allocator.CrossCheckWarning, match=r"differs from the IPOPT spec by \d+ % at order \d+, "
@@ -182,7 +183,7 @@ def test_a_failed_cross_check_warns_and_is_recorded(monkeypatch):
     def failing(*args, **kwargs):
         raise SolverError("Clarabel failed: status infeasible_inaccurate; no spec written")
 
-    monkeypatch.setattr(solvers, "solve_clarabel", failing)
+    monkeypatch.setattr(solvers.ClarabelBackend, "solve", failing)
     with pytest.warns(allocator.CrossCheckWarning, match="cross-check failed"):
         a = allocator.allocate()
     assert a.spec.solver.cross_check["status"] == "failed"

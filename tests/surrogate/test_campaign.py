@@ -131,14 +131,14 @@ def test_dask_local_cluster_gives_the_local_executor_results(tmp_path, table1):
 
 
 def test_a_failing_run_is_reported_and_the_rest_goes_on(tmp_path, table1, monkeypatch):
-    real = campaign_mod.simulate
+    real = campaign_mod.simulate_rings
 
     def flaky(system, runs, options):
         if any(r.waviness.orders[0] == 8 and r.waviness.amplitudes[0] > 0.08e-6 for r in runs):
             raise RuntimeError("solver exploded")
         return real(system, runs, options)
 
-    monkeypatch.setattr(campaign_mod, "simulate", flaky)
+    monkeypatch.setattr(campaign_mod, "simulate_rings", flaky)
     g = small_grid(holdout=0)
     report = run_campaign(table1, g, tmp_path, workers=1)
     assert len(report.failures) == 2 and report.computed == 10
@@ -146,7 +146,7 @@ def test_a_failing_run_is_reported_and_the_rest_goes_on(tmp_path, table1, monkey
     assert f["order"] == 8 and f["amplitude_um"] == 0.1 and "solver exploded" in f["error"]
     with open(tmp_path / FAILURES) as fh:
         assert len(list(csv.DictReader(fh))) == 2
-    monkeypatch.setattr(campaign_mod, "simulate", real)
+    monkeypatch.setattr(campaign_mod, "simulate_rings", real)
     again = run_campaign(table1, g, tmp_path, workers=1)
     assert again.computed == 2 and not again.failures and not (tmp_path / FAILURES).exists()
 
