@@ -230,22 +230,23 @@ def _solve_route_mode(problem: AllocationProblem, route: Route, floors, start, s
 
 
 def _candidates(problem: AllocationProblem, process: str, catalog):
-    """(the catalog's routes, its label, the routes to solve): every route (``auto``) or the one named, one per
-    ring, every combination (the balls keep the cost model's floors), cheapest first."""
+    """(each ring's routes over its orders, the catalog's label, the routes to solve): every route (``auto``) or
+    the one named, one per ring, every combination (the balls keep the cost model's floors), cheapest first."""
     rings = [p for p in problem.parts if p in ROUTED_PARTS]
-    part_orders = [k for p, k in problem.columns if p == rings[0]]
-    routes, label = catalog_routes(part_orders, catalog)
-    candidates = routes
+    # each ring's routes over its own orders (a test rig gives each ring high orders of its own)
+    per_ring = {p: catalog_routes([k for q, k in problem.columns if q == p], catalog)[0] for p in rings}
+    routes, label = per_ring[rings[0]], ("built-in" if catalog is None else str(catalog))
+    picked = list(range(len(routes)))
     if process != "auto":
         wanted = process.replace("->", " -> ").replace("  ", " ").strip()
-        candidates = [r for r in routes if r.name == wanted or "+".join(r.steps) == process]
-        if not candidates:
+        picked = [i for i, r in enumerate(routes) if r.name == wanted or "+".join(r.steps) == process]
+        if not picked:
             raise InvalidInputError("process", process, f"must be 'auto' or a route of the {label} catalog: "
                                     f"{', '.join(r.name for r in routes)} (chains as 'a -> b' or 'a+b')")
-    candidates = sorted((parts_route(problem, dict(zip(rings, combo)))
-                         for combo in itertools.product(candidates, repeat=len(rings))),
+    candidates = sorted((parts_route(problem, {p: per_ring[p][i] for p, i in zip(rings, combo)})
+                         for combo in itertools.product(picked, repeat=len(rings))),
                         key=lambda r: (r.cost, r.name))
-    return routes, label, candidates
+    return per_ring, label, candidates
 
 
 def _solve_candidates(problem: AllocationProblem, candidates, factor: float, base, settings, uniform_um):
@@ -306,7 +307,7 @@ def select_route(problem: AllocationProblem, process: str = "auto", catalog=None
         No route (or the named one) can hold the function; the message names the requirement and the numbers.
     """
     factor = validate_factor(capability_factor)
-    routes, label, candidates = _candidates(problem, process, catalog)
+    per_ring, label, candidates = _candidates(problem, process, catalog)
     base = problem.lower.copy()
     balls = np.array([p == "ball" for p, _ in problem.columns])
     if balls.any():  # the balls keep what the cost model gives them (their floors): the rings' yield must not take it
@@ -325,7 +326,7 @@ def select_route(problem: AllocationProblem, process: str = "auto", catalog=None
                                                                    for r in near))
     cpgp, _, route, floors, res = min(solved, key=lambda s: (s[0], s[1]))  # (res.kappa2: its route's factors)
     p = route.pass_probability(res.amplitudes_um)
-    uniform = uniform_comparison_parts(problem, routes, factor, base, uniform_um)
+    uniform = uniform_comparison_parts(problem, per_ring, factor, base, uniform_um)
     doc = {"route": route.name, "steps": list(route.steps), "route_cost": route.cost,
            "capability_factor": factor, "spec_yield": route.spec_yield(res.amplitudes_um),
            "cost_per_good_part": cpgp, "governing_order": int(problem.orders[int(np.argmin(p))]),
@@ -415,16 +416,17 @@ def uniform_comparison(routes: list[Route], factor: float, base_um, uniform_um: 
                     "reason": f"no route's floors (capability x {factor:g}) lie within the uniform cap"}
 
 
-def uniform_comparison_parts(problem, routes: list[Route], factor: float, base_um, uniform_um: float | None):
+def uniform_comparison_parts(problem, routes, factor: float, base_um, uniform_um: float | None):
     """The uniform spec (cap ``uniform_um`` on every order of every part) with each ring made by its cheapest
-    route per good part whose floors lie within the cap: the cost per good bearing is the rings' sum."""
+    route per good part whose floors lie within the cap: the cost per good bearing is the rings' sum. ``routes``:
+    ring -> its routes over its own orders (or one list for every ring)."""
     if not uniform_um:
         return None
     rings = [p for p in problem.parts if p in ROUTED_PARTS]
     chosen, total = {}, 0.0
     for part in rings:
         base = np.asarray(base_um, dtype=float)[problem.part_columns(part)]
-        best = uniform_comparison(routes, factor, base, uniform_um)
+        best = uniform_comparison(routes[part] if isinstance(routes, dict) else routes, factor, base, uniform_um)
         if not best or not best.get("route"):
             return {"route": None, "route_cost": None, "spec_yield": None, "cost_per_good_part": None,
                     "cap_um": float(uniform_um), "reason": f"no route's floors (capability x {factor:g}) lie "

@@ -392,3 +392,31 @@ def test_a_rig_too_slow_for_the_model_is_refused_in_one_line():
     with pytest.raises(InvalidInputError) as info:
         allocator.allocate(system, slow)
     assert info.value.field == "test_rig.speed_rpm" and "beyond the 1000" in str(info.value)
+
+
+def test_process_routes_lay_each_rings_capability_over_its_own_high_orders():
+    """The races with the rig's bands: the inner ring's high orders are not the outer ring's (207 against 279 on
+    Table 1), so each ring's routes run over its own orders (a shape mismatch once)."""
+    from dataclasses import replace
+
+    from allocator.allocation.problem import AllocationProblem
+    from allocator.allocation.responses import builtin_part_surrogates
+    from allocator.allocation.routes import _candidates
+
+    system, settings = load_case(str(CONFIG))
+    settings = replace(settings, limits=replace(settings.limits, parts=("outer", "inner")))
+    problem = AllocationProblem(system, builtin_part_surrogates(("outer", "inner")), settings)
+    per_ring, _, candidates = _candidates(problem, "auto", None)
+    assert len(per_ring["outer"][0].capability_um) != len(per_ring["inner"][0].capability_um)
+    assert candidates and all(len(c.capability_um) == len(problem.columns) for c in candidates)
+
+
+@pytest.mark.slow
+def test_a_process_route_allocates_the_races_with_the_rigs_bands():
+    from dataclasses import replace
+
+    system, settings = load_case(str(CONFIG))
+    settings = replace(settings, limits=replace(settings.limits, parts=("outer", "inner")))
+    spec = allocator.allocate(system, settings, process="auto").spec
+    assert spec.process["route"] and spec.solver.status == "Solve_Succeeded"
+    assert any(k.startswith("inner ") for k in spec.process["high_order_floors_um"])
