@@ -34,8 +34,9 @@ KINDS = {
     "deep groove, load zone": (DATA / "kinds" / "deep_groove_load_zone.toml").read_text()
     + "line_limit_um = 0.04\n",
 }
-SHAFTS = {"rigid": "", "tilting": "[shaft]\n" + (DATA / "tilt" / "table1_tilt.toml").read_text().split("[shaft]")[1]
-          .split("[coupling]")[0]}
+SHAFTS = {"rigid": "", "tilting": "[shaft]\n" + (DATA / "tilt" / "table1_tilt.toml").read_text().split("[shaft]")[1]}
+"""(the tilting shaft's example with its coupled line limit, 30 nm: at 2 nm floors orders 7 and 9 make 15.6 nm on
+the conical mode; a kind's own line limit, set after it, wins)"""
 PARTS = {"outer": ["outer"], "races": ["outer", "inner"], "whole": ["outer", "inner", "ball"]}
 REQUIREMENTS = {"machine": "", "rig": "[test_rig]" + (DATA / "rig" / "table1_rig.toml").read_text().split("[test_rig]")[1],
                 "velocity": None}
@@ -53,26 +54,29 @@ def cells(only: str | None = None):
 
 
 def config_text(kind, shaft, parts, req, mode) -> str:
-    """The cell's configuration: one TOML document with each table once."""
-    tables: dict[str, list[str]] = {}
+    """The cell's configuration: one TOML document with each table once, a key set later winning (the kind's
+    over the shaft's example)."""
+    tables: dict[str, dict[str, str]] = {}
     current = None
-    for chunk in (KINDS[kind], SHAFTS[shaft], REQUIREMENTS[req] or ""):
+    for chunk in (SHAFTS[shaft], KINDS[kind], REQUIREMENTS[req] or ""):
         for line in chunk.splitlines():
             s = line.strip()
             if not s or s.startswith("#"):
                 continue
             if s.startswith("["):
                 current = s
-                tables.setdefault(current, [])
+                tables.setdefault(current, {})
             else:
-                tables.setdefault(current, []).append(s)
-    limits = tables.setdefault("[limits]", [])
-    limits.append(f"parts = {json.dumps(PARTS[parts])}")
-    limits.append(f'combination = "{mode}"')
+                key = s.split("=")[0].strip()
+                tables.setdefault(current, {})[key] = s
+    limits = tables.setdefault("[limits]", {})
+    limits["parts"] = f"parts = {json.dumps(PARTS[parts])}"
+    limits["combination"] = f'combination = "{mode}"'
     if req == "velocity":
         r, a = VELOCITY[kind]
-        limits += [f"radial_velocity_limit_mm_s = {r}", f"axial_velocity_limit_mm_s = {a}"]
-    return "\n".join(f"{t}\n" + "\n".join(body) for t, body in tables.items()) + "\n"
+        limits["v_r"] = f"radial_velocity_limit_mm_s = {r}"
+        limits["v_a"] = f"axial_velocity_limit_mm_s = {a}"
+    return "\n".join(f"{t}\n" + "\n".join(body.values()) for t, body in tables.items()) + "\n"
 
 
 def run_cell(name, key, verify_samples: int) -> dict:

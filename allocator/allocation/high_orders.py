@@ -1,5 +1,6 @@
-"""The test rig's bands as requirements, and the outer-race orders above the surrogates' range they need
-(docs/model.md section 11.1).
+"""The test rig's bands as requirements, and every part's orders above the surrogates' range they need
+(docs/model.md sections 11.1 and 11.2: the outer race's below; the inner race's and the balls' alike, each at the
+lines its own kinematics set; on a tilting shaft the outer race's through the 5-DOF response).
 
 The rig (``[test_rig]``) reads the outer ring's radial velocity in three bands; on Table 1 at 1800 rpm its high
 band (1800-10,000 Hz) holds the lines l = 18..97, driven by outer-race orders up to 777, far above the orders the

@@ -133,12 +133,38 @@ def solve_statistical(problem, solve_once):
     changed.
     """
     kappa2 = problem.unit_factors()
-    warm, change, rounds = None, np.inf, 0
+    warm, solved_with, change, rounds = None, None, np.inf, 0
     while rounds < MAX_ROUNDS and change >= RTOL:
         rounds += 1
-        warm = solve_once(warm, kappa2).amplitudes_um
+        result, solved_with = _damped(solve_once, warm, kappa2, solved_with)
+        warm = result.amplitudes_um
         new = calibrate(problem, warm)
-        change = float(np.max(np.abs(new - kappa2) / kappa2))
+        change = float(np.max(np.abs(new - solved_with) / solved_with))
         kappa2 = new
-    result = replace(solve_once(warm, kappa2), kappa2=kappa2)
+    result, solved_with = _damped(solve_once, warm, kappa2, solved_with)
+    change = max(change, float(np.max(np.abs(kappa2 - solved_with) / kappa2)))
+    result = replace(result, kappa2=solved_with)
     return replace(result, stats={**result.stats, "calibration_rounds": rounds, "calibration_change": change})
+
+
+DAMPING_STEPS = 6
+"""Times a round's factors are pulled half-way (in log) back towards the last ones that solved, when they make the
+problem infeasible."""
+
+
+def _damped(solve_once, warm, kappa2, solved_with):
+    """(the result, the factors it was solved with) of one solve with ``kappa2``. Factors calibrated at one
+    solution can make the problem infeasible (a wide first solution, where one line dominates a requirement,
+    calibrates a factor the floors' own mix of lines cannot meet): they are then pulled half-way back (in log)
+    towards ``solved_with``, the last factors that solved, until it solves; the fixed point, where the factors are
+    the solution's own, is unchanged."""
+    from surrogate.errors import SolverError
+
+    trial = kappa2
+    for step in range(DAMPING_STEPS + 1):
+        try:
+            return solve_once(warm, trial), trial
+        except SolverError:
+            if solved_with is None or step == DAMPING_STEPS:
+                raise
+            trial = np.sqrt(trial * solved_with)

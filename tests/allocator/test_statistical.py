@@ -65,3 +65,26 @@ def test_bad_yield():
         Limits(combination="statistical", yield_target=1.0)
     with pytest.raises(InvalidInputError, match="^limits.combination = 'typical'"):
         Limits(combination="typical")
+
+
+def test_factors_that_make_the_problem_infeasible_are_pulled_back_towards_the_last_that_solved():
+    """A wide first solution can calibrate a factor the floors cannot meet (Table 1's tilting shaft with velocity
+    limits: both solvers declared the statistical problem infeasible where the worst case allocated): the round's
+    factors are pulled half-way back (in log) towards the last that solved until one solves."""
+    from types import SimpleNamespace
+
+    from allocator.allocation.statistical import _damped
+    from surrogate.errors import SolverError
+
+    tried = []
+
+    def solve_once(warm, kappa2):
+        tried.append(np.array(kappa2))
+        if kappa2.max() > 2.0:
+            raise SolverError("IPOPT failed: Infeasible_Problem_Detected")
+        return SimpleNamespace(amplitudes_um=np.ones(2))
+
+    result, used = _damped(solve_once, np.ones(2), np.array([16.0, 1.0]), np.array([1.0, 1.0]))
+    assert [t[0] for t in tried] == [16.0, 4.0, 2.0] and used[0] == 2.0 and used[1] == 1.0
+    with pytest.raises(SolverError):  # nothing solved before: nothing to pull towards
+        _damped(solve_once, None, np.array([16.0, 1.0]), None)
