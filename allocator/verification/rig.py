@@ -114,7 +114,7 @@ def verify_rig(spec, samples: int = 2, seed: int = 0, progress=None) -> dict:
                 for f, a in lines[part][i].items():
                     total[quantity][f] = total[quantity].get(f, 0.0) + a
                 if quantity == "velocity":
-                    worst_sets.append(f"{part}: {sets[part][i][0]}" if len(spec.parts) > 1 else sets[part][i][0])
+                    worst_sets.append(f"{part}: {sets[part][i][0]}")
         limit, limit_db = record[name]["limit_um_s"], record[name].get("limit_db")
         worst = _band_value(total["velocity"], lo, hi, 1)
         worst_db = acceleration_db(_band_value(total["acceleration"], lo, hi, 2))  # (no line: no level)

@@ -96,7 +96,7 @@ def test_the_rig_verifies_by_full_simulation(job):
     for b in verdict["bands"]:
         # the in-step phases are the worst case the allocation budgets: the simulation reaches the limit
         assert 0.9 <= b["ratio_to_limit"] <= 1.05, b
-        assert b["phases"].startswith("in step")
+        assert b["phases"].startswith("outer: in step")
 
 
 def test_allocate_takes_the_bands_from_the_command_line(tmp_path, capsys):
