@@ -109,18 +109,9 @@ def own_line_gains(system: System, shaft: Shaft, orders, speeds_rpm) -> dict[str
         forcing = force_harmonics(model, orders, int(line.max()))
         each = responses_at_bearings(model, ring, orders, speeds_rpm, forcing)
         pick = (np.arange(len(orders)), slice(None), line - 1)
-        for name, comps in (("radial", slice(0, 2)), ("axial", slice(2, 3))):
-            per_bearing = []
-            for r in each:
-                u, v = r.sine[pick][..., comps], r.cosine[pick][..., comps]  # (K, S, c)
-                # the wave's worst orientation: the line at cos(phi) u + sin(phi) v, its mean square the largest
-                # eigenvalue of [[|u|^2, Re u.v*], [Re u.v*, |v|^2]] / 2
-                a = (np.abs(u) ** 2).sum(-1)
-                b = (np.abs(v) ** 2).sum(-1)
-                c = np.real((u * np.conj(v)).sum(-1))
-                top = 0.5 * (a + b) + np.sqrt(0.25 * (a - b) ** 2 + c ** 2)
-                per_bearing.append(np.sqrt(0.5 * top))
-            out[name] = out[name] + np.maximum(*per_bearing)
+        # each line at the wave's worst orientation (HillResponse's own); an RMS of one sine is its amplitude / sqrt 2
+        out["radial"] = out["radial"] + np.maximum(*(r.radial_lines()[pick] for r in each))
+        out["axial"] = out["axial"] + np.maximum(*(r.axial()[pick] for r in each)) / math.sqrt(2.0)
     return out
 
 

@@ -99,7 +99,7 @@ class _ConvexModel:
         n_eq = len(problem.rule.equivalent_orders)
         self.eq = None
         if n_eq:  # the products linearised at the previous iterate (parameters a0 per pair: DPP, one per pair)
-            i, j, e_rows = _pair_structure(problem)
+            self.pairs = i, j, e_rows = _pair_structure(problem)
             n_pairs = len(i)
             self.a0_i = cp.Parameter(n_pairs, name="a0_first", value=np.zeros(n_pairs))
             self.a0_j = cp.Parameter(n_pairs, name="a0_second", value=np.zeros(n_pairs))
@@ -131,7 +131,7 @@ class _ConvexModel:
 
         problem, scale, a_ref = self.problem, self.scale, self.a_ref
         if self.eq is not None:
-            self.a0_i.value, self.a0_j.value, self.const.value = _linearised_products(problem, a_prev)
+            self.a0_i.value, self.a0_j.value, self.const.value = _linearised_products(self.pairs, a_prev)
         t0 = time.perf_counter()
         try:
             with warnings.catch_warnings():  # cvxpy warns on inaccurate solutions; the status is checked below
@@ -165,10 +165,11 @@ def _pair_structure(problem: AllocationProblem):
     return np.asarray(i, dtype=int), np.asarray(j, dtype=int), rows
 
 
-def _linearised_products(problem: AllocationProblem, a0):
+def _linearised_products(pairs, a0):
     """(a0_I, a0_J, c): the products linearised about ``a0`` [um], a_I a_J ~ a0_J a_I + a0_I a_J - a0_I a0_J,
-    so e ~ E (a0_J a_I + a0_I a_J) + c with c = -E (a0_I a0_J); zeros without an ``a0`` (no products)."""
-    i, j, rows = _pair_structure(problem)
+    so e ~ E (a0_J a_I + a0_I a_J) + c with c = -E (a0_I a0_J); zeros without an ``a0`` (no products).
+    ``pairs``: (I, J, E) of :func:`_pair_structure`."""
+    i, j, rows = pairs
     if a0 is None:
         return np.zeros(len(i)), np.zeros(len(i)), np.zeros(rows.shape[0])
     a0 = np.asarray(a0, dtype=float)

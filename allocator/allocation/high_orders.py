@@ -34,7 +34,7 @@ import numpy as np
 from scipy import sparse
 
 from surrogate.errors import InvalidInputError
-from surrogate.physics.kinematics import frequencies
+from surrogate.physics.kinematics import frequencies, lines_hz
 from surrogate.physics.rig import BANDS_HZ, RigResponse
 from surrogate.physics.system import RPM
 from surrogate.physics.waviness import MAX_ORDER
@@ -178,20 +178,7 @@ class RigBands:
         """The machine's lines [Hz] a high order of ``part`` drives in ``direction`` at ``speed_rpm`` (first order,
         the selection rules of docs/model.md sections 4.5, 4.6): races l Z +/- 1 radially, l Z axially; an even
         ball order k radially at k f_b +/- f_c (its two patterns), axially at k f_b."""
-        z, f = self._z, self._per_rpm
-        if part == "ball":
-            if order % 2:
-                return []
-            base = order * f.ball_spin * speed_rpm
-            return [base] if direction == "axial" else [base + f.cage * speed_rpm, abs(base - f.cage * speed_rpm)]
-        drives = order % z in (1, z - 1) if direction == "radial" else order % z == 0
-        if not drives:
-            return []
-        l = max(1, round(order / z))
-        if part == "outer":
-            return [l * f.bpfo * speed_rpm]
-        side = 0 if direction == "axial" else (1 if order % z == 1 else -1)
-        return [abs(l * f.bpfi * speed_rpm + side * f.shaft * speed_rpm)]
+        return [hz * speed_rpm for hz in lines_hz(part, order, self._z, self._per_rpm, direction)]
 
     def machine_gain(self, part: str, order: int, speed_rpm: float, direction: str) -> float:
         """A high order's RMS in the machine per um of amplitude [um/um] (radial: orbit RMS of its circular whirl;

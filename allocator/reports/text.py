@@ -28,32 +28,19 @@ def spec_csv(spec: Spec) -> str:
                     "" if o.widening_factor is None else f"{o.widening_factor:.4g}",
                     "true" if o.forbidden else "false", o.reason or ""])
     if spec.test_rig is not None:  # the high orders allocated for the rig's bands, after the table's
+        from surrogate.physics.kinematics import frequencies, lines_hz
+        from surrogate.physics.system import RPM
+
         lo, hi = spec.limits.speed_range_rpm
-        f = spec.bpfo_per_rpm
+        per_rpm = frequencies(spec.system.bearing, RPM)  # [Hz/rpm]
         for o in spec.test_rig["high_orders"]:
             part = o.get("part", "outer")
-            hz = _high_line_hz_per_rpm(spec, part, o["order"]) if part != "outer" else o["line"] * f
+            hz = (lines_hz(part, o["order"], spec.system.bearing.ball_count, per_rpm) or [0.0])[0]
             w.writerow([part, o["order"], f"{o['max_amplitude_um']:.6g}", ";".join(o["binding"]), o.get("line", ""),
                         f"{hz * lo:.6g}", f"{hz * hi:.6g}", "", "false",
                         "high order for the test rig's bands: linear regime, outside the roundness and contact "
                         "requirements"])
     return buf.getvalue()
-
-
-def _high_line_hz_per_rpm(spec: Spec, part: str, order: int) -> float:
-    """The machine's radial line per rpm [Hz/rpm] of an inner-race or ball high order (first order: the races'
-    |l Z f_i +/- f_s|, a ball's k f_b + f_c), 0 for one that drives none radially."""
-    from surrogate.physics.kinematics import frequencies
-    from surrogate.physics.system import RPM
-
-    z = spec.system.bearing.ball_count
-    fr = frequencies(spec.system.bearing, RPM)
-    if part == "ball":
-        return order * fr.ball_spin + fr.cage if order % 2 == 0 else 0.0
-    if order % z not in (1, z - 1):
-        return 0.0
-    side = 1 if order % z == 1 else -1
-    return abs((order - side) / z * fr.bpfi + side * fr.shaft)
 
 
 REQUIREMENT_COLUMNS = ["kind", "requirement", "quantity", "unit", "limit", "value", "used"]

@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from surrogate.physics.rig import BANDS_HZ, acceleration_db, rig_system, transducer_amplitude
+from surrogate.physics.rig import BANDS_HZ, acceleration_db, band_rms, rig_system, transducer_lines
 from surrogate.physics.simulate import Options, Run, simulate
 from surrogate.physics.system import RPM
 from surrogate.physics.waviness import Waviness
@@ -69,25 +69,6 @@ def part_sets(spec, part: str, rig, z: int, samples: int, rng) -> list[tuple[str
     return sets + [(f"random {i + 1}", wave(rng.uniform(0.0, 2.0 * math.pi, len(orders)))) for i in range(samples)]
 
 
-def _transducer_lines(result, angle_deg: float) -> dict[float, float]:
-    """{line [Hz] (9 digits): its amplitude at the transducer [m]} of one run (lines need their phasors: the
-    rig is axisymmetric, every part's run periodic)."""
-    out: dict[float, float] = {}
-    for line in result.lines:
-        if not line.phasor:
-            raise ValueError(f"the rig's line at {line.frequency:.1f} Hz carries no phasor (a run that did not settle "
-                             "periodically)")
-        key = float(f"{line.frequency:.9g}")
-        out[key] = out.get(key, 0.0) + transducer_amplitude(line.phasor, angle_deg)
-    return out
-
-
-def _band_value(lines: dict[float, float], lo: float, hi: float, power: int) -> float:
-    """RMS of the transducer's signal differentiated ``power`` times in [lo, hi) [um/s^power]."""
-    total = sum(((2.0 * math.pi * f) ** power * a) ** 2 / 2.0 for f, a in lines.items() if lo <= f < hi)
-    return math.sqrt(total) * 1e6
-
-
 def verify_rig(spec, samples: int = 2, seed: int = 0, progress=None) -> dict:
     """The rig's verdict: per band its limit, the spec's prediction, the worst simulated velocity (every part at
     its worst set, added at the transducer) and its ratio to the limit, the sets that gave it; ``passed`` when
@@ -101,7 +82,7 @@ def verify_rig(spec, samples: int = 2, seed: int = 0, progress=None) -> dict:
     top = max(1, round(max(rig_spectrum(spec, p)[0][-1] for p in spec.parts) / z)) + 2
     sim = simulate(system, runs, Options(line_harmonics=top, line_relative=1e-9), progress=progress)
     results = iter(sim.results)
-    lines = {part: [_transducer_lines(next(results), rig.transducer_angle_deg) for _ in sets[part]]
+    lines = {part: [transducer_lines(next(results).lines, rig.transducer_angle_deg) for _ in sets[part]]
              for part in spec.parts}
     record = {b["name"]: b for b in spec.test_rig["bands"]}
     bands, passed = [], True
@@ -110,14 +91,14 @@ def verify_rig(spec, samples: int = 2, seed: int = 0, progress=None) -> dict:
         worst_sets = []
         for part in spec.parts:
             for quantity, power in (("velocity", 1), ("acceleration", 2)):
-                i = int(np.argmax([_band_value(ln, lo, hi, power) for ln in lines[part]]))
+                i = int(np.argmax([band_rms(ln, lo, hi, power) for ln in lines[part]]))
                 for f, a in lines[part][i].items():
                     total[quantity][f] = total[quantity].get(f, 0.0) + a
                 if quantity == "velocity":
                     worst_sets.append(f"{part}: {sets[part][i][0]}")
         limit, limit_db = record[name]["limit_um_s"], record[name].get("limit_db")
-        worst = _band_value(total["velocity"], lo, hi, 1)
-        worst_db = acceleration_db(_band_value(total["acceleration"], lo, hi, 2))  # (no line: no level)
+        worst = band_rms(total["velocity"], lo, hi, 1)
+        worst_db = acceleration_db(band_rms(total["acceleration"], lo, hi, 2))  # (no line: no level)
         ok = limit is None or worst <= limit * (1 + RIG_TOLERANCE)
         # a level's allowance: the same share of the acceleration, 20 log10(1.05) = 0.42 dB
         ok_db = limit_db is None or worst_db is None or worst_db <= limit_db + 20.0 * math.log10(1 + RIG_TOLERANCE)

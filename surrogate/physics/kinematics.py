@@ -77,3 +77,25 @@ def inner_sideband(order: int, ball_count: int) -> int:
     whirl) for k = l Z + r with 0 <= r <= Z / 2, -1 (l Z f_i - f_s, backward) otherwise; the linear rule's
     k = l Z + 1 and l Z - 1 are the two cases (docs/model.md section 4.6)."""
     return 1 if int(order) % int(ball_count) <= ball_count // 2 else -1
+
+
+def lines_hz(part: str, order: int, ball_count: int, f: Frequencies, direction: str = "radial") -> list[float]:
+    """The lines [Hz, in ``f``'s units] one order of ``part`` drives in ``direction`` to first order on an
+    axisymmetric bearing: the races' k = l Z +/- 1 radially and l Z axially, the outer race at l Z f_c, the inner
+    race at |l Z f_i + s f_s| (s = :func:`inner_sideband`, 0 axially); an even ball order k radially at
+    k f_b + f_c and |k f_b - f_c| (its forward and backward phase patterns), axially at k f_b; [] for an order that
+    drives none."""
+    z = int(ball_count)
+    if part == "ball":
+        if order % 2 or order < 2:
+            return []
+        base = order * f.ball_spin
+        return [base] if direction == "axial" else [base + f.cage, abs(base - f.cage)]
+    rest = order % z
+    if not (rest == 0 if direction == "axial" else rest in (1, z - 1) and order > 1):
+        return []
+    l = max(1, round(order / z))
+    if part == "outer":
+        return [l * f.bpfo]
+    side = 0 if direction == "axial" else inner_sideband(order, z)
+    return [abs(l * f.bpfi + side * f.shaft)]

@@ -25,7 +25,7 @@ import numpy as np
 from .. import _validate as v
 from ..errors import InvalidInputError
 from .assembly import Assembly, static_equilibrium
-from .kinematics import frequencies
+from .kinematics import Frequencies, frequencies, lines_hz
 from .system import DEG, RPM, Operation, System
 
 BANDS_HZ = (("low", 50.0, 300.0), ("medium", 300.0, 1800.0), ("high", 1800.0, 10000.0))
@@ -216,22 +216,11 @@ class RigResponse:
     def part_lines(self, part: str, order: int) -> tuple[tuple[float, float], ...]:
         """((line [Hz], amplitude at the transducer per unit waviness [m/m]), ...) of one order of ``part`` (see
         the class docstring); () for an order that drives no radial line."""
-        z = self.ball_count
-        if part == "outer":
-            return ((self.line_hz(order), self.transducer_gain(order)),) if self.drives(order) else ()
-        if part == "inner":
-            if not self.drives(order):
-                return ()
-            side = 1 if order % z == 1 else -1
-            hz = abs((order - side) / z * self.bpfi_hz + side * self.shaft_hz)
-            return ((hz, self.gain_at(hz)),)
-        if part == "ball":
-            if order % 2 or order < 2:
-                return ()
-            scale = 2.0 / math.cos(self.contact_angle_rad)
-            return tuple((hz, scale * self.gain_at(hz)) for hz in (order * self.ball_spin_hz + self.cage_hz,
-                                                                 abs(order * self.ball_spin_hz - self.cage_hz)))
-        raise InvalidInputError("part", part, f"must be one of {', '.join(RIG_PARTS)}")
+        if part not in RIG_PARTS:
+            raise InvalidInputError("part", part, f"must be one of {', '.join(RIG_PARTS)}")
+        f = Frequencies(self.shaft_hz, self.cage_hz, self.bpfo_hz, self.bpfi_hz, self.ball_spin_hz)
+        scale = 2.0 / math.cos(self.contact_angle_rad) if part == "ball" else 1.0
+        return tuple((hz, scale * self.gain_at(hz)) for hz in lines_hz(part, order, self.ball_count, f))
 
     def velocity_gain_um_s(self, order: int) -> float:
         """RMS velocity at the transducer per um of outer-race waviness [um/s per um]: w x gain / sqrt(2) x 1e6."""
@@ -297,21 +286,31 @@ def band_velocities_um_s(lines, angle_deg: float) -> dict:
     return _band_rms(lines, angle_deg, 1)
 
 
-def _band_rms(lines, angle_deg: float, power: int) -> dict:
-    """Per band the RMS of the transducer's signal differentiated ``power`` times [um/s^power]."""
-    out = {}
-    for name, lo, hi in BANDS_HZ:
-        total = 0.0
-        for line in lines:
-            if lo <= line.frequency < hi:
-                if not line.phasor:
-                    raise InvalidInputError("lines", f"{line.frequency:.1f} Hz", "carry no phasor: the rig's bands "
-                                            "need a periodic run (outer race, an axisymmetric rig)")
-                a = transducer_amplitude(line.phasor, angle_deg)
-                total += ((2.0 * math.pi * line.frequency) ** power * a) ** 2 / 2.0
-        out[name] = math.sqrt(total) * 1e6
+def transducer_lines(lines, angle_deg: float) -> dict[float, float]:
+    """{line [Hz], 9 digits: its amplitude at the transducer [m]} of a run's lines (each with its phasor)."""
+    out: dict[float, float] = {}
+    for line in lines:
+        if not line.phasor:
+            raise InvalidInputError("lines", f"{line.frequency:.1f} Hz", "carry no phasor: the rig's bands need a "
+                                    "periodic run (an axisymmetric rig)")
+        key = float(f"{line.frequency:.9g}")
+        out[key] = out.get(key, 0.0) + transducer_amplitude(line.phasor, angle_deg)
     return out
 
 
+def band_rms(amplitudes: dict[float, float], lo: float, hi: float, power: int) -> float:
+    """RMS of the transducer's signal differentiated ``power`` times over the lines in [lo, hi) of ``amplitudes``
+    ({Hz: m}, :func:`transducer_lines`) [um/s^power]: sqrt(sum ((2 pi f)^power a)^2 / 2)."""
+    return math.sqrt(sum(((2.0 * math.pi * f) ** power * a) ** 2 / 2.0 for f, a in amplitudes.items()
+                         if lo <= f < hi)) * 1e6
+
+
+def _band_rms(lines, angle_deg: float, power: int) -> dict:
+    """Per band the RMS of the transducer's signal differentiated ``power`` times [um/s^power]."""
+    at = transducer_lines(lines, angle_deg)
+    return {name: band_rms(at, lo, hi, power) for name, lo, hi in BANDS_HZ}
+
+
 __all__ = ["ACCELERATION_REFERENCE_UM_S2", "BANDS_HZ", "RIG_PARTS", "RigResponse", "TestRig", "acceleration_db",
-           "band_accelerations_db", "band_of", "db_to_um_s2", "band_velocities_um_s", "rig_from_document", "rig_system", "transducer_amplitude"]
+           "band_accelerations_db", "band_of", "band_rms", "db_to_um_s2", "band_velocities_um_s", "rig_from_document",
+           "rig_system", "transducer_amplitude", "transducer_lines"]
